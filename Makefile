@@ -1,0 +1,37 @@
+# The README's two commands: `make reproduce` (paper figures + REPORT.md) and `make test`.
+# Each creates .venv from requirements-lock.txt the first time, and again when the lock changes.
+PYTHON ?= $(shell command -v python3.11 || command -v python3)
+VENV := .venv
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.installed-from-lock
+
+.PHONY: reproduce test lint sync lock
+
+$(STAMP): requirements-lock.txt pyproject.toml
+	rm -rf $(VENV)
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet -r requirements-lock.txt
+	$(BIN)/python -m pip install --quiet --no-deps --no-build-isolation -e .
+	touch $(STAMP)
+
+reproduce: $(STAMP)
+	STLREACH_FIDELITY=paper $(BIN)/python -m stlreach_lite reproduce
+
+test: $(STAMP)
+	STLREACH_FIDELITY=fast $(BIN)/python -m pytest --nbmake tests notebooks
+
+lint: $(STAMP)
+	$(BIN)/ruff check stlreach_lite tests notebooks benchmarks
+
+# after editing a notebooks/*.py, refresh its .ipynb pair (outputs stay cleared)
+sync: $(STAMP)
+	$(BIN)/jupytext --sync notebooks/*.py
+
+# regenerate the lock from a clean venv after changing pyproject.toml's dependencies
+lock:
+	rm -rf build/lock-venv && $(PYTHON) -m venv build/lock-venv
+	build/lock-venv/bin/python -m pip install --quiet ".[all]"
+	( echo "# Exact versions from a clean Python 3.11 venv: pip install -r requirements-lock.txt, then pip install --no-deps -e ."; \
+	  echo "# Regenerate: make lock (after editing pyproject.toml's dependencies)."; \
+	  build/lock-venv/bin/python -m pip freeze --all --exclude-editable \
+	    | grep -v -E "^(pip|stlreach-lite)( |==)" | sed 's/^torch==\([0-9.]*\)+cpu/torch==\1/' ) > requirements-lock.txt

@@ -1,0 +1,57 @@
+"""Scenario maps and trajectories in the paper's colours (targets blue, goal green, obstacles red)."""
+
+from __future__ import annotations
+
+import matplotlib.pyplot as plt
+from matplotlib.patches import Rectangle
+
+from .scenarios import Scenario
+
+ROLE_STYLE = {
+    "target": {"color": "tab:blue", "alpha": 0.55},
+    "key": {"color": "tab:blue", "alpha": 0.55},
+    "goal": {"color": "tab:green", "alpha": 0.6},
+    "obstacle": {"color": "tab:red", "alpha": 0.6},
+    "door": {"color": "saddlebrown", "alpha": 0.55},
+    "gate": {"color": "gold", "alpha": 0.7},
+    "road": {"color": "0.85", "alpha": 1.0},
+}
+
+# roads first so that everything else is drawn on top of them
+_DRAW_ORDER = ("road", "gate", "door", "obstacle", "target", "key", "goal")
+
+
+def draw_map(sc: Scenario, ax=None, labels: bool = True):
+    """Draw the scenario's regions over its position bounds and return the axes."""
+    if ax is None:
+        _, ax = plt.subplots(figsize=(5, 5 * _aspect(sc)))
+    for role in _DRAW_ORDER:
+        for name, box in sc.regions.items():
+            if sc.roles[name] != role:
+                continue
+            xmin, xmax, ymin, ymax = box.extent
+            ax.add_patch(Rectangle((xmin, ymin), xmax - xmin, ymax - ymin, lw=0.8,
+                                   ec="0.3" if role != "road" else "none", **ROLE_STYLE[role]))
+            if labels and role != "road":
+                ax.annotate(name, box.center, ha="center", va="center", fontsize=8)
+    xmin, xmax, ymin, ymax = sc.position_bounds
+    ax.set_xlim(xmin, xmax)
+    ax.set_ylim(ymin, ymax)
+    ax.set_aspect("equal")
+    ax.set_xlabel("$p_x$")
+    ax.set_ylabel("$p_y$")
+    ax.set_title(sc.title)
+    return ax
+
+
+def _aspect(sc: Scenario) -> float:
+    xmin, xmax, ymin, ymax = sc.position_bounds
+    return min(2.0, max(0.5, (ymax - ymin) / (xmax - xmin)))
+
+
+def draw_trajectory(ax, signal, label: str | None = None, **style):
+    """Draw the ``(p_x, p_y)`` path of a signal with its start (circle) and end (cross)."""
+    line, = ax.plot(signal[:, 0], signal[:, 1], lw=1.8, label=label, **style)
+    ax.plot(signal[0, 0], signal[0, 1], "o", color=line.get_color(), ms=5)
+    ax.plot(signal[-1, 0], signal[-1, 1], "x", color=line.get_color(), ms=7, mew=2)
+    return line

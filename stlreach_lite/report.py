@@ -1,0 +1,83 @@
+"""Where reproduced figures and numbers go: one helper to save a figure, one to add a report row.
+
+At the ``paper`` fidelity outputs land in ``paper_figures/`` at the repository root; at ``fast``
+in ``paper_figures/fast/`` (ignored by git), so tests never overwrite the paper's figures.
+``$STLREACH_FIGURES_DIR`` overrides both. :func:`write_report` gathers the rows every notebook
+added into ``REPORT.md`` beside the figures.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+from pathlib import Path
+
+from .config import fidelity
+
+FIGURES_DIR_VARIABLE = "STLREACH_FIGURES_DIR"
+
+
+def project_root() -> Path:
+    """The repository root when the package runs from a checkout, else the working directory."""
+    here = Path(__file__).resolve().parent.parent
+    if (here / "pyproject.toml").exists() and (here / "notebooks").is_dir():
+        return here
+    return Path.cwd()
+
+
+def figures_dir() -> Path:
+    override = os.environ.get(FIGURES_DIR_VARIABLE)
+    base = Path(override) if override else project_root() / "paper_figures"
+    folder = base if (override or fidelity() == "paper") else base / "fast"
+    folder.mkdir(parents=True, exist_ok=True)
+    return folder
+
+
+def save_figure(fig, name: str, dpi: int = 150) -> Path:
+    """Save ``fig`` as ``<figures_dir>/<name>.png`` and return the path."""
+    if not re.fullmatch(r"[A-Za-z0-9_.-]+", name):
+        raise ValueError(f"figure name {name!r} may use letters, digits, '_', '-' and '.' only")
+    path = figures_dir() / f"{name}.png"
+    fig.savefig(path, dpi=dpi, bbox_inches="tight")
+    return path
+
+
+def add_row(notebook: str, item: str, quantity: str, paper: str, ours: str, note: str = "") -> None:
+    """Record one reproduced figure or number for ``REPORT.md`` (re-running replaces the row)."""
+    rows_dir = figures_dir() / "rows"
+    rows_dir.mkdir(exist_ok=True)
+    path = rows_dir / f"{notebook}.json"
+    rows = json.loads(path.read_text()) if path.exists() else {}
+    rows[f"{item} | {quantity}"] = {
+        "item": item, "quantity": quantity, "paper": str(paper), "ours": str(ours),
+        "fidelity": fidelity(), "notebook": notebook, "note": note,
+    }
+    path.write_text(json.dumps(rows, indent=1, sort_keys=True) + "\n")
+
+
+def _cell(text: str) -> str:
+    return str(text).replace("|", "\\|").replace("\n", " ")
+
+
+def write_report() -> Path:
+    """Gather every notebook's rows into ``REPORT.md`` and return its path."""
+    folder = figures_dir()
+    rows = []
+    for path in sorted((folder / "rows").glob("*.json")):
+        rows.extend(json.loads(path.read_text()).values())
+    lines = [
+        "# Reproduction report",
+        "",
+        "One row per reproduced figure or number: the paper's value, ours, the fidelity it was made at,",
+        "the notebook that made it, and why they differ where they do. Regenerate with `make reproduce`.",
+        "",
+        "| item | quantity | paper | ours | fidelity | notebook | note |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for row in rows:
+        lines.append("| " + " | ".join(_cell(row[k]) for k in
+                     ("item", "quantity", "paper", "ours", "fidelity", "notebook", "note")) + " |")
+    path = folder / "REPORT.md"
+    path.write_text("\n".join(lines) + "\n")
+    return path

@@ -1,0 +1,243 @@
+"""The paper's three scenarios and the two-target conflict toy.
+
+Every scenario has named regions (boxes over ``(p_x, p_y)``, extents ``(xmin, xmax, ymin, ymax)``),
+state bounds over ``(p_x, p_y, v_x, v_y)`` (``(p_x, p_y)`` for the single-integrator toy), input
+bounds, and its specification as text and as a formula for a mission time ``T`` in seconds::
+
+    sc = scenarios.get("either_or")
+    sc.spec_text(10)   # 'F[0,5] (G[0,5] T1 | G[0,5] T2) & G[0,10] !O & F[0,10] goal'
+    sc.spec(10)        # the parsed formula
+
+The dynamics are the double integrator ``p' = v, v' = u`` of section 4.1 (``A = [[0, I], [0, 0]]`` in
+continuous time; the paper's ``A = [[I, I], [0, I]]`` is stlpy's discrete model at ``dt = 1``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import stl
+from .regions import Box
+
+#: Region roles, drawn in the paper's colours by :mod:`stlreach_lite.plotting`.
+ROLES = ("target", "goal", "obstacle", "door", "key", "road", "gate")
+
+
+@dataclass(frozen=True)
+class Scenario:
+    name: str
+    title: str
+    regions: dict[str, Box]
+    roles: dict[str, str]
+    state_bounds: tuple[np.ndarray, np.ndarray]
+    input_bounds: tuple[np.ndarray, np.ndarray]
+    spec_template: Callable[[float], str] = field(repr=False)
+    default_T: float
+    dynamics: str = "double_integrator"
+    paper_ref: str = ""
+    notes: str = ""
+
+    @property
+    def state_dim(self) -> int:
+        return len(self.state_bounds[0])
+
+    @property
+    def position_bounds(self) -> tuple[float, float, float, float]:
+        lo, hi = self.state_bounds
+        return (float(lo[0]), float(hi[0]), float(lo[1]), float(hi[1]))
+
+    def spec_text(self, T: float | None = None) -> str:
+        return self.spec_template(self.default_T if T is None else float(T))
+
+    def spec(self, T: float | None = None) -> stl.Formula:
+        """The specification for mission time ``T`` seconds (default :attr:`default_T`)."""
+        T = self.default_T if T is None else float(T)
+        return stl.parse(self.spec_text(T), self.regions)
+
+    def in_bounds(self, x) -> np.ndarray:
+        x = np.asarray(x, dtype=float)
+        lo, hi = self.state_bounds
+        return np.all((x >= lo - 1e-12) & (x <= hi + 1e-12), axis=-1)
+
+
+def _n(value: float) -> str:
+    return stl._num(value)
+
+
+def _bounds(lo, hi) -> tuple[np.ndarray, np.ndarray]:
+    return (np.array(lo, dtype=float), np.array(hi, dtype=float))
+
+
+def _either_or() -> Scenario:
+    """Scenario 1 (section 4.2), stlpy's ``EitherOr`` benchmark with the paper's bounds.
+
+    ``F[0,T-5](G[0,5] T1 | G[0,5] T2) & G[0,T] !O & F[0,T] goal``, ``p in [0,15]^2``,
+    ``|v_i| <= 1``, ``|u_i| <= 0.5``; the paper shows ``T = 8`` (Fig. 1 centre) and ``T = 10``.
+    """
+    regions = {
+        "T1": Box.from_extent(1, 2, 6, 7),
+        "T2": Box.from_extent(7, 8, 4.5, 5.5),
+        "O": Box.from_extent(3, 5, 4, 6),
+        "goal": Box.from_extent(7, 8, 8, 9),
+    }
+
+    def spec(T: float) -> str:
+        if T < 5:
+            raise ValueError(f"scenario either_or needs T >= 5 s (the dwell is 5 s), got {T}")
+        return f"F[0,{_n(T - 5)}] (G[0,5] T1 | G[0,5] T2) & G[0,{_n(T)}] !O & F[0,{_n(T)}] goal"
+
+    return Scenario(
+        name="either_or",
+        title="Scenario 1: either-or",
+        regions=regions,
+        roles={"T1": "target", "T2": "target", "O": "obstacle", "goal": "goal"},
+        state_bounds=_bounds([0, 0, -1, -1], [15, 15, 1, 1]),
+        input_bounds=_bounds([-0.5, -0.5], [0.5, 0.5]),
+        spec_template=spec,
+        default_T=10.0,
+        paper_ref="Fig. 1, eq. (scen1_stl)",
+        notes="Geometry from stlpy's examples/either_or.py; bounds from the paper.",
+    )
+
+
+def _intersection() -> Scenario:
+    """Scenario 2 (section 4.3), the paper's own intersection; the geometry below is ours.
+
+    The paper gives only ``p_x in [-1,1]``, ``p_y in [-2,2]``, ``|v_i| <= 0.3``, ``|u_i| <= 1`` and
+    the roads ``r1: |p_y| <= 0.5`` and ``r2: |p_x| <= 0.5`` (a plus-shaped crossing). We chose:
+
+    - goals ``g1 = (-0.3, 0.3, 1.4, 1.8)`` at the top of the vertical road and
+      ``g2 = (0.6, 0.95, -0.3, 0.3)`` at the right end of the horizontal road;
+    - gates ``t1 = (0.5, 0.6, -0.5, 0.5)``, the mouth of the right arm (no entry before ``g1``, so
+      ``g1`` must come before ``g2``), and ``t2 = (-0.5, 0.5, -1.1, -1.0)`` across the lower arm
+      (no passage before ``g2``: states below it start behind a closed gate);
+    - obstacles ``O1 = (-0.5, -0.15, 0.8, 1.0)`` and ``O2 = (0.15, 0.5, 0.8, 1.0)`` leaving a
+      0.3 m gap on the way to ``g1``, and ``O3 = (-1.0, -0.7, -0.5, -0.2)`` in the left arm.
+
+    At ``|v| <= 0.3`` m/s the tour g1 -> g2 from the crossing takes about 7 s, so ``T = 10`` and
+    ``T = 11`` feasible sets differ by a visible band. The paper's formula repeats
+    ``(!t1 U g1)``; it means ``(!t1 U[0,T] g1) & (!t2 U[0,T] g2)``, used here.
+    """
+    regions = {
+        "r1": Box.from_extent(-1, 1, -0.5, 0.5),
+        "r2": Box.from_extent(-0.5, 0.5, -2, 2),
+        "g1": Box.from_extent(-0.3, 0.3, 1.4, 1.8),
+        "g2": Box.from_extent(0.6, 0.95, -0.3, 0.3),
+        "t1": Box.from_extent(0.5, 0.6, -0.5, 0.5),
+        "t2": Box.from_extent(-0.5, 0.5, -1.1, -1.0),
+        "O1": Box.from_extent(-0.5, -0.15, 0.8, 1.0),
+        "O2": Box.from_extent(0.15, 0.5, 0.8, 1.0),
+        "O3": Box.from_extent(-1.0, -0.7, -0.5, -0.2),
+    }
+
+    def spec(T: float) -> str:
+        t = _n(T)
+        return (
+            f"G[0,{t}] (!O1 & !O2 & !O3) & G[0,{t}] (r1 | r2) & (!t1 U[0,{t}] g1) & (!t2 U[0,{t}] g2)"
+        )
+
+    return Scenario(
+        name="intersection",
+        title="Scenario 2: intersection",
+        regions=regions,
+        roles={
+            "r1": "road", "r2": "road", "g1": "goal", "g2": "goal", "t1": "gate", "t2": "gate",
+            "O1": "obstacle", "O2": "obstacle", "O3": "obstacle",
+        },
+        state_bounds=_bounds([-1, -2, -0.3, -0.3], [1, 2, 0.3, 0.3]),
+        input_bounds=_bounds([-1, -1], [1, 1]),
+        spec_template=spec,
+        default_T=10.0,
+        paper_ref="Fig. 2, section 4.3",
+        notes="Geometry chosen here (the paper gives only bounds and roads); see the docstring.",
+    )
+
+
+def _door_key() -> Scenario:
+    """Scenario 3 (appendix A), stlpy's ``DoorPuzzle`` with two doors.
+
+    ``(!D1 U[0,T] K1) & (!D2 U[0,T] K2) & F[0,T] goal & G[0,T] (!O1 & ... & !O5)``,
+    ``p in [0,15] x [0,10]``, ``|v_i| <= 2``, ``|u_i| <= 0.5``, ``T = 20``.
+    """
+    regions = {
+        "goal": Box.from_extent(14.1, 14.9, 4.1, 5.9),
+        "O1": Box.from_extent(8, 15.01, -0.01, 4),
+        "O2": Box.from_extent(8, 15.01, 6, 10.01),
+        "O3": Box.from_extent(3.5, 5, -0.01, 2.5),
+        "O4": Box.from_extent(-0.01, 2.5, 4, 6),
+        "O5": Box.from_extent(3.5, 5, 7.5, 10.01),
+        "D1": Box.from_extent(12.8, 14, 3.99, 6.01),
+        "D2": Box.from_extent(11.5, 12.7, 3.99, 6.01),
+        "K1": Box.from_extent(1, 2, 1, 2),
+        "K2": Box.from_extent(1, 2, 8, 9),
+    }
+
+    def spec(T: float) -> str:
+        t = _n(T)
+        return (
+            f"(!D1 U[0,{t}] K1) & (!D2 U[0,{t}] K2) & F[0,{t}] goal"
+            f" & G[0,{t}] (!O1 & !O2 & !O3 & !O4 & !O5)"
+        )
+
+    roles = {name: "obstacle" for name in ("O1", "O2", "O3", "O4", "O5")}
+    roles.update({"goal": "goal", "D1": "door", "D2": "door", "K1": "key", "K2": "key"})
+    return Scenario(
+        name="door_key",
+        title="Scenario 3: door and key",
+        regions=regions,
+        roles=roles,
+        state_bounds=_bounds([0, 0, -2, -2], [15, 10, 2, 2]),
+        input_bounds=_bounds([-0.5, -0.5], [0.5, 0.5]),
+        spec_template=spec,
+        default_T=20.0,
+        paper_ref="Fig. 3, appendix A",
+        notes="Geometry from stlpy's DoorPuzzle (N=2); bounds from the paper.",
+    )
+
+
+def _conflict() -> Scenario:
+    """The conflict toy of section 3.2.1: ``F[0,T] A & F[0,T] B`` for a single integrator.
+
+    ``p' = u``, ``|u_i| <= 1``, ``p in [-5,5]^2``, ``A = (-3.5,-2.5,-0.5,0.5)``,
+    ``B = (2.5,3.5,-0.5,0.5)``, ``T = 7``. Each target alone is reachable from most of the map, but
+    visiting both takes the sum of two legs: the intersection of the two single-target sets
+    wrongly accepts the states far from the segment between them.
+    """
+    regions = {"A": Box.from_extent(-3.5, -2.5, -0.5, 0.5), "B": Box.from_extent(2.5, 3.5, -0.5, 0.5)}
+
+    def spec(T: float) -> str:
+        return f"F[0,{_n(T)}] A & F[0,{_n(T)}] B"
+
+    return Scenario(
+        name="conflict",
+        title="Conflict toy: F A and F B",
+        regions=regions,
+        roles={"A": "target", "B": "target"},
+        state_bounds=_bounds([-5, -5], [5, 5]),
+        input_bounds=_bounds([-1, -1], [1, 1]),
+        spec_template=spec,
+        default_T=7.0,
+        dynamics="single_integrator",
+        paper_ref="section 3.2.1, 'Example of conflict'",
+    )
+
+
+_FACTORIES = {
+    "either_or": _either_or,
+    "intersection": _intersection,
+    "door_key": _door_key,
+    "conflict": _conflict,
+}
+
+NAMES = tuple(_FACTORIES)
+
+
+def get(name: str) -> Scenario:
+    """``either_or``, ``intersection``, ``door_key`` or ``conflict``."""
+    try:
+        return _FACTORIES[name]()
+    except KeyError:
+        raise ValueError(f"unknown scenario {name!r}; known scenarios: {', '.join(NAMES)}") from None

@@ -1,0 +1,116 @@
+"""The fidelity switch, the report helper, the widget helper and the notebook pairing."""
+
+import json
+from pathlib import Path
+
+import jupytext
+import matplotlib
+import nbformat
+import pytest
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+
+from stlreach_lite import config, report, signals, widgets
+
+ROOT = Path(__file__).resolve().parent.parent
+NOTEBOOKS = sorted((ROOT / "notebooks").glob("[0-9][0-9]_*.py"))
+
+
+def test_fidelity_switch(monkeypatch):
+    monkeypatch.delenv(config.FIDELITY_VARIABLE, raising=False)
+    assert config.fidelity() == "paper"
+    monkeypatch.setenv(config.FIDELITY_VARIABLE, "fast")
+    assert config.fidelity() == "fast" and config.by_fidelity(fast=1, paper=2) == 1
+    monkeypatch.setenv(config.FIDELITY_VARIABLE, "slow")
+    with pytest.raises(ValueError, match="use one of fast, paper"):
+        config.fidelity()
+
+
+def test_report_rows_replace_and_gather(tmp_path, monkeypatch):
+    monkeypatch.setenv(report.FIGURES_DIR_VARIABLE, str(tmp_path))
+    report.add_row("01_x", "Fig. 1", "rho", paper="-", ours="1.0")
+    report.add_row("01_x", "Fig. 1", "rho", paper="-", ours="2.0", note="a | b")
+    report.add_row("02_y", "Fig. 2", "count", paper="3", ours="3")
+    rows = json.loads((tmp_path / "rows" / "01_x.json").read_text())
+    assert len(rows) == 1 and next(iter(rows.values()))["ours"] == "2.0"
+    text = report.write_report().read_text()
+    assert "| Fig. 1 | rho | - | 2.0 | fast | 01_x | a \\| b |" in text
+    assert "| Fig. 2 | count | 3 | 3 |" in text
+    fig = plt.figure()
+    assert report.save_figure(fig, "map_1").exists()
+    with pytest.raises(ValueError, match="letters, digits"):
+        report.save_figure(fig, "../escape")
+    plt.close(fig)
+
+
+def test_fast_outputs_never_land_in_the_paper_folder(monkeypatch):
+    monkeypatch.delenv(report.FIGURES_DIR_VARIABLE, raising=False)
+    monkeypatch.setenv(config.FIDELITY_VARIABLE, "fast")
+    assert report.figures_dir() == ROOT / "paper_figures" / "fast"
+
+
+def test_live_widget_raises_from_a_broken_callback():
+    import ipywidgets
+
+    def broken(x):
+        raise RuntimeError(f"broken at {x}")
+
+    with pytest.raises(RuntimeError, match="broken at 1"):
+        widgets.live(broken, x=ipywidgets.IntSlider(value=1, min=0, max=3))
+
+    calls = []
+    w = widgets.live(lambda x: calls.append(x) or x, x=ipywidgets.IntSlider(value=2, min=0, max=3))
+    assert calls[0] == 2 and w.first_result == 2
+
+
+def test_waypoint_signal_positions_and_velocities():
+    sig = signals.waypoint_signal([[0, 0], [2, 0], [2, 1]], [0, 2, 4], dt=0.5)
+    assert sig.shape == (9, 4)
+    assert sig[2, :2].tolist() == [1.0, 0.0] and sig[2, 2:].tolist() == [1.0, 0.0]
+    assert sig[6, :2].tolist() == [2.0, 0.5] and sig[6, 2:].tolist() == [0.0, 0.5]
+    with pytest.raises(ValueError, match="increase strictly"):
+        signals.waypoint_signal([[0, 0], [1, 1]], [0, 0], dt=0.5)
+
+
+def test_there_are_notebooks():
+    assert NOTEBOOKS, "no notebooks/NN_*.py found"
+
+
+@pytest.mark.parametrize("py", NOTEBOOKS, ids=lambda p: p.name)
+def test_notebook_pair_in_sync_and_clean(py):
+    ipynb = py.with_suffix(".ipynb")
+    fix = f"run `jupytext --sync {py.relative_to(ROOT)}` (or `make sync`) and commit both files"
+    assert ipynb.exists(), f"{ipynb.name} is missing: {fix}"
+    source = jupytext.read(py)
+    paired = nbformat.read(ipynb, as_version=4)
+    want = [(c.cell_type, c.source) for c in source.cells]
+    have = [(c.cell_type, c.source) for c in paired.cells]
+    assert have == want, f"{ipynb.name} is out of sync with {py.name}: {fix}"
+    for i, cell in enumerate(paired.cells):
+        if cell.cell_type == "code":
+            assert not cell.outputs and cell.execution_count is None, (
+                f"{ipynb.name} cell {i} holds outputs: clear them (`jupyter nbconvert --clear-output "
+                f"--inplace {ipynb.relative_to(ROOT)}`) or {fix}"
+            )
+    assert set(paired.metadata) <= {"kernelspec", "jupytext"}, f"{ipynb.name} metadata {set(paired.metadata)}"
+
+
+@pytest.mark.parametrize("py", NOTEBOOKS, ids=lambda p: p.name)
+def test_notebook_opens_with_what_it_reproduces_and_ends_by_checking(py):
+    nb = jupytext.read(py)
+    first = nb.cells[0]
+    assert first.cell_type == "markdown" and "Reproduces" in first.source and "fast" in first.source
+    code = "\n".join(c.source for c in nb.cells if c.cell_type == "code")
+    last_code = [c.source for c in nb.cells if c.cell_type == "code"][-1]
+    assert "assert " in last_code, f"{py.name} must end by asserting what it reproduces"
+    assert "save_figure(" in code and "add_row(" in code
+
+
+def test_code_and_notebook_sources_pass_ruff():
+    import subprocess
+    import sys
+
+    paths = ["stlreach_lite", "tests", "notebooks", "benchmarks"]
+    result = subprocess.run([sys.executable, "-m", "ruff", "check", *paths], cwd=ROOT, capture_output=True, text=True)
+    assert result.returncode == 0, result.stdout + result.stderr
