@@ -1,0 +1,124 @@
+r"""Ground truth the HJ engine is tested against: closed forms nobody had to solve a PDE for.
+
+**Double integrator, one axis** (``p' = v``, ``v' = u``, ``|u| <= a``, ``|v| <= v_max``). The set of
+positions reachable at exactly time ``t`` is an interval (linear dynamics, convex constraints)
+``[p_min(t), p_max(t)]``, whose ends are bang-bang with saturation: full acceleration until
+``|v| = v_max``, then cruise. With ``t_1 = (v_max - v) / a``,
+
+.. math::
+
+    p_{max}(t) = p + v \tau + a \tau^2 / 2 + v_{max} (t - \tau),\quad \tau = \min(t, t_1),
+
+and ``p_min`` is the mirror image. So the axis can be inside ``[lo, hi]`` at time ``t`` iff
+``p_max(t) >= lo`` and ``p_min(t) <= hi``. The minimum time to *touch* the interval from below is the
+first root of ``p_max(t) = lo``: ``t = (-v + \sqrt{v^2 + 2 a d}) / a`` if that comes before ``t_1``,
+else ``t_1 + (d - s_1) / v_max`` (``d = lo - p``, ``s_1`` the distance covered by ``t_1``).
+
+**A box.** The axes are decoupled (box input set), so the joint reachable set at time ``t`` is the
+product of the axes' intervals: a box can be occupied at ``t`` iff every axis can be in its interval
+at ``t``. The first such ``t`` is the maximum of the axes' touching times *unless* an axis that
+arrives early would overshoot (``p + v|v| / (2a)`` beyond the far face): then that axis cannot be in
+the interval for a while, and we evaluate the exact condition on a fine time grid instead of
+taking the maximum.
+
+**Staying in an interval over ``[0, t]``**: the worst excursion under full braking,
+``p + v \sigma - a \sigma^2 / 2`` with ``\sigma = \min(t, |v| / a)`` (mirror for ``v < 0``), must stay
+inside; for ``t >= |v| / a`` this is the stopping distance ``v^2 / (2a)`` against the face ahead.
+
+**Single integrator** (``p' = u``, ``|u_i| <= 1``): the time to reach a box is the L-infinity
+distance to it; visiting ``A`` then ``B`` takes ``min_{y in A} d(x, y) + d(y, B)``, minimised by brute
+force over a fine sample of ``A`` (and the same for ``B`` then ``A``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .regions import Box
+
+
+def axis_position_range(p, v, t, a_max: float, v_max: float):
+    """``(p_min(t), p_max(t))`` for arrays ``p, v`` (any broadcastable shapes) and times ``t``."""
+    p, v, t = np.asarray(p, float), np.asarray(v, float), np.asarray(t, float)
+
+    def farthest(p, v):
+        t1 = np.maximum((v_max - v) / a_max, 0.0)
+        tau = np.minimum(t, t1)
+        return p + v * tau + 0.5 * a_max * tau**2 + v_max * (t - tau)
+
+    return -farthest(-p, -v), farthest(p, v)
+
+
+def axis_can_be_in(p, v, lo: float, hi: float, t, a_max: float, v_max: float):
+    p_min, p_max = axis_position_range(p, v, t, a_max, v_max)
+    return (p_max >= lo) & (p_min <= hi)
+
+
+def axis_can_stay(p, v, lo: float, hi: float, t, a_max: float):
+    """Whether the axis can stay in ``[lo, hi]`` over all of ``[0, t]`` (brake as hard as possible)."""
+    p, v, t = np.asarray(p, float), np.asarray(v, float), np.asarray(t, float)
+    sigma = np.minimum(t, np.abs(v) / a_max)
+    excursion = p + v * sigma - np.sign(v) * 0.5 * a_max * sigma**2
+    return (p >= lo) & (p <= hi) & (excursion >= lo) & (excursion <= hi)
+
+
+def box_reachable_times(states, box: Box, times, a_max: float, v_max: float) -> np.ndarray:
+    """``out[i, k]``: the double integrator from ``states[i] = (p_x, p_y, v_x, v_y)`` can be in the box
+    at exactly ``times[k]``."""
+    states = np.asarray(states, float)
+    times = np.asarray(times, float)[None, :]
+    axes = len(box.dims)
+    ok = np.ones((len(states), times.shape[1]), bool)
+    for d, lo, hi in zip(box.dims, box.lo, box.hi):
+        ok &= axis_can_be_in(states[:, d, None], states[:, axes + d, None], lo, hi, times, a_max, v_max)
+    return ok
+
+
+def box_first_reach_time(states, box: Box, a_max: float, v_max: float, horizon: float,
+                         step: float = 1e-3) -> np.ndarray:
+    """The minimum time to be in ``box`` (``inf`` if not within ``horizon``), exact up to ``step``."""
+    times = np.arange(0.0, horizon + step / 2, step)
+    out = np.full(len(states), np.inf)
+    for start in range(0, len(states), 4096):  # bounded memory
+        ok = box_reachable_times(states[start:start + 4096], box, times, a_max, v_max)
+        first = np.argmax(ok, axis=1)
+        out[start:start + 4096] = np.where(ok.any(axis=1), times[first], np.inf)
+    return out
+
+
+def box_can_stay(states, box: Box, horizon: float, a_max: float) -> np.ndarray:
+    """``G[0,horizon] inside box`` is feasible: every axis can stay in its interval."""
+    states = np.asarray(states, float)
+    axes = len(box.dims)
+    ok = np.ones(len(states), bool)
+    for d, lo, hi in zip(box.dims, box.lo, box.hi):
+        ok &= axis_can_stay(states[:, d], states[:, axes + d], lo, hi, horizon, a_max)
+    return ok
+
+
+def linf_distance_to_box(points, box: Box) -> np.ndarray:
+    """L-infinity distance from ``points`` (shape ``(..., 2)``) to the box (0 inside)."""
+    p = np.asarray(points, float)
+    gap = np.maximum(np.maximum(np.array(box.lo) - p, p - np.array(box.hi)), 0.0)
+    return gap.max(axis=-1)
+
+
+def visit_both_time(points, first: Box, second: Box, samples: int = 101) -> np.ndarray:
+    """Single integrator, ``|u_i| <= 1``: the minimum time to visit both boxes, in either order.
+
+    Brute force over entry points: ``min over orders, y in sample(first) of d(x, y) + d(y, second)``.
+    """
+    points = np.asarray(points, float)
+
+    def one_order(a: Box, b: Box) -> np.ndarray:
+        gx, gy = np.meshgrid(np.linspace(a.lo[0], a.hi[0], samples), np.linspace(a.lo[1], a.hi[1], samples))
+        entry = np.stack([gx.ravel(), gy.ravel()], axis=1)
+        leg2 = linf_distance_to_box(entry, b)  # (S,)
+        best = np.full(len(points), np.inf)
+        for start in range(0, len(points), 2048):
+            chunk = points[start:start + 2048, None, :2]
+            leg1 = np.abs(chunk - entry[None]).max(axis=-1)  # (chunk, S)
+            best[start:start + 2048] = (leg1 + leg2[None]).min(axis=1)
+        return best
+
+    return np.minimum(one_order(first, second), one_order(second, first))

@@ -1,0 +1,70 @@
+"""The double integrator of section 4.1 (and the single integrator of the conflict toy).
+
+Continuous time, used by the HJ solver: ``p' = v``, ``v' = u``, ``|u_i| <= a_max`` per axis, i.e.
+``x' = A x + B u`` with ``A = [[0, I], [0, 0]]``, ``B = [[0], [I]]``. The paper writes
+``A = [[I, I], [0, I]]``: that is stlpy's *discrete* model at ``dt = 1`` (Euler, no ``dt^2/2`` term),
+not a continuous ``A``. The MILP and MPC layers use :func:`zoh_discretisation`, the exact
+zero-order-hold discretisation of the continuous model at their ``dt``.
+"""
+
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+
+
+@functools.cache
+def hj_dynamics(kind: str, a_max: tuple[float, ...]):
+    """An ``hj_reachability`` dynamics object (cached: one instance per setting, so JAX compiles once).
+
+    The control minimises the value (we compute feasible sets, ``h < 0`` good); no disturbance.
+    """
+    import hj_reachability as hj
+    import jax.numpy as jnp
+
+    a_max = tuple(float(a) for a in a_max)
+    axes = len(a_max)
+
+    class _Integrator(hj.ControlAndDisturbanceAffineDynamics):
+        def __init__(self):
+            control_space = hj.sets.Box(-jnp.array(a_max), jnp.array(a_max))
+            disturbance_space = hj.sets.Box(jnp.zeros(1), jnp.zeros(1))
+            super().__init__("min", "max", control_space, disturbance_space)
+
+        def open_loop_dynamics(self, state, time):
+            if kind == "single_integrator":
+                return jnp.zeros_like(state)
+            return jnp.concatenate([state[axes:], jnp.zeros(axes)])
+
+        def control_jacobian(self, state, time):
+            if kind == "single_integrator":
+                return jnp.eye(axes)
+            return jnp.concatenate([jnp.zeros((axes, axes)), jnp.eye(axes)])
+
+        def disturbance_jacobian(self, state, time):
+            return jnp.zeros((state.shape[-1], 1))
+
+    if kind not in ("double_integrator", "single_integrator"):
+        raise ValueError(f"unknown dynamics {kind!r}; use double_integrator or single_integrator")
+    _Integrator.__name__ = "".join(w.title() for w in kind.split("_"))
+    return _Integrator()
+
+
+def zoh_discretisation(dt: float, axes: int = 2) -> tuple[np.ndarray, np.ndarray]:
+    """Exact discretisation at ``dt`` under piecewise-constant input:
+    ``x_{k+1} = A_d x_k + B_d u_k`` with ``A_d = [[I, dt I], [0, I]]``, ``B_d = [[dt^2/2 I], [dt I]]``."""
+    eye = np.eye(axes)
+    zero = np.zeros((axes, axes))
+    A = np.block([[eye, dt * eye], [zero, eye]])
+    B = np.vstack([0.5 * dt**2 * eye, dt * eye])
+    return A, B
+
+
+def euler_discretisation(dt: float = 1.0, axes: int = 2) -> tuple[np.ndarray, np.ndarray]:
+    """stlpy's model (the paper's ``A = [[I, I], [0, I]]`` at ``dt = 1``): no ``dt^2/2`` input term."""
+    eye = np.eye(axes)
+    zero = np.zeros((axes, axes))
+    A = np.block([[eye, dt * eye], [zero, eye]])
+    B = np.vstack([zero, dt * eye])
+    return A, B

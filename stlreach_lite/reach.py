@@ -1,0 +1,593 @@
+r"""STL to value tubes with hj-reachability (section 2.2 of the paper, after Chen et al. 2018).
+
+Sign convention (``DESIGN.md``): ``h(t, x) < 0`` means the spec can still be satisfied from ``x`` at
+``t``; the BRT is the feasible set ``{h < 0}``. For an atom ``h = -rho`` (a box: the L-infinity
+signed distance; a half-plane ``a.x <= b``: ``(a.x - b) / |a|``); ``and`` is ``max``, ``or`` is ``min``.
+
+Each temporal operator is one HJ problem solved backward over its horizon with eq. (Bellman),
+
+.. math::
+
+    h(t,x) = \inf_u \min_{s\in[t,T]} \max\{h_T(s, \xi(s)), \max_{\tau\in[t,s]} h_C(\tau, \xi(\tau))\},
+
+computed by hj-reachability's upwind schemes and TVD Runge-Kutta integrators, followed after every
+CFL step by the reach-avoid projection ``v <- max(min(v, h_T(t)), h_C(t))``:
+
+- ``phi1 U_[a,b] phi2``, eq. (until): target ``h_phi2`` active on ``[a, b]``, constraint ``h_phi1``
+  on ``[0, b]``; ``F_[a,b] phi`` is the same without constraint.
+- ``G_[a,b] phi``: the states that can *keep* ``phi`` on ``[a, b]`` (the complement of the paper's
+  minimal BRT of the complement, eq. (always_target)): constraint ``h_phi`` on ``[a, b]``, no target,
+  control minimising.
+- The state bounds (positions and ``|v_i| <= v_max``) are a constraint of every problem, not only
+  the grid's edge; the grid extends two cells past them so that the constraint is resolved.
+- A nested temporal subformula (``F(G[0,5] T1 | G[0,5] T2)``) is compiled inside-out to the
+  time-invariant set ``{x : h_sub(0, x) < 0}``, which then serves as a target or constraint.
+- Top-level ``G`` formulas are constraints of the reach problem over their windows, and after the
+  target is reached they (and the state bounds) must still hold until their windows end: the
+  target at arrival time ``s`` is ``max(h_T(x), W_G(s, x))``, with ``W_G`` the invariance tube of the
+  ``G`` constraints.
+
+A conjunction of several reach obligations (``F``/``U``) is the conflict of section 3.2.1; until the
+MRA module exists such a spec is solved naively, ``max`` of the obligations' tubes, with a
+:class:`NaiveConjunctionWarning` that names them.
+
+hj-reachability's own ``solve`` takes the postprocessor as a compile-time constant, so time-varying
+targets (tubes) would be baked into the program; here the same integrator runs inside a
+``lax.while_loop`` per stored time interval and the target and constraint arrays at the interval's
+ends are passed as arguments (linearly interpolated in time in between). Window edges are stored
+times, so they are hit exactly.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import time
+import warnings
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import cache, stl
+from .config import by_fidelity
+from .scenarios import Scenario
+
+BIG = 1e4  # "inactive" target (+BIG) or constraint (-BIG); values are distances of order 10
+
+#: Grid points inside the state bounds per axis, and the accuracy, for each fidelity.
+RESOLUTION = {
+    "double_integrator": {"fast": (31, 31, 15, 15), "paper": (51, 51, 25, 25)},
+    "single_integrator": {"fast": (51, 51), "paper": (101, 101)},
+}
+ACCURACY = {"fast": "low", "paper": "medium"}
+TIME_STEP = {"fast": 0.5, "paper": 0.25}  # spacing of the stored times of a tube, seconds
+PAD_CELLS = 2
+
+
+class NaiveConjunctionWarning(UserWarning):
+    """A spec conjoins several reach obligations; their tubes were intersected (over-approximation)."""
+
+
+class GridTooLargeError(MemoryError):
+    """A solve would need more memory than the machine has free."""
+
+
+@dataclass(frozen=True)
+class GridSpec:
+    """A cell-centred grid: ``points[i]`` cells across the state bounds ``[lo[i], hi[i]]``, their centres
+    the grid points, plus ``pad`` points outside on each side.
+
+    No grid point lies on a bound, where the state-bounds value is exactly 0 and a closed bound would
+    read as infeasible; the padding lets the bounds constraint be resolved inside the grid.
+    """
+
+    lo: tuple[float, ...]
+    hi: tuple[float, ...]
+    points: tuple[int, ...]
+    pad: int = PAD_CELLS
+
+    @property
+    def spacing(self) -> np.ndarray:
+        return (np.array(self.hi) - np.array(self.lo)) / np.array(self.points)
+
+    @property
+    def shape(self) -> tuple[int, ...]:
+        return tuple(n + 2 * self.pad for n in self.points)
+
+    @property
+    def size(self) -> int:
+        return int(np.prod(self.shape))
+
+    @property
+    def domain(self) -> tuple[np.ndarray, np.ndarray]:
+        """The first and last grid points."""
+        offset = (self.pad - 0.5) * self.spacing
+        return np.array(self.lo) - offset, np.array(self.hi) + offset
+
+    def axes(self) -> tuple[np.ndarray, ...]:
+        lo, hi = self.domain
+        return tuple(np.linspace(lo[i], hi[i], n) for i, n in enumerate(self.shape))
+
+    def states(self) -> np.ndarray:
+        return np.stack(np.meshgrid(*self.axes(), indexing="ij"), axis=-1)
+
+    def scaled(self, factor: float) -> GridSpec:
+        return dataclasses.replace(self, points=tuple(max(5, int(n * factor) | 1) for n in self.points))
+
+    def describe(self) -> str:
+        return "x".join(str(n) for n in self.shape)
+
+
+def default_grid(sc: Scenario, points: tuple[int, ...] | None = None) -> GridSpec:
+    points = points or by_fidelity(**RESOLUTION[sc.dynamics])
+    lo, hi = sc.state_bounds
+    if len(points) != sc.state_dim:
+        raise ValueError(f"grid points {points} must give one count per state ({sc.state_dim})")
+    return GridSpec(tuple(lo.tolist()), tuple(hi.tolist()), tuple(int(n) for n in points))
+
+
+# --------------------------------------------------------------------------------------------
+# Memory
+
+
+def estimate_bytes(grid: GridSpec, n_times: int) -> int:
+    """Peak bytes of one stage solve: hj-reachability's working arrays (gradients, dissipation,
+    Runge-Kutta stages, about ``12 d + 20`` floats a point) plus the stage's and the invariance
+    tube's stored times (float32)."""
+    d = len(grid.shape)
+    return int(grid.size * 4 * (12 * d + 20) + 3 * n_times * grid.size * 4)
+
+
+def free_bytes() -> int:
+    try:
+        import psutil
+
+        return int(psutil.virtual_memory().available)
+    except ImportError:  # pragma: no cover - psutil comes with the notebook dependencies
+        with open("/proc/meminfo") as f:
+            info = dict(line.split(":", 1) for line in f)
+        return int(info["MemAvailable"].split()[0]) * 1024
+
+
+def check_memory(grid: GridSpec, n_times: int) -> None:
+    need, free = estimate_bytes(grid, n_times), free_bytes()
+    if need <= 0.8 * free:
+        return
+    factor = (0.8 * free / need) ** (1 / len(grid.shape))
+    smaller = grid.scaled(factor * 0.95)
+    raise GridTooLargeError(
+        f"a solve on grid {grid.describe()} ({grid.size / 1e6:.1f} M points) over {n_times} stored times "
+        f"needs about {need / 2**30:.1f} GiB, but {free / 2**30:.1f} GiB is free; grid points "
+        f"{smaller.points} (grid {smaller.describe()}) would fit: pass grid_points={smaller.points}"
+    )
+
+
+# --------------------------------------------------------------------------------------------
+# The tube
+
+
+@dataclass
+class Tube:
+    """A value tube ``h(t, x)`` on a grid: ``values[k]`` is ``h(times[k], .)``; ``< 0`` is feasible."""
+
+    values: np.ndarray
+    times: np.ndarray
+    axes: tuple[np.ndarray, ...]
+    spec: str
+    scenario: str
+    state_names: tuple[str, ...]
+    settings: dict = field(default_factory=dict)
+
+    def _at_time(self, t: float) -> np.ndarray:
+        if not (self.times[0] - 1e-9 <= t <= self.times[-1] + 1e-9):
+            raise ValueError(f"t = {t} is outside the tube's times [{self.times[0]}, {self.times[-1]}]")
+        k = int(np.clip(np.searchsorted(self.times, t, side="right") - 1, 0, len(self.times) - 2))
+        w = (t - self.times[k]) / (self.times[k + 1] - self.times[k]) if len(self.times) > 1 else 0.0
+        w = float(np.clip(w, 0.0, 1.0))
+        if len(self.times) == 1 or w == 0.0:
+            return self.values[k]
+        if w == 1.0:
+            return self.values[k + 1]
+        return (1 - w) * self.values[k] + w * self.values[k + 1]
+
+    def value(self, x, t: float = 0.0) -> np.ndarray:
+        """``h(t, x)`` for states ``x`` of shape ``(n,)`` or ``(m, n)``, multilinear in space and linear in
+        time. Outside the grid the state bounds are violated, so the answer is ``+inf`` (infeasible)."""
+        from scipy.interpolate import RegularGridInterpolator
+
+        x = np.asarray(x, dtype=float)
+        single = x.ndim == 1
+        x = np.atleast_2d(x)
+        if x.shape[-1] != len(self.axes):
+            raise ValueError(f"states must have {len(self.axes)} components {self.state_names}, got shape {x.shape}")
+        interp = RegularGridInterpolator(self.axes, self._at_time(t), bounds_error=False, fill_value=np.inf)
+        out = interp(x)
+        return out[0] if single else out
+
+    def contains(self, x, t: float = 0.0) -> np.ndarray:
+        return self.value(x, t) < 0
+
+    def slice(self, t: float = 0.0, **fixed: float) -> TubeSlice:
+        """The value on the plane of the two state names not fixed, e.g. ``slice(vx=0, vy=0)``."""
+        unknown = set(fixed) - set(self.state_names)
+        if unknown:
+            raise ValueError(f"unknown state names {sorted(unknown)}; the tube's states are {self.state_names}")
+        free = [i for i, n in enumerate(self.state_names) if n not in fixed]
+        if len(free) != 2:
+            raise ValueError(f"fix all but two of {self.state_names}, got {sorted(fixed)}")
+        i, j = free
+        gx, gy = np.meshgrid(self.axes[i], self.axes[j])  # (len(y), len(x))
+        query = np.zeros(gx.shape + (len(self.axes),))
+        query[..., i], query[..., j] = gx, gy
+        for name, value in fixed.items():
+            query[..., self.state_names.index(name)] = value
+        values = self.value(query.reshape(-1, len(self.axes)), t).reshape(gx.shape)
+        return TubeSlice(self.axes[i], self.axes[j], values, self.state_names[i], self.state_names[j])
+
+    def feasible_fraction(self, t: float = 0.0, inside=None) -> float:
+        """Fraction of grid points (inside the state bounds unless ``inside`` is given) that are feasible."""
+        values = self._at_time(t)
+        mask = inside if inside is not None else self.inside_bounds()
+        return float(np.mean(values[mask] < 0))
+
+    def inside_bounds(self) -> np.ndarray:
+        lo, hi = self.settings["state_bounds"]
+        grids = np.meshgrid(*self.axes, indexing="ij")
+        mask = np.ones(self.values.shape[1:], bool)
+        for g, low, high in zip(grids, lo, hi):
+            mask &= (g >= low - 1e-9) & (g <= high + 1e-9)
+        return mask
+
+    def describe(self) -> str:
+        s = self.settings
+        lines = [
+            f"spec: {self.spec}",
+            f"scenario: {self.scenario}; grid {s['grid']} ({np.prod(self.values.shape[1:]):,} points), "
+            f"{len(self.times)} stored times over [0, {self.times[-1]:g}] s, accuracy {s['accuracy']}",
+            f"{len(s['solves'])} HJ solve(s), {s['solve_seconds']:.1f} s in all"
+            + (" (loaded from the cache)" if s.get("from_cache") else ""),
+        ]
+        lines += [f"  - {name}: {sec:.2f} s" for name, sec in s["solves"]]
+        return "\n".join(lines)
+
+
+@dataclass(frozen=True)
+class TubeSlice:
+    x: np.ndarray
+    y: np.ndarray
+    values: np.ndarray  # values[iy, ix], ready for matplotlib's contour(x, y, values)
+    xlabel: str
+    ylabel: str
+
+    @property
+    def feasible(self) -> np.ndarray:
+        return self.values < 0
+
+
+# --------------------------------------------------------------------------------------------
+# Solving one stage
+
+
+@functools.cache
+def _advance_fn():
+    import jax
+    import jax.numpy as jnp
+
+    @functools.partial(jax.jit, static_argnames=("dynamics",))
+    def advance(settings, dynamics, grid, t_from, t_to, values, target_from, target_to, constraint_from,
+                constraint_to):
+        span = t_from - t_to
+
+        def body(carry):
+            t, v = carry
+            t_next, v_next = settings.time_integrator(settings, dynamics, grid, t, v, t_to)
+            w = (t_next - t_to) / span  # 1 at t_from, 0 at t_to
+            target = target_to + w * (target_from - target_to)
+            constraint = constraint_to + w * (constraint_from - constraint_to)
+            return t_next, jnp.maximum(jnp.minimum(v_next, target), constraint)
+
+        return jax.lax.while_loop(lambda c: jnp.abs(t_to - c[0]) > 0, body, (t_from, values))[1]
+
+    return advance
+
+
+@dataclass
+class _Context:
+    """What every solve of one ``feasible_set`` call shares."""
+
+    scenario: Scenario
+    grid: GridSpec
+    accuracy: str
+    time_step: float
+    progress: bool
+    use_cache: bool
+    solves: list = field(default_factory=list)
+
+    @functools.cached_property
+    def states(self) -> np.ndarray:
+        return self.grid.states()
+
+    @functools.cached_property
+    def hj_grid(self):
+        import hj_reachability as hj
+        import jax.numpy as jnp
+
+        lo, hi = self.grid.domain
+        return hj.Grid.from_lattice_parameters_and_boundary_conditions(
+            hj.sets.Box(jnp.array(lo, dtype=jnp.float32), jnp.array(hi, dtype=jnp.float32)), self.grid.shape)
+
+    @functools.cached_property
+    def settings(self):
+        import hj_reachability as hj
+
+        return hj.SolverSettings.with_accuracy(self.accuracy)
+
+    @functools.cached_property
+    def dynamics(self):
+        from .dynamics import hj_dynamics
+
+        return hj_dynamics(self.scenario.dynamics, tuple(self.scenario.input_bounds[1].tolist()))
+
+    @functools.cached_property
+    def h_state(self) -> np.ndarray:
+        """The state bounds as a value function (negative strictly inside)."""
+        lo, hi = self.scenario.state_bounds
+        return np.max(np.maximum(lo - self.states, self.states - hi), axis=-1).astype(np.float32)
+
+    def times(self, horizon: float, edges) -> np.ndarray:
+        grid = np.arange(0.0, horizon + 1e-9, self.time_step)
+        points = np.concatenate([grid, [horizon], [e for e in edges if 0 <= e <= horizon]])
+        points = np.unique(np.round(points, 9))
+        keep = np.concatenate([[True], np.diff(points) > 1e-6])
+        return points[keep]
+
+    def cache_inputs(self, what: str, regions: dict) -> dict:
+        import hj_reachability as hj
+
+        sc = self.scenario
+        return {
+            "what": what,
+            "regions": {name: list(box.extent) for name, box in sorted(regions.items())},
+            "state_bounds": [sc.state_bounds[0].tolist(), sc.state_bounds[1].tolist()],
+            "input_bounds": [sc.input_bounds[0].tolist(), sc.input_bounds[1].tolist()],
+            "dynamics": sc.dynamics,
+            "grid": [self.grid.points, self.grid.pad],
+            "accuracy": self.accuracy,
+            "time_step": self.time_step,
+            "hj_reachability": getattr(hj, "__version__", "0.7.0"),
+        }
+
+
+@dataclass
+class _Term:
+    """A target or constraint term: a static array or a tube over the stage's times, active on a window."""
+
+    values: np.ndarray
+    window: tuple[float, float]
+    tube: bool = False
+
+    def at(self, k: int) -> np.ndarray:
+        return self.values[k] if self.tube else self.values
+
+
+def _solve_stage(ctx: _Context, name: str, times: np.ndarray, targets: list[_Term],
+                 constraints: list[_Term]) -> np.ndarray:
+    """One backward HJ solve over ``times``; returns the tube ``(len(times), *grid)`` (float32).
+
+    The target at time ``t`` is the ``max`` of the target terms (all share the primary's window) and
+    exists only while every target term is active; the constraint is the ``max`` of the active
+    constraint terms and of the state bounds.
+    """
+    import jax.numpy as jnp
+    from tqdm.auto import tqdm
+
+    check_memory(ctx.grid, len(times))
+    shape = ctx.grid.shape
+    inactive_target = np.full(shape, BIG, np.float32)
+
+    def target_at(k: int, during: tuple[float, float]) -> np.ndarray:
+        lo, hi = during
+        if not targets or not all(term.window[0] <= lo + 1e-9 and hi <= term.window[1] + 1e-9 for term in targets):
+            return inactive_target
+        return np.max([term.at(k) for term in targets], axis=0).astype(np.float32)
+
+    def constraint_at(k: int, during: tuple[float, float]) -> np.ndarray:
+        lo, hi = during
+        active = [term.at(k) for term in constraints if term.window[0] <= lo + 1e-9 and hi <= term.window[1] + 1e-9]
+        return np.max([ctx.h_state, *active], axis=0).astype(np.float32)
+
+    advance = _advance_fn()
+    K = len(times)
+    out = np.empty((K,) + shape, np.float32)
+    start = time.perf_counter()
+    at_end = (times[-1], times[-1])
+    # without a target (an invariance problem) the terminal value is the constraint alone
+    terminal = target_at(K - 1, at_end) if targets else np.float32(-BIG)
+    v = np.maximum(terminal, constraint_at(K - 1, at_end))
+    out[-1] = v
+    values = jnp.asarray(v)
+    bar = tqdm(range(K - 2, -1, -1), desc=name, unit="interval", disable=not ctx.progress, leave=False)
+    for k in bar:
+        during = (times[k], times[k + 1])
+        values = advance(
+            ctx.settings, ctx.dynamics, ctx.hj_grid, jnp.float32(times[k + 1]), jnp.float32(times[k]), values,
+            jnp.asarray(target_at(k + 1, during)), jnp.asarray(target_at(k, during)),
+            jnp.asarray(constraint_at(k + 1, during)), jnp.asarray(constraint_at(k, during)),
+        )
+        # point-wise projection at the stored time: window edges are inclusive, point windows count
+        point = (times[k], times[k])
+        v = np.maximum(np.minimum(np.asarray(values), target_at(k, point)), constraint_at(k, point))
+        values = jnp.asarray(v)
+        out[k] = v
+    bar.close()
+    ctx.solves.append((name, time.perf_counter() - start))
+    return out
+
+
+# --------------------------------------------------------------------------------------------
+# Compiling a formula
+
+
+@dataclass
+class _Obligation:
+    """A reach obligation of a conjunction: ``F``/``U`` with its target and constraint sets."""
+
+    formula: stl.Formula
+    target: np.ndarray
+    window: tuple[float, float]
+    constraint: np.ndarray | None  # an until's left side, on [0, window[1]]
+
+
+def _is_temporal(node: stl.Formula) -> bool:
+    if isinstance(node, (stl.Eventually, stl.Always, stl.Until)):
+        return True
+    return any(_is_temporal(c) for c in stl._children(node))
+
+
+def _atom_value(node: stl.Formula, states: np.ndarray) -> np.ndarray:
+    if isinstance(node, stl.InRegion):
+        return node.box.value(states)
+    if isinstance(node, stl.Predicate):
+        a = node.vector(states.shape[-1])
+        return (states @ a - node.bound) / np.linalg.norm(a)
+    raise TypeError(node)
+
+
+def _set_value(ctx: _Context, node: stl.Formula) -> np.ndarray:
+    """A time-invariant value on the grid for ``node`` evaluated at the start of its own horizon."""
+    if isinstance(node, (stl.InRegion, stl.Predicate)):
+        return _atom_value(node, ctx.states).astype(np.float32)
+    if isinstance(node, stl.Not):
+        return -_set_value(ctx, node.child)
+    if isinstance(node, (stl.And, stl.Or)) and not _is_temporal(node):
+        parts = [_set_value(ctx, c) for c in node.children]
+        return (np.max if isinstance(node, stl.And) else np.min)(parts, axis=0)
+    return _compiled_tube(ctx, node)[1][0]
+
+
+def _cached(ctx: _Context, what: str, regions: dict, compute, times=None) -> tuple[np.ndarray, np.ndarray]:
+    """``compute()`` -> ``(times, values)``, stored under a key of ``what`` (and ``times`` when they are
+    given rather than derived from ``what``) and every setting."""
+    inputs = ctx.cache_inputs(what, regions)
+    if times is not None:
+        inputs["times"] = np.round(times, 9).tolist()
+    if ctx.use_cache:
+        hit = cache.load("tubes", inputs)
+        if hit is not None:
+            ctx.solves.append((f"{what} (cached)", 0.0))
+            return hit["times"], hit["values"]
+    times, values = compute()
+    if ctx.use_cache:
+        cache.save("tubes", inputs, {"times": times, "values": values})
+    return times, values
+
+
+def _compiled_tube(ctx: _Context, node: stl.Formula) -> tuple[np.ndarray, np.ndarray]:
+    """``(times, values)`` of the tube of ``node`` over its own horizon."""
+    return _cached(ctx, str(node), node.regions(), lambda: _compile(ctx, node))
+
+
+def _compile(ctx: _Context, node: stl.Formula) -> tuple[np.ndarray, np.ndarray]:
+    node = node.nnf()
+    horizon = node.horizon()
+    conjuncts = list(node.children) if isinstance(node, stl.And) else [node]
+
+    state_parts, always, obligations, other = [], [], [], []
+    for c in conjuncts:
+        if not _is_temporal(c):
+            state_parts.append(_set_value(ctx, c))
+        elif isinstance(c, stl.Always):
+            always.append(_Term(_set_value(ctx, c.child), (c.a, c.b)))
+        elif isinstance(c, stl.Eventually):
+            obligations.append(_Obligation(c, _set_value(ctx, c.child), (c.a, c.b), None))
+        elif isinstance(c, stl.Until):
+            obligations.append(_Obligation(c, _set_value(ctx, c.right), (c.a, c.b), _set_value(ctx, c.left)))
+        else:  # a disjunction (or nested conjunction) with temporal parts: one tube per disjunct
+            other.append(c)
+
+    edges = [0.0, horizon] + [e for t in always for e in t.window] + [e for o in obligations for e in o.window]
+    times = ctx.times(horizon, edges)
+    K = len(times)
+
+    def tube_of(formula: stl.Formula) -> np.ndarray:
+        sub_times, sub_values = _compiled_tube(ctx, formula)
+        # a disjunct with a shorter horizon is re-sampled on this conjunction's times (constant after it ends)
+        index = np.clip(np.searchsorted(sub_times, times - 1e-9), 0, len(sub_times) - 1)
+        return sub_values[index]
+
+    # the invariance tube of the G constraints and the state bounds over the whole horizon: the
+    # answer for a spec of G's alone, and what must still hold after an obligation's target is reached
+    parts = []
+    keep = None
+    if always or obligations:
+        kept = [c for c in conjuncts if isinstance(c, stl.Always)]
+        what = f"keep {' & '.join(map(str, kept)) or 'the state bounds'} until {horizon:g} s"
+        regions = {k: v for c in kept for k, v in c.regions().items()}
+        keep = _cached(ctx, what, regions, lambda: (times, _solve_stage(ctx, what, times, [], always)), times)[1]
+    if obligations:
+        if len(obligations) > 1:
+            warnings.warn(
+                f"{node} conjoins {len(obligations)} reach obligations ("
+                + "; ".join(str(o.formula) for o in obligations)
+                + "): their tubes are intersected (max), which over-approximates the feasible set "
+                "(the conflict of section 3.2.1). Multiple reach-avoid (MRA) solves this exactly.",
+                NaiveConjunctionWarning, stacklevel=3,
+            )
+        for o in obligations:
+            targets = [_Term(o.target, o.window), _Term(keep, o.window, tube=True)]
+            constraints = list(always)
+            if o.constraint is not None:
+                constraints.append(_Term(o.constraint, (0.0, o.window[1])))
+            parts.append(_solve_stage(ctx, str(o.formula), times, targets, constraints))
+    elif keep is not None:
+        parts.append(keep)
+    for formula in other:
+        parts.append(tube_of(formula) if not isinstance(formula, stl.Or)
+                     else np.min([tube_of(d) for d in formula.children], axis=0))
+    if not parts:  # a state formula: only the bounds constrain later times
+        parts.append(np.broadcast_to(ctx.h_state, (K,) + ctx.grid.shape))
+    values = np.max(parts, axis=0) if len(parts) > 1 else parts[0].copy()
+    if state_parts:
+        values[0] = np.max([values[0], *state_parts], axis=0)
+    return times, values.astype(np.float32)
+
+
+def _check_spec(sc: Scenario, spec: stl.Formula) -> None:
+    dim = spec.state_dim()
+    if dim > sc.state_dim:
+        raise ValueError(f"the spec uses state index {dim - 1}, but scenario {sc.name} has {sc.state_dim} states")
+    for name, box in spec.regions().items():
+        if max(box.dims) >= sc.state_dim:
+            raise ValueError(f"region {name} constrains state {max(box.dims)}, beyond scenario {sc.name}'s states")
+
+
+def feasible_set(sc: Scenario, spec: stl.Formula | str, *, grid_points: tuple[int, ...] | None = None,
+                 accuracy: str | None = None, time_step: float | None = None, progress: bool = True,
+                 use_cache: bool = True) -> Tube:
+    """The value tube of ``spec`` for scenario ``sc``: ``tube.contains(x)`` is the BRT of the paper.
+
+    Defaults come from the fidelity: grid points per axis inside the state bounds
+    (:data:`RESOLUTION`), solver accuracy (:data:`ACCURACY`) and the spacing of stored times
+    (:data:`TIME_STEP`). Tubes, nested sets included, are cached on disk (:mod:`stlreach_lite.cache`).
+    """
+    if isinstance(spec, str):
+        spec = stl.parse(spec, sc.regions)
+    _check_spec(sc, spec)
+    grid = default_grid(sc, grid_points)
+    accuracy = accuracy or by_fidelity(**ACCURACY)
+    if accuracy not in ("low", "medium", "high", "very_high"):
+        raise ValueError(f"accuracy {accuracy!r}: use low, medium, high or very_high")
+    time_step = float(time_step or by_fidelity(**TIME_STEP))
+    ctx = _Context(sc, grid, accuracy, time_step, progress, use_cache)
+    start = time.perf_counter()
+    times, values = _compiled_tube(ctx, spec)
+    seconds = time.perf_counter() - start
+    names = tuple(stl.STATE_NAMES[: sc.state_dim]) if sc.dynamics == "double_integrator" else ("px", "py")
+    settings = {
+        "grid": grid.describe(), "grid_points": grid.points, "accuracy": accuracy, "time_step": time_step,
+        "dynamics": sc.dynamics, "solves": ctx.solves, "solve_seconds": seconds,
+        "from_cache": all(name.endswith("(cached)") for name, _ in ctx.solves),
+        "state_bounds": (sc.state_bounds[0].tolist(), sc.state_bounds[1].tolist()),
+    }
+    return Tube(values, times, grid.axes(), str(spec), sc.name, names, settings)
+

@@ -1,0 +1,198 @@
+"""The HJ engine against closed forms (stlreach_lite.closed_form), on grids of the fast fidelity.
+
+Agreement is required at every grid point inside the state bounds that is farther than two cells
+(in every direction) from the true set's boundary; the disagreement over all points is printed.
+"""
+
+import warnings
+
+import numpy as np
+import pytest
+from scipy import ndimage
+
+from stlreach_lite import closed_form, reach, scenarios, stl
+from stlreach_lite.regions import Box
+from stlreach_lite.scenarios import Scenario
+
+A_MAX, V_MAX = 0.5, 1.0
+POINTS = (31, 31, 15, 15)
+
+
+@pytest.fixture(autouse=True)
+def private_cache(tmp_path, monkeypatch):
+    monkeypatch.setenv("STLREACH_CACHE_DIR", str(tmp_path / "cache"))
+
+
+def free_space(regions: dict[str, Box], hi=(10.0, 10.0)) -> Scenario:
+    return Scenario(
+        name="free_space", title="free space", regions=regions, roles={k: "target" for k in regions},
+        state_bounds=(np.array([0, 0, -V_MAX, -V_MAX]), np.array([*hi, V_MAX, V_MAX])),
+        input_bounds=(np.array([-A_MAX, -A_MAX]), np.array([A_MAX, A_MAX])),
+        spec_template=lambda T: "", default_T=1.0,
+    )
+
+
+def far_from_boundary(truth: np.ndarray, inside: np.ndarray) -> np.ndarray:
+    """Grid points inside the bounds more than two cells (each way) from the true set's boundary."""
+    ball = np.ones((5,) * truth.ndim, bool)
+    near = ndimage.binary_dilation(truth, ball) & ndimage.binary_dilation(~truth, ball)
+    return inside & ~near
+
+
+def compare(tube: reach.Tube, sc: Scenario, truth_fn, label: str) -> None:
+    grid = reach.default_grid(sc, POINTS)
+    states = grid.states()
+    inside = sc.in_bounds(states)
+    truth = truth_fn(states.reshape(-1, states.shape[-1])).reshape(inside.shape) & inside
+    ours = tube.contains(states.reshape(-1, states.shape[-1])).reshape(inside.shape)
+    far = far_from_boundary(truth, inside)
+    wrong = (ours != truth) & inside
+    print(f"\n{label}: true feasible {truth[inside].mean():.3f}, ours {ours[inside].mean():.3f}, "
+          f"disagree on {wrong[inside].mean():.2%} of {inside.sum()} points "
+          f"(false feasible {np.sum(ours & ~truth & inside)}, false infeasible {np.sum(~ours & truth & inside)}); "
+          f"{far.sum()} points far from the boundary")
+    assert truth[inside].any() and not truth[inside].all(), "the truth must be a proper subset"
+    assert far.sum() > 0.3 * inside.sum(), "too few points away from the boundary to say anything"
+    assert not np.any(wrong & far), f"{np.sum(wrong & far)} disagreements farther than two cells from the boundary"
+
+
+def in_domain(states, sc: Scenario, horizon: float) -> np.ndarray:
+    """Each position axis can brake before the walls (the state bounds hold until the horizon)."""
+    lo, hi = sc.state_bounds
+    ok = np.ones(len(states), bool)
+    for d in range(2):
+        ok &= closed_form.axis_can_stay(states[:, d], states[:, 2 + d], lo[d], hi[d], horizon, A_MAX)
+    return ok
+
+
+def test_reach_a_box_in_free_space_matches_the_minimum_time():
+    box = Box.from_extent(4, 6, 4, 6)
+    sc = free_space({"B": box})
+    T = 4.0
+    tube = reach.feasible_set(sc, stl.parse("F[0,4] B", sc.regions), grid_points=POINTS, accuracy="medium",
+                              progress=False)
+
+    def truth(states):
+        tmin = closed_form.box_first_reach_time(states, box, A_MAX, V_MAX, T, step=0.01)
+        return (tmin <= T) & in_domain(states, sc, T)
+
+    compare(tube, sc, truth, "F[0,4] B")
+    # the time-0 slice at rest: reachable iff the L-inf distance to the box is covered from rest
+    sl = tube.slice(vx=0, vy=0)
+    assert sl.values.shape == (len(sl.y), len(sl.x))
+    assert tube.contains([5, 5, 0, 0]) and not tube.contains([0.5, 0.5, 0, 0])
+    assert tube.value([20, 5, 0, 0]) == np.inf  # outside the grid: outside the state bounds
+
+
+def test_stay_in_a_box_matches_the_stopping_distance():
+    box = Box.from_extent(3, 7, 3, 7)
+    sc = free_space({"B": box})
+    T = 3.0  # longer than v_max / a_max = 2 s: the stopping condition is exact
+    tube = reach.feasible_set(sc, stl.parse("G[0,3] B", sc.regions), grid_points=POINTS, accuracy="medium",
+                              progress=False)
+    compare(tube, sc, lambda s: closed_form.box_can_stay(s, box, T, A_MAX), "G[0,3] B")
+
+
+def test_window_starting_after_zero():
+    box = Box.from_extent(4, 6, 4, 6)
+    sc = free_space({"B": box})
+    tube = reach.feasible_set(sc, stl.parse("F[2,3.5] B", sc.regions), grid_points=POINTS, accuracy="medium",
+                              progress=False)
+
+    def truth(states):
+        times = np.arange(2.0, 3.5 + 1e-9, 0.01)
+        reachable = closed_form.box_reachable_times(states, box, times, A_MAX, V_MAX).any(axis=1)
+        return reachable & in_domain(states, sc, 3.5)
+
+    compare(tube, sc, truth, "F[2,3.5] B")
+    # at rest inside the box the answer is yes (stay), far away no
+    assert tube.contains([5, 5, 0, 0]) and not tube.contains([0.5, 9.5, 0, 0])
+
+
+def test_until_in_a_corridor():
+    # a corridor 0 <= y <= 3 below the wall O (3 <= y <= 4); the goal spans the corridor's height
+    regions = {"O": Box.from_extent(0, 10, 3, 4), "goal": Box.from_extent(7, 8, 0, 3)}
+    sc = free_space(regions, hi=(10.0, 4.0))
+    T = 4.0
+    tube = reach.feasible_set(sc, stl.parse("!O U[0,4] goal", sc.regions), grid_points=POINTS, accuracy="medium",
+                              progress=False)
+
+    def truth(states):
+        # the x axis reaches [7, 8] first at t_x; the y axis must stay below the wall until then
+        t_x = closed_form.box_first_reach_time(
+            np.column_stack([states[:, 0], np.full(len(states), 1.5), states[:, 2], np.zeros(len(states))]),
+            regions["goal"], A_MAX, V_MAX, T, step=0.01)
+        arrival = np.where(np.isfinite(t_x), t_x, 0.0)
+        stays = closed_form.axis_can_stay(states[:, 1], states[:, 3], 0.0, 3.0, arrival, A_MAX)
+        return np.isfinite(t_x) & stays & (states[:, 1] < 3) & in_domain(states, sc, T)
+
+    compare(tube, sc, truth, "!O U[0,4] goal")
+
+
+def test_single_integrator_reach_is_the_linf_distance():
+    sc = scenarios.get("conflict")
+    tube = reach.feasible_set(sc, "F[0,2] A", progress=False)
+    grid = reach.default_grid(sc)
+    states = grid.states().reshape(-1, 2)
+    inside = sc.in_bounds(states)
+    truth = closed_form.linf_distance_to_box(states, sc.regions["A"]) <= 2.0
+    ours = tube.contains(states)
+    gap = np.abs(closed_form.linf_distance_to_box(states, sc.regions["A"]) - 2.0)
+    far = inside & (gap > 2 * grid.spacing.max())
+    assert not np.any((ours != truth) & far)
+    print(f"\nsingle integrator F[0,2] A: disagree on {np.mean((ours != truth)[inside]):.2%} of points")
+
+
+def test_naive_conjunction_warns_and_over_approximates():
+    sc = scenarios.get("conflict")
+    with pytest.warns(reach.NaiveConjunctionWarning, match="2 reach obligations.*F\\[0,7\\] A; F\\[0,7\\] B"):
+        both = reach.feasible_set(sc, sc.spec(7), progress=False)
+    grid = reach.default_grid(sc)
+    states = grid.states()
+    inside = sc.in_bounds(states)
+    truth = (closed_form.visit_both_time(states.reshape(-1, 2), sc.regions["A"], sc.regions["B"]) <= 7.0)
+    truth = truth.reshape(inside.shape) & inside
+    ours = both.contains(states.reshape(-1, 2)).reshape(inside.shape)
+    far = far_from_boundary(truth, inside)
+    assert np.sum(ours & ~truth & far) > 0.05 * inside.sum()  # wrongly feasible: the conflict
+    assert not np.any(truth & ~ours & far)  # and never under-approximates
+
+
+def test_cache_returns_the_same_tube_and_changes_with_any_input():
+    sc = scenarios.get("conflict")
+    first = reach.feasible_set(sc, "F[0,2] A", progress=False)
+    again = reach.feasible_set(sc, "F[0,2] A", progress=False)
+    assert again.settings["from_cache"] and not first.settings["from_cache"]
+    np.testing.assert_array_equal(first.values, again.values)
+    other_T = reach.feasible_set(sc, "F[0,3] A", progress=False)
+    assert not other_T.settings["from_cache"]
+    moved = scenarios.get("conflict")
+    moved.regions["A"] = Box.from_extent(-3.0, -2.0, -0.5, 0.5)
+    shifted = reach.feasible_set(moved, "F[0,2] A", progress=False)
+    assert not shifted.settings["from_cache"] and not np.array_equal(shifted.values, first.values)
+    finer = reach.feasible_set(sc, "F[0,2] A", grid_points=(41, 41), progress=False)
+    assert not finer.settings["from_cache"]
+
+
+def test_memory_estimate_refuses_a_grid_that_cannot_fit(monkeypatch):
+    monkeypatch.setattr(reach, "free_bytes", lambda: 2 * 2**30)
+    sc = scenarios.get("either_or")
+    with pytest.raises(reach.GridTooLargeError, match=r"needs about .* GiB, but 2.0 GiB is free; grid points"):
+        reach.feasible_set(sc, "F[0,2] goal", grid_points=(101, 101, 51, 51), progress=False, use_cache=False)
+
+
+def test_spec_errors_are_clear():
+    sc = scenarios.get("conflict")
+    with pytest.raises(stl.STLSyntaxError, match="unknown region 'goal'"):
+        reach.feasible_set(sc, "F[0,2] goal", progress=False)
+    with pytest.raises(ValueError, match="state index 3, but scenario conflict has 2 states"):
+        reach.feasible_set(sc, "F[0,2] vy <= 0", progress=False)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # one reach obligation: no conflict warning
+        tube = reach.feasible_set(sc, "F[0,1] A", progress=False)
+    with pytest.raises(ValueError, match="fix all but two"):
+        tube.slice(px=0.0)
+    with pytest.raises(ValueError, match=r"unknown state names \['vz'\]"):
+        tube.slice(vz=0.0)
+    with pytest.raises(ValueError, match="outside the tube's times"):
+        tube.value([0.0, 0.0], t=5.0)
