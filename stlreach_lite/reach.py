@@ -59,7 +59,7 @@ RESOLUTION = {
     "double_integrator": {"fast": (31, 31, 15, 15), "paper": (51, 51, 25, 25)},
     "single_integrator": {"fast": (51, 51), "paper": (101, 101)},
 }
-ACCURACY = {"fast": "low", "paper": "medium"}
+ACCURACY = {"fast": "medium", "paper": "medium"}  # "low" is too dissipative: see tests/test_reach.py
 TIME_STEP = {"fast": 0.5, "paper": 0.25}  # spacing of the stored times of a tube, seconds
 PAD_CELLS = 2
 
@@ -247,7 +247,7 @@ class Tube:
             f"{len(s['solves'])} HJ solve(s), {s['solve_seconds']:.1f} s in all"
             + (" (loaded from the cache)" if s.get("from_cache") else ""),
         ]
-        lines += [f"  - {name}: {sec:.2f} s" for name, sec in s["solves"]]
+        lines += [f"  - {name}: {sec:.2f} s, {steps} solver steps" for name, sec, steps in s["solves"]]
         return "\n".join(lines)
 
 
@@ -279,14 +279,15 @@ def _advance_fn():
         span = t_from - t_to
 
         def body(carry):
-            t, v = carry
+            t, v, steps = carry
             t_next, v_next = settings.time_integrator(settings, dynamics, grid, t, v, t_to)
             w = (t_next - t_to) / span  # 1 at t_from, 0 at t_to
             target = target_to + w * (target_from - target_to)
             constraint = constraint_to + w * (constraint_from - constraint_to)
-            return t_next, jnp.maximum(jnp.minimum(v_next, target), constraint)
+            return t_next, jnp.maximum(jnp.minimum(v_next, target), constraint), steps + 1
 
-        return jax.lax.while_loop(lambda c: jnp.abs(t_to - c[0]) > 0, body, (t_from, values))[1]
+        _, values, steps = jax.lax.while_loop(lambda c: jnp.abs(t_to - c[0]) > 0, body, (t_from, values, 0))
+        return values, steps
 
     return advance
 
@@ -407,20 +408,22 @@ def _solve_stage(ctx: _Context, name: str, times: np.ndarray, targets: list[_Ter
     out[-1] = v
     values = jnp.asarray(v)
     bar = tqdm(range(K - 2, -1, -1), desc=name, unit="interval", disable=not ctx.progress, leave=False)
+    steps = 0
     for k in bar:
         during = (times[k], times[k + 1])
-        values = advance(
+        values, interval_steps = advance(
             ctx.settings, ctx.dynamics, ctx.hj_grid, jnp.float32(times[k + 1]), jnp.float32(times[k]), values,
             jnp.asarray(target_at(k + 1, during)), jnp.asarray(target_at(k, during)),
             jnp.asarray(constraint_at(k + 1, during)), jnp.asarray(constraint_at(k, during)),
         )
+        steps += int(interval_steps)
         # point-wise projection at the stored time: window edges are inclusive, point windows count
         point = (times[k], times[k])
         v = np.maximum(np.minimum(np.asarray(values), target_at(k, point)), constraint_at(k, point))
         values = jnp.asarray(v)
         out[k] = v
     bar.close()
-    ctx.solves.append((name, time.perf_counter() - start))
+    ctx.solves.append((name, time.perf_counter() - start, steps))
     return out
 
 
@@ -474,7 +477,7 @@ def _cached(ctx: _Context, what: str, regions: dict, compute, times=None) -> tup
     if ctx.use_cache:
         hit = cache.load("tubes", inputs)
         if hit is not None:
-            ctx.solves.append((f"{what} (cached)", 0.0))
+            ctx.solves.append((f"{what} (cached)", 0.0, 0))
             return hit["times"], hit["values"]
     times, values = compute()
     if ctx.use_cache:
@@ -586,8 +589,59 @@ def feasible_set(sc: Scenario, spec: stl.Formula | str, *, grid_points: tuple[in
     settings = {
         "grid": grid.describe(), "grid_points": grid.points, "accuracy": accuracy, "time_step": time_step,
         "dynamics": sc.dynamics, "solves": ctx.solves, "solve_seconds": seconds,
-        "from_cache": all(name.endswith("(cached)") for name, _ in ctx.solves),
+        "from_cache": all(name.endswith("(cached)") for name, _, _ in ctx.solves),
+        "solver_steps": sum(steps for _, _, steps in ctx.solves),
         "state_bounds": (sc.state_bounds[0].tolist(), sc.state_bounds[1].tolist()),
     }
     return Tube(values, times, grid.axes(), str(spec), sc.name, names, settings)
 
+
+
+# --------------------------------------------------------------------------------------------
+# Comparing a computed set with a ground truth
+
+
+@dataclass(frozen=True)
+class SetComparison:
+    """Ours against a truth on grid points inside the state bounds; ``far`` excludes a margin of
+    ``margin_cells`` around the true set's boundary (where a grid cannot decide)."""
+
+    points: int
+    true_feasible: int
+    ours_feasible: int
+    false_feasible: int  # ours says feasible, the truth does not
+    false_infeasible: int
+    far_points: int
+    far_false_feasible: int
+    far_false_infeasible: int
+    worst_cells: int  # the farthest disagreement from the true boundary, in cells (chessboard)
+
+    @property
+    def disagreement(self) -> float:
+        return (self.false_feasible + self.false_infeasible) / self.points
+
+    def summary(self) -> str:
+        return (f"{self.points} points: truth {self.true_feasible} feasible, ours {self.ours_feasible}; "
+                f"disagree on {self.disagreement:.2%} (false feasible {self.false_feasible}, false infeasible "
+                f"{self.false_infeasible}), at most {self.worst_cells} cell(s) from the true boundary; "
+                f"away from it: {self.far_false_feasible} false feasible, {self.far_false_infeasible} false "
+                f"infeasible of {self.far_points}")
+
+
+def compare_sets(ours: np.ndarray, truth: np.ndarray, inside: np.ndarray, margin_cells: int = 2) -> SetComparison:
+    """Compare boolean grids (same shape): counts overall and farther than ``margin_cells`` from the
+    true set's boundary (in every direction)."""
+    from scipy import ndimage
+
+    truth = truth & inside
+    ball = np.ones((2 * margin_cells + 1,) * truth.ndim, bool)
+    near = ndimage.binary_dilation(truth, ball) & ndimage.binary_dilation(~truth, ball)
+    far = inside & ~near
+    ff, fi = ours & ~truth & inside, ~ours & truth & inside
+    # cells from each point to the nearest point of the other true class
+    depth = np.where(truth, ndimage.distance_transform_cdt(truth, "chessboard"),
+                     ndimage.distance_transform_cdt(~truth, "chessboard"))
+    wrong = ff | fi
+    worst = int(depth[wrong].max()) if wrong.any() else 0
+    return SetComparison(int(inside.sum()), int(truth.sum()), int((ours & inside).sum()), int(ff.sum()),
+                         int(fi.sum()), int(far.sum()), int((ff & far).sum()), int((fi & far).sum()), worst)

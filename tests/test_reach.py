@@ -8,7 +8,6 @@ import warnings
 
 import numpy as np
 import pytest
-from scipy import ndimage
 
 from stlreach_lite import closed_form, reach, scenarios, stl
 from stlreach_lite.regions import Box
@@ -32,28 +31,17 @@ def free_space(regions: dict[str, Box], hi=(10.0, 10.0)) -> Scenario:
     )
 
 
-def far_from_boundary(truth: np.ndarray, inside: np.ndarray) -> np.ndarray:
-    """Grid points inside the bounds more than two cells (each way) from the true set's boundary."""
-    ball = np.ones((5,) * truth.ndim, bool)
-    near = ndimage.binary_dilation(truth, ball) & ndimage.binary_dilation(~truth, ball)
-    return inside & ~near
-
-
 def compare(tube: reach.Tube, sc: Scenario, truth_fn, label: str) -> None:
     grid = reach.default_grid(sc, POINTS)
     states = grid.states()
     inside = sc.in_bounds(states)
-    truth = truth_fn(states.reshape(-1, states.shape[-1])).reshape(inside.shape) & inside
+    truth = truth_fn(states.reshape(-1, states.shape[-1])).reshape(inside.shape)
     ours = tube.contains(states.reshape(-1, states.shape[-1])).reshape(inside.shape)
-    far = far_from_boundary(truth, inside)
-    wrong = (ours != truth) & inside
-    print(f"\n{label}: true feasible {truth[inside].mean():.3f}, ours {ours[inside].mean():.3f}, "
-          f"disagree on {wrong[inside].mean():.2%} of {inside.sum()} points "
-          f"(false feasible {np.sum(ours & ~truth & inside)}, false infeasible {np.sum(~ours & truth & inside)}); "
-          f"{far.sum()} points far from the boundary")
-    assert truth[inside].any() and not truth[inside].all(), "the truth must be a proper subset"
-    assert far.sum() > 0.3 * inside.sum(), "too few points away from the boundary to say anything"
-    assert not np.any(wrong & far), f"{np.sum(wrong & far)} disagreements farther than two cells from the boundary"
+    result = reach.compare_sets(ours, truth, inside, margin_cells=2)
+    print(f"\n{label}: {result.summary()}")
+    assert 0 < result.true_feasible < result.points, "the truth must be a proper subset"
+    assert result.far_points > 0.3 * result.points, "too few points away from the boundary to say anything"
+    assert result.far_false_feasible == result.far_false_infeasible == 0
 
 
 def in_domain(states, sc: Scenario, horizon: float) -> np.ndarray:
@@ -151,11 +139,10 @@ def test_naive_conjunction_warns_and_over_approximates():
     states = grid.states()
     inside = sc.in_bounds(states)
     truth = (closed_form.visit_both_time(states.reshape(-1, 2), sc.regions["A"], sc.regions["B"]) <= 7.0)
-    truth = truth.reshape(inside.shape) & inside
     ours = both.contains(states.reshape(-1, 2)).reshape(inside.shape)
-    far = far_from_boundary(truth, inside)
-    assert np.sum(ours & ~truth & far) > 0.05 * inside.sum()  # wrongly feasible: the conflict
-    assert not np.any(truth & ~ours & far)  # and never under-approximates
+    result = reach.compare_sets(ours, truth.reshape(inside.shape), inside)
+    assert result.far_false_feasible > 0.05 * result.points  # wrongly feasible: the conflict
+    assert result.far_false_infeasible == 0  # and never under-approximates
 
 
 def test_cache_returns_the_same_tube_and_changes_with_any_input():
