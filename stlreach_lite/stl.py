@@ -550,6 +550,9 @@ class _Parser:
             self.i += 1
             terms.append(self.parse_term(sign))
         cmp = self.tok
+        if cmp.text == "*":
+            raise self.error("non-linear term: {tok} after a state variable; predicates are linear, "
+                             "like 2*px - py <= 1")
         if cmp.text not in ("<=", ">=", "<", ">"):
             raise self.error("expected '<=' or '>=' after the linear expression, found {tok}")
         self.i += 1

@@ -167,6 +167,7 @@ BAD_SPECS = [
     ("F[0 5] T1", r"expected ',' but found '5'"),
     ("px + qq <= 1", r"expected a state variable .* found 'qq'"),
     ("px + vy", r"expected '<=' or '>=' after the linear expression"),
+    ("px*py <= 1", r"non-linear term: '\*' after a state variable.*column 3"),
     ("T1 T2", r"unexpected 'T2': expected '&', '\|'"),
     ("", r"empty specification"),
 ]

@@ -1,0 +1,461 @@
+r"""Global planning: STL to a mixed-integer linear program (section 3.3.1, eqs. (mpc1)-(mpc3)).
+
+Robustness-based big-M encoding (Raman et al. 2014; Belta et al. 2019). For a predicate
+``pi = (a . x <= b)`` at step ``k`` one binary ``z`` with
+
+.. math::
+
+    a^\top x_k + \rho - M (1 - z) \le b, \qquad a^\top x_k + \rho + M z \ge b,
+
+so ``z = 1`` forces the margin ``b - a.x_k >= rho`` and ``z = 0`` forces it ``<= rho``. (The paper
+prints the first as ``a.x - M(1 - z + rho) <= b``; the version above is the one whose ``z`` means
+what the text says.) ``and`` and ``or`` are encoded recursively on continuous ``z in [0, 1]``
+(``z <= z_i, z >= sum z_i - (n - 1)``; ``z >= z_i, z <= sum z_i``), integral because the leaves are;
+``F``, ``G`` and ``U`` unroll over the steps of their windows, with the until's running conjunction
+of ``phi1`` shared between switching times. The spec holds at step 0 (``z_top = 1``) and the
+objective maximises ``rho`` (minus an optional weighted L1 input cost): linear, because HiGHS solves
+no MIQP. Eq. (mpc3) asks ``rho >= 0``; ``min_rho`` sets that bound (``None``: free).
+
+The model is compact: one binary per distinct (predicate, step), each subformula encoded once per
+step, state and input bounds as variable bounds, and ``M`` per predicate from the bounds (the
+largest value ``|a.x + rho - b|`` can take on the state box), not a fixed 1000.
+
+Dynamics: ``model="zoh"`` (default) is the exact zero-order-hold discretisation of the continuous
+double integrator at ``dt``; ``model="euler"`` is stlpy's ``A = [[I, dt I], [0, I]], B = [[0], [dt I]]``
+(the paper's ``A = [[I, I], [0, I]]`` at ``dt = 1``), offered for comparison with stlpy. The
+single-integrator toy uses ``x_{k+1} = x_k + dt u_k`` in both.
+
+Back ends behind one interface (:func:`solve_model`): HiGHS through ``highspy`` (default) and Gurobi
+through ``gurobipy`` (optional; its pip licence caps models at 2000 variables and 2000 constraints).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import stl
+from .dynamics import euler_discretisation, zoh_discretisation
+from .scenarios import Scenario
+
+SOLVERS = ("highs", "gurobi")
+MODELS = ("zoh", "euler")
+
+
+class SolverUnavailable(RuntimeError):
+    """The requested back end cannot solve this model here (not installed, or licence too small)."""
+
+
+# --------------------------------------------------------------------------------------------
+# A solver-neutral MILP
+
+
+@dataclass
+class Model:
+    """``max c.x`` s.t. ``row_lo <= A x <= row_hi``, ``lb <= x <= ub``, some ``x`` integer."""
+
+    lb: list[float] = field(default_factory=list)
+    ub: list[float] = field(default_factory=list)
+    integer: list[bool] = field(default_factory=list)
+    names: list[str] = field(default_factory=list)
+    cost: dict[int, float] = field(default_factory=dict)
+    rows: list[dict[int, float]] = field(default_factory=list)
+    row_lo: list[float] = field(default_factory=list)
+    row_hi: list[float] = field(default_factory=list)
+    row_names: list[str] = field(default_factory=list)
+
+    def var(self, lb: float, ub: float, name: str, integer: bool = False) -> int:
+        self.lb.append(float(lb))
+        self.ub.append(float(ub))
+        self.integer.append(integer)
+        self.names.append(name)
+        return len(self.lb) - 1
+
+    def row(self, coefs: dict[int, float], lo: float, hi: float, name: str) -> None:
+        self.rows.append(coefs)
+        self.row_lo.append(float(lo))
+        self.row_hi.append(float(hi))
+        self.row_names.append(name)
+
+    def size(self) -> dict[str, int]:
+        return {"variables": len(self.lb), "binaries": int(sum(self.integer)), "constraints": len(self.rows),
+                "nonzeros": int(sum(len(r) for r in self.rows))}
+
+    def matrix(self):
+        from scipy.sparse import csr_matrix
+
+        data, cols, indptr = [], [], [0]
+        for r in self.rows:
+            cols.extend(r.keys())
+            data.extend(r.values())
+            indptr.append(len(cols))
+        return csr_matrix((data, cols, indptr), shape=(len(self.rows), len(self.lb)))
+
+
+@dataclass
+class Solution:
+    status: str  # optimal | infeasible | time_limit
+    x: np.ndarray | None
+    objective: float | None
+    gap: float | None
+    seconds: float
+    conflicts: list[str] | None = None
+
+
+def solve_model(model: Model, solver: str = "highs", time_limit: float = 60.0, explain: bool = False,
+                verbose: bool = False) -> Solution:
+    """Solve ``model`` with ``solver``; ``explain`` asks an infeasible model for its conflicting rows."""
+    if solver == "highs":
+        return _solve_highs(model, time_limit, explain, verbose)
+    if solver == "gurobi":
+        return _solve_gurobi(model, time_limit, explain, verbose)
+    raise ValueError(f"unknown solver {solver!r}; use one of {', '.join(SOLVERS)}")
+
+
+def _solve_highs(model: Model, time_limit: float, explain: bool, verbose: bool) -> Solution:
+    import highspy
+
+    A = model.matrix().tocsc()
+    lp = highspy.HighsLp()
+    lp.num_col_, lp.num_row_ = A.shape[1], A.shape[0]
+    lp.col_lower_, lp.col_upper_ = model.lb, model.ub
+    cost = np.zeros(A.shape[1])
+    for i, c in model.cost.items():
+        cost[i] = c
+    lp.col_cost_ = cost
+    lp.sense_ = highspy.ObjSense.kMaximize
+    lp.row_lower_, lp.row_upper_ = model.row_lo, model.row_hi
+    lp.a_matrix_.format_ = highspy.MatrixFormat.kColwise
+    lp.a_matrix_.start_, lp.a_matrix_.index_, lp.a_matrix_.value_ = A.indptr, A.indices, A.data
+    lp.integrality_ = [highspy.HighsVarType.kInteger if i else highspy.HighsVarType.kContinuous
+                       for i in model.integer]
+    h = highspy.Highs()
+    h.setOptionValue("output_flag", verbose)
+    h.setOptionValue("time_limit", float(time_limit))
+    h.setOptionValue("mip_rel_gap", 1e-9)
+    h.setOptionValue("mip_abs_gap", 1e-9)
+    h.passModel(lp)
+    start = time.perf_counter()
+    h.run()
+    seconds = time.perf_counter() - start
+    status = h.getModelStatus()
+    info = h.getInfo()
+    has_solution = info.primal_solution_status == 2  # kSolutionStatusFeasible
+    x = np.array(h.getSolution().col_value) if has_solution else None
+    objective = info.objective_function_value if has_solution else None
+    if status == highspy.HighsModelStatus.kOptimal:
+        return Solution("optimal", x, objective, info.mip_gap, seconds)
+    if status in (highspy.HighsModelStatus.kInfeasible, highspy.HighsModelStatus.kUnboundedOrInfeasible):
+        conflicts = None
+        if explain:
+            conflicts = ["HiGHS computes irreducible infeasible subsets for LPs only, not for this MILP; "
+                         "solve with solver='gurobi' (small models) for its IIS"]
+        return Solution("infeasible", None, None, None, seconds, conflicts)
+    if status == highspy.HighsModelStatus.kTimeLimit:
+        return Solution("time_limit", x, objective, info.mip_gap if has_solution else None, seconds)
+    raise RuntimeError(f"HiGHS ended with model status {h.modelStatusToString(status)}")
+
+
+GUROBI_LIMIT = 2000
+
+
+def _solve_gurobi(model: Model, time_limit: float, explain: bool, verbose: bool) -> Solution:
+    try:
+        import gurobipy as gp
+    except ImportError:
+        raise SolverUnavailable("gurobipy is not installed (pip install gurobipy); solver='highs' works "
+                                "without it") from None
+    A = model.matrix()
+    env = gp.Env(empty=True)
+    env.setParam("OutputFlag", int(verbose))
+    env.start()
+    m = gp.Model(env=env)
+    vtype = np.where(model.integer, gp.GRB.INTEGER, gp.GRB.CONTINUOUS)
+    x = m.addMVar(A.shape[1], lb=np.array(model.lb), ub=np.array(model.ub), vtype=vtype)
+    cost = np.zeros(A.shape[1])
+    for i, c in model.cost.items():
+        cost[i] = c
+    m.setObjective(cost @ x, gp.GRB.MAXIMIZE)
+    lo, hi = np.array(model.row_lo), np.array(model.row_hi)
+    equal = lo == hi
+    finite_hi, finite_lo = np.isfinite(hi) & ~equal, np.isfinite(lo) & ~equal
+    groups = {  # a ranged row becomes two Gurobi constraints (and counts twice against its licence)
+        "=": (np.flatnonzero(equal), m.addMConstr(A[equal], x, "=", hi[equal])),
+        "<": (np.flatnonzero(finite_hi), m.addMConstr(A[finite_hi], x, "<", hi[finite_hi])),
+        ">": (np.flatnonzero(finite_lo), m.addMConstr(A[finite_lo], x, ">", lo[finite_lo])),
+    }
+    m.Params.TimeLimit = float(time_limit)
+    m.Params.MIPGap = 1e-9
+    m.Params.MIPGapAbs = 1e-9
+    start = time.perf_counter()
+    try:
+        m.optimize()
+    except gp.GurobiError as exc:
+        if exc.errno == 10010:
+            size = model.size()
+            raise SolverUnavailable(
+                f"Gurobi's size-limited licence cannot take this model ({size['variables']} variables, "
+                f"{size['constraints']} constraints; the pip licence allows {GUROBI_LIMIT} of each): "
+                "use solver='highs', which has no size limit"
+            ) from None
+        raise
+    seconds = time.perf_counter() - start
+    if m.Status == gp.GRB.OPTIMAL:
+        return Solution("optimal", x.X.copy(), m.ObjVal, m.MIPGap, seconds)
+    if m.Status in (gp.GRB.INFEASIBLE, gp.GRB.INF_OR_UNBD):
+        conflicts = None
+        if explain:
+            m.computeIIS()
+            in_iis = set()
+            for rows, constrs in groups.values():
+                if len(rows):
+                    in_iis |= set(rows[np.asarray(constrs.IISConstr, bool)].tolist())
+            names = [model.row_names[i] for i in sorted(in_iis)]
+            conflicts = sorted({n.split(" @ ")[0].removeprefix("pred ") for n in names if n.startswith("pred ")})
+        return Solution("infeasible", None, None, None, seconds, conflicts)
+    if m.Status == gp.GRB.TIME_LIMIT:
+        has = m.SolCount > 0
+        return Solution("time_limit", x.X.copy() if has else None, m.ObjVal if has else None,
+                        m.MIPGap if has else None, seconds)
+    raise RuntimeError(f"Gurobi ended with status {m.Status}")
+
+
+# --------------------------------------------------------------------------------------------
+# STL to MILP
+
+
+class _Encoder:
+    def __init__(self, model: Model, x_vars: np.ndarray, state_lo: np.ndarray, state_hi: np.ndarray,
+                 rho: int, rho_bounds: tuple[float, float], dt: float):
+        self.m, self.x, self.rho, self.dt = model, x_vars, rho, dt
+        self.state_lo, self.state_hi = state_lo, state_hi
+        self.rho_lo, self.rho_hi = rho_bounds
+        self.memo: dict = {}
+
+    def steps(self, seconds: float) -> int:
+        return stl._steps(seconds, self.dt)
+
+    def predicate(self, terms: tuple[tuple[int, float], ...], bound: float, k: int, label: str) -> int:
+        key = ("pred", terms, bound, k)
+        if key in self.memo:
+            return self.memo[key]
+        a = np.zeros(len(self.state_lo))
+        for i, c in terms:
+            a[i] = c
+        ax_lo = np.sum(np.minimum(a * self.state_lo, a * self.state_hi))
+        ax_hi = np.sum(np.maximum(a * self.state_lo, a * self.state_hi))
+        big_m = max(ax_hi + self.rho_hi - bound, bound - ax_lo - self.rho_lo, 0.0) * 1.01 + 1e-6
+        z = self.m.var(0, 1, f"z[{label}@{k}]", integer=True)
+        row = {int(self.x[k, i]): c for i, c in terms}
+        # a.x + rho - M (1 - z) <= b  and  a.x + rho + M z >= b: one ranged row b <= a.x + rho + M z <= b + M
+        self.m.row({**row, self.rho: 1.0, z: big_m}, bound, bound + big_m, f"pred {label} @ step {k}")
+        self.memo[key] = z
+        return z
+
+    def combine(self, kind: str, literals: list[int], label: str) -> int:
+        literals = list(dict.fromkeys(literals))  # the same literal twice adds nothing
+        if len(literals) == 1:
+            return literals[0]
+        key = (kind, tuple(sorted(literals)))
+        if key in self.memo:
+            return self.memo[key]
+        z = self.m.var(0, 1, f"{kind}[{label}]")
+        n = len(literals)
+        total = {**{lit: -1.0 for lit in literals}, z: 1.0}
+        if kind == "and":
+            for lit in literals:
+                self.m.row({z: 1.0, lit: -1.0}, -np.inf, 0.0, f"and {label}")
+            self.m.row(total, -(n - 1), np.inf, f"and {label}")
+        else:
+            for lit in literals:
+                self.m.row({z: 1.0, lit: -1.0}, 0.0, np.inf, f"or {label}")
+            self.m.row(total, -np.inf, 0.0, f"or {label}")
+        self.memo[key] = z
+        return z
+
+    def encode(self, node: stl.Formula, k: int) -> int:
+        key = ("node", node, k)
+        if key in self.memo:
+            return self.memo[key]
+        z = self._encode(node, k)
+        self.memo[key] = z
+        return z
+
+    def _encode(self, node: stl.Formula, k: int) -> int:
+        if isinstance(node, stl.Predicate):
+            return self.predicate(node.terms, node.bound, k, str(node))
+        if isinstance(node, stl.Not) and isinstance(node.child, stl.Predicate):
+            negated = tuple((i, -c) for i, c in node.child.terms)
+            return self.predicate(negated, -node.child.bound, k, f"!({node.child})")
+        if isinstance(node, stl.InRegion) or (isinstance(node, stl.Not) and isinstance(node.child, stl.InRegion)):
+            inside = isinstance(node, stl.InRegion)
+            box = node.box if inside else node.child.box
+            name = node.name if inside else node.child.name
+            faces = []
+            for row, b in box.halfspaces():
+                terms = tuple(sorted(row.items()))
+                if inside:
+                    faces.append(self.predicate(terms, b, k, f"{name} face {_face(row, b)}"))
+                else:
+                    neg = tuple((i, -c) for i, c in terms)
+                    faces.append(self.predicate(neg, -b, k, f"!{name} face {_face(row, b, outside=True)}"))
+            return self.combine("and" if inside else "or", faces, f"{'' if inside else '!'}{name}@{k}")
+        if isinstance(node, (stl.And, stl.Or)):
+            kind = "and" if isinstance(node, stl.And) else "or"
+            return self.combine(kind, [self.encode(c, k) for c in node.children], f"{kind}@{k}")
+        if isinstance(node, (stl.Eventually, stl.Always)):
+            a, b = self.steps(node.a), self.steps(node.b)
+            kind = "or" if isinstance(node, stl.Eventually) else "and"
+            return self.combine(kind, [self.encode(node.child, j) for j in range(k + a, k + b + 1)],
+                                f"{'F' if kind == 'or' else 'G'}@{k}")
+        if isinstance(node, stl.Until):
+            a, b = self.steps(node.a), self.steps(node.b)
+            options, running = [], None
+            for j in range(k, k + b + 1):
+                left = self.encode(node.left, j)
+                running = left if running is None else self.combine("and", [running, left], f"U-prefix@{k}..{j}")
+                if j >= k + a:
+                    options.append(self.combine("and", [running, self.encode(node.right, j)], f"U@{k}->{j}"))
+            return self.combine("or", options, f"U@{k}")
+        raise ValueError(f"the MILP encodes linear predicates, regions, and, or, F, G and U in negation "
+                         f"normal form; got {node}")
+
+
+def _face(row: dict[int, float], b: float, outside: bool = False) -> str:
+    (index, coef), = row.items()
+    name = stl._state_name(index)
+    if coef > 0:
+        return f"{name} {'>=' if outside else '<='} {b:g}"
+    return f"{name} {'<=' if outside else '>='} {-b:g}"
+
+
+# --------------------------------------------------------------------------------------------
+# The planner
+
+
+@dataclass
+class Plan:
+    """A MILP plan. ``states[k]`` is the state at ``k * dt``; ``inputs[k]`` acts on ``[k dt, (k+1) dt)``."""
+
+    status: str  # optimal | infeasible | time_limit
+    rho: float | None
+    states: np.ndarray | None
+    inputs: np.ndarray | None
+    dt: float
+    model: str
+    solver: str
+    solve_seconds: float
+    build_seconds: float
+    model_size: dict
+    gap: float | None = None
+    conflicts: list[str] | None = None
+    spec: str = ""
+
+    @property
+    def feasible(self) -> bool:
+        return self.states is not None and self.status in ("optimal", "time_limit")
+
+    @property
+    def times(self) -> np.ndarray | None:
+        return None if self.states is None else np.arange(len(self.states)) * self.dt
+
+    def __repr__(self) -> str:
+        rho = "-" if self.rho is None else f"{self.rho:+.4f}"
+        return (f"Plan({self.status}, rho={rho}, {self.solver}, model={self.model}, dt={self.dt:g}, "
+                f"{self.model_size['variables']} vars / {self.model_size['binaries']} binaries / "
+                f"{self.model_size['constraints']} rows, {self.solve_seconds:.2f} s)")
+
+
+def discrete_dynamics(sc: Scenario, dt: float, model: str) -> tuple[np.ndarray, np.ndarray]:
+    if model not in MODELS:
+        raise ValueError(f"unknown dynamics model {model!r}; use one of {', '.join(MODELS)}")
+    if sc.dynamics == "single_integrator":
+        n = sc.state_dim
+        return np.eye(n), dt * np.eye(n)
+    axes = sc.state_dim // 2
+    return zoh_discretisation(dt, axes) if model == "zoh" else euler_discretisation(dt, axes)
+
+
+def plan(sc: Scenario, spec: stl.Formula | str, x0, dt: float = 1.0, *, horizon: float | None = None,
+         solver: str = "highs", model: str = "zoh", min_rho: float | None = 0.0, input_cost: float = 0.0,
+         time_limit: float = 60.0, explain: bool = False, verbose: bool = False) -> Plan:
+    """Plan a trajectory from ``x0`` that maximises the robustness of ``spec`` (eqs. (mpc1)-(mpc3)).
+
+    ``horizon`` (seconds, default the spec's) sets the number of steps ``N = horizon / dt``.
+    ``min_rho`` is the lower bound on ``rho`` (0: the paper's ``rho >= 0``; ``None``: free, so an
+    unsatisfiable spec returns its best negative robustness). ``input_cost`` weighs
+    ``sum_k |u_k|_1`` against ``rho``. ``explain=True`` asks an infeasible model why (Gurobi's IIS).
+    A result always comes back for an answerable question: ``status`` is ``optimal``,
+    ``infeasible`` (no plan), or ``time_limit`` (the best plan found and its gap, if any).
+    """
+    if isinstance(spec, str):
+        spec = stl.parse(spec, sc.regions)
+    if solver not in SOLVERS:
+        raise ValueError(f"unknown solver {solver!r}; use one of {', '.join(SOLVERS)}")
+    if not (isinstance(dt, (int, float)) and dt > 0):
+        raise ValueError(f"dt must be a positive number of seconds, got {dt!r}")
+    A, B = discrete_dynamics(sc, float(dt), model)
+    lo, hi = sc.state_bounds
+    u_lo, u_hi = sc.input_bounds
+    x0 = np.asarray(x0, dtype=float)
+    if x0.shape != (sc.state_dim,):
+        raise ValueError(f"x0 must have {sc.state_dim} components for scenario {sc.name}, got shape {x0.shape}")
+    outside = np.flatnonzero((x0 < lo - 1e-9) | (x0 > hi + 1e-9))
+    if outside.size:
+        names = stl.STATE_NAMES
+        detail = ", ".join(f"{names[i]} = {x0[i]:g} not in [{lo[i]:g}, {hi[i]:g}]" for i in outside)
+        raise ValueError(f"x0 is outside the state bounds of scenario {sc.name}: {detail}")
+    spec_steps = stl.required_steps(spec, dt) - 1
+    steps = spec_steps if horizon is None else stl._steps(horizon, dt)
+    if steps < spec_steps:
+        raise ValueError(f"horizon {horizon:g} s ({steps} steps) is shorter than the spec's horizon "
+                         f"{spec.horizon():g} s ({spec_steps} steps at dt = {dt:g} s)")
+    if spec.state_dim() > sc.state_dim:
+        raise ValueError(f"the spec uses state index {spec.state_dim() - 1}, but scenario {sc.name} has "
+                         f"{sc.state_dim} states")
+    normal = spec.nnf()
+
+    start = time.perf_counter()
+    m = Model()
+    n, nu = sc.state_dim, B.shape[1]
+    x = np.array([[m.var(lo[i], hi[i], f"x[{k},{i}]") for i in range(n)] for k in range(steps + 1)])
+    u = np.array([[m.var(u_lo[i], u_hi[i], f"u[{k},{i}]") for i in range(nu)] for k in range(steps)])
+    for i in range(n):
+        m.lb[x[0, i]] = m.ub[x[0, i]] = float(x0[i])
+    for k in range(steps):
+        for i in range(n):
+            row = {int(x[k + 1, i]): 1.0}
+            for j in range(n):
+                if A[i, j]:
+                    row[int(x[k, j])] = row.get(int(x[k, j]), 0.0) - A[i, j]
+            for j in range(nu):
+                if B[i, j]:
+                    row[int(u[k, j])] = -B[i, j]
+            m.row(row, 0.0, 0.0, f"dynamics x[{k + 1},{i}]")
+    # rho is bounded by the largest predicate margin the state box allows
+    span = float(np.max(np.abs(np.concatenate([hi - lo, lo, hi]))))
+    rho_bounds = (-2 * span - 1.0 if min_rho is None else float(min_rho), 2 * span + 1.0)
+    rho = m.var(*rho_bounds, "rho")
+    m.cost[rho] = 1.0
+    if input_cost:
+        for k in range(steps):
+            for j in range(nu):
+                s = m.var(0, max(abs(u_lo[j]), abs(u_hi[j])), f"|u[{k},{j}]|")
+                m.row({s: 1.0, int(u[k, j]): -1.0}, 0.0, np.inf, "abs")
+                m.row({s: 1.0, int(u[k, j]): 1.0}, 0.0, np.inf, "abs")
+                m.cost[s] = -float(input_cost)
+    encoder = _Encoder(m, x, lo, hi, rho, rho_bounds, float(dt))
+    top = encoder.encode(normal, 0)
+    m.lb[top] = 1.0
+    build_seconds = time.perf_counter() - start
+
+    sol = solve_model(m, solver, time_limit, explain, verbose)
+    states = inputs = rho_value = None
+    if sol.x is not None:
+        states = sol.x[x]
+        inputs = sol.x[u] if steps else np.zeros((0, nu))
+        rho_value = float(sol.x[rho])
+    return Plan(sol.status, rho_value, states, inputs, float(dt), model, solver, sol.seconds, build_seconds,
+                m.size(), sol.gap, sol.conflicts, str(spec))
