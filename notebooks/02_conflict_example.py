@@ -32,8 +32,6 @@
 # $B$ first), by brute force over a fine sample of entry points (`closed_form.visit_both_time`).
 
 # %%
-import warnings
-
 import ipywidgets as W
 import matplotlib.pyplot as plt
 import numpy as np
@@ -49,8 +47,8 @@ print(toy.spec_text(), "| A", toy.regions["A"].extent, "| B", toy.regions["B"].e
 # ## Two BRTs, solved separately, and their intersection
 #
 # Each $\Diamond_{[0,T]}$ alone is one reach problem solved with hj-reachability. Asking the engine
-# for the conjunction gives the same intersection, with a warning that names the conflict (the
-# multiple reach-avoid of notebook 03 fixes it).
+# for the conjunction itself gives the multiple reach-avoid answer of notebook 03 instead, which
+# matches the truth up to the grid.
 
 # %%
 def conflict_sets(T: float, b_center: float):
@@ -75,12 +73,11 @@ sc, grid, inside, in_a, in_b, intersection, truth = conflict_sets(T0, B0)
 comparison = reach.compare_sets(intersection, truth, inside, margin_cells=1)
 print(comparison.summary())
 
-with warnings.catch_warnings(record=True) as caught:
-    warnings.simplefilter("always")
-    naive = reach.feasible_set(toy, toy.spec(T0), progress=False)
-print(caught[0].message if caught else "no warning")
-same = np.array_equal(naive.contains(grid.states().reshape(-1, 2)).reshape(inside.shape), intersection)
-print("engine's naive conjunction equals the intersection of the two BRTs:", same)
+# what the engine answers for the conjunction itself: multiple reach-avoid (notebook 03)
+mra_tube = reach.feasible_set(toy, toy.spec(T0), progress=False)
+mra_set = mra_tube.contains(grid.states().reshape(-1, 2)).reshape(inside.shape)
+mra_comparison = reach.compare_sets(mra_set, truth, inside, margin_cells=2)
+print("MRA (notebook 03):", mra_comparison.summary())
 
 # %%
 def draw_conflict(sc, grid, inside, in_a, in_b, intersection, truth, title=""):
@@ -139,7 +136,7 @@ wrong_share = comparison.false_feasible / comparison.points
 report.add_row(NOTEBOOK, "Sec. 3.2.1 conflict example", "states wrongly feasible under max(h_FA, h_FB)",
                "some (illustration only)", f"{comparison.false_feasible} of {comparison.points} ({wrong_share:.1%})",
                f"single integrator toy, T = {T0:g} s; truth by brute force over orders and entry points")
-assert same, "the engine's naive conjunction must be the intersection of the two BRTs"
+assert mra_comparison.far_false_feasible == 0 and mra_comparison.far_false_infeasible == 0  # MRA fixes it
 assert comparison.far_false_feasible > 0.05 * comparison.points  # the intersection over-approximates
 assert comparison.far_false_infeasible == 0  # and never under-approximates (beyond one cell)
 assert draw_for(6.0, 2.0).far_false_infeasible == 0  # the slider's function, called directly

@@ -103,22 +103,29 @@ def linf_distance_to_box(points, box: Box) -> np.ndarray:
     return gap.max(axis=-1)
 
 
-def visit_both_time(points, first: Box, second: Box, samples: int = 101) -> np.ndarray:
-    """Single integrator, ``|u_i| <= 1``: the minimum time to visit both boxes, in either order.
+def visit_in_order(points, first: Box, second: Box, samples: int = 101) -> np.ndarray:
+    """Single integrator, ``|u_i| <= 1``: the minimum time to visit ``first``, then ``second``.
 
-    Brute force over entry points: ``min over orders, y in sample(first) of d(x, y) + d(y, second)``.
+    Brute force over entry points: ``min over y in sample(first) of d(x, y) + d(y, second)``.
     """
     points = np.asarray(points, float)
+    gx, gy = np.meshgrid(np.linspace(first.lo[0], first.hi[0], samples),
+                         np.linspace(first.lo[1], first.hi[1], samples))
+    entry = np.stack([gx.ravel(), gy.ravel()], axis=1)
+    leg2 = linf_distance_to_box(entry, second)  # (S,)
+    best = np.full(len(points), np.inf)
+    for start in range(0, len(points), 2048):
+        leg1 = np.abs(points[start:start + 2048, None, :2] - entry[None]).max(axis=-1)  # (chunk, S)
+        best[start:start + 2048] = (leg1 + leg2[None]).min(axis=1)
+    return best
 
-    def one_order(a: Box, b: Box) -> np.ndarray:
-        gx, gy = np.meshgrid(np.linspace(a.lo[0], a.hi[0], samples), np.linspace(a.lo[1], a.hi[1], samples))
-        entry = np.stack([gx.ravel(), gy.ravel()], axis=1)
-        leg2 = linf_distance_to_box(entry, b)  # (S,)
-        best = np.full(len(points), np.inf)
-        for start in range(0, len(points), 2048):
-            chunk = points[start:start + 2048, None, :2]
-            leg1 = np.abs(chunk - entry[None]).max(axis=-1)  # (chunk, S)
-            best[start:start + 2048] = (leg1 + leg2[None]).min(axis=1)
-        return best
 
-    return np.minimum(one_order(first, second), one_order(second, first))
+def visit_both_time(points, first: Box, second: Box, samples: int = 101) -> np.ndarray:
+    """Single integrator: the minimum time to visit both boxes, in either order."""
+    return np.minimum(visit_in_order(points, first, second, samples), visit_in_order(points, second, first, samples))
+
+
+def box_gap(a: Box, b: Box) -> float:
+    """L-infinity distance between two boxes (0 if they touch or overlap)."""
+    gaps = np.maximum(np.maximum(np.array(a.lo) - np.array(b.hi), np.array(b.lo) - np.array(a.hi)), 0.0)
+    return float(gaps.max())

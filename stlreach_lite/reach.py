@@ -48,7 +48,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import cache, stl
+from . import cache, mra, stl
 from .config import by_fidelity
 from .scenarios import Scenario
 
@@ -59,8 +59,19 @@ RESOLUTION = {
     "double_integrator": {"fast": (31, 31, 15, 15), "paper": (51, 51, 25, 25)},
     "single_integrator": {"fast": (51, 51), "paper": (101, 101)},
 }
-ACCURACY = {"fast": "medium", "paper": "medium"}  # "low" is too dissipative: see tests/test_reach.py
-TIME_STEP = {"fast": 0.5, "paper": 0.25}  # spacing of the stored times of a tube, seconds
+#: hj-reachability accuracy per dynamics and fidelity. "low" is too dissipative (the free-space reach
+#: test leaves 1024 points wrong more than two cells from the boundary); 2D problems are cheap enough
+#: for "high" (WENO3), which chained MRA stages need. "very_high" (WENO5) overshoots enough to leak
+#: through a wall five cells thick (tests/test_mra.py::test_until_constraint...).
+ACCURACY = {
+    "double_integrator": {"fast": "medium", "paper": "medium"},
+    "single_integrator": {"fast": "high", "paper": "high"},
+}
+#: Spacing of a tube's stored times (seconds): time-coupled targets are interpolated between them.
+TIME_STEP = {
+    "double_integrator": {"fast": 0.5, "paper": 0.25},
+    "single_integrator": {"fast": 0.02, "paper": 0.02},
+}
 PAD_CELLS = 2
 
 
@@ -177,6 +188,8 @@ class Tube:
     scenario: str
     state_names: tuple[str, ...]
     settings: dict = field(default_factory=dict)
+    #: named time-0 values behind the result, e.g. one per MRA ordering ("order A -> B")
+    parts: dict[str, np.ndarray] = field(default_factory=dict)
 
     def _at_time(self, t: float) -> np.ndarray:
         if not (self.times[0] - 1e-9 <= t <= self.times[-1] + 1e-9):
@@ -239,15 +252,25 @@ class Tube:
         return mask
 
     def describe(self) -> str:
+        """How the tube was computed: grid, times, MRA orderings and every HJ solve."""
         s = self.settings
         lines = [
             f"spec: {self.spec}",
             f"scenario: {self.scenario}; grid {s['grid']} ({np.prod(self.values.shape[1:]):,} points), "
             f"{len(self.times)} stored times over [0, {self.times[-1]:g}] s, accuracy {s['accuracy']}",
-            f"{len(s['solves'])} HJ solve(s), {s['solve_seconds']:.1f} s in all"
-            + (" (loaded from the cache)" if s.get("from_cache") else ""),
         ]
-        lines += [f"  - {name}: {sec:.2f} s, {steps} solver steps" for name, sec, steps in s["solves"]]
+        for m in s.get("mra", []):
+            lines.append(f"MRA over {len(m['obligations'])} obligations ({'; '.join(m['obligations'])}): "
+                         f"{m['orderings']} orderings, {m['stage_solves']} stage solves "
+                         f"(suffix sharing: {m['with_sharing']}, full enumeration: {m['full_enumeration']})")
+        groups: dict[str, list] = {}
+        for name, sec, steps in s["solves"]:
+            groups.setdefault(name, []).append((sec, steps))
+        lines.append(f"{len(s['solves'])} HJ solve(s), {s['solve_seconds']:.1f} s in all"
+                     + (" (loaded from the cache)" if s.get("from_cache") else ""))
+        for name, runs in groups.items():
+            count = f"{len(runs)} x " if len(runs) > 1 else ""
+            lines.append(f"  - {count}{name}: {sum(r[0] for r in runs):.2f} s, {sum(r[1] for r in runs)} solver steps")
         return "\n".join(lines)
 
 
@@ -294,7 +317,8 @@ def _advance_fn():
 
 @dataclass
 class _Context:
-    """What every solve of one ``feasible_set`` call shares."""
+    """What every solve of one ``feasible_set`` call shares. ``window`` restricts the solver to a box of
+    grid indices (a sub-grid whose points are grid points), used for dwell sub-problems."""
 
     scenario: Scenario
     grid: GridSpec
@@ -302,20 +326,37 @@ class _Context:
     time_step: float
     progress: bool
     use_cache: bool
+    mra: MRAOptions = None
     solves: list = field(default_factory=list)
+    mra_log: list = field(default_factory=list)
+    window: tuple[slice, ...] | None = None
+    set_values: dict = field(default_factory=dict)  # formula -> its time-invariant value on this grid
+
+    def sub(self, window: tuple[slice, ...]) -> _Context:
+        """The same settings on the grid points ``window`` (their logs are this one's)."""
+        return dataclasses.replace(self, window=window, solves=self.solves, mra_log=self.mra_log, set_values={})
+
+    @functools.cached_property
+    def axes(self) -> tuple[np.ndarray, ...]:
+        full = self.grid.axes()
+        return full if self.window is None else tuple(a[w] for a, w in zip(full, self.window))
+
+    @property
+    def shape(self) -> tuple[int, ...]:
+        return tuple(len(a) for a in self.axes)
 
     @functools.cached_property
     def states(self) -> np.ndarray:
-        return self.grid.states()
+        return np.stack(np.meshgrid(*self.axes, indexing="ij"), axis=-1)
 
     @functools.cached_property
     def hj_grid(self):
         import hj_reachability as hj
         import jax.numpy as jnp
 
-        lo, hi = self.grid.domain
-        return hj.Grid.from_lattice_parameters_and_boundary_conditions(
-            hj.sets.Box(jnp.array(lo, dtype=jnp.float32), jnp.array(hi, dtype=jnp.float32)), self.grid.shape)
+        lo = jnp.array([a[0] for a in self.axes], dtype=jnp.float32)
+        hi = jnp.array([a[-1] for a in self.axes], dtype=jnp.float32)
+        return hj.Grid.from_lattice_parameters_and_boundary_conditions(hj.sets.Box(lo, hi), self.shape)
 
     @functools.cached_property
     def settings(self):
@@ -355,6 +396,7 @@ class _Context:
             "grid": [self.grid.points, self.grid.pad],
             "accuracy": self.accuracy,
             "time_step": self.time_step,
+            "mra": dataclasses.asdict(self.mra),
             "hj_reachability": getattr(hj, "__version__", "0.7.0"),
         }
 
@@ -372,18 +414,20 @@ class _Term:
 
 
 def _solve_stage(ctx: _Context, name: str, times: np.ndarray, targets: list[_Term],
-                 constraints: list[_Term]) -> np.ndarray:
+                 constraints: list[_Term], terminal: np.ndarray | None = None) -> np.ndarray:
     """One backward HJ solve over ``times``; returns the tube ``(len(times), *grid)`` (float32).
 
     The target at time ``t`` is the ``max`` of the target terms (all share the primary's window) and
     exists only while every target term is active; the constraint is the ``max`` of the active
-    constraint terms and of the state bounds.
+    constraint terms and of the state bounds. ``terminal`` (default: the target, or for a problem
+    without target the constraint alone) is what must hold at the last time.
     """
     import jax.numpy as jnp
     from tqdm.auto import tqdm
 
-    check_memory(ctx.grid, len(times))
-    shape = ctx.grid.shape
+    if ctx.window is None:
+        check_memory(ctx.grid, len(times))
+    shape = ctx.shape
     inactive_target = np.full(shape, BIG, np.float32)
 
     def target_at(k: int, during: tuple[float, float]) -> np.ndarray:
@@ -402,9 +446,10 @@ def _solve_stage(ctx: _Context, name: str, times: np.ndarray, targets: list[_Ter
     out = np.empty((K,) + shape, np.float32)
     start = time.perf_counter()
     at_end = (times[-1], times[-1])
-    # without a target (an invariance problem) the terminal value is the constraint alone
-    terminal = target_at(K - 1, at_end) if targets else np.float32(-BIG)
-    v = np.maximum(terminal, constraint_at(K - 1, at_end))
+    if terminal is None:  # without a target (an invariance problem) the constraint alone
+        terminal = target_at(K - 1, at_end) if targets else np.float32(-BIG)
+    v = np.maximum(np.minimum(terminal, target_at(K - 1, at_end)) if targets else terminal,
+                   constraint_at(K - 1, at_end)).astype(np.float32)
     out[-1] = v
     values = jnp.asarray(v)
     bar = tqdm(range(K - 2, -1, -1), desc=name, unit="interval", disable=not ctx.progress, leave=False)
@@ -435,16 +480,62 @@ def _solve_stage(ctx: _Context, name: str, times: np.ndarray, targets: list[_Ter
 class _Obligation:
     """A reach obligation of a conjunction: ``F``/``U`` with its target and constraint sets."""
 
+    ctx: _Context
     formula: stl.Formula
-    target: np.ndarray
     window: tuple[float, float]
-    constraint: np.ndarray | None  # an until's left side, on [0, window[1]]
+    target_formula: stl.Formula
+    constraint: np.ndarray | None  # an until's left side
+
+    @property
+    def target(self) -> np.ndarray:
+        """The target as a time-invariant set (nested temporal parts compiled inside-out)."""
+        return _set_value(self.ctx, self.target_formula)
+
+    @functools.cached_property
+    def dwells(self) -> list[list[stl.Always]] | None:
+        """The target as a disjunction of dwells ``G[0,d] psi``, if it is one."""
+        return _dwell_disjuncts(self.target_formula)
+
+
+@dataclass(frozen=True)
+class MRAOptions:
+    """How conjunctions of reach obligations are solved (section 3.2.1 and ``DESIGN.md``).
+
+    ``time_coupling``: the next stage's *tube* at the arrival time is part of the target (the time
+    budget is shared), and a dwell obligation ends in it at the end of the dwell; ``False`` is the
+    paper's algorithm, which intersects with the next stage's BRT at time 0. ``until_scope``:
+    ``"pending"`` keeps an until's constraint in every stage up to its own target; ``"own"`` (the
+    paper) only in its own stage. ``share_suffixes``: orderings with the same remaining obligations
+    share one tube (dynamic programming over subsets) instead of being solved one by one.
+    """
+
+    time_coupling: bool = True
+    until_scope: str = "pending"
+    share_suffixes: bool = True
+
+    def __post_init__(self) -> None:
+        if self.until_scope not in ("pending", "own"):
+            raise ValueError(f"until_scope {self.until_scope!r}: use 'pending' or 'own'")
+
+
+PAPER_MRA = MRAOptions(time_coupling=False, until_scope="own")
 
 
 def _is_temporal(node: stl.Formula) -> bool:
     if isinstance(node, (stl.Eventually, stl.Always, stl.Until)):
         return True
     return any(_is_temporal(c) for c in stl._children(node))
+
+
+def _dwell_disjuncts(node: stl.Formula) -> list[list[stl.Always]] | None:
+    """``node`` as a disjunction of conjunctions of ``G[0,d] psi`` (``psi`` without time), or ``None``."""
+    out = []
+    for disjunct in node.children if isinstance(node, stl.Or) else (node,):
+        conj = disjunct.children if isinstance(disjunct, stl.And) else (disjunct,)
+        if not all(isinstance(c, stl.Always) and c.a == 0 and not _is_temporal(c.child) for c in conj):
+            return None
+        out.append(list(conj))
+    return out
 
 
 def _atom_value(node: stl.Formula, states: np.ndarray) -> np.ndarray:
@@ -458,6 +549,12 @@ def _atom_value(node: stl.Formula, states: np.ndarray) -> np.ndarray:
 
 def _set_value(ctx: _Context, node: stl.Formula) -> np.ndarray:
     """A time-invariant value on the grid for ``node`` evaluated at the start of its own horizon."""
+    if node not in ctx.set_values:
+        ctx.set_values[node] = _compute_set_value(ctx, node)
+    return ctx.set_values[node]
+
+
+def _compute_set_value(ctx: _Context, node: stl.Formula) -> np.ndarray:
     if isinstance(node, (stl.InRegion, stl.Predicate)):
         return _atom_value(node, ctx.states).astype(np.float32)
     if isinstance(node, stl.Not):
@@ -468,9 +565,9 @@ def _set_value(ctx: _Context, node: stl.Formula) -> np.ndarray:
     return _compiled_tube(ctx, node)[1][0]
 
 
-def _cached(ctx: _Context, what: str, regions: dict, compute, times=None) -> tuple[np.ndarray, np.ndarray]:
-    """``compute()`` -> ``(times, values)``, stored under a key of ``what`` (and ``times`` when they are
-    given rather than derived from ``what``) and every setting."""
+def _cached(ctx: _Context, what: str, regions: dict, compute, times=None):
+    """``compute()`` -> ``(times, values, parts)``, stored under a key of ``what`` (and ``times`` when
+    they are given rather than derived from ``what``) and every setting."""
     inputs = ctx.cache_inputs(what, regions)
     if times is not None:
         inputs["times"] = np.round(times, 9).tolist()
@@ -478,19 +575,74 @@ def _cached(ctx: _Context, what: str, regions: dict, compute, times=None) -> tup
         hit = cache.load("tubes", inputs)
         if hit is not None:
             ctx.solves.append((f"{what} (cached)", 0.0, 0))
-            return hit["times"], hit["values"]
-    times, values = compute()
+            parts = {k.removeprefix("part:"): v for k, v in hit.items() if k.startswith("part:")}
+            return hit["times"], hit["values"], parts
+    times, values, parts = compute()
     if ctx.use_cache:
-        cache.save("tubes", inputs, {"times": times, "values": values})
-    return times, values
+        cache.save("tubes", inputs, {"times": times, "values": values, **{f"part:{k}": v for k, v in parts.items()}})
+    return times, values, parts
 
 
-def _compiled_tube(ctx: _Context, node: stl.Formula) -> tuple[np.ndarray, np.ndarray]:
-    """``(times, values)`` of the tube of ``node`` over its own horizon."""
+def _compiled_tube(ctx: _Context, node: stl.Formula):
+    """``(times, values, parts)`` of the tube of ``node`` over its own horizon."""
     return _cached(ctx, str(node), node.regions(), lambda: _compile(ctx, node))
 
 
-def _compile(ctx: _Context, node: stl.Formula) -> tuple[np.ndarray, np.ndarray]:
+def _value_at(times: np.ndarray, tube: np.ndarray, t: float) -> np.ndarray:
+    """A tube on ``times`` at time ``t``, linear in between (``+BIG`` after the last time)."""
+    if t > times[-1] + 1e-9:
+        return np.full(tube.shape[1:], BIG, np.float32)
+    k = int(np.clip(np.searchsorted(times, t - 1e-9), 0, len(times) - 1))
+    if abs(times[k] - t) < 1e-9 or k == 0:
+        return tube[k]
+    w = (t - times[k - 1]) / (times[k] - times[k - 1])
+    return ((1 - w) * tube[k - 1] + w * tube[k]).astype(np.float32)
+
+
+def _dwell_window(ctx: _Context, conj: list[stl.Always]) -> tuple[slice, ...] | None:
+    """The grid-index box around the states that satisfy every longest-lasting dwell set (they must be
+    kept for the whole dwell), with the padding the solver needs; ``None`` if there is none."""
+    d = max(g.b for g in conj)
+    inside = np.all([_set_value(ctx, g.child) <= 0 for g in conj if g.b == d], axis=0)
+    if not inside.any():
+        return None
+    window = []
+    for axis in range(inside.ndim):
+        hits = np.flatnonzero(inside.any(axis=tuple(a for a in range(inside.ndim) if a != axis)))
+        window.append(slice(max(0, hits[0] - PAD_CELLS - 1), min(inside.shape[axis], hits[-1] + PAD_CELLS + 2)))
+    return tuple(window)
+
+
+def _dwell_targets(ctx: _Context, o: _Obligation, next_tube: np.ndarray, times: np.ndarray,
+                   constraints: list[_Term]) -> np.ndarray:
+    """Target of a dwell obligation at each arrival time ``s`` in its window: keep every ``psi`` of a
+    disjunct over ``[s, s + d]`` (with the stage's constraints) and be in ``next_tube`` at ``s + d``.
+
+    One small HJ solve per arrival time and disjunct, on the sub-grid around the dwell set. Outside
+    the sub-grid the dwell is impossible; there the target is the dwell set's own (positive,
+    Lipschitz) value rather than a huge constant, which the HJ scheme would smear into the front."""
+    out = np.full((len(times),) + ctx.shape, BIG, np.float32)
+    for conj in o.dwells:
+        d = max(g.b for g in conj)
+        kept = np.max([_set_value(ctx, g.child) for g in conj if g.b == d], axis=0)
+        window = _dwell_window(ctx, conj)
+        sub = ctx.sub(window) if window is not None else None
+        rel_times = ctx.times(d, [e for g in conj for e in (g.a, g.b)])
+        label = "dwell " + " & ".join(map(str, conj))
+        for k, s in enumerate(times):
+            if not (o.window[0] - 1e-9 <= s <= o.window[1] + 1e-9) or s + d > times[-1] + 1e-9:
+                continue
+            value = kept.copy()
+            if sub is not None:
+                terms = [_Term(_set_value(ctx, g.child)[window], (g.a, g.b)) for g in conj]
+                terms += [_Term(c.values[window], (c.window[0] - s, c.window[1] - s)) for c in constraints]
+                terminal = _value_at(times, next_tube, s + d)[window]
+                value[window] = _solve_stage(sub, label, rel_times, [], terms, terminal=terminal)[0]
+            out[k] = np.minimum(out[k], value)
+    return out
+
+
+def _compile(ctx: _Context, node: stl.Formula):
     node = node.nnf()
     horizon = node.horizon()
     conjuncts = list(node.children) if isinstance(node, stl.And) else [node]
@@ -502,9 +654,9 @@ def _compile(ctx: _Context, node: stl.Formula) -> tuple[np.ndarray, np.ndarray]:
         elif isinstance(c, stl.Always):
             always.append(_Term(_set_value(ctx, c.child), (c.a, c.b)))
         elif isinstance(c, stl.Eventually):
-            obligations.append(_Obligation(c, _set_value(ctx, c.child), (c.a, c.b), None))
+            obligations.append(_Obligation(ctx, c, (c.a, c.b), c.child, None))
         elif isinstance(c, stl.Until):
-            obligations.append(_Obligation(c, _set_value(ctx, c.right), (c.a, c.b), _set_value(ctx, c.left)))
+            obligations.append(_Obligation(ctx, c, (c.a, c.b), c.right, _set_value(ctx, c.left)))
         else:  # a disjunction (or nested conjunction) with temporal parts: one tube per disjunct
             other.append(c)
 
@@ -513,46 +665,66 @@ def _compile(ctx: _Context, node: stl.Formula) -> tuple[np.ndarray, np.ndarray]:
     K = len(times)
 
     def tube_of(formula: stl.Formula) -> np.ndarray:
-        sub_times, sub_values = _compiled_tube(ctx, formula)
+        sub_times, sub_values, _ = _compiled_tube(ctx, formula)
         # a disjunct with a shorter horizon is re-sampled on this conjunction's times (constant after it ends)
         index = np.clip(np.searchsorted(sub_times, times - 1e-9), 0, len(sub_times) - 1)
         return sub_values[index]
 
     # the invariance tube of the G constraints and the state bounds over the whole horizon: the
-    # answer for a spec of G's alone, and what must still hold after an obligation's target is reached
-    parts = []
+    # answer for a spec of G's alone, and what must still hold once every obligation is done
+    parts, named = [], {}
     keep = None
     if always or obligations:
         kept = [c for c in conjuncts if isinstance(c, stl.Always)]
         what = f"keep {' & '.join(map(str, kept)) or 'the state bounds'} until {horizon:g} s"
         regions = {k: v for c in kept for k, v in c.regions().items()}
-        keep = _cached(ctx, what, regions, lambda: (times, _solve_stage(ctx, what, times, [], always)), times)[1]
+        keep = _cached(ctx, what, regions, lambda: (times, _solve_stage(ctx, what, times, [], always), {}), times)[1]
+
     if obligations:
-        if len(obligations) > 1:
-            warnings.warn(
-                f"{node} conjoins {len(obligations)} reach obligations ("
-                + "; ".join(str(o.formula) for o in obligations)
-                + "): their tubes are intersected (max), which over-approximates the feasible set "
-                "(the conflict of section 3.2.1). Multiple reach-avoid (MRA) solves this exactly.",
-                NaiveConjunctionWarning, stacklevel=3,
-            )
-        for o in obligations:
-            targets = [_Term(o.target, o.window), _Term(keep, o.window, tube=True)]
-            constraints = list(always)
-            if o.constraint is not None:
-                constraints.append(_Term(o.constraint, (0.0, o.window[1])))
-            parts.append(_solve_stage(ctx, str(o.formula), times, targets, constraints))
+        options = ctx.mra
+
+        def stage(i: int, pending: frozenset, next_tube: np.ndarray) -> np.ndarray:
+            o = obligations[i]
+            scope = pending if options.until_scope == "pending" else {i}
+            constraints = list(always) + [_Term(obligations[j].constraint, (0.0, obligations[j].window[1]))
+                                          for j in sorted(scope) if obligations[j].constraint is not None]
+            rest = len(pending) - 1
+            name = f"{o.formula}" + (f" then {rest} more" if rest else "")
+            if not options.time_coupling:
+                targets = [_Term(o.target, o.window), _Term(next_tube[0], o.window)]
+            elif o.dwells is not None:
+                targets = [_Term(_dwell_targets(ctx, o, next_tube, times, constraints), o.window, tube=True)]
+            else:
+                targets = [_Term(o.target, o.window), _Term(next_tube, o.window, tube=True)]
+            return _solve_stage(ctx, name, times, targets, constraints)
+
+        result = mra.solve(len(obligations), stage, keep, share_suffixes=options.share_suffixes)
+        parts.append(result.tube)
+        ctx.mra_log.append({
+            "spec": str(node), "obligations": [str(o.formula) for o in obligations],
+            "orderings": result.orderings, "stage_solves": result.stage_solves,
+            "with_sharing": mra.solves_with_sharing(len(obligations)),
+            "full_enumeration": mra.solves_full_enumeration(len(obligations)),
+            "options": dataclasses.asdict(options),
+        })
+        for order, value in result.ordering_values.items():
+            named["order " + " -> ".join(str(obligations[i].formula) for i in order)] = value
+        for first, value in result.first_values.items():
+            named[f"first {obligations[first].formula}"] = value
     elif keep is not None:
         parts.append(keep)
     for formula in other:
+        if len(conjuncts) > 1:
+            warnings.warn(f"{formula} is solved on its own and intersected with the rest of {node} (max), "
+                          "which over-approximates if they conflict", NaiveConjunctionWarning, stacklevel=3)
         parts.append(tube_of(formula) if not isinstance(formula, stl.Or)
                      else np.min([tube_of(d) for d in formula.children], axis=0))
     if not parts:  # a state formula: only the bounds constrain later times
-        parts.append(np.broadcast_to(ctx.h_state, (K,) + ctx.grid.shape))
+        parts.append(np.broadcast_to(ctx.h_state, (K,) + ctx.shape))
     values = np.max(parts, axis=0) if len(parts) > 1 else parts[0].copy()
     if state_parts:
         values[0] = np.max([values[0], *state_parts], axis=0)
-    return times, values.astype(np.float32)
+    return times, values.astype(np.float32), named
 
 
 def _check_spec(sc: Scenario, spec: stl.Formula) -> None:
@@ -565,25 +737,27 @@ def _check_spec(sc: Scenario, spec: stl.Formula) -> None:
 
 
 def feasible_set(sc: Scenario, spec: stl.Formula | str, *, grid_points: tuple[int, ...] | None = None,
-                 accuracy: str | None = None, time_step: float | None = None, progress: bool = True,
-                 use_cache: bool = True) -> Tube:
+                 accuracy: str | None = None, time_step: float | None = None, mra_options: MRAOptions | None = None,
+                 progress: bool = True, use_cache: bool = True) -> Tube:
     """The value tube of ``spec`` for scenario ``sc``: ``tube.contains(x)`` is the BRT of the paper.
 
-    Defaults come from the fidelity: grid points per axis inside the state bounds
-    (:data:`RESOLUTION`), solver accuracy (:data:`ACCURACY`) and the spacing of stored times
-    (:data:`TIME_STEP`). Tubes, nested sets included, are cached on disk (:mod:`stlreach_lite.cache`).
+    Conjunctions of reach obligations are solved by multiple reach-avoid (:class:`MRAOptions`,
+    default time-coupled with suffix sharing; :data:`PAPER_MRA` is the paper's algorithm). Defaults
+    come from the fidelity: grid points per axis inside the state bounds (:data:`RESOLUTION`), solver
+    accuracy (:data:`ACCURACY`) and the spacing of stored times (:data:`TIME_STEP`). Tubes, nested
+    sets included, are cached on disk (:mod:`stlreach_lite.cache`).
     """
     if isinstance(spec, str):
         spec = stl.parse(spec, sc.regions)
     _check_spec(sc, spec)
     grid = default_grid(sc, grid_points)
-    accuracy = accuracy or by_fidelity(**ACCURACY)
+    accuracy = accuracy or by_fidelity(**ACCURACY[sc.dynamics])
     if accuracy not in ("low", "medium", "high", "very_high"):
         raise ValueError(f"accuracy {accuracy!r}: use low, medium, high or very_high")
-    time_step = float(time_step or by_fidelity(**TIME_STEP))
-    ctx = _Context(sc, grid, accuracy, time_step, progress, use_cache)
+    time_step = float(time_step or by_fidelity(**TIME_STEP[sc.dynamics]))
+    ctx = _Context(sc, grid, accuracy, time_step, progress, use_cache, mra=mra_options or MRAOptions())
     start = time.perf_counter()
-    times, values = _compiled_tube(ctx, spec)
+    times, values, parts = _compiled_tube(ctx, spec)
     seconds = time.perf_counter() - start
     names = tuple(stl.STATE_NAMES[: sc.state_dim]) if sc.dynamics == "double_integrator" else ("px", "py")
     settings = {
@@ -592,9 +766,9 @@ def feasible_set(sc: Scenario, spec: stl.Formula | str, *, grid_points: tuple[in
         "from_cache": all(name.endswith("(cached)") for name, _, _ in ctx.solves),
         "solver_steps": sum(steps for _, _, steps in ctx.solves),
         "state_bounds": (sc.state_bounds[0].tolist(), sc.state_bounds[1].tolist()),
+        "mra": ctx.mra_log, "mra_options": dataclasses.asdict(ctx.mra),
     }
-    return Tube(values, times, grid.axes(), str(spec), sc.name, names, settings)
-
+    return Tube(values, times, grid.axes(), str(spec), sc.name, names, settings, parts)
 
 
 # --------------------------------------------------------------------------------------------

@@ -131,18 +131,24 @@ def test_single_integrator_reach_is_the_linf_distance():
     print(f"\nsingle integrator F[0,2] A: disagree on {np.mean((ours != truth)[inside]):.2%} of points")
 
 
-def test_naive_conjunction_warns_and_over_approximates():
+def test_intersection_of_single_brts_over_approximates_the_conjunction():
     sc = scenarios.get("conflict")
-    with pytest.warns(reach.NaiveConjunctionWarning, match="2 reach obligations.*F\\[0,7\\] A; F\\[0,7\\] B"):
-        both = reach.feasible_set(sc, sc.spec(7), progress=False)
     grid = reach.default_grid(sc)
     states = grid.states()
     inside = sc.in_bounds(states)
-    truth = (closed_form.visit_both_time(states.reshape(-1, 2), sc.regions["A"], sc.regions["B"]) <= 7.0)
-    ours = both.contains(states.reshape(-1, 2)).reshape(inside.shape)
-    result = reach.compare_sets(ours, truth.reshape(inside.shape), inside)
+    flat = states.reshape(-1, 2)
+    naive = (reach.feasible_set(sc, "F[0,7] A", progress=False).contains(flat)
+             & reach.feasible_set(sc, "F[0,7] B", progress=False).contains(flat)).reshape(inside.shape)
+    truth = (closed_form.visit_both_time(flat, sc.regions["A"], sc.regions["B"]) <= 7.0).reshape(inside.shape)
+    result = reach.compare_sets(naive, truth, inside)
     assert result.far_false_feasible > 0.05 * result.points  # wrongly feasible: the conflict
     assert result.far_false_infeasible == 0  # and never under-approximates
+
+
+def test_temporal_disjunction_beside_other_conjuncts_warns():
+    sc = scenarios.get("conflict")
+    with pytest.warns(reach.NaiveConjunctionWarning, match=r"F\[0,3\] A \| F\[0,3\] B is solved on its own"):
+        reach.feasible_set(sc, "(F[0,3] A | F[0,3] B) & F[0,3] A", progress=False)
 
 
 def test_cache_returns_the_same_tube_and_changes_with_any_input():
