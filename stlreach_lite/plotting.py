@@ -55,3 +55,15 @@ def draw_trajectory(ax, signal, label: str | None = None, **style):
     ax.plot(signal[0, 0], signal[0, 1], "o", color=line.get_color(), ms=5)
     ax.plot(signal[-1, 0], signal[-1, 1], "x", color=line.get_color(), ms=7, mew=2)
     return line
+
+
+def draw_zero_level(ax, tube_slice, label: str | None = None, fill: bool = False, **style):
+    """The BRT boundary ``h = 0`` of a :class:`~stlreach_lite.reach.TubeSlice` (feasible inside)."""
+    style = {"colors": "k", "linewidths": 1.5, **style}
+    if fill:
+        ax.contourf(tube_slice.x, tube_slice.y, tube_slice.values, levels=[-1e9, 0], colors=[style["colors"]],
+                    alpha=0.15)
+    contour = ax.contour(tube_slice.x, tube_slice.y, tube_slice.values, levels=[0], **style)
+    if label is not None:
+        ax.plot([], [], color=style["colors"], ls=style.get("linestyles", "-"), label=label)
+    return contour

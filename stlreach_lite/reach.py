@@ -20,6 +20,8 @@ CFL step by the reach-avoid projection ``v <- max(min(v, h_T(t)), h_C(t))``:
   control minimising.
 - The state bounds (positions and ``|v_i| <= v_max``) are a constraint of every problem, not only
   the grid's edge; the grid extends two cells past them so that the constraint is resolved.
+- Regions to keep out of (``!O``, a closed door) are inflated by half a grid cell, so that a thin
+  wall cannot leak between grid nodes: the computed sets err on the safe (smaller) side.
 - A nested temporal subformula (``F(G[0,5] T1 | G[0,5] T2)``) is compiled inside-out to the
   time-invariant set ``{x : h_sub(0, x) < 0}``, which then serves as a target or constraint.
 - Top-level ``G`` formulas are constraints of the reach problem over their windows, and after the
@@ -54,10 +56,14 @@ from .scenarios import Scenario
 
 BIG = 1e4  # "inactive" target (+BIG) or constraint (-BIG); values are distances of order 10
 
-#: Grid points inside the state bounds per axis, and the accuracy, for each fidelity.
+#: Grid cells across the state bounds per axis, per fidelity: by scenario where its map asks for it,
+#: else by dynamics. The intersection's map is small and its speeds low (|v| <= 0.3 with |u| <= 1: the
+#: velocity settles in 0.3 s), so few velocity cells suffice; the door puzzle's map is 15 x 10.
 RESOLUTION = {
-    "double_integrator": {"fast": (31, 31, 15, 15), "paper": (51, 51, 25, 25)},
+    "double_integrator": {"fast": (31, 31, 11, 11), "paper": (41, 41, 21, 21)},
     "single_integrator": {"fast": (51, 51), "paper": (101, 101)},
+    "intersection": {"fast": (21, 41, 7, 7), "paper": (31, 61, 11, 11)},
+    "door_key": {"fast": (31, 21, 9, 9), "paper": (46, 31, 15, 15)},
 }
 #: hj-reachability accuracy per dynamics and fidelity. "low" is too dissipative (the free-space reach
 #: test leaves 1024 points wrong more than two cells from the boundary); 2D problems are cheap enough
@@ -130,7 +136,7 @@ class GridSpec:
 
 
 def default_grid(sc: Scenario, points: tuple[int, ...] | None = None) -> GridSpec:
-    points = points or by_fidelity(**RESOLUTION[sc.dynamics])
+    points = points or by_fidelity(**RESOLUTION.get(sc.name, RESOLUTION[sc.dynamics]))
     lo, hi = sc.state_bounds
     if len(points) != sc.state_dim:
         raise ValueError(f"grid points {points} must give one count per state ({sc.state_dim})")
@@ -558,7 +564,12 @@ def _compute_set_value(ctx: _Context, node: stl.Formula) -> np.ndarray:
     if isinstance(node, (stl.InRegion, stl.Predicate)):
         return _atom_value(node, ctx.states).astype(np.float32)
     if isinstance(node, stl.Not):
-        return -_set_value(ctx, node.child)
+        # A region to keep out of (an obstacle, a closed door or gate) is inflated by half a grid cell:
+        # between grid nodes a wall two or three cells thick is not resolved, and the scheme's
+        # overshoot let values leak through its corners (door puzzle, fast grid). Conservative.
+        spacing = ctx.grid.spacing
+        dims = node.child.box.dims if isinstance(node.child, stl.InRegion) else range(len(spacing))
+        return (-_set_value(ctx, node.child) + 0.5 * max(spacing[d] for d in dims)).astype(np.float32)
     if isinstance(node, (stl.And, stl.Or)) and not _is_temporal(node):
         parts = [_set_value(ctx, c) for c in node.children]
         return (np.max if isinstance(node, stl.And) else np.min)(parts, axis=0)

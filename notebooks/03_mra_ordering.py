@@ -1,0 +1,177 @@
+# ---
+# jupyter:
+#   jupytext:
+#     cell_metadata_filter: -all
+#     formats: ipynb,py:percent
+#     notebook_metadata_filter: kernelspec,jupytext,-jupytext.text_representation.jupytext_version
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#       format_version: '1.3'
+#   kernelspec:
+#     display_name: Python 3 (ipykernel)
+#     language: python
+#     name: python3
+# ---
+
+# %% [markdown]
+# # 03 · Multiple reach-avoid: orderings, time coupling, suffix sharing
+#
+# **Reproduces** the MRA construction of section 3.2.1 ("Accommodating MRA problem"): for every
+# ordering of the reach obligations, solve the last stage, make it part of the previous stage's
+# target, and so on backward; the union over orderings is the feasible set. Beyond the paper, and
+# the default here: the next stage's *tube* is the target at the time of arrival (the time budget
+# is shared), a dwell ends in the next tube at the end of the dwell, an until's constraint holds in
+# every stage up to its own target, and orderings with the same remaining obligations share a tube.
+#
+# **Needs** jax + hj-reachability. **Takes** about a minute at `STLREACH_FIDELITY=fast` and at
+# `paper` (the examples are 2D single integrators, $\dot p = u$, $|u_i| \le 1$, where the truth is a
+# brute-force minimum over orders and entry points).
+
+# %%
+import matplotlib.pyplot as plt
+import numpy as np
+
+from stlreach_lite import closed_form, mra, plotting, reach, report, scenarios
+from stlreach_lite.regions import Box
+from stlreach_lite.scenarios import Scenario
+
+NOTEBOOK = "03_mra_ordering"
+toy = scenarios.get("conflict")
+
+
+def toy_with(regions: dict[str, Box]) -> Scenario:
+    """The conflict toy's dynamics and bounds with other regions."""
+    return Scenario(name="toy", title="single integrator", regions=regions, roles={k: "target" for k in regions},
+                    state_bounds=toy.state_bounds, input_bounds=toy.input_bounds, spec_template=lambda T: "",
+                    default_T=1.0, dynamics="single_integrator")
+
+
+def plane(sc: Scenario, values: np.ndarray):
+    grid = reach.default_grid(sc)
+    ax_x, ax_y = grid.axes()
+    return reach.TubeSlice(ax_x, ax_y, values.T, "px", "py")
+
+
+# %% [markdown]
+# ## Orderings and their union on the conflict toy
+#
+# $\Diamond_{[0,7]} A \wedge \Diamond_{[0,7]} B$: two orderings. Each is two stage solves (visit the
+# second target, then the first with the second's tube as part of its target); the union is the MRA
+# set, compared with the brute-force truth.
+
+# %%
+T = toy.default_T
+full = reach.feasible_set(toy, toy.spec(T), mra_options=reach.MRAOptions(share_suffixes=False), progress=False)
+print(full.describe())
+grid = reach.default_grid(toy)
+states = grid.states()
+inside = toy.in_bounds(states)
+truth = (closed_form.visit_both_time(states.reshape(-1, 2), toy.regions["A"], toy.regions["B"]) <= T)
+truth = truth.reshape(inside.shape)
+union = full.values[0] < 0
+vs_truth = reach.compare_sets(union, truth, inside, margin_cells=2)
+print("MRA against the truth:", vs_truth.summary())
+
+fig, axes = plt.subplots(1, 3, figsize=(15, 4.8))
+for ax, (name, value) in zip(axes, full.parts.items()):
+    plotting.draw_map(toy, ax)
+    plotting.draw_zero_level(ax, plane(toy, value), fill=True, colors="tab:blue")
+    ax.set_title(name.replace("order ", "ordering: "))
+plotting.draw_map(toy, axes[2])
+axes[2].contourf(grid.axes()[0], grid.axes()[1], truth.T.astype(float), levels=[0.5, 1.5], colors=["tab:green"],
+                 alpha=0.3)
+plotting.draw_zero_level(axes[2], full.slice(), label="MRA (union)")
+axes[2].set_title("union of the orderings (black) vs truth (green)")
+axes[2].legend(loc="lower right", fontsize=8)
+fig.tight_layout()
+report.save_figure(fig, "03_mra_orderings")
+
+# %% [markdown]
+# ## The paper's variant against the time-coupled one
+#
+# The paper intersects each stage's target with the next stage's BRT *at time 0*: a state may
+# reach $A$ after 4 s and still be counted as able to reach $B$ "within 7 s" from there, although
+# only 3 s are left. The time-coupled version asks the next stage's tube at the arrival time.
+
+# %%
+paper = reach.feasible_set(toy, toy.spec(T), mra_options=reach.PAPER_MRA, progress=False)
+coupled = reach.feasible_set(toy, toy.spec(T), progress=False)
+paper_set, coupled_set = paper.values[0] < 0, coupled.values[0] < 0
+only_paper = paper_set & ~coupled_set & inside
+print(f"paper's variant: {paper_set[inside].sum()} feasible points, time-coupled: {coupled_set[inside].sum()}; "
+      f"{only_paper.sum()} points only the paper's variant accepts, of which {(only_paper & ~truth).sum()} are "
+      "truly infeasible")
+fig, ax = plt.subplots(figsize=(5.5, 5))
+plotting.draw_map(toy, ax)
+plotting.draw_zero_level(ax, paper.slice(), label="paper's variant", colors="tab:red", linestyles="--")
+plotting.draw_zero_level(ax, coupled.slice(), label="time-coupled", colors="k")
+ii, jj = np.nonzero(only_paper)
+ax.plot(grid.axes()[0][ii], grid.axes()[1][jj], "x", color="tab:red", ms=3)
+ax.legend(loc="lower right", fontsize=8)
+ax.set_title("states only the paper's variant accepts (x)")
+report.save_figure(fig, "03_paper_vs_time_coupled")
+
+# %% [markdown]
+# The paper's variant here accepts almost everything from which each target can be reached on its
+# own: the second leg is checked against the full 7 s again. Time coupling is not a small
+# correction.
+#
+# ## An until holds until its own target
+#
+# $(\neg D\ \mathcal{U}_{[0,12]}\ K) \wedge \Diamond_{[0,12]} B$ with a wall $D$ between the start
+# (left) and both $K$ and $B$ (right): $K$ must come before any crossing of $D$, so nothing left of
+# the wall is feasible. Pairing the until's constraint with its own stage only (as the paper's
+# algorithm does) lets the ordering $B, K$ cross $D$ on the way to $B$. The door puzzle (scenario
+# 3, notebook 04) has the same structure: going for $K_1$ must keep out of both doors.
+
+# %%
+walled = toy_with({"D": Box.from_extent(-1, 0, -5, 5), "K": Box.from_extent(3, 4, 2, 3),
+                   "B": Box.from_extent(3, 4, -3, -2)})
+until_spec = "(!D U[0,12] K) & F[0,12] B"
+pending = reach.feasible_set(walled, until_spec, progress=False)
+own = reach.feasible_set(walled, until_spec, mra_options=reach.MRAOptions(until_scope="own"), progress=False)
+left_of_wall = (states[..., 0] < -1) & inside
+wrong_left = (own.values[0] < 0) & left_of_wall
+print(f"left of the wall: {(pending.values[0] < 0)[left_of_wall].sum()} feasible with the until held until K, "
+      f"{wrong_left.sum()} with it held in its own stage only")
+fig, ax = plt.subplots(figsize=(5.5, 5))
+plotting.draw_map(walled, ax)
+plotting.draw_zero_level(ax, own.slice(), label="until in its own stage only", colors="tab:red", linestyles="--")
+plotting.draw_zero_level(ax, pending.slice(), label="until held until K", colors="k")
+ax.legend(loc="lower left", fontsize=8)
+report.save_figure(fig, "03_until_scope")
+
+# %% [markdown]
+# ## Solve counts with and without suffix sharing
+#
+# Three obligations, six orderings. Solving each ordering on its own takes $3! \cdot 3 = 18$ stage
+# solves; sharing the tube of each set of remaining obligations takes $3 \cdot 2^2 = 12$, for the
+# same set (up to the scheme's rounding: min and the WENO update commute only approximately).
+
+# %%
+three = toy_with({"A": Box.from_extent(-4, -3, 2, 3), "B": Box.from_extent(2.5, 3.5, 2, 3),
+                  "C": Box.from_extent(-0.5, 0.5, -4, -3)})
+spec3 = "F[0,12] A & F[0,12] B & F[0,12] C"
+shared = reach.feasible_set(three, spec3, progress=False)
+enumerated = reach.feasible_set(three, spec3, mra_options=reach.MRAOptions(share_suffixes=False), progress=False)
+counts = {n: (mra.solves_with_sharing(n), mra.solves_full_enumeration(n)) for n in range(1, 6)}
+print("stage solves (sharing, full enumeration) for N obligations:", counts)
+print("measured:", shared.settings["mra"][0]["stage_solves"], "vs", enumerated.settings["mra"][0]["stage_solves"])
+flipped = ((shared.values[0] < 0) != (enumerated.values[0] < 0)) & inside
+print(f"points where the two sets differ: {flipped.sum()} of {(shared.values[0] < 0)[inside].sum()} feasible")
+
+# %%
+report.add_row(NOTEBOOK, "Sec. 3.2.1 MRA", "conflict toy: MRA vs brute-force truth",
+               "MRA is exact (claim)", vs_truth.summary().split(";")[0] + f"; worst {vs_truth.worst_cells} cells",
+               "disagreements only at the boundary, where hj's dissipation rounds kinks")
+report.add_row(NOTEBOOK, "Sec. 3.2.1 MRA", "paper's variant vs time-coupled (feasible points)",
+               "-", f"{paper_set[inside].sum()} vs {coupled_set[inside].sum()}",
+               "the paper checks the next stage's BRT at time 0, not at the arrival time")
+report.add_row(NOTEBOOK, "Sec. 3.2.1 MRA", "stage solves for 3 obligations, sharing vs enumeration", "-",
+               f"{shared.settings['mra'][0]['stage_solves']} vs {enumerated.settings['mra'][0]['stage_solves']}", "")
+assert vs_truth.far_false_feasible == 0 and vs_truth.far_false_infeasible == 0
+assert only_paper.sum() > 0 and not np.any(coupled_set & ~paper_set & inside)
+assert (pending.values[0] < 0)[left_of_wall].sum() == 0 and wrong_left.sum() > 0
+assert shared.settings["mra"][0]["stage_solves"] == 12 and enumerated.settings["mra"][0]["stage_solves"] == 18
+assert flipped.sum() < 0.05 * (shared.values[0] < 0)[inside].sum()

@@ -1,0 +1,179 @@
+# ---
+# jupyter:
+#   jupytext:
+#     cell_metadata_filter: -all
+#     formats: ipynb,py:percent
+#     notebook_metadata_filter: kernelspec,jupytext,-jupytext.text_representation.jupytext_version
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#       format_version: '1.3'
+#   kernelspec:
+#     display_name: Python 3 (ipykernel)
+#     language: python
+#     name: python3
+# ---
+
+# %% [markdown]
+# # 04 · HJ solving: the scenario BRTs and the baseline row of Table 1
+#
+# **Reproduces** the BRT zero levels (the black lines) of Fig. 1 centre (scenario 1, here at
+# $T = 8, 9, 10$ s), Fig. 2 centre and right (scenario 2, $T = 10, 11$ s) and Fig. 3 right
+# (scenario 3, $T = 20$ s), each on the $(p_x, p_y)$ slice at zero velocity, and the *Baseline* row
+# of Table 1 (the hj-reachability time for scenario 1 at $T = 10$ and scenario 2 at $T = 15$).
+#
+# **Needs** jax + hj-reachability. Every conjunction of reach obligations is solved by the
+# time-coupled multiple reach-avoid of notebook 03; tubes are cached for notebooks 05-07.
+#
+# **Takes** about 5 minutes at `STLREACH_FIDELITY=fast` on 2 cores (scenario 1 on 35 x 35 x 15 x 15
+# grid points, scenario 2 on 25 x 45 x 11 x 11, scenario 3 on 35 x 25 x 13 x 13; one timing run).
+# The `paper` fidelity (`reach.RESOLUTION`, three timing runs) takes far longer. Re-runs load
+# cached tubes, except the timing runs.
+#
+# The dynamics are the continuous double integrator $\dot p = v$, $\dot v = u$ (the paper's
+# $A = [[I, I], [0, I]]$ is stlpy's discrete model at $\Delta t = 1$; see `stlreach_lite.dynamics`).
+
+# %%
+import os
+import time
+
+import matplotlib.pyplot as plt
+import numpy as np
+
+from stlreach_lite import plotting, reach, report, scenarios
+from stlreach_lite.config import by_fidelity, fidelity
+
+NOTEBOOK = "04_hj_solving"
+print("fidelity:", fidelity(), "| cores:", os.cpu_count())
+
+# %%
+def brts(name: str, horizons):
+    sc = scenarios.get(name)
+    tubes = {}
+    for T in horizons:
+        tubes[T] = reach.feasible_set(sc, sc.spec(T))
+        print(f"{name}, T = {T:g} s:", tubes[T].describe().splitlines()[2])
+    return sc, tubes
+
+
+def draw_brts(sc, tubes, colors=("k", "tab:purple", "tab:orange"), ax=None):
+    ax = plotting.draw_map(sc, ax)
+    for (T, tube), color in zip(tubes.items(), colors):
+        plotting.draw_zero_level(ax, tube.slice(vx=0, vy=0), label=f"BRT, T = {T:g} s", colors=color)
+    ax.legend(loc="lower right", fontsize=8)
+    return ax
+
+
+def rest_fraction(tube):
+    """Fraction of the (p_x, p_y) slice at rest, inside the bounds, that is feasible."""
+    sl = tube.slice(vx=0, vy=0)
+    lo, hi = tube.settings["state_bounds"]
+    gx, gy = np.meshgrid(sl.x, sl.y)
+    inside = (gx >= lo[0]) & (gx <= hi[0]) & (gy >= lo[1]) & (gy <= hi[1])
+    return float(sl.feasible[inside].mean())
+
+
+# %% [markdown]
+# ## Scenario 1 (Fig. 1 centre): $T = 8, 9, 10$ s
+#
+# The feasible set at rest is small: a state must reach a target, stay there 5 s, and still reach
+# the goal by $T$ at $|v| \le 1$, $|u| \le 0.5$. With $T = 8$ only states in $T_2$ (just below
+# the goal) qualify, and only just: the dwell must end at $T_2$'s top edge at full speed
+# ($v_y = 1$ after accelerating over the box's 1 m height), leaving 0.5 s of slack for the 2.5 m
+# to the goal. Resolving that takes more than the 2-3 cells per box of our grids: at the `fast`
+# fidelity the $T = 8$ set at rest comes out **empty**, where the paper draws a small set (see
+# `paper_figures/REPORT.md`). Each extra second widens the set.
+
+# %%
+sc1, tubes1 = brts("either_or", (8, 9, 10))
+fig, ax = plt.subplots(figsize=(6, 6))
+draw_brts(sc1, tubes1, ax=ax)
+ax.set_title("Scenario 1: BRT at rest (Fig. 1 centre)")
+report.save_figure(fig, "fig1_center_brt")
+fractions1 = {T: rest_fraction(t) for T, t in tubes1.items()}
+print("feasible share of the map at rest:", fractions1)
+
+# %% [markdown]
+# ## Scenario 2 (Fig. 2 centre and right): $T = 10, 11$ s
+#
+# Our geometry (the paper gives only bounds and roads, see the scenario's docstring): visit $g_1$,
+# then $g_2$ (the gate $t_1$ closes the right arm until $g_1$), never below the gate $t_2$ before
+# $g_2$, on the roads, around the obstacles.
+
+# %%
+sc2, tubes2 = brts("intersection", (10, 11))
+fig, axes = plt.subplots(1, 2, figsize=(8, 6))
+for ax, (T, tube) in zip(axes, tubes2.items()):
+    draw_brts(sc2, {T: tube}, ax=ax)
+    ax.set_title(f"Scenario 2, T = {T:g} s")
+fig.tight_layout()
+report.save_figure(fig, "fig2_center_right_brt")
+fractions2 = {T: rest_fraction(t) for T, t in tubes2.items()}
+print("feasible share of the map at rest:", fractions2)
+
+# %% [markdown]
+# ## Scenario 3 (Fig. 3 right): $T = 20$ s
+#
+# Two keys, two doors, one goal: three reach obligations, so $3! = 6$ orderings; with suffix
+# sharing the programme needs $3 \cdot 2^2 = 12$ stage solves instead of $3! \cdot 3 = 18$. The
+# until constraints hold until their own key is reached, in every stage (notebook 03).
+
+# %%
+sc3, tubes3 = brts("door_key", (20,))
+fig, ax = plt.subplots(figsize=(8, 5.5))
+draw_brts(sc3, tubes3, ax=ax)
+ax.set_title("Scenario 3: BRT at rest, T = 20 s (Fig. 3 right)")
+report.save_figure(fig, "fig3_right_brt")
+print(tubes3[20].describe())
+fractions3 = {20: rest_fraction(tubes3[20])}
+
+# %% [markdown]
+# ## Table 1, baseline row
+#
+# The paper times hj-reachability on a laptop GPU (RTX 4050) for scenario 1 at $T = 10$ and
+# scenario 2 at $T = 15$, mean of three runs. We time the same computation on the CPU cores of
+# this machine with the cache off (three runs at the `paper` fidelity, one at `fast`); the solver
+# is already compiled for these grids by the cells above.
+
+# %%
+def time_baseline(name: str, T: float, runs: int):
+    sc = scenarios.get(name)
+    seconds = []
+    for _ in range(runs):
+        start = time.perf_counter()
+        tube = reach.feasible_set(sc, sc.spec(T), progress=False, use_cache=False)
+        seconds.append(time.perf_counter() - start)
+    return float(np.mean(seconds)), tube
+
+
+runs = by_fidelity(fast=1, paper=3)
+baseline = {}
+for name, T, paper_seconds in (("either_or", 10, 39.488), ("intersection", 15, 9.153)):
+    mean, tube = time_baseline(name, T, runs)
+    baseline[name] = mean
+    print(f"{name}, T = {T} s: {mean:.1f} s (mean of {runs}) on grid {tube.settings['grid']} with "
+          f"{os.cpu_count()} CPU cores; paper: {paper_seconds} s on a laptop GPU")
+    report.add_row(NOTEBOOK, "Table 1, Baseline", f"hj-reachability seconds, {name} T = {T} s",
+                   f"{paper_seconds}", f"{mean:.1f}",
+                   f"{os.cpu_count()} CPU cores, grid {tube.settings['grid']}, mean of {runs}; paper: RTX 4050 GPU "
+                   "and an unstated grid; ours includes every MRA stage")
+
+# %%
+for fractions, item in ((fractions1, "Fig. 1 centre"), (fractions2, "Fig. 2"), (fractions3, "Fig. 3 right")):
+    for T, share in fractions.items():
+        report.add_row(NOTEBOOK, item, f"BRT at rest, T = {T:g} s: share of the map", "drawn (no number)",
+                       f"{share:.3f}", "time-coupled MRA; the paper's version is larger (notebook 03)")
+if fractions1[8] == 0:
+    report.add_row(NOTEBOOK, "Fig. 1 centre", "BRT at rest, T = 8 s", "non-empty (drawn)", "empty",
+                   f"grid {tubes1[8].settings['grid']}: T1/T2 are 2-3 cells; the T = 8 margin is 0.5 s (dwell "
+                   "ending at full speed at T2's edge); the paper's grid is not stated")
+all_fractions = [fractions1[9], fractions1[10], *fractions2.values(), *fractions3.values()]
+assert all(0 < f < 1 for f in all_fractions), all_fractions  # non-empty and smaller than the map
+assert fractions1[8] < 1
+assert fractions1[8] <= fractions1[9] <= fractions1[10] and fractions2[10] <= fractions2[11]  # grows with T
+for tubes in (tubes1, tubes2):
+    Ts = sorted(tubes)
+    for small, large in zip(Ts, Ts[1:]):
+        inside_small = tubes[small].values[0] < 0
+        inside_large = tubes[large].values[0] < 0
+        assert np.mean(inside_small & ~inside_large) < 0.001  # a longer mission keeps every feasible state
