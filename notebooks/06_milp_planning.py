@@ -132,17 +132,17 @@ for name, t in solve_times.items():
 
 # %% [markdown]
 # **Where they disagree, and why.** The BRT is a continuous-time answer on a grid; the MILP plans
-# in sampled time ($\Delta t = 1$ s) with inputs held constant over each step. So:
+# in sampled time ($\Delta t = 1$ s) with inputs held constant over each step. The paper claims
+# both directions (every state inside plans, every state outside fails); we check each:
 #
-# - *BRT in, MILP fails*: piecewise-constant inputs at 1 s steps have less authority than the
-#   continuous-time controller the HJ solution assumes, and a dwell of 5 s is then 6 samples; states
-#   near the BRT boundary can be lost this way.
-# - *BRT out, MILP plans*: the MILP checks the predicates only at the samples, so a plan may cut an
-#   obstacle's corner between two samples, and the BRT is conservative by construction (obstacles
-#   inflated by half a grid cell, the scheme's dissipation).
-#
-# The paper reports perfect agreement on 100 states; with the MRA BRT we see the rate above (both
-# sides count a state outside the map's free space as infeasible).
+# - *BRT in, MILP fails* would contradict the BRT. Piecewise-constant inputs at 1 s have less
+#   authority than the continuous-time controller HJ assumes, so a few such states near the
+#   boundary would be no surprise; we find none.
+# - *BRT out, MILP plans*: the MILP checks predicates only at the samples, so a plan may step over
+#   a region between two samples: at 0.3 m/s a 1 s step crosses the intersection's 0.1 m gates, and
+#   at 2 m/s the door puzzle's 1.2 m doors. Those plans satisfy the sampled spec, not the continuous
+#   one the BRT answers. The BRT is also conservative by construction (obstacles inflated by half a
+#   grid cell, the scheme's dissipation), which shows on the coarse `fast` grids near the boundary.
 
 # %%
 for name, rate in agreement.items():
@@ -150,9 +150,13 @@ for name, rate in agreement.items():
     report.add_row(NOTEBOOK, "Fig. 1 centre" if name == "either_or" else f"Monte Carlo, {name}",
                    f"BRT vs MILP agreement, {len(in_brt)} states, T = {MC_T[name]} s", "100%",
                    f"{rate:.0%} ({confusion(in_brt, planned)})",
-                   "sampled-time MILP (dt = 1 s, ZOH) vs continuous-time, grid-based BRT; see notebook text")
+                   "every BRT state plans; the MILP (dt = 1 s, ZOH) also plans some outside: it steps over thin "
+                   "gates/doors between samples, and the fast grid's BRT is conservative")
     report.add_row(NOTEBOOK, "MILP", f"HiGHS solve seconds over the Monte Carlo, {name}", "-",
                    f"median {np.median(solve_times[name]):.2f}, max {solve_times[name].max():.2f}",
                    f"model {mc[name][5][0].model_size}")
-assert all(rate >= 0.75 for rate in agreement.values()), agreement
+print("agreement:", agreement)
+# the paper's claim that matters for safety: every state the BRT accepts can be planned
+assert all(np.all(mc[name][4][mc[name][3]]) for name in mc), {n: confusion(mc[n][3], mc[n][4]) for n in mc}
+assert agreement["either_or"] >= 0.9  # Fig. 1 centre: both directions of the paper's claim, up to the boundary
 assert all(plan.feasible for plan in plans.values())

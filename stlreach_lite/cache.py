@@ -21,6 +21,8 @@ from . import __version__
 from .report import project_root
 
 CACHE_DIR_VARIABLE = "STLREACH_CACHE_DIR"
+#: Bumped whenever what is stored under a key changes, so that old entries are never misread.
+FORMAT = 2
 
 
 def cache_dir(kind: str) -> Path:
@@ -44,7 +46,8 @@ def _canonical(value):
 
 def key(inputs: dict) -> str:
     """The hash of ``inputs`` and the library version (hex, 24 characters)."""
-    payload = json.dumps({"inputs": _canonical(inputs), "stlreach_lite": __version__}, sort_keys=True)
+    payload = json.dumps({"inputs": _canonical(inputs), "stlreach_lite": __version__, "format": FORMAT},
+                         sort_keys=True)
     return hashlib.sha256(payload.encode()).hexdigest()[:24]
 
 

@@ -44,6 +44,7 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import json
 import time
 import warnings
 from dataclasses import dataclass, field
@@ -586,11 +587,15 @@ def _cached(ctx: _Context, what: str, regions: dict, compute, times=None):
         hit = cache.load("tubes", inputs)
         if hit is not None:
             ctx.solves.append((f"{what} (cached)", 0.0, 0))
+            ctx.mra_log.extend(json.loads(str(hit["mra_log"])))
             parts = {k.removeprefix("part:"): v for k, v in hit.items() if k.startswith("part:")}
             return hit["times"], hit["values"], parts
+    logged = len(ctx.mra_log)
     times, values, parts = compute()
     if ctx.use_cache:
-        cache.save("tubes", inputs, {"times": times, "values": values, **{f"part:{k}": v for k, v in parts.items()}})
+        log = np.array(json.dumps(ctx.mra_log[logged:]))
+        cache.save("tubes", inputs, {"times": times, "values": values, "mra_log": log,
+                                     **{f"part:{k}": v for k, v in parts.items()}})
     return times, values, parts
 
 
