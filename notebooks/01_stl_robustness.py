@@ -74,10 +74,10 @@ fig.tight_layout()
 for figure_name, name in maps.items():
     single, ax = plt.subplots(figsize=(4.5, 4.5))
     plotting.draw_map(scenarios.get(name), ax)
-    report.save_figure(single, figure_name)
+    saved = report.save_figure(single, figure_name)
     plt.close(single)
     report.add_row(NOTEBOOK, f"Fig. {figure_name[3]} (left)", "scenario map", "drawn",
-                   f"paper_figures/{figure_name}.png",
+                   str(saved.relative_to(report.project_root())),
                    "our geometry (the paper gives only bounds and roads)" if name == "intersection" else "")
 
 # %% [markdown]
