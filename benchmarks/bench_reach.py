@@ -2,11 +2,15 @@
 
 Prints the grid, its points, the solver's CFL steps, seconds (median of 3 runs after a JIT warm-up
 run, cache off) and the peak resident memory of the process. Each fidelity runs in its own
-process so that peaks do not mix. Until the MRA issue, this spec (two reach obligations) is solved
-naively: a warning says so.
+process so that peaks do not mix. The spec's two reach obligations (the dwell and the goal) are
+solved by time-coupled multiple reach-avoid: the describe() lines list every solve.
 
-    .venv/bin/python benchmarks/bench_reach.py            # both fidelities
-    .venv/bin/python benchmarks/bench_reach.py fast       # one
+    .venv/bin/python benchmarks/bench_reach.py                 # both fidelities, median of 3
+    .venv/bin/python benchmarks/bench_reach.py paper 1         # one fidelity, one timed run
+
+The same script then checks convergence against ground truth: the free-space reach of
+``tests/test_reach.py`` (``F[0,4] B``, bang-bang closed form) on each fidelity's grid, reporting the
+farthest disagreement from the true boundary in cells.
 """
 
 from __future__ import annotations
@@ -17,16 +21,14 @@ import statistics
 import subprocess
 import sys
 import time
-import warnings
 
 
-def run_one(fidelity: str, repeats: int = 3) -> None:
+def run_one(fidelity: str, repeats: int) -> None:
     os.environ["STLREACH_FIDELITY"] = fidelity
     from stlreach_lite import reach, scenarios
 
     sc = scenarios.get("either_or")
     spec = sc.spec(10)
-    warnings.simplefilter("ignore", reach.NaiveConjunctionWarning)
     reach.feasible_set(sc, spec, progress=False, use_cache=False)  # JIT warm-up
     seconds, tube = [], None
     for _ in range(repeats):
@@ -40,13 +42,38 @@ def run_one(fidelity: str, repeats: int = 3) -> None:
           f"{statistics.median(seconds):.1f} s (median of {repeats}; {min(seconds):.1f}-{max(seconds):.1f}), "
           f"peak RSS {peak:.2f} GiB, feasible at rest-slice fraction "
           f"{float((tube.slice(vx=0, vy=0).values < 0).mean()):.3f}")
-    for name, sec, steps in s["solves"]:
-        print(f"       {name}: {sec:.1f} s, {steps} steps")
+    print("       " + tube.describe().replace("\n", "\n       "))
+    check_convergence()
+
+
+def check_convergence() -> None:
+    import numpy as np
+
+    from stlreach_lite import closed_form, reach, stl
+    from stlreach_lite.regions import Box
+    from stlreach_lite.scenarios import Scenario
+
+    box = Box.from_extent(4, 6, 4, 6)
+    sc = Scenario("free_space", "free space", {"B": box}, {"B": "target"},
+                  (np.array([0.0, 0, -1, -1]), np.array([10.0, 10, 1, 1])),
+                  (np.array([-0.5, -0.5]), np.array([0.5, 0.5])), lambda T: "", 4.0)
+    grid = reach.default_grid(sc)
+    tube = reach.feasible_set(sc, stl.parse("F[0,4] B", sc.regions), progress=False, use_cache=False)
+    states = grid.states()
+    inside = sc.in_bounds(states)
+    flat = states.reshape(-1, 4)
+    tmin = closed_form.box_first_reach_time(flat, box, 0.5, 1.0, 4.0, step=0.01)
+    walls = np.ones(len(flat), bool)
+    for d in range(2):
+        walls &= closed_form.axis_can_stay(flat[:, d], flat[:, 2 + d], 0.0, 10.0, 4.0, 0.5)
+    truth = ((tmin <= 4.0) & walls).reshape(inside.shape)
+    result = reach.compare_sets(tube.contains(flat).reshape(inside.shape), truth, inside)
+    print(f"       convergence, free-space F[0,4] B on grid {grid.describe()}: {result.summary()}")
 
 
 def main(argv: list[str]) -> None:
-    if len(argv) == 2 and argv[1] in ("fast", "paper"):
-        run_one(argv[1])
+    if len(argv) >= 2 and argv[1] in ("fast", "paper"):
+        run_one(argv[1], int(argv[2]) if len(argv) > 2 else 3)
         return
     print(f"scenario 1 (either_or), T = 10 s, {os.cpu_count()} cores")
     for fidelity in ("fast", "paper"):
