@@ -249,49 +249,34 @@ class Or(_NAry):
 
 
 @dataclass(frozen=True, eq=True)
-class Eventually(Formula):
+class _Windowed(Formula):
+    """A unary temporal operator over the window ``[t + a, t + b]``."""
+
+    child: Formula
+    a: float
+    b: float
+
+    def __post_init__(self) -> None:
+        a, b = _check_interval(self.a, self.b)
+        object.__setattr__(self, "a", a)
+        object.__setattr__(self, "b", b)
+
+    def horizon(self) -> float:
+        return self.b + self.child.horizon()
+
+    def state_dim(self) -> int:
+        return self.child.state_dim()
+
+    def nnf(self) -> Formula:
+        return type(self)(self.child.nnf(), self.a, self.b)
+
+
+class Eventually(_Windowed):
     """``F_[a,b] child``: ``max_{t' in [t+a, t+b]} rho(child, t')``."""
 
-    child: Formula
-    a: float
-    b: float
 
-    def __post_init__(self) -> None:
-        a, b = _check_interval(self.a, self.b)
-        object.__setattr__(self, "a", a)
-        object.__setattr__(self, "b", b)
-
-    def horizon(self) -> float:
-        return self.b + self.child.horizon()
-
-    def state_dim(self) -> int:
-        return self.child.state_dim()
-
-    def nnf(self) -> Formula:
-        return Eventually(self.child.nnf(), self.a, self.b)
-
-
-@dataclass(frozen=True, eq=True)
-class Always(Formula):
+class Always(_Windowed):
     """``G_[a,b] child``: ``min_{t' in [t+a, t+b]} rho(child, t')``."""
-
-    child: Formula
-    a: float
-    b: float
-
-    def __post_init__(self) -> None:
-        a, b = _check_interval(self.a, self.b)
-        object.__setattr__(self, "a", a)
-        object.__setattr__(self, "b", b)
-
-    def horizon(self) -> float:
-        return self.b + self.child.horizon()
-
-    def state_dim(self) -> int:
-        return self.child.state_dim()
-
-    def nnf(self) -> Formula:
-        return Always(self.child.nnf(), self.a, self.b)
 
 
 @dataclass(frozen=True, eq=True)
@@ -321,7 +306,7 @@ class Until(Formula):
 def _children(node: Formula) -> tuple[Formula, ...]:
     if isinstance(node, _NAry):
         return node.children
-    if isinstance(node, (Not, Eventually, Always)):
+    if isinstance(node, (Not, _Windowed)):
         return (node.child,)
     if isinstance(node, Until):
         return (node.left, node.right)
