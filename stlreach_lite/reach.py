@@ -45,6 +45,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 import json
+import math
 import time
 import warnings
 from dataclasses import dataclass, field
@@ -148,12 +149,12 @@ def default_grid(sc: Scenario, points: tuple[int, ...] | None = None) -> GridSpe
 # Memory
 
 
-def estimate_bytes(grid: GridSpec, n_times: int) -> int:
-    """Peak bytes of one stage solve: hj-reachability's working arrays (gradients, dissipation,
-    Runge-Kutta stages, about ``12 d + 20`` floats a point) plus the stage's and the invariance
-    tube's stored times (float32)."""
+def estimate_bytes(grid: GridSpec, n_times: int, tubes: int = 3) -> int:
+    """Peak bytes of a solve: hj-reachability's working arrays (gradients, dissipation, Runge-Kutta
+    stages, about ``12 d + 20`` floats a point) plus ``tubes`` float32 tubes alive at once (a stage,
+    its target and the invariance tube; MRA keeps a level of its subset programme besides)."""
     d = len(grid.shape)
-    return int(grid.size * 4 * (12 * d + 20) + 3 * n_times * grid.size * 4)
+    return int(grid.size * 4 * (12 * d + 20) + tubes * n_times * grid.size * 4)
 
 
 def free_bytes() -> int:
@@ -167,8 +168,8 @@ def free_bytes() -> int:
         return int(info["MemAvailable"].split()[0]) * 1024
 
 
-def check_memory(grid: GridSpec, n_times: int) -> None:
-    need, free = estimate_bytes(grid, n_times), free_bytes()
+def check_memory(grid: GridSpec, n_times: int, tubes: int = 3) -> None:
+    need, free = estimate_bytes(grid, n_times, tubes), free_bytes()
     if need <= 0.8 * free:
         return
     factor = (0.8 * free / need) ** (1 / len(grid.shape))
@@ -714,6 +715,8 @@ def _compile(ctx: _Context, node: stl.Formula):
                 targets = [_Term(o.target, o.window), _Term(next_tube, o.window, tube=True)]
             return _solve_stage(ctx, name, times, targets, constraints)
 
+        if ctx.window is None:  # the widest level of the subset programme is alive with the stage's tubes
+            check_memory(ctx.grid, K, tubes=3 + math.comb(len(obligations), len(obligations) // 2))
         result = mra.solve(len(obligations), stage, keep, share_suffixes=options.share_suffixes)
         parts.append(result.tube)
         ctx.mra_log.append({
