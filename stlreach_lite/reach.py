@@ -405,7 +405,7 @@ class _Context:
             "accuracy": self.accuracy,
             "time_step": self.time_step,
             "mra": dataclasses.asdict(self.mra),
-            "hj_reachability": getattr(hj, "__version__", "0.7.0"),
+            "hj_reachability": hj.__version__,
         }
 
 
@@ -419,6 +419,10 @@ class _Term:
 
     def at(self, k: int) -> np.ndarray:
         return self.values[k] if self.tube else self.values
+
+    def active(self, during: tuple[float, float]) -> bool:
+        """Whether the window covers the whole of ``during`` (window edges are stored times)."""
+        return self.window[0] <= during[0] + 1e-9 and during[1] <= self.window[1] + 1e-9
 
 
 def _solve_stage(ctx: _Context, name: str, times: np.ndarray, targets: list[_Term],
@@ -439,14 +443,12 @@ def _solve_stage(ctx: _Context, name: str, times: np.ndarray, targets: list[_Ter
     inactive_target = np.full(shape, BIG, np.float32)
 
     def target_at(k: int, during: tuple[float, float]) -> np.ndarray:
-        lo, hi = during
-        if not targets or not all(term.window[0] <= lo + 1e-9 and hi <= term.window[1] + 1e-9 for term in targets):
+        if not targets or not all(term.active(during) for term in targets):
             return inactive_target
         return np.max([term.at(k) for term in targets], axis=0).astype(np.float32)
 
     def constraint_at(k: int, during: tuple[float, float]) -> np.ndarray:
-        lo, hi = during
-        active = [term.at(k) for term in constraints if term.window[0] <= lo + 1e-9 and hi <= term.window[1] + 1e-9]
+        active = [term.at(k) for term in constraints if term.active(during)]
         return np.max([ctx.h_state, *active], axis=0).astype(np.float32)
 
     advance = _advance_fn()
