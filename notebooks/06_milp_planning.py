@@ -38,11 +38,7 @@ from stlreach_lite import milp, plotting, reach, report, scenarios, stl
 from stlreach_lite.config import by_fidelity
 
 NOTEBOOK = "06_milp_planning"
-PLANS = {  # scenario: (T, dt, an initial state for the drawn reference plan)
-    "either_or": (10, 1.0, [7.5, 5.0, 0.0, 0.0]),
-    "intersection": (10, 1.0, [0.0, 1.0, 0.0, 0.0]),
-    "door_key": (20, 1.0, [6.0, 5.0, 0.0, 0.0]),
-}
+PLANS = milp.REFERENCE_PLANS  # scenario: (T, dt, the initial state of the drawn reference plan)
 
 # %% [markdown]
 # ## Reference plans for the three scenarios
@@ -61,7 +57,7 @@ for ax, (name, (T, dt, x0)) in zip(axes, PLANS.items()):
     if plan.feasible:
         plotting.draw_trajectory(ax, plan.states, color="k", label=f"plan, rho = {plan.rho:.3f}")
         ax.legend(loc="lower right", fontsize=8)
-    ax.set_title(f"{sc.title}, T = {T} s")
+    ax.set_title(f"{sc.title}, T = {T:g} s")
 fig.tight_layout()
 report.save_figure(fig, "06_milp_plans")
 

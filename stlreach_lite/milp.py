@@ -43,6 +43,13 @@ from .scenarios import Scenario
 SOLVERS = ("highs", "gurobi")
 MODELS = ("zoh", "euler")
 
+#: The reference plans drawn in notebook 06 and tracked in notebook 07: scenario -> (T, dt, x0).
+REFERENCE_PLANS = {
+    "either_or": (10.0, 1.0, (7.5, 5.0, 0.0, 0.0)),
+    "intersection": (10.0, 1.0, (0.0, 1.0, 0.0, 0.0)),
+    "door_key": (20.0, 1.0, (6.0, 5.0, 0.0, 0.0)),
+}
+
 
 class SolverUnavailable(RuntimeError):
     """The requested back end cannot solve this model here (not installed, or licence too small)."""

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import matplotlib.pyplot as plt
+import numpy as np
 from matplotlib.patches import Rectangle
 
 from .scenarios import Scenario
@@ -67,3 +68,16 @@ def draw_zero_level(ax, tube_slice, label: str | None = None, fill: bool = False
     if label is not None:
         ax.plot([], [], color=style["colors"], ls=style.get("linestyles", "-"), label=label)
     return contour
+
+
+def draw_moving_region(ax, box, offsets, every: int = 10, color: str = "tab:red"):
+    """A moving box: filled where it ends, dashed outlines along the way (every ``every`` samples)."""
+    xmin, xmax, ymin, ymax = box.extent
+    w, h = xmax - xmin, ymax - ymin
+    for dx, dy in offsets[::every]:
+        ax.add_patch(Rectangle((xmin + dx, ymin + dy), w, h, fill=False, ls="--", lw=0.7, ec=color, alpha=0.5))
+    dx, dy = offsets[-1]
+    ax.add_patch(Rectangle((xmin + dx, ymin + dy), w, h, color=color, alpha=0.35, lw=0))
+    if np.any(offsets[-1] != offsets[0]):
+        c = box.center
+        ax.annotate("", c + offsets[-1], c + offsets[0], arrowprops={"arrowstyle": "->", "color": color})

@@ -601,30 +601,34 @@ def _sliding_max(x: np.ndarray, width: int) -> np.ndarray:
     return np.maximum(suffix[start], prefix[start + width - 1])
 
 
-def _trace(node: Formula, signal: np.ndarray, dt: float) -> np.ndarray:
+def _trace(node: Formula, signal: np.ndarray, dt: float, offsets: Mapping[str, np.ndarray]) -> np.ndarray:
     """``rho(node, k * dt)`` for every ``k`` at which the signal covers the node's horizon."""
     if isinstance(node, Predicate):
         idx = [i for i, _ in node.terms]
         coef = np.array([c for _, c in node.terms])
         return node.bound - signal[:, idx] @ coef
     if isinstance(node, InRegion):
+        if node.name in offsets:  # the region moved: sample k sees it shifted by offsets[k]
+            shifted = signal.copy()
+            shifted[:, list(node.box.dims)] -= offsets[node.name]
+            return -node.box.value(shifted)
         return -node.box.value(signal)
     if isinstance(node, Not):
-        return -_trace(node.child, signal, dt)
+        return -_trace(node.child, signal, dt, offsets)
     if isinstance(node, _NAry):
-        traces = [_trace(c, signal, dt) for c in node.children]
+        traces = [_trace(c, signal, dt, offsets) for c in node.children]
         n = min(len(r) for r in traces)
         stacked = np.stack([r[:n] for r in traces])
         return stacked.min(axis=0) if isinstance(node, And) else stacked.max(axis=0)
     if isinstance(node, (Eventually, Always)):
         a, b = _steps(node.a, dt), _steps(node.b, dt)
-        child = _trace(node.child, signal, dt)
+        child = _trace(node.child, signal, dt, offsets)
         if isinstance(node, Eventually):
             return _sliding_max(child[a:], b - a + 1)
         return -_sliding_max(-child[a:], b - a + 1)
     if isinstance(node, Until):
         a, b = _steps(node.a, dt), _steps(node.b, dt)
-        rho1, rho2 = _trace(node.left, signal, dt), _trace(node.right, signal, dt)
+        rho1, rho2 = _trace(node.left, signal, dt, offsets), _trace(node.right, signal, dt, offsets)
         n = min(len(rho1), len(rho2)) - b
         # running = min rho1 on [k, k + j]; best = max over j in [a, b] of min(rho2(k + j), running)
         running = np.full(n, np.inf)
@@ -656,21 +660,44 @@ def _check_signal(formula: Formula, signal, dt: float, t: float) -> np.ndarray:
     return signal
 
 
-def robustness_trace(formula: Formula, signal, dt: float) -> np.ndarray:
+def _check_offsets(formula: Formula, signal: np.ndarray, region_offsets) -> dict[str, np.ndarray]:
+    if not region_offsets:
+        return {}
+    names = set(formula.regions())
+    checked = {}
+    for name, offset in region_offsets.items():
+        if name not in names:
+            raise ValueError(f"region_offsets names {name!r}, which the formula does not use "
+                             f"(its regions: {', '.join(sorted(names)) or 'none'})")
+        offset = np.asarray(offset, dtype=float)
+        dims = len(formula.regions()[name].dims)
+        if offset.shape != (signal.shape[0], dims):
+            raise ValueError(f"region_offsets[{name!r}] must have shape {(signal.shape[0], dims)} (one shift "
+                             f"per sample and region axis), got {offset.shape}")
+        checked[name] = offset
+    return checked
+
+
+def robustness_trace(formula: Formula, signal, dt: float, region_offsets=None) -> np.ndarray:
     """``rho(formula, k * dt)`` for ``k = 0 .. steps - required_steps(formula, dt)``."""
     signal = _check_signal(formula, signal, dt, 0.0)
-    return _trace(formula, signal, float(dt))
+    return _trace(formula, signal, float(dt), _check_offsets(formula, signal, region_offsets))
 
 
-def robustness(formula: Formula, signal, dt: float, t: float = 0.0) -> float:
+def robustness(formula: Formula, signal, dt: float, t: float = 0.0, region_offsets=None) -> float:
     """The robustness ``rho(x, t, formula)`` of eqs. (stl_pred)-(stl_until).
 
     ``signal`` has shape ``(steps, n)``: sample ``k`` is the state at time ``k * dt``. Positive means
     satisfied. Vectorised over time with numpy: every operator is evaluated for all start times at
     once (sliding-window max/min in linear time; ``U_[a,b]`` in ``O(steps * b / dt)``).
+
+    ``region_offsets`` makes regions move: ``{name: shifts}`` with ``shifts`` of shape
+    ``(steps, len(box.dims))``, so that at sample ``k`` the predicate "in ``name``" is evaluated
+    against the box translated by ``shifts[k]`` (a moving obstacle, section 4.2).
     """
     signal = _check_signal(formula, signal, dt, t)
-    return float(_trace(formula, signal, float(dt))[_steps(t, dt)])
+    offsets = _check_offsets(formula, signal, region_offsets)
+    return float(_trace(formula, signal, float(dt), offsets)[_steps(t, dt)])
 
 
 # --------------------------------------------------------------------------------------------

@@ -1,0 +1,232 @@
+# ---
+# jupyter:
+#   jupytext:
+#     cell_metadata_filter: -all
+#     formats: ipynb,py:percent
+#     notebook_metadata_filter: kernelspec,jupytext,-jupytext.text_representation.jupytext_version
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#       format_version: '1.3'
+#   kernelspec:
+#     display_name: Python 3 (ipykernel)
+#     language: python
+#     name: python3
+# ---
+
+# %% [markdown]
+# # 07 · Runtime assurance: MPC with barrier constraints
+#
+# **Reproduces** the local layer of section 3.3.2 (eq. (mpc_single)) and the runtime assurance of
+# Fig. 1 right: the obstacle of scenario 1 moves downward during the mission, the MILP plan (which
+# does not know) collides, and the MPC avoids the obstacle while still satisfying the spec.
+#
+# **Needs** casadi (ipopt) and highspy for the plans. **Takes** about 1 minute at
+# `STLREACH_FIDELITY=fast` (20 obstacle motions in the Monte Carlo) and 3-4 minutes at `paper` (100).
+#
+# At every sample ($\Delta t = 0.1$ s) the controller solves
+# $\min_{\mathbf u} \|x_{N|k}-\bar x_{N|k}\|_P^2 + \sum_l \|x_{l|k}-\bar x_{l|k}\|_Q^2 + \|u_{l|k}-u_{l-1|k}\|_R^2$
+# over $N = 20$ steps, with the exact zero-order-hold model of $\dot p = v, \dot v = u$, the state and
+# input bounds, a terminal set (the states that can brake to rest inside the map) and, per obstacle,
+# the discrete-time barrier constraint $h(x_{l+1|k}) \ge (1-\gamma)\,h(x_{l|k})$. Each box obstacle is
+# represented by a log-sum-exp smoothing of its $L_\infty$ signed distance: a rounded box that contains
+# it and reaches at most 1 % of the map's shorter side beyond its faces (`stlreach_lite.mpc`'s
+# docstring derives it). The reference $\bar x$ is the MILP plan's own continuous trajectory.
+
+# %%
+import os
+
+import ipywidgets as w
+import matplotlib.pyplot as plt
+import numpy as np
+
+from stlreach_lite import milp, mpc, plotting, report, scenarios
+from stlreach_lite.config import by_fidelity
+from stlreach_lite.widgets import live
+
+NOTEBOOK = "07_mpc_runtime_assurance"
+DT = 0.1
+LABELS = {"open_loop": "MILP plan, open loop", "mpc": "MPC, no barrier", "mpc_cbf": "MPC with barriers"}
+COLORS = {"open_loop": "k", "mpc": "tab:orange", "mpc_cbf": "tab:blue"}
+
+# %% [markdown]
+# ## Tracking the three reference plans (nothing moves)
+#
+# The plans of notebook 06, executed three ways. The robustness is evaluated on the executed
+# trajectory at $\Delta t = 0.1$ s, ten times finer than the plan's own samples, and the clearance
+# on ten points per sample interval: this is where a plan that is only checked at its samples shows.
+
+# %%
+tracked = {}
+for name, (T, dt, x0) in milp.REFERENCE_PLANS.items():
+    sc = scenarios.get(name)
+    plan = milp.plan(sc, sc.spec(T), x0=x0, dt=dt)
+    runs = {c: mpc.simulate(sc, plan, dt=DT, controller=c, progress=False) for c in mpc.CONTROLLERS}
+    tracked[name] = (sc, plan, runs)
+    print(f"{name} (T = {T:g} s, plan rho {plan.rho:.3f} at its samples)")
+    for c, run in runs.items():
+        print(f"  {LABELS[c]:>22}: {run}")
+
+fig, axes = plt.subplots(1, 3, figsize=(16, 5), gridspec_kw={"width_ratios": [1, 0.6, 1.4]})
+for ax, (sc, _, runs) in zip(axes, tracked.values()):
+    plotting.draw_map(sc, ax, labels=False)
+    for c in ("open_loop", "mpc_cbf"):
+        plotting.draw_trajectory(ax, runs[c].states, color=COLORS[c], ls="--" if c == "open_loop" else "-",
+                                 label=f"{LABELS[c]}: rho {runs[c].rho:+.2f}")
+    ax.legend(loc="lower right", fontsize=7)
+    ax.set_title(f"{sc.title}")
+fig.tight_layout()
+report.save_figure(fig, "07_tracking_three_scenarios")
+
+# %% [markdown]
+# **What this shows.** In scenarios 1 and 2 all three executions satisfy the spec. In scenario 3 the
+# plan (at $\Delta t = 1$ s and up to 2 m/s) cuts the corners of the walls between its samples: open
+# loop, its continuous trajectory enters an obstacle. The barrier constraints keep the MPC out, but
+# the detour costs time the plan (at full speed in the corridor) does not have, and the goal is missed
+# at $T = 20$ s. Tracking alone also misses the goal: the plan reaches it at 2 m/s, 0.7 m from the
+# map's edge, and the MPC's terminal set (able to brake inside the map) slows it down first. A plan
+# made at $\Delta t = 0.5$ s (112 s of HiGHS on 2 cores) no longer cuts corners (open-loop clearance
+# +0.05 m), but it too arrives at speed next to the edge, and the MPC misses the goal for the same
+# reason. Scenario 3 at $T = 20$ s has no time to spare for a controller that must stay safe between
+# samples and after the mission ends.
+
+# %% [markdown]
+# ## Fig. 1 right: the obstacle moves downward
+#
+# The paper runs this case at $T = 10$ s. There the feasible set is small (1.6 % of the map at rest,
+# notebook 04): every plan starts within about a metre of $T_2$ and goes straight up to the goal, far
+# from $O$, so an obstacle moving down cannot meet it. We use $T = 15$ s from $(2, 2)$ at rest: the
+# plan passes under $O$ between $t = 1.8$ and $4.1$ s, and $O$ moving down 1 m (0.5 m/s for 2 s) lands on it.
+
+# %%
+CASE = mpc.RUNTIME_ASSURANCE
+sc1 = scenarios.get(CASE.scenario)
+plan1 = milp.plan(sc1, sc1.spec(CASE.T), x0=CASE.x0, dt=CASE.plan_dt)
+print(plan1, "| obstacle", CASE.obstacle, CASE.motion.describe())
+moving = {CASE.obstacle: CASE.motion}
+case_runs = {c: mpc.simulate(sc1, plan1, moving, dt=DT, controller=c) for c in mpc.CONTROLLERS}
+for c, run in case_runs.items():
+    print(f"{LABELS[c]:>22}: {run}")
+
+
+# %%
+def draw_case(runs, obstacle_offsets, title):
+    fig, (ax, ax_c) = plt.subplots(1, 2, figsize=(13, 5.5), gridspec_kw={"width_ratios": [1, 1.2]})
+    plotting.draw_map(sc1, ax, labels=True)
+    plotting.draw_moving_region(ax, sc1.regions[CASE.obstacle], obstacle_offsets)
+    for c, run in runs.items():
+        plotting.draw_trajectory(ax, run.states, color=COLORS[c], ls="--" if c == "open_loop" else "-",
+                                 label=f"{LABELS[c]}: rho {run.rho:+.2f}")
+        hit = np.flatnonzero(run.clearance <= 0)
+        if hit.size:
+            ax.plot(*run.states[hit[0], :2], "*", color="red", ms=14, mec="k")
+        ax_c.plot(run.times[:-1], run.clearance, color=COLORS[c], label=LABELS[c])
+    ax.legend(loc="lower right", fontsize=8)
+    ax.set_title(title)
+    ax_c.axhline(0, color="red", lw=1)
+    ax_c.set_xlabel("t [s]")
+    ax_c.set_ylabel("clearance to the obstacle [m] ($L_\\infty$)")
+    ax_c.legend(fontsize=8)
+    fig.tight_layout()
+    return fig
+
+
+fig = draw_case(case_runs, case_runs["mpc_cbf"].obstacle_offsets[CASE.obstacle],
+                f"Scenario 1, T = {CASE.T:g} s, O moving downward")
+report.save_figure(fig, "fig1_right_runtime_assurance")
+
+# %% [markdown]
+# The red star marks where the open-loop plan and the barrier-free MPC first touch the obstacle.
+# The robustness printed with each run evaluates $\neg O$ against the obstacle where it *was* at
+# each sample (`stl.robustness(..., region_offsets=...)`), so a collision shows as $\rho < 0$.
+#
+# ## Real time
+# Every ipopt solve (warm-started from the previous, shifted solution) against the sample period.
+
+# %%
+step_ms = 1e3 * np.concatenate([case_runs["mpc_cbf"].step_seconds,
+                                *(runs["mpc_cbf"].step_seconds for _, _, runs in tracked.values())])
+ratio = step_ms.max() / (1e3 * DT)
+print(f"MPC with barriers, {step_ms.size} solves on {os.cpu_count()} cores: median {np.median(step_ms):.1f} ms, "
+      f"max {step_ms.max():.1f} ms, against dt = {1e3 * DT:.0f} ms: worst-case ratio {ratio:.2f}")
+fig, ax = plt.subplots(figsize=(6, 3))
+ax.hist(step_ms, bins=40)
+ax.axvline(1e3 * DT, color="red", label="dt")
+ax.set_xlabel("solve time per step [ms]")
+ax.set_ylabel("steps")
+ax.legend()
+report.save_figure(fig, "07_mpc_step_times")
+
+# %% [markdown]
+# ## Monte Carlo over obstacle motions
+#
+# Seeded random motions of $O$: speed 0.1-0.5 m/s, any direction, starting between 0 and 5 s and
+# lasting 2-6 s. Success means no contact with the obstacle (checked between samples too) and the
+# spec satisfied with the obstacle where it actually was. Some motions push $O$ onto $T_2$'s
+# approach or away from the plan entirely; the table counts them all.
+
+# %%
+MOTIONS = mpc.random_motions(by_fidelity(fast=20, paper=100), seed=0)
+outcomes = {c: [] for c in mpc.CONTROLLERS}
+fallbacks = 0
+for motion in MOTIONS:
+    for c in mpc.CONTROLLERS:
+        run = mpc.simulate(sc1, plan1, {CASE.obstacle: motion}, dt=DT, controller=c, progress=False)
+        outcomes[c].append((run.success, run.collided, run.rho >= 0))
+        fallbacks += len(run.events) if c == "mpc_cbf" else 0
+success = {}
+print(f"{len(MOTIONS)} motions        success   collided   spec satisfied")
+for c, rows in outcomes.items():
+    rows = np.array(rows)
+    success[c] = float(rows[:, 0].mean())
+    print(f"{LABELS[c]:>22}   {rows[:, 0].mean():6.0%}   {rows[:, 1].mean():8.0%}   {rows[:, 2].mean():8.0%}")
+print(f"MPC with barriers: {fallbacks} fallback steps over the Monte Carlo (ipopt did not converge)")
+
+# %% [markdown]
+# ## Move the obstacle yourself
+#
+# The sliders shift $O$ before the start, set its speed, heading and start time, and re-run the plan
+# open loop and the MPC with barriers.
+
+# %%
+def replay(shift_x=0.0, shift_y=0.0, speed=0.5, heading=-90.0, start=0.0, duration=2.0):
+    a = np.radians(heading)
+    motion = mpc.Motion((speed * np.cos(a), speed * np.sin(a)), start, duration, (shift_x, shift_y))
+    runs = {c: mpc.simulate(sc1, plan1, {CASE.obstacle: motion}, dt=DT, controller=c, progress=False)
+            for c in ("open_loop", "mpc_cbf")}
+    draw_case(runs, runs["mpc_cbf"].obstacle_offsets[CASE.obstacle], motion.describe())
+    plt.show()
+    return runs
+
+
+live(replay, shift_x=w.FloatSlider(value=0, min=-2, max=2, step=0.25),
+     shift_y=w.FloatSlider(value=0, min=-2, max=2, step=0.25), speed=w.FloatSlider(value=0.5, min=0, max=1, step=0.05),
+     heading=w.FloatSlider(value=-90, min=-180, max=180, step=15), start=w.FloatSlider(value=0, min=0, max=10),
+     duration=w.FloatSlider(value=2, min=0, max=8, step=0.5))
+
+# %%
+replayed = replay(shift_y=-0.5, speed=0.3)  # the slider's function, called directly once
+print({c: r for c, r in replayed.items()})
+
+# %%
+for name, (_, plan, runs) in tracked.items():
+    report.add_row(NOTEBOOK, "Tracking", f"executed rho at dt = 0.1 s, {name}", "satisfied (not quantified)",
+                   ", ".join(f"{c} {runs[c].rho:+.3f}" for c in mpc.CONTROLLERS),
+                   f"plan rho {plan.rho:.3f} at its 1 s samples" + (
+                       "; the plan cuts wall corners between samples, the barrier detour then misses the goal"
+                       if name == "door_key" else ""))
+report.add_row(NOTEBOOK, "Fig. 1 right", "moving obstacle: plan collides, MPC avoids and satisfies",
+               "yes (T = 10 s)",
+               f"open loop clearance {case_runs['open_loop'].min_clearance:+.2f} m; MPC+barrier clearance "
+               f"{case_runs['mpc_cbf'].min_clearance:+.2f} m, rho {case_runs['mpc_cbf'].rho:+.3f}",
+               "T = 15 s from (2, 2): at T = 10 s no plan passes near O (see the notebook)")
+report.add_row(NOTEBOOK, "MPC", "per-step solve time (median / max) vs dt = 100 ms", "real time (not quantified)",
+               f"{np.median(step_ms):.1f} / {step_ms.max():.1f} ms, worst ratio {ratio:.2f}",
+               f"{os.cpu_count()} CPU cores, ipopt warm-started, N = 20")
+report.add_row(NOTEBOOK, "Monte Carlo", f"success over {len(MOTIONS)} obstacle motions", "-",
+               ", ".join(f"{c} {s:.0%}" for c, s in success.items()), "seeded: speed, heading, start, duration")
+assert all(run.success for name in ("either_or", "intersection") for run in tracked[name][2].values())
+assert case_runs["open_loop"].collided and case_runs["mpc"].collided
+assert case_runs["mpc_cbf"].success
+assert success["mpc_cbf"] >= 0.9 and success["mpc_cbf"] > success["open_loop"]
+assert ratio < 0.5  # the worst solve takes well under the sample period

@@ -1,0 +1,413 @@
+r"""Local planning and control: MPC with discrete-time barrier constraints (section 3.3.2).
+
+The MPC of eq. (mpc_single), solved with CasADi (ipopt) at every sample ``k`` of period ``dt``:
+
+.. math::
+
+    \min_{\mathbf u}\; \|x_{N|k} - \bar x_{N|k}\|_P^2
+        + \sum_{l=0}^{N-1} \|x_{l|k} - \bar x_{l|k}\|_Q^2 + \|u_{l|k} - u_{l-1|k}\|_R^2
+
+subject to eq. (mpc_init_single) ``x_{0|k} = x_k``; eq. (mpc_dyn_single) the exact zero-order-hold
+discretisation of ``p' = v, v' = u`` at ``dt`` (:func:`~stlreach_lite.dynamics.zoh_discretisation`);
+eq. (mpc_const_single) the scenario's state and input bounds; eq. (mpc_terminal_single) the
+terminal set ``Gamma = {x : p_i + v_i |v_i| / (2 a_max) in [p_min, p_max]}``, the states that can
+brake to rest inside the map (rest is then kept with ``u = 0``, so ``Gamma`` is control invariant
+for the bounds); and eq. (mpc_cbf_single) one discrete-time barrier constraint per obstacle ``j``
+and prediction step (Zeng et al. 2021),
+
+.. math::  h^j(x_{l+1|k}) \ge (1 - \gamma)\, h^j(x_{l|k}), \qquad 0 < \gamma \le 1 .
+
+``u_{-1|k}`` is the input applied at the previous sample, and ``\bar x`` is the MILP plan's own
+continuous trajectory (its inputs held over each of its steps) sampled at the MPC's ``dt``.
+
+**The smooth shape around a box obstacle.** ``h^j`` is a log-sum-exp smoothing of the box's
+L-infinity signed distance ``max_i d_i(p)`` (the four face distances ``d_i``, positive outside),
+
+.. math::  h^j(p) = \tfrac1\kappa \log \textstyle\sum_{i=1}^4 e^{\kappa d_i(p)} - \tfrac{\ln 4}{\kappa}
+           \;\le\; \max_i d_i(p),
+
+so ``h^j >= 0`` implies being outside the box: the excluded set ``{h^j < 0}`` is a convex rounded
+box that contains the obstacle and reaches at most ``ln 4 / kappa`` (the ``margin``) beyond its faces.
+It is smooth (ipopt needs gradients) and, unlike an ellipse, stays tight around long walls.
+
+**Moving obstacles.** A :class:`Motion` translates a region over time. The plan does not know about
+it; the controller sees each obstacle's current position and velocity at every sample and predicts
+it at constant velocity over its horizon. The plant is simulated with the exact continuous dynamics
+(the input held over ``[k dt, (k+1) dt)``), and the clearance is checked on ``substeps`` points per
+sample interval, not only at the samples.
+
+**Fallback.** If ipopt does not converge, the step applies the next input of the previous solution
+(shifted by one step) while one remains, and otherwise brakes (``u = -clip(v / dt, a_max)``); every
+such step is recorded in :attr:`Run.events`. A run never raises for an infeasible step.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import stl
+from .dynamics import zoh_discretisation
+from .scenarios import Scenario
+
+CONTROLLERS = ("mpc_cbf", "mpc", "open_loop")
+
+
+# --------------------------------------------------------------------------------------------
+# Moving regions
+
+
+@dataclass(frozen=True)
+class Motion:
+    """A region displaced by ``initial`` (m) at ``t = 0``, then translating at ``velocity`` (m/s) from
+    ``start`` for ``duration`` seconds, and still otherwise."""
+
+    velocity: tuple[float, float]
+    start: float = 0.0
+    duration: float = math.inf
+    initial: tuple[float, float] = (0.0, 0.0)
+
+    def offset(self, t) -> np.ndarray:
+        """The translation at times ``t`` (shape ``(len(t), 2)``)."""
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        moving = np.clip(t - self.start, 0.0, self.duration)
+        velocity = np.asarray(self.velocity, dtype=float)
+        return np.asarray(self.initial, dtype=float)[None, :] + moving[:, None] * velocity[None, :]
+
+    def velocity_at(self, t: float) -> np.ndarray:
+        if self.start <= t < self.start + self.duration:
+            return np.asarray(self.velocity, dtype=float)
+        return np.zeros(2)
+
+    def describe(self) -> str:
+        speed = float(np.hypot(*self.velocity))
+        heading = math.degrees(math.atan2(self.velocity[1], self.velocity[0]))
+        end = "" if math.isinf(self.duration) else f" for {self.duration:g} s"
+        shifted = f"shifted by ({self.initial[0]:g}, {self.initial[1]:g}) m, " if any(self.initial) else ""
+        return f"{shifted}{speed:.2f} m/s heading {heading:.0f} deg from t = {self.start:g} s{end}"
+
+
+@dataclass(frozen=True)
+class Case:
+    """A runtime-assurance experiment: a scenario, mission time, start, and how an obstacle moves."""
+
+    scenario: str
+    T: float
+    x0: tuple[float, ...]
+    obstacle: str
+    motion: Motion
+    plan_dt: float = 1.0
+
+
+#: Section 4.2's runtime assurance (Fig. 1 right): obstacle O moves downward during the mission.
+#: The paper says T = 10; there every feasible start lies within about a metre of T2 and no plan
+#: passes near O, so a downward move cannot meet the plan. At T = 15 from (2, 2) the plan passes
+#: under O between t = 1.8 and 4.1 s, and O moving down 1 m (0.5 m/s for 2 s) lands on it.
+RUNTIME_ASSURANCE = Case("either_or", 15.0, (2.0, 2.0, 0.0, 0.0), "O", Motion((0.0, -0.5), 0.0, 2.0))
+
+
+def random_motions(count: int, seed: int = 0, speed=(0.1, 0.5), start=(0.0, 5.0), duration=(2.0, 6.0)) -> list[Motion]:
+    """Seeded obstacle motions: uniform speed, direction, start time and duration."""
+    rng = np.random.default_rng(seed)
+    motions = []
+    for _ in range(count):
+        s, heading = rng.uniform(*speed), rng.uniform(0, 2 * np.pi)
+        motions.append(Motion((s * np.cos(heading), s * np.sin(heading)), float(rng.uniform(*start)),
+                              float(rng.uniform(*duration))))
+    return motions
+
+
+# --------------------------------------------------------------------------------------------
+# Reference and plant
+
+
+def plant_step(x: np.ndarray, u: np.ndarray, tau) -> np.ndarray:
+    """The exact continuous solution of ``p' = v, v' = u`` after ``tau`` seconds (any shape of ``tau``)."""
+    tau = np.asarray(tau, dtype=float)[..., None]
+    axes = len(u)
+    p, v = x[:axes], x[axes:]
+    return np.concatenate([p + v * tau + 0.5 * u * tau**2, v + u * tau], axis=-1)
+
+
+def reference(plan, times) -> np.ndarray:
+    """The plan's continuous trajectory at ``times``: its inputs held over each of its steps (``zoh``
+    plans; linear interpolation for ``euler`` plans). After the plan ends it coasts at its final
+    velocity, so that an MPC looking past the end does not brake early to a reference that stops."""
+    if not plan.feasible:
+        raise ValueError(f"there is no plan to track ({plan.status})")
+    times = np.maximum(np.asarray(times, dtype=float), 0.0)
+    end = plan.times[-1]
+    inside = np.minimum(times, end)
+    if plan.model == "zoh":
+        k = np.minimum((inside / plan.dt + 1e-9).astype(int), len(plan.inputs) - 1)
+        tau = inside - k * plan.dt
+        out = np.array([plant_step(plan.states[i], plan.inputs[i], t) for i, t in zip(k, tau)])
+    else:
+        out = np.column_stack([np.interp(inside, plan.times, plan.states[:, i]) for i in range(plan.states.shape[1])])
+    after = times > end
+    if np.any(after):
+        axes = plan.inputs.shape[1]
+        out[after] = plant_step(plan.states[-1], np.zeros(axes), times[after] - end)
+    return out
+
+
+# --------------------------------------------------------------------------------------------
+# The controller
+
+
+@dataclass(frozen=True)
+class Settings:
+    """MPC weights and barrier parameters. ``margin`` (m) is the smoothed shape's reach beyond a box
+    (``kappa = ln 4 / margin``); ``None`` picks 1 % of the map's shorter side."""
+
+    horizon: int = 20
+    q: tuple[float, ...] = (10.0, 10.0, 1.0, 1.0)
+    r: tuple[float, ...] = (1.0, 1.0)
+    terminal_scale: float = 10.0  # P = terminal_scale * Q
+    gamma: float = 0.3
+    margin: float | None = None
+    max_iter: int = 100
+
+
+def barrier(box_lo, box_hi, p, kappa: float, xp=np):
+    """``h^j(p)`` of the module docstring for an axis-aligned box (positions first in ``p``).
+    ``xp`` is the array module: numpy, or casadi inside the MPC (both have ``fmax``, ``log``, ``exp``)."""
+    d = [box_lo[0] - p[0], p[0] - box_hi[0], box_lo[1] - p[1], p[1] - box_hi[1]]
+    top = xp.fmax(xp.fmax(d[0], d[1]), xp.fmax(d[2], d[3]))
+    total = sum(xp.exp(kappa * (di - top)) for di in d)  # shifted by the max for numerical stability
+    return top + xp.log(total) / kappa - math.log(4.0) / kappa
+
+
+class _Controller:
+    """One ipopt problem per scenario, horizon and obstacle count, re-solved with new parameters."""
+
+    def __init__(self, sc: Scenario, dt: float, settings: Settings, obstacles: list[str], use_barrier: bool):
+        import casadi as ca
+
+        self.sc, self.dt, self.settings = sc, dt, settings
+        self.obstacles = obstacles if use_barrier else []
+        N, n, m = settings.horizon, sc.state_dim, len(sc.input_bounds[0])
+        self.N, self.n, self.m = N, n, m
+        A, B = zoh_discretisation(dt, m)
+        lo, hi = sc.state_bounds
+        u_lo, u_hi = sc.input_bounds
+        xmin, xmax, ymin, ymax = sc.position_bounds
+        margin = settings.margin if settings.margin is not None else 0.01 * min(xmax - xmin, ymax - ymin)
+        self.kappa = math.log(4.0) / margin
+
+        X = ca.SX.sym("X", n, N + 1)
+        U = ca.SX.sym("U", m, N)
+        x_now = ca.SX.sym("x_now", n)
+        u_prev = ca.SX.sym("u_prev", m)
+        ref = ca.SX.sym("ref", n, N + 1)
+        centres = ca.SX.sym("centres", 2, (N + 1) * max(len(self.obstacles), 1))
+        Q, R = ca.diag(ca.DM(settings.q)), ca.diag(ca.DM(settings.r))
+        P = settings.terminal_scale * Q
+
+        cost = 0
+        g, g_lo, g_hi = [X[:, 0] - x_now], [0.0] * n, [0.0] * n
+        for k in range(N):
+            e = X[:, k] - ref[:, k]
+            du = U[:, k] - (u_prev if k == 0 else U[:, k - 1])
+            cost += ca.mtimes([e.T, Q, e]) + ca.mtimes([du.T, R, du])
+            g.append(X[:, k + 1] - (ca.mtimes(ca.DM(A), X[:, k]) + ca.mtimes(ca.DM(B), U[:, k])))
+            g_lo += [0.0] * n
+            g_hi += [0.0] * n
+        e = X[:, N] - ref[:, N]
+        cost += ca.mtimes([e.T, P, e])
+        # terminal set: able to brake to rest inside the map
+        for i in range(m):
+            a_max = float(min(-u_lo[i], u_hi[i]))
+            stop = X[i, N] + X[m + i, N] * ca.fabs(X[m + i, N]) / (2 * a_max)
+            g.append(stop)
+            g_lo.append(float(lo[i]))
+            g_hi.append(float(hi[i]))
+        for j, name in enumerate(self.obstacles):
+            box = sc.regions[name]
+            half = box.size / 2
+            for k in range(N):
+                c0, c1 = centres[:, j * (N + 1) + k], centres[:, j * (N + 1) + k + 1]
+                h0 = barrier(c0 - half, c0 + half, X[:2, k], self.kappa, ca)
+                h1 = barrier(c1 - half, c1 + half, X[:2, k + 1], self.kappa, ca)
+                g.append(h1 - (1 - settings.gamma) * h0)
+                g_lo.append(0.0)
+                g_hi.append(math.inf)
+
+        self.w_lo = np.concatenate([np.tile(lo, N + 1), np.tile(u_lo, N)])
+        self.w_hi = np.concatenate([np.tile(hi, N + 1), np.tile(u_hi, N)])
+        self.g_lo, self.g_hi = np.array(g_lo), np.array(g_hi)
+        w = ca.vertcat(ca.vec(X), ca.vec(U))
+        params = ca.vertcat(x_now, u_prev, ca.vec(ref), ca.vec(centres))
+        self.n_centres = centres.numel()
+        options = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
+                   "ipopt.max_iter": settings.max_iter, "ipopt.tol": 1e-6,
+                   "ipopt.warm_start_init_point": "yes", "ipopt.mu_init": 1e-3}
+        self.solver = ca.nlpsol("mpc", "ipopt", {"x": w, "f": cost, "g": ca.vertcat(*g), "p": params}, options)
+        self.warm: dict | None = None
+
+    def solve(self, x_now, u_prev, ref, centres) -> tuple[np.ndarray | None, np.ndarray | None, str]:
+        N, n, m = self.N, self.n, self.m
+        params = np.concatenate([x_now, u_prev, ref.ravel(), centres.ravel() if centres.size else
+                                 np.zeros(self.n_centres)])
+        if self.warm is None:
+            guess = np.concatenate([ref.ravel(), np.zeros(N * m)])
+            args = {"x0": guess}
+        else:
+            args = self.warm
+        sol = self.solver(p=params, lbx=self.w_lo, ubx=self.w_hi, lbg=self.g_lo, ubg=self.g_hi, **args)
+        status = self.solver.stats()["return_status"]
+        if status not in ("Solve_Succeeded", "Solved_To_Acceptable_Level"):
+            self.warm = None
+            return None, None, status
+        w = np.asarray(sol["x"]).ravel()
+        X = w[: n * (N + 1)].reshape(N + 1, n)
+        U = w[n * (N + 1):].reshape(N, m)
+        # shift the solution by one step for the next warm start
+        X_next = np.vstack([X[1:], X[-1:]])
+        U_next = np.vstack([U[1:], U[-1:]])
+        self.warm = {"x0": np.concatenate([X_next.ravel(), U_next.ravel()]),
+                     "lam_x0": np.asarray(sol["lam_x"]).ravel(), "lam_g0": np.asarray(sol["lam_g"]).ravel()}
+        return X, U, status
+
+
+# --------------------------------------------------------------------------------------------
+# Closed loop
+
+
+@dataclass
+class Run:
+    """A closed-loop (or open-loop) execution. ``states[k]`` is the state at ``times[k] = k dt``."""
+
+    controller: str
+    times: np.ndarray
+    states: np.ndarray
+    inputs: np.ndarray
+    reference: np.ndarray
+    dt: float
+    rho: float
+    min_clearance: float
+    clearance: np.ndarray  # per sample interval: the smallest L-inf distance to any obstacle over its substeps
+    step_seconds: np.ndarray
+    events: list[tuple[float, str]] = field(default_factory=list)
+    obstacle_offsets: dict[str, np.ndarray] = field(default_factory=dict)
+    spec: str = ""
+
+    @property
+    def collided(self) -> bool:
+        return self.min_clearance <= 0.0
+
+    @property
+    def success(self) -> bool:
+        """No collision (checked between samples too) and the spec satisfied with the obstacles where they were."""
+        return not self.collided and self.rho >= 0.0
+
+    def __repr__(self) -> str:
+        timing = ""
+        if self.step_seconds.size:
+            ms = 1e3 * self.step_seconds
+            timing = f", step median {np.median(ms):.1f} ms max {ms.max():.1f} ms"
+        return (f"Run({self.controller}, rho={self.rho:+.3f}, min clearance {self.min_clearance:+.3f} m, "
+                f"{'success' if self.success else 'FAILED'}, {len(self.events)} events{timing})")
+
+
+def _obstacle_names(sc: Scenario, spec: stl.Formula) -> list[str]:
+    used = spec.regions()
+    return [name for name, role in sc.roles.items() if role == "obstacle" and name in used]
+
+
+def simulate(sc: Scenario, plan, obstacles: Mapping[str, Motion] | None = None, dt: float = 0.1, *,
+             controller: str = "mpc_cbf", settings: Settings | None = None, duration: float | None = None,
+             substeps: int = 10, progress: bool = True) -> Run:
+    """Execute ``plan`` in closed loop with the MPC (``mpc_cbf``: with barrier constraints; ``mpc``:
+    tracking only), or open loop (``open_loop``: the plan's inputs, as the MILP computed them).
+
+    ``obstacles`` maps obstacle region names to their :class:`Motion` (regions not named stay put).
+    ``duration`` defaults to the spec's horizon. The executed trajectory's robustness is evaluated
+    at ``dt`` with every moving region where it actually was at each sample.
+    """
+    from tqdm.auto import tqdm
+
+    if controller not in CONTROLLERS:
+        raise ValueError(f"unknown controller {controller!r}; use one of {', '.join(CONTROLLERS)}")
+    if not (isinstance(dt, (int, float)) and dt > 0):
+        raise ValueError(f"dt must be a positive number of seconds, got {dt!r}")
+    if sc.dynamics != "double_integrator":
+        raise ValueError(f"the MPC is written for the double integrator; scenario {sc.name} is {sc.dynamics}")
+    if not plan.feasible:
+        raise ValueError(f"there is no plan to track: the MILP returned {plan.status}")
+    spec = stl.parse(plan.spec, sc.regions)
+    obstacles = dict(obstacles or {})
+    names = _obstacle_names(sc, spec)
+    for name in obstacles:
+        if name not in names:
+            raise ValueError(f"{name!r} is not an obstacle of the spec; its obstacles are {', '.join(names) or 'none'}")
+    settings = settings or Settings()
+    duration = spec.horizon() if duration is None else float(duration)
+    steps = int(round(duration / dt))
+    times = np.arange(steps + 1) * dt
+    N = settings.horizon
+    still = Motion((0.0, 0.0))
+    motions = {name: obstacles.get(name, still) for name in names}
+    offsets = {name: motion.offset(times) for name, motion in motions.items()}
+    ref = reference(plan, np.arange(steps + N + 1) * dt)
+    ctrl = None
+    if controller != "open_loop":
+        ctrl = _Controller(sc, float(dt), settings, names, use_barrier=controller == "mpc_cbf")
+    u_lo, u_hi = sc.input_bounds
+    m = len(u_lo)
+    x = np.asarray(plan.states[0], dtype=float)
+    states, inputs, seconds, events = [x], [], [], []
+    clearance = np.empty(steps)
+    u_prev = np.zeros(m)
+    spare: np.ndarray | None = None  # the previous solution's remaining inputs, for the fallback
+    tau = np.linspace(0.0, dt, substeps + 1)
+    for k in tqdm(range(steps), desc=f"{sc.name} {controller}", unit="step", disable=not progress, leave=False):
+        t = k * dt
+        if ctrl is None:
+            u = reference_input(plan, t)
+        else:
+            centres = np.zeros((0, 2))
+            if ctrl.obstacles:
+                ahead = np.arange(N + 1) * dt
+                # what the controller sees now, extrapolated at constant velocity over its horizon
+                centres = np.vstack([sc.regions[name].center + offsets[name][k]
+                                     + np.outer(ahead, motions[name].velocity_at(t)) for name in ctrl.obstacles])
+            start = time.perf_counter()
+            _, U, status = ctrl.solve(x, u_prev, ref[k : k + N + 1], centres)
+            seconds.append(time.perf_counter() - start)
+            if U is not None:
+                u, spare = U[0], U[1:]
+            elif spare is not None and len(spare):
+                u, spare = spare[0], spare[1:]
+                events.append((t, f"ipopt: {status}; applied the shifted previous solution"))
+            else:
+                u = np.clip(-x[m:] / dt, u_lo, u_hi)
+                events.append((t, f"ipopt: {status}; no previous solution left, braking"))
+        u = np.clip(u, u_lo, u_hi)
+        fine = plant_step(x, u, tau)
+        fine_times = t + tau
+        clearance[k] = min((_box_distance(sc.regions[name], fine[:, :2] - motions[name].offset(fine_times))
+                            for name in names), default=np.inf)
+        x = fine[-1]
+        states.append(x)
+        inputs.append(u)
+        u_prev = u
+    states = np.array(states)
+    rho = stl.robustness(spec, states, dt, region_offsets={n_: o for n_, o in offsets.items() if np.any(o)})
+    return Run(controller, times, states, np.array(inputs), ref[: steps + 1], float(dt), rho,
+               float(clearance.min()) if steps else math.inf, clearance, np.array(seconds), events, offsets,
+               str(spec))
+
+
+def reference_input(plan, t: float) -> np.ndarray:
+    """The plan's input at time ``t`` (held over each of its steps; zero after it ends)."""
+    k = int(t / plan.dt + 1e-9)
+    return plan.inputs[k] if k < len(plan.inputs) else np.zeros(plan.inputs.shape[1])
+
+
+def _box_distance(box, p: np.ndarray) -> float:
+    return float(np.min(box.value(p)))

@@ -1,0 +1,100 @@
+"""The MPC layer: the plant and reference against the discretisation, the barrier's shape against
+the box, tracking without disturbances, and the paper's runtime-assurance case."""
+
+import numpy as np
+import pytest
+
+from stlreach_lite import milp, mpc, scenarios, stl
+from stlreach_lite.dynamics import zoh_discretisation
+from stlreach_lite.regions import Box
+
+CASE = mpc.RUNTIME_ASSURANCE
+SC = scenarios.get(CASE.scenario)
+
+
+@pytest.fixture(scope="module")
+def case_plan():
+    plan = milp.plan(SC, SC.spec(CASE.T), x0=CASE.x0, dt=CASE.plan_dt)
+    assert plan.feasible
+    return plan
+
+
+def test_plant_step_is_the_exact_discretisation():
+    rng = np.random.default_rng(0)
+    A, B = zoh_discretisation(0.3)
+    for _ in range(20):
+        x, u = rng.normal(size=4), rng.normal(size=2)
+        assert np.allclose(mpc.plant_step(x, u, 0.3), A @ x + B @ u, atol=1e-12)
+
+
+def test_reference_passes_through_the_plan_and_coasts_after_it(case_plan):
+    ref = mpc.reference(case_plan, case_plan.times)
+    assert np.allclose(ref, case_plan.states, atol=1e-9)
+    end = case_plan.times[-1]
+    after = mpc.reference(case_plan, [end + 1.0])[0]
+    final = case_plan.states[-1]
+    assert np.allclose(after, np.concatenate([final[:2] + final[2:], final[2:]]))
+
+
+def test_barrier_shape_contains_the_box_within_its_margin():
+    box = Box.from_extent(3, 5, 4, 6)
+    margin = 0.15
+    kappa = np.log(4) / margin
+    p = np.random.default_rng(1).uniform(0, 9, size=(20000, 2))
+    h = mpc.barrier(np.array(box.lo), np.array(box.hi), p.T, kappa)
+    linf = box.value(p)
+    assert np.all(h <= linf + 1e-12)  # h >= 0 implies outside the box
+    assert np.all(h >= linf - margin - 1e-12)  # the shape reaches at most `margin` beyond the box
+
+
+def test_moving_region_robustness_equals_shifting_the_signal():
+    rng = np.random.default_rng(2)
+    spec = SC.spec(10)
+    signal = np.column_stack([rng.uniform(0, 15, (101, 2)), rng.uniform(-1, 1, (101, 2))])
+    offsets = mpc.Motion((0.0, -0.5), 1.0, 3.0).offset(np.arange(101) * 0.1)
+    moved = stl.robustness(spec.children[1], signal, 0.1, region_offsets={"O": offsets})
+    shifted = signal.copy()
+    shifted[:, :2] -= offsets
+    assert moved == pytest.approx(stl.robustness(spec.children[1], shifted, 0.1))
+    with pytest.raises(ValueError, match="does not use"):
+        stl.robustness(spec, signal, 0.1, region_offsets={"nowhere": offsets})
+    with pytest.raises(ValueError, match="shape"):
+        stl.robustness(spec, signal, 0.1, region_offsets={"O": offsets[:10]})
+
+
+def test_mpc_tracks_the_plan_and_satisfies_the_spec_without_disturbance(case_plan):
+    run = mpc.simulate(SC, case_plan, dt=0.1, progress=False)
+    assert run.success and not run.events
+    assert np.abs(run.states[:, :2] - run.reference[:, :2]).max() < 0.3
+    # the executed input respects the bounds, and the samples are the plant's exact solution
+    assert np.all(np.abs(run.inputs) <= SC.input_bounds[1] + 1e-9)
+    A, B = zoh_discretisation(0.1)
+    assert np.allclose(run.states[1:], run.states[:-1] @ A.T + run.inputs @ B.T, atol=1e-9)
+
+
+def test_runtime_assurance_case(case_plan):
+    moving = {CASE.obstacle: CASE.motion}
+    open_loop = mpc.simulate(SC, case_plan, moving, controller="open_loop", progress=False)
+    tracking = mpc.simulate(SC, case_plan, moving, controller="mpc", progress=False)
+    guarded = mpc.simulate(SC, case_plan, moving, controller="mpc_cbf", progress=False)
+    assert open_loop.collided and tracking.collided
+    assert guarded.success and guarded.min_clearance > 0.05
+    # the collision shows in the robustness too, once O is evaluated where it actually was
+    assert open_loop.rho < 0 and tracking.rho < 0
+
+
+def test_a_failing_solver_falls_back_and_records_it(case_plan):
+    run = mpc.simulate(SC, case_plan, dt=0.1, settings=mpc.Settings(max_iter=1), progress=False)
+    assert len(run.events) == len(run.times) - 1  # ipopt cannot converge in one iteration
+    assert "braking" in run.events[0][1] and "shifted" not in run.events[0][1]
+    assert np.all(np.abs(run.inputs) <= SC.input_bounds[1] + 1e-9)
+
+
+def test_bad_inputs_are_refused_with_reasons(case_plan):
+    with pytest.raises(ValueError, match="not an obstacle"):
+        mpc.simulate(SC, case_plan, {"T1": CASE.motion}, progress=False)
+    with pytest.raises(ValueError, match="unknown controller"):
+        mpc.simulate(SC, case_plan, controller="pid", progress=False)
+    infeasible = milp.plan(SC, SC.spec(8), x0=[0, 0, 0, 0], dt=1.0)
+    with pytest.raises(ValueError, match="no plan"):
+        mpc.simulate(SC, infeasible, progress=False)
