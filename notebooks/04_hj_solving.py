@@ -15,33 +15,31 @@
 # ---
 
 # %% [markdown]
-# # 04 · HJ solving: the scenario BRTs and the baseline row of Table 1
+# # 04 · HJ solving: the scenario BRTs
 #
 # **Reproduces** the BRT zero levels (the black lines) of Fig. 1 centre (scenario 1, here at
 # $T = 8, 9, 10$ s), Fig. 2 centre and right (scenario 2, $T = 10, 11$ s) and Fig. 3 right
-# (scenario 3, $T = 20$ s), each on the $(p_x, p_y)$ slice at zero velocity, and the *Baseline* row
-# of Table 1 (the hj-reachability time for scenario 1 at $T = 10$ and scenario 2 at $T = 15$).
+# (scenario 3, $T = 20$ s), each on the $(p_x, p_y)$ slice at zero velocity. (Table 1 is timed in
+# notebook 05, beside the network.)
 #
 # **Needs** jax + hj-reachability. Every conjunction of reach obligations is solved by the
 # time-coupled multiple reach-avoid of notebook 03; tubes are cached for notebooks 05-07.
 #
-# **Takes** about 5 minutes at `STLREACH_FIDELITY=fast` on 2 cores (scenario 1 on 35 x 35 x 15 x 15
-# grid points, scenario 2 on 25 x 45 x 11 x 11, scenario 3 on 35 x 25 x 13 x 13; one timing run).
-# The `paper` fidelity (`reach.RESOLUTION`, three timing runs) takes far longer. Re-runs load
-# cached tubes, except the timing runs.
+# **Takes** about 4 minutes at `STLREACH_FIDELITY=fast` on 2 cores (scenario 1 on 35 x 35 x 15 x 15
+# grid points, scenario 2 on 25 x 45 x 11 x 11, scenario 3 on 35 x 25 x 13 x 13). The `paper`
+# fidelity (`reach.RESOLUTION`) takes far longer. Re-runs load cached tubes.
 #
 # The dynamics are the continuous double integrator $\dot p = v$, $\dot v = u$ (the paper's
 # $A = [[I, I], [0, I]]$ is stlpy's discrete model at $\Delta t = 1$; see `stlreach_lite.dynamics`).
 
 # %%
 import os
-import time
 
 import matplotlib.pyplot as plt
 import numpy as np
 
 from stlreach_lite import plotting, reach, report, scenarios
-from stlreach_lite.config import by_fidelity, fidelity
+from stlreach_lite.config import fidelity
 
 NOTEBOOK = "04_hj_solving"
 print("fidelity:", fidelity(), "| cores:", os.cpu_count())
@@ -128,35 +126,11 @@ print(tubes3[20].describe())
 fractions3 = {20: rest_fraction(tubes3[20])}
 
 # %% [markdown]
-# ## Table 1, baseline row
+# ## Table 1
 #
-# The paper times hj-reachability on a laptop GPU (RTX 4050) for scenario 1 at $T = 10$ and
-# scenario 2 at $T = 15$, mean of three runs. We time the same computation on the CPU cores of
-# this machine with the cache off (three runs at the `paper` fidelity, one at `fast`); the solver
-# is already compiled for these grids by the cells above.
-
-# %%
-def time_baseline(name: str, T: float, runs: int):
-    sc = scenarios.get(name)
-    seconds = []
-    for _ in range(runs):
-        start = time.perf_counter()
-        tube = reach.feasible_set(sc, sc.spec(T), progress=False, use_cache=False)
-        seconds.append(time.perf_counter() - start)
-    return float(np.mean(seconds)), tube
-
-
-runs = by_fidelity(fast=1, paper=3)
-baseline = {}
-for name, T, paper_seconds in (("either_or", 10, 39.488), ("intersection", 15, 9.153)):
-    mean, tube = time_baseline(name, T, runs)
-    baseline[name] = mean
-    print(f"{name}, T = {T} s: {mean:.1f} s (mean of {runs}) on grid {tube.settings['grid']} with "
-          f"{os.cpu_count()} CPU cores; paper: {paper_seconds} s on a laptop GPU")
-    report.add_row(NOTEBOOK, "Table 1, Baseline", f"hj-reachability seconds, {name} T = {T} s",
-                   f"{paper_seconds}", f"{mean:.1f}",
-                   f"{os.cpu_count()} CPU cores, grid {tube.settings['grid']}, mean of {runs}; paper: RTX 4050 GPU "
-                   "and an unstated grid; ours includes every MRA stage")
+# Table 1's baseline row (hj-reachability for scenario 1 at $T = 10$ s and scenario 2 at
+# $T = 15$ s) is timed in notebook 05, in the same run as the network that answers the same
+# queries, so that both rows come from one machine and one session.
 
 # %%
 for fractions, item in ((fractions1, "Fig. 1 centre"), (fractions2, "Fig. 2"), (fractions3, "Fig. 3 right")):

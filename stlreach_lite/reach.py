@@ -211,9 +211,10 @@ class Tube:
             return self.values[k + 1]
         return (1 - w) * self.values[k] + w * self.values[k + 1]
 
-    def value(self, x, t: float = 0.0) -> np.ndarray:
+    def value(self, x, t=0.0) -> np.ndarray:
         """``h(t, x)`` for states ``x`` of shape ``(n,)`` or ``(m, n)``, multilinear in space and linear in
-        time. Outside the grid the state bounds are violated, so the answer is ``+inf`` (infeasible)."""
+        time; ``t`` is one time or one per state. Outside the grid the state bounds are violated, so the
+        answer is ``+inf`` (infeasible)."""
         from scipy.interpolate import RegularGridInterpolator
 
         x = np.asarray(x, dtype=float)
@@ -221,8 +222,18 @@ class Tube:
         x = np.atleast_2d(x)
         if x.shape[-1] != len(self.axes):
             raise ValueError(f"states must have {len(self.axes)} components {self.state_names}, got shape {x.shape}")
-        interp = RegularGridInterpolator(self.axes, self._at_time(t), bounds_error=False, fill_value=np.inf)
-        out = interp(x)
+        if np.ndim(t) == 0:
+            interp = RegularGridInterpolator(self.axes, self._at_time(float(t)), bounds_error=False, fill_value=np.inf)
+            out = interp(x)
+        else:
+            t = np.asarray(t, dtype=float)
+            if t.shape != x.shape[:1]:
+                raise ValueError(f"give one time per state: {t.shape[0]} times for {x.shape[0]} states")
+            if t.min() < self.times[0] - 1e-9 or t.max() > self.times[-1] + 1e-9:
+                raise ValueError(f"times must lie in the tube's [{self.times[0]:g}, {self.times[-1]:g}] s")
+            interp = RegularGridInterpolator((self.times, *self.axes), self.values, bounds_error=False,
+                                             fill_value=np.inf)
+            out = interp(np.column_stack([np.clip(t, self.times[0], self.times[-1]), x]))
         return out[0] if single else out
 
     def contains(self, x, t: float = 0.0) -> np.ndarray:
@@ -790,6 +801,17 @@ def feasible_set(sc: Scenario, spec: stl.Formula | str, *, grid_points: tuple[in
         "mra": ctx.mra_log, "mra_options": dataclasses.asdict(ctx.mra),
     }
     return Tube(values, times, grid.axes(), str(spec), sc.name, names, settings, parts)
+
+
+def time_feasible_set(sc: Scenario, spec: stl.Formula | str, runs: int = 1, **options) -> tuple[list[float], Tube]:
+    """Solve ``spec`` ``runs`` times with the cache off (Table 1's baseline): the wall-clock seconds of
+    each run (the first includes JAX's compilation for a new grid) and the tube."""
+    seconds = []
+    for _ in range(runs):
+        start = time.perf_counter()
+        tube = feasible_set(sc, spec, progress=False, use_cache=False, **options)
+        seconds.append(time.perf_counter() - start)
+    return seconds, tube
 
 
 # --------------------------------------------------------------------------------------------

@@ -1,0 +1,250 @@
+# ---
+# jupyter:
+#   jupytext:
+#     cell_metadata_filter: -all
+#     formats: ipynb,py:percent
+#     notebook_metadata_filter: kernelspec,jupytext,-jupytext.text_representation.jupytext_version
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#       format_version: '1.3'
+#   kernelspec:
+#     display_name: Python 3 (ipykernel)
+#     language: python
+#     name: python3
+# ---
+
+# %% [markdown]
+# # 05 · DeepSTLReach: the penalised value network
+#
+# **Reproduces** Table 1 (both rows: hj-reachability against the trained network, timed side by
+# side in this run) and the appendix figure "Comparison of BRT between baseline and proposed
+# framework" (HJ zero level in blue, the network's in red dashed) for scenario 1 at $T = 9$ s and
+# scenario 2 at $T = 10$ s, with the metrics of section 3.2.2.
+#
+# **Needs** torch (CPU build) and the HJ tubes (solved here, timed, with the cache off).
+# **Takes** about 4 minutes at `STLREACH_FIDELITY=fast` on 2 cores (1,500 training steps per
+# network, one timed HJ run per scenario) and about 45 minutes at `paper` (30,000 steps, three timed runs).
+#
+# The network $\tilde h_\theta(t, x)$: four hidden layers of 128 ReLU units, trained on every grid
+# point at every stored time of the tube with
+# $$\mathcal L(\theta) = \mathbb E\big[(\tilde h_\theta - h)^2\big]
+#   + \lambda\,\mathbb E\big[\mathbf 1_{\{h>0\}} \max(0, \varepsilon - \tilde h_\theta)\big],
+#   \qquad \varepsilon = 0.1,\ \lambda = 0.05 .$$
+# The penalty acts where the spec is infeasible and pushes $\tilde h_\theta \ge \varepsilon$ there: it
+# shrinks the learned feasible set, so the error it fights is *false-safe* ($h \ge 0$, $\tilde h_\theta < 0$).
+# Beyond the paper the regression targets are clipped at 1 (signs kept, so the BRT is unchanged;
+# `stlreach_lite.neural` says why) and a margin $\delta$ is calibrated so that $\{\tilde h_\theta < -\delta\}$
+# has no false-safe point on a held-out sample.
+
+# %%
+import os
+
+import ipywidgets as w
+import matplotlib.pyplot as plt
+import numpy as np
+
+from stlreach_lite import neural, plotting, reach, report, scenarios
+from stlreach_lite.config import by_fidelity, fidelity
+from stlreach_lite.widgets import live
+
+NOTEBOOK = "05_penalized_network"
+TABLE1 = {"either_or": (10.0, 39.488, 0.038), "intersection": (15.0, 9.153, 0.009)}  # T, paper baseline, proposed
+RUNS = by_fidelity(fast=1, paper=3)
+print("fidelity:", fidelity(), "| cores:", os.cpu_count())
+
+# %% [markdown]
+# ## The baseline: hj-reachability, timed
+#
+# Scenario 1 at $T = 10$ s and scenario 2 at $T = 15$ s, with the cache off (the mean of three runs
+# at `paper`, as in the paper; one run at `fast`; the first run of a kernel includes JAX's compilation).
+
+# %%
+tubes, hj_seconds = {}, {}
+for name, (T, paper_baseline, _) in TABLE1.items():
+    sc = scenarios.get(name)
+    seconds, tubes[name] = reach.time_feasible_set(sc, sc.spec(T), runs=RUNS)
+    hj_seconds[name] = float(np.mean(seconds))
+    print(f"{name}, T = {T:g} s: {hj_seconds[name]:.1f} s (runs {[round(s, 1) for s in seconds]}) on grid "
+          f"{tubes[name].settings['grid']}, {tubes[name].values.size:,} values; paper {paper_baseline} s")
+
+# %% [markdown]
+# ## Training
+#
+# One network per tube (seeded; the weights are cached under a hash of the tube and the settings),
+# and, for the ablation, the same network without the penalty ($\lambda = 0$) on scenario 1.
+
+# %%
+nets = {name: neural.fit(tube) for name, tube in tubes.items()}
+ablation = neural.fit(tubes["either_or"], neural.TrainingSettings(penalty=0.0))
+for name, net in nets.items():
+    print(f"{name}: trained {net.settings.steps} steps in {net.train_seconds:.1f} s"
+          f"{' (weights from the cache)' if net.from_cache else ''}")
+
+fig, axes = plt.subplots(1, 2, figsize=(12, 3.5))
+for ax, (name, net) in zip(axes, nets.items()):
+    h = net.history
+    ax.semilogy(h["step"], h["loss"], label="loss")
+    ax.semilogy(h["step"], h["mse"], label="MSE", ls="--")
+    ax.semilogy(h["step"], np.maximum(h["penalty"], 1e-8), label="penalty term (before lambda)", ls=":")
+    ax.set_title(f"{scenarios.get(name).title}, T = {TABLE1[name][0]:g} s")
+    ax.set_xlabel("step")
+    ax.legend(fontsize=8)
+fig.tight_layout()
+report.save_figure(fig, "05_training_curves")
+
+# %% [markdown]
+# ## How good is the learned set?
+#
+# On the grid (the training points) and off it, with the truth from the tube's interpolation: random
+# continuous states and times drawn uniformly ("off-grid"), and drawn around the feasible set
+# ("near feasible": a feasible grid point moved by up to a cell and a time step), because uniform
+# samples hardly ever land in scenario 1's thin set. Rates are per class (false-safe among the truly
+# infeasible points, false-unsafe among the truly feasible) and over all points.
+
+# %%
+reports = {name: net.report() for name, net in nets.items()}
+for name, r in reports.items():
+    print(f"--- {name}\n{r}\n")
+ablation_report = ablation.report()
+print("--- ablation, scenario 1 without the penalty (lambda = 0)\n", ablation_report, sep="")
+for where in ("grid", "near feasible"):
+    for key in ("false-safe | infeasible", "false-unsafe | feasible", "IoU"):
+        print(f"{where:>14} {key:>24}: lambda = 0.05 {reports['either_or'].metrics[where][key]:.3g}, "
+              f"lambda = 0 {ablation_report.metrics[where][key]:.3g}")
+
+# %% [markdown]
+# **Reading the numbers.** Scenario 1's feasible set is thin: 0.09 % of the dataset at the `fast`
+# grid (it is empty after $t = 5$ s, when the 5 s dwell can no longer start, and at rest it is a
+# small patch around $T_2$), so a fit that is good in MSE still misses most of it: a low IoU and a
+# high false-unsafe rate at the `fast` budget of 1,500 steps, and in the figure below no red line at
+# all on scenario 1's plane. That is the safe way to be wrong (nothing false-safe), but it is not
+# the paper's figure; the `paper` fidelity trains 20 times longer. Scenario 2's set is larger and is
+# learned well. The margin $\delta$ turns whatever was learned into a set with no false-safe point on
+# the calibration sample; the scenario bound says how much that sample certifies.
+
+# %% [markdown]
+# ## The appendix figure
+#
+# The paper compares the two BRTs for scenario 1 at $T = 9$ s and scenario 2 at $T = 10$ s. Every
+# window of these specs starts at 0 and ends at a fixed distance before $T$, so the $T = 10$ tube at
+# $t = 1$ *is* the $T = 9$ problem (and scenario 2's $T = 15$ tube at $t = 5$ the $T = 10$ one): the
+# networks answer both from their time input. The HJ lines below come from tubes solved for $T = 9$
+# and $T = 10$ directly (cached by notebook 04), so the check is against an independent solve.
+
+# %%
+APPENDIX = {"either_or": (9.0, 1.0), "intersection": (10.0, 5.0)}  # T of the figure, time in the network's tube
+fig, axes = plt.subplots(1, 2, figsize=(10, 6), gridspec_kw={"width_ratios": [1.5, 0.5]})
+appendix = {}
+for ax, (name, (T, t_net)) in zip(axes, APPENDIX.items()):
+    sc = scenarios.get(name)
+    hj = reach.feasible_set(sc, sc.spec(T), progress=False)
+    points = np.stack(np.meshgrid(*hj.axes, indexing="ij"), -1)[hj.inside_bounds()]
+    later = tubes[name].value(points, t_net)  # the longer tube, read at the later time
+    same = float(np.mean((hj.values[0][hj.inside_bounds()] < 0) == (later < 0)))
+    hj_slice = hj.slice(vx=0, vy=0)
+    net_slice = nets[name].slice(t_net, points=201, vx=0, vy=0)
+    plotting.draw_map(sc, ax, labels=False)
+    plotting.draw_zero_level(ax, hj_slice, colors="tab:blue", label=f"HJ, T = {T:g} s")
+    plotting.draw_zero_level(ax, net_slice, colors="tab:red", linestyles="--", label="network")
+    # false-safe on the figure's plane: the network says feasible where the HJ tube does not
+    gx, gy = np.meshgrid(net_slice.x, net_slice.y)
+    plane = np.column_stack([gx.ravel(), gy.ravel(), np.zeros((gx.size, 2))])
+    truth = hj.value(plane).reshape(gx.shape)
+    wrong = (net_slice.values < 0) & (truth >= 0)
+    ax.plot(gx[wrong], gy[wrong], ".", color="k", ms=2, label=f"false-safe ({wrong.sum()} of {wrong.size})")
+    ax.legend(loc="lower right", fontsize=8)
+    ax.set_title(f"{sc.title}, T = {T:g} s")
+    appendix[name] = {"same_sets": same, "false_safe": int(wrong.sum())}
+    print(f"{name}: T = {T:g} HJ tube vs the T = {TABLE1[name][0]:g} tube at t = {t_net:g}: "
+          f"{same:.2%} of grid points classified alike; {wrong.sum()} false-safe points on the 201^2 plane")
+fig.tight_layout()
+report.save_figure(fig, "appendix_brt_hj_vs_network")
+
+# %% [markdown]
+# ## Table 1
+#
+# Three queries, each timed here against the hj-reachability solve that produces the same answer:
+# (a) the BRT on the figure's $(p_x, p_y)$ plane at rest (201 x 201 points), (b) the whole grid at
+# $t = 0$, (c) one initial state. Inference runs without autograd, in float32, in batches, on all
+# cores. What bounds it is arithmetic: the network costs a fixed number of FLOPs per point.
+
+# %%
+flop_rate = neural.measured_flop_rate()
+rows = {}
+for name, net in nets.items():
+    q = neural.time_queries(net)
+    rows[name] = q
+    bound = q["slice_points"] * net.flops_per_point / flop_rate
+    print(f"{name}: (a) {q['slice']:.4f} s, (b) {q['grid']:.4f} s for {q['grid_points']:,.0f} points, "
+          f"(c) {1e6 * q['state']:.0f} us; HJ {hj_seconds[name]:.1f} s -> ratios "
+          f"{hj_seconds[name] / q['slice']:,.0f} / {hj_seconds[name] / q['grid']:,.0f} / "
+          f"{hj_seconds[name] / q['state']:,.0f}")
+    print(f"   (a) needs {net.flops_per_point * q['slice_points'] / 1e9:.2f} GFLOP: at this machine's measured "
+          f"{flop_rate / 1e9:.0f} GFLOP/s (float32 matmul) that is {bound:.4f} s, "
+          f"{bound / q['slice']:.0%} of the time taken")
+
+print(f"\n{'':>12} {'Scenario 1':>24} {'Scenario 2':>24}")
+print(f"{'Baseline':>12} " + " ".join(f"{hj_seconds[n]:>10.3f} (paper {TABLE1[n][1]:>6})" for n in TABLE1))
+print(f"{'Proposed':>12} " + " ".join(f"{rows[n]['slice']:>10.4f} (paper {TABLE1[n][2]:>6})" for n in TABLE1))
+print(f"ours: {os.cpu_count()} CPU cores, no GPU; the paper's: an AMD Ryzen 7 8845HS with an RTX 4050 GPU")
+
+# %% [markdown]
+# ## Move the slice
+#
+# The network's BRT (red, dashed) redraws live for any time and velocity of the slice; the HJ tube's
+# zero level (blue) is interpolated at the same point.
+
+# %%
+def compare(name="either_or", t=0.0, vx=0.0, vy=0.0):
+    sc, net, tube = scenarios.get(name), nets[name], tubes[name]
+    t = min(t, float(tube.times[-1]))
+    fig, ax = plt.subplots(figsize=(6, 6))
+    plotting.draw_map(sc, ax, labels=False)
+    plotting.draw_zero_level(ax, tube.slice(t, vx=vx, vy=vy), colors="tab:blue", label="HJ")
+    plotting.draw_zero_level(ax, net.slice(t, points=151, vx=vx, vy=vy), colors="tab:red", linestyles="--",
+                             label="network")
+    ax.legend(loc="lower right", fontsize=8)
+    ax.set_title(f"{name}: t = {t:g} s, v = ({vx:g}, {vy:g})")
+    plt.show()
+    return net.slice(t, points=51, vx=vx, vy=vy)
+
+
+live(compare, name=w.Dropdown(options=list(nets)), t=w.FloatSlider(value=0, min=0, max=10, step=0.5),
+     vx=w.FloatSlider(value=0, min=-0.3, max=0.3, step=0.05), vy=w.FloatSlider(value=0, min=-0.3, max=0.3, step=0.05))
+
+# %%
+checked = compare("intersection", t=2.0, vx=0.1)  # the slider's function, called directly once
+assert np.isfinite(checked.values).all()
+
+# %%
+for name, r in reports.items():
+    T, paper_baseline, paper_proposed = TABLE1[name]
+    q = rows[name]
+    report.add_row(NOTEBOOK, "Table 1, Baseline", f"hj-reachability seconds, {name} T = {T:g} s", f"{paper_baseline}",
+                   f"{hj_seconds[name]:.1f}", f"{os.cpu_count()} CPU cores, grid {tubes[name].settings['grid']}, "
+                   f"mean of {RUNS}, every MRA stage; paper: RTX 4050 GPU, grid not stated")
+    report.add_row(NOTEBOOK, "Table 1, Proposed", f"network seconds, {name}: (a) 201^2 slice / (b) grid / (c) state",
+                   f"{paper_proposed} (query not stated)", f"{q['slice']:.4f} / {q['grid']:.3f} / {q['state']:.5f}",
+                   f"ratios {hj_seconds[name] / q['slice']:,.0f} / {hj_seconds[name] / q['grid']:,.0f} / "
+                   f"{hj_seconds[name] / q['state']:,.0f} (paper about 1,000); CPU float32")
+    g, m = r.metrics["grid"], r.metrics["near feasible"]
+    report.add_row(NOTEBOOK, "Section 3.2.2", f"learned BRT, {name} T = {T:g} s: grid / near the feasible set",
+                   "figure only", f"IoU {g['IoU']:.2f} / {m['IoU']:.2f}, false-safe "
+                   f"{g['false-safe | infeasible']:.1e} / {m['false-safe | infeasible']:.1e}, false-unsafe "
+                   f"{g['false-unsafe | feasible']:.2f} / {m['false-unsafe | feasible']:.2f}, delta {r.delta:.3f}",
+                   f"{nets[name].settings.steps} steps; delta keeps {r.calibration['feasible_kept']:.0%} of the "
+                   "feasible grid")
+for name, a in appendix.items():
+    report.add_row(NOTEBOOK, "Appendix figure",
+                   f"{name} T = {APPENDIX[name][0]:g}: false-safe points on the 201^2 plane", "drawn",
+                   f"{a['false_safe']}", "network read at a later time of the longer tube; see the notebook")
+
+ratio_a = min(hj_seconds[n] / rows[n]["slice"] for n in rows)
+print(f"smallest speed-up for query (a): {ratio_a:,.0f}")
+assert all(a["same_sets"] > 0.99 for a in appendix.values())  # the time-shift equivalence used by the figure
+assert reports["intersection"].metrics["grid"]["IoU"] > by_fidelity(fast=0.5, paper=0.8)
+for net in nets.values():  # no false-safe calibration sample survives the margin
+    t_cal, x_cal, truth_cal = neural.uniform_samples(net.tube, net.settings.calibration_samples, net.settings.seed + 1)
+    assert not np.any(net.certified_contains(x_cal, t_cal) & (truth_cal >= 0))
+assert ratio_a >= by_fidelity(fast=100, paper=1000)

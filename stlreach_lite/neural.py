@@ -1,0 +1,418 @@
+r"""DeepSTLReach's network: a penalised fit of the value tube (section 3.2.2, eq. (loss_function)).
+
+The HJ tube ``h(t, x)`` of :mod:`stlreach_lite.reach` gives the dataset
+``D = {(t_j, x_k, h(t_j, x_k))}`` over every grid point inside the state bounds at every stored time.
+An MLP ``h_theta(t, x)`` (four hidden layers of 128 ReLU units, inputs scaled to ``[-1, 1]`` over the
+grid's box and ``[0, T]``) minimises
+
+.. math::
+
+    \mathcal L(\theta) = \mathbb E_D\big[(h_\theta - h)^2\big]
+      + \lambda\, \mathbb E_D\big[\mathbf 1_{\{h > 0\}} \max(0, \varepsilon - h_\theta)\big],
+
+``eps = 0.1``, ``lambda = 0.05``, with Adam on uniform mini-batches (cosine-decayed learning rate).
+The penalty acts where the spec is infeasible and pushes ``h_theta >= eps`` there, shrinking the
+learned feasible set ``{h_theta < 0}``: a *false-safe* point has ``h >= 0`` but ``h_theta < 0``.
+(DESIGN.md: this sign is right for this paper, where the BRT is the good set.)
+
+Beyond the paper, the regression targets are clipped from above at ``target_clip`` (1 by default;
+the solver's ``+1e4`` "unreachable" marker included). Clipping keeps every sign, so the BRT to learn
+is unchanged, while the network no longer spends its capacity on values far from the boundary: on
+scenario 1's thin feasible set (0.09 % of the dataset) this raised the learned set's IoU at the
+`fast` budget from about 0.05 to 0.1-0.2. ``target_clip=None`` is the paper's unclipped loss. The
+MSE is reported against the clipped targets.
+
+**A margin that makes the learned set safe to use** (beyond the paper). On ``N`` i.i.d. states and
+times drawn uniformly from the state box and ``[0, T]`` (held out, truth from the tube's
+interpolation), ``delta`` is the smallest margin with no false-safe sample:
+``delta = max(0, max_{h_i >= 0} -h_theta_i)``. The certified set is ``{h_theta < -delta}``. By the
+scenario approach, with no violation among ``N`` samples the probability that a fresh uniform
+sample is false-safe under the margin exceeds ``eps_cal`` with probability at most
+``beta = (1 - eps_cal)^N <= exp(-eps_cal N)``: ``N >= ln(1/beta) / eps_cal`` suffices. The truth here
+is the grid tube, not the exact value function.
+
+Weights are cached under a hash of the tube's content and every training setting, saved with
+``torch.save`` and read with ``torch.load(..., weights_only=True)``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import math
+import os
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import cache
+from .config import by_fidelity
+
+#: The solver's "unreachable" marker (``reach.BIG``) is above this; targets are clipped below it.
+_MARKER = 1e3
+
+
+@dataclass(frozen=True)
+class TrainingSettings:
+    """The paper's network and loss (section 4.1); ``steps`` and ``calibration_samples`` default by fidelity."""
+
+    hidden: int = 128
+    layers: int = 4
+    epsilon: float = 0.1
+    penalty: float = 0.05  # lambda
+    batch_size: int = 4096
+    steps: int | None = None
+    learning_rate: float = 3e-3
+    seed: int = 0
+    calibration_samples: int | None = None
+    beta: float = 1e-6
+    #: regression targets are clipped at this value (signs kept, so the BRT is unchanged); None: at the
+    #: tube's largest value below the solver's unreachable marker
+    target_clip: float | None = 1.0
+
+    def resolved(self) -> TrainingSettings:
+        return dataclasses.replace(
+            self,
+            steps=self.steps or by_fidelity(fast=1500, paper=30000),
+            calibration_samples=self.calibration_samples or by_fidelity(fast=20000, paper=100000),
+        )
+
+
+def _torch():
+    import torch
+
+    torch.set_num_threads(os.cpu_count() or 1)
+    return torch
+
+
+def _mlp(torch, inputs: int, hidden: int, layers: int):
+    modules = [torch.nn.Linear(inputs, hidden), torch.nn.ReLU()]
+    for _ in range(layers - 1):
+        modules += [torch.nn.Linear(hidden, hidden), torch.nn.ReLU()]
+    modules.append(torch.nn.Linear(hidden, 1))
+    return torch.nn.Sequential(*modules)
+
+
+def tube_fingerprint(tube) -> str:
+    """A hash of the tube's content (values, times, axes, spec, scenario): the key its network is cached under."""
+    digest = hashlib.sha256()
+    digest.update(np.ascontiguousarray(tube.values, dtype=np.float32).tobytes())
+    digest.update(np.asarray(tube.times, dtype=np.float64).tobytes())
+    for axis in tube.axes:
+        digest.update(np.asarray(axis, dtype=np.float64).tobytes())
+    digest.update(f"{tube.scenario}|{tube.spec}".encode())
+    return digest.hexdigest()[:24]
+
+
+@dataclass
+class Report:
+    """What :meth:`ValueNetwork.report` measures; ``str()`` prints it as a table."""
+
+    metrics: dict[str, dict[str, float]]  # "grid" / "off-grid" / "near feasible" -> metric -> value
+    delta: float
+    calibration: dict[str, float]
+    timings: dict[str, float]
+
+    def __str__(self) -> str:
+        columns = list(self.metrics)
+        lines = [f"{'':>26} " + " ".join(f"{c:>14}" for c in columns)]
+        for name in self.metrics["grid"]:
+            lines.append(f"{name:>26} " + " ".join(f"{self.metrics[c][name]:14.4g}" for c in columns))
+        c = self.calibration
+        lines.append(f"margin delta = {self.delta:.4f} from N = {c['N']:.0f} calibration samples "
+                     f"({c['violations_at_zero']:.0f} false-safe at delta = 0): false-safe probability <= "
+                     f"{c['epsilon']:.2e} with confidence 1 - {c['beta']:.0e}; the certified set keeps "
+                     f"{c['feasible_kept']:.1%} of the grid's feasible points")
+        lines.append(", ".join(f"{k} {v:.2f} s" for k, v in self.timings.items()))
+        return "\n".join(lines)
+
+
+@dataclass
+class ValueNetwork:
+    """``h_theta(t, x)`` fitted to a tube; ``< 0`` means feasible, ``< -delta`` certified feasible."""
+
+    tube: object = field(repr=False)
+    settings: TrainingSettings
+    model: object = field(repr=False)
+    history: dict[str, list[float]]
+    train_seconds: float
+    from_cache: bool
+    clip: float
+    delta: float = 0.0
+    calibration: dict[str, float] = field(default_factory=dict)
+    _report: Report | None = field(default=None, repr=False)
+    _on_grid: np.ndarray | None = field(default=None, repr=False)
+
+    # ---- inference -------------------------------------------------------------------------
+    @property
+    def flops_per_point(self) -> int:
+        """Multiply-adds counted twice, over every linear layer (ReLUs and scaling not counted)."""
+        total = 0
+        for module in self.model:
+            if hasattr(module, "weight"):
+                total += 2 * module.weight.numel()
+        return total
+
+    def value(self, x, t=0.0, chunk: int = 65536) -> np.ndarray:
+        """``h_theta(t, x)`` for states of shape ``(n,)`` or ``(m, n)`` (``t`` one time or one per state);
+        ``+inf`` outside the state bounds, as for the tube. No autograd, float32, in chunks."""
+        torch = _torch()
+        x = np.asarray(x, dtype=np.float32)
+        single = x.ndim == 1
+        x = np.atleast_2d(x)
+        t = np.broadcast_to(np.asarray(t, dtype=np.float32), (len(x),))
+        z = torch.from_numpy(_scaled_inputs(self.tube, x, t))
+        out = np.empty(len(x), dtype=np.float32)
+        with torch.inference_mode():
+            for start in range(0, len(x), chunk):
+                out[start : start + chunk] = self.model(z[start : start + chunk])[:, 0].numpy()
+        lo, hi = self.tube.settings["state_bounds"]
+        outside = np.any((x < np.asarray(lo) - 1e-6) | (x > np.asarray(hi) + 1e-6), axis=1)
+        result = np.where(outside, np.inf, out.astype(float))
+        return result[0] if single else result
+
+    def contains(self, x, t=0.0) -> np.ndarray:
+        return self.value(x, t) < 0
+
+    def certified_contains(self, x, t=0.0) -> np.ndarray:
+        """``h_theta < -delta``: feasible with the calibrated margin."""
+        return self.value(x, t) < -self.delta
+
+    def slice(self, t: float = 0.0, points: int = 201, **fixed: float):
+        """The network's :class:`~stlreach_lite.reach.TubeSlice` on a ``points x points`` plane."""
+        from .reach import TubeSlice
+
+        names = self.tube.state_names
+        free = [i for i, n in enumerate(names) if n not in fixed]
+        if len(free) != 2 or set(fixed) - set(names):
+            raise ValueError(f"fix all but two of {names}, got {sorted(fixed)}")
+        lo, hi = self.tube.settings["state_bounds"]
+        i, j = free
+        xs, ys = np.linspace(lo[i], hi[i], points), np.linspace(lo[j], hi[j], points)
+        gx, gy = np.meshgrid(xs, ys)
+        query = np.zeros(gx.shape + (len(names),))
+        query[..., i], query[..., j] = gx, gy
+        for name, value in fixed.items():
+            query[..., names.index(name)] = value
+        values = self.value(query.reshape(-1, len(names)), t).reshape(gx.shape)
+        return TubeSlice(xs, ys, values, names[i], names[j])
+
+    # ---- measurement -----------------------------------------------------------------------
+    def report(self) -> Report:
+        """MSE, false-safe / false-unsafe rates (per class and overall) and IoU on and off the grid, the
+        margin and its calibration, and the timings. Computed once and kept."""
+        if self._report is None:
+            start = time.perf_counter()
+            grid = classification(self.tube.values[:, self.tube.inside_bounds()].reshape(-1),
+                                  self._grid_predictions(), self.clip)
+            n, seed = self.settings.calibration_samples, self.settings.seed
+            t, x, truth = uniform_samples(self.tube, n, seed=seed + 2)
+            off = classification(truth, self.value(x, t), self.clip)
+            t, x, truth = near_feasible_samples(self.tube, n, seed=seed + 3)
+            near = classification(truth, self.value(x, t), self.clip)
+            self._report = Report({"grid": grid, "off-grid": off, "near feasible": near}, self.delta,
+                                  self.calibration,
+                                  {"training": self.train_seconds, "measuring": time.perf_counter() - start})
+        return self._report
+
+    def _grid_predictions(self) -> np.ndarray:
+        """``h_theta`` on every dataset point (times x inside points, flattened like the tube's values)."""
+        if self._on_grid is None:
+            points = _inside_points(self.tube)
+            self._on_grid = np.concatenate([self.value(points, float(t)) for t in self.tube.times])
+        return self._on_grid
+
+
+def _scaled_inputs(tube, x: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """``(t, x)`` scaled to ``[-1, 1]`` over ``[0, T]`` and the state bounds: the network's input."""
+    lo, hi = (np.asarray(b, dtype=np.float32) for b in tube.settings["state_bounds"])
+    z = np.empty((len(x), 1 + x.shape[1]), dtype=np.float32)
+    z[:, 0] = 2 * np.asarray(t, dtype=np.float32) / np.float32(tube.times[-1]) - 1
+    z[:, 1:] = 2 * (np.asarray(x, dtype=np.float32) - lo) / (hi - lo) - 1
+    return z
+
+
+def classification(truth: np.ndarray, predicted: np.ndarray, clip: float = np.inf) -> dict[str, float]:
+    """MSE (against ``min(truth, clip)``), false-safe / false-unsafe rates (per class and of all points)
+    and the IoU of the ``{h < 0}`` sets."""
+    truth = np.asarray(truth, dtype=float)
+    predicted = np.asarray(predicted, dtype=float)
+    feasible, learned = truth < 0, predicted < 0
+    finite = np.isfinite(truth)
+    false_safe, false_unsafe = ~feasible & learned, feasible & ~learned
+    union = np.sum(feasible | learned)
+    return {
+        "MSE (clipped targets)": float(np.mean((predicted[finite] - np.minimum(truth[finite], clip)) ** 2)),
+        "false-safe | infeasible": float(false_safe.sum() / max(1, (~feasible).sum())),
+        "false-unsafe | feasible": float(false_unsafe.sum() / max(1, feasible.sum())),
+        "false-safe, all": float(false_safe.mean()),
+        "false-unsafe, all": float(false_unsafe.mean()),
+        "IoU": float(np.sum(feasible & learned) / union) if union else 1.0,
+        "feasible share (truth)": float(feasible.mean()),
+    }
+
+
+def uniform_samples(tube, count: int, seed: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``count`` i.i.d. uniform times in ``[0, T]`` and states in the state box, with the tube's value."""
+    rng = np.random.default_rng(seed)
+    lo, hi = (np.asarray(b, dtype=float) for b in tube.settings["state_bounds"])
+    x = rng.uniform(lo, hi, size=(count, len(lo)))
+    t = rng.uniform(tube.times[0], tube.times[-1], size=count)
+    return t, x, tube.value(x, t)
+
+
+def near_feasible_samples(tube, count: int, seed: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Off-grid states and times around the feasible set: a random feasible grid point (time and state),
+    moved uniformly by up to one cell and one stored time step. Where the feasible set is a sliver of
+    the domain (scenario 1), uniform samples hardly ever land in it; these do, and on its boundary."""
+    rng = np.random.default_rng(seed)
+    k, *index = np.nonzero(tube.values < 0)
+    if len(k) == 0:
+        return np.zeros(0), np.zeros((0, len(tube.axes))), np.zeros(0)
+    pick = rng.integers(len(k), size=count)
+    lo, hi = (np.asarray(b, dtype=float) for b in tube.settings["state_bounds"])
+    x = np.column_stack([axis[i[pick]] for axis, i in zip(tube.axes, index)])
+    spacing = np.array([axis[1] - axis[0] for axis in tube.axes])
+    x = np.clip(x + rng.uniform(-1, 1, x.shape) * spacing, lo, hi)
+    dt = tube.times[1] - tube.times[0] if len(tube.times) > 1 else 0.0
+    t = np.clip(tube.times[k[pick]] + rng.uniform(-1, 1, count) * dt, tube.times[0], tube.times[-1])
+    return t, x, tube.value(x, t)
+
+
+def _inside_points(tube) -> np.ndarray:
+    grids = np.meshgrid(*tube.axes, indexing="ij")
+    mask = tube.inside_bounds()
+    return np.stack([g[mask] for g in grids], axis=-1)
+
+
+def _cache_inputs(tube, settings: TrainingSettings) -> dict:
+    import torch
+
+    return {"tube": tube_fingerprint(tube), "training": dataclasses.asdict(settings), "torch": torch.__version__}
+
+
+def fit(tube, settings: TrainingSettings | None = None, *, progress: bool = True,
+        use_cache: bool = True) -> ValueNetwork:
+    """Train ``h_theta`` on ``tube`` (eq. (loss_function)), or load the cached weights for it; then
+    calibrate the margin ``delta``. Seeded and deterministic on the CPU."""
+    from tqdm.auto import tqdm
+
+    torch = _torch()
+    settings = (settings or TrainingSettings()).resolved()
+    inside = tube.inside_bounds()
+    values = tube.values[:, inside]  # (times, points)
+    finite = values[values < _MARKER]
+    clip = float(finite.max()) if finite.size else 1.0
+    if settings.target_clip is not None:
+        clip = min(clip, float(settings.target_clip))
+    path = cache.cache_dir("networks") / f"{cache.key(_cache_inputs(tube, settings))}.pt"
+
+    torch.manual_seed(settings.seed)
+    model = _mlp(torch, 1 + len(tube.axes), settings.hidden, settings.layers)
+    from_cache = use_cache and path.exists()
+    if from_cache:
+        saved = torch.load(path, weights_only=True)
+        model.load_state_dict(saved["state_dict"])
+        history = {k: list(v) for k, v in saved["history"].items()}
+        train_seconds = float(saved["train_seconds"])
+    else:
+        points = _inside_points(tube)
+        zx = torch.from_numpy(_scaled_inputs(tube, points, np.zeros(len(points)))[:, 1:].copy())
+        zt = torch.from_numpy((2 * tube.times / tube.times[-1] - 1).astype(np.float32))
+        target = torch.from_numpy(np.minimum(values, clip).astype(np.float32))
+        K, P = target.shape
+        optimiser = torch.optim.Adam(model.parameters(), lr=settings.learning_rate)
+        schedule = torch.optim.lr_scheduler.CosineAnnealingLR(optimiser, settings.steps,
+                                                              eta_min=settings.learning_rate / 100)
+        generator = torch.Generator().manual_seed(settings.seed)
+        history = {"step": [], "loss": [], "mse": [], "penalty": []}
+        log_every = max(1, settings.steps // 100)
+        start = time.perf_counter()
+        bar = tqdm(range(settings.steps), desc=f"training h_theta on {tube.scenario}", disable=not progress,
+                   leave=False)
+        for step in bar:
+            k = torch.randint(K, (settings.batch_size,), generator=generator)
+            p = torch.randint(P, (settings.batch_size,), generator=generator)
+            z = torch.cat([zt[k, None], zx[p]], dim=1)
+            h = target[k, p]
+            pred = model(z)[:, 0]
+            mse = torch.mean((pred - h) ** 2)
+            penalty = torch.mean((h > 0) * torch.clamp(settings.epsilon - pred, min=0))
+            loss = mse + settings.penalty * penalty
+            optimiser.zero_grad(set_to_none=True)
+            loss.backward()
+            optimiser.step()
+            schedule.step()
+            if step % log_every == 0 or step == settings.steps - 1:
+                history["step"].append(step)
+                history["loss"].append(float(loss.detach()))
+                history["mse"].append(float(mse.detach()))
+                history["penalty"].append(float(penalty.detach()))
+                bar.set_postfix(loss=f"{history['loss'][-1]:.4f}")
+        train_seconds = time.perf_counter() - start
+        if use_cache:
+            tmp = path.with_suffix(".tmp")
+            torch.save({"state_dict": model.state_dict(), "history": history, "train_seconds": train_seconds}, tmp)
+            tmp.replace(path)
+    model.eval()
+    net = ValueNetwork(tube, settings, model, history, train_seconds, from_cache, clip)
+    _calibrate(net)
+    return net
+
+
+def _calibrate(net: ValueNetwork) -> None:
+    s = net.settings
+    t, x, truth = uniform_samples(net.tube, s.calibration_samples, seed=s.seed + 1)
+    pred = net.value(x, t)
+    unsafe = truth >= 0
+    net.delta = float(max(0.0, np.max(-pred[unsafe], initial=0.0)))
+    kept = float("nan")
+    values = net.tube.values[:, net.tube.inside_bounds()].reshape(-1)
+    feasible = values < 0
+    if feasible.any():
+        kept = float(np.mean(net._grid_predictions()[feasible] < -net.delta))
+    n = s.calibration_samples
+    net.calibration = {"N": float(n), "beta": s.beta, "epsilon": math.log(1 / s.beta) / n,
+                       "violations_at_zero": float(np.sum(unsafe & (pred < 0))), "feasible_kept": kept}
+
+
+# --------------------------------------------------------------------------------------------
+# Timing the queries of Table 1
+
+
+def measured_flop_rate(size: int = 2048, repeats: int = 5) -> float:
+    """This machine's float32 matrix-multiply rate in FLOP/s (torch, all cores)."""
+    torch = _torch()
+    a, b = torch.randn(size, size), torch.randn(size, size)
+    a @ b
+    start = time.perf_counter()
+    for _ in range(repeats):
+        a @ b
+    return 2 * size**3 * repeats / (time.perf_counter() - start)
+
+
+def time_queries(net: ValueNetwork, slice_points: int = 201, repeats: int = 5) -> dict[str, float]:
+    """Median seconds of (a) the BRT on a ``slice_points^2`` ``(p_x, p_y)`` slice at rest, (b) the whole
+    grid at ``t = 0``, (c) one initial state."""
+    names = net.tube.state_names
+    rest = {n: 0.0 for n in names[2:]}
+    grid_points = np.stack(np.meshgrid(*net.tube.axes, indexing="ij"), axis=-1).reshape(-1, len(names))
+    x0 = np.array(grid_points[len(grid_points) // 2])
+
+    def median(fn) -> float:
+        fn()
+        times = []
+        for _ in range(repeats):
+            start = time.perf_counter()
+            fn()
+            times.append(time.perf_counter() - start)
+        return float(np.median(times))
+
+    return {
+        "slice": median(lambda: net.slice(0.0, slice_points, **rest)),
+        "grid": median(lambda: net.value(grid_points, 0.0)),
+        "state": median(lambda: net.value(x0, 0.0)),
+        "slice_points": float(slice_points**2),
+        "grid_points": float(len(grid_points)),
+    }

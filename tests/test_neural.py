@@ -1,0 +1,87 @@
+"""The value network: the loss's sign, determinism, the weight cache, the margin's guarantee on its
+calibration sample, and the metrics against hand-counted cases. A 2D single-integrator tube keeps
+each training to a second or two."""
+
+import numpy as np
+import pytest
+
+from stlreach_lite import neural, reach, scenarios
+
+SMALL = neural.TrainingSettings(steps=300, batch_size=1024, calibration_samples=4000)
+
+
+@pytest.fixture(autouse=True)
+def private_cache(tmp_path, monkeypatch):
+    monkeypatch.setenv("STLREACH_CACHE_DIR", str(tmp_path / "cache"))
+
+
+@pytest.fixture(scope="module")
+def tube():
+    sc = scenarios.get("conflict")
+    return reach.feasible_set(sc, "F[0,2] A", progress=False, use_cache=False)
+
+
+def test_tube_value_takes_one_time_per_state(tube):
+    rng = np.random.default_rng(0)
+    x = rng.uniform(-4, 4, size=(50, 2))
+    t = rng.uniform(0, 2, size=50)
+    together = tube.value(x, t)
+    one_by_one = np.array([tube.value(xi, float(ti)) for xi, ti in zip(x, t)])
+    assert np.allclose(together, one_by_one, atol=1e-6)
+    with pytest.raises(ValueError, match="one time per state"):
+        tube.value(x, t[:3])
+
+
+def test_training_is_deterministic_and_cached(tube):
+    first = neural.fit(tube, SMALL, progress=False)
+    again = neural.fit(tube, SMALL, progress=False, use_cache=False)
+    x = np.random.default_rng(1).uniform(-4, 4, size=(200, 2))
+    assert not first.from_cache
+    assert np.array_equal(first.value(x, 0.5), again.value(x, 0.5))
+    loaded = neural.fit(tube, SMALL, progress=False)
+    assert loaded.from_cache and np.array_equal(loaded.value(x, 0.5), first.value(x, 0.5))
+    other = neural.fit(tube, neural.TrainingSettings(steps=300, batch_size=1024, calibration_samples=4000, seed=1),
+                       progress=False)
+    assert not other.from_cache  # a changed setting is a different key
+
+
+def test_penalty_shrinks_the_learned_set(tube):
+    # the paper's sign: the penalty acts where h > 0 and pushes h_theta above eps, so it removes
+    # false-safe points (and never adds any); a strong lambda makes the effect unmistakable
+    plain = neural.fit(tube, neural.TrainingSettings(steps=300, batch_size=1024, calibration_samples=4000,
+                                                     penalty=0.0), progress=False).report()
+    strong = neural.fit(tube, neural.TrainingSettings(steps=300, batch_size=1024, calibration_samples=4000,
+                                                      penalty=5.0), progress=False).report()
+    assert strong.metrics["grid"]["false-safe, all"] < plain.metrics["grid"]["false-safe, all"]
+    assert strong.metrics["grid"]["false-unsafe, all"] >= plain.metrics["grid"]["false-unsafe, all"]
+
+
+def test_margin_leaves_no_false_safe_calibration_sample(tube):
+    net = neural.fit(tube, SMALL, progress=False)
+    t, x, truth = neural.uniform_samples(tube, SMALL.calibration_samples, SMALL.seed + 1)
+    assert not np.any(net.certified_contains(x, t) & (truth >= 0))
+    if net.delta > 0:  # the margin is the smallest that works: a little less lets one through
+        shrunk = net.value(x, t) < -(net.delta * (1 - 1e-6))
+        assert np.any(shrunk & (truth >= 0))
+    c = net.calibration
+    assert c["epsilon"] == pytest.approx(np.log(1 / c["beta"]) / c["N"])
+    r = net.report()
+    assert 0.0 < r.metrics["grid"]["IoU"] <= 1.0 and r.metrics["grid"]["MSE (clipped targets)"] < 0.05
+
+
+def test_outside_the_bounds_is_infeasible_and_queries_are_timed(tube):
+    net = neural.fit(tube, SMALL, progress=False)
+    assert net.value(np.array([100.0, 0.0])) == np.inf
+    q = neural.time_queries(net, slice_points=21, repeats=1)
+    assert q["slice_points"] == 441 and q["slice"] > 0 and q["state"] > 0
+    assert net.flops_per_point == 2 * (3 * 128 + 3 * 128 * 128 + 128)
+
+
+def test_classification_counts():
+    truth = np.array([-1.0, -1.0, 1.0, 1.0, 1.0, 2e4])
+    pred = np.array([-0.5, 0.5, -0.5, 0.5, 0.5, 0.5])
+    m = neural.classification(truth, pred, clip=1.0)
+    assert m["false-safe | infeasible"] == pytest.approx(1 / 4)
+    assert m["false-unsafe | feasible"] == pytest.approx(1 / 2)
+    assert m["IoU"] == pytest.approx(1 / 3)  # {0} of {0, 1, 2}
+    assert m["MSE (clipped targets)"] == pytest.approx(np.mean([0.25, 2.25, 2.25, 0.25, 0.25, 0.25]))
