@@ -48,9 +48,7 @@ import numpy as np
 
 from . import cache
 from .config import by_fidelity
-
-#: The solver's "unreachable" marker (``reach.BIG``) is above this; targets are clipped below it.
-_MARKER = 1e3
+from .reach import BIG
 
 
 @dataclass(frozen=True)
@@ -302,7 +300,7 @@ def fit(tube, settings: TrainingSettings | None = None, *, progress: bool = True
     settings = (settings or TrainingSettings()).resolved()
     inside = tube.inside_bounds()
     values = tube.values[:, inside]  # (times, points)
-    finite = values[values < _MARKER]
+    finite = values[values < BIG / 2]  # the solver's "unreachable" marker is BIG
     clip = float(finite.max()) if finite.size else 1.0
     if settings.target_clip is not None:
         clip = min(clip, float(settings.target_clip))
