@@ -78,6 +78,10 @@ def write_report() -> Path:
     for row in rows:
         lines.append("| " + " | ".join(_cell(row[k]) for k in
                      ("item", "quantity", "paper", "ours", "fidelity", "notebook", "note")) + " |")
+    reported = {path.stem for path in (folder / "rows").glob("*.json")}
+    missing = sorted(p.stem for p in (project_root() / "notebooks").glob("[0-9][0-9]_*.py") if p.stem not in reported)
+    if missing:
+        lines += ["", f"Not yet run into this report: {', '.join(missing)}."]
     path = folder / "REPORT.md"
     path.write_text("\n".join(lines) + "\n")
     return path

@@ -1,0 +1,53 @@
+"""Per scenario, in one fidelity: the grid, the reach obligations, the MRA orderings, the stage solves
+with and without suffix sharing, the seconds (cache off, one run after the solver is compiled for
+the grid) and the peak resident memory. Each scenario runs in its own process so that peaks do not
+mix.
+
+    .venv/bin/python benchmarks/bench_scenarios.py fast       # all three scenarios
+    .venv/bin/python benchmarks/bench_scenarios.py paper door_key
+"""
+
+from __future__ import annotations
+
+import os
+import resource
+import subprocess
+import sys
+import time
+
+CASES = {"either_or": 10.0, "intersection": 10.0, "door_key": 20.0}
+
+
+def run_one(fidelity: str, name: str) -> None:
+    os.environ["STLREACH_FIDELITY"] = fidelity
+    from stlreach_lite import reach, scenarios
+
+    sc = scenarios.get(name)
+    spec = sc.spec(CASES[name])
+    start = time.perf_counter()
+    tube = reach.feasible_set(sc, spec, progress=False, use_cache=False)
+    seconds = time.perf_counter() - start
+    s = tube.settings
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**20  # KiB -> GiB
+    print(f"{name} T = {CASES[name]:g} s, {fidelity}: grid {s['grid']} ({tube.values[0].size:,} points), "
+          f"{len(tube.times)} stored times, {seconds:.1f} s (compilation included), peak RSS {peak:.2f} GiB")
+    for m in s["mra"]:
+        print(f"   {len(m['obligations'])} obligations ({'; '.join(m['obligations'])}): {m['orderings']} orderings, "
+              f"stage solves {m['with_sharing']} with suffix sharing / {m['full_enumeration']} without")
+    print(f"   {len(s['solves'])} HJ solves in all (nested sets and dwell sub-problems included), "
+          f"{s['solver_steps']} solver steps")
+
+
+def main(argv: list[str]) -> None:
+    fidelity = argv[1] if len(argv) > 1 else "fast"
+    names = argv[2:] or list(CASES)
+    if len(names) == 1:
+        run_one(fidelity, names[0])
+        return
+    print(f"{os.cpu_count()} cores, fidelity {fidelity}")
+    for name in names:
+        subprocess.run([sys.executable, __file__, fidelity, name], check=True)
+
+
+if __name__ == "__main__":
+    main(sys.argv)
