@@ -344,7 +344,7 @@ class _Context:
     accuracy: str
     time_step: float
     progress: bool
-    use_cache: bool
+    use_cache: bool | str  # True: read and write; "refresh": solve anew and write; False: neither
     mra: MRAOptions = None
     solves: list = field(default_factory=list)
     mra_log: list = field(default_factory=list)
@@ -597,7 +597,7 @@ def _cached(ctx: _Context, what: str, regions: dict, compute, times=None):
     inputs = ctx.cache_inputs(what, regions)
     if times is not None:
         inputs["times"] = np.round(times, 9).tolist()
-    if ctx.use_cache:
+    if ctx.use_cache is True:
         hit = cache.load("tubes", inputs)
         if hit is not None:
             ctx.solves.append((f"{what} (cached)", 0.0, 0))
@@ -770,14 +770,15 @@ def _check_spec(sc: Scenario, spec: stl.Formula) -> None:
 
 def feasible_set(sc: Scenario, spec: stl.Formula | str, *, grid_points: tuple[int, ...] | None = None,
                  accuracy: str | None = None, time_step: float | None = None, mra_options: MRAOptions | None = None,
-                 progress: bool = True, use_cache: bool = True) -> Tube:
+                 progress: bool = True, use_cache: bool | str = True) -> Tube:
     """The value tube of ``spec`` for scenario ``sc``: ``tube.contains(x)`` is the BRT of the paper.
 
     Conjunctions of reach obligations are solved by multiple reach-avoid (:class:`MRAOptions`,
     default time-coupled with suffix sharing; :data:`PAPER_MRA` is the paper's algorithm). Defaults
     come from the fidelity: grid points per axis inside the state bounds (:data:`RESOLUTION`), solver
     accuracy (:data:`ACCURACY`) and the spacing of stored times (:data:`TIME_STEP`). Tubes, nested
-    sets included, are cached on disk (:mod:`stlreach_lite.cache`).
+    sets included, are cached on disk (:mod:`stlreach_lite.cache`); ``use_cache="refresh"`` solves
+    anew and stores the result, ``False`` neither reads nor writes.
     """
     if isinstance(spec, str):
         spec = stl.parse(spec, sc.regions)
@@ -787,6 +788,8 @@ def feasible_set(sc: Scenario, spec: stl.Formula | str, *, grid_points: tuple[in
     if accuracy not in ("low", "medium", "high", "very_high"):
         raise ValueError(f"accuracy {accuracy!r}: use low, medium, high or very_high")
     time_step = float(time_step or by_fidelity(**TIME_STEP[sc.dynamics]))
+    if use_cache not in (True, False, "refresh"):
+        raise ValueError(f"use_cache must be True, False or 'refresh', got {use_cache!r}")
     ctx = _Context(sc, grid, accuracy, time_step, progress, use_cache, mra=mra_options or MRAOptions())
     start = time.perf_counter()
     times, values, parts = _compiled_tube(ctx, spec)
@@ -804,12 +807,14 @@ def feasible_set(sc: Scenario, spec: stl.Formula | str, *, grid_points: tuple[in
 
 
 def time_feasible_set(sc: Scenario, spec: stl.Formula | str, runs: int = 1, **options) -> tuple[list[float], Tube]:
-    """Solve ``spec`` ``runs`` times with the cache off (Table 1's baseline): the wall-clock seconds of
-    each run (the first includes JAX's compilation for a new grid) and the tube."""
+    """Solve ``spec`` ``runs`` times without reading the cache (Table 1's baseline): the wall-clock
+    seconds of each run (the first includes JAX's compilation for a new grid) and the tube. The last
+    run stores its tube, so that later notebooks load it."""
     seconds = []
-    for _ in range(runs):
+    for run in range(runs):
         start = time.perf_counter()
-        tube = feasible_set(sc, spec, progress=False, use_cache=False, **options)
+        store = "refresh" if run == runs - 1 else False
+        tube = feasible_set(sc, spec, progress=False, use_cache=store, **options)
         seconds.append(time.perf_counter() - start)
     return seconds, tube
 

@@ -167,6 +167,17 @@ def test_cache_returns_the_same_tube_and_changes_with_any_input():
     assert not finer.settings["from_cache"]
 
 
+def test_timed_solves_skip_the_cache_but_store_their_tube():
+    sc = scenarios.get("conflict")
+    seconds, tube = reach.time_feasible_set(sc, "F[0,1] A", runs=2)
+    assert len(seconds) == 2 and all(s > 0 for s in seconds) and not tube.settings["from_cache"]
+    loaded = reach.feasible_set(sc, "F[0,1] A", progress=False)
+    assert loaded.settings["from_cache"]
+    np.testing.assert_array_equal(loaded.values, tube.values)
+    with pytest.raises(ValueError, match="use_cache"):
+        reach.feasible_set(sc, "F[0,1] A", use_cache="sometimes")
+
+
 def test_memory_estimate_refuses_a_grid_that_cannot_fit(monkeypatch):
     monkeypatch.setattr(reach, "free_bytes", lambda: 2 * 2**30)
     sc = scenarios.get("either_or")
