@@ -148,10 +148,9 @@ for ax, (name, (T, t_net)) in zip(axes, APPENDIX.items()):
     plotting.draw_zero_level(ax, hj_slice, colors="tab:blue", label=f"HJ, T = {T:g} s")
     plotting.draw_zero_level(ax, net_slice, colors="tab:red", linestyles="--", label="network")
     # false-safe on the figure's plane: the network says feasible where the HJ tube does not
+    truth = reach.slice_of(hj.value, 0.0, hj.state_names, net_slice.x, net_slice.y, {"vx": 0.0, "vy": 0.0})
+    wrong = (net_slice.values < 0) & (truth.values >= 0)
     gx, gy = np.meshgrid(net_slice.x, net_slice.y)
-    plane = np.column_stack([gx.ravel(), gy.ravel(), np.zeros((gx.size, 2))])
-    truth = hj.value(plane).reshape(gx.shape)
-    wrong = (net_slice.values < 0) & (truth >= 0)
     ax.plot(gx[wrong], gy[wrong], ".", color="k", ms=2, label=f"false-safe ({wrong.sum()} of {wrong.size})")
     ax.legend(loc="lower right", fontsize=8)
     ax.set_title(f"{sc.title}, T = {T:g} s")

@@ -48,7 +48,7 @@ import numpy as np
 
 from . import cache
 from .config import by_fidelity
-from .reach import BIG
+from .reach import BIG, free_pair, slice_of
 
 
 @dataclass(frozen=True)
@@ -179,22 +179,10 @@ class ValueNetwork:
 
     def slice(self, t: float = 0.0, points: int = 201, **fixed: float):
         """The network's :class:`~stlreach_lite.reach.TubeSlice` on a ``points x points`` plane."""
-        from .reach import TubeSlice
-
-        names = self.tube.state_names
-        free = [i for i, n in enumerate(names) if n not in fixed]
-        if len(free) != 2 or set(fixed) - set(names):
-            raise ValueError(f"fix all but two of {names}, got {sorted(fixed)}")
+        i, j = free_pair(self.tube.state_names, fixed)
         lo, hi = self.tube.settings["state_bounds"]
-        i, j = free
         xs, ys = np.linspace(lo[i], hi[i], points), np.linspace(lo[j], hi[j], points)
-        gx, gy = np.meshgrid(xs, ys)
-        query = np.zeros(gx.shape + (len(names),))
-        query[..., i], query[..., j] = gx, gy
-        for name, value in fixed.items():
-            query[..., names.index(name)] = value
-        values = self.value(query.reshape(-1, len(names)), t).reshape(gx.shape)
-        return TubeSlice(xs, ys, values, names[i], names[j])
+        return slice_of(self.value, t, self.tube.state_names, xs, ys, fixed)
 
     # ---- measurement -----------------------------------------------------------------------
     def report(self) -> Report:

@@ -241,20 +241,8 @@ class Tube:
 
     def slice(self, t: float = 0.0, **fixed: float) -> TubeSlice:
         """The value on the plane of the two state names not fixed, e.g. ``slice(vx=0, vy=0)``."""
-        unknown = set(fixed) - set(self.state_names)
-        if unknown:
-            raise ValueError(f"unknown state names {sorted(unknown)}; the tube's states are {self.state_names}")
-        free = [i for i, n in enumerate(self.state_names) if n not in fixed]
-        if len(free) != 2:
-            raise ValueError(f"fix all but two of {self.state_names}, got {sorted(fixed)}")
-        i, j = free
-        gx, gy = np.meshgrid(self.axes[i], self.axes[j])  # (len(y), len(x))
-        query = np.zeros(gx.shape + (len(self.axes),))
-        query[..., i], query[..., j] = gx, gy
-        for name, value in fixed.items():
-            query[..., self.state_names.index(name)] = value
-        values = self.value(query.reshape(-1, len(self.axes)), t).reshape(gx.shape)
-        return TubeSlice(self.axes[i], self.axes[j], values, self.state_names[i], self.state_names[j])
+        i, j = free_pair(self.state_names, fixed)
+        return slice_of(self.value, t, self.state_names, self.axes[i], self.axes[j], fixed)
 
     def feasible_fraction(self, t: float = 0.0, inside=None) -> float:
         """Fraction of grid points (inside the state bounds unless ``inside`` is given) that are feasible."""
@@ -291,6 +279,30 @@ class Tube:
             count = f"{len(runs)} x " if len(runs) > 1 else ""
             lines.append(f"  - {count}{name}: {sum(r[0] for r in runs):.2f} s, {sum(r[1] for r in runs)} solver steps")
         return "\n".join(lines)
+
+
+def free_pair(state_names: tuple[str, ...], fixed: dict[str, float]) -> tuple[int, int]:
+    """The indices of the two states a slice leaves free, checking the names of the fixed ones."""
+    unknown = set(fixed) - set(state_names)
+    if unknown:
+        raise ValueError(f"unknown state names {sorted(unknown)}; the states are {state_names}")
+    free = [i for i, n in enumerate(state_names) if n not in fixed]
+    if len(free) != 2:
+        raise ValueError(f"fix all but two of {state_names}, got {sorted(fixed)}")
+    return free[0], free[1]
+
+
+def slice_of(value, t, state_names: tuple[str, ...], xs: np.ndarray, ys: np.ndarray, fixed: dict[str, float]):
+    """The :class:`TubeSlice` of ``value(states, t)`` (a tube's or a network's) on the plane ``xs x ys``
+    of the two free states, the others at ``fixed``."""
+    i, j = free_pair(state_names, fixed)
+    gx, gy = np.meshgrid(xs, ys)  # (len(y), len(x))
+    query = np.zeros(gx.shape + (len(state_names),))
+    query[..., i], query[..., j] = gx, gy
+    for name, v in fixed.items():
+        query[..., state_names.index(name)] = v
+    values = value(query.reshape(-1, len(state_names)), t).reshape(gx.shape)
+    return TubeSlice(xs, ys, values, state_names[i], state_names[j])
 
 
 @dataclass(frozen=True)

@@ -663,14 +663,14 @@ def _check_signal(formula: Formula, signal, dt: float, t: float) -> np.ndarray:
 def _check_offsets(formula: Formula, signal: np.ndarray, region_offsets) -> dict[str, np.ndarray]:
     if not region_offsets:
         return {}
-    names = set(formula.regions())
+    regions = formula.regions()
     checked = {}
     for name, offset in region_offsets.items():
-        if name not in names:
+        if name not in regions:
             raise ValueError(f"region_offsets names {name!r}, which the formula does not use "
-                             f"(its regions: {', '.join(sorted(names)) or 'none'})")
+                             f"(its regions: {', '.join(sorted(regions)) or 'none'})")
         offset = np.asarray(offset, dtype=float)
-        dims = len(formula.regions()[name].dims)
+        dims = len(regions[name].dims)
         if offset.shape != (signal.shape[0], dims):
             raise ValueError(f"region_offsets[{name!r}] must have shape {(signal.shape[0], dims)} (one shift "
                              f"per sample and region axis), got {offset.shape}")
