@@ -10,7 +10,7 @@ solved by time-coupled multiple reach-avoid: the describe() lines list every sol
 
 The same script then checks convergence against ground truth: the free-space reach of
 ``tests/test_reach.py`` (``F[0,4] B``, bang-bang closed form) on each fidelity's grid, reporting the
-farthest disagreement from the true boundary in cells.
+farthest disagreement from the true boundary in cells, in 4D and on the figures' plane at rest.
 """
 
 from __future__ import annotations
@@ -67,8 +67,14 @@ def check_convergence() -> None:
     for d in range(2):
         walls &= closed_form.axis_can_stay(flat[:, d], flat[:, 2 + d], 0.0, 10.0, 4.0, 0.5)
     truth = ((tmin <= 4.0) & walls).reshape(inside.shape)
-    result = reach.compare_sets(tube.contains(flat).reshape(inside.shape), truth, inside)
+    ours = tube.contains(flat).reshape(inside.shape)
+    result = reach.compare_sets(ours, truth, inside)
     print(f"       convergence, free-space F[0,4] B on grid {grid.describe()}: {result.summary()}")
+    # the figures' plane: (p_x, p_y) at rest (odd velocity cell counts put a grid point on v = 0)
+    rest = tuple(int(np.argmin(abs(axis))) for axis in grid.axes()[2:])
+    plane = (slice(None), slice(None), *rest)
+    on_plane = reach.compare_sets(ours[plane], truth[plane], inside[plane], margin_cells=1)
+    print(f"       on the (p_x, p_y) plane at rest, in position cells: {on_plane.summary()}")
 
 
 def main(argv: list[str]) -> None:

@@ -70,7 +70,10 @@ RESOLUTION = {
 #: hj-reachability accuracy per dynamics and fidelity. "low" is too dissipative (the free-space reach
 #: test leaves 1024 points wrong more than two cells from the boundary); 2D problems are cheap enough
 #: for "high" (WENO3), which chained MRA stages need. "very_high" (WENO5) overshoots enough to leak
-#: through a wall five cells thick (tests/test_mra.py::test_until_constraint...).
+#: through a wall five cells thick (tests/test_mra.py::test_until_constraint...). For the double
+#: integrator, "high" brings the free-space reach (benchmarks/bench_reach.py) within 1 cell of the closed
+#: form on the fast grid but not on the paper grid (2 cells either way, at 1.4 times the time), so
+#: "medium" stays.
 ACCURACY = {
     "double_integrator": {"fast": "medium", "paper": "medium"},
     "single_integrator": {"fast": "high", "paper": "high"},
