@@ -1,7 +1,7 @@
 """Per scenario, in one fidelity: the grid, the reach obligations, the MRA orderings, the stage solves
-with and without suffix sharing, the seconds (cache off, one run after the solver is compiled for
-the grid) and the peak resident memory. Each scenario runs in its own process so that peaks do not
-mix.
+with and without suffix sharing, the seconds (one run, compilation included, the cache not read) and
+the peak resident memory. Each scenario runs in its own process so that peaks do not mix. The tube
+it solves is stored in the cache (the cases are notebook 04's), so a benchmark run serves the notebook.
 
     .venv/bin/python benchmarks/bench_scenarios.py fast       # all three scenarios
     .venv/bin/python benchmarks/bench_scenarios.py paper door_key
@@ -25,7 +25,7 @@ def run_one(fidelity: str, name: str) -> None:
     sc = scenarios.get(name)
     spec = sc.spec(CASES[name])
     start = time.perf_counter()
-    tube = reach.feasible_set(sc, spec, progress=False, use_cache=False)
+    tube = reach.feasible_set(sc, spec, progress=False, use_cache="refresh")
     seconds = time.perf_counter() - start
     s = tube.settings
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**20  # KiB -> GiB
