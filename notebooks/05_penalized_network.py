@@ -234,13 +234,14 @@ for name, r in reports.items():
                    f"{g['false-unsafe | feasible']:.2f} / {m['false-unsafe | feasible']:.2f}, delta {r.delta:.3f}",
                    f"{nets[name].settings.steps} steps; delta keeps {r.calibration['feasible_kept']:.0%} of the "
                    "feasible grid")
-ab, pe = ablation_report.metrics, reports["either_or"].metrics
+with_penalty, without = reports["either_or"].metrics, ablation_report.metrics
+false_safe = "false-safe | infeasible"
 report.add_row(NOTEBOOK, "Section 3.2.2 ablation", "either_or T = 10 s, lambda = 0.05 vs 0: false-safe | infeasible, "
                "grid / near the feasible set", "penalty reduces false-safe (claim)",
-               f"{pe['grid']['false-safe | infeasible']:.1e} vs {ab['grid']['false-safe | infeasible']:.1e} / "
-               f"{pe['near feasible']['false-safe | infeasible']:.1e} vs {ab['near feasible']['false-safe | infeasible']:.1e}",
-               f"false-unsafe | feasible on the grid {pe['grid']['false-unsafe | feasible']:.2f} vs "
-               f"{ab['grid']['false-unsafe | feasible']:.2f}")
+               " / ".join(f"{with_penalty[w][false_safe]:.1e} vs {without[w][false_safe]:.1e}"
+                          for w in ("grid", "near feasible")),
+               f"false-unsafe | feasible on the grid {with_penalty['grid']['false-unsafe | feasible']:.2f} vs "
+               f"{without['grid']['false-unsafe | feasible']:.2f}")
 for name, a in appendix.items():
     report.add_row(NOTEBOOK, "Appendix figure",
                    f"{name} T = {APPENDIX[name][0]:g}: false-safe points on the 201^2 plane", "drawn",
