@@ -49,14 +49,11 @@ def run_one(fidelity: str, repeats: int) -> None:
 def check_convergence() -> None:
     import numpy as np
 
-    from stlreach_lite import closed_form, reach, stl
+    from stlreach_lite import closed_form, reach, scenarios, stl
     from stlreach_lite.regions import Box
-    from stlreach_lite.scenarios import Scenario
 
     box = Box.from_extent(4, 6, 4, 6)
-    sc = Scenario("free_space", "free space", {"B": box}, {"B": "target"},
-                  (np.array([0.0, 0, -1, -1]), np.array([10.0, 10, 1, 1])),
-                  (np.array([-0.5, -0.5]), np.array([0.5, 0.5])), lambda T: "", 4.0)
+    sc = scenarios.free_space({"B": box})
     grid = reach.default_grid(sc)
     tube = reach.feasible_set(sc, stl.parse("F[0,4] B", sc.regions), progress=False, use_cache=False)
     states = grid.states()

@@ -40,13 +40,6 @@ NOTEBOOK = "03_mra_ordering"
 toy = scenarios.get("conflict")
 
 
-def toy_with(regions: dict[str, Box]) -> Scenario:
-    """The conflict toy's dynamics and bounds with other regions."""
-    return Scenario(name="toy", title="single integrator", regions=regions, roles={k: "target" for k in regions},
-                    state_bounds=toy.state_bounds, input_bounds=toy.input_bounds, spec_template=lambda T: "",
-                    default_T=1.0, dynamics="single_integrator")
-
-
 def plane(sc: Scenario, values: np.ndarray):
     grid = reach.default_grid(sc)
     ax_x, ax_y = grid.axes()
@@ -126,8 +119,8 @@ report.save_figure(fig, "03_paper_vs_time_coupled")
 # 3, notebook 04) has the same structure: going for $K_1$ must keep out of both doors.
 
 # %%
-walled = toy_with({"D": Box.from_extent(-1, 0, -5, 5), "K": Box.from_extent(3, 4, 2, 3),
-                   "B": Box.from_extent(3, 4, -3, -2)})
+walled = toy.with_regions({"D": Box.from_extent(-1, 0, -5, 5), "K": Box.from_extent(3, 4, 2, 3),
+                          "B": Box.from_extent(3, 4, -3, -2)})
 until_spec = "(!D U[0,12] K) & F[0,12] B"
 pending = reach.feasible_set(walled, until_spec, progress=False)
 own = reach.feasible_set(walled, until_spec, mra_options=reach.MRAOptions(until_scope="own"), progress=False)
@@ -150,8 +143,8 @@ report.save_figure(fig, "03_until_scope")
 # same set (up to the scheme's rounding: min and the WENO update commute only approximately).
 
 # %%
-three = toy_with({"A": Box.from_extent(-4, -3, 2, 3), "B": Box.from_extent(2.5, 3.5, 2, 3),
-                  "C": Box.from_extent(-0.5, 0.5, -4, -3)})
+three = toy.with_regions({"A": Box.from_extent(-4, -3, 2, 3), "B": Box.from_extent(2.5, 3.5, 2, 3),
+                         "C": Box.from_extent(-0.5, 0.5, -4, -3)})
 spec3 = "F[0,12] A & F[0,12] B & F[0,12] C"
 shared = reach.feasible_set(three, spec3, progress=False)
 enumerated = reach.feasible_set(three, spec3, mra_options=reach.MRAOptions(share_suffixes=False), progress=False)

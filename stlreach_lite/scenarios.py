@@ -15,7 +15,7 @@ continuous time; the paper's ``A = [[I, I], [0, I]]`` is stlpy's discrete model 
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -61,6 +61,23 @@ class Scenario:
         x = np.asarray(x, dtype=float)
         lo, hi = self.state_bounds
         return np.all((x >= lo - 1e-12) & (x <= hi + 1e-12), axis=-1)
+
+    def with_regions(self, regions: dict[str, Box], name: str | None = None) -> Scenario:
+        """The same dynamics and bounds with other regions, each a target, and no spec of its own
+        (pass a spec text to :func:`stl.parse` with ``sc.regions``): toy instances for tests and notebooks."""
+        return replace(self, name=name or f"{self.name}_variant", title=name or f"{self.title} (variant)",
+                       regions=dict(regions), roles={k: "target" for k in regions}, spec_template=_no_spec,
+                       paper_ref="", notes="")
+
+
+def _no_spec(T: float) -> str:
+    raise ValueError("this scenario variant has no spec of its own: parse one with stl.parse(text, sc.regions)")
+
+
+def free_space(regions: dict[str, Box], hi: tuple[float, float] = (10.0, 10.0)) -> Scenario:
+    """The double integrator of scenario 1 (``|v_i| <= 1``, ``|u_i| <= 0.5``) on the map
+    ``[0, hi_x] x [0, hi_y]`` with only ``regions`` (targets): the closed-form checks of the HJ engine."""
+    return replace(_either_or(), state_bounds=_bounds([0, 0, -1, -1], [*hi, 1, 1])).with_regions(regions, "free_space")
 
 
 def _n(value: float) -> str:

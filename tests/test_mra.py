@@ -14,10 +14,7 @@ def private_cache(tmp_path, monkeypatch):
 
 
 def toy(regions: dict[str, Box]) -> Scenario:
-    base = scenarios.get("conflict")
-    return Scenario(name="toy", title="toy", regions=regions, roles={k: "target" for k in regions},
-                    state_bounds=base.state_bounds, input_bounds=base.input_bounds, spec_template=lambda T: "",
-                    default_T=1.0, dynamics="single_integrator")
+    return scenarios.get("conflict").with_regions(regions, "toy")
 
 
 def on_grid(sc: Scenario, tube: reach.Tube):

@@ -13,22 +13,13 @@ from stlreach_lite import closed_form, reach, scenarios, stl
 from stlreach_lite.regions import Box
 from stlreach_lite.scenarios import Scenario
 
-A_MAX, V_MAX = 0.5, 1.0
+A_MAX, V_MAX = 0.5, 1.0  # scenarios.free_space
 POINTS = (31, 31, 15, 15)
 
 
 @pytest.fixture(autouse=True)
 def private_cache(tmp_path, monkeypatch):
     monkeypatch.setenv("STLREACH_CACHE_DIR", str(tmp_path / "cache"))
-
-
-def free_space(regions: dict[str, Box], hi=(10.0, 10.0)) -> Scenario:
-    return Scenario(
-        name="free_space", title="free space", regions=regions, roles={k: "target" for k in regions},
-        state_bounds=(np.array([0, 0, -V_MAX, -V_MAX]), np.array([*hi, V_MAX, V_MAX])),
-        input_bounds=(np.array([-A_MAX, -A_MAX]), np.array([A_MAX, A_MAX])),
-        spec_template=lambda T: "", default_T=1.0,
-    )
 
 
 def compare(tube: reach.Tube, sc: Scenario, truth_fn, label: str) -> None:
@@ -55,7 +46,7 @@ def in_domain(states, sc: Scenario, horizon: float) -> np.ndarray:
 
 def test_reach_a_box_in_free_space_matches_the_minimum_time():
     box = Box.from_extent(4, 6, 4, 6)
-    sc = free_space({"B": box})
+    sc = scenarios.free_space({"B": box})
     T = 4.0
     tube = reach.feasible_set(sc, stl.parse("F[0,4] B", sc.regions), grid_points=POINTS, accuracy="medium",
                               progress=False)
@@ -74,7 +65,7 @@ def test_reach_a_box_in_free_space_matches_the_minimum_time():
 
 def test_stay_in_a_box_matches_the_stopping_distance():
     box = Box.from_extent(3, 7, 3, 7)
-    sc = free_space({"B": box})
+    sc = scenarios.free_space({"B": box})
     T = 3.0  # longer than v_max / a_max = 2 s: the stopping condition is exact
     tube = reach.feasible_set(sc, stl.parse("G[0,3] B", sc.regions), grid_points=POINTS, accuracy="medium",
                               progress=False)
@@ -83,7 +74,7 @@ def test_stay_in_a_box_matches_the_stopping_distance():
 
 def test_window_starting_after_zero():
     box = Box.from_extent(4, 6, 4, 6)
-    sc = free_space({"B": box})
+    sc = scenarios.free_space({"B": box})
     tube = reach.feasible_set(sc, stl.parse("F[2,3.5] B", sc.regions), grid_points=POINTS, accuracy="medium",
                               progress=False)
 
@@ -100,7 +91,7 @@ def test_window_starting_after_zero():
 def test_until_in_a_corridor():
     # a corridor 0 <= y <= 3 below the wall O (3 <= y <= 4); the goal spans the corridor's height
     regions = {"O": Box.from_extent(0, 10, 3, 4), "goal": Box.from_extent(7, 8, 0, 3)}
-    sc = free_space(regions, hi=(10.0, 4.0))
+    sc = scenarios.free_space(regions, hi=(10.0, 4.0))
     T = 4.0
     tube = reach.feasible_set(sc, stl.parse("!O U[0,4] goal", sc.regions), grid_points=POINTS, accuracy="medium",
                               progress=False)
