@@ -27,7 +27,9 @@
 #
 # **Takes** about 4 minutes at `STLREACH_FIDELITY=fast` on 2 cores (scenario 1 on 35 x 35 x 15 x 15
 # grid points, scenario 2 on 25 x 45 x 11 x 11, scenario 3 on 35 x 25 x 13 x 13). The `paper`
-# fidelity (`reach.RESOLUTION`) takes far longer. Re-runs load cached tubes.
+# fidelity (`reach.RESOLUTION`: 45 x 45 x 25 x 25, 35 x 65 x 15 x 15, 50 x 35 x 19 x 19) took 49
+# minutes of solves on 2 cores: `benchmarks/bench_scenarios.py paper` solves three of the six tubes
+# (27 min, stored in the cache) and this notebook the other three (22 min). Re-runs load cached tubes.
 #
 # The dynamics are the continuous double integrator $\dot p = v$, $\dot v = u$ (the paper's
 # $A = [[I, I], [0, I]]$ is stlpy's discrete model at $\Delta t = 1$; see `stlreach_lite.dynamics`).
@@ -38,7 +40,7 @@ import os
 import matplotlib.pyplot as plt
 import numpy as np
 
-from stlreach_lite import plotting, reach, report, scenarios
+from stlreach_lite import milp, plotting, reach, report, scenarios
 from stlreach_lite.config import fidelity
 
 NOTEBOOK = "04_hj_solving"
@@ -76,11 +78,12 @@ def rest_fraction(tube):
 #
 # The feasible set at rest is small: a state must reach a target, stay there 5 s, and still reach
 # the goal by $T$ at $|v| \le 1$, $|u| \le 0.5$. With $T = 8$ only states in $T_2$ (just below
-# the goal) qualify, and only just: the dwell must end at $T_2$'s top edge at full speed
-# ($v_y = 1$ after accelerating over the box's 1 m height), leaving 0.5 s of slack for the 2.5 m
-# to the goal. Resolving that takes more than the 2-3 cells per box of our grids: at the `fast`
-# fidelity the $T = 8$ set at rest comes out **empty**, where the paper draws a small set (see
-# `paper_figures/REPORT.md`). Each extra second widens the set.
+# the goal) qualify, and only just: the dwell must end at $T_2$'s top edge near full speed
+# ($v_y \approx 1$ after accelerating over the box's 1 m height), leaving 0.5 s of slack for the 2.5 m
+# to the goal. That set is thin in $v_y$ and pressed against the bound $|v_y| \le 1$, and our grids'
+# conservative error (about two cells, `benchmarks/bench_reach.py`) is wider than it: at both
+# fidelities the $T = 8$ set at rest comes out **empty**, where the paper draws a small set. The
+# planning layer below shows that the true set is not empty. Each extra second widens the set.
 
 # %%
 sc1, tubes1 = brts("either_or", (8, 9, 10))
@@ -90,6 +93,22 @@ ax.set_title("Scenario 1: BRT at rest (Fig. 1 centre)")
 report.save_figure(fig, "fig1_center_brt")
 fractions1 = {T: rest_fraction(t) for T, t in tubes1.items()}
 print("feasible share of the map at rest:", fractions1)
+
+# %% [markdown]
+# **Is the $T = 8$ set really empty?** The MILP of notebook 06 is another method, exact at its
+# samples: from rest at a 3 x 3 lattice of points in $T_2$, with $\Delta t = 0.5$ s, it plans.
+
+# %%
+T2 = sc1.regions["T2"]
+starts8 = np.array([(x, y, 0.0, 0.0) for x in np.linspace(T2.lo[0], T2.hi[0], 3)
+                    for y in np.linspace(T2.lo[1], T2.hi[1], 3)])
+plans8 = [milp.plan(sc1, sc1.spec(8), x0, dt=0.5) for x0 in starts8]
+planned8 = [p for p in plans8 if p.feasible]
+assert planned8, "the MILP found no T = 8 plan from T2"  # the claim above: the true set is not empty
+h8 = tubes1[8].value(starts8)
+print(f"MILP plans from {len(planned8)} of {len(starts8)} rest states in T2 "
+      f"(rho {min(p.rho for p in planned8):.3f} to {max(p.rho for p in planned8):.3f}); the HJ tube's h there: "
+      f"{h8.min():.3f} to {h8.max():.3f} (feasible < 0)")
 
 # %% [markdown]
 # ## Scenario 2 (Fig. 2 centre and right): $T = 10, 11$ s
@@ -139,8 +158,10 @@ for fractions, item in ((fractions1, "Fig. 1 centre"), (fractions2, "Fig. 2"), (
                        f"{share:.3f}", "time-coupled MRA; the paper's version is larger (notebook 03)")
 if fractions1[8] == 0:
     report.add_row(NOTEBOOK, "Fig. 1 centre", "BRT at rest, T = 8 s", "non-empty (drawn)", "empty",
-                   f"grid {tubes1[8].settings['grid']}: T1/T2 are 2-3 cells; the T = 8 margin is 0.5 s (dwell "
-                   "ending at full speed at T2's edge); the paper's grid is not stated")
+                   f"grid {tubes1[8].settings['grid']}: the true set is thin (the dwell ends near |v| = 1 at T2's "
+                   f"edge) and the grid's conservative error (about 2 cells) is wider; the MILP (dt = 0.5 s) plans "
+                   f"from {len(planned8)} of {len(starts8)} rest states in T2 (rho up to "
+                   f"{max(p.rho for p in planned8):.2f}), so the true set is not empty")
 all_fractions = [fractions1[9], fractions1[10], *fractions2.values(), *fractions3.values()]
 assert all(0 < f < 1 for f in all_fractions), all_fractions  # non-empty and smaller than the map
 assert fractions1[8] < 1
