@@ -24,7 +24,9 @@
 #
 # **Needs** torch (CPU build) and the HJ tubes (solved here, timed, with the cache off).
 # **Takes** about 4 minutes at `STLREACH_FIDELITY=fast` on 2 cores (1,500 training steps per
-# network, one timed HJ run per scenario) and about 45 minutes at `paper` (30,000 steps, three timed runs).
+# network, one timed HJ run per scenario) and 54 minutes at `paper` with the trained weights in the
+# cache (six timed HJ runs: three per scenario), about 20 minutes more to train the three networks
+# (30,000 steps, about 6.5 minutes each).
 #
 # The network $\tilde h_\theta(t, x)$: four hidden layers of 128 ReLU units, trained on every grid
 # point at every stored time of the tube with
@@ -119,8 +121,9 @@ for where in ("grid", "near feasible"):
 # small patch around $T_2$), so a fit that is good in MSE still misses most of it: a low IoU and a
 # high false-unsafe rate at the `fast` budget of 1,500 steps, and in the figure below no red line at
 # all on scenario 1's plane. That is the safe way to be wrong (nothing false-safe), but it is not
-# the paper's figure; the `paper` fidelity trains 20 times longer. Scenario 2's set is larger and is
-# learned well. The margin $\delta$ turns whatever was learned into a set with no false-safe point on
+# the paper's figure; the `paper` fidelity trains 20 times longer and then reaches a grid IoU of
+# 0.84 on scenario 1 and 0.97 on scenario 2 (`paper_figures/REPORT.md`). Scenario 2's set is larger
+# and is learned well at both. The margin $\delta$ turns whatever was learned into a set with no false-safe point on
 # the calibration sample; the scenario bound says how much that sample certifies.
 
 # %% [markdown]
