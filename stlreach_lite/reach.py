@@ -22,6 +22,11 @@ CFL step by the reach-avoid projection ``v <- max(min(v, h_T(t)), h_C(t))``:
   the grid's edge; the grid extends two cells past them so that the constraint is resolved.
 - Regions to keep out of (``!O``, a closed door) are inflated by half a grid cell, so that a thin
   wall cannot leak between grid nodes: the computed sets err on the safe (smaller) side.
+- A region's faces on or outside the map's edge are moved out to the grid's edge
+  (:func:`box_beyond_bounds`), so that a wall along the edge stays deep there and the grid's padding
+  outside the map is no way around it; inside a region to keep out of the value is at least
+  :data:`KEEP_OUT_FLOOR` of the map, so that the seam where two walls meet is no way through. Both
+  change values only where the spec is infeasible anyway, never a sign.
 - A nested temporal subformula (``F(G[0,5] T1 | G[0,5] T2)``) is compiled inside-out to the
   time-invariant set ``{x : h_sub(0, x) < 0}``, which then serves as a target or constraint.
 - Top-level ``G`` formulas are constraints of the reach problem over their windows, and after the
@@ -54,6 +59,7 @@ import numpy as np
 
 from . import cache, mra, stl
 from .config import by_fidelity
+from .regions import Box
 from .scenarios import Scenario
 
 BIG = 1e4  # "inactive" target (+BIG) or constraint (-BIG); values are distances of order 10
@@ -84,6 +90,17 @@ TIME_STEP = {
     "single_integrator": {"fast": 0.02, "paper": 0.02},
 }
 PAD_CELLS = 2
+#: Strictly inside a region to keep out of (``!O``; its half-cell inflation keeps the plain distance,
+#: so that the zero level is a ramp, not a jump), the value is at least this share of the map's
+#: shorter side. Where two walls meet (stlpy's door overlaps the walls beside it by 0.01
+#: m) the ``max`` of their distances is only a few centimetres deep along the seam, and over a long
+#: horizon the scheme's dissipation, about ``|v| dx / 2`` in the positions (0.33 m^2/s at |v| = 2 on
+#: the door grid), wears such small positive values down: on the 50 x 35 x 19 x 19 door grid 57,297
+#: states left of a door closed for good were feasible, none with the floor (``tests/test_reach.py``).
+#: The sign, hence every set, is unchanged. A steeper wall (10 x the distance) leaked on the fast grid,
+#: and a floor from the inflated face on (a jump at the zero level) put one MRA point outside the naive
+#: intersection (tests/test_mra.py).
+KEEP_OUT_FLOOR = 0.1
 
 
 class NaiveConjunctionWarning(UserWarning):
@@ -423,13 +440,14 @@ class _Context:
         sc = self.scenario
         return {
             "what": what,
-            "regions": {name: list(box.extent) for name, box in sorted(regions.items())},
+            "regions": {name: list(box_beyond_bounds(box, sc).extent) for name, box in sorted(regions.items())},
             "state_bounds": [sc.state_bounds[0].tolist(), sc.state_bounds[1].tolist()],
             "input_bounds": [sc.input_bounds[0].tolist(), sc.input_bounds[1].tolist()],
             "dynamics": sc.dynamics,
             "grid": [self.grid.points, self.grid.pad],
             "accuracy": self.accuracy,
             "time_step": self.time_step,
+            "keep_out_floor": KEEP_OUT_FLOOR,
             "mra": dataclasses.asdict(self.mra),
             "hj_reachability": hj.__version__,
         }
@@ -574,9 +592,25 @@ def _dwell_disjuncts(node: stl.Formula) -> list[list[stl.Always]] | None:
     return out
 
 
-def _atom_value(node: stl.Formula, states: np.ndarray) -> np.ndarray:
+def box_beyond_bounds(box: Box, sc: Scenario) -> Box:
+    """``box`` with every face that lies on or outside the scenario's state bound moved out to
+    ``+-BIG``: the box the grid sees.
+
+    Outside the state bounds nothing is feasible, so this changes no sign inside the map; it changes
+    the value inside a region that touches the map's edge. Without it a wall along the edge
+    (stlpy's obstacles end 0.01 beyond the map) is only as deep as its distance to that edge, and the
+    grid's padding outside the map (where only the state bounds, one or two cells' distance, hold)
+    is a strip around the wall: the door puzzle's goal was reached around a closed door that way.
+    """
+    lo, hi = sc.state_bounds
+    new_lo = tuple(-BIG if b <= lo[d] + 1e-9 else b for b, d in zip(box.lo, box.dims))
+    new_hi = tuple(BIG if b >= hi[d] - 1e-9 else b for b, d in zip(box.hi, box.dims))
+    return Box(new_lo, new_hi, box.dims)
+
+
+def _atom_value(node: stl.Formula, states: np.ndarray, sc: Scenario) -> np.ndarray:
     if isinstance(node, stl.InRegion):
-        return node.box.value(states)
+        return box_beyond_bounds(node.box, sc).value(states)
     if isinstance(node, stl.Predicate):
         a = node.vector(states.shape[-1])
         return (states @ a - node.bound) / np.linalg.norm(a)
@@ -592,14 +626,19 @@ def _set_value(ctx: _Context, node: stl.Formula) -> np.ndarray:
 
 def _compute_set_value(ctx: _Context, node: stl.Formula) -> np.ndarray:
     if isinstance(node, (stl.InRegion, stl.Predicate)):
-        return _atom_value(node, ctx.states).astype(np.float32)
+        return _atom_value(node, ctx.states, ctx.scenario).astype(np.float32)
     if isinstance(node, stl.Not):
         # A region to keep out of (an obstacle, a closed door or gate) is inflated by half a grid cell:
         # between grid nodes a wall two or three cells thick is not resolved, and the scheme's
         # overshoot let values leak through its corners (door puzzle, fast grid). Conservative.
+        # Inside it the value is floored (KEEP_OUT_FLOOR) so that seams between walls are solid.
         spacing = ctx.grid.spacing
         dims = node.child.box.dims if isinstance(node.child, stl.InRegion) else range(len(spacing))
-        return (-_set_value(ctx, node.child) + 0.5 * max(spacing[d] for d in dims)).astype(np.float32)
+        depth = -_set_value(ctx, node.child)
+        inflated = depth + 0.5 * max(spacing[d] for d in dims)
+        lo, hi = ctx.scenario.state_bounds
+        floor = KEEP_OUT_FLOOR * float(np.min(hi[:2] - lo[:2]))
+        return np.where(depth > 0, np.maximum(inflated, floor), inflated).astype(np.float32)
     if isinstance(node, (stl.And, stl.Or)) and not _is_temporal(node):
         parts = [_set_value(ctx, c) for c in node.children]
         return (np.max if isinstance(node, stl.And) else np.min)(parts, axis=0)

@@ -108,6 +108,34 @@ def test_until_in_a_corridor():
     compare(tube, sc, truth, "!O U[0,4] goal")
 
 
+def test_walls_along_the_map_edge_are_no_way_around_a_closed_door():
+    # door puzzle with door D2 closed for good: the goal lies behind it, the walls O1, O2 beside it
+    # end 0.01 beyond the map and overlap the door by 0.01. Nothing left of the door can reach the
+    # goal; before the walls were extended past the map's edge (reach.box_beyond_bounds), paths
+    # through the grid's padding did (fast grid), and before the floor inside walls
+    # (reach.KEEP_OUT_FLOOR) paths along the seams did (paper grid: 57,297 states).
+    sc = scenarios.get("door_key")
+    spec = "F[0,20] goal & G[0,20] (!O1 & !O2 & !O3 & !O4 & !O5 & !D2)"
+    tube = reach.feasible_set(sc, spec, accuracy="medium", progress=False)
+    states = reach.default_grid(sc).states().reshape(-1, 4)
+    feasible = tube.contains(states) & sc.in_bounds(states)
+    door = sc.regions["D2"]
+    assert feasible.any(), "the states right of the door reach the goal"
+    assert not np.any(feasible & (states[:, 0] < door.lo[0]))
+
+
+def test_faces_beyond_the_map_move_out_and_signs_inside_stay():
+    sc = scenarios.get("door_key")
+    wall = sc.regions["O1"]  # x in [8, 15.01], y in [-0.01, 4] on the 15 x 10 map
+    moved = reach.box_beyond_bounds(wall, sc)
+    assert moved.lo == (8.0, -reach.BIG) and moved.hi == (reach.BIG, 4.0)
+    assert reach.box_beyond_bounds(sc.regions["D2"], sc) == sc.regions["D2"]
+    points = np.random.default_rng(0).uniform([0, 0], [15, 10], (10_000, 2))
+    assert np.array_equal(wall.value(points) <= 0, moved.value(points) <= 0)
+    # near the edge the wall is deep: 3 m to its inner face at (14.9, 1), not 0.11 m to the map edge
+    assert moved.value(np.array([[14.9, 1.0]]))[0] == pytest.approx(-3.0)
+
+
 def test_single_integrator_reach_is_the_linf_distance():
     sc = scenarios.get("conflict")
     tube = reach.feasible_set(sc, "F[0,2] A", progress=False)
