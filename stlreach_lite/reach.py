@@ -73,15 +73,20 @@ RESOLUTION = {
     "intersection": {"fast": (21, 41, 7, 7), "paper": (31, 61, 11, 11)},
     "door_key": {"fast": (31, 21, 9, 9), "paper": (46, 31, 15, 15)},
 }
-#: hj-reachability accuracy per dynamics and fidelity. "low" is too dissipative (the free-space reach
-#: test leaves 1024 points wrong more than two cells from the boundary); 2D problems are cheap enough
-#: for "high" (WENO3), which chained MRA stages need. "very_high" (WENO5) overshoots enough to leak
-#: through a wall five cells thick (tests/test_mra.py::test_until_constraint...). For the double
-#: integrator, "high" brings the free-space reach (benchmarks/bench_reach.py) within 1 cell of the closed
-#: form on the fast grid but not on the paper grid (2 cells either way, at 1.4 times the time), so
-#: "medium" stays.
+#: hj-reachability accuracy per dynamics and fidelity, chosen against the closed forms
+#: (``benchmarks/bench_reach.py``: free-space ``F[0,4] B``, the boundary's distance from the true one in
+#: cells; all errors conservative). Double integrator, 45 x 45 x 25 x 25 (the paper grid): "medium"
+#: (ENO2, RK2) and "high" (WENO3) 2 cells on the figures' (p_x, p_y) plane at rest, "very_high" (WENO5,
+#: RK3) 1 cell (2 in 4D) at 1.3 to 1.7 times medium's time. The error shrinks only like the square
+#: root of the cell (0.43 -> 0.33 m from 35 to 61 position cells with medium), so a finer grid is
+#: further off in cells: the paper fidelity takes the higher-order scheme, the fast one the cheaper.
+#: WENO5 let a closed door be passed only while walls thinned out at the map's edge and seams (see
+#: :data:`KEEP_OUT_FLOOR`); with both fixed the closed-door test finds nothing behind the door with
+#: either scheme at either grid. "low" is too dissipative (1024 free-space points wrong more than two
+#: cells from the boundary). 2D problems are cheap enough for "high", which chained MRA stages need
+#: (WENO5 leaked through a wall of tests/test_mra.py, measured before the edge fix, not re-measured).
 ACCURACY = {
-    "double_integrator": {"fast": "medium", "paper": "medium"},
+    "double_integrator": {"fast": "medium", "paper": "very_high"},
     "single_integrator": {"fast": "high", "paper": "high"},
 }
 #: Spacing of a tube's stored times (seconds): time-coupled targets are interpolated between them.

@@ -15,6 +15,8 @@ from stlreach_lite.scenarios import Scenario
 
 A_MAX, V_MAX = 0.5, 1.0  # scenarios.free_space
 POINTS = (31, 31, 15, 15)
+#: every scheme a fidelity uses for the double integrator is checked on the fast grid
+SCHEMES = sorted(set(reach.ACCURACY["double_integrator"].values()))
 
 
 @pytest.fixture(autouse=True)
@@ -44,18 +46,19 @@ def in_domain(states, sc: Scenario, horizon: float) -> np.ndarray:
     return ok
 
 
-def test_reach_a_box_in_free_space_matches_the_minimum_time():
+@pytest.mark.parametrize("accuracy", SCHEMES)
+def test_reach_a_box_in_free_space_matches_the_minimum_time(accuracy):
     box = Box.from_extent(4, 6, 4, 6)
     sc = scenarios.free_space({"B": box})
     T = 4.0
-    tube = reach.feasible_set(sc, stl.parse("F[0,4] B", sc.regions), grid_points=POINTS, accuracy="medium",
+    tube = reach.feasible_set(sc, stl.parse("F[0,4] B", sc.regions), grid_points=POINTS, accuracy=accuracy,
                               progress=False)
 
     def truth(states):
         tmin = closed_form.box_first_reach_time(states, box, A_MAX, V_MAX, T, step=0.01)
         return (tmin <= T) & in_domain(states, sc, T)
 
-    compare(tube, sc, truth, "F[0,4] B")
+    compare(tube, sc, truth, f"F[0,4] B ({accuracy})")
     # the time-0 slice at rest: reachable iff the L-inf distance to the box is covered from rest
     sl = tube.slice(vx=0, vy=0)
     assert sl.values.shape == (len(sl.y), len(sl.x))
@@ -63,19 +66,21 @@ def test_reach_a_box_in_free_space_matches_the_minimum_time():
     assert tube.value([20, 5, 0, 0]) == np.inf  # outside the grid: outside the state bounds
 
 
-def test_stay_in_a_box_matches_the_stopping_distance():
+@pytest.mark.parametrize("accuracy", SCHEMES)
+def test_stay_in_a_box_matches_the_stopping_distance(accuracy):
     box = Box.from_extent(3, 7, 3, 7)
     sc = scenarios.free_space({"B": box})
     T = 3.0  # longer than v_max / a_max = 2 s: the stopping condition is exact
-    tube = reach.feasible_set(sc, stl.parse("G[0,3] B", sc.regions), grid_points=POINTS, accuracy="medium",
+    tube = reach.feasible_set(sc, stl.parse("G[0,3] B", sc.regions), grid_points=POINTS, accuracy=accuracy,
                               progress=False)
-    compare(tube, sc, lambda s: closed_form.box_can_stay(s, box, T, A_MAX), "G[0,3] B")
+    compare(tube, sc, lambda s: closed_form.box_can_stay(s, box, T, A_MAX), f"G[0,3] B ({accuracy})")
 
 
-def test_window_starting_after_zero():
+@pytest.mark.parametrize("accuracy", SCHEMES)
+def test_window_starting_after_zero(accuracy):
     box = Box.from_extent(4, 6, 4, 6)
     sc = scenarios.free_space({"B": box})
-    tube = reach.feasible_set(sc, stl.parse("F[2,3.5] B", sc.regions), grid_points=POINTS, accuracy="medium",
+    tube = reach.feasible_set(sc, stl.parse("F[2,3.5] B", sc.regions), grid_points=POINTS, accuracy=accuracy,
                               progress=False)
 
     def truth(states):
@@ -83,17 +88,18 @@ def test_window_starting_after_zero():
         reachable = closed_form.box_reachable_times(states, box, times, A_MAX, V_MAX).any(axis=1)
         return reachable & in_domain(states, sc, 3.5)
 
-    compare(tube, sc, truth, "F[2,3.5] B")
+    compare(tube, sc, truth, f"F[2,3.5] B ({accuracy})")
     # at rest inside the box the answer is yes (stay), far away no
     assert tube.contains([5, 5, 0, 0]) and not tube.contains([0.5, 9.5, 0, 0])
 
 
-def test_until_in_a_corridor():
+@pytest.mark.parametrize("accuracy", SCHEMES)
+def test_until_in_a_corridor(accuracy):
     # a corridor 0 <= y <= 3 below the wall O (3 <= y <= 4); the goal spans the corridor's height
     regions = {"O": Box.from_extent(0, 10, 3, 4), "goal": Box.from_extent(7, 8, 0, 3)}
     sc = scenarios.free_space(regions, hi=(10.0, 4.0))
     T = 4.0
-    tube = reach.feasible_set(sc, stl.parse("!O U[0,4] goal", sc.regions), grid_points=POINTS, accuracy="medium",
+    tube = reach.feasible_set(sc, stl.parse("!O U[0,4] goal", sc.regions), grid_points=POINTS, accuracy=accuracy,
                               progress=False)
 
     def truth(states):
@@ -105,10 +111,11 @@ def test_until_in_a_corridor():
         stays = closed_form.axis_can_stay(states[:, 1], states[:, 3], 0.0, 3.0, arrival, A_MAX)
         return np.isfinite(t_x) & stays & (states[:, 1] < 3) & in_domain(states, sc, T)
 
-    compare(tube, sc, truth, "!O U[0,4] goal")
+    compare(tube, sc, truth, f"!O U[0,4] goal ({accuracy})")
 
 
-def test_walls_along_the_map_edge_are_no_way_around_a_closed_door():
+@pytest.mark.parametrize("accuracy", SCHEMES)
+def test_walls_along_the_map_edge_are_no_way_around_a_closed_door(accuracy):
     # door puzzle with door D2 closed for good: the goal lies behind it, the walls O1, O2 beside it
     # end 0.01 beyond the map and overlap the door by 0.01. Nothing left of the door can reach the
     # goal; before the walls were extended past the map's edge (reach.box_beyond_bounds), paths
@@ -116,7 +123,7 @@ def test_walls_along_the_map_edge_are_no_way_around_a_closed_door():
     # (reach.KEEP_OUT_FLOOR) paths along the seams did (paper grid: 57,297 states).
     sc = scenarios.get("door_key")
     spec = "F[0,20] goal & G[0,20] (!O1 & !O2 & !O3 & !O4 & !O5 & !D2)"
-    tube = reach.feasible_set(sc, spec, accuracy="medium", progress=False)
+    tube = reach.feasible_set(sc, spec, accuracy=accuracy, progress=False)
     states = reach.default_grid(sc).states().reshape(-1, 4)
     feasible = tube.contains(states) & sc.in_bounds(states)
     door = sc.regions["D2"]
