@@ -81,9 +81,10 @@ def rest_fraction(tube):
 # the goal) qualify, and only just: the dwell must end at $T_2$'s top edge near full speed
 # ($v_y \approx 1$ after accelerating over the box's 1 m height), leaving 0.5 s of slack for the 2.5 m
 # to the goal. That set is thin in $v_y$ and pressed against the bound $|v_y| \le 1$, and our grids'
-# conservative error (about two cells, `benchmarks/bench_reach.py`) is wider than it: at both
-# fidelities the $T = 8$ set at rest comes out **empty**, where the paper draws a small set. The
-# planning layer below shows that the true set is not empty. Each extra second widens the set.
+# conservative error (`benchmarks/bench_reach.py`: about two cells with the fast fidelity's ENO2
+# scheme, one with the paper fidelity's WENO5 on the figures' plane) can be wider than it: on the fast
+# grid the $T = 8$ set at rest comes out **empty**, where the paper draws a small set. The planning
+# layer below shows that the true set is not empty. Each extra second widens the set.
 
 # %%
 sc1, tubes1 = brts("either_or", (8, 9, 10))
@@ -159,7 +160,8 @@ for fractions, item in ((fractions1, "Fig. 1 centre"), (fractions2, "Fig. 2"), (
 if fractions1[8] == 0:
     report.add_row(NOTEBOOK, "Fig. 1 centre", "BRT at rest, T = 8 s", "non-empty (drawn)", "empty",
                    f"grid {tubes1[8].settings['grid']}: the true set is thin (the dwell ends near |v| = 1 at T2's "
-                   f"edge) and the grid's conservative error (about 2 cells) is wider; the MILP (dt = 0.5 s) plans "
+                   f"edge) and the grid's conservative error ({tubes1[8].settings['accuracy']} scheme) is wider; "
+                   f"the MILP (dt = 0.5 s) plans "
                    f"from {len(planned8)} of {len(starts8)} rest states in T2 (rho up to "
                    f"{max(p.rho for p in planned8):.2f}), so the true set is not empty")
 all_fractions = [fractions1[9], fractions1[10], *fractions2.values(), *fractions3.values()]

@@ -62,6 +62,10 @@ from .config import by_fidelity
 from .regions import Box
 from .scenarios import Scenario
 
+#: Bumped when a change to the engine changes tubes (the cache keys change with the settings
+#: themselves); report rows record it. 2 (2026-12-15): walls along the map's edge extended through the
+#: padding, a floor inside keep-out regions, WENO5 at the paper fidelity.
+ENGINE_REVISION = 2
 BIG = 1e4  # "inactive" target (+BIG) or constraint (-BIG); values are distances of order 10
 
 #: Grid cells across the state bounds per axis, per fidelity: by scenario where its map asks for it,

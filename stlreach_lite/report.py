@@ -3,7 +3,9 @@
 At the ``paper`` fidelity outputs land in ``paper_figures/`` at the repository root; at ``fast``
 in ``paper_figures/fast/`` (ignored by git), so tests never overwrite the paper's figures.
 ``$STLREACH_FIGURES_DIR`` overrides both. :func:`write_report` gathers the rows every notebook
-added into ``REPORT.md`` beside the figures.
+added into ``REPORT.md`` beside the figures. Each row records the reachability engine's revision
+(:data:`stlreach_lite.reach.ENGINE_REVISION`), and the report names the notebooks whose rows an
+older engine made.
 """
 
 from __future__ import annotations
@@ -45,13 +47,14 @@ def save_figure(fig, name: str, dpi: int = 150) -> Path:
 
 def add_row(notebook: str, item: str, quantity: str, paper: str, ours: str, note: str = "") -> None:
     """Record one reproduced figure or number for ``REPORT.md`` (re-running replaces the row)."""
+    from .reach import ENGINE_REVISION  # here: reach imports cache, which imports this module
     rows_dir = figures_dir() / "rows"
     rows_dir.mkdir(exist_ok=True)
     path = rows_dir / f"{notebook}.json"
     rows = json.loads(path.read_text()) if path.exists() else {}
     rows[f"{item} | {quantity}"] = {
         "item": item, "quantity": quantity, "paper": str(paper), "ours": str(ours),
-        "fidelity": fidelity(), "notebook": notebook, "note": note,
+        "fidelity": fidelity(), "notebook": notebook, "note": note, "engine": ENGINE_REVISION,
     }
     path.write_text(json.dumps(rows, indent=1, sort_keys=True) + "\n")
 
@@ -62,6 +65,7 @@ def _cell(text: str) -> str:
 
 def write_report() -> Path:
     """Gather every notebook's rows into ``REPORT.md`` and return its path."""
+    from .reach import ENGINE_REVISION
     folder = figures_dir()
     rows = []
     for path in sorted((folder / "rows").glob("*.json")):
@@ -82,6 +86,10 @@ def write_report() -> Path:
     missing = sorted(p.stem for p in (project_root() / "notebooks").glob("[0-9][0-9]_*.py") if p.stem not in reported)
     if missing:
         lines += ["", f"Not yet run into this report: {', '.join(missing)}."]
+    older = sorted({row["notebook"] for row in rows if row.get("engine", 1) != ENGINE_REVISION})
+    if older:
+        lines += ["", f"Made with an older reachability engine than revision {ENGINE_REVISION} (re-run them): "
+                      f"{', '.join(older)}."]
     path = folder / "REPORT.md"
     path.write_text("\n".join(lines) + "\n")
     return path

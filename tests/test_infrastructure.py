@@ -37,6 +37,12 @@ def test_report_rows_replace_and_gather(tmp_path, monkeypatch):
     text = report.write_report().read_text()
     assert "| Fig. 1 | rho | - | 2.0 | fast | 01_x | a \\| b |" in text
     assert "| Fig. 2 | count | 3 | 3 |" in text
+    assert "older reachability engine" not in text
+    stale = json.loads((tmp_path / "rows" / "02_y.json").read_text())
+    for row in stale.values():
+        row.pop("engine")  # a row from before engine revisions were recorded
+    (tmp_path / "rows" / "02_y.json").write_text(json.dumps(stale))
+    assert "(re-run them): 02_y." in report.write_report().read_text()
     fig = plt.figure()
     assert report.save_figure(fig, "map_1").exists()
     with pytest.raises(ValueError, match="letters, digits"):
