@@ -81,7 +81,7 @@ RESOLUTION = {
 #: (``benchmarks/bench_reach.py``: free-space ``F[0,4] B``, the boundary's distance from the true one in
 #: cells; all errors conservative). Double integrator, 45 x 45 x 25 x 25 (the paper grid): "medium"
 #: (ENO2, RK2) and "high" (WENO3) 2 cells on the figures' (p_x, p_y) plane at rest, "very_high" (WENO5,
-#: RK3) 1 cell (2 in 4D) at 1.3 to 1.7 times medium's time. The error shrinks only like the square
+#: RK3) 1 cell (2 in 4D) at 1.3 to 1.9 times medium's time. The error shrinks only like the square
 #: root of the cell (0.43 -> 0.33 m from 35 to 61 position cells with medium), so a finer grid is
 #: further off in cells: the paper fidelity takes the higher-order scheme, the fast one the cheaper.
 #: WENO5 let a closed door be passed only while walls thinned out at the map's edge and seams (see
