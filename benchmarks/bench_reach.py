@@ -1,9 +1,16 @@
-"""HJ solve cost of scenario 1 (either-or) at T = 10 s in each fidelity.
+"""The engine's cost against plain hj-reachability, scenario 1 (either-or) at T = 10 s, per fidelity.
 
-Prints the grid, its points, the solver's CFL steps, seconds (median of 3 runs after a JIT warm-up
-run, cache off) and the peak resident memory of the process. Each fidelity runs in its own
-process so that peaks do not mix. The spec's two reach obligations (the dwell and the goal) are
-solved by time-coupled multiple reach-avoid: the describe() lines list every solve.
+Side by side in one process, both warm (a first run of each compiles), cache off:
+
+- *plain*: one hj-reachability reach-avoid solve, ``hj.solve`` with the postprocessor
+  ``max(min(v, h_goal), h_avoid)`` for ``F[0,10] goal`` avoiding O and the state bounds, on the same
+  grid, scheme and stored times;
+- *engine*: ``reach.feasible_set`` of the whole spec (MRA over the dwell and the goal).
+
+It prints the seconds (median of the repeats), the ratio engine / plain, JAX's compilation (the first
+run's extra seconds) and where the engine's time goes, stage by stage: full-grid stages, dwell
+sub-problems (batched over arrival times), and the host's share (terms, projections, copies).
+Each fidelity runs in its own process so that peaks do not mix.
 
     .venv/bin/python benchmarks/bench_reach.py                 # both fidelities, median of 3
     .venv/bin/python benchmarks/bench_reach.py paper 1         # one fidelity, one timed run
@@ -23,26 +30,76 @@ import sys
 import time
 
 
+def plain_reach_avoid(sc, horizon: float):
+    """One plain hj-reachability solve of ``F[0,T] goal`` avoiding O, on the engine's grid and scheme."""
+    import hj_reachability as hj
+    import jax.numpy as jnp
+
+    from stlreach_lite import reach, stl
+    from stlreach_lite.executor import Context, set_value
+
+    ctx = Context(sc, reach.default_grid(sc), reach.by_fidelity(**reach.ACCURACY[sc.dynamics]),
+                  reach.by_fidelity(**reach.TIME_STEP[sc.dynamics]), False, False)
+    target = jnp.asarray(set_value(ctx, stl.parse("goal", sc.regions)))
+    avoid = jnp.asarray(set_value(ctx, stl.parse("!O", sc.regions)).clip(min=ctx.h_state))
+    projection = lambda t, v: jnp.maximum(jnp.minimum(v, target), avoid)  # noqa: E731
+    settings = hj.SolverSettings.with_accuracy(ctx.accuracy, value_postprocessor=projection)
+    times = jnp.asarray(-ctx.times(horizon, [0.0, horizon]))
+
+    def solve():
+        return hj.solve(settings, ctx.solver.dynamics, ctx.solver.grid, times, jnp.maximum(target, avoid),
+                        progress_bar=False).block_until_ready()
+
+    return solve
+
+
+def timed(fn, repeats: int) -> list[float]:
+    out = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        fn()
+        out.append(time.perf_counter() - start)
+    return out
+
+
 def run_one(fidelity: str, repeats: int) -> None:
     os.environ["STLREACH_FIDELITY"] = fidelity
     from stlreach_lite import reach, scenarios
 
     sc = scenarios.get("either_or")
     spec = sc.spec(10)
-    reach.feasible_set(sc, spec, progress=False, use_cache=False)  # JIT warm-up
-    seconds, tube = [], None
-    for _ in range(repeats):
-        start = time.perf_counter()
-        tube = reach.feasible_set(sc, spec, progress=False, use_cache=False)
-        seconds.append(time.perf_counter() - start)
-    s = tube.settings
+    plain = plain_reach_avoid(sc, 10.0)
+    engine = lambda: reach.feasible_set(sc, spec, progress=False, use_cache=False)  # noqa: E731
+    cold_plain, cold_engine = timed(plain, 1)[0], timed(engine, 1)[0]
+    plain_s, engine_s = [], []
+    for _ in range(repeats):  # interleaved, so that a load on the machine hits both alike
+        plain_s += timed(plain, 1)
+        engine_s += timed(engine, 1)
+    tube = engine()
+    p = tube.provenance
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**20  # KiB -> GiB
-    print(f"{fidelity:>5}: grid {s['grid']} ({tube.values[0].size:,} points), accuracy {s['accuracy']}, "
-          f"{len(tube.times)} stored times, {len(s['solves'])} solves, {s['solver_steps']} solver steps, "
-          f"{statistics.median(seconds):.1f} s (median of {repeats}; {min(seconds):.1f}-{max(seconds):.1f}), "
-          f"peak RSS {peak:.2f} GiB, feasible at rest-slice fraction "
-          f"{float((tube.slice(vx=0, vy=0).values < 0).mean()):.3f}")
-    print("       " + tube.describe().replace("\n", "\n       "))
+    plain_med, engine_med = statistics.median(plain_s), statistics.median(engine_s)
+    print(f"{fidelity:>5}: grid {p.grid.describe()} ({tube.values[0].size:,} points), accuracy {p.accuracy}, "
+          f"{len(tube.times)} stored times, {os.cpu_count()} cores")
+    print(f"       plain hj-reachability F[0,10] goal avoiding O: {plain_med:.1f} s "
+          f"({min(plain_s):.1f}-{max(plain_s):.1f}, median of {repeats}; first run {cold_plain:.1f} s)")
+    print(f"       engine, whole spec: {engine_med:.1f} s ({min(engine_s):.1f}-{max(engine_s):.1f}; first run "
+          f"{cold_engine:.1f} s, i.e. about {cold_engine - engine_med:.0f} s of JAX compilation)")
+    print(f"       ratio engine / plain: {engine_med / plain_med:.2f}   peak RSS {peak:.2f} GiB, feasible share of "
+          f"the rest slice {float((tube.slice(vx=0, vy=0).values < 0).mean()):.3f}")
+    full = tube.values[0].size
+    stages = [s for s in p.solves if s.points == full]
+    dwells = [s for s in p.solves if s.points != full]
+    print(f"       where the time goes (last run, {p.solve_seconds:.1f} s):")
+    for s in stages:
+        print(f"         full grid  {s.seconds:6.2f} s  {s.steps:5d} steps  host {s.host_seconds:5.2f} s  {s.name}")
+    if dwells:
+        print(f"         dwell sub-problems: {len(dwells)} batched solves, {sum(s.seconds for s in dwells):.2f} s, "
+              f"{sum(s.steps for s in dwells)} steps over {sum(s.points for s in dwells) // len(dwells):,} points "
+              "on average")
+    rest = p.solve_seconds - sum(s.seconds for s in p.solves)
+    print(f"         outside the solves (set values, dwell targets, unions): {rest:.2f} s")
+    print("       " + str(reach.programme(sc, spec)).replace("\n", "\n       "))
     check_convergence()
 
 

@@ -27,15 +27,15 @@ def run_one(fidelity: str, name: str) -> None:
     start = time.perf_counter()
     tube = reach.feasible_set(sc, spec, progress=False, use_cache="refresh")
     seconds = time.perf_counter() - start
-    s = tube.settings
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**20  # KiB -> GiB
-    print(f"{name} T = {CASES[name]:g} s, {fidelity}: grid {s['grid']} ({tube.values[0].size:,} points), "
+    grid = tube.provenance.grid.describe()
+    print(f"{name} T = {CASES[name]:g} s, {fidelity}: grid {grid} ({tube.values[0].size:,} points), "
           f"{len(tube.times)} stored times, {seconds:.1f} s (compilation included), peak RSS {peak:.2f} GiB")
-    for m in s["mra"]:
-        print(f"   {len(m['obligations'])} obligations ({'; '.join(m['obligations'])}): {m['orderings']} orderings, "
-              f"stage solves {m['with_sharing']} with suffix sharing / {m['full_enumeration']} without")
-    print(f"   {len(s['solves'])} HJ solves in all (nested sets and dwell sub-problems included), "
-          f"{s['solver_steps']} solver steps")
+    for m in tube.provenance.mra:
+        print(f"   {len(m.obligations)} obligations ({'; '.join(m.obligations)}): {m.orderings} orderings, "
+              f"stage solves {m.with_sharing} with suffix sharing / {m.full_enumeration} without")
+    print(f"   {len(tube.provenance.solves)} HJ solves in all (nested sets and dwell sub-problems included), "
+          f"{tube.provenance.solver_steps} solver steps")
 
 
 def main(argv: list[str]) -> None:

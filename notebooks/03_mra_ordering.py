@@ -81,34 +81,36 @@ fig.tight_layout()
 report.save_figure(fig, "03_mra_orderings")
 
 # %% [markdown]
-# ## The paper's variant against the time-coupled one
+# ## Time coupling: the next stage's tube at the arrival time
 #
-# The paper intersects each stage's target with the next stage's BRT *at time 0*: a state may
-# reach $A$ after 4 s and still be counted as able to reach $B$ "within 7 s" from there, although
-# only 3 s are left. The time-coupled version asks the next stage's tube at the arrival time.
+# The paper's step 2 writes $\bar h_{T}(t, x) = \max(h_T, h_R)(t, x)$: the previous stage's target
+# at time $t$ is intersected with the next stage's tube *at the same time* $t$, so the obligations
+# share the time budget. A tempting simplification reads the next stage's set at time 0 instead
+# (`reach.TIME_INVARIANT_MRA`): a state may then reach $A$ after 4 s and still be counted as able to
+# reach $B$ "within 7 s" from there, although only 3 s are left.
 
 # %%
-paper = reach.feasible_set(toy, toy.spec(T), mra_options=reach.PAPER_MRA, progress=False)
+invariant = reach.feasible_set(toy, toy.spec(T), mra_options=reach.TIME_INVARIANT_MRA, progress=False)
 coupled = reach.feasible_set(toy, toy.spec(T), progress=False)
-paper_set, coupled_set = paper.values[0] < 0, coupled.values[0] < 0
-only_paper = paper_set & ~coupled_set & inside
-print(f"paper's variant: {paper_set[inside].sum()} feasible points, time-coupled: {coupled_set[inside].sum()}; "
-      f"{only_paper.sum()} points only the paper's variant accepts, of which {(only_paper & ~truth).sum()} are "
-      "truly infeasible")
+invariant_set, coupled_set = invariant.values[0] < 0, coupled.values[0] < 0
+only_invariant = invariant_set & ~coupled_set & inside
+print(f"time-invariant: {invariant_set[inside].sum()} feasible points, time-coupled: {coupled_set[inside].sum()}; "
+      f"{only_invariant.sum()} points only the time-invariant variant accepts, of which "
+      f"{(only_invariant & ~truth).sum()} are truly infeasible")
 fig, ax = plt.subplots(figsize=(5.5, 5))
 plotting.draw_map(toy, ax)
-plotting.draw_zero_level(ax, paper.slice(), label="paper's variant", colors="tab:red", linestyles="--")
+plotting.draw_zero_level(ax, invariant.slice(), label="time-invariant", colors="tab:red", linestyles="--")
 plotting.draw_zero_level(ax, coupled.slice(), label="time-coupled", colors="k")
-ii, jj = np.nonzero(only_paper)
+ii, jj = np.nonzero(only_invariant)
 ax.plot(grid.axes()[0][ii], grid.axes()[1][jj], "x", color="tab:red", ms=3)
 ax.legend(loc="lower right", fontsize=8)
-ax.set_title("states only the paper's variant accepts (x)")
+ax.set_title("states only the time-invariant variant accepts (x)")
 report.save_figure(fig, "03_paper_vs_time_coupled")
 
 # %% [markdown]
-# The paper's variant here accepts almost everything from which each target can be reached on its
-# own: the second leg is checked against the full 7 s again. Time coupling is not a small
-# correction.
+# The time-invariant variant here accepts almost everything from which each target can be reached
+# on its own: the second leg is checked against the full 7 s again. Time coupling, as the paper
+# writes it, is not a detail.
 #
 # ## An until holds until its own target
 #
@@ -150,7 +152,7 @@ shared = reach.feasible_set(three, spec3, progress=False)
 enumerated = reach.feasible_set(three, spec3, mra_options=reach.MRAOptions(share_suffixes=False), progress=False)
 counts = {n: (mra.solves_with_sharing(n), mra.solves_full_enumeration(n)) for n in range(1, 6)}
 print("stage solves (sharing, full enumeration) for N obligations:", counts)
-print("measured:", shared.settings["mra"][0]["stage_solves"], "vs", enumerated.settings["mra"][0]["stage_solves"])
+print("measured:", shared.provenance.mra[0].stage_solves, "vs", enumerated.provenance.mra[0].stage_solves)
 flipped = ((shared.values[0] < 0) != (enumerated.values[0] < 0)) & inside
 print(f"points where the two sets differ: {flipped.sum()} of {(shared.values[0] < 0)[inside].sum()} feasible")
 
@@ -158,13 +160,13 @@ print(f"points where the two sets differ: {flipped.sum()} of {(shared.values[0] 
 report.add_row(NOTEBOOK, "Sec. 3.2.1 MRA", "conflict toy: MRA vs brute-force truth",
                "MRA is exact (claim)", vs_truth.summary().split(";")[0] + f"; worst {vs_truth.worst_cells} cells",
                "disagreements only at the boundary, where hj's dissipation rounds kinks")
-report.add_row(NOTEBOOK, "Sec. 3.2.1 MRA", "paper's variant vs time-coupled (feasible points)",
-               "-", f"{paper_set[inside].sum()} vs {coupled_set[inside].sum()}",
-               "the paper checks the next stage's BRT at time 0, not at the arrival time")
+report.add_row(NOTEBOOK, "Sec. 3.2.1 MRA", "time-invariant variant vs time-coupled (feasible points)",
+               "-", f"{invariant_set[inside].sum()} vs {coupled_set[inside].sum()}",
+               "the paper's step 2 is time-coupled; the variant reading the next set at time 0 over-approximates")
 report.add_row(NOTEBOOK, "Sec. 3.2.1 MRA", "stage solves for 3 obligations, sharing vs enumeration", "-",
-               f"{shared.settings['mra'][0]['stage_solves']} vs {enumerated.settings['mra'][0]['stage_solves']}", "")
+               f"{shared.provenance.mra[0].stage_solves} vs {enumerated.provenance.mra[0].stage_solves}", "")
 assert vs_truth.far_false_feasible == 0 and vs_truth.far_false_infeasible == 0
-assert only_paper.sum() > 0 and not np.any(coupled_set & ~paper_set & inside)
+assert only_invariant.sum() > 0 and not np.any(coupled_set & ~invariant_set & inside)
 assert (pending.values[0] < 0)[left_of_wall].sum() == 0 and wrong_left.sum() > 0
-assert shared.settings["mra"][0]["stage_solves"] == 12 and enumerated.settings["mra"][0]["stage_solves"] == 18
+assert shared.provenance.mra[0].stage_solves == 12 and enumerated.provenance.mra[0].stage_solves == 18
 assert flipped.sum() < 0.05 * (shared.values[0] < 0)[inside].sum()

@@ -68,7 +68,7 @@ for name, (T, paper_baseline, _) in TABLE1.items():
     seconds, tubes[name] = reach.time_feasible_set(sc, sc.spec(T), runs=RUNS)
     hj_seconds[name] = float(np.mean(seconds))
     print(f"{name}, T = {T:g} s: {hj_seconds[name]:.1f} s (runs {[round(s, 1) for s in seconds]}) on grid "
-          f"{tubes[name].settings['grid']}, {tubes[name].values.size:,} values; paper {paper_baseline} s")
+          f"{tubes[name].provenance.grid.describe()}, {tubes[name].values.size:,} values; paper {paper_baseline} s")
 
 # %% [markdown]
 # ## Training
@@ -224,7 +224,7 @@ for name, r in reports.items():
     T, paper_baseline, paper_proposed = TABLE1[name]
     q = rows[name]
     report.add_row(NOTEBOOK, "Table 1, Baseline", f"hj-reachability seconds, {name} T = {T:g} s", f"{paper_baseline}",
-                   f"{hj_seconds[name]:.1f}", f"{os.cpu_count()} CPU cores, grid {tubes[name].settings['grid']}, "
+                   f"{hj_seconds[name]:.1f}", f"{os.cpu_count()} CPU cores, grid {tubes[name].provenance.grid.describe()}, "
                    f"mean of {RUNS}, every MRA stage; paper: RTX 4050 GPU, grid not stated")
     report.add_row(NOTEBOOK, "Table 1, Proposed", f"network seconds, {name}: (a) 201^2 slice / (b) grid / (c) state",
                    f"{paper_proposed} (query not stated)", f"{q['slice']:.4f} / {q['grid']:.3f} / {q['state']:.5f}",

@@ -1,8 +1,11 @@
 """On-disk cache of expensive arrays, keyed by a hash of everything that produced them.
 
 A key is the SHA-256 of a canonical JSON rendering of the inputs (scenario geometry and bounds,
-spec text, grid, times, solver settings) plus the library's and the solver's versions, so a changed
-input never returns a stale result. Arrays are stored with ``np.savez`` and read back with
+spec text, grid, times, solver settings) plus the library's version and the engine's revision
+(:data:`stlreach_lite.meta.ENGINE_REVISION`), so a changed input or engine never returns a stale
+result. An entry that cannot be read (a truncated file, say) is a miss: a warning, then the caller
+recomputes and overwrites it. Each writer writes its own temporary file and renames it into place.
+Arrays are stored with ``np.savez`` and read back with
 ``np.load(..., allow_pickle=False)``; the inputs travel with them as JSON text for inspection.
 
 The cache lives in ``$STLREACH_CACHE_DIR`` or, by default, ``.stlreach_cache/`` at the project root.
@@ -13,16 +16,23 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import tempfile
+import warnings
+import zipfile
 from pathlib import Path
 
 import numpy as np
 
 from . import __version__
-from .report import project_root
+from .meta import ENGINE_REVISION, project_root
 
 CACHE_DIR_VARIABLE = "STLREACH_CACHE_DIR"
 #: Bumped whenever what is stored under a key changes, so that old entries are never misread.
 FORMAT = 2
+
+
+class CacheWarning(UserWarning):
+    """A cache entry could not be read and is recomputed."""
 
 
 def cache_dir(kind: str) -> Path:
@@ -45,9 +55,9 @@ def _canonical(value):
 
 
 def key(inputs: dict) -> str:
-    """The hash of ``inputs`` and the library version (hex, 24 characters)."""
-    payload = json.dumps({"inputs": _canonical(inputs), "stlreach_lite": __version__, "format": FORMAT},
-                         sort_keys=True)
+    """The hash of ``inputs``, the library version and the engine revision (hex, 24 characters)."""
+    payload = json.dumps({"inputs": _canonical(inputs), "stlreach_lite": __version__, "format": FORMAT,
+                          "engine_revision": ENGINE_REVISION}, sort_keys=True)
     return hashlib.sha256(payload.encode()).hexdigest()[:24]
 
 
@@ -55,14 +65,24 @@ def load(kind: str, inputs: dict) -> dict[str, np.ndarray] | None:
     path = cache_dir(kind) / f"{key(inputs)}.npz"
     if not path.exists():
         return None
-    with np.load(path, allow_pickle=False) as data:
-        return {name: data[name] for name in data.files}
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            return {name: data[name] for name in data.files}
+    except (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile) as error:
+        warnings.warn(f"cache entry {path} cannot be read ({type(error).__name__}: {error}); recomputing it",
+                      CacheWarning, stacklevel=2)
+        return None
 
 
 def save(kind: str, inputs: dict, arrays: dict[str, np.ndarray]) -> Path:
     path = cache_dir(kind) / f"{key(inputs)}.npz"
-    tmp = path.with_suffix(".tmp.npz")
     meta = json.dumps(_canonical(inputs), sort_keys=True)
-    np.savez(tmp, **arrays, inputs_json=np.array(meta))
-    tmp.replace(path)  # atomic: a crashed run never leaves a half-written entry
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as f:
+            np.savez(f, **arrays, inputs_json=np.array(meta))
+        os.replace(tmp, path)  # atomic: a crashed run never leaves a half-written entry
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
     return path

@@ -14,7 +14,8 @@ import time
 from pathlib import Path
 
 from .config import FIDELITIES, FIDELITY_VARIABLE, fidelity
-from .report import figures_dir, project_root, write_report
+from .meta import project_root
+from .report import figures_dir, write_report
 
 
 def notebook_paths(folder: Path) -> list[Path]:

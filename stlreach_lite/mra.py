@@ -1,35 +1,59 @@
-r"""Multiple reach-avoid (MRA): a conjunction of reach obligations solved over their orderings.
+r"""Multiple reach-avoid (MRA): which stages a conjunction of reach obligations needs, and the policy
+that shapes them. Section 3.2.1 of the paper.
 
-Section 3.2.1 of the paper. ``F A & F B`` is not ``max(h_FA, h_FB)`` (that intersection only
-over-approximates): the system must visit the targets one after another. For an ordering
-``(o_1, ..., o_N)`` the paper solves the last stage, intersects the previous target with its BRT,
-solves again, and so on backward; the union (``min``) over orderings is the feasible set.
+``F A & F B`` is not ``max(h_FA, h_FB)`` (that intersection only over-approximates): the system
+must visit the targets one after another. For an ordering ``(o_1, ..., o_N)`` the paper solves the
+last stage, intersects the previous target with its tube, ``h̄_T(t, x) = max(h_T, h_R)(t, x)``
+(step 2: the next stage's tube at the same time ``t``), solves again, and so on backward; the
+union (``min``) over orderings is the feasible set.
 
-This module holds the combinatorics; :mod:`stlreach_lite.reach` supplies the HJ stage solve. A
-stage callback ``stage(i, pending, next_tube)`` returns the tube of "reach obligation ``i`` (all of
-``pending`` still to do, ``i`` among them) and then satisfy ``next_tube``". With ``W_S`` the tube of
-the obligations ``S`` still to do,
+With ``W_S`` the tube of the obligations ``S`` still to do,
 
 .. math::
 
     W_\emptyset = \text{(keep the G constraints)}, \qquad
     W_S = \min_{i \in S} \operatorname{stage}(i, S, W_{S \setminus \{i\}}),
 
-a dynamic programme over subsets ("suffix sharing"): orderings with the same remaining obligations
-share one tube, ``N 2^{N-1}`` stage solves instead of the ``N! N`` of full enumeration, which
-:func:`solve` also offers (``share_suffixes=False``) and which gives the same set.
+a dynamic programme over subsets ("suffix sharing", beyond the paper): orderings with the same
+remaining obligations share one tube, ``N 2^{N-1}`` stage solves instead of the ``N! N`` of full
+enumeration, which :func:`plan` also offers (``share_suffixes=False``) and which gives the same set.
+
+This module holds the combinatorics and the options; :mod:`stlreach_lite.programme` turns a plan
+into stage problems, :mod:`stlreach_lite.executor` solves them.
 """
 
 from __future__ import annotations
 
 import itertools
 import math
-from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
-import numpy as np
 
-Stage = Callable[[int, frozenset, np.ndarray], np.ndarray]
+@dataclass(frozen=True)
+class MRAOptions:
+    """How conjunctions of reach obligations are solved.
+
+    ``time_coupling`` (the paper's step 2): the next stage's *tube* at the arrival time is part of the
+    target, so the obligations share the time budget, and a dwell obligation ends in it at the end
+    of the dwell; ``False`` is a time-invariant simplification that reads the next stage's set at
+    time 0 (:data:`TIME_INVARIANT_MRA`). ``until_scope``: ``"pending"`` (beyond the paper) keeps an
+    until's constraint in every stage up to its own target; ``"own"`` only in its own stage.
+    ``share_suffixes`` (beyond the paper): orderings with the same remaining obligations share one
+    tube instead of being solved one by one.
+    """
+
+    time_coupling: bool = True
+    until_scope: str = "pending"
+    share_suffixes: bool = True
+
+    def __post_init__(self) -> None:
+        if self.until_scope not in ("pending", "own"):
+            raise ValueError(f"until_scope {self.until_scope!r}: use 'pending' or 'own'")
+
+
+#: Reads the next stage's set at time 0 instead of its tube at the arrival time, with each until's
+#: constraint in its own stage only: a simplification that over-approximates (larger sets).
+TIME_INVARIANT_MRA = MRAOptions(time_coupling=False, until_scope="own")
 
 
 def solves_with_sharing(n: int) -> int:
@@ -42,52 +66,76 @@ def solves_full_enumeration(n: int) -> int:
     return math.factorial(n) * n
 
 
-@dataclass
-class MRAResult:
-    tube: np.ndarray
-    stage_solves: int
+@dataclass(frozen=True)
+class PlannedStage:
+    """Reach obligation ``obligation`` with every one of ``pending`` still to do (it among them), then
+    satisfy the tube named ``then``; ``name`` is this stage's own tube."""
+
+    name: str
+    obligation: int
+    pending: frozenset[int]
+    then: str
+
+
+@dataclass(frozen=True)
+class PlannedUnion:
+    """The tube ``name`` is the ``min`` over the tubes ``members`` (a union over orderings)."""
+
+    name: str
+    members: tuple[str, ...]
+
+
+@dataclass(frozen=True)
+class MRAPlan:
+    n: int
     share_suffixes: bool
-    n_obligations: int
-    #: per ordering (a tuple of obligation indices), its tube at time 0 (full enumeration only)
-    ordering_values: dict[tuple[int, ...], np.ndarray] = field(default_factory=dict)
-    #: per first obligation, the tube at time 0 of the orderings that start with it (sharing)
-    first_values: dict[int, np.ndarray] = field(default_factory=dict)
+    steps: tuple[PlannedStage | PlannedUnion, ...]  # in an order that solves each tube before it is read
+    result: str
+    #: per first obligation (sharing) or per ordering (enumeration), the stage whose time-0 value it is
+    firsts: dict[int, str]
+    orderings_by_stage: dict[tuple[int, ...], str]
 
     @property
     def orderings(self) -> int:
-        return math.factorial(self.n_obligations)
+        return math.factorial(self.n)
+
+    @property
+    def stage_solves(self) -> int:
+        return sum(isinstance(s, PlannedStage) for s in self.steps)
 
 
-def solve(n: int, stage: Stage, final: np.ndarray, share_suffixes: bool = True) -> MRAResult:
-    """The union over orderings of the ``n`` obligations, each ordering a chain of stages ending in
-    ``final`` (the tube that must hold once every obligation is done)."""
+def subset_name(subset: frozenset[int]) -> str:
+    return "W{" + ",".join(str(i + 1) for i in sorted(subset)) + "}" if subset else "keep"
+
+
+def plan(n: int, share_suffixes: bool = True) -> MRAPlan:
+    """The stages of ``n`` reach obligations, each ordering a chain of stages ending in ``keep`` (the
+    tube that must hold once every obligation is done)."""
     if n < 1:
         raise ValueError("MRA needs at least one reach obligation")
+    steps: list = []
     everything = frozenset(range(n))
-    count = 0
     if share_suffixes:
-        tubes: dict[frozenset, np.ndarray] = {frozenset(): final}
-        first_values = {}
+        firsts = {}
         for size in range(1, n + 1):
             for subset in map(frozenset, itertools.combinations(range(n), size)):
-                best = None
+                members = []
                 for i in sorted(subset):
-                    tube = stage(i, subset, tubes[subset - {i}])
-                    count += 1
+                    name = f"o{i + 1}|{subset_name(subset)}"
+                    steps.append(PlannedStage(name, i, subset, subset_name(subset - {i})))
+                    members.append(name)
                     if subset == everything:
-                        first_values[i] = tube[0].copy()
-                    best = tube if best is None else np.minimum(best, tube)
-                tubes[subset] = best
-            for old in [s for s in tubes if len(s) == size - 1 and s]:  # only the last level is needed
-                del tubes[old]
-        return MRAResult(tubes[everything], count, True, n, first_values=first_values)
-
-    best, per_ordering = None, {}
+                        firsts[i] = name
+                steps.append(PlannedUnion(subset_name(subset), tuple(members)))
+        return MRAPlan(n, True, tuple(steps), subset_name(everything), firsts, {})
+    chains = {}
     for order in itertools.permutations(range(n)):
-        tube = final
+        then = "keep"
+        label = "".join(str(i + 1) for i in order)
         for position in range(n - 1, -1, -1):
-            tube = stage(order[position], frozenset(order[position:]), tube)
-            count += 1
-        per_ordering[order] = tube[0].copy()
-        best = tube if best is None else np.minimum(best, tube)
-    return MRAResult(best, count, False, n, ordering_values=per_ordering)
+            name = f"o{order[position] + 1}|order {label}[{position + 1}]"
+            steps.append(PlannedStage(name, order[position], frozenset(order[position:]), then))
+            then = name
+        chains[order] = then
+    steps.append(PlannedUnion("W{" + ",".join(str(i + 1) for i in range(n)) + "}", tuple(chains.values())))
+    return MRAPlan(n, False, tuple(steps), steps[-1].name, {}, chains)

@@ -48,7 +48,7 @@ import numpy as np
 
 from . import cache
 from .config import by_fidelity
-from .reach import BIG, free_pair, slice_of
+from .tube import BIG, free_pair, slice_of
 
 
 @dataclass(frozen=True)
@@ -165,7 +165,7 @@ class ValueNetwork:
         with torch.inference_mode():
             for start in range(0, len(x), chunk):
                 out[start : start + chunk] = self.model(z[start : start + chunk])[:, 0].numpy()
-        lo, hi = self.tube.settings["state_bounds"]
+        lo, hi = self.tube.state_bounds
         outside = np.any((x < np.asarray(lo) - 1e-6) | (x > np.asarray(hi) + 1e-6), axis=1)
         result = np.where(outside, np.inf, out.astype(float))
         return result[0] if single else result
@@ -180,7 +180,7 @@ class ValueNetwork:
     def slice(self, t: float = 0.0, points: int = 201, **fixed: float):
         """The network's :class:`~stlreach_lite.reach.TubeSlice` on a ``points x points`` plane."""
         i, j = free_pair(self.tube.state_names, fixed)
-        lo, hi = self.tube.settings["state_bounds"]
+        lo, hi = self.tube.state_bounds
         xs, ys = np.linspace(lo[i], hi[i], points), np.linspace(lo[j], hi[j], points)
         return slice_of(self.value, t, self.tube.state_names, xs, ys, fixed)
 
@@ -212,7 +212,7 @@ class ValueNetwork:
 
 def _scaled_inputs(tube, x: np.ndarray, t: np.ndarray) -> np.ndarray:
     """``(t, x)`` scaled to ``[-1, 1]`` over ``[0, T]`` and the state bounds: the network's input."""
-    lo, hi = (np.asarray(b, dtype=np.float32) for b in tube.settings["state_bounds"])
+    lo, hi = (np.asarray(b, dtype=np.float32) for b in tube.state_bounds)
     z = np.empty((len(x), 1 + x.shape[1]), dtype=np.float32)
     z[:, 0] = 2 * np.asarray(t, dtype=np.float32) / np.float32(tube.times[-1]) - 1
     z[:, 1:] = 2 * (np.asarray(x, dtype=np.float32) - lo) / (hi - lo) - 1
@@ -242,7 +242,7 @@ def classification(truth: np.ndarray, predicted: np.ndarray, clip: float = np.in
 def uniform_samples(tube, count: int, seed: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``count`` i.i.d. uniform times in ``[0, T]`` and states in the state box, with the tube's value."""
     rng = np.random.default_rng(seed)
-    lo, hi = (np.asarray(b, dtype=float) for b in tube.settings["state_bounds"])
+    lo, hi = (np.asarray(b, dtype=float) for b in tube.state_bounds)
     x = rng.uniform(lo, hi, size=(count, len(lo)))
     t = rng.uniform(tube.times[0], tube.times[-1], size=count)
     return t, x, tube.value(x, t)
@@ -257,7 +257,7 @@ def near_feasible_samples(tube, count: int, seed: int) -> tuple[np.ndarray, np.n
     if len(k) == 0:
         return np.zeros(0), np.zeros((0, len(tube.axes))), np.zeros(0)
     pick = rng.integers(len(k), size=count)
-    lo, hi = (np.asarray(b, dtype=float) for b in tube.settings["state_bounds"])
+    lo, hi = (np.asarray(b, dtype=float) for b in tube.state_bounds)
     x = np.column_stack([axis[i[pick]] for axis, i in zip(tube.axes, index)])
     spacing = np.array([axis[1] - axis[0] for axis in tube.axes])
     x = np.clip(x + rng.uniform(-1, 1, x.shape) * spacing, lo, hi)

@@ -4,7 +4,7 @@ At the ``paper`` fidelity outputs land in ``paper_figures/`` at the repository r
 in ``paper_figures/fast/`` (ignored by git), so tests never overwrite the paper's figures.
 ``$STLREACH_FIGURES_DIR`` overrides both. :func:`write_report` gathers the rows every notebook
 added into ``REPORT.md`` beside the figures. Each row records the reachability engine's revision
-(:data:`stlreach_lite.reach.ENGINE_REVISION`), and the report names the notebooks whose rows an
+(:data:`stlreach_lite.meta.ENGINE_REVISION`), and the report names the notebooks whose rows an
 older engine made.
 """
 
@@ -16,16 +16,9 @@ import re
 from pathlib import Path
 
 from .config import fidelity
+from .meta import ENGINE_REVISION, project_root
 
 FIGURES_DIR_VARIABLE = "STLREACH_FIGURES_DIR"
-
-
-def project_root() -> Path:
-    """The repository root when the package runs from a checkout, else the working directory."""
-    here = Path(__file__).resolve().parent.parent
-    if (here / "pyproject.toml").exists() and (here / "notebooks").is_dir():
-        return here
-    return Path.cwd()
 
 
 def figures_dir() -> Path:
@@ -47,7 +40,6 @@ def save_figure(fig, name: str, dpi: int = 150) -> Path:
 
 def add_row(notebook: str, item: str, quantity: str, paper: str, ours: str, note: str = "") -> None:
     """Record one reproduced figure or number for ``REPORT.md`` (re-running replaces the row)."""
-    from .reach import ENGINE_REVISION  # here: reach imports cache, which imports this module
     rows_dir = figures_dir() / "rows"
     rows_dir.mkdir(exist_ok=True)
     path = rows_dir / f"{notebook}.json"
@@ -65,7 +57,6 @@ def _cell(text: str) -> str:
 
 def write_report() -> Path:
     """Gather every notebook's rows into ``REPORT.md`` and return its path."""
-    from .reach import ENGINE_REVISION
     folder = figures_dir()
     rows = []
     for path in sorted((folder / "rows").glob("*.json")):

@@ -50,8 +50,8 @@ def test_conflict_toy_mra_equals_the_brute_force_truth():
     tube = reach.feasible_set(sc, sc.spec(T), progress=False)
     a, b = sc.regions["A"], sc.regions["B"]
     assert_matches_visit_time(sc, tube, lambda x: closed_form.visit_both_time(x, a, b, samples=201), T, "F A & F B")
-    log = tube.settings["mra"][0]
-    assert log["orderings"] == 2 and log["stage_solves"] == 4
+    log = tube.provenance.mra[0]
+    assert log.orderings == 2 and log.stage_solves == 4
 
 
 def test_dwell_obligation_ends_in_the_next_tube():
@@ -70,8 +70,8 @@ def test_dwell_obligation_ends_in_the_next_tube():
         return np.minimum(a_first, b_first)
 
     assert_matches_visit_time(sc, tube, tour_time, T, "F G[0,2] A & F B")
-    # the paper's variant (static BRT, no dwell coupling) accepts more
-    paper = reach.feasible_set(sc, spec, progress=False, mra_options=reach.PAPER_MRA)
+    # the time-invariant variant (next set at time 0, no dwell coupling) accepts more
+    paper = reach.feasible_set(sc, spec, progress=False, mra_options=reach.TIME_INVARIANT_MRA)
     _, _, inside, ours = on_grid(sc, tube)
     _, _, _, theirs = on_grid(sc, paper)
     assert np.all(theirs[ours & inside]) and np.sum(theirs & ~ours & inside) > 0
@@ -95,12 +95,12 @@ def test_mra_is_within_the_naive_intersection_and_time_coupling_within_the_paper
     t = f"{T:g}"
     spec = f"F[0,{t}] A & F[0,{t}] B & G[0,{t}] !O"
     coupled = on_grid(sc, reach.feasible_set(sc, spec, progress=False))[3]
-    paper = on_grid(sc, reach.feasible_set(sc, spec, progress=False, mra_options=reach.PAPER_MRA))[3]
+    paper = on_grid(sc, reach.feasible_set(sc, spec, progress=False, mra_options=reach.TIME_INVARIANT_MRA))[3]
     only_a = on_grid(sc, reach.feasible_set(sc, f"F[0,{t}] A & G[0,{t}] !O", progress=False))[3]
     only_b = on_grid(sc, reach.feasible_set(sc, f"F[0,{t}] B & G[0,{t}] !O", progress=False))[3]
     naive = only_a & only_b
     assert not np.any(coupled & ~naive), f"MRA larger than the naive intersection at {np.sum(coupled & ~naive)} points"
-    assert not np.any(coupled & ~paper), f"time-coupled larger than the paper's variant at {np.sum(coupled & ~paper)}"
+    assert not np.any(coupled & ~paper), f"time-coupled larger than time-invariant at {np.sum(coupled & ~paper)}"
 
 
 def test_suffix_sharing_gives_the_same_set_as_full_enumeration_with_fewer_solves():
@@ -110,9 +110,9 @@ def test_suffix_sharing_gives_the_same_set_as_full_enumeration_with_fewer_solves
     spec = "F[0,12] A & F[0,12] B & F[0,12] C"
     shared = reach.feasible_set(sc, spec, progress=False)
     full = reach.feasible_set(sc, spec, progress=False, mra_options=reach.MRAOptions(share_suffixes=False))
-    s_log, f_log = shared.settings["mra"][0], full.settings["mra"][0]
-    assert s_log["stage_solves"] == mra.solves_with_sharing(3) == 12
-    assert f_log["stage_solves"] == mra.solves_full_enumeration(3) == 18
+    s_log, f_log = shared.provenance.mra[0], full.provenance.mra[0]
+    assert s_log.stage_solves == mra.solves_with_sharing(3) == 12
+    assert f_log.stage_solves == mra.solves_full_enumeration(3) == 18
     grid, _, inside, a = on_grid(sc, shared)
     _, _, _, b = on_grid(sc, full)
     # the same set up to the scheme: min over orderings and the (non-linear) WENO update commute only

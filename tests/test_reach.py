@@ -9,7 +9,7 @@ import warnings
 import numpy as np
 import pytest
 
-from stlreach_lite import closed_form, reach, scenarios, stl
+from stlreach_lite import closed_form, grid, reach, scenarios, stl
 from stlreach_lite.regions import Box
 from stlreach_lite.scenarios import Scenario
 
@@ -181,31 +181,31 @@ def test_cache_returns_the_same_tube_and_changes_with_any_input():
     sc = scenarios.get("conflict")
     first = reach.feasible_set(sc, "F[0,2] A", progress=False)
     again = reach.feasible_set(sc, "F[0,2] A", progress=False)
-    assert again.settings["from_cache"] and not first.settings["from_cache"]
+    assert again.provenance.from_cache and not first.provenance.from_cache
     np.testing.assert_array_equal(first.values, again.values)
     other_T = reach.feasible_set(sc, "F[0,3] A", progress=False)
-    assert not other_T.settings["from_cache"]
+    assert not other_T.provenance.from_cache
     moved = scenarios.get("conflict")
     moved.regions["A"] = Box.from_extent(-3.0, -2.0, -0.5, 0.5)
     shifted = reach.feasible_set(moved, "F[0,2] A", progress=False)
-    assert not shifted.settings["from_cache"] and not np.array_equal(shifted.values, first.values)
+    assert not shifted.provenance.from_cache and not np.array_equal(shifted.values, first.values)
     finer = reach.feasible_set(sc, "F[0,2] A", grid_points=(41, 41), progress=False)
-    assert not finer.settings["from_cache"]
+    assert not finer.provenance.from_cache
 
 
 def test_timed_solves_skip_the_cache_but_store_their_tube():
     sc = scenarios.get("conflict")
     seconds, tube = reach.time_feasible_set(sc, "F[0,1] A", runs=2)
-    assert len(seconds) == 2 and all(s > 0 for s in seconds) and not tube.settings["from_cache"]
+    assert len(seconds) == 2 and all(s > 0 for s in seconds) and not tube.provenance.from_cache
     loaded = reach.feasible_set(sc, "F[0,1] A", progress=False)
-    assert loaded.settings["from_cache"]
+    assert loaded.provenance.from_cache
     np.testing.assert_array_equal(loaded.values, tube.values)
     with pytest.raises(ValueError, match="use_cache"):
         reach.feasible_set(sc, "F[0,1] A", use_cache="sometimes")
 
 
 def test_memory_estimate_refuses_a_grid_that_cannot_fit(monkeypatch):
-    monkeypatch.setattr(reach, "free_bytes", lambda: 2 * 2**30)
+    monkeypatch.setattr(grid, "free_bytes", lambda: 2 * 2**30)
     sc = scenarios.get("either_or")
     with pytest.raises(reach.GridTooLargeError, match=r"needs about .* GiB, but 2.0 GiB is free; grid points"):
         reach.feasible_set(sc, "F[0,2] goal", grid_points=(101, 101, 51, 51), progress=False, use_cache=False)

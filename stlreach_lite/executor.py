@@ -1,0 +1,349 @@
+"""Runs a :class:`~stlreach_lite.programme.Programme` on a grid with hj-reachability.
+
+The executor turns the programme's sets into values on the grid, solves its stages in order
+(:func:`stlreach_lite.hjsolve.solve_stage`), frees each tube after its last reader, and combines the
+result. Around it: the tube cache (every programme and every keep stage is stored under a key of
+its formula, the scenario's geometry, every setting and the engine revision), the memory guard
+and the progress bars.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import json
+import math
+import warnings
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import cache, hjsolve, stl
+from .grid import PAD_CELLS, GridSpec, check_memory
+from .meta import ENGINE_REVISION
+from .mra import MRAOptions, solves_full_enumeration, solves_with_sharing
+from .programme import NaiveConjunctionWarning, Programme, SetRef, Stage, Term, Union, compile_formula
+from .scenarios import Scenario
+from .tube import BIG, MRARecord, SolveRecord, at_time
+from .values import KEEP_OUT_FLOOR, atom_value, box_beyond_bounds, keep_out_value
+
+
+@dataclass
+class Context:
+    """What every solve of one ``feasible_set`` call shares. ``window`` restricts the solver to a box of
+    grid indices (a sub-grid whose points are grid points), used for dwell sub-problems."""
+
+    scenario: Scenario
+    grid: GridSpec
+    accuracy: str
+    time_step: float
+    progress: bool
+    use_cache: bool | str  # True: read and write; "refresh": solve anew and write; False: neither
+    options: MRAOptions = field(default_factory=MRAOptions)
+    solves: list[SolveRecord] = field(default_factory=list)
+    mra_log: list[MRARecord] = field(default_factory=list)
+    window: tuple[slice, ...] | None = None
+    set_values: dict = field(default_factory=dict)  # formula -> its time-invariant value on this grid
+
+    def sub(self, window: tuple[slice, ...]) -> Context:
+        """The same settings on the grid points ``window`` (their logs are this one's)."""
+        return dataclasses.replace(self, window=window, solves=self.solves, mra_log=self.mra_log, set_values={})
+
+    @functools.cached_property
+    def axes(self) -> tuple[np.ndarray, ...]:
+        full = self.grid.axes()
+        return full if self.window is None else tuple(a[w] for a, w in zip(full, self.window))
+
+    @property
+    def shape(self) -> tuple[int, ...]:
+        return tuple(len(a) for a in self.axes)
+
+    @functools.cached_property
+    def states(self) -> np.ndarray:
+        return np.stack(np.meshgrid(*self.axes, indexing="ij"), axis=-1)
+
+    @functools.cached_property
+    def solver(self) -> hjsolve.Solver:
+        return hjsolve.Solver(self.axes, self.accuracy, self.scenario.dynamics,
+                              tuple(self.scenario.input_bounds[1].tolist()))
+
+    @functools.cached_property
+    def h_state(self) -> np.ndarray:
+        """The state bounds as a value function (negative strictly inside)."""
+        lo, hi = self.scenario.state_bounds
+        return np.max(np.maximum(lo - self.states, self.states - hi), axis=-1).astype(np.float32)
+
+    def times(self, horizon: float, edges) -> np.ndarray:
+        grid = np.arange(0.0, horizon + 1e-9, self.time_step)
+        points = np.concatenate([grid, [horizon], [e for e in edges if 0 <= e <= horizon]])
+        points = np.unique(np.round(points, 9))
+        keep = np.concatenate([[True], np.diff(points) > 1e-6])
+        return points[keep]
+
+    def cache_inputs(self, what: str, regions: dict) -> dict:
+        sc = self.scenario
+        return {
+            "what": what,
+            "regions": {name: list(box_beyond_bounds(box, sc).extent) for name, box in sorted(regions.items())},
+            "state_bounds": [sc.state_bounds[0].tolist(), sc.state_bounds[1].tolist()],
+            "input_bounds": [sc.input_bounds[0].tolist(), sc.input_bounds[1].tolist()],
+            "dynamics": sc.dynamics,
+            "grid": [self.grid.points, self.grid.pad],
+            "accuracy": self.accuracy,
+            "time_step": self.time_step,
+            "keep_out_floor": KEEP_OUT_FLOOR,
+            "mra": dataclasses.asdict(self.options),
+            "hj_reachability": hjsolve.hj.__version__,
+            "engine_revision": ENGINE_REVISION,
+        }
+
+    def solve(self, stage_label: str, times: np.ndarray, targets, constraints, terminal=None) -> np.ndarray:
+        """One HJ solve on this context's grid, logged, with a progress bar over its intervals."""
+        from tqdm.auto import tqdm
+
+        if self.window is None:
+            check_memory(self.grid, len(times))
+        bar = tqdm(total=len(times) - 1, desc=stage_label, unit="interval", disable=not self.progress, leave=False)
+        out, steps, seconds, host = hjsolve.solve_stage(self.solver, self.h_state, times, targets, constraints,
+                                                        terminal, bar=bar)
+        bar.close()
+        self.solves.append(SolveRecord(stage_label, seconds, steps, host_seconds=host, points=int(np.prod(self.shape))))
+        return out
+
+    def solve_batch(self, label: str, times: np.ndarray, constraints, terminals: np.ndarray) -> np.ndarray:
+        """A stack of target-free solves on this context's grid (their values at ``times[0]``), logged."""
+        out, steps, seconds = hjsolve.solve_batch(self.solver, self.h_state, times, constraints, terminals)
+        self.solves.append(SolveRecord(label, seconds, steps * len(terminals), points=int(np.prod(self.shape))))
+        return out
+
+
+# --------------------------------------------------------------------------------------------
+# Sets on the grid
+
+
+def set_value(ctx: Context, node: stl.Formula) -> np.ndarray:
+    """A time-invariant value on the grid for ``node`` evaluated at the start of its own horizon."""
+    if node not in ctx.set_values:
+        ctx.set_values[node] = _compute_set_value(ctx, node)
+    return ctx.set_values[node]
+
+
+def _compute_set_value(ctx: Context, node: stl.Formula) -> np.ndarray:
+    if isinstance(node, (stl.InRegion, stl.Predicate)):
+        return atom_value(node, ctx.states, ctx.scenario).astype(np.float32)
+    if isinstance(node, stl.Not):
+        dims = node.child.box.dims if isinstance(node.child, stl.InRegion) else range(ctx.scenario.state_dim)
+        return keep_out_value(-set_value(ctx, node.child), ctx.grid.spacing, dims, ctx.scenario)
+    if isinstance(node, (stl.And, stl.Or)) and not SetRef(node).temporal:
+        parts = [set_value(ctx, c) for c in node.children]
+        return (np.max if isinstance(node, stl.And) else np.min)(parts, axis=0)
+    return compiled_tube(ctx, node)[1][0]
+
+
+# --------------------------------------------------------------------------------------------
+# The cache
+
+
+def cached(ctx: Context, what: str, regions: dict, compute, times=None):
+    """``compute()`` -> ``(times, values, parts)``, stored under a key of ``what`` (and ``times`` when
+    they are given rather than derived from ``what``) and every setting."""
+    inputs = ctx.cache_inputs(what, regions)
+    if times is not None:
+        inputs["times"] = np.round(times, 9).tolist()
+    if ctx.use_cache is True:
+        hit = cache.load("tubes", inputs)
+        if hit is not None:
+            ctx.solves.append(SolveRecord(what, 0.0, 0, cached=True))
+            ctx.mra_log.extend(MRARecord(**{**m, "obligations": tuple(m["obligations"])})
+                               for m in json.loads(str(hit["mra_log"])))
+            parts = {k.removeprefix("part:"): v for k, v in hit.items() if k.startswith("part:")}
+            return hit["times"], hit["values"], parts
+    logged = len(ctx.mra_log)
+    times, values, parts = compute()
+    if ctx.use_cache:
+        log = np.array(json.dumps([dataclasses.asdict(m) for m in ctx.mra_log[logged:]]))
+        cache.save("tubes", inputs, {"times": times, "values": values, "mra_log": log,
+                                     **{f"part:{k}": v for k, v in parts.items()}})
+    return times, values, parts
+
+
+def compiled_tube(ctx: Context, formula: stl.Formula):
+    """``(times, values, parts)`` of the tube of ``formula`` over its own horizon."""
+    return cached(ctx, str(formula), formula.regions(),
+                  lambda: run(ctx, compile_formula(formula, ctx.options)))
+
+
+# --------------------------------------------------------------------------------------------
+# Running a programme
+
+
+def _dwell_window(ctx: Context, conj) -> tuple[slice, ...] | None:
+    """The grid-index box around the states that satisfy every longest-lasting dwell set (they must be
+    kept for the whole dwell), with the padding the solver needs; ``None`` if there is none."""
+    d = max(g.b for g in conj)
+    inside = np.all([set_value(ctx, g.child) <= 0 for g in conj if g.b == d], axis=0)
+    if not inside.any():
+        return None
+    window = []
+    for axis in range(inside.ndim):
+        hits = np.flatnonzero(inside.any(axis=tuple(a for a in range(inside.ndim) if a != axis)))
+        window.append(slice(max(0, hits[0] - PAD_CELLS - 1), min(inside.shape[axis], hits[-1] + PAD_CELLS + 2)))
+    return tuple(window)
+
+
+def _dwell_targets(ctx: Context, stage: Stage, next_tube: np.ndarray, times: np.ndarray, span: slice,
+                   constraints: list[hjsolve.ArrayTerm]) -> np.ndarray:
+    """Target of a dwell stage at each arrival time ``s = times[k]``, ``k`` in ``span``, in its window:
+    keep every ``psi`` of a disjunct over ``[s, s + d]`` (with the stage's constraints) and be in
+    ``next_tube`` at ``s + d``.
+
+    One small HJ solve per arrival time and disjunct, on the sub-grid around the dwell set; the
+    arrival times whose constraints are active alike are solved together (:func:`hjsolve.solve_batch`).
+    Outside the sub-grid the dwell is impossible; there the target is the dwell set's own (positive,
+    Lipschitz) value rather than a huge constant, which the HJ scheme would smear into the front."""
+    dwell = stage.dwell
+    out = np.full((span.stop - span.start,) + ctx.shape, BIG, np.float32)
+    for conj in dwell.disjuncts:
+        d = dwell.duration(conj)
+        kept = np.max([set_value(ctx, g.child) for g in conj if g.b == d], axis=0)
+        window = _dwell_window(ctx, conj)
+        arriving = [k for k in range(span.start, span.stop) if dwell.window[0] - 1e-9 <= times[k]
+                    <= dwell.window[1] + 1e-9 and times[k] + d <= times[-1] + 1e-9]
+        if window is None:
+            for k in arriving:
+                out[k - span.start] = np.minimum(out[k - span.start], kept)
+            continue
+        sub = ctx.sub(window)
+        rel_times = ctx.times(d, [e for g in conj for e in (g.a, g.b)])
+        intervals = [(a, b) for a, b in zip(rel_times[:-1], rel_times[1:])] + [(t, t) for t in rel_times]
+        groups: dict[tuple, list[int]] = {}
+        terms_of = {}
+        for k in arriving:
+            s = times[k]
+            terms = [hjsolve.ArrayTerm(set_value(ctx, g.child)[window], (g.a, g.b)) for g in conj]
+            terms += [hjsolve.ArrayTerm(c.values[window], (c.window[0] - s, c.window[1] - s)) for c in constraints]
+            terms_of[k] = terms
+            groups.setdefault(tuple(t.active(i) for i in intervals for t in terms), []).append(k)
+        label = "dwell " + " & ".join(map(str, conj))
+        for members in groups.values():
+            terminals = np.stack([at_time(times, next_tube, times[k] + d, beyond=BIG)[window] for k in members])
+            solved = np.full(terminals.shape, BIG, np.float32)
+            live = [i for i, terminal in enumerate(terminals) if not np.all(terminal >= BIG)]
+            if live:  # a terminal that is +BIG everywhere stays so: nothing to solve
+                solved[live] = sub.solve_batch(f"{label} ({len(live)} arrival times)", rel_times,
+                                               terms_of[members[0]], terminals[live])
+            for k, value_in_window in zip(members, solved):
+                value = kept.copy()
+                value[window] = value_in_window
+                out[k - span.start] = np.minimum(out[k - span.start], value)
+    return out
+
+
+def _array_term(ctx: Context, term: Term, tubes: dict[str, np.ndarray], span: slice) -> hjsolve.ArrayTerm:
+    """A term on the grid; a tube read at the same time is cut to the stored times ``span`` solved."""
+    source = term.source
+    if isinstance(source, SetRef):
+        return hjsolve.ArrayTerm(set_value(ctx, source.formula), term.window)
+    tube = tubes[source.node]
+    if source.at == "0":
+        return hjsolve.ArrayTerm(tube[0], term.window)
+    return hjsolve.ArrayTerm(tube[span], term.window, tube=True)
+
+
+def solved_span(stage: Stage, times: np.ndarray) -> tuple[int, int]:
+    """The stored times ``times[first:end]`` a stage is solved over: from the last stored time at or
+    before ``needed_from`` (a reader may interpolate from there) to ``active_until``."""
+    end = int(np.searchsorted(times, stage.active_until + 1e-9))
+    first = max(0, int(np.searchsorted(times, stage.needed_from + 1e-9)) - 1) if np.isfinite(stage.needed_from) else end
+    return min(first, end), end
+
+
+def _solve_stage(ctx: Context, stage: Stage, times: np.ndarray, tubes: dict[str, np.ndarray]) -> np.ndarray:
+    """The stage's tube on ``times``, solved over :func:`solved_span`. After ``active_until`` the target
+    is inactive everywhere, so the tube is ``+BIG`` there (an HJ step keeps a constant); before
+    ``needed_from`` nothing reads it, and it is NaN there, so that a read would show."""
+    first, end = solved_span(stage, times)
+    out = np.full((len(times),) + ctx.shape, BIG, np.float32)
+    out[:first] = np.nan
+    if first == end:
+        return out
+    span = slice(first, end)
+    constraints = [_array_term(ctx, t, tubes, span) for t in stage.constraints]
+    if stage.dwell is not None:
+        family = _dwell_targets(ctx, stage, tubes[stage.dwell.then], times, span, constraints)
+        targets = [hjsolve.ArrayTerm(family, stage.dwell.window, tube=True)]
+    else:
+        targets = [_array_term(ctx, t, tubes, span) for t in stage.targets]
+    out[span] = ctx.solve(stage.label, times[span], targets, constraints)
+    return out
+
+
+def _last_reads(prog: Programme) -> dict[str, int]:
+    """For each node, the index of the last node that reads it (its tube can go after that)."""
+    last: dict[str, int] = {}
+    for index, node in enumerate(prog.nodes):
+        reads = [r.node for r in node.reads] if isinstance(node, Stage) else list(node.members)
+        for name in reads:
+            last[name] = index
+    return last
+
+
+def run(ctx: Context, prog: Programme):
+    """``(times, values, named)``: the programme's tube over its stored times and the named time-0
+    values beside it."""
+    times = ctx.times(prog.horizon, prog.edges)
+    K = len(times)
+    tubes: dict[str, np.ndarray] = {}
+    if prog.keep is not None:
+        keep = prog.keep
+        regions = {k: v for term in keep.constraints for k, v in term.source.formula.regions().items()}
+        first, _ = solved_span(keep, times)
+        what = keep.label + (f" (solved from {times[first]:g} s)" if first else "")
+        tubes["keep"] = cached(ctx, what, regions, lambda: (times, _solve_stage(ctx, keep, times, {}), {}), times)[1]
+
+    named: dict[str, np.ndarray] = {}
+    if prog.nodes:
+        n = len(prog.obligations)
+        if ctx.window is None:  # the widest level of the subset programme is alive with the stage's tubes
+            check_memory(ctx.grid, K, tubes=3 + math.comb(n, n // 2))
+        last = _last_reads(prog)
+        wanted = set(prog.parts) | set(prog.named.values())
+        for index, node in enumerate(prog.nodes):
+            if isinstance(node, Union):
+                value = tubes[node.members[0]]
+                for member in node.members[1:]:
+                    value = np.minimum(value, tubes[member])
+                tubes[node.name] = value
+            else:
+                tubes[node.name] = _solve_stage(ctx, node, times, tubes)
+            for label, name in prog.named.items():
+                if name == node.name:
+                    named[label] = tubes[name][0].copy()
+            for name in [m for m, i in last.items() if i == index and m not in wanted and m in tubes]:
+                del tubes[name]
+        plan = prog.mra_plan
+        ctx.mra_log.append(MRARecord(str(prog.formula), tuple(str(o.formula) for o in prog.obligations),
+                                     plan.orderings, plan.stage_solves, solves_with_sharing(n),
+                                     solves_full_enumeration(n)))
+
+    parts = [tubes[name] for name in prog.parts]
+    conjuncts = len(prog.formula.children) if isinstance(prog.formula, stl.And) else 1
+    for formula in prog.separate:
+        if conjuncts > 1:
+            warnings.warn(f"{formula} is solved on its own and intersected with the rest of {prog.formula} (max), "
+                          "which over-approximates if they conflict", NaiveConjunctionWarning, stacklevel=4)
+        disjuncts = formula.children if isinstance(formula, stl.Or) else (formula,)
+        parts.append(np.min([_resampled(ctx, d, times) for d in disjuncts], axis=0))
+    if not parts:  # a state formula: only the bounds constrain later times
+        parts.append(np.broadcast_to(ctx.h_state, (K,) + ctx.shape))
+    values = np.max(parts, axis=0) if len(parts) > 1 else parts[0].copy()
+    if prog.state_parts:
+        values[0] = np.max([values[0], *(set_value(ctx, p.formula) for p in prog.state_parts)], axis=0)
+    return times, values.astype(np.float32), named
+
+
+def _resampled(ctx: Context, formula: stl.Formula, times: np.ndarray) -> np.ndarray:
+    """A formula's own tube on ``times`` (constant after its own horizon ends)."""
+    sub_times, sub_values, _ = compiled_tube(ctx, formula)
+    index = np.clip(np.searchsorted(sub_times, times - 1e-9), 0, len(sub_times) - 1)
+    return sub_values[index]

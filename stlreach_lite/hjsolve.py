@@ -1,0 +1,198 @@
+"""One backward HJ stage solve on hj-reachability: the only module that imports JAX.
+
+hj-reachability's own ``solve`` takes the postprocessor as a compile-time constant, so time-varying
+targets (tubes) would be baked into the program; here the same integrator (its upwind schemes and
+TVD Runge-Kutta steps) runs inside a ``lax.while_loop`` per stored time interval, and the target
+and constraint arrays at the interval's ends are passed as arguments, linearly interpolated in time
+in between. After every CFL step comes the reach-avoid projection
+``v <- max(min(v, h_T(t)), h_C(t))``. Window edges are stored times, so they are hit exactly.
+"""
+
+from __future__ import annotations
+
+import functools
+import time
+from dataclasses import dataclass
+
+import hj_reachability as hj
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from .dynamics import hj_dynamics
+from .tube import BIG
+
+
+@dataclass
+class ArrayTerm:
+    """A target or constraint term on the solve's grid: a static array, or a tube over the stage's
+    stored times (``tube=True``), active on ``window``."""
+
+    values: np.ndarray
+    window: tuple[float, float]
+    tube: bool = False
+
+    def at(self, k: int) -> np.ndarray:
+        return self.values[k] if self.tube else self.values
+
+    def active(self, during: tuple[float, float]) -> bool:
+        """Whether the window covers the whole of ``during`` (window edges are stored times)."""
+        return self.window[0] <= during[0] + 1e-9 and during[1] <= self.window[1] + 1e-9
+
+
+@functools.cache
+def _advance_fn():
+    @functools.partial(jax.jit, static_argnames=("dynamics", "static_target", "static_constraint"))
+    def advance(settings, dynamics, grid, t_from, t_to, values, target_from, target_to, constraint_from,
+                constraint_to, static_target=False, static_constraint=False):
+        span = t_from - t_to
+
+        def body(carry):
+            t, v, steps = carry
+            t_next, v_next = settings.time_integrator(settings, dynamics, grid, t, v, t_to)
+            w = (t_next - t_to) / span  # 1 at t_from, 0 at t_to
+            # a term equal at both ends of the interval needs no interpolation (and x + w * 0 == x)
+            target = target_to if static_target else target_to + w * (target_from - target_to)
+            constraint = constraint_to if static_constraint else constraint_to + w * (constraint_from - constraint_to)
+            return t_next, jnp.maximum(jnp.minimum(v_next, target), constraint), steps + 1
+
+        _, values, steps = jax.lax.while_loop(lambda c: jnp.abs(t_to - c[0]) > 0, body, (t_from, values, 0))
+        return values, steps
+
+    return advance
+
+
+@functools.cache
+def _hj_grid(lo: tuple[float, ...], hi: tuple[float, ...], shape: tuple[int, ...]):
+    box = hj.sets.Box(jnp.array(lo, dtype=jnp.float32), jnp.array(hi, dtype=jnp.float32))
+    return hj.Grid.from_lattice_parameters_and_boundary_conditions(box, shape)
+
+
+def hj_grid(axes: tuple[np.ndarray, ...]):
+    """The hj-reachability grid whose nodes are ``axes`` (first and last points, counts)."""
+    return _hj_grid(tuple(float(a[0]) for a in axes), tuple(float(a[-1]) for a in axes), tuple(len(a) for a in axes))
+
+
+@dataclass(frozen=True)
+class Solver:
+    """What a stage solve needs besides its terms: the grid, the scheme and the dynamics."""
+
+    axes: tuple[np.ndarray, ...]
+    accuracy: str
+    dynamics_kind: str
+    input_bound: tuple[float, ...]
+
+    @functools.cached_property
+    def grid(self):
+        return hj_grid(self.axes)
+
+    @functools.cached_property
+    def settings(self):
+        return hj.SolverSettings.with_accuracy(self.accuracy)
+
+    @functools.cached_property
+    def dynamics(self):
+        return hj_dynamics(self.dynamics_kind, self.input_bound)
+
+
+def solve_stage(solver: Solver, h_state: np.ndarray, times: np.ndarray, targets: list[ArrayTerm],
+                constraints: list[ArrayTerm], terminal: np.ndarray | None = None,
+                bar=None) -> tuple[np.ndarray, int, float, float]:
+    """One backward HJ solve over ``times``: the tube ``(len(times), *grid)`` (float32), the CFL steps,
+    the seconds it took and the part of them spent on the host (terms, projections, copies).
+
+    The target at time ``t`` is the ``max`` of the target terms (all share one window) and exists only
+    while every target term is active; the constraint is the ``max`` of the active constraint terms
+    and of the state bounds ``h_state``. ``terminal`` (default: the target, or for a problem without
+    target the constraint alone) is what must hold at the last time.
+    """
+    shape = h_state.shape
+    inactive_target = np.full(shape, BIG, np.float32)
+
+    def target_at(k: int, during: tuple[float, float]) -> np.ndarray:
+        if not targets or not all(term.active(during) for term in targets):
+            return inactive_target
+        return np.max([term.at(k) for term in targets], axis=0).astype(np.float32)
+
+    def constraint_at(k: int, during: tuple[float, float]) -> np.ndarray:
+        active = [term.at(k) for term in constraints if term.active(during)]
+        return np.max([h_state, *active], axis=0).astype(np.float32)
+
+    advance = _advance_fn()
+    static_target = not any(term.tube for term in targets)
+    static_constraint = not any(term.tube for term in constraints)
+    K = len(times)
+    out = np.empty((K,) + shape, np.float32)
+    start = time.perf_counter()
+    at_end = (times[-1], times[-1])
+    if terminal is None:  # without a target (an invariance problem) the constraint alone
+        terminal = target_at(K - 1, at_end) if targets else np.float32(-BIG)
+    v = np.maximum(np.minimum(terminal, target_at(K - 1, at_end)) if targets else terminal,
+                   constraint_at(K - 1, at_end)).astype(np.float32)
+    out[-1] = v
+    values = jnp.asarray(v)
+    steps, in_solver = 0, 0.0
+    for k in range(K - 2, -1, -1):
+        during = (times[k], times[k + 1])
+        target_to, constraint_to = jnp.asarray(target_at(k, during)), jnp.asarray(constraint_at(k, during))
+        target_from = target_to if static_target else jnp.asarray(target_at(k + 1, during))
+        constraint_from = constraint_to if static_constraint else jnp.asarray(constraint_at(k + 1, during))
+        began = time.perf_counter()
+        values, interval_steps = advance(
+            solver.settings, solver.dynamics, solver.grid, jnp.float32(times[k + 1]), jnp.float32(times[k]), values,
+            target_from, target_to, constraint_from, constraint_to,
+            static_target=static_target, static_constraint=static_constraint,
+        )
+        steps += int(interval_steps)  # waits for the solver
+        in_solver += time.perf_counter() - began
+        # point-wise projection at the stored time: window edges are inclusive, point windows count
+        point = (times[k], times[k])
+        v = np.maximum(np.minimum(np.asarray(values), target_at(k, point)), constraint_at(k, point))
+        values = jnp.asarray(v)
+        out[k] = v
+        if bar is not None:
+            bar.update(1)
+    seconds = time.perf_counter() - start
+    return out, steps, seconds, seconds - in_solver
+
+
+@functools.cache
+def _batched_advance_fn():
+    advance = _advance_fn()
+
+    def one(settings, dynamics, grid, t_from, t_to, values, constraint):
+        return advance(settings, dynamics, grid, t_from, t_to, values, BIG, BIG, constraint, constraint,
+                       static_target=True, static_constraint=True)
+
+    return jax.jit(jax.vmap(one, in_axes=(None, None, None, None, None, 0, None)), static_argnames=("dynamics",))
+
+
+def solve_batch(solver: Solver, h_state: np.ndarray, times: np.ndarray, constraints: list[ArrayTerm],
+                terminals: np.ndarray) -> tuple[np.ndarray, int, float]:
+    """Backward solves over ``times`` of one problem without target (keep the constraints, then be in
+    the terminal), for a stack of ``terminals`` at once: their values at ``times[0]``, the CFL steps of
+    one of them and the seconds. The constraint terms are static and their windows the same for every
+    member: each member is then :func:`solve_stage` with ``targets=[]``, batched with ``jax.vmap``."""
+    if any(term.tube for term in constraints):
+        raise ValueError("batched solves take static constraint terms only")
+
+    def constraint_at(during: tuple[float, float]) -> np.ndarray:
+        active = [term.values for term in constraints if term.active(during)]
+        return np.max([h_state, *active], axis=0).astype(np.float32)
+
+    advance = _batched_advance_fn()
+    start = time.perf_counter()
+    K = len(times)
+    at_end = (times[-1], times[-1])
+    v = np.maximum(terminals, constraint_at(at_end)).astype(np.float32)
+    values = jnp.asarray(v)
+    steps = 0
+    for k in range(K - 2, -1, -1):
+        during = (times[k], times[k + 1])
+        values, interval_steps = advance(solver.settings, solver.dynamics, solver.grid, jnp.float32(times[k + 1]),
+                                         jnp.float32(times[k]), values, jnp.asarray(constraint_at(during)))
+        steps += int(interval_steps[0])
+        point = (times[k], times[k])
+        v = np.maximum(np.minimum(np.asarray(values), np.float32(BIG)), constraint_at(point))
+        values = jnp.asarray(v)
+    return v, steps, time.perf_counter() - start

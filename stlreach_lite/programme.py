@@ -1,0 +1,362 @@
+r"""STL compiled to a programme of HJ stage problems (section 2.2 and section 3.2.1 of the paper).
+
+Each temporal operator is one reach-avoid problem solved backward over its horizon with
+eq. (Bellman),
+
+.. math::
+
+    h(t,x) = \inf_u \min_{s\in[t,T]} \max\{h_T(s, \xi(s)), \max_{\tau\in[t,s]} h_C(\tau, \xi(\tau))\},
+
+so a stage is a target, a constraint and their time windows:
+
+- ``phi1 U_[a,b] phi2``, eq. (until): target ``h_phi2`` active on ``[a, b]``, constraint ``h_phi1``
+  on ``[0, b]``; ``F_[a,b] phi`` is the same without constraint.
+- ``G_[a,b] phi``: the states that can *keep* ``phi`` on ``[a, b]`` (the complement of the paper's
+  minimal BRT of the complement, eq. (always_target)): constraint ``h_phi`` on ``[a, b]``, no target.
+  Top-level ``G`` formulas (and the state bounds) are constraints of every stage, and once every
+  obligation is done they must still hold until their windows end: the last stage ends in the
+  *keep* stage, the invariance tube of the ``G`` constraints.
+- A conjunction of reach obligations (``F``/``U``) is the conflict of section 3.2.1: multiple
+  reach-avoid over their orderings (:mod:`stlreach_lite.mra`), each stage's target intersected
+  with the next stage's tube at the same time, ``h̄_T(t, x) = max(h_T, h_R)(t, x)`` (step 2).
+- A target that is a disjunction of dwells ``G[0,d] psi`` (``F[0,5] (G[0,5] T1 | G[0,5] T2)``)
+  ends in the next stage's tube at the end of the dwell, ``s + d``, not at the arrival time ``s``:
+  its target at ``s`` is one small solve per arrival time (beyond the paper).
+- A nested temporal subformula is compiled inside-out: its own programme's value at ``t = 0`` is a
+  time-invariant set that serves as a target or constraint here.
+- A conjunct that is a disjunction with temporal parts is solved as its own programme and
+  intersected (``max``) with the rest: an over-approximation if they conflict, said with a
+  :class:`NaiveConjunctionWarning`.
+
+A :class:`Programme` says all of this without solving anything (it needs neither JAX nor
+hj-reachability): ``print(programme)`` shows one line per stage. :mod:`stlreach_lite.executor` runs
+it on a grid.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+
+from . import mra, stl
+from .mra import MRAOptions
+
+
+class NaiveConjunctionWarning(UserWarning):
+    """A spec conjoins parts that were solved apart and intersected (over-approximation)."""
+
+
+@dataclass(frozen=True)
+class SetRef:
+    """The time-invariant value ``h_phi(x)`` of a formula: an atom or a boolean combination, or, for a
+    temporal formula, its own programme's value at ``t = 0``."""
+
+    formula: stl.Formula
+
+    @property
+    def temporal(self) -> bool:
+        return is_temporal(self.formula)
+
+    def __str__(self) -> str:
+        return str(self.formula)
+
+
+@dataclass(frozen=True)
+class TubeRead:
+    """An earlier node's tube, read at the same time ``t`` (``at="t"``) or at time 0 (``at="0"``)."""
+
+    node: str
+    at: str = "t"
+
+    def __str__(self) -> str:
+        return f"{self.node}({self.at})"
+
+
+@dataclass(frozen=True)
+class Term:
+    """A target or constraint term, active on ``window`` (seconds from the programme's start)."""
+
+    source: SetRef | TubeRead
+    window: tuple[float, float]
+
+    def __str__(self) -> str:
+        return f"{self.source} on [{self.window[0]:g}, {self.window[1]:g}]"
+
+
+@dataclass(frozen=True)
+class Dwell:
+    """The target at each arrival time ``s`` in ``window``: keep every ``psi`` of one disjunct (each
+    ``G[0,b] psi`` over ``[s, s + b]``) with the stage's constraints, and be in the tube of ``then`` at
+    ``s + d``, ``d`` the disjunct's longest dwell."""
+
+    disjuncts: tuple[tuple[stl.Always, ...], ...]
+    window: tuple[float, float]
+    then: str
+
+    def duration(self, disjunct: tuple[stl.Always, ...]) -> float:
+        return max(g.b for g in disjunct)
+
+    def __str__(self) -> str:
+        parts = " | ".join(" & ".join(map(str, conj)) for conj in self.disjuncts)
+        return (f"dwell ({parts}) from s in [{self.window[0]:g}, {self.window[1]:g}], "
+                f"then {self.then}(s + d)")
+
+
+@dataclass(frozen=True)
+class Stage:
+    """One backward HJ problem. The target at time ``t`` is the ``max`` of the target terms (it exists
+    only while every one is active) or the dwell family; the constraint is the ``max`` of the active
+    constraint terms and the state bounds. Without a target (the keep stage) the constraint alone
+    must hold at the end.
+
+    ``active_until``: the last time the target can be active. After it the tube is ``+BIG``
+    (nothing feasible). ``needed_from``: the first time any reader asks for the tube (the result
+    from 0; a dwell that ends in it from its earliest end). The stage is solved backward over
+    ``[needed_from, active_until]`` only: no value outside is ever read."""
+
+    name: str
+    label: str  # what it solves, for progress bars and the solve log
+    targets: tuple[Term, ...]
+    constraints: tuple[Term, ...]
+    active_until: float
+    dwell: Dwell | None = None
+    needed_from: float = 0.0
+    obligation: int | None = None
+    pending: frozenset[int] = frozenset()
+
+    @property
+    def reads(self) -> tuple[TubeRead, ...]:
+        found = [t.source for t in self.targets + self.constraints if isinstance(t.source, TubeRead)]
+        if self.dwell is not None:
+            found.append(TubeRead(self.dwell.then, "s + d"))
+        return tuple(found)
+
+    def __str__(self) -> str:
+        if self.dwell is not None:
+            target = str(self.dwell)
+        elif self.targets:
+            target = " & ".join(map(str, self.targets))
+        else:
+            target = "none (keep the constraint to the end)"
+        constraint = " & ".join(["bounds", *map(str, self.constraints)])
+        span = (f"[{self.needed_from:g}, {self.active_until:g}] s" if self.needed_from <= self.active_until
+                else "nothing (never active when read)")
+        return (f"{self.name:<12} solve {span}  {self.label}  |  target: {target}  |  "
+                f"constraint: {constraint}")
+
+
+@dataclass(frozen=True)
+class Union:
+    """``min`` over the member nodes' tubes: the union over orderings."""
+
+    name: str
+    members: tuple[str, ...]
+    active_until: float
+    needed_from: float = 0.0
+
+    def __str__(self) -> str:
+        return f"{self.name:<12} = min({', '.join(self.members)})"
+
+
+@dataclass(frozen=True)
+class Obligation:
+    """A reach obligation of a conjunction: ``F``/``U`` with its target and constraint."""
+
+    formula: stl.Formula
+    window: tuple[float, float]
+    target: SetRef
+    constraint: SetRef | None  # an until's left side
+
+    @property
+    def dwells(self) -> tuple[tuple[stl.Always, ...], ...] | None:
+        return dwell_disjuncts(self.target.formula)
+
+
+@dataclass(frozen=True)
+class Programme:
+    """The stage problems of one formula over ``[0, horizon]`` and how their tubes combine.
+
+    The value is the ``max`` over ``parts`` (node names, and formulas in ``separate``, each solved as
+    its own programme; for a disjunction, the ``min`` over its disjuncts' programmes), with the
+    state formulas ``state_parts`` intersected at ``t = 0``. ``keep`` is the invariance stage, cached
+    apart because many specs share it."""
+
+    formula: stl.Formula
+    horizon: float
+    edges: tuple[float, ...]  # window edges: stored times, so they are hit exactly
+    keep: Stage | None
+    nodes: tuple[Stage | Union, ...]
+    parts: tuple[str, ...]
+    separate: tuple[stl.Formula, ...] = ()
+    state_parts: tuple[SetRef, ...] = ()
+    obligations: tuple[Obligation, ...] = ()
+    options: MRAOptions = field(default_factory=MRAOptions)
+    mra_plan: mra.MRAPlan | None = None
+    #: label -> node whose time-0 value is kept beside the result ("first F[0,10] goal", "order A -> B")
+    named: dict[str, str] = field(default_factory=dict)
+
+    @property
+    def stages(self) -> tuple[Stage, ...]:
+        return ((self.keep,) if self.keep else ()) + tuple(n for n in self.nodes if isinstance(n, Stage))
+
+    def nested(self) -> tuple[stl.Formula, ...]:
+        """The temporal formulas whose sets this programme reads: each is a programme of its own."""
+        found: list[stl.Formula] = []
+
+        def visit(formula: stl.Formula) -> None:
+            if is_temporal(formula) and formula not in found:
+                found.append(formula)
+
+        for stage in self.stages:
+            for term in stage.targets + stage.constraints:
+                if isinstance(term.source, SetRef):
+                    visit(term.source.formula)
+            if stage.dwell:
+                for conj in stage.dwell.disjuncts:
+                    for g in conj:
+                        visit(g.child)
+        return tuple(found)
+
+    def __str__(self) -> str:
+        lines = [f"programme of {self.formula} over [0, {self.horizon:g}] s"]
+        if self.obligations:
+            names = "; ".join(f"o{i + 1} = {o.formula}" for i, o in enumerate(self.obligations))
+            p = self.mra_plan
+            how = "suffix sharing" if p.share_suffixes else "full enumeration"
+            lines.append(f"MRA over {len(self.obligations)} obligations ({names}): {p.orderings} orderings, "
+                         f"{p.stage_solves} stage solves by {how} (sharing {mra.solves_with_sharing(p.n)}, "
+                         f"enumeration {mra.solves_full_enumeration(p.n)}); {describe_options(self.options)}")
+        for node in ((self.keep,) if self.keep else ()) + self.nodes:
+            lines.append("  " + str(node))
+        combined = [*self.parts, *(f"[{f}]" for f in self.separate)]
+        result = "max(" + ", ".join(combined) + ")" if len(combined) > 1 else (combined[0] if combined else
+                                                                                  "the state bounds")
+        if self.state_parts:
+            result += " & at t = 0: " + " & ".join(map(str, self.state_parts))
+        lines.append(f"result: {result}")
+        for formula in self.separate:
+            lines.append(f"  [{formula}] is solved as its own programme and intersected (over-approximates)")
+        for formula in self.nested():
+            lines.append(f"  set {formula}: its own programme's value at t = 0")
+        return "\n".join(lines)
+
+
+def describe_options(options: MRAOptions) -> str:
+    coupling = "time-coupled (next tube at t)" if options.time_coupling else "time-invariant (next set at 0)"
+    return f"{coupling}, until constraints {options.until_scope}"
+
+
+def is_temporal(node: stl.Formula) -> bool:
+    if isinstance(node, (stl.Eventually, stl.Always, stl.Until)):
+        return True
+    return any(is_temporal(c) for c in stl._children(node))
+
+
+def dwell_disjuncts(node: stl.Formula) -> tuple[tuple[stl.Always, ...], ...] | None:
+    """``node`` as a disjunction of conjunctions of ``G[0,d] psi`` (``psi`` without time), or ``None``."""
+    out = []
+    for disjunct in node.children if isinstance(node, stl.Or) else (node,):
+        conj = disjunct.children if isinstance(disjunct, stl.And) else (disjunct,)
+        if not all(isinstance(c, stl.Always) and c.a == 0 and not is_temporal(c.child) for c in conj):
+            return None
+        out.append(tuple(conj))
+    return tuple(out)
+
+
+def compile_formula(formula: stl.Formula, options: MRAOptions | None = None) -> Programme:
+    """The programme of ``formula`` (any STL formula; conjunctions at the top level are split)."""
+    options = options or MRAOptions()
+    node = formula.nnf()
+    horizon = node.horizon()
+    conjuncts = list(node.children) if isinstance(node, stl.And) else [node]
+
+    state_parts, always, obligations, separate = [], [], [], []
+    for c in conjuncts:
+        if not is_temporal(c):
+            state_parts.append(SetRef(c))
+        elif isinstance(c, stl.Always):
+            always.append(Term(SetRef(c.child), (c.a, c.b)))
+        elif isinstance(c, stl.Eventually):
+            obligations.append(Obligation(c, (c.a, c.b), SetRef(c.child), None))
+        elif isinstance(c, stl.Until):
+            obligations.append(Obligation(c, (c.a, c.b), SetRef(c.right), SetRef(c.left)))
+        else:
+            separate.append(c)
+
+    edges = [0.0, horizon] + [e for t in always for e in t.window] + [e for o in obligations for e in o.window]
+    keep = None
+    if always or obligations:
+        kept = [c for c in conjuncts if isinstance(c, stl.Always)]
+        label = f"keep {' & '.join(map(str, kept)) or 'the state bounds'} until {horizon:g} s"
+        keep = Stage("keep", label, (), tuple(always), horizon)
+
+    nodes: list[Stage | Union] = []
+    parts: list[str] = []
+    named: dict[str, str] = {}
+    plan = None
+    if obligations:
+        plan = mra.plan(len(obligations), options.share_suffixes)
+        active = {"keep": horizon}
+        for step in plan.steps:
+            if isinstance(step, mra.PlannedUnion):
+                planned = Union(step.name, step.members, max(active[m] for m in step.members))
+            else:
+                planned = _mra_stage(step, obligations, always, options, active, horizon)
+            active[planned.name] = planned.active_until
+            nodes.append(planned)
+        parts.append(plan.result)
+        for order, stage_name in plan.orderings_by_stage.items():
+            named["order " + " -> ".join(str(obligations[i].formula) for i in order)] = stage_name
+        for first, stage_name in plan.firsts.items():
+            named[f"first {obligations[first].formula}"] = stage_name
+    elif keep is not None:
+        parts.append("keep")
+    keep, nodes = _with_needed_times(keep, nodes, set(parts) | set(named.values()))
+    return Programme(formula=node, horizon=horizon, edges=tuple(edges), keep=keep, nodes=tuple(nodes),
+                     parts=tuple(parts), separate=tuple(separate), state_parts=tuple(state_parts),
+                     obligations=tuple(obligations), options=options, mra_plan=plan, named=named)
+
+
+def _mra_stage(step: mra.PlannedStage, obligations: list[Obligation], always: list[Term], options: MRAOptions,
+               active: dict[str, float], horizon: float) -> Stage:
+    """The stage policy: reach obligation ``step.obligation`` with ``step.pending`` still to do."""
+    o = obligations[step.obligation]
+    scope = step.pending if options.until_scope == "pending" else {step.obligation}
+    constraints = tuple(always) + tuple(Term(obligations[j].constraint, (0.0, obligations[j].window[1]))
+                                        for j in sorted(scope) if obligations[j].constraint is not None)
+    rest = len(step.pending) - 1
+    label = f"{o.formula}" + (f" then {rest} more" if rest else "")
+    common = dict(obligation=step.obligation, pending=step.pending)
+    if not options.time_coupling:
+        targets = (Term(o.target, o.window), Term(TubeRead(step.then, "0"), o.window))
+        return Stage(step.name, label, targets, constraints, o.window[1], **common)
+    if o.dwells is not None:
+        # the dwell target exists at arrival times s with s + d within the horizon
+        until = min(o.window[1], horizon - min(max(g.b for g in conj) for conj in o.dwells))
+        return Stage(step.name, label, (), constraints, until, dwell=Dwell(o.dwells, o.window, step.then), **common)
+    targets = (Term(o.target, o.window), Term(TubeRead(step.then, "t"), o.window))
+    return Stage(step.name, label, targets, constraints, min(o.window[1], active[step.then]), **common)
+
+
+def _with_needed_times(keep: Stage | None, nodes: list[Stage | Union], results: set[str]):
+    """Each node with the first time any reader asks for its tube (readers come after what they read)."""
+    needed = {name: 0.0 for name in results}
+    for node in reversed(nodes):
+        start = needed.get(node.name, math.inf)
+        if isinstance(node, Union):
+            for member in node.members:
+                needed[member] = min(needed.get(member, math.inf), start)
+            continue
+        for term in node.targets + node.constraints:
+            if isinstance(term.source, TubeRead):
+                at = 0.0 if term.source.at == "0" else start
+                needed[term.source.node] = min(needed.get(term.source.node, math.inf), at)
+        if node.dwell is not None:
+            shortest = min(node.dwell.duration(conj) for conj in node.dwell.disjuncts)
+            then = node.dwell.then
+            needed[then] = min(needed.get(then, math.inf), max(start, node.dwell.window[0]) + shortest)
+    nodes = [dataclasses.replace(n, needed_from=needed.get(n.name, math.inf)) for n in nodes]
+    if keep is not None:
+        keep = dataclasses.replace(keep, needed_from=needed.get("keep", math.inf))
+    return keep, nodes

@@ -1,0 +1,91 @@
+"""STL compiled to stage programmes (section 3.2.1 made visible), checked without solving anything."""
+
+import subprocess
+import sys
+
+import pytest
+
+from stlreach_lite import mra, reach, scenarios, stl
+from stlreach_lite.programme import SetRef, Stage, TubeRead, Union
+from stlreach_lite.regions import Box
+
+BOXES = {"A": Box.from_extent(1, 2, 1, 2), "B": Box.from_extent(6, 7, 6, 7), "C": Box.from_extent(1, 2, 6, 7),
+         "D": Box.from_extent(4, 5, 0, 8), "K": Box.from_extent(7, 8, 1, 2)}
+SC = scenarios.get("conflict").with_regions(BOXES, "programme_toy")
+
+
+def compiled(text: str, **options):
+    return reach.programme(SC, text, reach.MRAOptions(**options) if options else None)
+
+
+def stage(prog, name: str) -> Stage:
+    return next(s for s in prog.stages if s.name == name)
+
+
+def test_two_reach_obligations_give_the_subset_programme():
+    prog = compiled("F[0,7] A & F[0,7] B")
+    assert [s.name for s in prog.stages] == ["keep", "o1|W{1}", "o2|W{2}", "o1|W{1,2}", "o2|W{1,2}"]
+    assert prog.parts == ("W{1,2}",)
+    top = next(n for n in prog.nodes if isinstance(n, Union) and n.name == "W{1,2}")
+    assert top.members == ("o1|W{1,2}", "o2|W{1,2}")
+    # A first: reach A while B's tube (read at the same time t) still holds
+    first_a = stage(prog, "o1|W{1,2}")
+    assert [str(t.source) for t in first_a.targets] == ["A", "W{2}(t)"]
+    assert stage(prog, "o1|W{1}").reads == (TubeRead("keep", "t"),)
+    assert prog.mra_plan.stage_solves == mra.solves_with_sharing(2) == 4
+    assert set(prog.named) == {"first F[0,7] A", "first F[0,7] B"}
+
+
+def test_full_enumeration_and_the_time_invariant_variant():
+    full = compiled("F[0,7] A & F[0,7] B & F[0,7] C", share_suffixes=False)
+    assert full.mra_plan.stage_solves == mra.solves_full_enumeration(3) == 18
+    assert len(full.named) == 6 and all(label.startswith("order ") for label in full.named)
+    invariant = reach.programme(SC, "F[0,7] A & F[0,7] B", reach.TIME_INVARIANT_MRA)
+    assert [str(t.source) for t in stage(invariant, "o1|W{1,2}").targets] == ["A", "W{2}(0)"]
+
+
+def test_an_until_constraint_holds_until_its_own_target():
+    text = "(!D U[0,12] K) & F[0,12] B"
+    pending, own = compiled(text), compiled(text, until_scope="own")
+    b_first = "o2|W{1,2}"  # B first, K still to do: the until's constraint !D must hold on the way
+    assert "!D" in [str(t.source) for t in stage(pending, b_first).constraints]
+    assert "!D" not in [str(t.source) for t in stage(own, b_first).constraints]
+    assert "!D" not in [str(t.source) for t in stage(pending, "o2|W{2}").constraints]  # K already done
+    assert [str(t.source) for t in stage(pending, "o1|W{1}").constraints] == ["!D"]
+
+
+def test_a_dwell_ends_in_the_next_tube_and_its_stage_is_solved_over_its_window_only():
+    prog = compiled("F[0,3] G[0,2] A & F[0,9] B")
+    dwell_first = stage(prog, "o1|W{1,2}")
+    assert dwell_first.dwell is not None and dwell_first.dwell.then == "W{2}"
+    assert dwell_first.dwell.window == (0.0, 3.0) and dwell_first.dwell.duration(dwell_first.dwell.disjuncts[0]) == 2
+    assert dwell_first.active_until == 3.0
+    # B first, then the dwell: B's target meets the dwell's tube, which is +BIG after 3 s
+    assert stage(prog, "o2|W{1,2}").active_until == 3.0
+    assert stage(prog, "o2|W{2}").active_until == 9.0 and stage(prog, "keep").active_until == 9.0
+
+
+def test_a_nested_spec_compiles_inside_out():
+    prog = compiled("F[0,10] (A & F[0,3] B)")
+    (only,) = prog.obligations
+    assert only.target == SetRef(stl.parse("A & F[0,3] B", SC.regions)) and only.target.temporal
+    assert prog.nested() == (stl.parse("A & F[0,3] B", SC.regions),)
+    separate = compiled("F[0,5] A & (G[0,2] B | F[0,3] C)")
+    assert [str(f) for f in separate.separate] == ["G[0,2] B | F[0,3] C"]
+    assert "solved as its own programme" in str(separate)
+
+
+def test_scenario_one_prints_one_line_per_stage_without_jax():
+    code = ("import sys; sys.modules['jax'] = None; sys.modules['hj_reachability'] = None\n"
+            "from stlreach_lite import reach, scenarios\n"
+            "sc = scenarios.get('either_or'); print(reach.programme(sc, sc.spec(10)))\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    lines = out.splitlines()
+    assert sum(line.strip().startswith(("keep", "o1|", "o2|")) for line in lines) == 5
+    assert any("dwell (G[0,5] T1 | G[0,5] T2)" in line and "then W{2}(s + d)" in line for line in lines)
+    assert lines[-1] == "result: W{1,2}"
+
+
+def test_bad_specs_are_refused_before_compiling():
+    with pytest.raises(stl.STLSyntaxError, match="unknown region 'E'"):
+        compiled("F[0,2] E")
