@@ -143,11 +143,16 @@ report.save_figure(fig, "03_until_scope")
 # Three obligations, six orderings. Solving each ordering on its own takes $3! \cdot 3 = 18$ stage
 # solves; sharing the tube of each set of remaining obligations takes $3 \cdot 2^2 = 12$, for the
 # same set (up to the scheme's rounding: min and the WENO update commute only approximately).
+#
+# `reach.programme` shows the stage problems before anything is solved: one line per stage, with
+# the obligation it reaches, the tube it ends in (`W{2,3}` is "B and C still to do"), and the
+# time span it is solved over. `W{1,2,3}`, the union over the three first stages, is the result.
 
 # %%
 three = toy.with_regions({"A": Box.from_extent(-4, -3, 2, 3), "B": Box.from_extent(2.5, 3.5, 2, 3),
                          "C": Box.from_extent(-0.5, 0.5, -4, -3)})
 spec3 = "F[0,12] A & F[0,12] B & F[0,12] C"
+print(reach.programme(three, spec3))
 shared = reach.feasible_set(three, spec3, progress=False)
 enumerated = reach.feasible_set(three, spec3, mra_options=reach.MRAOptions(share_suffixes=False), progress=False)
 counts = {n: (mra.solves_with_sharing(n), mra.solves_full_enumeration(n)) for n in range(1, 6)}

@@ -46,6 +46,22 @@ from stlreach_lite.config import fidelity
 NOTEBOOK = "04_hj_solving"
 print("fidelity:", fidelity(), "| cores:", os.cpu_count())
 
+# %% [markdown]
+# ## What is solved: the stage programme
+#
+# Before solving, the spec is compiled to stage problems (section 3.2.1): for scenario 1 at
+# $T = 10$ s, the invariance stage `keep` ($G_{[0,10]} \neg O$ must still hold once both obligations
+# are done), then each obligation alone (`W{1}`, `W{2}`: what remains after the other), then each
+# ordering's first stage, whose union `W{1,2}` is the BRT. The dwell
+# $\Diamond_{[0,5]}(\Box_{[0,5]} T_1 \vee \Box_{[0,5]} T_2)$ ends in the next stage's tube at the
+# end of the dwell, $s + 5$; each stage is solved only over the times it is read (`keep` and
+# `W{2}` from 5 s on: only a dwell that ends there reads them).
+
+# %%
+sc1 = scenarios.get("either_or")
+print(reach.programme(sc1, sc1.spec(10)))
+
+
 # %%
 def brts(name: str, horizons):
     sc = scenarios.get(name)

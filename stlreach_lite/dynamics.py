@@ -18,13 +18,20 @@ import numpy as np
 def hj_dynamics(kind: str, a_max: tuple[float, ...]):
     """An ``hj_reachability`` dynamics object (cached: one instance per setting, so JAX compiles once).
 
-    The control minimises the value (we compute feasible sets, ``h < 0`` good); no disturbance.
+    The control minimises the value (we compute feasible sets, ``h < 0`` good); no disturbance. The
+    Hamiltonian ``H(x, p) = min_u p . (A x + B u)`` has a closed form, which hj-reachability's schemes
+    call at every grid point and Runge-Kutta stage: ``p_pos . v - a_max . |p_vel|`` for the double
+    integrator, ``-a_max . |p|`` for the single one (the generic control-affine form evaluates the
+    optimal control and small matrix products instead: the same number, 1.4 times the solve's time).
+    Its partial derivatives' magnitudes, which set the Lax-Friedrichs dissipation and the CFL step,
+    are ``(|v|, a_max)`` and ``a_max``.
     """
     import hj_reachability as hj
     import jax.numpy as jnp
 
     a_max = tuple(float(a) for a in a_max)
     axes = len(a_max)
+    bound = jnp.array(a_max)
 
     class _Integrator(hj.ControlAndDisturbanceAffineDynamics):
         def __init__(self):
@@ -44,6 +51,16 @@ def hj_dynamics(kind: str, a_max: tuple[float, ...]):
 
         def disturbance_jacobian(self, state, time):
             return jnp.zeros((state.shape[-1], 1))
+
+        def hamiltonian(self, state, time, value, grad_value):
+            if kind == "single_integrator":
+                return -jnp.abs(grad_value) @ bound
+            return grad_value[:axes] @ state[axes:] - jnp.abs(grad_value[axes:]) @ bound
+
+        def partial_max_magnitudes(self, state, time, value, grad_value_box):
+            if kind == "single_integrator":
+                return bound
+            return jnp.concatenate([jnp.abs(state[axes:]), bound])
 
     if kind not in ("double_integrator", "single_integrator"):
         raise ValueError(f"unknown dynamics {kind!r}; use double_integrator or single_integrator")
