@@ -17,8 +17,10 @@ $(STAMP): requirements-lock.txt pyproject.toml
 reproduce: $(STAMP)
 	STLREACH_FIDELITY=paper $(BIN)/python -m stlreach_lite reproduce
 
+# every notebook cell may take up to 20 minutes (nbmake's default is 5): on a loaded machine a
+# training cell took over 5 minutes
 test: $(STAMP)
-	STLREACH_FIDELITY=fast $(BIN)/python -m pytest --nbmake tests notebooks
+	STLREACH_FIDELITY=fast $(BIN)/python -m pytest --nbmake --nbmake-timeout=1200 tests notebooks
 
 lint: $(STAMP)
 	$(BIN)/ruff check stlreach_lite tests notebooks benchmarks

@@ -53,13 +53,14 @@ def plain_reach_avoid(sc, horizon: float):
     return solve
 
 
-def timed(fn, repeats: int) -> list[float]:
-    out = []
+def timed(fn, repeats: int) -> tuple[list[float], object]:
+    """Seconds of each of ``repeats`` calls, and the last call's result."""
+    out, result = [], None
     for _ in range(repeats):
         start = time.perf_counter()
-        fn()
+        result = fn()
         out.append(time.perf_counter() - start)
-    return out
+    return out, result
 
 
 def run_one(fidelity: str, repeats: int) -> None:
@@ -70,12 +71,12 @@ def run_one(fidelity: str, repeats: int) -> None:
     spec = sc.spec(10)
     plain = plain_reach_avoid(sc, 10.0)
     engine = lambda: reach.feasible_set(sc, spec, progress=False, use_cache=False)  # noqa: E731
-    cold_plain, cold_engine = timed(plain, 1)[0], timed(engine, 1)[0]
+    cold_plain, cold_engine = timed(plain, 1)[0][0], timed(engine, 1)[0][0]
     plain_s, engine_s = [], []
     for _ in range(repeats):  # interleaved, so that a load on the machine hits both alike
-        plain_s += timed(plain, 1)
-        engine_s += timed(engine, 1)
-    tube = engine()
+        plain_s += timed(plain, 1)[0]
+        seconds, tube = timed(engine, 1)
+        engine_s += seconds
     p = tube.provenance
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**20  # KiB -> GiB
     plain_med, engine_med = statistics.median(plain_s), statistics.median(engine_s)

@@ -175,8 +175,9 @@ for fractions, item in ((fractions1, "Fig. 1 centre"), (fractions2, "Fig. 2"), (
                        f"{share:.3f}", "time-coupled MRA; the paper's version is larger (notebook 03)")
 if fractions1[8] == 0:
     report.add_row(NOTEBOOK, "Fig. 1 centre", "BRT at rest, T = 8 s", "non-empty (drawn)", "empty",
-                   f"grid {tubes1[8].provenance.grid.describe()}: the true set is thin (the dwell ends near |v| = 1 at T2's "
-                   f"edge) and the grid's conservative error ({tubes1[8].provenance.accuracy} scheme) is wider; "
+                   f"grid {tubes1[8].provenance.grid.describe()}: the true set is thin (the dwell ends near "
+                   f"|v| = 1 at T2's edge) and the grid's conservative error "
+                   f"({tubes1[8].provenance.accuracy} scheme) is wider; "
                    f"the MILP (dt = 0.5 s) plans "
                    f"from {len(planned8)} of {len(starts8)} rest states in T2 (rho up to "
                    f"{max(p.rho for p in planned8):.2f}), so the true set is not empty")

@@ -224,7 +224,8 @@ for name, r in reports.items():
     T, paper_baseline, paper_proposed = TABLE1[name]
     q = rows[name]
     report.add_row(NOTEBOOK, "Table 1, Baseline", f"hj-reachability seconds, {name} T = {T:g} s", f"{paper_baseline}",
-                   f"{hj_seconds[name]:.1f}", f"{os.cpu_count()} CPU cores, grid {tubes[name].provenance.grid.describe()}, "
+                   f"{hj_seconds[name]:.1f}",
+                   f"{os.cpu_count()} CPU cores, grid {tubes[name].provenance.grid.describe()}, "
                    f"mean of {RUNS}, every MRA stage; paper: RTX 4050 GPU, grid not stated")
     report.add_row(NOTEBOOK, "Table 1, Proposed", f"network seconds, {name}: (a) 201^2 slice / (b) grid / (c) state",
                    f"{paper_proposed} (query not stated)", f"{q['slice']:.4f} / {q['grid']:.3f} / {q['state']:.5f}",

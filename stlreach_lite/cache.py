@@ -74,15 +74,39 @@ def load(kind: str, inputs: dict) -> dict[str, np.ndarray] | None:
         return None
 
 
-def save(kind: str, inputs: dict, arrays: dict[str, np.ndarray]) -> Path:
-    path = cache_dir(kind) / f"{key(inputs)}.npz"
-    meta = json.dumps(_canonical(inputs), sort_keys=True)
+def write_atomically(path: Path, write) -> Path:
+    """``write(file)`` into a temporary file of this writer's own beside ``path``, then rename it into
+    place: a reader never sees a half-written entry, and two writers of one key never share a file."""
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=".tmp")
     try:
         with os.fdopen(fd, "wb") as f:
-            np.savez(f, **arrays, inputs_json=np.array(meta))
-        os.replace(tmp, path)  # atomic: a crashed run never leaves a half-written entry
+            write(f)
+        os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
     return path
+
+
+def save(kind: str, inputs: dict, arrays: dict[str, np.ndarray]) -> Path:
+    path = cache_dir(kind) / f"{key(inputs)}.npz"
+    meta = json.dumps(_canonical(inputs), sort_keys=True)
+    return write_atomically(path, lambda f: np.savez(f, **arrays, inputs_json=np.array(meta)))
+
+
+def entries() -> list[tuple[str, Path, int]]:
+    """Every cache entry: ``(kind, path, bytes)``, largest first."""
+    base = cache_dir("tubes").parent
+    found = [(folder.name, path, path.stat().st_size) for folder in base.iterdir() if folder.is_dir()
+             for path in folder.iterdir() if path.is_file()]
+    return sorted(found, key=lambda e: -e[2])
+
+
+def clear(kind: str | None = None) -> int:
+    """Delete the entries of one kind (``tubes``, ``networks``, ...) or all; return how many went."""
+    gone = 0
+    for entry_kind, path, _ in entries():
+        if kind is None or entry_kind == kind:
+            path.unlink(missing_ok=True)
+            gone += 1
+    return gone

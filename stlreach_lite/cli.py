@@ -1,4 +1,6 @@
-"""``python -m stlreach_lite reproduce``: run every notebook in order and write ``REPORT.md``.
+"""``python -m stlreach_lite reproduce``: run every notebook in order and write ``REPORT.md``;
+``python -m stlreach_lite cache [--clear [KIND]]``: list the cache's entries with their sizes, or
+delete them.
 
 The notebooks save their figures and report rows through :mod:`stlreach_lite.report`; this
 command only executes them (at ``$STLREACH_FIDELITY``, ``paper`` by default) and gathers the rows.
@@ -63,13 +65,36 @@ def reproduce(names: list[str]) -> int:
     return 0
 
 
+def show_cache(clear: str | None) -> int:
+    from . import cache
+
+    if clear is not None:
+        gone = cache.clear(None if clear == "all" else clear)
+        print(f"deleted {gone} entr{'y' if gone == 1 else 'ies'} from {cache.cache_dir('tubes').parent}")
+        return 0
+    found = cache.entries()
+    by_kind: dict[str, list[int]] = {}
+    for kind, path, size in found:
+        by_kind.setdefault(kind, []).append(size)
+        print(f"{size / 2**20:9.1f} MiB  {kind:<9} {path.name}")
+    for kind, sizes in sorted(by_kind.items()):
+        print(f"{kind}: {len(sizes)} entries, {sum(sizes) / 2**20:.1f} MiB")
+    print(f"{len(found)} entries in {cache.cache_dir('tubes').parent}")
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m stlreach_lite")
     sub = parser.add_subparsers(dest="command", required=True)
     rep = sub.add_parser("reproduce", help="run the notebooks and write paper_figures/REPORT.md")
     rep.add_argument("notebooks", nargs="*", help="prefixes such as 01 or 04_hj (default: all)")
     rep.add_argument("--fidelity", choices=FIDELITIES, help=f"overrides ${FIDELITY_VARIABLE}")
+    cached = sub.add_parser("cache", help="list the cached tubes and networks with their sizes, or clear them")
+    cached.add_argument("--clear", nargs="?", const="all", metavar="KIND",
+                        help="delete every entry, or those of one kind (tubes, networks)")
     args = parser.parse_args(argv)
+    if args.command == "cache":
+        return show_cache(args.clear)
     if args.fidelity:
         os.environ[FIDELITY_VARIABLE] = args.fidelity
     return reproduce(args.notebooks)

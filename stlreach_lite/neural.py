@@ -42,6 +42,7 @@ import hashlib
 import math
 import os
 import time
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -82,6 +83,13 @@ def _torch():
 
     torch.set_num_threads(os.cpu_count() or 1)
     return torch
+
+
+def device():
+    """Where the network trains and runs: the first CUDA device when PyTorch sees one, else the CPU
+    (where training is seeded and deterministic)."""
+    torch = _torch()
+    return torch.device("cuda" if torch.cuda.is_available() else "cpu")
 
 
 def _mlp(torch, inputs: int, hidden: int, layers: int):
@@ -161,10 +169,11 @@ class ValueNetwork:
         x = np.atleast_2d(x)
         t = np.broadcast_to(np.asarray(t, dtype=np.float32), (len(x),))
         z = torch.from_numpy(_scaled_inputs(self.tube, x, t))
+        where = next(self.model.parameters()).device
         out = np.empty(len(x), dtype=np.float32)
         with torch.inference_mode():
             for start in range(0, len(x), chunk):
-                out[start : start + chunk] = self.model(z[start : start + chunk])[:, 0].numpy()
+                out[start : start + chunk] = self.model(z[start : start + chunk].to(where))[:, 0].cpu().numpy()
         lo, hi = self.tube.state_bounds
         outside = np.any((x < np.asarray(lo) - 1e-6) | (x > np.asarray(hi) + 1e-6), axis=1)
         result = np.where(outside, np.inf, out.astype(float))
@@ -278,6 +287,18 @@ def _cache_inputs(tube, settings: TrainingSettings) -> dict:
     return {"tube": tube_fingerprint(tube), "training": dataclasses.asdict(settings), "torch": torch.__version__}
 
 
+def _load_weights(torch, path, where) -> dict | None:
+    """Cached weights, or ``None`` (with a warning if the entry is there but cannot be read)."""
+    if not path.exists():
+        return None
+    try:
+        return torch.load(path, weights_only=True, map_location=where)
+    except Exception as error:  # a truncated or foreign file: recompute and overwrite it
+        warnings.warn(f"cache entry {path} cannot be read ({type(error).__name__}); retraining",
+                      cache.CacheWarning, stacklevel=3)
+        return None
+
+
 def fit(tube, settings: TrainingSettings | None = None, *, progress: bool = True,
         use_cache: bool = True) -> ValueNetwork:
     """Train ``h_theta`` on ``tube`` (eq. (loss_function)), or load the cached weights for it; then
@@ -295,18 +316,19 @@ def fit(tube, settings: TrainingSettings | None = None, *, progress: bool = True
     path = cache.cache_dir("networks") / f"{cache.key(_cache_inputs(tube, settings))}.pt"
 
     torch.manual_seed(settings.seed)
-    model = _mlp(torch, 1 + len(tube.axes), settings.hidden, settings.layers)
-    from_cache = use_cache and path.exists()
+    where = device()
+    model = _mlp(torch, 1 + len(tube.axes), settings.hidden, settings.layers).to(where)
+    saved = _load_weights(torch, path, where) if use_cache else None
+    from_cache = saved is not None
     if from_cache:
-        saved = torch.load(path, weights_only=True)
         model.load_state_dict(saved["state_dict"])
         history = {k: list(v) for k, v in saved["history"].items()}
         train_seconds = float(saved["train_seconds"])
     else:
         points = _inside_points(tube)
-        zx = torch.from_numpy(_scaled_inputs(tube, points, np.zeros(len(points)))[:, 1:].copy())
-        zt = torch.from_numpy((2 * tube.times / tube.times[-1] - 1).astype(np.float32))
-        target = torch.from_numpy(np.minimum(values, clip).astype(np.float32))
+        zx = torch.from_numpy(_scaled_inputs(tube, points, np.zeros(len(points)))[:, 1:].copy()).to(where)
+        zt = torch.from_numpy((2 * tube.times / tube.times[-1] - 1).astype(np.float32)).to(where)
+        target = torch.from_numpy(np.minimum(values, clip).astype(np.float32)).to(where)
         K, P = target.shape
         optimiser = torch.optim.Adam(model.parameters(), lr=settings.learning_rate)
         schedule = torch.optim.lr_scheduler.CosineAnnealingLR(optimiser, settings.steps,
@@ -318,8 +340,8 @@ def fit(tube, settings: TrainingSettings | None = None, *, progress: bool = True
         bar = tqdm(range(settings.steps), desc=f"training h_theta on {tube.scenario}", disable=not progress,
                    leave=False)
         for step in bar:
-            k = torch.randint(K, (settings.batch_size,), generator=generator)
-            p = torch.randint(P, (settings.batch_size,), generator=generator)
+            k = torch.randint(K, (settings.batch_size,), generator=generator).to(where)
+            p = torch.randint(P, (settings.batch_size,), generator=generator).to(where)
             z = torch.cat([zt[k, None], zx[p]], dim=1)
             h = target[k, p]
             pred = model(z)[:, 0]
@@ -338,9 +360,9 @@ def fit(tube, settings: TrainingSettings | None = None, *, progress: bool = True
                 bar.set_postfix(loss=f"{history['loss'][-1]:.4f}")
         train_seconds = time.perf_counter() - start
         if use_cache:
-            tmp = path.with_suffix(".tmp")
-            torch.save({"state_dict": model.state_dict(), "history": history, "train_seconds": train_seconds}, tmp)
-            tmp.replace(path)
+            weights = {name: value.cpu() for name, value in model.state_dict().items()}
+            saved = {"state_dict": weights, "history": history, "train_seconds": train_seconds}
+            cache.write_atomically(path, lambda f: torch.save(saved, f))
     model.eval()
     net = ValueNetwork(tube, settings, model, history, train_seconds, from_cache, clip)
     _calibrate(net)

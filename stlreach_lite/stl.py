@@ -651,6 +651,11 @@ def _check_signal(formula: Formula, signal, dt: float, t: float) -> np.ndarray:
             f"signal must have shape (steps, n) with n >= {need_dim} (one row per sample, one column "
             f"per state; the formula uses state index {need_dim - 1}), got shape {signal.shape}"
         )
+    bad = ~np.isfinite(signal)
+    if bad.any():
+        k, i = map(int, np.argwhere(bad)[0])
+        raise ValueError(f"signal has {int(bad.sum())} non-finite value(s), the first {signal[k, i]} at sample {k} "
+                         f"(t = {_num(k * dt)} s), state {i}")
     need = required_steps(formula, dt, t)
     if signal.shape[0] < need:
         raise ValueError(

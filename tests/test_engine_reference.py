@@ -8,9 +8,10 @@ engine was split into a programme and an executor; the restructured engine repro
 it is read and active. Two later changes alter float32 rounding only: the dwell sub-problems
 batched with ``jax.vmap`` (XLA fuses the batched program differently; up to 9e-5) and the
 closed-form Hamiltonian (up to 2e-4 near the zero level). Rounding grows where the value is far
-from zero (far from every target, and inside walls, where the keep-out floor, 1.0 on the door
-map, puts a jump: up to 0.4 over the door puzzle's 20 s), and those values decide nothing. So: no sample changes sign, the feasible count at t = 0 is the same,
-and within ``NEAR`` of the zero level the values agree to ``TOLERANCE``.
+from zero (far from every target, and inside walls, where the keep-out floor, 1.0 on the door map,
+puts a jump: up to 0.4 over the door puzzle's 20 s), and those values decide nothing. So: no
+sample changes sign, the feasible count at t = 0 is the same, and within ``NEAR`` of the zero level
+the values agree to ``TOLERANCE``.
 
 Rewrite it (after a deliberate change of results, with the engine revision bumped):
 

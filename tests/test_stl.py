@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from random_formulas import naive_rho, random_formula, random_regions, random_signal
 
-from stlreach_lite import stl
+from stlreach_lite import scenarios, stl
 from stlreach_lite.regions import Box
 
 REGIONS = {
@@ -201,3 +201,14 @@ def test_interval_checks_in_the_constructors():
         stl.Eventually(stl.parse("T1", REGIONS), 3, 1)
     with pytest.raises(ValueError, match="non-negative"):
         stl.Always(stl.parse("T1", REGIONS), -1, 1)
+
+
+def test_non_finite_signals_are_refused_with_their_place():
+    sc = scenarios.get("either_or")
+    signal = np.zeros((41, 4))
+    signal[7, 2] = np.nan
+    with pytest.raises(ValueError, match=r"1 non-finite value\(s\), the first nan at sample 7 \(t = 3.5 s\), state 2"):
+        stl.robustness(sc.spec(10), signal, dt=0.5)
+    signal[7, 2] = np.inf
+    with pytest.raises(ValueError, match="non-finite"):
+        stl.robustness_trace(sc.spec(10), signal, dt=0.5)
