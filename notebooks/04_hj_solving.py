@@ -25,11 +25,10 @@
 # **Needs** jax + hj-reachability. Every conjunction of reach obligations is solved by the
 # time-coupled multiple reach-avoid of notebook 03; tubes are cached for notebooks 05-07.
 #
-# **Takes** about 4 minutes at `STLREACH_FIDELITY=fast` on 2 cores (scenario 1 on 35 x 35 x 15 x 15
-# grid points, scenario 2 on 25 x 45 x 11 x 11, scenario 3 on 35 x 25 x 13 x 13). The `paper`
-# fidelity (`reach.RESOLUTION`: 45 x 45 x 25 x 25, 35 x 65 x 15 x 15, 50 x 35 x 19 x 19) took 49
-# minutes of solves on 2 cores: `benchmarks/bench_scenarios.py paper` solves three of the six tubes
-# (27 min, stored in the cache) and this notebook the other three (22 min). Re-runs load cached tubes.
+# **Takes** about 3 minutes at `STLREACH_FIDELITY=fast` on 2 cores (scenario 1 on 35 x 35 x 15 x 15
+# grid points, scenario 2 on 25 x 45 x 11 x 11, scenario 3 on 35 x 25 x 13 x 13) and 43 minutes at
+# `paper` (`reach.RESOLUTION`: 45 x 45 x 25 x 25, 35 x 65 x 15 x 15, 50 x 35 x 19 x 19; the door
+# puzzle's 20 s and 13 stages take half of it). Re-runs load cached tubes.
 #
 # The dynamics are the continuous double integrator $\dot p = v$, $\dot v = u$ (the paper's
 # $A = [[I, I], [0, I]]$ is stlpy's discrete model at $\Delta t = 1$; see `stlreach_lite.dynamics`).
@@ -99,8 +98,9 @@ def rest_fraction(tube):
 # to the goal. That set is thin in $v_y$ and pressed against the bound $|v_y| \le 1$, and our grids'
 # conservative error (`benchmarks/bench_reach.py`: about two cells with the fast fidelity's ENO2
 # scheme, one with the paper fidelity's WENO5 on the figures' plane) can be wider than it: on the fast
-# grid the $T = 8$ set at rest comes out **empty**, where the paper draws a small set. The planning
-# layer below shows that the true set is not empty. Each extra second widens the set.
+# grid the $T = 8$ set at rest comes out **empty**, where the paper draws a small set; the paper
+# fidelity resolves it (0.5 % of the map at rest). The planning layer below shows that the true set
+# is not empty. Each extra second widens the set.
 
 # %%
 sc1, tubes1 = brts("either_or", (8, 9, 10))
@@ -172,7 +172,8 @@ fractions3 = {20: rest_fraction(tubes3[20])}
 for fractions, item in ((fractions1, "Fig. 1 centre"), (fractions2, "Fig. 2"), (fractions3, "Fig. 3 right")):
     for T, share in fractions.items():
         report.add_row(NOTEBOOK, item, f"BRT at rest, T = {T:g} s: share of the map", "drawn (no number)",
-                       f"{share:.3f}", "time-coupled MRA; the paper's version is larger (notebook 03)")
+                       f"{share:.3f}",
+                       "time-coupled MRA, the paper's step 2 (the time-invariant variant is larger: notebook 03)")
 if fractions1[8] == 0:
     report.add_row(NOTEBOOK, "Fig. 1 centre", "BRT at rest, T = 8 s", "non-empty (drawn)", "empty",
                    f"grid {tubes1[8].provenance.grid.describe()}: the true set is thin (the dwell ends near "

@@ -79,6 +79,7 @@ def write_atomically(path: Path, write) -> Path:
     place: a reader never sees a half-written entry, and two writers of one key never share a file."""
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=".tmp")
     try:
+        os.fchmod(fd, 0o644)  # mkstemp makes it private; an entry is as readable as any other file
         with os.fdopen(fd, "wb") as f:
             write(f)
         os.replace(tmp, path)
