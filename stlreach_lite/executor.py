@@ -216,22 +216,20 @@ def _dwell_targets(ctx: Context, stage: Stage, next_tube: np.ndarray, times: np.
         sub = ctx.sub(window)
         rel_times = ctx.times(d, [e for g in conj for e in (g.a, g.b)])
         intervals = [(a, b) for a, b in zip(rel_times[:-1], rel_times[1:])] + [(t, t) for t in rel_times]
-        groups: dict[tuple, list[int]] = {}
-        terms_of = {}
+        own = [hjsolve.ArrayTerm(set_value(ctx, g.child)[window], (g.a, g.b)) for g in conj]
+        groups: dict[tuple, tuple[list[hjsolve.ArrayTerm], list[int]]] = {}  # activity -> (terms, arrivals)
         for k in arriving:
             s = times[k]
-            terms = [hjsolve.ArrayTerm(set_value(ctx, g.child)[window], (g.a, g.b)) for g in conj]
-            terms += [hjsolve.ArrayTerm(c.values[window], (c.window[0] - s, c.window[1] - s)) for c in constraints]
-            terms_of[k] = terms
-            groups.setdefault(tuple(t.active(i) for i in intervals for t in terms), []).append(k)
+            terms = own + [hjsolve.ArrayTerm(c.values[window], (c.window[0] - s, c.window[1] - s)) for c in constraints]
+            groups.setdefault(tuple(t.active(i) for i in intervals for t in terms), (terms, []))[1].append(k)
         label = "dwell " + " & ".join(map(str, conj))
-        for members in groups.values():
+        for terms, members in groups.values():
             terminals = np.stack([at_time(times, next_tube, times[k] + d, beyond=BIG)[window] for k in members])
             solved = np.full(terminals.shape, BIG, np.float32)
             live = [i for i, terminal in enumerate(terminals) if not np.all(terminal >= BIG)]
             if live:  # a terminal that is +BIG everywhere stays so: nothing to solve
-                solved[live] = sub.solve_batch(f"{label} ({len(live)} arrival times)", rel_times,
-                                               terms_of[members[0]], terminals[live])
+                solved[live] = sub.solve_batch(f"{label} ({len(live)} arrival times)", rel_times, terms,
+                                               terminals[live])
             for k, value_in_window in zip(members, solved):
                 value = kept.copy()
                 value[window] = value_in_window
