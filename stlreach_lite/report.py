@@ -6,6 +6,10 @@ in ``paper_figures/fast/`` (ignored by git), so tests never overwrite the paper'
 added into ``REPORT.md`` beside the figures. Each row records the reachability engine's revision
 (:data:`stlreach_lite.meta.ENGINE_REVISION`), and the report names the notebooks whose rows an
 older engine made.
+
+A notebook's rows are those of its latest run: the first row a new process adds replaces whatever an
+earlier run left (so a row a notebook no longer makes does not linger); re-running cells in one kernel
+updates rows in place.
 """
 
 from __future__ import annotations
@@ -13,12 +17,14 @@ from __future__ import annotations
 import json
 import os
 import re
+import time
 from pathlib import Path
 
 from .config import fidelity
 from .meta import ENGINE_REVISION, project_root
 
 FIGURES_DIR_VARIABLE = "STLREACH_FIGURES_DIR"
+RUN = f"{os.getpid()}-{time.time_ns()}"  # this process: one notebook run
 
 
 def figures_dir() -> Path:
@@ -39,16 +45,23 @@ def save_figure(fig, name: str, dpi: int = 150) -> Path:
 
 
 def add_row(notebook: str, item: str, quantity: str, paper: str, ours: str, note: str = "") -> None:
-    """Record one reproduced figure or number for ``REPORT.md`` (re-running replaces the row)."""
+    """Record one reproduced figure or number for ``REPORT.md`` (re-running replaces the row; a new run
+    of the notebook replaces all of its rows)."""
     rows_dir = figures_dir() / "rows"
     rows_dir.mkdir(exist_ok=True)
     path = rows_dir / f"{notebook}.json"
-    rows = json.loads(path.read_text()) if path.exists() else {}
+    stored = json.loads(path.read_text()) if path.exists() else {}
+    rows = stored.get("rows", {}) if stored.get("run") == RUN else {}
     rows[f"{item} | {quantity}"] = {
         "item": item, "quantity": quantity, "paper": str(paper), "ours": str(ours),
         "fidelity": fidelity(), "notebook": notebook, "note": note, "engine": ENGINE_REVISION,
     }
-    path.write_text(json.dumps(rows, indent=1, sort_keys=True) + "\n")
+    path.write_text(json.dumps({"run": RUN, "rows": rows}, indent=1, sort_keys=True) + "\n")
+
+
+def _rows(path: Path) -> list[dict]:
+    stored = json.loads(path.read_text())
+    return list(stored["rows"].values()) if "run" in stored else list(stored.values())  # before runs were stamped
 
 
 def _cell(text: str) -> str:
@@ -60,7 +73,7 @@ def write_report() -> Path:
     folder = figures_dir()
     rows = []
     for path in sorted((folder / "rows").glob("*.json")):
-        rows.extend(json.loads(path.read_text()).values())
+        rows.extend(_rows(path))
     lines = [
         "# Reproduction report",
         "",

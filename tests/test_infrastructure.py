@@ -32,17 +32,22 @@ def test_report_rows_replace_and_gather(tmp_path, monkeypatch):
     report.add_row("01_x", "Fig. 1", "rho", paper="-", ours="1.0")
     report.add_row("01_x", "Fig. 1", "rho", paper="-", ours="2.0", note="a | b")
     report.add_row("02_y", "Fig. 2", "count", paper="3", ours="3")
-    rows = json.loads((tmp_path / "rows" / "01_x.json").read_text())
+    rows = json.loads((tmp_path / "rows" / "01_x.json").read_text())["rows"]
     assert len(rows) == 1 and next(iter(rows.values()))["ours"] == "2.0"
     text = report.write_report().read_text()
     assert "| Fig. 1 | rho | - | 2.0 | fast | 01_x | a \\| b |" in text
     assert "| Fig. 2 | count | 3 | 3 |" in text
     assert "older reachability engine" not in text
     stale = json.loads((tmp_path / "rows" / "02_y.json").read_text())
-    for row in stale.values():
+    for row in stale["rows"].values():
         row.pop("engine")  # a row from before engine revisions were recorded
     (tmp_path / "rows" / "02_y.json").write_text(json.dumps(stale))
     assert "(re-run them): 02_y." in report.write_report().read_text()
+    # a new run of 01_x (another process) that no longer makes the "rho" row: the row goes
+    monkeypatch.setattr(report, "RUN", "a later run")
+    report.add_row("01_x", "Fig. 1", "rho at T = 8", paper="-", ours="3.0")
+    text = report.write_report().read_text()
+    assert "| Fig. 1 | rho at T = 8 | - | 3.0 |" in text and "| Fig. 1 | rho | - |" not in text
     fig = plt.figure()
     assert report.save_figure(fig, "map_1").exists()
     with pytest.raises(ValueError, match="letters, digits"):
