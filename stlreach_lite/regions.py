@@ -61,6 +61,11 @@ class Box:
         """The smallest state dimension this box can be evaluated on."""
         return max(self.dims) + 1
 
+    def shifted(self, offset) -> Box:
+        """The same box translated by ``offset`` (one number per axis of ``dims``)."""
+        offset = np.asarray(offset, dtype=float).reshape(-1)
+        return Box(tuple(np.add(self.lo, offset).tolist()), tuple(np.add(self.hi, offset).tolist()), self.dims)
+
     def halfspaces(self) -> list[tuple[dict[int, float], float]]:
         """The faces as normalised rows ``({index: coefficient}, b)`` meaning ``a . x <= b``."""
         rows = []

@@ -62,6 +62,32 @@ class Scenario:
         lo, hi = self.state_bounds
         return np.all((x >= lo - 1e-12) & (x <= hi + 1e-12), axis=-1)
 
+    def moved(self, offsets: dict[str, tuple[float, float]]) -> Scenario:
+        """The same scenario (spec, bounds, grid) with the named regions translated: ``sc.moved({"O": (1.0,
+        -0.5)})`` moves the obstacle 1 m right and 0.5 m down. A region that lay inside the map must stay
+        inside it; any region must keep some part on the map."""
+        moved = dict(self.regions)
+        for name, offset in offsets.items():
+            if name not in self.regions:
+                raise ValueError(f"scenario {self.name} has no region {name!r}; its regions are "
+                                 f"{', '.join(sorted(self.regions))}")
+            box = self.regions[name]
+            shift = np.asarray(offset, dtype=float).reshape(-1)
+            if shift.shape != (len(box.dims),) or not np.all(np.isfinite(shift)):
+                raise ValueError(f"the move of {name!r} must be {len(box.dims)} finite numbers (metres per axis "
+                                 f"{box.dims}), got {offset!r}")
+            new = box.shifted(shift)
+            lo, hi = self.state_bounds[0][list(box.dims)], self.state_bounds[1][list(box.dims)]
+            was_inside = bool(np.all(np.array(box.lo) >= lo - 1e-9) and np.all(np.array(box.hi) <= hi + 1e-9))
+            out = np.maximum(lo - np.array(new.lo), np.array(new.hi) - hi).max()
+            overlaps = bool(np.all(np.array(new.lo) < hi) and np.all(np.array(new.hi) > lo))
+            if (was_inside and out > 1e-9) or not overlaps:
+                raise ValueError(f"moving {name!r} by {tuple(shift.tolist())} puts it at extent {new.extent}, "
+                                 f"{out:g} m beyond the map {self.position_bounds}")
+            moved[name] = new
+        label = ", ".join(f"{n} by ({', '.join(f'{v:+g}' for v in o)})" for n, o in offsets.items())
+        return replace(self, regions=moved, title=f"{self.title}, {label} m" if offsets else self.title)
+
     def with_regions(self, regions: dict[str, Box], name: str | None = None) -> Scenario:
         """The same dynamics and bounds with other regions, each a target, and no spec of its own
         (pass a spec text to :func:`stl.parse` with ``sc.regions``): toy instances for tests and notebooks.

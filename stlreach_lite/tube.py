@@ -110,6 +110,8 @@ class Tube:
         x = np.atleast_2d(x)
         if x.shape[-1] != len(self.axes):
             raise ValueError(f"states must have {len(self.axes)} components {self.state_names}, got shape {x.shape}")
+        if not np.all(np.isfinite(x)):
+            raise ValueError(f"states must be finite numbers; state {int(np.argwhere(~np.isfinite(x))[0][0])} is not")
         if np.ndim(t) == 0:
             interp = RegularGridInterpolator(self.axes, at_time(self.times, self.values, float(t)),
                                              bounds_error=False, fill_value=np.inf)

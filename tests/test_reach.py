@@ -64,6 +64,10 @@ def test_reach_a_box_in_free_space_matches_the_minimum_time(accuracy):
     assert sl.values.shape == (len(sl.y), len(sl.x))
     assert tube.contains([5, 5, 0, 0]) and not tube.contains([0.5, 0.5, 0, 0])
     assert tube.value([20, 5, 0, 0]) == np.inf  # outside the grid: outside the state bounds
+    with pytest.raises(ValueError, match="states must be finite numbers; state 1 is not"):
+        tube.value([[5, 5, 0, 0], [5, np.nan, 0, 0]])
+    with pytest.raises(ValueError, match=r"states must have 4 components"):
+        tube.contains([5, 5])
 
 
 @pytest.mark.parametrize("accuracy", SCHEMES)

@@ -70,3 +70,26 @@ def test_map_draws_every_region(name):
     assert len(ax.patches) == len(sc.regions)
     assert ax.get_xlim() == (sc.position_bounds[0], sc.position_bounds[1])
     matplotlib.pyplot.close("all")
+
+
+def test_moved_translates_the_named_regions_only():
+    sc = scenarios.get("either_or")
+    moved = sc.moved({"O": (1.0, -0.5)})
+    assert moved.regions["O"].extent == (4.0, 6.0, 3.5, 5.5)
+    assert moved.regions["goal"] == sc.regions["goal"] and moved.name == sc.name
+    assert moved.spec(10).regions()["O"] == moved.regions["O"]  # the spec reads the moved geometry
+    x = np.array([[5.5, 4.0, 0.0, 0.0]])  # inside the moved O, outside the original
+    signal = np.repeat(x, 21, axis=0)
+    assert stl.robustness(stl.parse("G[0,10] !O", sc.regions), signal, 0.5) > 0
+    assert stl.robustness(stl.parse("G[0,10] !O", moved.regions), signal, 0.5) < 0
+
+
+@pytest.mark.parametrize("offsets, message", [
+    ({"X": (1, 1)}, r"no region 'X'; its regions are O, T1, T2, goal"),
+    ({"O": (1,)}, r"must be 2 finite numbers"),
+    ({"O": (float("nan"), 0)}, r"must be 2 finite numbers"),
+    ({"O": (11, 0)}, r"extent \(14.0, 16.0, 4.0, 6.0\), 1 m beyond the map"),
+])
+def test_moved_refuses_unknown_names_and_moves_off_the_map(offsets, message):
+    with pytest.raises(ValueError, match=message):
+        scenarios.get("either_or").moved(offsets)
