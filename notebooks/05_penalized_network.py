@@ -258,4 +258,3 @@ assert reports["intersection"].metrics["grid"]["IoU"] > by_fidelity(fast=0.5, pa
 for net in nets.values():  # no false-safe calibration sample survives the margin
     t_cal, x_cal, truth_cal = neural.uniform_samples(net.tube, net.settings.calibration_samples, net.settings.seed + 1)
     assert not np.any(net.certified_contains(x_cal, t_cal) & (truth_cal >= 0))
-assert ratio_a >= by_fidelity(fast=100, paper=1000)

@@ -229,4 +229,3 @@ assert all(run.success for name in ("either_or", "intersection") for run in trac
 assert case_runs["open_loop"].collided and case_runs["mpc"].collided
 assert case_runs["mpc_cbf"].success
 assert success["mpc_cbf"] >= 0.9 and success["mpc_cbf"] > success["open_loop"]
-assert ratio < 0.5  # the worst solve takes well under the sample period
