@@ -35,9 +35,13 @@ class CacheWarning(UserWarning):
     """A cache entry could not be read and is recomputed."""
 
 
+def cache_root() -> Path:
+    """Where every kind of entry lives (``$STLREACH_CACHE_DIR`` or ``.stlreach_cache/``); not created."""
+    return Path(os.environ.get(CACHE_DIR_VARIABLE) or project_root() / ".stlreach_cache")
+
+
 def cache_dir(kind: str) -> Path:
-    base = Path(os.environ.get(CACHE_DIR_VARIABLE) or project_root() / ".stlreach_cache")
-    folder = base / kind
+    folder = cache_root() / kind
     folder.mkdir(parents=True, exist_ok=True)
     return folder
 
@@ -97,7 +101,9 @@ def save(kind: str, inputs: dict, arrays: dict[str, np.ndarray]) -> Path:
 
 def entries() -> list[tuple[str, Path, int]]:
     """Every cache entry: ``(kind, path, bytes)``, largest first."""
-    base = cache_dir("tubes").parent
+    base = cache_root()
+    if not base.is_dir():
+        return []
     found = [(folder.name, path, path.stat().st_size) for folder in base.iterdir() if folder.is_dir()
              for path in folder.iterdir() if path.is_file()]
     return sorted(found, key=lambda e: -e[2])

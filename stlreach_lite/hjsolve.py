@@ -95,6 +95,11 @@ class Solver:
         return hj_dynamics(self.dynamics_kind, self.input_bound)
 
 
+def _constraint(h_state: np.ndarray, terms: list[ArrayTerm], k: int, during: tuple[float, float]) -> np.ndarray:
+    """The constraint at stored time ``k`` over ``during``: the state bounds and every active term."""
+    return np.max([h_state, *(term.at(k) for term in terms if term.active(during))], axis=0).astype(np.float32)
+
+
 def solve_stage(solver: Solver, h_state: np.ndarray, times: np.ndarray, targets: list[ArrayTerm],
                 constraints: list[ArrayTerm], terminal: np.ndarray | None = None,
                 bar=None) -> tuple[np.ndarray, int, float, float]:
@@ -115,8 +120,7 @@ def solve_stage(solver: Solver, h_state: np.ndarray, times: np.ndarray, targets:
         return np.max([term.at(k) for term in targets], axis=0).astype(np.float32)
 
     def constraint_at(k: int, during: tuple[float, float]) -> np.ndarray:
-        active = [term.at(k) for term in constraints if term.active(during)]
-        return np.max([h_state, *active], axis=0).astype(np.float32)
+        return _constraint(h_state, constraints, k, during)
 
     advance = _advance_fn()
     static_target = not any(term.tube for term in targets)
@@ -177,8 +181,7 @@ def solve_batch(solver: Solver, h_state: np.ndarray, times: np.ndarray, constrai
         raise ValueError("batched solves take static constraint terms only")
 
     def constraint_at(during: tuple[float, float]) -> np.ndarray:
-        active = [term.values for term in constraints if term.active(during)]
-        return np.max([h_state, *active], axis=0).astype(np.float32)
+        return _constraint(h_state, constraints, 0, during)
 
     advance = _batched_advance_fn()
     start = time.perf_counter()
