@@ -1,9 +1,11 @@
 # ---
 # jupyter:
+#   execution:
+#     timeout: 600
 #   jupytext:
 #     cell_metadata_filter: -all
 #     formats: ipynb,py:percent
-#     notebook_metadata_filter: kernelspec,jupytext,-jupytext.text_representation.jupytext_version
+#     notebook_metadata_filter: execution,kernelspec,jupytext,-jupytext.text_representation.jupytext_version
 #     text_representation:
 #       extension: .py
 #       format_name: percent
@@ -34,6 +36,7 @@
 # docstring derives it). The reference $\bar x$ is the MILP plan's own continuous trajectory.
 
 # %%
+import collections
 import os
 
 import ipywidgets as w
@@ -110,6 +113,9 @@ for c, run in case_runs.items():
 
 
 # %%
+RECOVERY_MARKERS = {"relaxed": "o", "shifted": "s", "escape": "^", "braking": "x"}
+
+
 def draw_case(runs, obstacle_offsets, title):
     fig, (ax, ax_c) = plt.subplots(1, 2, figsize=(13, 5.5), gridspec_kw={"width_ratios": [1, 1.2]})
     plotting.draw_map(sc1, ax, labels=True)
@@ -120,6 +126,10 @@ def draw_case(runs, obstacle_offsets, title):
         hit = np.flatnonzero(run.clearance <= 0)
         if hit.size:
             ax.plot(*run.states[hit[0], :2], "*", color="red", ms=14, mec="k")
+        for kind, marker in RECOVERY_MARKERS.items():  # where the controller had to recover, and how
+            at = [int(round(t / run.dt)) for t, text in run.events if text.startswith(kind)]
+            if at:
+                ax.plot(*run.states[at, :2].T, marker, color="k", ms=6, mfc="none", label=f"{kind} ({len(at)} steps)")
         ax_c.plot(run.times[:-1], run.clearance, color=COLORS[c], label=LABELS[c])
     ax.legend(loc="lower right", fontsize=8)
     ax.set_title(title)
@@ -168,19 +178,24 @@ report.save_figure(fig, "07_mpc_step_times")
 # %%
 MOTIONS = mpc.random_motions(by_fidelity(fast=20, paper=100), seed=0)
 outcomes = {c: [] for c in mpc.CONTROLLERS}
-fallbacks = 0
+recoveries = collections.Counter()  # MPC with barriers: steps by how it recovered
+ended_inside = 0
 for motion in MOTIONS:
     for c in mpc.CONTROLLERS:
         run = mpc.simulate(sc1, plan1, {CASE.obstacle: motion}, dt=DT, controller=c, progress=False)
         outcomes[c].append((run.success, run.collided, run.rho >= 0))
-        fallbacks += len(run.events) if c == "mpc_cbf" else 0
+        if c == "mpc_cbf":
+            recoveries.update(text.split(":")[0] for _, text in run.events)
+            ended_inside += bool(sc1.regions[CASE.obstacle].shifted(run.obstacle_offsets[CASE.obstacle][-1])
+                                 .contains(run.states[-1, :2]))
 success = {}
 print(f"{len(MOTIONS)} motions        success   collided   spec satisfied")
 for c, rows in outcomes.items():
     rows = np.array(rows)
     success[c] = float(rows[:, 0].mean())
     print(f"{LABELS[c]:>22}   {rows[:, 0].mean():6.0%}   {rows[:, 1].mean():8.0%}   {rows[:, 2].mean():8.0%}")
-print(f"MPC with barriers: {fallbacks} fallback steps over the Monte Carlo (ipopt did not converge)")
+print(f"MPC with barriers, steps that needed recovery: {dict(recoveries) or 'none'}; "
+      f"runs that end inside O: {ended_inside}")
 
 # %% [markdown]
 # ## Move the obstacle yourself
@@ -224,8 +239,11 @@ report.add_row(NOTEBOOK, "MPC", "per-step solve time (median / max) vs dt = 100 
                f"{np.median(step_ms):.1f} / {step_ms.max():.1f} ms, worst ratio {ratio:.2f}",
                f"{os.cpu_count()} CPU cores, ipopt warm-started, N = 20")
 report.add_row(NOTEBOOK, "Monte Carlo", f"success over {len(MOTIONS)} obstacle motions", "-",
-               ", ".join(f"{c} {s:.0%}" for c, s in success.items()), "seeded: speed, heading, start, duration")
+               ", ".join(f"{c} {s:.0%}" for c, s in success.items()),
+               f"seeded: speed, heading, start, duration; MPC+barrier recovery steps {dict(recoveries) or 'none'}, "
+               f"runs ending inside O {ended_inside}")
 assert all(run.success for name in ("either_or", "intersection") for run in tracked[name][2].values())
 assert case_runs["open_loop"].collided and case_runs["mpc"].collided
 assert case_runs["mpc_cbf"].success
 assert success["mpc_cbf"] >= 0.9 and success["mpc_cbf"] > success["open_loop"]
+assert ended_inside == 0  # recovery leaves a keep-out region instead of braking inside it

@@ -36,9 +36,15 @@ it at constant velocity over its horizon. The plant is simulated with the exact 
 (the input held over ``[k dt, (k+1) dt)``), and the clearance is checked on ``substeps`` points per
 sample interval, not only at the samples.
 
-**Fallback.** If ipopt does not converge, the step applies the next input of the previous solution
-(shifted by one step) while one remains, and otherwise brakes (``u = -clip(v / dt, a_max)``); every
-such step is recorded in :attr:`Run.events`. A run never raises for an infeasible step.
+**Recovery.** If the barrier-constrained problem has no solution (ipopt reports infeasibility or does
+not converge), the step solves it again with the barrier rows relaxed, ``h^j(x_{l+1|k}) + s_l^j \ge
+(1 - \gamma) h^j(x_{l|k})``, ``s \ge 0``, with ``slack_weight * sum(s + s^2)`` added to the cost (an
+exact penalty: no slack when the hard problem is feasible), and records the largest slack. If that
+fails too, it applies the next input of the previous solution (shifted by one step) while one
+remains. Otherwise, inside a keep-out region it accelerates out by the nearest face (the shortest
+way out), and elsewhere it brakes (``u = -clip(v / dt, a_max)``). Every such step is recorded in
+:attr:`Run.events`, tagged ``relaxed``, ``shifted``, ``escape`` or ``braking``. A run never raises
+for an infeasible step.
 """
 
 from __future__ import annotations
@@ -171,6 +177,7 @@ class Settings:
     gamma: float = 0.3
     margin: float | None = None
     max_iter: int = 100
+    slack_weight: float = 1e3  # cost per metre of barrier relaxation (and per square metre)
 
 
 def barrier(box_lo, box_hi, p, kappa: float, xp=np):
@@ -185,7 +192,8 @@ def barrier(box_lo, box_hi, p, kappa: float, xp=np):
 class _Controller:
     """One ipopt problem per scenario, horizon and obstacle count, re-solved with new parameters."""
 
-    def __init__(self, sc: Scenario, dt: float, settings: Settings, obstacles: list[str], use_barrier: bool):
+    def __init__(self, sc: Scenario, dt: float, settings: Settings, obstacles: list[str], use_barrier: bool,
+                 relaxed: bool = False):
         import casadi as ca
 
         self.sc, self.dt, self.settings = sc, dt, settings
@@ -226,6 +234,8 @@ class _Controller:
             g.append(stop)
             g_lo.append(float(lo[i]))
             g_hi.append(float(hi[i]))
+        n_slack = N * len(self.obstacles) if relaxed else 0
+        S = ca.SX.sym("S", n_slack)
         for j, name in enumerate(self.obstacles):
             box = sc.regions[name]
             half = box.size / 2
@@ -233,28 +243,33 @@ class _Controller:
                 c0, c1 = centres[:, j * (N + 1) + k], centres[:, j * (N + 1) + k + 1]
                 h0 = barrier(c0 - half, c0 + half, X[:2, k], self.kappa, ca)
                 h1 = barrier(c1 - half, c1 + half, X[:2, k + 1], self.kappa, ca)
-                g.append(h1 - (1 - settings.gamma) * h0)
+                g.append(h1 - (1 - settings.gamma) * h0 + (S[j * N + k] if relaxed else 0))
                 g_lo.append(0.0)
                 g_hi.append(math.inf)
+        if relaxed:
+            cost += settings.slack_weight * (ca.sum1(S) + ca.sumsqr(S))
 
-        self.w_lo = np.concatenate([np.tile(lo, N + 1), np.tile(u_lo, N)])
-        self.w_hi = np.concatenate([np.tile(hi, N + 1), np.tile(u_hi, N)])
+        self.n_slack = n_slack
+        self.w_lo = np.concatenate([np.tile(lo, N + 1), np.tile(u_lo, N), np.zeros(n_slack)])
+        self.w_hi = np.concatenate([np.tile(hi, N + 1), np.tile(u_hi, N), np.full(n_slack, math.inf)])
         self.g_lo, self.g_hi = np.array(g_lo), np.array(g_hi)
-        w = ca.vertcat(ca.vec(X), ca.vec(U))
+        w = ca.vertcat(ca.vec(X), ca.vec(U), S)
         params = ca.vertcat(x_now, u_prev, ca.vec(ref), ca.vec(centres))
         self.n_centres = centres.numel()
         options = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
-                   "ipopt.max_iter": settings.max_iter, "ipopt.tol": 1e-6,
+                   "ipopt.max_iter": settings.max_iter * (3 if relaxed else 1), "ipopt.tol": 1e-6,
                    "ipopt.warm_start_init_point": "yes", "ipopt.mu_init": 1e-3}
         self.solver = ca.nlpsol("mpc", "ipopt", {"x": w, "f": cost, "g": ca.vertcat(*g), "p": params}, options)
         self.warm: dict | None = None
 
     def solve(self, x_now, u_prev, ref, centres) -> tuple[np.ndarray | None, np.ndarray | None, str]:
+        """``(X, U, status)``; ``X`` and ``U`` are ``None`` when ipopt found no solution. A relaxed
+        controller's largest slack is :attr:`last_slack` afterwards."""
         N, n, m = self.N, self.n, self.m
         params = np.concatenate([x_now, u_prev, ref.ravel(), centres.ravel() if centres.size else
                                  np.zeros(self.n_centres)])
         if self.warm is None:
-            guess = np.concatenate([ref.ravel(), np.zeros(N * m)])
+            guess = np.concatenate([ref.ravel(), np.zeros(N * m + self.n_slack)])
             args = {"x0": guess}
         else:
             args = self.warm
@@ -265,11 +280,13 @@ class _Controller:
             return None, None, status
         w = np.asarray(sol["x"]).ravel()
         X = w[: n * (N + 1)].reshape(N + 1, n)
-        U = w[n * (N + 1):].reshape(N, m)
+        U = w[n * (N + 1): n * (N + 1) + N * m].reshape(N, m)
+        slack = w[n * (N + 1) + N * m:]
+        self.last_slack = float(slack.max()) if slack.size else 0.0
         # shift the solution by one step for the next warm start
         X_next = np.vstack([X[1:], X[-1:]])
         U_next = np.vstack([U[1:], U[-1:]])
-        self.warm = {"x0": np.concatenate([X_next.ravel(), U_next.ravel()]),
+        self.warm = {"x0": np.concatenate([X_next.ravel(), U_next.ravel(), slack]),
                      "lam_x0": np.asarray(sol["lam_x"]).ravel(), "lam_g0": np.asarray(sol["lam_g"]).ravel()}
         return X, U, status
 
@@ -354,9 +371,11 @@ def simulate(sc: Scenario, plan, obstacles: Mapping[str, Motion] | None = None, 
     motions = {name: obstacles.get(name, still) for name in names}
     offsets = {name: motion.offset(times) for name, motion in motions.items()}
     ref = reference(plan, np.arange(steps + N + 1) * dt)
-    ctrl = None
+    ctrl = relaxed = None
     if controller != "open_loop":
         ctrl = _Controller(sc, float(dt), settings, names, use_barrier=controller == "mpc_cbf")
+    if controller == "mpc_cbf" and names:
+        relaxed = _Controller(sc, float(dt), settings, names, use_barrier=True, relaxed=True)
     u_lo, u_hi = sc.input_bounds
     m = len(u_lo)
     x = np.asarray(plan.states[0], dtype=float)
@@ -378,15 +397,25 @@ def simulate(sc: Scenario, plan, obstacles: Mapping[str, Motion] | None = None, 
                                      + np.outer(ahead, motions[name].velocity_at(t)) for name in ctrl.obstacles])
             start = time.perf_counter()
             _, U, status = ctrl.solve(x, u_prev, ref[k : k + N + 1], centres)
+            if U is None and relaxed is not None:
+                _, U, relaxed_status = relaxed.solve(x, u_prev, ref[k : k + N + 1], centres)
+                if U is not None:
+                    events.append((t, f"relaxed: ipopt {status}; barrier relaxed by at most {relaxed.last_slack:.3g}"))
+                status = f"{status}, relaxed {relaxed_status}"
             seconds.append(time.perf_counter() - start)
+            inside = [name for name in names
+                      if sc.regions[name].shifted(offsets[name][k]).contains(x[:2])]
             if U is not None:
                 u, spare = U[0], U[1:]
             elif spare is not None and len(spare):
                 u, spare = spare[0], spare[1:]
-                events.append((t, f"ipopt: {status}; applied the shifted previous solution"))
+                events.append((t, f"shifted: ipopt {status}; applied the shifted previous solution"))
+            elif inside:
+                u = _escape_input(sc.regions[inside[0]].shifted(offsets[inside[0]][k]), x, dt, u_lo, u_hi)
+                events.append((t, f"escape: ipopt {status}; inside {inside[0]}, leaving by its nearest face"))
             else:
                 u = np.clip(-x[m:] / dt, u_lo, u_hi)
-                events.append((t, f"ipopt: {status}; no previous solution left, braking"))
+                events.append((t, f"braking: ipopt {status}; no previous solution left"))
         u = np.clip(u, u_lo, u_hi)
         fine = plant_step(x, u, tau)
         fine_times = t + tau
@@ -407,6 +436,17 @@ def reference_input(plan, t: float) -> np.ndarray:
     """The plan's input at time ``t`` (held over each of its steps; zero after it ends)."""
     k = int(t / plan.dt + 1e-9)
     return plan.inputs[k] if k < len(plan.inputs) else np.zeros(plan.inputs.shape[1])
+
+
+def _escape_input(box, x: np.ndarray, dt: float, u_lo: np.ndarray, u_hi: np.ndarray) -> np.ndarray:
+    """Full acceleration out of ``box`` through its nearest face; the other axis brakes."""
+    m = len(u_lo)
+    p, v = x[:m], x[m:]
+    u = np.clip(-v / dt, u_lo, u_hi)
+    faces = [(p[i] - box.lo[i], i, -1) for i in range(m)] + [(box.hi[i] - p[i], i, 1) for i in range(m)]
+    _, axis, direction = min(faces)
+    u[axis] = u_hi[axis] if direction > 0 else u_lo[axis]
+    return u
 
 
 def _box_distance(box, p: np.ndarray) -> float:

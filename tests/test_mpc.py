@@ -83,6 +83,24 @@ def test_runtime_assurance_case(case_plan):
     assert open_loop.rho < 0 and tracking.rho < 0
 
 
+def test_infeasible_barriers_are_relaxed_and_no_run_stays_inside(case_plan):
+    # O moving at -45 deg: the hard barrier problem becomes infeasible on the way past it
+    heading = np.radians(-45)
+    motion = mpc.Motion((0.5 * np.cos(heading), 0.5 * np.sin(heading)), 0.0, 2.0)
+    run = mpc.simulate(SC, case_plan, {CASE.obstacle: motion}, progress=False)
+    kinds = {text.split(":")[0] for _, text in run.events}
+    assert "relaxed" in kinds and not kinds & {"braking", "escape"}
+    assert run.success, run
+    obstacle_at_end = SC.regions[CASE.obstacle].shifted(run.obstacle_offsets[CASE.obstacle][-1])
+    assert not obstacle_at_end.contains(run.states[-1, :2])
+
+
+def test_escape_leaves_a_box_by_its_nearest_face():
+    box = Box.from_extent(3, 5, 4, 6)
+    u = mpc._escape_input(box, np.array([3.2, 5.5, 0.3, -0.2]), 0.1, np.array([-0.5, -0.5]), np.array([0.5, 0.5]))
+    assert u[0] == -0.5 and u[1] == pytest.approx(0.5)  # out by the left face (0.2 m); the other axis brakes
+
+
 def test_a_failing_solver_falls_back_and_records_it(case_plan):
     run = mpc.simulate(SC, case_plan, dt=0.1, settings=mpc.Settings(max_iter=1), progress=False)
     assert len(run.events) == len(run.times) - 1  # ipopt cannot converge in one iteration
