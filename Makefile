@@ -17,10 +17,9 @@ $(STAMP): requirements-lock.txt pyproject.toml
 reproduce: $(STAMP)
 	STLREACH_FIDELITY=paper $(BIN)/python -m stlreach_lite reproduce
 
-# every notebook cell may take up to 20 minutes (nbmake's default is 5): on a loaded machine a
-# training cell took over 5 minutes
+# each notebook's cell time budget is in its metadata (execution.timeout), sized for a loaded machine
 test: $(STAMP)
-	STLREACH_FIDELITY=fast $(BIN)/python -m pytest --nbmake --nbmake-timeout=1200 tests notebooks
+	STLREACH_FIDELITY=fast $(BIN)/python -m pytest --nbmake tests notebooks
 
 lint: $(STAMP)
 	$(BIN)/ruff check stlreach_lite tests notebooks benchmarks

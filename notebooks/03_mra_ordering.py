@@ -1,9 +1,11 @@
 # ---
 # jupyter:
+#   execution:
+#     timeout: 600
 #   jupytext:
 #     cell_metadata_filter: -all
 #     formats: ipynb,py:percent
-#     notebook_metadata_filter: kernelspec,jupytext,-jupytext.text_representation.jupytext_version
+#     notebook_metadata_filter: execution,kernelspec,jupytext,-jupytext.text_representation.jupytext_version
 #     text_representation:
 #       extension: .py
 #       format_name: percent

@@ -34,11 +34,11 @@ NEAR = 0.5
 TOLERANCE = 1e-3
 
 
-def solve(name: str):
+def solve(name: str, use_cache: bool | str = False):
     from stlreach_lite import reach, scenarios
 
     sc = scenarios.get(name)
-    return reach.feasible_set(sc, sc.spec(), progress=False, use_cache=False)
+    return reach.feasible_set(sc, sc.spec(), progress=False, use_cache=use_cache)
 
 
 def sample(name: str, values: np.ndarray) -> np.ndarray:
@@ -63,10 +63,9 @@ def write() -> None:
 
 @pytest.mark.skipif(os.environ.get("STLREACH_FIDELITY", "fast") != "fast", reason="the reference is on the fast grids")
 @pytest.mark.parametrize("name", CASES)
-def test_engine_reproduces_the_reference_tubes(name, tmp_path, monkeypatch):
-    monkeypatch.setenv("STLREACH_CACHE_DIR", str(tmp_path / "cache"))
+def test_engine_reproduces_the_reference_tubes(name):
     reference = np.load(REFERENCE)
-    tube = solve(name)
+    tube = solve(name, use_cache="refresh")  # solved anew; stored, so notebook 04 loads rather than repeats it
     assert tube.values.shape == tuple(reference[f"{name}:shape"])
     assert int((tube.values[0] < 0).sum()) == int(reference[f"{name}:feasible_t0"])
     ours, ref = sample(name, tube.values).astype(float), reference[f"{name}:samples"].astype(float)

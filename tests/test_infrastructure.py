@@ -104,7 +104,10 @@ def test_notebook_pair_in_sync_and_clean(py):
                 f"{ipynb.name} cell {i} holds outputs: clear them (`jupyter nbconvert --clear-output "
                 f"--inplace {ipynb.relative_to(ROOT)}`) or {fix}"
             )
-    assert set(paired.metadata) <= {"kernelspec", "jupytext"}, f"{ipynb.name} metadata {set(paired.metadata)}"
+    allowed = {"kernelspec", "jupytext", "execution"}
+    assert set(paired.metadata) <= allowed, f"{ipynb.name} metadata {set(paired.metadata)}"
+    # nbmake reads the cell time budget from here, so that no cell meets its default of 5 minutes
+    assert 0 < paired.metadata.get("execution", {}).get("timeout", 0) <= 900, f"{ipynb.name}: no cell time budget"
 
 
 @pytest.mark.parametrize("py", NOTEBOOKS, ids=lambda p: p.name)
