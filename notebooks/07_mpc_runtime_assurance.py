@@ -42,8 +42,9 @@ import os
 import ipywidgets as w
 import matplotlib.pyplot as plt
 import numpy as np
+from tqdm.auto import tqdm
 
-from stlreach_lite import milp, mpc, plotting, report, scenarios
+from stlreach_lite import clairvoyant, milp, mpc, plotting, report, scenarios
 from stlreach_lite.config import by_fidelity
 from stlreach_lite.widgets import live
 
@@ -174,13 +175,21 @@ report.save_figure(fig, "07_mpc_step_times")
 # lasting 2-6 s. Success means no contact with the obstacle (checked between samples too) and the
 # spec satisfied with the obstacle where it actually was. Some motions push $O$ onto $T_2$'s
 # approach or away from the plan entirely; the table counts them all.
+#
+# Not every contact is the controller's fault: a fast obstacle can run into an agent that cannot
+# accelerate out of its way. For each motion a clairvoyant reference (`clairvoyant.avoidable`: one
+# NLP over the whole mission with the true obstacle trajectory) looks for inputs that keep out of
+# $O$, checked on the plant between samples. Contacts are then counted on the avoidable motions and
+# on the rest separately. (ipopt is local: "not shown avoidable" is likely, not proven, unavoidable.)
 
 # %%
 MOTIONS = mpc.random_motions(by_fidelity(fast=20, paper=100), seed=0)
 outcomes = {c: [] for c in mpc.CONTROLLERS}
 recoveries = collections.Counter()  # MPC with barriers: steps by how it recovered
 ended_inside = 0
-for motion in MOTIONS:
+avoidable = []  # could any control, knowing the motion in advance, have kept out of O?
+for motion in tqdm(MOTIONS, desc="Monte Carlo", unit="motion"):
+    avoidable.append(clairvoyant.avoidable(sc1, plan1, {CASE.obstacle: motion}, dt=DT, duration=CASE.T).avoidable)
     for c in mpc.CONTROLLERS:
         run = mpc.simulate(sc1, plan1, {CASE.obstacle: motion}, dt=DT, controller=c, progress=False)
         outcomes[c].append((run.success, run.collided, run.rho >= 0))
@@ -196,6 +205,12 @@ for c, rows in outcomes.items():
     print(f"{LABELS[c]:>22}   {rows[:, 0].mean():6.0%}   {rows[:, 1].mean():8.0%}   {rows[:, 2].mean():8.0%}")
 print(f"MPC with barriers, steps that needed recovery: {dict(recoveries) or 'none'}; "
       f"runs that end inside O: {ended_inside}")
+avoidable = np.array(avoidable)
+contact = np.array([collided for _, collided, _ in outcomes["mpc_cbf"]])
+contact_split = {"avoidable": (int(contact[avoidable].sum()), int(avoidable.sum())),
+                 "not shown avoidable": (int(contact[~avoidable].sum()), int((~avoidable).sum()))}
+for kind, (hits, total) in contact_split.items():
+    print(f"MPC with barriers on {kind} motions: contact in {hits} of {total}")
 
 # %% [markdown]
 # ## Move the obstacle yourself
@@ -242,6 +257,9 @@ report.add_row(NOTEBOOK, "Monte Carlo", f"success over {len(MOTIONS)} obstacle m
                ", ".join(f"{c} {s:.0%}" for c, s in success.items()),
                f"seeded: speed, heading, start, duration; MPC+barrier recovery steps {dict(recoveries) or 'none'}, "
                f"runs ending inside O {ended_inside}")
+report.add_row(NOTEBOOK, "Monte Carlo", "MPC+barrier contacts on motions a clairvoyant control avoids / on the rest",
+               "-", " / ".join(f"{hits} of {total}" for hits, total in contact_split.values()),
+               "clairvoyant: one NLP over the mission with the true motion, checked between samples")
 assert all(run.success for name in ("either_or", "intersection") for run in tracked[name][2].values())
 assert case_runs["open_loop"].collided and case_runs["mpc"].collided
 assert case_runs["mpc_cbf"].success

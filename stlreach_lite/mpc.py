@@ -243,7 +243,10 @@ class _Controller:
                 c0, c1 = centres[:, j * (N + 1) + k], centres[:, j * (N + 1) + k + 1]
                 h0 = barrier(c0 - half, c0 + half, X[:2, k], self.kappa, ca)
                 h1 = barrier(c1 - half, c1 + half, X[:2, k + 1], self.kappa, ca)
-                g.append(h1 - (1 - settings.gamma) * h0 + (S[j * N + k] if relaxed else 0))
+                if relaxed:  # the least restrictive barrier (gamma = 1: outside at every sample), softened
+                    g.append(h1 + S[j * N + k])
+                else:
+                    g.append(h1 - (1 - settings.gamma) * h0)
                 g_lo.append(0.0)
                 g_hi.append(math.inf)
         if relaxed:

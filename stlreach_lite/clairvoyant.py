@@ -1,0 +1,122 @@
+r"""Could any control have avoided the moving obstacle? A clairvoyant reference for the MPC's Monte Carlo.
+
+The MPC (:mod:`stlreach_lite.mpc`) sees each obstacle where it is now and predicts it at constant
+velocity. The clairvoyant reference knows every :class:`~stlreach_lite.mpc.Motion` in advance and
+asks one question per motion: is there an input sequence, over the whole mission at the MPC's
+sample period ``dt``, that keeps the agent out of every moving obstacle? It solves one long-horizon
+NLP with CasADi (ipopt),
+
+.. math::
+
+    \min_{\mathbf u}\ \sum_{k} \|x_k - \bar x_k\|_Q^2 \quad\text{s.t.}\quad x_{k+1} = A x_k + B u_k,\;
+    x_0 = \bar x_0,\; x_k \in \mathcal X,\; u_k \in \mathcal U,\;
+    h^j\big(p_k - c^j(k\,dt)\big) \ge 0 \text{ for every obstacle } j,
+
+with the exact zero-order-hold model, the plan's trajectory :math:`\bar x` as the reference (so the
+answer stays near the mission), and :func:`mpc.barrier`'s smooth shape around each obstacle at its
+true offset :math:`c^j(t)`. Contact only: the spec need not be satisfied.
+
+ipopt is a local solver, so the answer is one-sided. A solution is checked by simulating its inputs
+on the plant and measuring the clearance between samples; if the check passes, the motion is
+**avoidable** (the inputs are the certificate). If no start (the plan's trajectory, then braking in
+place) gives a checked solution, the motion is reported **not shown avoidable**: likely unavoidable,
+not proven so.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import numpy as np
+
+from .dynamics import zoh_discretisation
+from .mpc import Motion, Settings, barrier, plant_step, reference
+from .scenarios import Scenario
+
+
+@dataclass(frozen=True)
+class Avoidance:
+    """The answer for one set of motions: ``avoidable`` is True with a certificate (``inputs``, whose
+    executed trajectory keeps ``min_clearance > 0``), False when no start gave one."""
+
+    avoidable: bool
+    min_clearance: float
+    inputs: np.ndarray | None
+    states: np.ndarray | None
+    status: str
+
+
+def avoidable(sc: Scenario, plan, obstacles: Mapping[str, Motion], dt: float = 0.1, *,
+              duration: float | None = None, settings: Settings | None = None, substeps: int = 10) -> Avoidance:
+    """Whether some input sequence from the plan's start keeps out of every moving obstacle."""
+    import casadi as ca
+
+    settings = settings or Settings()
+    duration = float(plan.times[-1]) if duration is None else float(duration)
+    N = int(round(duration / dt))
+    n, m = sc.state_dim, len(sc.input_bounds[0])
+    A, B = zoh_discretisation(dt, m)
+    lo, hi = sc.state_bounds
+    u_lo, u_hi = sc.input_bounds
+    xmin, xmax, ymin, ymax = sc.position_bounds
+    margin = settings.margin if settings.margin is not None else 0.01 * min(xmax - xmin, ymax - ymin)
+    kappa = math.log(4.0) / margin
+    times = np.arange(N + 1) * dt
+    ref = reference(plan, times)
+    x0 = np.asarray(plan.states[0], dtype=float)
+
+    X = ca.SX.sym("X", n, N + 1)
+    U = ca.SX.sym("U", m, N)
+    Q = ca.diag(ca.DM(settings.q))
+    cost, g, g_lo, g_hi = 0, [X[:, 0] - x0], [0.0] * n, [0.0] * n
+    for k in range(N):
+        e = X[:, k] - ref[k]
+        cost += ca.mtimes([e.T, Q, e])
+        g.append(X[:, k + 1] - (ca.mtimes(ca.DM(A), X[:, k]) + ca.mtimes(ca.DM(B), U[:, k])))
+        g_lo += [0.0] * n
+        g_hi += [0.0] * n
+    for name, motion in obstacles.items():
+        box = sc.regions[name]
+        offsets = motion.offset(times)
+        for k in range(1, N + 1):
+            lo_k, hi_k = np.array(box.lo) + offsets[k], np.array(box.hi) + offsets[k]
+            g.append(barrier(lo_k, hi_k, X[:2, k], kappa, ca))
+            g_lo.append(0.0)
+            g_hi.append(math.inf)
+    solver = ca.nlpsol("clairvoyant", "ipopt", {"x": ca.vertcat(ca.vec(X), ca.vec(U)), "f": cost,
+                                                 "g": ca.vertcat(*g)},
+                       {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.max_iter": 500})
+    w_lo = np.concatenate([np.tile(lo, N + 1), np.tile(u_lo, N)])
+    w_hi = np.concatenate([np.tile(hi, N + 1), np.tile(u_hi, N)])
+    braking = np.tile(x0 * np.r_[np.ones(m), np.zeros(n - m)], (N + 1, 1))
+    best = Avoidance(False, -math.inf, None, None, "no start tried")
+    for guess in (ref, braking):
+        sol = solver(x0=np.concatenate([guess.ravel(), np.zeros(N * m)]), lbx=w_lo, ubx=w_hi,
+                     lbg=np.array(g_lo), ubg=np.array(g_hi))
+        status = solver.stats()["return_status"]
+        w = np.asarray(sol["x"]).ravel()
+        inputs = np.clip(w[n * (N + 1):].reshape(N, m), u_lo, u_hi)
+        states, clearance = _execute(sc, x0, inputs, dt, obstacles, substeps)
+        answer = Avoidance(clearance > 0, clearance, inputs, states, status)
+        if answer.avoidable:
+            return answer
+        if clearance > best.min_clearance:
+            best = answer
+    return best
+
+
+def _execute(sc: Scenario, x0: np.ndarray, inputs: np.ndarray, dt: float, obstacles: Mapping[str, Motion],
+             substeps: int) -> tuple[np.ndarray, float]:
+    """The plant's states under ``inputs`` and the smallest L-inf clearance, checked between samples."""
+    tau = np.linspace(0.0, dt, substeps + 1)
+    x, states, clearance = x0, [x0], math.inf
+    for k, u in enumerate(inputs):
+        fine = plant_step(x, u, tau)
+        for name, motion in obstacles.items():
+            p = fine[:, :2] - motion.offset(k * dt + tau)
+            clearance = min(clearance, float(np.min(sc.regions[name].value(p))))
+        x = fine[-1]
+        states.append(x)
+    return np.array(states), clearance
