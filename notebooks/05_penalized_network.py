@@ -47,6 +47,7 @@ import os
 import ipywidgets as w
 import matplotlib.pyplot as plt
 import numpy as np
+import torch
 
 from stlreach_lite import neural, plotting, reach, report, scenarios
 from stlreach_lite.config import by_fidelity, fidelity
@@ -191,7 +192,8 @@ for name, net in nets.items():
 print(f"\n{'':>12} {'Scenario 1':>24} {'Scenario 2':>24}")
 print(f"{'Baseline':>12} " + " ".join(f"{hj_seconds[n]:>10.3f} (paper {TABLE1[n][1]:>6})" for n in TABLE1))
 print(f"{'Proposed':>12} " + " ".join(f"{rows[n]['slice']:>10.4f} (paper {TABLE1[n][2]:>6})" for n in TABLE1))
-print(f"ours: {os.cpu_count()} CPU cores, no GPU; the paper's: an AMD Ryzen 7 8845HS with an RTX 4050 GPU")
+print(f"ours: {os.cpu_count()} CPU cores ({neural.device()}, {torch.get_num_threads()} PyTorch thread(s)), no GPU; "
+      "the paper's: an AMD Ryzen 7 8845HS with an RTX 4050 GPU")
 
 # %% [markdown]
 # ## Move the slice
@@ -232,7 +234,8 @@ for name, r in reports.items():
     report.add_row(NOTEBOOK, "Table 1, Proposed", f"network seconds, {name}: (a) 201^2 slice / (b) grid / (c) state",
                    f"{paper_proposed} (query not stated)", f"{q['slice']:.4f} / {q['grid']:.3f} / {q['state']:.5f}",
                    f"ratios {hj_seconds[name] / q['slice']:,.0f} / {hj_seconds[name] / q['grid']:,.0f} / "
-                   f"{hj_seconds[name] / q['state']:,.0f} (paper about 1,000); CPU float32")
+                   f"{hj_seconds[name] / q['state']:,.0f} (paper about 1,000); CPU float32, "
+                   f"{torch.get_num_threads()} PyTorch thread(s)")
     g, m = r.metrics["grid"], r.metrics["near feasible"]
     report.add_row(NOTEBOOK, "Section 3.2.2", f"learned BRT, {name} T = {T:g} s: grid / near the feasible set",
                    "figure only", f"IoU {g['IoU']:.2f} / {m['IoU']:.2f}, false-safe "

@@ -79,9 +79,13 @@ class TrainingSettings:
 
 
 def _torch():
+    """PyTorch on half the cores (``$OMP_NUM_THREADS`` wins): a network this small gains little from
+    more threads (1.3x from 1 to 2 on 2 cores) and loses much when another job holds a core (2 threads
+    beside a busy loop on 2 cores: 4x slower than alone; 1 thread: 1.1x)."""
     import torch
 
-    torch.set_num_threads(os.cpu_count() or 1)
+    if "OMP_NUM_THREADS" not in os.environ:
+        torch.set_num_threads(max(1, (os.cpu_count() or 1) // 2))
     return torch
 
 
