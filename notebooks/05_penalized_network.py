@@ -55,14 +55,15 @@ from stlreach_lite.widgets import live
 
 NOTEBOOK = "05_penalized_network"
 TABLE1 = {"either_or": (10.0, 39.488, 0.038), "intersection": (15.0, 9.153, 0.009)}  # T, paper baseline, proposed
-RUNS = by_fidelity(fast=1, paper=3)
+RUNS = 1  # one cache-off solve per scenario (it includes JAX compiling for the grid: about 20 s at paper)
 print("fidelity:", fidelity(), "| cores:", os.cpu_count())
 
 # %% [markdown]
 # ## The baseline: hj-reachability, timed
 #
-# Scenario 1 at $T = 10$ s and scenario 2 at $T = 15$ s, with the cache off (the mean of three runs
-# at `paper`, as in the paper; one run at `fast`; the first run of a kernel includes JAX's compilation).
+# Scenario 1 at $T = 10$ s and scenario 2 at $T = 15$ s, one run each with the cache off. A kernel's
+# first solve on a grid includes JAX's compilation (about 20 s of scenario 1's paper-fidelity run;
+# `benchmarks/bench_reach.py` times warm solves).
 
 # %%
 tubes, hj_seconds = {}, {}
