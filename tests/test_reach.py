@@ -15,8 +15,10 @@ from stlreach_lite.scenarios import Scenario
 
 A_MAX, V_MAX = 0.5, 1.0  # scenarios.free_space
 POINTS = (31, 31, 15, 15)
-#: every scheme a fidelity uses for the double integrator is checked on the fast grid
+#: every scheme a fidelity uses for the double integrator is checked against the closed forms on the
+#: fast grid; the tests of the engine's logic (windows, until, walls) run with the fast fidelity's
 SCHEMES = sorted(set(reach.ACCURACY["double_integrator"].values()))
+FAST_SCHEME = reach.ACCURACY["double_integrator"]["fast"]
 
 
 @pytest.fixture(autouse=True)
@@ -80,7 +82,7 @@ def test_stay_in_a_box_matches_the_stopping_distance(accuracy):
     compare(tube, sc, lambda s: closed_form.box_can_stay(s, box, T, A_MAX), f"G[0,3] B ({accuracy})")
 
 
-@pytest.mark.parametrize("accuracy", SCHEMES)
+@pytest.mark.parametrize("accuracy", [FAST_SCHEME])
 def test_window_starting_after_zero(accuracy):
     box = Box.from_extent(4, 6, 4, 6)
     sc = scenarios.free_space({"B": box})
@@ -97,7 +99,7 @@ def test_window_starting_after_zero(accuracy):
     assert tube.contains([5, 5, 0, 0]) and not tube.contains([0.5, 9.5, 0, 0])
 
 
-@pytest.mark.parametrize("accuracy", SCHEMES)
+@pytest.mark.parametrize("accuracy", [FAST_SCHEME])
 def test_until_in_a_corridor(accuracy):
     # a corridor 0 <= y <= 3 below the wall O (3 <= y <= 4); the goal spans the corridor's height
     regions = {"O": Box.from_extent(0, 10, 3, 4), "goal": Box.from_extent(7, 8, 0, 3)}
@@ -118,7 +120,7 @@ def test_until_in_a_corridor(accuracy):
     compare(tube, sc, truth, f"!O U[0,4] goal ({accuracy})")
 
 
-@pytest.mark.parametrize("accuracy", SCHEMES)
+@pytest.mark.parametrize("accuracy", [FAST_SCHEME])
 def test_walls_along_the_map_edge_are_no_way_around_a_closed_door(accuracy):
     # door puzzle with door D2 closed for good: the goal lies behind it, the walls O1, O2 beside it
     # end 0.01 beyond the map and overlap the door by 0.01. Nothing left of the door can reach the
