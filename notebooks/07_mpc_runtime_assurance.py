@@ -213,6 +213,15 @@ for kind, (hits, total) in contact_split.items():
     print(f"MPC with barriers on {kind} motions: contact in {hits} of {total}")
 
 # %% [markdown]
+# **Reading the split.** At the paper fidelity the clairvoyant control keeps out of $O$ on every one
+# of the 100 motions, so each contact of the MPC is the controller's, not the motion's: 2 of 100
+# (`paper_figures/REPORT.md`). In the case we took apart by hand (the sliders' heading $-60°$), the
+# cause is foresight, not effort: when the barrier problem first becomes infeasible, contact is
+# already unavoidable at $|u| \le 0.5$ (braking takes $v^2 / 2a$), and the constant-velocity
+# prediction over a 2 s horizon did not see it coming. The relaxed recovery (circles in the figures)
+# keeps the damage small, and no run ends inside $O$.
+
+# %% [markdown]
 # ## Move the obstacle yourself
 #
 # The sliders shift $O$ before the start, set its speed, heading and start time, and re-run the plan

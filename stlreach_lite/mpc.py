@@ -37,13 +37,14 @@ it at constant velocity over its horizon. The plant is simulated with the exact 
 sample interval, not only at the samples.
 
 **Recovery.** If the barrier-constrained problem has no solution (ipopt reports infeasibility or does
-not converge), the step solves it again with the barrier rows relaxed, ``h^j(x_{l+1|k}) + s_l^j \ge
-(1 - \gamma) h^j(x_{l|k})``, ``s \ge 0``, with ``slack_weight * sum(s + s^2)`` added to the cost (an
-exact penalty: no slack when the hard problem is feasible), and records the largest slack. If that
-fails too, it applies the next input of the previous solution (shifted by one step) while one
-remains. Otherwise, inside a keep-out region it accelerates out by the nearest face (the shortest
-way out), and elsewhere it brakes (``u = -clip(v / dt, a_max)``). Every such step is recorded in
-:attr:`Run.events`, tagged ``relaxed``, ``shifted``, ``escape`` or ``braking``. A run never raises
+not converge), the step solves it again with the least restrictive barrier, softened:
+``h^j(x_{l+1|k}) + s_l^j \ge 0`` (``gamma = 1``: outside the shape at every predicted sample),
+``s \ge 0``, with ``slack_weight * sum(s + s^2)`` added to the cost (an exact penalty: no slack
+when some prediction keeps out), and records the largest slack. If that fails too: inside a
+keep-out region the step accelerates out by the nearest face (the shortest way out); elsewhere it
+applies the next input of the previous solution (shifted by one step) while one remains, and
+otherwise brakes (``u = -clip(v / dt, a_max)``). Every such step is recorded in
+:attr:`Run.events`, tagged ``relaxed``, ``escape``, ``shifted`` or ``braking``. A run never raises
 for an infeasible step.
 """
 
@@ -410,12 +411,12 @@ def simulate(sc: Scenario, plan, obstacles: Mapping[str, Motion] | None = None, 
                       if sc.regions[name].shifted(offsets[name][k]).contains(x[:2])]
             if U is not None:
                 u, spare = U[0], U[1:]
-            elif spare is not None and len(spare):
-                u, spare = spare[0], spare[1:]
-                events.append((t, f"shifted: ipopt {status}; applied the shifted previous solution"))
             elif inside:
                 u = _escape_input(sc.regions[inside[0]].shifted(offsets[inside[0]][k]), x, dt, u_lo, u_hi)
                 events.append((t, f"escape: ipopt {status}; inside {inside[0]}, leaving by its nearest face"))
+            elif spare is not None and len(spare):
+                u, spare = spare[0], spare[1:]
+                events.append((t, f"shifted: ipopt {status}; applied the shifted previous solution"))
             else:
                 u = np.clip(-x[m:] / dt, u_lo, u_hi)
                 events.append((t, f"braking: ipopt {status}; no previous solution left"))
