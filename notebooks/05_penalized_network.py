@@ -25,10 +25,10 @@
 # scenario 2 at $T = 10$ s, with the metrics of section 3.2.2.
 #
 # **Needs** torch (CPU build) and the HJ tubes (solved here, timed, with the cache off).
-# **Takes** about 4 minutes at `STLREACH_FIDELITY=fast` on 2 cores (1,500 training steps per
-# network, one timed HJ run per scenario) and 54 minutes at `paper` with the trained weights in the
-# cache (six timed HJ runs: three per scenario), about 20 minutes more to train the three networks
-# (30,000 steps, about 6.5 minutes each).
+# **Takes** about 3 minutes at `STLREACH_FIDELITY=fast` on 2 cores (1,500 training steps per
+# network, one timed HJ run per scenario) and 45 minutes at `paper` from an empty network cache:
+# the two timed HJ runs (4 and 9.5 minutes) and three networks to train (30,000 steps, about 12
+# minutes each on one PyTorch thread); with the weights cached, about 15 minutes.
 #
 # The network $\tilde h_\theta(t, x)$: four hidden layers of 128 ReLU units, trained on every grid
 # point at every stored time of the tube with
