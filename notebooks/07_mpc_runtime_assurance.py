@@ -180,7 +180,7 @@ report.save_figure(fig, "07_mpc_step_times")
 # accelerate out of its way. For each motion a clairvoyant reference (`clairvoyant.avoidable`: one
 # NLP over the whole mission with the true obstacle trajectory) looks for inputs that keep out of
 # $O$, checked on the plant between samples. Contacts are then counted on the avoidable motions and
-# on the rest separately. (ipopt is local: "not shown avoidable" is likely, not proven, unavoidable.)
+# on the rest separately. (ipopt is local: "no avoiding control found" means likely, not proven, unavoidable.)
 
 # %%
 MOTIONS = mpc.random_motions(by_fidelity(fast=20, paper=100), seed=0)
@@ -208,7 +208,7 @@ print(f"MPC with barriers, steps that needed recovery: {dict(recoveries) or 'non
 avoidable = np.array(avoidable)
 contact = np.array([collided for _, collided, _ in outcomes["mpc_cbf"]])
 contact_split = {"avoidable": (int(contact[avoidable].sum()), int(avoidable.sum())),
-                 "not shown avoidable": (int(contact[~avoidable].sum()), int((~avoidable).sum()))}
+                 "the rest (no avoiding control found)": (int(contact[~avoidable].sum()), int((~avoidable).sum()))}
 for kind, (hits, total) in contact_split.items():
     print(f"MPC with barriers on {kind} motions: contact in {hits} of {total}")
 
@@ -218,8 +218,9 @@ for kind, (hits, total) in contact_split.items():
 # (`paper_figures/REPORT.md`). In the case we took apart by hand (the sliders' heading $-60°$), the
 # cause is foresight, not effort: when the barrier problem first becomes infeasible, contact is
 # already unavoidable at $|u| \le 0.5$ (braking takes $v^2 / 2a$), and the constant-velocity
-# prediction over a 2 s horizon did not see it coming. The relaxed recovery (circles in the figures)
-# keeps the damage small, and no run ends inside $O$.
+# prediction over a 2 s horizon did not see it coming. The relaxed recovery keeps the damage small,
+# and no run ends inside $O$: set the heading slider below to $-75°$ and its steps appear as circles
+# along the path (the default case needs none).
 
 # %% [markdown]
 # ## Move the obstacle yourself

@@ -19,7 +19,7 @@ true offset :math:`c^j(t)`. Contact only: the spec need not be satisfied.
 ipopt is a local solver, so the answer is one-sided. A solution is checked by simulating its inputs
 on the plant and measuring the clearance between samples; if the check passes, the motion is
 **avoidable** (the inputs are the certificate). If no start (the plan's trajectory, then braking in
-place) gives a checked solution, the motion is reported **not shown avoidable**: likely unavoidable,
+place) gives a checked solution, the motion is reported **no avoiding control found**: likely unavoidable,
 not proven so.
 """
 
