@@ -32,7 +32,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .dynamics import zoh_discretisation
-from .mpc import Motion, Settings, barrier, plant_step, reference
+from .mpc import Motion, Settings, _box_distance, barrier, barrier_sharpness, plant_step, reference
 from .scenarios import Scenario
 
 
@@ -60,9 +60,7 @@ def avoidable(sc: Scenario, plan, obstacles: Mapping[str, Motion], dt: float = 0
     A, B = zoh_discretisation(dt, m)
     lo, hi = sc.state_bounds
     u_lo, u_hi = sc.input_bounds
-    xmin, xmax, ymin, ymax = sc.position_bounds
-    margin = settings.margin if settings.margin is not None else 0.01 * min(xmax - xmin, ymax - ymin)
-    kappa = math.log(4.0) / margin
+    kappa = barrier_sharpness(sc, settings)
     times = np.arange(N + 1) * dt
     ref = reference(plan, times)
     x0 = np.asarray(plan.states[0], dtype=float)
@@ -116,7 +114,7 @@ def _execute(sc: Scenario, x0: np.ndarray, inputs: np.ndarray, dt: float, obstac
         fine = plant_step(x, u, tau)
         for name, motion in obstacles.items():
             p = fine[:, :2] - motion.offset(k * dt + tau)
-            clearance = min(clearance, float(np.min(sc.regions[name].value(p))))
+            clearance = min(clearance, _box_distance(sc.regions[name], p))
         x = fine[-1]
         states.append(x)
     return np.array(states), clearance

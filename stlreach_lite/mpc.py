@@ -190,6 +190,13 @@ def barrier(box_lo, box_hi, p, kappa: float, xp=np):
     return top + xp.log(total) / kappa - math.log(4.0) / kappa
 
 
+def barrier_sharpness(sc: Scenario, settings: Settings) -> float:
+    """``kappa = ln 4 / margin``, the margin defaulting to 1 % of the map's shorter side."""
+    xmin, xmax, ymin, ymax = sc.position_bounds
+    margin = settings.margin if settings.margin is not None else 0.01 * min(xmax - xmin, ymax - ymin)
+    return math.log(4.0) / margin
+
+
 class _Controller:
     """One ipopt problem per scenario, horizon and obstacle count, re-solved with new parameters."""
 
@@ -204,9 +211,7 @@ class _Controller:
         A, B = zoh_discretisation(dt, m)
         lo, hi = sc.state_bounds
         u_lo, u_hi = sc.input_bounds
-        xmin, xmax, ymin, ymax = sc.position_bounds
-        margin = settings.margin if settings.margin is not None else 0.01 * min(xmax - xmin, ymax - ymin)
-        self.kappa = math.log(4.0) / margin
+        self.kappa = barrier_sharpness(sc, settings)
 
         X = ca.SX.sym("X", n, N + 1)
         U = ca.SX.sym("U", m, N)
@@ -407,8 +412,8 @@ def simulate(sc: Scenario, plan, obstacles: Mapping[str, Motion] | None = None, 
                     events.append((t, f"relaxed: ipopt {status}; barrier relaxed by at most {relaxed.last_slack:.3g}"))
                 status = f"{status}, relaxed {relaxed_status}"
             seconds.append(time.perf_counter() - start)
-            inside = [name for name in names
-                      if sc.regions[name].shifted(offsets[name][k]).contains(x[:2])]
+            inside = [] if U is not None else [name for name in names
+                                                 if sc.regions[name].shifted(offsets[name][k]).contains(x[:2])]
             if U is not None:
                 u, spare = U[0], U[1:]
             elif inside:
