@@ -25,10 +25,10 @@
 # scenario 2 at $T = 10$ s, with the metrics of section 3.2.2.
 #
 # **Needs** torch (CPU build) and the HJ tubes (solved here, timed, with the cache off).
-# **Takes** about 3 minutes at `STLREACH_FIDELITY=fast` on 2 cores (1,500 training steps per
-# network, one timed HJ run per scenario) and 45 minutes at `paper` from an empty network cache:
-# the two timed HJ runs (4 and 9.5 minutes) and three networks to train (30,000 steps, about 12
-# minutes each on one PyTorch thread); with the weights cached, about 15 minutes.
+# **Takes** (2 cores) about 1 minute at `STLREACH_FIDELITY=fast` (one timed HJ run per scenario;
+# the networks' weights ship with the package) and about 15 minutes at `paper` (the two timed HJ
+# runs: 4 and 9.5 minutes). Training anew costs 1,500 steps per network at `fast` (about a minute
+# each) and 30,000 at `paper` (about 12 minutes each on one PyTorch thread).
 #
 # The network $\tilde h_\theta(t, x)$: four hidden layers of 128 ReLU units, trained on every grid
 # point at every stored time of the tube with
@@ -77,15 +77,18 @@ for name, (T, paper_baseline, _) in TABLE1.items():
 # %% [markdown]
 # ## Training
 #
-# One network per tube (seeded; the weights are cached under a hash of the tube and the settings),
-# and, for the ablation, the same network without the penalty ($\lambda = 0$) on scenario 1.
+# One network per tube, and, for the ablation, the same network without the penalty ($\lambda = 0$) on
+# scenario 1. Training is seeded and deterministic; the weights are stored under a hash of the tube's
+# inputs and every training setting. These three ship with the package at both fidelities (trained by
+# this same code), so the cell below loads them; `neural.fit(tube, use_cache=False)` trains anew
+# (the training time is printed), and any change to the tube or a setting trains too.
 
 # %%
 nets = {name: neural.fit(tube) for name, tube in tubes.items()}
 ablation = neural.fit(tubes["either_or"], neural.TrainingSettings(penalty=0.0))
-for name, net in nets.items():
-    print(f"{name}: trained {net.settings.steps} steps in {net.train_seconds:.1f} s"
-          f"{' (weights from the cache)' if net.from_cache else ''}")
+WHERE = {"trained": "trained here", "cache": "read from the cache", "shipped": "shipped with the package"}
+for name, net in {**nets, "either_or, lambda = 0": ablation}.items():
+    print(f"{name}: {net.settings.steps} steps, {net.train_seconds:.1f} s of training; weights {WHERE[net.source]}")
 
 fig, axes = plt.subplots(1, 2, figsize=(12, 3.5))
 for ax, (name, net) in zip(axes, nets.items()):

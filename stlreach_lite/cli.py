@@ -1,6 +1,8 @@
 """``python -m stlreach_lite reproduce``: run every notebook in order and write ``REPORT.md``;
 ``python -m stlreach_lite cache [--clear [KIND]]``: list the cache's entries with their sizes, or
-delete them.
+delete them; ``python -m stlreach_lite ship-networks``: train (or load) notebook 05's networks at
+``$STLREACH_FIDELITY`` and store their weights in ``stlreach_lite/pretrained/`` (for maintainers,
+after a change that alters a tube or a training setting).
 
 The notebooks save their figures and report rows through :mod:`stlreach_lite.report`; this
 command only executes them (at ``$STLREACH_FIDELITY``, ``paper`` by default) and gathers the rows.
@@ -83,18 +85,32 @@ def show_cache(clear: str | None) -> int:
     return 0
 
 
+def ship_networks() -> int:
+    from . import neural, reach, scenarios
+
+    print(f"fidelity {fidelity()}: {len(neural.NOTEBOOK_NETWORKS)} networks -> {neural.PRETRAINED_DIR}")
+    for name, T, overrides in neural.NOTEBOOK_NETWORKS:
+        sc = scenarios.get(name)
+        net = neural.fit(reach.feasible_set(sc, sc.spec(T)), neural.TrainingSettings(**overrides))
+        path = neural.ship(net)
+        print(f"  {name} T = {T:g} {overrides or ''}: {net.source}, {path.name} ({path.stat().st_size / 1024:.0f} KiB)")
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m stlreach_lite")
     sub = parser.add_subparsers(dest="command", required=True)
     rep = sub.add_parser("reproduce", help="run the notebooks and write paper_figures/REPORT.md")
     rep.add_argument("notebooks", nargs="*", help="prefixes such as 01 or 04_hj (default: all)")
-    rep.add_argument("--fidelity", choices=FIDELITIES, help=f"overrides ${FIDELITY_VARIABLE}")
     cached = sub.add_parser("cache", help="list the cached tubes and networks with their sizes, or clear them")
     cached.add_argument("--clear", nargs="?", const="all", metavar="KIND",
                         help="delete every entry, or those of one kind (tubes, networks)")
+    ship = sub.add_parser("ship-networks", help="store notebook 05's networks in stlreach_lite/pretrained/")
+    for command in (rep, ship):
+        command.add_argument("--fidelity", choices=FIDELITIES, help=f"overrides ${FIDELITY_VARIABLE}")
     args = parser.parse_args(argv)
     if args.command == "cache":
         return show_cache(args.clear)
     if args.fidelity:
         os.environ[FIDELITY_VARIABLE] = args.fidelity
-    return reproduce(args.notebooks)
+    return ship_networks() if args.command == "ship-networks" else reproduce(args.notebooks)

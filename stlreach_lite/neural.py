@@ -31,25 +31,33 @@ sample is false-safe under the margin exceeds ``eps_cal`` with probability at mo
 ``beta = (1 - eps_cal)^N <= exp(-eps_cal N)``: ``N >= ln(1/beta) / eps_cal`` suffices. The truth here
 is the grid tube, not the exact value function.
 
-Weights are cached under a hash of the tube's content and every training setting, saved with
-``torch.save`` and read with ``torch.load(..., weights_only=True)``.
+Weights are cached under a hash of the tube's inputs and every training setting
+(:func:`network_key`), saved with ``torch.save`` and read with ``torch.load(..., weights_only=True)``.
+The networks notebook 05 trains (:data:`NOTEBOOK_NETWORKS`) ship with the package at both fidelities
+(``stlreach_lite/pretrained/``), so a reader loads them instead of waiting; ``use_cache=False``
+trains anew, and a network whose tube or settings changed is trained, since its key is not shipped.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import hashlib
 import math
 import os
 import time
 import warnings
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
 from . import cache
 from .config import by_fidelity
 from .tube import BIG, free_pair, slice_of
+
+#: weights trained by the maintainers (``python -m stlreach_lite ship-networks``, at each fidelity)
+PRETRAINED_DIR = Path(__file__).parent / "pretrained"
+#: the networks of notebook 05: (scenario, mission time T, TrainingSettings fields that differ)
+NOTEBOOK_NETWORKS = (("either_or", 10.0, {}), ("intersection", 15.0, {}), ("either_or", 10.0, {"penalty": 0.0}))
 
 
 @dataclass(frozen=True)
@@ -104,15 +112,13 @@ def _mlp(torch, inputs: int, hidden: int, layers: int):
     return torch.nn.Sequential(*modules)
 
 
-def tube_fingerprint(tube) -> str:
-    """A hash of the tube's content (values, times, axes, spec, scenario): the key its network is cached under."""
-    digest = hashlib.sha256()
-    digest.update(np.ascontiguousarray(tube.values, dtype=np.float32).tobytes())
-    digest.update(np.asarray(tube.times, dtype=np.float64).tobytes())
-    for axis in tube.axes:
-        digest.update(np.asarray(axis, dtype=np.float64).tobytes())
-    digest.update(f"{tube.scenario}|{tube.spec}".encode())
-    return digest.hexdigest()[:24]
+def network_key(tube_key: str, settings: TrainingSettings) -> str:
+    """What a network is cached (and shipped) under: the key of its tube's inputs
+    (:func:`stlreach_lite.reach.tube_key`), every training setting and the PyTorch version."""
+    from importlib.metadata import version
+
+    return cache.key({"tube": tube_key, "training": dataclasses.asdict(settings.resolved()),
+                      "torch": version("torch")})
 
 
 @dataclass
@@ -147,12 +153,16 @@ class ValueNetwork:
     model: object = field(repr=False)
     history: dict[str, list[float]]
     train_seconds: float
-    from_cache: bool
+    source: str  # "trained" here, read from the "cache", or "shipped" with the package
     clip: float
     delta: float = 0.0
     calibration: dict[str, float] = field(default_factory=dict)
     _report: Report | None = field(default=None, repr=False)
     _on_grid: np.ndarray | None = field(default=None, repr=False)
+
+    @property
+    def from_cache(self) -> bool:
+        return self.source != "trained"
 
     # ---- inference -------------------------------------------------------------------------
     @property
@@ -285,12 +295,6 @@ def _inside_points(tube) -> np.ndarray:
     return np.stack([g[mask] for g in grids], axis=-1)
 
 
-def _cache_inputs(tube, settings: TrainingSettings) -> dict:
-    import torch
-
-    return {"tube": tube_fingerprint(tube), "training": dataclasses.asdict(settings), "torch": torch.__version__}
-
-
 def _load_weights(torch, path, where) -> dict | None:
     """Cached weights, or ``None`` (with a warning if the entry is there but cannot be read)."""
     if not path.exists():
@@ -317,12 +321,20 @@ def fit(tube, settings: TrainingSettings | None = None, *, progress: bool = True
     clip = float(finite.max()) if finite.size else 1.0
     if settings.target_clip is not None:
         clip = min(clip, float(settings.target_clip))
-    path = cache.cache_dir("networks") / f"{cache.key(_cache_inputs(tube, settings))}.pt"
+    if not tube.provenance.inputs_key:
+        raise ValueError("this tube has no inputs key (tube.provenance.inputs_key): make it with reach.feasible_set")
+    name = f"{network_key(tube.provenance.inputs_key, settings)}.pt"
+    path = cache.cache_dir("networks") / name
 
     torch.manual_seed(settings.seed)
     where = device()
     model = _mlp(torch, 1 + len(tube.axes), settings.hidden, settings.layers).to(where)
-    saved = _load_weights(torch, path, where) if use_cache else None
+    saved, source = None, "trained"
+    for place, candidate in (("cache", path), ("shipped", PRETRAINED_DIR / name)) if use_cache else ():
+        saved = _load_weights(torch, candidate, where)
+        if saved is not None:
+            source = place
+            break
     from_cache = saved is not None
     if from_cache:
         model.load_state_dict(saved["state_dict"])
@@ -363,14 +375,30 @@ def fit(tube, settings: TrainingSettings | None = None, *, progress: bool = True
                 history["penalty"].append(float(penalty.detach()))
                 bar.set_postfix(loss=f"{history['loss'][-1]:.4f}")
         train_seconds = time.perf_counter() - start
-        if use_cache:
-            weights = {name: value.cpu() for name, value in model.state_dict().items()}
-            saved = {"state_dict": weights, "history": history, "train_seconds": train_seconds}
-            cache.write_atomically(path, lambda f: torch.save(saved, f))
     model.eval()
-    net = ValueNetwork(tube, settings, model, history, train_seconds, from_cache, clip)
+    net = ValueNetwork(tube, settings, model, history, train_seconds, source, clip)
+    if use_cache and source == "trained":
+        _save_weights(net, path)
     _calibrate(net)
     return net
+
+
+def _save_weights(net: ValueNetwork, path: Path) -> Path:
+    torch = _torch()
+    weights = {name: value.cpu() for name, value in net.model.state_dict().items()}
+    saved = {"state_dict": weights, "history": net.history, "train_seconds": net.train_seconds}
+    return cache.write_atomically(path, lambda f: torch.save(saved, f))
+
+
+def shipped_path(tube_key: str, settings: TrainingSettings | None = None) -> Path:
+    """Where the pretrained weights for a tube (by its :func:`~stlreach_lite.reach.tube_key`) ship."""
+    return PRETRAINED_DIR / f"{network_key(tube_key, settings or TrainingSettings())}.pt"
+
+
+def ship(net: ValueNetwork) -> Path:
+    """Store ``net``'s weights with the package (a maintainer's step; see :data:`NOTEBOOK_NETWORKS`)."""
+    PRETRAINED_DIR.mkdir(exist_ok=True)
+    return _save_weights(net, shipped_path(net.tube.provenance.inputs_key, net.settings))
 
 
 def _calibrate(net: ValueNetwork) -> None:

@@ -34,7 +34,7 @@ __all__ = [
     "ACCURACY", "BIG", "ENGINE_REVISION", "KEEP_OUT_FLOOR", "RESOLUTION", "TIME_INVARIANT_MRA", "TIME_STEP",
     "GridSpec", "GridTooLargeError", "MRAOptions", "NaiveConjunctionWarning", "Programme", "SetComparison",
     "Tube", "TubeSlice", "box_beyond_bounds", "compare_sets", "default_grid", "feasible_set", "free_pair",
-    "programme", "slice_of", "time_feasible_set",
+    "programme", "slice_of", "time_feasible_set", "tube_key",
 ]
 
 #: hj-reachability accuracy per dynamics and fidelity, chosen against the closed forms
@@ -79,6 +79,32 @@ def programme(sc: Scenario, spec: stl.Formula | str, mra_options: MRAOptions | N
     return compile_formula(_parsed(sc, spec), mra_options or MRAOptions())
 
 
+def _context(sc: Scenario, spec: stl.Formula | str, grid_points, accuracy, time_step, mra_options, progress,
+             use_cache):
+    from .executor import Context
+
+    spec = _parsed(sc, spec)
+    grid = default_grid(sc, grid_points)
+    accuracy = accuracy or by_fidelity(**ACCURACY[sc.dynamics])
+    if accuracy not in ("low", "medium", "high", "very_high"):
+        raise ValueError(f"accuracy {accuracy!r}: use low, medium, high or very_high")
+    time_step = float(time_step or by_fidelity(**TIME_STEP[sc.dynamics]))
+    if use_cache not in (True, False, "refresh"):
+        raise ValueError(f"use_cache must be True, False or 'refresh', got {use_cache!r}")
+    return spec, Context(sc, grid, accuracy, time_step, progress, use_cache, options=mra_options or MRAOptions())
+
+
+def tube_key(sc: Scenario, spec: stl.Formula | str, *, grid_points: tuple[int, ...] | None = None,
+             accuracy: str | None = None, time_step: float | None = None,
+             mra_options: MRAOptions | None = None) -> str:
+    """The cache key of the tube :func:`feasible_set` returns for these arguments (a hash of every
+    input, the engine revision included), computed without solving: ``tube.provenance.inputs_key``."""
+    from . import cache
+
+    spec, ctx = _context(sc, spec, grid_points, accuracy, time_step, mra_options, False, True)
+    return cache.key(ctx.cache_inputs(str(spec), spec.regions()))
+
+
 def feasible_set(sc: Scenario, spec: stl.Formula | str, *, grid_points: tuple[int, ...] | None = None,
                  accuracy: str | None = None, time_step: float | None = None, mra_options: MRAOptions | None = None,
                  progress: bool = True, use_cache: bool | str = True) -> Tube:
@@ -91,26 +117,20 @@ def feasible_set(sc: Scenario, spec: stl.Formula | str, *, grid_points: tuple[in
     (:mod:`stlreach_lite.cache`); ``use_cache="refresh"`` solves anew and stores the result, ``False``
     neither reads nor writes.
     """
-    from .executor import Context, compiled_tube
+    from . import cache
+    from .executor import compiled_tube
 
-    spec = _parsed(sc, spec)
-    grid = default_grid(sc, grid_points)
-    accuracy = accuracy or by_fidelity(**ACCURACY[sc.dynamics])
-    if accuracy not in ("low", "medium", "high", "very_high"):
-        raise ValueError(f"accuracy {accuracy!r}: use low, medium, high or very_high")
-    time_step = float(time_step or by_fidelity(**TIME_STEP[sc.dynamics]))
-    if use_cache not in (True, False, "refresh"):
-        raise ValueError(f"use_cache must be True, False or 'refresh', got {use_cache!r}")
-    ctx = Context(sc, grid, accuracy, time_step, progress, use_cache, options=mra_options or MRAOptions())
+    spec, ctx = _context(sc, spec, grid_points, accuracy, time_step, mra_options, progress, use_cache)
     start = time.perf_counter()
     times, values, parts = compiled_tube(ctx, spec)
     provenance = Provenance(
-        grid=grid, accuracy=accuracy, time_step=time_step, dynamics=sc.dynamics,
+        grid=ctx.grid, accuracy=ctx.accuracy, time_step=ctx.time_step, dynamics=sc.dynamics,
         state_bounds=(tuple(sc.state_bounds[0].tolist()), tuple(sc.state_bounds[1].tolist())),
         mra_options=ctx.options, solves=tuple(ctx.solves), mra=tuple(ctx.mra_log),
-        solve_seconds=time.perf_counter() - start, engine_revision=ENGINE_REVISION)
+        solve_seconds=time.perf_counter() - start, engine_revision=ENGINE_REVISION,
+        inputs_key=cache.key(ctx.cache_inputs(str(spec), spec.regions())))
     names = tuple(stl.STATE_NAMES[: sc.state_dim]) if sc.dynamics == "double_integrator" else ("px", "py")
-    return Tube(values, times, grid.axes(), str(spec), sc.name, names, provenance, parts)
+    return Tube(values, times, ctx.grid.axes(), str(spec), sc.name, names, provenance, parts)
 
 
 def time_feasible_set(sc: Scenario, spec: stl.Formula | str, runs: int = 1, **options) -> tuple[list[float], Tube]:

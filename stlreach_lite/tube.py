@@ -71,6 +71,9 @@ class Provenance:
     mra: tuple[MRARecord, ...] = ()
     solve_seconds: float = 0.0
     engine_revision: int = 0
+    #: the cache key of the tube's inputs (:func:`stlreach_lite.reach.tube_key`): what a network trained
+    #: on the tube is cached under
+    inputs_key: str = ""
 
     @property
     def from_cache(self) -> bool:

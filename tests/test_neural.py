@@ -45,6 +45,33 @@ def test_training_is_deterministic_and_cached(tube):
     assert not other.from_cache  # a changed setting is a different key
 
 
+def test_shipped_weights_are_read_when_the_cache_has_none(tube, tmp_path, monkeypatch):
+    monkeypatch.setattr(neural, "PRETRAINED_DIR", tmp_path / "pretrained")
+    trained = neural.fit(tube, SMALL, progress=False, use_cache=False)
+    path = neural.ship(trained)
+    assert path == neural.shipped_path(reach.tube_key(scenarios.get("conflict"), "F[0,2] A"), SMALL)
+    shipped = neural.fit(tube, SMALL, progress=False)  # the private cache is empty
+    x = np.random.default_rng(2).uniform(-4, 4, size=(200, 2))
+    assert shipped.source == "shipped" and np.array_equal(shipped.value(x, 0.5), trained.value(x, 0.5))
+    assert shipped.history == trained.history
+    assert neural.fit(tube, SMALL, progress=False, use_cache=False).source == "trained"
+
+
+@pytest.mark.parametrize("fidelity", ["fast", "paper"])
+def test_notebook_networks_ship_for_the_current_engine_and_settings(fidelity, monkeypatch):
+    # notebook 05 loads these instead of training; a change to a tube's inputs, the engine revision
+    # or a training default changes the key, and this names the command that ships them anew
+    monkeypatch.setenv("STLREACH_FIDELITY", fidelity)
+    missing = []
+    for name, T, overrides in neural.NOTEBOOK_NETWORKS:
+        sc = scenarios.get(name)
+        path = neural.shipped_path(reach.tube_key(sc, sc.spec(T)), neural.TrainingSettings(**overrides))
+        if not path.is_file():
+            missing.append(f"{name} T = {T:g} {overrides}")
+    assert not missing, (f"not shipped at {fidelity}: {'; '.join(missing)}; run "
+                         f"`.venv/bin/python -m stlreach_lite ship-networks --fidelity {fidelity}`")
+
+
 def test_penalty_shrinks_the_learned_set(tube):
     # the paper's sign: the penalty acts where h > 0 and pushes h_theta above eps, so it removes
     # false-safe points (and never adds any); a strong lambda makes the effect unmistakable
