@@ -19,7 +19,7 @@ reproduce: $(STAMP)
 
 # each notebook's cell time budget is in its metadata (execution.timeout), sized for a loaded machine
 test: $(STAMP)
-	STLREACH_FIDELITY=fast $(BIN)/python -m pytest --nbmake tests notebooks
+	STLREACH_FIDELITY=fast $(BIN)/python -m pytest -n 2 --dist loadgroup --nbmake tests notebooks
 
 lint: $(STAMP)
 	$(BIN)/ruff check stlreach_lite tests notebooks benchmarks
