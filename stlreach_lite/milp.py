@@ -25,6 +25,13 @@ double integrator at ``dt``; ``model="euler"`` is stlpy's ``A = [[I, dt I], [0, 
 (the paper's ``A = [[I, I], [0, I]]`` at ``dt = 1``), offered for comparison with stlpy. The
 single-integrator toy uses ``x_{k+1} = x_k + dt u_k`` in both.
 
+**Replanning** (beyond the paper, for runtime assurance). ``executed`` fixes the states already
+visited, ``x_0 .. x_K`` at ``0, dt, .., K dt``, and the dynamics hold from step ``K`` on: the spec is
+still encoded over the whole trajectory, so what the executed part achieved counts (a dwell already
+begun, a target already reached) and the MILP plans only what remains. ``region_offsets`` moves
+regions per step (``{name: shifts}``, one shift per step, as in :func:`stlreach_lite.stl.robustness`):
+a keep-out region is where it was for the executed steps and wherever the caller expects it after.
+
 Back ends behind one interface (:func:`solve_model`): HiGHS through ``highspy`` (default) and Gurobi
 through ``gurobipy`` (optional; its pip licence caps models at 2000 variables and 2000 constraints).
 """
@@ -121,6 +128,27 @@ def solve_model(model: Model, solver: str = "highs", time_limit: float = 60.0, e
     raise ValueError(f"unknown solver {solver!r}; use one of {', '.join(SOLVERS)}")
 
 
+def _new_highs(highspy, verbose: bool):
+    """A ``Highs`` instance; unless ``verbose``, without the banner it writes to file descriptor 1 on
+    construction, before any option can be set (it would appear in every notebook cell that plans)."""
+    import os
+    import sys
+
+    if verbose:
+        return highspy.Highs()
+    sys.stdout.flush()
+    saved = os.dup(1)
+    try:
+        with open(os.devnull, "w") as null:
+            os.dup2(null.fileno(), 1)
+            h = highspy.Highs()
+            h.setOptionValue("output_flag", False)
+    finally:
+        os.dup2(saved, 1)
+        os.close(saved)
+    return h
+
+
 def _solve_highs(model: Model, time_limit: float, explain: bool, verbose: bool) -> Solution:
     import highspy
 
@@ -138,8 +166,7 @@ def _solve_highs(model: Model, time_limit: float, explain: bool, verbose: bool) 
     lp.a_matrix_.start_, lp.a_matrix_.index_, lp.a_matrix_.value_ = A.indptr, A.indices, A.data
     lp.integrality_ = [highspy.HighsVarType.kInteger if i else highspy.HighsVarType.kContinuous
                        for i in model.integer]
-    h = highspy.Highs()
-    h.setOptionValue("output_flag", verbose)
+    h = _new_highs(highspy, verbose)
     h.setOptionValue("time_limit", float(time_limit))
     h.setOptionValue("mip_rel_gap", 1e-9)
     h.setOptionValue("mip_abs_gap", 1e-9)
@@ -235,8 +262,8 @@ def _solve_gurobi(model: Model, time_limit: float, explain: bool, verbose: bool)
 
 class _Encoder:
     def __init__(self, model: Model, x_vars: np.ndarray, state_lo: np.ndarray, state_hi: np.ndarray,
-                 rho: int, rho_bounds: tuple[float, float], dt: float):
-        self.m, self.x, self.rho, self.dt = model, x_vars, rho, dt
+                 rho: int, rho_bounds: tuple[float, float], dt: float, offsets: dict[str, np.ndarray]):
+        self.m, self.x, self.rho, self.dt, self.offsets = model, x_vars, rho, dt, offsets
         self.state_lo, self.state_hi = state_lo, state_hi
         self.rho_lo, self.rho_hi = rho_bounds
         self.memo: dict = {}
@@ -300,6 +327,8 @@ class _Encoder:
             inside = isinstance(node, stl.InRegion)
             box = node.box if inside else node.child.box
             name = node.name if inside else node.child.name
+            if name in self.offsets:
+                box = box.shifted(self.offsets[name][k])
             faces = []
             for row, b in box.halfspaces():
                 terms = tuple(sorted(row.items()))
@@ -387,7 +416,8 @@ def discrete_dynamics(sc: Scenario, dt: float, model: str) -> tuple[np.ndarray, 
 
 def plan(sc: Scenario, spec: stl.Formula | str, x0, dt: float = 1.0, *, horizon: float | None = None,
          solver: str = "highs", model: str = "zoh", min_rho: float | None = 0.0, input_cost: float = 0.0,
-         time_limit: float = 60.0, explain: bool = False, verbose: bool = False) -> Plan:
+         time_limit: float = 60.0, explain: bool = False, verbose: bool = False, executed=None,
+         region_offsets: dict | None = None) -> Plan:
     """Plan a trajectory from ``x0`` that maximises the robustness of ``spec`` (eqs. (mpc1)-(mpc3)).
 
     ``horizon`` (seconds, default the spec's) sets the number of steps ``N = horizon / dt``.
@@ -423,15 +453,26 @@ def plan(sc: Scenario, spec: stl.Formula | str, x0, dt: float = 1.0, *, horizon:
         raise ValueError(f"the spec uses state index {spec.state_dim() - 1}, but scenario {sc.name} has "
                          f"{sc.state_dim} states")
     normal = spec.nnf()
+    executed = x0[None] if executed is None else np.asarray(executed, dtype=float)
+    if executed.ndim != 2 or executed.shape[1] != sc.state_dim or not np.array_equal(executed[0], x0):
+        raise ValueError(f"executed must be the states at 0, dt, .. (shape (K + 1, {sc.state_dim})) starting at x0")
+    if len(executed) > steps + 1 or not np.all(np.isfinite(executed)):
+        raise ValueError(f"executed must be finite and at most {steps + 1} states long, got {len(executed)}")
+    offsets = stl._check_offsets(spec, np.zeros((steps + 1, sc.state_dim)), region_offsets)
 
     start = time.perf_counter()
     m = Model()
     n, nu = sc.state_dim, B.shape[1]
     x = np.array([[m.var(lo[i], hi[i], f"x[{k},{i}]") for i in range(n)] for k in range(steps + 1)])
     u = np.array([[m.var(u_lo[i], u_hi[i], f"u[{k},{i}]") for i in range(nu)] for k in range(steps)])
-    for i in range(n):
-        m.lb[x[0, i]] = m.ub[x[0, i]] = float(x0[i])
-    for k in range(steps):
+    K = len(executed) - 1
+    for k, state in enumerate(executed):  # within the bounds: a state the plant reached may graze them
+        for i in range(n):
+            m.lb[x[k, i]] = m.ub[x[k, i]] = float(np.clip(state[i], lo[i], hi[i]))
+    for k in range(K):  # the executed steps had their own inputs; these stay zero
+        for j in range(nu):
+            m.lb[u[k, j]] = m.ub[u[k, j]] = 0.0
+    for k in range(K, steps):
         for i in range(n):
             row = {int(x[k + 1, i]): 1.0}
             for j in range(n):
@@ -453,7 +494,7 @@ def plan(sc: Scenario, spec: stl.Formula | str, x0, dt: float = 1.0, *, horizon:
                 m.row({s: 1.0, int(u[k, j]): -1.0}, 0.0, np.inf, "abs")
                 m.row({s: 1.0, int(u[k, j]): 1.0}, 0.0, np.inf, "abs")
                 m.cost[s] = -float(input_cost)
-    encoder = _Encoder(m, x, lo, hi, rho, rho_bounds, float(dt))
+    encoder = _Encoder(m, x, lo, hi, rho, rho_bounds, float(dt), offsets)
     top = encoder.encode(normal, 0)
     m.lb[top] = 1.0
     build_seconds = time.perf_counter() - start

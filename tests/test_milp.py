@@ -35,6 +35,27 @@ def check_plan(sc, spec, p: milp.Plan) -> None:
     assert np.all(np.abs(p.inputs) <= sc.input_bounds[1] + 1e-6)
 
 
+def test_replanning_keeps_the_executed_states_and_plans_around_the_moved_region():
+    spec = EITHER_OR.spec(15)
+    first = milp.plan(EITHER_OR, spec, x0=[2, 2, 0, 0], dt=1.0)
+    K = 2
+    executed = first.states[: K + 1]
+    # at step K, O moves 2 m right and 1 m down, onto the first plan's way to T2, and stays there
+    shift = np.array([2.0, -1.0])
+    offsets = np.vstack([np.zeros((K + 1, 2)), np.repeat(shift[None], len(first.states) - K - 1, axis=0)])
+    again = milp.plan(EITHER_OR, spec, x0=executed[0], dt=1.0, executed=executed, region_offsets={"O": offsets})
+    assert again.feasible and again.rho >= 0
+    assert np.array_equal(again.states[: K + 1], executed)
+    # the spec holds with O where it was and is, with the margin the MILP reports (it is exact at samples)
+    assert stl.robustness(spec, again.states, 1.0, region_offsets={"O": offsets}) == pytest.approx(again.rho, abs=1e-6)
+    assert stl.robustness(spec, first.states, 1.0, region_offsets={"O": offsets}) < 0  # the first plan now fails
+    A, B = milp.discrete_dynamics(EITHER_OR, 1.0, "zoh")
+    residual = again.states[K + 1 :] - again.states[K:-1] @ A.T - again.inputs[K:] @ B.T
+    assert np.abs(residual).max() < 1e-6
+    with pytest.raises(ValueError, match="starting at x0"):
+        milp.plan(EITHER_OR, spec, x0=[2, 2, 0, 0], dt=1.0, executed=executed[1:])
+
+
 @pytest.mark.parametrize("model", ["zoh", "euler"])
 def test_scenario_1_plan_satisfies_its_spec(model):
     spec = EITHER_OR.spec(20)
