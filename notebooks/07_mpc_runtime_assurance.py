@@ -34,6 +34,16 @@
 # represented by a log-sum-exp smoothing of its $L_\infty$ signed distance: a rounded box that contains
 # it and reaches at most 1 % of the map's shorter side beyond its faces (`stlreach_lite.mpc`'s
 # docstring derives it). The reference $\bar x$ is the MILP plan's own continuous trajectory.
+#
+# Beyond the paper, two things keep the loop going when that problem fails. **Recovery**: if the
+# barrier problem has no solution, a softened one (outside $O$ at every predicted sample, violations
+# paid for heavily) is solved instead; only if that fails too does the controller apply the rest of
+# its previous solution, brake, or, inside $O$, leave by the nearest face. **Replanning**: the paper
+# keeps the MILP offline ("replanning with MILP can be computationally expensive"); here, when the
+# agent is more than 0.5 m from the reference at one of the plan's 1 s samples, the MILP plans the
+# rest of the mission from where the agent is, with the states visited so far fixed (so a dwell
+# already begun counts) and $O$ where it is now. Each is recorded in `run.events` and marked in the
+# figures below.
 
 # %%
 import collections
@@ -114,7 +124,8 @@ for c, run in case_runs.items():
 
 
 # %%
-RECOVERY_MARKERS = {"relaxed": "o", "shifted": "s", "escape": "^", "braking": "x"}
+RECOVERY_MARKERS = {"relaxed": "o", "shifted": "s", "escape": "^", "braking": "x",
+                    "replanned": "D", "replan failed": "X"}
 
 
 def draw_case(runs, obstacle_offsets, title):
@@ -130,7 +141,10 @@ def draw_case(runs, obstacle_offsets, title):
         for kind, marker in RECOVERY_MARKERS.items():  # where the controller had to recover, and how
             at = [int(round(t / run.dt)) for t, text in run.events if text.startswith(kind)]
             if at:
-                ax.plot(*run.states[at, :2].T, marker, color="k", ms=6, mfc="none", label=f"{kind} ({len(at)} steps)")
+                ax.plot(*run.states[at, :2].T, marker, color="k", ms=6, mfc="none", label=f"{kind} ({len(at)}x)")
+        for _, new_plan in run.replans:  # the MILP's plan for the rest of the mission, where it replanned
+            if new_plan.feasible:
+                ax.plot(*new_plan.states[:, :2].T, ":", color=COLORS[c], lw=1.2)
         ax_c.plot(run.times[:-1], run.clearance, color=COLORS[c], label=LABELS[c])
     ax.legend(loc="lower right", fontsize=8)
     ax.set_title(title)

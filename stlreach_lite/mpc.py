@@ -46,6 +46,17 @@ applies the next input of the previous solution (shifted by one step) while one 
 otherwise brakes (``u = -clip(v / dt, a_max)``). Every such step is recorded in
 :attr:`Run.events`, tagged ``relaxed``, ``escape``, ``shifted`` or ``braking``. A run never raises
 for an infeasible step.
+
+**Replanning** (``mpc_cbf``). At each of the plan's own samples, if the agent is more than
+``Settings.replan_error`` from the reference, the MILP plans the rest of the mission from where the
+agent is (:func:`stlreach_lite.milp.plan` with ``executed``: the states visited so far stay fixed, so
+the obligations already met count), with each moving region where it was at the executed samples
+and held where it is now afterwards. The new plan's trajectory replaces the reference from then on.
+If the MILP finds no plan with ``rho >= 0`` the mission cannot be completed as far as it can tell:
+the step says so and the controller keeps the plan it had (a negative-margin plan gives up on part
+of the spec, where tracking the old one may still recover). At most ``Settings.max_replans`` per run.
+Each is recorded in :attr:`Run.events` (``replanned`` or ``replan failed``) and the plans in
+:attr:`Run.replans`.
 """
 
 from __future__ import annotations
@@ -179,6 +190,8 @@ class Settings:
     margin: float | None = None
     max_iter: int = 100
     slack_weight: float = 1e3  # cost per metre of barrier relaxation (and per square metre)
+    replan_error: float | None = 0.5  # m from the reference at a plan sample that triggers a replan; None: never
+    max_replans: int = 5
 
 
 def barrier(box_lo, box_hi, p, kappa: float, xp=np):
@@ -321,6 +334,7 @@ class Run:
     events: list[tuple[float, str]] = field(default_factory=list)
     obstacle_offsets: dict[str, np.ndarray] = field(default_factory=dict)
     spec: str = ""
+    replans: list[tuple[float, object]] = field(default_factory=list)  # (time, milp.Plan) of each replan
 
     @property
     def collided(self) -> bool:
@@ -393,8 +407,20 @@ def simulate(sc: Scenario, plan, obstacles: Mapping[str, Motion] | None = None, 
     u_prev = np.zeros(m)
     spare: np.ndarray | None = None  # the previous solution's remaining inputs, for the fallback
     tau = np.linspace(0.0, dt, substeps + 1)
+    replans: list[tuple[float, object]] = []
+    ratio = plan.dt / dt
+    samples_per_step = int(round(ratio)) if abs(ratio - round(ratio)) < 1e-9 else 0  # 0: no replanning
+    can_replan = controller == "mpc_cbf" and settings.replan_error is not None and samples_per_step > 0
     for k in tqdm(range(steps), desc=f"{sc.name} {controller}", unit="step", disable=not progress, leave=False):
         t = k * dt
+        if (can_replan and k and k % samples_per_step == 0 and k // samples_per_step < len(plan.states) - 1
+                and len(replans) < settings.max_replans and np.linalg.norm(x[:m] - ref[k, :m]) > settings.replan_error):
+            new_plan, text = _replan(sc, spec, plan, np.array(states[::samples_per_step]), offsets, k,
+                                     samples_per_step, np.linalg.norm(x[:m] - ref[k, :m]))
+            replans.append((t, new_plan))
+            events.append((t, text))
+            if new_plan.feasible:
+                ref[k:] = reference(new_plan, np.arange(k, len(ref)) * dt)
         if ctrl is None:
             u = reference_input(plan, t)
         else:
@@ -438,7 +464,26 @@ def simulate(sc: Scenario, plan, obstacles: Mapping[str, Motion] | None = None, 
     rho = stl.robustness(spec, states, dt, region_offsets={n_: o for n_, o in offsets.items() if np.any(o)})
     return Run(controller, times, states, np.array(inputs), ref[: steps + 1], float(dt), rho,
                float(clearance.min()) if steps else math.inf, clearance, np.array(seconds), events, offsets,
-               str(spec))
+               str(spec), replans)
+
+
+def _replan(sc: Scenario, spec: stl.Formula, plan, executed: np.ndarray, offsets: dict[str, np.ndarray], k: int,
+            samples_per_step: int, error: float):
+    """The MILP for the rest of the mission from ``executed[-1]`` (module docstring, Replanning)."""
+    from . import milp
+
+    steps = len(plan.states)
+    region_offsets = {}
+    for name, shifts in offsets.items():
+        seen = shifts[: k + 1 : samples_per_step]  # where the region was at the executed plan samples
+        region_offsets[name] = np.vstack([seen, np.repeat(shifts[k][None], steps - len(seen), axis=0)])
+    options = dict(dt=plan.dt, horizon=(steps - 1) * plan.dt, model=plan.model, solver=plan.solver, executed=executed,
+                   region_offsets={n: o for n, o in region_offsets.items() if np.any(o)}, time_limit=10.0)
+    new_plan = milp.plan(sc, spec, executed[0], **options)
+    if not new_plan.feasible:
+        return new_plan, (f"replan failed: {error:.2f} m off the reference; MILP {new_plan.status} (no plan with "
+                          "rho >= 0 for the rest of the mission from here), keeping the plan")
+    return new_plan, f"replanned: {error:.2f} m off the reference; MILP {new_plan.status}, rho {new_plan.rho:+.3f}"
 
 
 def reference_input(plan, t: float) -> np.ndarray:

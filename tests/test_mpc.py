@@ -95,6 +95,23 @@ def test_infeasible_barriers_are_relaxed_and_no_run_stays_inside(case_plan):
     assert not obstacle_at_end.contains(run.states[-1, :2])
 
 
+def test_replanning_from_where_the_agent_is(case_plan):
+    # O moves 1 m right and 0.5 m down during the first 2 s, across the plan's way to T2: the agent
+    # falls behind, and the MILP plans the rest of the mission from the states visited so far
+    run = mpc.simulate(SC, case_plan, {CASE.obstacle: mpc.Motion((0.5, -0.25), 0.0, 2.0)}, progress=False)
+    t, new_plan = run.replans[0]
+    assert new_plan.feasible and new_plan.rho >= 0
+    k = int(round(t / case_plan.dt))
+    assert np.array_equal(new_plan.states[: k + 1], run.states[: int(round(t / run.dt)) + 1 : 10])
+    assert any(text.startswith("replanned: ") for _, text in run.events)
+    assert run.success, run
+    # O moving faster and further: no plan is left for the mission; the run says so and keeps going
+    run = mpc.simulate(SC, case_plan, {CASE.obstacle: mpc.Motion((0.5, -0.5), 0.0, 2.0)}, progress=False)
+    failed = [text for _, text in run.events if text.startswith("replan failed: ")]
+    assert failed and "infeasible" in failed[0] and len(run.replans) <= mpc.Settings().max_replans
+    assert not run.success
+
+
 def test_escape_leaves_a_box_by_its_nearest_face():
     box = Box.from_extent(3, 5, 4, 6)
     u = mpc._escape_input(box, np.array([3.2, 5.5, 0.3, -0.2]), 0.1, np.array([-0.5, -0.5]), np.array([0.5, 0.5]))
@@ -102,7 +119,7 @@ def test_escape_leaves_a_box_by_its_nearest_face():
 
 
 def test_a_failing_solver_falls_back_and_records_it(case_plan):
-    run = mpc.simulate(SC, case_plan, dt=0.1, settings=mpc.Settings(max_iter=1), progress=False)
+    run = mpc.simulate(SC, case_plan, dt=0.1, settings=mpc.Settings(max_iter=1, replan_error=None), progress=False)
     assert len(run.events) == len(run.times) - 1  # ipopt cannot converge in one iteration
     assert "braking" in run.events[0][1] and "shifted" not in run.events[0][1]
     assert np.all(np.abs(run.inputs) <= SC.input_bounds[1] + 1e-9)
