@@ -115,7 +115,7 @@ report.save_figure(fig, "07_tracking_three_scenarios")
 # %%
 CASE = mpc.RUNTIME_ASSURANCE
 sc1 = scenarios.get(CASE.scenario)
-plan1 = milp.plan(sc1, sc1.spec(CASE.T), x0=CASE.x0, dt=CASE.plan_dt)
+plan1 = CASE.plan()  # the paper's plan: the MILP knows O only where it is at the start
 print(plan1, "| obstacle", CASE.obstacle, CASE.motion.describe())
 moving = {CASE.obstacle: CASE.motion}
 case_runs = {c: mpc.simulate(sc1, plan1, moving, dt=DT, controller=c) for c in mpc.CONTROLLERS}
@@ -198,8 +198,13 @@ report.save_figure(fig, "07_mpc_step_times")
 
 # %%
 MOTIONS = mpc.random_motions(by_fidelity(fast=20, paper=100), seed=0)
-outcomes = {c: [] for c in mpc.CONTROLLERS}
-recoveries = collections.Counter()  # MPC with barriers: steps by how it recovered
+MARGIN = mpc.MOVING_OBSTACLE_MARGIN
+plan1_margin = CASE.plan(margin=MARGIN)
+print(f"plan with a {MARGIN:g} m margin around O: {plan1_margin}")
+outcomes = {c: [] for c in (*mpc.CONTROLLERS, "mpc_cbf_margin")}
+LABELS["mpc_cbf_margin"] = f"MPC w/ barriers, {MARGIN:g} m plan"
+recoveries = collections.Counter()  # MPC with barriers: steps by how it recovered (and replans)
+recoveries_margin = collections.Counter()
 ended_inside = 0
 avoidable = []  # could any control, knowing the motion in advance, have kept out of O?
 for motion in tqdm(MOTIONS, desc="Monte Carlo", unit="motion"):
@@ -211,55 +216,72 @@ for motion in tqdm(MOTIONS, desc="Monte Carlo", unit="motion"):
             recoveries.update(text.split(":")[0] for _, text in run.events)
             ended_inside += bool(sc1.regions[CASE.obstacle].shifted(run.obstacle_offsets[CASE.obstacle][-1])
                                  .contains(run.states[-1, :2]))
+    run = mpc.simulate(sc1, plan1_margin, {CASE.obstacle: motion}, dt=DT, progress=False)
+    outcomes["mpc_cbf_margin"].append((run.success, run.collided, run.rho >= 0))
+    recoveries_margin.update(text.split(":")[0] for _, text in run.events)
 success = {}
 print(f"{len(MOTIONS)} motions        success   collided   spec satisfied")
 for c, rows in outcomes.items():
     rows = np.array(rows)
     success[c] = float(rows[:, 0].mean())
     print(f"{LABELS[c]:>22}   {rows[:, 0].mean():6.0%}   {rows[:, 1].mean():8.0%}   {rows[:, 2].mean():8.0%}")
-print(f"MPC with barriers, steps that needed recovery: {dict(recoveries) or 'none'}; "
-      f"runs that end inside O: {ended_inside}")
+print(f"MPC with barriers, recovery steps and replans: {dict(recoveries) or 'none'} (with the {MARGIN:g} m plan: "
+      f"{dict(recoveries_margin) or 'none'}); runs that end inside O: {ended_inside}")
 avoidable = np.array(avoidable)
-contact = np.array([collided for _, collided, _ in outcomes["mpc_cbf"]])
-contact_split = {"avoidable": (int(contact[avoidable].sum()), int(avoidable.sum())),
-                 "the rest (no avoiding control found)": (int(contact[~avoidable].sum()), int((~avoidable).sum()))}
-for kind, (hits, total) in contact_split.items():
-    print(f"MPC with barriers on {kind} motions: contact in {hits} of {total}")
+contact_split = {}
+for c in ("mpc_cbf", "mpc_cbf_margin"):
+    contact = np.array([collided for _, collided, _ in outcomes[c]])
+    contact_split[c] = {"avoidable": (int(contact[avoidable].sum()), int(avoidable.sum())),
+                        "the rest": (int(contact[~avoidable].sum()), int((~avoidable).sum()))}
+    print(f"{LABELS[c]}: contact on " + ", ".join(f"{hits} of {total} {kind}" for kind, (hits, total)
+                                                  in contact_split[c].items()) + " motions")
 
 # %% [markdown]
 # **Reading the split.** At the paper fidelity the clairvoyant control keeps out of $O$ on every one
-# of the 100 motions, so each contact of the MPC is the controller's, not the motion's: 2 of 100
-# (`paper_figures/REPORT.md`). In the case we took apart by hand (the sliders' heading $-60°$), the
-# cause is foresight, not effort: when the barrier problem first becomes infeasible, contact is
-# already unavoidable at $|u| \le 0.5$ (braking takes $v^2 / 2a$), and the constant-velocity
-# prediction over a 2 s horizon did not see it coming. The relaxed recovery keeps the damage small,
-# and no run ends inside $O$: set the heading slider below to $-75°$ and its steps appear as circles
-# along the path (the default case needs none).
+# of the 100 motions, so each contact of the MPC is the controller's, not the motion's: 2 of 100 with
+# the paper's plan (`paper_figures/REPORT.md`). Taken apart (motion 63: O starts down at 0.49 m/s at
+# $t = 2.4$ s while the agent passes under it at full speed, 0.8 m below, climbing at 0.5 m/s), the
+# cause is foresight, not effort: from the moment O starts, the agent needs about 2 s at
+# $|u| \le 0.5$ to move down as fast as O comes and closes about 1 m on it meanwhile, more than the
+# room it has; the clairvoyant control, knowing the motion, had passed lower. A controller that sees
+# O only as it moves needs that room in the plan. **Beyond the paper:** planning around $O$ grown by
+# `mpc.MOVING_OBSTACLE_MARGIN` = 1 m (its derivation is in the code) costs the plan a little
+# robustness (0.18 instead of 0.20) and leaves no contact on any of the motions; the recovery steps
+# and replans of the paper's plan mostly disappear with it. The relaxed recovery keeps the damage of
+# the paper's plan small, and no run ends inside $O$: set the heading slider below to $-75°$ and its
+# steps appear as circles along the path (the default case needs none).
 
 # %% [markdown]
 # ## Move the obstacle yourself
 #
 # The sliders shift $O$ before the start, set its speed, heading and start time, and re-run the plan
-# open loop and the MPC with barriers.
+# open loop and the MPC with barriers; the last one plans around $O$ grown by that margin (0: the
+# paper's plan, 1 m: the Monte Carlo's margin plan).
 
 # %%
-def replay(shift_x=0.0, shift_y=0.0, speed=0.5, heading=-90.0, start=0.0, duration=2.0):
+def replay(shift_x=0.0, shift_y=0.0, speed=0.5, heading=-90.0, start=0.0, duration=2.0, plan_margin=0.0):
     a = np.radians(heading)
     motion = mpc.Motion((speed * np.cos(a), speed * np.sin(a)), start, duration, (shift_x, shift_y))
-    runs = {c: mpc.simulate(sc1, plan1, {CASE.obstacle: motion}, dt=DT, controller=c, progress=False)
+    plan = plan1 if plan_margin == 0 else CASE.plan(margin=plan_margin)
+    runs = {c: mpc.simulate(sc1, plan, {CASE.obstacle: motion}, dt=DT, controller=c, progress=False)
             for c in ("open_loop", "mpc_cbf")}
     draw_case(runs, runs["mpc_cbf"].obstacle_offsets[CASE.obstacle], motion.describe())
     plt.show()
     return runs
 
 
-live(replay, shift_x=w.FloatSlider(value=0, min=-2, max=2, step=0.25),
-     shift_y=w.FloatSlider(value=0, min=-2, max=2, step=0.25), speed=w.FloatSlider(value=0.5, min=0, max=1, step=0.05),
-     heading=w.FloatSlider(value=-90, min=-180, max=180, step=15), start=w.FloatSlider(value=0, min=0, max=10),
-     duration=w.FloatSlider(value=2, min=0, max=8, step=0.5))
+WIDE = {"description_width": "initial"}
+live(replay, shift_x=w.FloatSlider(value=0, min=-2, max=2, step=0.25, description="O shift x [m]", style=WIDE),
+     shift_y=w.FloatSlider(value=0, min=-2, max=2, step=0.25, description="O shift y [m]", style=WIDE),
+     speed=w.FloatSlider(value=0.5, min=0, max=1, step=0.05, description="speed [m/s]", style=WIDE),
+     heading=w.FloatSlider(value=-90, min=-180, max=180, step=15, description="heading [deg]", style=WIDE),
+     start=w.FloatSlider(value=0, min=0, max=10, description="starts at [s]", style=WIDE),
+     duration=w.FloatSlider(value=2, min=0, max=8, step=0.5, description="moves for [s]", style=WIDE),
+     plan_margin=w.FloatSlider(value=0, min=0, max=1.5, step=0.25, description="plan margin around O [m]",
+                               style=WIDE))
 
 # %%
-replayed = replay(shift_y=-0.5, speed=0.3)  # the slider's function, called directly once
+replayed = replay(shift_y=-0.5, speed=0.3, plan_margin=1.0)  # the slider's function, called directly once
 print({c: r for c, r in replayed.items()})
 
 # %%
@@ -279,13 +301,17 @@ report.add_row(NOTEBOOK, "MPC", "per-step solve time (median / max) vs dt = 100 
                f"{os.cpu_count()} CPU cores, ipopt warm-started, N = 20")
 report.add_row(NOTEBOOK, "Monte Carlo", f"success over {len(MOTIONS)} obstacle motions", "-",
                ", ".join(f"{c} {s:.0%}" for c, s in success.items()),
-               f"seeded: speed, heading, start, duration; MPC+barrier recovery steps {dict(recoveries) or 'none'}, "
-               f"runs ending inside O {ended_inside}")
-report.add_row(NOTEBOOK, "Monte Carlo", "MPC+barrier contacts on motions a clairvoyant control avoids / on the rest",
-               "-", " / ".join(f"{hits} of {total}" for hits, total in contact_split.values()),
-               "clairvoyant: one NLP over the mission with the true motion, checked between samples")
+               f"seeded: speed, heading, start, duration; MPC+barrier recovery steps and replans "
+               f"{dict(recoveries) or 'none'}, runs ending inside O {ended_inside}; mpc_cbf_margin: beyond the "
+               f"paper, the plan keeps {MARGIN:g} m from O")
+for c in ("mpc_cbf", "mpc_cbf_margin"):
+    report.add_row(NOTEBOOK, "Monte Carlo", f"{c} contacts on motions a clairvoyant control avoids / on the rest",
+                   "-", " / ".join(f"{hits} of {total}" for hits, total in contact_split[c].values()),
+                   "clairvoyant: one NLP over the mission with the true motion, checked between samples"
+                   + (f"; plan around O grown by {MARGIN:g} m (beyond the paper)" if c == "mpc_cbf_margin" else ""))
 assert all(run.success for name in ("either_or", "intersection") for run in tracked[name][2].values())
 assert case_runs["open_loop"].collided and case_runs["mpc"].collided
 assert case_runs["mpc_cbf"].success
 assert success["mpc_cbf"] >= 0.9 and success["mpc_cbf"] > success["open_loop"]
 assert ended_inside == 0  # recovery leaves a keep-out region instead of braking inside it
+assert contact_split["mpc_cbf_margin"]["avoidable"][0] == 0  # with room in the plan, no avoidable contact

@@ -120,6 +120,19 @@ class Case:
     motion: Motion
     plan_dt: float = 1.0
 
+    def plan(self, margin: float = 0.0):
+        """The MILP plan of the case (the paper's), or one made around ``obstacle`` grown by ``margin``
+        metres (:meth:`~stlreach_lite.scenarios.Scenario.grown`); execute either on the scenario itself."""
+        from . import milp, scenarios
+
+        planning = scenarios.get(self.scenario).grown({self.obstacle: margin})
+        return milp.plan(planning, planning.spec(self.T), x0=self.x0, dt=self.plan_dt)
+
+
+#: Beyond the paper: the room a plan can keep around an obstacle that may start to move at 0.5 m/s.
+#: An agent closing on it at 0.5 m/s when it starts toward the agent at 0.5 m/s closes 1 m more,
+#: relative to it, while braking at 0.5 m/s^2 ((0.5 + 0.5)^2 / (2 * 0.5)) before moving away as fast.
+MOVING_OBSTACLE_MARGIN = 1.0
 
 #: Section 4.2's runtime assurance (Fig. 1 right): obstacle O moves downward during the mission.
 #: The paper says T = 10; there every feasible start lies within about a metre of T2 and no plan

@@ -14,6 +14,7 @@ continuous time; the paper's ``A = [[I, I], [0, I]]`` is stlpy's discrete model 
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 
@@ -87,6 +88,23 @@ class Scenario:
             moved[name] = new
         label = ", ".join(f"{n} by ({', '.join(f'{v:+g}' for v in o)})" for n, o in offsets.items())
         return replace(self, regions=moved, title=f"{self.title}, {label} m" if offsets else self.title)
+
+    def grown(self, margins: dict[str, float]) -> Scenario:
+        """The same scenario with the named regions grown by ``margins[name]`` metres on every side:
+        ``milp.plan(sc.grown({"O": 1.0}), ...)`` plans around an obstacle that may move with that much
+        room (the plan's spec still names ``O``; execute and evaluate it on ``sc``)."""
+        grown = dict(self.regions)
+        for name, margin in margins.items():
+            if name not in self.regions:
+                raise ValueError(f"scenario {self.name} has no region {name!r}; its regions are "
+                                 f"{', '.join(sorted(self.regions))}")
+            if not (isinstance(margin, (int, float)) and math.isfinite(margin) and margin >= 0):
+                raise ValueError(f"the margin of {name!r} must be a finite number of metres >= 0, got {margin!r}")
+            box = self.regions[name]
+            grown[name] = Box(tuple(np.subtract(box.lo, margin).tolist()), tuple(np.add(box.hi, margin).tolist()),
+                              box.dims)
+        label = ", ".join(f"{n} grown by {m:g} m" for n, m in margins.items())
+        return replace(self, regions=grown, title=f"{self.title}, {label}" if margins else self.title)
 
     def with_regions(self, regions: dict[str, Box], name: str | None = None) -> Scenario:
         """The same dynamics and bounds with other regions, each a target, and no spec of its own

@@ -93,3 +93,15 @@ def test_moved_translates_the_named_regions_only():
 def test_moved_refuses_unknown_names_and_moves_off_the_map(offsets, message):
     with pytest.raises(ValueError, match=message):
         scenarios.get("either_or").moved(offsets)
+
+
+def test_grown_regions_keep_their_centre_and_refuse_bad_margins():
+    sc = scenarios.get("either_or")
+    grown = sc.grown({"O": 1.0})
+    assert np.allclose(grown.regions["O"].center, sc.regions["O"].center)
+    assert np.allclose(grown.regions["O"].size, sc.regions["O"].size + 2.0)
+    assert grown.regions["T2"] == sc.regions["T2"] and "O grown by 1 m" in grown.title
+    with pytest.raises(ValueError, match="no region 'P'"):
+        sc.grown({"P": 1.0})
+    with pytest.raises(ValueError, match="finite number of metres >= 0"):
+        sc.grown({"O": -0.5})
