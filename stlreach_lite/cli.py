@@ -5,7 +5,8 @@ delete them; ``python -m stlreach_lite ship-networks``: train (or load) notebook
 after a change that alters a tube or a training setting).
 
 The notebooks save their figures and report rows through :mod:`stlreach_lite.report`; this
-command only executes them (at ``$STLREACH_FIDELITY``, ``paper`` by default) and gathers the rows.
+command only executes them (at ``--fidelity`` or ``$STLREACH_FIDELITY``, ``fast`` by default; ``make
+reproduce`` asks for ``paper``) and gathers the rows.
 The committed ``.ipynb`` files are not modified.
 """
 

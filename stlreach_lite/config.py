@@ -1,8 +1,9 @@
 """The one switch for how much work the notebooks and tests do.
 
-``STLREACH_FIDELITY=fast`` (tests, CI, ``pytest --nbmake``): coarse grids, short training, every
-figure still shows its shape. ``STLREACH_FIDELITY=paper`` (the default, the README's reproduce
-command): the resolutions the figures in ``paper_figures/`` are made at.
+``STLREACH_FIDELITY=fast`` (the default: a notebook opened with nothing set; the tests and
+``pytest --nbmake``): coarse grids, fewer samples, every figure still shows its shape.
+``STLREACH_FIDELITY=paper`` (``make reproduce`` sets it): the resolutions the figures in
+``paper_figures/`` are made at, at an hour and more of solves.
 
 Nothing else in the package reads the variable: ask :func:`fidelity` or :func:`by_fidelity`.
 """
@@ -19,8 +20,8 @@ T = TypeVar("T")
 
 
 def fidelity() -> str:
-    """Return ``"fast"`` or ``"paper"`` from ``$STLREACH_FIDELITY`` (default ``"paper"``)."""
-    value = os.environ.get(FIDELITY_VARIABLE, "paper").strip().lower() or "paper"
+    """Return ``"fast"`` or ``"paper"`` from ``$STLREACH_FIDELITY`` (default ``"fast"``)."""
+    value = os.environ.get(FIDELITY_VARIABLE, "fast").strip().lower() or "fast"
     if value not in FIDELITIES:
         raise ValueError(
             f"{FIDELITY_VARIABLE}={value!r} is not a fidelity; use one of {', '.join(FIDELITIES)}"

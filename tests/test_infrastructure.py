@@ -19,9 +19,9 @@ NOTEBOOKS = sorted((ROOT / "notebooks").glob("[0-9][0-9]_*.py"))
 
 def test_fidelity_switch(monkeypatch):
     monkeypatch.delenv(config.FIDELITY_VARIABLE, raising=False)
-    assert config.fidelity() == "paper"
-    monkeypatch.setenv(config.FIDELITY_VARIABLE, "fast")
-    assert config.fidelity() == "fast" and config.by_fidelity(fast=1, paper=2) == 1
+    assert config.fidelity() == "fast"  # a notebook opened with nothing set runs in minutes
+    monkeypatch.setenv(config.FIDELITY_VARIABLE, "paper")
+    assert config.fidelity() == "paper" and config.by_fidelity(fast=1, paper=2) == 2
     monkeypatch.setenv(config.FIDELITY_VARIABLE, "slow")
     with pytest.raises(ValueError, match="use one of fast, paper"):
         config.fidelity()
