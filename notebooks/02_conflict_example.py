@@ -105,6 +105,7 @@ def draw_conflict(sc, grid, inside, in_a, in_b, intersection, truth, title=""):
 
 fig = draw_conflict(sc, grid, inside, in_a, in_b, intersection, truth, f", T = {T0:g} s")
 report.save_figure(fig, "02_conflict_example")
+plt.show()
 
 # %% [markdown]
 # Each target alone is reachable from most of the map within $T$, so the intersection accepts

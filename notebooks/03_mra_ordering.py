@@ -81,6 +81,7 @@ axes[2].set_title("union of the orderings (black) vs truth (green)")
 axes[2].legend(loc="lower right", fontsize=8)
 fig.tight_layout()
 report.save_figure(fig, "03_mra_orderings")
+plt.show()
 
 # %% [markdown]
 # ## Time coupling: the next stage's tube at the arrival time
@@ -108,6 +109,7 @@ ax.plot(grid.axes()[0][ii], grid.axes()[1][jj], "x", color="tab:red", ms=3)
 ax.legend(loc="lower right", fontsize=8)
 ax.set_title("states only the time-invariant variant accepts (x)")
 report.save_figure(fig, "03_paper_vs_time_coupled")
+plt.show()
 
 # %% [markdown]
 # The time-invariant variant here accepts almost everything from which each target can be reached
@@ -138,6 +140,7 @@ plotting.draw_zero_level(ax, own.slice(), label="until in its own stage only", c
 plotting.draw_zero_level(ax, pending.slice(), label="until held until K", colors="k")
 ax.legend(loc="lower left", fontsize=8)
 report.save_figure(fig, "03_until_scope")
+plt.show()
 
 # %% [markdown]
 # ## Solve counts with and without suffix sharing

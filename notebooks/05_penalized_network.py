@@ -25,7 +25,7 @@
 # scenario 2 at $T = 10$ s, with the metrics of section 3.2.2.
 #
 # **Needs** torch (CPU build) and the HJ tubes (solved here, timed, with the cache off).
-# **Takes** (2 cores) about 1 minute at `STLREACH_FIDELITY=fast` (one timed HJ run per scenario;
+# **Takes** (2 cores) about 2 minutes at `STLREACH_FIDELITY=fast` (one timed HJ run per scenario;
 # the networks' weights ship with the package) and about 15 minutes at `paper` (the two timed HJ
 # runs: 4 and 9.5 minutes). Training anew costs 1,500 steps per network at `fast` (about a minute
 # each) and 30,000 at `paper` (about 12 minutes each on one PyTorch thread).
@@ -101,6 +101,7 @@ for ax, (name, net) in zip(axes, nets.items()):
     ax.legend(fontsize=8)
 fig.tight_layout()
 report.save_figure(fig, "05_training_curves")
+plt.show()
 
 # %% [markdown]
 # ## How good is the learned set?
@@ -169,6 +170,7 @@ for ax, (name, (T, t_net)) in zip(axes, APPENDIX.items()):
           f"{same:.2%} of grid points classified alike; {wrong.sum()} false-safe points on the 201^2 plane")
 fig.tight_layout()
 report.save_figure(fig, "appendix_brt_hj_vs_network")
+plt.show()
 
 # %% [markdown]
 # ## Table 1
@@ -220,8 +222,12 @@ def compare(name="either_or", t=0.0, vx=0.0, vy=0.0):
     return net.slice(t, points=51, vx=vx, vy=vy)
 
 
-live(compare, name=w.Dropdown(options=list(nets)), t=w.FloatSlider(value=0, min=0, max=10, step=0.5),
-     vx=w.FloatSlider(value=0, min=-0.3, max=0.3, step=0.05), vy=w.FloatSlider(value=0, min=-0.3, max=0.3, step=0.05))
+WIDE = {"description_width": "initial"}
+longest = max(float(tube.times[-1]) for tube in tubes.values())  # a shorter tube is read at its own end
+live(compare, name=w.Dropdown(options=list(nets), description="scenario"),
+     t=w.FloatSlider(value=0, min=0, max=longest, step=0.5, description="t [s]", style=WIDE),
+     vx=w.FloatSlider(value=0, min=-0.3, max=0.3, step=0.05, description="vx [m/s]", style=WIDE),
+     vy=w.FloatSlider(value=0, min=-0.3, max=0.3, step=0.05, description="vy [m/s]", style=WIDE))
 
 # %%
 checked = compare("intersection", t=2.0, vx=0.1)  # the slider's function, called directly once

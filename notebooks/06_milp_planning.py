@@ -62,6 +62,7 @@ for ax, (name, (T, dt, x0)) in zip(axes, PLANS.items()):
     ax.set_title(f"{sc.title}, T = {T:g} s")
 fig.tight_layout()
 report.save_figure(fig, "06_milp_plans")
+plt.show()
 
 # %% [markdown]
 # Every plan is checked against the robustness function it was optimised for (not against the

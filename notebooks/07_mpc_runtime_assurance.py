@@ -91,6 +91,7 @@ for ax, (sc, _, runs) in zip(axes, tracked.values()):
     ax.set_title(f"{sc.title}")
 fig.tight_layout()
 report.save_figure(fig, "07_tracking_three_scenarios")
+plt.show()
 
 # %% [markdown]
 # **What this shows.** In scenarios 1 and 2 all three executions satisfy the spec. In scenario 3 the
@@ -159,6 +160,7 @@ def draw_case(runs, obstacle_offsets, title):
 fig = draw_case(case_runs, case_runs["mpc_cbf"].obstacle_offsets[CASE.obstacle],
                 f"Scenario 1, T = {CASE.T:g} s, O moving downward")
 report.save_figure(fig, "fig1_right_runtime_assurance")
+plt.show()
 
 # %% [markdown]
 # The red star marks where the open-loop plan and the barrier-free MPC first touch the obstacle.
@@ -181,6 +183,7 @@ ax.set_xlabel("solve time per step [ms]")
 ax.set_ylabel("steps")
 ax.legend()
 report.save_figure(fig, "07_mpc_step_times")
+plt.show()
 
 # %% [markdown]
 # ## Monte Carlo over obstacle motions
