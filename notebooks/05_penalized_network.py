@@ -173,6 +173,27 @@ report.save_figure(fig, "appendix_brt_hj_vs_network")
 plt.show()
 
 # %% [markdown]
+# ## The paper-fidelity networks, at once
+#
+# The networks trained at the paper fidelity (30,000 steps on the 45 x 45 x 25 x 25 grid) ship with
+# the package too: `neural.pretrained(name)` loads one in a second, without its tube, so their learned
+# sets can be drawn at any fidelity (here over this run's HJ tube, whose grid may be coarser).
+
+# %%
+fig, axes = plt.subplots(1, 2, figsize=(10, 6), gridspec_kw={"width_ratios": [1.5, 0.5]})
+for ax, (name, tube) in zip(axes, tubes.items()):
+    paper_net = neural.pretrained(name)
+    plotting.draw_map(scenarios.get(name), ax, labels=False)
+    plotting.draw_zero_level(ax, tube.slice(0.0, vx=0, vy=0), colors="tab:blue",
+                             label=f"HJ ({fidelity()} fidelity)")
+    plotting.draw_zero_level(ax, paper_net.slice(0.0, points=201, vx=0, vy=0), colors="tab:green",
+                             linestyles=":", label=f"network trained at paper fidelity (delta {paper_net.delta:.3f})")
+    ax.legend(loc="lower right", fontsize=8)
+    ax.set_title(f"{scenarios.get(name).title}, T = {TABLE1[name][0]:g} s, t = 0, at rest")
+fig.tight_layout()
+plt.show()
+
+# %% [markdown]
 # ## Table 1
 #
 # Three queries, each timed here against the hj-reachability solve that produces the same answer:

@@ -211,6 +211,9 @@ class ValueNetwork:
     def report(self) -> Report:
         """MSE, false-safe / false-unsafe rates (per class and overall) and IoU on and off the grid, the
         margin and its calibration, and the timings. Computed once and kept."""
+        if isinstance(self.tube, TubeOutline):
+            raise ValueError("a pretrained network carries no tube to measure against: neural.fit(tube) loads "
+                             "the same weights with it")
         if self._report is None:
             start = time.perf_counter()
             grid = classification(self.tube.values[:, self.tube.inside_bounds()].reshape(-1),
@@ -384,10 +387,66 @@ def fit(tube, settings: TrainingSettings | None = None, *, progress: bool = True
 
 
 def _save_weights(net: ValueNetwork, path: Path) -> Path:
+    """The weights, the training history, and what :func:`pretrained` needs without the tube: the
+    tube's outline (scenario, spec, fidelity, state names and bounds, times, axes, inputs key), the
+    settings, the clip and the calibrated margin."""
+    from .config import fidelity
+
     torch = _torch()
     weights = {name: value.cpu() for name, value in net.model.state_dict().items()}
-    saved = {"state_dict": weights, "history": net.history, "train_seconds": net.train_seconds}
+    tube = net.tube
+    outline = {"scenario": tube.scenario, "spec": tube.spec, "fidelity": fidelity(),
+               "state_names": list(tube.state_names), "state_bounds": [list(b) for b in tube.state_bounds],
+               "times": [float(t) for t in tube.times], "axes": [[float(a) for a in axis] for axis in tube.axes],
+               "inputs_key": tube.provenance.inputs_key}
+    saved = {"state_dict": weights, "history": net.history, "train_seconds": net.train_seconds, "tube": outline,
+             "settings": dataclasses.asdict(net.settings), "clip": net.clip, "delta": net.delta,
+             "calibration": dict(net.calibration)}
     return cache.write_atomically(path, lambda f: torch.save(saved, f))
+
+
+@dataclass(frozen=True)
+class TubeOutline:
+    """What a network needs of its tube to answer queries (no values): :func:`pretrained` networks
+    carry one instead of the tube, so they load in a second without solving anything."""
+
+    scenario: str
+    spec: str
+    fidelity: str
+    state_names: tuple[str, ...]
+    state_bounds: tuple[tuple[float, ...], tuple[float, ...]]
+    times: np.ndarray
+    axes: tuple[np.ndarray, ...]
+    inputs_key: str
+
+
+def pretrained(scenario: str, fidelity: str = "paper", penalty: float | None = None) -> ValueNetwork:
+    """A network of :data:`NOTEBOOK_NETWORKS` shipped with the package, loaded without its tube (its
+    :class:`TubeOutline` instead): ``pretrained("either_or")`` is notebook 05's paper-fidelity network
+    of scenario 1 (T = 10 s), ``penalty=0.0`` its ablation. Queries, slices and the calibrated margin
+    work; :meth:`ValueNetwork.report` needs the tube (``fit(tube)`` loads the same weights with it)."""
+    torch = _torch()
+    penalty = TrainingSettings().penalty if penalty is None else penalty
+    found = []
+    for path in sorted(PRETRAINED_DIR.glob("*.pt")):
+        saved = torch.load(path, weights_only=True, map_location=device())
+        outline = saved["tube"]
+        found.append(f"{outline['scenario']} at {outline['fidelity']} (lambda = {saved['settings']['penalty']:g})")
+        if (outline["scenario"], outline["fidelity"], saved["settings"]["penalty"]) == (scenario, fidelity, penalty):
+            break
+    else:
+        raise ValueError(f"no network for {scenario!r} at {fidelity!r} with lambda = {penalty:g} ships with the "
+                         f"package; shipped: {', '.join(found) or 'none'}")
+    tube = TubeOutline(outline["scenario"], outline["spec"], outline["fidelity"], tuple(outline["state_names"]),
+                       tuple(tuple(b) for b in outline["state_bounds"]), np.array(outline["times"]),
+                       tuple(np.array(a) for a in outline["axes"]), outline["inputs_key"])
+    settings = TrainingSettings(**saved["settings"])
+    model = _mlp(torch, 1 + len(tube.axes), settings.hidden, settings.layers).to(device())
+    model.load_state_dict(saved["state_dict"])
+    model.eval()
+    history = {k: list(v) for k, v in saved["history"].items()}
+    return ValueNetwork(tube, settings, model, history, float(saved["train_seconds"]), "shipped",
+                        float(saved["clip"]), float(saved["delta"]), dict(saved["calibration"]))
 
 
 def shipped_path(tube_key: str, settings: TrainingSettings | None = None) -> Path:

@@ -112,3 +112,20 @@ def test_classification_counts():
     assert m["false-unsafe | feasible"] == pytest.approx(1 / 2)
     assert m["IoU"] == pytest.approx(1 / 3)  # {0} of {0, 1, 2}
     assert m["MSE (clipped targets)"] == pytest.approx(np.mean([0.25, 2.25, 2.25, 0.25, 0.25, 0.25]))
+
+
+@pytest.mark.parametrize("fidelity", ["fast", "paper"])
+def test_pretrained_networks_load_without_their_tubes_and_know_the_map(fidelity, monkeypatch):
+    monkeypatch.setenv("STLREACH_FIDELITY", fidelity)
+    net = neural.pretrained("either_or", fidelity)
+    sc = scenarios.get("either_or")
+    assert net.tube.inputs_key == reach.tube_key(sc, sc.spec(10))  # made from today's tube
+    assert net.source == "shipped" and net.delta >= 0 and net.settings.penalty == 0.05
+    # at rest in T2 the mission is feasible (dwell there, then up to the goal); inside O it is not
+    assert net.value(np.array([7.5, 5.0, 0.0, 0.0]), 0.0) < 0 < net.value(np.array([4.0, 5.0, 0.0, 0.0]), 0.0)
+    assert neural.pretrained("either_or", fidelity, penalty=0.0).settings.penalty == 0.0
+    assert neural.pretrained("intersection", fidelity).tube.times[-1] == pytest.approx(15.0)
+    with pytest.raises(ValueError, match="carries no tube"):
+        net.report()
+    with pytest.raises(ValueError, match="no network for 'door_key'"):
+        neural.pretrained("door_key", fidelity)
