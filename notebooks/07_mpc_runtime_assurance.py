@@ -208,6 +208,7 @@ outcomes = {c: [] for c in (*mpc.CONTROLLERS, "mpc_cbf_margin")}
 LABELS["mpc_cbf_margin"] = f"MPC w/ barriers, {MARGIN:g} m plan"
 recoveries = collections.Counter()  # MPC with barriers: steps by how it recovered (and replans)
 recoveries_margin = collections.Counter()
+once_visible = []  # contacts of the MPC with barriers, re-asked from its state when O starts moving
 ended_inside = 0
 avoidable = []  # could any control, knowing the motion in advance, have kept out of O?
 for motion in tqdm(MOTIONS, desc="Monte Carlo", unit="motion"):
@@ -215,6 +216,11 @@ for motion in tqdm(MOTIONS, desc="Monte Carlo", unit="motion"):
     for c in mpc.CONTROLLERS:
         run = mpc.simulate(sc1, plan1, {CASE.obstacle: motion}, dt=DT, controller=c, progress=False)
         outcomes[c].append((run.success, run.collided, run.rho >= 0))
+        if c == "mpc_cbf" and run.collided:  # could a control that sees O only once it moves have avoided it?
+            k = int(np.ceil(motion.start / DT - 1e-9))
+            seen = clairvoyant.avoidable(sc1, plan1, {CASE.obstacle: motion}, dt=DT, duration=CASE.T,
+                                         start=(k * DT, run.states[k]))
+            once_visible.append((motion.describe(), run.min_clearance, seen.avoidable, seen.min_clearance))
         if c == "mpc_cbf":
             recoveries.update(text.split(":")[0] for _, text in run.events)
             ended_inside += bool(sc1.regions[CASE.obstacle].shifted(run.obstacle_offsets[CASE.obstacle][-1])
@@ -238,11 +244,17 @@ for c in ("mpc_cbf", "mpc_cbf_margin"):
                         "the rest": (int(contact[~avoidable].sum()), int((~avoidable).sum()))}
     print(f"{LABELS[c]}: contact on " + ", ".join(f"{hits} of {total} {kind}" for kind, (hits, total)
                                                   in contact_split[c].items()) + " motions")
+for describe, clearance, avoidable_then, best in once_visible:
+    print(f"  contact (clearance {clearance:+.3f} m), O {describe}: from the agent's state at the first sample O "
+          f"moves, {'avoidable' if avoidable_then else 'no avoiding control found'} (best clearance {best:+.3f} m)")
 
 # %% [markdown]
 # **Reading the split.** At the paper fidelity the clairvoyant control keeps out of $O$ on every one
 # of the 100 motions, so each contact of the MPC is the controller's, not the motion's: 2 of 100 with
-# the paper's plan (`paper_figures/REPORT.md`). Taken apart (motion 63: O starts down at 0.49 m/s at
+# the paper's plan (`paper_figures/REPORT.md`). Asked again from the agent's state at the first
+# sample at which $O$ moves (`clairvoyant.avoidable(..., start=...)`, printed above for each
+# contact), one of the two has no avoiding control (best clearance -0.05 m) and the other keeps out
+# by 0.02 m. Taken apart (motion 63: O starts down at 0.49 m/s at
 # $t = 2.4$ s while the agent passes under it at full speed, 0.8 m below, climbing at 0.5 m/s), the
 # cause is foresight, not effort: from the moment O starts, the agent needs about 2 s at
 # $|u| \le 0.5$ to move down as fast as O comes and closes about 1 m on it meanwhile, more than the
@@ -311,7 +323,9 @@ for c in ("mpc_cbf", "mpc_cbf_margin"):
     report.add_row(NOTEBOOK, "Monte Carlo", f"{c} contacts on motions a clairvoyant control avoids / on the rest",
                    "-", " / ".join(f"{hits} of {total}" for hits, total in contact_split[c].values()),
                    "clairvoyant: one NLP over the mission with the true motion, checked between samples"
-                   + (f"; plan around O grown by {MARGIN:g} m (beyond the paper)" if c == "mpc_cbf_margin" else ""))
+                   + (f"; plan around O grown by {MARGIN:g} m (beyond the paper)" if c == "mpc_cbf_margin" else
+                      f"; of its contacts, {sum(v[2] for v in once_visible)} of {len(once_visible)} avoidable from "
+                      "the state at which O starts to move"))
 assert all(run.success for name in ("either_or", "intersection") for run in tracked[name][2].values())
 assert case_runs["open_loop"].collided and case_runs["mpc"].collided
 assert case_runs["mpc_cbf"].success

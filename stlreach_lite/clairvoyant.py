@@ -49,21 +49,27 @@ class Avoidance:
 
 
 def avoidable(sc: Scenario, plan, obstacles: Mapping[str, Motion], dt: float = 0.1, *,
-              duration: float | None = None, settings: Settings | None = None, substeps: int = 10) -> Avoidance:
-    """Whether some input sequence from the plan's start keeps out of every moving obstacle."""
+              duration: float | None = None, settings: Settings | None = None, substeps: int = 10,
+              start: tuple[float, np.ndarray] | None = None) -> Avoidance:
+    """Whether some input sequence from the plan's start keeps out of every moving obstacle until
+    ``duration``. ``start=(t0, x0)`` asks it from state ``x0`` at time ``t0`` instead (``t0`` a multiple of
+    ``dt``): from where a controller was when an obstacle started to move, say, which tells a contact no
+    control could have avoided once the motion was visible from one foresight would have avoided.
+    The certificate's ``states`` and ``inputs`` then start at ``t0``."""
     import casadi as ca
 
     settings = settings or Settings()
     duration = float(plan.times[-1]) if duration is None else float(duration)
-    N = int(round(duration / dt))
+    t0, x0 = (0.0, plan.states[0]) if start is None else (float(start[0]), start[1])
+    x0 = np.asarray(x0, dtype=float)
+    N = int(round((duration - t0) / dt))
     n, m = sc.state_dim, len(sc.input_bounds[0])
     A, B = zoh_discretisation(dt, m)
     lo, hi = sc.state_bounds
     u_lo, u_hi = sc.input_bounds
     kappa = barrier_sharpness(sc, settings)
-    times = np.arange(N + 1) * dt
+    times = t0 + np.arange(N + 1) * dt
     ref = reference(plan, times)
-    x0 = np.asarray(plan.states[0], dtype=float)
 
     X = ca.SX.sym("X", n, N + 1)
     U = ca.SX.sym("U", m, N)
@@ -96,7 +102,7 @@ def avoidable(sc: Scenario, plan, obstacles: Mapping[str, Motion], dt: float = 0
         status = solver.stats()["return_status"]
         w = np.asarray(sol["x"]).ravel()
         inputs = np.clip(w[n * (N + 1):].reshape(N, m), u_lo, u_hi)
-        states, clearance = _execute(sc, x0, inputs, dt, obstacles, substeps)
+        states, clearance = _execute(sc, x0, inputs, dt, obstacles, substeps, t0)
         answer = Avoidance(clearance > 0, clearance, inputs, states, status)
         if answer.avoidable:
             return answer
@@ -106,14 +112,14 @@ def avoidable(sc: Scenario, plan, obstacles: Mapping[str, Motion], dt: float = 0
 
 
 def _execute(sc: Scenario, x0: np.ndarray, inputs: np.ndarray, dt: float, obstacles: Mapping[str, Motion],
-             substeps: int) -> tuple[np.ndarray, float]:
+             substeps: int, t0: float = 0.0) -> tuple[np.ndarray, float]:
     """The plant's states under ``inputs`` and the smallest L-inf clearance, checked between samples."""
     tau = np.linspace(0.0, dt, substeps + 1)
     x, states, clearance = x0, [x0], math.inf
     for k, u in enumerate(inputs):
         fine = plant_step(x, u, tau)
         for name, motion in obstacles.items():
-            p = fine[:, :2] - motion.offset(k * dt + tau)
+            p = fine[:, :2] - motion.offset(t0 + k * dt + tau)
             clearance = min(clearance, _box_distance(sc.regions[name], p))
         x = fine[-1]
         states.append(x)

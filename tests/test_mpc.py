@@ -4,7 +4,7 @@ the box, tracking without disturbances, and the paper's runtime-assurance case."
 import numpy as np
 import pytest
 
-from stlreach_lite import milp, mpc, scenarios, stl
+from stlreach_lite import clairvoyant, milp, mpc, scenarios, stl
 from stlreach_lite.dynamics import zoh_discretisation
 from stlreach_lite.regions import Box
 
@@ -133,3 +133,32 @@ def test_bad_inputs_are_refused_with_reasons(case_plan):
     infeasible = milp.plan(SC, SC.spec(8), x0=[0, 0, 0, 0], dt=1.0)
     with pytest.raises(ValueError, match="no plan"):
         mpc.simulate(SC, infeasible, progress=False)
+
+
+def test_clairvoyant_certificate_keeps_out_on_the_plant(case_plan):
+    moving = {CASE.obstacle: CASE.motion}
+    answer = clairvoyant.avoidable(SC, case_plan, moving, dt=0.1, duration=CASE.T)
+    assert answer.avoidable and answer.min_clearance > 0
+    # replay the certificate's inputs on the exact plant, between samples too, with our own loop
+    x, worst = np.asarray(case_plan.states[0], float), np.inf
+    tau = np.linspace(0, 0.1, 11)
+    for k, u in enumerate(answer.inputs):
+        fine = mpc.plant_step(x, u, tau)
+        box = SC.regions[CASE.obstacle]
+        shifted = fine[:, :2] - CASE.motion.offset(k * 0.1 + tau)
+        worst = min(worst, float(np.min(box.value(shifted))))
+        x = fine[-1]
+    assert worst == pytest.approx(answer.min_clearance) and worst > 0
+
+
+def test_clairvoyant_says_no_when_the_obstacle_is_too_fast_to_escape(case_plan):
+    # at rest 0.1 m below O's bottom face when O comes down at 1 m/s: |u| <= 0.5 cannot get away
+    box = SC.regions[CASE.obstacle]
+    x0 = np.array([box.center[0], box.lo[1] - 0.1, 0.0, 0.0])
+    fast = {CASE.obstacle: mpc.Motion((0.0, -1.0), 1.0, 3.0)}
+    answer = clairvoyant.avoidable(SC, case_plan, fast, dt=0.1, duration=6.0, start=(1.0, x0))
+    assert not answer.avoidable and answer.min_clearance < 0
+    # the same start with O still: nothing to avoid
+    still = clairvoyant.avoidable(SC, case_plan, {CASE.obstacle: mpc.Motion((0.0, 0.0))}, dt=0.1, duration=6.0,
+                                  start=(1.0, x0))
+    assert still.avoidable and len(still.states) == 51
