@@ -270,8 +270,10 @@ for describe, clearance, avoidable_then, best in once_visible:
 # ## Move the obstacle yourself
 #
 # The sliders shift $O$ before the start, set its speed, heading and start time, and re-run the plan
-# open loop and the MPC with barriers; the last one plans around $O$ grown by that margin (0: the
-# paper's plan, 1 m: the Monte Carlo's margin plan).
+# open loop and the MPC with barriers; the last one plans around $O$ grown by that margin: 1 m by
+# default (the Monte Carlo's margin plan: no contact at 0.5 m/s anywhere on the sliders' range, among
+# 84 settings we tried), 0 for the paper's plan (turn the heading to $-60°$: contact, although a
+# control knowing the motion in advance keeps out).
 
 # %%
 def replay(shift_x=0.0, shift_y=0.0, speed=0.5, heading=-90.0, start=0.0, duration=2.0, plan_margin=0.0):
@@ -292,11 +294,11 @@ live(replay, shift_x=w.FloatSlider(value=0, min=-2, max=2, step=0.25, descriptio
      heading=w.FloatSlider(value=-90, min=-180, max=180, step=15, description="heading [deg]", style=WIDE),
      start=w.FloatSlider(value=0, min=0, max=10, description="starts at [s]", style=WIDE),
      duration=w.FloatSlider(value=2, min=0, max=8, step=0.5, description="moves for [s]", style=WIDE),
-     plan_margin=w.FloatSlider(value=0, min=0, max=1.5, step=0.25, description="plan margin around O [m]",
+     plan_margin=w.FloatSlider(value=MARGIN, min=0, max=1.5, step=0.25, description="plan margin around O [m]",
                                style=WIDE))
 
 # %%
-replayed = replay(shift_y=-0.5, speed=0.3, plan_margin=1.0)  # the slider's function, called directly once
+replayed = replay(shift_y=-0.5, speed=0.3, plan_margin=0.0)  # the slider's function, called directly once
 print({c: r for c, r in replayed.items()})
 
 # %%
