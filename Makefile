@@ -12,6 +12,10 @@ $(STAMP): requirements-lock.txt pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet -r requirements-lock.txt
 	$(BIN)/python -m pip install --quiet --no-deps --no-build-isolation -e .
+	@# .gitattributes sends notebooks through this filter: saved outputs never reach a commit or git status
+	-@git rev-parse --git-dir >/dev/null 2>&1 && \
+	  git config filter.nbstripout.clean '"$(CURDIR)/$(BIN)/python" -m nbstripout --keep-id --extra-keys metadata.language_info' && \
+	  git config filter.nbstripout.smudge cat
 	touch $(STAMP)
 
 reproduce: $(STAMP)

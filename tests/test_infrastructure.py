@@ -1,6 +1,8 @@
 """The fidelity switch, the report helper, the widget helper and the notebook pairing."""
 
 import json
+import subprocess
+import sys
 from pathlib import Path
 
 import jupytext
@@ -88,13 +90,51 @@ def test_there_are_notebooks():
     assert NOTEBOOKS, "no notebooks/NN_*.py found"
 
 
+def as_git_stores(ipynb: Path):
+    """The notebook as git stores it: through the nbstripout clean filter where ``make`` configured it
+    (so a notebook run and saved in JupyterLab still counts as clean), else the file as it is."""
+    return nbformat.reads(git_text(ipynb), as_version=4)
+
+
+def git_text(ipynb: Path) -> str:
+    text = ipynb.read_text()
+    try:
+        clean = subprocess.run(["git", "config", "--get", "filter.nbstripout.clean"], cwd=ROOT, capture_output=True,
+                               text=True).stdout.strip()
+        attribute = subprocess.run(["git", "check-attr", "filter", "--", str(ipynb.relative_to(ROOT))], cwd=ROOT,
+                                   capture_output=True, text=True).stdout
+    except OSError:  # no git: the file is what ships
+        clean, attribute = "", ""
+    if clean and attribute.strip().endswith(": nbstripout"):
+        text = subprocess.run(clean, shell=True, input=text, capture_output=True, text=True, check=True,
+                              cwd=ROOT).stdout
+    return text
+
+
+def test_saved_outputs_are_stripped_by_the_git_filter():
+    # what JupyterLab's autosave writes after a run: outputs, counts, language_info, widget state
+    clean_text = git_text(ROOT / "notebooks" / "01_stl_robustness.ipynb")
+    nb = nbformat.reads(clean_text, as_version=4)
+    for cell in nb.cells:
+        if cell.cell_type == "code":
+            cell.execution_count = 3
+            cell.outputs = [nbformat.v4.new_output("stream", name="stdout", text="rho = 0.5\n")]
+    nb.metadata["language_info"] = {"name": "python", "version": "3.11.7"}
+    nb.metadata["widgets"] = {"application/vnd.jupyter.widget-state+json": {"state": {}}}
+    command = [sys.executable, "-m", "nbstripout", "--keep-id", "--extra-keys", "metadata.language_info"]
+    stripped = subprocess.run(command, input=nbformat.writes(nb), capture_output=True, text=True, check=True).stdout
+    assert stripped == clean_text  # byte for byte what is committed: git status stays clean
+    assert (ROOT / ".gitattributes").read_text().count("notebooks/*.ipynb filter=nbstripout") == 1
+    assert "--keep-id --extra-keys metadata.language_info" in (ROOT / "Makefile").read_text()
+
+
 @pytest.mark.parametrize("py", NOTEBOOKS, ids=lambda p: p.name)
 def test_notebook_pair_in_sync_and_clean(py):
     ipynb = py.with_suffix(".ipynb")
     fix = f"run `jupytext --sync {py.relative_to(ROOT)}` (or `make sync`) and commit both files"
     assert ipynb.exists(), f"{ipynb.name} is missing: {fix}"
     source = jupytext.read(py)
-    paired = nbformat.read(ipynb, as_version=4)
+    paired = as_git_stores(ipynb)
     want = [(c.cell_type, c.source) for c in source.cells]
     have = [(c.cell_type, c.source) for c in paired.cells]
     assert have == want, f"{ipynb.name} is out of sync with {py.name}: {fix}"
