@@ -426,10 +426,12 @@ def simulate(sc: Scenario, plan, obstacles: Mapping[str, Motion] | None = None, 
     can_replan = controller == "mpc_cbf" and settings.replan_error is not None and samples_per_step > 0
     for k in tqdm(range(steps), desc=f"{sc.name} {controller}", unit="step", disable=not progress, leave=False):
         t = k * dt
-        if (can_replan and k and k % samples_per_step == 0 and k // samples_per_step < len(plan.states) - 1
-                and len(replans) < settings.max_replans and np.linalg.norm(x[:m] - ref[k, :m]) > settings.replan_error):
+        at_plan_sample = (can_replan and k and k % samples_per_step == 0
+                          and k // samples_per_step < len(plan.states) - 1 and len(replans) < settings.max_replans)
+        error = float(np.linalg.norm(x[:m] - ref[k, :m])) if at_plan_sample else 0.0
+        if at_plan_sample and error > settings.replan_error:
             new_plan, text = _replan(sc, spec, plan, np.array(states[::samples_per_step]), offsets, k,
-                                     samples_per_step, np.linalg.norm(x[:m] - ref[k, :m]))
+                                     samples_per_step, error)
             replans.append((t, new_plan))
             events.append((t, text))
             if new_plan.feasible:

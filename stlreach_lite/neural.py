@@ -326,14 +326,14 @@ def fit(tube, settings: TrainingSettings | None = None, *, progress: bool = True
         clip = min(clip, float(settings.target_clip))
     if not tube.provenance.inputs_key:
         raise ValueError("this tube has no inputs key (tube.provenance.inputs_key): make it with reach.feasible_set")
-    name = f"{network_key(tube.provenance.inputs_key, settings)}.pt"
-    path = cache.cache_dir("networks") / name
+    shipped = shipped_path(tube.provenance.inputs_key, settings)
+    path = cache.cache_dir("networks") / shipped.name
 
     torch.manual_seed(settings.seed)
     where = device()
     model = _mlp(torch, 1 + len(tube.axes), settings.hidden, settings.layers).to(where)
     saved, source = None, "trained"
-    for place, candidate in (("cache", path), ("shipped", PRETRAINED_DIR / name)) if use_cache else ():
+    for place, candidate in (("cache", path), ("shipped", shipped)) if use_cache else ():
         saved = _load_weights(torch, candidate, where)
         if saved is not None:
             source = place
@@ -380,9 +380,9 @@ def fit(tube, settings: TrainingSettings | None = None, *, progress: bool = True
         train_seconds = time.perf_counter() - start
     model.eval()
     net = ValueNetwork(tube, settings, model, history, train_seconds, source, clip)
-    if use_cache and source == "trained":
-        _save_weights(net, path)
     _calibrate(net)
+    if use_cache and source == "trained":  # after calibrating: the entry records the margin
+        _save_weights(net, path)
     return net
 
 
