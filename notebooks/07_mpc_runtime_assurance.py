@@ -204,38 +204,36 @@ MOTIONS = mpc.random_motions(by_fidelity(fast=20, paper=100), seed=0)
 MARGIN = mpc.MOVING_OBSTACLE_MARGIN
 plan1_margin = CASE.plan(margin=MARGIN)
 print(f"plan with a {MARGIN:g} m margin around O: {plan1_margin}")
-outcomes = {c: [] for c in (*mpc.CONTROLLERS, "mpc_cbf_margin")}
 LABELS["mpc_cbf_margin"] = f"MPC w/ barriers, {MARGIN:g} m plan"
-recoveries = collections.Counter()  # MPC with barriers: steps by how it recovered (and replans)
-recoveries_margin = collections.Counter()
+# label: (plan, controller)
+RUNS = {**{c: (plan1, c) for c in mpc.CONTROLLERS}, "mpc_cbf_margin": (plan1_margin, "mpc_cbf")}
+outcomes = {label: [] for label in RUNS}
+recoveries = {label: collections.Counter() for label in ("mpc_cbf", "mpc_cbf_margin")}  # steps by how it recovered
 once_visible = []  # contacts of the MPC with barriers, re-asked from its state when O starts moving
-ended_inside = 0
+ended_inside = 0  # runs of the MPC with barriers (either plan) that end inside O
 avoidable = []  # could any control, knowing the motion in advance, have kept out of O?
 for motion in tqdm(MOTIONS, desc="Monte Carlo", unit="motion"):
     avoidable.append(clairvoyant.avoidable(sc1, plan1, {CASE.obstacle: motion}, dt=DT, duration=CASE.T).avoidable)
-    for c in mpc.CONTROLLERS:
-        run = mpc.simulate(sc1, plan1, {CASE.obstacle: motion}, dt=DT, controller=c, progress=False)
-        outcomes[c].append((run.success, run.collided, run.rho >= 0))
-        if c == "mpc_cbf" and run.collided:  # could a control that sees O only once it moves have avoided it?
+    for label, (plan, c) in RUNS.items():
+        run = mpc.simulate(sc1, plan, {CASE.obstacle: motion}, dt=DT, controller=c, progress=False)
+        outcomes[label].append((run.success, run.collided, run.rho >= 0))
+        if label == "mpc_cbf" and run.collided:  # could a control that sees O only once it moves have avoided it?
             k = int(np.ceil(motion.start / DT - 1e-9))
             seen = clairvoyant.avoidable(sc1, plan1, {CASE.obstacle: motion}, dt=DT, duration=CASE.T,
                                          start=(k * DT, run.states[k]))
             once_visible.append((motion.describe(), run.min_clearance, seen.avoidable, seen.min_clearance))
-        if c == "mpc_cbf":
-            recoveries.update(text.split(":")[0] for _, text in run.events)
+        if label in recoveries:
+            recoveries[label].update(text.split(":")[0] for _, text in run.events)
             ended_inside += bool(sc1.regions[CASE.obstacle].shifted(run.obstacle_offsets[CASE.obstacle][-1])
                                  .contains(run.states[-1, :2]))
-    run = mpc.simulate(sc1, plan1_margin, {CASE.obstacle: motion}, dt=DT, progress=False)
-    outcomes["mpc_cbf_margin"].append((run.success, run.collided, run.rho >= 0))
-    recoveries_margin.update(text.split(":")[0] for _, text in run.events)
 success = {}
 print(f"{len(MOTIONS)} motions        success   collided   spec satisfied")
 for c, rows in outcomes.items():
     rows = np.array(rows)
     success[c] = float(rows[:, 0].mean())
     print(f"{LABELS[c]:>22}   {rows[:, 0].mean():6.0%}   {rows[:, 1].mean():8.0%}   {rows[:, 2].mean():8.0%}")
-print(f"MPC with barriers, recovery steps and replans: {dict(recoveries) or 'none'} (with the {MARGIN:g} m plan: "
-      f"{dict(recoveries_margin) or 'none'}); runs that end inside O: {ended_inside}")
+print(f"MPC with barriers, recovery steps and replans: {dict(recoveries['mpc_cbf']) or 'none'} (with the {MARGIN:g} m "
+      f"plan: {dict(recoveries['mpc_cbf_margin']) or 'none'}); runs that end inside O: {ended_inside}")
 avoidable = np.array(avoidable)
 contact_split = {}
 for c in ("mpc_cbf", "mpc_cbf_margin"):
@@ -319,8 +317,8 @@ report.add_row(NOTEBOOK, "MPC", "per-step solve time (median / max) vs dt = 100 
 report.add_row(NOTEBOOK, "Monte Carlo", f"success over {len(MOTIONS)} obstacle motions", "-",
                ", ".join(f"{c} {s:.0%}" for c, s in success.items()),
                f"seeded: speed, heading, start, duration; MPC+barrier recovery steps and replans "
-               f"{dict(recoveries) or 'none'}, runs ending inside O {ended_inside}; mpc_cbf_margin: beyond the "
-               f"paper, the plan keeps {MARGIN:g} m from O")
+               f"{dict(recoveries['mpc_cbf']) or 'none'}, runs ending inside O {ended_inside}; "
+               f"mpc_cbf_margin: beyond the paper, the plan keeps {MARGIN:g} m from O")
 for c in ("mpc_cbf", "mpc_cbf_margin"):
     report.add_row(NOTEBOOK, "Monte Carlo", f"{c} contacts on motions a clairvoyant control avoids / on the rest",
                    "-", " / ".join(f"{hits} of {total}" for hits, total in contact_split[c].values()),
