@@ -111,7 +111,8 @@ plt.show()
 # The paper runs this case at $T = 10$ s. There the feasible set is small (1.6 % of the map at rest,
 # notebook 04): every plan starts within about a metre of $T_2$ and goes straight up to the goal, far
 # from $O$, so an obstacle moving down cannot meet it. We use $T = 15$ s from $(2, 2)$ at rest: the
-# plan passes under $O$ between $t = 1.8$ and $4.1$ s, and $O$ moving down 1 m (0.5 m/s for 2 s) lands on it.
+# plan passes under $O$ between $t = 2$ and $4.3$ s, 1.4 to 2.5 m below it, and $O$ moving down 1.5 m
+# (0.5 m/s for 3 s) lands on it.
 
 # %%
 CASE = mpc.RUNTIME_ASSURANCE

@@ -31,8 +31,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .dynamics import zoh_discretisation
-from .mpc import Motion, Settings, _box_distance, barrier, barrier_sharpness, plant_step, reference
+from .dynamics import plant_step, zoh_discretisation
+from .mpc import Motion, Settings, _box_distance, barrier, barrier_sharpness
 from .scenarios import Scenario
 
 
@@ -69,7 +69,7 @@ def avoidable(sc: Scenario, plan, obstacles: Mapping[str, Motion], dt: float = 0
     u_lo, u_hi = sc.input_bounds
     kappa = barrier_sharpness(sc, settings)
     times = t0 + np.arange(N + 1) * dt
-    ref = reference(plan, times)
+    ref = plan.path(times)
 
     X = ca.SX.sym("X", n, N + 1)
     U = ca.SX.sym("U", m, N)

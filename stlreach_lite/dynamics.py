@@ -68,6 +68,15 @@ def hj_dynamics(kind: str, a_max: tuple[float, ...]):
     return _Integrator()
 
 
+def plant_step(x: np.ndarray, u: np.ndarray, tau) -> np.ndarray:
+    """The exact continuous solution of ``p' = v, v' = u`` from ``x`` after ``tau`` seconds of the input
+    ``u`` held (any shape of ``tau``): ``p + v tau + u tau^2 / 2``, ``v + u tau``."""
+    tau = np.asarray(tau, dtype=float)[..., None]
+    axes = len(u)
+    p, v = x[:axes], x[axes:]
+    return np.concatenate([p + v * tau + 0.5 * u * tau**2, v + u * tau], axis=-1)
+
+
 def zoh_discretisation(dt: float, axes: int = 2) -> tuple[np.ndarray, np.ndarray]:
     """Exact discretisation at ``dt`` under piecewise-constant input:
     ``x_{k+1} = A_d x_k + B_d u_k`` with ``A_d = [[I, dt I], [0, I]]``, ``B_d = [[dt^2/2 I], [dt I]]``."""

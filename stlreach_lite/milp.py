@@ -25,6 +25,24 @@ double integrator at ``dt``; ``model="euler"`` is stlpy's ``A = [[I, dt I], [0, 
 (the paper's ``A = [[I, I], [0, I]]`` at ``dt = 1``), offered for comparison with stlpy. The
 single-integrator toy uses ``x_{k+1} = x_k + dt u_k`` in both.
 
+**Safe between samples** (``between_samples=True``, beyond the paper's sampled encoding). A
+keep-out literal ``!R`` at step ``k`` is encoded on the whole segment from ``x_k`` to ``x_{k+1}``:
+one binary per face of ``R`` puts *both* samples beyond that face, by ``rho`` plus the curvature
+margin ``c_i = a_max_i dt^2 / 8`` of the face's axis. Under a held input the position is
+``p(t) = chord(t) + u (t^2 - t dt) / 2``, at most ``|u| dt^2 / 8`` from the chord between the
+samples, and a chord with both ends beyond a face stays beyond it (a half-plane is convex), so
+the plan's continuous trajectory keeps out of ``R``, not only its samples. A moving region is at
+its step-``k`` place for ``x_k`` and its step-``k+1`` place for ``x_{k+1}`` (a face moving linearly
+in between is kept out of the same way). Only the ``z = 1`` half of the predicate rows is written
+for a segment (the two samples may lie on different sides of a face the plan does not use).
+
+**Able to stop inside the map** (``brake_inside=True``). Every planned state lies in an inner
+approximation of the MPC's terminal set ``Gamma = {x : p_i + v_i |v_i| / (2 a_max) in [p_min, p_max]}``
+(section 3.3.2): the braking distance ``v^2 / (2 a)`` is convex, so its piecewise-linear interpolant
+over ``|v| <= v_max`` lies above it and equals the largest of its chords; ``p + chord_j(v) <= p_max``
+for every chord ``j`` (and the mirrored rows for ``p_min``) are linear rows without binaries. A plan
+then never runs at the map's edge faster than it can brake, so the MPC can follow it to the end.
+
 **Replanning** (beyond the paper, for runtime assurance). ``executed`` fixes the states already
 visited, ``x_0 .. x_K`` at ``0, dt, .., K dt``, and the dynamics hold from step ``K`` on: the spec is
 still encoded over the whole trajectory, so what the executed part achieved counts (a dwell already
@@ -38,23 +56,27 @@ through ``gurobipy`` (optional; its pip licence caps models at 2000 variables an
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from . import stl
-from .dynamics import euler_discretisation, zoh_discretisation
+from .dynamics import euler_discretisation, plant_step, zoh_discretisation
 from .scenarios import Scenario
 
 SOLVERS = ("highs", "gurobi")
 MODELS = ("zoh", "euler")
 
 #: The reference plans drawn in notebook 06 and tracked in notebook 07: scenario -> (T, dt, x0).
+#: The door puzzle takes T = 21 s, not the paper's 20: at dt = 1 s no plan kept out of the walls
+#: between samples can also stop inside the map by T = 20 s (the best margin is -0.047; the paper's
+#: sampled plan cuts wall corners by 0.23 m and reaches the goal at 2 m/s, 0.8 m from the end wall).
 REFERENCE_PLANS = {
     "either_or": (10.0, 1.0, (7.5, 5.0, 0.0, 0.0)),
     "intersection": (10.0, 1.0, (0.0, 1.0, 0.0, 0.0)),
-    "door_key": (20.0, 1.0, (6.0, 5.0, 0.0, 0.0)),
+    "door_key": (21.0, 1.0, (6.0, 5.0, 0.0, 0.0)),
 }
 
 
@@ -262,11 +284,20 @@ def _solve_gurobi(model: Model, time_limit: float, explain: bool, verbose: bool)
 
 class _Encoder:
     def __init__(self, model: Model, x_vars: np.ndarray, state_lo: np.ndarray, state_hi: np.ndarray,
-                 rho: int, rho_bounds: tuple[float, float], dt: float, offsets: dict[str, np.ndarray]):
+                 rho: int, rho_bounds: tuple[float, float], dt: float, offsets: dict[str, np.ndarray],
+                 segment_margin: np.ndarray | None = None, first_planned: int = 0):
         self.m, self.x, self.rho, self.dt, self.offsets = model, x_vars, rho, dt, offsets
         self.state_lo, self.state_hi = state_lo, state_hi
         self.rho_lo, self.rho_hi = rho_bounds
+        # keep-outs hold on the segments from steps first_planned .. N-1 (None: at the samples only)
+        self.segment_margin, self.first_planned = segment_margin, first_planned
         self.memo: dict = {}
+
+    def big_m(self, a: np.ndarray, bound: float) -> float:
+        """The largest value ``|a.x + rho - bound|`` can take on the state box."""
+        ax_lo = np.sum(np.minimum(a * self.state_lo, a * self.state_hi))
+        ax_hi = np.sum(np.maximum(a * self.state_lo, a * self.state_hi))
+        return max(ax_hi + self.rho_hi - bound, bound - ax_lo - self.rho_lo, 0.0) * 1.01 + 1e-6
 
     def steps(self, seconds: float) -> int:
         return stl._steps(seconds, self.dt)
@@ -278,15 +309,47 @@ class _Encoder:
         a = np.zeros(len(self.state_lo))
         for i, c in terms:
             a[i] = c
-        ax_lo = np.sum(np.minimum(a * self.state_lo, a * self.state_hi))
-        ax_hi = np.sum(np.maximum(a * self.state_lo, a * self.state_hi))
-        big_m = max(ax_hi + self.rho_hi - bound, bound - ax_lo - self.rho_lo, 0.0) * 1.01 + 1e-6
+        big_m = self.big_m(a, bound)
         z = self.m.var(0, 1, f"z[{label}@{k}]", integer=True)
         row = {int(self.x[k, i]): c for i, c in terms}
         # a.x + rho - M (1 - z) <= b  and  a.x + rho + M z >= b: one ranged row b <= a.x + rho + M z <= b + M
         self.m.row({**row, self.rho: 1.0, z: big_m}, bound, bound + big_m, f"pred {label} @ step {k}")
         self.memo[key] = z
         return z
+
+    def segment_predicate(self, terms: tuple[tuple[int, float], ...], bounds: tuple[float, float], k: int,
+                          label: str) -> int:
+        """A binary ``z`` with ``z = 1`` forcing ``a.x_k + rho <= bounds[0]`` and ``a.x_{k+1} + rho <= bounds[1]``."""
+        key = ("segment", terms, bounds, k)
+        if key in self.memo:
+            return self.memo[key]
+        a = np.zeros(len(self.state_lo))
+        for i, c in terms:
+            a[i] = c
+        z = self.m.var(0, 1, f"z[{label}@{k}..{k + 1}]", integer=True)
+        for step, bound in zip((k, k + 1), bounds):
+            big_m = self.big_m(a, bound)
+            row = {int(self.x[step, i]): c for i, c in terms}
+            self.m.row({**row, self.rho: 1.0, z: big_m}, -np.inf, bound + big_m, f"pred {label} @ steps {k}..{k + 1}")
+        self.memo[key] = z
+        return z
+
+    def keep_out(self, name: str, box, k: int) -> int:
+        """``!name`` at step ``k``: beyond one face at the sample or, between samples, the segment beyond
+        one separating line (a face, or the diagonal through a corner) of the box."""
+        on_segment = self.segment_margin is not None and self.first_planned <= k < len(self.x) - 1
+        here = box.shifted(self.offsets[name][k]) if name in self.offsets else box
+        if not on_segment:
+            faces = [self.predicate(tuple((i, -c) for i, c in sorted(row.items())), -b, k,
+                                    f"!{name} face {_face(row, b, outside=True)}") for row, b in here.halfspaces()]
+            return self.combine("or", faces, f"!{name}@{k}")
+        after = box.shifted(self.offsets[name][k + 1]) if name in self.offsets else here
+        lines = []
+        for (normal, b), (_, b_next), text in zip(_separators(here), _separators(after), _separator_names(here)):
+            margin = sum(abs(c) * float(self.segment_margin[i]) for i, c in normal)
+            lines.append(self.segment_predicate(tuple((i, -c) for i, c in normal), (-b - margin, -b_next - margin), k,
+                                                f"!{name} beyond {text}"))
+        return self.combine("or", lines, f"!{name}@{k}..{k + 1}")
 
     def combine(self, kind: str, literals: list[int], label: str) -> int:
         literals = list(dict.fromkeys(literals))  # the same literal twice adds nothing
@@ -323,21 +386,13 @@ class _Encoder:
         if isinstance(node, stl.Not) and isinstance(node.child, stl.Predicate):
             negated = tuple((i, -c) for i, c in node.child.terms)
             return self.predicate(negated, -node.child.bound, k, f"!({node.child})")
-        if isinstance(node, stl.InRegion) or (isinstance(node, stl.Not) and isinstance(node.child, stl.InRegion)):
-            inside = isinstance(node, stl.InRegion)
-            box = node.box if inside else node.child.box
-            name = node.name if inside else node.child.name
-            if name in self.offsets:
-                box = box.shifted(self.offsets[name][k])
-            faces = []
-            for row, b in box.halfspaces():
-                terms = tuple(sorted(row.items()))
-                if inside:
-                    faces.append(self.predicate(terms, b, k, f"{name} face {_face(row, b)}"))
-                else:
-                    neg = tuple((i, -c) for i, c in terms)
-                    faces.append(self.predicate(neg, -b, k, f"!{name} face {_face(row, b, outside=True)}"))
-            return self.combine("and" if inside else "or", faces, f"{'' if inside else '!'}{name}@{k}")
+        if isinstance(node, stl.Not) and isinstance(node.child, stl.InRegion):
+            return self.keep_out(node.child.name, node.child.box, k)
+        if isinstance(node, stl.InRegion):
+            box = node.box.shifted(self.offsets[node.name][k]) if node.name in self.offsets else node.box
+            faces = [self.predicate(tuple(sorted(row.items())), b, k, f"{node.name} face {_face(row, b)}")
+                     for row, b in box.halfspaces()]
+            return self.combine("and", faces, f"{node.name}@{k}")
         if isinstance(node, (stl.And, stl.Or)):
             kind = "and" if isinstance(node, stl.And) else "or"
             return self.combine(kind, [self.encode(c, k) for c in node.children], f"{kind}@{k}")
@@ -357,6 +412,26 @@ class _Encoder:
             return self.combine("or", options, f"U@{k}")
         raise ValueError(f"the MILP encodes linear predicates, regions, and, or, F, G and U in negation "
                          f"normal form; got {node}")
+
+
+def _separators(box) -> list[tuple[tuple[tuple[int, float], ...], float]]:
+    """Lines ``n . p >= b`` (``|n| = 1``) with the box on their other side: its faces' outer sides and,
+    for a 2-D box, the diagonals through its corners (a segment passing a corner need not stay
+    beyond one face)."""
+    lines = [(tuple(sorted(row.items())), b) for row, b in box.halfspaces()]
+    if len(box.dims) == 2:
+        (i, j), r = box.dims, 1 / math.sqrt(2)
+        for sx, x in ((-1, box.lo[0]), (1, box.hi[0])):
+            for sy, y in ((-1, box.lo[1]), (1, box.hi[1])):
+                lines.append((((i, sx * r), (j, sy * r)), r * (sx * x + sy * y)))
+    return lines
+
+
+def _separator_names(box) -> list[str]:
+    names = [_face(row, b, outside=True) for row, b in box.halfspaces()]
+    if len(box.dims) == 2:
+        names += [f"corner ({x:g}, {y:g})" for x in (box.lo[0], box.hi[0]) for y in (box.lo[1], box.hi[1])]
+    return names
 
 
 def _face(row: dict[int, float], b: float, outside: bool = False) -> str:
@@ -388,6 +463,8 @@ class Plan:
     gap: float | None = None
     conflicts: list[str] | None = None
     spec: str = ""
+    between_samples: bool = False  # keep-outs held on the continuous trajectory (else at the samples)
+    brake_inside: bool = False  # every planned state can brake to rest inside the map
 
     @property
     def feasible(self) -> bool:
@@ -397,11 +474,62 @@ class Plan:
     def times(self) -> np.ndarray | None:
         return None if self.states is None else np.arange(len(self.states)) * self.dt
 
+    def path(self, times) -> np.ndarray:
+        """The plan's continuous trajectory at ``times``: its inputs held over each of its steps (``zoh``
+        plans; linear interpolation for ``euler`` plans and the single integrator). After the plan
+        ends it coasts at its final velocity, so that an MPC looking past the end does not brake early
+        to a reference that stops."""
+        if not self.feasible:
+            raise ValueError(f"there is no plan to follow ({self.status})")
+        times = np.maximum(np.asarray(times, dtype=float), 0.0)
+        end = self.times[-1]
+        inside = np.minimum(times, end)
+        double = self.states.shape[1] == 2 * self.inputs.shape[1]
+        if self.model == "zoh" and double and len(self.inputs):
+            k = np.minimum((inside / self.dt + 1e-9).astype(int), len(self.inputs) - 1)
+            out = np.array([plant_step(self.states[i], self.inputs[i], t) for i, t in zip(k, inside - k * self.dt)])
+        else:
+            out = np.column_stack([np.interp(inside, self.times, column) for column in self.states.T])
+        after = times > end
+        if np.any(after) and double:
+            out[after] = plant_step(self.states[-1], np.zeros(self.inputs.shape[1]), times[after] - end)
+        return out
+
+    def clearance(self, sc: Scenario, substeps: int = 20) -> float:
+        """The least L-infinity distance of the continuous trajectory (``substeps`` points per step) to
+        the scenario's obstacles the spec names (``+inf`` if none); negative inside one."""
+        named = stl.parse(self.spec, sc.regions).regions()
+        names = [n for n, role in sc.roles.items() if role == "obstacle" and n in named]
+        if not names:
+            return math.inf
+        times = np.linspace(0.0, self.times[-1], (len(self.states) - 1) * substeps + 1)
+        positions = self.path(times)[:, :2]
+        return float(min(np.min(sc.regions[n].value(positions)) for n in names))
+
     def __repr__(self) -> str:
         rho = "-" if self.rho is None else f"{self.rho:+.4f}"
         return (f"Plan({self.status}, rho={rho}, {self.solver}, model={self.model}, dt={self.dt:g}, "
                 f"{self.model_size['variables']} vars / {self.model_size['binaries']} binaries / "
                 f"{self.model_size['constraints']} rows, {self.solve_seconds:.2f} s)")
+
+
+BRAKE_CHORDS = 4
+
+
+def _brake_rows(m: Model, x: np.ndarray, lo: np.ndarray, hi: np.ndarray, a_max: np.ndarray, first: int) -> None:
+    """``lo_i <= p_i + v_i |v_i| / (2 a_i) <= hi_i`` for each state row of ``x`` (steps ``first``, ...),
+    through the chords of the convex braking distance over ``[0, v_max]``: for the chord from ``v_j``
+    to ``v_{j+1}``, ``lo_i - e_j <= p_i + s_j v_i <= hi_i + e_j`` with ``s_j = (v_j + v_{j+1}) / (2 a_i)``
+    and ``e_j = v_j v_{j+1} / (2 a_i)``."""
+    axes = len(a_max)
+    for i in range(axes):
+        v_max = max(abs(lo[axes + i]), abs(hi[axes + i]))
+        breaks = np.linspace(0.0, v_max, BRAKE_CHORDS + 1)
+        for k, state in enumerate(x, start=first):
+            for v_a, v_b in zip(breaks[:-1], breaks[1:]):
+                slope, offset = (v_a + v_b) / (2 * a_max[i]), v_a * v_b / (2 * a_max[i])
+                m.row({int(state[i]): 1.0, int(state[axes + i]): slope}, lo[i] - offset, hi[i] + offset,
+                      f"brake inside p{'xy'[i] if axes == 2 else i} @ step {k}")
 
 
 def discrete_dynamics(sc: Scenario, dt: float, model: str) -> tuple[np.ndarray, np.ndarray]:
@@ -417,7 +545,7 @@ def discrete_dynamics(sc: Scenario, dt: float, model: str) -> tuple[np.ndarray, 
 def plan(sc: Scenario, spec: stl.Formula | str, x0, dt: float = 1.0, *, horizon: float | None = None,
          solver: str = "highs", model: str = "zoh", min_rho: float | None = 0.0, input_cost: float = 0.0,
          time_limit: float = 60.0, explain: bool = False, verbose: bool = False, executed=None,
-         region_offsets: dict | None = None) -> Plan:
+         region_offsets: dict | None = None, between_samples: bool = True, brake_inside: bool = True) -> Plan:
     """Plan a trajectory from ``x0`` that maximises the robustness of ``spec`` (eqs. (mpc1)-(mpc3)).
 
     ``horizon`` (seconds, default the spec's) sets the number of steps ``N = horizon / dt``.
@@ -494,7 +622,16 @@ def plan(sc: Scenario, spec: stl.Formula | str, x0, dt: float = 1.0, *, horizon:
                 m.row({s: 1.0, int(u[k, j]): -1.0}, 0.0, np.inf, "abs")
                 m.row({s: 1.0, int(u[k, j]): 1.0}, 0.0, np.inf, "abs")
                 m.cost[s] = -float(input_cost)
-    encoder = _Encoder(m, x, lo, hi, rho, rho_bounds, float(dt), offsets)
+    double = sc.dynamics == "double_integrator"
+    if brake_inside and double:
+        _brake_rows(m, x[K + 1:], lo, hi, u_hi, K + 1)
+    margin = None
+    if between_samples:  # a held input bends the path at most a dt^2 / 8 from the chord
+        a_max = np.maximum(np.abs(u_lo), np.abs(u_hi))
+        margin = np.zeros(n)
+        if double and model == "zoh":
+            margin[: len(a_max)] = a_max * float(dt) ** 2 / 8
+    encoder = _Encoder(m, x, lo, hi, rho, rho_bounds, float(dt), offsets, margin, K)
     top = encoder.encode(normal, 0)
     m.lb[top] = 1.0
     build_seconds = time.perf_counter() - start
@@ -506,4 +643,4 @@ def plan(sc: Scenario, spec: stl.Formula | str, x0, dt: float = 1.0, *, horizon:
         inputs = sol.x[u] if steps else np.zeros((0, nu))
         rho_value = float(sol.x[rho])
     return Plan(sol.status, rho_value, states, inputs, float(dt), model, solver, sol.seconds, build_seconds,
-                m.size(), sol.gap, sol.conflicts, str(spec))
+                m.size(), sol.gap, sol.conflicts, str(spec), bool(between_samples), bool(brake_inside and double))

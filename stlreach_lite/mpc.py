@@ -69,7 +69,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import stl
-from .dynamics import zoh_discretisation
+from .dynamics import plant_step, zoh_discretisation
 from .scenarios import Scenario
 
 CONTROLLERS = ("mpc_cbf", "mpc", "open_loop")
@@ -137,8 +137,9 @@ MOVING_OBSTACLE_MARGIN = 1.0
 #: Section 4.2's runtime assurance (Fig. 1 right): obstacle O moves downward during the mission.
 #: The paper says T = 10; there every feasible start lies within about a metre of T2 and no plan
 #: passes near O, so a downward move cannot meet the plan. At T = 15 from (2, 2) the plan passes
-#: under O between t = 1.8 and 4.1 s, and O moving down 1 m (0.5 m/s for 2 s) lands on it.
-RUNTIME_ASSURANCE = Case("either_or", 15.0, (2.0, 2.0, 0.0, 0.0), "O", Motion((0.0, -0.5), 0.0, 2.0))
+#: under O between t = 2 and 4.3 s, 1.4 to 2.5 m below it, and O moving down 1.5 m (0.5 m/s for 3 s)
+#: lands on it.
+RUNTIME_ASSURANCE = Case("either_or", 15.0, (2.0, 2.0, 0.0, 0.0), "O", Motion((0.0, -0.5), 0.0, 3.0))
 
 
 def random_motions(count: int, seed: int = 0, speed=(0.1, 0.5), start=(0.0, 5.0), duration=(2.0, 6.0)) -> list[Motion]:
@@ -150,40 +151,6 @@ def random_motions(count: int, seed: int = 0, speed=(0.1, 0.5), start=(0.0, 5.0)
         motions.append(Motion((s * np.cos(heading), s * np.sin(heading)), float(rng.uniform(*start)),
                               float(rng.uniform(*duration))))
     return motions
-
-
-# --------------------------------------------------------------------------------------------
-# Reference and plant
-
-
-def plant_step(x: np.ndarray, u: np.ndarray, tau) -> np.ndarray:
-    """The exact continuous solution of ``p' = v, v' = u`` after ``tau`` seconds (any shape of ``tau``)."""
-    tau = np.asarray(tau, dtype=float)[..., None]
-    axes = len(u)
-    p, v = x[:axes], x[axes:]
-    return np.concatenate([p + v * tau + 0.5 * u * tau**2, v + u * tau], axis=-1)
-
-
-def reference(plan, times) -> np.ndarray:
-    """The plan's continuous trajectory at ``times``: its inputs held over each of its steps (``zoh``
-    plans; linear interpolation for ``euler`` plans). After the plan ends it coasts at its final
-    velocity, so that an MPC looking past the end does not brake early to a reference that stops."""
-    if not plan.feasible:
-        raise ValueError(f"there is no plan to track ({plan.status})")
-    times = np.maximum(np.asarray(times, dtype=float), 0.0)
-    end = plan.times[-1]
-    inside = np.minimum(times, end)
-    if plan.model == "zoh":
-        k = np.minimum((inside / plan.dt + 1e-9).astype(int), len(plan.inputs) - 1)
-        tau = inside - k * plan.dt
-        out = np.array([plant_step(plan.states[i], plan.inputs[i], t) for i, t in zip(k, tau)])
-    else:
-        out = np.column_stack([np.interp(inside, plan.times, plan.states[:, i]) for i in range(plan.states.shape[1])])
-    after = times > end
-    if np.any(after):
-        axes = plan.inputs.shape[1]
-        out[after] = plant_step(plan.states[-1], np.zeros(axes), times[after] - end)
-    return out
 
 
 # --------------------------------------------------------------------------------------------
@@ -406,7 +373,7 @@ def simulate(sc: Scenario, plan, obstacles: Mapping[str, Motion] | None = None, 
     still = Motion((0.0, 0.0))
     motions = {name: obstacles.get(name, still) for name in names}
     offsets = {name: motion.offset(times) for name, motion in motions.items()}
-    ref = reference(plan, np.arange(steps + N + 1) * dt)
+    ref = plan.path(np.arange(steps + N + 1) * dt)
     ctrl = relaxed = None
     if controller != "open_loop":
         ctrl = _Controller(sc, float(dt), settings, names, use_barrier=controller == "mpc_cbf")
@@ -435,7 +402,7 @@ def simulate(sc: Scenario, plan, obstacles: Mapping[str, Motion] | None = None, 
             replans.append((t, new_plan))
             events.append((t, text))
             if new_plan.feasible:
-                ref[k:] = reference(new_plan, np.arange(k, len(ref)) * dt)
+                ref[k:] = new_plan.path(np.arange(k, len(ref)) * dt)
         if ctrl is None:
             u = reference_input(plan, t)
         else:

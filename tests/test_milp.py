@@ -24,9 +24,15 @@ needs_gurobi = pytest.mark.skipif(not gurobi_usable(), reason="gurobipy (size-li
 
 
 def check_plan(sc, spec, p: milp.Plan) -> None:
-    """The plan satisfies its spec with the reported margin, the dynamics and every bound."""
+    """The plan satisfies its spec with the reported margin (exactly at the samples for the paper's
+    sampled encoding; a keep-out held between samples also keeps a curvature margin there), the
+    dynamics and every bound."""
     assert p.status == "optimal" and p.feasible
-    assert stl.robustness(spec, p.states, p.dt) == pytest.approx(p.rho, abs=1e-6)
+    sampled = stl.robustness(spec, p.states, p.dt)
+    if p.between_samples:
+        assert sampled >= p.rho - 1e-6
+    else:
+        assert sampled == pytest.approx(p.rho, abs=1e-6)
     A, B = milp.discrete_dynamics(sc, p.dt, p.model)
     residual = p.states[1:] - p.states[:-1] @ A.T - p.inputs @ B.T
     assert np.abs(residual).max() < 1e-6
@@ -40,14 +46,14 @@ def test_replanning_keeps_the_executed_states_and_plans_around_the_moved_region(
     first = milp.plan(EITHER_OR, spec, x0=[2, 2, 0, 0], dt=1.0)
     K = 2
     executed = first.states[: K + 1]
-    # at step K, O moves 2 m right and 1 m down, onto the first plan's way to T2, and stays there
-    shift = np.array([2.0, -1.0])
+    # at step K, O moves 1 m right and 1 m down, onto the first plan's way to T2, and stays there
+    shift = np.array([1.0, -1.0])
     offsets = np.vstack([np.zeros((K + 1, 2)), np.repeat(shift[None], len(first.states) - K - 1, axis=0)])
     again = milp.plan(EITHER_OR, spec, x0=executed[0], dt=1.0, executed=executed, region_offsets={"O": offsets})
     assert again.feasible and again.rho >= 0
     assert np.array_equal(again.states[: K + 1], executed)
-    # the spec holds with O where it was and is, with the margin the MILP reports (it is exact at samples)
-    assert stl.robustness(spec, again.states, 1.0, region_offsets={"O": offsets}) == pytest.approx(again.rho, abs=1e-6)
+    # the spec holds with O where it was and is, with at least the margin the MILP reports
+    assert stl.robustness(spec, again.states, 1.0, region_offsets={"O": offsets}) >= again.rho - 1e-6
     assert stl.robustness(spec, first.states, 1.0, region_offsets={"O": offsets}) < 0  # the first plan now fails
     A, B = milp.discrete_dynamics(EITHER_OR, 1.0, "zoh")
     residual = again.states[K + 1 :] - again.states[K:-1] @ A.T - again.inputs[K:] @ B.T
@@ -114,11 +120,39 @@ def test_same_optimum_as_stlpy_gurobi_micp():
         solver.AddStateBounds(lo, hi)
         solver.AddControlBounds(EITHER_OR.input_bounds[0], EITHER_OR.input_bounds[1])
         _, _, stlpy_rho, _ = solver.Solve()
-        ours = milp.plan(EITHER_OR, spec, x0=x0, dt=1.0, model="euler")
+        ours = milp.plan(EITHER_OR, spec, x0=x0, dt=1.0, model="euler", between_samples=False, brake_inside=False)
         assert ours.feasible == np.isfinite(stlpy_rho), x0
         if ours.feasible:
             assert ours.rho == pytest.approx(stlpy_rho, abs=1e-6)
         assert ours.model_size["variables"] < solver.model.NumVars  # the compact encoding is smaller
+
+
+def test_keep_outs_hold_between_samples():
+    """A plan checked only at its 1 s samples crosses O's corner in between; held on the segments, the
+    same question has no plan, and where one exists its continuous path keeps out by at least
+    rho / sqrt(2) (a corner's diagonal separates in the Euclidean norm)."""
+    x0 = [2.0, 3.0, 1.0, 0.0]
+    across = "F[0,6] goal & G[0,6] !O"
+    sampled = milp.plan(EITHER_OR, across, x0, between_samples=False, brake_inside=False)
+    assert sampled.feasible and sampled.rho >= 0 and sampled.clearance(EITHER_OR) < -0.1
+    assert milp.plan(EITHER_OR, across, x0).status == "infeasible"
+    past = milp.plan(EITHER_OR, "F[0,6] T2 & G[0,6] !O", x0)
+    assert past.feasible and past.between_samples and past.rho > 0
+    assert past.clearance(EITHER_OR, substeps=200) >= past.rho / np.sqrt(2) - 1e-9
+
+
+def test_planned_states_can_brake_inside_the_map():
+    sc = scenarios.get("door_key")
+    x0 = [11.0, 5.0, 2.0, 0.0]  # towards the right edge at full speed, 4 m from it
+    # in the goal (from x = 14.1) within 2 s needs more than 0.95 m/s there: too fast to stop before 15
+    assert milp.plan(sc, "F[0,2] goal", x0, brake_inside=False).feasible
+    assert milp.plan(sc, "F[0,2] goal", x0).status == "infeasible"
+    held = milp.plan(sc, "F[0,4] goal", x0)
+    assert held.feasible and held.brake_inside
+    lo, hi = sc.state_bounds
+    a = sc.input_bounds[1]
+    stop = held.states[1:, :2] + held.states[1:, 2:] * np.abs(held.states[1:, 2:]) / (2 * a)
+    assert np.all(stop >= lo[:2] - 1e-9) and np.all(stop <= hi[:2] + 1e-9)
 
 
 def test_infeasible_spec_returns_infeasible_and_free_rho_returns_the_best_violation():
@@ -170,9 +204,13 @@ def test_bad_input_is_refused_before_building():
         milp.plan(EITHER_OR, stl.Not(stl.parse("O U[0,2] goal", EITHER_OR.regions)), x0=[2, 2, 0, 0])
 
 
-def test_door_puzzle_plans_in_seconds_with_highs():
+def test_door_puzzle_plan_keeps_out_of_the_walls_between_samples():
     sc = scenarios.get("door_key")
-    spec = sc.spec(20)
-    p = milp.plan(sc, spec, x0=[6, 5, 0, 0], dt=1.0)
-    check_plan(sc, spec, p)
-    print(f"\ndoor and key, T = 20 s, dt = 1 s: {p}")
+    T, dt, x0 = milp.REFERENCE_PLANS["door_key"]
+    p = milp.plan(sc, sc.spec(T), x0=x0, dt=dt)
+    check_plan(sc, sc.spec(T), p)
+    assert p.clearance(sc, substeps=50) > 0
+    print(f"\ndoor and key, T = {T:g} s, dt = {dt:g} s: {p}, continuous clearance {p.clearance(sc):+.3f} m")
+    # the paper's sampled encoding at T = 20 s plans, but its path runs through a wall between samples
+    sampled = milp.plan(sc, sc.spec(20), x0=x0, dt=dt, between_samples=False, brake_inside=False)
+    assert sampled.feasible and sampled.clearance(sc) < 0

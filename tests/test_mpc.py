@@ -28,10 +28,10 @@ def test_plant_step_is_the_exact_discretisation():
 
 
 def test_reference_passes_through_the_plan_and_coasts_after_it(case_plan):
-    ref = mpc.reference(case_plan, case_plan.times)
+    ref = case_plan.path(case_plan.times)
     assert np.allclose(ref, case_plan.states, atol=1e-9)
     end = case_plan.times[-1]
-    after = mpc.reference(case_plan, [end + 1.0])[0]
+    after = case_plan.path([end + 1.0])[0]
     final = case_plan.states[-1]
     assert np.allclose(after, np.concatenate([final[:2] + final[2:], final[2:]]))
 
@@ -84,29 +84,34 @@ def test_runtime_assurance_case(case_plan):
 
 
 def test_infeasible_barriers_are_relaxed_and_no_run_stays_inside(case_plan):
-    # O moving at -45 deg: the hard barrier problem becomes infeasible on the way past it
-    heading = np.radians(-45)
-    motion = mpc.Motion((0.5 * np.cos(heading), 0.5 * np.sin(heading)), 0.0, 2.0)
+    # O moving at -20 deg, 0.7 m/s for 3 s from t = 1 s: the hard barrier problem becomes infeasible on
+    # the way past it; the relaxed one keeps out (the mission itself is lost: no replan has rho >= 0)
+    heading = np.radians(-20)
+    motion = mpc.Motion((0.7 * np.cos(heading), 0.7 * np.sin(heading)), 1.0, 3.0)
     run = mpc.simulate(SC, case_plan, {CASE.obstacle: motion}, progress=False)
     kinds = {text.split(":")[0] for _, text in run.events}
     assert "relaxed" in kinds and not kinds & {"braking", "escape"}
-    assert run.success, run
+    assert not run.collided, run
     obstacle_at_end = SC.regions[CASE.obstacle].shifted(run.obstacle_offsets[CASE.obstacle][-1])
     assert not obstacle_at_end.contains(run.states[-1, :2])
 
 
 def test_replanning_from_where_the_agent_is(case_plan):
-    # O moves 1 m right and 0.5 m down during the first 2 s, across the plan's way to T2: the agent
-    # falls behind, and the MILP plans the rest of the mission from the states visited so far
-    run = mpc.simulate(SC, case_plan, {CASE.obstacle: mpc.Motion((0.5, -0.25), 0.0, 2.0)}, progress=False)
+    # O moves at -75 deg, 0.5 m/s for the first 3 s, across the plan's way to T2: the agent falls
+    # behind, and the MILP plans the rest of the mission from the states visited so far
+    heading = np.radians(-75)
+    motion = mpc.Motion((0.5 * np.cos(heading), 0.5 * np.sin(heading)), 0.0, 3.0)
+    run = mpc.simulate(SC, case_plan, {CASE.obstacle: motion}, progress=False)
     t, new_plan = run.replans[0]
     assert new_plan.feasible and new_plan.rho >= 0
     k = int(round(t / case_plan.dt))
     assert np.array_equal(new_plan.states[: k + 1], run.states[: int(round(t / run.dt)) + 1 : 10])
     assert any(text.startswith("replanned: ") for _, text in run.events)
     assert run.success, run
-    # O moving faster and further: no plan is left for the mission; the run says so and keeps going
-    run = mpc.simulate(SC, case_plan, {CASE.obstacle: mpc.Motion((0.5, -0.5), 0.0, 2.0)}, progress=False)
+    # O at -45 deg: no plan is left for the mission; the run says so and keeps going
+    heading = np.radians(-45)
+    motion = mpc.Motion((0.5 * np.cos(heading), 0.5 * np.sin(heading)), 0.0, 3.0)
+    run = mpc.simulate(SC, case_plan, {CASE.obstacle: motion}, progress=False)
     failed = [text for _, text in run.events if text.startswith("replan failed: ")]
     assert failed and "infeasible" in failed[0] and len(run.replans) <= mpc.Settings().max_replans
     assert not run.success
