@@ -465,6 +465,7 @@ class Plan:
     spec: str = ""
     between_samples: bool = False  # keep-outs held on the continuous trajectory (else at the samples)
     brake_inside: bool = False  # every planned state can brake to rest inside the map
+    from_cache: bool = False  # loaded from the plan cache (the seconds are those of the original solve)
 
     @property
     def feasible(self) -> bool:
@@ -545,7 +546,8 @@ def discrete_dynamics(sc: Scenario, dt: float, model: str) -> tuple[np.ndarray, 
 def plan(sc: Scenario, spec: stl.Formula | str, x0, dt: float = 1.0, *, horizon: float | None = None,
          solver: str = "highs", model: str = "zoh", min_rho: float | None = 0.0, input_cost: float = 0.0,
          time_limit: float = 60.0, explain: bool = False, verbose: bool = False, executed=None,
-         region_offsets: dict | None = None, between_samples: bool = True, brake_inside: bool = True) -> Plan:
+         region_offsets: dict | None = None, between_samples: bool = True, brake_inside: bool = True,
+         use_cache: bool = True) -> Plan:
     """Plan a trajectory from ``x0`` that maximises the robustness of ``spec`` (eqs. (mpc1)-(mpc3)).
 
     ``horizon`` (seconds, default the spec's) sets the number of steps ``N = horizon / dt``.
@@ -588,6 +590,23 @@ def plan(sc: Scenario, spec: stl.Formula | str, x0, dt: float = 1.0, *, horizon:
         raise ValueError(f"executed must be finite and at most {steps + 1} states long, got {len(executed)}")
     offsets = stl._check_offsets(spec, np.zeros((steps + 1, sc.state_dim)), region_offsets)
 
+    inputs = _cache_inputs(sc, spec, x0, dt, steps, solver, model, min_rho, input_cost, explain, executed, offsets,
+                           between_samples, brake_inside)
+    if use_cache:
+        hit = _load_plan(inputs)
+        if hit is not None:
+            return hit
+    plan_ = _solve_plan(sc, spec, normal, x0, float(dt), steps, A, B, executed, offsets, solver, model, min_rho,
+                        input_cost, time_limit, explain, verbose, between_samples, brake_inside)
+    if use_cache and plan_.status in ("optimal", "infeasible"):
+        _save_plan(inputs, plan_)
+    return plan_
+
+
+def _solve_plan(sc, spec, normal, x0, dt, steps, A, B, executed, offsets, solver, model, min_rho, input_cost,
+                time_limit, explain, verbose, between_samples, brake_inside) -> Plan:
+    lo, hi = sc.state_bounds
+    u_lo, u_hi = sc.input_bounds
     start = time.perf_counter()
     m = Model()
     n, nu = sc.state_dim, B.shape[1]
@@ -644,3 +663,45 @@ def plan(sc: Scenario, spec: stl.Formula | str, x0, dt: float = 1.0, *, horizon:
         rho_value = float(sol.x[rho])
     return Plan(sol.status, rho_value, states, inputs, float(dt), model, solver, sol.seconds, build_seconds,
                 m.size(), sol.gap, sol.conflicts, str(spec), bool(between_samples), bool(brake_inside and double))
+
+
+# --------------------------------------------------------------------------------------------
+# The plan cache
+
+
+def _cache_inputs(sc, spec, x0, dt, steps, solver, model, min_rho, input_cost, explain, executed, offsets,
+                  between_samples, brake_inside) -> dict:
+    return {"what": "milp plan", "spec": str(spec),
+            "regions": {name: list(box.extent) for name, box in sorted(spec.regions().items())},
+            "state_bounds": [b.tolist() for b in sc.state_bounds],
+            "input_bounds": [b.tolist() for b in sc.input_bounds],
+            "dynamics": sc.dynamics, "x0": np.asarray(x0, float).tolist(), "dt": float(dt), "steps": int(steps),
+            "solver": solver, "model": model, "min_rho": min_rho, "input_cost": float(input_cost),
+            "explain": bool(explain), "executed": np.asarray(executed, float).tolist(),
+            "offsets": {name: np.asarray(v, float).tolist() for name, v in sorted(offsets.items())},
+            "between_samples": bool(between_samples), "brake_inside": bool(brake_inside)}
+
+
+def _save_plan(inputs: dict, p: Plan) -> None:
+    import json
+
+    from . import cache
+
+    meta = {k: getattr(p, k) for k in ("status", "rho", "dt", "model", "solver", "solve_seconds", "build_seconds",
+                                       "model_size", "gap", "conflicts", "spec", "between_samples", "brake_inside")}
+    arrays = {"meta": np.array(json.dumps(meta))}
+    if p.states is not None:
+        arrays.update(states=p.states, inputs=p.inputs)
+    cache.save("plans", inputs, arrays)
+
+
+def _load_plan(inputs: dict) -> Plan | None:
+    import json
+
+    from . import cache
+
+    hit = cache.load("plans", inputs)
+    if hit is None:
+        return None
+    meta = json.loads(str(hit["meta"]))
+    return Plan(states=hit.get("states"), inputs=hit.get("inputs"), from_cache=True, **meta)

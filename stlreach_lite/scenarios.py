@@ -106,25 +106,6 @@ class Scenario:
         label = ", ".join(f"{n} grown by {m:g} m" for n, m in margins.items())
         return replace(self, regions=grown, title=f"{self.title}, {label}" if margins else self.title)
 
-    def cropped(self, position_lo, position_hi) -> Scenario:
-        """The same scenario on a smaller map ``[position_lo, position_hi]`` (metres per position axis;
-        the velocity bounds stay). The crop's edges become the map's bounds, a constraint to stay inside,
-        so every feasible set of the cropped scenario is an inner approximation of the full map's: a
-        trajectory that keeps inside the crop is one of the full map's. A finer grid over a crop resolves
-        thin sets soundly (``reach.feasible_set(sc.cropped(...), spec, grid_points=...)``)."""
-        lo, hi = (b.copy() for b in self.state_bounds)
-        axes = 2 if self.dynamics == "double_integrator" else self.state_dim
-        new_lo, new_hi = (np.asarray(v, dtype=float).reshape(-1) for v in (position_lo, position_hi))
-        if new_lo.shape != (axes,) or new_hi.shape != (axes,) or not np.all(new_lo < new_hi):
-            raise ValueError(f"a crop needs {axes} lower and {axes} upper position bounds with lo < hi, "
-                             f"got {position_lo!r}, {position_hi!r}")
-        if np.any(new_lo < lo[:axes] - 1e-9) or np.any(new_hi > hi[:axes] + 1e-9):
-            raise ValueError(f"the crop {new_lo.tolist()}..{new_hi.tolist()} reaches beyond the map "
-                             f"{lo[:axes].tolist()}..{hi[:axes].tolist()}")
-        lo[:axes], hi[:axes] = new_lo, new_hi
-        extent = ", ".join(f"[{a:g}, {b:g}]" for a, b in zip(new_lo, new_hi))
-        return replace(self, state_bounds=(lo, hi), title=f"{self.title}, cropped to {extent}")
-
     def with_regions(self, regions: dict[str, Box], name: str | None = None) -> Scenario:
         """The same dynamics and bounds with other regions, each a target, and no spec of its own
         (pass a spec text to :func:`stl.parse` with ``sc.regions``): toy instances for tests and notebooks.

@@ -181,9 +181,10 @@ def test_gurobi_licence_too_small_says_use_highs():
 
 def test_time_limit_returns_time_limit():
     sc = scenarios.get("door_key")
+    # proving this model infeasible takes HiGHS about 20 s: 0.05 s is always cut short (and never cached)
     p = milp.plan(sc, sc.spec(20), x0=[6, 5, 0, 0], dt=1.0, time_limit=0.05)
-    assert p.status in ("time_limit", "optimal")  # a fast machine may finish within the limit
-    if p.status == "time_limit" and p.feasible:
+    assert p.status == "time_limit" and not p.from_cache
+    if p.feasible:
         assert p.gap is not None
 
 
@@ -214,3 +215,19 @@ def test_door_puzzle_plan_keeps_out_of_the_walls_between_samples():
     # the paper's sampled encoding at T = 20 s plans, but its path runs through a wall between samples
     sampled = milp.plan(sc, sc.spec(20), x0=x0, dt=dt, between_samples=False, brake_inside=False)
     assert sampled.feasible and sampled.clearance(sc) < 0
+
+
+def test_plans_are_cached_by_every_input(tmp_path, monkeypatch):
+    monkeypatch.setenv("STLREACH_CACHE_DIR", str(tmp_path))
+    spec = EITHER_OR.spec(10)
+    first = milp.plan(EITHER_OR, spec, x0=X_IN_T2)
+    again = milp.plan(EITHER_OR, spec, x0=X_IN_T2)
+    assert not first.from_cache and again.from_cache
+    assert np.array_equal(first.states, again.states) and again.rho == first.rho
+    assert again.solve_seconds == first.solve_seconds  # the original solve's, not a new one
+    assert not milp.plan(EITHER_OR, spec, x0=[7.5, 5.0, 0.1, 0.0]).from_cache  # another start, another key
+    assert not milp.plan(EITHER_OR, spec, x0=X_IN_T2, between_samples=False).from_cache
+    assert not milp.plan(EITHER_OR, spec, x0=X_IN_T2, use_cache=False).from_cache
+    milp.plan(EITHER_OR, EITHER_OR.spec(8), x0=[0.5, 0.5, 0, 0])
+    cached_no_plan = milp.plan(EITHER_OR, EITHER_OR.spec(8), x0=[0.5, 0.5, 0, 0])
+    assert cached_no_plan.from_cache and cached_no_plan.status == "infeasible" and cached_no_plan.states is None
