@@ -132,6 +132,9 @@ print(f"MILP plans from {len(planned8)} of {len(starts8)} rest states in T2 "
 # %% [markdown]
 # ## Scenario 2 (Fig. 2 centre and right): $T = 10, 11$ s
 #
+# (Notebook 06 draws these sets again with executed trajectories over them, as the paper does: those
+# are the files in `paper_figures/`.)
+#
 # Our geometry (the paper gives only bounds and roads, see the scenario's docstring): visit $g_1$,
 # then $g_2$ (the gate $t_1$ closes the right arm until $g_1$), never below the gate $t_2$ before
 # $g_2$, on the roads, around the obstacles.
@@ -143,7 +146,6 @@ for ax, (T, tube) in zip(axes, tubes2.items()):
     draw_brts(sc2, {T: tube}, ax=ax)
     ax.set_title(f"Scenario 2, T = {T:g} s")
 fig.tight_layout()
-report.save_figure(fig, "fig2_center_right_brt")
 fractions2 = {T: rest_fraction(t) for T, t in tubes2.items()}
 print("feasible share of the map at rest:", fractions2)
 
@@ -159,7 +161,6 @@ sc3, tubes3 = brts("door_key", (20,))
 fig, ax = plt.subplots(figsize=(8, 5.5))
 draw_brts(sc3, tubes3, ax=ax)
 ax.set_title("Scenario 3: BRT at rest, T = 20 s (Fig. 3 right)")
-report.save_figure(fig, "fig3_right_brt")
 print(tubes3[20].describe())
 fractions3 = {20: rest_fraction(tubes3[20])}
 

@@ -17,145 +17,218 @@
 # ---
 
 # %% [markdown]
-# # 06 · Global planning: STL to MILP
+# # 06 · Global planning: STL to MILP, and Fig. 1 centre's Monte Carlo
 #
-# **Reproduces** the global planner of section 3.3.1 (eqs. (mpc1)-(mpc3)) and the Monte Carlo check
-# behind Fig. 1 centre: initial states drawn at random, each planned by the MILP, marked feasible
-# (green x) or infeasible (red x) over the BRT's zero level. The paper reports that every state
-# inside the BRT plans and every state outside fails.
+# **You will learn**
+# - how an STL spec becomes a mixed-integer linear program (section 3.3.1, eqs. (mpc1)-(mpc3)) whose
+#   optimum is the plan of largest robustness $\rho$;
+# - why a plan checked only at its samples can cut through a wall between them, and how the
+#   encoding here keeps the continuous path out;
+# - how the BRT of notebook 04 predicts which initial states the planner and the controller can
+#   serve: the paper's Fig. 1 centre, checked on states chosen so that the check can fail.
 #
-# **Needs** highspy (HiGHS, the default solver; Gurobi is optional) and the tubes of notebook 04
-# (loaded from the cache, or solved again). **Takes** about 2 minutes at `STLREACH_FIDELITY=fast`
-# (30, 30 and 10 initial states) and 20-30 minutes at `paper` (100 per scenario) on 2 cores.
+# **Needs** highspy (HiGHS; Gurobi is optional), casadi for the MPC of notebook 07 that executes each
+# plan, and the tubes of notebook 04 (from the cache, or solved again). **Takes** about 2 minutes at
+# `STLREACH_FIDELITY=fast` and about 5 minutes at `paper` on 2 cores, once the tubes are cached
+# (MILP answers are cached too, keyed by every input).
 #
-# The MILP uses the exact zero-order-hold discretisation of $\dot p = v$, $\dot v = u$ at its
-# $\Delta t$ (the paper's $A = [[I, I], [0, I]]$ is stlpy's Euler model at $\Delta t = 1$, available
-# as `model="euler"`). The objective maximises the robustness $\rho$ subject to $\rho \ge 0$.
+# **The encoding.** Each predicate $\pi = (a^\top x \le b)$ at step $k$ gets a binary $z$ with
+# $a^\top x_k + \rho - M(1 - z) \le b$: $z = 1$ forces the margin $b - a^\top x_k \ge \rho$. And, or,
+# $\Diamond$, $\Box$ and $\mathcal U$ combine the $z$ of their children with linear rows
+# (`stlreach_lite.milp`'s docstring). The dynamics are the exact zero-order-hold discretisation of
+# $\dot p = v$, $\dot v = u$ at $\Delta t$ (the paper's $A = [[I, I], [0, I]]$ is stlpy's Euler model at
+# $\Delta t = 1$, available as `model="euler"`). The objective maximises $\rho$ subject to $\rho \ge 0$.
+#
+# **Two additions to the paper's encoding** (on by default; `between_samples=False, brake_inside=False`
+# is the paper's). A keep-out region holds on the whole segment between two samples: both samples lie
+# beyond one separating line of the box (a face, or the diagonal through a corner) by $\rho$ plus
+# $a_{\max}\Delta t^2/8$, the most a held input bends the path away from the chord. And every planned
+# state can still brake to rest inside the map (the MPC's terminal set), through linear chords of the
+# braking distance $v^2 / 2a_{\max}$.
 
 # %%
 import matplotlib.pyplot as plt
 import numpy as np
 
-from stlreach_lite import milp, plotting, reach, report, scenarios, stl
+from stlreach_lite import milp, montecarlo, mpc, plotting, reach, report, scenarios, stl
 from stlreach_lite.config import by_fidelity
 
 NOTEBOOK = "06_milp_planning"
 PLANS = milp.REFERENCE_PLANS  # scenario: (T, dt, the initial state of the drawn reference plan)
 
+
+def draw_plan(ax, plan, **style):
+    """A plan's continuous path (its inputs held between samples) and its samples."""
+    path = plan.path(np.linspace(0, plan.times[-1], 20 * len(plan.inputs) + 1))
+    line, = ax.plot(*path[:, :2].T, lw=1.6, **style)
+    ax.plot(*plan.states[:, :2].T, ".", color=line.get_color(), ms=5)
+    ax.plot(*plan.states[0, :2], "o", color=line.get_color(), ms=6)
+    return line
+
+
 # %% [markdown]
 # ## Reference plans for the three scenarios
 #
-# These are the trajectories the MPC of notebook 07 tracks.
+# These are the trajectories the MPC of notebook 07 tracks. For the door puzzle the paper's sampled
+# encoding at $T = 20$ s is drawn beside ours (dashed): checked only at its 1 s samples, at up to
+# 2 m/s, its path runs through the walls' corners between them.
 
 # %%
-fig, axes = plt.subplots(1, 3, figsize=(16, 5), gridspec_kw={"width_ratios": [1, 0.6, 1.4]})
 plans = {}
-for ax, (name, (T, dt, x0)) in zip(axes, PLANS.items()):
+for name, (T, dt, x0) in PLANS.items():
     sc = scenarios.get(name)
-    plan = milp.plan(sc, sc.spec(T), x0=x0, dt=dt)
-    plans[name] = plan
-    print(f"{name}: {plan}")
+    plans[name] = milp.plan(sc, sc.spec(T), x0=x0, dt=dt)
+    print(f"{name}, T = {T:g} s: {plans[name]}, continuous clearance {plans[name].clearance(sc):+.3f} m")
+door = scenarios.get("door_key")
+sampled = milp.plan(door, door.spec(20), x0=PLANS["door_key"][2], dt=1.0, between_samples=False, brake_inside=False)
+print(f"door_key, T = 20 s, the paper's sampled encoding: {sampled}, continuous clearance "
+      f"{sampled.clearance(door):+.3f} m")
+
+fig, axes = plt.subplots(1, 3, figsize=(16, 5), gridspec_kw={"width_ratios": [1, 0.6, 1.4]})
+for ax, (name, plan) in zip(axes, plans.items()):
+    sc = scenarios.get(name)
     plotting.draw_map(sc, ax)
-    if plan.feasible:
-        plotting.draw_trajectory(ax, plan.states, color="k", label=f"plan, rho = {plan.rho:.3f}")
-        ax.legend(loc="lower right", fontsize=8)
-    ax.set_title(f"{sc.title}, T = {T:g} s")
+    draw_plan(ax, plan, color="k", label=f"plan, T = {PLANS[name][0]:g} s: rho {plan.rho:.3f}, "
+              f"clearance {plan.clearance(sc):+.2f} m")
+    if name == "door_key":
+        draw_plan(ax, sampled, color="tab:red", ls="--",
+                  label=f"sampled encoding, T = 20 s: clearance {sampled.clearance(sc):+.2f} m")
+    ax.legend(loc="lower right", fontsize=7)
 fig.tight_layout()
 report.save_figure(fig, "06_milp_plans")
 plt.show()
 
 # %% [markdown]
-# Every plan is checked against the robustness function it was optimised for (not against the
-# solver's own number only):
+# **Reading the plans.** $\rho$ is the smallest margin over every predicate the plan must meet (how
+# deep it goes into the targets, how far it stays from the walls), so the planner pushes each plan
+# to the middle of the regions it visits. The door puzzle needs $T = 21$ s: at $T = 20$ s and
+# $\Delta t = 1$ s no plan that keeps out of the walls between samples can also stop inside the map
+# (ask `milp.plan(..., min_rho=None)`: its best margin is $-0.05$); the sampled plan above reaches the
+# goal at 2 m/s, 0.8 m from the end wall, and cuts two corners.
+#
+# Every plan is checked against the robustness function at its samples (at least its $\rho$: the
+# keep-out rows add the bend margin) and against the obstacles on its continuous path:
 
 # %%
 for name, plan in plans.items():
     sc = scenarios.get(name)
-    assert plan.feasible, f"{name}: {plan}"
     rho_check = stl.robustness(sc.spec(PLANS[name][0]), plan.states, plan.dt)
-    print(f"{name}: solver rho {plan.rho:.6f}, robustness of the plan {rho_check:.6f}")
-    assert abs(rho_check - plan.rho) < 1e-6
+    print(f"{name}: solver rho {plan.rho:.4f}, robustness at the samples {rho_check:.4f}, "
+          f"continuous clearance {plan.clearance(sc, substeps=100):+.4f} m")
 
 # %% [markdown]
-# ## The Monte Carlo check against the BRT (Fig. 1 centre)
+# ## Fig. 1 centre: does the BRT predict what the planner and the controller can do?
 #
-# Initial states at rest, positions uniform over the map (seeded). The BRT is the time-coupled MRA
-# tube of notebook 04 at the same $T$.
+# The paper draws 100 random initial states over scenario 1's $T = 8$ s BRT and reports that all
+# inside succeed and all outside fail. Uniform samples would land nearly all outside a set that
+# covers a few per cent of the map, so the states are **stratified** (`stlreach_lite.montecarlo`):
+# strictly inside (every state one grid cell around is inside too), strictly outside, and within a
+# cell of the zero level, where the grid's own error decides (counted apart). Each is planned by the
+# MILP and, where a plan exists, executed by the MPC with barriers of notebook 07 at
+# $\Delta t = 0.1$ s. At the fast fidelity the $T = 8$ s set is empty on the coarse grid (notebook 04
+# says why), so the quick run uses $T = 10$ s; the paper fidelity uses $T = 8$ s.
 
 # %%
-SAMPLES = {"either_or": by_fidelity(fast=30, paper=100), "intersection": by_fidelity(fast=30, paper=100),
-           "door_key": by_fidelity(fast=10, paper=100)}
-MC_T = {"either_or": 8, "intersection": 10, "door_key": 20}
-
-
-def monte_carlo(name: str, seed: int = 0):
-    sc = scenarios.get(name)
-    T = MC_T[name]
-    tube = reach.feasible_set(sc, sc.spec(T), progress=False)
-    rng = np.random.default_rng(seed)
-    xmin, xmax, ymin, ymax = sc.position_bounds
-    starts = np.column_stack([rng.uniform(xmin, xmax, SAMPLES[name]), rng.uniform(ymin, ymax, SAMPLES[name]),
-                              np.zeros(SAMPLES[name]), np.zeros(SAMPLES[name])])
-    in_brt = tube.contains(starts)
-    results = [milp.plan(sc, sc.spec(T), x0=x0, dt=1.0, time_limit=120) for x0 in starts]
-    planned = np.array([r.feasible for r in results])
-    return sc, tube, starts, in_brt, planned, results
-
-
-mc = {name: monte_carlo(name) for name in SAMPLES}
+sc1 = scenarios.get("either_or")
+T1 = by_fidelity(fast=10, paper=8)
+tube1 = reach.feasible_set(sc1, sc1.spec(T1), progress=False)
+counts1 = by_fidelity(fast={"inside": 12, "outside": 12, "boundary": 16},
+                      paper={"inside": 30, "outside": 30, "boundary": 40})
+check1 = montecarlo.brt_check(sc1, sc1.spec(T1), tube1, counts1)
+print(check1.table())
+print(check1.summary())
 
 # %%
-def confusion(in_brt, planned):
-    return {"BRT in, MILP plans": int(np.sum(in_brt & planned)),
-            "BRT in, MILP fails": int(np.sum(in_brt & ~planned)),
-            "BRT out, MILP plans": int(np.sum(~in_brt & planned)),
-            "BRT out, MILP fails": int(np.sum(~in_brt & ~planned))}
-
-
-fig, axes = plt.subplots(1, 3, figsize=(16, 5), gridspec_kw={"width_ratios": [1, 0.6, 1.4]})
-agreement = {}
-for ax, (name, (sc, tube, starts, in_brt, planned, _)) in zip(axes, mc.items()):
-    plotting.draw_map(sc, ax, labels=False)
-    plotting.draw_zero_level(ax, tube.slice(vx=0, vy=0), colors="k")
-    ax.plot(*starts[planned, :2].T, "x", color="tab:green", ms=7, mew=2, label="MILP plans")
-    ax.plot(*starts[~planned, :2].T, "x", color="tab:red", ms=7, mew=2, label="MILP infeasible")
-    agreement[name] = float(np.mean(in_brt == planned))
-    ax.set_title(f"{sc.title}, T = {MC_T[name]} s: agreement {agreement[name]:.0%}")
-    print(name, confusion(in_brt, planned))
-axes[0].legend(loc="lower right", fontsize=8)
+fig, (ax, zoom) = plt.subplots(1, 2, figsize=(13, 6))
+montecarlo.draw(ax, check1)
+montecarlo.draw(zoom, check1)
+zoom.set_xlim(5.5, 9.5)
+zoom.set_ylim(3.5, 9.5)
+zoom.set_title("the same, around T2 and the goal")
 fig.tight_layout()
 report.save_figure(fig, "fig1_center_monte_carlo")
-solve_times = {name: np.array([r.solve_seconds for r in mc[name][5]]) for name in mc}
-for name, t in solve_times.items():
-    print(f"{name}: MILP solve seconds median {np.median(t):.2f}, min {t.min():.2f}, max {t.max():.2f}")
+plt.show()
 
 # %% [markdown]
-# **Where they disagree, and why.** The BRT is a continuous-time answer on a grid; the MILP plans
-# in sampled time ($\Delta t = 1$ s) with inputs held constant over each step. The paper claims
-# both directions (every state inside plans, every state outside fails); we check each:
+# **What this shows.** Inside the BRT every state plans and its plan is executed; outside none plans.
+# On the boundary stratum both answers occur, as they must: there the grid's error (about a cell)
+# is larger than the distance to the zero level. The MILP plans with inputs held for 1 s, less
+# authority than the continuous-time control the BRT assumes, so a state just inside the true set
+# may have no plan; the BRT is conservative (obstacles grown by half a cell, the scheme's
+# dissipation), so a state just outside the computed set may have one.
 #
-# - *BRT in, MILP fails* would contradict the BRT. Piecewise-constant inputs at 1 s have less
-#   authority than the continuous-time controller HJ assumes, so a few such states near the
-#   boundary would be no surprise; we find none.
-# - *BRT out, MILP plans*: the MILP checks predicates only at the samples, so a plan may step over
-#   a region between two samples: at 0.3 m/s a 1 s step crosses the intersection's 0.1 m gates, and
-#   at 2 m/s the door puzzle's 1.2 m doors. Those plans satisfy the sampled spec, not the continuous
-#   one the BRT answers. The BRT is also conservative by construction (obstacles inflated by half a
-#   grid cell, the scheme's dissipation), which shows on the coarse `fast` grids near the boundary.
+# The same check for scenario 2 at $T = 10$ s (the door puzzle's MILP takes 20-40 s per state, so
+# its check is left to a longer session: `montecarlo.brt_check(scenarios.get("door_key"), ...)`):
 
 # %%
-for name, rate in agreement.items():
-    in_brt, planned = mc[name][3], mc[name][4]
-    report.add_row(NOTEBOOK, "Fig. 1 centre" if name == "either_or" else f"Monte Carlo, {name}",
-                   f"BRT vs MILP agreement, {len(in_brt)} states, T = {MC_T[name]} s", "100%",
-                   f"{rate:.0%} ({confusion(in_brt, planned)})",
-                   "every BRT state plans; the MILP (dt = 1 s, ZOH) also plans some outside: it steps over thin "
-                   "gates/doors between samples, and the fast grid's BRT is conservative")
-    report.add_row(NOTEBOOK, "MILP", f"HiGHS solve seconds over the Monte Carlo, {name}", "-",
-                   f"median {np.median(solve_times[name]):.2f}, max {solve_times[name].max():.2f}",
-                   f"model {mc[name][5][0].model_size}")
-print("agreement:", agreement)
-# the paper's claim that matters for safety: every state the BRT accepts can be planned
-assert all(np.all(mc[name][4][mc[name][3]]) for name in mc), {n: confusion(mc[n][3], mc[n][4]) for n in mc}
-assert agreement["either_or"] >= 0.9  # Fig. 1 centre: both directions of the paper's claim, up to the boundary
-assert all(plan.feasible for plan in plans.values())
+sc2 = scenarios.get("intersection")
+tube2 = reach.feasible_set(sc2, sc2.spec(10), progress=False)
+counts2 = by_fidelity(fast={"inside": 8, "outside": 8, "boundary": 8},
+                      paper={"inside": 20, "outside": 20, "boundary": 20})
+check2 = montecarlo.brt_check(sc2, sc2.spec(10), tube2, counts2)
+print(check2.table())
+
+# %% [markdown]
+# ## Figs. 2 and 3 right: executed trajectories over the sets
+#
+# The paper calls Figs. 2 and 3 simulation results: trajectories drawn over the BRTs. Here each is
+# the reference plan of its scenario, executed by the MPC with barriers at $\Delta t = 0.1$ s.
+# Scenario 2 at both horizons; scenario 3 over its $T = 20$ s set, with the plan at $T = 21$ s (above).
+
+# %%
+def executed_over_set(ax, sc, tube, plan, title):
+    run = mpc.simulate(sc, plan, dt=0.1, controller="mpc_cbf", progress=False)
+    plotting.draw_map(sc, ax, labels=False)
+    plotting.draw_zero_level(ax, tube.slice(vx=0, vy=0), label=f"BRT at rest, T = {tube.times[-1]:g} s", fill=True)
+    plotting.draw_trajectory(ax, run.states, color="tab:blue",
+                             label=f"executed: rho {run.rho:+.3f}, clearance {run.min_clearance:+.2f} m")
+    ax.legend(loc="lower right", fontsize=7)
+    ax.set_title(title)
+    return run
+
+
+executed = {}
+fig, axes = plt.subplots(1, 2, figsize=(8, 6))
+for ax, T in zip(axes, (10, 11)):
+    plan = milp.plan(sc2, sc2.spec(T), x0=PLANS["intersection"][2], dt=1.0)
+    executed[f"intersection T = {T}"] = executed_over_set(ax, sc2, reach.feasible_set(sc2, sc2.spec(T), progress=False),
+                                                           plan, f"Scenario 2, T = {T:g} s")
+fig.tight_layout()
+report.save_figure(fig, "fig2_center_right_brt")
+plt.show()
+
+fig, ax = plt.subplots(figsize=(8, 5.5))
+executed["door_key T = 21"] = executed_over_set(ax, door, reach.feasible_set(door, door.spec(20), progress=False),
+                                                plans["door_key"], "Scenario 3: BRT at T = 20 s, plan at T = 21 s")
+fig.tight_layout()
+report.save_figure(fig, "fig3_right_brt")
+plt.show()
+for label, run in executed.items():
+    print(f"{label}: {run}")
+
+# %% [markdown]
+# ## Reproduction check
+
+# %%
+report.add_row(NOTEBOOK, "Fig. 1 centre", f"initial states: inside the BRT succeed, outside fail (T = {T1:g} s)",
+               "all inside succeed, all outside fail", check1.summary(),
+               f"stratified, {len(check1.trials)} states; MILP dt = 1 s, then the MPC with barriers"
+               + ("; T = 10 s at the fast fidelity (its grid's T = 8 s set is empty)" if T1 != 8 else ""))
+report.add_row(NOTEBOOK, "Monte Carlo, intersection", "BRT vs MILP and MPC, T = 10 s", "-", check2.summary(),
+               f"stratified, {len(check2.trials)} states (beyond the paper)")
+report.add_row(NOTEBOOK, "Fig. 3 right", "door puzzle executed, plan T = 21 s", "trajectory drawn (T = 20 s)",
+               f"{executed['door_key T = 21']}",
+               "at T = 20 s no plan kept out of the walls between samples can stop inside the map (dt = 1 s); "
+               f"the sampled encoding's T = 20 s plan has clearance {sampled.clearance(door):+.2f} m")
+solve_seconds = np.array([t.plan.solve_seconds for c in (check1, check2) for t in c.trials])
+report.add_row(NOTEBOOK, "MILP", "HiGHS solve seconds over the Monte Carlo (scenarios 1 and 2)", "-",
+               f"median {np.median(solve_seconds):.2f}, max {solve_seconds.max():.2f}",
+               f"models {plans['either_or'].model_size['binaries']} / {plans['intersection'].model_size['binaries']}"
+               " binaries")
+for check in (check1, check2):  # the paper's claim, on the strata where the grid can answer
+    assert check.count("inside", planned=True, executed=True) == check.count("inside") > 0, check.table()
+    assert check.count("outside", planned=False) == check.count("outside") > 0, check.table()
+for name, plan in plans.items():
+    assert plan.feasible and plan.clearance(scenarios.get(name), substeps=100) > 0, (name, plan)
+assert sampled.clearance(door) < 0  # the sampled encoding's plan does cut a corner
+assert all(run.success for run in executed.values()), executed

@@ -94,16 +94,14 @@ report.save_figure(fig, "07_tracking_three_scenarios")
 plt.show()
 
 # %% [markdown]
-# **What this shows.** In scenarios 1 and 2 all three executions satisfy the spec. In scenario 3 the
-# plan (at $\Delta t = 1$ s and up to 2 m/s) cuts the corners of the walls between its samples: open
-# loop, its continuous trajectory enters an obstacle. The barrier constraints keep the MPC out, but
-# the detour costs time the plan (at full speed in the corridor) does not have, and the goal is missed
-# at $T = 20$ s. Tracking alone also misses the goal: the plan reaches it at 2 m/s, 0.7 m from the
-# map's edge, and the MPC's terminal set (able to brake inside the map) slows it down first. A plan
-# made at $\Delta t = 0.5$ s (112 s of HiGHS on 2 cores) no longer cuts corners (open-loop clearance
-# +0.05 m), but it too arrives at speed next to the edge, and the MPC misses the goal for the same
-# reason. Scenario 3 at $T = 20$ s has no time to spare for a controller that must stay safe between
-# samples and after the mission ends.
+# **What this shows.** All three executions satisfy the spec in every scenario, with positive
+# clearance between samples. That holds because the plans were made for it (notebook 06): the paper's
+# sampled encoding plans the door puzzle at $T = 20$ s through two wall corners (0.23 m deep between
+# its 1 s samples) and into the goal at 2 m/s, 0.8 m from the end wall; open loop its path then enters a
+# wall, and an MPC that keeps out of the walls and can always stop inside the map (its terminal set)
+# falls behind it and misses the goal (executed $\rho = -2.83$ in an earlier version of this notebook).
+# Keeping out on the segments and able to brake, the MILP needs $T = 21$ s, and the MPC with barriers
+# then follows the plan to the goal.
 
 # %% [markdown]
 # ## Fig. 1 right: the obstacle moves downward
@@ -304,9 +302,9 @@ print({c: r for c, r in replayed.items()})
 for name, (_, plan, runs) in tracked.items():
     report.add_row(NOTEBOOK, "Tracking", f"executed rho at dt = 0.1 s, {name}", "satisfied (not quantified)",
                    ", ".join(f"{c} {runs[c].rho:+.3f}" for c in mpc.CONTROLLERS),
-                   f"plan rho {plan.rho:.3f} at its 1 s samples" + (
-                       "; the plan cuts wall corners between samples, the barrier detour then misses the goal"
-                       if name == "door_key" else ""))
+                   f"plan rho {plan.rho:.3f}, continuous clearance {plan.clearance(scenarios.get(name)):+.2f} m"
+                   + (f"; T = {milp.REFERENCE_PLANS[name][0]:g} s (at 20 s no plan safe between samples can stop in "
+                      "the map)" if name == "door_key" else ""))
 report.add_row(NOTEBOOK, "Fig. 1 right", "moving obstacle: plan collides, MPC avoids and satisfies",
                "yes (T = 10 s)",
                f"open loop clearance {case_runs['open_loop'].min_clearance:+.2f} m; MPC+barrier clearance "
@@ -327,7 +325,7 @@ for c in ("mpc_cbf", "mpc_cbf_margin"):
                    + (f"; plan around O grown by {MARGIN:g} m (beyond the paper)" if c == "mpc_cbf_margin" else
                       f"; of its contacts, {sum(v[2] for v in once_visible)} of {len(once_visible)} avoidable from "
                       "the state at which O starts to move"))
-assert all(run.success for name in ("either_or", "intersection") for run in tracked[name][2].values())
+assert all(run.success for _, _, runs in tracked.values() for run in runs.values()), tracked
 assert case_runs["open_loop"].collided and case_runs["mpc"].collided
 assert case_runs["mpc_cbf"].success
 assert success["mpc_cbf"] >= 0.9 and success["mpc_cbf"] > success["open_loop"]
