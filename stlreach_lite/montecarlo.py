@@ -132,11 +132,30 @@ def brt_check(sc: Scenario, spec: stl.Formula | str, tube: Tube, counts: dict[st
               progress: bool = True) -> BRTCheck:
     """Draw the stratified states of ``tube`` (the BRT of ``spec``) at rest, plan each with the MILP
     and execute each plan with the MPC with barriers (nothing moves)."""
+    states, strata, shortfall = stratified_states(tube, counts, cells=cells, seed=seed)
+    return check_states(sc, spec, tube, states, strata, shortfall=shortfall, plan_dt=plan_dt, mpc_dt=mpc_dt,
+                        time_limit=time_limit, progress=progress)
+
+
+def lattice_check(sc: Scenario, spec: stl.Formula | str, tube: Tube, velocity=(0.0, 0.0), **options) -> BRTCheck:
+    """Every grid node of the BRT at ``velocity`` (inside the state bounds), planned and executed: does
+    each state the grid calls feasible have a plan that the MPC carries out?"""
+    lo, hi = tube.state_bounds
+    gx, gy = np.meshgrid(tube.axes[0], tube.axes[1], indexing="ij")
+    nodes = np.column_stack([gx.ravel(), gy.ravel(), np.full(gx.size, velocity[0]), np.full(gx.size, velocity[1])])
+    nodes = nodes[np.all((nodes[:, :2] >= lo[:2]) & (nodes[:, :2] <= hi[:2]), axis=1)]
+    inside = nodes[tube.value(nodes) < 0]
+    return check_states(sc, spec, tube, inside, ["inside"] * len(inside), **options)
+
+
+def check_states(sc: Scenario, spec: stl.Formula | str, tube: Tube, states: np.ndarray, strata: list[str], *,
+                 shortfall: dict[str, int] | None = None, plan_dt: float = 1.0, mpc_dt: float = 0.1,
+                 time_limit: float = 60.0, progress: bool = True) -> BRTCheck:
+    """Plan each of ``states`` with the MILP and execute each plan with the MPC with barriers."""
     from tqdm.auto import tqdm
 
     spec = stl.parse(spec, sc.regions) if isinstance(spec, str) else spec
     T = spec.horizon()
-    states, strata, shortfall = stratified_states(tube, counts, cells=cells, seed=seed)
     values = tube.value(states) if len(states) else np.zeros(0)
     trials = []
     for x0, stratum, value in tqdm(list(zip(states, strata, values)), desc=f"{sc.name} T = {T:g} s", unit="state",
@@ -144,7 +163,7 @@ def brt_check(sc: Scenario, spec: stl.Formula | str, tube: Tube, counts: dict[st
         plan = milp.plan(sc, spec, x0=x0, dt=plan_dt, time_limit=time_limit)
         run = mpc.simulate(sc, plan, dt=mpc_dt, controller="mpc_cbf", progress=False) if plan.feasible else None
         trials.append(Trial(np.asarray(x0), stratum, float(value), plan, run))
-    return BRTCheck(sc, float(T), tube, trials, shortfall)
+    return BRTCheck(sc, float(T), tube, trials, shortfall or {})
 
 
 def draw(ax, check: BRTCheck, velocity=(0.0, 0.0)) -> None:
@@ -155,7 +174,8 @@ def draw(ax, check: BRTCheck, velocity=(0.0, 0.0)) -> None:
 
     cut = check.tube.slice(vx=velocity[0], vy=velocity[1])
     values = np.clip(cut.values, -2.0, 2.0)
-    ax.pcolormesh(cut.x, cut.y, values, cmap="viridis", shading="auto", vmin=-2.0, vmax=2.0, zorder=0)
+    mesh = ax.pcolormesh(cut.x, cut.y, values, cmap="viridis", shading="auto", vmin=-2.0, vmax=2.0, zorder=0)
+    ax.figure.colorbar(mesh, ax=ax, shrink=0.8, label="BRT value $h(0, x)$ (feasible < 0), clipped")
     plotting.draw_map(check.scenario, ax, labels=False)
     plotting.draw_zero_level(ax, cut, colors="k")
     for t in check.trials:

@@ -44,3 +44,12 @@ def test_inside_states_plan_and_execute_and_the_table_counts_every_trial(tube):
     assert "inside |      4 |" in check.table()
     with pytest.raises(ValueError, match="unknown strata"):
         montecarlo.stratified_states(tube, {"middle": 3})
+
+
+def test_the_lattice_check_takes_every_feasible_node_at_rest(tube):
+    deepest = float(np.min(tube.values[0]))
+    small = dataclasses.replace(tube, values=tube.values - deepest - 0.02)  # only the deepest nodes stay inside
+    check = montecarlo.lattice_check(SC, SPEC, small, progress=False)
+    assert 0 < len(check.trials) < 30
+    assert all(t.value < 0 and np.all(t.state[2:] == 0) for t in check.trials)
+    assert check.count("inside", planned=True, executed=True) == len(check.trials)

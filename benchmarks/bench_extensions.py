@@ -1,0 +1,64 @@
+"""What each extension of the MRA beyond the paper changes, per scenario, in one fidelity.
+
+The paper's algorithm (section 3.2.1) is the time-coupled composition, step 2:
+``h_T(t, x) = max(h_T, h_R)(t, x)``, each stage's target meeting the next stage's tube at the same
+time. Beyond it, the engine (``reach.MRAOptions``)
+
+- holds an until's constraint in every stage up to its own target (``until_scope="pending"``; the
+  paper's ``"own"`` holds it in its own stage only, so a later stage may cross a closed door);
+- shares the tube of orderings with the same remaining obligations (``share_suffixes``: the same
+  sets by construction, fewer stage solves).
+
+For each scenario it prints the feasible share of the map at rest and of the whole grid at t = 0
+with the engine's default and with the paper's until scope, and the stage solves with and without
+suffix sharing. Scenario 1 has no until: its two variants are the same programme.
+
+    .venv/bin/python benchmarks/bench_extensions.py            # fast
+    .venv/bin/python benchmarks/bench_extensions.py paper      # the paper fidelity (door puzzle: 20+ min)
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+
+import numpy as np
+
+CASES = {"either_or": 10.0, "intersection": 10.0, "door_key": 20.0}
+
+
+def shares(tube) -> tuple[float, float]:
+    cut = tube.slice(vx=0, vy=0)
+    lo, hi = tube.state_bounds
+    gx, gy = np.meshgrid(cut.x, cut.y)
+    inside = (gx >= lo[0]) & (gx <= hi[0]) & (gy >= lo[1]) & (gy <= hi[1])
+    return float(cut.feasible[inside].mean()), tube.feasible_fraction()
+
+
+def main(fidelity: str) -> None:
+    os.environ["STLREACH_FIDELITY"] = fidelity
+    from stlreach_lite import reach, scenarios
+    from stlreach_lite.mra import solves_full_enumeration, solves_with_sharing
+
+    print(f"{fidelity} fidelity, {os.cpu_count()} cores")
+    print(f"{'scenario':>13} | {'T':>3} | {'until scope':>15} | {'rest share':>10} | {'t = 0 share':>11} | seconds"
+          " | stage solves shared / enumerated")
+    for name, T in CASES.items():
+        sc = scenarios.get(name)
+        spec = sc.spec(T)
+        programme = reach.programme(sc, spec)
+        n = len(programme.obligations)
+        has_until = "U[" in str(spec)
+        for scope in ("pending", "own") if has_until else ("pending",):
+            start = time.perf_counter()
+            tube = reach.feasible_set(sc, spec, mra_options=reach.MRAOptions(until_scope=scope), progress=False)
+            seconds = time.perf_counter() - start
+            rest, whole = shares(tube)
+            label = scope + (" (ours)" if scope == "pending" else " (paper)")
+            print(f"{name:>13} | {T:>3g} | {label:>15} | {rest:>10.4f} | {whole:>11.4f} | {seconds:>7.1f} | "
+                  f"{solves_with_sharing(n)} / {solves_full_enumeration(n)}", flush=True)
+
+
+if __name__ == "__main__":
+    main(sys.argv[1] if len(sys.argv) > 1 else "fast")
