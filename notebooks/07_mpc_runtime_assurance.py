@@ -247,33 +247,30 @@ for describe, clearance, avoidable_then, best in once_visible:
 
 # %% [markdown]
 # **Reading the split.** At the paper fidelity the clairvoyant control keeps out of $O$ on every one
-# of the 100 motions, so each contact of the MPC is the controller's, not the motion's: 2 of 100 with
-# the paper's plan (`paper_figures/REPORT.md`). Asked again from the agent's state at the first
-# sample at which $O$ moves (`clairvoyant.avoidable(..., start=...)`, printed above for each
-# contact), one of the two has no avoiding control (best clearance -0.05 m) and the other keeps out
-# by 0.02 m. Taken apart (motion 63: O starts down at 0.49 m/s at
-# $t = 2.4$ s while the agent passes under it at full speed, 0.8 m below, climbing at 0.5 m/s), the
-# cause is foresight, not effort: from the moment O starts, the agent needs about 2 s at
-# $|u| \le 0.5$ to move down as fast as O comes and closes about 1 m on it meanwhile, more than the
-# room it has; the clairvoyant control, knowing the motion, had passed lower. A controller that sees
-# O only as it moves needs that room in the plan. **Beyond the paper:** planning around $O$ grown by
-# `mpc.MOVING_OBSTACLE_MARGIN` = 1 m (its derivation is in the code) costs the plan a little
-# robustness (0.18 instead of 0.20) and leaves no contact on any of the motions; the recovery steps
-# and replans of the paper's plan mostly disappear with it. The relaxed recovery keeps the damage of
-# the paper's plan small, and no run ends inside $O$: set the heading slider below to $-75°$ and its
-# steps appear as circles along the path (the default case needs none).
+# of the 100 motions, and so does the MPC with barriers (`paper_figures/REPORT.md`). That took a plan
+# with room under $O$: the plan here keeps out of $O$ between its samples (notebook 06), so it passes
+# 1.4 to 2.5 m below it. The earlier plan of the paper's sampled encoding passed 0.8 m below, and there
+# the MPC touched $O$ on 2 of the 100 motions: from the moment $O$ starts down toward an agent passing
+# under it at full speed, the agent needs about 2 s at $|u| \le 0.5$ to move away as fast and closes
+# about 1 m on it meanwhile. A controller that sees $O$ only as it moves needs that room in the plan.
+# **Beyond the paper:** planning around $O$ grown by `mpc.MOVING_OBSTACLE_MARGIN` = 1 m (its
+# derivation is in the code) costs the plan robustness (0.12 instead of 0.20) and makes the missions
+# that a moving $O$ delays succeed as well: the failures of the paper's plan are missed deadlines after
+# a detour, not contacts. No run ends inside $O$.
 
 # %% [markdown]
 # ## Move the obstacle yourself
 #
 # The sliders shift $O$ before the start, set its speed, heading and start time, and re-run the plan
 # open loop and the MPC with barriers; the last one plans around $O$ grown by that margin: 1 m by
-# default (the Monte Carlo's margin plan: no contact at 0.5 m/s anywhere on the sliders' range, among
-# 84 settings we tried), 0 for the paper's plan (turn the heading to $-60°$: contact, although a
-# control knowing the motion in advance keeps out).
+# default, 0 for the paper's plan. Turn the heading to $-45°$ with margin 0: the MPC keeps out of $O$,
+# but the detour costs the dwell its time, the replan (diamond or cross) finds no plan with
+# $\rho \ge 0$, and the spec fails; with the 1 m margin the same motion passes. (At 0.5 m/s for 3 s,
+# every heading in steps of 15°: no contact with either plan; spec met at every heading with the
+# margin, and at all but $-60°$ to $-15°$ without it.)
 
 # %%
-def replay(shift_x=0.0, shift_y=0.0, speed=0.5, heading=-90.0, start=0.0, duration=2.0, plan_margin=0.0):
+def replay(shift_x=0.0, shift_y=0.0, speed=0.5, heading=-90.0, start=0.0, duration=3.0, plan_margin=0.0):
     a = np.radians(heading)
     motion = mpc.Motion((speed * np.cos(a), speed * np.sin(a)), start, duration, (shift_x, shift_y))
     plan = plan1 if plan_margin == 0 else CASE.plan(margin=plan_margin)
@@ -290,7 +287,7 @@ live(replay, shift_x=w.FloatSlider(value=0, min=-2, max=2, step=0.25, descriptio
      speed=w.FloatSlider(value=0.5, min=0, max=1, step=0.05, description="speed [m/s]", style=WIDE),
      heading=w.FloatSlider(value=-90, min=-180, max=180, step=15, description="heading [deg]", style=WIDE),
      start=w.FloatSlider(value=0, min=0, max=10, description="starts at [s]", style=WIDE),
-     duration=w.FloatSlider(value=2, min=0, max=8, step=0.5, description="moves for [s]", style=WIDE),
+     duration=w.FloatSlider(value=3, min=0, max=8, step=0.5, description="moves for [s]", style=WIDE),
      plan_margin=w.FloatSlider(value=MARGIN, min=0, max=1.5, step=0.25, description="plan margin around O [m]",
                                style=WIDE))
 
