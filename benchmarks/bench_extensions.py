@@ -11,7 +11,8 @@ time. Beyond it, the engine (``reach.MRAOptions``)
 
 For each scenario it prints the feasible share of the map at rest and of the whole grid at t = 0
 with the engine's default and with the paper's until scope, and the stage solves with and without
-suffix sharing. Scenario 1 has no until: its two variants are the same programme.
+suffix sharing, and adds one row per scenario to ``paper_figures/REPORT.md`` (its fidelity column
+says which fidelity made it). Scenario 1 has no until: its two variants are the same programme.
 
     .venv/bin/python benchmarks/bench_extensions.py            # fast
     .venv/bin/python benchmarks/bench_extensions.py paper      # the paper fidelity (door puzzle: 20+ min)
@@ -22,6 +23,7 @@ from __future__ import annotations
 import os
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -38,7 +40,8 @@ def shares(tube) -> tuple[float, float]:
 
 def main(fidelity: str) -> None:
     os.environ["STLREACH_FIDELITY"] = fidelity
-    from stlreach_lite import reach, scenarios
+    os.environ.setdefault("STLREACH_FIGURES_DIR", str(Path(__file__).resolve().parents[1] / "paper_figures"))
+    from stlreach_lite import reach, report, scenarios
     from stlreach_lite.mra import solves_full_enumeration, solves_with_sharing
 
     print(f"{fidelity} fidelity, {os.cpu_count()} cores")
@@ -50,14 +53,26 @@ def main(fidelity: str) -> None:
         programme = reach.programme(sc, spec)
         n = len(programme.obligations)
         has_until = "U[" in str(spec)
+        found = {}
         for scope in ("pending", "own") if has_until else ("pending",):
             start = time.perf_counter()
             tube = reach.feasible_set(sc, spec, mra_options=reach.MRAOptions(until_scope=scope), progress=False)
             seconds = time.perf_counter() - start
             rest, whole = shares(tube)
+            found[scope] = (rest, whole)
             label = scope + (" (ours)" if scope == "pending" else " (paper)")
             print(f"{name:>13} | {T:>3g} | {label:>15} | {rest:>10.4f} | {whole:>11.4f} | {seconds:>7.1f} | "
                   f"{solves_with_sharing(n)} / {solves_full_enumeration(n)}", flush=True)
+        ours = found["pending"]
+        paper = found.get("own", ours)
+        report.add_row("bench_extensions", "Sec. 3.2.1, beyond the paper",
+                       f"{name} T = {T:g} s: feasible share at rest / of the grid, ours vs the paper's until scope",
+                       "-", f"{ours[0]:.4f} / {ours[1]:.4f} vs {paper[0]:.4f} / {paper[1]:.4f}",
+                       ("until constraints held up to their own target in every stage; " if has_until else
+                        "no until: the same programme; ")
+                       + f"suffix sharing (exact): {solves_with_sharing(n)} stage solves instead of "
+                       f"{solves_full_enumeration(n)}; benchmarks/bench_extensions.py")
+    report.write_report()
 
 
 if __name__ == "__main__":

@@ -19,6 +19,10 @@
 # %% [markdown]
 # # 06 · Global planning: STL to MILP, and Fig. 1 centre's Monte Carlo
 #
+# **Reproduces** the global planner of section 3.3.1 (eqs. (mpc1)-(mpc3)), the Monte Carlo of
+# Fig. 1 centre (initial states planned by the MILP and executed by the MPC over the $T = 8$ s BRT)
+# and the executed trajectories of Figs. 2 and 3 right.
+#
 # **You will learn**
 # - how an STL spec becomes a mixed-integer linear program (section 3.3.1, eqs. (mpc1)-(mpc3)) whose
 #   optimum is the plan of largest robustness $\rho$;

@@ -67,6 +67,8 @@ from .dynamics import euler_discretisation, plant_step, zoh_discretisation
 from .scenarios import Scenario
 
 SOLVERS = ("highs", "gurobi")
+#: Bumped whenever the encoding changes, so that a cached plan is never one of an older encoding.
+ENCODING_REVISION = 2
 MODELS = ("zoh", "euler")
 
 #: The reference plans drawn in notebook 06 and tracked in notebook 07: scenario -> (T, dt, x0).
@@ -347,8 +349,13 @@ class _Encoder:
         lines = []
         for (normal, b), (_, b_next), text in zip(_separators(here), _separators(after), _separator_names(here)):
             margin = sum(abs(c) * float(self.segment_margin[i]) for i, c in normal)
+            reach = sum(max(c * self.state_lo[i], c * self.state_hi[i]) for i, c in normal)
+            if reach < min(b, b_next) + margin:  # beyond this line lies no state of the map: no binary for it
+                continue
             lines.append(self.segment_predicate(tuple((i, -c) for i, c in normal), (-b - margin, -b_next - margin), k,
                                                 f"!{name} beyond {text}"))
+        if not lines:  # the region leaves no room on the map: the literal is false
+            return self.m.var(0, 0, f"!{name}@{k}..{k + 1} (no room)")
         return self.combine("or", lines, f"!{name}@{k}..{k + 1}")
 
     def combine(self, kind: str, literals: list[int], label: str) -> int:
@@ -545,7 +552,7 @@ def discrete_dynamics(sc: Scenario, dt: float, model: str) -> tuple[np.ndarray, 
 
 def plan(sc: Scenario, spec: stl.Formula | str, x0, dt: float = 1.0, *, horizon: float | None = None,
          solver: str = "highs", model: str = "zoh", min_rho: float | None = 0.0, input_cost: float = 0.0,
-         time_limit: float = 60.0, explain: bool = False, verbose: bool = False, executed=None,
+         time_limit: float = 120.0, explain: bool = False, verbose: bool = False, executed=None,
          region_offsets: dict | None = None, between_samples: bool = True, brake_inside: bool = True,
          use_cache: bool = True) -> Plan:
     """Plan a trajectory from ``x0`` that maximises the robustness of ``spec`` (eqs. (mpc1)-(mpc3)).
@@ -671,7 +678,7 @@ def _solve_plan(sc, spec, normal, x0, dt, steps, A, B, executed, offsets, solver
 
 def _cache_inputs(sc, spec, x0, dt, steps, solver, model, min_rho, input_cost, explain, executed, offsets,
                   between_samples, brake_inside) -> dict:
-    return {"what": "milp plan", "spec": str(spec),
+    return {"what": "milp plan", "encoding": ENCODING_REVISION, "spec": str(spec),
             "regions": {name: list(box.extent) for name, box in sorted(spec.regions().items())},
             "state_bounds": [b.tolist() for b in sc.state_bounds],
             "input_bounds": [b.tolist() for b in sc.input_bounds],
