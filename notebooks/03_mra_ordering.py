@@ -177,11 +177,15 @@ print(f"points where the two sets differ: {flipped.sum()} of {(shared.values[0] 
 # **Beyond the paper**, each measured on the three scenarios by `benchmarks/bench_extensions.py`
 # (its rows are in `paper_figures/REPORT.md`, with the fidelity they were made at):
 #
-# | extension | what it changes | effect on the scenarios' feasible share |
-# |---|---|---|
-# | an until's constraint held in every stage up to its own target (`until_scope="pending"`) | a later stage cannot cross a door that is still closed (the wall toy above: the paper's scope accepts states left of the wall) | none at $T = 10$ s (scenario 2) and $T = 20$ s (scenario 3): orderings that would cross a closed door there run out of time anyway |
-# | a dwell $\Diamond_{[0,a]}\Box_{[0,b]}$ ends in the next stage's tube at its end, $s + b$ | the next obligation's time budget starts when the dwell ends, not when it begins | scenario 1 only; part of the time coupling (no switch to measure it apart) |
-# | suffix sharing (`share_suffixes`) | one tube per set of remaining obligations | none (the same sets); 12 stage solves instead of 18 for scenario 3 |
+# - *An until's constraint held in every stage up to its own target* (`until_scope="pending"`): a
+#   later stage cannot cross a door that is still closed (the wall toy above: the paper's scope
+#   accepts states left of the wall). Effect on scenario 2 at $T = 10$ s and scenario 3 at
+#   $T = 20$ s: none; the orderings that would cross a closed door there run out of time anyway.
+# - *A dwell $\Diamond_{[0,a]}\Box_{[0,b]}$ ends in the next stage's tube at its end* $s + b$: the next
+#   obligation's time budget starts when the dwell ends. Scenario 1 only; it is part of the time
+#   coupling (there is no switch to measure it apart).
+# - *Suffix sharing* (`share_suffixes`): one tube per set of remaining obligations. The same sets;
+#   12 stage solves instead of 18 for scenario 3.
 
 # %%
 report.add_row(NOTEBOOK, "Sec. 3.2.1 MRA", "conflict toy: MRA vs brute-force truth",
