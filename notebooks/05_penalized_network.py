@@ -25,10 +25,10 @@
 # scenario 2 at $T = 10$ s, with the metrics of section 3.2.2.
 #
 # **Needs** torch (CPU build) and the HJ tubes (solved here, timed, with the cache off).
-# **Takes** (2 cores) about 2 minutes at `STLREACH_FIDELITY=fast` (one timed HJ run per scenario;
-# the networks' weights ship with the package) and about 15 minutes at `paper` (the two timed HJ
-# runs: 4 and 9.5 minutes). Training anew costs 1,500 steps per network at `fast` (about a minute
-# each) and 30,000 at `paper` (about 12 minutes each on one PyTorch thread).
+# **Takes** (2 cores) about a minute at `STLREACH_FIDELITY=fast` once the tubes are cached (the
+# networks' weights ship with the package) and 2-3 minutes at `paper`, plus each tube's solve where
+# the cache has none (at `paper`: 4 and 9.5 minutes). Training anew costs 1,500 steps per network at
+# `fast` (about a minute each) and 30,000 at `paper` (about 12 minutes each on one PyTorch thread).
 #
 # The network $\tilde h_\theta(t, x)$: four hidden layers of 128 ReLU units, trained on every grid
 # point at every stored time of the tube with
@@ -55,13 +55,15 @@ from stlreach_lite.widgets import live
 
 NOTEBOOK = "05_penalized_network"
 TABLE1 = {"either_or": (10.0, 39.488, 0.038), "intersection": (15.0, 9.153, 0.009)}  # T, paper baseline, proposed
-RUNS = 1  # one cache-off solve per scenario (it includes JAX compiling for the grid: about 20 s at paper)
 print("fidelity:", fidelity(), "| cores:", os.cpu_count())
 
 # %% [markdown]
 # ## The baseline: hj-reachability, timed
 #
-# Scenario 1 at $T = 10$ s and scenario 2 at $T = 15$ s, one run each with the cache off. A kernel's
+# Scenario 1 at $T = 10$ s and scenario 2 at $T = 15$ s: the wall-clock seconds of the whole solve,
+# every MRA stage, run with nothing cached. A tube's cache entry records them when it is solved that
+# way (in `make reproduce`, notebook 04 solves scenario 1, this notebook scenario 2), so the solve is
+# not repeated; only a tube with no such record is solved again here with the cache off. A process's
 # first solve on a grid includes JAX's compilation (about 20 s of scenario 1's paper-fidelity run;
 # `benchmarks/bench_reach.py` times warm solves).
 
@@ -69,10 +71,12 @@ print("fidelity:", fidelity(), "| cores:", os.cpu_count())
 tubes, hj_seconds = {}, {}
 for name, (T, paper_baseline, _) in TABLE1.items():
     sc = scenarios.get(name)
-    seconds, tubes[name] = reach.time_feasible_set(sc, sc.spec(T), runs=RUNS)
-    hj_seconds[name] = float(np.mean(seconds))
-    print(f"{name}, T = {T:g} s: {hj_seconds[name]:.1f} s (runs {[round(s, 1) for s in seconds]}) on grid "
-          f"{tubes[name].provenance.grid.describe()}, {tubes[name].values.size:,} values; paper {paper_baseline} s")
+    tubes[name] = reach.feasible_set(sc, sc.spec(T), progress=False)
+    if tubes[name].provenance.cold_seconds is None:  # no cold solve on record: time one
+        _, tubes[name] = reach.time_feasible_set(sc, sc.spec(T))
+    hj_seconds[name] = tubes[name].provenance.cold_seconds
+    print(f"{name}, T = {T:g} s: {hj_seconds[name]:.1f} s on grid {tubes[name].provenance.grid.describe()}, "
+          f"{tubes[name].values.size:,} values; paper {paper_baseline} s")
 
 # %% [markdown]
 # ## Training
@@ -261,7 +265,7 @@ for name, r in reports.items():
     report.add_row(NOTEBOOK, "Table 1, Baseline", f"hj-reachability seconds, {name} T = {T:g} s", f"{paper_baseline}",
                    f"{hj_seconds[name]:.1f}",
                    f"{os.cpu_count()} CPU cores, grid {tubes[name].provenance.grid.describe()}, "
-                   f"mean of {RUNS}, every MRA stage; paper: RTX 4050 GPU, grid not stated")
+                   "one solve with nothing cached, every MRA stage; paper: RTX 4050 GPU, grid not stated")
     report.add_row(NOTEBOOK, "Table 1, Proposed", f"network seconds, {name}: (a) 201^2 slice / (b) grid / (c) state",
                    f"{paper_proposed} (query not stated)", f"{q['slice']:.4f} / {q['grid']:.3f} / {q['state']:.5f}",
                    f"ratios {hj_seconds[name] / q['slice']:,.0f} / {hj_seconds[name] / q['grid']:,.0f} / "

@@ -13,6 +13,7 @@ import dataclasses
 import functools
 import json
 import math
+import time
 import warnings
 from dataclasses import dataclass, field
 
@@ -44,6 +45,7 @@ class Context:
     mra_log: list[MRARecord] = field(default_factory=list)
     window: tuple[slice, ...] | None = None
     set_values: dict = field(default_factory=dict)  # formula -> its time-invariant value on this grid
+    cold_seconds: dict = field(default_factory=dict)  # what -> seconds of its solve with nothing cached
 
     def sub(self, window: tuple[slice, ...]) -> Context:
         """The same settings on the grid points ``window`` (their logs are this one's)."""
@@ -157,12 +159,20 @@ def cached(ctx: Context, what: str, regions: dict, compute, times=None):
             ctx.mra_log.extend(MRARecord(**{**m, "obligations": tuple(m["obligations"])})
                                for m in json.loads(str(hit["mra_log"])))
             parts = {k.removeprefix("part:"): v for k, v in hit.items() if k.startswith("part:")}
+            if "cold_seconds" in hit:
+                ctx.cold_seconds[what] = float(hit["cold_seconds"])
             return hit["times"], hit["values"], parts
-    logged = len(ctx.mra_log)
+    logged, solved = len(ctx.mra_log), len(ctx.solves)
+    start = time.perf_counter()
     times, values, parts = compute()
+    seconds = time.perf_counter() - start
+    cold = not any(s.cached for s in ctx.solves[solved:])  # nothing inside came from the cache
+    if cold:
+        ctx.cold_seconds[what] = seconds
     if ctx.use_cache:
         log = np.array(json.dumps([dataclasses.asdict(m) for m in ctx.mra_log[logged:]]))
-        cache.save("tubes", inputs, {"times": times, "values": values, "mra_log": log,
+        record = {"cold_seconds": np.array(seconds)} if cold else {}
+        cache.save("tubes", inputs, {"times": times, "values": values, "mra_log": log, **record,
                                      **{f"part:{k}": v for k, v in parts.items()}})
     return times, values, parts
 

@@ -74,6 +74,10 @@ class Provenance:
     #: the cache key of the tube's inputs (:func:`stlreach_lite.reach.tube_key`): what a network trained
     #: on the tube is cached under
     inputs_key: str = ""
+    #: wall seconds of the whole solve when it ran with nothing cached (this call, or the one that
+    #: stored the cache entry; JAX's compilation included where that was the process's first solve on
+    #: the grid); ``None`` when no such run is on record
+    cold_seconds: float | None = None
 
     @property
     def from_cache(self) -> bool:

@@ -232,3 +232,18 @@ def test_spec_errors_are_clear():
         tube.slice(vz=0.0)
     with pytest.raises(ValueError, match="outside the tube's times"):
         tube.value([0.0, 0.0], t=5.0)
+
+
+def test_a_cold_solve_records_its_seconds_in_the_cache(tmp_path, monkeypatch):
+    monkeypatch.setenv("STLREACH_CACHE_DIR", str(tmp_path))
+    sc = scenarios.free_space({"A": Box.from_extent(1, 2, 1, 2), "C": Box.from_extent(7, 8, 7, 8),
+                               "B": Box.from_extent(4, 6, 4, 6)})
+    small = {"grid_points": (11, 11, 5, 5), "progress": False}
+    fresh = reach.feasible_set(sc, "F[0,2] A & G[0,2] !B", **small)
+    assert fresh.provenance.cold_seconds is not None and fresh.provenance.cold_seconds > 0
+    again = reach.feasible_set(sc, "F[0,2] A & G[0,2] !B", **small)
+    assert again.provenance.from_cache and again.provenance.cold_seconds == fresh.provenance.cold_seconds
+    # this one's keep stage (G[0,2] !B) comes from the cache: its solve was not cold, so no record
+    shared_keep = reach.feasible_set(sc, "F[0,2] C & G[0,2] !B", **small)
+    assert shared_keep.provenance.cold_seconds is None
+    assert any(s.cached for s in shared_keep.provenance.solves) and not shared_keep.provenance.from_cache
