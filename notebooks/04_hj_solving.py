@@ -41,11 +41,57 @@ import os
 import matplotlib.pyplot as plt
 import numpy as np
 
-from stlreach_lite import milp, plotting, reach, report, scenarios
+from stlreach_lite import closed_form, hjsolve, milp, plotting, reach, report, scenarios
 from stlreach_lite.config import fidelity
 
 NOTEBOOK = "04_hj_solving"
 print("fidelity:", fidelity(), "| cores:", os.cpu_count())
+
+# %% [markdown]
+# ## First, one axis: the HJ reach-avoid problem by hand
+#
+# One axis of the double integrator, $\dot p = v$, $\dot v = u$, $|u| \le 0.5$, $|v| \le 1$, and the
+# target $|p| \le 0.5$. The value function $V(t, x)$ starts as the target's signed distance
+# $h_T(x) = |p| - 0.5$ at the final time and is propagated backward by the HJ PDE
+# $\partial_t V + \min\{0, H(x, \nabla V)\} = 0$ with $H(x, \lambda) = \lambda_p v - 0.5\,|\lambda_v|$
+# (the best input is bang-bang). After every step the **reach-avoid projection**
+# $V \leftarrow \max(\min(V, h_T), h_C)$ keeps $V \le h_T$ (once in the target, done) and
+# $V \ge h_C$ (never in the avoid set, here $|v| > 1$). $V(0, x) < 0$ is the BRT: the states that
+# can reach the target within the horizon. One `hj.solve` does it
+# (`hjsolve.plain_reach_avoid`); the dashed lines are the closed form (`closed_form`: full
+# acceleration, then cruise), which nobody had to solve a PDE for.
+
+# %%
+p_axis, v_axis = np.linspace(-4, 4, 81), np.linspace(-1.2, 1.2, 49)
+P, V = np.meshgrid(p_axis, v_axis, indexing="ij")
+h_target, h_bounds = np.abs(P) - 0.5, np.abs(V) - 1.0
+remaining, values = hjsolve.plain_reach_avoid((p_axis, v_axis), "double_integrator", (0.5,), h_target, h_bounds,
+                                              horizon=4.0, times=5)
+h_wall = np.maximum(0.25 - np.abs(P - 2.0), h_bounds)  # and now a wall at 1.75 <= p <= 2.25 to avoid
+_, walled = hjsolve.plain_reach_avoid((p_axis, v_axis), "double_integrator", (0.5,), h_target, h_wall,
+                                      horizon=4.0, times=5)
+
+fig, (ax, ax_w) = plt.subplots(1, 2, figsize=(12, 4.2))
+for k, color in zip((1, 2, 4), ("tab:blue", "tab:orange", "tab:green")):
+    ax.contour(p_axis, v_axis, values[k].T, levels=[0], colors=color)
+    truth = closed_form.axis_reach_within(P, V, -0.5, 0.5, remaining[k], 0.5, 1.0) & (np.abs(V) <= 1)
+    ax.contour(p_axis, v_axis, truth.T.astype(float), levels=[0.5], colors=color, linestyles="--")
+    ax.plot([], [], color=color, label=f"V = 0 with {remaining[k]:g} s to go")
+ax.axvspan(-0.5, 0.5, color="tab:green", alpha=0.15)
+ax.set(xlabel="$p$ [m]", ylabel="$v$ [m/s]", title="reach $|p| \\leq 0.5$ (dashed: closed form)")
+ax.legend(fontsize=8, loc="upper left")
+ax_w.contourf(p_axis, v_axis, walled[-1].T, levels=[-10, 0], colors=["tab:blue"], alpha=0.3)
+ax_w.contour(p_axis, v_axis, values[-1].T, levels=[0], colors="k", linestyles=":")
+ax_w.axvspan(1.75, 2.25, color="tab:red", alpha=0.4)
+ax_w.axvspan(-0.5, 0.5, color="tab:green", alpha=0.15)
+ax_w.set(xlabel="$p$ [m]", ylabel="$v$ [m/s]", title="reach-avoid with a wall, 4 s (dotted: without)")
+plt.show()
+
+# %% [markdown]
+# **Reading it.** The set grows with the time to go, and it leans: moving toward the target
+# ($v < 0$ on the right) helps, moving away costs the time to turn round. With the wall, every
+# state on its right loses: on one axis there is no way around. The engine's stages are this
+# problem in 4-D, with the target and constraint changing over time and read from other stages.
 
 # %% [markdown]
 # ## What is solved: the stage programme
@@ -165,11 +211,39 @@ print(tubes3[20].describe())
 fractions3 = {20: rest_fraction(tubes3[20])}
 
 # %% [markdown]
-# ## Table 1
+# ## Exercises
+#
+# 1. **Stronger brakes.** In the one-axis example, set $|u| \le 1$ (the `(0.5,)` argument and the
+#    closed form's `a_max`). Before running: with 4 s to go, from rest, how far from the target's
+#    edge can the axis start? (Accelerate until $|v| = 1$, then cruise.) Check with
+#    `closed_form.axis_position_range(0.0, 0.0, 4.0, 1.0, 1.0)` and with the plot.
+# 2. **A wall you can cross fast.** Make the wall forbidden only for $|v| < 0.5$: the avoid set is
+#    then the intersection of two sets, and the intersection of sets is the *minimum* of their values
+#    (positive inside both): `np.maximum(np.minimum(0.25 - np.abs(P - 2.0), 0.5 - np.abs(V)), h_bounds)`.
+#    Which states right of the wall are feasible now, and why? (And what goes wrong with
+#    `np.maximum` in place of the `np.minimum`?)
+# 3. **The programme.** `print(reach.programme(sc3, sc3.spec(20)))`: count the stage solves and
+#    compare with $3! \cdot 3$ (notebook 03). Which stages does the keep stage feed?
+#
+# <details><summary>Checks</summary>
+#
+# 1. At rest, $p_{\max}(4) = 0.5 \cdot 1 \cdot 1^2 + 1 \cdot 3 = 3.5$ m with $|u| \le 1$ (1 s to reach
+#    1 m/s), against $1 + 2 = 3$ m with $|u| \le 0.5$: the set at $v = 0$ reaches $|p| = 4$ instead of 3.5.
+# 2. Almost all of them again (341 of the 373 grid states on the right, against none with the wall):
+#    a state can cross at $|v| \ge 0.5$ if it has room to speed up first, $v^2 / 2a = 0.25$ m from
+#    rest. Only states just right of the wall that are slow or moving right are lost (at
+#    $p = 2.3$: only $v \le -0.45$). With `np.maximum` the avoid set is the *union*: every slow state
+#    anywhere is forbidden, and nothing on the right survives.
+# 3. 12 stage solves (suffix sharing) instead of 18; the keep stage is read by every stage whose
+#    target ends the mission (`keep(t)` in its line).
+#
+# </details>
+
+# %% [markdown]
+# ## Reproduction check
 #
 # Table 1's baseline row (hj-reachability for scenario 1 at $T = 10$ s and scenario 2 at
-# $T = 15$ s) is timed in notebook 05, in the same run as the network that answers the same
-# queries, so that both rows come from one machine and one session.
+# $T = 15$ s) is reported by notebook 05, beside the network that answers the same queries.
 
 # %%
 for fractions, item in ((fractions1, "Fig. 1 centre"), (fractions2, "Fig. 2"), (fractions3, "Fig. 3 right")):

@@ -54,6 +54,12 @@ def axis_can_be_in(p, v, lo: float, hi: float, t, a_max: float, v_max: float):
     return (p_max >= lo) & (p_min <= hi)
 
 
+def axis_reach_within(p, v, lo: float, hi: float, horizon: float, a_max: float, v_max: float,
+                      steps: int = 400):
+    """Whether the axis can be in ``[lo, hi]`` at some time in ``[0, horizon]`` (a time grid of ``steps``)."""
+    return np.any([axis_can_be_in(p, v, lo, hi, t, a_max, v_max) for t in np.linspace(0, horizon, steps + 1)], axis=0)
+
+
 def axis_can_stay(p, v, lo: float, hi: float, t, a_max: float):
     """Whether the axis can stay in ``[lo, hi]`` over all of ``[0, t]`` (brake as hard as possible)."""
     p, v, t = np.asarray(p, float), np.asarray(v, float), np.asarray(t, float)

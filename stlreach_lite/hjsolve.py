@@ -160,6 +160,31 @@ def solve_stage(solver: Solver, h_state: np.ndarray, times: np.ndarray, targets:
     return out, steps, seconds, seconds - in_solver
 
 
+def plain_reach_avoid(axes: tuple[np.ndarray, ...], dynamics_kind: str, input_bound: tuple[float, ...],
+                      target: np.ndarray, avoid: np.ndarray | None, horizon: float, times: int = 9,
+                      accuracy: str = "medium") -> tuple[np.ndarray, np.ndarray]:
+    """The textbook reach-avoid problem with hj-reachability's own ``hj.solve``: ``(remaining, values)``
+    with ``values[k]`` the value ``V`` with ``remaining[k]`` seconds to go (``remaining[0] = 0``).
+
+    ``V(T, x) = max(h_T, h_C)(x)`` and backward in time the HJ PDE
+    ``dV/dt + min(0, H(x, grad V)) = 0``, each step projected onto the reach-avoid constraint
+    ``V <- max(min(V, h_T), h_C)``: keep ``V <= h_T`` (once in the target, done) and ``V >= h_C``
+    (never inside the avoid set). ``V(t, x) < 0``: ``x`` can reach the target by ``T`` avoiding.
+    Without ``avoid`` it is the plain reach problem. No stages, no tubes: what the engine's stages
+    are built from."""
+    target = jnp.asarray(target, jnp.float32)
+    avoid = jnp.full_like(target, -BIG) if avoid is None else jnp.asarray(avoid, jnp.float32)
+
+    def projection(t, v):
+        return jnp.maximum(jnp.minimum(v, target), avoid)
+
+    settings = hj.SolverSettings.with_accuracy(accuracy, value_postprocessor=projection)
+    remaining = np.linspace(0.0, horizon, times)
+    values = hj.solve(settings, hj_dynamics(dynamics_kind, tuple(input_bound)), hj_grid(axes),
+                      jnp.asarray(-remaining), jnp.maximum(target, avoid), progress_bar=False)
+    return remaining, np.asarray(values)
+
+
 @functools.cache
 def _batched_advance_fn():
     advance = _advance_fn()
