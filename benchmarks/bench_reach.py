@@ -32,25 +32,16 @@ import time
 
 def plain_reach_avoid(sc, horizon: float):
     """One plain hj-reachability solve of ``F[0,T] goal`` avoiding O, on the engine's grid and scheme."""
-    import hj_reachability as hj
-    import jax.numpy as jnp
-
-    from stlreach_lite import reach, stl
+    from stlreach_lite import hjsolve, reach, stl
     from stlreach_lite.executor import Context, set_value
 
     ctx = Context(sc, reach.default_grid(sc), reach.by_fidelity(**reach.ACCURACY[sc.dynamics]),
                   reach.by_fidelity(**reach.TIME_STEP[sc.dynamics]), False, False)
-    target = jnp.asarray(set_value(ctx, stl.parse("goal", sc.regions)))
-    avoid = jnp.asarray(set_value(ctx, stl.parse("!O", sc.regions)).clip(min=ctx.h_state))
-    projection = lambda t, v: jnp.maximum(jnp.minimum(v, target), avoid)  # noqa: E731
-    settings = hj.SolverSettings.with_accuracy(ctx.accuracy, value_postprocessor=projection)
-    times = jnp.asarray(-ctx.times(horizon, [0.0, horizon]))
-
-    def solve():
-        return hj.solve(settings, ctx.solver.dynamics, ctx.solver.grid, times, jnp.maximum(target, avoid),
-                        progress_bar=False).block_until_ready()
-
-    return solve
+    target = set_value(ctx, stl.parse("goal", sc.regions))
+    avoid = set_value(ctx, stl.parse("!O", sc.regions)).clip(min=ctx.h_state)
+    stored = len(ctx.times(horizon, [0.0, horizon]))
+    bound = tuple(sc.input_bounds[1].tolist())
+    return lambda: hjsolve.plain_reach_avoid(ctx.axes, sc.dynamics, bound, target, avoid, horizon, stored, ctx.accuracy)
 
 
 def timed(fn, repeats: int) -> tuple[list[float], object]:
