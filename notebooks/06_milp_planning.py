@@ -71,6 +71,31 @@ def draw_plan(ax, plan, **style):
 
 
 # %% [markdown]
+# ## A small spec, encoded by hand
+#
+# Three predicates over two steps of $\Delta t = 1$ s in free space: reach $p_x \ge 2$, keep
+# $v_x \le 0.8$, and reach $p_y \le 1$. `milp.encode` builds the model `milp.plan` would solve and
+# prints its rows: the dynamics (one equality per state and step), one predicate row with its
+# binary $z$ per step (the big-$M$ is computed from the state bounds), then $\Diamond$ as an *or* of
+# its steps' $z$ and $\Box$ as an *and*, and the spec's top *and*, fixed to 1. The objective is
+# $\rho$, the margin every predicate keeps.
+
+# %%
+free = scenarios.free_space({}, hi=(8.0, 5.0))
+small_spec = "F[0,2] px >= 2 & G[0,2] vx <= 0.8 & F[0,2] py <= 1"
+x_small = [1.0, 1.5, 0.5, 0.0]
+print(milp.encode(free, small_spec, x_small, dt=1.0).describe())
+small = milp.plan(free, small_spec, x_small, dt=1.0)
+print(small)
+print("states (px, py, vx, vy) at 0, 1, 2 s:\n", small.states.round(3))
+
+# %% [markdown]
+# **Reading it.** $\rho = 0.18$: the plan reaches $p_x = 2.18$ and keeps $v_x = 0.62 \le 0.8 - 0.18$;
+# the binding predicates are those two (raising $v_x$ would reach $p_x$ sooner but break the speed
+# limit's margin). Each *or* row says "at least one step's $z$ is 1", each *and* "every $z$ is 1".
+# The rows named "brake inside" are the second addition above: with the 8 x 5 m map they do not bind.
+
+# %% [markdown]
 # ## Reference plans for the three scenarios
 #
 # These are the trajectories the MPC of notebook 07 tracks. For the door puzzle the paper's sampled
@@ -221,6 +246,29 @@ report.save_figure(fig, "fig3_right_brt")
 plt.show()
 for label, run in executed.items():
     print(f"{label}: {run}")
+
+# %% [markdown]
+# ## Exercises
+#
+# 1. **The margin's price.** In the small spec, raise the speed limit to $v_x \le 1$. Predict which
+#    predicate binds then, and check `milp.plan(free, ..., x_small).rho`.
+# 2. **Sampled or continuous.** Plan the door puzzle at $T = 21$ s with the paper's encoding
+#    (`between_samples=False, brake_inside=False`) and compare `plan.clearance(door)` with ours.
+#    Why can the sampled plan report a larger $\rho$ and still touch a wall?
+# 3. **Boundary states.** Take one state of `check1` whose stratum is "boundary" and has no plan;
+#    move it 0.2 m toward $T_2$ and plan again. Does it plan, and what is the BRT's value there
+#    (`tube1.value(x)`)?
+#
+# <details><summary>Checks</summary>
+#
+# 1. With $v_x \le 1$ the speed limit leaves more room; the binding predicates are then reaching
+#    $p_x \ge 2$ and $p_y \le 1$ within 2 s, and $\rho$ grows from 0.18 to 0.30.
+# 2. Its $\rho$ counts the margins at the samples only; between two 1 s samples at 2 m/s the
+#    path bends across the wall's corner (negative clearance), which no predicate row sees.
+# 3. Usually yes: a boundary state is within one grid cell of the zero level, where the BRT's value
+#    is within the grid's error of 0; 0.2 m further in, it is a few hundredths negative.
+#
+# </details>
 
 # %% [markdown]
 # ## Reproduction check

@@ -121,6 +121,22 @@ class Model:
         return {"variables": len(self.lb), "binaries": int(sum(self.integer)), "constraints": len(self.rows),
                 "nonzeros": int(sum(len(r) for r in self.rows))}
 
+    def describe(self, rows: int | None = None) -> str:
+        """The rows as ``lo <= sum coef * variable <= hi  (row name)``, then the binaries and the objective."""
+        def bound(v: float) -> str:
+            return "-inf" if v == -np.inf else "inf" if v == np.inf else f"{v:g}"
+
+        lines = []
+        for coefs, lo, hi, name in list(zip(self.rows, self.row_lo, self.row_hi, self.row_names))[:rows]:
+            terms = " ".join(f"{'+' if c >= 0 else '-'} {abs(c):g} {self.names[i]}" for i, c in coefs.items())
+            lines.append(f"{bound(lo):>6} <= {terms.removeprefix('+ ')} <= {bound(hi):<6}  ({name})")
+        if rows is not None and rows < len(self.rows):
+            lines.append(f"... {len(self.rows) - rows} more rows")
+        binaries = [n for n, integer in zip(self.names, self.integer) if integer]
+        lines.append(f"binaries ({len(binaries)}): {', '.join(binaries[:8])}{', ...' if len(binaries) > 8 else ''}")
+        lines.append("maximise " + " ".join(f"{c:+g} {self.names[i]}" for i, c in self.cost.items()))
+        return "\n".join(lines)
+
     def matrix(self):
         from scipy.sparse import csr_matrix
 
@@ -407,7 +423,7 @@ class _Encoder:
             a, b = self.steps(node.a), self.steps(node.b)
             kind = "or" if isinstance(node, stl.Eventually) else "and"
             return self.combine(kind, [self.encode(node.child, j) for j in range(k + a, k + b + 1)],
-                                f"{'F' if kind == 'or' else 'G'}@{k}")
+                                f"{'F' if kind == 'or' else 'G'}({node.child})@{k}")
         if isinstance(node, stl.Until):
             a, b = self.steps(node.a), self.steps(node.b)
             options, running = [], None
@@ -564,15 +580,33 @@ def plan(sc: Scenario, spec: stl.Formula | str, x0, dt: float = 1.0, *, horizon:
     A result always comes back for an answerable question: ``status`` is ``optimal``,
     ``infeasible`` (no plan), or ``time_limit`` (the best plan found and its gap, if any).
     """
-    if isinstance(spec, str):
-        spec = stl.parse(spec, sc.regions)
     if solver not in SOLVERS:
         raise ValueError(f"unknown solver {solver!r}; use one of {', '.join(SOLVERS)}")
+    spec, x0, steps, executed, offsets = _question(sc, spec, x0, dt, horizon, executed, region_offsets)
+    inputs = _cache_inputs(sc, spec, x0, dt, steps, solver, model, min_rho, input_cost, explain, executed, offsets,
+                           between_samples, brake_inside)
+    if use_cache:
+        hit = _load_plan(inputs)
+        if hit is not None:
+            return hit
+    start = time.perf_counter()
+    m, x, u, rho = _build(sc, spec, float(dt), steps, model, executed, offsets, min_rho, input_cost, between_samples,
+                          brake_inside)
+    plan_ = _solve_plan(sc, spec, m, x, u, rho, float(dt), model, solver, time.perf_counter() - start, time_limit,
+                        explain, verbose, between_samples, brake_inside)
+    if use_cache and plan_.status in ("optimal", "infeasible"):
+        _save_plan(inputs, plan_)
+    return plan_
+
+
+def _question(sc: Scenario, spec, x0, dt, horizon, executed, region_offsets):
+    """The planning question checked: ``(spec, x0, steps, executed, offsets)``, or a ``ValueError``
+    that names what is wrong."""
+    if isinstance(spec, str):
+        spec = stl.parse(spec, sc.regions)
     if not (isinstance(dt, (int, float)) and dt > 0):
         raise ValueError(f"dt must be a positive number of seconds, got {dt!r}")
-    A, B = discrete_dynamics(sc, float(dt), model)
     lo, hi = sc.state_bounds
-    u_lo, u_hi = sc.input_bounds
     x0 = np.asarray(x0, dtype=float)
     if x0.shape != (sc.state_dim,):
         raise ValueError(f"x0 must have {sc.state_dim} components for scenario {sc.name}, got shape {x0.shape}")
@@ -589,7 +623,6 @@ def plan(sc: Scenario, spec: stl.Formula | str, x0, dt: float = 1.0, *, horizon:
     if spec.state_dim() > sc.state_dim:
         raise ValueError(f"the spec uses state index {spec.state_dim() - 1}, but scenario {sc.name} has "
                          f"{sc.state_dim} states")
-    normal = spec.nnf()
     executed = x0[None] if executed is None else np.asarray(executed, dtype=float)
     if executed.ndim != 2 or executed.shape[1] != sc.state_dim or not np.array_equal(executed[0], x0):
         raise ValueError(f"executed must be the states at 0, dt, .. (shape (K + 1, {sc.state_dim})) starting at x0")
@@ -597,24 +630,25 @@ def plan(sc: Scenario, spec: stl.Formula | str, x0, dt: float = 1.0, *, horizon:
         raise ValueError(f"executed must be finite and at most {steps + 1} states long, got {len(executed)}")
     offsets = stl._check_offsets(spec, np.zeros((steps + 1, sc.state_dim)), region_offsets)
 
-    inputs = _cache_inputs(sc, spec, x0, dt, steps, solver, model, min_rho, input_cost, explain, executed, offsets,
-                           between_samples, brake_inside)
-    if use_cache:
-        hit = _load_plan(inputs)
-        if hit is not None:
-            return hit
-    plan_ = _solve_plan(sc, spec, normal, x0, float(dt), steps, A, B, executed, offsets, solver, model, min_rho,
-                        input_cost, time_limit, explain, verbose, between_samples, brake_inside)
-    if use_cache and plan_.status in ("optimal", "infeasible"):
-        _save_plan(inputs, plan_)
-    return plan_
+    return spec, x0, steps, executed, offsets
 
 
-def _solve_plan(sc, spec, normal, x0, dt, steps, A, B, executed, offsets, solver, model, min_rho, input_cost,
-                time_limit, explain, verbose, between_samples, brake_inside) -> Plan:
+def encode(sc: Scenario, spec: stl.Formula | str, x0, dt: float = 1.0, *, horizon: float | None = None,
+           model: str = "zoh", min_rho: float | None = 0.0, input_cost: float = 0.0, executed=None,
+           region_offsets: dict | None = None, between_samples: bool = True, brake_inside: bool = True) -> Model:
+    """The MILP :func:`plan` would solve, without solving it: ``print(encode(...).describe())`` lists
+    its rows."""
+    spec, x0, steps, executed, offsets = _question(sc, spec, x0, dt, horizon, executed, region_offsets)
+    return _build(sc, spec, float(dt), steps, model, executed, offsets, min_rho, input_cost, between_samples,
+                  brake_inside)[0]
+
+
+def _build(sc: Scenario, spec: stl.Formula, dt: float, steps: int, model: str, executed: np.ndarray, offsets: dict,
+           min_rho, input_cost: float, between_samples: bool, brake_inside: bool):
+    """The model of eqs. (mpc1)-(mpc3) and its state, input and rho variables."""
+    A, B = discrete_dynamics(sc, dt, model)
     lo, hi = sc.state_bounds
     u_lo, u_hi = sc.input_bounds
-    start = time.perf_counter()
     m = Model()
     n, nu = sc.state_dim, B.shape[1]
     x = np.array([[m.var(lo[i], hi[i], f"x[{k},{i}]") for i in range(n)] for k in range(steps + 1)])
@@ -658,17 +692,22 @@ def _solve_plan(sc, spec, normal, x0, dt, steps, A, B, executed, offsets, solver
         if double and model == "zoh":
             margin[: len(a_max)] = a_max * float(dt) ** 2 / 8
     encoder = _Encoder(m, x, lo, hi, rho, rho_bounds, float(dt), offsets, margin, K)
-    top = encoder.encode(normal, 0)
+    top = encoder.encode(spec.nnf(), 0)
     m.lb[top] = 1.0
-    build_seconds = time.perf_counter() - start
+    return m, x, u, rho
 
+
+def _solve_plan(sc: Scenario, spec: stl.Formula, m: Model, x: np.ndarray, u: np.ndarray, rho: int, dt: float,
+                model: str, solver: str, build_seconds: float, time_limit: float, explain: bool, verbose: bool,
+                between_samples: bool, brake_inside: bool) -> Plan:
     sol = solve_model(m, solver, time_limit, explain, verbose)
     states = inputs = rho_value = None
     if sol.x is not None:
         states = sol.x[x]
-        inputs = sol.x[u] if steps else np.zeros((0, nu))
+        inputs = sol.x[u] if len(u) else np.zeros((0, len(sc.input_bounds[0])))
         rho_value = float(sol.x[rho])
-    return Plan(sol.status, rho_value, states, inputs, float(dt), model, solver, sol.seconds, build_seconds,
+    double = sc.dynamics == "double_integrator"
+    return Plan(sol.status, rho_value, states, inputs, dt, model, solver, sol.seconds, build_seconds,
                 m.size(), sol.gap, sol.conflicts, str(spec), bool(between_samples), bool(brake_inside and double))
 
 
