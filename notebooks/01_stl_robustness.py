@@ -19,6 +19,10 @@
 # %% [markdown]
 # # 01 · STL robustness
 #
+# **You will learn** how an STL formula turns a sampled trajectory into one number, its robustness
+# $\rho$ (positive: satisfied with that margin), how each operator composes its children's values,
+# and how to check an implementation against an independent one (stlpy).
+#
 # **Reproduces** the scenario maps, the left panels of the paper's Figs. 1, 2 and 3, and the
 # quantitative semantics of section 2.1, eqs. (stl_pred)-(stl_until), checked against stlpy.
 #

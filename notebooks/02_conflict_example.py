@@ -19,6 +19,10 @@
 # %% [markdown]
 # # 02 · The conflict example
 #
+# **You will learn** why "reach $A$ and reach $B$" cannot be answered by intersecting the two
+# single-target BRTs (the two reaches compete for the same time), and how to measure the error
+# against a brute-force truth.
+#
 # **Reproduces** the paper's "example of conflict" (section 3.2.1): for
 # $\Diamond_{[0,T]}A \wedge \Diamond_{[0,T]}B$, the intersection of the two BRTs,
 # $\max(h_{\Diamond A}, h_{\Diamond B})$, is not the set of states that can visit both.

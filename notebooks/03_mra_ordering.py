@@ -19,12 +19,17 @@
 # %% [markdown]
 # # 03 · Multiple reach-avoid: orderings, time coupling, suffix sharing
 #
+# **You will learn** how multiple reach-avoid turns a conjunction of reach obligations into a
+# sequence of reach-avoid problems, one per ordering, solved backward; why the next stage must be
+# read at the *same* time (the paper's step 2); and which parts of the engine go beyond the paper.
+#
 # **Reproduces** the MRA construction of section 3.2.1 ("Accommodating MRA problem"): for every
 # ordering of the reach obligations, solve the last stage, make it part of the previous stage's
-# target, and so on backward; the union over orderings is the feasible set. Beyond the paper, and
-# the default here: the next stage's *tube* is the target at the time of arrival (the time budget
-# is shared), a dwell ends in the next tube at the end of the dwell, an until's constraint holds in
-# every stage up to its own target, and orderings with the same remaining obligations share a tube.
+# target, and so on backward; the union over orderings is the feasible set. The paper's step 2
+# reads the next stage's *tube* at the time of arrival (the time budget is shared); beyond the
+# paper, and the default here: a dwell ends in the next tube at the end of the dwell, an until's
+# constraint holds in every stage up to its own target, and orderings with the same remaining
+# obligations share a tube.
 #
 # **Needs** jax + hj-reachability. **Takes** about a minute at `STLREACH_FIDELITY=fast` and at
 # `paper` (the examples are 2D single integrators, $\dot p = u$, $|u_i| \le 1$, where the truth is a

@@ -19,12 +19,16 @@
 # %% [markdown]
 # # 05 · DeepSTLReach: the penalised value network
 #
+# **You will learn** how a network is fitted to an HJ value tube with the paper's loss, what the
+# penalty on false-safe errors does, how a margin $\delta$ certifies the learned set on held-out
+# states, and what the network buys at query time (Table 1).
+#
 # **Reproduces** Table 1 (both rows: hj-reachability against the trained network, timed side by
 # side in this run) and the appendix figure "Comparison of BRT between baseline and proposed
 # framework" (HJ zero level in blue, the network's in red dashed) for scenario 1 at $T = 9$ s and
 # scenario 2 at $T = 10$ s, with the metrics of section 3.2.2.
 #
-# **Needs** torch (CPU build) and the HJ tubes (solved here, timed, with the cache off).
+# **Needs** torch (CPU build) and the HJ tubes (from the cache, or solved here).
 # **Takes** (2 cores) about a minute at `STLREACH_FIDELITY=fast` once the tubes are cached (the
 # networks' weights ship with the package) and 2-3 minutes at `paper`, plus each tube's solve where
 # the cache has none (at `paper`: 4 and 9.5 minutes). Training anew costs 1,500 steps per network at

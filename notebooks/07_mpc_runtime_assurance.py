@@ -19,6 +19,12 @@
 # %% [markdown]
 # # 07 · Runtime assurance: MPC with barrier constraints
 #
+# **You will learn**
+# - what the discrete-time barrier condition $h(x_{k+1}) \ge (1-\gamma)\,h(x_k)$ allows on one step,
+#   and why it lets the agent approach an obstacle but never reach it;
+# - how an MPC that tracks the MILP plan uses it to stay safe when the obstacle moves;
+# - how to tell a controller's failure from a motion nobody could have avoided (a clairvoyant check).
+#
 # **Reproduces** the local layer of section 3.3.2 (eq. (mpc_single)) and the runtime assurance of
 # Fig. 1 right: the obstacle of scenario 1 moves downward during the mission, the MILP plan (which
 # does not know) collides, and the MPC avoids the obstacle while still satisfying the spec.
@@ -62,6 +68,51 @@ NOTEBOOK = "07_mpc_runtime_assurance"
 DT = 0.1
 LABELS = {"open_loop": "MILP plan, open loop", "mpc": "MPC, no barrier", "mpc_cbf": "MPC with barriers"}
 COLORS = {"open_loop": "k", "mpc": "tab:orange", "mpc_cbf": "tab:blue"}
+
+# %% [markdown]
+# ## The barrier condition on one step
+#
+# An agent 1 m left of $O$, at rest, heads straight for it. The condition
+# $h(x_{k+1}) \ge (1 - \gamma)\,h(x_k)$ lets the distance $h$ shrink by at most the fraction $\gamma$
+# per step, so $h_k \ge (1-\gamma)^k h_0 > 0$: the agent may approach but never reach $O$. Below, a
+# *greedy* controller takes, at each $\Delta t = 0.1$ s step, the admissible input that brings it
+# closest (scanning $|u| \le 0.5$), for three values of $\gamma$; where no input satisfies the
+# condition it brakes fully, marked with a cross.
+
+# %%
+sc_demo = scenarios.get("either_or")
+box = sc_demo.regions["O"]
+kappa = mpc.barrier_sharpness(sc_demo, mpc.Settings())
+inputs = np.linspace(-0.5, 0.5, 201)
+fig, (ax_h, ax_v) = plt.subplots(1, 2, figsize=(11, 3.6))
+for gamma, color in ((0.1, "tab:blue"), (0.3, "tab:orange"), (0.6, "tab:green")):
+    x, distances, speeds, stuck = np.array([box.lo[0] - 1.0, 5.0, 0.0, 0.0]), [], [], []
+    for k in range(60):
+        h_now = mpc.barrier(box.lo, box.hi, x[:2], kappa)
+        distances.append(h_now)
+        speeds.append(x[2])
+        nexts = [mpc.plant_step(x, np.array([u, 0.0]), DT) for u in inputs]
+        allowed = [y for y in nexts if mpc.barrier(box.lo, box.hi, y[:2], kappa) >= (1 - gamma) * h_now]
+        if not allowed:  # the one-step condition has painted the agent into a corner
+            stuck.append(k)
+        x = max(allowed, key=lambda y: y[0]) if allowed else nexts[0]
+    t = np.arange(60) * DT
+    ax_h.plot(t, distances, color=color, label=f"gamma = {gamma}")
+    ax_v.plot(t, speeds, color=color)
+    ax_h.plot(t[stuck], np.array(distances)[stuck], "x", color=color, ms=8, mew=2)
+ax_h.axhline(0, color="tab:red", lw=1)
+ax_h.set(xlabel="t [s]", ylabel="barrier value h [m] (< 0: inside O)")
+ax_v.set(xlabel="t [s]", ylabel="speed toward O [m/s]")
+ax_h.legend(fontsize=8)
+fig.tight_layout()
+plt.show()
+
+# %% [markdown]
+# **Reading it.** The larger $\gamma$, the faster the greedy agent closes in. But the condition looks
+# one step ahead only: an agent that arrives fast may find, a few steps later, that no input keeps
+# $h(x_{k+1}) \ge (1-\gamma)h(x_k)$, since it cannot brake in time (the crosses), and then it may
+# even cross $h = 0$. The MPC below imposes the condition at every step of its 2 s horizon
+# ($\gamma = 0.3$), so it only chooses inputs after which braking is still possible.
 
 # %% [markdown]
 # ## Tracking the three reference plans (nothing moves)
