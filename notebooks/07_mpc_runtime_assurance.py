@@ -346,6 +346,33 @@ live(replay, shift_x=w.FloatSlider(value=0, min=-2, max=2, step=0.25, descriptio
 replayed = replay(shift_y=-0.5, speed=0.3, plan_margin=0.0)  # the slider's function, called directly once
 print({c: r for c, r in replayed.items()})
 
+# %% [markdown]
+# ## Exercises
+#
+# 1. **How cautious?** Re-run the Fig. 1 right case with `settings=mpc.Settings(gamma=0.1)` and
+#    `gamma=0.6` (`mpc.simulate(sc1, plan1, moving, settings=...)`). Before running: which keeps more
+#    distance from $O$, and what does caution cost?
+# 2. **Room in the plan.** On the slider, set the heading to $-45°$ and compare the plan margin 0 and
+#    1 m. Which one meets the spec, and why is neither in contact?
+# 3. **Whose fault?** For the motion of exercise 2 with margin 0, ask
+#    `clairvoyant.avoidable(sc1, plan1, {"O": motion}, dt=0.1, duration=15)`. What does its answer
+#    say about the MPC's failure?
+#
+# <details><summary>Checks</summary>
+#
+# 1. $\gamma = 0.1$ keeps more distance (clearance 0.32 m against 0.16 m at $\gamma = 0.3$) and
+#    pays in robustness ($\rho$ 0.08 against 0.16: the detour is longer); $\gamma = 0.6$ lets the agent
+#    close in, falls behind the plan, replans once, and just meets the spec ($\rho \approx 0.001$).
+# 2. The 1 m margin plan meets it; the paper's plan keeps out of $O$ but the detour costs the dwell
+#    its time and no replan with $\rho \ge 0$ exists: a missed deadline, not a contact.
+# 3. The clairvoyant check is about contact: it keeps out, as the MPC did; the failure is of the
+#    spec's deadline, which no controller tracking this plan could meet once $O$ took the way.
+#
+# </details>
+
+# %% [markdown]
+# ## Reproduction check
+
 # %%
 for name, (_, plan, runs) in tracked.items():
     report.add_row(NOTEBOOK, "Tracking", f"executed rho at dt = 0.1 s, {name}", "satisfied (not quantified)",
