@@ -262,6 +262,35 @@ live(compare, name=w.Dropdown(options=list(nets), description="scenario"),
 checked = compare("intersection", t=2.0, vx=0.1)  # the slider's function, called directly once
 assert np.isfinite(checked.values).all()
 
+# %% [markdown]
+# ## Exercises
+#
+# 1. **A heavier penalty.** Train the scenario-1 network with `neural.TrainingSettings(penalty=0.5)`
+#    (`neural.fit(tubes["either_or"], ...)`, about a minute at the fast fidelity). Before running:
+#    which of the report's rates should fall, which should rise, and what happens to the margin
+#    $\delta$?
+# 2. **What the margin certifies.** Pick states the network calls feasible but not certified
+#    (`net.contains(x) & ~net.certified_contains(x)` on `tube` grid states): how far are they from the
+#    HJ zero level (`tube.value(x)`)?
+# 3. **Query cost.** Time `net.value` on one state and on 10,000 (`%timeit`): why is the per-state
+#    cost so different, and which one is Table 1's "(c) state" row?
+#
+# <details><summary>Checks</summary>
+#
+# 1. A heavier penalty pushes the learned value up where HJ says infeasible: the false-safe rate
+#    falls and the false-unsafe rate rises (the learned set shrinks), and the calibrated $\delta$
+#    needed for the certificate shrinks with the false-safe errors.
+# 2. They lie near the HJ zero level: $\delta$ is how far below zero the network went at the worst
+#    held-out infeasible state, and such errors happen where the value crosses zero, so it is the
+#    states just inside the boundary that lose their certificate.
+# 3. One state pays PyTorch's per-call overhead (tens of microseconds); a batch amortises it over
+#    all states. Table 1's (c) is one state per call, the online-monitoring case.
+#
+# </details>
+
+# %% [markdown]
+# ## Reproduction check
+
 # %%
 for name, r in reports.items():
     T, paper_baseline, paper_proposed = TABLE1[name]
