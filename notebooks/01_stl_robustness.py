@@ -194,6 +194,30 @@ print(f"largest difference from stlpy: {gap:.1e}")
 report.add_row(NOTEBOOK, "eqs. (stl_pred)-(stl_until)", "max |rho_ours - rho_stlpy| on 3 trajectories",
                "-", f"{gap:.1e}", "stlpy 0.3.0 as reference; U checked separately (stlpy's until differs)")
 
+# %% [markdown]
+# ## Exercises
+#
+# 1. **Which conjunct decides?** Move the waypoint slider until $\rho$ changes sign. Before moving it:
+#    which of the three bars will cross zero first if the waypoint moves toward $O$?
+# 2. **F against G.** For the "satisfies" trajectory, compute `stl.robustness` of `F[0,20] goal` and
+#    of `G[0,20] goal` (`stl.parse(..., sc.regions)`). Which is larger, and must it always be?
+# 3. **Sampling.** Evaluate the same trajectory at half the time step (interpolate it). Can $\rho$
+#    of `G[0,20] !O` only fall, only rise, or either?
+#
+# <details><summary>Checks</summary>
+#
+# 1. The "G !O" bar: it is the trajectory's least distance to $O$ over the whole mission, and the
+#    waypoint pulls the path across $O$ before it changes the dwell or the goal.
+# 2. $\rho(\Diamond\phi) = \max_t \rho_t(\phi) \ge \min_t \rho_t(\phi) = \rho(\Box\phi)$: always, on the
+#    same window. Here the G value is negative (the path starts outside the goal).
+# 3. Only fall (or stay): G takes a minimum over the samples, and the finer samples include the old
+#    ones. This is why a plan checked only at 1 s samples can hide a collision (notebook 06).
+#
+# </details>
+
+# %% [markdown]
+# ## Reproduction check
+
 # %%
 assert gap <= 1e-9, gap
 assert rho["satisfies"] > 0 and rho["crosses the obstacle"] < 0 and rho["leaves too early"] < 0

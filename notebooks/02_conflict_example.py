@@ -138,6 +138,28 @@ widgets.live(
     b_center=W.FloatSlider(value=B0, min=-1.0, max=4.0, step=0.5, description="B centre x"),
 )
 
+# %% [markdown]
+# ## Exercises
+#
+# 1. **Long enough for anything?** With the slider, raise $T$ until the intersection's error
+#    vanishes. Predict that $T$ from the geometry first (the single integrator moves at 1 m/s in
+#    each axis: the worst state must visit both boxes).
+# 2. **Overlapping targets.** Move $B$ onto $A$ ("B centre x" near $A$'s centre). What happens to
+#    the wrongly feasible states, and why?
+#
+# <details><summary>Checks</summary>
+#
+# 1. About 9.5 s: from the worst corner, 4.5 s (in the $L_\infty$ sense, both axes at once) to the
+#    nearer box and 5 s between the boxes. From $T = 10$ s on every state can visit both, both sets
+#    are the whole map, and the error is gone (the closed form: 5,009 wrong states at 7 s, none at 10 s).
+# 2. They vanish: with overlapping targets one visit serves both obligations, so there is no
+#    conflict for the max to miss.
+#
+# </details>
+
+# %% [markdown]
+# ## Reproduction check
+
 # %%
 wrong_share = comparison.false_feasible / comparison.points
 report.add_row(NOTEBOOK, "Sec. 3.2.1 conflict example", "states wrongly feasible under max(h_FA, h_FB)",

@@ -192,6 +192,30 @@ print(f"points where the two sets differ: {flipped.sum()} of {(shared.values[0] 
 # - *Suffix sharing* (`share_suffixes`): one tube per set of remaining obligations. The same sets;
 #   12 stage solves instead of 18 for scenario 3.
 
+# %% [markdown]
+# ## Exercises
+#
+# 1. **Count the stages.** How many stage solves does a conjunction of 4 reach obligations need with
+#    and without suffix sharing? Check with `mra.solves_with_sharing(4)`, `mra.solves_full_enumeration(4)`.
+# 2. **Read a programme.** `print(reach.programme(toy, "F[0,7] A & F[0,7] B"))`: which stage's tube is
+#    the result, and which tube does the stage `o1|W{1,2}` end in?
+# 3. **Time coupling by hand.** From the conflict toy's set, pick a state that only the
+#    time-invariant variant accepts (`only_invariant`). Compute the time to visit $A$ then $B$ with
+#    `closed_form.visit_in_order` and compare it with $T$.
+#
+# <details><summary>Checks</summary>
+#
+# 1. $4 \cdot 2^3 = 32$ with sharing, $4! \cdot 4 = 96$ without.
+# 2. The result is `W{1,2}`, the union of the two first stages; `o1|W{1,2}` reaches $A$ and ends in
+#    `W{2}`, the tube of "$B$ still to do".
+# 3. Longer than $T$ in both orders: the variant checks each leg against the full $T$, so the second
+#    leg gets time the first one already used.
+#
+# </details>
+
+# %% [markdown]
+# ## Reproduction check
+
 # %%
 report.add_row(NOTEBOOK, "Sec. 3.2.1 MRA", "conflict toy: MRA vs brute-force truth",
                "MRA is exact (claim)", vs_truth.summary().split(";")[0] + f"; worst {vs_truth.worst_cells} cells",
