@@ -5,6 +5,8 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed-from-lock
 
+LAB_SETTINGS := $(VENV)/share/jupyter/lab/settings/overrides.json
+
 .PHONY: reproduce test lint sync lock
 
 $(STAMP): requirements-lock.txt pyproject.toml
@@ -18,11 +20,16 @@ $(STAMP): requirements-lock.txt pyproject.toml
 	  git config filter.nbstripout.smudge cat
 	touch $(STAMP)
 
-reproduce: $(STAMP)
+# JupyterLab in .venv opens the notebooks' .py sources as notebooks (jupytext's viewer) on a double click
+$(LAB_SETTINGS): jupyter/overrides.json $(STAMP)
+	mkdir -p $(dir $@)
+	cp jupyter/overrides.json $@
+
+reproduce: $(STAMP) $(LAB_SETTINGS)
 	STLREACH_FIDELITY=paper $(BIN)/python -m stlreach_lite reproduce
 
 # each notebook's cell time budget is in its metadata (execution.timeout), sized for a loaded machine
-test: $(STAMP)
+test: $(STAMP) $(LAB_SETTINGS)
 	STLREACH_FIDELITY=fast $(BIN)/python -m pytest -n 2 --dist loadgroup --nbmake tests notebooks
 
 lint: $(STAMP)

@@ -168,3 +168,15 @@ def test_code_and_notebook_sources_pass_ruff():
     paths = ["stlreach_lite", "tests", "notebooks", "benchmarks"]
     result = subprocess.run([sys.executable, "-m", "ruff", "check", *paths], cwd=ROOT, capture_output=True, text=True)
     assert result.returncode == 0, result.stdout + result.stderr
+
+
+def test_jupyterlab_opens_the_py_sources_as_notebooks():
+    """make puts jupyter/overrides.json where the environment's JupyterLab reads its default settings:
+    a double click on notebooks/*.py opens jupytext's notebook view, not the text editor."""
+    from jupyterlab.commands import get_app_dir
+
+    shipped = json.loads((ROOT / "jupyter" / "overrides.json").read_text())
+    assert shipped["@jupyterlab/docmanager-extension:plugin"]["defaultViewers"]["python"] == "Jupytext Notebook"
+    installed = Path(get_app_dir()) / "settings" / "overrides.json"
+    assert installed.exists(), f"{installed} is missing: run make (it installs jupyter/overrides.json)"
+    assert json.loads(installed.read_text()) == shipped
