@@ -239,13 +239,21 @@ report.save_figure(fig, "fig2_center_right_brt")
 plt.show()
 
 fig, ax = plt.subplots(figsize=(8, 5.5))
-executed["door_key T = 21"] = executed_over_set(ax, door, reach.feasible_set(door, door.spec(20), progress=False),
-                                                plans["door_key"], "Scenario 3: BRT at T = 20 s, plan at T = 21 s")
+tube3 = reach.feasible_set(door, door.spec(20), progress=False)
+h_start = float(tube3.value(PLANS["door_key"][2]))
+executed["door_key T = 21"] = executed_over_set(ax, door, tube3, plans["door_key"],
+                                                "Scenario 3: BRT at T = 20 s, plan at T = 21 s")
 fig.tight_layout()
 report.save_figure(fig, "fig3_right_brt")
 plt.show()
 for label, run in executed.items():
     print(f"{label}: {run}")
+print(f"the T = 20 s BRT at the door puzzle's start {PLANS['door_key'][2]}: h = {h_start:+.3f} (feasible < 0)")
+
+# %% [markdown]
+# The start $(6, 5)$ at rest lies outside the $T = 20$ s BRT too: the HJ solve, in continuous time and
+# with no sampling at all, agrees with the MILP that keeping out of the walls the whole way takes
+# more than 20 s from there. The paper's $T = 20$ s result relies on a plan checked at its samples.
 
 # %% [markdown]
 # ## Exercises
@@ -286,8 +294,9 @@ report.add_row(NOTEBOOK, "Monte Carlo, intersection", "BRT vs MILP and MPC, T = 
 report.add_row(NOTEBOOK, "Fig. 3 right", "door puzzle executed, plan T = 21 s", "trajectory drawn (T = 20 s)",
                f"MPC with barriers: rho {executed['door_key T = 21'].rho:+.3f}, continuous clearance "
                f"{executed['door_key T = 21'].min_clearance:+.2f} m",
-               "at T = 20 s no plan kept out of the walls between samples can stop inside the map (dt = 1 s); "
-               f"the sampled encoding's T = 20 s plan has clearance {sampled.clearance(door):+.2f} m")
+               "at T = 20 s no plan kept out of the walls between samples can stop inside the map (dt = 1 s), "
+               f"and the T = 20 s BRT excludes the start (h = {h_start:+.2f}); the sampled encoding's T = 20 s plan "
+               f"has clearance {sampled.clearance(door):+.2f} m")
 solve_seconds = np.array([t.plan.solve_seconds for c in (check1, check2) for t in c.trials])
 report.add_row(NOTEBOOK, "MILP", "HiGHS solve seconds over the Monte Carlo (scenarios 1 and 2)", "-",
                f"median {np.median(solve_seconds):.2f}, max {solve_seconds.max():.2f}",
@@ -302,4 +311,5 @@ assert check2.count("inside", planned=True, executed=True) >= 0.9 * check2.count
 for name, plan in plans.items():
     assert plan.feasible and plan.clearance(scenarios.get(name), substeps=100) > 0, (name, plan)
 assert sampled.clearance(door) < 0  # the sampled encoding's plan does cut a corner
+assert h_start > 0  # and the T = 20 s BRT excludes the door puzzle's start (the text above)
 assert all(run.success for run in executed.values()), executed
