@@ -103,9 +103,9 @@ def main(argv: list[str] | None = None) -> int:
     sub = parser.add_subparsers(dest="command", required=True)
     rep = sub.add_parser("reproduce", help="run the notebooks and write paper_figures/REPORT.md")
     rep.add_argument("notebooks", nargs="*", help="prefixes such as 01 or 04_hj (default: all)")
-    cached = sub.add_parser("cache", help="list the cached tubes and networks with their sizes, or clear them")
+    cached = sub.add_parser("cache", help="list the cached tubes, networks and plans with their sizes, or clear them")
     cached.add_argument("--clear", nargs="?", const="all", metavar="KIND",
-                        help="delete every entry, or those of one kind (tubes, networks)")
+                        help="delete every entry, or those of one kind (tubes, networks, plans)")
     ship = sub.add_parser("ship-networks", help="store notebook 05's networks in stlreach_lite/pretrained/")
     for command in (rep, ship):
         command.add_argument("--fidelity", choices=FIDELITIES, help=f"overrides ${FIDELITY_VARIABLE}")
