@@ -25,17 +25,7 @@ import sys
 import time
 from pathlib import Path
 
-import numpy as np
-
 CASES = {"either_or": 10.0, "intersection": 10.0, "door_key": 20.0}
-
-
-def shares(tube) -> tuple[float, float]:
-    cut = tube.slice(vx=0, vy=0)
-    lo, hi = tube.state_bounds
-    gx, gy = np.meshgrid(cut.x, cut.y)
-    inside = (gx >= lo[0]) & (gx <= hi[0]) & (gy >= lo[1]) & (gy <= hi[1])
-    return float(cut.feasible[inside].mean()), tube.feasible_fraction()
 
 
 def main(fidelity: str) -> None:
@@ -58,7 +48,7 @@ def main(fidelity: str) -> None:
             start = time.perf_counter()
             tube = reach.feasible_set(sc, spec, mra_options=reach.MRAOptions(until_scope=scope), progress=False)
             seconds = time.perf_counter() - start
-            rest, whole = shares(tube)
+            rest, whole = tube.rest_fraction(), tube.feasible_fraction()
             found[scope] = (rest, whole)
             label = scope + (" (ours)" if scope == "pending" else " (paper)")
             print(f"{name:>13} | {T:>3g} | {label:>15} | {rest:>10.4f} | {whole:>11.4f} | {seconds:>7.1f} | "

@@ -127,15 +127,6 @@ def draw_brts(sc, tubes, colors=("k", "tab:purple", "tab:orange"), ax=None):
     return ax
 
 
-def rest_fraction(tube):
-    """Fraction of the (p_x, p_y) slice at rest, inside the bounds, that is feasible."""
-    sl = tube.slice(vx=0, vy=0)
-    lo, hi = tube.state_bounds
-    gx, gy = np.meshgrid(sl.x, sl.y)
-    inside = (gx >= lo[0]) & (gx <= hi[0]) & (gy >= lo[1]) & (gy <= hi[1])
-    return float(sl.feasible[inside].mean())
-
-
 # %% [markdown]
 # ## Scenario 1 (Fig. 1 centre): $T = 8, 9, 10$ s
 #
@@ -156,7 +147,7 @@ fig, ax = plt.subplots(figsize=(6, 6))
 draw_brts(sc1, tubes1, ax=ax)
 ax.set_title("Scenario 1: BRT at rest (Fig. 1 centre)")
 report.save_figure(fig, "fig1_center_brt")
-fractions1 = {T: rest_fraction(t) for T, t in tubes1.items()}
+fractions1 = {T: t.rest_fraction() for T, t in tubes1.items()}
 print("feasible share of the map at rest:", fractions1)
 
 # %% [markdown]
@@ -192,7 +183,7 @@ for ax, (T, tube) in zip(axes, tubes2.items()):
     draw_brts(sc2, {T: tube}, ax=ax)
     ax.set_title(f"Scenario 2, T = {T:g} s")
 fig.tight_layout()
-fractions2 = {T: rest_fraction(t) for T, t in tubes2.items()}
+fractions2 = {T: t.rest_fraction() for T, t in tubes2.items()}
 print("feasible share of the map at rest:", fractions2)
 
 # %% [markdown]
@@ -208,7 +199,7 @@ fig, ax = plt.subplots(figsize=(8, 5.5))
 draw_brts(sc3, tubes3, ax=ax)
 ax.set_title("Scenario 3: BRT at rest, T = 20 s (Fig. 3 right)")
 print(tubes3[20].describe())
-fractions3 = {20: rest_fraction(tubes3[20])}
+fractions3 = {20: tubes3[20].rest_fraction()}
 
 # %% [markdown]
 # ## Exercises

@@ -311,8 +311,11 @@ class _Encoder:
         self.segment_margin, self.first_planned = segment_margin, first_planned
         self.memo: dict = {}
 
-    def big_m(self, a: np.ndarray, bound: float) -> float:
-        """The largest value ``|a.x + rho - bound|`` can take on the state box."""
+    def big_m(self, terms: tuple[tuple[int, float], ...], bound: float) -> float:
+        """The largest value ``|a.x + rho - bound|`` can take on the state box (``a`` given as ``terms``)."""
+        a = np.zeros(len(self.state_lo))
+        for i, c in terms:
+            a[i] = c
         ax_lo = np.sum(np.minimum(a * self.state_lo, a * self.state_hi))
         ax_hi = np.sum(np.maximum(a * self.state_lo, a * self.state_hi))
         return max(ax_hi + self.rho_hi - bound, bound - ax_lo - self.rho_lo, 0.0) * 1.01 + 1e-6
@@ -324,10 +327,7 @@ class _Encoder:
         key = ("pred", terms, bound, k)
         if key in self.memo:
             return self.memo[key]
-        a = np.zeros(len(self.state_lo))
-        for i, c in terms:
-            a[i] = c
-        big_m = self.big_m(a, bound)
+        big_m = self.big_m(terms, bound)
         z = self.m.var(0, 1, f"z[{label}@{k}]", integer=True)
         row = {int(self.x[k, i]): c for i, c in terms}
         # a.x + rho - M (1 - z) <= b  and  a.x + rho + M z >= b: one ranged row b <= a.x + rho + M z <= b + M
@@ -341,12 +341,9 @@ class _Encoder:
         key = ("segment", terms, bounds, k)
         if key in self.memo:
             return self.memo[key]
-        a = np.zeros(len(self.state_lo))
-        for i, c in terms:
-            a[i] = c
         z = self.m.var(0, 1, f"z[{label}@{k}..{k + 1}]", integer=True)
         for step, bound in zip((k, k + 1), bounds):
-            big_m = self.big_m(a, bound)
+            big_m = self.big_m(terms, bound)
             row = {int(self.x[step, i]): c for i, c in terms}
             self.m.row({**row, self.rho: 1.0, z: big_m}, -np.inf, bound + big_m, f"pred {label} @ steps {k}..{k + 1}")
         self.memo[key] = z
@@ -629,7 +626,6 @@ def _question(sc: Scenario, spec, x0, dt, horizon, executed, region_offsets):
     if len(executed) > steps + 1 or not np.all(np.isfinite(executed)):
         raise ValueError(f"executed must be finite and at most {steps + 1} states long, got {len(executed)}")
     offsets = stl._check_offsets(spec, np.zeros((steps + 1, sc.state_dim)), region_offsets)
-
     return spec, x0, steps, executed, offsets
 
 

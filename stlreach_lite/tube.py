@@ -148,6 +148,15 @@ class Tube:
         mask = inside if inside is not None else self.inside_bounds()
         return float(np.mean(values[mask] < 0))
 
+    def rest_fraction(self, t: float = 0.0) -> float:
+        """Fraction of the ``(p_x, p_y)`` plane at rest (``v = 0``), inside the position bounds, that is
+        feasible: the share of the map the paper's figures draw."""
+        cut = self.slice(t, vx=0, vy=0)
+        lo, hi = self.state_bounds
+        gx, gy = np.meshgrid(cut.x, cut.y)
+        inside = (gx >= lo[0]) & (gx <= hi[0]) & (gy >= lo[1]) & (gy <= hi[1])
+        return float(cut.feasible[inside].mean())
+
     def inside_bounds(self) -> np.ndarray:
         lo, hi = self.state_bounds
         grids = np.meshgrid(*self.axes, indexing="ij")
