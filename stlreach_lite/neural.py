@@ -77,11 +77,17 @@ class TrainingSettings:
     #: regression targets are clipped at this value (signs kept, so the BRT is unchanged); None: at the
     #: tube's largest value below the solver's unreachable marker
     target_clip: float | None = 1.0
+    #: share of each batch drawn from the dataset points whose value is below ``focus_band`` (the
+    #: feasible set and a band around it) instead of uniformly; None: by fidelity. A thin set (scenario
+    #: 1's is 0.09 % of the fast grid's points) is otherwise hardly ever in a batch.
+    focus: float | None = None
+    focus_band: float = 0.25
 
     def resolved(self) -> TrainingSettings:
         return dataclasses.replace(
             self,
             steps=self.steps or by_fidelity(fast=1500, paper=30000),
+            focus=by_fidelity(fast=0.5, paper=0.0) if self.focus is None else self.focus,
             calibration_samples=self.calibration_samples or by_fidelity(fast=20000, paper=100000),
         )
 
@@ -117,8 +123,10 @@ def network_key(tube_key: str, settings: TrainingSettings) -> str:
     (:func:`stlreach_lite.reach.tube_key`), every training setting and the PyTorch version."""
     from importlib.metadata import version
 
-    return cache.key({"tube": tube_key, "training": dataclasses.asdict(settings.resolved()),
-                      "torch": version("torch")})
+    training = dataclasses.asdict(settings.resolved())
+    if not training["focus"]:  # uniform batches: the key such networks had before focusing existed
+        del training["focus"], training["focus_band"]
+    return cache.key({"tube": tube_key, "training": training, "torch": version("torch")})
 
 
 @dataclass
@@ -353,14 +361,19 @@ def fit(tube, settings: TrainingSettings | None = None, *, progress: bool = True
         schedule = torch.optim.lr_scheduler.CosineAnnealingLR(optimiser, settings.steps,
                                                               eta_min=settings.learning_rate / 100)
         generator = torch.Generator().manual_seed(settings.seed)
+        near_k, near_p = (torch.from_numpy(i).to(where) for i in np.nonzero(values < settings.focus_band))
+        focused = int(round(settings.focus * settings.batch_size)) if len(near_k) else 0
         history = {"step": [], "loss": [], "mse": [], "penalty": []}
         log_every = max(1, settings.steps // 100)
         start = time.perf_counter()
         bar = tqdm(range(settings.steps), desc=f"training h_theta on {tube.scenario}", disable=not progress,
                    leave=False)
         for step in bar:
-            k = torch.randint(K, (settings.batch_size,), generator=generator).to(where)
-            p = torch.randint(P, (settings.batch_size,), generator=generator).to(where)
+            k = torch.randint(K, (settings.batch_size - focused,), generator=generator).to(where)
+            p = torch.randint(P, (settings.batch_size - focused,), generator=generator).to(where)
+            if focused:
+                pick = torch.randint(len(near_k), (focused,), generator=generator).to(where)
+                k, p = torch.cat([k, near_k[pick]]), torch.cat([p, near_p[pick]])
             z = torch.cat([zt[k, None], zx[p]], dim=1)
             h = target[k, p]
             pred = model(z)[:, 0]
