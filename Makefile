@@ -14,28 +14,31 @@ $(STAMP): requirements-lock.txt pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet -r requirements-lock.txt
 	$(BIN)/python -m pip install --quiet --no-deps --no-build-isolation -e .
-	@# .gitattributes sends notebooks through this filter: saved outputs never reach a commit or git status
-	-@git rev-parse --git-dir >/dev/null 2>&1 && \
-	  git config filter.nbstripout.clean '"$(CURDIR)/$(BIN)/python" -m nbstripout --keep-id --extra-keys metadata.language_info' && \
-	  git config filter.nbstripout.smudge cat
 	touch $(STAMP)
+
+# git tracks each notebook's .py (jupytext percent format); its .ipynb pair is written here, ignored by
+# git, so outputs saved from JupyterLab never show in git status. An existing pair keeps its outputs.
+NOTEBOOK_PAIRS := $(patsubst %.py,%.ipynb,$(wildcard notebooks/[0-9][0-9]_*.py))
+notebooks/%.ipynb: notebooks/%.py $(STAMP)
+	$(BIN)/jupytext --quiet --sync $<
+	touch $@
 
 # JupyterLab in .venv opens the notebooks' .py sources as notebooks (jupytext's viewer) on a double click
 $(LAB_SETTINGS): jupyter/overrides.json $(STAMP)
 	mkdir -p $(dir $@)
 	cp jupyter/overrides.json $@
 
-reproduce: $(STAMP) $(LAB_SETTINGS)
+reproduce: $(STAMP) $(LAB_SETTINGS) $(NOTEBOOK_PAIRS)
 	STLREACH_FIDELITY=paper $(BIN)/python -m stlreach_lite reproduce
 
 # each notebook's cell time budget is in its metadata (execution.timeout), sized for a loaded machine
-test: $(STAMP) $(LAB_SETTINGS)
+test: $(STAMP) $(LAB_SETTINGS) $(NOTEBOOK_PAIRS)
 	STLREACH_FIDELITY=fast $(BIN)/python -m pytest -n 2 --dist loadgroup --nbmake tests notebooks
 
 lint: $(STAMP)
 	$(BIN)/ruff check stlreach_lite tests notebooks benchmarks
 
-# after editing a notebooks/*.py, refresh its .ipynb pair (outputs stay cleared)
+# refresh every .ipynb pair from its .py now (make test and make reproduce do it for pairs older than their .py)
 sync: $(STAMP)
 	$(BIN)/jupytext --sync notebooks/*.py
 

@@ -7,7 +7,7 @@ after a change that alters a tube or a training setting).
 The notebooks save their figures and report rows through :mod:`stlreach_lite.report`; this
 command only executes them (at ``--fidelity`` or ``$STLREACH_FIDELITY``, ``fast`` by default; ``make
 reproduce`` asks for ``paper``) and gathers the rows.
-The committed ``.ipynb`` files are not modified.
+Each notebook is read from its ``.py`` source (jupytext); no file in ``notebooks/`` is modified.
 """
 
 from __future__ import annotations
@@ -24,15 +24,15 @@ from .report import figures_dir, write_report
 
 
 def notebook_paths(folder: Path) -> list[Path]:
-    return sorted(p for p in folder.glob("[0-9][0-9]_*.ipynb"))
+    return sorted(p for p in folder.glob("[0-9][0-9]_*.py"))
 
 
 def run_notebook(path: Path) -> float:
     """Execute one notebook in its own folder with a fresh kernel; return the seconds it took."""
-    import nbformat
+    import jupytext
     from nbclient import NotebookClient
 
-    nb = nbformat.read(path, as_version=4)
+    nb = jupytext.read(path)
     start = time.perf_counter()
     client = NotebookClient(nb, timeout=None, kernel_name="python3",
                             resources={"metadata": {"path": str(path.parent)}})

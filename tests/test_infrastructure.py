@@ -90,62 +90,36 @@ def test_there_are_notebooks():
     assert NOTEBOOKS, "no notebooks/NN_*.py found"
 
 
-def as_git_stores(ipynb: Path):
-    """The notebook as git stores it: through the nbstripout clean filter where ``make`` configured it
-    (so a notebook run and saved in JupyterLab still counts as clean), else the file as it is."""
-    return nbformat.reads(git_text(ipynb), as_version=4)
-
-
-def git_text(ipynb: Path) -> str:
-    text = ipynb.read_text()
+def test_git_tracks_the_py_sources_and_ignores_their_ipynb_pairs():
+    """Outputs JupyterLab saves go into the .ipynb pair, which git ignores: git status stays clean."""
     try:
-        clean = subprocess.run(["git", "config", "--get", "filter.nbstripout.clean"], cwd=ROOT, capture_output=True,
-                               text=True).stdout.strip()
-        attribute = subprocess.run(["git", "check-attr", "filter", "--", str(ipynb.relative_to(ROOT))], cwd=ROOT,
-                                   capture_output=True, text=True).stdout
-    except OSError:  # no git: the file is what ships
-        clean, attribute = "", ""
-    if clean and attribute.strip().endswith(": nbstripout"):
-        text = subprocess.run(clean, shell=True, input=text, capture_output=True, text=True, check=True,
-                              cwd=ROOT).stdout
-    return text
-
-
-def test_saved_outputs_are_stripped_by_the_git_filter():
-    # what JupyterLab's autosave writes after a run: outputs, counts, language_info, widget state
-    clean_text = git_text(ROOT / "notebooks" / "01_stl_robustness.ipynb")
-    nb = nbformat.reads(clean_text, as_version=4)
-    for cell in nb.cells:
-        if cell.cell_type == "code":
-            cell.execution_count = 3
-            cell.outputs = [nbformat.v4.new_output("stream", name="stdout", text="rho = 0.5\n")]
-    nb.metadata["language_info"] = {"name": "python", "version": "3.11.7"}
-    nb.metadata["widgets"] = {"application/vnd.jupyter.widget-state+json": {"state": {}}}
-    command = [sys.executable, "-m", "nbstripout", "--keep-id", "--extra-keys", "metadata.language_info"]
-    stripped = subprocess.run(command, input=nbformat.writes(nb), capture_output=True, text=True, check=True).stdout
-    assert stripped == clean_text  # byte for byte what is committed: git status stays clean
-    assert (ROOT / ".gitattributes").read_text().count("notebooks/*.ipynb filter=nbstripout") == 1
-    assert "--keep-id --extra-keys metadata.language_info" in (ROOT / "Makefile").read_text()
+        tracked = subprocess.run(["git", "ls-files", "notebooks"], cwd=ROOT, capture_output=True, text=True)
+    except OSError:
+        pytest.skip("git is not installed")
+    if tracked.returncode != 0:
+        pytest.skip("not a git checkout")
+    names = tracked.stdout.split()
+    assert not [n for n in names if n.endswith(".ipynb")], f"tracked notebooks with outputs possible: {names}"
+    assert {f"notebooks/{py.name}" for py in NOTEBOOKS} <= set(names)
+    pair = f"notebooks/{NOTEBOOKS[0].with_suffix('.ipynb').name}"
+    ignored = subprocess.run(["git", "check-ignore", "-q", pair], cwd=ROOT)
+    assert ignored.returncode == 0, f"{pair} is not ignored by .gitignore"
 
 
 @pytest.mark.parametrize("py", NOTEBOOKS, ids=lambda p: p.name)
-def test_notebook_pair_in_sync_and_clean(py):
+def test_notebook_pair_in_sync(py):
+    """make writes each .ipynb pair from its .py (the pair may hold outputs from a JupyterLab session)."""
     ipynb = py.with_suffix(".ipynb")
-    fix = f"run `jupytext --sync {py.relative_to(ROOT)}` (or `make sync`) and commit both files"
+    fix = f"run `make sync` (jupytext --sync {py.relative_to(ROOT)})"
     assert ipynb.exists(), f"{ipynb.name} is missing: {fix}"
     source = jupytext.read(py)
-    paired = as_git_stores(ipynb)
+    assert source.metadata["jupytext"]["formats"] == "ipynb,py:percent"
+    paired = nbformat.read(ipynb, as_version=4)
     want = [(c.cell_type, c.source) for c in source.cells]
     have = [(c.cell_type, c.source) for c in paired.cells]
     assert have == want, f"{ipynb.name} is out of sync with {py.name}: {fix}"
-    for i, cell in enumerate(paired.cells):
-        if cell.cell_type == "code":
-            assert not cell.outputs and cell.execution_count is None, (
-                f"{ipynb.name} cell {i} holds outputs: clear them (`jupyter nbconvert --clear-output "
-                f"--inplace {ipynb.relative_to(ROOT)}`) or {fix}"
-            )
     allowed = {"kernelspec", "jupytext", "execution"}
-    assert set(paired.metadata) <= allowed, f"{ipynb.name} metadata {set(paired.metadata)}"
+    assert set(source.metadata) <= allowed, f"{py.name} metadata {set(source.metadata)}"
     # nbmake reads the cell time budget from here, so that no cell meets its default of 5 minutes
     assert 0 < paired.metadata.get("execution", {}).get("timeout", 0) <= 900, f"{ipynb.name}: no cell time budget"
 
@@ -163,7 +137,6 @@ def test_notebook_opens_with_what_it_reproduces_and_ends_by_checking(py):
 
 def test_code_and_notebook_sources_pass_ruff():
     import subprocess
-    import sys
 
     paths = ["stlreach_lite", "tests", "notebooks", "benchmarks"]
     result = subprocess.run([sys.executable, "-m", "ruff", "check", *paths], cwd=ROOT, capture_output=True, text=True)
