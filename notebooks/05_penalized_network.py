@@ -62,6 +62,33 @@ TABLE1 = {"either_or": (10.0, 39.488, 0.038), "intersection": (15.0, 9.153, 0.00
 print("fidelity:", fidelity(), "| cores:", os.cpu_count())
 
 # %% [markdown]
+# ## The loss on five points
+#
+# Five states with their true values $h$ (two feasible, three not) and a network's guesses
+# $\tilde h_\theta$. The squared error counts every miss alike; the penalty term counts only the
+# infeasible states whose guess is below $\varepsilon$, and its gradient raises exactly those guesses.
+
+# %%
+h = torch.tensor([-0.30, -0.05, 0.02, 0.08, 0.40])
+guess = torch.tensor([-0.25, -0.10, -0.03, 0.12, 0.35], requires_grad=True)
+loss, mse, penalty_term = neural.penalised_loss(guess, h, epsilon=0.1, penalty=0.05)
+loss.backward()
+print(f"loss = MSE {mse:.4f} + 0.05 x penalty term {penalty_term:.4f} = {loss:.4f}")
+print("   h   guess  feasible  learned feasible  squared error  penalty part  -gradient")
+for i in range(len(h)):
+    part = float(h[i] > 0) * max(0.0, 0.1 - float(guess[i]))
+    print(f"{h[i]:5.2f} {guess[i]:6.2f} {str(bool(h[i] < 0)):>9} {str(bool(guess[i] < 0)):>17} "
+          f"{(guess[i] - h[i]) ** 2:14.4f} {part:13.3f} {-guess.grad[i]:10.4f}")
+
+# %% [markdown]
+# The third state is **false-safe** ($h = 0.02 \ge 0$, guess $-0.03 < 0$): the network would call an
+# infeasible state feasible. Its squared error is small ($0.0025$), so the MSE alone barely moves it;
+# the penalty adds $\lambda/5$ to its downhill direction (the last column is the step gradient descent
+# takes: up). The fourth and fifth are infeasible too but already above $\varepsilon = 0.1$ (the
+# fourth at 0.12), so the penalty leaves them alone; on feasible states it never acts. Exercise 1
+# asks what happens to the learned set when $\lambda$ grows.
+
+# %% [markdown]
 # ## The baseline: hj-reachability, timed
 #
 # Scenario 1 at $T = 10$ s and scenario 2 at $T = 15$ s: the wall-clock seconds of the whole solve,
@@ -90,6 +117,12 @@ for name, (T, paper_baseline, _) in TABLE1.items():
 # inputs and every training setting. These three ship with the package at both fidelities (trained by
 # this same code), so the cell below loads them; `neural.fit(tube, use_cache=False)` trains anew
 # (the training time is printed), and any change to the tube or a setting trains too.
+#
+# At the `fast` fidelity (1,500 steps) half of each batch is drawn from the dataset points whose value
+# is below 0.25, the feasible set and a band around it (`TrainingSettings.focus`, beyond the paper):
+# scenario 1's feasible set is 0.09 % of the fast dataset, and uniform batches of 4,096 points hold
+# about four of its points, too few to learn it in 1,500 steps (near-feasible IoU 0.42 uniform, 0.84
+# focused). The `paper` fidelity samples uniformly, as the paper does, for 30,000 steps.
 
 # %%
 nets = {name: neural.fit(tube) for name, tube in tubes.items()}
@@ -134,12 +167,12 @@ for where in ("grid", "near feasible"):
 # %% [markdown]
 # **Reading the numbers.** Scenario 1's feasible set is thin: 0.09 % of the dataset at the `fast`
 # grid (it is empty after $t = 5$ s, when the 5 s dwell can no longer start, and at rest it is a
-# small patch around $T_2$), so a fit that is good in MSE still misses most of it: a low IoU and a
-# high false-unsafe rate at the `fast` budget of 1,500 steps, and in the figure below no red line at
-# all on scenario 1's plane. That is the safe way to be wrong (nothing false-safe), but it is not
-# the paper's figure; the `paper` fidelity trains 20 times longer and then reaches a grid IoU of
-# 0.84 on scenario 1 and 0.97 on scenario 2 (`paper_figures/REPORT.md`). Scenario 2's set is larger
-# and is learned well at both. The margin $\delta$ turns whatever was learned into a set with no false-safe point on
+# small patch around $T_2$). Uniform off-grid samples then hold only a handful of feasible states
+# (the "feasible share (truth)" row), so their IoU moves by a whole step with each point; the
+# "near feasible" column (off-grid states and times around the set and its boundary) is the one to
+# read for scenario 1: IoU above 0.8 at both fidelities. What remains wrong is mostly false-unsafe
+# (the safe way to be wrong). Scenario 2's set is larger and is learned well at both. The margin
+# $\delta$ turns whatever was learned into a set with no false-safe point on
 # the calibration sample; the scenario bound says how much that sample certifies.
 
 # %% [markdown]
@@ -328,6 +361,7 @@ ratio_a = min(hj_seconds[n] / rows[n]["slice"] for n in rows)
 print(f"smallest speed-up for query (a): {ratio_a:,.0f}")
 assert all(a["same_sets"] > 0.99 for a in appendix.values())  # the time-shift equivalence used by the figure
 assert reports["intersection"].metrics["grid"]["IoU"] > by_fidelity(fast=0.5, paper=0.8)
+assert reports["either_or"].metrics["near feasible"]["IoU"] >= 0.8  # off-grid, around the thin set
 for net in nets.values():  # no false-safe calibration sample survives the margin
     t_cal, x_cal, truth_cal = neural.uniform_samples(net.tube, net.settings.calibration_samples, net.settings.seed + 1)
     assert not np.any(net.certified_contains(x_cal, t_cal) & (truth_cal >= 0))

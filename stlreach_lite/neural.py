@@ -318,6 +318,17 @@ def _load_weights(torch, path, where) -> dict | None:
         return None
 
 
+def penalised_loss(predicted, target, epsilon: float, penalty: float):
+    """Eq. (loss_function) on a batch: ``(loss, mse, penalty_term)`` with
+    ``mse = mean((h_theta - h)^2)``, ``penalty_term = mean(1{h > 0} max(0, epsilon - h_theta))`` and
+    ``loss = mse + lambda penalty_term``. The penalty acts only where the truth is infeasible and the
+    prediction is below ``epsilon``: it pushes a false-safe (or nearly false-safe) prediction up."""
+    torch = _torch()
+    mse = torch.mean((predicted - target) ** 2)
+    term = torch.mean((target > 0) * torch.clamp(epsilon - predicted, min=0))
+    return mse + penalty * term, mse, term
+
+
 def fit(tube, settings: TrainingSettings | None = None, *, progress: bool = True,
         use_cache: bool = True) -> ValueNetwork:
     """Train ``h_theta`` on ``tube`` (eq. (loss_function)), or load the cached weights for it; then
@@ -376,10 +387,7 @@ def fit(tube, settings: TrainingSettings | None = None, *, progress: bool = True
                 k, p = torch.cat([k, near_k[pick]]), torch.cat([p, near_p[pick]])
             z = torch.cat([zt[k, None], zx[p]], dim=1)
             h = target[k, p]
-            pred = model(z)[:, 0]
-            mse = torch.mean((pred - h) ** 2)
-            penalty = torch.mean((h > 0) * torch.clamp(settings.epsilon - pred, min=0))
-            loss = mse + settings.penalty * penalty
+            loss, mse, penalty = penalised_loss(model(z)[:, 0], h, settings.epsilon, settings.penalty)
             optimiser.zero_grad(set_to_none=True)
             loss.backward()
             optimiser.step()
