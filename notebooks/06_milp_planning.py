@@ -104,9 +104,9 @@ print("states (px, py, vx, vy) at 0, 1, 2 s:\n", small.states.round(3))
 
 # %%
 plans = {}
-for name, (T, dt, x0) in PLANS.items():
+for name, (T, _, _) in PLANS.items():
     sc = scenarios.get(name)
-    plans[name] = milp.plan(sc, sc.spec(T), x0=x0, dt=dt)
+    plans[name] = milp.reference_plan(name)
     print(f"{name}, T = {T:g} s: {plans[name]}, continuous clearance {plans[name].clearance(sc):+.3f} m")
 door = scenarios.get("door_key")
 sampled = milp.plan(door, door.spec(20), x0=PLANS["door_key"][2], dt=1.0, between_samples=False, brake_inside=False)

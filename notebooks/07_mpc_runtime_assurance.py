@@ -123,9 +123,9 @@ plt.show()
 
 # %%
 tracked = {}
-for name, (T, dt, x0) in milp.REFERENCE_PLANS.items():
+for name, (T, _, _) in milp.REFERENCE_PLANS.items():
     sc = scenarios.get(name)
-    plan = milp.plan(sc, sc.spec(T), x0=x0, dt=dt)
+    plan = milp.reference_plan(name)
     runs = {c: mpc.simulate(sc, plan, dt=DT, controller=c, progress=False) for c in mpc.CONTROLLERS}
     tracked[name] = (sc, plan, runs)
     print(f"{name} (T = {T:g} s, plan rho {plan.rho:.3f} at its samples)")

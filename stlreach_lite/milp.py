@@ -80,6 +80,9 @@ REFERENCE_PLANS = {
     "intersection": (10.0, 1.0, (0.0, 1.0, 0.0, 0.0)),
     "door_key": (21.0, 1.0, (6.0, 5.0, 0.0, 0.0)),
 }
+#: A reference plan is the optimum however loaded the machine is: the door puzzle's takes HiGHS about
+#: 40 s on an idle 2-core machine and more than the default 120 s limit beside a test run.
+REFERENCE_TIME_LIMIT = 1800.0
 
 
 class SolverUnavailable(RuntimeError):
@@ -561,6 +564,15 @@ def discrete_dynamics(sc: Scenario, dt: float, model: str) -> tuple[np.ndarray, 
         return np.eye(n), dt * np.eye(n)
     axes = sc.state_dim // 2
     return zoh_discretisation(dt, axes) if model == "zoh" else euler_discretisation(dt, axes)
+
+
+def reference_plan(name: str) -> Plan:
+    """The reference plan of scenario ``name`` (:data:`REFERENCE_PLANS`), solved to optimality and cached."""
+    from .scenarios import get
+
+    T, dt, x0 = REFERENCE_PLANS[name]
+    sc = get(name)
+    return plan(sc, sc.spec(T), x0=x0, dt=dt, time_limit=REFERENCE_TIME_LIMIT)
 
 
 def plan(sc: Scenario, spec: stl.Formula | str, x0, dt: float = 1.0, *, horizon: float | None = None,
