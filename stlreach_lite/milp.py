@@ -65,6 +65,7 @@ import numpy as np
 from . import stl
 from .dynamics import euler_discretisation, plant_step, zoh_discretisation
 from .scenarios import Scenario
+from .scenarios import get as get_scenario
 
 SOLVERS = ("highs", "gurobi")
 #: Bumped whenever the encoding changes, so that a cached plan is never one of an older encoding.
@@ -568,10 +569,8 @@ def discrete_dynamics(sc: Scenario, dt: float, model: str) -> tuple[np.ndarray, 
 
 def reference_plan(name: str) -> Plan:
     """The reference plan of scenario ``name`` (:data:`REFERENCE_PLANS`), solved to optimality and cached."""
-    from .scenarios import get
-
     T, dt, x0 = REFERENCE_PLANS[name]
-    sc = get(name)
+    sc = get_scenario(name)
     return plan(sc, sc.spec(T), x0=x0, dt=dt, time_limit=REFERENCE_TIME_LIMIT)
 
 

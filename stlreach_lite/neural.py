@@ -372,8 +372,10 @@ def fit(tube, settings: TrainingSettings | None = None, *, progress: bool = True
         schedule = torch.optim.lr_scheduler.CosineAnnealingLR(optimiser, settings.steps,
                                                               eta_min=settings.learning_rate / 100)
         generator = torch.Generator().manual_seed(settings.seed)
-        near_k, near_p = (torch.from_numpy(i).to(where) for i in np.nonzero(values < settings.focus_band))
-        focused = int(round(settings.focus * settings.batch_size)) if len(near_k) else 0
+        focused = 0
+        if settings.focus:  # the points near the feasible set, and how many of a batch come from them
+            near_k, near_p = (torch.from_numpy(i).to(where) for i in np.nonzero(values < settings.focus_band))
+            focused = int(round(settings.focus * settings.batch_size)) if len(near_k) else 0
         history = {"step": [], "loss": [], "mse": [], "penalty": []}
         log_every = max(1, settings.steps // 100)
         start = time.perf_counter()

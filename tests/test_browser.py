@@ -30,8 +30,7 @@ SLIDER = "O shift x [m]"
 RUN_TIMEOUT = 900  # seconds for every cell (about 3 minutes at the fast fidelity on an idle machine)
 REDRAW_TIMEOUT = 180
 
-CHROMIUM = next((shutil.which(name) for name in ("chromium", "chromium-browser", "google-chrome")
-                 if shutil.which(name)), None)
+CHROMIUM = next(filter(None, map(shutil.which, ("chromium", "chromium-browser", "google-chrome"))), None)
 CHROMEDRIVER = shutil.which("chromedriver")
 
 pytestmark = pytest.mark.skipif(
@@ -136,7 +135,7 @@ def chromium():
 @pytest.fixture
 def pair_restored():
     """Notebook 07's pair as it was before the test, written back afterwards (saving in JupyterLab
-    puts outputs into the working copy of the .ipynb, which the git filter keeps out of commits)."""
+    puts this run's outputs into the .ipynb, which git ignores)."""
     paths = [ROOT / NOTEBOOK, (ROOT / NOTEBOOK).with_suffix(".ipynb")]
     saved = {path: path.read_bytes() for path in paths}
     yield paths
@@ -179,7 +178,7 @@ def test_notebook_07_runs_in_jupyterlab_and_its_obstacle_slider_redraws(jupyterl
             pytest.fail(f"a cell raised in JupyterLab: {s['errors']}")
         return s["executed"] == s["cells"] and s["kernel"] == "idle" and s
 
-    state = wait_for(finished, RUN_TIMEOUT, "every cell to run", every=2.0)
+    wait_for(finished, RUN_TIMEOUT, "every cell to run", every=2.0)
 
     before = driver.execute_script(INTERACTIVE_IMAGE, SLIDER)
     assert before, f"no figure under the slider {SLIDER!r}"
