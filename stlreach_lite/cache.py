@@ -65,6 +65,10 @@ def key(inputs: dict) -> str:
     return hashlib.sha256(payload.encode()).hexdigest()[:24]
 
 
+def contains(kind: str, inputs: dict) -> bool:
+    return (cache_dir(kind) / f"{key(inputs)}.npz").exists()
+
+
 def load(kind: str, inputs: dict) -> dict[str, np.ndarray] | None:
     path = cache_dir(kind) / f"{key(inputs)}.npz"
     if not path.exists():

@@ -23,7 +23,18 @@ from . import cache, hjsolve, stl
 from .grid import PAD_CELLS, GridSpec, check_memory
 from .meta import ENGINE_REVISION
 from .mra import MRAOptions, solves_full_enumeration, solves_with_sharing
-from .programme import NaiveConjunctionWarning, Programme, SetRef, Stage, Term, Union, compile_formula
+from .programme import (
+    NaiveConjunctionWarning,
+    Programme,
+    SetRef,
+    Stage,
+    Term,
+    Union,
+    compile_formula,
+    end_anchored_horizon,
+    horizon_family,
+    with_horizon,
+)
 from .scenarios import Scenario
 from .tube import BIG, MRARecord, SolveRecord, at_time
 from .values import KEEP_OUT_FLOOR, atom_value, box_beyond_bounds, keep_out_value
@@ -178,9 +189,57 @@ def cached(ctx: Context, what: str, regions: dict, compute, times=None):
 
 
 def compiled_tube(ctx: Context, formula: stl.Formula):
-    """``(times, values, parts)`` of the tube of ``formula`` over its own horizon."""
-    return cached(ctx, str(formula), formula.regions(),
-                  lambda: run(ctx, compile_formula(formula, ctx.options)))
+    """``(times, values, parts)`` of the tube of ``formula`` over its own horizon.
+
+    An end-anchored spec (:func:`~stlreach_lite.programme.end_anchored_horizon`) solved before at a
+    longer horizon ``H'`` is read from that tube, ``V_H(t) = V_{H'}(t + H' - H)``, rather than solved;
+    such a tube carries no ``parts`` (they are time-0 values of the longer solve's stages)."""
+    regions = formula.regions()
+    horizon = end_anchored_horizon(formula)
+    solved_before = cache.contains("tubes", ctx.cache_inputs(str(formula), regions))
+    if horizon is not None and ctx.use_cache is True and not solved_before:
+        longer = _from_longer_horizon(ctx, formula, horizon)
+        if longer is not None:
+            return longer
+    result = cached(ctx, str(formula), regions, lambda: run(ctx, compile_formula(formula, ctx.options)))
+    if horizon is not None and ctx.use_cache:
+        _record_horizon(ctx, formula, horizon)
+    return result
+
+
+def _horizon_index(ctx: Context, formula: stl.Formula) -> tuple[dict, list[float]]:
+    """The cache inputs of the list of horizons of ``formula``'s family that are cached, and the list."""
+    inputs = ctx.cache_inputs("horizons of " + horizon_family(formula), formula.regions())
+    hit = cache.load("horizons", inputs)
+    return inputs, ([] if hit is None else [float(h) for h in hit["horizons"]])
+
+
+def _record_horizon(ctx: Context, formula: stl.Formula, horizon: float) -> None:
+    inputs, horizons = _horizon_index(ctx, formula)
+    if horizon not in horizons:
+        cache.save("horizons", inputs, {"horizons": np.array(sorted([*horizons, horizon]))})
+
+
+def _from_longer_horizon(ctx: Context, formula: stl.Formula, horizon: float):
+    """The tube of ``formula`` read from the shortest cached longer horizon whose stored times, shifted
+    by the difference, are this horizon's; ``None`` if there is none."""
+    _, horizons = _horizon_index(ctx, formula)
+    times = ctx.times(horizon, compile_formula(formula, ctx.options).edges)
+    for longer in sorted(h for h in horizons if h > horizon + 1e-9):
+        source = with_horizon(formula, longer)
+        hit = cache.load("tubes", ctx.cache_inputs(str(source), formula.regions()))
+        if hit is None:
+            continue
+        offset = longer - horizon
+        later = hit["times"] >= offset - 1e-9
+        if later.sum() != len(times) or not np.allclose(hit["times"][later] - offset, times, atol=1e-9):
+            continue
+        ctx.solves.append(SolveRecord(f"{formula} (the T = {longer:g} s tube from t = {offset:g} s)", 0.0, 0,
+                                      cached=True))
+        ctx.mra_log.extend(MRARecord(**{**m, "obligations": tuple(m["obligations"])})
+                           for m in json.loads(str(hit["mra_log"])))
+        return times, hit["values"][later], {}
+    return None
 
 
 # --------------------------------------------------------------------------------------------

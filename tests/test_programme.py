@@ -6,7 +6,7 @@ import sys
 import pytest
 
 from stlreach_lite import mra, reach, scenarios, stl
-from stlreach_lite.programme import SetRef, Stage, TubeRead, Union
+from stlreach_lite.programme import SetRef, Stage, TubeRead, Union, end_anchored_horizon, horizon_family, with_horizon
 from stlreach_lite.regions import Box
 
 BOXES = {"A": Box.from_extent(1, 2, 1, 2), "B": Box.from_extent(6, 7, 6, 7), "C": Box.from_extent(1, 2, 6, 7),
@@ -89,3 +89,18 @@ def test_scenario_one_prints_one_line_per_stage_without_jax():
 def test_bad_specs_are_refused_before_compiling():
     with pytest.raises(stl.STLSyntaxError, match="unknown region 'E'"):
         compiled("F[0,2] E")
+
+
+def test_end_anchored_horizon_and_with_horizon():
+    parse = lambda text: stl.parse(text, BOXES)  # noqa: E731
+    assert end_anchored_horizon(parse("F[0,10] A & G[0,10] !B & (!A U[0,10] B)")) == 10
+    assert end_anchored_horizon(parse("F[0,5] G[0,5] A & F[0,10] B")) == 10  # windows end 5 s and 0 s before H
+    for text in ("F[1,10] A", "A & F[0,10] B", "F[0,10] A | G[0,10] B", "!F[0,10] A"):
+        assert end_anchored_horizon(parse(text)) is None, text
+    assert str(with_horizon(parse("F[0,5] G[0,5] A & F[0,10] B"), 12)) == str(parse("F[0,7] G[0,5] A & F[0,12] B"))
+    assert horizon_family(parse("F[0,5] G[0,5] A & F[0,10] B")) == str(parse("F[0,0] G[0,5] A & F[0,5] B"))
+    assert horizon_family(parse("F[0,7] G[0,5] A & F[0,12] B")) == horizon_family(parse("F[0,3] G[0,5] A & F[0,8] B"))
+    with pytest.raises(ValueError, match="not end-anchored"):
+        with_horizon(parse("F[1,10] A"), 15)
+    with pytest.raises(ValueError, match="no member with horizon 4"):
+        with_horizon(parse("F[0,5] G[0,5] A & F[0,10] B"), 4)

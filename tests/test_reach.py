@@ -247,3 +247,33 @@ def test_a_cold_solve_records_its_seconds_in_the_cache(tmp_path, monkeypatch):
     shared_keep = reach.feasible_set(sc, "F[0,2] C & G[0,2] !B", **small)
     assert shared_keep.provenance.cold_seconds is None
     assert any(s.cached for s in shared_keep.provenance.solves) and not shared_keep.provenance.from_cache
+
+
+@pytest.mark.parametrize("spec", ["F[0,{T}] A & F[0,{T}] B & G[0,{T}] !O", "F[0,{d}] G[0,1] A & F[0,{T}] B"])
+def test_a_shorter_end_anchored_horizon_is_read_from_the_longer_tube(spec):
+    """Every window of the spec starts at 0 and ends a fixed time before the horizon, so
+    ``V_4(t) = V_5(t + 1)``: the T = 4 s tube read from the T = 5 s solve agrees with a T = 4 s solve of
+    its own (MRA over two targets and an obstacle; a dwell that must start by T - 2 s)."""
+    regions = {"A": Box.from_extent(1, 2, 1, 2), "B": Box.from_extent(3, 4, 1, 2), "O": Box.from_extent(1, 4, 3, 3.5)}
+    sc = scenarios.free_space(regions, hi=(6.0, 6.0))
+
+    def solve(T, **options):
+        formula = stl.parse(spec.format(T=T, d=T - 2), sc.regions)
+        return reach.feasible_set(sc, formula, grid_points=(21, 21, 9, 9), progress=False, **options)
+
+    solve(5)
+    read, direct = solve(4), solve(4, use_cache=False)
+    assert [s.cached for s in read.provenance.solves] == [True]
+    assert "T = 5 s tube from t = 1 s" in read.provenance.solves[0].name
+    assert not any(s.cached for s in direct.provenance.solves)
+    np.testing.assert_array_equal(read.times, direct.times)
+    difference = np.abs(read.values - direct.values).max()
+    print(f"\n{spec}: T = 4 s read from T = 5 s against solved: max |difference| {difference:.2e}")
+    assert difference <= 1e-5
+    assert 0.01 < direct.rest_fraction() < 0.9
+    if "!O" not in spec:
+        return
+    # a window that starts after 0 ties the spec to absolute time: solved, not read
+    late = reach.feasible_set(sc, stl.parse("F[1,4] A & F[0,4] B", sc.regions), grid_points=(21, 21, 9, 9),
+                              progress=False)
+    assert not any(s.cached for s in late.provenance.solves)
