@@ -27,10 +27,10 @@
 # **Needs** jax + hj-reachability. Every conjunction of reach obligations is solved by the
 # time-coupled multiple reach-avoid of notebook 03; tubes are cached for notebooks 05-07.
 #
-# **Takes** about 3 minutes at `STLREACH_FIDELITY=fast` on 2 cores (scenario 1 on 35 x 35 x 15 x 15
-# grid points, scenario 2 on 25 x 45 x 11 x 11, scenario 3 on 35 x 25 x 13 x 13) and 43 minutes at
-# `paper` (`reach.RESOLUTION`: 45 x 45 x 25 x 25, 35 x 65 x 15 x 15, 50 x 35 x 19 x 19; the door
-# puzzle's 20 s and 13 stages take half of it). Re-runs load cached tubes.
+# **Takes** 3-6 minutes at `STLREACH_FIDELITY=fast` on 2 cores (scenario 1 on 35 x 35 x 15 x 15
+# grid points, scenario 2 on 25 x 45 x 11 x 11, scenario 3 on 35 x 25 x 13 x 13; the door puzzle's
+# 20 s and 13 stages are half of it) and most of an hour at `paper` (`reach.RESOLUTION`:
+# 45 x 45 x 25 x 25, 35 x 65 x 15 x 15, 50 x 35 x 19 x 19). Re-runs load cached tubes.
 #
 # The dynamics are the continuous double integrator $\dot p = v$, $\dot v = u$ (the paper's
 # $A = [[I, I], [0, I]]$ is stlpy's discrete model at $\Delta t = 1$; see `stlreach_lite.dynamics`).
@@ -111,12 +111,15 @@ print(reach.programme(sc1, sc1.spec(10)))
 
 # %%
 def brts(name: str, horizons):
+    """The tube of each horizon, the longest solved first: the shorter ones are read from it."""
     sc = scenarios.get(name)
     tubes = {}
-    for T in horizons:
-        tubes[T] = reach.feasible_set(sc, sc.spec(T))
-        print(f"{name}, T = {T:g} s:", tubes[T].describe().splitlines()[2])
-    return sc, tubes
+    for T in sorted(horizons, reverse=True):
+        tube = tubes[T] = reach.feasible_set(sc, sc.spec(T))
+        solves = tube.provenance.solves
+        how = f"read: {solves[0].name}" if len(solves) == 1 and solves[0].cached else f"{len(solves)} HJ solves"
+        print(f"{name}, T = {T:g} s: {how}, {tube.provenance.solve_seconds:.1f} s")
+    return sc, dict(sorted(tubes.items()))
 
 
 def draw_brts(sc, tubes, colors=("k", "tab:purple", "tab:orange"), ax=None):
@@ -140,6 +143,13 @@ def draw_brts(sc, tubes, colors=("k", "tab:purple", "tab:orange"), ax=None):
 # grid the $T = 8$ set at rest comes out **empty**, where the paper draws a small set; the paper
 # fidelity resolves it (0.5 % of the map at rest). The planning layer below shows that the true set
 # is not empty. Each extra second widens the set.
+#
+# **One solve for three horizons.** Every window of `spec(T)` starts at 0 and ends a fixed time
+# before $T$ (the dwell must start by $T - 5$, the goal be reached by $T$), and neither the dynamics
+# nor the sets change with time. So what is asked at time $t$ depends only on the time left,
+# $V_T(t, x) = V_{T'}(t + T' - T, x)$: the $T = 10$ s tube read from $t = 2$ s *is* the $T = 8$ s tube.
+# The engine solves the longest horizon and reads the shorter ones from it (a test checks that a
+# read tube and a solved one agree to $10^{-5}$; they differ by float rounding, about $10^{-6}$).
 
 # %%
 sc1, tubes1 = brts("either_or", (8, 9, 10))
@@ -170,20 +180,22 @@ print(f"MILP plans from {len(planned8)} of {len(starts8)} rest states in T2 "
 # ## Scenario 2 (Fig. 2 centre and right): $T = 10, 11$ s
 #
 # (Notebook 06 draws these sets again with executed trajectories over them, as the paper does: those
-# are the files in `paper_figures/`.)
+# are the files in `paper_figures/`.) Every window here is $[0, T]$: one solve at $T = 15$ s (Table 1's
+# case, timed in notebook 05) holds both horizons of the figure.
 #
 # Our geometry (the paper gives only bounds and roads, see the scenario's docstring): visit $g_1$,
 # then $g_2$ (the gate $t_1$ closes the right arm until $g_1$), never below the gate $t_2$ before
 # $g_2$, on the roads, around the obstacles.
 
 # %%
-sc2, tubes2 = brts("intersection", (10, 11))
+sc2, tubes2 = brts("intersection", (10, 11, 15))
 fig, axes = plt.subplots(1, 2, figsize=(8, 6))
-for ax, (T, tube) in zip(axes, tubes2.items()):
+for ax, T in zip(axes, (10, 11)):
+    tube = tubes2[T]
     draw_brts(sc2, {T: tube}, ax=ax)
     ax.set_title(f"Scenario 2, T = {T:g} s")
 fig.tight_layout()
-fractions2 = {T: t.rest_fraction() for T, t in tubes2.items()}
+fractions2 = {T: tubes2[T].rest_fraction() for T in (10, 11)}
 print("feasible share of the map at rest:", fractions2)
 
 # %% [markdown]

@@ -93,8 +93,8 @@ for i in range(len(h)):
 #
 # Scenario 1 at $T = 10$ s and scenario 2 at $T = 15$ s: the wall-clock seconds of the whole solve,
 # every MRA stage, run with nothing cached. A tube's cache entry records them when it is solved that
-# way (in `make reproduce`, notebook 04 solves scenario 1, this notebook scenario 2), so the solve is
-# not repeated; only a tube with no such record is solved again here with the cache off. A process's
+# way (notebook 04 solves both), so the solve is not repeated; only a tube with no such record is
+# solved again here with the cache off. A process's
 # first solve on a grid includes JAX's compilation (about 20 s of scenario 1's paper-fidelity run;
 # `benchmarks/bench_reach.py` times warm solves).
 
@@ -181,8 +181,9 @@ for where in ("grid", "near feasible"):
 # The paper compares the two BRTs for scenario 1 at $T = 9$ s and scenario 2 at $T = 10$ s. Every
 # window of these specs starts at 0 and ends at a fixed distance before $T$, so the $T = 10$ tube at
 # $t = 1$ *is* the $T = 9$ problem (and scenario 2's $T = 15$ tube at $t = 5$ the $T = 10$ one): the
-# networks answer both from their time input. The HJ lines below come from tubes solved for $T = 9$
-# and $T = 10$ directly (cached by notebook 04), so the check is against an independent solve.
+# networks answer both from their time input. The engine uses the same identity (notebook 04): the
+# HJ lines below are the longer tubes read at the later time, and the test suite checks that such a
+# read tube agrees with a direct solve (to $10^{-5}$). What the figure checks is the network.
 
 # %%
 APPENDIX = {"either_or": (9.0, 1.0), "intersection": (10.0, 5.0)}  # T of the figure, time in the network's tube
@@ -191,9 +192,6 @@ appendix = {}
 for ax, (name, (T, t_net)) in zip(axes, APPENDIX.items()):
     sc = scenarios.get(name)
     hj = reach.feasible_set(sc, sc.spec(T), progress=False)
-    points = np.stack(np.meshgrid(*hj.axes, indexing="ij"), -1)[hj.inside_bounds()]
-    later = tubes[name].value(points, t_net)  # the longer tube, read at the later time
-    same = float(np.mean((hj.values[0][hj.inside_bounds()] < 0) == (later < 0)))
     hj_slice = hj.slice(vx=0, vy=0)
     net_slice = nets[name].slice(t_net, points=201, vx=0, vy=0)
     plotting.draw_map(sc, ax, labels=False)
@@ -206,9 +204,9 @@ for ax, (name, (T, t_net)) in zip(axes, APPENDIX.items()):
     ax.plot(gx[wrong], gy[wrong], ".", color="k", ms=2, label=f"false-safe ({wrong.sum()} of {wrong.size})")
     ax.legend(loc="lower right", fontsize=8)
     ax.set_title(f"{sc.title}, T = {T:g} s")
-    appendix[name] = {"same_sets": same, "false_safe": int(wrong.sum())}
-    print(f"{name}: T = {T:g} HJ tube vs the T = {TABLE1[name][0]:g} tube at t = {t_net:g}: "
-          f"{same:.2%} of grid points classified alike; {wrong.sum()} false-safe points on the 201^2 plane")
+    appendix[name] = {"false_safe": int(wrong.sum())}
+    print(f"{name}, T = {T:g} s ({hj.provenance.solves[0].name}): the network at t = {t_net:g} s has "
+          f"{wrong.sum()} false-safe points on the 201^2 plane")
 fig.tight_layout()
 report.save_figure(fig, "appendix_brt_hj_vs_network")
 plt.show()
@@ -359,7 +357,6 @@ for name, a in appendix.items():
 
 ratio_a = min(hj_seconds[n] / rows[n]["slice"] for n in rows)
 print(f"smallest speed-up for query (a): {ratio_a:,.0f}")
-assert all(a["same_sets"] > 0.99 for a in appendix.values())  # the time-shift equivalence used by the figure
 assert reports["intersection"].metrics["grid"]["IoU"] > by_fidelity(fast=0.5, paper=0.8)
 assert reports["either_or"].metrics["near feasible"]["IoU"] >= 0.8  # off-grid, around the thin set
 for net in nets.values():  # no false-safe calibration sample survives the margin

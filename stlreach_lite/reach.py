@@ -115,7 +115,9 @@ def feasible_set(sc: Scenario, spec: stl.Formula | str, *, grid_points: tuple[in
     inside the state bounds (:data:`RESOLUTION`), solver accuracy (:data:`ACCURACY`) and the spacing
     of stored times (:data:`TIME_STEP`). Tubes, nested sets included, are cached on disk
     (:mod:`stlreach_lite.cache`); ``use_cache="refresh"`` solves anew and stores the result, ``False``
-    neither reads nor writes.
+    neither reads nor writes. A spec whose windows all start at 0 and end a fixed time before the
+    horizon is read from a longer horizon's cached tube where there is one
+    (:func:`~stlreach_lite.programme.end_anchored_horizon`).
     """
     from . import cache
     from .executor import compiled_tube

@@ -99,7 +99,8 @@ class Tube:
     scenario: str
     state_names: tuple[str, ...]
     provenance: Provenance
-    #: named time-0 values behind the result, e.g. one per MRA ordering ("order A -> B")
+    #: named time-0 values behind the result, e.g. one per MRA ordering ("order A -> B"); empty for a
+    #: tube read from a longer horizon's (``use_cache="refresh"`` solves it with them)
     parts: dict[str, np.ndarray] = field(default_factory=dict)
 
     @property
