@@ -29,7 +29,7 @@
 #
 # **Needs** jax + hj-reachability (the two single-target BRTs) and numpy (the truth).
 #
-# **Takes** about 10 s at `STLREACH_FIDELITY=fast` (a 55 x 55 grid) and under a minute at `paper`
+# **Takes** 10-30 s at `STLREACH_FIDELITY=fast` (a 55 x 55 grid) and under a minute at `paper`
 # (105 x 105); tubes are cached, so a re-run is instant.
 #
 # The toy is a single integrator $\dot p = u$, $|u_i| \le 1$, on $[-5, 5]^2$, where the truth is

@@ -31,7 +31,7 @@
 # constraint holds in every stage up to its own target, and orderings with the same remaining
 # obligations share a tube.
 #
-# **Needs** jax + hj-reachability. **Takes** about a minute at `STLREACH_FIDELITY=fast` and at
+# **Needs** jax + hj-reachability. **Takes** 1-2 minutes at `STLREACH_FIDELITY=fast` and at
 # `paper` (the examples are 2D single integrators, $\dot p = u$, $|u_i| \le 1$, where the truth is a
 # brute-force minimum over orders and entry points).
 

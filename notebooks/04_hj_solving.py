@@ -27,7 +27,7 @@
 # **Needs** jax + hj-reachability. Every conjunction of reach obligations is solved by the
 # time-coupled multiple reach-avoid of notebook 03; tubes are cached for notebooks 05-07.
 #
-# **Takes** 3-6 minutes at `STLREACH_FIDELITY=fast` on 2 cores (scenario 1 on 35 x 35 x 15 x 15
+# **Takes** 3-7 minutes at `STLREACH_FIDELITY=fast` on 2 cores (scenario 1 on 35 x 35 x 15 x 15
 # grid points, scenario 2 on 25 x 45 x 11 x 11, scenario 3 on 35 x 25 x 13 x 13; the door puzzle's
 # 20 s and 13 stages are half of it) and most of an hour at `paper` (`reach.RESOLUTION`:
 # 45 x 45 x 25 x 25, 35 x 65 x 15 x 15, 50 x 35 x 19 x 19). Re-runs load cached tubes.

@@ -32,7 +32,7 @@
 #   serve: the paper's Fig. 1 centre, checked on states chosen so that the check can fail.
 #
 # **Needs** highspy (HiGHS; Gurobi is optional), casadi for the MPC of notebook 07 that executes each
-# plan, and the tubes of notebook 04 (from the cache, or solved again). **Takes** about 2 minutes at
+# plan, and the tubes of notebook 04 (from the cache, or solved again). **Takes** 2-5 minutes at
 # `STLREACH_FIDELITY=fast` and about 5 minutes at `paper` on 2 cores, once the tubes are cached
 # (MILP answers are cached too, keyed by every input).
 #

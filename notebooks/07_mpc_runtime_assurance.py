@@ -29,7 +29,7 @@
 # Fig. 1 right: the obstacle of scenario 1 moves downward during the mission, the MILP plan (which
 # does not know) collides, and the MPC avoids the obstacle while still satisfying the spec.
 #
-# **Needs** casadi (ipopt) and highspy for the plans. **Takes** about 1 minute at
+# **Needs** casadi (ipopt) and highspy for the plans. **Takes** 1-3 minutes at
 # `STLREACH_FIDELITY=fast` (20 obstacle motions in the Monte Carlo) and 3-4 minutes at `paper` (100).
 #
 # At every sample ($\Delta t = 0.1$ s) the controller solves
