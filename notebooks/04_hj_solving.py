@@ -116,9 +116,9 @@ def brts(name: str, horizons):
     tubes = {}
     for T in sorted(horizons, reverse=True):
         tube = tubes[T] = reach.feasible_set(sc, sc.spec(T))
-        solves = tube.provenance.solves
-        how = f"read: {solves[0].name}" if len(solves) == 1 and solves[0].cached else f"{len(solves)} HJ solves"
-        print(f"{name}, T = {T:g} s: {how}, {tube.provenance.solve_seconds:.1f} s")
+        p = tube.provenance
+        how = f"read from {p.read_from}" if p.read_from else "cached" if p.from_cache else f"{len(p.solves)} HJ solves"
+        print(f"{name}, T = {T:g} s: {how}, {p.solve_seconds:.1f} s")
     return sc, dict(sorted(tubes.items()))
 
 
@@ -148,8 +148,9 @@ def draw_brts(sc, tubes, colors=("k", "tab:purple", "tab:orange"), ax=None):
 # before $T$ (the dwell must start by $T - 5$, the goal be reached by $T$), and neither the dynamics
 # nor the sets change with time. So what is asked at time $t$ depends only on the time left,
 # $V_T(t, x) = V_{T'}(t + T' - T, x)$: the $T = 10$ s tube read from $t = 2$ s *is* the $T = 8$ s tube.
-# The engine solves the longest horizon and reads the shorter ones from it (a test checks that a
-# read tube and a solved one agree to $10^{-5}$; they differ by float rounding, about $10^{-6}$).
+# The engine solves the longest horizon and reads the shorter ones from it, unless they are cached
+# already (a test checks that a read tube and a solved one agree to $10^{-5}$; they differ by float
+# rounding, about $10^{-6}$). The first line printed below says which.
 
 # %%
 sc1, tubes1 = brts("either_or", (8, 9, 10))
@@ -181,7 +182,7 @@ print(f"MILP plans from {len(planned8)} of {len(starts8)} rest states in T2 "
 #
 # (Notebook 06 draws these sets again with executed trajectories over them, as the paper does: those
 # are the files in `paper_figures/`.) Every window here is $[0, T]$: one solve at $T = 15$ s (Table 1's
-# case, timed in notebook 05) holds both horizons of the figure.
+# case, timed in notebook 05) holds both horizons of the figure, which are read from it.
 #
 # Our geometry (the paper gives only bounds and roads, see the scenario's docstring): visit $g_1$,
 # then $g_2$ (the gate $t_1$ closes the right arm until $g_1$), never below the gate $t_2$ before
@@ -265,7 +266,8 @@ if fractions1[8] == 0:
 all_fractions = [fractions1[9], fractions1[10], *fractions2.values(), *fractions3.values()]
 assert all(0 < f < 1 for f in all_fractions), all_fractions  # non-empty and smaller than the map
 assert fractions1[8] < 1
-assert fractions1[8] <= fractions1[9] <= fractions1[10] and fractions2[10] <= fractions2[11]  # grows with T
+# grows with T (for horizons read from one tube: the value can only fall as the time left grows)
+assert fractions1[8] <= fractions1[9] <= fractions1[10] and fractions2[10] <= fractions2[11]
 for tubes in (tubes1, tubes2):
     Ts = sorted(tubes)
     for small, large in zip(Ts, Ts[1:]):

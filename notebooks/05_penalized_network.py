@@ -182,8 +182,9 @@ for where in ("grid", "near feasible"):
 # window of these specs starts at 0 and ends at a fixed distance before $T$, so the $T = 10$ tube at
 # $t = 1$ *is* the $T = 9$ problem (and scenario 2's $T = 15$ tube at $t = 5$ the $T = 10$ one): the
 # networks answer both from their time input. The engine uses the same identity (notebook 04): the
-# HJ lines below are the longer tubes read at the later time, and the test suite checks that such a
-# read tube agrees with a direct solve (to $10^{-5}$). What the figure checks is the network.
+# HJ lines below are, unless cached from a solve of their own, the longer tubes read at the later
+# time (the line printed says which; the test suite checks that a read tube agrees with a direct
+# solve to $10^{-5}$). What the figure checks is the network.
 
 # %%
 APPENDIX = {"either_or": (9.0, 1.0), "intersection": (10.0, 5.0)}  # T of the figure, time in the network's tube
@@ -205,7 +206,8 @@ for ax, (name, (T, t_net)) in zip(axes, APPENDIX.items()):
     ax.legend(loc="lower right", fontsize=8)
     ax.set_title(f"{sc.title}, T = {T:g} s")
     appendix[name] = {"false_safe": int(wrong.sum())}
-    print(f"{name}, T = {T:g} s ({hj.provenance.solves[0].name}): the network at t = {t_net:g} s has "
+    source = f"read from {hj.provenance.read_from}" if hj.provenance.read_from else "solved for it"
+    print(f"{name}, HJ tube for T = {T:g} s ({source}): the network at t = {t_net:g} s has "
           f"{wrong.sum()} false-safe points on the 201^2 plane")
 fig.tight_layout()
 report.save_figure(fig, "appendix_brt_hj_vs_network")

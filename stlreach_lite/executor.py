@@ -57,6 +57,7 @@ class Context:
     window: tuple[slice, ...] | None = None
     set_values: dict = field(default_factory=dict)  # formula -> its time-invariant value on this grid
     cold_seconds: dict = field(default_factory=dict)  # what -> seconds of its solve with nothing cached
+    read_from: dict = field(default_factory=dict)  # what -> the longer horizon's tube it was read from
 
     def sub(self, window: tuple[slice, ...]) -> Context:
         """The same settings on the grid points ``window`` (their logs are this one's)."""
@@ -192,15 +193,16 @@ def compiled_tube(ctx: Context, formula: stl.Formula):
     """``(times, values, parts)`` of the tube of ``formula`` over its own horizon.
 
     An end-anchored spec (:func:`~stlreach_lite.programme.end_anchored_horizon`) solved before at a
-    longer horizon ``H'`` is read from that tube, ``V_H(t) = V_{H'}(t + H' - H)``, rather than solved;
-    such a tube carries no ``parts`` (they are time-0 values of the longer solve's stages)."""
+    longer horizon ``T'`` is read from that tube, ``h_T(t) = h_{T'}(t + T' - T)``, rather than solved;
+    such a tube carries no ``parts`` (they are time-0 values of the longer solve's stages), so a
+    programme that enumerates its orderings to show them (``share_suffixes=False``) is always solved."""
     regions = formula.regions()
-    horizon = end_anchored_horizon(formula)
+    horizon = end_anchored_horizon(formula, ctx.options)
     solved_before = cache.contains("tubes", ctx.cache_inputs(str(formula), regions))
-    if horizon is not None and ctx.use_cache is True and not solved_before:
-        longer = _from_longer_horizon(ctx, formula, horizon)
-        if longer is not None:
-            return longer
+    if horizon is not None and ctx.use_cache is True and ctx.options.share_suffixes and not solved_before:
+        read = _from_longer_horizon(ctx, formula, horizon)
+        if read is not None:
+            return read
     result = cached(ctx, str(formula), regions, lambda: run(ctx, compile_formula(formula, ctx.options)))
     if horizon is not None and ctx.use_cache:
         _record_horizon(ctx, formula, horizon)
@@ -208,13 +210,14 @@ def compiled_tube(ctx: Context, formula: stl.Formula):
 
 
 def _horizon_index(ctx: Context, formula: stl.Formula) -> tuple[dict, list[float]]:
-    """The cache inputs of the list of horizons of ``formula``'s family that are cached, and the list."""
+    """The cache inputs of the list of cached horizons of ``formula``'s family, and the list."""
     inputs = ctx.cache_inputs("horizons of " + horizon_family(formula), formula.regions())
     hit = cache.load("horizons", inputs)
     return inputs, ([] if hit is None else [float(h) for h in hit["horizons"]])
 
 
 def _record_horizon(ctx: Context, formula: stl.Formula, horizon: float) -> None:
+    """Add ``horizon`` to the index of its family (two writers at once may lose one: a missed read)."""
     inputs, horizons = _horizon_index(ctx, formula)
     if horizon not in horizons:
         cache.save("horizons", inputs, {"horizons": np.array(sorted([*horizons, horizon]))})
@@ -224,22 +227,33 @@ def _from_longer_horizon(ctx: Context, formula: stl.Formula, horizon: float):
     """The tube of ``formula`` read from the shortest cached longer horizon whose stored times, shifted
     by the difference, are this horizon's; ``None`` if there is none."""
     _, horizons = _horizon_index(ctx, formula)
-    times = ctx.times(horizon, compile_formula(formula, ctx.options).edges)
+    prog = compile_formula(formula, ctx.options)
+    times = ctx.times(horizon, prog.edges)
     for longer in sorted(h for h in horizons if h > horizon + 1e-9):
         source = with_horizon(formula, longer)
         hit = cache.load("tubes", ctx.cache_inputs(str(source), formula.regions()))
         if hit is None:
             continue
         offset = longer - horizon
-        later = hit["times"] >= offset - 1e-9
-        if later.sum() != len(times) or not np.allclose(hit["times"][later] - offset, times, atol=1e-9):
+        from_offset = hit["times"] >= offset - 1e-9
+        shifted = hit["times"][from_offset] - offset
+        if len(shifted) != len(times) or not np.allclose(shifted, times, rtol=0, atol=1e-9):
             continue
-        ctx.solves.append(SolveRecord(f"{formula} (the T = {longer:g} s tube from t = {offset:g} s)", 0.0, 0,
-                                      cached=True))
-        ctx.mra_log.extend(MRARecord(**{**m, "obligations": tuple(m["obligations"])})
-                           for m in json.loads(str(hit["mra_log"])))
-        return times, hit["values"][later], {}
+        ctx.read_from[str(formula)] = f"the T = {longer:g} s tube from t = {offset:g} s"
+        ctx.solves.append(SolveRecord(f"{formula} ({ctx.read_from[str(formula)]})", 0.0, 0, cached=True))
+        for m in json.loads(str(hit["mra_log"])):  # the nested programmes' records, then this one's
+            if m["spec"] != str(source.nnf()):
+                ctx.mra_log.append(MRARecord(**{**m, "obligations": tuple(m["obligations"])}))
+        if prog.mra_plan is not None:
+            ctx.mra_log.append(_mra_record(prog))
+        return times, hit["values"][from_offset], {}
     return None
+
+
+def _mra_record(prog: Programme) -> MRARecord:
+    n = len(prog.obligations)
+    return MRARecord(str(prog.formula), tuple(str(o.formula) for o in prog.obligations), prog.mra_plan.orderings,
+                     prog.mra_plan.stage_solves, solves_with_sharing(n), solves_full_enumeration(n))
 
 
 # --------------------------------------------------------------------------------------------
@@ -388,10 +402,7 @@ def run(ctx: Context, prog: Programme):
                     named[label] = tubes[name][0].copy()
             for name in [m for m, i in last.items() if i == index and m not in wanted and m in tubes]:
                 del tubes[name]
-        plan = prog.mra_plan
-        ctx.mra_log.append(MRARecord(str(prog.formula), tuple(str(o.formula) for o in prog.obligations),
-                                     plan.orderings, plan.stage_solves, solves_with_sharing(n),
-                                     solves_full_enumeration(n)))
+        ctx.mra_log.append(_mra_record(prog))
 
     parts = [tubes[name] for name in prog.parts]
     conjuncts = len(prog.formula.children) if isinstance(prog.formula, stl.And) else 1

@@ -253,14 +253,19 @@ def is_temporal(node: stl.Formula) -> bool:
     return any(is_temporal(c) for c in stl._children(node))
 
 
-def end_anchored_horizon(formula: stl.Formula) -> float | None:
-    """The horizon ``H`` of ``formula`` when each of its conjuncts is ``F``, ``G`` or ``U`` over a window
-    ``[0, H - c]`` (``c >= 0`` fixed, nested operators anywhere inside), else ``None``.
+def end_anchored_horizon(formula: stl.Formula, options: MRAOptions | None = None) -> float | None:
+    """The mission time ``T`` of ``formula`` when each of its conjuncts is ``F``, ``G`` or ``U`` over a
+    window ``[0, T - c]`` (``c >= 0`` fixed, nested operators anywhere inside) and the MRA is
+    time-coupled (``options``, default :class:`MRAOptions`), else ``None``.
 
     Such a spec asks the same of the time that remains at every ``t``: with time-invariant dynamics
-    and sets its value depends on ``H - t`` only, ``V_H(t, x) = V_{H'}(t + H' - H, x)`` for ``H' >= H``
-    (the :func:`with_horizon` member), so a longer horizon's tube holds every shorter one.
+    and sets its value depends on ``T - t`` only, ``h_T(t, x) = h_{T'}(t + T' - T, x)`` for ``T' >= T``
+    (the :func:`with_horizon` member), so a longer horizon's tube holds every shorter one. The
+    time-invariant MRA variant reads the next stage at ``t = 0``, i.e. with the whole horizon left,
+    which ties it to ``T``.
     """
+    if not (options or MRAOptions()).time_coupling:
+        return None
     conjuncts = formula.children if isinstance(formula, stl.And) else (formula,)
     if all(isinstance(c, (stl.Eventually, stl.Always, stl.Until)) and c.a == 0 for c in conjuncts):
         return formula.horizon()
@@ -268,15 +273,15 @@ def end_anchored_horizon(formula: stl.Formula) -> float | None:
 
 
 def with_horizon(formula: stl.Formula, horizon: float) -> stl.Formula:
-    """The member of an :func:`end_anchored_horizon` formula's family with horizon ``horizon``: each
-    top-level window ``[0, b]`` becomes ``[0, b + horizon - H]``."""
+    """The member of an :func:`end_anchored_horizon` formula's family with mission time ``horizon``:
+    each top-level window ``[0, b]`` becomes ``[0, b + horizon - T]``."""
     if end_anchored_horizon(formula) is None:
         raise ValueError(f"{formula} is not end-anchored: not every conjunct is F, G or U over a window [0, b]")
     shift = float(horizon) - formula.horizon()
     conjuncts = formula.children if isinstance(formula, stl.And) else (formula,)
     if min(c.b for c in conjuncts) + shift < 0:
         raise ValueError(f"{formula} has no member with horizon {horizon:g} s: a window would end before 0")
-    moved = tuple(dataclasses.replace(c, b=c.b + shift) for c in conjuncts)
+    moved = tuple(dataclasses.replace(c, b=round(c.b + shift, 9)) for c in conjuncts)
     return stl.And(moved) if isinstance(formula, stl.And) else moved[0]
 
 

@@ -130,7 +130,8 @@ def feasible_set(sc: Scenario, spec: stl.Formula | str, *, grid_points: tuple[in
         state_bounds=(tuple(sc.state_bounds[0].tolist()), tuple(sc.state_bounds[1].tolist())),
         mra_options=ctx.options, solves=tuple(ctx.solves), mra=tuple(ctx.mra_log),
         solve_seconds=time.perf_counter() - start, engine_revision=ENGINE_REVISION,
-        inputs_key=cache.key(ctx.cache_inputs(str(spec), spec.regions())), cold_seconds=ctx.cold_seconds.get(str(spec)))
+        inputs_key=cache.key(ctx.cache_inputs(str(spec), spec.regions())), cold_seconds=ctx.cold_seconds.get(str(spec)),
+        read_from=ctx.read_from.get(str(spec), ""))
     names = tuple(stl.STATE_NAMES[: sc.state_dim]) if sc.dynamics == "double_integrator" else ("px", "py")
     return Tube(values, times, ctx.grid.axes(), str(spec), sc.name, names, provenance, parts)
 

@@ -78,6 +78,8 @@ class Provenance:
     #: stored the cache entry; JAX's compilation included where that was the process's first solve on
     #: the grid); ``None`` when no such run is on record
     cold_seconds: float | None = None
+    #: for a tube read from a longer horizon's, which ("the T = 10 s tube from t = 2 s"); else empty
+    read_from: str = ""
 
     @property
     def from_cache(self) -> bool:
@@ -183,7 +185,8 @@ class Tube:
         for s in p.solves:
             groups.setdefault(s.name + (" (cached)" if s.cached else ""), []).append(s)
         lines.append(f"{len(p.solves)} HJ solve(s), {p.solve_seconds:.1f} s in all"
-                     + (" (loaded from the cache)" if p.from_cache else ""))
+                     + (f" (read from {p.read_from})" if p.read_from else " (loaded from the cache)" if p.from_cache
+                        else ""))
         for name, runs in groups.items():
             count = f"{len(runs)} x " if len(runs) > 1 else ""
             lines.append(f"  - {count}{name}: {sum(r.seconds for r in runs):.2f} s, "

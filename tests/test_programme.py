@@ -100,6 +100,9 @@ def test_end_anchored_horizon_and_with_horizon():
     assert str(with_horizon(parse("F[0,5] G[0,5] A & F[0,10] B"), 12)) == str(parse("F[0,7] G[0,5] A & F[0,12] B"))
     assert horizon_family(parse("F[0,5] G[0,5] A & F[0,10] B")) == str(parse("F[0,0] G[0,5] A & F[0,5] B"))
     assert horizon_family(parse("F[0,7] G[0,5] A & F[0,12] B")) == horizon_family(parse("F[0,3] G[0,5] A & F[0,8] B"))
+    # the time-invariant MRA reads the next stage at t = 0, with the whole horizon left: tied to T
+    assert end_anchored_horizon(parse("F[0,10] A & F[0,10] B"), reach.TIME_INVARIANT_MRA) is None
+    assert str(with_horizon(parse("F[0,5] A"), 5.3)) == "F[0,5.3] A"  # no float noise in the key
     with pytest.raises(ValueError, match="not end-anchored"):
         with_horizon(parse("F[1,10] A"), 15)
     with pytest.raises(ValueError, match="no member with horizon 4"):

@@ -249,11 +249,11 @@ def test_a_cold_solve_records_its_seconds_in_the_cache(tmp_path, monkeypatch):
     assert any(s.cached for s in shared_keep.provenance.solves) and not shared_keep.provenance.from_cache
 
 
-@pytest.mark.parametrize("spec", ["F[0,{T}] A & F[0,{T}] B & G[0,{T}] !O", "F[0,{d}] G[0,1] A & F[0,{T}] B"])
+@pytest.mark.parametrize("spec", ["(!B U[0,{T}] A) & F[0,{T}] B & G[0,{T}] !O", "F[0,{d}] G[0,1] A & F[0,{T}] B"])
 def test_a_shorter_end_anchored_horizon_is_read_from_the_longer_tube(spec):
     """Every window of the spec starts at 0 and ends a fixed time before the horizon, so
     ``V_4(t) = V_5(t + 1)``: the T = 4 s tube read from the T = 5 s solve agrees with a T = 4 s solve of
-    its own (MRA over two targets and an obstacle; a dwell that must start by T - 2 s)."""
+    its own (MRA over an until, a target and an obstacle; a dwell that must start by T - 2 s)."""
     regions = {"A": Box.from_extent(1, 2, 1, 2), "B": Box.from_extent(3, 4, 1, 2), "O": Box.from_extent(1, 4, 3, 3.5)}
     sc = scenarios.free_space(regions, hi=(6.0, 6.0))
 
@@ -264,7 +264,8 @@ def test_a_shorter_end_anchored_horizon_is_read_from_the_longer_tube(spec):
     solve(5)
     read, direct = solve(4), solve(4, use_cache=False)
     assert [s.cached for s in read.provenance.solves] == [True]
-    assert "T = 5 s tube from t = 1 s" in read.provenance.solves[0].name
+    assert read.provenance.read_from == "the T = 5 s tube from t = 1 s"
+    assert [m.spec for m in read.provenance.mra] == [m.spec for m in direct.provenance.mra]
     assert not any(s.cached for s in direct.provenance.solves)
     np.testing.assert_array_equal(read.times, direct.times)
     difference = np.abs(read.values - direct.values).max()
