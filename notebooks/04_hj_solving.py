@@ -147,7 +147,7 @@ def draw_brts(sc, tubes, colors=("k", "tab:purple", "tab:orange"), ax=None):
 # **One solve for three horizons.** Every window of `spec(T)` starts at 0 and ends a fixed time
 # before $T$ (the dwell must start by $T - 5$, the goal be reached by $T$), and neither the dynamics
 # nor the sets change with time. So what is asked at time $t$ depends only on the time left,
-# $V_T(t, x) = V_{T'}(t + T' - T, x)$: the $T = 10$ s tube read from $t = 2$ s *is* the $T = 8$ s tube.
+# $h_T(t, x) = h_{T'}(t + T' - T, x)$: the $T = 10$ s tube read from $t = 2$ s *is* the $T = 8$ s tube.
 # The engine solves the longest horizon and reads the shorter ones from it, unless they are cached
 # already (a test checks that a read tube and a solved one agree to $10^{-5}$; they differ by float
 # rounding, about $10^{-6}$). The first line printed below says which.

@@ -65,12 +65,17 @@ def key(inputs: dict) -> str:
     return hashlib.sha256(payload.encode()).hexdigest()[:24]
 
 
+def entry_path(kind: str, inputs: dict) -> Path:
+    """Where the entry of ``inputs`` lives (whether or not it exists)."""
+    return cache_dir(kind) / f"{key(inputs)}.npz"
+
+
 def contains(kind: str, inputs: dict) -> bool:
-    return (cache_dir(kind) / f"{key(inputs)}.npz").exists()
+    return entry_path(kind, inputs).exists()
 
 
 def load(kind: str, inputs: dict) -> dict[str, np.ndarray] | None:
-    path = cache_dir(kind) / f"{key(inputs)}.npz"
+    path = entry_path(kind, inputs)
     if not path.exists():
         return None
     try:
@@ -98,7 +103,7 @@ def write_atomically(path: Path, write) -> Path:
 
 
 def save(kind: str, inputs: dict, arrays: dict[str, np.ndarray]) -> Path:
-    path = cache_dir(kind) / f"{key(inputs)}.npz"
+    path = entry_path(kind, inputs)
     meta = json.dumps(_canonical(inputs), sort_keys=True)
     return write_atomically(path, lambda f: np.savez(f, **arrays, inputs_json=np.array(meta)))
 

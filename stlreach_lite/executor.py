@@ -168,8 +168,7 @@ def cached(ctx: Context, what: str, regions: dict, compute, times=None):
         hit = cache.load("tubes", inputs)
         if hit is not None:
             ctx.solves.append(SolveRecord(what, 0.0, 0, cached=True))
-            ctx.mra_log.extend(MRARecord(**{**m, "obligations": tuple(m["obligations"])})
-                               for m in json.loads(str(hit["mra_log"])))
+            ctx.mra_log.extend(_stored_mra_log(hit))
             parts = {k.removeprefix("part:"): v for k, v in hit.items() if k.startswith("part:")}
             if "cold_seconds" in hit:
                 ctx.cold_seconds[what] = float(hit["cold_seconds"])
@@ -198,8 +197,8 @@ def compiled_tube(ctx: Context, formula: stl.Formula):
     programme that enumerates its orderings to show them (``share_suffixes=False``) is always solved."""
     regions = formula.regions()
     horizon = end_anchored_horizon(formula, ctx.options)
-    solved_before = cache.contains("tubes", ctx.cache_inputs(str(formula), regions))
-    if horizon is not None and ctx.use_cache is True and ctx.options.share_suffixes and not solved_before:
+    readable = horizon is not None and ctx.use_cache is True and ctx.options.share_suffixes
+    if readable and not cache.contains("tubes", ctx.cache_inputs(str(formula), regions)):
         read = _from_longer_horizon(ctx, formula, horizon)
         if read is not None:
             return read
@@ -241,13 +240,17 @@ def _from_longer_horizon(ctx: Context, formula: stl.Formula, horizon: float):
             continue
         ctx.read_from[str(formula)] = f"the T = {longer:g} s tube from t = {offset:g} s"
         ctx.solves.append(SolveRecord(f"{formula} ({ctx.read_from[str(formula)]})", 0.0, 0, cached=True))
-        for m in json.loads(str(hit["mra_log"])):  # the nested programmes' records, then this one's
-            if m["spec"] != str(source.nnf()):
-                ctx.mra_log.append(MRARecord(**{**m, "obligations": tuple(m["obligations"])}))
+        # the nested programmes' records as stored; this programme's own is rebuilt for this horizon
+        ctx.mra_log.extend(m for m in _stored_mra_log(hit) if m.spec != str(source.nnf()))
         if prog.mra_plan is not None:
             ctx.mra_log.append(_mra_record(prog))
         return times, hit["values"][from_offset], {}
     return None
+
+
+def _stored_mra_log(hit: dict) -> list[MRARecord]:
+    """The MRA records stored with a cached tube."""
+    return [MRARecord(**{**m, "obligations": tuple(m["obligations"])}) for m in json.loads(str(hit["mra_log"]))]
 
 
 def _mra_record(prog: Programme) -> MRARecord:

@@ -253,6 +253,11 @@ def is_temporal(node: stl.Formula) -> bool:
     return any(is_temporal(c) for c in stl._children(node))
 
 
+def conjuncts_of(formula: stl.Formula) -> tuple[stl.Formula, ...]:
+    """The top-level conjuncts of ``formula`` (itself alone if it is no conjunction)."""
+    return formula.children if isinstance(formula, stl.And) else (formula,)
+
+
 def end_anchored_horizon(formula: stl.Formula, options: MRAOptions | None = None) -> float | None:
     """The mission time ``T`` of ``formula`` when each of its conjuncts is ``F``, ``G`` or ``U`` over a
     window ``[0, T - c]`` (``c >= 0`` fixed, nested operators anywhere inside) and the MRA is
@@ -266,8 +271,7 @@ def end_anchored_horizon(formula: stl.Formula, options: MRAOptions | None = None
     """
     if not (options or MRAOptions()).time_coupling:
         return None
-    conjuncts = formula.children if isinstance(formula, stl.And) else (formula,)
-    if all(isinstance(c, (stl.Eventually, stl.Always, stl.Until)) and c.a == 0 for c in conjuncts):
+    if all(isinstance(c, (stl.Eventually, stl.Always, stl.Until)) and c.a == 0 for c in conjuncts_of(formula)):
         return formula.horizon()
     return None
 
@@ -278,7 +282,7 @@ def with_horizon(formula: stl.Formula, horizon: float) -> stl.Formula:
     if end_anchored_horizon(formula) is None:
         raise ValueError(f"{formula} is not end-anchored: not every conjunct is F, G or U over a window [0, b]")
     shift = float(horizon) - formula.horizon()
-    conjuncts = formula.children if isinstance(formula, stl.And) else (formula,)
+    conjuncts = conjuncts_of(formula)
     if min(c.b for c in conjuncts) + shift < 0:
         raise ValueError(f"{formula} has no member with horizon {horizon:g} s: a window would end before 0")
     moved = tuple(dataclasses.replace(c, b=round(c.b + shift, 9)) for c in conjuncts)
@@ -287,15 +291,14 @@ def with_horizon(formula: stl.Formula, horizon: float) -> stl.Formula:
 
 def horizon_family(formula: stl.Formula) -> str:
     """A name of an end-anchored formula's family: its member with the shortest horizon."""
-    conjuncts = formula.children if isinstance(formula, stl.And) else (formula,)
-    return str(with_horizon(formula, formula.horizon() - min(c.b for c in conjuncts)))
+    return str(with_horizon(formula, formula.horizon() - min(c.b for c in conjuncts_of(formula))))
 
 
 def dwell_disjuncts(node: stl.Formula) -> tuple[tuple[stl.Always, ...], ...] | None:
     """``node`` as a disjunction of conjunctions of ``G[0,d] psi`` (``psi`` without time), or ``None``."""
     out = []
     for disjunct in node.children if isinstance(node, stl.Or) else (node,):
-        conj = disjunct.children if isinstance(disjunct, stl.And) else (disjunct,)
+        conj = conjuncts_of(disjunct)
         if not all(isinstance(c, stl.Always) and c.a == 0 and not is_temporal(c.child) for c in conj):
             return None
         out.append(tuple(conj))
@@ -307,7 +310,7 @@ def compile_formula(formula: stl.Formula, options: MRAOptions | None = None) -> 
     options = options or MRAOptions()
     node = formula.nnf()
     horizon = node.horizon()
-    conjuncts = list(node.children) if isinstance(node, stl.And) else [node]
+    conjuncts = list(conjuncts_of(node))
 
     state_parts, always, obligations, separate = [], [], [], []
     for c in conjuncts:
