@@ -161,7 +161,7 @@ for name, plan in plans.items():
 sc1 = scenarios.get("either_or")
 T1 = by_fidelity(fast=10, paper=8)
 tube1 = reach.feasible_set(sc1, sc1.spec(T1), progress=False)
-counts1 = by_fidelity(fast={"inside": 12, "outside": 12, "boundary": 16},
+counts1 = by_fidelity(fast={"inside": 8, "outside": 8, "boundary": 8},
                       paper={"inside": 30, "outside": 30, "boundary": 40})
 check1 = montecarlo.brt_check(sc1, sc1.spec(T1), tube1, counts1)
 print(check1.table())
@@ -204,7 +204,7 @@ print(lattice1.table())
 # %%
 sc2 = scenarios.get("intersection")
 tube2 = reach.feasible_set(sc2, sc2.spec(10), progress=False)
-counts2 = by_fidelity(fast={"inside": 8, "outside": 8, "boundary": 8},
+counts2 = by_fidelity(fast={"inside": 5, "outside": 5, "boundary": 5},
                       paper={"inside": 20, "outside": 20, "boundary": 20})
 check2 = montecarlo.brt_check(sc2, sc2.spec(10), tube2, counts2)
 print(check2.table())

@@ -65,17 +65,18 @@ def key(inputs: dict) -> str:
     return hashlib.sha256(payload.encode()).hexdigest()[:24]
 
 
-def entry_path(kind: str, inputs: dict) -> Path:
-    """Where the entry of ``inputs`` lives (whether or not it exists)."""
-    return cache_dir(kind) / f"{key(inputs)}.npz"
+def entry_path(kind: str, inputs: dict, folder: Path | None = None) -> Path:
+    """Where the entry of ``inputs`` lives (whether or not it exists): in the cache, or in ``folder``
+    (results that ship with the package, under the same keys)."""
+    return (cache_dir(kind) if folder is None else folder) / f"{key(inputs)}.npz"
 
 
 def contains(kind: str, inputs: dict) -> bool:
     return entry_path(kind, inputs).exists()
 
 
-def load(kind: str, inputs: dict) -> dict[str, np.ndarray] | None:
-    path = entry_path(kind, inputs)
+def load(kind: str, inputs: dict, folder: Path | None = None) -> dict[str, np.ndarray] | None:
+    path = entry_path(kind, inputs, folder)
     if not path.exists():
         return None
     try:
@@ -102,8 +103,9 @@ def write_atomically(path: Path, write) -> Path:
     return path
 
 
-def save(kind: str, inputs: dict, arrays: dict[str, np.ndarray]) -> Path:
-    path = entry_path(kind, inputs)
+def save(kind: str, inputs: dict, arrays: dict[str, np.ndarray], folder: Path | None = None) -> Path:
+    path = entry_path(kind, inputs, folder)
+    path.parent.mkdir(parents=True, exist_ok=True)
     meta = json.dumps(_canonical(inputs), sort_keys=True)
     return write_atomically(path, lambda f: np.savez(f, **arrays, inputs_json=np.array(meta)))
 

@@ -2,7 +2,9 @@
 ``python -m stlreach_lite cache [--clear [KIND]]``: list the cache's entries with their sizes, or
 delete them; ``python -m stlreach_lite ship-networks``: train (or load) notebook 05's networks at
 ``$STLREACH_FIDELITY`` and store their weights in ``stlreach_lite/pretrained/`` (for maintainers,
-after a change that alters a tube or a training setting).
+after a change that alters a tube or a training setting); ``python -m stlreach_lite ship-plans``:
+solve the MILP plans of ``milp.SHIPPED_PLANS`` anew and store them in ``stlreach_lite/pretrained/plans/``
+(after a change to the encoding or a reference plan).
 
 The notebooks save their figures and report rows through :mod:`stlreach_lite.report`; this
 command only executes them (at ``--fidelity`` or ``$STLREACH_FIDELITY``, ``fast`` by default; ``make
@@ -98,6 +100,15 @@ def ship_networks() -> int:
     return 0
 
 
+def ship_plans() -> int:
+    from . import milp
+
+    print(f"{len(milp.SHIPPED_PLANS)} plans -> {milp.SHIPPED_PLANS_DIR}")
+    for p in milp.ship_plans():
+        print(f"  {p.spec[:60]}{'...' if len(p.spec) > 60 else ''}: {p}")
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m stlreach_lite")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -107,11 +118,14 @@ def main(argv: list[str] | None = None) -> int:
     cached.add_argument("--clear", nargs="?", const="all", metavar="KIND",
                         help="delete every entry, or those of one kind (tubes, networks, plans)")
     ship = sub.add_parser("ship-networks", help="store notebook 05's networks in stlreach_lite/pretrained/")
+    sub.add_parser("ship-plans", help="solve the shipped MILP plans anew into stlreach_lite/pretrained/plans/")
     for command in (rep, ship):
         command.add_argument("--fidelity", choices=FIDELITIES, help=f"overrides ${FIDELITY_VARIABLE}")
     args = parser.parse_args(argv)
     if args.command == "cache":
         return show_cache(args.clear)
+    if args.command == "ship-plans":
+        return ship_plans()
     if args.fidelity:
         os.environ[FIDELITY_VARIABLE] = args.fidelity
     return ship_networks() if args.command == "ship-networks" else reproduce(args.notebooks)

@@ -59,6 +59,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
@@ -84,6 +85,13 @@ REFERENCE_PLANS = {
 #: A reference plan is the optimum however loaded the machine is: the door puzzle's takes HiGHS about
 #: 40 s on an idle 2-core machine and more than the default 120 s limit beside a test run.
 REFERENCE_TIME_LIMIT = 1800.0
+#: The plans that ship with the package, read when the plan cache has none (maintainers write them with
+#: ``python -m stlreach_lite ship-plans``): scenario -> (T, dt, x0, plan options). The reference plans
+#: and the door puzzle in the paper's sampled encoding at T = 20 s (notebook 06's comparison): the
+#: two door puzzle plans take HiGHS 40-100 s and 15-20 s on 2 cores, the others about a second.
+SHIPPED_PLANS = tuple((name, T, dt, x0, {}) for name, (T, dt, x0) in REFERENCE_PLANS.items()) + (
+    ("door_key", 20.0, 1.0, (6.0, 5.0, 0.0, 0.0), {"between_samples": False, "brake_inside": False}),)
+SHIPPED_PLANS_DIR = Path(__file__).parent / "pretrained" / "plans"
 
 
 class SolverUnavailable(RuntimeError):
@@ -489,11 +497,17 @@ class Plan:
     spec: str = ""
     between_samples: bool = False  # keep-outs held on the continuous trajectory (else at the samples)
     brake_inside: bool = False  # every planned state can brake to rest inside the map
-    from_cache: bool = False  # loaded from the plan cache (the seconds are those of the original solve)
+    source: str = "solved"  # solved | cache | shipped (loaded: the seconds are those of the original solve)
+    question: dict = field(default_factory=dict)  # every input the plan depends on: its cache key's inputs
 
     @property
     def feasible(self) -> bool:
         return self.states is not None and self.status in ("optimal", "time_limit")
+
+    @property
+    def from_cache(self) -> bool:
+        """Loaded (from the plan cache or the shipped plans), not solved by this call."""
+        return self.source != "solved"
 
     @property
     def times(self) -> np.ndarray | None:
@@ -568,10 +582,25 @@ def discrete_dynamics(sc: Scenario, dt: float, model: str) -> tuple[np.ndarray, 
 
 
 def reference_plan(name: str) -> Plan:
-    """The reference plan of scenario ``name`` (:data:`REFERENCE_PLANS`), solved to optimality and cached."""
+    """The reference plan of scenario ``name`` (:data:`REFERENCE_PLANS`): solved to optimality, cached,
+    and shipped with the package (:data:`SHIPPED_PLANS`), so that it loads at once on a fresh clone."""
     T, dt, x0 = REFERENCE_PLANS[name]
     sc = get_scenario(name)
     return plan(sc, sc.spec(T), x0=x0, dt=dt, time_limit=REFERENCE_TIME_LIMIT)
+
+
+def ship_plans() -> list[Plan]:
+    """Solve every plan of :data:`SHIPPED_PLANS` anew, to optimality, and store it with the package
+    (a maintainer's step, after an encoding change: ``python -m stlreach_lite ship-plans``)."""
+    shipped = []
+    for name, T, dt, x0, options in SHIPPED_PLANS:
+        sc = get_scenario(name)
+        p = plan(sc, sc.spec(T), x0=x0, dt=dt, time_limit=REFERENCE_TIME_LIMIT, use_cache=False, **options)
+        if p.status != "optimal":
+            raise RuntimeError(f"the {name} plan at T = {T:g} s ended {p.status}, not optimal: nothing shipped")
+        _save_plan(p, SHIPPED_PLANS_DIR)
+        shipped.append(p)
+    return shipped
 
 
 def plan(sc: Scenario, spec: stl.Formula | str, x0, dt: float = 1.0, *, horizon: float | None = None,
@@ -602,8 +631,9 @@ def plan(sc: Scenario, spec: stl.Formula | str, x0, dt: float = 1.0, *, horizon:
                           brake_inside)
     plan_ = _solve_plan(sc, spec, m, x, u, rho, float(dt), model, solver, time.perf_counter() - start, time_limit,
                         explain, verbose, between_samples, brake_inside)
+    plan_.question = inputs
     if use_cache and plan_.status in ("optimal", "infeasible"):
-        _save_plan(inputs, plan_)
+        _save_plan(plan_)
     return plan_
 
 
@@ -735,7 +765,8 @@ def _cache_inputs(sc, spec, x0, dt, steps, solver, model, min_rho, input_cost, e
             "between_samples": bool(between_samples), "brake_inside": bool(brake_inside)}
 
 
-def _save_plan(inputs: dict, p: Plan) -> None:
+def _save_plan(p: Plan, folder: Path | None = None) -> None:
+    """Into the plan cache, or into ``folder`` (:data:`SHIPPED_PLANS_DIR`) under the same key."""
     import json
 
     from . import cache
@@ -745,16 +776,18 @@ def _save_plan(inputs: dict, p: Plan) -> None:
     arrays = {"meta": np.array(json.dumps(meta))}
     if p.states is not None:
         arrays.update(states=p.states, inputs=p.inputs)
-    cache.save("plans", inputs, arrays)
+    cache.save("plans", p.question, arrays, folder)
 
 
 def _load_plan(inputs: dict) -> Plan | None:
+    """From the plan cache, else from the plans that ship with the package."""
     import json
 
     from . import cache
 
-    hit = cache.load("plans", inputs)
-    if hit is None:
-        return None
-    meta = json.loads(str(hit["meta"]))
-    return Plan(states=hit.get("states"), inputs=hit.get("inputs"), from_cache=True, **meta)
+    for source, folder in (("cache", None), ("shipped", SHIPPED_PLANS_DIR)):
+        hit = cache.load("plans", inputs, folder)
+        if hit is not None:
+            meta = json.loads(str(hit["meta"]))
+            return Plan(states=hit.get("states"), inputs=hit.get("inputs"), source=source, question=inputs, **meta)
+    return None

@@ -205,10 +205,24 @@ def test_bad_input_is_refused_before_building():
         milp.plan(EITHER_OR, stl.Not(stl.parse("O U[0,2] goal", EITHER_OR.regions)), x0=[2, 2, 0, 0])
 
 
+def test_shipped_plans_are_current_and_satisfy_their_specs(tmp_path, monkeypatch):
+    # with an empty cache each shipped question loads from stlreach_lite/pretrained/plans/; a changed
+    # encoding or reference changes its key: then `python -m stlreach_lite ship-plans` (the 0.05 s
+    # limit makes a missing plan fail here at once instead of solving it)
+    monkeypatch.setenv("STLREACH_CACHE_DIR", str(tmp_path))
+    for name, T, dt, x0, options in milp.SHIPPED_PLANS:
+        sc = scenarios.get(name)
+        p = milp.plan(sc, sc.spec(T), x0=x0, dt=dt, time_limit=0.05, **options)
+        assert p.source == "shipped", f"{name} at T = {T:g} s {options}: not shipped, run ship-plans"
+        check_plan(sc, sc.spec(T), p)
+        assert p.question["x0"] == list(x0) and p.between_samples == options.get("between_samples", True)
+    assert not list(tmp_path.glob("plans/*.npz")), "a shipped plan is read where it lies, not copied"
+
+
 def test_door_puzzle_plan_keeps_out_of_the_walls_between_samples():
     sc = scenarios.get("door_key")
     T, dt, x0 = milp.REFERENCE_PLANS["door_key"]
-    p = milp.reference_plan("door_key")  # solved to optimality, however loaded the machine
+    p = milp.reference_plan("door_key")  # solved to optimality (shipped: ship-plans solves it anew)
     check_plan(sc, sc.spec(T), p)
     assert p.clearance(sc, substeps=50) > 0
     print(f"\ndoor and key, T = {T:g} s, dt = {dt:g} s: {p}, continuous clearance {p.clearance(sc):+.3f} m")
@@ -219,10 +233,11 @@ def test_door_puzzle_plan_keeps_out_of_the_walls_between_samples():
 
 def test_plans_are_cached_by_every_input(tmp_path, monkeypatch):
     monkeypatch.setenv("STLREACH_CACHE_DIR", str(tmp_path))
+    monkeypatch.setattr(milp, "SHIPPED_PLANS_DIR", tmp_path / "nothing shipped")  # X_IN_T2's plan ships
     spec = EITHER_OR.spec(10)
     first = milp.plan(EITHER_OR, spec, x0=X_IN_T2)
     again = milp.plan(EITHER_OR, spec, x0=X_IN_T2)
-    assert not first.from_cache and again.from_cache
+    assert first.source == "solved" and again.source == "cache"
     assert np.array_equal(first.states, again.states) and again.rho == first.rho
     assert again.solve_seconds == first.solve_seconds  # the original solve's, not a new one
     assert not milp.plan(EITHER_OR, spec, x0=[7.5, 5.0, 0.1, 0.0]).from_cache  # another start, another key
