@@ -34,7 +34,9 @@
 # **Needs** highspy (HiGHS; Gurobi is optional), casadi for the MPC of notebook 07 that executes each
 # plan, and the tubes of notebook 04 (from the cache, or solved again). **Takes** 2-5 minutes at
 # `STLREACH_FIDELITY=fast` and about 5 minutes at `paper` on 2 cores, once the tubes are cached
-# (MILP answers are cached too, keyed by every input).
+# (MILP answers are cached too, keyed by every input; the reference plans, among them the door
+# puzzle's 1-2 minutes of HiGHS, ship with the package: `python -m stlreach_lite ship-plans` solves
+# them anew).
 #
 # **The encoding.** Each predicate $\pi = (a^\top x \le b)$ at step $k$ gets a binary $z$ with
 # $a^\top x_k + \rho - M(1 - z) \le b$: $z = 1$ forces the margin $b - a^\top x_k \ge \rho$. And, or,
