@@ -86,11 +86,12 @@ REFERENCE_PLANS = {
 #: 40 s on an idle 2-core machine and more than the default 120 s limit beside a test run.
 REFERENCE_TIME_LIMIT = 1800.0
 #: The plans that ship with the package, read when the plan cache has none (maintainers write them with
-#: ``python -m stlreach_lite ship-plans``): scenario -> (T, dt, x0, plan options). The reference plans
-#: and the door puzzle in the paper's sampled encoding at T = 20 s (notebook 06's comparison): the
-#: two door puzzle plans take HiGHS 40-100 s and 15-20 s on 2 cores, the others about a second.
+#: ``python -m stlreach_lite ship-plans``): ``(scenario, T, dt, x0, plan options)`` each. The reference
+#: plans and, from the door puzzle's reference start, its plan in the paper's sampled encoding at
+#: T = 20 s (notebook 06's comparison): the two door puzzle plans take HiGHS 40-100 s and 15-20 s on
+#: 2 cores, the others about a second.
 SHIPPED_PLANS = tuple((name, T, dt, x0, {}) for name, (T, dt, x0) in REFERENCE_PLANS.items()) + (
-    ("door_key", 20.0, 1.0, (6.0, 5.0, 0.0, 0.0), {"between_samples": False, "brake_inside": False}),)
+    ("door_key", 20.0, *REFERENCE_PLANS["door_key"][1:], {"between_samples": False, "brake_inside": False}),)
 SHIPPED_PLANS_DIR = Path(__file__).parent / "pretrained" / "plans"
 
 
