@@ -17,7 +17,7 @@
 # ---
 
 # %% [markdown]
-# # 03 · Multiple reach-avoid: orderings, time coupling, suffix sharing
+# # 03 · Multiple reach-avoid: orderings, time coupling, one stage per subset
 #
 # **You will learn** how multiple reach-avoid turns a conjunction of reach obligations into a
 # sequence of reach-avoid problems, one per ordering, solved backward; why the next stage must be
@@ -148,15 +148,25 @@ report.save_figure(fig, "03_until_scope")
 plt.show()
 
 # %% [markdown]
-# ## Solve counts with and without suffix sharing
+# ## Solve counts: full enumeration, suffix sharing, one stage per subset
 #
 # Three obligations, six orderings. Solving each ordering on its own takes $3! \cdot 3 = 18$ stage
-# solves; sharing the tube of each set of remaining obligations takes $3 \cdot 2^2 = 12$, for the
-# same set (up to the scheme's rounding: min and the WENO update commute only approximately).
+# solves. Orderings with the same obligations still to do share one tube $W_S$ (suffix sharing):
+# one stage per obligation and subset, $3 \cdot 2^2 = 12$. And when the stages of a subset $S$ share
+# their constraint $C_S$ (here the state bounds), their union is a single reach-avoid problem:
+# since $\max(\min_i a_i, c) = \min_i \max(a_i, c)$ and minima commute in the Bellman equation,
+#
+# $$W_S = \min_{i \in S} \mathrm{RA}\big(\max(h_i, W_{S \setminus i}),\ C_S\big)
+#       = \mathrm{RA}\big(\min_{i \in S} \max(h_i, W_{S \setminus i}),\ C_S\big),$$
+#
+# one stage per non-empty subset, $2^3 - 1 = 7$ (the engine's default). In exact arithmetic all three
+# give the same set; on a grid each stage adds the scheme's dissipation at the boundary, so we check
+# both against the brute-force truth (`closed_form.visit_all_time`: dynamic programming over entry
+# points of the boxes, best order).
 #
 # `reach.programme` shows the stage problems before anything is solved: one line per stage, with
-# the obligation it reaches, the tube it ends in (`W{2,3}` is "B and C still to do"), and the
-# time span it is solved over. `W{1,2,3}`, the union over the three first stages, is the result.
+# the obligations it can reach first (the `min` of their targets), the tubes they end in (`W{2,3}` is
+# "B and C still to do"), and the time span it is solved over. `W{1,2,3}` is the result.
 
 # %%
 three = toy.with_regions({"A": Box.from_extent(-4, -3, 2, 3), "B": Box.from_extent(2.5, 3.5, 2, 3),
@@ -165,11 +175,15 @@ spec3 = "F[0,12] A & F[0,12] B & F[0,12] C"
 print(reach.programme(three, spec3))
 shared = reach.feasible_set(three, spec3, progress=False)
 enumerated = reach.feasible_set(three, spec3, mra_options=reach.MRAOptions(share_suffixes=False), progress=False)
-counts = {n: (mra.solves_with_sharing(n), mra.solves_full_enumeration(n)) for n in range(1, 6)}
-print("stage solves (sharing, full enumeration) for N obligations:", counts)
+counts = {n: (mra.solves_with_sharing(n, one_per_subset=True), mra.solves_with_sharing(n),
+             mra.solves_full_enumeration(n)) for n in range(1, 6)}
+print("stage solves (one per subset, one per obligation and subset, full enumeration):", counts)
 print("measured:", shared.provenance.mra[0].stage_solves, "vs", enumerated.provenance.mra[0].stage_solves)
-flipped = ((shared.values[0] < 0) != (enumerated.values[0] < 0)) & inside
-print(f"points where the two sets differ: {flipped.sum()} of {(shared.values[0] < 0)[inside].sum()} feasible")
+truth3 = closed_form.visit_all_time(states.reshape(-1, 2), list(three.regions.values())).reshape(inside.shape) <= 12
+vs_truth3 = {label: reach.compare_sets(tube.values[0] < 0, truth3, inside, margin_cells=1)
+             for label, tube in (("one stage per subset", shared), ("full enumeration", enumerated))}
+for label, result in vs_truth3.items():
+    print(f"{label}: {result.summary()}")
 
 # %% [markdown]
 # ## What is the paper's, and what goes beyond it
@@ -189,25 +203,33 @@ print(f"points where the two sets differ: {flipped.sum()} of {(shared.values[0] 
 # - *A dwell $\Diamond_{[0,a]}\Box_{[0,b]}$ ends in the next stage's tube at its end* $s + b$: the next
 #   obligation's time budget starts when the dwell ends. Scenario 1 only; it is part of the time
 #   coupling (there is no switch to measure it apart).
-# - *Suffix sharing* (`share_suffixes`): one tube per set of remaining obligations. The same sets;
-#   12 stage solves instead of 18 for scenario 3.
+# - *Suffix sharing* (`share_suffixes`) and *one stage per subset*: one tube per set of remaining
+#   obligations, solved as one reach-avoid problem when its stages share their constraint. The same
+#   sets in exact arithmetic; 7 stage solves instead of 18 for scenario 3 (12 with a stage per
+#   obligation, which `until_scope="own"` needs, since there the stages' constraints differ).
 
 # %% [markdown]
 # ## Exercises
 #
 # 1. **Count the stages.** How many stage solves does a conjunction of 4 reach obligations need with
-#    and without suffix sharing? Check with `mra.solves_with_sharing(4)`, `mra.solves_full_enumeration(4)`.
+#    one stage per subset, with one per obligation and subset, and by full enumeration? Check with
+#    `mra.solves_with_sharing(4, one_per_subset=True)`, `mra.solves_with_sharing(4)` and
+#    `mra.solves_full_enumeration(4)`.
 # 2. **Read a programme.** `print(reach.programme(toy, "F[0,7] A & F[0,7] B"))`: which stage's tube is
-#    the result, and which tube does the stage `o1|W{1,2}` end in?
+#    the result, and which tubes does the stage `W{1,2}` end in? Print it again with
+#    `reach.MRAOptions(until_scope="own")`: why does it have one more stage?
 # 3. **Time coupling by hand.** From the conflict toy's set, pick a state that only the
 #    time-invariant variant accepts (`only_invariant`). Compute the time to visit $A$ then $B$ with
 #    `closed_form.visit_in_order` and compare it with $T$.
 #
 # <details><summary>Checks</summary>
 #
-# 1. $4 \cdot 2^3 = 32$ with sharing, $4! \cdot 4 = 96$ without.
-# 2. The result is `W{1,2}`, the union of the two first stages; `o1|W{1,2}` reaches $A$ and ends in
-#    `W{2}`, the tube of "$B$ still to do".
+# 1. $2^4 - 1 = 15$ with one stage per subset, $4 \cdot 2^3 = 32$ with one per obligation and subset,
+#    $4! \cdot 4 = 96$ by full enumeration.
+# 2. The result is `W{1,2}`: reach $A$ and end in `W{2}` (the tube of "$B$ still to do"), or reach $B$
+#    and end in `W{1}`. With `until_scope="own"` each stage's constraint holds only the until of its own
+#    obligation, so the two stages of `{1, 2}` differ: `o1|W{1,2}` and `o2|W{1,2}` and their union
+#    (here, without untils, they happen to agree: the option decides the structure).
 # 3. Longer than $T$ in both orders: the variant checks each leg against the full $T$, so the second
 #    leg gets time the first one already used.
 #
@@ -228,5 +250,5 @@ report.add_row(NOTEBOOK, "Sec. 3.2.1 MRA", "stage solves for 3 obligations, shar
 assert vs_truth.far_false_feasible == 0 and vs_truth.far_false_infeasible == 0
 assert only_invariant.sum() > 0 and not np.any(coupled_set & ~invariant_set & inside)
 assert (pending.values[0] < 0)[left_of_wall].sum() == 0 and wrong_left.sum() > 0
-assert shared.provenance.mra[0].stage_solves == 12 and enumerated.provenance.mra[0].stage_solves == 18
-assert flipped.sum() < 0.05 * (shared.values[0] < 0)[inside].sum()
+assert shared.provenance.mra[0].stage_solves == 7 and enumerated.provenance.mra[0].stage_solves == 18
+assert all(result.far_false_feasible == 0 and result.false_feasible == 0 for result in vs_truth3.values())

@@ -29,7 +29,7 @@
 #
 # **Takes** 3-7 minutes at `STLREACH_FIDELITY=fast` on 2 cores (scenario 1 on 35 x 35 x 15 x 15
 # grid points, scenario 2 on 25 x 45 x 11 x 11, scenario 3 on 35 x 25 x 13 x 13; the door puzzle's
-# 20 s and 13 stages are half of it) and most of an hour at `paper` (`reach.RESOLUTION`:
+# 20 s and 8 stages are the largest part) and most of an hour at `paper` (`reach.RESOLUTION`:
 # 45 x 45 x 25 x 25, 35 x 65 x 15 x 15, 50 x 35 x 19 x 19). Re-runs load cached tubes.
 #
 # The dynamics are the continuous double integrator $\dot p = v$, $\dot v = u$ (the paper's
@@ -202,9 +202,10 @@ print("feasible share of the map at rest:", fractions2)
 # %% [markdown]
 # ## Scenario 3 (Fig. 3 right): $T = 20$ s
 #
-# Two keys, two doors, one goal: three reach obligations, so $3! = 6$ orderings; with suffix
-# sharing the programme needs $3 \cdot 2^2 = 12$ stage solves instead of $3! \cdot 3 = 18$. The
-# until constraints hold until their own key is reached, in every stage (notebook 03).
+# Two keys, two doors, one goal: three reach obligations, so $3! = 6$ orderings; with one stage per
+# subset of obligations still to do the programme needs $2^3 - 1 = 7$ stage solves (and the keep
+# stage) instead of $3! \cdot 3 = 18$. The until constraints hold until their own key is reached,
+# in every stage (notebook 03).
 
 # %%
 sc3, tubes3 = brts("door_key", (20,))
@@ -238,8 +239,8 @@ fractions3 = {20: tubes3[20].rest_fraction()}
 #    rest. Only states just right of the wall that are slow or moving right are lost (at
 #    $p = 2.3$: only $v \le -0.45$). With `np.maximum` the avoid set is the *union*: every slow state
 #    anywhere is forbidden, and nothing on the right survives.
-# 3. 12 stage solves (suffix sharing) instead of 18; the keep stage is read by every stage whose
-#    target ends the mission (`keep(t)` in its line).
+# 3. 7 stage solves (one per subset) and the keep stage, instead of 18; the keep stage is read by
+#    every reach that ends the mission (`keep(t)` in its line: `W{1}`, `W{2}` and `W{3}`).
 #
 # </details>
 

@@ -1,11 +1,12 @@
 """On-disk cache of expensive arrays, keyed by a hash of everything that produced them.
 
 A key is the SHA-256 of a canonical JSON rendering of the inputs (scenario geometry and bounds,
-spec text, grid, times, solver settings) plus the library's version and the engine's revision
-(:data:`stlreach_lite.meta.ENGINE_REVISION`), so a changed input or engine never returns a stale
-result. An entry that cannot be read (a truncated file, say) is a miss: a warning, then the caller
-recomputes and overwrites it. Each writer writes its own temporary file and renames it into place.
-Arrays are stored with ``np.savez`` and read back with
+spec text, grid, times, solver settings) plus the library's version and the storage format, so a
+changed input never returns a stale result. What depends on the reachability engine says so in its
+inputs: a tube's carry :data:`stlreach_lite.meta.ENGINE_REVISION`, a network's its tube's key; a
+MILP plan does not change with the engine. An entry that cannot be read (a truncated file, say) is
+a miss: a warning, then the caller recomputes and overwrites it. Each writer writes its own
+temporary file and renames it into place. Arrays are stored with ``np.savez`` and read back with
 ``np.load(..., allow_pickle=False)``; the inputs travel with them as JSON text for inspection.
 
 The cache lives in ``$STLREACH_CACHE_DIR`` or, by default, ``.stlreach_cache/`` at the project root.
@@ -24,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from . import __version__
-from .meta import ENGINE_REVISION, project_root
+from .meta import project_root
 
 CACHE_DIR_VARIABLE = "STLREACH_CACHE_DIR"
 #: Bumped whenever what is stored under a key changes, so that old entries are never misread.
@@ -59,9 +60,9 @@ def _canonical(value):
 
 
 def key(inputs: dict) -> str:
-    """The hash of ``inputs``, the library version and the engine revision (hex, 24 characters)."""
-    payload = json.dumps({"inputs": _canonical(inputs), "stlreach_lite": __version__, "format": FORMAT,
-                          "engine_revision": ENGINE_REVISION}, sort_keys=True)
+    """The hash of ``inputs``, the library version and the storage format (hex, 24 characters)."""
+    payload = json.dumps({"inputs": _canonical(inputs), "stlreach_lite": __version__, "format": FORMAT},
+                         sort_keys=True)
     return hashlib.sha256(payload.encode()).hexdigest()[:24]
 
 

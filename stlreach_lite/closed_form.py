@@ -131,6 +131,41 @@ def visit_both_time(points, first: Box, second: Box, samples: int = 101) -> np.n
     return np.minimum(visit_in_order(points, first, second, samples), visit_in_order(points, second, first, samples))
 
 
+def _box_samples(box: Box, samples: int) -> np.ndarray:
+    gx, gy = np.meshgrid(np.linspace(box.lo[0], box.hi[0], samples), np.linspace(box.lo[1], box.hi[1], samples))
+    return np.stack([gx.ravel(), gy.ravel()], axis=1)
+
+
+def visit_sequence_time(points, boxes: list[Box], samples: int = 41) -> np.ndarray:
+    """Single integrator, ``|u_i| <= 1``: the minimum time to visit ``boxes`` in this order.
+
+    Dynamic programming over entry points, backward: the time to go from an entry point ``y`` of box
+    ``k`` is ``min over z in sample(box k+1) of d(y, z) + (time to go from z)``, and from the last
+    but one box ``d(y, last box)`` exactly (``d`` the L-infinity distance)."""
+    points = np.asarray(points, float)
+    entries = _box_samples(boxes[-2], samples) if len(boxes) > 1 else None
+    to_go = linf_distance_to_box(entries, boxes[-1]) if len(boxes) > 1 else None
+    for box in reversed(boxes[:-2]):
+        earlier = _box_samples(box, samples)
+        to_go = (np.abs(earlier[:, None] - entries[None]).max(axis=-1) + to_go[None]).min(axis=1)
+        entries = earlier
+    if entries is None:
+        return linf_distance_to_box(points[:, :2], boxes[0])
+    best = np.full(len(points), np.inf)
+    for start in range(0, len(points), 2048):
+        leg = np.abs(points[start:start + 2048, None, :2] - entries[None]).max(axis=-1)
+        best[start:start + 2048] = (leg + to_go[None]).min(axis=1)
+    return best
+
+
+def visit_all_time(points, boxes: list[Box], samples: int = 41) -> np.ndarray:
+    """Single integrator: the minimum time to visit every box, in the best order."""
+    import itertools
+
+    return np.min([visit_sequence_time(points, list(order), samples) for order in itertools.permutations(boxes)],
+                  axis=0)
+
+
 def box_gap(a: Box, b: Box) -> float:
     """L-infinity distance between two boxes (0 if they touch or overlap)."""
     gaps = np.maximum(np.maximum(np.array(a.lo) - np.array(b.hi), np.array(b.lo) - np.array(a.hi)), 0.0)

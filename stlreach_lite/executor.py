@@ -24,6 +24,7 @@ from .grid import PAD_CELLS, GridSpec, check_memory
 from .meta import ENGINE_REVISION
 from .mra import MRAOptions, solves_full_enumeration, solves_with_sharing
 from .programme import (
+    Dwell,
     NaiveConjunctionWarning,
     Programme,
     SetRef,
@@ -33,6 +34,7 @@ from .programme import (
     compile_formula,
     end_anchored_horizon,
     horizon_family,
+    shares_constraints,
     with_horizon,
 )
 from .scenarios import Scenario
@@ -111,14 +113,14 @@ class Context:
             "engine_revision": ENGINE_REVISION,
         }
 
-    def solve(self, stage_label: str, times: np.ndarray, targets, constraints, terminal=None) -> np.ndarray:
+    def solve(self, stage_label: str, times: np.ndarray, reaches, constraints, terminal=None) -> np.ndarray:
         """One HJ solve on this context's grid, logged, with a progress bar over its intervals."""
         from tqdm.auto import tqdm
 
         if self.window is None:
             check_memory(self.grid, len(times))
         bar = tqdm(total=len(times) - 1, desc=stage_label, unit="interval", disable=not self.progress, leave=False)
-        out, steps, seconds, host = hjsolve.solve_stage(self.solver, self.h_state, times, targets, constraints,
+        out, steps, seconds, host = hjsolve.solve_stage(self.solver, self.h_state, times, reaches, constraints,
                                                         terminal, bar=bar)
         bar.close()
         self.solves.append(SolveRecord(stage_label, seconds, steps, host_seconds=host, points=int(np.prod(self.shape))))
@@ -256,7 +258,8 @@ def _stored_mra_log(hit: dict) -> list[MRARecord]:
 def _mra_record(prog: Programme) -> MRARecord:
     n = len(prog.obligations)
     return MRARecord(str(prog.formula), tuple(str(o.formula) for o in prog.obligations), prog.mra_plan.orderings,
-                     prog.mra_plan.stage_solves, solves_with_sharing(n), solves_full_enumeration(n))
+                     prog.mra_plan.stage_solves, solves_with_sharing(n, shares_constraints(prog.options)),
+                     solves_full_enumeration(n))
 
 
 # --------------------------------------------------------------------------------------------
@@ -277,9 +280,9 @@ def _dwell_window(ctx: Context, conj) -> tuple[slice, ...] | None:
     return tuple(window)
 
 
-def _dwell_targets(ctx: Context, stage: Stage, next_tube: np.ndarray, times: np.ndarray, span: slice,
+def _dwell_targets(ctx: Context, dwell: Dwell, next_tube: np.ndarray, times: np.ndarray, span: slice,
                    constraints: list[hjsolve.ArrayTerm]) -> np.ndarray:
-    """Target of a dwell stage at each arrival time ``s = times[k]``, ``k`` in ``span``, in its window:
+    """Target of a dwell reach at each arrival time ``s = times[k]``, ``k`` in ``span``, in its window:
     keep every ``psi`` of a disjunct over ``[s, s + d]`` (with the stage's constraints) and be in
     ``next_tube`` at ``s + d``.
 
@@ -287,7 +290,6 @@ def _dwell_targets(ctx: Context, stage: Stage, next_tube: np.ndarray, times: np.
     arrival times whose constraints are active alike are solved together (:func:`hjsolve.solve_batch`).
     Outside the sub-grid the dwell is impossible; there the target is the dwell set's own (positive,
     Lipschitz) value rather than a huge constant, which the HJ scheme would smear into the front."""
-    dwell = stage.dwell
     out = np.full((span.stop - span.start,) + ctx.shape, BIG, np.float32)
     for conj in dwell.disjuncts:
         d = dwell.duration(conj)
@@ -353,12 +355,14 @@ def _solve_stage(ctx: Context, stage: Stage, times: np.ndarray, tubes: dict[str,
         return out
     span = slice(first, end)
     constraints = [_array_term(ctx, t, tubes, span) for t in stage.constraints]
-    if stage.dwell is not None:
-        family = _dwell_targets(ctx, stage, tubes[stage.dwell.then], times, span, constraints)
-        targets = [hjsolve.ArrayTerm(family, stage.dwell.window, tube=True)]
-    else:
-        targets = [_array_term(ctx, t, tubes, span) for t in stage.targets]
-    out[span] = ctx.solve(stage.label, times[span], targets, constraints)
+    reaches = []
+    for reach in stage.reaches:
+        if reach.dwell is not None:
+            family = _dwell_targets(ctx, reach.dwell, tubes[reach.dwell.then], times, span, constraints)
+            reaches.append([hjsolve.ArrayTerm(family, reach.dwell.window, tube=True)])
+        else:
+            reaches.append([_array_term(ctx, t, tubes, span) for t in reach.targets])
+    out[span] = ctx.solve(stage.label, times[span], reaches, constraints)
     return out
 
 
@@ -389,7 +393,8 @@ def run(ctx: Context, prog: Programme):
     if prog.nodes:
         n = len(prog.obligations)
         if ctx.window is None:  # the widest level of the subset programme is alive with the stage's tubes
-            check_memory(ctx.grid, K, tubes=3 + math.comb(n, n // 2))
+            dwell_families = sum(o.dwells is not None for o in prog.obligations)  # one each, in a merged stage
+            check_memory(ctx.grid, K, tubes=3 + math.comb(n, n // 2) + dwell_families)
         last = _last_reads(prog)
         wanted = set(prog.parts) | set(prog.named.values())
         for index, node in enumerate(prog.nodes):

@@ -4,7 +4,8 @@ hj-reachability's own ``solve`` takes the postprocessor as a compile-time consta
 targets (tubes) would be baked into the program; here the same integrator (its upwind schemes and
 TVD Runge-Kutta steps) runs inside a ``lax.while_loop`` per stored time interval, and the target
 and constraint arrays at the interval's ends are passed as arguments, linearly interpolated in time
-in between. After every CFL step comes the reach-avoid projection
+in between (a stage with several reaches interpolates each reach's target, then takes their ``min``).
+After every CFL step comes the reach-avoid projection
 ``v <- max(min(v, h_T(t)), h_C(t))``. Window edges are stored times, so they are hit exactly.
 """
 
@@ -51,8 +52,9 @@ def _advance_fn():
             t, v, steps = carry
             t_next, v_next = settings.time_integrator(settings, dynamics, grid, t, v, t_to)
             w = (t_next - t_to) / span  # 1 at t_from, 0 at t_to
-            # a term equal at both ends of the interval needs no interpolation (and x + w * 0 == x)
-            target = target_to if static_target else target_to + w * (target_from - target_to)
+            # a term equal at both ends of the interval needs no interpolation (and x + w * 0 == x);
+            # a moving target is one row per reach, each interpolated before their min
+            target = target_to if static_target else jnp.min(target_to + w * (target_from - target_to), axis=0)
             constraint = constraint_to if static_constraint else constraint_to + w * (constraint_from - constraint_to)
             return t_next, jnp.maximum(jnp.minimum(v_next, target), constraint), steps + 1
 
@@ -100,46 +102,64 @@ def _constraint(h_state: np.ndarray, terms: list[ArrayTerm], k: int, during: tup
     return np.max([h_state, *(term.at(k) for term in terms if term.active(during))], axis=0).astype(np.float32)
 
 
-def solve_stage(solver: Solver, h_state: np.ndarray, times: np.ndarray, targets: list[ArrayTerm],
+def solve_stage(solver: Solver, h_state: np.ndarray, times: np.ndarray, reaches: list[list[ArrayTerm]],
                 constraints: list[ArrayTerm], terminal: np.ndarray | None = None,
                 bar=None) -> tuple[np.ndarray, int, float, float]:
     """One backward HJ solve over ``times``: the tube ``(len(times), *grid)`` (float32), the CFL steps,
     the seconds it took and the part of them spent on the host (terms, projections, copies).
 
-    The target at time ``t`` is the ``max`` of the target terms (all share one window) and exists only
-    while every target term is active; the constraint is the ``max`` of the active constraint terms
-    and of the state bounds ``h_state``. ``terminal`` (default: the target, or for a problem without
-    target the constraint alone) is what must hold at the last time.
+    The target at time ``t`` is the ``min`` over ``reaches`` of each reach's target: the ``max`` of its
+    terms (they share one window), which exists only while every one of them is active. The
+    constraint is the ``max`` of the active constraint terms and of the state bounds ``h_state``.
+    ``terminal`` (default: the target, or for a problem without target the constraint alone) is what
+    must hold at the last time.
     """
     shape = h_state.shape
     inactive_target = np.full(shape, BIG, np.float32)
 
-    def target_at(k: int, during: tuple[float, float]) -> np.ndarray:
-        if not targets or not all(term.active(during) for term in targets):
+    def reach_target(terms: list[ArrayTerm], k: int, during: tuple[float, float]) -> np.ndarray:
+        if not all(term.active(during) for term in terms):
             return inactive_target
-        return np.max([term.at(k) for term in targets], axis=0).astype(np.float32)
+        return np.max([term.at(k) for term in terms], axis=0).astype(np.float32)
+
+    moving = [terms for terms in reaches if any(term.tube for term in terms)]
+    still = [terms for terms in reaches if not any(term.tube for term in terms)]
+
+    def target_rows(k: int, during: tuple[float, float]) -> np.ndarray:
+        """One row per moving reach, and one for the ``min`` of the static ones (exact: they need no
+        interpolation)."""
+        rows = [reach_target(terms, k, during) for terms in moving]
+        if still:
+            rows.append(np.min([reach_target(terms, k, during) for terms in still], axis=0))
+        return np.stack(rows)
+
+    def target_at(k: int, during: tuple[float, float]) -> np.ndarray:
+        return np.min(target_rows(k, during), axis=0) if reaches else inactive_target
 
     def constraint_at(k: int, during: tuple[float, float]) -> np.ndarray:
         return _constraint(h_state, constraints, k, during)
 
     advance = _advance_fn()
-    static_target = not any(term.tube for term in targets)
+    static_target = not moving
     static_constraint = not any(term.tube for term in constraints)
     K = len(times)
     out = np.empty((K,) + shape, np.float32)
     start = time.perf_counter()
     at_end = (times[-1], times[-1])
     if terminal is None:  # without a target (an invariance problem) the constraint alone
-        terminal = target_at(K - 1, at_end) if targets else np.float32(-BIG)
-    v = np.maximum(np.minimum(terminal, target_at(K - 1, at_end)) if targets else terminal,
+        terminal = target_at(K - 1, at_end) if reaches else np.float32(-BIG)
+    v = np.maximum(np.minimum(terminal, target_at(K - 1, at_end)) if reaches else terminal,
                    constraint_at(K - 1, at_end)).astype(np.float32)
     out[-1] = v
     values = jnp.asarray(v)
     steps, in_solver = 0, 0.0
     for k in range(K - 2, -1, -1):
         during = (times[k], times[k + 1])
-        target_to, constraint_to = jnp.asarray(target_at(k, during)), jnp.asarray(constraint_at(k, during))
-        target_from = target_to if static_target else jnp.asarray(target_at(k + 1, during))
+        constraint_to = jnp.asarray(constraint_at(k, during))
+        if static_target:
+            target_to = target_from = jnp.asarray(target_at(k, during))
+        else:
+            target_to, target_from = jnp.asarray(target_rows(k, during)), jnp.asarray(target_rows(k + 1, during))
         constraint_from = constraint_to if static_constraint else jnp.asarray(constraint_at(k + 1, during))
         began = time.perf_counter()
         values, interval_steps = advance(
@@ -201,7 +221,7 @@ def solve_batch(solver: Solver, h_state: np.ndarray, times: np.ndarray, constrai
     """Backward solves over ``times`` of one problem without target (keep the constraints, then be in
     the terminal), for a stack of ``terminals`` at once: their values at ``times[0]``, the CFL steps of
     one of them and the seconds. The constraint terms are static and their windows the same for every
-    member: each member is then :func:`solve_stage` with ``targets=[]``, batched with ``jax.vmap``."""
+    member: each member is then :func:`solve_stage` with ``reaches=[]``, batched with ``jax.vmap``."""
     if any(term.tube for term in constraints):
         raise ValueError("batched solves take static constraint terms only")
 

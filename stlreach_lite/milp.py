@@ -592,7 +592,10 @@ def reference_plan(name: str) -> Plan:
 
 def ship_plans() -> list[Plan]:
     """Solve every plan of :data:`SHIPPED_PLANS` anew, to optimality, and store it with the package
-    (a maintainer's step, after an encoding change: ``python -m stlreach_lite ship-plans``)."""
+    (a maintainer's step, after an encoding change: ``python -m stlreach_lite ship-plans``), removing
+    shipped plans of questions no longer asked."""
+    from . import cache
+
     shipped = []
     for name, T, dt, x0, options in SHIPPED_PLANS:
         sc = get_scenario(name)
@@ -601,6 +604,9 @@ def ship_plans() -> list[Plan]:
             raise RuntimeError(f"the {name} plan at T = {T:g} s ended {p.status}, not optimal: nothing shipped")
         _save_plan(p, SHIPPED_PLANS_DIR)
         shipped.append(p)
+    current = {cache.entry_path("plans", p.question, SHIPPED_PLANS_DIR) for p in shipped}
+    for stale in set(SHIPPED_PLANS_DIR.glob("*.npz")) - current:
+        stale.unlink()
     return shipped
 
 

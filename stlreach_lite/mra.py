@@ -18,6 +18,17 @@ a dynamic programme over subsets ("suffix sharing", beyond the paper): orderings
 remaining obligations share one tube, ``N 2^{N-1}`` stage solves instead of the ``N! N`` of full
 enumeration, which :func:`plan` also offers (``share_suffixes=False``) and which gives the same set.
 
+When the stages of ``S`` share their constraint ``C_S`` (every pending until's constraint holds in
+each of them, ``until_scope="pending"``), their union is one reach-avoid problem: with
+``max(min_i a_i, c) = min_i max(a_i, c)`` and minima commuting in eq. (Bellman),
+
+.. math::
+
+    W_S = \min_{i \in S} \operatorname{RA}(\max(h_i, W_{S \setminus \{i\}}), C_S)
+        = \operatorname{RA}(\min_{i \in S} \max(h_i, W_{S \setminus \{i\}}), C_S),
+
+so one stage per subset, ``2^N - 1`` stage solves (``one_per_subset``).
+
 This module holds the combinatorics and the options; :mod:`stlreach_lite.programme` turns a plan
 into stage problems, :mod:`stlreach_lite.executor` solves them.
 """
@@ -56,8 +67,11 @@ class MRAOptions:
 TIME_INVARIANT_MRA = MRAOptions(time_coupling=False, until_scope="own")
 
 
-def solves_with_sharing(n: int) -> int:
-    """Stage solves of the subset programme: ``sum_k k C(n, k) = n 2^(n-1)``."""
+def solves_with_sharing(n: int, one_per_subset: bool = False) -> int:
+    """Stage solves of the subset programme: ``sum_k k C(n, k) = n 2^(n-1)``, or one per non-empty
+    subset, ``2^n - 1``."""
+    if one_per_subset:
+        return 2**n - 1
     return n * 2 ** (n - 1) if n else 0
 
 
@@ -67,14 +81,21 @@ def solves_full_enumeration(n: int) -> int:
 
 
 @dataclass(frozen=True)
+class PlannedReach:
+    """Reach obligation ``obligation``, then satisfy the tube named ``then``."""
+
+    obligation: int
+    then: str
+
+
+@dataclass(frozen=True)
 class PlannedStage:
-    """Reach obligation ``obligation`` with every one of ``pending`` still to do (it among them), then
-    satisfy the tube named ``then``; ``name`` is this stage's own tube."""
+    """With every obligation of ``pending`` still to do, reach one of ``reaches`` first (the ``min``
+    of their targets); ``name`` is this stage's own tube."""
 
     name: str
-    obligation: int
+    reaches: tuple[PlannedReach, ...]
     pending: frozenset[int]
-    then: str
 
 
 @dataclass(frozen=True)
@@ -89,9 +110,11 @@ class PlannedUnion:
 class MRAPlan:
     n: int
     share_suffixes: bool
+    one_per_subset: bool
     steps: tuple[PlannedStage | PlannedUnion, ...]  # in an order that solves each tube before it is read
     result: str
-    #: per first obligation (sharing) or per ordering (enumeration), the stage whose time-0 value it is
+    #: per first obligation (sharing, a stage per obligation) or per ordering (enumeration), the stage
+    #: whose time-0 value it is
     firsts: dict[int, str]
     orderings_by_stage: dict[tuple[int, ...], str]
 
@@ -108,9 +131,10 @@ def subset_name(subset: frozenset[int]) -> str:
     return "W{" + ",".join(str(i + 1) for i in sorted(subset)) + "}" if subset else "keep"
 
 
-def plan(n: int, share_suffixes: bool = True) -> MRAPlan:
+def plan(n: int, share_suffixes: bool = True, one_per_subset: bool = False) -> MRAPlan:
     """The stages of ``n`` reach obligations, each ordering a chain of stages ending in ``keep`` (the
-    tube that must hold once every obligation is done)."""
+    tube that must hold once every obligation is done). ``one_per_subset`` (with ``share_suffixes``,
+    for stages of a subset that share their constraint) merges the stages of each subset into one."""
     if n < 1:
         raise ValueError("MRA needs at least one reach obligation")
     steps: list = []
@@ -119,23 +143,27 @@ def plan(n: int, share_suffixes: bool = True) -> MRAPlan:
         firsts = {}
         for size in range(1, n + 1):
             for subset in map(frozenset, itertools.combinations(range(n), size)):
+                reaches = [PlannedReach(i, subset_name(subset - {i})) for i in sorted(subset)]
+                if one_per_subset:
+                    steps.append(PlannedStage(subset_name(subset), tuple(reaches), subset))
+                    continue
                 members = []
-                for i in sorted(subset):
-                    name = f"o{i + 1}|{subset_name(subset)}"
-                    steps.append(PlannedStage(name, i, subset, subset_name(subset - {i})))
+                for reach in reaches:
+                    name = f"o{reach.obligation + 1}|{subset_name(subset)}"
+                    steps.append(PlannedStage(name, (reach,), subset))
                     members.append(name)
                     if subset == everything:
-                        firsts[i] = name
+                        firsts[reach.obligation] = name
                 steps.append(PlannedUnion(subset_name(subset), tuple(members)))
-        return MRAPlan(n, True, tuple(steps), subset_name(everything), firsts, {})
+        return MRAPlan(n, True, one_per_subset, tuple(steps), subset_name(everything), firsts, {})
     chains = {}
     for order in itertools.permutations(range(n)):
         then = "keep"
         label = "".join(str(i + 1) for i in order)
         for position in range(n - 1, -1, -1):
             name = f"o{order[position] + 1}|order {label}[{position + 1}]"
-            steps.append(PlannedStage(name, order[position], frozenset(order[position:]), then))
+            steps.append(PlannedStage(name, (PlannedReach(order[position], then),), frozenset(order[position:])))
             then = name
         chains[order] = then
     steps.append(PlannedUnion("W{" + ",".join(str(i + 1) for i in range(n)) + "}", tuple(chains.values())))
-    return MRAPlan(n, False, tuple(steps), steps[-1].name, {}, chains)
+    return MRAPlan(n, False, False, tuple(steps), steps[-1].name, {}, chains)

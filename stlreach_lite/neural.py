@@ -478,9 +478,20 @@ def shipped_path(tube_key: str, settings: TrainingSettings | None = None) -> Pat
 
 
 def ship(net: ValueNetwork) -> Path:
-    """Store ``net``'s weights with the package (a maintainer's step; see :data:`NOTEBOOK_NETWORKS`)."""
+    """Store ``net``'s weights with the package (a maintainer's step; see :data:`NOTEBOOK_NETWORKS`),
+    replacing the network it ships for (same scenario, fidelity and penalty)."""
+    from .config import fidelity
+
+    torch = _torch()
     PRETRAINED_DIR.mkdir(exist_ok=True)
-    return _save_weights(net, shipped_path(net.tube.provenance.inputs_key, net.settings))
+    path = _save_weights(net, shipped_path(net.tube.provenance.inputs_key, net.settings))
+    same = (net.tube.scenario, fidelity(), net.settings.penalty)
+    for other in PRETRAINED_DIR.glob("*.pt"):
+        saved = torch.load(other, weights_only=True) if other != path else None
+        if saved is not None and (saved["tube"]["scenario"], saved["tube"]["fidelity"],
+                                  saved["settings"]["penalty"]) == same:
+            other.unlink()
+    return path
 
 
 def _calibrate(net: ValueNetwork) -> None:

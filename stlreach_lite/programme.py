@@ -19,6 +19,8 @@ so a stage is a target, a constraint and their time windows:
 - A conjunction of reach obligations (``F``/``U``) is the conflict of section 3.2.1: multiple
   reach-avoid over their orderings (:mod:`stlreach_lite.mra`), each stage's target intersected
   with the next stage's tube at the same time, ``h̄_T(t, x) = max(h_T, h_R)(t, x)`` (step 2).
+  Stages with the same pending obligations and constraint are one stage whose target is the
+  ``min`` of their targets (:mod:`stlreach_lite.mra`; each target is one :class:`Reach`).
 - A target that is a disjunction of dwells ``G[0,d] psi`` (``F[0,5] (G[0,5] T1 | G[0,5] T2)``)
   ends in the next stage's tube at the end of the dwell, ``s + d``, not at the arrival time ``s``:
   its target at ``s`` is one small solve per arrival time (beyond the paper).
@@ -104,41 +106,58 @@ class Dwell:
 
 
 @dataclass(frozen=True)
-class Stage:
-    """One backward HJ problem. The target at time ``t`` is the ``max`` of the target terms (it exists
-    only while every one is active) or the dwell family; the constraint is the ``max`` of the active
-    constraint terms and the state bounds. Without a target (the keep stage) the constraint alone
-    must hold at the end.
+class Reach:
+    """One way to leave a stage: reach obligation ``obligation``'s target. The target at time ``t`` is
+    the ``max`` of the target terms (it exists only while every one is active) or the dwell family;
+    after ``active_until`` it is never active."""
 
-    ``active_until``: the last time the target can be active. After it the tube is ``+BIG``
+    obligation: int
+    targets: tuple[Term, ...]
+    active_until: float
+    dwell: Dwell | None = None
+
+    @property
+    def reads(self) -> tuple[TubeRead, ...]:
+        found = [t.source for t in self.targets if isinstance(t.source, TubeRead)]
+        if self.dwell is not None:
+            found.append(TubeRead(self.dwell.then, "s + d"))
+        return tuple(found)
+
+    def __str__(self) -> str:
+        return str(self.dwell) if self.dwell is not None else " & ".join(map(str, self.targets))
+
+
+@dataclass(frozen=True)
+class Stage:
+    """One backward HJ problem. Its target at time ``t`` is the ``min`` over its reaches' targets; the
+    constraint is the ``max`` of the active constraint terms and the state bounds. Without reaches
+    (the keep stage) the constraint alone must hold at the end.
+
+    ``active_until``: the last time a target can be active. After it the tube is ``+BIG``
     (nothing feasible). ``needed_from``: the first time any reader asks for the tube (the result
     from 0; a dwell that ends in it from its earliest end). The stage is solved backward over
     ``[needed_from, active_until]`` only: no value outside is ever read."""
 
     name: str
     label: str  # what it solves, for progress bars and the solve log
-    targets: tuple[Term, ...]
+    reaches: tuple[Reach, ...]
     constraints: tuple[Term, ...]
     active_until: float
-    dwell: Dwell | None = None
     needed_from: float = 0.0
-    obligation: int | None = None
     pending: frozenset[int] = frozenset()
 
     @property
     def reads(self) -> tuple[TubeRead, ...]:
-        found = [t.source for t in self.targets + self.constraints if isinstance(t.source, TubeRead)]
-        if self.dwell is not None:
-            found.append(TubeRead(self.dwell.then, "s + d"))
-        return tuple(found)
+        found = [t.source for t in self.constraints if isinstance(t.source, TubeRead)]
+        return tuple(found) + tuple(r for reach in self.reaches for r in reach.reads)
 
     def __str__(self) -> str:
-        if self.dwell is not None:
-            target = str(self.dwell)
-        elif self.targets:
-            target = " & ".join(map(str, self.targets))
-        else:
+        if not self.reaches:
             target = "none (keep the constraint to the end)"
+        elif len(self.reaches) == 1:
+            target = str(self.reaches[0])
+        else:
+            target = "min(" + "; ".join(f"o{r.obligation + 1}: {r}" for r in self.reaches) + ")"
         constraint = " & ".join(["bounds", *map(str, self.constraints)])
         span = (f"[{self.needed_from:g}, {self.active_until:g}] s" if self.needed_from <= self.active_until
                 else "nothing (never active when read)")
@@ -209,11 +228,12 @@ class Programme:
                 found.append(formula)
 
         for stage in self.stages:
-            for term in stage.targets + stage.constraints:
+            terms = stage.constraints + tuple(t for reach in stage.reaches for t in reach.targets)
+            for term in terms:
                 if isinstance(term.source, SetRef):
                     visit(term.source.formula)
-            if stage.dwell:
-                for conj in stage.dwell.disjuncts:
+            for reach in stage.reaches:
+                for conj in reach.dwell.disjuncts if reach.dwell else ():
                     for g in conj:
                         visit(g.child)
         return tuple(found)
@@ -223,10 +243,13 @@ class Programme:
         if self.obligations:
             names = "; ".join(f"o{i + 1} = {o.formula}" for i, o in enumerate(self.obligations))
             p = self.mra_plan
-            how = "suffix sharing" if p.share_suffixes else "full enumeration"
+            how = ("one stage per subset" if p.one_per_subset else
+                   "suffix sharing" if p.share_suffixes else "full enumeration")
             lines.append(f"MRA over {len(self.obligations)} obligations ({names}): {p.orderings} orderings, "
-                         f"{p.stage_solves} stage solves by {how} (sharing {mra.solves_with_sharing(p.n)}, "
-                         f"enumeration {mra.solves_full_enumeration(p.n)}); {describe_options(self.options)}")
+                         f"{p.stage_solves} stage solves by {how} (one per subset "
+                         f"{mra.solves_with_sharing(p.n, one_per_subset=True)}, a stage per obligation "
+                         f"{mra.solves_with_sharing(p.n)}, enumeration {mra.solves_full_enumeration(p.n)}); "
+                         f"{describe_options(self.options)}")
         for node in ((self.keep,) if self.keep else ()) + self.nodes:
             lines.append("  " + str(node))
         combined = [*self.parts, *(f"[{f}]" for f in self.separate)]
@@ -337,7 +360,7 @@ def compile_formula(formula: stl.Formula, options: MRAOptions | None = None) -> 
     named: dict[str, str] = {}
     plan = None
     if obligations:
-        plan = mra.plan(len(obligations), options.share_suffixes)
+        plan = mra.plan(len(obligations), options.share_suffixes, one_per_subset=shares_constraints(options))
         active = {"keep": horizon}
         for step in plan.steps:
             if isinstance(step, mra.PlannedUnion):
@@ -359,25 +382,36 @@ def compile_formula(formula: stl.Formula, options: MRAOptions | None = None) -> 
                      obligations=tuple(obligations), options=options, mra_plan=plan, named=named)
 
 
+def shares_constraints(options: MRAOptions) -> bool:
+    """Whether the stages of one subset of pending obligations share their constraint (and so merge
+    into one stage, :func:`stlreach_lite.mra.plan`'s ``one_per_subset``): every pending until's
+    constraint holds in each of them."""
+    return options.share_suffixes and options.until_scope == "pending"
+
+
 def _mra_stage(step: mra.PlannedStage, obligations: list[Obligation], always: list[Term], options: MRAOptions,
                active: dict[str, float], horizon: float) -> Stage:
-    """The stage policy: reach obligation ``step.obligation`` with ``step.pending`` still to do."""
-    o = obligations[step.obligation]
-    scope = step.pending if options.until_scope == "pending" else {step.obligation}
+    """The stage policy: reach one of ``step.reaches`` first, with ``step.pending`` still to do."""
+    scope = step.pending if options.until_scope == "pending" else {r.obligation for r in step.reaches}
     constraints = tuple(always) + tuple(Term(obligations[j].constraint, (0.0, obligations[j].window[1]))
                                         for j in sorted(scope) if obligations[j].constraint is not None)
+    reaches = tuple(_reach(obligations[r.obligation], r, options, active, horizon) for r in step.reaches)
     rest = len(step.pending) - 1
-    label = f"{o.formula}" + (f" then {rest} more" if rest else "")
-    common = dict(obligation=step.obligation, pending=step.pending)
+    first = " or ".join(str(obligations[r.obligation].formula) for r in step.reaches)
+    label = first + (f" then {rest} more" if rest else "")
+    return Stage(step.name, label, reaches, constraints, max(r.active_until for r in reaches), pending=step.pending)
+
+
+def _reach(o: Obligation, planned: mra.PlannedReach, options: MRAOptions, active: dict[str, float],
+           horizon: float) -> Reach:
+    i, then = planned.obligation, planned.then
     if not options.time_coupling:
-        targets = (Term(o.target, o.window), Term(TubeRead(step.then, "0"), o.window))
-        return Stage(step.name, label, targets, constraints, o.window[1], **common)
+        return Reach(i, (Term(o.target, o.window), Term(TubeRead(then, "0"), o.window)), o.window[1])
     if o.dwells is not None:
         # the dwell target exists at arrival times s with s + d within the horizon
         until = min(o.window[1], horizon - min(max(g.b for g in conj) for conj in o.dwells))
-        return Stage(step.name, label, (), constraints, until, dwell=Dwell(o.dwells, o.window, step.then), **common)
-    targets = (Term(o.target, o.window), Term(TubeRead(step.then, "t"), o.window))
-    return Stage(step.name, label, targets, constraints, min(o.window[1], active[step.then]), **common)
+        return Reach(i, (), until, dwell=Dwell(o.dwells, o.window, then))
+    return Reach(i, (Term(o.target, o.window), Term(TubeRead(then, "t"), o.window)), min(o.window[1], active[then]))
 
 
 def _with_needed_times(keep: Stage | None, nodes: list[Stage | Union], results: set[str]):
@@ -389,14 +423,13 @@ def _with_needed_times(keep: Stage | None, nodes: list[Stage | Union], results: 
             for member in node.members:
                 needed[member] = min(needed.get(member, math.inf), start)
             continue
-        for term in node.targets + node.constraints:
+        for term in node.constraints + tuple(t for reach in node.reaches for t in reach.targets):
             if isinstance(term.source, TubeRead):
                 at = 0.0 if term.source.at == "0" else start
                 needed[term.source.node] = min(needed.get(term.source.node, math.inf), at)
-        if node.dwell is not None:
-            shortest = min(node.dwell.duration(conj) for conj in node.dwell.disjuncts)
-            then = node.dwell.then
-            needed[then] = min(needed.get(then, math.inf), max(start, node.dwell.window[0]) + shortest)
+        for dwell in (reach.dwell for reach in node.reaches if reach.dwell is not None):
+            shortest = min(dwell.duration(conj) for conj in dwell.disjuncts)
+            needed[dwell.then] = min(needed.get(dwell.then, math.inf), max(start, dwell.window[0]) + shortest)
     nodes = [dataclasses.replace(n, needed_from=needed.get(n.name, math.inf)) for n in nodes]
     if keep is not None:
         keep = dataclasses.replace(keep, needed_from=needed.get("keep", math.inf))

@@ -7,7 +7,7 @@ import threading
 import numpy as np
 import pytest
 
-from stlreach_lite import cache, meta
+from stlreach_lite import cache, executor, meta, reach, scenarios
 
 
 @pytest.fixture(autouse=True)
@@ -15,13 +15,15 @@ def private_cache(tmp_path, monkeypatch):
     monkeypatch.setenv("STLREACH_CACHE_DIR", str(tmp_path / "cache"))
 
 
-def test_the_key_changes_with_the_inputs_and_the_engine_revision(monkeypatch):
+def test_the_key_changes_with_the_inputs_and_a_tube_key_with_the_engine_revision(monkeypatch):
     inputs = {"what": "F[0,1] A", "grid": [[31, 31], 2]}
     before = cache.key(inputs)
     assert cache.key(dict(inputs)) == before
     assert cache.key({**inputs, "what": "F[0,2] A"}) != before
-    monkeypatch.setattr(cache, "ENGINE_REVISION", meta.ENGINE_REVISION + 1)
-    assert cache.key(inputs) != before
+    sc = scenarios.get("conflict")
+    tube_before = reach.tube_key(sc, sc.spec(10))
+    monkeypatch.setattr(executor, "ENGINE_REVISION", meta.ENGINE_REVISION + 1)
+    assert reach.tube_key(sc, sc.spec(10)) != tube_before
 
 
 def test_a_truncated_entry_is_a_miss_and_is_overwritten():

@@ -51,7 +51,7 @@ def test_conflict_toy_mra_equals_the_brute_force_truth():
     a, b = sc.regions["A"], sc.regions["B"]
     assert_matches_visit_time(sc, tube, lambda x: closed_form.visit_both_time(x, a, b, samples=201), T, "F A & F B")
     log = tube.provenance.mra[0]
-    assert log.orderings == 2 and log.stage_solves == 4
+    assert log.orderings == 2 and log.stage_solves == 3  # keep, W{1}, W{2}, W{1,2}
 
 
 def test_dwell_obligation_ends_in_the_next_tube():
@@ -103,29 +103,29 @@ def test_mra_is_within_the_naive_intersection_and_time_coupling_within_the_paper
     assert not np.any(coupled & ~paper), f"time-coupled larger than time-invariant at {np.sum(coupled & ~paper)}"
 
 
-def test_suffix_sharing_gives_the_same_set_as_full_enumeration_with_fewer_solves():
+def test_one_stage_per_subset_and_full_enumeration_against_the_three_target_truth():
     boxes = {"A": Box.from_extent(-4, -3, 2, 3), "B": Box.from_extent(2.5, 3.5, 2, 3),
              "C": Box.from_extent(-0.5, 0.5, -4, -3)}
     sc = toy(boxes)
-    spec = "F[0,12] A & F[0,12] B & F[0,12] C"
-    shared = reach.feasible_set(sc, spec, progress=False)
+    T, spec = 12.0, "F[0,12] A & F[0,12] B & F[0,12] C"
+    merged = reach.feasible_set(sc, spec, progress=False)
     full = reach.feasible_set(sc, spec, progress=False, mra_options=reach.MRAOptions(share_suffixes=False))
-    s_log, f_log = shared.provenance.mra[0], full.provenance.mra[0]
-    assert s_log.stage_solves == mra.solves_with_sharing(3) == 12
-    assert f_log.stage_solves == mra.solves_full_enumeration(3) == 18
-    grid, _, inside, a = on_grid(sc, shared)
-    _, _, _, b = on_grid(sc, full)
-    # the same set up to the scheme: min over orderings and the (non-linear) WENO update commute only
-    # approximately, so values differ by a fraction of a cell and only points on the boundary flip
-    cell = grid.spacing.max()
-    gap = np.abs(shared.values[0] - full.values[0])[inside]
-    print(f"\nsharing vs full enumeration: largest value gap {gap.max() / cell:.2f} cells")
-    assert gap.max() < 0.5 * cell
-    flipped = (a != b) & inside
-    assert np.all(np.abs(shared.values[0][flipped]) < 0.25 * cell)
-    assert flipped.sum() < 0.05 * (a & inside).sum()
-    assert 0 < (a & inside).sum() < inside.sum()
+    assert merged.provenance.mra[0].stage_solves == mra.solves_with_sharing(3, one_per_subset=True) == 7
+    assert full.provenance.mra[0].stage_solves == mra.solves_full_enumeration(3) == 18
     assert len(full.parts) == 6  # one time-0 value per ordering
+    grid, flat, inside, _ = on_grid(sc, merged)
+    truth_time = closed_form.visit_all_time(flat, list(boxes.values())).reshape(inside.shape)
+    truth, cell = truth_time <= T, grid.spacing.max()
+    for label, tube in (("one stage per subset", merged), ("full enumeration", full)):
+        ours = on_grid(sc, tube)[3]
+        result = reach.compare_sets(ours, truth, inside, margin_cells=1)
+        false_feasible, false_infeasible = ours & ~truth & inside, ~ours & truth & inside
+        print(f"\n{label}: {result.summary()}")
+        assert 0 < result.true_feasible < result.points
+        # never feasible where the truth is not (beyond a cell); three chained stages of
+        # Lax-Friedrichs dissipation lose boundary states, within 3.5 cells of the true boundary
+        assert np.all(truth_time[false_feasible] - T <= cell)
+        assert np.all(T - truth_time[false_infeasible] <= 3.5 * cell)
 
 
 def test_until_constraint_holds_in_every_stage_until_its_own_target():
@@ -147,6 +147,7 @@ def test_until_constraint_holds_in_every_stage_until_its_own_target():
 
 def test_mra_counts():
     assert [mra.solves_with_sharing(n) for n in (1, 2, 3, 4)] == [1, 4, 12, 32]
+    assert [mra.solves_with_sharing(n, one_per_subset=True) for n in (1, 2, 3, 4)] == [1, 3, 7, 15]
     assert [mra.solves_full_enumeration(n) for n in (1, 2, 3, 4)] == [1, 4, 18, 96]
     with pytest.raises(ValueError, match="until_scope"):
         reach.MRAOptions(until_scope="some")

@@ -22,47 +22,62 @@ def stage(prog, name: str) -> Stage:
     return next(s for s in prog.stages if s.name == name)
 
 
-def test_two_reach_obligations_give_the_subset_programme():
+def targets(stage: Stage, obligation: int) -> list[str]:
+    """The target terms of the reach of ``obligation`` (1-based, as the stage names count)."""
+    return [str(t.source) for t in next(r for r in stage.reaches if r.obligation == obligation - 1).targets]
+
+
+def test_two_reach_obligations_give_one_stage_per_subset():
     prog = compiled("F[0,7] A & F[0,7] B")
-    assert [s.name for s in prog.stages] == ["keep", "o1|W{1}", "o2|W{2}", "o1|W{1,2}", "o2|W{1,2}"]
+    assert [s.name for s in prog.stages] == ["keep", "W{1}", "W{2}", "W{1,2}"]
+    assert not any(isinstance(n, Union) for n in prog.nodes)
     assert prog.parts == ("W{1,2}",)
-    top = next(n for n in prog.nodes if isinstance(n, Union) and n.name == "W{1,2}")
+    # A first while B's tube (read at the same time t) still holds, or B first while A's does
+    top = stage(prog, "W{1,2}")
+    assert [r.obligation for r in top.reaches] == [0, 1]
+    assert targets(top, 1) == ["A", "W{2}(t)"] and targets(top, 2) == ["B", "W{1}(t)"]
+    assert stage(prog, "W{1}").reads == (TubeRead("keep", "t"),)
+    assert prog.mra_plan.stage_solves == mra.solves_with_sharing(2, one_per_subset=True) == 3
+
+
+def test_a_stage_per_obligation_full_enumeration_and_the_time_invariant_variant():
+    # with until constraints in their own stage only, the stages of a subset differ: one per obligation
+    per_obligation = compiled("F[0,7] A & F[0,7] B", until_scope="own")
+    assert [s.name for s in per_obligation.stages] == ["keep", "o1|W{1}", "o2|W{2}", "o1|W{1,2}", "o2|W{1,2}"]
+    top = next(n for n in per_obligation.nodes if isinstance(n, Union) and n.name == "W{1,2}")
     assert top.members == ("o1|W{1,2}", "o2|W{1,2}")
-    # A first: reach A while B's tube (read at the same time t) still holds
-    first_a = stage(prog, "o1|W{1,2}")
-    assert [str(t.source) for t in first_a.targets] == ["A", "W{2}(t)"]
-    assert stage(prog, "o1|W{1}").reads == (TubeRead("keep", "t"),)
-    assert prog.mra_plan.stage_solves == mra.solves_with_sharing(2) == 4
-    assert set(prog.named) == {"first F[0,7] A", "first F[0,7] B"}
-
-
-def test_full_enumeration_and_the_time_invariant_variant():
+    assert set(per_obligation.named) == {"first F[0,7] A", "first F[0,7] B"}
+    assert per_obligation.mra_plan.stage_solves == mra.solves_with_sharing(2) == 4
     full = compiled("F[0,7] A & F[0,7] B & F[0,7] C", share_suffixes=False)
     assert full.mra_plan.stage_solves == mra.solves_full_enumeration(3) == 18
     assert len(full.named) == 6 and all(label.startswith("order ") for label in full.named)
     invariant = reach.programme(SC, "F[0,7] A & F[0,7] B", reach.TIME_INVARIANT_MRA)
-    assert [str(t.source) for t in stage(invariant, "o1|W{1,2}").targets] == ["A", "W{2}(0)"]
+    assert targets(stage(invariant, "o1|W{1,2}"), 1) == ["A", "W{2}(0)"]
 
 
 def test_an_until_constraint_holds_until_its_own_target():
     text = "(!D U[0,12] K) & F[0,12] B"
     pending, own = compiled(text), compiled(text, until_scope="own")
-    b_first = "o2|W{1,2}"  # B first, K still to do: the until's constraint !D must hold on the way
-    assert "!D" in [str(t.source) for t in stage(pending, b_first).constraints]
-    assert "!D" not in [str(t.source) for t in stage(own, b_first).constraints]
-    assert "!D" not in [str(t.source) for t in stage(pending, "o2|W{2}").constraints]  # K already done
-    assert [str(t.source) for t in stage(pending, "o1|W{1}").constraints] == ["!D"]
+    # with K still to do, the until's constraint !D holds on the way to B (the merged stage), and
+    # in the paper's pairing only in K's own stage
+    assert "!D" in [str(t.source) for t in stage(pending, "W{1,2}").constraints]
+    assert "!D" not in [str(t.source) for t in stage(own, "o2|W{1,2}").constraints]
+    assert "!D" in [str(t.source) for t in stage(own, "o1|W{1,2}").constraints]
+    assert "!D" not in [str(t.source) for t in stage(pending, "W{2}").constraints]  # K already done
+    assert [str(t.source) for t in stage(pending, "W{1}").constraints] == ["!D"]
 
 
 def test_a_dwell_ends_in_the_next_tube_and_its_stage_is_solved_over_its_window_only():
     prog = compiled("F[0,3] G[0,2] A & F[0,9] B")
-    dwell_first = stage(prog, "o1|W{1,2}")
-    assert dwell_first.dwell is not None and dwell_first.dwell.then == "W{2}"
-    assert dwell_first.dwell.window == (0.0, 3.0) and dwell_first.dwell.duration(dwell_first.dwell.disjuncts[0]) == 2
-    assert dwell_first.active_until == 3.0
+    top = stage(prog, "W{1,2}")
+    dwell = top.reaches[0].dwell
+    assert dwell is not None and dwell.then == "W{2}"
+    assert dwell.window == (0.0, 3.0) and dwell.duration(dwell.disjuncts[0]) == 2
+    assert top.reaches[0].active_until == 3.0
     # B first, then the dwell: B's target meets the dwell's tube, which is +BIG after 3 s
-    assert stage(prog, "o2|W{1,2}").active_until == 3.0
-    assert stage(prog, "o2|W{2}").active_until == 9.0 and stage(prog, "keep").active_until == 9.0
+    assert top.reaches[1].active_until == 3.0 and top.active_until == 3.0
+    assert stage(prog, "W{2}").active_until == 9.0 and stage(prog, "keep").active_until == 9.0
+    assert TubeRead("W{2}", "s + d") in top.reads and TubeRead("W{1}", "t") in top.reads
 
 
 def test_a_nested_spec_compiles_inside_out():
@@ -81,8 +96,9 @@ def test_scenario_one_prints_one_line_per_stage_without_jax():
             "sc = scenarios.get('either_or'); print(reach.programme(sc, sc.spec(10)))\n")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     lines = out.splitlines()
-    assert sum(line.strip().startswith(("keep", "o1|", "o2|")) for line in lines) == 5
-    assert any("dwell (G[0,5] T1 | G[0,5] T2)" in line and "then W{2}(s + d)" in line for line in lines)
+    assert sum(line.strip().startswith(("keep", "W{")) for line in lines) == 4
+    assert any(line.strip().startswith("W{1,2}") and "dwell (G[0,5] T1 | G[0,5] T2)" in line
+               and "then W{2}(s + d)" in line and "goal on [0, 10] & W{1}(t)" in line for line in lines)
     assert lines[-1] == "result: W{1,2}"
 
 
