@@ -6,12 +6,13 @@ time. Beyond it, the engine (``reach.MRAOptions``)
 
 - holds an until's constraint in every stage up to its own target (``until_scope="pending"``; the
   paper's ``"own"`` holds it in its own stage only, so a later stage may cross a closed door);
-- shares the tube of orderings with the same remaining obligations (``share_suffixes``: the same
-  sets by construction, fewer stage solves).
+- shares the tube of orderings with the same remaining obligations (``share_suffixes``), solved as
+  one stage per subset when the subset's stages share their constraint (the same sets in exact
+  arithmetic, fewer stage solves).
 
 For each scenario it prints the feasible share of the map at rest and of the whole grid at t = 0
-with the engine's default and with the paper's until scope, and the stage solves with and without
-suffix sharing, and adds one row per scenario to ``paper_figures/REPORT.md`` (its fidelity column
+with the engine's default and with the paper's until scope, and the stage solves of each against
+those of full enumeration, and adds one row per scenario to ``paper_figures/REPORT.md`` (its fidelity column
 says which fidelity made it). Scenario 1 has no until: its two variants are the same programme.
 
     .venv/bin/python benchmarks/bench_extensions.py            # fast
@@ -32,7 +33,7 @@ def main(fidelity: str) -> None:
     os.environ["STLREACH_FIDELITY"] = fidelity
     os.environ.setdefault("STLREACH_FIGURES_DIR", str(Path(__file__).resolve().parents[1] / "paper_figures"))
     from stlreach_lite import reach, report, scenarios
-    from stlreach_lite.mra import solves_full_enumeration, solves_with_sharing
+    from stlreach_lite.mra import solves_full_enumeration
 
     print(f"{fidelity} fidelity, {os.cpu_count()} cores")
     print(f"{'scenario':>13} | {'T':>3} | {'until scope':>15} | {'rest share':>10} | {'t = 0 share':>11} | seconds"
@@ -40,19 +41,20 @@ def main(fidelity: str) -> None:
     for name, T in CASES.items():
         sc = scenarios.get(name)
         spec = sc.spec(T)
-        programme = reach.programme(sc, spec)
-        n = len(programme.obligations)
+        n = len(reach.programme(sc, spec).obligations)
         has_until = "U[" in str(spec)
-        found = {}
+        found, stages = {}, {}
         for scope in ("pending", "own") if has_until else ("pending",):
+            options = reach.MRAOptions(until_scope=scope)
+            stages[scope] = reach.programme(sc, spec, options).mra_plan.stage_solves
             start = time.perf_counter()
-            tube = reach.feasible_set(sc, spec, mra_options=reach.MRAOptions(until_scope=scope), progress=False)
+            tube = reach.feasible_set(sc, spec, mra_options=options, progress=False)
             seconds = time.perf_counter() - start
             rest, whole = tube.rest_fraction(), tube.feasible_fraction()
             found[scope] = (rest, whole)
             label = scope + (" (ours)" if scope == "pending" else " (paper)")
             print(f"{name:>13} | {T:>3g} | {label:>15} | {rest:>10.4f} | {whole:>11.4f} | {seconds:>7.1f} | "
-                  f"{solves_with_sharing(n)} / {solves_full_enumeration(n)}", flush=True)
+                  f"{stages[scope]} / {solves_full_enumeration(n)}", flush=True)
         ours = found["pending"]
         paper = found.get("own", ours)
         report.add_row("bench_extensions", "Sec. 3.2.1, beyond the paper",
@@ -60,7 +62,7 @@ def main(fidelity: str) -> None:
                        "-", f"{ours[0]:.4f} / {ours[1]:.4f} vs {paper[0]:.4f} / {paper[1]:.4f}",
                        ("until constraints held up to their own target in every stage; " if has_until else
                         "no until: the same programme; ")
-                       + f"suffix sharing (exact): {solves_with_sharing(n)} stage solves instead of "
+                       + f"one stage per subset: {stages['pending']} stage solves instead of "
                        f"{solves_full_enumeration(n)}; benchmarks/bench_extensions.py")
     report.write_report()
 

@@ -1,5 +1,5 @@
 """Per scenario, in one fidelity: the grid, the reach obligations, the MRA orderings, the stage solves
-with and without suffix sharing, the seconds (one run, compilation included, the cache not read) and
+against those of full enumeration, the seconds (one run, compilation included, the cache not read) and
 the peak resident memory. Each scenario runs in its own process so that peaks do not mix. The tube
 it solves is stored in the cache (the cases are notebook 04's), so a benchmark run serves the notebook.
 
@@ -33,7 +33,7 @@ def run_one(fidelity: str, name: str) -> None:
           f"{len(tube.times)} stored times, {seconds:.1f} s (compilation included), peak RSS {peak:.2f} GiB")
     for m in tube.provenance.mra:
         print(f"   {len(m.obligations)} obligations ({'; '.join(m.obligations)}): {m.orderings} orderings, "
-              f"stage solves {m.with_sharing} with suffix sharing / {m.full_enumeration} without")
+              f"stage solves {m.stage_solves} / {m.full_enumeration} by full enumeration")
     print(f"   {len(tube.provenance.solves)} HJ solves in all (nested sets and dwell sub-problems included), "
           f"{tube.provenance.solver_steps} solver steps")
 

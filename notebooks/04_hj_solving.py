@@ -98,8 +98,9 @@ plt.show()
 #
 # Before solving, the spec is compiled to stage problems (section 3.2.1): for scenario 1 at
 # $T = 10$ s, the invariance stage `keep` ($G_{[0,10]} \neg O$ must still hold once both obligations
-# are done), then each obligation alone (`W{1}`, `W{2}`: what remains after the other), then each
-# ordering's first stage, whose union `W{1,2}` is the BRT. The dwell
+# are done), then each obligation alone (`W{1}`, `W{2}`: what remains after the other), then
+# `W{1,2}`, the BRT: one stage whose target is the `min` of its two reaches (the dwell, ending in
+# `W{2}`, or the goal while `W{1}` holds), since both orderings share its constraint. The dwell
 # $\Diamond_{[0,5]}(\Box_{[0,5]} T_1 \vee \Box_{[0,5]} T_2)$ ends in the next stage's tube at the
 # end of the dwell, $s + 5$; each stage is solved only over the times it is read (`keep` and
 # `W{2}` from 5 s on: only a dwell that ends there reads them).

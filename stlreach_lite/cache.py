@@ -3,8 +3,8 @@
 A key is the SHA-256 of a canonical JSON rendering of the inputs (scenario geometry and bounds,
 spec text, grid, times, solver settings) plus the library's version and the storage format, so a
 changed input never returns a stale result. What depends on the reachability engine says so in its
-inputs: a tube's carry :data:`stlreach_lite.meta.ENGINE_REVISION`, a network's its tube's key; a
-MILP plan does not change with the engine. An entry that cannot be read (a truncated file, say) is
+inputs: a tube's inputs carry :data:`stlreach_lite.meta.ENGINE_REVISION`, a network's key holds its
+tube's; a MILP plan does not change with the engine. An entry that cannot be read (a truncated file, say) is
 a miss: a warning, then the caller recomputes and overwrites it. Each writer writes its own
 temporary file and renames it into place. Arrays are stored with ``np.savez`` and read back with
 ``np.load(..., allow_pickle=False)``; the inputs travel with them as JSON text for inspection.

@@ -34,7 +34,6 @@ from .programme import (
     compile_formula,
     end_anchored_horizon,
     horizon_family,
-    shares_constraints,
     with_horizon,
 )
 from .scenarios import Scenario
@@ -258,7 +257,7 @@ def _stored_mra_log(hit: dict) -> list[MRARecord]:
 def _mra_record(prog: Programme) -> MRARecord:
     n = len(prog.obligations)
     return MRARecord(str(prog.formula), tuple(str(o.formula) for o in prog.obligations), prog.mra_plan.orderings,
-                     prog.mra_plan.stage_solves, solves_with_sharing(n, shares_constraints(prog.options)),
+                     prog.mra_plan.stage_solves, solves_with_sharing(n, prog.options.until_scope == "pending"),
                      solves_full_enumeration(n))
 
 

@@ -212,7 +212,8 @@ class Programme:
     obligations: tuple[Obligation, ...] = ()
     options: MRAOptions = field(default_factory=MRAOptions)
     mra_plan: mra.MRAPlan | None = None
-    #: label -> node whose time-0 value is kept beside the result ("first F[0,10] goal", "order A -> B")
+    #: label -> node whose time-0 value is kept beside the result, where the plan has one node per
+    #: ordering or first obligation ("order A -> B", "first F[0,10] goal")
     named: dict[str, str] = field(default_factory=dict)
 
     @property

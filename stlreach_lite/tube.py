@@ -53,7 +53,7 @@ class MRARecord:
     obligations: tuple[str, ...]
     orderings: int
     stage_solves: int
-    with_sharing: int
+    with_sharing: int  # with suffix sharing: one stage per subset, or per obligation and subset ("own" scope)
     full_enumeration: int
 
 
@@ -180,7 +180,7 @@ class Tube:
         for m in p.mra:
             lines.append(f"MRA over {len(m.obligations)} obligations ({'; '.join(m.obligations)}): "
                          f"{m.orderings} orderings, {m.stage_solves} stage solves "
-                         f"(suffix sharing: {m.with_sharing}, full enumeration: {m.full_enumeration})")
+                         f"(with sharing: {m.with_sharing}, full enumeration: {m.full_enumeration})")
         groups: dict[str, list[SolveRecord]] = {}
         for s in p.solves:
             groups.setdefault(s.name + (" (cached)" if s.cached else ""), []).append(s)

@@ -4,11 +4,11 @@ their default mission times on the fast fidelity's grids.
 The reference holds each tube's values at 4,000 seeded (time, grid node) pairs and its feasible
 count at t = 0 (``tests/data/engine_reference.npz``). Revision 2's reference was reproduced exactly
 (max abs difference 0 at every sample) by the engine split into a programme and an executor, and
-with each stage solved only over the times it is read and active. Revision 4 (one MRA stage per
-subset) changes results on purpose, at the boundary (the merged stage rounds differently from a
-union of stages); its reference was written anew. Two later changes alter float32 rounding only: the dwell sub-problems
-batched with ``jax.vmap`` (XLA fuses the batched program differently; up to 9e-5) and the
-closed-form Hamiltonian (up to 2e-4 near the zero level). Rounding grows where the value is far
+with each stage solved only over the times it is read and active; two changes then altered float32
+rounding only: the dwell sub-problems batched with ``jax.vmap`` (XLA fuses the batched program
+differently; up to 9e-5) and the closed-form Hamiltonian (up to 2e-4 near the zero level).
+Revision 4 (one MRA stage per subset) changes results on purpose, at the boundary (one merged stage
+rounds differently from a union of stages); its reference was written anew. Rounding grows where the value is far
 from zero (far from every target, and inside walls, where the keep-out floor, 1.0 on the door map,
 puts a jump: up to 0.4 over the door puzzle's 20 s), and those values decide nothing. So: no
 sample changes sign, the feasible count at t = 0 is the same, and within ``NEAR`` of the zero level
