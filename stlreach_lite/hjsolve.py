@@ -7,6 +7,10 @@ and constraint arrays at the interval's ends are passed as arguments, linearly i
 in between (a stage with several reaches interpolates each reach's target, then takes their ``min``).
 After every CFL step comes the reach-avoid projection
 ``v <- max(min(v, h_T(t)), h_C(t))``. Window edges are stored times, so they are hit exactly.
+
+Compiled programs are kept in JAX's persistent compilation cache, in ``jax/`` of the tube cache
+(:func:`stlreach_lite.cache.cache_root`), so a new kernel or process does not compile the same
+solver again; a cache directory set for JAX (``JAX_COMPILATION_CACHE_DIR``) wins.
 """
 
 from __future__ import annotations
@@ -20,8 +24,14 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from .cache import cache_root
 from .dynamics import hj_dynamics
 from .tube import BIG
+
+if not jax.config.jax_compilation_cache_dir:
+    jax.config.update("jax_compilation_cache_dir", str(cache_root() / "jax"))
+    jax.config.update("jax_compilation_cache_max_size", 2**30)  # evicts the least recently used; writers lock
+    jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.3)
 
 
 @dataclass

@@ -1,5 +1,6 @@
 """The on-disk cache: keys, unreadable entries, concurrent writers, the command that lists it."""
 
+import os
 import subprocess
 import sys
 import threading
@@ -64,3 +65,21 @@ def test_the_cache_command_lists_and_clears_entries():
     assert f"{cache.key({'what': 'listed'})}.npz" in listing and "tubes: 1 entries" in listing
     assert "deleted 1 entry" in run("--clear")
     assert "0 entries" in run()
+
+
+def test_a_second_process_reads_the_compiled_solver_from_the_cache(tmp_path):
+    code = ("import jax\n"
+            "hits = []\n"
+            "jax.monitoring.register_event_listener("
+            "lambda name, **kw: hits.append(name) if name.endswith('cache_hits') else None)\n"
+            "from stlreach_lite import reach, scenarios\n"
+            "sc = scenarios.get('conflict')\n"
+            "reach.feasible_set(sc, 'F[0,2] A', progress=False, use_cache=False)\n"
+            "print(len(hits))\n")
+    env = {**os.environ, "STLREACH_CACHE_DIR": str(tmp_path / "shared")}
+    env.pop("JAX_COMPILATION_CACHE_DIR", None)
+    runs = [subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, env=env)
+            for _ in range(2)]
+    assert int(runs[0].stdout.split()[-1]) == 0  # an empty cache: everything compiled
+    assert int(runs[1].stdout.split()[-1]) > 0  # the same programs, read instead of compiled
+    assert any((tmp_path / "shared" / "jax").iterdir())
