@@ -41,12 +41,12 @@ def main(fidelity: str) -> None:
     for name, T in CASES.items():
         sc = scenarios.get(name)
         spec = sc.spec(T)
-        n = len(reach.programme(sc, spec).obligations)
         has_until = "U[" in str(spec)
         found, stages = {}, {}
         for scope in ("pending", "own") if has_until else ("pending",):
             options = reach.MRAOptions(until_scope=scope)
-            stages[scope] = reach.programme(sc, spec, options).mra_plan.stage_solves
+            programme = reach.programme(sc, spec, options)
+            n, stages[scope] = len(programme.obligations), programme.mra_plan.stage_solves
             start = time.perf_counter()
             tube = reach.feasible_set(sc, spec, mra_options=options, progress=False)
             seconds = time.perf_counter() - start

@@ -32,6 +32,8 @@ force over a fine sample of ``A`` (and the same for ``B`` then ``A``).
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 
 from .regions import Box
@@ -114,16 +116,7 @@ def visit_in_order(points, first: Box, second: Box, samples: int = 101) -> np.nd
 
     Brute force over entry points: ``min over y in sample(first) of d(x, y) + d(y, second)``.
     """
-    points = np.asarray(points, float)
-    gx, gy = np.meshgrid(np.linspace(first.lo[0], first.hi[0], samples),
-                         np.linspace(first.lo[1], first.hi[1], samples))
-    entry = np.stack([gx.ravel(), gy.ravel()], axis=1)
-    leg2 = linf_distance_to_box(entry, second)  # (S,)
-    best = np.full(len(points), np.inf)
-    for start in range(0, len(points), 2048):
-        leg1 = np.abs(points[start:start + 2048, None, :2] - entry[None]).max(axis=-1)  # (chunk, S)
-        best[start:start + 2048] = (leg1 + leg2[None]).min(axis=1)
-    return best
+    return visit_sequence_time(points, [first, second], samples)
 
 
 def visit_both_time(points, first: Box, second: Box, samples: int = 101) -> np.ndarray:
@@ -160,8 +153,6 @@ def visit_sequence_time(points, boxes: list[Box], samples: int = 41) -> np.ndarr
 
 def visit_all_time(points, boxes: list[Box], samples: int = 41) -> np.ndarray:
     """Single integrator: the minimum time to visit every box, in the best order."""
-    import itertools
-
     return np.min([visit_sequence_time(points, list(order), samples) for order in itertools.permutations(boxes)],
                   axis=0)
 

@@ -443,6 +443,11 @@ class TubeOutline:
     inputs_key: str
 
 
+def _ships_for(saved: dict) -> tuple[str, str, float]:
+    """Which notebook network a shipped weights file is: ``(scenario, fidelity, penalty)``."""
+    return saved["tube"]["scenario"], saved["tube"]["fidelity"], saved["settings"]["penalty"]
+
+
 def pretrained(scenario: str, fidelity: str = "paper", penalty: float | None = None) -> ValueNetwork:
     """A network of :data:`NOTEBOOK_NETWORKS` shipped with the package, loaded without its tube (its
     :class:`TubeOutline` instead): ``pretrained("either_or")`` is notebook 05's paper-fidelity network
@@ -455,7 +460,7 @@ def pretrained(scenario: str, fidelity: str = "paper", penalty: float | None = N
         saved = torch.load(path, weights_only=True, map_location=device())
         outline = saved["tube"]
         found.append(f"{outline['scenario']} at {outline['fidelity']} (lambda = {saved['settings']['penalty']:g})")
-        if (outline["scenario"], outline["fidelity"], saved["settings"]["penalty"]) == (scenario, fidelity, penalty):
+        if _ships_for(saved) == (scenario, fidelity, penalty):
             break
     else:
         raise ValueError(f"no network for {scenario!r} at {fidelity!r} with lambda = {penalty:g} ships with the "
@@ -486,10 +491,8 @@ def ship(net: ValueNetwork) -> Path:
     PRETRAINED_DIR.mkdir(exist_ok=True)
     path = _save_weights(net, shipped_path(net.tube.provenance.inputs_key, net.settings))
     same = (net.tube.scenario, fidelity(), net.settings.penalty)
-    for other in PRETRAINED_DIR.glob("*.pt"):
-        saved = torch.load(other, weights_only=True) if other != path else None
-        if saved is not None and (saved["tube"]["scenario"], saved["tube"]["fidelity"],
-                                  saved["settings"]["penalty"]) == same:
+    for other in set(PRETRAINED_DIR.glob("*.pt")) - {path}:
+        if _ships_for(torch.load(other, weights_only=True)) == same:
             other.unlink()
     return path
 

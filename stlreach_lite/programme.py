@@ -147,6 +147,11 @@ class Stage:
     pending: frozenset[int] = frozenset()
 
     @property
+    def terms(self) -> tuple[Term, ...]:
+        """The constraint terms and every reach's target terms."""
+        return self.constraints + tuple(t for reach in self.reaches for t in reach.targets)
+
+    @property
     def reads(self) -> tuple[TubeRead, ...]:
         found = [t.source for t in self.constraints if isinstance(t.source, TubeRead)]
         return tuple(found) + tuple(r for reach in self.reaches for r in reach.reads)
@@ -229,8 +234,7 @@ class Programme:
                 found.append(formula)
 
         for stage in self.stages:
-            terms = stage.constraints + tuple(t for reach in stage.reaches for t in reach.targets)
-            for term in terms:
+            for term in stage.terms:
                 if isinstance(term.source, SetRef):
                     visit(term.source.formula)
             for reach in stage.reaches:
@@ -424,7 +428,7 @@ def _with_needed_times(keep: Stage | None, nodes: list[Stage | Union], results: 
             for member in node.members:
                 needed[member] = min(needed.get(member, math.inf), start)
             continue
-        for term in node.constraints + tuple(t for reach in node.reaches for t in reach.targets):
+        for term in node.terms:
             if isinstance(term.source, TubeRead):
                 at = 0.0 if term.source.at == "0" else start
                 needed[term.source.node] = min(needed.get(term.source.node, math.inf), at)
