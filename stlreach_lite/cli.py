@@ -1,8 +1,9 @@
 """``python -m stlreach_lite reproduce``: run every notebook in order and write ``REPORT.md``;
 ``python -m stlreach_lite cache [--clear [KIND]]``: list the cache's entries with their sizes, or
 delete them; ``python -m stlreach_lite ship-networks``: train (or load) notebook 05's networks at
-``$STLREACH_FIDELITY`` and store their weights in ``stlreach_lite/pretrained/`` (for maintainers,
-after a change that alters a tube or a training setting); ``python -m stlreach_lite ship-plans``:
+``$STLREACH_FIDELITY`` and the runtime monitor's obstacle-conditioned families (always at the fast
+grid), and store their weights in ``stlreach_lite/pretrained/`` (for maintainers, after a change that
+alters a tube or a training setting); ``python -m stlreach_lite ship-plans``:
 solve the MILP plans of ``milp.SHIPPED_PLANS`` anew and store them in ``stlreach_lite/pretrained/plans/``
 (after a change to the encoding or a reference plan).
 
@@ -89,7 +90,7 @@ def show_cache(clear: str | None) -> int:
 
 
 def ship_networks() -> int:
-    from . import neural, reach, scenarios
+    from . import monitor, mpc, neural, reach, scenarios
 
     print(f"fidelity {fidelity()}: {len(neural.NOTEBOOK_NETWORKS)} networks -> {neural.PRETRAINED_DIR}")
     for name, T, overrides in neural.NOTEBOOK_NETWORKS:
@@ -97,6 +98,10 @@ def ship_networks() -> int:
         net = neural.fit(reach.feasible_set(sc, sc.spec(T)), neural.TrainingSettings(**overrides))
         path = neural.ship(net)
         print(f"  {name} T = {T:g} {overrides or ''}: {net.source}, {path.name} ({path.stat().st_size / 1024:.0f} KiB)")
+    case = mpc.RUNTIME_ASSURANCE
+    for net in monitor.families(scenarios.get(case.scenario), case.T, case.obstacle):  # at the fast grid, always
+        path = neural.ship_family(net)
+        print(f"  family {net.spec} over {net.moving}'s offsets: {net.source}, {path.name}\n{net.report()}")
     return 0
 
 

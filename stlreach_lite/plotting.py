@@ -81,3 +81,33 @@ def draw_moving_region(ax, box, offsets, every: int = 10, color: str = "tab:red"
     if np.any(offsets[-1] != offsets[0]):
         c = box.center
         ax.annotate("", c + offsets[-1], c + offsets[0], arrowprops={"arrowstyle": "->", "color": color})
+
+
+VERDICT_COLORS = {"certified": "darkgreen", "feasible": "yellowgreen", "infeasible": "tab:red"}
+
+
+def draw_timeline(ax, timeline, title: str | None = None):
+    """A :class:`~stlreach_lite.monitor.Timeline`: the monitor's value against time (feasible below 0,
+    certified below the dashed margin), coloured by verdict, with the phases named along the top."""
+    t, values = timeline.times, np.clip(timeline.values, -2, 2)
+    for verdict, color in VERDICT_COLORS.items():
+        where = np.array([v == verdict for v in timeline.verdicts])
+        ax.scatter(t[where], values[where], s=8, color=color, label=f"{verdict} ({where.sum()})")
+    ax.step(t, -timeline.margins, where="mid", color="k", ls="--", lw=0.8, label="margin $-\\delta$")
+    ax.axhline(0, color="0.4", lw=0.8)
+    changes = [0] + [k for k in range(1, len(t)) if timeline.phases[k] != timeline.phases[k - 1]]
+    for k in changes:
+        ax.axvline(t[k], color="0.7", lw=0.6)
+        ax.annotate(timeline.phases[k], (t[k], 1.0), xycoords=("data", "axes fraction"), fontsize=7,
+                    rotation=90, va="top", ha="right")
+    first = timeline.first_infeasible
+    if first is not None:
+        ax.axvline(first, color="tab:red", lw=1.5)
+        ax.annotate(f"infeasible from {first:.1f} s", (first, 0.05), xycoords=("data", "axes fraction"),
+                    color="tab:red", fontsize=8)
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("value of what remains (clipped at $\\pm 2$)")
+    ax.legend(fontsize=7, loc="lower left")
+    if title:
+        ax.set_title(title)
+    return ax

@@ -1,0 +1,86 @@
+"""The obstacle-conditioned families of the runtime monitor (beyond the paper): what a query costs,
+what a slider move costs, and how good the learned sets are on held-out offsets.
+
+Loads (or, when the shipped weights do not match, makes: about 25 minutes on 2 cores) the two
+families of ``monitor.families`` for scenario 1 at ``T = 15`` s, then prints per-query times
+(median of repeats, one PyTorch thread per the package's default): one state, the monitor over one
+execution (151 samples), a 121^2 slice, and notebook 05's slider redraw (network and picture).
+With ``--fresh`` it re-solves the HJ tubes of the held-out test offsets for the report (5-10 min);
+without, it prints the report stored with the weights. Adds one row to ``paper_figures/REPORT.md``.
+
+    .venv/bin/python benchmarks/bench_family.py [--fresh]
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+from pathlib import Path
+
+
+def median_seconds(fn, repeats: int = 20) -> float:
+    import numpy as np
+
+    fn()
+    times = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - start)
+    return float(np.median(times))
+
+
+def main(fresh: bool) -> None:
+    os.environ.setdefault("STLREACH_FIGURES_DIR", str(Path(__file__).resolve().parents[1] / "paper_figures"))
+    import numpy as np
+    import torch
+
+    from stlreach_lite import monitor, mpc, report, scenarios, widgets
+
+    case = mpc.RUNTIME_ASSURANCE
+    sc = scenarios.get(case.scenario)
+    start = time.perf_counter()
+    mission, goal_stage = monitor.families(sc, case.T, case.obstacle)
+    print(f"{os.cpu_count()} cores, {torch.get_num_threads()} PyTorch thread(s); families {mission.source} / "
+          f"{goal_stage.source} in {time.perf_counter() - start:.1f} s")
+    reports = {}
+    for name, net in (("mission", mission), ("goal stage", goal_stage)):
+        reports[name] = net.report(fresh=fresh)
+        print(f"\n{name}: {net.spec}, {len(net.offsets)} training offsets, {net.settings.steps} steps "
+              f"({net.train_seconds / 60:.1f} min), delta {net.delta:.4f}\n{reports[name]}")
+
+    rng = np.random.default_rng(0)
+    lo, hi = (np.asarray(b) for b in mission.state_bounds)
+    state = rng.uniform(lo, hi)
+    times = np.arange(0, case.T + 1e-9, 0.1)
+    states = rng.uniform(lo, hi, size=(len(times), 4))
+    offsets = case.motion.offset(times)
+    view = widgets.MovingRegionView(sc, mission, t=0.0)
+    moves = iter(rng.uniform(-2, 2, size=(1000, 2)))
+    queries = {
+        "one state": median_seconds(lambda: mission.value(state, 1.0, (0.5, -0.5))),
+        "121^2 slice at rest": median_seconds(lambda: mission.slice(0.0, (0.5, -0.5), points=121, vx=0, vy=0)),
+        f"monitor over {len(times)} samples": median_seconds(lambda: monitor.remaining_mission(
+            sc, case.T, times, states, offsets, mission, goal_stage)),
+        "slider redraw (121^2 + picture)": median_seconds(lambda: view.frame(*next(moves))),
+    }
+    print()
+    for name, seconds in queries.items():
+        print(f"{name:>34}: {1e3 * seconds:8.2f} ms")
+    m, g = reports["mission"].summary, reports["goal stage"].summary
+    report.add_row("bench_family", "Beyond the paper", "obstacle-conditioned network, scenario 1 T = 15 s, O moved "
+                   "within +-2 m: IoU min / mean on 10 held-out offsets; certified false-safe | infeasible",
+                   "- (the paper's network knows one map)",
+                   f"IoU {m['IoU min']:.3f} / {m['IoU mean']:.3f}; certified false-safe "
+                   f"{m['certified false-safe']:.1e} "
+                   f"(near the set {m['certified false-safe near']:.1e}); goal stage IoU {g['IoU min']:.3f} / "
+                   f"{g['IoU mean']:.3f}",
+                   f"fast grid, {len(mission.offsets)} training offsets; redraw "
+                   f"{1e3 * queries['slider redraw (121^2 + picture)']:.0f} ms, one state "
+                   f"{1e3 * queries['one state']:.2f} ms ({os.cpu_count()} cores); benchmarks/bench_family.py")
+    report.write_report()
+
+
+if __name__ == "__main__":
+    main("--fresh" in sys.argv[1:])
