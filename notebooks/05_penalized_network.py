@@ -21,7 +21,8 @@
 #
 # **You will learn** how a network is fitted to an HJ value tube with the paper's loss, what the
 # penalty on false-safe errors does, how a margin $\delta$ certifies the learned set on held-out
-# states, and what the network buys at query time (Table 1).
+# states, what the network buys at query time (Table 1), and, beyond the paper, how one network can
+# follow the obstacle when it moves.
 #
 # **Reproduces** Table 1 (both rows: hj-reachability against the trained network, timed side by
 # side in this run) and the appendix figure "Comparison of BRT between baseline and proposed
@@ -33,6 +34,7 @@
 # networks' weights ship with the package) and 2-3 minutes at `paper`, plus each tube's solve where
 # the cache has none (at `paper`: 4 and 9.5 minutes). Training anew costs 1,500 steps per network at
 # `fast` (about a minute each) and 30,000 at `paper` (about 12 minutes each on one PyTorch thread).
+# The obstacle-conditioned family at the end ships too; its HJ button solves one tube (about a minute).
 #
 # The network $\tilde h_\theta(t, x)$: four hidden layers of 128 ReLU units, trained on every grid
 # point at every stored time of the tube with
@@ -53,7 +55,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 import torch
 
-from stlreach_lite import neural, plotting, reach, report, scenarios
+from stlreach_lite import neural, plotting, reach, report, scenarios, widgets
 from stlreach_lite.config import by_fidelity, fidelity
 from stlreach_lite.widgets import live
 
@@ -294,6 +296,44 @@ live(compare, name=w.Dropdown(options=list(nets), description="scenario"),
 # %%
 checked = compare("intersection", t=2.0, vx=0.1)  # the slider's function, called directly once
 assert np.isfinite(checked.values).all()
+
+# %% [markdown]
+# ## Beyond the paper: a network that knows where the obstacle is
+#
+# A network trained on one map says nothing once $O$ has moved: the set it encodes belongs to the old
+# map. `neural.fit_family` adds the obstacle's offset $c = (\Delta x, \Delta y)$ as two more inputs,
+# $\tilde h_\theta(t, x, c)$, trained with the same penalised loss on the HJ tubes of scenario 1 at
+# $T = 15$ s (notebook 07's runtime-assurance mission) with $O$ moved to each of 16 offsets (a 4 x 4
+# lattice over $\pm 2$ m per axis). The margin $\delta$ is calibrated on 4 offsets held out of the
+# lattice, and the report measures the learned set on 10 further offsets against fresh HJ solves, on
+# states and times off the grid. The family's tubes are always solved on the fast grid (the paper
+# grid would take about 8 minutes per tube); its weights ship with the package, so this loads in a
+# second (`report(fresh=True)` re-solves the 10 test tubes, 5-10 minutes).
+
+# %%
+sc1 = scenarios.get("either_or")
+family = neural.fit_family(sc1, 15.0, moving="O")
+print(f"{family.source}: {family.spec}, trained on {len(family.offsets)} offsets of O, delta = {family.delta:.3f}")
+print(family.report())
+
+# %% [markdown]
+# Drag $O$ with the two sliders: the learned feasible set at rest at $t = 0$ (light blue) and its
+# certified part (dark blue) follow it, redrawn from the network alone. The button solves the HJ tube
+# for the current offset (half a minute to a minute on 2 cores, then cached) and draws its zero level
+# (black) over both.
+
+# %%
+view = widgets.MovingRegionView(sc1, family, t=0.0)
+view.widget()
+
+# %%
+for dx, dy in np.random.default_rng(0).uniform(-2, 2, size=(20, 2)):  # what a slider move runs, timed
+    view.frame(dx, dy)
+redraw_ms = 1e3 * np.array(view.seconds[1:])
+print(f"{len(redraw_ms)} moves: redraw median {np.median(redraw_ms):.0f} ms, max {redraw_ms.max():.0f} ms "
+      f"({view.points}^2 network queries and the picture; {os.cpu_count()} cores)")
+fig = view.truth_figure(0.0, -1.5)  # the button's function, called directly once: O 1.5 m lower
+plt.show()
 
 # %% [markdown]
 # ## Exercises

@@ -23,14 +23,17 @@
 # - what the discrete-time barrier condition $h(x_{k+1}) \ge (1-\gamma)\,h(x_k)$ allows on one step,
 #   and why it lets the agent approach an obstacle but never reach it;
 # - how an MPC that tracks the MILP plan uses it to stay safe when the obstacle moves;
-# - how to tell a controller's failure from a motion nobody could have avoided (a clairvoyant check).
+# - how to tell a controller's failure from a motion nobody could have avoided (a clairvoyant check);
+# - beyond the paper, how a network that knows where the obstacle is monitors, at every step, whether
+#   what remains of the mission can still be done.
 #
 # **Reproduces** the local layer of section 3.3.2 (eq. (mpc_single)) and the runtime assurance of
 # Fig. 1 right: the obstacle of scenario 1 moves downward during the mission, the MILP plan (which
 # does not know) collides, and the MPC avoids the obstacle while still satisfying the spec.
 #
-# **Needs** casadi (ipopt) and highspy for the plans. **Takes** 1-3 minutes at
-# `STLREACH_FIDELITY=fast` (20 obstacle motions in the Monte Carlo) and 3-4 minutes at `paper` (100).
+# **Needs** casadi (ipopt) and highspy for the plans, torch for the monitor's networks (shipped).
+# **Takes** 2-4 minutes at `STLREACH_FIDELITY=fast` (20 obstacle motions in the Monte Carlo) and
+# 15-20 minutes at `paper` (100), plus about a minute for the two HJ tubes that check the monitor.
 #
 # At every sample ($\Delta t = 0.1$ s) the controller solves
 # $\min_{\mathbf u} \|x_{N|k}-\bar x_{N|k}\|_P^2 + \sum_l \|x_{l|k}-\bar x_{l|k}\|_Q^2 + \|u_{l|k}-u_{l-1|k}\|_R^2$
@@ -60,7 +63,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 from tqdm.auto import tqdm
 
-from stlreach_lite import clairvoyant, milp, mpc, plotting, report, scenarios
+from stlreach_lite import clairvoyant, milp, monitor, mpc, neural, plotting, report, scenarios
 from stlreach_lite.config import by_fidelity
 from stlreach_lite.widgets import live
 
@@ -216,7 +219,55 @@ plt.show()
 # The red star marks where the open-loop plan and the barrier-free MPC first touch the obstacle.
 # The robustness printed with each run evaluates $\neg O$ against the obstacle where it *was* at
 # each sample (`stl.robustness(..., region_offsets=...)`), so a collision shows as $\rho < 0$.
+
+# %% [markdown]
+# ## Beyond the paper: is the rest of the mission still feasible?
 #
+# The barrier keeps the agent out of $O$, but it cannot say whether the mission can still be
+# completed once $O$ has moved. A feasibility monitor can, if its network knows where $O$ is: the
+# families of notebook 05 ($\tilde h_\theta(t, x, c)$, trained on HJ tubes for 16 offsets of $O$)
+# are evaluated at every step, from the current state and time, with $O$ frozen where it is now, for
+# what remains of the mission: the MRA stage of the obligations still pending.
+# Before the dwell it is the whole mission; while dwelling, stopping and holding inside the target
+# (or a fresh dwell); once the dwell is done, "reach the goal avoiding $O$ by $T$" (its own family,
+# the $T - 5$ s tube read at $t - 5$); after the goal, keeping clear of $O$. `stlreach_lite.monitor`
+# has the details. A green verdict means feasible, dark green certified (below $-\delta$).
+
+# %%
+mission_family, goal_family = monitor.families(sc1, CASE.T, CASE.obstacle)
+executed = case_runs["mpc_cbf"]
+timeline = monitor.remaining_mission(sc1, CASE.T, executed.times, executed.states,
+                                     executed.obstacle_offsets[CASE.obstacle], mission_family, goal_family)
+print(timeline)
+fig, ax = plt.subplots(figsize=(10, 3.5))
+plotting.draw_timeline(ax, timeline, f"What remains of the mission, MPC with barriers, O {CASE.motion.describe()}")
+fig.tight_layout()
+report.save_figure(fig, "07_feasibility_monitor")
+plt.show()
+
+# %% [markdown]
+# **Checked against HJ.** The same monitor with fresh HJ tubes for $O$ where it is at a few steps
+# (`neural.TubeFamily`: one solve per offset and spec, on the family's grid) instead of the networks.
+
+# %%
+hj_mission = neural.TubeFamily(sc1, mission_family.spec, CASE.obstacle, progress=False)
+hj_goal = neural.TubeFamily(sc1, goal_family.spec, CASE.obstacle, progress=False)
+after_motion = np.flatnonzero(executed.times >= CASE.motion.start + CASE.motion.duration)
+by_phase = {}
+for k in after_motion:  # one step of each phase once O has stopped (one offset: one HJ solve per spec)
+    by_phase.setdefault(timeline.phases[k].split(" in ")[0], k)
+steps = sorted(by_phase.values())
+truth = monitor.remaining_mission(sc1, CASE.T, executed.times[steps], executed.states[steps],
+                                  executed.obstacle_offsets[CASE.obstacle][steps], hj_mission, hj_goal)
+for k, phase, value, verdict, hj_value in zip(steps, truth.phases, timeline.values[steps],
+                                             np.array(timeline.verdicts)[steps], truth.values):
+    print(f"t = {executed.times[k]:4.1f} s, {phase:>16}: network {value:+.3f} ({verdict}), HJ {hj_value:+.3f} "
+          f"({'feasible' if hj_value < 0 else 'infeasible'})")
+agree = np.sum((timeline.values[steps] < 0) == (truth.values < 0))
+print(f"{agree} of {len(steps)} steps agree with HJ on feasibility")
+assert not np.any(timeline.certified[steps] & (truth.values >= 0))  # nothing certified that HJ calls infeasible
+
+# %% [markdown]
 # ## Real time
 # Every ipopt solve (warm-started from the previous, shifted solution) against the sample period.
 
@@ -314,10 +365,11 @@ for describe, clearance, avoidable_then, best in once_visible:
 #
 # The sliders shift $O$ before the start, set its speed, heading and start time, and re-run the plan
 # open loop and the MPC with barriers; the last one plans around $O$ grown by that margin: 1 m by
-# default, 0 for the paper's plan. Turn the heading to $-45°$ with margin 0: the MPC keeps out of $O$,
-# but the detour costs the dwell its time, the replan (diamond or cross) finds no plan with
-# $\rho \ge 0$, and the spec fails; with the 1 m margin the same motion passes. (At 0.5 m/s for 3 s,
-# every heading in steps of 15°: no contact with either plan; spec met at every heading with the
+# default, 0 for the paper's plan. Below them, the monitor's timeline for the MPC's run. Turn the
+# heading to $-45°$ with margin 0: the MPC keeps out of $O$, but the detour costs the dwell its time,
+# the replan (diamond or cross) finds no plan with $\rho \ge 0$, and the spec fails; with the 1 m
+# margin the same motion passes. (At 0.5 m/s for 3 s, every heading in steps of 15°: no contact with
+# either plan; spec met at every heading with the
 # margin, and at all but $-60°$ to $-15°$ without it.)
 
 # %%
@@ -329,7 +381,13 @@ def replay(shift_x=0.0, shift_y=0.0, speed=0.5, heading=-90.0, start=0.0, durati
             for c in ("open_loop", "mpc_cbf")}
     draw_case(runs, runs["mpc_cbf"].obstacle_offsets[CASE.obstacle], motion.describe())
     plt.show()
-    return runs
+    run = runs["mpc_cbf"]
+    line = monitor.remaining_mission(sc1, CASE.T, run.times, run.states, run.obstacle_offsets[CASE.obstacle],
+                                     mission_family, goal_family)
+    fig, ax = plt.subplots(figsize=(10, 2.8))
+    plotting.draw_timeline(ax, line, "the monitor on the MPC with barriers")
+    plt.show()
+    return runs, line
 
 
 WIDE = {"description_width": "initial"}
@@ -343,8 +401,8 @@ live(replay, shift_x=w.FloatSlider(value=0, min=-2, max=2, step=0.25, descriptio
                                style=WIDE))
 
 # %%
-replayed = replay(shift_y=-0.5, speed=0.3, plan_margin=0.0)  # the slider's function, called directly once
-print({c: r for c, r in replayed.items()})
+replayed, replayed_monitor = replay(shift_y=-0.5, speed=0.3, plan_margin=0.0)  # the slider's function, once
+print({c: r for c, r in replayed.items()}, replayed_monitor, sep="\n")
 
 # %% [markdown]
 # ## Exercises
