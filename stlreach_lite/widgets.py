@@ -142,7 +142,7 @@ class MovingRegionView:
                            style=style, continuous_update=True)
         picture = w.Image(value=self.frame(0.0, 0.0), format="png")
         timing = w.Label()
-        button = w.Button(description="HJ truth for this offset", icon="check")
+        button = w.Button(description="HJ truth for this offset", icon="check", layout=w.Layout(width="auto"))
         out = w.Output()
 
         def moved(_change=None):
