@@ -18,17 +18,7 @@ import sys
 import time
 from pathlib import Path
 
-
-def median_seconds(fn, repeats: int = 20) -> float:
-    import numpy as np
-
-    fn()
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - start)
-    return float(np.median(times))
+REPEATS = 20  # per query timing
 
 
 def main(fresh: bool) -> None:
@@ -37,6 +27,7 @@ def main(fresh: bool) -> None:
     import torch
 
     from stlreach_lite import monitor, mpc, report, scenarios, widgets
+    from stlreach_lite.neural import median_seconds
 
     case = mpc.RUNTIME_ASSURANCE
     sc = scenarios.get(case.scenario)
@@ -59,11 +50,11 @@ def main(fresh: bool) -> None:
     view = widgets.MovingRegionView(sc, mission, t=0.0)
     moves = iter(rng.uniform(-2, 2, size=(1000, 2)))
     queries = {
-        "one state": median_seconds(lambda: mission.value(state, 1.0, (0.5, -0.5))),
-        "121^2 slice at rest": median_seconds(lambda: mission.slice(0.0, (0.5, -0.5), points=121, vx=0, vy=0)),
+        "one state": median_seconds(lambda: mission.value(state, 1.0, (0.5, -0.5)), REPEATS),
+        "121^2 slice at rest": median_seconds(lambda: mission.slice(0.0, (0.5, -0.5), points=121, vx=0, vy=0), REPEATS),
         f"monitor over {len(times)} samples": median_seconds(lambda: monitor.remaining_mission(
-            sc, case.T, times, states, offsets, mission, goal_stage)),
-        "slider redraw (121^2 + picture)": median_seconds(lambda: view.frame(*next(moves))),
+            sc, case.T, times, states, offsets, mission, goal_stage), REPEATS),
+        "slider redraw (121^2 + picture)": median_seconds(lambda: view.frame(*next(moves)), REPEATS),
     }
     print()
     for name, seconds in queries.items():

@@ -528,6 +528,17 @@ def measured_flop_rate(size: int = 2048, repeats: int = 5) -> float:
     return 2 * size**3 * repeats / (time.perf_counter() - start)
 
 
+def median_seconds(fn, repeats: int = 5) -> float:
+    """Median wall seconds of ``repeats`` calls of ``fn()``, after one call to warm up."""
+    fn()
+    times = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - start)
+    return float(np.median(times))
+
+
 def time_queries(net: ValueNetwork, slice_points: int = 201, repeats: int = 5) -> dict[str, float]:
     """Median seconds of (a) the BRT on a ``slice_points^2`` ``(p_x, p_y)`` slice at rest, (b) the whole
     grid at ``t = 0``, (c) one initial state."""
@@ -536,19 +547,10 @@ def time_queries(net: ValueNetwork, slice_points: int = 201, repeats: int = 5) -
     grid_points = np.stack(np.meshgrid(*net.tube.axes, indexing="ij"), axis=-1).reshape(-1, len(names))
     x0 = np.array(grid_points[len(grid_points) // 2])
 
-    def median(fn) -> float:
-        fn()
-        times = []
-        for _ in range(repeats):
-            start = time.perf_counter()
-            fn()
-            times.append(time.perf_counter() - start)
-        return float(np.median(times))
-
     return {
-        "slice": median(lambda: net.slice(0.0, slice_points, **rest)),
-        "grid": median(lambda: net.value(grid_points, 0.0)),
-        "state": median(lambda: net.value(x0, 0.0)),
+        "slice": median_seconds(lambda: net.slice(0.0, slice_points, **rest), repeats),
+        "grid": median_seconds(lambda: net.value(grid_points, 0.0), repeats),
+        "state": median_seconds(lambda: net.value(x0, 0.0), repeats),
         "slice_points": float(slice_points**2),
         "grid_points": float(len(grid_points)),
     }
