@@ -185,20 +185,11 @@ class ValueNetwork:
     def value(self, x, t=0.0, chunk: int = 65536) -> np.ndarray:
         """``h_theta(t, x)`` for states of shape ``(n,)`` or ``(m, n)`` (``t`` one time or one per state);
         ``+inf`` outside the state bounds, as for the tube. No autograd, float32, in chunks."""
-        torch = _torch()
         x = np.asarray(x, dtype=np.float32)
         single = x.ndim == 1
         x = np.atleast_2d(x)
         t = np.broadcast_to(np.asarray(t, dtype=np.float32), (len(x),))
-        z = torch.from_numpy(_scaled_inputs(self.tube, x, t))
-        where = next(self.model.parameters()).device
-        out = np.empty(len(x), dtype=np.float32)
-        with torch.inference_mode():
-            for start in range(0, len(x), chunk):
-                out[start : start + chunk] = self.model(z[start : start + chunk].to(where))[:, 0].cpu().numpy()
-        lo, hi = self.tube.state_bounds
-        outside = np.any((x < np.asarray(lo) - 1e-6) | (x > np.asarray(hi) + 1e-6), axis=1)
-        result = np.where(outside, np.inf, out.astype(float))
+        result = _evaluate(self.model, _scaled_inputs(self.tube, x, t), x, self.tube.state_bounds, chunk)
         return result[0] if single else result
 
     def contains(self, x, t=0.0) -> np.ndarray:
@@ -242,6 +233,24 @@ class ValueNetwork:
             points = _inside_points(self.tube)
             self._on_grid = np.concatenate([self.value(points, float(t)) for t in self.tube.times])
         return self._on_grid
+
+
+def _evaluate(model, inputs: np.ndarray, x: np.ndarray, state_bounds, chunk: int,
+              unknown: np.ndarray | None = None) -> np.ndarray:
+    """The network's output on ``inputs`` (float32, in chunks, no autograd), ``+inf`` where the state
+    ``x`` is outside ``state_bounds`` or ``unknown`` is true."""
+    torch = _torch()
+    z = torch.from_numpy(inputs)
+    where = next(model.parameters()).device
+    out = np.empty(len(x), dtype=np.float32)
+    with torch.inference_mode():
+        for start in range(0, len(x), chunk):
+            out[start : start + chunk] = model(z[start : start + chunk].to(where))[:, 0].cpu().numpy()
+    lo, hi = state_bounds
+    outside = np.any((x < np.asarray(lo) - 1e-6) | (x > np.asarray(hi) + 1e-6), axis=1)
+    if unknown is not None:
+        outside |= unknown
+    return np.where(outside, np.inf, out.astype(float))
 
 
 def _scaled_inputs(tube, x: np.ndarray, t: np.ndarray) -> np.ndarray:
@@ -329,12 +338,37 @@ def penalised_loss(predicted, target, epsilon: float, penalty: float):
     return mse + penalty * term, mse, term
 
 
+def _train(model, batch, settings: TrainingSettings, desc: str, progress: bool) -> tuple[dict[str, list], float]:
+    """Minimise eq. (loss_function) over ``settings.steps`` batches ``(z, h) = batch()`` with Adam and a
+    cosine learning-rate schedule: the loss history (about 100 rows) and the seconds."""
+    from tqdm.auto import tqdm
+
+    torch = _torch()
+    optimiser = torch.optim.Adam(model.parameters(), lr=settings.learning_rate)
+    schedule = torch.optim.lr_scheduler.CosineAnnealingLR(optimiser, settings.steps,
+                                                          eta_min=settings.learning_rate / 100)
+    history = {"step": [], "loss": [], "mse": [], "penalty": []}
+    log_every = max(1, settings.steps // 100)
+    start = time.perf_counter()
+    bar = tqdm(range(settings.steps), desc=desc, disable=not progress, leave=False)
+    for step in bar:
+        z, h = batch()
+        loss, mse, penalty = penalised_loss(model(z)[:, 0], h, settings.epsilon, settings.penalty)
+        optimiser.zero_grad(set_to_none=True)
+        loss.backward()
+        optimiser.step()
+        schedule.step()
+        if step % log_every == 0 or step == settings.steps - 1:
+            for name, v in (("step", step), ("loss", loss), ("mse", mse), ("penalty", penalty)):
+                history[name].append(v if name == "step" else float(v.detach()))
+            bar.set_postfix(loss=f"{history['loss'][-1]:.4f}")
+    return history, time.perf_counter() - start
+
+
 def fit(tube, settings: TrainingSettings | None = None, *, progress: bool = True,
         use_cache: bool = True) -> ValueNetwork:
     """Train ``h_theta`` on ``tube`` (eq. (loss_function)), or load the cached weights for it; then
     calibrate the margin ``delta``. Seeded and deterministic on the CPU."""
-    from tqdm.auto import tqdm
-
     torch = _torch()
     settings = (settings or TrainingSettings()).resolved()
     inside = tube.inside_bounds()
@@ -368,39 +402,21 @@ def fit(tube, settings: TrainingSettings | None = None, *, progress: bool = True
         zt = torch.from_numpy((2 * tube.times / tube.times[-1] - 1).astype(np.float32)).to(where)
         target = torch.from_numpy(np.minimum(values, clip).astype(np.float32)).to(where)
         K, P = target.shape
-        optimiser = torch.optim.Adam(model.parameters(), lr=settings.learning_rate)
-        schedule = torch.optim.lr_scheduler.CosineAnnealingLR(optimiser, settings.steps,
-                                                              eta_min=settings.learning_rate / 100)
         generator = torch.Generator().manual_seed(settings.seed)
         focused = 0
         if settings.focus:  # the points near the feasible set, and how many of a batch come from them
             near_k, near_p = (torch.from_numpy(i).to(where) for i in np.nonzero(values < settings.focus_band))
             focused = int(round(settings.focus * settings.batch_size)) if len(near_k) else 0
-        history = {"step": [], "loss": [], "mse": [], "penalty": []}
-        log_every = max(1, settings.steps // 100)
-        start = time.perf_counter()
-        bar = tqdm(range(settings.steps), desc=f"training h_theta on {tube.scenario}", disable=not progress,
-                   leave=False)
-        for step in bar:
+
+        def batch():
             k = torch.randint(K, (settings.batch_size - focused,), generator=generator).to(where)
             p = torch.randint(P, (settings.batch_size - focused,), generator=generator).to(where)
             if focused:
                 pick = torch.randint(len(near_k), (focused,), generator=generator).to(where)
                 k, p = torch.cat([k, near_k[pick]]), torch.cat([p, near_p[pick]])
-            z = torch.cat([zt[k, None], zx[p]], dim=1)
-            h = target[k, p]
-            loss, mse, penalty = penalised_loss(model(z)[:, 0], h, settings.epsilon, settings.penalty)
-            optimiser.zero_grad(set_to_none=True)
-            loss.backward()
-            optimiser.step()
-            schedule.step()
-            if step % log_every == 0 or step == settings.steps - 1:
-                history["step"].append(step)
-                history["loss"].append(float(loss.detach()))
-                history["mse"].append(float(mse.detach()))
-                history["penalty"].append(float(penalty.detach()))
-                bar.set_postfix(loss=f"{history['loss'][-1]:.4f}")
-        train_seconds = time.perf_counter() - start
+            return torch.cat([zt[k, None], zx[p]], dim=1), target[k, p]
+
+        history, train_seconds = _train(model, batch, settings, f"training h_theta on {tube.scenario}", progress)
     model.eval()
     net = ValueNetwork(tube, settings, model, history, train_seconds, source, clip)
     _calibrate(net)
@@ -707,23 +723,14 @@ class FamilyNetwork:
     def value(self, x, t=0.0, offset=(0.0, 0.0), chunk: int = 65536) -> np.ndarray:
         """``h_theta(t, x, c)`` for states ``(n,)`` or ``(m, n)``; ``+inf`` outside the state bounds or
         for an offset outside ``[-span, span]^2`` (the network knows nothing there)."""
-        torch = _torch()
         x = np.asarray(x, dtype=float)
         single = x.ndim == 1
         x = np.atleast_2d(x)
         c = np.asarray(offset, dtype=float)
         if c.shape[-1:] != (2,):
             raise ValueError(f"an offset is two numbers (dx, dy) in metres, got {offset!r}")
-        z = torch.from_numpy(self._inputs(x, t, c))
-        where = next(self.model.parameters()).device
-        out = np.empty(len(x), dtype=np.float32)
-        with torch.inference_mode():
-            for start in range(0, len(x), chunk):
-                out[start : start + chunk] = self.model(z[start : start + chunk].to(where))[:, 0].cpu().numpy()
-        lo, hi = self.state_bounds
-        outside = np.any((x < np.asarray(lo) - 1e-6) | (x > np.asarray(hi) + 1e-6), axis=1)
-        outside |= np.broadcast_to(np.any(np.abs(c) > self.family.span + 1e-9, axis=-1), outside.shape)
-        result = np.where(outside, np.inf, out.astype(float))
+        unknown = np.broadcast_to(np.any(np.abs(c) > self.family.span + 1e-9, axis=-1), (len(x),))
+        result = _evaluate(self.model, self._inputs(x, t, c), x, self.state_bounds, chunk, unknown)
         return result[0] if single else result
 
     def contains(self, x, t=0.0, offset=(0.0, 0.0)) -> np.ndarray:
@@ -883,33 +890,20 @@ def fit_family(sc, T: float, moving: str = "O", offsets=None, *, spec: str | Non
     target = torch.from_numpy(clipped).to(where)
     L, K, P = target.shape
     focused = int(round(settings.focus * settings.batch_size)) if settings.focus and len(near[0]) else 0
-    optimiser = torch.optim.Adam(model.parameters(), lr=settings.learning_rate)
-    schedule = torch.optim.lr_scheduler.CosineAnnealingLR(optimiser, settings.steps,
-                                                          eta_min=settings.learning_rate / 100)
     generator = torch.Generator().manual_seed(settings.seed)
-    history = {"step": [], "loss": [], "mse": [], "penalty": []}
-    log_every = max(1, settings.steps // 100)
-    start = time.perf_counter()
-    bar = tqdm(range(settings.steps), desc=f"training h_theta(t, x, c) on {sc.name}", disable=not progress, leave=False)
-    for step in bar:
+
+    def batch(target=target):  # bound now, so that the data can be freed before calibration
         uniform = settings.batch_size - focused
         o, k, p = (torch.randint(n, (uniform,), generator=generator).to(where) for n in (L, K, P))
         if focused:
             pick = torch.randint(len(near[0]), (focused,), generator=generator).to(where)
             o, k, p = (torch.cat([a, b[pick]]) for a, b in zip((o, k, p), near))
-        z = torch.cat([zt[k, None], zx[p], zc[o]], dim=1)
-        loss, mse, penalty = penalised_loss(model(z)[:, 0], target[o, k, p], settings.epsilon, settings.penalty)
-        optimiser.zero_grad(set_to_none=True)
-        loss.backward()
-        optimiser.step()
-        schedule.step()
-        if step % log_every == 0 or step == settings.steps - 1:
-            for name, v in (("step", step), ("loss", loss), ("mse", mse), ("penalty", penalty)):
-                history[name].append(v if name == "step" else float(v.detach()))
-            bar.set_postfix(loss=f"{history['loss'][-1]:.4f}")
+        return torch.cat([zt[k, None], zx[p], zc[o]], dim=1), target[o, k, p]
+
+    history, train_seconds = _train(model, batch, settings, f"training h_theta(t, x, c) on {sc.name}", progress)
     model.eval()
-    net = dataclasses.replace(scale, history=history, train_seconds=time.perf_counter() - start)
-    del target
+    net = dataclasses.replace(scale, history=history, train_seconds=train_seconds)
+    del batch, target, clipped  # the training data, before calibration solves its tubes
     _calibrate_family(net, sc, progress)
     if use_cache:
         _save_family(net, path)
