@@ -4,7 +4,8 @@ what a slider move costs, and how good the learned sets are on held-out offsets.
 Loads (or, when the shipped weights do not match, makes: about 25 minutes on 2 cores) the two
 families of ``monitor.families`` for scenario 1 at ``T = 15`` s, then prints per-query times
 (median of repeats, one PyTorch thread per the package's default): one state, the monitor over one
-execution (151 samples), a 121^2 slice, and notebook 05's slider redraw (network and picture).
+execution (151 samples), a 121^2 slice, and notebook 05's slider redraw in the kernel (network and
+picture; the browser's side is what ``tests/test_browser.py`` records).
 With ``--fresh`` it re-solves the HJ tubes of the held-out test offsets for the report (5-10 min);
 without, it prints the report stored with the weights. Adds one row to ``paper_figures/REPORT.md``.
 
@@ -49,12 +50,13 @@ def main(fresh: bool) -> None:
     offsets = case.motion.offset(times)
     view = widgets.MovingRegionView(sc, mission, t=0.0)
     moves = iter(rng.uniform(-2, 2, size=(1000, 2)))
+    redraw = f"slider redraw ({view.points}^2 + picture)"
     queries = {
         "one state": median_seconds(lambda: mission.value(state, 1.0, (0.5, -0.5)), REPEATS),
         "121^2 slice at rest": median_seconds(lambda: mission.slice(0.0, (0.5, -0.5), points=121, vx=0, vy=0), REPEATS),
         f"monitor over {len(times)} samples": median_seconds(lambda: monitor.remaining_mission(
             sc, case.T, times, states, offsets, mission, goal_stage), REPEATS),
-        "slider redraw (121^2 + picture)": median_seconds(lambda: view.frame(*next(moves)), REPEATS),
+        redraw: median_seconds(lambda: view.frame(*next(moves)), REPEATS),
     }
     print()
     for name, seconds in queries.items():
@@ -67,8 +69,8 @@ def main(fresh: bool) -> None:
                    f"{m['certified false-safe']:.1e} "
                    f"(near the set {m['certified false-safe near']:.1e}); goal stage IoU {g['IoU min']:.3f} / "
                    f"{g['IoU mean']:.3f}",
-                   f"fast grid, {len(mission.offsets)} training offsets; redraw "
-                   f"{1e3 * queries['slider redraw (121^2 + picture)']:.0f} ms, one state "
+                   f"fast grid, {len(mission.offsets)} training offsets; redraw in the kernel "
+                   f"{1e3 * queries[redraw]:.0f} ms ({view.points}^2 states), one state "
                    f"{1e3 * queries['one state']:.2f} ms ({os.cpu_count()} cores); benchmarks/bench_family.py")
     report.write_report()
 

@@ -36,8 +36,10 @@ def live(plot: Callable[..., object], **controls):
 class MovingRegionView:
     """Two sliders drag a region (``family.moving``) while a family's learned feasible set
     ``{h_theta(t, x, c) < 0}`` (light) and its certified part ``{h_theta < -delta}`` (dark) redraw on the
-    ``(p_x, p_y)`` plane at rest: the network on ``points^2`` states, composed over a map drawn once and
-    sent as a PNG (no matplotlib in the loop, so a move costs tens of milliseconds). The button solves
+    ``(p_x, p_y)`` plane at rest: the network on ``points^2`` states (81^2: 0.19 m cells on scenario 1's
+    map, finer than the family's HJ grid), each cell's pixels taken from one of three copies of a map
+    drawn once (plain, tinted learned, tinted certified) and sent as a PNG: no matplotlib in the loop,
+    so a move costs a few tens of milliseconds in the kernel. The button solves
     the HJ tube for the current offset (:class:`~stlreach_lite.neural.TubeFamily`) and draws it beside.
 
     ``frame(dx, dy)`` is what a slider move runs (call it directly to test it); ``seconds`` keeps how
@@ -45,7 +47,7 @@ class MovingRegionView:
 
     COLORS = {"learned": (70, 130, 230), "certified": (20, 50, 150), "moving": (214, 39, 40)}
 
-    def __init__(self, sc, family, t: float = 0.0, points: int = 121, pixels: int = 3):
+    def __init__(self, sc, family, t: float = 0.0, points: int = 81, pixels: int = 5):
         import numpy as np
 
         self.sc, self.family, self.t, self.points, self.pixels = sc, family, float(t), points, pixels
@@ -53,7 +55,13 @@ class MovingRegionView:
         self.xs, self.ys = np.linspace(xmin, xmax, points), np.linspace(ymin, ymax, points)
         gx, gy = np.meshgrid(self.xs, self.ys[::-1])  # image rows from the top
         self.states = np.column_stack([gx.ravel(), gy.ravel(), np.zeros((gx.size, sc.state_dim - 2))])
-        self.background = self._map_without_moving()
+        background = self._map_without_moving()
+        self.background = background.astype(np.uint8)
+        # per class of cell (0 infeasible, 1 learned, 2 certified) its pixels, flattened: a frame indexes them
+        tinted = [background]
+        for name, alpha in (("learned", 0.45), ("certified", 0.7)):  # a certified cell is learned too
+            tinted.append((1 - alpha) * tinted[-1] + alpha * np.array(self.COLORS[name], np.float32))
+        self._tinted = np.stack(tinted).astype(np.uint8).reshape(3, -1, 3)
         self.seconds: list[float] = []
         self.truth = None  # the TubeFamily behind the button, made on first use
 
@@ -93,15 +101,14 @@ class MovingRegionView:
 
         start = time.perf_counter()
         value = self.family.value(self.states, self.t, (dx, dy)).reshape(self.points, self.points)
-        image = self.background.copy()
-        up = np.ones((self.pixels, self.pixels), bool)
-        for mask, name, alpha in ((value < 0, "learned", 0.45), (value < -self.family.delta, "certified", 0.7)):
-            where = np.kron(mask, up)
-            image[where] = (1 - alpha) * image[where] + alpha * np.array(self.COLORS[name], np.float32)
+        cells = (value < 0).astype(np.intp) + (value < -self.family.delta)
+        per_pixel = cells.repeat(self.pixels, axis=0).repeat(self.pixels, axis=1).ravel()
+        size = self.points * self.pixels
+        image = self._tinted[per_pixel, np.arange(per_pixel.size)].reshape(size, size, 3)
         rows, cols = self._pixel_box(self.sc.regions[self.family.moving].shifted((dx, dy)))
         image[rows, cols] = 0.4 * image[rows, cols] + 0.6 * np.array(self.COLORS["moving"], np.float32)
         buffer = io.BytesIO()
-        Image.fromarray(image.astype(np.uint8)).save(buffer, format="png", compress_level=1)
+        Image.fromarray(image).save(buffer, format="png", compress_level=1)
         self.seconds.append(time.perf_counter() - start)
         return buffer.getvalue()
 
