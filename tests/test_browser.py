@@ -1,12 +1,14 @@
-"""Notebook 07 as a student meets it: JupyterLab on localhost, driven headless by a real Chromium.
+"""Notebook 05 as a student meets it: JupyterLab on localhost, driven headless by a real Chromium.
 
-The test opens ``notebooks/07_mpc_runtime_assurance.py`` (a double click opens it as a notebook),
-runs every cell, moves the obstacle's ``O shift x`` slider one step, waits for the figure to be
-redrawn, saves the notebook and checks that ``git status`` shows neither file of the pair as
-changed (the .py is saved without outputs; the .ipynb that holds them is ignored by git).
-Screenshots before and after the move are kept in ``build/browser/``. It skips, saying why,
-where no Chromium and ChromeDriver are installed (``.ci/run`` installs Debian's ``chromium`` and
-``chromium-driver``).
+The test opens ``notebooks/05_penalized_network.py`` (a double click opens it as a notebook), runs
+every cell, moves the obstacle's ``O dx`` slider of the moving-obstacle view a few steps, waits for
+each new picture, saves the notebook and checks that ``git status`` shows neither file of the pair
+as changed (the .py is saved without outputs; the .ipynb that holds them is ignored by git).
+Screenshots before and after the moves are kept in ``build/browser/``, with the page's own times
+from each key press to the new picture (``05_redraw_ms.txt``: a record, not a pass mark). It skips,
+saying why, where no Chromium and ChromeDriver are installed (``.ci/run`` installs Debian's
+``chromium`` and ``chromium-driver``). Under ``make test`` it runs after notebook 05's own run, on the
+same worker (``tests/conftest.py``), so it reads that run's tubes from the cache.
 """
 
 from __future__ import annotations
@@ -24,11 +26,12 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-NOTEBOOK = Path("notebooks") / "07_mpc_runtime_assurance.py"
+NOTEBOOK = Path("notebooks") / "05_penalized_network.py"
 SCREENSHOTS = ROOT / "build" / "browser"
-SLIDER = "O shift x [m]"
-RUN_TIMEOUT = 900  # seconds for every cell (about 3 minutes at the fast fidelity on an idle machine)
-REDRAW_TIMEOUT = 180
+SLIDER = "O dx [m]"
+MOVES = 6
+RUN_TIMEOUT = 900  # seconds for every cell (under a minute at the fast fidelity with the tubes cached)
+REDRAW_TIMEOUT = 60
 
 CHROMIUM = next(filter(None, map(shutil.which, ("chromium", "chromium-browser", "google-chrome"))), None)
 CHROMEDRIVER = shutil.which("chromedriver")
@@ -58,12 +61,18 @@ return {notebook: panel.node.classList.contains('jp-NotebookPanel'), path: panel
         errors: errors, dirty: panel.context.model.dirty};
 """
 
-INTERACTIVE_IMAGE = """
-const label = [...document.querySelectorAll('.widget-interact label.widget-label')]
-  .find(node => node.textContent.trim() === arguments[0]);
-if (!label) { return null; }
-const image = label.closest('.widget-interact').querySelector('.widget-output img');
-return image ? image.getAttribute('src') : '';
+# The moving-obstacle view: the VBox around the slider holds the picture (an ipywidgets Image). Each
+# key press on the slider and each new picture (its src, then decoded and painted) is stamped with
+# the page's clock.
+WATCH_REDRAWS = """
+const slider = arguments[0], image = arguments[1];
+window.stlreachKeys = []; window.stlreachPictures = [];
+slider.addEventListener('keydown', () => window.stlreachKeys.push(performance.now()), true);
+new MutationObserver(() => {
+  const picture = {src: performance.now()};
+  window.stlreachPictures.push(picture);
+  image.decode().then(() => requestAnimationFrame(() => { picture.painted = performance.now(); }));
+}).observe(image, {attributes: true, attributeFilter: ['src']});
 """
 
 
@@ -134,7 +143,7 @@ def chromium():
 
 @pytest.fixture
 def pair_restored():
-    """Notebook 07's pair as it was before the test, written back afterwards (saving in JupyterLab
+    """Notebook 05's pair as it was before the test, written back afterwards (saving in JupyterLab
     puts this run's outputs into the .ipynb, which git ignores)."""
     paths = [ROOT / NOTEBOOK, (ROOT / NOTEBOOK).with_suffix(".ipynb")]
     saved = {path: path.read_bytes() for path in paths}
@@ -156,7 +165,7 @@ def git_changes(paths: list[Path]) -> str | None:
                           text=True, check=True).stdout
 
 
-def test_notebook_07_runs_in_jupyterlab_and_its_obstacle_slider_redraws(jupyterlab, chromium, pair_restored):
+def test_notebook_05_runs_in_jupyterlab_and_its_obstacle_slider_redraws(jupyterlab, chromium, pair_restored):
     from selenium.webdriver.common.by import By
     from selenium.webdriver.common.keys import Keys
 
@@ -180,24 +189,30 @@ def test_notebook_07_runs_in_jupyterlab_and_its_obstacle_slider_redraws(jupyterl
 
     wait_for(finished, RUN_TIMEOUT, "every cell to run", every=2.0)
 
-    before = driver.execute_script(INTERACTIVE_IMAGE, SLIDER)
-    assert before, f"no figure under the slider {SLIDER!r}"
     slider = driver.find_element(
         By.XPATH, f"//div[contains(@class, 'widget-slider')][.//label[normalize-space() = '{SLIDER}']]")
+    view = slider.find_element(By.XPATH, "ancestor::div[contains(@class, 'widget-vbox')][1]")
+    image = view.find_element(By.CSS_SELECTOR, "img")
     readout = slider.find_element(By.CSS_SELECTOR, ".widget-readout")
-    driver.execute_script("arguments[0].scrollIntoView({block: 'center'});", slider)
-    driver.save_screenshot(str(SCREENSHOTS / "07_before_slider.png"))
+    handle = slider.find_element(By.CSS_SELECTOR, ".noUi-handle")
+    driver.execute_script("arguments[0].scrollIntoView({block: 'center'});", view)
+    driver.save_screenshot(str(SCREENSHOTS / "05_before_slider.png"))
+    driver.execute_script(WATCH_REDRAWS, handle, image)
     start_value = float(readout.text)
-    slider.find_element(By.CSS_SELECTOR, ".noUi-handle").send_keys(Keys.ARROW_RIGHT)
-    wait_for(lambda: float(readout.text) != start_value, 30, f"the {SLIDER!r} slider to move")
-    after = wait_for(lambda: (src := driver.execute_script(INTERACTIVE_IMAGE, SLIDER)) and src != before and src,
-                     REDRAW_TIMEOUT, "the figure to be redrawn after the slider moved")
-    assert after != before
-    assert float(readout.text) == pytest.approx(start_value + 0.25)
-    figure = slider.find_element(By.XPATH, "ancestor::div[contains(@class, 'widget-interact')]"
-                                           "//div[contains(@class, 'widget-output')]//img")
-    driver.execute_script("arguments[0].scrollIntoView({block: 'end'});", figure)
-    driver.save_screenshot(str(SCREENSHOTS / "07_after_slider.png"))
+    for move in range(MOVES):
+        before = image.get_attribute("src")
+        handle.send_keys(Keys.ARROW_RIGHT)
+        wait_for(lambda before=before: image.get_attribute("src") != before, REDRAW_TIMEOUT,
+                 f"a new picture after move {move + 1} of the {SLIDER!r} slider", every=0.05)
+        time.sleep(0.3)  # the next key press comes once this picture is painted
+    assert float(readout.text) == pytest.approx(start_value + MOVES * 0.05)
+    keys = driver.execute_script("return window.stlreachKeys;")
+    pictures = driver.execute_script("return window.stlreachPictures;")
+    assert len(keys) == MOVES and len(pictures) >= MOVES, (keys, pictures)
+    painted = [next(p.get("painted", float("nan")) for p in pictures if p["src"] > k) - k for k in keys]
+    (SCREENSHOTS / "05_redraw_ms.txt").write_text(
+        "key press to painted picture, page clock (ms): " + ", ".join(f"{ms:.0f}" for ms in painted) + "\n")
+    driver.save_screenshot(str(SCREENSHOTS / "05_after_slider.png"))
     assert not driver.execute_script(NOTEBOOK_STATE)["errors"]
 
     driver.execute_script("window.jupyterapp.commands.execute('docmanager:save');")
