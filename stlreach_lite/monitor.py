@@ -90,16 +90,20 @@ def families(sc: Scenario, T: float, moving: str = "O", **options):
             neural.fit_family(sc, T - DWELL, moving, spec=goal_stage_spec(T), **options))
 
 
-def progress(sc: Scenario, times: np.ndarray, states: np.ndarray) -> list[tuple[str, float]]:
+def progress(sc: Scenario, times: np.ndarray, states: np.ndarray,
+             latest_start: float = np.inf) -> list[tuple[str, float]]:
     """Per sample, which obligations remain: ``(phase, since)``, ``since`` the dwell's entry time while
-    dwelling (else NaN). Phases: ``dwell pending``, ``dwelling in T1`` / ``T2``, ``goal pending``, ``done``."""
+    dwelling (else NaN). Phases: ``dwell pending``, ``dwelling in T1`` / ``T2``, ``goal pending``, ``done``.
+    A stay counts as the dwell only if it began by ``latest_start`` (``T - 5`` for a ``T`` s mission:
+    ``F[0,T-5] G[0,5]``); a later one is still ``dwelling``, which the monitor finds infeasible."""
     out, done_at, goal_seen = [], None, False
     entered = {name: None for name in TARGETS}
     for t, x in zip(times, states):
         for name in TARGETS:
             inside = bool(sc.regions[name].contains(x[:2]))
             entered[name] = (entered[name] if entered[name] is not None else t) if inside else None
-            if done_at is None and inside and t - entered[name] >= DWELL - 1e-9:
+            if (done_at is None and inside and t - entered[name] >= DWELL - 1e-9
+                    and entered[name] <= latest_start + 1e-9):
                 done_at = t
         goal_seen |= bool(sc.regions["goal"].contains(x[:2]))
         if done_at is not None:
@@ -130,7 +134,7 @@ def remaining_mission(sc: Scenario, T: float, times, states, offsets, mission, g
     ``mission``: a family of ``sc.spec(T)``; ``goal_stage``: of ``G[0,T-5] !O & F[0,T-5] goal``."""
     times, states = np.asarray(times, dtype=float), np.asarray(states, dtype=float)
     offsets = np.broadcast_to(np.asarray(offsets, dtype=float), (len(times), 2))
-    phases = progress(sc, times, states)
+    phases = progress(sc, times, states, latest_start=T - DWELL)
     values = np.full(len(times), np.inf)
     margins = np.zeros(len(times))
     lo, hi, stop_time = _braking_boxes(sc, states)

@@ -128,6 +128,19 @@ def test_monitor_phases_follow_the_execution():
     assert at.min() >= 4.0 - 1e-9  # the goal stage is read at t - 5
 
 
+def test_a_dwell_begun_after_its_window_does_not_count():
+    sc = scenarios.get("either_or")
+    times = np.arange(0, 20.01, 0.5)  # an execution run past its 15 s horizon
+    states = np.zeros((len(times), 4))
+    states[:, :2] = [2.0, 2.0]
+    states[times >= 11, :2] = sc.regions["T1"].center  # in T1 from 11 s: too late for F[0,10] G[0,5]
+    late = [p for p, _ in monitor.progress(sc, times, states, latest_start=10.0)]
+    assert "goal pending" not in late and late[-1] == "dwelling in T1"
+    assert [p for p, _ in monitor.progress(sc, times, states)][-1] == "goal pending"  # no window: it counts
+    line = monitor.remaining_mission(sc, 15.0, times, states, (0.0, 0.0), Fake(), Fake(-0.5))
+    assert line.first_infeasible is not None and line.first_infeasible <= 10.5
+
+
 def test_monitor_flags_an_obstacle_on_the_agent():
     sc = scenarios.get("either_or")
     times = np.arange(0, 15.01, 0.5)
