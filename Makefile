@@ -33,7 +33,7 @@ reproduce: $(STAMP) $(LAB_SETTINGS) $(NOTEBOOK_PAIRS)
 
 # each notebook's cell time budget is in its metadata (execution.timeout), sized for a loaded machine
 test: $(STAMP) $(LAB_SETTINGS) $(NOTEBOOK_PAIRS)
-	STLREACH_FIDELITY=fast $(BIN)/python -m pytest -n 2 --dist loadgroup --nbmake tests notebooks
+	STLREACH_FIDELITY=fast $(BIN)/python -m pytest -n 2 --dist loadgroup --nbmake --durations=25 tests notebooks
 
 lint: $(STAMP)
 	$(BIN)/ruff check stlreach_lite tests notebooks benchmarks

@@ -32,7 +32,7 @@
 # does not know) collides, and the MPC avoids the obstacle while still satisfying the spec.
 #
 # **Needs** casadi (ipopt) and highspy for the plans, torch for the monitor's networks (shipped).
-# **Takes** 2-3 minutes at `STLREACH_FIDELITY=fast` (10 obstacle motions in the Monte Carlo) and
+# **Takes** 2-4 minutes at `STLREACH_FIDELITY=fast` (20 obstacle motions in the Monte Carlo) and
 # 15-20 minutes at `paper` (100), plus about a minute for the two HJ tubes that check the monitor.
 #
 # At every sample ($\Delta t = 0.1$ s) the controller solves
@@ -301,7 +301,7 @@ plt.show()
 # on the rest separately. (ipopt is local: "no avoiding control found" means likely, not proven, unavoidable.)
 
 # %%
-MOTIONS = mpc.random_motions(by_fidelity(fast=10, paper=100), seed=0)
+MOTIONS = mpc.random_motions(by_fidelity(fast=20, paper=100), seed=0)
 MARGIN = mpc.MOVING_OBSTACLE_MARGIN
 plan1_margin = CASE.plan(margin=MARGIN)
 print(f"plan with a {MARGIN:g} m margin around O: {plan1_margin}")

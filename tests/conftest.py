@@ -10,11 +10,14 @@ os.environ.setdefault("MPLBACKEND", "Agg")
 #: 05 and 06 read them, and the browser test runs notebook 05 again on what its first run cached)
 SHARED_TUBES = ("test_engine_reference.py", "04_hj_solving.ipynb", "05_penalized_network.ipynb",
                 "test_browser.py", "06_milp_planning.ipynb")
+#: modules whose module-scoped fixture solves a tube: all their tests on one worker, so it is solved once
+ONE_WORKER = ("test_montecarlo.py",)
 
 
 def pytest_collection_modifyitems(config, items):
     """Under ``pytest -n 2 --dist loadgroup`` (``make test``) the :data:`SHARED_TUBES` items form one
-    group, in that order; every other test or notebook goes to whichever worker is free."""
+    group, in that order, and each :data:`ONE_WORKER` module one group; every other test or notebook
+    goes to whichever worker is free."""
     import pytest
 
     order = {name: rank for rank, name in enumerate(SHARED_TUBES)}
@@ -23,3 +26,6 @@ def pytest_collection_modifyitems(config, items):
         item.add_marker(pytest.mark.xdist_group("shared_tubes"))
     in_order = iter(sorted(shared, key=lambda item: order[item.path.name]))  # stable within a file
     items[:] = [next(in_order) if item.path.name in order else item for item in items]
+    for item in items:
+        if item.path.name in ONE_WORKER:
+            item.add_marker(pytest.mark.xdist_group(item.path.stem))
