@@ -36,8 +36,8 @@ def live(plot: Callable[..., object], **controls):
 class MovingRegionView:
     """Two sliders drag a region (``family.moving``) while a family's learned feasible set
     ``{h_theta(t, x, c) < 0}`` (light) and its certified part ``{h_theta < -delta}`` (dark) redraw on the
-    ``(p_x, p_y)`` plane at rest: the network on ``points^2`` states (81^2: 0.19 m cells on scenario 1's
-    map, finer than the family's HJ grid), each cell's pixels taken from one of three copies of a map
+    ``(p_x, p_y)`` plane at rest: the network on ``points^2`` states (61^2: 0.25 m cells on scenario 1's
+    map, half the family's HJ grid spacing), each cell's pixels taken from one of three copies of a map
     drawn once (plain, tinted learned, tinted certified) and sent as a PNG: no matplotlib in the loop,
     so a move costs a few tens of milliseconds in the kernel. The button solves
     the HJ tube for the current offset (:class:`~stlreach_lite.neural.TubeFamily`) and draws it beside.
@@ -47,7 +47,7 @@ class MovingRegionView:
 
     COLORS = {"learned": (70, 130, 230), "certified": (20, 50, 150), "moving": (214, 39, 40)}
 
-    def __init__(self, sc, family, t: float = 0.0, points: int = 81, pixels: int = 5):
+    def __init__(self, sc, family, t: float = 0.0, points: int = 61, pixels: int = 6):
         import numpy as np
 
         self.sc, self.family, self.t, self.points, self.pixels = sc, family, float(t), points, pixels
