@@ -55,10 +55,8 @@ class MovingRegionView:
         self.xs, self.ys = np.linspace(xmin, xmax, points), np.linspace(ymin, ymax, points)
         gx, gy = np.meshgrid(self.xs, self.ys[::-1])  # image rows from the top
         self.states = np.column_stack([gx.ravel(), gy.ravel(), np.zeros((gx.size, sc.state_dim - 2))])
-        background = self._map_without_moving()
-        self.background = background.astype(np.uint8)
         # per class of cell (0 infeasible, 1 learned, 2 certified) its pixels, flattened: a frame indexes them
-        tinted = [background]
+        tinted = [self._map_without_moving()]
         for name, alpha in (("learned", 0.45), ("certified", 0.7)):  # a certified cell is learned too
             tinted.append((1 - alpha) * tinted[-1] + alpha * np.array(self.COLORS[name], np.float32))
         self._tinted = np.stack(tinted).astype(np.uint8).reshape(3, -1, 3)
