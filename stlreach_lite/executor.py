@@ -265,17 +265,25 @@ def _mra_record(prog: Programme) -> MRARecord:
 # Running a programme
 
 
+#: Grid cells on each side of a dwell set in its sub-grid: one more than the scheme's stencil reaches
+#: past a point. ``None`` solves every dwell sub-problem on the whole grid (the reference that
+#: ``benchmarks/bench_dwell_window.py`` compares the sub-grid with).
+DWELL_PAD_CELLS: int | None = PAD_CELLS + 1
+
+
 def _dwell_window(ctx: Context, conj) -> tuple[slice, ...] | None:
     """The grid-index box around the states that satisfy every longest-lasting dwell set (they must be
-    kept for the whole dwell), with the padding the solver needs; ``None`` if there is none."""
+    kept for the whole dwell), :data:`DWELL_PAD_CELLS` wider on each side; ``None`` if there is none."""
     d = max(g.b for g in conj)
     inside = np.all([set_value(ctx, g.child) <= 0 for g in conj if g.b == d], axis=0)
     if not inside.any():
         return None
+    if DWELL_PAD_CELLS is None:
+        return tuple(slice(0, n) for n in inside.shape)
     window = []
     for axis in range(inside.ndim):
         hits = np.flatnonzero(inside.any(axis=tuple(a for a in range(inside.ndim) if a != axis)))
-        window.append(slice(max(0, hits[0] - PAD_CELLS - 1), min(inside.shape[axis], hits[-1] + PAD_CELLS + 2)))
+        window.append(slice(max(0, hits[0] - DWELL_PAD_CELLS), min(inside.shape[axis], hits[-1] + DWELL_PAD_CELLS + 1)))
     return tuple(window)
 
 

@@ -1,0 +1,82 @@
+"""The dwell sub-grid against the whole grid: scenario 1 (either-or) at T = 10 s.
+
+The engine solves each dwell sub-problem ("keep psi over [s, s + d], then be in the next tube") on a
+box of grid points around the dwell set, :data:`stlreach_lite.executor.DWELL_PAD_CELLS` cells wider
+on each side, and takes the dwell set's own value outside it. This runs the whole spec with the
+dwell sub-problems on the whole grid (the reference) and with each padding asked for, cache off, and
+prints each run's seconds, the dwell sub-problems' share and size, and how its tube differs from the
+reference: grid states feasible at t = 0 that the reference calls infeasible (+) and the reverse (-),
+and the largest value difference where the reference is within 0.5 of zero. The engine's padding
+makes a row of ``REPORT.md`` (where ``$STLREACH_FIGURES_DIR`` puts it; ``paper_figures/`` for the
+committed report).
+
+    # fast fidelity, paddings 3 (the engine's) and 5, the row into the committed report:
+    STLREACH_FIGURES_DIR=paper_figures .venv/bin/python benchmarks/bench_dwell_window.py
+    .venv/bin/python benchmarks/bench_dwell_window.py 2 3 4    # other paddings
+
+At the fast fidelity the reference takes about 3 minutes on 2 cores (44 dwell solves on the whole
+grid); at the paper fidelity (``STLREACH_FIDELITY=paper``) it is 84 whole-grid dwell solves of 5 s,
+some 16 plain solves' worth.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+
+import numpy as np
+
+
+def solve(sc, spec, pad_cells):
+    from stlreach_lite import executor, reach
+
+    executor.DWELL_PAD_CELLS = pad_cells
+    start = time.perf_counter()
+    tube = reach.feasible_set(sc, spec, progress=False, use_cache=False)
+    return tube, time.perf_counter() - start
+
+
+def main(argv: list[str]) -> None:
+    os.environ.setdefault("STLREACH_FIDELITY", "fast")
+    from stlreach_lite import executor, reach, report, scenarios
+
+    engine_padding = executor.DWELL_PAD_CELLS
+    paddings = [int(a) for a in argv[1:]] or [engine_padding, 5]
+    sc = scenarios.get("either_or")
+    spec = sc.spec(10)
+    print(f"{spec}, fidelity {os.environ['STLREACH_FIDELITY']}, grid {reach.default_grid(sc).describe()}, "
+          f"{os.cpu_count()} cores; dwell sub-grid padding: the engine's is {engine_padding} cells")
+    reference, seconds = solve(sc, spec, None)
+    print(f"  whole grid (reference): {seconds:6.1f} s, feasible at t = 0: {int((reference.values[0] < 0).sum()):,} "
+          f"of {reference.values[0].size:,} grid states")
+    ref, near = reference.values[0], np.abs(reference.values[0]) < 0.5
+    inside = sc.in_bounds(reference.provenance.grid.states())
+    feasible = int((ref < 0).sum())
+    found = {}
+    for pad in paddings:
+        tube, seconds = solve(sc, spec, pad)
+        dwells = [s for s in tube.provenance.solves if s.points != ref.size]
+        ours = tube.values[0]
+        worst = reach.compare_sets(ours < 0, ref < 0, inside).worst_cells
+        found[pad] = (int(((ours < 0) & (ref >= 0)).sum()), int(((ours >= 0) & (ref < 0)).sum()), worst)
+        print(f"  {pad} cells: {seconds:6.1f} s (dwell sub-problems {sum(s.seconds for s in dwells):5.1f} s on "
+              f"{sum(s.points for s in dwells) // max(1, len(dwells)):,} points), at t = 0 "
+              f"+{found[pad][0]} / -{found[pad][1]} states, at most {worst} cell(s) from the reference's boundary, "
+              f"max |value difference| near zero {np.abs(ours - ref)[near].max():.3f}")
+    executor.DWELL_PAD_CELLS = engine_padding
+    if engine_padding in found:
+        plus, minus, worst = found[engine_padding]
+        others = "; ".join(f"{p} cells: +{a} / -{b}" for p, (a, b, _) in found.items() if p != engine_padding)
+        report.add_row("bench_dwell_window", "Sec. 3.2.1, engine",
+                       "either_or T = 10 s: dwell sub-problems on a sub-grid vs the whole grid, grid states "
+                       "feasible at t = 0 only in ours (+) / only in the whole grid's (-)", "-",
+                       f"+{plus} / -{minus} of {feasible:,} ({(plus + minus) / feasible:.1%}), at most {worst} cell(s) "
+                       "from the whole grid's boundary",
+                       f"the engine's {engine_padding} cells around the dwell set" + (f"; {others}" if others else "")
+                       + "; benchmarks/bench_dwell_window.py")
+        report.write_report()
+
+
+if __name__ == "__main__":
+    main(sys.argv)
