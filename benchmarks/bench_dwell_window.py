@@ -4,7 +4,7 @@ The engine solves each dwell sub-problem ("keep psi over [s, s + d], then be in 
 box of grid points around the dwell set, :data:`stlreach_lite.executor.DWELL_PAD_CELLS` cells wider
 on each side, and takes the dwell set's own value outside it. This runs the whole spec with the
 dwell sub-problems on the whole grid (the reference) and with each padding asked for, cache off, and
-prints each run's seconds, the dwell sub-problems' share and size, and how its tube differs from the
+prints each run's seconds, the dwell sub-problems' seconds and size, and how its tube differs from the
 reference: grid states feasible at t = 0 that the reference calls infeasible (+) and the reverse (-),
 and the largest value difference where the reference is within 0.5 of zero. The engine's padding
 makes a row of ``REPORT.md`` (where ``$STLREACH_FIGURES_DIR`` puts it; ``paper_figures/`` for the
@@ -16,7 +16,7 @@ committed report).
 
 At the fast fidelity the reference takes about 3 minutes on 2 cores (44 dwell solves on the whole
 grid); at the paper fidelity (``STLREACH_FIDELITY=paper``) it is 84 whole-grid dwell solves of 5 s,
-some 16 plain solves' worth.
+some 42 plain solves' worth, batched 21 at a time (about 7 GiB by the memory guard's estimate).
 """
 
 from __future__ import annotations
@@ -31,10 +31,13 @@ import numpy as np
 def solve(sc, spec, pad_cells):
     from stlreach_lite import executor, reach
 
-    executor.DWELL_PAD_CELLS = pad_cells
-    start = time.perf_counter()
-    tube = reach.feasible_set(sc, spec, progress=False, use_cache=False)
-    return tube, time.perf_counter() - start
+    engine_padding, executor.DWELL_PAD_CELLS = executor.DWELL_PAD_CELLS, pad_cells
+    try:
+        start = time.perf_counter()
+        tube = reach.feasible_set(sc, spec, progress=False, use_cache=False)
+        return tube, time.perf_counter() - start
+    finally:
+        executor.DWELL_PAD_CELLS = engine_padding
 
 
 def main(argv: list[str]) -> None:
@@ -56,7 +59,7 @@ def main(argv: list[str]) -> None:
     found = {}
     for pad in paddings:
         tube, seconds = solve(sc, spec, pad)
-        dwells = [s for s in tube.provenance.solves if s.points != ref.size]
+        dwells = [s for s in tube.provenance.solves if s.name.startswith("dwell ")]
         ours = tube.values[0]
         worst = reach.compare_sets(ours < 0, ref < 0, inside).worst_cells
         found[pad] = (int(((ours < 0) & (ref >= 0)).sum()), int(((ours >= 0) & (ref < 0)).sum()), worst)
@@ -64,7 +67,6 @@ def main(argv: list[str]) -> None:
               f"{sum(s.points for s in dwells) // max(1, len(dwells)):,} points), at t = 0 "
               f"+{found[pad][0]} / -{found[pad][1]} states, at most {worst} cell(s) from the reference's boundary, "
               f"max |value difference| near zero {np.abs(ours - ref)[near].max():.3f}")
-    executor.DWELL_PAD_CELLS = engine_padding
     if engine_padding in found:
         plus, minus, worst = found[engine_padding]
         others = "; ".join(f"{p} cells: +{a} / -{b}" for p, (a, b, _) in found.items() if p != engine_padding)

@@ -269,15 +269,15 @@ assert not np.any(timeline.certified[steps] & (truth.values >= 0))  # nothing ce
 
 # %% [markdown]
 # **Reading the verdicts.** The network and HJ agree, and both call this run's states infeasible
-# until the goal is reached, although the run succeeds. The run itself is the witness that they are
-# wrong: once $O$ has stopped (here after 3 s), the rest of the run is a trajectory of the same
-# dynamics, inside the same bounds, that completes what remains of the mission with $O$ where it
-# is. The values are small and positive (printed above): the run keeps close to the boundary of what
-# is feasible (it passes $O$ at about 0.15 m), and the family's tubes are solved on the fast grid
-# (cells of about 0.5 m), whose sets lie up to about two cells inside the true ones (notebook 04).
-# So the monitor errs on the safe side: a certified verdict is one HJ confirms (the assertion
-# above), while "infeasible" close to zero means *not shown feasible at this resolution*, not that
-# the mission is lost.
+# until the goal is reached, although the run succeeds. Once $O$ has stopped (here after 3 s) the
+# rest of the run is itself a trajectory of the same dynamics, inside the same bounds, that completes
+# what remains of the mission with $O$ where it is: from there on the red verdicts are the grid's.
+# The family's tubes are solved on the fast grid, cells of about 0.5 m, so $T_2$ and the goal (1 m
+# wide) are two or three grid points across, and its sets lie up to about two cells inside the true
+# ones (notebook 04; $O$ is also inflated by half a cell, `values.keep_out_value`). The values stay
+# small and positive (printed above). So the monitor errs on the safe side: at the steps checked
+# against HJ it certifies nothing HJ rejects, and "infeasible" close to zero means *not shown
+# feasible at this resolution*, not that the mission is lost.
 
 # %% [markdown]
 # ## Real time

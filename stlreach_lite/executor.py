@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import cache, hjsolve, stl
-from .grid import PAD_CELLS, GridSpec, check_memory
+from .grid import GridSpec, check_memory
 from .meta import ENGINE_REVISION
 from .mra import MRAOptions, solves_full_enumeration, solves_with_sharing
 from .programme import (
@@ -110,6 +110,8 @@ class Context:
             "mra": dataclasses.asdict(self.options),
             "hj_reachability": hjsolve.hj.__version__,
             "engine_revision": ENGINE_REVISION,
+            # the engine's padding keeps the keys it always had
+            **({} if DWELL_PAD_CELLS == _ENGINE_DWELL_PAD_CELLS else {"dwell_pad_cells": DWELL_PAD_CELLS}),
         }
 
     def solve(self, stage_label: str, times: np.ndarray, reaches, constraints, terminal=None) -> np.ndarray:
@@ -265,10 +267,11 @@ def _mra_record(prog: Programme) -> MRARecord:
 # Running a programme
 
 
-#: Grid cells on each side of a dwell set in its sub-grid: one more than the scheme's stencil reaches
-#: past a point. ``None`` solves every dwell sub-problem on the whole grid (the reference that
-#: ``benchmarks/bench_dwell_window.py`` compares the sub-grid with).
-DWELL_PAD_CELLS: int | None = PAD_CELLS + 1
+#: Grid cells on each side of a dwell set in its sub-grid (WENO5's stencil reaches 3 cells past a
+#: point). ``None`` solves every dwell sub-problem on the whole grid: the reference that
+#: ``benchmarks/bench_dwell_window.py`` compares the sub-grid with. Another value enters the tube keys.
+DWELL_PAD_CELLS: int | None = 3
+_ENGINE_DWELL_PAD_CELLS = DWELL_PAD_CELLS
 
 
 def _dwell_window(ctx: Context, conj) -> tuple[slice, ...] | None:
