@@ -55,26 +55,26 @@ def main(argv: list[str]) -> None:
           f"of {reference.values[0].size:,} grid states")
     ref, near = reference.values[0], np.abs(reference.values[0]) < 0.5
     inside = sc.in_bounds(reference.provenance.grid.states())
-    feasible = int((ref < 0).sum())
     found = {}
     for pad in paddings:
         tube, seconds = solve(sc, spec, pad)
         dwells = [s for s in tube.provenance.solves if s.name.startswith("dwell ")]
         ours = tube.values[0]
-        worst = reach.compare_sets(ours < 0, ref < 0, inside).worst_cells
-        found[pad] = (int(((ours < 0) & (ref >= 0)).sum()), int(((ours >= 0) & (ref < 0)).sum()), worst)
+        found[pad] = c = reach.compare_sets(ours < 0, ref < 0, inside)
         print(f"  {pad} cells: {seconds:6.1f} s (dwell sub-problems {sum(s.seconds for s in dwells):5.1f} s on "
               f"{sum(s.points for s in dwells) // max(1, len(dwells)):,} points), at t = 0 "
-              f"+{found[pad][0]} / -{found[pad][1]} states, at most {worst} cell(s) from the reference's boundary, "
-              f"max |value difference| near zero {np.abs(ours - ref)[near].max():.3f}")
+              f"+{c.false_feasible} / -{c.false_infeasible} states, at most {c.worst_cells} cell(s) from the "
+              f"reference's boundary, max |value difference| near zero {np.abs(ours - ref)[near].max():.3f}")
     if engine_padding in found:
-        plus, minus, worst = found[engine_padding]
-        others = "; ".join(f"{p} cells: +{a} / -{b}" for p, (a, b, _) in found.items() if p != engine_padding)
+        c = found[engine_padding]
+        others = "; ".join(f"{p} cells: +{o.false_feasible} / -{o.false_infeasible}"
+                           for p, o in found.items() if p != engine_padding)
         report.add_row("bench_dwell_window", "Sec. 3.2.1, engine",
                        "either_or T = 10 s: dwell sub-problems on a sub-grid vs the whole grid, grid states "
                        "feasible at t = 0 only in ours (+) / only in the whole grid's (-)", "-",
-                       f"+{plus} / -{minus} of {feasible:,} ({(plus + minus) / feasible:.1%}), at most {worst} cell(s) "
-                       "from the whole grid's boundary",
+                       f"+{c.false_feasible} / -{c.false_infeasible} of {c.true_feasible:,} "
+                       f"({(c.false_feasible + c.false_infeasible) / c.true_feasible:.1%}), at most {c.worst_cells} "
+                       "cell(s) from the whole grid's boundary",
                        f"the engine's {engine_padding} cells around the dwell set" + (f"; {others}" if others else "")
                        + "; benchmarks/bench_dwell_window.py")
         report.write_report()
