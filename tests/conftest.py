@@ -6,18 +6,20 @@ os.environ.setdefault("MPLBACKEND", "Agg")
 
 
 #: these solve or read the same scenario tubes at the fast fidelity: one worker runs them in this order,
-#: so each tube is solved once (the reference tests store them, notebook 04 adds the other horizons,
-#: 05 and 06 read them)
-SHARED_TUBES = ("test_engine_reference.py", "04_hj_solving.ipynb", "05_penalized_network.ipynb",
+#: so each tube is solved once (the reference tests store them, the README's code and notebook 04 read
+#: them and 04 adds the other horizons, 05 and 06 read them)
+SHARED_TUBES = ("test_engine_reference.py", "test_readme.py", "04_hj_solving.ipynb", "05_penalized_network.ipynb",
                 "06_milp_planning.ipynb")
-#: modules whose module-scoped fixture solves a tube: all their tests on one worker, so it is solved once
-ONE_WORKER = ("test_montecarlo.py",)
+#: files that solve the same tubes as each other (a module-scoped fixture's, or a notebook's and a
+#: test's): each group on one worker, so each tube is solved once
+ONE_WORKER = {"test_montecarlo.py": "test_montecarlo", "test_mra.py": "conflict_toy",
+              "03_mra_ordering.ipynb": "conflict_toy"}
 
 
 def pytest_collection_modifyitems(config, items):
     """Under ``pytest -n 2 --dist loadgroup`` (``make test``) the :data:`SHARED_TUBES` items form one
-    group, in that order, and each :data:`ONE_WORKER` module one group; every other test or notebook
-    goes to whichever worker is free."""
+    group, in that order, and the files of each :data:`ONE_WORKER` group one group; every other test or
+    notebook goes to whichever worker is free."""
     import pytest
 
     order = {name: rank for rank, name in enumerate(SHARED_TUBES)}
@@ -28,5 +30,5 @@ def pytest_collection_modifyitems(config, items):
     items[:] = [next(in_order) if item.path.name in order else item for item in items]
     for item in items:
         if item.path.name in ONE_WORKER:
-            item.add_marker(pytest.mark.xdist_group(item.path.stem))
+            item.add_marker(pytest.mark.xdist_group(ONE_WORKER[item.path.name]))
 

@@ -1,6 +1,7 @@
 """The fidelity switch, the report helper, the widget helper and the notebook pairing."""
 
 import json
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -179,3 +180,20 @@ def test_the_notebook_output_check_finds_warnings_and_tracebacks_and_passes_clea
     nb.cells = [clean, warned, failed]
     assert noisy_outputs(nb) == ["cell 1: /x.py:3: UserWarning: Converting a tensor",
                                  "cell 2: ZeroDivisionError: division by zero"]
+
+
+def test_an_xdist_group_runs_on_one_worker(tmp_path):
+    # the test run relies on it (tests/conftest.py: each shared tube solved once); pytest-xdist 3.8
+    # under pytest 9 dropped the groups silently and split them over the workers
+    (tmp_path / "test_groups.py").write_text(
+        "import os, pytest\n"
+        "@pytest.mark.parametrize('k', range(6))\n"
+        "@pytest.mark.xdist_group('together')\n"
+        "def test_grouped(k):\n"
+        "    print(os.environ['PYTEST_XDIST_WORKER'])\n")
+    result = subprocess.run([sys.executable, "-m", "pytest", "-n", "2", "--dist", "loadgroup", "-v", "-p",
+                             "no:cacheprovider", str(tmp_path / "test_groups.py")],
+                            capture_output=True, text=True, cwd=tmp_path, timeout=120)
+    assert result.returncode == 0, result.stdout + result.stderr
+    workers = set(re.findall(r"\[(gw\d+)\][^\n]*PASSED", result.stdout))
+    assert len(workers) == 1, result.stdout

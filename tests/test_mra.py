@@ -7,10 +7,16 @@ from stlreach_lite import closed_form, mra, reach, scenarios, stl
 from stlreach_lite.regions import Box
 from stlreach_lite.scenarios import Scenario
 
+#: these solve what notebook 03 solves (same inputs, same cache keys): they solve anew and store in the
+#: session's cache, and 03, on the same worker after them (``tests/conftest.py``), reads their tubes
+SOLVED_FOR_NOTEBOOK_03 = {"test_conflict_toy_mra_equals_the_brute_force_truth",
+                          "test_one_stage_per_subset_and_full_enumeration_against_the_three_target_truth"}
+
 
 @pytest.fixture(autouse=True)
-def private_cache(tmp_path, monkeypatch):
-    monkeypatch.setenv("STLREACH_CACHE_DIR", str(tmp_path / "cache"))
+def private_cache(request, tmp_path, monkeypatch):
+    if request.node.originalname not in SOLVED_FOR_NOTEBOOK_03:
+        monkeypatch.setenv("STLREACH_CACHE_DIR", str(tmp_path / "cache"))
 
 
 def toy(regions: dict[str, Box]) -> Scenario:
@@ -47,7 +53,7 @@ def assert_matches_visit_time(sc, tube, visit_time, T, label):
 def test_conflict_toy_mra_equals_the_brute_force_truth():
     sc = scenarios.get("conflict")
     T = sc.default_T
-    tube = reach.feasible_set(sc, sc.spec(T), progress=False)
+    tube = reach.feasible_set(sc, sc.spec(T), progress=False, use_cache="refresh")
     a, b = sc.regions["A"], sc.regions["B"]
     assert_matches_visit_time(sc, tube, lambda x: closed_form.visit_both_time(x, a, b, samples=201), T, "F A & F B")
     log = tube.provenance.mra[0]
@@ -108,8 +114,9 @@ def test_one_stage_per_subset_and_full_enumeration_against_the_three_target_trut
              "C": Box.from_extent(-0.5, 0.5, -4, -3)}
     sc = toy(boxes)
     T, spec = 12.0, "F[0,12] A & F[0,12] B & F[0,12] C"
-    merged = reach.feasible_set(sc, spec, progress=False)
-    full = reach.feasible_set(sc, spec, progress=False, mra_options=reach.MRAOptions(share_suffixes=False))
+    merged = reach.feasible_set(sc, spec, progress=False, use_cache="refresh")
+    full = reach.feasible_set(sc, spec, progress=False, use_cache="refresh",
+                              mra_options=reach.MRAOptions(share_suffixes=False))
     assert merged.provenance.mra[0].stage_solves == mra.solves_with_sharing(3, one_per_subset=True) == 7
     assert full.provenance.mra[0].stage_solves == mra.solves_full_enumeration(3) == 18
     assert len(full.parts) == 6  # one time-0 value per ordering
