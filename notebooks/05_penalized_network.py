@@ -173,7 +173,9 @@ plt.show()
 # continuous states and times drawn uniformly ("off-grid"), and drawn around the feasible set
 # ("near feasible": a feasible grid point moved by up to a cell and a time step), because uniform
 # samples hardly ever land in scenario 1's thin set. Rates are per class (false-safe among the truly
-# infeasible points, false-unsafe among the truly feasible) and over all points.
+# infeasible points, false-unsafe among the truly feasible) and over all points. Weights read from the
+# package or the cache carry the report measured when they were stored; `net.report(fresh=True)`
+# measures it anew (every dataset point through the network: about 10 s per network at `fast`).
 
 # %%
 reports = {name: net.report() for name, net in nets.items()}

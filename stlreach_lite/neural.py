@@ -207,24 +207,27 @@ class ValueNetwork:
         return slice_of(self.value, t, self.tube.state_names, xs, ys, fixed)
 
     # ---- measurement -----------------------------------------------------------------------
-    def report(self) -> Report:
+    def report(self, fresh: bool = False) -> Report:
         """MSE, false-safe / false-unsafe rates (per class and overall) and IoU on and off the grid, the
-        margin and its calibration, and the timings. Computed once and kept."""
+        margin and its calibration, and the timings. Computed once and kept; weights read from the
+        package or the cache carry the report measured when they were stored, and ``fresh=True``
+        measures anew (every dataset point through the network: seconds to tens of seconds)."""
+        if self._report is not None and not fresh:
+            return self._report
         if isinstance(self.tube, TubeOutline):
             raise ValueError("a pretrained network carries no tube to measure against: neural.fit(tube) loads "
                              "the same weights with it")
-        if self._report is None:
-            start = time.perf_counter()
-            grid = classification(self.tube.values[:, self.tube.inside_bounds()].reshape(-1),
-                                  self._grid_predictions(), self.clip)
-            n, seed = self.settings.calibration_samples, self.settings.seed
-            t, x, truth = uniform_samples(self.tube, n, seed=seed + 2)
-            off = classification(truth, self.value(x, t), self.clip)
-            t, x, truth = near_feasible_samples(self.tube, n, seed=seed + 3)
-            near = classification(truth, self.value(x, t), self.clip)
-            self._report = Report({"grid": grid, "off-grid": off, "near feasible": near}, self.delta,
-                                  self.calibration,
-                                  {"training": self.train_seconds, "measuring": time.perf_counter() - start})
+        start = time.perf_counter()
+        grid = classification(self.tube.values[:, self.tube.inside_bounds()].reshape(-1),
+                              self._grid_predictions(), self.clip)
+        n, seed = self.settings.calibration_samples, self.settings.seed
+        t, x, truth = uniform_samples(self.tube, n, seed=seed + 2)
+        off = classification(truth, self.value(x, t), self.clip)
+        t, x, truth = near_feasible_samples(self.tube, n, seed=seed + 3)
+        near = classification(truth, self.value(x, t), self.clip)
+        self._report = Report({"grid": grid, "off-grid": off, "near feasible": near}, self.delta,
+                              self.calibration,
+                              {"training": self.train_seconds, "measuring": time.perf_counter() - start})
         return self._report
 
     def _grid_predictions(self) -> np.ndarray:
@@ -419,7 +422,12 @@ def fit(tube, settings: TrainingSettings | None = None, *, progress: bool = True
         history, train_seconds = _train(model, batch, settings, f"training h_theta on {tube.scenario}", progress)
     model.eval()
     net = ValueNetwork(tube, settings, model, history, train_seconds, source, clip)
-    _calibrate(net)
+    if from_cache and "calibration" in saved:  # the margin (and report) measured when the weights were stored
+        net.delta, net.calibration = float(saved["delta"]), dict(saved["calibration"])
+        if saved.get("report"):
+            net._report = Report(**saved["report"])
+    else:
+        _calibrate(net)
     if use_cache and source == "trained":  # after calibrating: the entry records the margin
         _save_weights(net, path)
     return net
@@ -440,7 +448,7 @@ def _save_weights(net: ValueNetwork, path: Path) -> Path:
                "inputs_key": tube.provenance.inputs_key}
     saved = {"state_dict": weights, "history": net.history, "train_seconds": net.train_seconds, "tube": outline,
              "settings": dataclasses.asdict(net.settings), "clip": net.clip, "delta": net.delta,
-             "calibration": dict(net.calibration)}
+             "calibration": dict(net.calibration), "report": dataclasses.asdict(net._report) if net._report else None}
     return cache.write_atomically(path, lambda f: torch.save(saved, f))
 
 
@@ -468,7 +476,8 @@ def pretrained(scenario: str, fidelity: str = "paper", penalty: float | None = N
     """A network of :data:`NOTEBOOK_NETWORKS` shipped with the package, loaded without its tube (its
     :class:`TubeOutline` instead): ``pretrained("either_or")`` is notebook 05's paper-fidelity network
     of scenario 1 (T = 10 s), ``penalty=0.0`` its ablation. Queries, slices and the calibrated margin
-    work; :meth:`ValueNetwork.report` needs the tube (``fit(tube)`` loads the same weights with it)."""
+    work, and :meth:`ValueNetwork.report` gives the report shipped with them (measuring anew needs the
+    tube: ``fit(tube)`` loads the same weights with it)."""
     torch = _torch()
     penalty = TrainingSettings().penalty if penalty is None else penalty
     found = []
@@ -490,7 +499,8 @@ def pretrained(scenario: str, fidelity: str = "paper", penalty: float | None = N
     model.eval()
     history = {k: list(v) for k, v in saved["history"].items()}
     return ValueNetwork(tube, settings, model, history, float(saved["train_seconds"]), "shipped",
-                        float(saved["clip"]), float(saved["delta"]), dict(saved["calibration"]))
+                        float(saved["clip"]), float(saved["delta"]), dict(saved["calibration"]),
+                        Report(**saved["report"]) if saved.get("report") else None)
 
 
 def shipped_path(tube_key: str, settings: TrainingSettings | None = None) -> Path:
@@ -505,6 +515,7 @@ def ship(net: ValueNetwork) -> Path:
 
     torch = _torch()
     PRETRAINED_DIR.mkdir(exist_ok=True)
+    net.report()  # shipped with the weights, so that loading them measures nothing
     path = _save_weights(net, shipped_path(net.tube.provenance.inputs_key, net.settings))
     same = (net.tube.scenario, fidelity(), net.settings.penalty)
     for other in set(PRETRAINED_DIR.glob("*.pt")) - {path}:
@@ -533,7 +544,7 @@ def _calibrate(net: ValueNetwork) -> None:
 # Timing the queries of Table 1
 
 
-def measured_flop_rate(size: int = 2048, repeats: int = 5) -> float:
+def measured_flop_rate(size: int = 1024, repeats: int = 10) -> float:
     """This machine's float32 matrix-multiply rate in FLOP/s (torch, all cores)."""
     torch = _torch()
     a, b = torch.randn(size, size), torch.randn(size, size)

@@ -54,6 +54,9 @@ def test_shipped_weights_are_read_when_the_cache_has_none(tube, tmp_path, monkey
     x = np.random.default_rng(2).uniform(-4, 4, size=(200, 2))
     assert shipped.source == "shipped" and np.array_equal(shipped.value(x, 0.5), trained.value(x, 0.5))
     assert shipped.history == trained.history
+    # the margin and the report ship with the weights, and measuring them anew gives the same numbers
+    assert (shipped.delta, shipped.calibration) == (trained.delta, trained.calibration)
+    assert shipped.report().metrics == trained.report().metrics == shipped.report(fresh=True).metrics
     assert neural.fit(tube, SMALL, progress=False, use_cache=False).source == "trained"
 
 
@@ -125,8 +128,9 @@ def test_pretrained_networks_load_without_their_tubes_and_know_the_map(fidelity,
     assert net.value(np.array([7.5, 5.0, 0.0, 0.0]), 0.0) < 0 < net.value(np.array([4.0, 5.0, 0.0, 0.0]), 0.0)
     assert neural.pretrained("either_or", fidelity, penalty=0.0).settings.penalty == 0.0
     assert neural.pretrained("intersection", fidelity).tube.times[-1] == pytest.approx(15.0)
+    assert net.report().metrics["near feasible"]["IoU"] > 0.5  # the report measured when it was shipped
     with pytest.raises(ValueError, match="carries no tube"):
-        net.report()
+        net.report(fresh=True)
     with pytest.raises(ValueError, match="no network for 'door_key'"):
         neural.pretrained("door_key", fidelity)
 
