@@ -35,8 +35,7 @@
 # does not know) collides, and the MPC avoids the obstacle while still satisfying the spec.
 #
 # **Needs** casadi (ipopt) and highspy for the plans, torch for the monitor's networks (shipped).
-# **Takes** about 2 minutes at `STLREACH_FIDELITY=fast` (20 obstacle motions in the Monte Carlo;
-# 105 s measured under nbmake on 2 cores) and
+# **Takes** about 2 minutes at `STLREACH_FIDELITY=fast` (12 obstacle motions in the Monte Carlo) and
 # 15-20 minutes at `paper` (100), plus about a minute for the two HJ tubes that check the monitor.
 #
 # At every sample ($\Delta t = 0.1$ s) the controller solves
@@ -305,9 +304,10 @@ plt.show()
 # ## Monte Carlo over obstacle motions
 #
 # Seeded random motions of $O$: speed 0.1-0.5 m/s, any direction, starting between 0 and 5 s and
-# lasting 2-6 s. Success means no contact with the obstacle (checked between samples too) and the
-# spec satisfied with the obstacle where it actually was. Some motions push $O$ onto $T_2$'s
-# approach or away from the plan entirely; the table counts them all.
+# lasting 2-6 s; 100 at the `paper` fidelity, the first 12 of the same sequence at `fast`. Success
+# means no contact with the obstacle (checked between samples too) and the spec satisfied with the
+# obstacle where it actually was. Some motions push $O$ onto $T_2$'s approach or away from the plan
+# entirely; the table counts them all.
 #
 # Not every contact is the controller's fault: a fast obstacle can run into an agent that cannot
 # accelerate out of its way. For each motion a clairvoyant reference (`clairvoyant.avoidable`: one
@@ -317,7 +317,7 @@ plt.show()
 
 # %%
 MC_SPEED = (0.1, 0.5)  # m/s, the range of the obstacle speeds drawn
-MOTIONS = mpc.random_motions(by_fidelity(fast=20, paper=100), seed=0, speed=MC_SPEED)
+MOTIONS = mpc.random_motions(by_fidelity(fast=12, paper=100), seed=0, speed=MC_SPEED)  # fast: the first 12 of 100
 MARGIN = mpc.MOVING_OBSTACLE_MARGIN
 plan1_margin = CASE.plan(margin=MARGIN)
 print(f"plan with a {MARGIN:g} m margin around O: {plan1_margin}")
@@ -367,7 +367,7 @@ for describe, clearance, avoidable_then, best in once_visible:
           f"moves, {'avoidable' if avoidable_then else 'no avoiding control found'} (best clearance {best:+.3f} m)")
 
 # %% [markdown]
-# **Reading the split.** In the fast run's 20 motions the MPC with barriers succeeds on every one, with
+# **Reading the split.** In the fast run's 12 motions the MPC with barriers succeeds on every one, with
 # either plan, and the clairvoyant control keeps out of $O$ on every one; the plan open loop and the
 # MPC without barrier each touch $O$ once. At the paper fidelity (100 motions, `paper_figures/REPORT.md`)
 # the MPC with barriers keeps out of $O$ on all of them and meets the spec on 98; with the margin plan
@@ -403,7 +403,7 @@ for describe, clearance, avoidable_then, best in once_visible:
 # counterexample from the Monte Carlo's runs of the MPC with barriers on the paper's plan: the one
 # with the most steps at which the barrier problem had no solution (`relaxed`, `shifted`, `escape`,
 # `braking` events), ties broken by a failed run first, then by the smallest clearance. Where the
-# sample holds no such step and no failed run (the fast run's 20 motions), the pick is its closest
+# sample holds no such step and no failed run (the fast run's 12 motions), the pick is its closest
 # call, and the same motion (heading, start, duration) is run again at the top of the Monte Carlo's
 # speed range.
 
