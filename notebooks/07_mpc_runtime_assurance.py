@@ -35,8 +35,9 @@
 # does not know) collides, and the MPC avoids the obstacle while still satisfying the spec.
 #
 # **Needs** casadi (ipopt) and highspy for the plans, torch for the monitor's networks (shipped).
-# **Takes** about 2 minutes at `STLREACH_FIDELITY=fast` (12 obstacle motions in the Monte Carlo) and
-# 15-20 minutes at `paper` (100), plus about a minute for the two HJ tubes that check the monitor.
+# **Takes** under 2 minutes at `STLREACH_FIDELITY=fast` from an empty cache (101 s on 2 cores: 42 s
+# for the two HJ tubes that check the monitor, 31 s for the Monte Carlo's 12 obstacle motions) and
+# 15-20 minutes at `paper` (100 motions), plus a few minutes for the two HJ tubes.
 #
 # At every sample ($\Delta t = 0.1$ s) the controller solves
 # $\min_{\mathbf u} \|x_{N|k}-\bar x_{N|k}\|_P^2 + \sum_l \|x_{l|k}-\bar x_{l|k}\|_Q^2 + \|u_{l|k}-u_{l-1|k}\|_R^2$
