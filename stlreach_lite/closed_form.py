@@ -94,6 +94,62 @@ def box_first_reach_time(states, box: Box, a_max: float, v_max: float, horizon: 
     return out
 
 
+def axis_rest_to_rest_time(distance, a_max: float, v_max: float):
+    """Minimum time to move ``distance`` (>= 0) along one axis from rest to rest: bang-bang, with a
+    cruise at ``v_max`` when the distance is longer than the two ramps (``v_max^2 / a``)."""
+    d = np.asarray(distance, float)
+    ramps = v_max**2 / a_max
+    return np.where(d <= ramps, 2 * np.sqrt(d / a_max), 2 * v_max / a_max + (d - ramps) / v_max)
+
+
+def axis_touch_time(distance, v, a_max: float, v_max: float):
+    """Minimum time to cover ``distance`` (>= 0) ahead from speed ``v`` (0 <= v <= v_max) toward it:
+    full acceleration to ``v_max``, then cruise."""
+    d, v = np.asarray(distance, float), np.asarray(v, float)
+    t1 = (v_max - v) / a_max
+    s1 = v * t1 + 0.5 * a_max * t1**2
+    ramp = (-v + np.sqrt(v**2 + 2 * a_max * d)) / a_max
+    return np.where(d <= s1, ramp, t1 + (d - s1) / v_max)
+
+
+def dwell_then_touch_time(p, lo: float, hi: float, dwell: float, goal_lo: float, a_max: float, v_max: float):
+    r"""One axis from rest at ``p`` in ``[lo, hi]``: the earliest time it can be at ``goal_lo >= hi``
+    after staying in ``[lo, hi]`` over ``[0, dwell]`` (``G[0,dwell]`` of the interval, then ``F`` of a
+    face above it).
+
+    After the dwell the time to go is smallest for the highest speed ``w`` at ``hi`` at ``t = dwell``.
+    The axis gets it by diving from ``p`` to a turning point ``q`` (at rest there, ``2 \sqrt{(p-q)/a}``),
+    waiting, and accelerating up to arrive at ``hi`` at ``t = dwell`` with ``w(q) = \min(v_{max},
+    \sqrt{2 a (hi - q)})``, which needs ``2 \sqrt{(p-q)/a} + t_{up}(q) <= dwell``. The lowest ``q`` in
+    ``[lo, p]`` that fits is found by bisection (both sides are monotone in ``q``); a run-up longer than
+    ``v_max^2 / 2a`` gains nothing. So the time is ``dwell + t_{touch}(goal_lo - hi, w)``. No path does
+    better when ``w`` reaches ``\min(v_{max}, \sqrt{2 a (hi - lo)})`` (inside the interval the speed
+    at ``hi`` cannot exceed it, and the dwell cannot end before ``dwell``); otherwise this is the time of
+    one admissible path, an upper bound. If the axis cannot reach ``hi`` within the dwell even from
+    ``p`` (``t_{up}(p) > dwell``), it accelerates from ``t = 0`` and the dwell holds by itself."""
+    p = np.asarray(p, float)
+    if not (lo < hi <= goal_lo) or np.any((p < lo) | (p > hi)):
+        raise ValueError("need lo < hi <= goal_lo and every p in [lo, hi]")
+
+    def up_time(q):  # from rest at q to hi, full acceleration, v_max cap
+        return axis_touch_time(hi - q, np.zeros_like(q), a_max, v_max)
+
+    def fits(q):
+        return 2 * np.sqrt(np.maximum(p - q, 0.0) / a_max) + up_time(q) <= dwell
+
+    deepest = np.minimum(np.maximum(lo, hi - v_max**2 / (2 * a_max)), p)  # more run-up meets v_max sooner
+    low, high = deepest.copy(), p.copy()  # the lowest fitting q lies in [low, high]: high fits, if any does
+    for _ in range(60):
+        mid = 0.5 * (low + high)
+        fit = fits(mid)
+        low, high = np.where(fit, low, mid), np.where(fit, mid, high)
+    q = np.where(fits(deepest), deepest, high)
+    w = np.minimum(v_max, np.sqrt(2 * a_max * (hi - q)))
+    after_dwell = dwell + axis_touch_time(goal_lo - hi, w, a_max, v_max)
+    straight = axis_touch_time(goal_lo - p, np.zeros_like(p), a_max, v_max)  # reaches hi only after the dwell
+    return np.where(up_time(p) >= dwell, straight, after_dwell)
+
+
 def box_can_stay(states, box: Box, horizon: float, a_max: float) -> np.ndarray:
     """``G[0,horizon] inside box`` is feasible: every axis can stay in its interval."""
     states = np.asarray(states, float)

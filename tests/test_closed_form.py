@@ -1,0 +1,40 @@
+"""The closed forms the engine is held against, checked against another layer (the MILP planner)."""
+
+import numpy as np
+import pytest
+
+from stlreach_lite import closed_form, milp, scenarios
+
+A_MAX, V_MAX = 0.5, 1.0  # scenario 1: |u_i| <= 0.5, |v_i| <= 1
+
+
+def test_dwell_then_touch_on_scenario_1_is_the_milps_shortest_horizon():
+    # at rest in T2 (x inside T2's and the goal's common x range, so x never binds): dwell in T2 from
+    # t = 0, then up to the goal's lower face. Every height in T2 can leave its top at v_max at t = 5 s
+    # (dive, turn, accelerate over the whole 1 m), so the goal is touched at 5 + 2.5 / 1 = 7.5 s.
+    sc = scenarios.get("either_or")
+    t2, goal = sc.regions["T2"], sc.regions["goal"]
+    heights = np.array([4.55, 5.0, 5.45])
+    times = closed_form.dwell_then_touch_time(heights, t2.lo[1], t2.hi[1], 5.0, goal.lo[1], A_MAX, V_MAX)
+    assert times == pytest.approx(7.5)
+    for y0 in heights[[0, 2]]:  # the MILP (other code, sampled every 0.25 s) agrees within half a second
+        x0 = [7.5, y0, 0.0, 0.0]
+        assert milp.plan(sc, sc.spec(8.0), x0=x0, dt=0.25).feasible
+        assert not milp.plan(sc, sc.spec(7.0), x0=x0, dt=0.25).feasible
+
+
+def test_dwell_then_touch_short_dwells_and_bad_input():
+    # a 1 s dwell from 5.0: the top is 1.41 s away from rest, so the axis just accelerates from t = 0
+    # (3 m from rest: 2 s to v_max over 1 m, then 2 m at 1 m/s)
+    assert closed_form.dwell_then_touch_time(5.0, 4.5, 5.5, 1.0, 8.0, A_MAX, V_MAX) == pytest.approx(4.0)
+    # a 3 s dwell from 5.45 leaves no time for the whole run-up: the exit speed is below v_max, and the
+    # time lies between the unconstrained bound (3 + 2.5) and a start from rest at the top (3 + 3.5)
+    t = closed_form.dwell_then_touch_time(5.45, 4.5, 5.5, 3.0, 8.0, A_MAX, V_MAX)
+    assert 5.5 < t < 6.5
+    # monotone: a longer dwell never arrives earlier
+    dwells = np.linspace(0.5, 6.0, 23)
+    arrivals = [float(closed_form.dwell_then_touch_time(5.2, 4.5, 5.5, d, 8.0, A_MAX, V_MAX)) for d in dwells]
+    assert np.all(np.diff(arrivals) >= -1e-9)
+    with pytest.raises(ValueError, match="every p in"):
+        closed_form.dwell_then_touch_time(6.0, 4.5, 5.5, 5.0, 8.0, A_MAX, V_MAX)
+    assert closed_form.axis_rest_to_rest_time(np.array([0.5, 2.0, 3.0]), A_MAX, V_MAX) == pytest.approx([2, 4, 5])
