@@ -1,0 +1,96 @@
+"""Scenario 1 cropped around T2 and the goal: does refining the grid keep the T2 states that can meet
+``F[0,T-5] G[0,5] T2 & F[0,T] goal`` at T = 8 s? (The convergence question of the engine; the full
+map's finer grid costs over 20 minutes a solve, the crop a few.)
+
+The crop keeps T2 and the goal only (T1 and O are far from the states asked about) on bounds that lie
+on the full map's grid lines, so its grid points are the full map's. It solves ``F[0,5] G[0,5] T2 &
+F[0,10] goal`` and reads it at t = 2 s (the T = 8 s question, as the engine reads a shorter horizon
+from a longer tube) at the 100 rest states of a lattice inside T2 (x in {7.05, ..., 7.95}, y in
+{4.55, ..., 5.45}). :func:`stlreach_lite.closed_form.dwell_then_touch_time` says every one of them
+touches the goal at 7.5 s (x never binds: it stays in T2's and the goal's x range), so every one is
+feasible.
+
+    .venv/bin/python benchmarks/bench_dwell_crop.py                       # 41x21 and 61x31
+    .venv/bin/python benchmarks/bench_dwell_crop.py --grids 61x21 --time-step 0.25 --pad none
+
+``--grids NxM``: N position cells per 15 m of the full map and M velocity cells (the paper grid is
+41x21, a 1.5 times finer one 61x31). ``--pad``: the dwell sub-grid's padding in cells, or ``none``
+for the whole grid (:data:`stlreach_lite.executor.DWELL_PAD_CELLS`). ``--node-at Y``: shift the crop's
+y bounds so that a grid point lies at height Y (the grid then no longer matches the full map's).
+
+Measured on 2 cores (scheme ``very_high``, time step 0.5 s unless said; lattice states feasible out of
+100): 41x21 96 (68 s; the four corners lost), 41x31 96, 61x31 90 (238 s; the whole top row y = 5.45
+lost), 61x31 with time step 0.25 s 90, 61x31 with the dwell on the whole grid 90, 61x21 18, and 41x21
+with a grid point at y = 5.533 (as on 61x31) 96.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import time
+
+import numpy as np
+
+from stlreach_lite import closed_form, executor, reach, scenarios, stl
+
+SPEC = "F[0,5] G[0,5] T2 & F[0,10] goal"
+READ_AT = 2.0  # s: the T = 8 s question read from the T = 10 s tube
+MAP = 15.0  # m: scenario 1's map side, over which N cells are counted
+CROP = {"x": (15 / 41, 26 / 41), "y": (8 / 41, 28 / 41)}  # of the map side: x 5.5-9.5 m, y 2.9-10.2 m
+
+
+def cropped(n: int, m: int, node_at: float | None = None):
+    """Scenario 1 with T2 and the goal only, on bounds on the full map's grid lines (``n`` cells per
+    15 m), and its grid points ``(px, py, vx, vy)``."""
+    sc = scenarios.get("either_or")
+    h = MAP / n
+    (x0, x1), (y0, y1) = ((round(a * n) * h, round(b * n) * h) for a, b in CROP.values())
+    if node_at is not None:
+        shift = node_at - (y0 + (np.floor((node_at - y0) / h - 0.5) + 0.5) * h)
+        y0, y1 = y0 + shift, y1 + shift
+    crop = sc.with_regions({"T2": sc.regions["T2"], "goal": sc.regions["goal"]}, "either_or_crop")
+    crop = dataclasses.replace(crop, state_bounds=(np.array([x0, y0, -1.0, -1.0]), np.array([x1, y1, 1.0, 1.0])))
+    return crop, (round((x1 - x0) / h), round((y1 - y0) / h), m, m)
+
+
+def lattice() -> np.ndarray:
+    x, y = np.meshgrid(np.arange(7.05, 8.0, 0.1), np.arange(4.55, 5.5, 0.1), indexing="ij")
+    return np.stack([x.ravel(), y.ravel(), np.zeros(x.size), np.zeros(x.size)], axis=1)
+
+
+def run(n: int, m: int, time_step: float, node_at: float | None) -> None:
+    sc, points = cropped(n, m, node_at)
+    t2, goal = sc.regions["T2"], sc.regions["goal"]
+    start = time.perf_counter()
+    tube = reach.feasible_set(sc, stl.parse(SPEC, sc.regions), grid_points=points, accuracy="very_high",
+                              time_step=time_step, progress=False, use_cache=False)
+    seconds = time.perf_counter() - start
+    states = lattice()
+    values = tube.value(states, t=READ_AT)
+    arrival = closed_form.dwell_then_touch_time(states[:, 1], t2.lo[1], t2.hi[1], 5.0, goal.lo[1], 0.5, 1.0)
+    truth = arrival <= 10.0 - READ_AT
+    print(f"{n}x{m} (grid {tube.values.shape[1:]}, time step {time_step:g} s, dwell pad "
+          f"{executor.DWELL_PAD_CELLS}): {int((values < 0).sum())}/100 feasible, closed form {int(truth.sum())}; "
+          f"values on the lattice {values.min():+.3f} to {values.max():+.3f}; {seconds:.0f} s", flush=True)
+    lost = states[(values >= 0) & truth]
+    if len(lost):
+        print(f"  lost: y in {sorted(set(np.round(lost[:, 1], 2).tolist()))}, "
+              f"x in {sorted(set(np.round(lost[:, 0], 2).tolist()))}")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--grids", default="41x21,61x31", help="NxM levels, comma-separated")
+    parser.add_argument("--time-step", type=float, default=0.5)
+    parser.add_argument("--pad", default=str(executor.DWELL_PAD_CELLS))
+    parser.add_argument("--node-at", type=float, default=None)
+    args = parser.parse_args()
+    executor.DWELL_PAD_CELLS = None if args.pad == "none" else int(args.pad)
+    for level in args.grids.split(","):
+        n, m = (int(k) for k in level.split("x"))
+        run(n, m, args.time_step, args.node_at)
+
+
+if __name__ == "__main__":
+    main()
