@@ -20,8 +20,8 @@ y bounds so that a grid point lies at height Y (the grid then no longer matches 
 
 Measured on 2 cores (scheme ``very_high``, time step 0.5 s unless said; lattice states feasible out of
 100): 41x21 96 (68 s; the four corners lost), 41x31 96, 61x31 90 (238 s; the whole top row y = 5.45
-lost), 61x31 with time step 0.25 s 90, 61x31 with the dwell on the whole grid 90, 61x21 18, and 41x21
-with a grid point at y = 5.533 (as on 61x31) 96.
+lost), 61x31 with time step 0.25 s 90, 61x31 with the dwell on the whole grid 90, 61x21 18 (16 with time
+step 0.1 s, the same values), and 41x21 with a grid point at y = 5.533 (as on 61x31) 96.
 """
 
 from __future__ import annotations
