@@ -423,9 +423,7 @@ def fit(tube, settings: TrainingSettings | None = None, *, progress: bool = True
     model.eval()
     net = ValueNetwork(tube, settings, model, history, train_seconds, source, clip)
     if from_cache and "calibration" in saved:  # the margin (and report) measured when the weights were stored
-        net.delta, net.calibration = float(saved["delta"]), dict(saved["calibration"])
-        if saved.get("report"):
-            net._report = Report(**saved["report"])
+        net.delta, net.calibration, net._report = _stored_measurements(saved)
     else:
         _calibrate(net)
     if use_cache and source == "trained":  # after calibrating: the entry records the margin
@@ -499,8 +497,13 @@ def pretrained(scenario: str, fidelity: str = "paper", penalty: float | None = N
     model.eval()
     history = {k: list(v) for k, v in saved["history"].items()}
     return ValueNetwork(tube, settings, model, history, float(saved["train_seconds"]), "shipped",
-                        float(saved["clip"]), float(saved["delta"]), dict(saved["calibration"]),
-                        Report(**saved["report"]) if saved.get("report") else None)
+                        float(saved["clip"]), *_stored_measurements(saved))
+
+
+def _stored_measurements(saved: dict) -> tuple[float, dict[str, float], Report | None]:
+    """The margin, its calibration and the report (``None`` if none was stored) of a weights file."""
+    report = Report(**saved["report"]) if saved.get("report") else None
+    return float(saved["delta"]), dict(saved["calibration"]), report
 
 
 def shipped_path(tube_key: str, settings: TrainingSettings | None = None) -> Path:
