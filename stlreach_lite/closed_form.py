@@ -118,9 +118,10 @@ def dwell_then_touch_time(p, lo: float, hi: float, dwell: float, goal_lo: float,
     face above it).
 
     After the dwell the time to go is smallest for the highest speed ``w`` at ``hi`` at ``t = dwell``.
-    The axis gets it by diving from ``p`` to a turning point ``q`` (at rest there, ``2 \sqrt{(p-q)/a}``),
-    waiting, and accelerating up to arrive at ``hi`` at ``t = dwell`` with ``w(q) = \min(v_{max},
-    \sqrt{2 a (hi - q)})``, which needs ``2 \sqrt{(p-q)/a} + t_{up}(q) <= dwell``. The lowest ``q`` in
+    The axis gets it by diving from ``p`` to a turning point ``q`` (at rest there: ``2 \sqrt{(p-q)/a}``
+    up to the speed limit, :func:`axis_rest_to_rest_time`), waiting, and accelerating up to arrive at
+    ``hi`` at ``t = dwell`` with ``w(q) = \min(v_{max}, \sqrt{2 a (hi - q)})``, which needs
+    ``t_{dive}(p - q) + t_{up}(q) <= dwell``. The lowest ``q`` in
     ``[lo, p]`` that fits is found by bisection (both sides are monotone in ``q``); a run-up longer than
     ``v_max^2 / 2a`` gains nothing. So the time is ``dwell + t_{touch}(goal_lo - hi, w)``. No path does
     better when ``w`` reaches ``\min(v_{max}, \sqrt{2 a (hi - lo)})`` (inside the interval the speed
@@ -134,8 +135,8 @@ def dwell_then_touch_time(p, lo: float, hi: float, dwell: float, goal_lo: float,
     def up_time(q):  # from rest at q to hi, full acceleration, v_max cap
         return axis_touch_time(hi - q, np.zeros_like(q), a_max, v_max)
 
-    def fits(q):
-        return 2 * np.sqrt(np.maximum(p - q, 0.0) / a_max) + up_time(q) <= dwell
+    def fits(q):  # the dive from p to rest at q, then the run-up, within the dwell
+        return axis_rest_to_rest_time(np.maximum(p - q, 0.0), a_max, v_max) + up_time(q) <= dwell
 
     deepest = np.minimum(np.maximum(lo, hi - v_max**2 / (2 * a_max)), p)  # more run-up meets v_max sooner
     low, high = deepest.copy(), p.copy()  # the lowest fitting q lies in [low, high]: high fits, if any does
