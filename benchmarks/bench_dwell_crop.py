@@ -22,6 +22,13 @@ Measured on 2 cores (scheme ``very_high``, time step 0.5 s unless said; lattice 
 100): 41x21 96 (68 s; the four corners lost), 41x31 96, 61x31 90 (238 s; the whole top row y = 5.45
 lost), 61x31 with time step 0.25 s 90, 61x31 with the dwell on the whole grid 90, 61x21 18 (16 with time
 step 0.1 s, the same values), and 41x21 with a grid point at y = 5.533 (as on 61x31) 96.
+
+Against the truth (:func:`stlreach_lite.closed_form.dwell_then_touch_margin`: the value is -0.1 inside,
+-0.05 on the lattice's outer rows and columns), 41x21's values are -0.034 to +0.071 off it: up to 0.034
+*below* it. ``--y-only`` (T2 and the goal as intervals of p_y, the same truth on the lattice) gives 90/100
+and +0.004 to +0.088, the values of the p_y axis alone: a WENO5 artefact of T2 being three grid points
+wide in p_x lowers the values inside it, by up to 0.09 (WENO3 shows none), and that is what keeps
+41x21's top row.
 """
 
 from __future__ import annotations
@@ -33,6 +40,7 @@ import time
 import numpy as np
 
 from stlreach_lite import closed_form, executor, reach, scenarios, stl
+from stlreach_lite.regions import Box
 
 SPEC = "F[0,5] G[0,5] T2 & F[0,10] goal"
 READ_AT = 2.0  # s: the T = 8 s question read from the T = 10 s tube
@@ -40,16 +48,20 @@ MAP = 15.0  # m: scenario 1's map side, over which N cells are counted
 CROP = {"x": (15 / 41, 26 / 41), "y": (8 / 41, 28 / 41)}  # of the map side: x 5.5-9.5 m, y 2.9-10.2 m
 
 
-def cropped(n: int, m: int, node_at: float | None = None):
+def cropped(n: int, m: int, node_at: float | None = None, y_only: bool = False):
     """Scenario 1 with T2 and the goal only, on bounds on the full map's grid lines (``n`` cells per
-    15 m), and its grid points ``(px, py, vx, vy)``."""
+    15 m), and its grid points ``(px, py, vx, vy)``. ``y_only``: T2 and the goal as intervals of ``p_y``
+    over the whole crop (the lattice's truth is the same: x never binds there by 0.05 m or more)."""
     sc = scenarios.get("either_or")
     h = MAP / n
     (x0, x1), (y0, y1) = ((round(a * n) * h, round(b * n) * h) for a, b in CROP.values())
     if node_at is not None:
         shift = node_at - (y0 + (np.floor((node_at - y0) / h - 0.5) + 0.5) * h)
         y0, y1 = y0 + shift, y1 + shift
-    crop = sc.with_regions({"T2": sc.regions["T2"], "goal": sc.regions["goal"]}, "either_or_crop")
+    regions = {"T2": sc.regions["T2"], "goal": sc.regions["goal"]}
+    if y_only:
+        regions = {name: Box((box.lo[1],), (box.hi[1],), (1,)) for name, box in regions.items()}
+    crop = sc.with_regions(regions, "either_or_crop")
     crop = dataclasses.replace(crop, state_bounds=(np.array([x0, y0, -1.0, -1.0]), np.array([x1, y1, 1.0, 1.0])))
     return crop, (round((x1 - x0) / h), round((y1 - y0) / h), m, m)
 
@@ -59,9 +71,10 @@ def lattice() -> np.ndarray:
     return np.stack([x.ravel(), y.ravel(), np.zeros(x.size), np.zeros(x.size)], axis=1)
 
 
-def run(n: int, m: int, time_step: float, node_at: float | None) -> None:
-    sc, points = cropped(n, m, node_at)
-    t2, goal = sc.regions["T2"], sc.regions["goal"]
+def run(n: int, m: int, time_step: float, node_at: float | None, y_only: bool = False) -> None:
+    sc, points = cropped(n, m, node_at, y_only)
+    full = scenarios.get("either_or")
+    t2, goal = full.regions["T2"], full.regions["goal"]
     start = time.perf_counter()
     tube = reach.feasible_set(sc, stl.parse(SPEC, sc.regions), grid_points=points, accuracy="very_high",
                               time_step=time_step, progress=False, use_cache=False)
@@ -70,9 +83,17 @@ def run(n: int, m: int, time_step: float, node_at: float | None) -> None:
     values = tube.value(states, t=READ_AT)
     arrival = closed_form.dwell_then_touch_time(states[:, 1], t2.lo[1], t2.hi[1], 5.0, goal.lo[1], 0.5, 1.0)
     truth = arrival <= 10.0 - READ_AT
-    print(f"{n}x{m} (grid {tube.values.shape[1:]}, time step {time_step:g} s, dwell pad "
+    x, y = states[:, 0], states[:, 1]
+    margin = np.minimum(closed_form.dwell_then_touch_margin(y, t2.lo[1], t2.hi[1], 5.0, goal.lo[1], goal.hi[1],
+                                                            10.0 - READ_AT, 0.5, 1.0),
+                        np.minimum(x - t2.lo[0], t2.hi[0] - x))
+    error = values + margin
+    print(f"{n}x{m}{' y-only' if y_only else ''} (grid {tube.values.shape[1:]}, time step {time_step:g} s, dwell pad "
           f"{executor.DWELL_PAD_CELLS}): {int((values < 0).sum())}/100 feasible, closed form {int(truth.sum())}; "
-          f"values on the lattice {values.min():+.3f} to {values.max():+.3f}; {seconds:.0f} s", flush=True)
+          f"values on the lattice {values.min():+.3f} to {values.max():+.3f}, minus the truth {error.min():+.3f} "
+          f"to {error.max():+.3f}; {seconds:.0f} s", flush=True)
+    column = np.isclose(x, 7.45)
+    print("  at x = 7.45, value minus truth by height:", " ".join(f"{e:+.3f}" for e in error[column]))
     lost = states[(values >= 0) & truth]
     if len(lost):
         print(f"  lost: y in {sorted(set(np.round(lost[:, 1], 2).tolist()))}, "
@@ -85,11 +106,12 @@ def main() -> None:
     parser.add_argument("--time-step", type=float, default=0.5)
     parser.add_argument("--pad", default=str(executor.DWELL_PAD_CELLS))
     parser.add_argument("--node-at", type=float, default=None)
+    parser.add_argument("--y-only", action="store_true", help="T2 and the goal as intervals of p_y")
     args = parser.parse_args()
     executor.DWELL_PAD_CELLS = None if args.pad == "none" else int(args.pad)
     for level in args.grids.split(","):
         n, m = (int(k) for k in level.split("x"))
-        run(n, m, args.time_step, args.node_at)
+        run(n, m, args.time_step, args.node_at, args.y_only)
 
 
 if __name__ == "__main__":

@@ -151,6 +151,36 @@ def dwell_then_touch_time(p, lo: float, hi: float, dwell: float, goal_lo: float,
     return np.where(up_time(p) >= dwell, straight, after_dwell)
 
 
+def dwell_then_touch_margin(p, lo: float, hi: float, dwell: float, goal_lo: float, goal_hi: float,
+                            horizon: float, a_max: float, v_max: float):
+    r"""The robustness with which one axis at rest at ``p`` meets ``G[0,dwell] [lo, hi] & F[0,horizon]
+    [goal_lo, goal_hi]`` (the case of :func:`dwell_then_touch_time`) under ``|v| <= v_max``: the largest
+    ``r >= 0`` for which the problem with every constraint tightened by ``r`` is feasible, i.e. the
+    interval ``[lo + r, hi - r]``, the speed limit ``v_max - r`` and the goal face ``goal_lo + r``,
+    with ``r <= (goal_hi - goal_lo) / 2``. It is ``-V`` for the engine's value ``V`` of such a state
+    (a state bound counts as a constraint of the value). ``NaN`` where the problem is infeasible.
+
+    Feasibility is monotone in ``r``, so ``r`` is found by bisection on :func:`dwell_then_touch_time`.
+    Exact where that time is (the dive reaches ``lo + r``); otherwise a lower bound."""
+    def meets(p0: float, T: float, r: float) -> bool:
+        if not (lo + r <= p0 <= hi - r and lo + r < hi - r and r < v_max):
+            return False
+        return float(dwell_then_touch_time(p0, lo + r, hi - r, dwell, goal_lo + r, a_max, v_max - r)) <= T + 1e-12
+
+    def margin(p0: float, T: float) -> float:
+        if not meets(p0, T, 0.0):
+            return np.nan
+        low, high = 0.0, min(p0 - lo, hi - p0, (goal_hi - goal_lo) / 2, (hi - lo) / 2)
+        if meets(p0, T, high):
+            return high
+        for _ in range(50):
+            mid = 0.5 * (low + high)
+            low, high = (mid, high) if meets(p0, T, mid) else (low, mid)
+        return low
+
+    return np.vectorize(margin, otypes=[float])(np.asarray(p, float), np.asarray(horizon, float))
+
+
 def box_can_stay(states, box: Box, horizon: float, a_max: float) -> np.ndarray:
     """``G[0,horizon] inside box`` is feasible: every axis can stay in its interval."""
     states = np.asarray(states, float)

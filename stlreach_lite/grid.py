@@ -23,6 +23,7 @@ RESOLUTION = {
     "single_integrator": {"fast": (51, 51), "paper": (101, 101)},
     "intersection": {"fast": (21, 41, 7, 7), "paper": (31, 61, 11, 11)},
     "door_key": {"fast": (31, 21, 9, 9), "paper": (46, 31, 15, 15)},
+    "either_or_vertical": {"fast": (41, 21), "paper": (41, 21)},  # scenario 1's paper cells
 }
 PAD_CELLS = 2
 

@@ -125,6 +125,33 @@ def free_space(regions: dict[str, Box], hi: tuple[float, float] = (10.0, 10.0)) 
     return replace(_either_or(), state_bounds=_bounds([0, 0, -1, -1], [*hi, 1, 1])).with_regions(regions, "free_space")
 
 
+def either_or_vertical() -> Scenario:
+    """Scenario 1 along ``p_y`` alone: the state ``(p_y, v_y)`` in ``[0, 15] x [-1, 1]``, ``|u| <= 0.5``,
+    T2 as ``4.5 <= p_y <= 5.5`` and the goal as ``8 <= p_y <= 9``, and the spec
+    ``F[0,T-5] G[0,5] T2 & F[0,T] goal``. A state with ``p_x`` inside T2's and the goal's common
+    range and ``v_x = 0`` meets scenario 1's spec through T2 exactly when this one does, and a grid of
+    ``n`` cells here has the full map's grid lines in ``p_y``: the engine's convergence is measured on it
+    at a thousandth of the cost (:func:`stlreach_lite.closed_form.dwell_then_touch_margin` is its truth)."""
+    regions = {"T2": Box((4.5,), (5.5,), (0,)), "goal": Box((8.0,), (9.0,), (0,))}
+
+    def spec(T: float) -> str:
+        if T < 5:
+            raise ValueError(f"scenario either_or_vertical needs T >= 5 s (the dwell is 5 s), got {T}")
+        return f"F[0,{_n(T - 5)}] G[0,5] T2 & F[0,{_n(T)}] goal"
+
+    return Scenario(
+        name="either_or_vertical",
+        title="Scenario 1 along p_y: the T2 dwell, then the goal",
+        regions=regions,
+        roles={"T2": "target", "goal": "goal"},
+        state_bounds=_bounds([0, -1], [15, 1]),
+        input_bounds=_bounds([-0.5], [0.5]),
+        spec_template=spec,
+        default_T=10.0,
+        paper_ref="Fig. 1 (its p_y axis through T2)",
+    )
+
+
 def _n(value: float) -> str:
     return stl._num(value)
 

@@ -38,3 +38,40 @@ def test_dwell_then_touch_short_dwells_and_bad_input():
     with pytest.raises(ValueError, match="every p in"):
         closed_form.dwell_then_touch_time(6.0, 4.5, 5.5, 5.0, 8.0, A_MAX, V_MAX)
     assert closed_form.axis_rest_to_rest_time(np.array([0.5, 2.0, 3.0]), A_MAX, V_MAX) == pytest.approx([2, 4, 5])
+
+
+def _lp_meets(y0: float, r: float, horizon: float, dt: float = 0.02) -> bool:
+    """HiGHS (through scipy): one axis from rest at ``y0``, inputs held over ``dt``, in [4.5 + r, 5.5 - r]
+    over [0, 5] s, |v| <= 1 - r throughout, and in the goal [8 + r, 9 - r] at ``horizon``."""
+    from scipy.optimize import linprog
+    from scipy.sparse import lil_matrix
+
+    n = int(round(horizon / dt))
+    y, v, u = np.arange(n + 1), np.arange(n + 1, 2 * n + 2), np.arange(2 * n + 2, 3 * n + 2)
+    rows = lil_matrix((2 * n + 2, 3 * n + 2))
+    rows[0, y[0]] = rows[1, v[0]] = 1.0
+    for k in range(n):  # the exact step of p' = v, v' = u under a held input
+        rows[2 + 2 * k, [y[k + 1], y[k], v[k], u[k]]] = [1.0, -1.0, -dt, -0.5 * dt**2]
+        rows[3 + 2 * k, [v[k + 1], v[k], u[k]]] = [1.0, -1.0, -dt]
+    rhs = np.zeros(2 * n + 2)
+    rhs[0] = y0
+    bounds = ([(4.5 + r, 5.5 - r) if k * dt <= 5.0 + 1e-9 else (None, None) for k in range(n)] + [(8 + r, 9 - r)]
+              + [(-(V_MAX - r), V_MAX - r)] * (n + 1) + [(-A_MAX, A_MAX)] * n)
+    return linprog(np.zeros(3 * n + 2), A_eq=rows.tocsr(), b_eq=rhs, bounds=bounds, method="highs").status == 0
+
+
+@pytest.mark.parametrize(("y0", "horizon"), [(5.0, 8.0), (4.65, 8.0), (5.45, 8.0), (5.0, 7.7)])
+def test_dwell_then_touch_margin_is_the_robustness_a_linear_programme_finds(y0, horizon):
+    # the margin of G[0,5] T2 & F[0,T] goal on scenario 1's y axis: 0.1 inside T2 at T = 8 s (the interval,
+    # the speed limit and the goal all tightened by r), at most the distance to T2's face near an edge
+    margin = float(closed_form.dwell_then_touch_margin(y0, 4.5, 5.5, 5.0, 8.0, 9.0, horizon, A_MAX, V_MAX))
+    assert 0 < margin <= min(y0 - 4.5, 5.5 - y0) + 1e-9
+    assert _lp_meets(y0, margin - 0.005, horizon)
+    assert not _lp_meets(y0, margin + 0.005, horizon)
+
+
+def test_dwell_then_touch_margin_is_zero_at_the_shortest_horizon_and_nan_below():
+    margins = closed_form.dwell_then_touch_margin(np.array([5.0, 5.0, 5.0]), 4.5, 5.5, 5.0, 8.0, 9.0,
+                                                  np.array([7.4, 7.5, 8.0]), A_MAX, V_MAX)
+    assert np.isnan(margins[0])
+    assert margins[1:] == pytest.approx([0.0, 0.1], abs=1e-4)
