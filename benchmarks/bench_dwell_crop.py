@@ -15,7 +15,7 @@ feasible.
 
 ``--grids NxM``: N position cells per 15 m of the full map and M velocity cells (the paper grid is
 41x21, a 1.5 times finer one 61x31). ``--pad``: the dwell sub-grid's padding in cells, or ``none``
-for the whole grid (:data:`stlreach_lite.executor.DWELL_PAD_CELLS`). ``--node-at Y``: shift the crop's
+for the whole grid (:data:`stlreach_lite.grid.DWELL_PAD_CELLS`). ``--node-at Y``: shift the crop's
 y bounds so that a grid point lies at height Y (the grid then no longer matches the full map's).
 
 Measured on 2 cores (scheme ``very_high``, time step 0.5 s unless said; lattice states feasible out of
@@ -39,7 +39,8 @@ import time
 
 import numpy as np
 
-from stlreach_lite import closed_form, executor, reach, scenarios, stl
+from stlreach_lite import closed_form, reach, scenarios, stl
+from stlreach_lite.grid import DWELL_PAD_CELLS
 from stlreach_lite.regions import Box
 
 SPEC = "F[0,5] G[0,5] T2 & F[0,10] goal"
@@ -71,13 +72,14 @@ def lattice() -> np.ndarray:
     return np.stack([x.ravel(), y.ravel(), np.zeros(x.size), np.zeros(x.size)], axis=1)
 
 
-def run(n: int, m: int, time_step: float, node_at: float | None, y_only: bool = False) -> None:
+def run(n: int, m: int, time_step: float, node_at: float | None, y_only: bool = False,
+        pad: int | None = DWELL_PAD_CELLS) -> None:
     sc, points = cropped(n, m, node_at, y_only)
     full = scenarios.get("either_or")
     t2, goal = full.regions["T2"], full.regions["goal"]
     start = time.perf_counter()
     tube = reach.feasible_set(sc, stl.parse(SPEC, sc.regions), grid_points=points, accuracy="very_high",
-                              time_step=time_step, progress=False, use_cache=False)
+                              time_step=time_step, progress=False, use_cache=False, dwell_pad_cells=pad)
     seconds = time.perf_counter() - start
     states = lattice()
     values = tube.value(states, t=READ_AT)
@@ -89,7 +91,7 @@ def run(n: int, m: int, time_step: float, node_at: float | None, y_only: bool = 
                         np.minimum(x - t2.lo[0], t2.hi[0] - x))
     error = values + margin
     print(f"{n}x{m}{' y-only' if y_only else ''} (grid {tube.values.shape[1:]}, time step {time_step:g} s, dwell pad "
-          f"{executor.DWELL_PAD_CELLS}): {int((values < 0).sum())}/100 feasible, closed form {int(truth.sum())}; "
+          f"{pad}): {int((values < 0).sum())}/100 feasible, closed form {int(truth.sum())}; "
           f"values on the lattice {values.min():+.3f} to {values.max():+.3f}, minus the truth {error.min():+.3f} "
           f"to {error.max():+.3f}; {seconds:.0f} s", flush=True)
     column = np.isclose(x, 7.45)
@@ -104,14 +106,14 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--grids", default="41x21,61x31", help="NxM levels, comma-separated")
     parser.add_argument("--time-step", type=float, default=0.5)
-    parser.add_argument("--pad", default=str(executor.DWELL_PAD_CELLS))
+    parser.add_argument("--pad", default=str(DWELL_PAD_CELLS))
     parser.add_argument("--node-at", type=float, default=None)
     parser.add_argument("--y-only", action="store_true", help="T2 and the goal as intervals of p_y")
     args = parser.parse_args()
-    executor.DWELL_PAD_CELLS = None if args.pad == "none" else int(args.pad)
+    pad = None if args.pad == "none" else int(args.pad)
     for level in args.grids.split(","):
         n, m = (int(k) for k in level.split("x"))
-        run(n, m, args.time_step, args.node_at, args.y_only)
+        run(n, m, args.time_step, args.node_at, args.y_only, pad)
 
 
 if __name__ == "__main__":

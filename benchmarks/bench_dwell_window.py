@@ -1,7 +1,7 @@
 """The dwell sub-grid against the whole grid: scenario 1 (either-or) at T = 10 s.
 
 The engine solves each dwell sub-problem ("keep psi over [s, s + d], then be in the next tube") on a
-box of grid points around the dwell set, :data:`stlreach_lite.executor.DWELL_PAD_CELLS` cells wider
+box of grid points around the dwell set, :data:`stlreach_lite.grid.DWELL_PAD_CELLS` cells wider
 on each side, and takes the dwell set's own value outside it. This runs the whole spec with the
 dwell sub-problems on the whole grid (the reference) and with each padding asked for, cache off, and
 prints each run's seconds, the dwell sub-problems' seconds and size, and how its tube differs from the
@@ -29,22 +29,19 @@ import numpy as np
 
 
 def solve(sc, spec, pad_cells):
-    from stlreach_lite import executor, reach
+    from stlreach_lite import reach
 
-    engine_padding, executor.DWELL_PAD_CELLS = executor.DWELL_PAD_CELLS, pad_cells
-    try:
-        start = time.perf_counter()
-        tube = reach.feasible_set(sc, spec, progress=False, use_cache=False)
-        return tube, time.perf_counter() - start
-    finally:
-        executor.DWELL_PAD_CELLS = engine_padding
+    start = time.perf_counter()
+    tube = reach.feasible_set(sc, spec, progress=False, use_cache=False, dwell_pad_cells=pad_cells)
+    return tube, time.perf_counter() - start
 
 
 def main(argv: list[str]) -> None:
     os.environ.setdefault("STLREACH_FIDELITY", "fast")
-    from stlreach_lite import executor, reach, report, scenarios
+    from stlreach_lite import reach, report, scenarios
+    from stlreach_lite.grid import DWELL_PAD_CELLS
 
-    engine_padding = executor.DWELL_PAD_CELLS
+    engine_padding = DWELL_PAD_CELLS
     paddings = [int(a) for a in argv[1:]] or [engine_padding, 5]
     sc = scenarios.get("either_or")
     spec = sc.spec(10)

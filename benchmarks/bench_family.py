@@ -28,7 +28,7 @@ def main(fresh: bool) -> None:
     import torch
 
     from stlreach_lite import monitor, mpc, report, scenarios, widgets
-    from stlreach_lite.neural import median_seconds
+    from stlreach_lite.query_cost import median_seconds
 
     case = mpc.RUNTIME_ASSURANCE
     sc = scenarios.get(case.scenario)

@@ -23,7 +23,7 @@ def main() -> None:
     parser.add_argument("--dt", type=float, default=0.1)
     parser.add_argument("--horizon", type=int, default=20)
     args = parser.parse_args()
-    settings = mpc.Settings(horizon=args.horizon)
+    settings = mpc.Settings(horizon_steps=args.horizon)
     case = mpc.RUNTIME_ASSURANCE
     runs = [(f"{case.scenario} T = {case.T:g}, O moving", case.scenario, case.T, 1.0, case.x0,
              {case.obstacle: case.motion})]

@@ -33,12 +33,12 @@ import time
 def plain_reach_avoid(sc, horizon: float):
     """One plain hj-reachability solve of ``F[0,T] goal`` avoiding O, on the engine's grid and scheme."""
     from stlreach_lite import hjsolve, reach, stl
-    from stlreach_lite.executor import Context, set_value
+    from stlreach_lite.executor import Context, invariant_value
 
     ctx = Context(sc, reach.default_grid(sc), reach.by_fidelity(**reach.ACCURACY[sc.dynamics]),
                   reach.by_fidelity(**reach.TIME_STEP[sc.dynamics]), False, False)
-    target = set_value(ctx, stl.parse("goal", sc.regions))
-    avoid = set_value(ctx, stl.parse("!O", sc.regions)).clip(min=ctx.h_state)
+    target = invariant_value(ctx, stl.parse("goal", sc.regions))
+    avoid = invariant_value(ctx, stl.parse("!O", sc.regions)).clip(min=ctx.h_state)
     stored = len(ctx.times(horizon, [0.0, horizon]))
     bound = tuple(sc.input_bounds[1].tolist())
     return lambda: hjsolve.plain_reach_avoid(ctx.axes, sc.dynamics, bound, target, avoid, horizon, stored, ctx.accuracy)

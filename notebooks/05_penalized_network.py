@@ -58,7 +58,18 @@ import matplotlib.pyplot as plt
 import numpy as np
 import torch
 
-from stlreach_lite import exercises, neural, plotting, reach, report, scenarios, widgets
+from stlreach_lite import (
+    exercises,
+    families,
+    neural,
+    plotting,
+    query_cost,
+    reach,
+    report,
+    scenarios,
+    set_metrics,
+    widgets,
+)
 from stlreach_lite.config import by_fidelity, fidelity
 from stlreach_lite.widgets import live
 
@@ -290,10 +301,10 @@ plt.show()
 # cores. What bounds it is arithmetic: the network costs a fixed number of FLOPs per point.
 
 # %%
-flop_rate = neural.measured_flop_rate()
+flop_rate = query_cost.measured_flop_rate()
 rows = {}
 for name, net in nets.items():
-    q = neural.time_queries(net)
+    q = query_cost.time_queries(net)
     rows[name] = q
     bound = q["slice_points"] * net.flops_per_point / flop_rate
     print(f"{name}: (a) {q['slice']:.4f} s, (b) {q['grid']:.4f} s for {q['grid_points']:,.0f} points, "
@@ -315,7 +326,7 @@ print(f"ours: {os.cpu_count()} CPU cores ({neural.device()}, {torch.get_num_thre
 # paper: about 1,000), (b) tens of times and (c) about a hundred thousand times. But the table
 # compares a network *query* with an HJ *solve*, and the network exists only after an HJ solve (its
 # dataset is the tube) and its training. The next cell adds the network's **whole cost**, the tube's
-# solve plus the training, and the break-even (`neural.whole_cost`): after how many queries the
+# solve plus the training, and the break-even (`query_cost.whole_cost`): after how many queries the
 # network has paid for itself against solving HJ anew for each query, the comparison Table 1's ratio
 # makes.
 
@@ -325,7 +336,7 @@ print(f"{'':>28} {'Scenario 1':>14} {'Scenario 2':>14}")
 print(f"{'Proposed, whole cost [s]':>28} " + " ".join(
     f"{hj_seconds[n] + nets[n].train_seconds:>14.1f}" for n in TABLE1))
 for kind, label in (("slice", "(a) slice"), ("grid", "(b) grid"), ("state", "(c) state")):
-    costs[kind] = {n: neural.whole_cost(hj_seconds[n], nets[n].train_seconds, rows[n][kind]) for n in TABLE1}
+    costs[kind] = {n: query_cost.whole_cost(hj_seconds[n], nets[n].train_seconds, rows[n][kind]) for n in TABLE1}
     print(f"{'break-even, ' + label:>28} " + " ".join(f"{costs[kind][n]['break_even']:>8.0f} queries"
                                                       for n in TABLE1))
 for name, net in nets.items():
@@ -395,7 +406,7 @@ assert np.isfinite(checked.values).all()
 # ## Beyond the paper: a network that knows where the obstacle is
 #
 # A network trained on one map says nothing once $O$ has moved: the set it encodes belongs to the old
-# map. `neural.fit_family` adds the obstacle's offset $c = (\Delta x, \Delta y)$ as two more inputs,
+# map. `families.fit` adds the obstacle's offset $c = (\Delta x, \Delta y)$ as two more inputs,
 # $\tilde h_\theta(t, x, c)$, trained with the same penalised loss on the HJ tubes of scenario 1 at
 # $T = 15$ s (notebook 07's runtime-assurance mission) with $O$ moved to each of 16 offsets (a 4 x 4
 # lattice over $\pm 2$ m per axis). The margin $\delta$ is calibrated on 4 offsets held out of the
@@ -406,7 +417,7 @@ assert np.isfinite(checked.values).all()
 
 # %%
 sc1 = scenarios.get("either_or")
-family = neural.fit_family(sc1, 15.0, moving="O")
+family = families.fit(sc1, 15.0, moving="O")
 print(f"{family.source}: {family.spec}, trained on {len(family.offsets)} offsets of O, delta = {family.delta:.3f}")
 print(family.report())
 
@@ -569,6 +580,7 @@ print(f"smallest speed-up for query (a): {ratio_a:,.0f}")
 assert reports["intersection"].metrics["grid"]["IoU"] > by_fidelity(fast=0.5, paper=0.8)
 assert reports["either_or"].metrics["near feasible"]["IoU"] >= 0.8  # off-grid, around the thin set
 for net in nets.values():  # no false-safe calibration sample survives the margin
-    t_cal, x_cal, truth_cal = neural.uniform_samples(net.tube, net.settings.calibration_samples, net.settings.seed + 1)
+    s = net.settings
+    t_cal, x_cal, truth_cal = set_metrics.uniform_samples(net.tube, s.calibration_samples, s.seed + 1)
     assert not np.any(net.certified_contains(x_cal, t_cal) & (truth_cal >= 0))
 print("reproduction checks passed")

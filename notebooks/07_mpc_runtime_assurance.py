@@ -67,7 +67,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 from tqdm.auto import tqdm
 
-from stlreach_lite import clairvoyant, exercises, milp, monitor, mpc, neural, plotting, report, scenarios
+from stlreach_lite import clairvoyant, exercises, families, milp, monitor, mpc, plotting, report, scenarios
 from stlreach_lite.config import by_fidelity
 from stlreach_lite.widgets import live
 
@@ -245,11 +245,11 @@ plt.show()
 
 # %% [markdown]
 # **Checked against HJ.** The same monitor with fresh HJ tubes for $O$ where it is at a few steps
-# (`neural.TubeFamily`: one solve per offset and spec, on the family's grid) instead of the networks.
+# (`families.TubeFamily`: one solve per offset and spec, on the family's grid) instead of the networks.
 
 # %%
-hj_mission = neural.TubeFamily(sc1, mission_family.spec, CASE.obstacle)
-hj_goal = neural.TubeFamily(sc1, goal_family.spec, CASE.obstacle)
+hj_mission = families.TubeFamily(sc1, mission_family.spec, CASE.obstacle)
+hj_goal = families.TubeFamily(sc1, goal_family.spec, CASE.obstacle)
 after_motion = np.flatnonzero(executed.times >= CASE.motion.start + CASE.motion.duration)
 by_phase = {}
 for k in after_motion:  # one step of each phase once O has stopped (one offset: one HJ solve per spec)

@@ -1,9 +1,36 @@
 """stlreach-lite: the runnable companion to DeepSTLReach (STL verification and synthesis with
 deep reachability analysis and a layered MILP + MPC control architecture).
 
-Modules: :mod:`~stlreach_lite.stl` (formulas, parser, robustness), :mod:`~stlreach_lite.regions`,
-:mod:`~stlreach_lite.scenarios`, :mod:`~stlreach_lite.plotting`, :mod:`~stlreach_lite.widgets`,
-:mod:`~stlreach_lite.report` (figures and ``REPORT.md``), :mod:`~stlreach_lite.config` (fidelity).
+The modules, by the paper's sections:
+
+- **2.1 STL**: :mod:`~stlreach_lite.stl` (formulas, parser, robustness), :mod:`~stlreach_lite.regions`
+  (boxes and their signed distances), :mod:`~stlreach_lite.signals` (example signals).
+- **2.2 BRTs**: :mod:`~stlreach_lite.dynamics` (the double integrator), :mod:`~stlreach_lite.values`
+  (atoms as values on the grid), :mod:`~stlreach_lite.grid`, :mod:`~stlreach_lite.hjsolve` (one stage
+  solve on hj-reachability), :mod:`~stlreach_lite.schemes` (what a scheme does to a boundary),
+  :mod:`~stlreach_lite.tube` (a value tube and its slices).
+- **3.2.1 MRA**: :mod:`~stlreach_lite.mra` (which stages a conjunction needs),
+  :mod:`~stlreach_lite.programme` (STL to a programme of stages), :mod:`~stlreach_lite.executor` (runs
+  it), :mod:`~stlreach_lite.reach` (the engine's public face: ``feasible_set``).
+- **3.2.2 Deep reachability**: :mod:`~stlreach_lite.neural` (the penalised network),
+  :mod:`~stlreach_lite.set_metrics` (a learned set against its truth, and its margin),
+  :mod:`~stlreach_lite.query_cost` (Table 1), :mod:`~stlreach_lite.families` (beyond the paper: a
+  network conditioned on where the obstacle is).
+- **3.3.1 MILP planning**: :mod:`~stlreach_lite.milp` (the planner and its plans),
+  :mod:`~stlreach_lite.milp_encoding` (STL to big-M rows), :mod:`~stlreach_lite.lp` (a solver-neutral
+  programme; HiGHS and Gurobi).
+- **3.3.2 MPC**: :mod:`~stlreach_lite.mpc` (tracking with barriers, on CasADi),
+  :mod:`~stlreach_lite.monitor` (beyond the paper: online feasibility of the rest of the mission).
+- **4 Simulations**: :mod:`~stlreach_lite.scenarios` (the three scenarios and the conflict toy),
+  :mod:`~stlreach_lite.montecarlo` (Fig. 1 centre), :mod:`~stlreach_lite.clairvoyant` (could any control
+  have avoided the obstacle?).
+- **Ground truth**: :mod:`~stlreach_lite.closed_form` (closed forms the engine is held against),
+  :mod:`~stlreach_lite.comparison` (a computed set against a truth).
+- **Around them**: :mod:`~stlreach_lite.cache` (results keyed by their inputs; the one lookup of the
+  cache, then what ships), :mod:`~stlreach_lite.config` (fidelity), :mod:`~stlreach_lite.report`
+  (figures and ``REPORT.md``), :mod:`~stlreach_lite.plotting`, :mod:`~stlreach_lite.widgets`,
+  :mod:`~stlreach_lite.exercises`, :mod:`~stlreach_lite.cli` (``python -m stlreach_lite``),
+  :mod:`~stlreach_lite.meta`.
 """
 
 __version__ = "0.1.0"

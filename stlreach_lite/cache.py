@@ -77,16 +77,44 @@ def contains(kind: str, inputs: dict) -> bool:
 
 
 def load(kind: str, inputs: dict, folder: Path | None = None) -> dict[str, np.ndarray] | None:
-    path = entry_path(kind, inputs, folder)
-    if not path.exists():
-        return None
-    try:
-        with np.load(path, allow_pickle=False) as data:
-            return {name: data[name] for name in data.files}
-    except (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile) as error:
-        warnings.warn(f"cache entry {path} cannot be read ({type(error).__name__}: {error}); recomputing it",
-                      CacheWarning, stacklevel=2)
-        return None
+    """The arrays stored for ``inputs`` in the cache (or in ``folder``), or ``None``."""
+    return first_stored([("cache", entry_path(kind, inputs, folder))], read_arrays)[0]
+
+
+def read_arrays(path: Path) -> dict[str, np.ndarray]:
+    with np.load(path, allow_pickle=False) as data:
+        return {name: data[name] for name in data.files}
+
+
+def first_stored(places: list[tuple[str, Path]], read) -> tuple[object | None, str | None]:
+    """The first entry of ``places`` (``(source, path)``: the cache, then what ships with the package)
+    that ``read(path)`` reads, and its source; ``(None, None)`` if there is none. The one lookup of
+    tubes, plans and networks. An entry that cannot be read (truncated, foreign) is passed over with a
+    :class:`CacheWarning`: the caller recomputes it and overwrites the cache's."""
+    for source, path in places:
+        if not path.exists():
+            continue
+        try:
+            return read(path), source
+        except (OSError, ValueError, EOFError, KeyError, RuntimeError, zipfile.BadZipFile) as error:
+            warnings.warn(f"cache entry {path} cannot be read ({type(error).__name__}: {error}); recomputing it",
+                          CacheWarning, stacklevel=3)
+    return None, None
+
+
+#: What ``use_cache`` means for tubes, plans and networks alike: ``True`` reads and writes,
+#: ``"refresh"`` computes anew and writes, ``False`` neither reads nor writes.
+USE_CACHE = (True, "refresh", False)
+
+
+def policy(use_cache) -> tuple[bool, bool]:
+    """``(read, write)`` for a ``use_cache`` argument (:data:`USE_CACHE`)."""
+    if use_cache is True or use_cache is False:
+        return use_cache, use_cache
+    if use_cache == "refresh":
+        return False, True
+    raise ValueError(f"use_cache must be True (read and write), 'refresh' (compute anew and write) or False "
+                     f"(neither), got {use_cache!r}")
 
 
 def write_atomically(path: Path, write) -> Path:

@@ -90,7 +90,7 @@ def show_cache(clear: str | None) -> int:
 
 
 def ship_networks() -> int:
-    from . import monitor, mpc, neural, reach, scenarios
+    from . import families, monitor, mpc, neural, reach, scenarios
 
     print(f"fidelity {fidelity()}: {len(neural.NOTEBOOK_NETWORKS)} networks -> {neural.PRETRAINED_DIR}")
     for name, T, overrides in neural.NOTEBOOK_NETWORKS:
@@ -100,7 +100,7 @@ def ship_networks() -> int:
         print(f"  {name} T = {T:g} {overrides or ''}: {net.source}, {path.name} ({path.stat().st_size / 1024:.0f} KiB)")
     case = mpc.RUNTIME_ASSURANCE
     for net in monitor.families(scenarios.get(case.scenario), case.T, case.obstacle):  # at the fast grid, always
-        path = neural.ship_family(net)
+        path = families.ship(net)
         print(f"  family {net.spec} over {net.moving}'s offsets: {net.source}, {path.name}\n{net.report()}")
     return 0
 

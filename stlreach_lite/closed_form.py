@@ -242,9 +242,3 @@ def visit_all_time(points, boxes: list[Box], samples: int = 41) -> np.ndarray:
     """Single integrator: the minimum time to visit every box, in the best order."""
     return np.min([visit_sequence_time(points, list(order), samples) for order in itertools.permutations(boxes)],
                   axis=0)
-
-
-def box_gap(a: Box, b: Box) -> float:
-    """L-infinity distance between two boxes (0 if they touch or overlap)."""
-    gaps = np.maximum(np.maximum(np.array(a.lo) - np.array(b.hi), np.array(b.lo) - np.array(a.hi)), 0.0)
-    return float(gaps.max())

@@ -22,7 +22,7 @@ def hj_dynamics(kind: str, a_max: tuple[float, ...]):
     Hamiltonian ``H(x, p) = min_u p . (A x + B u)`` has a closed form, which hj-reachability's schemes
     call at every grid point and Runge-Kutta stage: ``p_pos . v - a_max . |p_vel|`` for the double
     integrator, ``-a_max . |p|`` for the single one (the generic control-affine form evaluates the
-    optimal control and small matrix products instead: the same number, 1.4 times the solve's time).
+    optimal control and small matrix products instead: the same number, more slowly).
     Its partial derivatives' magnitudes, which set the Lax-Friedrichs dissipation and the CFL step,
     are ``(|v|, a_max)`` and ``a_max``.
     """
@@ -66,6 +66,12 @@ def hj_dynamics(kind: str, a_max: tuple[float, ...]):
         raise ValueError(f"unknown dynamics {kind!r}; use double_integrator or single_integrator")
     _Integrator.__name__ = "".join(w.title() for w in kind.split("_"))
     return _Integrator()
+
+
+def stopping_point(p, v, a_max):
+    """Where full braking from position ``p`` at velocity ``v`` stops, per axis: ``p + v |v| / (2 a_max)``
+    (numpy arrays, or CasADi expressions: the MPC's terminal set)."""
+    return p + v * abs(v) / (2 * a_max)
 
 
 def plant_step(x: np.ndarray, u: np.ndarray, tau) -> np.ndarray:

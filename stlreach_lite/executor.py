@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import cache, hjsolve, stl
-from .grid import GridSpec, check_memory
+from .grid import DWELL_PAD_CELLS, GridSpec, check_memory
 from .meta import ENGINE_REVISION
 from .mra import MRAOptions, solves_full_enumeration, solves_with_sharing
 from .programme import (
@@ -53,6 +53,7 @@ class Context:
     progress: bool
     use_cache: bool | str  # True: read and write; "refresh": solve anew and write; False: neither
     options: MRAOptions = field(default_factory=MRAOptions)
+    dwell_pad_cells: int | None = DWELL_PAD_CELLS  # cells around a dwell set in its sub-grid; None: all
     solves: list[SolveRecord] = field(default_factory=list)
     mra_log: list[MRARecord] = field(default_factory=list)
     window: tuple[slice, ...] | None = None
@@ -110,8 +111,8 @@ class Context:
             "mra": dataclasses.asdict(self.options),
             "hj_reachability": hjsolve.hj.__version__,
             "engine_revision": ENGINE_REVISION,
-            # the engine's padding keeps the keys it always had
-            **({} if DWELL_PAD_CELLS == _ENGINE_DWELL_PAD_CELLS else {"dwell_pad_cells": DWELL_PAD_CELLS}),
+            # the default padding is not in the key, so that tubes keep their keys
+            **({} if self.dwell_pad_cells == DWELL_PAD_CELLS else {"dwell_pad_cells": self.dwell_pad_cells}),
         }
 
     def solve(self, stage_label: str, times: np.ndarray, reaches, constraints, terminal=None) -> np.ndarray:
@@ -138,7 +139,7 @@ class Context:
 # Sets on the grid
 
 
-def set_value(ctx: Context, node: stl.Formula) -> np.ndarray:
+def invariant_value(ctx: Context, node: stl.Formula) -> np.ndarray:
     """A time-invariant value on the grid for ``node`` evaluated at the start of its own horizon."""
     if node not in ctx.set_values:
         ctx.set_values[node] = _compute_set_value(ctx, node)
@@ -150,9 +151,9 @@ def _compute_set_value(ctx: Context, node: stl.Formula) -> np.ndarray:
         return atom_value(node, ctx.states, ctx.scenario).astype(np.float32)
     if isinstance(node, stl.Not):
         dims = node.child.box.dims if isinstance(node.child, stl.InRegion) else range(ctx.scenario.state_dim)
-        return keep_out_value(-set_value(ctx, node.child), ctx.grid.spacing, dims, ctx.scenario)
+        return keep_out_value(-invariant_value(ctx, node.child), ctx.grid.spacing, dims, ctx.scenario)
     if isinstance(node, (stl.And, stl.Or)) and not SetRef(node).temporal:
-        parts = [set_value(ctx, c) for c in node.children]
+        parts = [invariant_value(ctx, c) for c in node.children]
         return (np.max if isinstance(node, stl.And) else np.min)(parts, axis=0)
     return compiled_tube(ctx, node)[1][0]
 
@@ -267,26 +268,20 @@ def _mra_record(prog: Programme) -> MRARecord:
 # Running a programme
 
 
-#: Grid cells on each side of a dwell set in its sub-grid (WENO5's stencil reaches 3 cells past a
-#: point). ``None`` solves every dwell sub-problem on the whole grid: the reference that
-#: ``benchmarks/bench_dwell_window.py`` compares the sub-grid with. Another value enters the tube keys.
-DWELL_PAD_CELLS: int | None = 3
-_ENGINE_DWELL_PAD_CELLS = DWELL_PAD_CELLS
-
-
 def _dwell_window(ctx: Context, conj) -> tuple[slice, ...] | None:
     """The grid-index box around the states that satisfy every longest-lasting dwell set (they must be
-    kept for the whole dwell), :data:`DWELL_PAD_CELLS` wider on each side; ``None`` if there is none."""
+    kept for the whole dwell), ``ctx.dwell_pad_cells`` wider on each side; ``None`` if there is none."""
     d = max(g.b for g in conj)
-    inside = np.all([set_value(ctx, g.child) <= 0 for g in conj if g.b == d], axis=0)
+    inside = np.all([invariant_value(ctx, g.child) <= 0 for g in conj if g.b == d], axis=0)
     if not inside.any():
         return None
-    if DWELL_PAD_CELLS is None:
+    pad = ctx.dwell_pad_cells
+    if pad is None:
         return tuple(slice(0, n) for n in inside.shape)
     window = []
     for axis in range(inside.ndim):
         hits = np.flatnonzero(inside.any(axis=tuple(a for a in range(inside.ndim) if a != axis)))
-        window.append(slice(max(0, hits[0] - DWELL_PAD_CELLS), min(inside.shape[axis], hits[-1] + DWELL_PAD_CELLS + 1)))
+        window.append(slice(max(0, hits[0] - pad), min(inside.shape[axis], hits[-1] + pad + 1)))
     return tuple(window)
 
 
@@ -303,7 +298,7 @@ def _dwell_targets(ctx: Context, dwell: Dwell, next_tube: np.ndarray, times: np.
     out = np.full((span.stop - span.start,) + ctx.shape, BIG, np.float32)
     for conj in dwell.disjuncts:
         d = dwell.duration(conj)
-        kept = np.max([set_value(ctx, g.child) for g in conj if g.b == d], axis=0)
+        kept = np.max([invariant_value(ctx, g.child) for g in conj if g.b == d], axis=0)
         window = _dwell_window(ctx, conj)
         arriving = [k for k in range(span.start, span.stop) if dwell.window[0] - 1e-9 <= times[k]
                     <= dwell.window[1] + 1e-9 and times[k] + d <= times[-1] + 1e-9]
@@ -314,7 +309,7 @@ def _dwell_targets(ctx: Context, dwell: Dwell, next_tube: np.ndarray, times: np.
         sub = ctx.sub(window)
         rel_times = ctx.times(d, [e for g in conj for e in (g.a, g.b)])
         intervals = [(a, b) for a, b in zip(rel_times[:-1], rel_times[1:])] + [(t, t) for t in rel_times]
-        own = [hjsolve.ArrayTerm(set_value(ctx, g.child)[window], (g.a, g.b)) for g in conj]
+        own = [hjsolve.ArrayTerm(invariant_value(ctx, g.child)[window], (g.a, g.b)) for g in conj]
         groups: dict[tuple, tuple[list[hjsolve.ArrayTerm], list[int]]] = {}  # activity -> (terms, arrivals)
         for k in arriving:
             s = times[k]
@@ -339,11 +334,11 @@ def _array_term(ctx: Context, term: Term, tubes: dict[str, np.ndarray], span: sl
     """A term on the grid; a tube read at the same time is cut to the stored times ``span`` solved."""
     source = term.source
     if isinstance(source, SetRef):
-        return hjsolve.ArrayTerm(set_value(ctx, source.formula), term.window)
+        return hjsolve.ArrayTerm(invariant_value(ctx, source.formula), term.window)
     tube = tubes[source.node]
     if source.at == "0":
         return hjsolve.ArrayTerm(tube[0], term.window)
-    return hjsolve.ArrayTerm(tube[span], term.window, tube=True)
+    return hjsolve.ArrayTerm(tube[span], term.window, over_time=True)
 
 
 def solved_span(stage: Stage, times: np.ndarray) -> tuple[int, int]:
@@ -369,7 +364,7 @@ def _solve_stage(ctx: Context, stage: Stage, times: np.ndarray, tubes: dict[str,
     for reach in stage.reaches:
         if reach.dwell is not None:
             family = _dwell_targets(ctx, reach.dwell, tubes[reach.dwell.then], times, span, constraints)
-            reaches.append([hjsolve.ArrayTerm(family, reach.dwell.window, tube=True)])
+            reaches.append([hjsolve.ArrayTerm(family, reach.dwell.window, over_time=True)])
         else:
             reaches.append([_array_term(ctx, t, tubes, span) for t in reach.targets])
     out[span] = ctx.solve(stage.label, times[span], reaches, constraints)
@@ -434,7 +429,7 @@ def run(ctx: Context, prog: Programme):
         parts.append(np.broadcast_to(ctx.h_state, (K,) + ctx.shape))
     values = np.max(parts, axis=0) if len(parts) > 1 else parts[0].copy()
     if prog.state_parts:
-        values[0] = np.max([values[0], *(set_value(ctx, p.formula) for p in prog.state_parts)], axis=0)
+        values[0] = np.max([values[0], *(invariant_value(ctx, p.formula) for p in prog.state_parts)], axis=0)
     return times, values.astype(np.float32), named
 
 

@@ -26,6 +26,11 @@ RESOLUTION = {
     "either_or_vertical": {"fast": (41, 21), "paper": (41, 21)},  # scenario 1's paper cells
 }
 PAD_CELLS = 2
+#: Grid cells on each side of a dwell set in its sub-grid by default (WENO5's stencil reaches 3 cells
+#: past a point); ``feasible_set(..., dwell_pad_cells=None)`` solves every dwell sub-problem on the whole
+#: grid, the reference that ``benchmarks/bench_dwell_window.py`` compares the sub-grid with. Another
+#: value enters the tube keys.
+DWELL_PAD_CELLS = 3
 
 
 class GridTooLargeError(MemoryError):

@@ -8,9 +8,10 @@ in between (a stage with several reaches interpolates each reach's target, then 
 After every CFL step comes the reach-avoid projection
 ``v <- max(min(v, h_T(t)), h_C(t))``. Window edges are stored times, so they are hit exactly.
 
-Compiled programs are kept in JAX's persistent compilation cache, in ``jax/`` of the tube cache
-(:func:`stlreach_lite.cache.cache_root`), so a new kernel or process does not compile the same
-solver again; a cache directory set for JAX (``JAX_COMPILATION_CACHE_DIR``) wins.
+From the first solve on, compiled programs are kept in JAX's persistent compilation cache, in ``jax/``
+of the tube cache (:func:`stlreach_lite.cache.cache_root`), so a new kernel or process does not
+compile the same solver again; a cache directory set for JAX (``JAX_COMPILATION_CACHE_DIR``) wins.
+Importing this module changes no setting.
 """
 
 from __future__ import annotations
@@ -28,23 +29,27 @@ from .cache import cache_root
 from .dynamics import hj_dynamics
 from .tube import BIG
 
-if not jax.config.jax_compilation_cache_dir:
-    jax.config.update("jax_compilation_cache_dir", str(cache_root() / "jax"))
-    jax.config.update("jax_compilation_cache_max_size", 2**30)  # evicts the least recently used; writers lock
-    jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.3)
+
+@functools.cache
+def _use_compilation_cache() -> None:
+    """Point JAX's persistent compilation cache at ``jax/`` of the tube cache, unless one is set."""
+    if not jax.config.jax_compilation_cache_dir:
+        jax.config.update("jax_compilation_cache_dir", str(cache_root() / "jax"))
+        jax.config.update("jax_compilation_cache_max_size", 2**30)  # evicts the least recently used; writers lock
+        jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.3)
 
 
 @dataclass
 class ArrayTerm:
     """A target or constraint term on the solve's grid: a static array, or a tube over the stage's
-    stored times (``tube=True``), active on ``window``."""
+    stored times (``over_time=True``), active on ``window``."""
 
     values: np.ndarray
     window: tuple[float, float]
-    tube: bool = False
+    over_time: bool = False
 
     def at(self, k: int) -> np.ndarray:
-        return self.values[k] if self.tube else self.values
+        return self.values[k] if self.over_time else self.values
 
     def active(self, during: tuple[float, float]) -> bool:
         """Whether the window covers the whole of ``during`` (window edges are stored times)."""
@@ -53,6 +58,8 @@ class ArrayTerm:
 
 @functools.cache
 def _advance_fn():
+    _use_compilation_cache()
+
     @functools.partial(jax.jit, static_argnames=("dynamics", "static_target", "static_constraint"))
     def advance(settings, dynamics, grid, t_from, t_to, values, target_from, target_to, constraint_from,
                 constraint_to, static_target=False, static_constraint=False):
@@ -132,8 +139,8 @@ def solve_stage(solver: Solver, h_state: np.ndarray, times: np.ndarray, reaches:
             return inactive_target
         return np.max([term.at(k) for term in terms], axis=0).astype(np.float32)
 
-    moving = [terms for terms in reaches if any(term.tube for term in terms)]
-    still = [terms for terms in reaches if not any(term.tube for term in terms)]
+    moving = [terms for terms in reaches if any(term.over_time for term in terms)]
+    still = [terms for terms in reaches if not any(term.over_time for term in terms)]
 
     def target_rows(k: int, during: tuple[float, float]) -> np.ndarray:
         """One row per moving reach, and one for the ``min`` of the static ones (exact: they need no
@@ -151,7 +158,7 @@ def solve_stage(solver: Solver, h_state: np.ndarray, times: np.ndarray, reaches:
 
     advance = _advance_fn()
     static_target = not moving
-    static_constraint = not any(term.tube for term in constraints)
+    static_constraint = not any(term.over_time for term in constraints)
     K = len(times)
     out = np.empty((K,) + shape, np.float32)
     start = time.perf_counter()
@@ -202,6 +209,7 @@ def plain_reach_avoid(axes: tuple[np.ndarray, ...], dynamics_kind: str, input_bo
     (never inside the avoid set). ``V(t, x) < 0``: ``x`` can reach the target by ``T`` avoiding.
     Without ``avoid`` it is the plain reach problem. No stages, no tubes: what the engine's stages
     are built from."""
+    _use_compilation_cache()
     target = jnp.asarray(target, jnp.float32)
     avoid = jnp.full_like(target, -BIG) if avoid is None else jnp.asarray(avoid, jnp.float32)
 
@@ -227,6 +235,7 @@ def plain_keep(axes: tuple[np.ndarray, ...], dynamics_kind: str, input_bound: tu
     ``{V < 0}`` is the set from which some control keeps ``phi`` to the end: with no disturbance,
     the complement of the paper's minimal BRT (eq. minimal_brt) of the target ``{h_phi >= 0}``
     (eq. always_target)."""
+    _use_compilation_cache()
     keep = jnp.asarray(keep, jnp.float32)
     settings = hj.SolverSettings.with_accuracy(accuracy, value_postprocessor=lambda t, v: jnp.maximum(v, keep))
     remaining = np.linspace(0.0, horizon, times)
@@ -252,7 +261,7 @@ def solve_batch(solver: Solver, h_state: np.ndarray, times: np.ndarray, constrai
     the terminal), for a stack of ``terminals`` at once: their values at ``times[0]``, the CFL steps of
     one of them and the seconds. The constraint terms are static and their windows the same for every
     member: each member is then :func:`solve_stage` with ``reaches=[]``, batched with ``jax.vmap``."""
-    if any(term.tube for term in constraints):
+    if any(term.over_time for term in constraints):
         raise ValueError("batched solves take static constraint terms only")
 
     def constraint_at(during: tuple[float, float]) -> np.ndarray:

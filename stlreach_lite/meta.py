@@ -8,12 +8,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
-#: Bumped when a change to the reachability engine changes tubes. It enters every tube's cache key
-#: (so a changed engine never returns a stale tube, nor a network trained on one) and every report
-#: row. 2: walls along the map's edge extended through the padding, a floor inside keep-out
-#: regions, WENO5 at the paper fidelity.
-#: 3: a stage is solved from the last time its target can be active (before it the tube is +BIG).
-#: 4: one MRA stage per subset of pending obligations (the ``min`` of its reaches' targets).
+#: Bumped when a change to the reachability engine changes tubes (what each revision changed: the
+#: CHANGELOG). It enters every tube's cache key (so a changed engine never returns a stale tube, nor a
+#: network trained on one) and every report row.
 ENGINE_REVISION = 4
 
 

@@ -2,7 +2,7 @@ r"""Online feasibility of what remains of scenario 1's mission while its obstacl
 
 The paper's case for the network is monitoring: "the maximal BRT can be evaluated in real time ...
 enabling online feasibility monitoring". With a family ``h_theta(t, x, c)`` conditioned on the
-obstacle's offset ``c`` (:func:`stlreach_lite.neural.fit_family`), every sample of an execution asks:
+obstacle's offset ``c`` (:func:`stlreach_lite.families.fit`), every sample of an execution asks:
 from the current state, at the current time, with ``O`` frozen where it is now, can what remains of
 
 .. math::
@@ -23,7 +23,7 @@ still be satisfied? What remains is the MRA stage of the obligations still pendi
 - *done*: keep clear of ``O`` until ``T``: the braking box's distance to ``O`` (negative: clear).
 
 A value below 0 is feasible, below ``-delta`` (that family's calibrated margin) certified. Any object
-with ``value(x, t, offset)`` and ``delta`` serves as a family: :class:`stlreach_lite.neural.TubeFamily`
+with ``value(x, t, offset)`` and ``delta`` serves as a family: :class:`stlreach_lite.families.TubeFamily`
 gives the HJ truth the same way, to check the network's verdicts.
 """
 
@@ -33,6 +33,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .dynamics import stopping_point
+from .regions import Box
 from .scenarios import Scenario
 
 DWELL = 5.0
@@ -76,18 +78,18 @@ class Timeline:
 def goal_stage_spec(T: float) -> str:
     """What remains once the dwell is done, as its own spec: from ``t >= 5`` s of a ``T`` s mission its
     tube is ``G[0,T-5] !O & F[0,T-5] goal``'s read at ``t - 5`` (the windows end at the horizon)."""
-    from .stl import _num
+    from .stl import format_number
 
-    return f"G[0,{_num(T - DWELL)}] !O & F[0,{_num(T - DWELL)}] goal"
+    return f"G[0,{format_number(T - DWELL)}] !O & F[0,{format_number(T - DWELL)}] goal"
 
 
 def families(sc: Scenario, T: float, moving: str = "O", **options):
-    """The two families the monitor reads (:func:`stlreach_lite.neural.fit_family`, shipped for
+    """The two families the monitor reads (:func:`stlreach_lite.families.fit`, shipped for
     scenario 1 at ``T = 15`` s): ``(mission, goal_stage)``."""
-    from . import neural
+    from .families import fit
 
-    return (neural.fit_family(sc, T, moving, **options),
-            neural.fit_family(sc, T - DWELL, moving, spec=goal_stage_spec(T), **options))
+    return (fit(sc, T, moving, **options),
+            fit(sc, T - DWELL, moving, spec=goal_stage_spec(T), **options))
 
 
 def progress(sc: Scenario, times: np.ndarray, states: np.ndarray,
@@ -118,14 +120,8 @@ def _braking_boxes(sc: Scenario, states: np.ndarray) -> tuple[np.ndarray, np.nda
     """Where full braking takes each state: the path's bounding box ``(lo, hi)`` and the time it takes."""
     u = np.asarray(sc.input_bounds[1], dtype=float)
     p, v = states[:, :2], states[:, 2:4]
-    stop = p + v * np.abs(v) / (2 * u)
+    stop = stopping_point(p, v, u)
     return np.minimum(p, stop), np.maximum(p, stop), np.max(np.abs(v) / u, axis=1)
-
-
-def _box_gap(lo: np.ndarray, hi: np.ndarray, box) -> np.ndarray:
-    """``L_inf`` distance from each box ``[lo, hi]`` to ``box`` (0 when they touch or overlap)."""
-    b_lo, b_hi = np.asarray(box.lo), np.asarray(box.hi)
-    return np.max(np.maximum(0.0, np.maximum(b_lo - hi, lo - b_hi)), axis=1)
 
 
 def remaining_mission(sc: Scenario, T: float, times, states, offsets, mission, goal_stage,
@@ -139,7 +135,8 @@ def remaining_mission(sc: Scenario, T: float, times, states, offsets, mission, g
     margins = np.zeros(len(times))
     lo, hi, stop_time = _braking_boxes(sc, states)
     moved = [sc.regions[moving].shifted(c) for c in offsets]
-    clear = np.array([_box_gap(lo[k : k + 1], hi[k : k + 1], moved[k])[0] > 0 for k in range(len(times))])
+    gaps = np.array([moved[k].gap(Box(tuple(lo[k]), tuple(hi[k]))) for k in range(len(times))])
+    clear = gaps > 0
     names = [p for p, _ in phases]
 
     def where(predicate):
@@ -167,5 +164,5 @@ def remaining_mission(sc: Scenario, T: float, times, states, offsets, mission, g
                 values[k], margins[k] = hold, goal_stage.delta
     done = where(lambda n: n == "done")
     for k in done:
-        values[k] = -_box_gap(lo[k : k + 1], hi[k : k + 1], moved[k])[0] if clear[k] else np.inf
+        values[k] = -gaps[k] if clear[k] else np.inf
     return Timeline(times, names, values, margins)

@@ -69,7 +69,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import stl
-from .dynamics import plant_step, zoh_discretisation
+from .dynamics import plant_step, stopping_point, zoh_discretisation
 from .scenarios import Scenario
 
 CONTROLLERS = ("mpc_cbf", "mpc", "open_loop")
@@ -162,7 +162,7 @@ class Settings:
     """MPC weights and barrier parameters. ``margin`` (m) is the smoothed shape's reach beyond a box
     (``kappa = ln 4 / margin``); ``None`` picks 1 % of the map's shorter side."""
 
-    horizon: int = 20
+    horizon_steps: int = 20
     q: tuple[float, ...] = (10.0, 10.0, 1.0, 1.0)
     r: tuple[float, ...] = (1.0, 1.0)
     terminal_scale: float = 10.0  # P = terminal_scale * Q
@@ -253,7 +253,7 @@ class _Controller:
 
         self.sc, self.dt, self.settings = sc, dt, settings
         self.obstacles = obstacles if use_barrier else []
-        N, n, m = settings.horizon, sc.state_dim, len(sc.input_bounds[0])
+        N, n, m = settings.horizon_steps, sc.state_dim, len(sc.input_bounds[0])
         self.N, self.n, self.m = N, n, m
         A, B = zoh_discretisation(dt, m)
         lo, hi = sc.state_bounds
@@ -283,7 +283,7 @@ class _Controller:
         # terminal set: able to brake to rest inside the map
         for i in range(m):
             a_max = float(min(-u_lo[i], u_hi[i]))
-            stop = X[i, N] + X[m + i, N] * ca.fabs(X[m + i, N]) / (2 * a_max)
+            stop = stopping_point(X[i, N], X[m + i, N], a_max)
             g.append(stop)
             g_lo.append(float(lo[i]))
             g_hi.append(float(hi[i]))
@@ -388,11 +388,6 @@ class Run:
                 f"{'success' if self.success else 'FAILED'}, {len(self.events)} events{timing})")
 
 
-def _obstacle_names(sc: Scenario, spec: stl.Formula) -> list[str]:
-    used = spec.regions()
-    return [name for name, role in sc.roles.items() if role == "obstacle" and name in used]
-
-
 def simulate(sc: Scenario, plan, obstacles: Mapping[str, Motion] | None = None, dt: float = 0.1, *,
              controller: str = "mpc_cbf", settings: Settings | None = None, duration: float | None = None,
              substeps: int = 10, progress: bool = True) -> Run:
@@ -407,15 +402,14 @@ def simulate(sc: Scenario, plan, obstacles: Mapping[str, Motion] | None = None, 
 
     if controller not in CONTROLLERS:
         raise ValueError(f"unknown controller {controller!r}; use one of {', '.join(CONTROLLERS)}")
-    if not (isinstance(dt, (int, float)) and dt > 0):
-        raise ValueError(f"dt must be a positive number of seconds, got {dt!r}")
+    stl.check_dt(dt)
     if sc.dynamics != "double_integrator":
         raise ValueError(f"the MPC is written for the double integrator; scenario {sc.name} is {sc.dynamics}")
     if not plan.feasible:
         raise ValueError(f"there is no plan to track: the MILP returned {plan.status}")
     spec = stl.parse(plan.spec, sc.regions)
     obstacles = dict(obstacles or {})
-    names = _obstacle_names(sc, spec)
+    names = sc.obstacles_in(spec)
     for name in obstacles:
         if name not in names:
             raise ValueError(f"{name!r} is not an obstacle of the spec; its obstacles are {', '.join(names) or 'none'}")
@@ -423,7 +417,7 @@ def simulate(sc: Scenario, plan, obstacles: Mapping[str, Motion] | None = None, 
     duration = spec.horizon() if duration is None else float(duration)
     steps = int(round(duration / dt))
     times = np.arange(steps + 1) * dt
-    N = settings.horizon
+    N = settings.horizon_steps
     still = Motion((0.0, 0.0))
     motions = {name: obstacles.get(name, still) for name in names}
     offsets = {name: motion.offset(times) for name, motion in motions.items()}

@@ -179,14 +179,6 @@ def draw_architecture(ax=None):
     return ax
 
 
-def _is_temporal(formula) -> bool:
-    from . import stl
-
-    if isinstance(formula, (stl.Eventually, stl.Always, stl.Until)):
-        return True
-    return any(_is_temporal(c) for c in stl._children(formula))
-
-
 def robustness_map(sc: Scenario, formula, points: int = 201):
     r"""``(xs, ys, rho)``: the robustness :math:`\rho(x, 0, \phi)` of a formula without temporal
     operators (a predicate such as ``"T1"`` or ``"!O"``, or a boolean combination of them) for a state
@@ -200,7 +192,7 @@ def robustness_map(sc: Scenario, formula, points: int = 201):
     from . import stl
 
     formula = stl.parse(formula, sc.regions) if isinstance(formula, str) else formula
-    if _is_temporal(formula):
+    if stl.is_temporal(formula):
         raise ValueError(f"{formula} has temporal operators: its robustness depends on a whole path, not a point")
     xmin, xmax, ymin, ymax = sc.position_bounds
     xs, ys = np.linspace(xmin, xmax, points), np.linspace(ymin, ymax, points)

@@ -58,7 +58,7 @@ class SetRef:
 
     @property
     def temporal(self) -> bool:
-        return is_temporal(self.formula)
+        return stl.is_temporal(self.formula)
 
     def __str__(self) -> str:
         return str(self.formula)
@@ -230,7 +230,7 @@ class Programme:
         found: list[stl.Formula] = []
 
         def visit(formula: stl.Formula) -> None:
-            if is_temporal(formula) and formula not in found:
+            if stl.is_temporal(formula) and formula not in found:
                 found.append(formula)
 
         for stage in self.stages:
@@ -273,12 +273,6 @@ class Programme:
 def describe_options(options: MRAOptions) -> str:
     coupling = "time-coupled (next tube at t)" if options.time_coupling else "time-invariant (next set at 0)"
     return f"{coupling}, until constraints {options.until_scope}"
-
-
-def is_temporal(node: stl.Formula) -> bool:
-    if isinstance(node, (stl.Eventually, stl.Always, stl.Until)):
-        return True
-    return any(is_temporal(c) for c in stl._children(node))
 
 
 def conjuncts_of(formula: stl.Formula) -> tuple[stl.Formula, ...]:
@@ -327,7 +321,7 @@ def dwell_disjuncts(node: stl.Formula) -> tuple[tuple[stl.Always, ...], ...] | N
     out = []
     for disjunct in node.children if isinstance(node, stl.Or) else (node,):
         conj = conjuncts_of(disjunct)
-        if not all(isinstance(c, stl.Always) and c.a == 0 and not is_temporal(c.child) for c in conj):
+        if not all(isinstance(c, stl.Always) and c.a == 0 and not stl.is_temporal(c.child) for c in conj):
             return None
         out.append(tuple(conj))
     return tuple(out)
@@ -342,7 +336,7 @@ def compile_formula(formula: stl.Formula, options: MRAOptions | None = None) -> 
 
     state_parts, always, obligations, separate = [], [], [], []
     for c in conjuncts:
-        if not is_temporal(c):
+        if not stl.is_temporal(c):
             state_parts.append(SetRef(c))
         elif isinstance(c, stl.Always):
             always.append(Term(SetRef(c.child), (c.a, c.b)))

@@ -19,10 +19,10 @@ from __future__ import annotations
 
 import time
 
-from . import stl
+from . import cache, stl
 from .comparison import SetComparison, compare_sets
 from .config import by_fidelity
-from .grid import RESOLUTION, GridSpec, GridTooLargeError, default_grid
+from .grid import DWELL_PAD_CELLS, RESOLUTION, GridSpec, GridTooLargeError, default_grid
 from .meta import ENGINE_REVISION
 from .mra import TIME_INVARIANT_MRA, MRAOptions
 from .programme import NaiveConjunctionWarning, Programme, compile_formula
@@ -38,14 +38,9 @@ __all__ = [
 ]
 
 #: hj-reachability accuracy per dynamics and fidelity, chosen against the closed forms
-#: (``benchmarks/bench_reach.py``: free-space ``F[0,4] B``, the boundary's distance from the true one in
-#: cells; all errors conservative). Double integrator, 45 x 45 x 25 x 25 (the paper grid): "medium"
-#: (ENO2, RK2) and "high" (WENO3) 2 cells on the figures' (p_x, p_y) plane at rest, "very_high" (WENO5,
-#: RK3) 1 cell (2 in 4D) at 1.3 to 1.9 times medium's time. The error shrinks only like the square
-#: root of the cell (0.43 -> 0.33 m from 35 to 61 position cells with medium), so a finer grid is
-#: further off in cells: the paper fidelity takes the higher-order scheme, the fast one the cheaper.
-#: "low" is too dissipative (1024 free-space points wrong more than two cells from the boundary).
-#: 2D problems are cheap enough for "high", which chained MRA stages need.
+#: (``benchmarks/bench_reach.py`` measures the boundary's distance from the true one): the paper
+#: fidelity takes the most accurate scheme (WENO5, RK3), the fast one the cheapest that stays within
+#: two cells (ENO2, RK2); 2-D problems are cheap enough for WENO3, which chained MRA stages need.
 ACCURACY = {
     "double_integrator": {"fast": "medium", "paper": "very_high"},
     "single_integrator": {"fast": "high", "paper": "high"},
@@ -80,7 +75,7 @@ def programme(sc: Scenario, spec: stl.Formula | str, mra_options: MRAOptions | N
 
 
 def _context(sc: Scenario, spec: stl.Formula | str, grid_points, accuracy, time_step, mra_options, progress,
-             use_cache):
+             use_cache, dwell_pad_cells):
     from .executor import Context
 
     spec = _parsed(sc, spec)
@@ -89,25 +84,26 @@ def _context(sc: Scenario, spec: stl.Formula | str, grid_points, accuracy, time_
     if accuracy not in ("low", "medium", "high", "very_high"):
         raise ValueError(f"accuracy {accuracy!r}: use low, medium, high or very_high")
     time_step = float(time_step or by_fidelity(**TIME_STEP[sc.dynamics]))
-    if use_cache not in (True, False, "refresh"):
-        raise ValueError(f"use_cache must be True, False or 'refresh', got {use_cache!r}")
-    return spec, Context(sc, grid, accuracy, time_step, progress, use_cache, options=mra_options or MRAOptions())
+    cache.policy(use_cache)  # checks it
+    if dwell_pad_cells is not None and not (isinstance(dwell_pad_cells, int) and dwell_pad_cells >= 0):
+        raise ValueError(f"dwell_pad_cells must be a number of cells >= 0 or None, got {dwell_pad_cells!r}")
+    return spec, Context(sc, grid, accuracy, time_step, progress, use_cache, options=mra_options or MRAOptions(),
+                         dwell_pad_cells=dwell_pad_cells)
 
 
 def tube_key(sc: Scenario, spec: stl.Formula | str, *, grid_points: tuple[int, ...] | None = None,
              accuracy: str | None = None, time_step: float | None = None,
-             mra_options: MRAOptions | None = None) -> str:
+             mra_options: MRAOptions | None = None, dwell_pad_cells: int | None = DWELL_PAD_CELLS) -> str:
     """The cache key of the tube :func:`feasible_set` returns for these arguments (a hash of every
     input, the engine revision included), computed without solving: ``tube.provenance.inputs_key``."""
-    from . import cache
-
-    spec, ctx = _context(sc, spec, grid_points, accuracy, time_step, mra_options, False, True)
+    spec, ctx = _context(sc, spec, grid_points, accuracy, time_step, mra_options, False, True, dwell_pad_cells)
     return cache.key(ctx.cache_inputs(str(spec), spec.regions()))
 
 
 def feasible_set(sc: Scenario, spec: stl.Formula | str, *, grid_points: tuple[int, ...] | None = None,
                  accuracy: str | None = None, time_step: float | None = None, mra_options: MRAOptions | None = None,
-                 progress: bool = True, use_cache: bool | str = True) -> Tube:
+                 progress: bool = True, use_cache: bool | str = True,
+                 dwell_pad_cells: int | None = DWELL_PAD_CELLS) -> Tube:
     """The value tube of ``spec`` for scenario ``sc``: ``tube.contains(x)`` is the BRT of the paper.
 
     Conjunctions of reach obligations are solved by multiple reach-avoid (:class:`MRAOptions`,
@@ -117,12 +113,13 @@ def feasible_set(sc: Scenario, spec: stl.Formula | str, *, grid_points: tuple[in
     (:mod:`stlreach_lite.cache`); ``use_cache="refresh"`` solves anew and stores the result, ``False``
     neither reads nor writes. A spec whose windows all start at 0 and end a fixed time before the
     horizon is read from a longer horizon's cached tube where there is one
-    (:func:`~stlreach_lite.programme.end_anchored_horizon`).
+    (:func:`~stlreach_lite.programme.end_anchored_horizon`). ``dwell_pad_cells``: the cells around a
+    dwell set that its sub-problems are solved on (``None``: the whole grid).
     """
-    from . import cache
     from .executor import compiled_tube
 
-    spec, ctx = _context(sc, spec, grid_points, accuracy, time_step, mra_options, progress, use_cache)
+    spec, ctx = _context(sc, spec, grid_points, accuracy, time_step, mra_options, progress, use_cache,
+                         dwell_pad_cells)
     start = time.perf_counter()
     times, values, parts = compiled_tube(ctx, spec)
     provenance = Provenance(

@@ -80,5 +80,13 @@ class Box:
         p = x[..., list(self.dims)]
         return np.max(np.maximum(np.array(self.lo) - p, p - np.array(self.hi)), axis=-1)
 
+    def gap(self, other: Box) -> float:
+        """L-infinity distance between this box and ``other`` over the same dims (0 if they touch or
+        overlap)."""
+        if other.dims != self.dims:
+            raise ValueError(f"boxes over dims {self.dims} and {other.dims} have no common distance")
+        gaps = np.maximum(np.maximum(np.subtract(self.lo, other.hi), np.subtract(other.lo, self.hi)), 0.0)
+        return float(gaps.max())
+
     def contains(self, x: np.ndarray) -> np.ndarray:
         return self.value(x) <= 0

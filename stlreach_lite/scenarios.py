@@ -58,6 +58,11 @@ class Scenario:
         T = self.default_T if T is None else float(T)
         return stl.parse(self.spec_text(T), self.regions)
 
+    def obstacles_in(self, spec: stl.Formula) -> list[str]:
+        """The regions of role ``obstacle`` that ``spec`` names, in the scenario's order."""
+        named = spec.regions()
+        return [name for name, role in self.roles.items() if role == "obstacle" and name in named]
+
     def in_bounds(self, x) -> np.ndarray:
         x = np.asarray(x, dtype=float)
         lo, hi = self.state_bounds
@@ -153,7 +158,7 @@ def either_or_vertical() -> Scenario:
 
 
 def _n(value: float) -> str:
-    return stl._num(value)
+    return stl.format_number(value)
 
 
 def _bounds(lo, hi) -> tuple[np.ndarray, np.ndarray]:

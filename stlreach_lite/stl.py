@@ -64,7 +64,8 @@ __all__ = [
 STATE_NAMES = ("px", "py", "vx", "vy")
 
 
-def _state_name(index: int) -> str:
+def state_name(index: int) -> str:
+    """The name of state ``index`` (``px``, ``py``, ``vx``, ``vy``, then ``x4``, ...)."""
     return STATE_NAMES[index] if index < len(STATE_NAMES) else f"x{index}"
 
 
@@ -75,7 +76,7 @@ def _state_index(name: str) -> int | None:
     return int(match.group(1)) if match else None
 
 
-def _num(value: float) -> str:
+def format_number(value: float) -> str:
     """A number as the parser reads it back exactly: integers without ``.0``."""
     value = float(value)
     if value.is_integer() and abs(value) < 1e15:
@@ -85,12 +86,13 @@ def _num(value: float) -> str:
 
 def _check_interval(a: float, b: float) -> tuple[float, float]:
     a, b = float(a), float(b)
+    interval = f"interval [{format_number(a)},{format_number(b)}]"
     if not (math.isfinite(a) and math.isfinite(b)):
-        raise ValueError(f"interval [{_num(a)},{_num(b)}]: bounds must be finite")
+        raise ValueError(f"{interval}: bounds must be finite")
     if a < 0 or b < 0:
-        raise ValueError(f"interval [{_num(a)},{_num(b)}]: bounds must be non-negative, got {_num(min(a, b))}")
+        raise ValueError(f"{interval}: bounds must be non-negative, got {format_number(min(a, b))}")
     if a > b:
-        raise ValueError(f"interval [{_num(a)},{_num(b)}]: lower bound {_num(a)} is greater than upper bound {_num(b)}")
+        raise ValueError(f"{interval}: lower bound {format_number(a)} is greater than upper bound {format_number(b)}")
     return a, b
 
 
@@ -130,7 +132,7 @@ class Formula:
             node = stack.pop()
             if isinstance(node, InRegion):
                 found[node.name] = node.box
-            stack.extend(_children(node))
+            stack.extend(children(node))
         return found
 
     def __str__(self) -> str:
@@ -303,7 +305,8 @@ class Until(Formula):
         return Until(self.left.nnf(), self.right.nnf(), self.a, self.b)
 
 
-def _children(node: Formula) -> tuple[Formula, ...]:
+def children(node: Formula) -> tuple[Formula, ...]:
+    """The direct subformulas of ``node`` (none for an atom)."""
     if isinstance(node, _NAry):
         return node.children
     if isinstance(node, (Not, _Windowed)):
@@ -311,6 +314,13 @@ def _children(node: Formula) -> tuple[Formula, ...]:
     if isinstance(node, Until):
         return (node.left, node.right)
     return ()
+
+
+def is_temporal(node: Formula) -> bool:
+    """Whether ``node`` holds a temporal operator (``F``, ``G`` or ``U``) anywhere."""
+    if isinstance(node, (Eventually, Always, Until)):
+        return True
+    return any(is_temporal(c) for c in children(node))
 
 
 # --------------------------------------------------------------------------------------------
@@ -327,14 +337,14 @@ def _to_text(node: Formula) -> str:
     if isinstance(node, Predicate):
         parts = []
         for i, (index, coef) in enumerate(node.terms):
-            name = _state_name(index)
-            magnitude = "" if abs(coef) == 1.0 else f"{_num(abs(coef))}*"
+            name = state_name(index)
+            magnitude = "" if abs(coef) == 1.0 else f"{format_number(abs(coef))}*"
             sign = "-" if coef < 0 else ""
             if i == 0:
                 parts.append(f"{sign}{magnitude}{name}")
             else:
                 parts.append(f"{'-' if coef < 0 else '+'} {magnitude}{name}")
-        return f"{' '.join(parts)} <= {_num(node.bound)}"
+        return f"{' '.join(parts)} <= {format_number(node.bound)}"
     if isinstance(node, Not):
         return f"!{wrap(node.child)}"
     if isinstance(node, And):
@@ -342,11 +352,11 @@ def _to_text(node: Formula) -> str:
     if isinstance(node, Or):
         return " | ".join(wrap(c) for c in node.children)
     if isinstance(node, Eventually):
-        return f"F[{_num(node.a)},{_num(node.b)}] {wrap(node.child)}"
+        return f"F[{format_number(node.a)},{format_number(node.b)}] {wrap(node.child)}"
     if isinstance(node, Always):
-        return f"G[{_num(node.a)},{_num(node.b)}] {wrap(node.child)}"
+        return f"G[{format_number(node.a)},{format_number(node.b)}] {wrap(node.child)}"
     if isinstance(node, Until):
-        return f"{wrap(node.left)} U[{_num(node.a)},{_num(node.b)}] {wrap(node.right)}"
+        return f"{wrap(node.left)} U[{format_number(node.a)},{format_number(node.b)}] {wrap(node.right)}"
     raise TypeError(f"not a formula node: {node!r}")
 
 
@@ -575,16 +585,18 @@ def parse(text: str, regions: Mapping[str, Box] | None = None) -> Formula:
 # Robustness
 
 
-def _steps(seconds: float, dt: float) -> int:
+def whole_steps(seconds: float, dt: float) -> int:
+    """``seconds / dt`` as a whole number of samples, or a ``ValueError`` if it is not one."""
     k = round(seconds / dt)
     if abs(k * dt - seconds) > 1e-9 * max(1.0, abs(seconds)):
-        raise ValueError(f"time {_num(seconds)} s is not a whole number of samples at dt = {_num(dt)} s")
+        raise ValueError(f"time {format_number(seconds)} s is not a whole number of samples at "
+                         f"dt = {format_number(dt)} s")
     return int(k)
 
 
 def required_steps(formula: Formula, dt: float, t: float = 0.0) -> int:
     """Number of samples a signal needs to evaluate ``rho(formula, t)`` at step ``dt``."""
-    return _steps(t, dt) + _steps(formula.horizon(), dt) + 1
+    return whole_steps(t, dt) + whole_steps(formula.horizon(), dt) + 1
 
 
 def _sliding_max(x: np.ndarray, width: int) -> np.ndarray:
@@ -621,13 +633,13 @@ def _trace(node: Formula, signal: np.ndarray, dt: float, offsets: Mapping[str, n
         stacked = np.stack([r[:n] for r in traces])
         return stacked.min(axis=0) if isinstance(node, And) else stacked.max(axis=0)
     if isinstance(node, (Eventually, Always)):
-        a, b = _steps(node.a, dt), _steps(node.b, dt)
+        a, b = whole_steps(node.a, dt), whole_steps(node.b, dt)
         child = _trace(node.child, signal, dt, offsets)
         if isinstance(node, Eventually):
             return _sliding_max(child[a:], b - a + 1)
         return -_sliding_max(-child[a:], b - a + 1)
     if isinstance(node, Until):
-        a, b = _steps(node.a, dt), _steps(node.b, dt)
+        a, b = whole_steps(node.a, dt), whole_steps(node.b, dt)
         rho1, rho2 = _trace(node.left, signal, dt, offsets), _trace(node.right, signal, dt, offsets)
         n = min(len(rho1), len(rho2)) - b
         # running = min rho1 on [k, k + j]; best = max over j in [a, b] of min(rho2(k + j), running)
@@ -641,9 +653,15 @@ def _trace(node: Formula, signal: np.ndarray, dt: float, offsets: Mapping[str, n
     raise TypeError(f"not a formula node: {node!r}")
 
 
-def _check_signal(formula: Formula, signal, dt: float, t: float) -> np.ndarray:
-    if not (isinstance(dt, (int, float, np.floating)) and dt > 0):
+def check_dt(dt) -> float:
+    """``dt`` as a float, or a ``ValueError`` unless it is a positive number of seconds."""
+    if isinstance(dt, bool) or not (isinstance(dt, (int, float, np.floating, np.integer)) and dt > 0):
         raise ValueError(f"dt must be a positive number of seconds, got {dt!r}")
+    return float(dt)
+
+
+def _check_signal(formula: Formula, signal, dt: float, t: float) -> np.ndarray:
+    check_dt(dt)
     signal = np.asarray(signal, dtype=float)
     need_dim = formula.state_dim()
     if signal.ndim != 2 or signal.shape[1] < need_dim:
@@ -655,17 +673,19 @@ def _check_signal(formula: Formula, signal, dt: float, t: float) -> np.ndarray:
     if bad.any():
         k, i = map(int, np.argwhere(bad)[0])
         raise ValueError(f"signal has {int(bad.sum())} non-finite value(s), the first {signal[k, i]} at sample {k} "
-                         f"(t = {_num(k * dt)} s), state {i}")
+                         f"(t = {format_number(k * dt)} s), state {i}")
     need = required_steps(formula, dt, t)
     if signal.shape[0] < need:
         raise ValueError(
-            f"signal has {signal.shape[0]} steps but the formula needs {need} from t = {_num(t)} s "
-            f"(horizon {_num(formula.horizon())} s at dt = {_num(dt)} s)"
+            f"signal has {signal.shape[0]} steps but the formula needs {need} from t = {format_number(t)} s "
+            f"(horizon {format_number(formula.horizon())} s at dt = {format_number(dt)} s)"
         )
     return signal
 
 
-def _check_offsets(formula: Formula, signal: np.ndarray, region_offsets) -> dict[str, np.ndarray]:
+def check_offsets(formula: Formula, signal: np.ndarray, region_offsets) -> dict[str, np.ndarray]:
+    """``region_offsets`` (``{name: shifts}``, one shift or one per sample of ``signal``) checked
+    against the regions ``formula`` names, as arrays of one shift per sample."""
     if not region_offsets:
         return {}
     regions = formula.regions()
@@ -686,7 +706,7 @@ def _check_offsets(formula: Formula, signal: np.ndarray, region_offsets) -> dict
 def robustness_trace(formula: Formula, signal, dt: float, region_offsets=None) -> np.ndarray:
     """``rho(formula, k * dt)`` for ``k = 0 .. steps - required_steps(formula, dt)``."""
     signal = _check_signal(formula, signal, dt, 0.0)
-    return _trace(formula, signal, float(dt), _check_offsets(formula, signal, region_offsets))
+    return _trace(formula, signal, float(dt), check_offsets(formula, signal, region_offsets))
 
 
 def robustness(formula: Formula, signal, dt: float, t: float = 0.0, region_offsets=None) -> float:
@@ -701,8 +721,8 @@ def robustness(formula: Formula, signal, dt: float, t: float = 0.0, region_offse
     against the box translated by ``shifts[k]`` (a moving obstacle, section 4.2).
     """
     signal = _check_signal(formula, signal, dt, t)
-    offsets = _check_offsets(formula, signal, region_offsets)
-    return float(_trace(formula, signal, float(dt), offsets)[_steps(t, dt)])
+    offsets = check_offsets(formula, signal, region_offsets)
+    return float(_trace(formula, signal, float(dt), offsets)[whole_steps(t, dt)])
 
 
 # --------------------------------------------------------------------------------------------
@@ -743,11 +763,11 @@ def to_stlpy(formula: Formula, dt: float, n: int | None = None):
             kind = "and" if isinstance(node, And) else "or"
             return STLTree([build(c) for c in node.children], kind, [0] * len(node.children))
         if isinstance(node, Eventually):
-            return build(node.child).eventually(_steps(node.a, dt), _steps(node.b, dt))
+            return build(node.child).eventually(whole_steps(node.a, dt), whole_steps(node.b, dt))
         if isinstance(node, Always):
-            return build(node.child).always(_steps(node.a, dt), _steps(node.b, dt))
+            return build(node.child).always(whole_steps(node.a, dt), whole_steps(node.b, dt))
         if isinstance(node, Until):
-            return build(node.left).until(build(node.right), _steps(node.a, dt), _steps(node.b, dt))
+            return build(node.left).until(build(node.right), whole_steps(node.a, dt), whole_steps(node.b, dt))
         raise TypeError(f"not a formula node: {node!r}")
 
     return build(formula.nnf())

@@ -7,6 +7,7 @@ is the feasible set ``{h < 0}``. :data:`BIG` marks an inactive target (``+BIG``)
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -90,6 +91,18 @@ class Provenance:
         return sum(s.steps for s in self.solves)
 
 
+def accepts_one_state(value):
+    """Let ``value(self, x, ...)``, written for states ``x`` of shape ``(m, n)``, take one state ``(n,)``
+    too and answer it with one number."""
+
+    @functools.wraps(value)
+    def wrapper(self, x, *args, **kwargs):
+        x = np.asarray(x, dtype=float)
+        return value(self, x[None], *args, **kwargs)[0] if x.ndim == 1 else value(self, x, *args, **kwargs)
+
+    return wrapper
+
+
 @dataclass
 class Tube:
     """A value tube on a grid: ``values[k]`` is ``h(times[k], .)``; ``< 0`` is feasible."""
@@ -109,14 +122,13 @@ class Tube:
     def state_bounds(self) -> tuple[tuple[float, ...], tuple[float, ...]]:
         return self.provenance.state_bounds
 
+    @accepts_one_state
     def value(self, x, t=0.0) -> np.ndarray:
         """``h(t, x)`` for states ``x`` of shape ``(n,)`` or ``(m, n)``, multilinear in space and linear in
         time; ``t`` is one time or one per state. Outside the grid the state bounds are violated, so the
         answer is ``+inf`` (infeasible)."""
         from scipy.interpolate import RegularGridInterpolator
 
-        x = np.asarray(x, dtype=float)
-        single = x.ndim == 1
         x = np.atleast_2d(x)
         if x.shape[-1] != len(self.axes):
             raise ValueError(f"states must have {len(self.axes)} components {self.state_names}, got shape {x.shape}")
@@ -135,7 +147,7 @@ class Tube:
             interp = RegularGridInterpolator((self.times, *self.axes), self.values, bounds_error=False,
                                              fill_value=np.inf)
             out = interp(np.column_stack([np.clip(t, self.times[0], self.times[-1]), x]))
-        return out[0] if single else out
+        return out
 
     def contains(self, x, t: float = 0.0) -> np.ndarray:
         return self.value(x, t) < 0

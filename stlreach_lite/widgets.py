@@ -36,11 +36,11 @@ def live(plot: Callable[..., object], **controls):
 class MovingRegionView:
     """Two sliders drag a region (``family.moving``) while a family's learned feasible set
     ``{h_theta(t, x, c) < 0}`` (light) and its certified part ``{h_theta < -delta}`` (dark) redraw on the
-    ``(p_x, p_y)`` plane at rest: the network on ``points^2`` states (61^2: 0.25 m cells on scenario 1's
-    map, half the family's HJ grid spacing), each cell's pixels taken from one of three copies of a map
-    drawn once (plain, tinted learned, tinted certified) and sent as a PNG: no matplotlib in the loop,
-    so a move costs a few tens of milliseconds in the kernel. The button solves
-    the HJ tube for the current offset (:class:`~stlreach_lite.neural.TubeFamily`) and draws it beside.
+    ``(p_x, p_y)`` plane at rest: the network on ``points^2`` states (by default finer than the
+    family's HJ grid), each cell's pixels taken from one of three copies of a map drawn once (plain,
+    tinted learned, tinted certified) and sent as a PNG: no matplotlib in the loop, so that a move
+    redraws at once. The button solves
+    the HJ tube for the current offset (:class:`~stlreach_lite.families.TubeFamily`) and draws it beside.
 
     ``frame(dx, dy)`` is what a slider move runs (call it directly to test it); ``seconds`` keeps how
     long each took, network and image included (the browser's drawing is not counted)."""
@@ -112,7 +112,7 @@ class MovingRegionView:
 
     def truth_figure(self, dx: float = 0.0, dy: float = 0.0):
         """The HJ tube's zero level for the current offset over the learned and certified sets."""
-        from .neural import TubeFamily
+        from .families import TubeFamily
         from .plotting import draw_map, draw_zero_level
         from .tube import slice_of
 

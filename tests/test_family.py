@@ -6,9 +6,9 @@ without a solve and agree with a fresh HJ tube at a held-out offset."""
 import numpy as np
 import pytest
 
-from stlreach_lite import monitor, mpc, neural, scenarios, widgets
+from stlreach_lite import families, monitor, mpc, neural, scenarios, set_metrics, widgets
 
-TINY = neural.FamilySettings(span=1.0, per_axis=2, calibration_offsets=1, test_offsets=2, samples_per_offset=2000,
+TINY = families.FamilySettings(span=1.0, per_axis=2, calibration_offsets=1, test_offsets=2, samples_per_offset=2000,
                              training=neural.TrainingSettings(steps=300, batch_size=512, focus=0.5))
 
 
@@ -20,13 +20,13 @@ def private_cache(tmp_path, monkeypatch):
 @pytest.fixture
 def toy(private_cache):
     sc = scenarios.get("conflict")
-    return sc, neural.fit_family(sc, 3.0, moving="A", spec="F[0,3] A", family=TINY, progress=False)
+    return sc, families.fit(sc, 3.0, moving="A", spec="F[0,3] A", family=TINY, progress=False)
 
 
 def test_family_trains_caches_and_answers_per_offset(toy):
     sc, net = toy
     assert net.source == "trained" and len(net.offsets) == 4
-    again = neural.fit_family(sc, 3.0, moving="A", spec="F[0,3] A", family=TINY, progress=False)
+    again = families.fit(sc, 3.0, moving="A", spec="F[0,3] A", family=TINY, progress=False)
     assert again.source == "cache" and again.delta == net.delta
     x = np.array([[-3.0, 0.0], [3.0, 0.0], [-3.0, 0.0]])
     one = net.value(x, 0.0, (0.5, 0.0))
@@ -40,10 +40,10 @@ def test_family_trains_caches_and_answers_per_offset(toy):
 def test_margin_leaves_at_most_the_allowed_false_safe_calibration_samples(toy):
     sc, net = toy
     (c,) = TINY.held_out("calibration")
-    tube = neural.family_tube(sc, net.spec, "A", c)
-    t, x, truth = neural.uniform_samples(tube, TINY.samples_per_offset, seed=TINY.seed + 10)
+    tube = families.family_tube(sc, net.spec, "A", c)
+    t, x, truth = set_metrics.uniform_samples(tube, TINY.samples_per_offset, seed=TINY.seed + 10)
     violations = np.sum(net.certified_contains(x, t, c) & (truth >= 0))
-    allowed = neural.allowed_violations(TINY.samples_per_offset, TINY.false_safe, TINY.beta)
+    allowed = set_metrics.allowed_violations(TINY.samples_per_offset, TINY.false_safe, TINY.beta)
     assert violations == net.calibration["violations"] <= max(allowed, 0)
     assert net.calibration["N"] == TINY.samples_per_offset
 
@@ -51,9 +51,9 @@ def test_margin_leaves_at_most_the_allowed_false_safe_calibration_samples(toy):
 def test_allowed_violations_follow_the_binomial_tail():
     from scipy.stats import binom
 
-    k = neural.allowed_violations(80000, 1e-3, 1e-6)
+    k = set_metrics.allowed_violations(80000, 1e-3, 1e-6)
     assert binom.cdf(k, 80000, 1e-3) <= 1e-6 < binom.cdf(k + 1, 80000, 1e-3) and 20 < k < 60
-    assert neural.allowed_violations(2000, 1e-3, 1e-6) == -1  # too few samples: none may be false-safe
+    assert set_metrics.allowed_violations(2000, 1e-3, 1e-6) == -1  # too few samples: none may be false-safe
 
 
 def test_another_margin_target_recalibrates_the_cached_weights(toy):
@@ -61,7 +61,7 @@ def test_another_margin_target_recalibrates_the_cached_weights(toy):
 
     sc, net = toy
     strict = dataclasses.replace(TINY, false_safe=1e-6)
-    again = neural.fit_family(sc, 3.0, moving="A", spec="F[0,3] A", family=strict, progress=False)
+    again = families.fit(sc, 3.0, moving="A", spec="F[0,3] A", family=strict, progress=False)
     assert again.source == "cache" and again.key == net.key and again.calibration["false_safe"] == 1e-6
     assert again.delta >= net.delta
 
@@ -71,9 +71,9 @@ def test_report_measures_held_out_offsets_against_fresh_tubes(toy):
     rep = net.report(progress=False)
     assert [(r["dx"], r["dy"]) for r in rep.rows] == [tuple(c) for c in TINY.held_out("test")]
     for row, c in zip(rep.rows, TINY.held_out("test")):
-        tube = neural.family_tube(sc, net.spec, "A", c)
-        t, x, truth = neural.uniform_samples(tube, TINY.samples_per_offset, seed=TINY.seed + 5)
-        assert row["IoU"] == pytest.approx(neural.classification(truth, net.value(x, t, c))["IoU"])
+        tube = families.family_tube(sc, net.spec, "A", c)
+        t, x, truth = set_metrics.uniform_samples(tube, TINY.samples_per_offset, seed=TINY.seed + 5)
+        assert row["IoU"] == pytest.approx(set_metrics.classification(truth, net.value(x, t, c))["IoU"])
         assert row["certified IoU"] <= row["IoU"] + 1e-12 or row["certified false-safe"] <= row["false-safe"]
     assert 0.5 < rep.summary["IoU mean"] <= 1.0
     assert "IoU (uniform off-grid samples)" in str(rep)
@@ -82,9 +82,9 @@ def test_report_measures_held_out_offsets_against_fresh_tubes(toy):
 def test_bad_family_requests_are_named(private_cache):
     sc = scenarios.get("conflict")
     with pytest.raises(ValueError, match="no region 'Z'"):
-        neural.fit_family(sc, 3.0, moving="Z", spec="F[0,3] A", family=TINY)
+        families.fit(sc, 3.0, moving="Z", spec="F[0,3] A", family=TINY)
     with pytest.raises(ValueError, match="within"):
-        neural.fit_family(sc, 3.0, moving="A", spec="F[0,3] A", offsets=[(3.0, 0.0)], family=TINY)
+        families.fit(sc, 3.0, moving="A", spec="F[0,3] A", offsets=[(3.0, 0.0)], family=TINY)
 
 
 def test_view_redraws_from_the_network(toy):
@@ -160,9 +160,9 @@ def test_shipped_families_load_and_agree_with_a_fresh_tube():
     assert mission.source == goal_stage.source == "shipped"
     assert mission.report().summary["IoU min"] >= 0.9  # as measured when they were made
     c = goal_stage.family.held_out("test")[0]  # a fresh HJ solve at a held-out offset (about 10 s)
-    tube = neural.family_tube(sc, goal_stage.spec, case.obstacle, c)
-    t, x, truth = neural.uniform_samples(tube, 20000, seed=123)
-    assert neural.classification(truth, goal_stage.value(x, t, c))["IoU"] >= 0.9
+    tube = families.family_tube(sc, goal_stage.spec, case.obstacle, c)
+    t, x, truth = set_metrics.uniform_samples(tube, 20000, seed=123)
+    assert set_metrics.classification(truth, goal_stage.value(x, t, c))["IoU"] >= 0.9
     # under the margin, no more false-safe samples than a rate of 1e-3 makes plausible (one-sided, p > 1e-4)
     from scipy.stats import binom
 

@@ -4,7 +4,7 @@ Gurobi, and both against stlpy's own MICP encoding."""
 import numpy as np
 import pytest
 
-from stlreach_lite import milp, scenarios, stl
+from stlreach_lite import milp, milp_encoding, scenarios, stl
 
 EITHER_OR = scenarios.get("either_or")
 X_IN_T2 = [7.5, 5.0, 0.0, 0.0]  # at rest in T2: dwell there, then go up to the goal
@@ -33,7 +33,7 @@ def check_plan(sc, spec, p: milp.Plan) -> None:
         assert sampled >= p.rho - 1e-6
     else:
         assert sampled == pytest.approx(p.rho, abs=1e-6)
-    A, B = milp.discrete_dynamics(sc, p.dt, p.model)
+    A, B = milp_encoding.discrete_dynamics(sc, p.dt, p.model)
     residual = p.states[1:] - p.states[:-1] @ A.T - p.inputs @ B.T
     assert np.abs(residual).max() < 1e-6
     lo, hi = sc.state_bounds
@@ -55,7 +55,7 @@ def test_replanning_keeps_the_executed_states_and_plans_around_the_moved_region(
     # the spec holds with O where it was and is, with at least the margin the MILP reports
     assert stl.robustness(spec, again.states, 1.0, region_offsets={"O": offsets}) >= again.rho - 1e-6
     assert stl.robustness(spec, first.states, 1.0, region_offsets={"O": offsets}) < 0  # the first plan now fails
-    A, B = milp.discrete_dynamics(EITHER_OR, 1.0, "zoh")
+    A, B = milp_encoding.discrete_dynamics(EITHER_OR, 1.0, "zoh")
     residual = again.states[K + 1 :] - again.states[K:-1] @ A.T - again.inputs[K:] @ B.T
     assert np.abs(residual).max() < 1e-6
     with pytest.raises(ValueError, match="starting at x0"):
@@ -112,7 +112,7 @@ def test_same_optimum_as_stlpy_gurobi_micp():
     from stlpy.systems import LinearSystem
 
     spec = EITHER_OR.spec(10)
-    A, B = milp.discrete_dynamics(EITHER_OR, 1.0, "euler")
+    A, B = milp_encoding.discrete_dynamics(EITHER_OR, 1.0, "euler")
     system = LinearSystem(A, B, np.eye(4), np.zeros((4, 2)))
     for x0 in (X_IN_T2, [7.5, 5.0, 0.5, -0.5], [2.0, 2.0, 0.0, 0.0]):
         solver = GurobiMICPSolver(stl.to_stlpy(spec, 1.0), system, np.array(x0), T=11, verbose=False)

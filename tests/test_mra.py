@@ -71,7 +71,7 @@ def test_dwell_obligation_ends_in_the_next_tube():
     tube = reach.feasible_set(sc, spec, progress=False)
 
     def tour_time(x):
-        a_first = closed_form.linf_distance_to_box(x, a) + 2.0 + closed_form.box_gap(a, b)
+        a_first = closed_form.linf_distance_to_box(x, a) + 2.0 + a.gap(b)
         b_first = closed_form.visit_in_order(x, b, a, samples=201) + 2.0
         return np.minimum(a_first, b_first)
 

@@ -5,7 +5,7 @@ each training to a second or two."""
 import numpy as np
 import pytest
 
-from stlreach_lite import neural, reach, scenarios
+from stlreach_lite import neural, query_cost, reach, scenarios, set_metrics
 
 SMALL = neural.TrainingSettings(steps=300, batch_size=1024, calibration_samples=4000)
 
@@ -88,7 +88,7 @@ def test_penalty_shrinks_the_learned_set(tube):
 
 def test_margin_leaves_no_false_safe_calibration_sample(tube):
     net = neural.fit(tube, SMALL, progress=False)
-    t, x, truth = neural.uniform_samples(tube, SMALL.calibration_samples, SMALL.seed + 1)
+    t, x, truth = set_metrics.uniform_samples(tube, SMALL.calibration_samples, SMALL.seed + 1)
     assert not np.any(net.certified_contains(x, t) & (truth >= 0))
     if net.delta > 0:  # the margin is the smallest that works: a little less lets one through
         shrunk = net.value(x, t) < -(net.delta * (1 - 1e-6))
@@ -102,7 +102,7 @@ def test_margin_leaves_no_false_safe_calibration_sample(tube):
 def test_outside_the_bounds_is_infeasible_and_queries_are_timed(tube):
     net = neural.fit(tube, SMALL, progress=False)
     assert net.value(np.array([100.0, 0.0])) == np.inf
-    q = neural.time_queries(net, slice_points=21, repeats=1)
+    q = query_cost.time_queries(net, slice_points=21, repeats=1)
     assert q["slice_points"] == 441 and q["slice"] > 0 and q["state"] > 0
     assert net.flops_per_point == 2 * (3 * 128 + 3 * 128 * 128 + 128)
 
@@ -110,7 +110,7 @@ def test_outside_the_bounds_is_infeasible_and_queries_are_timed(tube):
 def test_classification_counts():
     truth = np.array([-1.0, -1.0, 1.0, 1.0, 1.0, 2e4])
     pred = np.array([-0.5, 0.5, -0.5, 0.5, 0.5, 0.5])
-    m = neural.classification(truth, pred, clip=1.0)
+    m = set_metrics.classification(truth, pred, clip=1.0)
     assert m["false-safe | infeasible"] == pytest.approx(1 / 4)
     assert m["false-unsafe | feasible"] == pytest.approx(1 / 2)
     assert m["IoU"] == pytest.approx(1 / 3)  # {0} of {0, 1, 2}
@@ -136,10 +136,10 @@ def test_pretrained_networks_load_without_their_tubes_and_know_the_map(fidelity,
 
 
 def test_whole_cost_counts_the_hj_data_and_the_training_and_one_query_never_pays():
-    cost = neural.whole_cost(hj_seconds=10.0, train_seconds=30.0, query_seconds=0.01)
+    cost = query_cost.whole_cost(hj_seconds=10.0, train_seconds=30.0, query_seconds=0.01)
     assert cost["whole"] == pytest.approx(40.0)
     n = cost["break_even"]  # the first n with n * 10 >= 40 + n * 0.01
     assert n == 5 and n * 10.0 >= 40.0 + n * 0.01 and (n - 1) * 10.0 < 40.0 + (n - 1) * 0.01
-    assert neural.whole_cost(10.0, 0.0, 0.0)["break_even"] == 1  # free training: the first query pays
-    assert neural.whole_cost(10.0, 1e-3, 0.0)["break_even"] == 2  # any training: one query never pays
-    assert neural.whole_cost(1.0, 5.0, 2.0)["break_even"] == np.inf  # a query dearer than a solve
+    assert query_cost.whole_cost(10.0, 0.0, 0.0)["break_even"] == 1  # free training: the first query pays
+    assert query_cost.whole_cost(10.0, 1e-3, 0.0)["break_even"] == 2  # any training: one query never pays
+    assert query_cost.whole_cost(1.0, 5.0, 2.0)["break_even"] == np.inf  # a query dearer than a solve

@@ -27,7 +27,7 @@ def node_kinds(formula):
     while stack:
         node = stack.pop()
         kinds.add(type(node).__name__)
-        stack.extend(stl._children(node))
+        stack.extend(stl.children(node))
     return kinds
 
 
@@ -110,7 +110,7 @@ def test_nnf_keeps_robustness_and_puts_negation_on_atoms():
             node = stack.pop()
             if isinstance(node, stl.Not):
                 assert isinstance(node.child, (stl.Predicate, stl.InRegion))
-            stack.extend(stl._children(node))
+            stack.extend(stl.children(node))
         signal = random_signal(rng, formula, 1.0)
         assert stl.robustness(normal, signal, 1.0) == pytest.approx(stl.robustness(formula, signal, 1.0), abs=1e-12)
 

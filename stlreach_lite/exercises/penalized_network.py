@@ -16,7 +16,8 @@ FIVE_GUESS = (-0.25, -0.10, -0.03, 0.12, 0.35)
 
 def _push_on_third(penalty: float = 0.5) -> float:
     """``-dL/dh_theta`` at the third (false-safe) point of the five, with ``lambda = penalty``."""
-    torch = neural._torch()
+    import torch
+
     guess = torch.tensor(FIVE_GUESS, requires_grad=True)
     loss, _, _ = neural.penalised_loss(guess, torch.tensor(FIVE_H), epsilon=0.1, penalty=penalty)
     loss.backward()

@@ -1,0 +1,395 @@
+r"""Beyond the paper: a value network conditioned on where a region is, ``h_theta(t, x, c)``.
+
+The paper trains one network per map. When a region (scenario 1's obstacle ``O``) may be anywhere in
+a box of offsets ``c``, the same penalised loss (eq. (loss_function)) is minimised over ``(t, x, c)``
+on the HJ tubes of a lattice of offsets (:func:`fit`), and the margin is calibrated on held-out
+offsets by the scenario approach with discarded samples (:mod:`stlreach_lite.set_metrics`).
+:class:`TubeFamily` is the HJ truth in the same shape. The tubes are solved on the ``fast`` grid
+(:func:`family_tube_options`) at every fidelity.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from . import cache
+from .neural import (
+    PRETRAINED_DIR,
+    TrainingSettings,
+    device,
+    evaluate,
+    focused_batches,
+    inside_points,
+    load_stored,
+    mlp,
+    replace_shipped,
+    scaled_inputs,
+    target_clip,
+    train,
+)
+from .set_metrics import allowed_violations, calibrated_margin, classification, near_feasible_samples, uniform_samples
+from .tube import accepts_one_state, free_pair, slice_of
+
+#: how far (metres per axis) a family's region may be moved: offsets in ``[-span, span]^2``
+FAMILY_SPAN = 2.0
+
+
+@dataclass(frozen=True)
+class FamilySettings:
+    """How a family is made: the training lattice (``per_axis^2`` offsets over ``[-span, span]^2``),
+    the held-out offsets (uniform in the box, seeded) for the margin and for the report, and the
+    network's training (:class:`TrainingSettings`; ``steps`` and ``focus`` default for a family)."""
+
+    span: float = FAMILY_SPAN
+    per_axis: int = 4
+    calibration_offsets: int = 4
+    test_offsets: int = 10
+    samples_per_offset: int = 20000  # calibration and report: as many uniform and as many near the set
+    #: the margin's target: a false-safe probability of at most ``false_safe`` with confidence ``1 - beta``
+    #: (over uniform times and states at the calibration offsets); not part of the weights' key
+    false_safe: float = 1e-3
+    beta: float = 1e-6
+    #: every field that would default by fidelity is set: a family is the same at both fidelities
+    training: TrainingSettings = field(default_factory=lambda: TrainingSettings(steps=8000, focus=0.5,
+                                                                                calibration_samples=20000))
+    seed: int = 0
+
+    def lattice(self) -> np.ndarray:
+        axis = np.linspace(-self.span, self.span, self.per_axis)
+        return np.array([(dx, dy) for dx in axis for dy in axis])
+
+    def held_out(self, which: str) -> np.ndarray:
+        count, stream = {"calibration": (self.calibration_offsets, 1), "test": (self.test_offsets, 2)}[which]
+        return np.random.default_rng([self.seed, stream]).uniform(-self.span, self.span, size=(count, 2))
+
+
+def family_tube_options(sc) -> dict:
+    """The grid, scheme and time step of a family's HJ tubes: the ``fast`` fidelity's, whatever
+    ``$STLREACH_FIDELITY`` says: a family needs about twenty tubes, and the paper grid's cost many times
+    as much each."""
+    from . import reach
+    from .grid import RESOLUTION
+
+    return {"grid_points": RESOLUTION.get(sc.name, RESOLUTION[sc.dynamics])["fast"],
+            "accuracy": reach.ACCURACY[sc.dynamics]["fast"], "time_step": reach.TIME_STEP[sc.dynamics]["fast"]}
+
+
+def family_tube(sc, spec: str, moving: str, offset, *, progress: bool = False):
+    """The HJ tube of ``spec`` on ``sc`` with ``moving`` translated by ``offset`` (cached)."""
+    from . import reach
+
+    offset = tuple(float(v) for v in np.asarray(offset, dtype=float).reshape(-1))
+    return reach.feasible_set(sc.moved({moving: offset}), spec, progress=progress, **family_tube_options(sc))
+
+
+class TubeFamily:
+    """The HJ truth in a :class:`FamilyNetwork`'s shape: ``value(x, t, offset)`` reads the tube of ``spec``
+    with ``moving`` at that offset (solved on first use at the family grid, then cached); ``delta`` 0."""
+
+    delta = 0.0
+
+    def __init__(self, sc, spec: str, moving: str = "O", progress: bool = True):
+        self.scenario, self.spec, self.moving, self.progress = sc, spec, moving, progress
+        self._tubes: dict[tuple[float, float], object] = {}
+
+    def tube(self, offset):
+        c = tuple(round(float(v), 9) for v in np.asarray(offset, dtype=float).reshape(-1))
+        if c not in self._tubes:
+            self._tubes[c] = family_tube(self.scenario, self.spec, self.moving, c, progress=self.progress)
+        return self._tubes[c]
+
+    @accepts_one_state
+    def value(self, x, t=0.0, offset=(0.0, 0.0)) -> np.ndarray:
+        t = np.broadcast_to(np.asarray(t, dtype=float), (len(x),))
+        c = np.broadcast_to(np.asarray(offset, dtype=float), (len(x), 2))
+        out = np.empty(len(x))
+        unique, which = np.unique(np.round(c, 9), axis=0, return_inverse=True)
+        for index, offset_here in enumerate(unique):
+            rows = np.flatnonzero(which.reshape(-1) == index)
+            out[rows] = self.tube(offset_here).value(x[rows], t[rows])
+        return out
+
+
+@dataclass
+class FamilyReport:
+    """:meth:`FamilyNetwork.report`: per held-out offset, the learned set against a fresh HJ tube on
+    off-grid samples (uniform in time and state, and near the feasible set), before and after the margin."""
+
+    rows: list[dict[str, float]]
+    delta: float
+    summary: dict[str, float]
+    measured: str  # when and on what machine
+
+    def __str__(self) -> str:
+        head = (f"{'offset':>14} {'IoU':>6} {'IoU near':>8} {'false-safe|inf':>14} {'certified':>10} "
+                f"{'false-unsafe|feas':>17} {'certified':>10}")
+        lines = [head]
+        for r in self.rows:
+            lines.append(f"({r['dx']:+.2f}, {r['dy']:+.2f}) {r['IoU']:6.3f} {r['IoU near']:8.3f} "
+                         f"{r['false-safe']:14.2e} {r['certified false-safe']:10.2e} "
+                         f"{r['false-unsafe']:17.3f} {r['certified false-unsafe']:10.3f}")
+        s = self.summary
+        lines.append(f"IoU (uniform off-grid samples) min {s['IoU min']:.3f}, mean {s['IoU mean']:.3f}; certified set "
+                     f"(margin delta = {self.delta:.4f}): false-safe | infeasible {s['certified false-safe']:.2e} of "
+                     f"{s['infeasible samples']:.0f} samples (near the set: {s['certified false-safe near']:.2e}), "
+                     f"false-unsafe | feasible {s['certified false-unsafe']:.3f}")
+        lines.append(f"measured {self.measured}")
+        return "\n".join(lines)
+
+
+@dataclass
+class FamilyNetwork:
+    r"""``h_theta(t, x, c)``: the value of ``spec`` with region ``moving`` translated by ``c``; ``< 0``
+    feasible, ``< -delta`` certified feasible. ``value(x, t, offset)``: one offset for all states or
+    one per state."""
+
+    scenario: str
+    spec: str
+    moving: str
+    horizon: float
+    state_names: tuple[str, ...]
+    state_bounds: tuple[tuple[float, ...], tuple[float, ...]]
+    axes: tuple[np.ndarray, ...]
+    family: FamilySettings
+    offsets: np.ndarray  # the training offsets
+    model: object = field(repr=False)
+    history: dict[str, list[float]] = field(repr=False)
+    train_seconds: float
+    source: str  # "trained", "cache" or "shipped"
+    clip: float
+    key: str
+    delta: float = 0.0
+    calibration: dict[str, float] = field(default_factory=dict)
+    stored_report: FamilyReport | None = field(default=None, repr=False)
+
+    @property
+    def settings(self) -> TrainingSettings:
+        return self.family.training
+
+    @accepts_one_state
+    def value(self, x, t=0.0, offset=(0.0, 0.0), chunk: int = 65536) -> np.ndarray:
+        """``h_theta(t, x, c)`` for states ``(n,)`` or ``(m, n)``; ``+inf`` outside the state bounds or
+        for an offset outside ``[-span, span]^2`` (the network knows nothing there)."""
+        c = np.asarray(offset, dtype=float)
+        if c.shape[-1:] != (2,):
+            raise ValueError(f"an offset is two numbers (dx, dy) in metres, got {offset!r}")
+        unknown = np.broadcast_to(np.any(np.abs(c) > self.family.span + 1e-9, axis=-1), (len(x),))
+        inputs = scaled_inputs(x, t, self.state_bounds, self.horizon, c, self.family.span)
+        return evaluate(self.model, inputs, x, self.state_bounds, chunk, unknown)
+
+    def contains(self, x, t=0.0, offset=(0.0, 0.0)) -> np.ndarray:
+        return self.value(x, t, offset) < 0
+
+    def certified_contains(self, x, t=0.0, offset=(0.0, 0.0)) -> np.ndarray:
+        """``h_theta < -delta``: feasible with the margin calibrated on held-out offsets."""
+        return self.value(x, t, offset) < -self.delta
+
+    def slice(self, t: float = 0.0, offset=(0.0, 0.0), points: int = 121, **fixed: float):
+        """The learned value on a ``points x points`` plane (a :class:`~stlreach_lite.tube.TubeSlice`)."""
+        i, j = free_pair(self.state_names, fixed)
+        lo, hi = self.state_bounds
+        xs, ys = np.linspace(lo[i], hi[i], points), np.linspace(lo[j], hi[j], points)
+        return slice_of(lambda x, s: self.value(x, s, offset), t, self.state_names, xs, ys, fixed)
+
+    def report(self, fresh: bool = False, progress: bool = True) -> FamilyReport:
+        """The learned set against fresh HJ solves at the held-out test offsets (10 by default). A shipped
+        or cached network carries the report measured when it was trained; ``fresh=True`` measures anew
+        (one HJ solve per test offset, cached)."""
+        if self.stored_report is None or fresh:
+            from tqdm.auto import tqdm
+
+            from . import scenarios
+
+            sc = scenarios.get(self.scenario)
+            rows, far, near = [], [], []
+            for c in tqdm(self.family.held_out("test"), desc="report: HJ tubes at held-out offsets",
+                          disable=not progress, leave=False):
+                tube = family_tube(sc, self.spec, self.moving, c)
+                n, seed = self.family.samples_per_offset, self.family.seed
+                samples = {"uniform": uniform_samples(tube, n, seed=seed + 5),
+                           "near": near_feasible_samples(tube, n, seed=seed + 6)}
+                row = {"dx": float(c[0]), "dy": float(c[1])}
+                for kind, (t, x, truth) in samples.items():
+                    pred = self.value(x, t, c)
+                    plain, margin = classification(truth, pred, self.clip), classification(truth, pred + self.delta)
+                    suffix = "" if kind == "uniform" else " near"
+                    row.update({f"IoU{suffix}": plain["IoU"], f"false-safe{suffix}": plain["false-safe | infeasible"],
+                                f"false-unsafe{suffix}": plain["false-unsafe | feasible"],
+                                f"certified IoU{suffix}": margin["IoU"],
+                                f"certified false-safe{suffix}": margin["false-safe | infeasible"],
+                                f"certified false-unsafe{suffix}": margin["false-unsafe | feasible"]})
+                    (far if kind == "uniform" else near).append((truth, pred))
+                rows.append(row)
+            summary = {"IoU min": min(r["IoU"] for r in rows), "IoU mean": float(np.mean([r["IoU"] for r in rows]))}
+            for name, pairs in (("", far), (" near", near)):
+                truth = np.concatenate([p[0] for p in pairs])
+                pred = np.concatenate([p[1] for p in pairs])
+                certified = classification(truth, pred + self.delta)
+                summary[f"certified false-safe{name}"] = certified["false-safe | infeasible"]
+                summary[f"certified false-unsafe{name}"] = certified["false-unsafe | feasible"]
+                summary[f"infeasible samples{name}"] = float(np.sum(truth >= 0))
+            import platform
+
+            self.stored_report = FamilyReport(rows, self.delta, summary,
+                                              f"{time.strftime('%Y-%m-%d')} on {os.cpu_count()} cores "
+                                              f"({platform.machine()})")
+            _save_family(self, cache.cache_dir("networks") / f"family-{self.key}.pt")
+        return self.stored_report
+
+
+def family_key(sc, spec: str, moving: str, family: FamilySettings, offsets: np.ndarray) -> str:
+    """What a family is cached (and shipped) under: its training and calibration tubes' keys, every
+    family and training setting and the PyTorch version."""
+    from importlib.metadata import version
+
+    from . import reach
+
+    def keys(offsets):
+        return [reach.tube_key(sc.moved({moving: tuple(map(float, c))}), spec, **family_tube_options(sc))
+                for c in offsets]
+
+    settings = dataclasses.asdict(dataclasses.replace(family, training=family.training.resolved()))
+    del settings["false_safe"], settings["beta"]  # they set the margin, not the weights
+    return cache.key({"family": settings, "moving": moving, "tubes": keys(offsets),
+                      "calibration tubes": keys(family.held_out("calibration")), "torch": version("torch")})
+
+
+def fit(sc, T: float, moving: str = "O", offsets=None, *, spec: str | None = None,
+        family: FamilySettings | None = None, progress: bool = True, use_cache: bool | str = True) -> FamilyNetwork:
+    r"""Train ``h_theta(t, x, c)`` on the HJ tubes of ``spec`` (default ``sc.spec_text(T)``) with region
+    ``moving`` translated by each offset ``c`` of a lattice (``offsets``, default
+    ``family.lattice()``: 4 x 4 over ``[-2, 2]^2`` m), with the paper's penalised loss (eq.
+    (loss_function)) over ``(t, x, c)``; then calibrate the margin on held-out offsets. Loads the
+    shipped or cached weights when their key matches (no HJ solve then).
+
+    The margin (:func:`_calibrate_family`): on uniform samples of ``(t, x)`` at each of
+    ``family.calibration_offsets`` offsets drawn uniformly in the box (not in the lattice; truth: that
+    offset's tube), the smallest ``delta`` that leaves at most ``k`` of the ``N`` samples false-safe,
+    ``k`` allowed by the scenario approach for a false-safe probability ``family.false_safe`` (1e-3)
+    at confidence ``1 - family.beta``. Unlike :func:`fit`'s zero-violation margin (the worst error,
+    here at the time window's edges, would keep 2 % of the feasible set), it discards the few worst
+    samples. The samples are i.i.d. per offset but the offsets are few, so the bound does not carry
+    over in ``c``: :meth:`FamilyNetwork.report` measures the rate on further held-out offsets."""
+    import torch
+    from tqdm.auto import tqdm
+
+    read, write = cache.policy(use_cache)
+    family = family or FamilySettings()
+    lattice = family.lattice() if offsets is None else np.asarray(offsets, dtype=float)
+    if lattice.ndim != 2 or lattice.shape[1] != 2 or not len(lattice) or np.any(np.abs(lattice) > family.span + 1e-9):
+        raise ValueError(f"offsets must be (dx, dy) pairs within +-{family.span:g} m (FamilySettings.span), "
+                         f"got an array of shape {lattice.shape}")
+    family = dataclasses.replace(family, training=family.training.resolved())
+    if moving not in sc.regions:
+        raise ValueError(f"scenario {sc.name} has no region {moving!r}; its regions are "
+                         f"{', '.join(sorted(sc.regions))}")
+    spec = spec or sc.spec_text(T)
+    settings = family.training
+    key = family_key(sc, spec, moving, family, lattice)
+    path = cache.cache_dir("networks") / f"family-{key}.pt"
+    model = mlp(1 + sc.state_dim + 2, settings)
+    saved, source = load_stored([("cache", path), ("shipped", PRETRAINED_DIR / "family" / f"{key}.pt")]
+                                if read else [])
+    lo, hi = (tuple(map(float, b)) for b in sc.state_bounds)
+    names = tuple(("px", "py", "vx", "vy")[: sc.state_dim])
+    if saved is not None:
+        model.load_state_dict(saved["state_dict"])
+        model.eval()
+        report = saved.get("report")
+        net = FamilyNetwork(sc.name, spec, moving, float(saved["horizon"]), names, (lo, hi),
+                            tuple(np.array(a) for a in saved["axes"]), family, np.array(saved["offsets"]), model,
+                            {k: list(v) for k, v in saved["history"].items()}, float(saved["train_seconds"]), source,
+                            float(saved["clip"]), key, float(saved["delta"]), dict(saved["calibration"]),
+                            FamilyReport(**report) if report else None)
+        c = net.calibration
+        if (c.get("false_safe"), c.get("beta")) != (family.false_safe, family.beta):  # another target: recalibrate
+            _calibrate_family(net, sc, progress)
+            net.stored_report = None
+            if write:
+                _save_family(net, path)
+        return net
+
+    bar = tqdm(lattice, desc=f"HJ tubes, {moving} at {len(lattice)} offsets", disable=not progress)
+    tubes = [family_tube(sc, spec, moving, c) for c in bar]
+    first = tubes[0]
+    inside = first.inside_bounds()
+    values = np.stack([tube.values[:, inside] for tube in tubes]).astype(np.float32)  # (offsets, times, points)
+    clip = target_clip(values, settings.target_clip)
+    clipped = np.minimum(values, clip)
+    del values, tubes
+    where = device()
+    zx = torch.from_numpy(scaled_inputs(inside_points(first), 0.0, (lo, hi), first.times[-1])[:, 1:].copy()).to(where)
+    zt = torch.from_numpy((2 * first.times / first.times[-1] - 1).astype(np.float32)).to(where)
+    zc = torch.from_numpy((lattice / family.span).astype(np.float32)).to(where)
+    batch = focused_batches(clipped, [(1, zt[:, None]), (2, zx), (0, zc)], settings)
+    history, train_seconds = train(model, batch, settings, f"training h_theta(t, x, c) on {sc.name}", progress)
+    del batch, clipped  # the training data, before calibration solves its tubes
+    net = FamilyNetwork(sc.name, spec, moving, float(first.times[-1]), names, (lo, hi), first.axes, family,
+                        lattice, model, history, train_seconds, source, clip, key)
+    _calibrate_family(net, sc, progress)
+    if write:
+        _save_family(net, path)
+    return net
+
+
+def _calibrate_family(net: FamilyNetwork, sc, progress: bool) -> None:
+    r"""The margin by the scenario approach with discarded samples: on ``N`` uniform samples of
+    ``(t, x)`` at each calibration offset, ``delta`` is the smallest margin that leaves at most ``k``
+    of them false-safe, ``k`` the largest count with ``P(Bin(N, eps) <= k) <= beta``: were the
+    false-safe probability under ``delta`` above ``eps``, so few violations would happen with
+    probability at most ``beta``. (The near-set samples are counted, not used.)"""
+    from tqdm.auto import tqdm
+
+    f = net.family
+    errors, total, near_errors, near_total, at_zero = [], 0, [], 0, 0
+    for index, c in enumerate(tqdm(f.held_out("calibration"), desc="calibrating the margin on held-out offsets",
+                                   disable=not progress, leave=False)):
+        tube = family_tube(sc, net.spec, net.moving, c)
+        t, x, truth = uniform_samples(tube, f.samples_per_offset, seed=f.seed + 10 + index)
+        pred = net.value(x, t, c)
+        errors.append(-pred[truth >= 0])
+        total += len(truth)
+        at_zero += int(np.sum((truth >= 0) & (pred < 0)))
+        t, x, truth = near_feasible_samples(tube, f.samples_per_offset, seed=f.seed + 20 + index)
+        pred = net.value(x, t, c)
+        near_errors.append(-pred[truth >= 0])
+        near_total += len(truth)
+    errors = np.concatenate(errors)
+    k = allowed_violations(total, f.false_safe, f.beta)
+    net.delta = calibrated_margin(errors, k)
+    near = np.concatenate(near_errors)
+    net.calibration = {"N": float(total), "offsets": float(f.calibration_offsets), "false_safe": f.false_safe,
+                       "beta": f.beta, "allowed": float(max(k, 0)), "violations": float(np.sum(errors > net.delta)),
+                       "violations_at_zero": float(at_zero),
+                       "near-set violations": float(np.sum(near > net.delta)), "near-set N": float(near_total)}
+
+
+def _save_family(net: FamilyNetwork, path: Path) -> Path:
+    import torch
+
+    report = dataclasses.asdict(net.stored_report) if net.stored_report else None
+    saved = {"state_dict": {k: v.cpu() for k, v in net.model.state_dict().items()}, "history": net.history,
+             "train_seconds": net.train_seconds, "clip": net.clip, "delta": net.delta,
+             "calibration": dict(net.calibration), "horizon": net.horizon,
+             "axes": [[float(a) for a in axis] for axis in net.axes], "scenario": net.scenario, "spec": net.spec,
+             "moving": net.moving, "offsets": net.offsets.tolist(), "report": report}
+    path.parent.mkdir(parents=True, exist_ok=True)
+    return cache.write_atomically(path, lambda f: torch.save(saved, f))
+
+
+def ship(net: FamilyNetwork) -> Path:
+    """Store a family's weights, margin and report with the package (``stlreach_lite/pretrained/family/``),
+    replacing the one shipped for the same scenario, spec and moving region."""
+    net.report()
+    folder = PRETRAINED_DIR / "family"
+    path = _save_family(net, folder / f"{net.key}.pt")
+    replace_shipped(folder, path, (net.scenario, net.spec, net.moving),
+                    lambda saved: (saved["scenario"], saved["spec"], saved["moving"]))
+    _save_family(net, cache.cache_dir("networks") / f"family-{net.key}.pt")
+    return path
