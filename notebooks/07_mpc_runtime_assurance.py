@@ -67,7 +67,18 @@ import matplotlib.pyplot as plt
 import numpy as np
 from tqdm.auto import tqdm
 
-from stlreach_lite import clairvoyant, exercises, families, milp, monitor, mpc, plotting, report, scenarios
+from stlreach_lite import (
+    barriers,
+    clairvoyant,
+    exercises,
+    families,
+    milp,
+    monitor,
+    mpc,
+    plotting,
+    report,
+    scenarios,
+)
 from stlreach_lite.config import by_fidelity
 from stlreach_lite.widgets import live
 
@@ -83,7 +94,7 @@ COLORS = {"open_loop": "k", "mpc": "tab:orange", "mpc_cbf": "tab:blue"}
 # $h(x_{k+1}) \ge (1 - \gamma)\,h(x_k)$ lets the distance $h$ shrink by at most the fraction $\gamma$
 # per step, so $h_k \ge (1-\gamma)^k h_0 > 0$: as long as some admissible input meets the condition at
 # every step, the agent may approach but never reach $O$. Below, a
-# *greedy* controller (`mpc.greedy_approach`) takes, at each $\Delta t = 0.1$ s step, the admissible
+# *greedy* controller (`barriers.greedy_approach`) takes, at each $\Delta t = 0.1$ s step, the admissible
 # input that brings it closest (scanning $|u| \le 0.5$), for three values of $\gamma$; where no input
 # satisfies the condition it brakes fully, marked with a cross.
 
@@ -91,7 +102,7 @@ COLORS = {"open_loop": "k", "mpc": "tab:orange", "mpc_cbf": "tab:blue"}
 sc_demo = scenarios.get("either_or")
 fig_barrier, (ax_h, ax_v) = plt.subplots(1, 2, figsize=(11, 3.6))
 for gamma, color in ((0.1, "tab:blue"), (0.3, "tab:orange"), (0.6, "tab:green")):
-    greedy = mpc.greedy_approach(sc_demo, gamma, obstacle="O", gap=1.0, dt=DT)
+    greedy = barriers.greedy_approach(sc_demo, gamma, obstacle="O", gap=1.0, dt=DT)
     ax_h.plot(greedy.times, greedy.distances, color=color, label=f"gamma = {gamma}")
     ax_v.plot(greedy.times, greedy.speeds, color=color)
     ax_h.plot(greedy.times[greedy.stuck], greedy.distances[greedy.stuck], "x", color=color, ms=8, mew=2)

@@ -3,7 +3,7 @@ deep reachability analysis and a layered MILP + MPC control architecture).
 
 The modules, by the paper's sections:
 
-- **2.1 STL**: :mod:`~stlreach_lite.stl` (formulas, parser, robustness), :mod:`~stlreach_lite.regions`
+- **2.1 STL**: :mod:`~stlreach_lite.stl` (formulas, their text syntax, robustness), :mod:`~stlreach_lite.regions`
   (boxes and their signed distances), :mod:`~stlreach_lite.signals` (example signals).
 - **2.2 BRTs**: :mod:`~stlreach_lite.dynamics` (the double integrator), :mod:`~stlreach_lite.values`
   (atoms as values on the grid), :mod:`~stlreach_lite.grid`, :mod:`~stlreach_lite.hjsolve` (one stage
@@ -20,6 +20,7 @@ The modules, by the paper's sections:
   :mod:`~stlreach_lite.milp_encoding` (STL to big-M rows), :mod:`~stlreach_lite.lp` (a solver-neutral
   programme; HiGHS and Gurobi).
 - **3.3.2 MPC**: :mod:`~stlreach_lite.mpc` (tracking with barriers, on CasADi),
+  :mod:`~stlreach_lite.barriers` (the discrete-time barrier and what it does on one step),
   :mod:`~stlreach_lite.monitor` (beyond the paper: online feasibility of the rest of the mission).
 - **4 Simulations**: :mod:`~stlreach_lite.scenarios` (the three scenarios and the conflict toy),
   :mod:`~stlreach_lite.montecarlo` (Fig. 1 centre), :mod:`~stlreach_lite.clairvoyant` (could any control

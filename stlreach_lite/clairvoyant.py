@@ -13,7 +13,7 @@ NLP with CasADi (ipopt),
     h^j\big(p_k - c^j(k\,dt)\big) \ge 0 \text{ for every obstacle } j,
 
 with the exact zero-order-hold model, the plan's trajectory :math:`\bar x` as the reference (so the
-answer stays near the mission), and :func:`mpc.barrier`'s smooth shape around each obstacle at its
+answer stays near the mission), and :func:`barriers.barrier`'s smooth shape around each obstacle at its
 true offset :math:`c^j(t)`. Contact only: the spec need not be satisfied.
 
 ipopt is a local solver, so the answer is one-sided. A solution is checked by simulating its inputs
@@ -31,8 +31,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .barriers import barrier, barrier_sharpness
 from .dynamics import plant_step, zoh_discretisation
-from .mpc import Motion, Settings, _box_distance, barrier, barrier_sharpness
+from .mpc import Motion, Settings
 from .scenarios import Scenario
 
 
@@ -67,7 +68,7 @@ def avoidable(sc: Scenario, plan, obstacles: Mapping[str, Motion], dt: float = 0
     A, B = zoh_discretisation(dt, m)
     lo, hi = sc.state_bounds
     u_lo, u_hi = sc.input_bounds
-    kappa = barrier_sharpness(sc, settings)
+    kappa = barrier_sharpness(sc, settings.margin)
     times = t0 + np.arange(N + 1) * dt
     ref = plan.path(times)
 
@@ -120,7 +121,7 @@ def _execute(sc: Scenario, x0: np.ndarray, inputs: np.ndarray, dt: float, obstac
         fine = plant_step(x, u, tau)
         for name, motion in obstacles.items():
             p = fine[:, :2] - motion.offset(t0 + k * dt + tau)
-            clearance = min(clearance, _box_distance(sc.regions[name], p))
+            clearance = min(clearance, float(sc.regions[name].value(p).min()))
         x = fine[-1]
         states.append(x)
     return np.array(states), clearance

@@ -69,6 +69,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import stl
+from .barriers import barrier, barrier_sharpness
 from .dynamics import plant_step, stopping_point, zoh_discretisation
 from .scenarios import Scenario
 
@@ -174,76 +175,6 @@ class Settings:
     max_replans: int = 5
 
 
-def barrier(box_lo, box_hi, p, kappa: float, xp=np):
-    """``h^j(p)`` of the module docstring for an axis-aligned box (positions first in ``p``).
-    ``xp`` is the array module: numpy, or casadi inside the MPC (both have ``fmax``, ``log``, ``exp``)."""
-    d = [box_lo[0] - p[0], p[0] - box_hi[0], box_lo[1] - p[1], p[1] - box_hi[1]]
-    top = xp.fmax(xp.fmax(d[0], d[1]), xp.fmax(d[2], d[3]))
-    total = sum(xp.exp(kappa * (di - top)) for di in d)  # shifted by the max for numerical stability
-    return top + xp.log(total) / kappa - math.log(4.0) / kappa
-
-
-def barrier_sharpness(sc: Scenario, settings: Settings) -> float:
-    """``kappa = ln 4 / margin``, the margin defaulting to 1 % of the map's shorter side."""
-    xmin, xmax, ymin, ymax = sc.position_bounds
-    margin = settings.margin if settings.margin is not None else 0.01 * min(xmax - xmin, ymax - ymin)
-    return math.log(4.0) / margin
-
-
-@dataclass(frozen=True)
-class GreedyApproach:
-    """:func:`greedy_approach`'s record: per sample ``times[k]`` the barrier value ``distances[k] = h(x_k)``
-    and the speed toward the obstacle, and the samples at which no scanned input met the condition."""
-
-    gamma: float
-    times: np.ndarray
-    distances: np.ndarray
-    speeds: np.ndarray
-    stuck: np.ndarray  # sample indices where the one-step condition admitted no input (the agent brakes)
-
-    @property
-    def min_distance(self) -> float:
-        return float(self.distances.min())
-
-
-def greedy_approach(sc: Scenario, gamma: float, obstacle: str = "O", gap: float = 1.0, steps: int = 60,
-                    dt: float = 0.1, inputs: int = 201, settings: Settings | None = None) -> GreedyApproach:
-    r"""The discrete-time barrier condition on one step, seen by a greedy controller.
-
-    The agent starts at rest ``gap`` metres left of ``obstacle``'s left face, level with its centre,
-    and at every sample takes, among ``inputs`` accelerations ``u_x`` scanned over the input bound
-    (``u_y = 0``), the one that brings it closest, subject only to
-
-    .. math::  h(x_{k+1}) \ge (1 - \gamma)\, h(x_k)
-
-    (:func:`barrier`'s ``h``). Where no scanned input meets it the agent brakes fully (``u_x`` at its
-    lower bound) and the sample is recorded in ``stuck``. The condition alone gives
-    ``h_k \ge (1-\gamma)^k h_0 > 0`` while it can be met; looking one step ahead only, it cannot see
-    that a fast agent will be unable to brake in time.
-    """
-    settings = settings or Settings()
-    box = sc.regions[obstacle]
-    kappa = barrier_sharpness(sc, settings)
-    u_lo, u_hi = sc.input_bounds
-    ux = np.linspace(float(u_lo[0]), float(u_hi[0]), inputs)
-    x = np.array([box.lo[0] - gap, box.center[1], 0.0, 0.0])
-    distances, speeds, stuck = [], [], []
-    for k in range(steps):
-        h_now = float(barrier(box.lo, box.hi, x[:2], kappa))
-        distances.append(h_now)
-        speeds.append(x[2])
-        u = np.column_stack([ux, np.zeros_like(ux)])
-        nexts = np.column_stack([x[:2] + x[2:] * dt + 0.5 * u * dt**2, x[2:] + u * dt])
-        allowed = barrier(box.lo, box.hi, nexts[:, :2].T, kappa) >= (1 - gamma) * h_now
-        if allowed.any():
-            x = nexts[allowed][np.argmax(nexts[allowed, 0])]
-        else:  # the one-step condition has painted the agent into a corner
-            stuck.append(k)
-            x = nexts[0]
-    return GreedyApproach(float(gamma), np.arange(steps) * dt, np.array(distances), np.array(speeds),
-                          np.array(stuck, dtype=int))
-
-
 class _Controller:
     """One ipopt problem per scenario, horizon and obstacle count, re-solved with new parameters."""
 
@@ -258,7 +189,7 @@ class _Controller:
         A, B = zoh_discretisation(dt, m)
         lo, hi = sc.state_bounds
         u_lo, u_hi = sc.input_bounds
-        self.kappa = barrier_sharpness(sc, settings)
+        self.kappa = barrier_sharpness(sc, settings.margin)
 
         X = ca.SX.sym("X", n, N + 1)
         U = ca.SX.sym("U", m, N)
@@ -484,7 +415,7 @@ def simulate(sc: Scenario, plan, obstacles: Mapping[str, Motion] | None = None, 
         u = np.clip(u, u_lo, u_hi)
         fine = plant_step(x, u, tau)
         fine_times = t + tau
-        clearance[k] = min((_box_distance(sc.regions[name], fine[:, :2] - motions[name].offset(fine_times))
+        clearance[k] = min((float(sc.regions[name].value(fine[:, :2] - motions[name].offset(fine_times)).min())
                             for name in names), default=np.inf)
         x = fine[-1]
         states.append(x)
@@ -531,7 +462,3 @@ def _escape_input(box, x: np.ndarray, dt: float, u_lo: np.ndarray, u_hi: np.ndar
     _, axis, direction = min(faces)
     u[axis] = u_hi[axis] if direction > 0 else u_lo[axis]
     return u
-
-
-def _box_distance(box, p: np.ndarray) -> float:
-    return float(np.min(box.value(p)))

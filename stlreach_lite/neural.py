@@ -25,14 +25,11 @@ loss. The MSE is reported against the clipped targets.
 samples of time and state, ``delta`` is the smallest margin with no false-safe sample, and the
 certified set is ``{h_theta < -delta}`` (:mod:`stlreach_lite.set_metrics` says what it guarantees).
 
-Weights are cached under a hash of the tube's inputs and every training setting
-(:func:`network_key`), saved with ``torch.save`` and read with ``torch.load(..., weights_only=True)``.
-The networks notebook 05 trains (:data:`NOTEBOOK_NETWORKS`) ship with the package at both fidelities
-(``stlreach_lite/pretrained/``), so a reader loads them instead of waiting; ``use_cache=False``
-trains anew, and a network whose tube or settings changed is trained, since its key is not shipped.
-The pieces every network here is made of (the MLP, the scaled inputs, the focused batches, the
-training loop, the stored weights) are this module's; :mod:`stlreach_lite.families` builds the
-obstacle-conditioned family from them.
+Weights are cached under a hash of the tube's inputs and every training setting (:func:`network_key`,
+``torch.load(..., weights_only=True)``); notebook 05's networks (:data:`NOTEBOOK_NETWORKS`) ship with
+the package at both fidelities, so a reader loads them instead of waiting. The pieces of every
+network here (the MLP, scaled inputs, focused batches, training loop, stored weights) are this
+module's; :mod:`stlreach_lite.families` builds the obstacle-conditioned family from them.
 """
 
 from __future__ import annotations
@@ -49,7 +46,7 @@ import numpy as np
 
 from . import cache
 from .config import by_fidelity
-from .set_metrics import calibrated_margin, classification, near_feasible_samples, uniform_samples
+from .set_metrics import SetReport, calibrated_margin, classification, near_feasible_samples, uniform_samples
 from .tube import BIG, accepts_one_state, free_pair, slice_of
 
 #: weights trained by the maintainers (``python -m stlreach_lite ship-networks``, at each fidelity)
@@ -184,29 +181,6 @@ def network_key(tube_key: str, settings: TrainingSettings) -> str:
 
 
 @dataclass
-class Report:
-    """What :meth:`ValueNetwork.report` measures; ``str()`` prints it as a table."""
-
-    metrics: dict[str, dict[str, float]]  # "grid" / "off-grid" / "near feasible" -> metric -> value
-    delta: float
-    calibration: dict[str, float]
-    timings: dict[str, float]
-
-    def __str__(self) -> str:
-        columns = list(self.metrics)
-        lines = [f"{'':>26} " + " ".join(f"{c:>14}" for c in columns)]
-        for name in self.metrics["grid"]:
-            lines.append(f"{name:>26} " + " ".join(f"{self.metrics[c][name]:14.4g}" for c in columns))
-        c = self.calibration
-        lines.append(f"margin delta = {self.delta:.4f} from N = {c['N']:.0f} calibration samples "
-                     f"({c['violations_at_zero']:.0f} false-safe at delta = 0): false-safe probability <= "
-                     f"{c['epsilon']:.2e} with confidence 1 - {c['beta']:.0e}; the certified set keeps "
-                     f"{c['feasible_kept']:.1%} of the grid's feasible points")
-        lines.append(", ".join(f"{k} {v:.2f} s" for k, v in self.timings.items()))
-        return "\n".join(lines)
-
-
-@dataclass
 class ValueNetwork:
     """``h_theta(t, x)`` fitted to a tube; ``< 0`` means feasible, ``< -delta`` certified feasible."""
 
@@ -219,7 +193,7 @@ class ValueNetwork:
     clip: float
     delta: float = 0.0
     calibration: dict[str, float] = field(default_factory=dict)
-    _report: Report | None = field(default=None, repr=False)
+    _report: SetReport | None = field(default=None, repr=False)
     _on_grid: np.ndarray | None = field(default=None, repr=False)
 
     @property
@@ -259,7 +233,7 @@ class ValueNetwork:
         return slice_of(self.value, t, self.tube.state_names, xs, ys, fixed)
 
     # ---- measurement -----------------------------------------------------------------------
-    def report(self, fresh: bool = False) -> Report:
+    def report(self, fresh: bool = False) -> SetReport:
         """MSE, false-safe / false-unsafe rates (per class and overall) and IoU on and off the grid, the
         margin and its calibration, and the timings. Computed once and kept; weights read from the
         package or the cache carry the report measured when they were stored, and ``fresh=True``
@@ -277,7 +251,7 @@ class ValueNetwork:
         off = classification(truth, self.value(x, t), self.clip)
         t, x, truth = near_feasible_samples(self.tube, n, seed=seed + 3)
         near = classification(truth, self.value(x, t), self.clip)
-        self._report = Report({"grid": grid, "off-grid": off, "near feasible": near}, self.delta,
+        self._report = SetReport({"grid": grid, "off-grid": off, "near feasible": near}, self.delta,
                               self.calibration,
                               {"training": self.train_seconds, "measuring": time.perf_counter() - start})
         return self._report
@@ -486,9 +460,9 @@ def pretrained(scenario: str, fidelity: str = "paper", penalty: float | None = N
                         float(saved["clip"]), *_stored_measurements(saved))
 
 
-def _stored_measurements(saved: dict) -> tuple[float, dict[str, float], Report | None]:
+def _stored_measurements(saved: dict) -> tuple[float, dict[str, float], SetReport | None]:
     """The margin, its calibration and the report (``None`` if none was stored) of a weights file."""
-    report = Report(**saved["report"]) if saved.get("report") else None
+    report = SetReport(**saved["report"]) if saved.get("report") else None
     return float(saved["delta"]), dict(saved["calibration"]), report
 
 

@@ -61,7 +61,7 @@ def add_row(notebook: str, item: str, quantity: str, paper: str, ours: str, note
 
 def _rows(path: Path) -> list[dict]:
     stored = json.loads(path.read_text())
-    return list(stored["rows"].values()) if "run" in stored else list(stored.values())  # before runs were stamped
+    return list(stored["rows"].values())
 
 
 def _cell(text: str) -> str:

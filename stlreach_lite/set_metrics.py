@@ -16,7 +16,32 @@ grid tube, not the exact value function.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
+
+
+@dataclass
+class SetReport:
+    """What :meth:`stlreach_lite.neural.ValueNetwork.report` measures; ``str()`` prints it as a table."""
+
+    metrics: dict[str, dict[str, float]]  # "grid" / "off-grid" / "near feasible" -> metric -> value
+    delta: float
+    calibration: dict[str, float]
+    timings: dict[str, float]
+
+    def __str__(self) -> str:
+        columns = list(self.metrics)
+        lines = [f"{'':>26} " + " ".join(f"{c:>14}" for c in columns)]
+        for name in self.metrics["grid"]:
+            lines.append(f"{name:>26} " + " ".join(f"{self.metrics[c][name]:14.4g}" for c in columns))
+        c = self.calibration
+        lines.append(f"margin delta = {self.delta:.4f} from N = {c['N']:.0f} calibration samples "
+                     f"({c['violations_at_zero']:.0f} false-safe at delta = 0): false-safe probability <= "
+                     f"{c['epsilon']:.2e} with confidence 1 - {c['beta']:.0e}; the certified set keeps "
+                     f"{c['feasible_kept']:.1%} of the grid's feasible points")
+        lines.append(", ".join(f"{k} {v:.2f} s" for k, v in self.timings.items()))
+        return "\n".join(lines)
 
 
 def classification(truth: np.ndarray, predicted: np.ndarray, clip: float = np.inf) -> dict[str, float]:

@@ -69,7 +69,8 @@ def state_name(index: int) -> str:
     return STATE_NAMES[index] if index < len(STATE_NAMES) else f"x{index}"
 
 
-def _state_index(name: str) -> int | None:
+def state_index(name: str) -> int | None:
+    """The index of a state name (``px``, ..., or ``x<i>``), or ``None`` if it is none."""
     if name in STATE_NAMES:
         return STATE_NAMES.index(name)
     match = re.fullmatch(r"x(\d+)", name)
@@ -84,7 +85,8 @@ def format_number(value: float) -> str:
     return repr(value)
 
 
-def _check_interval(a: float, b: float) -> tuple[float, float]:
+def check_interval(a: float, b: float) -> tuple[float, float]:
+    """A time window ``[a, b]`` as floats, or a ``ValueError`` unless ``0 <= a <= b`` and both are finite."""
     a, b = float(a), float(b)
     interval = f"interval [{format_number(a)},{format_number(b)}]"
     if not (math.isfinite(a) and math.isfinite(b)):
@@ -155,10 +157,6 @@ class Predicate(Formula):
             raise ValueError("a linear predicate needs at least one non-zero coefficient")
         object.__setattr__(self, "terms", terms)
         object.__setattr__(self, "bound", float(self.bound))
-
-    @classmethod
-    def from_vector(cls, a, b: float) -> Predicate:
-        return cls(tuple(enumerate(np.asarray(a, dtype=float).tolist())), b)
 
     def vector(self, n: int) -> np.ndarray:
         a = np.zeros(n)
@@ -259,7 +257,7 @@ class _Windowed(Formula):
     b: float
 
     def __post_init__(self) -> None:
-        a, b = _check_interval(self.a, self.b)
+        a, b = check_interval(self.a, self.b)
         object.__setattr__(self, "a", a)
         object.__setattr__(self, "b", b)
 
@@ -291,7 +289,7 @@ class Until(Formula):
     b: float
 
     def __post_init__(self) -> None:
-        a, b = _check_interval(self.a, self.b)
+        a, b = check_interval(self.a, self.b)
         object.__setattr__(self, "a", a)
         object.__setattr__(self, "b", b)
 
@@ -407,6 +405,7 @@ def _tokenize(text: str) -> list[_Tok]:
 
 
 class _Parser:
+
     def __init__(self, text: str, regions: Mapping[str, Box]):
         self.text = text
         self.regions = regions
@@ -503,7 +502,7 @@ class _Parser:
             return True
         return (
             tok.kind == "name"
-            and _state_index(tok.text) is not None
+            and state_index(tok.text) is not None
             and self.peek().text in ("*", "+", "-", "<=", ">=", "<", ">")
         )
 
@@ -525,7 +524,7 @@ class _Parser:
             self.i += 1
             self.expect("*")
         tok = self.tok
-        index = _state_index(tok.text) if tok.kind == "name" else None
+        index = state_index(tok.text) if tok.kind == "name" else None
         if index is None:
             raise self.error(
                 "expected a state variable (" + ", ".join(STATE_NAMES) + " or x0, x1, ...) but found {tok}"
@@ -566,7 +565,7 @@ class _Parser:
         b = self.parse_signed_number()
         self.expect("]")
         try:
-            return _check_interval(a, b)
+            return check_interval(a, b)
         except ValueError as exc:
             raise STLSyntaxError(str(exc), self.text, open_tok.column, "[") from None
 

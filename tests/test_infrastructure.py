@@ -197,3 +197,13 @@ def test_an_xdist_group_runs_on_one_worker(tmp_path):
     assert result.returncode == 0, result.stdout + result.stderr
     workers = set(re.findall(r"\[(gw\d+)\][^\n]*PASSED", result.stdout))
     assert len(workers) == 1, result.stdout
+
+
+def test_the_package_docstring_maps_every_module():
+    import pkgutil
+
+    import stlreach_lite
+
+    modules = {m.name for m in pkgutil.iter_modules(stlreach_lite.__path__) if m.name != "__main__"}
+    missing = sorted(m for m in modules if f":mod:`~stlreach_lite.{m}`" not in stlreach_lite.__doc__)
+    assert not missing, f"modules the package docstring does not name: {missing}"

@@ -4,7 +4,7 @@ the box, tracking without disturbances, and the paper's runtime-assurance case."
 import numpy as np
 import pytest
 
-from stlreach_lite import clairvoyant, milp, mpc, scenarios, stl
+from stlreach_lite import barriers, clairvoyant, milp, mpc, scenarios, stl
 from stlreach_lite.dynamics import zoh_discretisation
 from stlreach_lite.regions import Box
 
@@ -41,7 +41,7 @@ def test_barrier_shape_contains_the_box_within_its_margin():
     margin = 0.15
     kappa = np.log(4) / margin
     p = np.random.default_rng(1).uniform(0, 9, size=(20000, 2))
-    h = mpc.barrier(np.array(box.lo), np.array(box.hi), p.T, kappa)
+    h = barriers.barrier(np.array(box.lo), np.array(box.hi), p.T, kappa)
     linf = box.value(p)
     assert np.all(h <= linf + 1e-12)  # h >= 0 implies outside the box
     assert np.all(h >= linf - margin - 1e-12)  # the shape reaches at most `margin` beyond the box

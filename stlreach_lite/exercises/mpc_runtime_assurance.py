@@ -7,7 +7,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from .. import clairvoyant, mpc, scenarios
+from .. import barriers, clairvoyant, mpc, scenarios
 from . import one_of, register
 
 #: the gammas of exercise 07.1
@@ -16,9 +16,9 @@ GAMMAS = (0.05, 0.1, 0.15, 0.2, 0.25)
 
 def _largest_safe_gamma() -> float:
     """The largest of ``GAMMAS`` whose greedy agent (1 m left of O at rest) keeps a positive least
-    distance from O over its run (``mpc.greedy_approach``: a few milliseconds each)."""
+    distance from O over its run (``barriers.greedy_approach``: a few milliseconds each)."""
     sc = scenarios.get("either_or")
-    safe = [g for g in GAMMAS if mpc.greedy_approach(sc, g, obstacle="O", gap=1.0).min_distance > 0]
+    safe = [g for g in GAMMAS if barriers.greedy_approach(sc, g, obstacle="O", gap=1.0).min_distance > 0]
     return max(safe)
 
 
@@ -33,7 +33,7 @@ register(
     "07.1", "Of gamma = 0.05, 0.1, 0.15, 0.2, 0.25: the largest that keeps the greedy agent (1 m from O, at rest) "
             "outside O over its 6 s?",
     key=_largest_safe_gamma, compare=_same_gamma,
-    hint="look at the least distance (min_distance) of mpc.greedy_approach for each gamma, with the gap of the "
+    hint="look at the least distance (min_distance) of barriers.greedy_approach for each gamma, with the gap of the "
          "figure (1 m). Does it fall smoothly with gamma, or jump once the agent arrives too fast to brake?",
     explanation="0.1: at 0.1 the least distance is +0.003 m, at 0.15 already -0.04 m, and it falls to -0.26 m at 0.2. "
                 "The condition is one step ahead only: a larger gamma lets the agent arrive faster, and from some "
