@@ -28,7 +28,8 @@ Against the truth (:func:`stlreach_lite.closed_form.dwell_then_touch_margin`: th
 *below* it. ``--y-only`` (T2 and the goal as intervals of p_y, the same truth on the lattice) gives 90/100
 and +0.004 to +0.088, the values of the p_y axis alone: a WENO5 artefact of T2 being three grid points
 wide in p_x lowers the values inside it, by up to 0.09 (WENO3 shows none), and that is what keeps
-41x21's top row.
+41x21's top row. ``--time-left 7.4`` (0.1 s short of the 7.5 s every state needs): 0/100 at 41x21,
+values +0.093 to +0.157, so the undershoot puts no infeasible rest state in the set there.
 """
 
 from __future__ import annotations
@@ -43,8 +44,12 @@ from stlreach_lite import closed_form, reach, scenarios, stl
 from stlreach_lite.grid import DWELL_PAD_CELLS
 from stlreach_lite.regions import Box
 
-SPEC = "F[0,5] G[0,5] T2 & F[0,10] goal"
 READ_AT = 2.0  # s: the T = 8 s question read from the T = 10 s tube
+
+
+def spec(time_left: float) -> str:
+    """The spec whose tube, read at ``READ_AT``, asks for the goal within ``time_left`` seconds."""
+    return f"F[0,5] G[0,5] T2 & F[0,{READ_AT + time_left:g}] goal"
 MAP = 15.0  # m: scenario 1's map side, over which N cells are counted
 CROP = {"x": (15 / 41, 26 / 41), "y": (8 / 41, 28 / 41)}  # of the map side: x 5.5-9.5 m, y 2.9-10.2 m
 
@@ -73,29 +78,32 @@ def lattice() -> np.ndarray:
 
 
 def run(n: int, m: int, time_step: float, node_at: float | None, y_only: bool = False,
-        pad: int | None = DWELL_PAD_CELLS) -> None:
+        pad: int | None = DWELL_PAD_CELLS, time_left: float = 8.0) -> None:
     sc, points = cropped(n, m, node_at, y_only)
     full = scenarios.get("either_or")
     t2, goal = full.regions["T2"], full.regions["goal"]
     start = time.perf_counter()
-    tube = reach.feasible_set(sc, stl.parse(SPEC, sc.regions), grid_points=points, accuracy="very_high",
+    tube = reach.feasible_set(sc, stl.parse(spec(time_left), sc.regions), grid_points=points, accuracy="very_high",
                               time_step=time_step, progress=False, use_cache=False, dwell_pad_cells=pad)
     seconds = time.perf_counter() - start
     states = lattice()
     values = tube.value(states, t=READ_AT)
     arrival = closed_form.dwell_then_touch_time(states[:, 1], t2.lo[1], t2.hi[1], 5.0, goal.lo[1], 0.5, 1.0)
-    truth = arrival <= 10.0 - READ_AT
+    truth = arrival <= time_left + 1e-9
     x, y = states[:, 0], states[:, 1]
     margin = np.minimum(closed_form.dwell_then_touch_margin(y, t2.lo[1], t2.hi[1], 5.0, goal.lo[1], goal.hi[1],
-                                                            10.0 - READ_AT, 0.5, 1.0),
+                                                            time_left, 0.5, 1.0),
                         np.minimum(x - t2.lo[0], t2.hi[0] - x))
     error = values + margin
-    print(f"{n}x{m}{' y-only' if y_only else ''} (grid {tube.values.shape[1:]}, time step {time_step:g} s, dwell pad "
+    print(f"{n}x{m}{' y-only' if y_only else ''}, {time_left:g} s to the goal (grid {tube.values.shape[1:]}, "
+          f"time step {time_step:g} s, dwell pad "
           f"{pad}): {int((values < 0).sum())}/100 feasible, closed form {int(truth.sum())}; "
-          f"values on the lattice {values.min():+.3f} to {values.max():+.3f}, minus the truth {error.min():+.3f} "
-          f"to {error.max():+.3f}; {seconds:.0f} s", flush=True)
+          f"values on the lattice {values.min():+.3f} to {values.max():+.3f}, minus the truth "
+          + (f"{np.nanmin(error):+.3f} to {np.nanmax(error):+.3f}" if truth.any() else "- (none feasible)")
+          + f"; {seconds:.0f} s", flush=True)
     column = np.isclose(x, 7.45)
-    print("  at x = 7.45, value minus truth by height:", " ".join(f"{e:+.3f}" for e in error[column]))
+    if truth.any():
+        print("  at x = 7.45, value minus truth by height:", " ".join(f"{e:+.3f}" for e in error[column]))
     lost = states[(values >= 0) & truth]
     if len(lost):
         print(f"  lost: y in {sorted(set(np.round(lost[:, 1], 2).tolist()))}, "
@@ -109,11 +117,12 @@ def main() -> None:
     parser.add_argument("--pad", default=str(DWELL_PAD_CELLS))
     parser.add_argument("--node-at", type=float, default=None)
     parser.add_argument("--y-only", action="store_true", help="T2 and the goal as intervals of p_y")
+    parser.add_argument("--time-left", type=float, default=8.0, help="seconds to the goal from t = 2 s")
     args = parser.parse_args()
     pad = None if args.pad == "none" else int(args.pad)
     for level in args.grids.split(","):
         n, m = (int(k) for k in level.split("x"))
-        run(n, m, args.time_step, args.node_at, args.y_only, pad)
+        run(n, m, args.time_step, args.node_at, args.y_only, pad, args.time_left)
 
 
 if __name__ == "__main__":

@@ -11,7 +11,8 @@ The modules, by the paper's sections:
   :mod:`~stlreach_lite.tube` (a value tube and its slices).
 - **3.2.1 MRA**: :mod:`~stlreach_lite.mra` (which stages a conjunction needs),
   :mod:`~stlreach_lite.programme` (STL to a programme of stages), :mod:`~stlreach_lite.executor` (runs
-  it), :mod:`~stlreach_lite.reach` (the engine's public face: ``feasible_set``).
+  it), :mod:`~stlreach_lite.tube_store` (stored tubes and the reuse of longer horizons),
+  :mod:`~stlreach_lite.reach` (the engine's public face: ``feasible_set``).
 - **3.2.2 Deep reachability**: :mod:`~stlreach_lite.neural` (the penalised network),
   :mod:`~stlreach_lite.set_metrics` (a learned set against its truth, and its margin),
   :mod:`~stlreach_lite.query_cost` (Table 1), :mod:`~stlreach_lite.families` (beyond the paper: a

@@ -2,26 +2,24 @@
 
 The executor turns the programme's sets into values on the grid, solves its stages in order
 (:func:`stlreach_lite.hjsolve.solve_stage`), frees each tube after its last reader, and combines the
-result. Around it: the tube cache (every programme and every keep stage is stored under a key of
-its formula, the scenario's geometry, every setting and the engine revision), the memory guard
-and the progress bars.
+result, with the memory guard and the progress bars. It keeps nothing: the tubes a programme reads
+and its keep stage come through the :class:`Context`'s ``nested`` and ``stored``, which
+:mod:`stlreach_lite.tube_store` (the cache and the reuse of longer horizons) fills in.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import functools
-import json
 import math
-import time
 import warnings
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import cache, hjsolve, stl
+from . import hjsolve, stl
 from .grid import DWELL_PAD_CELLS, GridSpec, check_memory
-from .meta import ENGINE_REVISION
 from .mra import MRAOptions, solves_full_enumeration, solves_with_sharing
 from .programme import (
     Dwell,
@@ -32,13 +30,10 @@ from .programme import (
     Term,
     Union,
     compile_formula,
-    end_anchored_horizon,
-    horizon_family,
-    with_horizon,
 )
 from .scenarios import Scenario
 from .tube import BIG, MRARecord, SolveRecord, at_time
-from .values import KEEP_OUT_FLOOR, atom_value, box_beyond_bounds, keep_out_value
+from .values import atom_value, keep_out_value
 
 
 @dataclass
@@ -60,6 +55,11 @@ class Context:
     set_values: dict = field(default_factory=dict)  # formula -> its time-invariant value on this grid
     cold_seconds: dict = field(default_factory=dict)  # what -> seconds of its solve with nothing cached
     read_from: dict = field(default_factory=dict)  # what -> the longer horizon's tube it was read from
+    #: where nested tubes come from, ``(ctx, formula) -> (times, values, parts)``, and how a keep stage is
+    #: kept, ``(ctx, what, regions, compute, times) -> compute()``'s result: the tube store's functions
+    #: (:mod:`stlreach_lite.tube_store`); None: solved here and kept nowhere
+    nested: Callable | None = field(default=None, repr=False)
+    stored: Callable | None = field(default=None, repr=False)
 
     def sub(self, window: tuple[slice, ...]) -> Context:
         """The same settings on the grid points ``window`` (their logs are this one's)."""
@@ -95,25 +95,6 @@ class Context:
         points = np.unique(np.round(points, 9))
         keep = np.concatenate([[True], np.diff(points) > 1e-6])
         return points[keep]
-
-    def cache_inputs(self, what: str, regions: dict) -> dict:
-        sc = self.scenario
-        return {
-            "what": what,
-            "regions": {name: list(box_beyond_bounds(box, sc).extent) for name, box in sorted(regions.items())},
-            "state_bounds": [sc.state_bounds[0].tolist(), sc.state_bounds[1].tolist()],
-            "input_bounds": [sc.input_bounds[0].tolist(), sc.input_bounds[1].tolist()],
-            "dynamics": sc.dynamics,
-            "grid": [self.grid.points, self.grid.pad],
-            "accuracy": self.accuracy,
-            "time_step": self.time_step,
-            "keep_out_floor": KEEP_OUT_FLOOR,
-            "mra": dataclasses.asdict(self.options),
-            "hj_reachability": hjsolve.hj.__version__,
-            "engine_revision": ENGINE_REVISION,
-            # the default padding is not in the key, so that tubes keep their keys
-            **({} if self.dwell_pad_cells == DWELL_PAD_CELLS else {"dwell_pad_cells": self.dwell_pad_cells}),
-        }
 
     def solve(self, stage_label: str, times: np.ndarray, reaches, constraints, terminal=None) -> np.ndarray:
         """One HJ solve on this context's grid, logged, with a progress bar over its intervals."""
@@ -155,109 +136,11 @@ def _compute_set_value(ctx: Context, node: stl.Formula) -> np.ndarray:
     if isinstance(node, (stl.And, stl.Or)) and not SetRef(node).temporal:
         parts = [invariant_value(ctx, c) for c in node.children]
         return (np.max if isinstance(node, stl.And) else np.min)(parts, axis=0)
-    return compiled_tube(ctx, node)[1][0]
+    return nested_tube(ctx, node)[1][0]
 
 
-# --------------------------------------------------------------------------------------------
-# The cache
-
-
-def cached(ctx: Context, what: str, regions: dict, compute, times=None):
-    """``compute()`` -> ``(times, values, parts)``, stored under a key of ``what`` (and ``times`` when
-    they are given rather than derived from ``what``) and every setting."""
-    inputs = ctx.cache_inputs(what, regions)
-    if times is not None:
-        inputs["times"] = np.round(times, 9).tolist()
-    if ctx.use_cache is True:
-        hit = cache.load("tubes", inputs)
-        if hit is not None:
-            ctx.solves.append(SolveRecord(what, 0.0, 0, cached=True))
-            ctx.mra_log.extend(_stored_mra_log(hit))
-            parts = {k.removeprefix("part:"): v for k, v in hit.items() if k.startswith("part:")}
-            if "cold_seconds" in hit:
-                ctx.cold_seconds[what] = float(hit["cold_seconds"])
-            return hit["times"], hit["values"], parts
-    logged, solved = len(ctx.mra_log), len(ctx.solves)
-    start = time.perf_counter()
-    times, values, parts = compute()
-    seconds = time.perf_counter() - start
-    cold = not any(s.cached for s in ctx.solves[solved:])  # nothing inside came from the cache
-    if cold:
-        ctx.cold_seconds[what] = seconds
-    if ctx.use_cache:
-        log = np.array(json.dumps([dataclasses.asdict(m) for m in ctx.mra_log[logged:]]))
-        record = {"cold_seconds": np.array(seconds)} if cold else {}
-        cache.save("tubes", inputs, {"times": times, "values": values, "mra_log": log, **record,
-                                     **{f"part:{k}": v for k, v in parts.items()}})
-    return times, values, parts
-
-
-def compiled_tube(ctx: Context, formula: stl.Formula):
-    """``(times, values, parts)`` of the tube of ``formula`` over its own horizon.
-
-    An end-anchored spec (:func:`~stlreach_lite.programme.end_anchored_horizon`) solved before at a
-    longer horizon ``T'`` is read from that tube, ``h_T(t) = h_{T'}(t + T' - T)``, rather than solved;
-    such a tube carries no ``parts`` (they are time-0 values of the longer solve's stages), so a
-    programme that enumerates its orderings to show them (``share_suffixes=False``) is always solved."""
-    regions = formula.regions()
-    horizon = end_anchored_horizon(formula, ctx.options)
-    readable = horizon is not None and ctx.use_cache is True and ctx.options.share_suffixes
-    if readable and not cache.contains("tubes", ctx.cache_inputs(str(formula), regions)):
-        read = _from_longer_horizon(ctx, formula, horizon)
-        if read is not None:
-            return read
-    result = cached(ctx, str(formula), regions, lambda: run(ctx, compile_formula(formula, ctx.options)))
-    if horizon is not None and ctx.use_cache:
-        _record_horizon(ctx, formula, horizon)
-    return result
-
-
-def _horizon_index(ctx: Context, formula: stl.Formula) -> tuple[dict, list[float]]:
-    """The cache inputs of the list of cached horizons of ``formula``'s family, and the list."""
-    inputs = ctx.cache_inputs("horizons of " + horizon_family(formula), formula.regions())
-    hit = cache.load("horizons", inputs)
-    return inputs, ([] if hit is None else [float(h) for h in hit["horizons"]])
-
-
-def _record_horizon(ctx: Context, formula: stl.Formula, horizon: float) -> None:
-    """Add ``horizon`` to the index of its family (two writers at once may lose one: a missed read)."""
-    inputs, horizons = _horizon_index(ctx, formula)
-    if horizon not in horizons:
-        cache.save("horizons", inputs, {"horizons": np.array(sorted([*horizons, horizon]))})
-
-
-def _from_longer_horizon(ctx: Context, formula: stl.Formula, horizon: float):
-    """The tube of ``formula`` read from the shortest cached longer horizon whose stored times, shifted
-    by the difference, are this horizon's; ``None`` if there is none."""
-    _, horizons = _horizon_index(ctx, formula)
-    prog = compile_formula(formula, ctx.options)
-    times = ctx.times(horizon, prog.edges)
-    for longer in sorted(h for h in horizons if h > horizon + 1e-9):
-        source = with_horizon(formula, longer)
-        hit = cache.load("tubes", ctx.cache_inputs(str(source), formula.regions()))
-        if hit is None:
-            continue
-        offset = longer - horizon
-        from_offset = hit["times"] >= offset - 1e-9
-        shifted = hit["times"][from_offset] - offset
-        if len(shifted) != len(times) or not np.allclose(shifted, times, rtol=0, atol=1e-9):
-            continue
-        ctx.read_from[str(formula)] = f"the T = {longer:g} s tube from t = {offset:g} s"
-        ctx.solves.append(SolveRecord(f"{formula} ({ctx.read_from[str(formula)]})", 0.0, 0, cached=True))
-        # the nested programmes' records as stored; this programme's own is rebuilt for this horizon
-        ctx.mra_log.extend(m for m in _stored_mra_log(hit) if m.spec != str(source.nnf()))
-        if prog.mra_plan is not None:
-            ctx.mra_log.append(_mra_record(prog))
-        return times, hit["values"][from_offset], {}
-    return None
-
-
-def _stored_mra_log(hit: dict) -> list[MRARecord]:
-    """The MRA records stored with a cached tube."""
-    return [MRARecord(**{**m, "obligations": tuple(m["obligations"])}) for m in json.loads(str(hit["mra_log"]))]
-
-
-def _mra_record(prog: Programme) -> MRARecord:
+def mra_record(prog: Programme) -> MRARecord:
+    """The record of a programme's MRA: its orderings and stage solves against the other policies'."""
     n = len(prog.obligations)
     return MRARecord(str(prog.formula), tuple(str(o.formula) for o in prog.obligations), prog.mra_plan.orderings,
                      prog.mra_plan.stage_solves, solves_with_sharing(n, prog.options.until_scope == "pending"),
@@ -266,6 +149,17 @@ def _mra_record(prog: Programme) -> MRARecord:
 
 # --------------------------------------------------------------------------------------------
 # Running a programme
+
+
+def solved_tube(ctx: Context, formula: stl.Formula):
+    """``(times, values, parts)``: ``formula`` compiled and run here, without the store."""
+    return run(ctx, compile_formula(formula, ctx.options))
+
+
+def nested_tube(ctx: Context, formula: stl.Formula):
+    """The tube of a formula a programme reads (a nested spec, a set with time in it): from the store
+    the context was given (:mod:`stlreach_lite.tube_store`), else solved here."""
+    return ctx.nested(ctx, formula) if ctx.nested else solved_tube(ctx, formula)
 
 
 def _dwell_window(ctx: Context, conj) -> tuple[slice, ...] | None:
@@ -392,7 +286,8 @@ def run(ctx: Context, prog: Programme):
         regions = {k: v for term in keep.constraints for k, v in term.source.formula.regions().items()}
         first, _ = solved_span(keep, times)
         what = keep.label + (f" (solved from {times[first]:g} s)" if first else "")
-        tubes["keep"] = cached(ctx, what, regions, lambda: (times, _solve_stage(ctx, keep, times, {}), {}), times)[1]
+        compute = lambda: (times, _solve_stage(ctx, keep, times, {}), {})  # noqa: E731
+        tubes["keep"] = (ctx.stored(ctx, what, regions, compute, times) if ctx.stored else compute())[1]
 
     named: dict[str, np.ndarray] = {}
     if prog.nodes:
@@ -415,7 +310,7 @@ def run(ctx: Context, prog: Programme):
                     named[label] = tubes[name][0].copy()
             for name in [m for m, i in last.items() if i == index and m not in wanted and m in tubes]:
                 del tubes[name]
-        ctx.mra_log.append(_mra_record(prog))
+        ctx.mra_log.append(mra_record(prog))
 
     parts = [tubes[name] for name in prog.parts]
     conjuncts = len(prog.formula.children) if isinstance(prog.formula, stl.And) else 1
@@ -435,6 +330,6 @@ def run(ctx: Context, prog: Programme):
 
 def _resampled(ctx: Context, formula: stl.Formula, times: np.ndarray) -> np.ndarray:
     """A formula's own tube on ``times`` (constant after its own horizon ends)."""
-    sub_times, sub_values, _ = compiled_tube(ctx, formula)
+    sub_times, sub_values, _ = nested_tube(ctx, formula)
     index = np.clip(np.searchsorted(sub_times, times - 1e-9), 0, len(sub_times) - 1)
     return sub_values[index]

@@ -76,7 +76,7 @@ def programme(sc: Scenario, spec: stl.Formula | str, mra_options: MRAOptions | N
 
 def _context(sc: Scenario, spec: stl.Formula | str, grid_points, accuracy, time_step, mra_options, progress,
              use_cache, dwell_pad_cells):
-    from .executor import Context
+    from .tube_store import context
 
     spec = _parsed(sc, spec)
     grid = default_grid(sc, grid_points)
@@ -87,7 +87,7 @@ def _context(sc: Scenario, spec: stl.Formula | str, grid_points, accuracy, time_
     cache.policy(use_cache)  # checks it
     if dwell_pad_cells is not None and not (isinstance(dwell_pad_cells, int) and dwell_pad_cells >= 0):
         raise ValueError(f"dwell_pad_cells must be a number of cells >= 0 or None, got {dwell_pad_cells!r}")
-    return spec, Context(sc, grid, accuracy, time_step, progress, use_cache, options=mra_options or MRAOptions(),
+    return spec, context(sc, grid, accuracy, time_step, progress, use_cache, options=mra_options or MRAOptions(),
                          dwell_pad_cells=dwell_pad_cells)
 
 
@@ -96,8 +96,10 @@ def tube_key(sc: Scenario, spec: stl.Formula | str, *, grid_points: tuple[int, .
              mra_options: MRAOptions | None = None, dwell_pad_cells: int | None = DWELL_PAD_CELLS) -> str:
     """The cache key of the tube :func:`feasible_set` returns for these arguments (a hash of every
     input, the engine revision included), computed without solving: ``tube.provenance.inputs_key``."""
+    from .tube_store import tube_inputs
+
     spec, ctx = _context(sc, spec, grid_points, accuracy, time_step, mra_options, False, True, dwell_pad_cells)
-    return cache.key(ctx.cache_inputs(str(spec), spec.regions()))
+    return cache.key(tube_inputs(ctx, str(spec), spec.regions()))
 
 
 def feasible_set(sc: Scenario, spec: stl.Formula | str, *, grid_points: tuple[int, ...] | None = None,
@@ -116,7 +118,7 @@ def feasible_set(sc: Scenario, spec: stl.Formula | str, *, grid_points: tuple[in
     (:func:`~stlreach_lite.programme.end_anchored_horizon`). ``dwell_pad_cells``: the cells around a
     dwell set that its sub-problems are solved on (``None``: the whole grid).
     """
-    from .executor import compiled_tube
+    from .tube_store import compiled_tube, tube_inputs
 
     spec, ctx = _context(sc, spec, grid_points, accuracy, time_step, mra_options, progress, use_cache,
                          dwell_pad_cells)
@@ -127,7 +129,7 @@ def feasible_set(sc: Scenario, spec: stl.Formula | str, *, grid_points: tuple[in
         state_bounds=(tuple(sc.state_bounds[0].tolist()), tuple(sc.state_bounds[1].tolist())),
         mra_options=ctx.options, solves=tuple(ctx.solves), mra=tuple(ctx.mra_log),
         solve_seconds=time.perf_counter() - start, engine_revision=ENGINE_REVISION,
-        inputs_key=cache.key(ctx.cache_inputs(str(spec), spec.regions())), cold_seconds=ctx.cold_seconds.get(str(spec)),
+        inputs_key=cache.key(tube_inputs(ctx, str(spec), spec.regions())), cold_seconds=ctx.cold_seconds.get(str(spec)),
         read_from=ctx.read_from.get(str(spec), ""))
     names = tuple(stl.STATE_NAMES[: sc.state_dim]) if sc.dynamics == "double_integrator" else ("px", "py")
     return Tube(values, times, ctx.grid.axes(), str(spec), sc.name, names, provenance, parts)

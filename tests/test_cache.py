@@ -8,7 +8,7 @@ import threading
 import numpy as np
 import pytest
 
-from stlreach_lite import cache, executor, meta, reach, scenarios
+from stlreach_lite import cache, meta, reach, scenarios, tube_store
 
 
 @pytest.fixture(autouse=True)
@@ -23,7 +23,7 @@ def test_the_key_changes_with_the_inputs_and_a_tube_key_with_the_engine_revision
     assert cache.key({**inputs, "what": "F[0,2] A"}) != before
     sc = scenarios.get("conflict")
     tube_before = reach.tube_key(sc, sc.spec(10))
-    monkeypatch.setattr(executor, "ENGINE_REVISION", meta.ENGINE_REVISION + 1)
+    monkeypatch.setattr(tube_store, "ENGINE_REVISION", meta.ENGINE_REVISION + 1)
     assert reach.tube_key(sc, sc.spec(10)) != tube_before
 
 
