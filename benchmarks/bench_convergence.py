@@ -82,7 +82,8 @@ def full_map(levels: list[tuple[int, int]]) -> None:
                        "minus truth / shares at rest T = 10, 8 s",
                        "-", f"{count}/100 / {error.min():+.3f} to {error.max():+.3f} / "
                        f"{tube10.rest_fraction():.4f}, {tube8.rest_fraction():.4f}",
-                       "truth: closed_form.dwell_then_touch_margin; benchmarks/bench_convergence.py")
+                       "truth: closed_form.dwell_then_touch_margin; below it (negative) where WENO5 undershoots "
+                       "inside T2, 3 grid points wide in p_x at 45x45 (bench_dwell_crop.py --y-only removes it)")
     if levels:
         print("  * read from the cache: the solve time it was stored with")
 
