@@ -71,8 +71,8 @@ def greedy_approach(sc: Scenario, gamma: float, obstacle: str = "O", gap: float 
     """
     box = sc.regions[obstacle]
     kappa = barrier_sharpness(sc, margin)
-    u_lo, u_hi = sc.input_bounds
-    ux = np.linspace(float(u_lo[0]), float(u_hi[0]), inputs)
+    a_max = float(sc.input_limit[0])
+    ux = np.linspace(-a_max, a_max, inputs)
     x = np.array([box.lo[0] - gap, box.center[1], 0.0, 0.0])
     distances, speeds, stuck = [], [], []
     for k in range(steps):

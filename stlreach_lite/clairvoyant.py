@@ -64,10 +64,11 @@ def avoidable(sc: Scenario, plan, obstacles: Mapping[str, Motion], dt: float = 0
     t0, x0 = (0.0, plan.states[0]) if start is None else (float(start[0]), start[1])
     x0 = np.asarray(x0, dtype=float)
     N = int(round((duration - t0) / dt))
-    n, m = sc.state_dim, len(sc.input_bounds[0])
+    n, m = sc.state_dim, len(sc.input_limit)
     A, B = zoh_discretisation(dt, m)
     lo, hi = sc.state_bounds
-    u_lo, u_hi = sc.input_bounds
+    u_hi = sc.input_limit
+    u_lo = -u_hi
     kappa = barrier_sharpness(sc, settings.margin)
     times = t0 + np.arange(N + 1) * dt
     ref = plan.path(times)

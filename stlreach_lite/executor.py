@@ -81,7 +81,7 @@ class Context:
     @functools.cached_property
     def solver(self) -> hjsolve.Solver:
         return hjsolve.Solver(self.axes, self.accuracy, self.scenario.dynamics,
-                              tuple(self.scenario.input_bounds[1].tolist()))
+                              tuple(self.scenario.input_limit.tolist()))
 
     @functools.cached_property
     def h_state(self) -> np.ndarray:

@@ -278,7 +278,7 @@ def _solve_plan(sc: Scenario, spec: stl.Formula, m, x: np.ndarray, u: np.ndarray
     states = inputs = rho_value = None
     if sol.x is not None:
         states = sol.x[x]
-        inputs = sol.x[u] if len(u) else np.zeros((0, len(sc.input_bounds[0])))
+        inputs = sol.x[u] if len(u) else np.zeros((0, len(sc.input_limit)))
         rho_value = float(sol.x[rho])
     double = sc.dynamics == "double_integrator"
     return Plan(sol.status, rho_value, states, inputs, float(options.dt), options.model, options.solver, sol.seconds,

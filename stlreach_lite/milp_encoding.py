@@ -266,7 +266,8 @@ def build_model(sc: Scenario, spec: stl.Formula, steps: int, executed: np.ndarra
     between_samples, brake_inside = options.between_samples, options.brake_inside
     A, B = discrete_dynamics(sc, dt, model)
     lo, hi = sc.state_bounds
-    u_lo, u_hi = sc.input_bounds
+    u_hi = sc.input_limit
+    u_lo = -u_hi
     m = Model()
     n, nu = sc.state_dim, B.shape[1]
     x = np.array([[m.var(lo[i], hi[i], f"x[{k},{i}]") for i in range(n)] for k in range(steps + 1)])
@@ -296,7 +297,7 @@ def build_model(sc: Scenario, spec: stl.Formula, steps: int, executed: np.ndarra
     if input_cost:
         for k in range(steps):
             for j in range(nu):
-                s = m.var(0, max(abs(u_lo[j]), abs(u_hi[j])), f"|u[{k},{j}]|")
+                s = m.var(0, u_hi[j], f"|u[{k},{j}]|")
                 m.row({s: 1.0, int(u[k, j]): -1.0}, 0.0, np.inf, "abs")
                 m.row({s: 1.0, int(u[k, j]): 1.0}, 0.0, np.inf, "abs")
                 m.cost[s] = -float(input_cost)
@@ -305,7 +306,7 @@ def build_model(sc: Scenario, spec: stl.Formula, steps: int, executed: np.ndarra
         brake_rows(m, x[K + 1:], lo, hi, u_hi, K + 1)
     margin = None
     if between_samples:  # a held input bends the path at most a dt^2 / 8 from the chord
-        a_max = np.maximum(np.abs(u_lo), np.abs(u_hi))
+        a_max = u_hi
         margin = np.zeros(n)
         if double and model == "zoh":
             margin[: len(a_max)] = a_max * float(dt) ** 2 / 8

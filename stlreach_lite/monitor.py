@@ -118,7 +118,7 @@ def progress(sc: Scenario, times: np.ndarray, states: np.ndarray,
 
 def _braking_boxes(sc: Scenario, states: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Where full braking takes each state: the path's bounding box ``(lo, hi)`` and the time it takes."""
-    u = np.asarray(sc.input_bounds[1], dtype=float)
+    u = sc.input_limit
     p, v = states[:, :2], states[:, 2:4]
     stop = stopping_point(p, v, u)
     return np.minimum(p, stop), np.maximum(p, stop), np.max(np.abs(v) / u, axis=1)

@@ -184,11 +184,12 @@ class _Controller:
 
         self.sc, self.dt, self.settings = sc, dt, settings
         self.obstacles = obstacles if use_barrier else []
-        N, n, m = settings.horizon_steps, sc.state_dim, len(sc.input_bounds[0])
+        N, n, m = settings.horizon_steps, sc.state_dim, len(sc.input_limit)
         self.N, self.n, self.m = N, n, m
         A, B = zoh_discretisation(dt, m)
         lo, hi = sc.state_bounds
-        u_lo, u_hi = sc.input_bounds
+        u_hi = sc.input_limit
+        u_lo = -u_hi
         self.kappa = barrier_sharpness(sc, settings.margin)
 
         X = ca.SX.sym("X", n, N + 1)
@@ -213,7 +214,7 @@ class _Controller:
         cost += ca.mtimes([e.T, P, e])
         # terminal set: able to brake to rest inside the map
         for i in range(m):
-            a_max = float(min(-u_lo[i], u_hi[i]))
+            a_max = float(u_hi[i])
             stop = stopping_point(X[i, N], X[m + i, N], a_max)
             g.append(stop)
             g_lo.append(float(lo[i]))
@@ -358,8 +359,8 @@ def simulate(sc: Scenario, plan, obstacles: Mapping[str, Motion] | None = None, 
         ctrl = _Controller(sc, float(dt), settings, names, use_barrier=controller == "mpc_cbf")
     if controller == "mpc_cbf" and names:
         relaxed = _Controller(sc, float(dt), settings, names, use_barrier=True, relaxed=True)
-    u_lo, u_hi = sc.input_bounds
-    m = len(u_lo)
+    u_hi = sc.input_limit
+    u_lo, m = -u_hi, len(u_hi)
     x = np.asarray(plan.states[0], dtype=float)
     states, inputs, seconds, events = [x], [], [], []
     clearance = np.empty(steps)

@@ -22,24 +22,119 @@ import numpy as np
 
 from . import stl
 from .regions import Box
+from .stl import format_number
 
 #: Region roles, drawn in the paper's colours by :mod:`stlreach_lite.plotting`.
 ROLES = ("target", "goal", "obstacle", "door", "key", "road", "gate")
 
 
-@dataclass(frozen=True)
+DYNAMICS = ("double_integrator", "single_integrator")
+
+
+@dataclass(frozen=True, eq=False)
 class Scenario:
+    """A map of boxes, its bounds, its dynamics and its mission: what every layer (HJ, MILP, MPC, the
+    Monte Carlo and the monitor) reads. Build your own with the constructor::
+
+        sc = Scenario("corridor", "A corridor", regions={"A": (1, 2, 1, 2), "wall": (4, 5, 0, 6),
+                      "goal": Box.from_extent(8, 9, 1, 2)}, roles={"A": "target", "wall": "obstacle",
+                      "goal": "goal"}, state_bounds=([0, 0, -1, -1], [10, 10, 1, 1]),
+                      input_bounds=([-0.5, -0.5], [0.5, 0.5]),
+                      spec_template="F[0,{T}] A & G[0,{T}] !wall & F[0,{T}] goal", default_T=20)
+
+    - ``regions``: name -> :class:`~stlreach_lite.regions.Box`, or its extent ``(xmin, xmax, ymin,
+      ymax)``; each must lie at least partly on the map (the position bounds).
+    - ``roles``: name -> one of :data:`ROLES` for every region (``obstacle`` regions are what the MPC's
+      barriers keep out of).
+    - ``state_bounds``: ``(lo, hi)`` over the state, ``(p, v)`` per axis for the double integrator
+      (``(p_x, p_y, v_x, v_y)``), ``p`` for the single integrator; ``lo < hi``.
+    - ``input_bounds``: ``(lo, hi)`` per axis, symmetric (``lo = -hi``): the HJ Hamiltonian, the MPC's
+      braking set and the monitor all read ``|u_i| <= a_max_i`` (:attr:`input_limit`), so asymmetric
+      bounds are refused rather than read four ways.
+    - ``spec_template``: the mission as text with ``{T}`` for the mission time (or a callable
+      ``T -> text``); it may name only the scenario's regions. ``None``: no spec of its own.
+    - ``dynamics``: one of :data:`DYNAMICS`.
+
+    Scenarios compare and hash by content (the spec as written at ``default_T``).
+    """
+
     name: str
     title: str
     regions: dict[str, Box]
     roles: dict[str, str]
     state_bounds: tuple[np.ndarray, np.ndarray]
     input_bounds: tuple[np.ndarray, np.ndarray]
-    spec_template: Callable[[float], str] = field(repr=False)
+    spec_template: Callable[[float], str] | str | None = field(repr=False)
     default_T: float
     dynamics: str = "double_integrator"
     paper_ref: str = ""
     notes: str = ""
+
+    def __post_init__(self) -> None:
+        if self.dynamics not in DYNAMICS:
+            raise ValueError(f"scenario {self.name}: unknown dynamics {self.dynamics!r}; use one of "
+                             f"{', '.join(DYNAMICS)}")
+        state, inputs = _checked_bounds(self.name, "state", self.state_bounds), _checked_bounds(
+            self.name, "input", self.input_bounds)
+        axes = len(state[0]) // 2 if self.dynamics == "double_integrator" else len(state[0])
+        if self.dynamics == "double_integrator" and len(state[0]) % 2:
+            raise ValueError(f"scenario {self.name}: a double integrator's state is (p, v) per axis, "
+                             f"got {len(state[0])} state bounds")
+        if len(inputs[0]) != axes:
+            raise ValueError(f"scenario {self.name}: {axes} axes need {axes} input bounds, got {len(inputs[0])}")
+        if not np.allclose(inputs[0], -inputs[1]):
+            raise ValueError(f"scenario {self.name}: input bounds must be symmetric (lo = -hi), got lo "
+                             f"{inputs[0].tolist()} and hi {inputs[1].tolist()}: the HJ Hamiltonian, the MPC's "
+                             "braking set and the monitor read |u_i| <= a_max_i")
+        object.__setattr__(self, "state_bounds", state)
+        object.__setattr__(self, "input_bounds", inputs)
+        regions = {name: _as_box(self.name, name, box) for name, box in dict(self.regions).items()}
+        for name, box in regions.items():
+            if max(box.dims) >= axes:
+                raise ValueError(f"scenario {self.name}: region {name!r} is over dims {box.dims}, but the map has "
+                                 f"{axes} position axes")
+            lo, hi = state[0][list(box.dims)], state[1][list(box.dims)]
+            if not (np.all(np.array(box.lo) < hi) and np.all(np.array(box.hi) > lo)):
+                raise ValueError(f"scenario {self.name}: region {name!r} at extent {box.extent} lies off the map "
+                                 f"(position bounds {lo.tolist()} to {hi.tolist()})")
+        object.__setattr__(self, "regions", regions)
+        roles = dict(self.roles)
+        missing, extra = sorted(set(regions) - set(roles)), sorted(set(roles) - set(regions))
+        if missing or extra:
+            raise ValueError(f"scenario {self.name}: every region needs one role"
+                             + (f"; no role for {', '.join(missing)}" if missing else "")
+                             + (f"; roles for unknown regions {', '.join(extra)}" if extra else ""))
+        unknown = sorted({r for r in roles.values() if r not in ROLES})
+        if unknown:
+            raise ValueError(f"scenario {self.name}: unknown role(s) {', '.join(unknown)}; roles are "
+                             f"{', '.join(ROLES)}")
+        object.__setattr__(self, "roles", roles)
+        if not (isinstance(self.default_T, (int, float)) and math.isfinite(self.default_T) and self.default_T > 0):
+            raise ValueError(f"scenario {self.name}: default_T must be a positive number of seconds, "
+                             f"got {self.default_T!r}")
+        object.__setattr__(self, "default_T", float(self.default_T))
+        if isinstance(self.spec_template, str) and "{T}" not in self.spec_template:
+            raise ValueError(f"scenario {self.name}: the spec template must say {{T}} where the mission time "
+                             f"goes, got {self.spec_template!r}")
+        if self.spec_template is not None:
+            stl.parse(self.spec_text(), regions)  # names only known regions, or a pointed STLSyntaxError
+
+    def _content(self) -> tuple:
+        return (self.name, self.title, tuple((n, b.lo, b.hi, b.dims) for n, b in sorted(self.regions.items())),
+                tuple(sorted(self.roles.items())), tuple(tuple(b.tolist()) for b in self.state_bounds),
+                tuple(tuple(b.tolist()) for b in self.input_bounds), self.dynamics, self.default_T,
+                None if self.spec_template is None else self.spec_text(), self.paper_ref, self.notes)
+
+    def __eq__(self, other) -> bool:
+        return isinstance(other, Scenario) and self._content() == other._content()
+
+    def __hash__(self) -> int:
+        return hash(self._content())
+
+    @property
+    def input_limit(self) -> np.ndarray:
+        """``a_max``: ``|u_i| <= a_max_i``, the one reading of the (symmetric) input bounds."""
+        return self.input_bounds[1].copy()
 
     @property
     def state_dim(self) -> int:
@@ -51,7 +146,14 @@ class Scenario:
         return (float(lo[0]), float(hi[0]), float(lo[1]), float(hi[1]))
 
     def spec_text(self, T: float | None = None) -> str:
-        return self.spec_template(self.default_T if T is None else float(T))
+        """The spec's text for mission time ``T`` seconds (default :attr:`default_T`)."""
+        if self.spec_template is None:
+            raise ValueError(f"scenario {self.name} has no spec of its own: parse one with "
+                             "stl.parse(text, sc.regions)")
+        T = self.default_T if T is None else float(T)
+        if isinstance(self.spec_template, str):
+            return self.spec_template.replace("{T}", format_number(T))
+        return self.spec_template(T)
 
     def spec(self, T: float | None = None) -> stl.Formula:
         """The specification for mission time ``T`` seconds (default :attr:`default_T`)."""
@@ -111,23 +213,149 @@ class Scenario:
         label = ", ".join(f"{n} grown by {m:g} m" for n, m in margins.items())
         return replace(self, regions=grown, title=f"{self.title}, {label}" if margins else self.title)
 
+    def without(self, *names: str) -> Scenario:
+        """The same map without the named regions, and without a spec (which may name them): to draw
+        the rest of a map."""
+        unknown = sorted(set(names) - set(self.regions))
+        if unknown:
+            raise ValueError(f"scenario {self.name} has no region {', '.join(map(repr, unknown))}")
+        return replace(self, regions={k: v for k, v in self.regions.items() if k not in names},
+                       roles={k: v for k, v in self.roles.items() if k not in names}, spec_template=None)
+
     def with_regions(self, regions: dict[str, Box], name: str | None = None) -> Scenario:
         """The same dynamics and bounds with other regions, each a target, and no spec of its own
         (pass a spec text to :func:`stl.parse` with ``sc.regions``): toy instances for tests and notebooks.
         The new name picks the grid: :data:`reach.RESOLUTION` falls back from the name to the dynamics."""
         return replace(self, name=name or f"{self.name}_variant", title=name or f"{self.title} (variant)",
-                       regions=dict(regions), roles={k: "target" for k in regions}, spec_template=_no_spec,
+                       regions=dict(regions), roles={k: "target" for k in regions}, spec_template=None,
                        paper_ref="", notes="")
 
 
-def _no_spec(T: float) -> str:
-    raise ValueError("this scenario variant has no spec of its own: parse one with stl.parse(text, sc.regions)")
+def _checked_bounds(scenario: str, kind: str, bounds) -> tuple[np.ndarray, np.ndarray]:
+    """``(lo, hi)`` as float arrays of one length, finite, with ``lo < hi``; else a pointed error."""
+    try:
+        lo, hi = (np.asarray(b, dtype=float).reshape(-1) for b in bounds)
+    except (TypeError, ValueError):
+        raise ValueError(f"scenario {scenario}: {kind} bounds must be (lo, hi), two sequences of numbers, "
+                         f"got {bounds!r}") from None
+    if lo.shape != hi.shape or not lo.size:
+        raise ValueError(f"scenario {scenario}: {kind} bounds lo and hi must have one length, got {lo.size} "
+                         f"and {hi.size}")
+    if not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi))):
+        raise ValueError(f"scenario {scenario}: {kind} bounds must be finite, got {lo.tolist()} and {hi.tolist()}")
+    bad = np.flatnonzero(lo >= hi)
+    if bad.size:
+        raise ValueError(f"scenario {scenario}: {kind} bound {int(bad[0])} has lo {lo[bad[0]]:g} >= hi {hi[bad[0]]:g}")
+    return lo, hi
+
+
+def _as_box(scenario: str, name: str, region) -> Box:
+    if isinstance(region, Box):
+        return region
+    try:
+        values = [float(v) for v in region]
+    except (TypeError, ValueError):
+        values = []
+    if len(values) != 4:
+        raise ValueError(f"scenario {scenario}: region {name!r} must be a Box or an extent (xmin, xmax, ymin, ymax), "
+                         f"got {region!r}")
+    return Box.from_extent(*values)
 
 
 def free_space(regions: dict[str, Box], hi: tuple[float, float] = (10.0, 10.0)) -> Scenario:
     """The double integrator of scenario 1 (``|v_i| <= 1``, ``|u_i| <= 0.5``) on the map
     ``[0, hi_x] x [0, hi_y]`` with only ``regions`` (targets): the closed-form checks of the HJ engine."""
-    return replace(_either_or(), state_bounds=_bounds([0, 0, -1, -1], [*hi, 1, 1])).with_regions(regions, "free_space")
+    return replace(_either_or().with_regions(regions, "free_space"), state_bounds=_bounds([0, 0, -1, -1], [*hi, 1, 1]))
+
+
+def from_stlpy(benchmark, *, dt: float = 1.0, v_max: float = 1.0, a_max: float = 0.5,
+               name: str | None = None) -> Scenario:
+    """One of stlpy's box benchmarks as a scenario: its regions, its roles and its specification, with
+    windows of ``benchmark.T`` steps read as ``T * dt`` seconds.
+
+    ``ReachAvoid``, ``EitherOr``, ``NarrowPassage``, ``DoorPuzzle`` (its ``N`` doors), ``RandomMultitarget``
+    and ``SteppingStones``. stlpy gives no bounds; these are ours: the map is the field of view stlpy
+    draws the benchmark in (``[0, 10]^2``; ``NarrowPassage`` ``[0, 12]^2``; ``DoorPuzzle`` ``[0, 15] x
+    [0, 10]``), ``|v_i| <= v_max`` and ``|u_i| <= a_max`` (scenario 1's 1 m/s and 0.5 m/s^2 by default).
+    Regions are named ``O1, O2, ...`` (obstacles), ``T1, T2`` (either-or targets), ``G1, G2`` (goals of
+    the narrow passage), ``D1, K1, ...`` (doors and keys), ``T<group>_<j>`` (multitarget groups) and
+    ``S1, S2, ...`` (stepping stones, the last one the target). The spec is the same formula as stlpy's
+    ``GetSpecification()``, checked on stlpy's signal layout ``[p; v; u]`` in ``tests/test_scenarios.py``.
+    """
+    kind = type(benchmark).__name__
+    T = float(benchmark.T) * dt
+    t = _n(T)
+    regions: dict[str, tuple] = {}
+    roles: dict[str, str] = {}
+
+    def add(region: str, extent, role: str) -> str:
+        regions[region], roles[region] = tuple(float(v) for v in extent), role
+        return region
+
+    def avoid(names: list[str]) -> str:
+        return "(" + " & ".join(f"!{n}" for n in names) + ")"
+
+    def any_of(names: list[str]) -> str:
+        return "(" + " | ".join(names) + ")"
+
+    hi = (10.0, 10.0)
+    if kind == "ReachAvoid":
+        add("goal", benchmark.goal_bounds, "goal")
+        add("O", benchmark.obstacle_bounds, "obstacle")
+        text = f"G[0,{t}] !O & F[0,{t}] goal"
+    elif kind == "EitherOr":
+        add("goal", benchmark.goal, "goal")
+        add("T1", benchmark.target_one, "target")
+        add("T2", benchmark.target_two, "target")
+        add("O", benchmark.obstacle, "obstacle")
+        dwell = _n(benchmark.T_dwell * dt)
+        text = (f"F[0,{_n(T - benchmark.T_dwell * dt)}] (G[0,{dwell}] T1 | G[0,{dwell}] T2) & G[0,{t}] !O"
+                f" & F[0,{t}] goal")
+    elif kind == "NarrowPassage":
+        hi = (12.0, 12.0)
+        obstacles = [add(f"O{i + 1}", b, "obstacle") for i, b in enumerate(benchmark.obstacles)]
+        goals = [add(f"G{i + 1}", b, "goal") for i, b in enumerate(benchmark.goals)]
+        text = f"F[0,{t}] {any_of(goals)} & G[0,{t}] {avoid(obstacles)}"
+    elif kind == "DoorPuzzle":
+        hi = (15.0, 10.0)
+        obstacles = [add(f"O{i}", getattr(benchmark, f"obs{i}_bounds"), "obstacle") for i in range(1, 6)]
+        add("goal", benchmark.goal_bounds, "goal")
+        keys = []
+        for i in range(1, benchmark.N + 1):
+            add(f"D{i}", getattr(benchmark, f"door{i}_bounds"), "door")
+            add(f"K{i}", getattr(benchmark, f"key{i}_bounds"), "key")
+            keys.append(f"(!D{i} U[0,{t}] K{i})")
+        text = f"G[0,{t}] {avoid(obstacles)} & {' & '.join(keys)} & F[0,{t}] goal"
+    elif kind == "RandomMultitarget":
+        obstacles = [add(f"O{i + 1}", b, "obstacle") for i, b in enumerate(benchmark.obstacles)]
+        groups = [[add(f"T{g + 1}_{j + 1}", b, "target") for j, b in enumerate(group)]
+                  for g, group in enumerate(benchmark.targets)]
+        text = " & ".join([f"G[0,{t}] {avoid(obstacles)}"] + [f"F[0,{t}] {any_of(group)}" for group in groups])
+    elif kind == "SteppingStones":
+        stones = [add(f"S{i + 1}", b, "road") for i, b in enumerate(benchmark.stones)]
+        roles[stones[-1]] = "goal"
+        text = f"G[0,{t}] {any_of(stones)} & F[0,{t}] {stones[-1]}"
+    else:
+        raise ValueError(f"no scenario for stlpy's {kind}; from_stlpy takes ReachAvoid, EitherOr, NarrowPassage, "
+                         "DoorPuzzle, RandomMultitarget and SteppingStones")
+    return Scenario(
+        name=name or f"stlpy_{kind}", title=f"stlpy's {kind}", regions=regions, roles=roles,
+        state_bounds=_bounds([0, 0, -v_max, -v_max], [*hi, v_max, v_max]),
+        input_bounds=_bounds([-a_max, -a_max], [a_max, a_max]), spec_template=_fixed_spec(text, T),
+        default_T=T, paper_ref="stlpy.benchmarks", notes=f"stlpy's {kind}; windows of {benchmark.T} steps of {dt:g} s",
+    )
+
+
+def _fixed_spec(text: str, T: float):
+    """A spec written for one mission time ``T`` (a benchmark's): asking another is an error."""
+
+    def spec(asked: float) -> str:
+        if abs(asked - T) > 1e-9:
+            raise ValueError(f"this scenario's spec is written for T = {_n(T)} s (the benchmark's); "
+                             f"make the benchmark with another T for {_n(asked)} s")
+        return text
+
+    return spec
 
 
 def either_or_vertical() -> Scenario:
@@ -158,7 +386,7 @@ def either_or_vertical() -> Scenario:
 
 
 def _n(value: float) -> str:
-    return stl.format_number(value)
+    return format_number(value)
 
 
 def _bounds(lo, hi) -> tuple[np.ndarray, np.ndarray]:

@@ -64,17 +64,15 @@ class MovingRegionView:
         self.truth = None  # the TubeFamily behind the button, made on first use
 
     def _map_without_moving(self):
-        import dataclasses
 
         import numpy as np
 
         from .plotting import draw_map
 
         size = self.points * self.pixels
-        others = {k: v for k, v in self.sc.regions.items() if k != self.family.moving}
         fig = plt.figure(figsize=(size / 100, size / 100), dpi=100)
         ax = fig.add_axes((0, 0, 1, 1))
-        draw_map(dataclasses.replace(self.sc, regions=others), ax, labels=True)
+        draw_map(self.sc.without(self.family.moving), ax, labels=True)
         ax.set_axis_off()
         fig.canvas.draw()
         rgb = np.asarray(fig.canvas.buffer_rgba())[..., :3].astype(np.float32)

@@ -29,3 +29,11 @@ def test_how_a_spec_is_solved_runs():
     for code in blocks("How a spec is solved"):
         exec(compile(code, "README.md", "exec"), namespace)
     assert namespace["tube"].values.shape[0] > 1
+
+
+def test_your_own_map_and_spec_runs():
+    namespace: dict = {}
+    for code in blocks("Your own map and spec"):
+        exec(compile(code, "README.md", "exec"), namespace)
+    assert namespace["tube"].value(namespace["start"]) < 0
+    assert namespace["plan"].feasible and namespace["run"].success and namespace["run"].rho >= 0

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from stlreach_lite import plotting, scenarios, stl
+from stlreach_lite.regions import Box
 
 
 @pytest.mark.parametrize("name", scenarios.NAMES)
@@ -105,3 +106,67 @@ def test_grown_regions_keep_their_centre_and_refuse_bad_margins():
         sc.grown({"P": 1.0})
     with pytest.raises(ValueError, match="finite number of metres >= 0"):
         sc.grown({"O": -0.5})
+
+
+CORRIDOR = dict(name="corridor", title="A corridor", regions={"A": (1, 2, 1, 2), "wall": (4, 5, 0, 6),
+                                                             "goal": Box.from_extent(8, 9, 1, 2)},
+                roles={"A": "target", "wall": "obstacle", "goal": "goal"},
+                state_bounds=([0, 0, -1, -1], [10, 10, 1, 1]), input_bounds=([-0.5, -0.5], [0.5, 0.5]),
+                spec_template="F[0,{T}] A & G[0,{T}] !wall & F[0,{T}] goal", default_T=20)
+
+
+def test_a_scenario_of_your_own_is_built_checked_and_compared_by_content():
+    sc = scenarios.Scenario(**CORRIDOR)
+    assert sc.regions["A"] == Box.from_extent(1, 2, 1, 2)  # an extent becomes a box
+    assert isinstance(sc.state_bounds[0], np.ndarray) and sc.state_bounds[0].dtype == float
+    assert sc.spec_text(15) == "F[0,15] A & G[0,15] !wall & F[0,15] goal"
+    assert sc.spec() == stl.parse("F[0,20] A & G[0,20] !wall & F[0,20] goal", sc.regions)
+    assert np.array_equal(sc.input_limit, [0.5, 0.5])
+    again = scenarios.Scenario(**CORRIDOR)
+    assert sc == again and hash(sc) == hash(again) and len({sc, again}) == 1
+    assert sc != scenarios.Scenario(**{**CORRIDOR, "default_T": 25})
+    assert sc.obstacles_in(sc.spec()) == ["wall"]
+    assert scenarios.get("either_or") == scenarios.get("either_or")
+
+
+@pytest.mark.parametrize(("change", "message"), [
+    ({"roles": {"A": "target", "wall": "obstacle"}}, "no role for goal"),
+    ({"roles": {"A": "target", "wall": "obstacle", "goal": "goal", "B": "key"}}, "roles for unknown regions B"),
+    ({"roles": {"A": "target", "wall": "wall", "goal": "goal"}}, "unknown role"),
+    ({"regions": {"A": (11, 12, 1, 2), "wall": (4, 5, 0, 6), "goal": (8, 9, 1, 2)}}, "'A' .* lies off the map"),
+    ({"regions": {"A": (1, 2, 1), "wall": (4, 5, 0, 6), "goal": (8, 9, 1, 2)}}, "must be a Box or an extent"),
+    ({"dynamics": "unicycle"}, "unknown dynamics 'unicycle'"),
+    ({"spec_template": "F[0,{T}] A & F[0,{T}] B"}, "unknown region 'B'"),
+    ({"spec_template": "F[0,10] A"}, r"must say \{T\}"),
+    ({"input_bounds": ([-0.2, -0.5], [0.5, 0.5])}, "input bounds must be symmetric"),
+    ({"state_bounds": ([0, 0, -1, -1], [10, 0, 1, 1])}, "state bound 1 has lo 0 >= hi 0"),
+    ({"state_bounds": ([0, 0, -1], [10, 10, 1])}, "state is \\(p, v\\) per axis"),
+    ({"input_bounds": ([-0.5], [0.5])}, "2 axes need 2 input bounds"),
+    ({"default_T": -1}, "default_T must be a positive number"),
+])
+def test_a_bad_scenario_gets_a_pointed_error(change, message):
+    with pytest.raises(ValueError, match=message):
+        scenarios.Scenario(**{**CORRIDOR, **change})
+
+
+@pytest.mark.parametrize("which", ["ReachAvoid", "EitherOr", "DoorPuzzle"])
+def test_stlpys_benchmarks_as_scenarios_plan_with_stlpys_own_robustness(which):
+    from stlpy import benchmarks
+
+    from stlreach_lite import milp
+
+    bench, x0 = {"ReachAvoid": (benchmarks.ReachAvoid((7, 8, 8, 9), (3, 5, 4, 6), 15), (1, 1, 0, 0)),
+                 "EitherOr": (benchmarks.EitherOr((7, 8, 8, 9), (1, 2, 6, 7), (7, 8, 4.5, 5.5), (3, 5, 4, 6), 20, 5),
+                              (2, 2, 0, 0)),
+                 "DoorPuzzle": (benchmarks.DoorPuzzle(20, 1), (6, 5, 0, 0))}[which]
+    sc = scenarios.from_stlpy(bench)
+    assert sc.default_T == bench.T and set(sc.obstacles_in(sc.spec())) == {n for n, r in sc.roles.items()
+                                                                            if r == "obstacle"}
+    plan = milp.plan(sc, sc.spec(), x0=x0, dt=1.0)
+    assert plan.feasible and plan.rho > 0
+    # stlpy's formula on stlpy's signal layout [p; v; u] (the last input, after the horizon, zero)
+    y = np.vstack([plan.states.T, np.hstack([plan.inputs.T, np.zeros((2, 1))])])
+    stlpy_rho = float(bench.GetSpecification().robustness(y, 0)[0])
+    assert stlpy_rho >= plan.rho - 1e-6  # ours also keeps out between samples and can brake in the map
+    with pytest.raises(ValueError, match="written for T = "):
+        sc.spec(bench.T + 1)
