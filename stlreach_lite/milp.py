@@ -118,8 +118,8 @@ class Plan:
 
     def clearance(self, sc: Scenario, substeps: int = 20) -> float:
         """The least L-infinity distance of the continuous trajectory (``substeps`` points per step) to
-        the scenario's obstacles the spec names (``+inf`` if none); negative inside one."""
-        names = sc.obstacles_in(stl.parse(self.spec, sc.regions))
+        the scenario's obstacles (``+inf`` if none); negative inside one."""
+        names = sc.obstacles
         if not names:
             return math.inf
         times = np.linspace(0.0, self.times[-1], (len(self.states) - 1) * substeps + 1)

@@ -341,7 +341,7 @@ def simulate(sc: Scenario, plan, obstacles: Mapping[str, Motion] | None = None, 
         raise ValueError(f"there is no plan to track: the MILP returned {plan.status}")
     spec = stl.parse(plan.spec, sc.regions)
     obstacles = dict(obstacles or {})
-    names = sc.obstacles_in(spec)
+    names = sc.obstacles
     for name in obstacles:
         if name not in names:
             raise ValueError(f"{name!r} is not an obstacle of the spec; its obstacles are {', '.join(names) or 'none'}")

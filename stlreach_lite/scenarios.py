@@ -160,10 +160,11 @@ class Scenario:
         T = self.default_T if T is None else float(T)
         return stl.parse(self.spec_text(T), self.regions)
 
-    def obstacles_in(self, spec: stl.Formula) -> list[str]:
-        """The regions of role ``obstacle`` that ``spec`` names, in the scenario's order."""
-        named = spec.regions()
-        return [name for name, role in self.roles.items() if role == "obstacle" and name in named]
+    @property
+    def obstacles(self) -> list[str]:
+        """The regions of role ``obstacle``, in the scenario's order: what the MPC's barriers keep out of
+        and a plan's clearance is measured to, whether or not the spec names them."""
+        return [name for name, role in self.roles.items() if role == "obstacle"]
 
     def in_bounds(self, x) -> np.ndarray:
         x = np.asarray(x, dtype=float)

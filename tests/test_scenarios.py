@@ -125,7 +125,7 @@ def test_a_scenario_of_your_own_is_built_checked_and_compared_by_content():
     again = scenarios.Scenario(**CORRIDOR)
     assert sc == again and hash(sc) == hash(again) and len({sc, again}) == 1
     assert sc != scenarios.Scenario(**{**CORRIDOR, "default_T": 25})
-    assert sc.obstacles_in(sc.spec()) == ["wall"]
+    assert sc.obstacles == ["wall"]
     assert scenarios.get("either_or") == scenarios.get("either_or")
 
 
@@ -160,8 +160,7 @@ def test_stlpys_benchmarks_as_scenarios_plan_with_stlpys_own_robustness(which):
                               (2, 2, 0, 0)),
                  "DoorPuzzle": (benchmarks.DoorPuzzle(20, 1), (6, 5, 0, 0))}[which]
     sc = scenarios.from_stlpy(bench)
-    assert sc.default_T == bench.T and set(sc.obstacles_in(sc.spec())) == {n for n, r in sc.roles.items()
-                                                                            if r == "obstacle"}
+    assert sc.default_T == bench.T and set(sc.obstacles) <= set(sc.spec().regions())
     plan = milp.plan(sc, sc.spec(), x0=x0, dt=1.0)
     assert plan.feasible and plan.rho > 0
     # stlpy's formula on stlpy's signal layout [p; v; u] (the last input, after the horizon, zero)
