@@ -1,11 +1,20 @@
 """stlpy's benchmarks as scenarios (:func:`stlreach_lite.scenarios.from_stlpy`): does the HJ engine's BRT
 agree with the MILP on which rest states can meet the spec, and does every plan meet stlpy's own formula?
 
-For ``NarrowPassage`` and a seeded ``RandomMultitarget``: the BRT at rest (t = 0) on the engine's grid,
-then 12 *clear* rest states (6 with ``h <= -0.5``, 6 with ``h >= 0.5``, spread over the map; inside no
-region) each planned by the MILP (dt = 1 s, 20 s time limit a state). A state agrees when the MILP finds a
-plan exactly where the BRT says feasible. Every plan found is evaluated with stlpy's ``GetSpecification().robustness``
-on stlpy's signal layout ``[p; v; u]``.
+For ``NarrowPassage`` and a seeded ``RandomMultitarget``, both at T = 10 steps of 1 s (at stlpy's usual
+25 and 20 every clear rest state on the map is feasible, so there is nothing to disagree on): the BRT
+at rest (t = 0) on the engine's grid, then 12 *clear* rest states (6 with ``h <= -0.5``, 6 with
+``h >= 0.5``, spread over the map, more than a grid cell from every region) each planned by the MILP
+(dt = 1 s, 20 s time limit a state). A state agrees when the MILP finds a plan exactly where the BRT
+says feasible. Every plan found is evaluated with stlpy's ``GetSpecification().robustness`` on stlpy's
+signal layout ``[p; v; u]``.
+
+Measured (fast fidelity, 2 cores): NarrowPassage 6 of 7 clear states agree, 7 plans, least stlpy
+robustness +0.188. The one disagreement, (4.06, 3.29), is the narrow passage itself: its plan runs
+through the 0.5 m gap between O1 and O2 with robustness 0.19, and at the fast grid (0.39 m cells)
+the half-cell inflation of both walls closes the gap. RandomMultitarget (seed 1) has no clear state
+at all: its targets are 1 m wide, so no value is below -0.5, and no infeasible state lies a cell
+clear of its obstacles.
 
     .venv/bin/python benchmarks/bench_stlpy.py            # the fast fidelity (a few minutes on 2 cores)
     .venv/bin/python benchmarks/bench_stlpy.py paper
@@ -24,12 +33,15 @@ import numpy as np
 
 def clear_states(sc, tube, count: int = 6, margin: float = 0.5, seed: int = 0) -> np.ndarray:
     """``count`` rest states with ``h <= -margin`` and ``count`` with ``h >= margin`` at t = 0, drawn from
-    the grid's positions inside the map and outside every region (seeded)."""
+    the grid's positions inside the map and more than a cell from every region (seeded): next to a
+    keep-out region the grid's ``h`` is large because the region is inflated, not because the state is
+    far from the boundary."""
     px, py = tube.axes[0], tube.axes[1]
     lo, hi = sc.state_bounds
     points = np.array([(x, y, 0.0, 0.0) for x in px for y in py
                        if lo[0] < x < hi[0] and lo[1] < y < hi[1]])
-    outside = np.all([box.value(points[:, :2]) > 0 for box in sc.regions.values()], axis=0)
+    cell = max(px[1] - px[0], py[1] - py[0])  # keep-outs are inflated by half a cell and interpolated over one
+    outside = np.all([box.value(points[:, :2]) > cell for box in sc.regions.values()], axis=0)
     points = points[outside]
     h = tube.value(points, t=0.0)
     rng = np.random.default_rng(seed)
@@ -47,7 +59,7 @@ def run(fidelity: str) -> None:
     from stlreach_lite import milp, reach, report, scenarios
 
     print(f"{fidelity} fidelity, {os.cpu_count()} cores")
-    for bench in (NarrowPassage(25), RandomMultitarget(3, 2, 2, 20, seed=1)):
+    for bench in (NarrowPassage(10), RandomMultitarget(3, 2, 2, 10, seed=1)):
         sc = scenarios.from_stlpy(bench)
         start = time.perf_counter()
         tube = reach.feasible_set(sc, sc.spec())
