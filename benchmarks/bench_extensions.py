@@ -46,7 +46,7 @@ def main(fidelity: str) -> None:
         for scope in ("pending", "own") if has_until else ("pending",):
             options = reach.MRAOptions(until_scope=scope)
             programme = reach.programme(sc, spec, options)
-            n, stages[scope] = len(programme.obligations), programme.mra_plan.stage_solves
+            n, stages[scope] = len(programme.obligations), programme.schedule.stage_solves
             start = time.perf_counter()
             tube = reach.feasible_set(sc, spec, mra_options=options, progress=False)
             seconds = time.perf_counter() - start

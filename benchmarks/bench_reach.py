@@ -115,12 +115,12 @@ def check_convergence() -> None:
     truth = ((tmin <= 4.0) & walls).reshape(inside.shape)
     ours = tube.contains(flat).reshape(inside.shape)
     result = reach.compare_sets(ours, truth, inside)
-    print(f"       convergence, free-space F[0,4] B on grid {grid.describe()}: {result.summary()}")
+    print(f"       convergence, free-space F[0,4] B on grid {grid.describe()}: {result.describe()}")
     # the figures' plane: (p_x, p_y) at rest (odd velocity cell counts put a grid point on v = 0)
     rest = tuple(int(np.argmin(abs(axis))) for axis in grid.axes()[2:])
     plane = (slice(None), slice(None), *rest)
     on_plane = reach.compare_sets(ours[plane], truth[plane], inside[plane], margin_cells=1)
-    print(f"       on the (p_x, p_y) plane at rest, in position cells: {on_plane.summary()}")
+    print(f"       on the (p_x, p_y) plane at rest, in position cells: {on_plane.describe()}")
 
 
 def main(argv: list[str]) -> None:

@@ -157,7 +157,7 @@ ax.set(xlabel="$p$ [m]", ylabel="$v$ [m/s]",
        title="keep $|p| \\leq 2$ for 4 s: blue can, red is the minimal BRT\n(dashed: closed form)")
 plt.show()
 keep_vs_truth = reach.compare_sets(kept[-1] < 0, can_stay, np.abs(V) <= 1, margin_cells=1)
-print("keep stage against the closed form:", keep_vs_truth.summary())
+print("keep stage against the closed form:", keep_vs_truth.describe())
 
 # %% [markdown]
 # The blue set is a band that narrows with speed: a state moving fast toward an edge must start
@@ -290,13 +290,13 @@ def conflict_sets(T: float, b_center: float, progress: bool = True):
 T0, B0 = toy.default_T, 3.0
 sc, grid, inside, in_a, in_b, intersection, truth = conflict_sets(T0, B0)
 comparison = reach.compare_sets(intersection, truth, inside, margin_cells=1)
-print("intersection of the two BRTs:", comparison.summary())
+print("intersection of the two BRTs:", comparison.describe())
 
 # what the engine answers for the conjunction itself: multiple reach-avoid (notebook 03)
 mra_tube = reach.feasible_set(toy, toy.spec(T0))
 mra_set = mra_tube.contains(grid.states().reshape(-1, 2)).reshape(inside.shape)
 mra_comparison = reach.compare_sets(mra_set, truth, inside, margin_cells=2)
-print("the engine's answer, multiple reach-avoid (notebook 03):", mra_comparison.summary())
+print("the engine's answer, multiple reach-avoid (notebook 03):", mra_comparison.describe())
 
 # %%
 def draw_conflict(sc, grid, inside, in_a, in_b, intersection, truth, title=""):

@@ -86,7 +86,7 @@ truth = (closed_form.visit_both_time(states.reshape(-1, 2), toy.regions["A"], to
 truth = truth.reshape(inside.shape)
 union = full.values[0] < 0
 vs_truth = reach.compare_sets(union, truth, inside, margin_cells=2)
-print("MRA against the truth:", vs_truth.summary())
+print("MRA against the truth:", vs_truth.describe())
 
 fig_orderings, axes = plt.subplots(1, 3, figsize=(15, 4.8))
 for ax, (name, value) in zip(axes, full.parts.items()):
@@ -188,7 +188,7 @@ plt.show()
 # $\max(\min_i a_i, c) = \min_i \max(a_i, c)$ and minima commute in the Bellman equation,
 # $W_S = \mathrm{RA}\big(\min_{i \in S} \max(h_i, W_{S \setminus i}),\ C_S\big)$.
 #
-# The lattice below is these tubes for $n = 3$, read from `mra.plan(3, one_per_subset=True)`: a node
+# The lattice below is these tubes for $n = 3$, read from `mra.schedule(3, one_per_subset=True)`: a node
 # per subset, rows by how much is still to do, an edge $S \to S \setminus \{i\}$ per obligation $i$
 # that can come next.
 
@@ -227,7 +227,7 @@ truth3 = closed_form.visit_all_time(states.reshape(-1, 2), list(three.regions.va
 vs_truth3 = {label: reach.compare_sets(tube.values[0] < 0, truth3, inside, margin_cells=1)
              for label, tube in (("one stage per subset", shared), ("full enumeration", enumerated))}
 for label, result in vs_truth3.items():
-    print(f"{label}: {result.summary()}")
+    print(f"{label}: {result.describe()}")
 
 # %% [markdown]
 # The engine solved the counts the lattice predicts. Against the truth, both schemes err in one
@@ -339,7 +339,7 @@ report.save_figure(fig_orderings, "03_mra_orderings")
 report.save_figure(fig_coupling, "03_paper_vs_time_coupled")
 report.save_figure(fig_until, "03_until_scope")
 report.add_row(NOTEBOOK, "Sec. 3.2.1 MRA", "conflict toy: MRA vs brute-force truth",
-               "MRA is exact (claim)", vs_truth.summary().split(";")[0] + f"; worst {vs_truth.worst_cells} cells",
+               "MRA is exact (claim)", vs_truth.describe().split(";")[0] + f"; worst {vs_truth.worst_cells} cells",
                "disagreements only at the boundary, where hj's dissipation rounds kinks")
 report.add_row(NOTEBOOK, "Sec. 3.2.1 MRA", "time-invariant variant vs time-coupled (feasible points)",
                "-", f"{invariant_set[inside].sum()} vs {coupled_set[inside].sum()}",

@@ -152,7 +152,7 @@ for name, (T, paper_baseline, _) in TABLE1.items():
 # %%
 nets = {name: neural.fit(tube) for name, tube in tubes.items()}
 ablation = neural.fit(tubes["either_or"], neural.TrainingSettings(penalty=0.0))
-WHERE = {"trained": "trained here", "cache": "read from the cache", "shipped": "shipped with the package"}
+WHERE = {"computed": "trained here", "cache": "read from the cache", "shipped": "shipped with the package"}
 for name, net in {**nets, "either_or, lambda = 0": ablation}.items():
     focus = f", {net.settings.focus:.0%} of each batch near the set (beyond the paper)" if net.settings.focus else ""
     print(f"{name}: {net.settings.steps} steps{focus}, {net.train_seconds:.1f} s of training; "

@@ -189,8 +189,8 @@ tube1 = reach.feasible_set(sc1, sc1.spec(T1))
 counts1 = by_fidelity(fast={"inside": 8, "outside": 8, "boundary": 8},
                       paper={"inside": 30, "outside": 30, "boundary": 40})
 check1 = montecarlo.brt_check(sc1, sc1.spec(T1), tube1, counts1)
-print(check1.table())
-print(check1.summary())
+print(check1.describe())
+print(check1.describe(brief=True))
 
 # %%
 fig_mc, (ax, zoom) = plt.subplots(1, 2, figsize=(13, 6))
@@ -217,7 +217,7 @@ print(f"the T = {T1:g} s set at rest: {n_pieces} connected piece(s) on the grid,
 # %%
 lattice1 = montecarlo.lattice_check(sc1, sc1.spec(T1), tube1)
 print(f"{len(lattice1.trials)} grid nodes inside the T = {T1:g} s set at rest:")
-print(lattice1.table())
+print(lattice1.describe())
 
 # %% [markdown]
 # **What this shows.** Inside the BRT every state plans and its plan is executed; outside none plans.
@@ -240,7 +240,7 @@ tube2 = reach.feasible_set(sc2, sc2.spec(10))
 counts2 = by_fidelity(fast={"inside": 5, "outside": 5, "boundary": 5},
                       paper={"inside": 20, "outside": 20, "boundary": 20})
 check2 = montecarlo.brt_check(sc2, sc2.spec(10), tube2, counts2)
-print(check2.table())
+print(check2.describe())
 
 # %% [markdown]
 # ## Figs. 2 and 3 right: executed trajectories over the sets
@@ -377,13 +377,13 @@ report.save_figure(fig_mc, "fig1_center_monte_carlo")
 report.save_figure(fig2, "fig2_center_right_brt")
 report.save_figure(fig3, "fig3_right_brt")
 report.add_row(NOTEBOOK, "Fig. 1 centre", f"initial states: inside the BRT succeed, outside fail (T = {T1:g} s)",
-               "all inside succeed, all outside fail", check1.summary(),
+               "all inside succeed, all outside fail", check1.describe(brief=True),
                f"stratified, {len(check1.trials)} states; MILP dt = 1 s, then the MPC with barriers"
                + ("; T = 10 s at the fast fidelity (its grid's T = 8 s set is empty)" if T1 != 8 else ""))
 report.add_row(NOTEBOOK, "Fig. 1 centre", f"every grid node of the T = {T1:g} s set at rest: planned and executed",
                "non-empty set (drawn)", f"{lattice1.count('inside', True, True)} of {len(lattice1.trials)}",
                f"grid {tube1.provenance.grid.describe()}, {tube1.provenance.accuracy} scheme")
-report.add_row(NOTEBOOK, "Monte Carlo, intersection", "BRT vs MILP and MPC, T = 10 s", "-", check2.summary(),
+report.add_row(NOTEBOOK, "Monte Carlo, intersection", "BRT vs MILP and MPC, T = 10 s", "-", check2.describe(brief=True),
                f"stratified, {len(check2.trials)} states (beyond the paper)")
 report.add_row(NOTEBOOK, "Fig. 3 right", "door puzzle executed, plan T = 21 s", "trajectory drawn (T = 20 s)",
                f"MPC with barriers: rho {executed['door_key T = 21'].rho:+.3f}, continuous clearance "
@@ -396,12 +396,12 @@ report.add_row(NOTEBOOK, "MILP", "HiGHS solve seconds over the Monte Carlo (scen
                f"median {np.median(solve_seconds):.2f}, max {solve_seconds.max():.2f}",
                f"models {plans['either_or'].model_size['binaries']} / {plans['intersection'].model_size['binaries']}"
                " binaries")
-assert lattice1.count("inside", True, True) == len(lattice1.trials) > 0, lattice1.table()
+assert lattice1.count("inside", True, True) == len(lattice1.trials) > 0, lattice1.describe()
 # the paper's claim, on the strata where the grid can answer
-assert check1.count("inside", planned=True, executed=True) == check1.count("inside") > 0, check1.table()
+assert check1.count("inside", planned=True, executed=True) == check1.count("inside") > 0, check1.describe()
 for check in (check1, check2):
-    assert check.count("outside", planned=False) == check.count("outside") > 0, check.table()
-assert check2.count("inside", planned=True, executed=True) >= 0.9 * check2.count("inside") > 0, check2.table()
+    assert check.count("outside", planned=False) == check.count("outside") > 0, check.describe()
+assert check2.count("inside", planned=True, executed=True) >= 0.9 * check2.count("inside") > 0, check2.describe()
 for name, plan in plans.items():
     assert plan.feasible and plan.clearance(scenarios.get(name), substeps=100) > 0, (name, plan)
 assert sampled.clearance(door) < 0  # the sampled encoding's plan does cut a corner

@@ -102,6 +102,10 @@ def first_stored(places: list[tuple[str, Path]], read) -> tuple[object | None, s
     return None, None
 
 
+#: Where a tube, plan or network came from: made by this call, read from the cache, or shipped with the
+#: package (``.source``).
+SOURCES = ("computed", "cache", "shipped")
+
 #: What ``use_cache`` means for tubes, plans and networks alike: ``True`` reads and writes,
 #: ``"refresh"`` computes anew and writes, ``False`` neither reads nor writes.
 USE_CACHE = (True, "refresh", False)

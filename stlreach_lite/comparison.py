@@ -26,7 +26,7 @@ class SetComparison:
     def disagreement(self) -> float:
         return (self.false_feasible + self.false_infeasible) / self.points
 
-    def summary(self) -> str:
+    def describe(self) -> str:
         return (f"{self.points} points: truth {self.true_feasible} feasible, ours {self.ours_feasible}; "
                 f"disagree on {self.disagreement:.2%} (false feasible {self.false_feasible}, false infeasible "
                 f"{self.false_infeasible}), at most {self.worst_cells} cell(s) from the true boundary; "

@@ -25,6 +25,7 @@ from .programme import (
     Dwell,
     NaiveConjunctionWarning,
     Programme,
+    ReadAt,
     SetRef,
     Stage,
     Term,
@@ -142,8 +143,8 @@ def _compute_set_value(ctx: Context, node: stl.Formula) -> np.ndarray:
 def mra_record(prog: Programme) -> MRARecord:
     """The record of a programme's MRA: its orderings and stage solves against the other policies'."""
     n = len(prog.obligations)
-    return MRARecord(str(prog.formula), tuple(str(o.formula) for o in prog.obligations), prog.mra_plan.orderings,
-                     prog.mra_plan.stage_solves, solves_with_sharing(n, prog.options.until_scope == "pending"),
+    return MRARecord(str(prog.formula), tuple(str(o.formula) for o in prog.obligations), prog.schedule.orderings,
+                     prog.schedule.stage_solves, solves_with_sharing(n, prog.options.until_scope == "pending"),
                      solves_full_enumeration(n))
 
 
@@ -230,7 +231,7 @@ def _array_term(ctx: Context, term: Term, tubes: dict[str, np.ndarray], span: sl
     if isinstance(source, SetRef):
         return hjsolve.ArrayTerm(invariant_value(ctx, source.formula), term.window)
     tube = tubes[source.node]
-    if source.at == "0":
+    if source.at == ReadAt.START:
         return hjsolve.ArrayTerm(tube[0], term.window)
     return hjsolve.ArrayTerm(tube[span], term.window, over_time=True)
 

@@ -126,7 +126,7 @@ class FamilyReport:
     summary: dict[str, float]
     measured: str  # when and on what machine
 
-    def __str__(self) -> str:
+    def describe(self) -> str:
         head = (f"{'offset':>14} {'IoU':>6} {'IoU near':>8} {'false-safe|inf':>14} {'certified':>10} "
                 f"{'false-unsafe|feas':>17} {'certified':>10}")
         lines = [head]
@@ -141,6 +141,9 @@ class FamilyReport:
                      f"false-unsafe | feasible {s['certified false-unsafe']:.3f}")
         lines.append(f"measured {self.measured}")
         return "\n".join(lines)
+
+    def __str__(self) -> str:
+        return self.describe()
 
 
 @dataclass
@@ -161,7 +164,7 @@ class FamilyNetwork:
     model: object = field(repr=False)
     history: dict[str, list[float]] = field(repr=False)
     train_seconds: float
-    source: str  # "trained", "cache" or "shipped"
+    source: str  # cache.SOURCES: "computed" (trained) here, read from the "cache", or "shipped"
     clip: float
     key: str
     delta: float = 0.0

@@ -36,21 +36,20 @@ ENCODING_REVISION = 2
 
 #: The reference plans drawn in notebook 06 and tracked in notebook 07: scenario -> (T, dt, x0).
 #: The door puzzle takes T = 21 s, not the paper's 20: at dt = 1 s no plan kept out of the walls
-#: between samples can also stop inside the map by T = 20 s (the best margin is -0.047; the paper's
-#: sampled plan cuts wall corners by 0.23 m and reaches the goal at 2 m/s, 0.8 m from the end wall).
+#: between samples can also stop inside the map by T = 20 s (notebook 06 sets the paper's sampled plan
+#: beside it).
 REFERENCE_PLANS = {
     "either_or": (10.0, 1.0, (7.5, 5.0, 0.0, 0.0)),
     "intersection": (10.0, 1.0, (0.0, 1.0, 0.0, 0.0)),
     "door_key": (21.0, 1.0, (6.0, 5.0, 0.0, 0.0)),
 }
-#: A reference plan is the optimum however loaded the machine is: the door puzzle's takes HiGHS about
-#: 40 s on an idle 2-core machine and more than the default 120 s limit beside a test run.
+#: A reference plan is the optimum however loaded the machine is: the door puzzle's can take HiGHS
+#: longer than the default limit beside a test run.
 REFERENCE_TIME_LIMIT = 1800.0
 #: The plans that ship with the package, read when the plan cache has none (maintainers write them with
 #: ``python -m stlreach_lite ship-plans``): ``(scenario, T, dt, x0, plan options)`` each. The reference
 #: plans and, from the door puzzle's reference start, its plan in the paper's sampled encoding at
-#: T = 20 s (notebook 06's comparison): the two door puzzle plans take HiGHS 40-100 s and 15-20 s on
-#: 2 cores, the others about a second.
+#: T = 20 s (notebook 06's comparison); the door puzzle's take HiGHS the longest.
 SHIPPED_PLANS = tuple((name, T, dt, x0, {}) for name, (T, dt, x0) in REFERENCE_PLANS.items()) + (
     ("door_key", 20.0, *REFERENCE_PLANS["door_key"][1:], {"between_samples": False, "brake_inside": False}),)
 SHIPPED_PLANS_DIR = Path(__file__).parent / "pretrained" / "plans"
@@ -79,7 +78,7 @@ class Plan:
     spec: str = ""
     between_samples: bool = False  # keep-outs held on the continuous trajectory (else at the samples)
     brake_inside: bool = False  # every planned state can brake to rest inside the map
-    source: str = "solved"  # solved | cache | shipped (loaded: the seconds are those of the original solve)
+    source: str = "computed"  # cache.SOURCES (loaded: the seconds are those of the original solve)
     question: dict = field(default_factory=dict)  # every input the plan depends on: its cache key's inputs
 
     @property
@@ -89,7 +88,7 @@ class Plan:
     @property
     def from_cache(self) -> bool:
         """Loaded (from the plan cache or the shipped plans), not solved by this call."""
-        return self.source != "solved"
+        return self.source != "computed"
 
     @property
     def times(self) -> np.ndarray | None:

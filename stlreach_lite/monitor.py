@@ -68,11 +68,14 @@ class Timeline:
         hits = np.flatnonzero(~self.feasible)
         return float(self.times[hits[0]]) if hits.size else None
 
-    def __str__(self) -> str:
+    def describe(self) -> str:
         counts = {v: self.verdicts.count(v) for v in ("certified", "feasible", "infeasible")}
         first = self.first_infeasible
         return (f"{len(self.times)} samples: " + ", ".join(f"{n} {v}" for v, n in counts.items())
                 + (f"; infeasible from t = {first:.1f} s" if first is not None else "; never infeasible"))
+
+    def __str__(self) -> str:
+        return self.describe()
 
 
 def goal_stage_spec(T: float) -> str:

@@ -104,8 +104,14 @@ class BRTCheck:
         return sum(t.stratum == stratum and (planned is None or t.planned == planned)
                    and (executed is None or t.executed == executed) for t in self.trials)
 
-    def table(self) -> str:
-        """BRT stratum x MILP x MPC execution, one row per stratum."""
+    def describe(self, brief: bool = False) -> str:
+        """BRT stratum x MILP x MPC execution, one row per stratum; ``brief``: one line for the report,
+        the paper's two claims counted on their own strata."""
+        if brief:
+            return (f"inside: {self.count('inside', True, True)} of {self.count('inside')} planned and executed; "
+                    f"outside: {self.count('outside', False)} of {self.count('outside')} without plan; "
+                    f"boundary (within the grid's error): {self.count('boundary', True, True)} of "
+                    f"{self.count('boundary')} executed")
         head = (f"{'BRT':>9} | {'states':>6} | {'MILP plans':>10} | {'no plan':>7} | {'executed, satisfied':>19}"
                 " | failed")
         rows = [head, "-" * len(head)]
@@ -118,13 +124,6 @@ class BRTCheck:
         if self.shortfall:
             rows.append("fewer states than asked: " + ", ".join(f"{s} {k} short" for s, k in self.shortfall.items()))
         return "\n".join(rows)
-
-    def summary(self) -> str:
-        """One line for the report: the paper's two claims, counted on their own strata."""
-        return (f"inside: {self.count('inside', True, True)} of {self.count('inside')} planned and executed; "
-                f"outside: {self.count('outside', False)} of {self.count('outside')} without plan; "
-                f"boundary (within the grid's error): {self.count('boundary', True, True)} of "
-                f"{self.count('boundary')} executed")
 
 
 def brt_check(sc: Scenario, spec: stl.Formula | str, tube: Tube, counts: dict[str, int], *, seed: int = 0,

@@ -107,7 +107,7 @@ class PlannedUnion:
 
 
 @dataclass(frozen=True)
-class MRAPlan:
+class MRASchedule:
     n: int
     share_suffixes: bool
     one_per_subset: bool
@@ -131,7 +131,7 @@ def subset_name(subset: frozenset[int]) -> str:
     return "W{" + ",".join(str(i + 1) for i in sorted(subset)) + "}" if subset else "keep"
 
 
-def plan(n: int, share_suffixes: bool = True, one_per_subset: bool = False) -> MRAPlan:
+def schedule(n: int, share_suffixes: bool = True, one_per_subset: bool = False) -> MRASchedule:
     """The stages of ``n`` reach obligations, each ordering a chain of stages ending in ``keep`` (the
     tube that must hold once every obligation is done). ``one_per_subset`` (with ``share_suffixes``,
     for stages of a subset that share their constraint) merges the stages of each subset into one."""
@@ -155,7 +155,7 @@ def plan(n: int, share_suffixes: bool = True, one_per_subset: bool = False) -> M
                     if subset == everything:
                         firsts[reach.obligation] = name
                 steps.append(PlannedUnion(subset_name(subset), tuple(members)))
-        return MRAPlan(n, True, one_per_subset, tuple(steps), subset_name(everything), firsts, {})
+        return MRASchedule(n, True, one_per_subset, tuple(steps), subset_name(everything), firsts, {})
     chains = {}
     for order in itertools.permutations(range(n)):
         then = "keep"
@@ -166,4 +166,4 @@ def plan(n: int, share_suffixes: bool = True, one_per_subset: bool = False) -> M
             then = name
         chains[order] = then
     steps.append(PlannedUnion("W{" + ",".join(str(i + 1) for i in range(n)) + "}", tuple(chains.values())))
-    return MRAPlan(n, False, False, tuple(steps), steps[-1].name, {}, chains)
+    return MRASchedule(n, False, False, tuple(steps), steps[-1].name, {}, chains)

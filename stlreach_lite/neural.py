@@ -189,7 +189,7 @@ class ValueNetwork:
     model: object = field(repr=False)
     history: dict[str, list[float]]
     train_seconds: float
-    source: str  # "trained" here, read from the "cache", or "shipped" with the package
+    source: str  # cache.SOURCES: "computed" (trained) here, read from the "cache", or "shipped"
     clip: float
     delta: float = 0.0
     calibration: dict[str, float] = field(default_factory=dict)
@@ -198,7 +198,7 @@ class ValueNetwork:
 
     @property
     def from_cache(self) -> bool:
-        return self.source != "trained"
+        return self.source != "computed"
 
     # ---- inference -------------------------------------------------------------------------
     @property
@@ -291,12 +291,12 @@ def inside_points(tube) -> np.ndarray:
 
 def load_stored(places: list[tuple[str, Path]]) -> tuple[dict | None, str]:
     """The first stored network of ``places`` (``(source, path)``: the cache, then the package) and its
-    source (:func:`stlreach_lite.cache.first_stored`); ``(None, "trained")`` if there is none."""
+    source (:func:`stlreach_lite.cache.first_stored`); ``(None, "computed")`` if there is none (it is trained)."""
     import torch
 
     saved, source = cache.first_stored(places, lambda path: torch.load(path, weights_only=True,
                                                                       map_location=device()))
-    return saved, source or "trained"
+    return saved, source or "computed"
 
 
 def replace_shipped(folder: Path, path: Path, identity, of) -> None:
@@ -384,7 +384,7 @@ def fit(tube, settings: TrainingSettings | None = None, *, progress: bool = True
         net.delta, net.calibration, net._report = _stored_measurements(saved)
     else:
         _calibrate(net)
-    if write and source == "trained":  # after calibrating: the entry records the margin
+    if write and source == "computed":  # after calibrating: the entry records the margin
         _save_weights(net, path)
     return net
 

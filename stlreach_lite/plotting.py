@@ -235,7 +235,7 @@ _OBLIGATION_COLOURS = ("tab:blue", "tab:orange", "tab:green", "tab:purple", "tab
 
 def draw_mra_lattice(n: int = 3, ax=None, names=None):
     r"""The lattice of pending-obligation subsets of multiple reach-avoid with ``n`` obligations, read
-    from :func:`stlreach_lite.mra.plan`: a node per subset :math:`S` of obligations still to do (its
+    from :func:`stlreach_lite.mra.schedule`: a node per subset :math:`S` of obligations still to do (its
     tube :math:`W_S`; the empty set is ``keep``), rows by :math:`|S|`, an edge :math:`S \to S
     \setminus \{i\}` per obligation :math:`i \in S` ("reach :math:`i` first, then end in
     :math:`W_{S \setminus i}`"), coloured by :math:`i`. Each scheme's stage solves are counted on it:
@@ -249,9 +249,9 @@ def draw_mra_lattice(n: int = 3, ax=None, names=None):
     names = list(names) if names is not None else [f"o{i + 1}" for i in range(n)]
     if len(names) != n:
         raise ValueError(f"need {n} names, got {len(names)}")
-    per_subset = mra.plan(n, one_per_subset=True)
-    per_edge = mra.plan(n).stage_solves
-    enumeration = mra.plan(n, share_suffixes=False).stage_solves
+    per_subset = mra.schedule(n, one_per_subset=True)
+    per_edge = mra.schedule(n).stage_solves
+    enumeration = mra.schedule(n, share_suffixes=False).stage_solves
     stages = [s for s in per_subset.steps if isinstance(s, mra.PlannedStage)]
     rows: dict[int, list] = {}
     for stage in stages:

@@ -40,6 +40,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass, field
+from enum import StrEnum
 
 from . import mra, stl
 from .mra import MRAOptions
@@ -64,12 +65,21 @@ class SetRef:
         return str(self.formula)
 
 
+class ReadAt(StrEnum):
+    """When a stage reads an earlier node's tube: at its own time ``t``, at time 0, or (a dwell target)
+    where the dwell that began at ``s`` ends, ``s + d``."""
+
+    SAME_TIME = "t"
+    START = "0"
+    DWELL_END = "s + d"
+
+
 @dataclass(frozen=True)
 class TubeRead:
-    """An earlier node's tube, read at the same time ``t`` (``at="t"``) or at time 0 (``at="0"``)."""
+    """An earlier node's tube, read at a time :class:`ReadAt` says."""
 
     node: str
-    at: str = "t"
+    at: ReadAt = ReadAt.SAME_TIME
 
     def __str__(self) -> str:
         return f"{self.node}({self.at})"
@@ -120,7 +130,7 @@ class Reach:
     def reads(self) -> tuple[TubeRead, ...]:
         found = [t.source for t in self.targets if isinstance(t.source, TubeRead)]
         if self.dwell is not None:
-            found.append(TubeRead(self.dwell.then, "s + d"))
+            found.append(TubeRead(self.dwell.then, ReadAt.DWELL_END))
         return tuple(found)
 
     def __str__(self) -> str:
@@ -216,7 +226,7 @@ class Programme:
     state_parts: tuple[SetRef, ...] = ()
     obligations: tuple[Obligation, ...] = ()
     options: MRAOptions = field(default_factory=MRAOptions)
-    mra_plan: mra.MRAPlan | None = None
+    schedule: mra.MRASchedule | None = None
     #: label -> node whose time-0 value is kept beside the result, where the plan has one node per
     #: ordering or first obligation ("order A -> B", "first F[0,10] goal")
     named: dict[str, str] = field(default_factory=dict)
@@ -247,7 +257,7 @@ class Programme:
         lines = [f"programme of {self.formula} over [0, {self.horizon:g}] s"]
         if self.obligations:
             names = "; ".join(f"o{i + 1} = {o.formula}" for i, o in enumerate(self.obligations))
-            p = self.mra_plan
+            p = self.schedule
             how = ("one stage per subset" if p.one_per_subset else
                    "suffix sharing" if p.share_suffixes else "full enumeration")
             lines.append(f"MRA over {len(self.obligations)} obligations ({names}): {p.orderings} orderings, "
@@ -357,33 +367,33 @@ def compile_formula(formula: stl.Formula, options: MRAOptions | None = None) -> 
     nodes: list[Stage | Union] = []
     parts: list[str] = []
     named: dict[str, str] = {}
-    plan = None
+    schedule = None
     if obligations:
-        plan = mra.plan(len(obligations), options.share_suffixes, one_per_subset=shares_constraints(options))
+        schedule = mra.schedule(len(obligations), options.share_suffixes, one_per_subset=shares_constraints(options))
         active = {"keep": horizon}
-        for step in plan.steps:
+        for step in schedule.steps:
             if isinstance(step, mra.PlannedUnion):
                 planned = Union(step.name, step.members, max(active[m] for m in step.members))
             else:
                 planned = _mra_stage(step, obligations, always, options, active, horizon)
             active[planned.name] = planned.active_until
             nodes.append(planned)
-        parts.append(plan.result)
-        for order, stage_name in plan.orderings_by_stage.items():
+        parts.append(schedule.result)
+        for order, stage_name in schedule.orderings_by_stage.items():
             named["order " + " -> ".join(str(obligations[i].formula) for i in order)] = stage_name
-        for first, stage_name in plan.firsts.items():
+        for first, stage_name in schedule.firsts.items():
             named[f"first {obligations[first].formula}"] = stage_name
     elif keep is not None:
         parts.append("keep")
     keep, nodes = _with_needed_times(keep, nodes, set(parts) | set(named.values()))
     return Programme(formula=node, horizon=horizon, edges=tuple(edges), keep=keep, nodes=tuple(nodes),
                      parts=tuple(parts), separate=tuple(separate), state_parts=tuple(state_parts),
-                     obligations=tuple(obligations), options=options, mra_plan=plan, named=named)
+                     obligations=tuple(obligations), options=options, schedule=schedule, named=named)
 
 
 def shares_constraints(options: MRAOptions) -> bool:
     """Whether the stages of one subset of pending obligations share their constraint (and so merge
-    into one stage, :func:`stlreach_lite.mra.plan`'s ``one_per_subset``): every pending until's
+    into one stage, :func:`stlreach_lite.mra.schedule`'s ``one_per_subset``): every pending until's
     constraint holds in each of them."""
     return options.share_suffixes and options.until_scope == "pending"
 
@@ -405,12 +415,13 @@ def _reach(o: Obligation, planned: mra.PlannedReach, options: MRAOptions, active
            horizon: float) -> Reach:
     i, then = planned.obligation, planned.then
     if not options.time_coupling:
-        return Reach(i, (Term(o.target, o.window), Term(TubeRead(then, "0"), o.window)), o.window[1])
+        return Reach(i, (Term(o.target, o.window), Term(TubeRead(then, ReadAt.START), o.window)), o.window[1])
     if o.dwells is not None:
         # the dwell target exists at arrival times s with s + d within the horizon
         until = min(o.window[1], horizon - min(max(g.b for g in conj) for conj in o.dwells))
         return Reach(i, (), until, dwell=Dwell(o.dwells, o.window, then))
-    return Reach(i, (Term(o.target, o.window), Term(TubeRead(then, "t"), o.window)), min(o.window[1], active[then]))
+    target = (Term(o.target, o.window), Term(TubeRead(then, ReadAt.SAME_TIME), o.window))
+    return Reach(i, target, min(o.window[1], active[then]))
 
 
 def _with_needed_times(keep: Stage | None, nodes: list[Stage | Union], results: set[str]):
@@ -424,7 +435,7 @@ def _with_needed_times(keep: Stage | None, nodes: list[Stage | Union], results: 
             continue
         for term in node.terms:
             if isinstance(term.source, TubeRead):
-                at = 0.0 if term.source.at == "0" else start
+                at = 0.0 if term.source.at == ReadAt.START else start
                 needed[term.source.node] = min(needed.get(term.source.node, math.inf), at)
         for dwell in (reach.dwell for reach in node.reaches if reach.dwell is not None):
             shortest = min(dwell.duration(conj) for conj in dwell.disjuncts)

@@ -30,7 +30,7 @@ class SetReport:
     calibration: dict[str, float]
     timings: dict[str, float]
 
-    def __str__(self) -> str:
+    def describe(self) -> str:
         columns = list(self.metrics)
         lines = [f"{'':>26} " + " ".join(f"{c:>14}" for c in columns)]
         for name in self.metrics["grid"]:
@@ -42,6 +42,9 @@ class SetReport:
                      f"{c['feasible_kept']:.1%} of the grid's feasible points")
         lines.append(", ".join(f"{k} {v:.2f} s" for k, v in self.timings.items()))
         return "\n".join(lines)
+
+    def __str__(self) -> str:
+        return self.describe()
 
 
 def classification(truth: np.ndarray, predicted: np.ndarray, clip: float = np.inf) -> dict[str, float]:

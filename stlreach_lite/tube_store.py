@@ -134,7 +134,7 @@ def _from_longer_horizon(ctx: Context, formula: stl.Formula, horizon: float):
         ctx.solves.append(SolveRecord(f"{formula} ({ctx.read_from[str(formula)]})", 0.0, 0, cached=True))
         # the nested programmes' records as stored; this programme's own is rebuilt for this horizon
         ctx.mra_log.extend(m for m in _stored_mra_log(hit) if m.spec != str(source.nnf()))
-        if prog.mra_plan is not None:
+        if prog.schedule is not None:
             ctx.mra_log.append(mra_record(prog))
         return times, hit["values"][from_offset], {}
     return None

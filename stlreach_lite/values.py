@@ -27,9 +27,9 @@ from .tube import BIG
 #: so that the zero level is a ramp, not a jump), the value is at least this share of the map's
 #: shorter side. Where two walls meet (stlpy's door overlaps the walls beside it by 0.01 m) the
 #: ``max`` of their distances is only a few centimetres deep along the seam, and over a long horizon
-#: the scheme's dissipation, about ``|v| dx / 2`` in the positions, wears such small positive values
-#: down: states behind a door closed for good became feasible (``tests/test_reach.py``). The sign,
-#: hence every set, is unchanged.
+#: the scheme's dissipation, about ``|v| dx / 2`` in the positions, would wear such small positive
+#: values down and open the seam (``tests/test_reach.py`` keeps a closed door closed). The sign, hence
+#: every set, is unchanged.
 KEEP_OUT_FLOOR = 0.1
 
 

@@ -25,7 +25,7 @@ def toy(private_cache):
 
 def test_family_trains_caches_and_answers_per_offset(toy):
     sc, net = toy
-    assert net.source == "trained" and len(net.offsets) == 4
+    assert net.source == "computed" and len(net.offsets) == 4
     again = families.fit(sc, 3.0, moving="A", spec="F[0,3] A", family=TINY, progress=False)
     assert again.source == "cache" and again.delta == net.delta
     x = np.array([[-3.0, 0.0], [3.0, 0.0], [-3.0, 0.0]])

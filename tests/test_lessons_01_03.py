@@ -51,7 +51,7 @@ def test_the_lattice_has_a_node_per_subset_and_an_edge_per_obligation_and_subset
     ax = plotting.draw_mra_lattice(n)
     nodes = [t for t in ax.texts if t.get_text() and not t.get_text().startswith("stage solves")]
     assert len(nodes) == 2**n  # the non-empty subsets and keep
-    assert len(ax.get_lines()) == mra.plan(n).stage_solves == mra.solves_with_sharing(n)
+    assert len(ax.get_lines()) == mra.schedule(n).stage_solves == mra.solves_with_sharing(n)
     labels = [t.get_text() for t in ax.get_legend().get_texts()]
     assert labels == [f"reach o{i + 1} first" for i in range(n)]  # each with its coloured edges
     counts = next(t.get_text() for t in ax.texts if t.get_text().startswith("stage solves"))

@@ -237,7 +237,7 @@ def test_plans_are_cached_by_every_input(tmp_path, monkeypatch):
     spec = EITHER_OR.spec(10)
     first = milp.plan(EITHER_OR, spec, x0=X_IN_T2)
     again = milp.plan(EITHER_OR, spec, x0=X_IN_T2)
-    assert first.source == "solved" and again.source == "cache"
+    assert first.source == "computed" and again.source == "cache"
     assert np.array_equal(first.states, again.states) and again.rho == first.rho
     assert again.solve_seconds == first.solve_seconds  # the original solve's, not a new one
     assert not milp.plan(EITHER_OR, spec, x0=[7.5, 5.0, 0.1, 0.0]).from_cache  # another start, another key

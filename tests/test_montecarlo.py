@@ -41,7 +41,7 @@ def test_inside_states_plan_and_execute_and_the_table_counts_every_trial(tube):
     # far outside (more than a grid cell beyond the zero level) the MILP finds no plan either
     assert check.count("outside", planned=False) == 4
     assert sum(check.confusion().values()) == 11
-    assert "inside |      4 |" in check.table()
+    assert "inside |      4 |" in check.describe()
     with pytest.raises(ValueError, match="unknown strata"):
         montecarlo.stratified_states(tube, {"middle": 3})
 

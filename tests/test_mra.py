@@ -44,7 +44,7 @@ def assert_matches_visit_time(sc, tube, visit_time, T, label):
     wrong = (ours != truth) & inside
     cell = grid.spacing.max()
     result = reach.compare_sets(ours, truth, inside, margin_cells=1)
-    print(f"\n{label}: {result.summary()}; largest |t_true - T| at a disagreement: "
+    print(f"\n{label}: {result.describe()}; largest |t_true - T| at a disagreement: "
           f"{np.abs(truth_time[wrong] - T).max() if wrong.any() else 0:.3f} s (one cell = {cell:.3f} s)")
     assert 0 < result.true_feasible < result.points
     assert np.all(np.abs(truth_time[wrong] - T) <= TOLERANCE_CELLS * cell), "a disagreement far from the boundary"
@@ -127,7 +127,7 @@ def test_one_stage_per_subset_and_full_enumeration_against_the_three_target_trut
         ours = on_grid(sc, tube)[3]
         result = reach.compare_sets(ours, truth, inside, margin_cells=1)
         false_feasible, false_infeasible = ours & ~truth & inside, ~ours & truth & inside
-        print(f"\n{label}: {result.summary()}")
+        print(f"\n{label}: {result.describe()}")
         assert 0 < result.true_feasible < result.points
         # never feasible where the truth is not (beyond a cell); three chained stages of
         # Lax-Friedrichs dissipation lose boundary states, within 3.5 cells of the true boundary

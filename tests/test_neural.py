@@ -57,7 +57,7 @@ def test_shipped_weights_are_read_when_the_cache_has_none(tube, tmp_path, monkey
     # the margin and the report ship with the weights, and measuring them anew gives the same numbers
     assert (shipped.delta, shipped.calibration) == (trained.delta, trained.calibration)
     assert shipped.report().metrics == trained.report().metrics == shipped.report(fresh=True).metrics
-    assert neural.fit(tube, SMALL, progress=False, use_cache=False).source == "trained"
+    assert neural.fit(tube, SMALL, progress=False, use_cache=False).source == "computed"
 
 
 @pytest.mark.parametrize("fidelity", ["fast", "paper"])

@@ -11,7 +11,7 @@ from stlreach_lite.regions import Box
 
 BOXES = {"A": Box.from_extent(1, 2, 1, 2), "B": Box.from_extent(6, 7, 6, 7), "C": Box.from_extent(1, 2, 6, 7),
          "D": Box.from_extent(4, 5, 0, 8), "K": Box.from_extent(7, 8, 1, 2)}
-SC = scenarios.get("conflict").with_regions(BOXES, "programme_toy")
+SC = scenarios.free_space(BOXES)  # compiled only: the map just has to hold the boxes
 
 
 def compiled(text: str, **options):
@@ -37,7 +37,7 @@ def test_two_reach_obligations_give_one_stage_per_subset():
     assert [r.obligation for r in top.reaches] == [0, 1]
     assert targets(top, 1) == ["A", "W{2}(t)"] and targets(top, 2) == ["B", "W{1}(t)"]
     assert stage(prog, "W{1}").reads == (TubeRead("keep", "t"),)
-    assert prog.mra_plan.stage_solves == mra.solves_with_sharing(2, one_per_subset=True) == 3
+    assert prog.schedule.stage_solves == mra.solves_with_sharing(2, one_per_subset=True) == 3
 
 
 def test_a_stage_per_obligation_full_enumeration_and_the_time_invariant_variant():
@@ -47,9 +47,9 @@ def test_a_stage_per_obligation_full_enumeration_and_the_time_invariant_variant(
     top = next(n for n in per_obligation.nodes if isinstance(n, Union) and n.name == "W{1,2}")
     assert top.members == ("o1|W{1,2}", "o2|W{1,2}")
     assert set(per_obligation.named) == {"first F[0,7] A", "first F[0,7] B"}
-    assert per_obligation.mra_plan.stage_solves == mra.solves_with_sharing(2) == 4
+    assert per_obligation.schedule.stage_solves == mra.solves_with_sharing(2) == 4
     full = compiled("F[0,7] A & F[0,7] B & F[0,7] C", share_suffixes=False)
-    assert full.mra_plan.stage_solves == mra.solves_full_enumeration(3) == 18
+    assert full.schedule.stage_solves == mra.solves_full_enumeration(3) == 18
     assert len(full.named) == 6 and all(label.startswith("order ") for label in full.named)
     invariant = reach.programme(SC, "F[0,7] A & F[0,7] B", reach.TIME_INVARIANT_MRA)
     assert targets(stage(invariant, "o1|W{1,2}"), 1) == ["A", "W{2}(0)"]

@@ -33,7 +33,7 @@ def compare(tube: reach.Tube, sc: Scenario, truth_fn, label: str) -> None:
     truth = truth_fn(states.reshape(-1, states.shape[-1])).reshape(inside.shape)
     ours = tube.contains(states.reshape(-1, states.shape[-1])).reshape(inside.shape)
     result = reach.compare_sets(ours, truth, inside, margin_cells=2)
-    print(f"\n{label}: {result.summary()}")
+    print(f"\n{label}: {result.describe()}")
     assert 0 < result.true_feasible < result.points, "the truth must be a proper subset"
     assert result.far_points > 0.3 * result.points, "too few points away from the boundary to say anything"
     assert result.far_false_feasible == result.far_false_infeasible == 0

@@ -27,9 +27,10 @@ def _stage_solves() -> int:
     """The MRA's stage solves of scenario 3 at T = 20 s, the keep stage not counted."""
     prog = _door_key()
     reach_stages = [s for s in prog.stages if s.reaches]
-    if len(reach_stages) != prog.mra_plan.stage_solves:
-        raise AssertionError(f"{len(reach_stages)} stages with a target, the plan says {prog.mra_plan.stage_solves}")
-    return prog.mra_plan.stage_solves
+    if len(reach_stages) != prog.schedule.stage_solves:
+        raise AssertionError(f"{len(reach_stages)} stages with a target, the schedule says "
+                             f"{prog.schedule.stage_solves}")
+    return prog.schedule.stage_solves
 
 
 register(
