@@ -17,6 +17,7 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import pickle
 import tempfile
 import warnings
 import zipfile
@@ -96,7 +97,8 @@ def first_stored(places: list[tuple[str, Path]], read) -> tuple[object | None, s
             continue
         try:
             return read(path), source
-        except (OSError, ValueError, EOFError, KeyError, RuntimeError, zipfile.BadZipFile) as error:
+        except (OSError, ValueError, EOFError, KeyError, RuntimeError, pickle.UnpicklingError,
+                zipfile.BadZipFile) as error:
             warnings.warn(f"cache entry {path} cannot be read ({type(error).__name__}: {error}); recomputing it",
                           CacheWarning, stacklevel=3)
     return None, None
