@@ -1,4 +1,4 @@
-"""stlpy's benchmarks as scenarios (:func:`stlreach_lite.scenarios.from_stlpy`): does the HJ engine's BRT
+"""stlpy's benchmarks as scenarios (:func:`stlreach_lite.stlpy_scenarios.from_stlpy`): does the HJ engine's BRT
 agree with the MILP on which rest states can meet the spec, and does every plan meet stlpy's own formula?
 
 For ``NarrowPassage`` and a seeded ``RandomMultitarget``, both at T = 10 steps of 1 s (at stlpy's usual
@@ -56,11 +56,11 @@ def run(fidelity: str) -> None:
     os.environ["STLREACH_FIDELITY"] = fidelity
     from stlpy.benchmarks import NarrowPassage, RandomMultitarget
 
-    from stlreach_lite import milp, reach, report, scenarios
+    from stlreach_lite import milp, reach, report, stlpy_scenarios
 
     print(f"{fidelity} fidelity, {os.cpu_count()} cores")
     for bench in (NarrowPassage(10), RandomMultitarget(3, 2, 2, 10, seed=1)):
-        sc = scenarios.from_stlpy(bench)
+        sc = stlpy_scenarios.from_stlpy(bench)
         start = time.perf_counter()
         tube = reach.feasible_set(sc, sc.spec())
         solve = time.perf_counter() - start
@@ -85,7 +85,7 @@ def run(fidelity: str) -> None:
                        f"{name}: clear rest states where BRT and MILP agree / least stlpy robustness of a plan",
                        "-", f"{agree}/{len(states)} / {least}",
                        f"{planned} plans at dt = 1 s, {unproven} states unplanned at the 20 s limit (not proven "
-                       "infeasible); scenarios.from_stlpy; benchmarks/bench_stlpy.py")
+                       "infeasible); stlpy_scenarios.from_stlpy; benchmarks/bench_stlpy.py")
     report.write_report()
 
 

@@ -23,7 +23,8 @@ The modules, by the paper's sections:
 - **3.3.2 MPC**: :mod:`~stlreach_lite.mpc` (tracking with barriers, on CasADi),
   :mod:`~stlreach_lite.barriers` (the discrete-time barrier and what it does on one step),
   :mod:`~stlreach_lite.monitor` (beyond the paper: online feasibility of the rest of the mission).
-- **4 Simulations**: :mod:`~stlreach_lite.scenarios` (the three scenarios and the conflict toy),
+- **4 Simulations**: :mod:`~stlreach_lite.scenarios` (the three scenarios, the conflict toy, a map of your
+  own), :mod:`~stlreach_lite.stlpy_scenarios` (stlpy's benchmarks as scenarios),
   :mod:`~stlreach_lite.montecarlo` (Fig. 1 centre), :mod:`~stlreach_lite.clairvoyant` (could any control
   have avoided the obstacle?).
 - **Ground truth**: :mod:`~stlreach_lite.closed_form` (closed forms the engine is held against),

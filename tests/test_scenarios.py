@@ -153,13 +153,13 @@ def test_a_bad_scenario_gets_a_pointed_error(change, message):
 def test_stlpys_benchmarks_as_scenarios_plan_with_stlpys_own_robustness(which):
     from stlpy import benchmarks
 
-    from stlreach_lite import milp
+    from stlreach_lite import milp, stlpy_scenarios
 
     bench, x0 = {"ReachAvoid": (benchmarks.ReachAvoid((7, 8, 8, 9), (3, 5, 4, 6), 15), (1, 1, 0, 0)),
                  "EitherOr": (benchmarks.EitherOr((7, 8, 8, 9), (1, 2, 6, 7), (7, 8, 4.5, 5.5), (3, 5, 4, 6), 20, 5),
                               (2, 2, 0, 0)),
                  "DoorPuzzle": (benchmarks.DoorPuzzle(20, 1), (6, 5, 0, 0))}[which]
-    sc = scenarios.from_stlpy(bench)
+    sc = stlpy_scenarios.from_stlpy(bench)
     assert sc.default_T == bench.T and set(sc.obstacles) <= set(sc.spec().regions())
     plan = milp.plan(sc, sc.spec(), x0=x0, dt=1.0)
     assert plan.feasible and plan.rho > 0
