@@ -53,3 +53,16 @@ def test_the_lattice_check_takes_every_feasible_node_at_rest(tube):
     assert 0 < len(check.trials) < 30
     assert all(t.value < 0 and np.all(t.state[2:] == 0) for t in check.trials)
     assert check.count("inside", planned=True, executed=True) == len(check.trials)
+
+
+def test_the_monte_carlo_takes_a_map_of_your_own():
+    # the README's map: a target, a wall to get over and a goal; the BRT on a coarse grid
+    sc = scenarios.Scenario("corridor", "Over the wall",
+                            regions={"A": (1, 2, 6, 7), "wall": (4, 5, 0, 6), "goal": (8, 9, 1, 2)},
+                            roles={"A": "target", "wall": "obstacle", "goal": "goal"},
+                            state_bounds=([0, 0, -1, -1], [10, 10, 1, 1]), input_bounds=([-0.5, -0.5], [0.5, 0.5]),
+                            spec_template="F[0,{T}] A & G[0,{T}] !wall & F[0,{T}] goal", default_T=20)
+    own = reach.feasible_set(sc, sc.spec(), grid_points=(21, 21, 9, 9), progress=False)
+    check = montecarlo.brt_check(sc, sc.spec(), own, {"inside": 2, "outside": 1}, progress=False)
+    assert check.count("inside") == 2 and check.count("inside", True, True) == 2  # planned, executed, satisfied
+    assert "inside |      2 |" in check.describe()
