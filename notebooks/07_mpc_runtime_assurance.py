@@ -60,6 +60,7 @@
 
 # %%
 import collections
+import dataclasses
 import os
 
 import ipywidgets as w
@@ -76,6 +77,7 @@ from stlreach_lite import (
     monitor,
     mpc,
     plotting,
+    reach,
     report,
     scenarios,
 )
@@ -513,6 +515,36 @@ assert replay(plan_margin=1.5) == (None, None)  # O grown by 1.5 m closes the wa
 print({c: r for c, r in replayed.items()}, replayed_monitor, sep="\n")
 
 # %% [markdown]
+# ## Your own map and mission
+#
+# Everything above ran on the paper's maps, but every layer takes any map of boxes. A
+# `Scenario` is the regions (boxes, or their extents), a role for each (`obstacle` regions are what the
+# barriers keep out of), the state and input bounds, and the spec with `{T}` for the mission time. It
+# checks what it is given and names what is wrong. Here: visit $A$, get over the wall, reach the goal,
+# never touching the wall. It is verified (the BRT, on a coarse grid for speed), planned (the MILP) and
+# executed (the MPC with barriers) in the same calls as before. Change a box and run it again.
+
+# %%
+own = scenarios.Scenario(
+    "over_the_wall", "Over the wall", regions={"A": (1, 2, 6, 7), "wall": (4, 5, 0, 6), "goal": (8, 9, 1, 2)},
+    roles={"A": "target", "wall": "obstacle", "goal": "goal"},
+    state_bounds=([0, 0, -1, -1], [10, 10, 1, 1]), input_bounds=([-0.5, -0.5], [0.5, 0.5]),
+    spec_template="F[0,{T}] A & G[0,{T}] !wall & F[0,{T}] goal", default_T=20)
+own_start = np.array([1.0, 1.0, 0.0, 0.0])
+own_tube = reach.feasible_set(own, own.spec(), grid_points=(21, 21, 9, 9), progress=False)  # verify
+own_plan = milp.plan(own, own.spec(), x0=own_start)                                           # plan
+own_run = mpc.simulate(own, own_plan, progress=False)                                         # execute
+fig_own, ax = plt.subplots(figsize=(5, 5))
+plotting.draw_map(own, ax)
+plotting.draw_zero_level(ax, own_tube.slice(vx=0, vy=0), label="BRT at rest, T = 20 s", fill=True)
+plotting.draw_trajectory(ax, own_plan.states, label="MILP plan", color="tab:blue", ls="--")
+plotting.draw_trajectory(ax, own_run.states, label="MPC run", color="tab:orange")
+ax.legend(loc="upper right", fontsize=8)
+plt.show()
+print(f"BRT value at the start {own_tube.value(own_start):+.3f}; plan rho {own_plan.rho:+.3f}; "
+      f"run rho {own_run.rho:+.3f}, least clearance to the wall {own_run.min_clearance:+.2f} m")
+
+# %% [markdown]
 # ## Exercises
 #
 # Each exercise cell names what it asks about; replace `...` with your answer and run the cell.
@@ -554,6 +586,18 @@ motion_073 = mpc.Motion((0.5 * np.cos(np.radians(-45)), 0.5 * np.sin(np.radians(
 plan_073 = mpc.RUNTIME_ASSURANCE.plan()  # the paper's plan, margin 0
 answer = ...  # "the controller", "the plan", "no one" or "nothing failed"
 exercises.check("07.3", answer)
+
+# %% [markdown]
+# **07.4 · A shorter mission on your own map.** With the mission time cut to $T = 16$ s, the MILP still
+# plans from `own_start` with a margin $\rho \approx 0.48$. Is the start inside the BRT that the coarse
+# grid of "Your own map and mission" computes for $T = 16$ s? Answer `"yes"` or `"no"`, then look at
+# `own_tube_16.value(own_start)` (the engine reads it from the $T = 20$ s tube, at $t = 4$ s).
+
+# %%
+own_16 = dataclasses.replace(own, default_T=16)
+own_tube_16 = reach.feasible_set(own_16, own_16.spec(), grid_points=(21, 21, 9, 9), progress=False)
+answer = ...  # "yes" or "no"
+exercises.check("07.4", answer)
 
 # %% [markdown]
 # **Going further** (no check: each costs closed-loop runs of a few seconds). Run 07.2's motion on the

@@ -1,5 +1,5 @@
 """Notebook 07's exercises: how cautious a barrier's gamma is, room in the plan for a moving obstacle,
-and whose fault a failure is (the clairvoyant check)."""
+whose fault a failure is (the clairvoyant check), and what a coarse BRT says on a map of one's own."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from .. import barriers, clairvoyant, mpc, scenarios
+from .. import barriers, clairvoyant, mpc, reach, scenarios
 from . import one_of, register
 
 #: the gammas of exercise 07.1
@@ -111,4 +111,29 @@ register(
                 "left no room for the detour, and the plan made around O grown by 1 m, which leaves that room, "
                 "meets the spec.",
     wrong=("the controller", "no one", "nothing failed"),
+)
+
+
+def _own_map_start_in_coarse_brt() -> str:
+    """Whether notebook 07's own map's start (1, 1) at rest is inside the coarse grid's BRT at T = 16 s."""
+    own = scenarios.Scenario(
+        "over_the_wall", "Over the wall", regions={"A": (1, 2, 6, 7), "wall": (4, 5, 0, 6), "goal": (8, 9, 1, 2)},
+        roles={"A": "target", "wall": "obstacle", "goal": "goal"},
+        state_bounds=([0, 0, -1, -1], [10, 10, 1, 1]), input_bounds=([-0.5, -0.5], [0.5, 0.5]),
+        spec_template="F[0,{T}] A & G[0,{T}] !wall & F[0,{T}] goal", default_T=16)
+    tube = reach.feasible_set(own, own.spec(), grid_points=(21, 21, 9, 9), progress=False)
+    return "yes" if tube.value([1.0, 1.0, 0.0, 0.0]) < 0 else "no"
+
+
+register(
+    "07.4", "On notebook 07's own map at T = 16 s, where the MILP plans from (1, 1) with rho about 0.48: is the "
+            "start inside the coarse grid's BRT, 'yes' or 'no'?",
+    key=_own_map_start_in_coarse_brt, compare=one_of("yes", "no"),
+    hint="the grid's BRT is an inner approximation: its boundary lies a cell or two inside the true one. How "
+         "wide is a cell of the 21 x 21 grid on a 10 m map, against the plan's margin of 0.48 m?",
+    explanation="no: the coarse grid gives h = +0.08 at the start, so its BRT leaves it out although the MILP plans "
+                "with margin 0.48. A cell is 0.48 m here, and the scheme's error of a cell or two (notebook 02) is "
+                "as large as the margin. It errs on the safe side: at T = 18 s the start is inside (h = -0.05), and "
+                "a finer grid moves the boundary out towards the truth.",
+    wrong=("yes",),
 )
