@@ -150,14 +150,15 @@ print("feasible share of the map at rest:", {T: round(f, 4) for T, f in fraction
 #
 # How close is the paper grid? The closed form gives more than feasibility here: the *robustness*
 # with which a rest state in $T_2$ meets the $T = 8$ s spec (`closed_form.dwell_then_touch_margin`,
-# which tightens every constraint by $r$) is $r = 0.1$ inside $T_2$, so the true value is $-0.1$:
-# small everywhere in the set, which is what "thin" means. On $T_2$'s $p_y$ axis alone the engine
-# is conservative and moves towards it as the grid is refined (`tests/test_engine_convergence.py`).
-# On the full paper grid its values inside $T_2$ come out up to 0.04 *below* the truth, since $T_2$
-# is only three grid points wide in $p_x$ and WENO5's stencil undershoots there
-# (`benchmarks/bench_convergence.py`, in the report). The sign still holds where it matters: 0.1 s
-# short of the 7.5 s every state needs, no rest state in $T_2$ is called feasible
-# (`benchmarks/bench_dwell_crop.py`, a crop of the map on the same grid lines).
+# which tightens every constraint by $r$) is $r = 0.1$ inside $T_2$, so the true value (minus this
+# robustness) is $-0.1$: small everywhere in the set, which is what "thin" means. In a one-axis
+# computation along $p_y$ through $T_2$ (`tests/test_engine_convergence.py`) the engine's value stays
+# above $-0.1$ (conservative) and approaches it as the grid is refined. On the full paper grid its
+# values inside $T_2$ come out up to 0.04 *below* the truth, on the unsafe side: $T_2$ is only three
+# grid points wide in $p_x$, narrower than WENO5's stencil, and the scheme pulls the values inside it
+# down (`benchmarks/bench_convergence.py`, in the report). The sign still holds where it matters:
+# with 7.4 s to go, 0.1 s short of the 7.5 s every rest state in $T_2$ needs, the paper grid calls
+# none of them feasible (`benchmarks/bench_dwell_crop.py`, a crop of the map on the same grid lines).
 #
 # **Is the $T = 8$ set really empty?** The MILP of notebook 06 is another method, exact at its
 # samples: the input is held constant over each step of $\Delta t$ (a zero-order hold, under which

@@ -518,10 +518,11 @@ print({c: r for c, r in replayed.items()}, replayed_monitor, sep="\n")
 # ## Your own map and mission
 #
 # Everything above ran on the paper's maps, but every layer takes any map of boxes. A
-# `Scenario` is the regions (boxes, or their extents), a role for each (`obstacle` regions are what the
-# barriers keep out of), the state and input bounds, and the spec with `{T}` for the mission time. It
-# checks what it is given and names what is wrong. Here: visit $A$, get over the wall, reach the goal,
-# never touching the wall. It is verified (the BRT, on a coarse grid for speed), planned (the MILP) and
+# `Scenario` is the regions (boxes, or their extents `(x_min, x_max, y_min, y_max)`), a role for each
+# (`obstacle` regions are what the barriers keep out of; `target` and `goal` only set the colour, the
+# spec says what to do with them), the state and input bounds, and the spec with `{T}` for the mission
+# time. It checks what it is given and names what is wrong. Here: visit $A$ and the goal (the spec does
+# not order them), never touching the wall. It is verified (the BRT, on a coarse grid for speed), planned (the MILP) and
 # executed (the MPC with barriers) in the same calls as before. Change a box and run it again.
 
 # %%
@@ -539,10 +540,19 @@ plotting.draw_map(own, ax)
 plotting.draw_zero_level(ax, own_tube.slice(vx=0, vy=0), label="BRT at rest, T = 20 s", fill=True)
 plotting.draw_trajectory(ax, own_plan.states, label="MILP plan", color="tab:blue", ls="--")
 plotting.draw_trajectory(ax, own_run.states, label="MPC run", color="tab:orange")
+ax.plot(*own_start[:2], "k*", ms=10, label="start")
 ax.legend(loc="upper right", fontsize=8)
 plt.show()
 print(f"BRT value at the start {own_tube.value(own_start):+.3f}; plan rho {own_plan.rho:+.3f}; "
       f"run rho {own_run.rho:+.3f}, least clearance to the wall {own_run.min_clearance:+.2f} m")
+
+# %% [markdown]
+# **Reading it.** The filled region is the set of rest states from which the spec can be met in 20 s,
+# as the coarse grid computes it; the start (the star) is inside, its value negative. The plan (dashed)
+# meets the spec with margin $\rho = 0.5$ m; the MPC's run (orange) keeps a little less, since it only
+# tracks the plan, and its least distance to the wall is one of the terms inside that $\rho$. The grid
+# certifies much less than the plan's margin (0.13 against 0.5): the coarse grid gives away about a
+# cell (0.48 m) here. Keep that in mind for 07.4.
 
 # %% [markdown]
 # ## Exercises
@@ -588,10 +598,12 @@ answer = ...  # "the controller", "the plan", "no one" or "nothing failed"
 exercises.check("07.3", answer)
 
 # %% [markdown]
-# **07.4 · A shorter mission on your own map.** With the mission time cut to $T = 16$ s, the MILP still
+# **07.4 · A shorter mission on your own map.** On the map as given (if you changed a box, run that
+# section again with the original boxes first), with the mission time cut to $T = 16$ s, the MILP still
 # plans from `own_start` with a margin $\rho \approx 0.48$. Is the start inside the BRT that the coarse
-# grid of "Your own map and mission" computes for $T = 16$ s? Answer `"yes"` or `"no"`, then look at
-# `own_tube_16.value(own_start)` (the engine reads it from the $T = 20$ s tube, at $t = 4$ s).
+# grid of "Your own map and mission" computes for $T = 16$ s? Predict `"yes"` or `"no"`, then look at
+# `own_tube_16.value(own_start)` (no new solve: every window of this spec starts at 0 and ends at $T$,
+# so the set with 16 s to go is the $T = 20$ s tube read at $t = 4$ s).
 
 # %%
 own_16 = dataclasses.replace(own, default_T=16)

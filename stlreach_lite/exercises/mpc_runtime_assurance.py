@@ -129,11 +129,12 @@ register(
     "07.4", "On notebook 07's own map at T = 16 s, where the MILP plans from (1, 1) with rho about 0.48: is the "
             "start inside the coarse grid's BRT, 'yes' or 'no'?",
     key=_own_map_start_in_coarse_brt, compare=one_of("yes", "no"),
-    hint="the grid's BRT is an inner approximation: its boundary lies a cell or two inside the true one. How "
-         "wide is a cell of the 21 x 21 grid on a 10 m map, against the plan's margin of 0.48 m?",
-    explanation="no: the coarse grid gives h = +0.08 at the start, so its BRT leaves it out although the MILP plans "
-                "with margin 0.48. A cell is 0.48 m here, and the scheme's error of a cell or two (notebook 02) is "
-                "as large as the margin. It errs on the safe side: at T = 18 s the start is inside (h = -0.05), and "
-                "a finer grid moves the boundary out towards the truth.",
+    hint="the grid's BRT is typically an inner approximation: its boundary lies a cell or two inside the true one. "
+         "A cell here is 10 m / 21 = 0.48 m (the grid points are cell centres). Compare a cell or two (0.48-0.95 m) "
+         "with the plan's margin of 0.48 m: can the grid be trusted to keep the start?",
+    explanation="no: the coarse grid's value at the start is +0.08 (positive: outside its BRT), although the MILP "
+                "plans with margin 0.48. A cell is 0.48 m here, and the scheme's error of a cell or two (notebook 04) "
+                "is as large as the margin. It errs on the safe side: at T = 18 s the start is inside (value -0.05), "
+                "and a finer grid generally moves the boundary out, towards the truth.",
     wrong=("yes",),
 )
