@@ -34,19 +34,13 @@ import numpy as np
 
 os.environ.setdefault("STLREACH_FIDELITY", "paper")
 
+from bench_dwell_crop import lattice, truth_margin  # noqa: E402
+
 from stlreach_lite import closed_form, reach, report, scenarios  # noqa: E402
 
 A_MAX, V_MAX, DWELL = 0.5, 1.0, 5.0
 T2_Y, GOAL_Y = (4.5, 5.5), (8.0, 9.0)
-HEIGHTS = np.arange(4.55, 5.5, 0.1)
-COLUMNS = np.arange(7.05, 8.0, 0.1)
-
-
-def truth_margin(x: np.ndarray, y: np.ndarray, horizon: float) -> np.ndarray:
-    """The robustness at rest at ``(x, y)``: the y axis's dwell-then-goal margin, or the distance to T2's
-    x faces (the x axis stays put in the common range ``[7, 8]``), whichever is smaller."""
-    y_margin = closed_form.dwell_then_touch_margin(y, *T2_Y, DWELL, *GOAL_Y, horizon, A_MAX, V_MAX)
-    return np.minimum(y_margin, np.minimum(x - 7.0, 8.0 - x))
+HEIGHTS = np.arange(4.55, 5.5, 0.1)  # the lattice's heights (bench_dwell_crop.lattice), for the p_y axis alone
 
 
 def parse_levels(text: str) -> list[tuple[int, int]]:
@@ -57,9 +51,8 @@ def parse_levels(text: str) -> list[tuple[int, int]]:
 
 def full_map(levels: list[tuple[int, int]]) -> None:
     sc = scenarios.get("either_or")
-    x, y = (a.ravel() for a in np.meshgrid(COLUMNS, HEIGHTS, indexing="ij"))
-    lattice = np.stack([x, y, 0 * x, 0 * x], axis=1)
-    margin = truth_margin(x, y, 8.0)
+    states = lattice()
+    margin = truth_margin(states, 8.0)
     print(f"full map, scheme {reach.ACCURACY['double_integrator']['paper']}, time step "
           f"{reach.TIME_STEP['double_integrator']['paper']} s, {os.cpu_count()} cores")
     print(f"{'grid':>16} {'solve':>8} {'rest T=10':>10} {'rest T=8':>9} {'lattice T=8':>12} {'value - truth':>16}")
@@ -70,7 +63,7 @@ def full_map(levels: list[tuple[int, int]]) -> None:
         seconds = time.perf_counter() - start
         stored = tube10.provenance.cold_seconds
         tube8 = reach.feasible_set(sc, sc.spec(8), grid_points=points)
-        values = tube8.value(lattice)
+        values = tube8.value(states)
         error = values + margin
         solve = f"{stored:.0f} s*" if seconds < 0.5 * (stored or 0) else f"{seconds:.0f} s"
         grid = "x".join(map(str, tube10.values.shape[1:]))

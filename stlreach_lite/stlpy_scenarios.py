@@ -5,14 +5,8 @@
 
 from __future__ import annotations
 
-import numpy as np
-
 from .scenarios import Scenario
 from .stl import format_number
-
-
-def _box_bounds(lo, hi) -> tuple[np.ndarray, np.ndarray]:
-    return np.array(lo, dtype=float), np.array(hi, dtype=float)
 
 
 def from_stlpy(benchmark, *, dt: float = 1.0, v_max: float = 1.0, a_max: float = 0.5,
@@ -87,8 +81,8 @@ def from_stlpy(benchmark, *, dt: float = 1.0, v_max: float = 1.0, a_max: float =
                          "DoorPuzzle, RandomMultitarget and SteppingStones")
     return Scenario(
         name=name or f"stlpy_{kind}", title=f"stlpy's {kind}", regions=regions, roles=roles,
-        state_bounds=_box_bounds([0, 0, -v_max, -v_max], [*hi, v_max, v_max]),
-        input_bounds=_box_bounds([-a_max, -a_max], [a_max, a_max]), spec_template=_fixed_spec(text, T),
+        state_bounds=([0, 0, -v_max, -v_max], [*hi, v_max, v_max]),  # Scenario makes float arrays of them
+        input_bounds=([-a_max, -a_max], [a_max, a_max]), spec_template=_fixed_spec(text, T),
         default_T=T, paper_ref="stlpy.benchmarks", notes=f"stlpy's {kind}; windows of {benchmark.T} steps of {dt:g} s",
     )
 
