@@ -47,7 +47,7 @@ class Context:
     accuracy: str
     time_step: float
     progress: bool
-    use_cache: bool | str  # True: read and write; "refresh": solve anew and write; False: neither
+    use_cache: bool | str  # cache.USE_CACHE, read by the tube store (cache.policy)
     options: MRAOptions = field(default_factory=MRAOptions)
     dwell_pad_cells: int | None = DWELL_PAD_CELLS  # cells around a dwell set in its sub-grid; None: all
     solves: list[SolveRecord] = field(default_factory=list)

@@ -56,7 +56,8 @@ def cached(ctx: Context, what: str, regions: dict, compute, times=None):
     inputs = tube_inputs(ctx, what, regions)
     if times is not None:
         inputs["times"] = np.round(times, 9).tolist()
-    if ctx.use_cache is True:
+    read, write = cache.policy(ctx.use_cache)
+    if read:
         hit = cache.load("tubes", inputs)
         if hit is not None:
             ctx.solves.append(SolveRecord(what, 0.0, 0, cached=True))
@@ -72,7 +73,7 @@ def cached(ctx: Context, what: str, regions: dict, compute, times=None):
     cold = not any(s.cached for s in ctx.solves[solved:])  # nothing inside came from the cache
     if cold:
         ctx.cold_seconds[what] = seconds
-    if ctx.use_cache:
+    if write:
         log = np.array(json.dumps([dataclasses.asdict(m) for m in ctx.mra_log[logged:]]))
         record = {"cold_seconds": np.array(seconds)} if cold else {}
         cache.save("tubes", inputs, {"times": times, "values": values, "mra_log": log, **record,
@@ -89,13 +90,14 @@ def compiled_tube(ctx: Context, formula: stl.Formula):
     programme that enumerates its orderings to show them (``share_suffixes=False``) is always solved."""
     regions = formula.regions()
     horizon = end_anchored_horizon(formula, ctx.options)
-    readable = horizon is not None and ctx.use_cache is True and ctx.options.share_suffixes
+    read, write = cache.policy(ctx.use_cache)
+    readable = horizon is not None and read and ctx.options.share_suffixes
     if readable and not cache.contains("tubes", tube_inputs(ctx, str(formula), regions)):
         read = _from_longer_horizon(ctx, formula, horizon)
         if read is not None:
             return read
     result = cached(ctx, str(formula), regions, lambda: solved_tube(ctx, formula))
-    if horizon is not None and ctx.use_cache:
+    if horizon is not None and write:
         _record_horizon(ctx, formula, horizon)
     return result
 
