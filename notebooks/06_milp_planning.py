@@ -130,21 +130,21 @@ plans = {}
 for name, (T, _, _) in PLANS.items():
     sc = scenarios.get(name)
     plans[name] = milp.reference_plan(name)
-    print(f"{name}, T = {T:g} s: {plans[name]}, continuous clearance {plans[name].clearance(sc):+.3f} m")
+    print(f"{name}, T = {T:g} s: {plans[name]}, continuous clearance {plans[name].clearance():+.3f} m")
 door = scenarios.get("door_key")
 sampled = milp.plan(door, door.spec(20), x0=PLANS["door_key"][2], dt=1.0, between_samples=False, brake_inside=False)
 print(f"door_key, T = 20 s, the paper's sampled encoding: {sampled}, continuous clearance "
-      f"{sampled.clearance(door):+.3f} m")
+      f"{sampled.clearance():+.3f} m")
 
 fig_plans, axes = plt.subplots(1, 3, figsize=(16, 5), gridspec_kw={"width_ratios": [1, 0.6, 1.4]})
 for ax, (name, plan) in zip(axes, plans.items()):
     sc = scenarios.get(name)
     plotting.draw_map(sc, ax)
     draw_plan(ax, plan, color="k", label=f"plan, T = {PLANS[name][0]:g} s: rho {plan.rho:.3f}, "
-              f"clearance {plan.clearance(sc):+.2f} m")
+              f"clearance {plan.clearance():+.2f} m")
     if name == "door_key":
         draw_plan(ax, sampled, color="tab:red", ls="--",
-                  label=f"sampled encoding, T = 20 s: clearance {sampled.clearance(sc):+.2f} m")
+                  label=f"sampled encoding, T = 20 s: clearance {sampled.clearance():+.2f} m")
     ax.legend(loc="lower right", fontsize=7)
 fig_plans.tight_layout()
 plt.show()
@@ -165,7 +165,7 @@ for name, plan in plans.items():
     sc = scenarios.get(name)
     rho_check = stl.robustness(sc.spec(PLANS[name][0]), plan.states, plan.dt)
     print(f"{name}: solver rho {plan.rho:.4f}, robustness at the samples {rho_check:.4f}, "
-          f"continuous clearance {plan.clearance(sc, substeps=100):+.4f} m")
+          f"continuous clearance {plan.clearance(substeps=100):+.4f} m")
 
 # %% [markdown]
 # ## Fig. 1 centre: does the BRT predict what the planner and the controller can do?
@@ -390,7 +390,7 @@ report.add_row(NOTEBOOK, "Fig. 3 right", "door puzzle executed, plan T = 21 s", 
                f"{executed['door_key T = 21'].min_clearance:+.2f} m",
                "at T = 20 s no plan kept out of the walls between samples can stop inside the map (dt = 1 s), "
                f"and the T = 20 s BRT excludes the start (h = {h_start:+.2f}); the sampled encoding's T = 20 s plan "
-               f"has clearance {sampled.clearance(door):+.2f} m")
+               f"has clearance {sampled.clearance():+.2f} m")
 solve_seconds = np.array([t.plan.solve_seconds for c in (check1, check2) for t in c.trials])
 report.add_row(NOTEBOOK, "MILP", "HiGHS solve seconds over the Monte Carlo (scenarios 1 and 2)", "-",
                f"median {np.median(solve_seconds):.2f}, max {solve_seconds.max():.2f}",
@@ -403,7 +403,7 @@ for check in (check1, check2):
     assert check.count("outside", planned=False) == check.count("outside") > 0, check.describe()
 assert check2.count("inside", planned=True, executed=True) >= 0.9 * check2.count("inside") > 0, check2.describe()
 for name, plan in plans.items():
-    assert plan.feasible and plan.clearance(scenarios.get(name), substeps=100) > 0, (name, plan)
-assert sampled.clearance(door) < 0  # the sampled encoding's plan does cut a corner
+    assert plan.feasible and plan.clearance(substeps=100) > 0, (name, plan)
+assert sampled.clearance() < 0  # the sampled encoding's plan does cut a corner
 assert h_start > 0  # and the T = 20 s BRT excludes the door puzzle's start (the text above)
 assert all(run.success for run in executed.values()), executed

@@ -33,6 +33,7 @@ from .neural import (
     target_clip,
     train,
 )
+from .scenarios import Scenario
 from .set_metrics import allowed_violations, calibrated_margin, classification, near_feasible_samples, uniform_samples
 from .tube import accepts_one_state, free_pair, slice_of
 
@@ -152,7 +153,7 @@ class FamilyNetwork:
     feasible, ``< -delta`` certified feasible. ``value(x, t, offset)``: one offset for all states or
     one per state."""
 
-    scenario: str
+    scenario: Scenario  # the map it was trained for
     spec: str
     moving: str
     horizon: float
@@ -207,9 +208,7 @@ class FamilyNetwork:
         if self.stored_report is None or fresh:
             from tqdm.auto import tqdm
 
-            from . import scenarios
-
-            sc = scenarios.get(self.scenario)
+            sc = self.scenario
             rows, far, near = [], [], []
             for c in tqdm(self.family.held_out("test"), desc="report: HJ tubes at held-out offsets",
                           disable=not progress, leave=False):
@@ -305,7 +304,7 @@ def fit(sc, T: float, moving: str = "O", offsets=None, *, spec: str | None = Non
         model.load_state_dict(saved["state_dict"])
         model.eval()
         report = saved.get("report")
-        net = FamilyNetwork(sc.name, spec, moving, float(saved["horizon"]), names, (lo, hi),
+        net = FamilyNetwork(sc, spec, moving, float(saved["horizon"]), names, (lo, hi),
                             tuple(np.array(a) for a in saved["axes"]), family, np.array(saved["offsets"]), model,
                             {k: list(v) for k, v in saved["history"].items()}, float(saved["train_seconds"]), source,
                             float(saved["clip"]), key, float(saved["delta"]), dict(saved["calibration"]),
@@ -333,7 +332,7 @@ def fit(sc, T: float, moving: str = "O", offsets=None, *, spec: str | None = Non
     batch = focused_batches(clipped, [(1, zt[:, None]), (2, zx), (0, zc)], settings)
     history, train_seconds = train(model, batch, settings, f"training h_theta(t, x, c) on {sc.name}", progress)
     del batch, clipped  # the training data, before calibration solves its tubes
-    net = FamilyNetwork(sc.name, spec, moving, float(first.times[-1]), names, (lo, hi), first.axes, family,
+    net = FamilyNetwork(sc, spec, moving, float(first.times[-1]), names, (lo, hi), first.axes, family,
                         lattice, model, history, train_seconds, source, clip, key)
     _calibrate_family(net, sc, progress)
     if write:
@@ -380,7 +379,7 @@ def _save_family(net: FamilyNetwork, path: Path) -> Path:
     saved = {"state_dict": {k: v.cpu() for k, v in net.model.state_dict().items()}, "history": net.history,
              "train_seconds": net.train_seconds, "clip": net.clip, "delta": net.delta,
              "calibration": dict(net.calibration), "horizon": net.horizon,
-             "axes": [[float(a) for a in axis] for axis in net.axes], "scenario": net.scenario, "spec": net.spec,
+             "axes": [[float(a) for a in axis] for axis in net.axes], "scenario": net.scenario.name, "spec": net.spec,
              "moving": net.moving, "offsets": net.offsets.tolist(), "report": report}
     path.parent.mkdir(parents=True, exist_ok=True)
     return cache.write_atomically(path, lambda f: torch.save(saved, f))
@@ -392,7 +391,7 @@ def ship(net: FamilyNetwork) -> Path:
     net.report()
     folder = PRETRAINED_DIR / "family"
     path = _save_family(net, folder / f"{net.key}.pt")
-    replace_shipped(folder, path, (net.scenario, net.spec, net.moving),
+    replace_shipped(folder, path, (net.scenario.name, net.spec, net.moving),
                     lambda saved: (saved["scenario"], saved["spec"], saved["moving"]))
     _save_family(net, cache.cache_dir("networks") / f"family-{net.key}.pt")
     return path

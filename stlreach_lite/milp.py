@@ -80,6 +80,7 @@ class Plan:
     brake_inside: bool = False  # every planned state can brake to rest inside the map
     source: str = "computed"  # cache.SOURCES (loaded: the seconds are those of the original solve)
     question: dict = field(default_factory=dict)  # every input the plan depends on: its cache key's inputs
+    scenario: Scenario | None = field(default=None, repr=False)  # the map it was planned on
 
     @property
     def feasible(self) -> bool:
@@ -115,9 +116,11 @@ class Plan:
             out[after] = plant_step(self.states[-1], np.zeros(self.inputs.shape[1]), times[after] - end)
         return out
 
-    def clearance(self, sc: Scenario, substeps: int = 20) -> float:
+    def clearance(self, *, substeps: int = 20, scenario: Scenario | None = None) -> float:
         """The least L-infinity distance of the continuous trajectory (``substeps`` points per step) to
-        the scenario's obstacles (``+inf`` if none); negative inside one."""
+        the obstacles of the map it was planned on (or of ``scenario``, say the map a plan made around
+        grown obstacles runs on); ``+inf`` if there is none, negative inside one."""
+        sc = scenario or self.scenario
         names = sc.obstacles
         if not names:
             return math.inf
@@ -212,11 +215,12 @@ def plan(sc: Scenario, spec: stl.Formula | str, x0, dt: float | None = None, *, 
     if read:
         hit = _load_plan(inputs)
         if hit is not None:
+            hit.scenario = sc
             return hit
     start = time.perf_counter()
     m, x, u, rho = build_model(sc, spec, steps, executed, offsets, options)
     plan_ = _solve_plan(sc, spec, m, x, u, rho, options, time.perf_counter() - start)
-    plan_.question = inputs
+    plan_.question, plan_.scenario = inputs, sc
     if write and plan_.status in ("optimal", "infeasible"):
         _save_plan(plan_)
     return plan_

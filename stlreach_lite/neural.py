@@ -44,8 +44,9 @@ from pathlib import Path
 
 import numpy as np
 
-from . import cache
+from . import cache, scenarios
 from .config import by_fidelity
+from .scenarios import Scenario
 from .set_metrics import SetReport, calibrated_margin, classification, near_feasible_samples, uniform_samples
 from .tube import BIG, accepts_one_state, free_pair, slice_of
 
@@ -378,7 +379,7 @@ def fit(tube, settings: TrainingSettings | None = None, *, progress: bool = True
         zx = torch.from_numpy(scaled_inputs(points, 0.0, tube.state_bounds, tube.times[-1])[:, 1:].copy()).to(where)
         zt = torch.from_numpy((2 * tube.times / tube.times[-1] - 1).astype(np.float32)).to(where)
         batch = focused_batches(np.minimum(values, clip).astype(np.float32), [(0, zt[:, None]), (1, zx)], settings)
-        history, train_seconds = train(model, batch, settings, f"training h_theta on {tube.scenario}", progress)
+        history, train_seconds = train(model, batch, settings, f"training h_theta on {tube.scenario.name}", progress)
     net = ValueNetwork(tube, settings, model, history, train_seconds, source, clip)
     if saved is not None and "calibration" in saved:  # the margin (and report) measured when it was stored
         net.delta, net.calibration, net._report = _stored_measurements(saved)
@@ -399,7 +400,7 @@ def _save_weights(net: ValueNetwork, path: Path) -> Path:
 
     weights = {name: value.cpu() for name, value in net.model.state_dict().items()}
     tube = net.tube
-    outline = {"scenario": tube.scenario, "spec": tube.spec, "fidelity": fidelity(),
+    outline = {"scenario": tube.scenario.name, "spec": tube.spec, "fidelity": fidelity(),
                "state_names": list(tube.state_names), "state_bounds": [list(b) for b in tube.state_bounds],
                "times": [float(t) for t in tube.times], "axes": [[float(a) for a in axis] for axis in tube.axes],
                "inputs_key": tube.provenance.inputs_key}
@@ -414,7 +415,7 @@ class TubeOutline:
     """What a network needs of its tube to answer queries (no values): :func:`pretrained` networks
     carry one instead of the tube, so they load in a second without solving anything."""
 
-    scenario: str
+    scenario: Scenario
     spec: str
     fidelity: str
     state_names: tuple[str, ...]
@@ -448,9 +449,9 @@ def pretrained(scenario: str, fidelity: str = "paper", penalty: float | None = N
     else:
         raise ValueError(f"no network for {scenario!r} at {fidelity!r} with lambda = {penalty:g} ships with the "
                          f"package; shipped: {', '.join(found) or 'none'}")
-    tube = TubeOutline(outline["scenario"], outline["spec"], outline["fidelity"], tuple(outline["state_names"]),
-                       tuple(tuple(b) for b in outline["state_bounds"]), np.array(outline["times"]),
-                       tuple(np.array(a) for a in outline["axes"]), outline["inputs_key"])
+    tube = TubeOutline(scenarios.get(outline["scenario"]), outline["spec"], outline["fidelity"],
+                       tuple(outline["state_names"]), tuple(tuple(b) for b in outline["state_bounds"]),
+                       np.array(outline["times"]), tuple(np.array(a) for a in outline["axes"]), outline["inputs_key"])
     settings = TrainingSettings(**saved["settings"])
     model = mlp(1 + len(tube.axes), settings)
     model.load_state_dict(saved["state_dict"])
@@ -479,7 +480,7 @@ def ship(net: ValueNetwork) -> Path:
     PRETRAINED_DIR.mkdir(exist_ok=True)
     net.report()  # shipped with the weights, so that loading them measures nothing
     path = _save_weights(net, shipped_path(net.tube.provenance.inputs_key, net.settings))
-    replace_shipped(PRETRAINED_DIR, path, (net.tube.scenario, fidelity(), net.settings.penalty), _ships_for)
+    replace_shipped(PRETRAINED_DIR, path, (net.tube.scenario.name, fidelity(), net.settings.penalty), _ships_for)
     return path
 
 

@@ -132,7 +132,7 @@ def feasible_set(sc: Scenario, spec: stl.Formula | str, *, grid_points: tuple[in
         inputs_key=cache.key(tube_inputs(ctx, str(spec), spec.regions())), cold_seconds=ctx.cold_seconds.get(str(spec)),
         read_from=ctx.read_from.get(str(spec), ""))
     names = tuple(stl.STATE_NAMES[: sc.state_dim]) if sc.dynamics == "double_integrator" else ("px", "py")
-    return Tube(values, times, ctx.grid.axes(), str(spec), sc.name, names, provenance, parts)
+    return Tube(values, times, ctx.grid.axes(), str(spec), sc, names, provenance, parts)
 
 
 def time_feasible_set(sc: Scenario, spec: stl.Formula | str, runs: int = 1, **options) -> tuple[list[float], Tube]:

@@ -9,10 +9,15 @@ from __future__ import annotations
 
 import functools
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from .grid import GridSpec
+
+if TYPE_CHECKING:
+    from . import stl
+    from .scenarios import Scenario
 
 BIG = 1e4
 
@@ -111,7 +116,7 @@ class Tube:
     times: np.ndarray
     axes: tuple[np.ndarray, ...]
     spec: str
-    scenario: str
+    scenario: Scenario  # the map it was solved for (its content is in the cache key)
     state_names: tuple[str, ...]
     provenance: Provenance
     #: named time-0 values behind the result, e.g. one per MRA ordering ("order A -> B"); empty for a
@@ -121,6 +126,13 @@ class Tube:
     @property
     def state_bounds(self) -> tuple[tuple[float, ...], tuple[float, ...]]:
         return self.provenance.state_bounds
+
+    @property
+    def formula(self) -> stl.Formula:
+        """The spec, parsed against the tube's own scenario."""
+        from . import stl
+
+        return stl.parse(self.spec, self.scenario.regions)
 
     @accepts_one_state
     def value(self, x, t=0.0) -> np.ndarray:
@@ -185,7 +197,7 @@ class Tube:
         p = self.provenance
         lines = [
             f"spec: {self.spec}",
-            f"scenario: {self.scenario}; grid {p.grid.describe()} ({np.prod(self.values.shape[1:]):,} points), "
+            f"scenario: {self.scenario.name}; grid {p.grid.describe()} ({np.prod(self.values.shape[1:]):,} points), "
             f"{len(self.times)} stored times over [0, {self.times[-1]:g}] s, accuracy {p.accuracy}, "
             f"engine revision {p.engine_revision}",
         ]

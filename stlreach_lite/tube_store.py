@@ -145,8 +145,3 @@ def _from_longer_horizon(ctx: Context, formula: stl.Formula, horizon: float):
 def _stored_mra_log(hit: dict) -> list[MRARecord]:
     """The MRA records stored with a cached tube."""
     return [MRARecord(**{**m, "obligations": tuple(m["obligations"])}) for m in json.loads(str(hit["mra_log"]))]
-
-
-def _stored_mra_log(hit: dict) -> list[MRARecord]:
-    """The MRA records stored with a cached tube."""
-    return [MRARecord(**{**m, "obligations": tuple(m["obligations"])}) for m in json.loads(str(hit["mra_log"]))]

@@ -134,11 +134,11 @@ def test_keep_outs_hold_between_samples():
     x0 = [2.0, 3.0, 1.0, 0.0]
     across = "F[0,6] goal & G[0,6] !O"
     sampled = milp.plan(EITHER_OR, across, x0, between_samples=False, brake_inside=False)
-    assert sampled.feasible and sampled.rho >= 0 and sampled.clearance(EITHER_OR) < -0.1
+    assert sampled.feasible and sampled.rho >= 0 and sampled.clearance() < -0.1
     assert milp.plan(EITHER_OR, across, x0).status == "infeasible"
     past = milp.plan(EITHER_OR, "F[0,6] T2 & G[0,6] !O", x0)
     assert past.feasible and past.between_samples and past.rho > 0
-    assert past.clearance(EITHER_OR, substeps=200) >= past.rho / np.sqrt(2) - 1e-9
+    assert past.clearance(substeps=200) >= past.rho / np.sqrt(2) - 1e-9
 
 
 def test_planned_states_can_brake_inside_the_map():
@@ -224,11 +224,11 @@ def test_door_puzzle_plan_keeps_out_of_the_walls_between_samples():
     T, dt, x0 = milp.REFERENCE_PLANS["door_key"]
     p = milp.reference_plan("door_key")  # solved to optimality (shipped: ship-plans solves it anew)
     check_plan(sc, sc.spec(T), p)
-    assert p.clearance(sc, substeps=50) > 0
-    print(f"\ndoor and key, T = {T:g} s, dt = {dt:g} s: {p}, continuous clearance {p.clearance(sc):+.3f} m")
+    assert p.clearance(substeps=50) > 0
+    print(f"\ndoor and key, T = {T:g} s, dt = {dt:g} s: {p}, continuous clearance {p.clearance():+.3f} m")
     # the paper's sampled encoding at T = 20 s plans, but its path runs through a wall between samples
     sampled = milp.plan(sc, sc.spec(20), x0=x0, dt=dt, between_samples=False, brake_inside=False)
-    assert sampled.feasible and sampled.clearance(sc) < 0
+    assert sampled.feasible and sampled.clearance() < 0
 
 
 def test_plans_are_cached_by_every_input(tmp_path, monkeypatch):

@@ -129,6 +129,28 @@ def test_a_scenario_of_your_own_is_built_checked_and_compared_by_content():
     assert scenarios.get("either_or") == scenarios.get("either_or")
 
 
+def test_results_carry_their_scenario_and_its_content_is_in_their_keys():
+    """Two maps under one name with the wall moved get different tube and plan keys; a plan and a tube
+    keep the map they were made for, so a clearance or a parse needs no lookup by name."""
+    from stlreach_lite import milp, reach
+
+    sc = scenarios.Scenario(**CORRIDOR)
+    moved = scenarios.Scenario(**{**CORRIDOR, "regions": {**CORRIDOR["regions"], "wall": (4, 5, 1, 6)}})
+    spec = "F[0,14] goal & G[0,14] !wall"
+    small = {"grid_points": (11, 11, 5, 5)}
+    assert reach.tube_key(sc, spec, **small) != reach.tube_key(moved, spec, **small)
+    x0 = [1.0, 3.0, 0.0, 0.0]
+    plan, plan_moved = (milp.plan(s, spec, x0, dt=1.0, use_cache=False) for s in (sc, moved))
+    assert plan.feasible and plan_moved.feasible
+    assert plan.question != plan_moved.question
+    assert plan.scenario is sc and plan_moved.scenario is moved
+    assert plan.clearance() > 0
+    # against another map, given explicitly: the wall grown by 0.25 m is 0.25 m closer everywhere
+    assert plan.clearance(scenario=sc.grown({"wall": 0.25})) == pytest.approx(plan.clearance() - 0.25)
+    tube = reach.feasible_set(sc, spec, progress=False, use_cache=False, **small)
+    assert tube.scenario is sc and tube.formula == stl.parse(spec, sc.regions)
+
+
 @pytest.mark.parametrize(("change", "message"), [
     ({"roles": {"A": "target", "wall": "obstacle"}}, "no role for goal"),
     ({"roles": {"A": "target", "wall": "obstacle", "goal": "goal", "B": "key"}}, "roles for unknown regions B"),
