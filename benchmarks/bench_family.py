@@ -33,7 +33,8 @@ def main(fresh: bool) -> None:
     case = mpc.RUNTIME_ASSURANCE
     sc = scenarios.get(case.scenario)
     start = time.perf_counter()
-    mission, goal_stage = monitor.families(sc, case.T, case.obstacle)
+    stages = monitor.families(sc, case.T, case.obstacle)
+    mission, goal_stage = (stage.values for stage in stages.values())  # the whole mission, then after the dwell
     print(f"{os.cpu_count()} cores, {torch.get_num_threads()} PyTorch thread(s); families {mission.source} / "
           f"{goal_stage.source} in {time.perf_counter() - start:.1f} s")
     reports = {}
@@ -54,8 +55,8 @@ def main(fresh: bool) -> None:
     queries = {
         "one state": median_seconds(lambda: mission.value(state, 1.0, (0.5, -0.5)), REPEATS),
         "121^2 slice at rest": median_seconds(lambda: mission.slice(0.0, (0.5, -0.5), points=121, vx=0, vy=0), REPEATS),
-        f"monitor over {len(times)} samples": median_seconds(lambda: monitor.remaining_mission(
-            sc, case.T, times, states, offsets, mission, goal_stage), REPEATS),
+        f"monitor over {len(times)} samples": median_seconds(lambda: monitor.remaining(
+            sc, sc.spec(case.T), times, states, stages, offsets=offsets, moving=case.obstacle), REPEATS),
         redraw: median_seconds(lambda: view.frame(*next(moves)), REPEATS),
     }
     print()

@@ -72,7 +72,6 @@ from stlreach_lite import (
     barriers,
     clairvoyant,
     exercises,
-    families,
     milp,
     monitor,
     mpc,
@@ -239,17 +238,25 @@ plt.show()
 # completed once $O$ has moved. A feasibility monitor can, if its network knows where $O$ is: the
 # families of notebook 05 ($\tilde h_\theta(t, x, c)$, trained on HJ tubes for 16 offsets of $O$)
 # are evaluated at every step, from the current state and time, with $O$ frozen where it is now, for
-# what remains of the mission: the MRA stage of the obligations still pending.
-# Before the dwell it is the whole mission; while dwelling, stopping and holding inside the target
-# (or a fresh dwell); once the dwell is done, "reach the goal avoiding $O$ by $T$" (its own family,
-# the $T - 5$ s tube read at $t - 5$); after the goal, keeping clear of $O$. `stlreach_lite.monitor`
-# has the details. A green verdict means feasible, dark green certified (below $-\delta$).
+# what remains of the mission: the MRA stage of the obligations still pending (section 3.2.1). The
+# monitor follows the spec's obligations along the run (`monitor.progress`): $o_1$, the 5 s dwell in
+# $T_1$ or $T_2$, and $o_2$, reaching the goal. While both are pending it reads the whole mission's
+# family; while dwelling, stopping and holding inside the target until the dwell ends (or a fresh
+# dwell); once the dwell is done, the stage $G_{[0,15]} \lnot O \land F_{[0,15]}\, goal$ (its own
+# family: the same tube as the 10 s one read at $t - 5$, since the dwell cannot end before 5 s);
+# after the goal, keeping clear of $O$. A stage without its own family (the dwell alone, if the goal
+# came first) is read from the whole mission's: more to do can only make the value larger, so that
+# is conservative. A green verdict means feasible, dark green certified (below $-\delta$).
 
 # %%
-mission_family, goal_family = monitor.families(sc1, CASE.T, CASE.obstacle)
+stages = monitor.families(sc1, CASE.T, CASE.obstacle)  # pending obligations -> the family of that stage
+spec1 = sc1.spec(CASE.T)
+for pending, stage in stages.items():
+    print(f"pending {sorted(i + 1 for i in pending)}: {stage.values.spec}, read at t - {stage.shift:g} s")
 executed = case_runs["mpc_cbf"]
-timeline = monitor.remaining_mission(sc1, CASE.T, executed.times, executed.states,
-                                     executed.obstacle_offsets[CASE.obstacle], mission_family, goal_family)
+offsets_o = executed.obstacle_offsets[CASE.obstacle]
+timeline = monitor.remaining(sc1, spec1, executed.times, executed.states, stages, offsets=offsets_o,
+                             moving=CASE.obstacle)
 print(timeline)
 fig_monitor, ax = plt.subplots(figsize=(10, 3.5))
 plotting.draw_timeline(ax, timeline, f"What remains of the mission, MPC with barriers, O {CASE.motion.describe()}")
@@ -258,21 +265,20 @@ plt.show()
 
 # %% [markdown]
 # **Checked against HJ.** The same monitor with fresh HJ tubes for $O$ where it is at a few steps
-# (`families.TubeFamily`: one solve per offset and spec, on the family's grid) instead of the networks.
+# (`monitor.hj_truth`: one solve per offset and stage, on the family's grid) instead of the networks.
 
 # %%
-hj_mission = families.TubeFamily(sc1, mission_family.spec, CASE.obstacle)
-hj_goal = families.TubeFamily(sc1, goal_family.spec, CASE.obstacle)
+hj_stages = monitor.hj_truth(sc1, stages, CASE.obstacle)
 after_motion = np.flatnonzero(executed.times >= CASE.motion.start + CASE.motion.duration)
 by_phase = {}
-for k in after_motion:  # one step of each phase once O has stopped (one offset: one HJ solve per spec)
-    by_phase.setdefault(timeline.phases[k].split(" in ")[0], k)
+for k in after_motion:  # one step of each phase once O has stopped (one offset: one HJ solve per stage)
+    by_phase.setdefault(timeline.phases[k], k)
 steps = sorted(by_phase.values())
-truth = monitor.remaining_mission(sc1, CASE.T, executed.times[steps], executed.states[steps],
-                                  executed.obstacle_offsets[CASE.obstacle][steps], hj_mission, hj_goal)
+truth = monitor.remaining(sc1, spec1, executed.times, executed.states, hj_stages, offsets=offsets_o,
+                          moving=CASE.obstacle, samples=steps)
 for k, phase, value, verdict, hj_value in zip(steps, truth.phases, timeline.values[steps],
                                              np.array(timeline.verdicts)[steps], truth.values):
-    print(f"t = {executed.times[k]:4.1f} s, {phase:>16}: network {value:+.3f} ({verdict}), HJ {hj_value:+.3f} "
+    print(f"t = {executed.times[k]:4.1f} s, {phase:>36}: network {value:+.3f} ({verdict}), HJ {hj_value:+.3f} "
           f"({'feasible' if hj_value < 0 else 'infeasible'})")
 agree = np.sum((timeline.values[steps] < 0) == (truth.values < 0))
 print(f"{agree} of {len(steps)} steps agree with HJ on feasibility")
@@ -491,8 +497,8 @@ def replay(shift_x=0.0, shift_y=0.0, speed=0.5, heading=-90.0, start=0.0, durati
     draw_case(runs, runs["mpc_cbf"].obstacle_offsets[CASE.obstacle], motion.describe())
     plt.show()
     run = runs["mpc_cbf"]
-    line = monitor.remaining_mission(sc1, CASE.T, run.times, run.states, run.obstacle_offsets[CASE.obstacle],
-                                     mission_family, goal_family)
+    line = monitor.remaining(sc1, spec1, run.times, run.states, stages, offsets=run.obstacle_offsets[CASE.obstacle],
+                             moving=CASE.obstacle)
     fig, ax = plt.subplots(figsize=(10, 2.8))
     plotting.draw_timeline(ax, line, "the monitor on the MPC with barriers")
     plt.show()
@@ -553,6 +559,28 @@ print(f"BRT value at the start {own_tube.value(own_start):+.3f}; plan rho {own_p
 # tracks the plan, and its least distance to the wall is one of the terms inside that $\rho$. The grid
 # certifies much less than the plan's margin (0.13 against 0.5): the coarse grid gives away about a
 # cell (0.48 m) here. Keep that in mind for 07.4.
+
+# %% [markdown]
+# **Monitor it.** The monitor of "Beyond the paper" follows any spec of $F$, $G$ and $U$. Here the
+# obligations are $F A$ and $F\, goal$, and with the map fixed the engine gives the tube of every
+# stage (`monitor.engine_stages`: one per set of pending obligations, four here, on the same coarse
+# grid: about 15 s on 2 cores the first time, then cached).
+
+# %%
+own_stages = monitor.engine_stages(own, own.spec(), grid_points=(21, 21, 9, 9), progress=False)
+own_line = monitor.remaining(own, own.spec(), own_run.times, own_run.states, own_stages)
+print(own_line)
+fig_own_monitor, ax = plt.subplots(figsize=(10, 2.8))
+plotting.draw_timeline(ax, own_line, "the monitor on the MPC's run over the wall")
+plt.show()
+
+# %% [markdown]
+# **Reading the timeline.** At the start the monitor reads the whole spec's tube, the same value as
+# the BRT above; once $A$ is reached, the stage "keep off the wall and reach the goal". It certifies
+# the run up to about 10 s, then calls it infeasible although the run reaches the goal: the values
+# there are small and positive, a fifth of a cell (0.5 m) or less, which is the coarse grid's error
+# again, as in scenario 1's timeline above. "Infeasible" near zero means *not shown feasible at this
+# resolution*.
 
 # %% [markdown]
 # ## Exercises
@@ -664,7 +692,7 @@ report.save_figure(fig_steps, "07_mpc_step_times")
 for name, (_, plan, runs) in tracked.items():
     report.add_row(NOTEBOOK, "Tracking", f"executed rho at dt = 0.1 s, {name}", "satisfied (not quantified)",
                    ", ".join(f"{c} {runs[c].rho:+.3f}" for c in mpc.CONTROLLERS),
-                   f"plan rho {plan.rho:.3f}, continuous clearance {plan.clearance(scenarios.get(name)):+.2f} m"
+                   f"plan rho {plan.rho:.3f}, continuous clearance {plan.clearance():+.2f} m"
                    + (f"; T = {milp.REFERENCE_PLANS[name][0]:g} s (at 20 s no plan safe between samples can stop in "
                       "the map)" if name == "door_key" else ""))
 report.add_row(NOTEBOOK, "Fig. 1 right", "moving obstacle: plan collides, MPC avoids and satisfies",

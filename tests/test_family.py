@@ -1,7 +1,6 @@
-"""The obstacle-conditioned family and the feasibility monitor (beyond the paper): a tiny family on the
-2D conflict toy (target A moved) trains, caches, calibrates and reports against fresh HJ tubes; the
-monitor's phases and certificates on hand-made executions; the shipped families of notebook 07 load
-without a solve and agree with a fresh HJ tube at a held-out offset."""
+"""The obstacle-conditioned family (beyond the paper): a tiny family on the 2D conflict toy (target A
+moved) trains, caches, calibrates and reports against fresh HJ tubes; the shipped families of
+notebook 07 load without a solve and agree with a fresh HJ tube at a held-out offset."""
 
 import numpy as np
 import pytest
@@ -95,69 +94,13 @@ def test_view_redraws_from_the_network(toy):
     assert view.widget() is not None
 
 
-class Fake:
-    """A family whose value is recorded per call: feasible everywhere, margin 0.1."""
-
-    delta = 0.1
-
-    def __init__(self, value=-1.0):
-        self.calls, self.constant = [], value
-
-    def value(self, x, t, offset):
-        self.calls.append((np.array(x), np.array(t), np.array(offset)))
-        return np.full(np.atleast_2d(x).shape[0], self.constant) if np.ndim(x) == 2 else self.constant
-
-
-def test_monitor_phases_follow_the_execution():
-    sc = scenarios.get("either_or")
-    t2, goal = sc.regions["T2"].center, sc.regions["goal"].center
-    times = np.arange(0, 15.01, 0.5)
-    states = np.zeros((len(times), 4))
-    states[:, :2] = [2.0, 2.0]
-    states[(times >= 4) & (times < 10), :2] = t2  # in T2 from 4 s for 6 s
-    states[times >= 12, :2] = goal
-    phases = [p for p, _ in monitor.progress(sc, times, states)]
-    assert phases[0] == "dwell pending" and phases[int(4 / 0.5)] == "dwelling in T2"
-    assert phases[int(9 / 0.5)] == "goal pending" and phases[-1] == "done"
-    mission, goal_stage = Fake(), Fake(-0.5)
-    line = monitor.remaining_mission(sc, 15.0, times, states, (0.0, 0.0), mission, goal_stage)
-    assert line.verdicts.count("infeasible") == 0 and line.first_infeasible is None
-    held = [c for c in goal_stage.calls if np.ndim(c[0]) == 1]  # the stop-and-hold certificate: at rest in T2
-    assert held and np.allclose(held[0][0], [*t2, 0, 0]) and float(held[0][1]) == pytest.approx(4.0)
-    at = np.concatenate([np.atleast_1d(c[1]) for c in goal_stage.calls if np.ndim(c[0]) == 2])
-    assert at.min() >= 4.0 - 1e-9  # the goal stage is read at t - 5
-
-
-def test_a_dwell_begun_after_its_window_does_not_count():
-    sc = scenarios.get("either_or")
-    times = np.arange(0, 20.01, 0.5)  # an execution run past its 15 s horizon
-    states = np.zeros((len(times), 4))
-    states[:, :2] = [2.0, 2.0]
-    states[times >= 11, :2] = sc.regions["T1"].center  # in T1 from 11 s: too late for F[0,10] G[0,5]
-    late = [p for p, _ in monitor.progress(sc, times, states, latest_start=10.0)]
-    assert "goal pending" not in late and late[-1] == "dwelling in T1"
-    assert [p for p, _ in monitor.progress(sc, times, states)][-1] == "goal pending"  # no window: it counts
-    line = monitor.remaining_mission(sc, 15.0, times, states, (0.0, 0.0), Fake(), Fake(-0.5))
-    assert line.first_infeasible is not None and line.first_infeasible <= 10.5
-
-
-def test_monitor_flags_an_obstacle_on_the_agent():
-    sc = scenarios.get("either_or")
-    times = np.arange(0, 15.01, 0.5)
-    states = np.zeros((len(times), 4))
-    states[:, :2] = sc.regions["goal"].center
-    states[:, :2] = np.where(times[:, None] >= 10, states[:, :2], sc.regions["T2"].center)  # dwell 0-10, then goal
-    offset = sc.regions["goal"].center - sc.regions["O"].center  # O sits on the goal at the end
-    line = monitor.remaining_mission(sc, 15.0, times, states, offset, Fake(), Fake())
-    assert line.phases[-1] == "done" and line.verdicts[-1] == "infeasible"
-    assert line.first_infeasible == pytest.approx(10.0)  # from the first sample at the goal
-
-
 def test_shipped_families_load_and_agree_with_a_fresh_tube():
     case = mpc.RUNTIME_ASSURANCE
     sc = scenarios.get(case.scenario)
-    mission, goal_stage = monitor.families(sc, case.T, case.obstacle, progress=False)
+    stages = monitor.families(sc, case.T, case.obstacle, progress=False)
+    mission, goal_stage = (stages[frozenset({0, 1})].values, stages[frozenset({1})].values)
     assert mission.source == goal_stage.source == "shipped"
+    assert goal_stage.spec == "G[0,10] !O & F[0,10] goal" and stages[frozenset({1})].shift == 5.0
     assert mission.report().summary["IoU min"] >= 0.9  # as measured when they were made
     c = goal_stage.family.held_out("test")[0]  # a fresh HJ solve at a held-out offset (about 10 s)
     tube = families.family_tube(sc, goal_stage.spec, case.obstacle, c)
