@@ -1,20 +1,23 @@
 """stlpy's benchmarks as scenarios (:func:`stlreach_lite.stlpy_scenarios.from_stlpy`): does the HJ engine's BRT
 agree with the MILP on which rest states can meet the spec, and does every plan meet stlpy's own formula?
 
-For ``NarrowPassage`` and a seeded ``RandomMultitarget``, both at T = 10 steps of 1 s (at stlpy's usual
-25 and 20 every clear rest state on the map is feasible, so there is nothing to disagree on): the BRT
-at rest (t = 0) on the engine's grid, then 12 *clear* rest states (6 with ``h <= -0.5``, 6 with
-``h >= 0.5``, spread over the map, more than a grid cell from every region) each planned by the MILP
-(dt = 1 s, 20 s time limit a state). A state agrees when the MILP finds a plan exactly where the BRT
-says feasible. Every plan found is evaluated with stlpy's ``GetSpecification().robustness`` on stlpy's
-signal layout ``[p; v; u]``.
+For ``NarrowPassage`` at T = 7 steps of 1 s and a seeded ``RandomMultitarget`` at T = 10 (at stlpy's
+usual 25 and 20, and for the narrow passage already at 10, every clear rest state on the map is
+feasible, so there is nothing to disagree on): the BRT at rest (t = 0) on the engine's grid, then 12
+*clear* rest states (6 with ``h <= -0.25``, 6 with ``h >= 0.25``, spread over the map, more than a grid
+cell from every region: :data:`CLEAR` says why 0.25) each planned by the MILP (dt = 1 s, 20 s time
+limit a state). A state agrees when the MILP finds a plan exactly where the BRT says feasible. Every
+plan found is evaluated with stlpy's ``GetSpecification().robustness`` on stlpy's signal layout
+``[p; v; u]``.
 
-Measured (fast fidelity, 2 cores): NarrowPassage 6 of 7 clear states agree, 7 plans, least stlpy
-robustness +0.188. The one disagreement, (4.06, 3.29), is the narrow passage itself: its plan runs
-through the 0.5 m gap between O1 and O2 with robustness 0.19, and at the fast grid (0.39 m cells)
-the half-cell inflation of both walls closes the gap. RandomMultitarget (seed 1) has no clear state
-at all: its targets are 1 m wide, so no value is below -0.5, and no infeasible state lies a cell
-clear of its obstacles.
+Measured (fast fidelity, 2 cores): NarrowPassage 10 of 12 agree, least stlpy robustness +0.107;
+RandomMultitarget (seed 1) 11 of 12, +0.044. Each disagreement is a start the BRT calls infeasible
+and the MILP plans, through a passage about as narrow as the fast grid's cells (0.39 m on the
+12 m map): the narrow passage's two 0.5 m gaps (between O1 and O2, and under O3 along the map's edge)
+close when both walls are inflated by half a cell. At the paper fidelity (0.3 m cells) the narrow
+passage agrees on 12 of 12 (least stlpy robustness +0.500); its T = 10 s BRT agrees on all 6 of its
+clear states and has no clear infeasible state left (the fast grid's were the grid's), which is why
+this benchmark asks T = 7.
 
     .venv/bin/python benchmarks/bench_stlpy.py            # the fast fidelity (a few minutes on 2 cores)
     .venv/bin/python benchmarks/bench_stlpy.py paper
@@ -30,8 +33,13 @@ import time
 
 import numpy as np
 
+#: How far from the BRT's boundary a state must be to count as clear. Every target of these two
+#: benchmarks is 1 m wide, so no value is below -0.5 (the centre of a target, at rest), and a margin
+#: of 0.5 would leave one feasible state at most. Half of that, a quarter of a target, on both sides.
+CLEAR = 0.25
 
-def clear_states(sc, tube, count: int = 6, margin: float = 0.5, seed: int = 0) -> np.ndarray:
+
+def clear_states(sc, tube, count: int = 6, margin: float = CLEAR, seed: int = 0) -> np.ndarray:
     """``count`` rest states with ``h <= -margin`` and ``count`` with ``h >= margin`` at t = 0, drawn from
     the grid's positions inside the map and more than a cell from every region (seeded): next to a
     keep-out region the grid's ``h`` is large because the region is inflated, not because the state is
@@ -59,7 +67,7 @@ def run(fidelity: str) -> None:
     from stlreach_lite import milp, reach, report, stlpy_scenarios
 
     print(f"{fidelity} fidelity, {os.cpu_count()} cores")
-    for bench in (NarrowPassage(10), RandomMultitarget(3, 2, 2, 10, seed=1)):
+    for bench in (NarrowPassage(7), RandomMultitarget(3, 2, 2, 10, seed=1)):
         sc = stlpy_scenarios.from_stlpy(bench)
         start = time.perf_counter()
         tube = reach.feasible_set(sc, sc.spec())

@@ -577,10 +577,11 @@ plt.show()
 # %% [markdown]
 # **Reading the timeline.** At the start the monitor reads the whole spec's tube, the same value as
 # the BRT above; once $A$ is reached, the stage "keep off the wall and reach the goal". It certifies
-# the run up to about 10 s, then calls it infeasible although the run reaches the goal: the values
-# there are small and positive, a fifth of a cell (0.5 m) or less, which is the coarse grid's error
-# again, as in scenario 1's timeline above. "Infeasible" near zero means *not shown feasible at this
-# resolution*.
+# the run for most of its first 9 s, then calls most of the way to the goal infeasible although the
+# run gets there: the values are small and positive, at most about 0.12, a quarter of a cell (0.5 m).
+# That is the coarse grid's error again, as in scenario 1's timeline above: "infeasible" near zero
+# means *not shown feasible at this resolution*. Once the goal is reached nothing is pending and the
+# keep stage certifies the rest.
 
 # %% [markdown]
 # ## Exercises

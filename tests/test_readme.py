@@ -37,3 +37,6 @@ def test_your_own_map_and_spec_runs():
         exec(compile(code, "README.md", "exec"), namespace)
     assert namespace["tube"].value(namespace["start"]) < 0
     assert namespace["plan"].feasible and namespace["run"].success and namespace["run"].rho >= 0
+    line = namespace["monitor"].remaining(namespace["sc"], namespace["sc"].spec(), namespace["run"].times,
+                                          namespace["run"].states, namespace["stages"])
+    assert line.verdicts[0] == "certified" and line.phases[-1] == "done" and line.verdicts[-1] == "certified"
