@@ -2,7 +2,7 @@
 what a slider move costs, and how good the learned sets are on held-out offsets.
 
 Loads (or, when the shipped weights do not match, makes: about 25 minutes on 2 cores) the two
-families of ``monitor.families`` for scenario 1 at ``T = 15`` s, then prints per-query times
+families of ``monitor.notebook_families`` for scenario 1 at ``T = 15`` s, then prints per-query times
 (median of repeats, one PyTorch thread per the package's default): one state, the monitor over one
 execution (151 samples), a 121^2 slice, and notebook 05's slider redraw in the kernel (network and
 picture; the browser's side is what ``tests/test_browser.py`` records).
@@ -33,7 +33,7 @@ def main(fresh: bool) -> None:
     case = mpc.RUNTIME_ASSURANCE
     sc = scenarios.get(case.scenario)
     start = time.perf_counter()
-    stages = monitor.families(sc, case.T, case.obstacle)
+    stages = monitor.notebook_families(sc, case.T, case.obstacle)
     mission, goal_stage = (stage.values for stage in stages.values())  # the whole mission, then after the dwell
     print(f"{os.cpu_count()} cores, {torch.get_num_threads()} PyTorch thread(s); families {mission.source} / "
           f"{goal_stage.source} in {time.perf_counter() - start:.1f} s")

@@ -239,7 +239,7 @@ plt.show()
 # families of notebook 05 ($\tilde h_\theta(t, x, c)$, trained on HJ tubes for 16 offsets of $O$)
 # are evaluated at every step, from the current state and time, with $O$ frozen where it is now, for
 # what remains of the mission: the MRA stage of the obligations still pending (section 3.2.1). The
-# monitor follows the spec's obligations along the run (`monitor.progress`): $o_1$, the 5 s dwell in
+# monitor follows the spec's obligations along the run (`monitor.follow`): $o_1$, the 5 s dwell in
 # $T_1$ or $T_2$, and $o_2$, reaching the goal. While both are pending it reads the whole mission's
 # family; while dwelling, stopping and holding inside the target until the dwell ends (or a fresh
 # dwell); once the dwell is done, the stage $G_{[0,15]} \lnot O \land F_{[0,15]}\, goal$ (its own
@@ -249,7 +249,7 @@ plt.show()
 # is conservative. A green verdict means feasible, dark green certified (below $-\delta$).
 
 # %%
-stages = monitor.families(sc1, CASE.T, CASE.obstacle)  # pending obligations -> the family of that stage
+stages = monitor.notebook_families(sc1, CASE.T, CASE.obstacle)  # pending obligations -> the family of that stage
 spec1 = sc1.spec(CASE.T)
 for pending, stage in stages.items():
     print(f"pending {sorted(i + 1 for i in pending)}: {stage.values.spec}, read at t - {stage.shift:g} s")
@@ -268,7 +268,7 @@ plt.show()
 # (`monitor.hj_truth`: one solve per offset and stage, on the family's grid) instead of the networks.
 
 # %%
-hj_stages = monitor.hj_truth(sc1, stages, CASE.obstacle)
+hj_stages = monitor.hj_truth(sc1, stages)
 after_motion = np.flatnonzero(executed.times >= CASE.motion.start + CASE.motion.duration)
 by_phase = {}
 for k in after_motion:  # one step of each phase once O has stopped (one offset: one HJ solve per stage)

@@ -99,7 +99,8 @@ def ship_networks() -> int:
         path = neural.ship(net)
         print(f"  {name} T = {T:g} {overrides or ''}: {net.source}, {path.name} ({path.stat().st_size / 1024:.0f} KiB)")
     case = mpc.RUNTIME_ASSURANCE
-    for stage in monitor.families(scenarios.get(case.scenario), case.T, case.obstacle).values():  # fast grid, always
+    stages = monitor.notebook_families(scenarios.get(case.scenario), case.T, case.obstacle)  # the fast grid, always
+    for stage in stages.values():
         net = stage.values
         path = families.ship(net)
         print(f"  family {net.spec} over {net.moving}'s offsets: {net.source}, {path.name}\n{net.report()}")

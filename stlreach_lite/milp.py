@@ -121,6 +121,8 @@ class Plan:
         the obstacles of the map it was planned on (or of ``scenario``, say the map a plan made around
         grown obstacles runs on); ``+inf`` if there is none, negative inside one."""
         sc = scenario or self.scenario
+        if sc is None:
+            raise ValueError("this plan knows no map (it was not made by milp.plan): pass scenario=")
         names = sc.obstacles
         if not names:
             return math.inf

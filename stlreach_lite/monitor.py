@@ -14,7 +14,7 @@ What remains is the MRA stage of the obligations still pending (section 3.2.1). 
 and a prefix that has met every obligation outside ``S``, what remains from ``(t, x)`` is the stage
 tube ``W_S(t, x)`` of the MRA programme of ``varphi``: the tube of
 ``varphi_S = AND_k G psi_k AND AND_{i in S} o_i`` with the same windows (:func:`stage_spec`; its own
-programme solves the same stages). Per sample (:func:`progress`):
+programme solves the same stages). Per sample (:func:`follow`):
 
 - an obligation is *met* at the first sample in its window where ``chi_i`` holds (an until's
   ``lambda_i`` at every sample before); a dwell ``F_[a,b] (G_[0,d] psi | ...)`` once ``psi`` has held
@@ -89,9 +89,9 @@ class FixedMap:
 
 
 @dataclass(frozen=True)
-class Step:
-    """The state of the obligations at one sample: ``pending`` (indices into the programme's
-    obligations), a dwell in progress ``(obligation, disjunct, since)``, and what broke the spec."""
+class ObligationState:
+    """The obligations at one sample: ``pending`` (indices into the programme's obligations), the dwell
+    in progress that began first ``(obligation, disjunct, since)``, and what broke the spec."""
 
     pending: frozenset[int]
     dwell: tuple[int, int, float] | None = None
@@ -162,15 +162,20 @@ def stage_spec(prog: Programme, pending) -> stl.Formula | None:
     return None if not kept else kept[0] if len(kept) == 1 else stl.And(kept)
 
 
+def dwell_length(disjunct: tuple[stl.Always, ...]) -> float:
+    """How long a dwell disjunct ``G[0,d_1] psi_1 & ...`` must be held: its longest ``d``."""
+    return max(g.b for g in disjunct)
+
+
 def earliest(o: Obligation) -> float:
     """The earliest time obligation ``o`` can be met: its window's start, plus the shortest dwell."""
-    return o.window[0] + (min(max(g.b for g in conj) for conj in o.dwells) if o.dwells else 0.0)
+    return o.window[0] + (min(map(dwell_length, o.dwells)) if o.dwells else 0.0)
 
 
 def deadline(o: Obligation, horizon: float) -> float:
     """The last time ``o``'s target can be entered (a dwell must also end by the horizon)."""
     if o.dwells:
-        return min(o.window[1], horizon - min(max(g.b for g in conj) for conj in o.dwells))
+        return min(o.window[1], horizon - min(map(dwell_length, o.dwells)))
     return o.window[1]
 
 
@@ -180,22 +185,26 @@ def stage_start(prog: Programme, pending) -> float:
     return max((earliest(o) for o in done), default=0.0)
 
 
-def describe_pending(prog: Programme, step: Step) -> str:
+def _regions_of(disjunct: tuple[stl.Always, ...]) -> str:
+    return "&".join(sorted({name for g in disjunct for name in g.child.regions()}))
+
+
+def describe_state(prog: Programme, state: ObligationState) -> str:
     """A phase's name: what is left, or the dwell in progress, or what broke."""
-    if step.broken:
-        return step.broken
-    if step.dwell is not None:
-        i, j, _ = step.dwell
-        return "dwelling in " + " & ".join(sorted(prog.obligations[i].dwells[j][0].child.regions()))
-    if not step.pending:
+    if state.broken:
+        return state.broken
+    if state.dwell is not None:
+        i, j, _ = state.dwell
+        return "dwelling in " + _regions_of(prog.obligations[i].dwells[j])
+    if not state.pending:
         return "done"
-    return "to do: " + ", ".join(_label(prog.obligations[i]) for i in sorted(step.pending))
+    return "to do: " + ", ".join(_label(prog.obligations[i]) for i in sorted(state.pending))
 
 
 def _label(o: Obligation) -> str:
     """``dwell in T1 | T2``, ``reach goal``, ``reach K1 (until then !D1)``."""
     if o.dwells:
-        return "dwell in " + " | ".join("&".join(sorted(g.child.regions())) for conj in o.dwells for g in conj[:1])
+        return "dwell in " + " | ".join(_regions_of(conj) for conj in o.dwells)
     reach = "reach " + (" ".join(sorted(o.target.formula.regions())) or str(o.target.formula))
     return reach + (f" (until then {o.constraint})" if o.constraint is not None else "")
 
@@ -206,13 +215,20 @@ def _holds(formula: stl.Formula, states: np.ndarray, offsets: dict) -> np.ndarra
     return stl.robustness_trace(formula, states, 1.0, moved) >= 0
 
 
-def progress(sc: Scenario, spec: stl.Formula | str, times, states, *, offsets=None,
-             moving: str | None = None) -> list[Step]:
-    """Per sample, which obligations remain (:class:`Step`), ``moving`` shifted by ``offsets[k]``."""
+def follow(sc: Scenario, spec: stl.Formula | str, times, states, *, offsets=None,
+           moving: str | None = None) -> list[ObligationState]:
+    """Per sample, which obligations remain (:class:`ObligationState`), ``moving`` shifted by
+    ``offsets[k]``. A dwell counts from the later of its entry and its window's start; a spec's
+    conjuncts without time (``state_parts``) are checked at the first sample, which must be at t = 0."""
     prog = programme_of(sc, spec)
     times, states = np.asarray(times, dtype=float), np.asarray(states, dtype=float)
-    shifts = _shifts(times, offsets, moving)
+    shifts = _shifts(sc, times, offsets, moving)
     eps = 1e-9
+    if prog.state_parts and abs(times[0]) > eps:
+        raise ValueError(f"the spec holds conjuncts at t = 0 ({', '.join(map(str, prog.state_parts))}): the execution "
+                         f"must start at t = 0, not {times[0]:g}")
+    first = {name: shift[:1] for name, shift in shifts.items()}
+    at_start = all(_holds(part.formula, states[:1], first)[0] for part in prog.state_parts)
     always = [(g, _holds(g.child, states, shifts)) for g in _always(prog)]
     obligations = list(prog.obligations)
     target = [None if o.dwells else _holds(o.target.formula, states, shifts) for o in obligations]
@@ -220,9 +236,10 @@ def progress(sc: Scenario, spec: stl.Formula | str, times, states, *, offsets=No
     dwell_sets = [[[_holds(g.child, states, shifts) for g in conj] for conj in o.dwells] if o.dwells else None
                   for o in obligations]
     entered = [[None] * len(o.dwells) if o.dwells else None for o in obligations]
-    pending, broken, out = set(range(len(obligations))), None, []
+    pending, out = set(range(len(obligations))), []
+    broken = None if at_start else f"broken at t = 0: {' & '.join(map(str, prog.state_parts))}"
     for k, t in enumerate(times):
-        in_dwell = None
+        dwelling: list[tuple[int, int, float]] = []
         for i in sorted(pending):
             o = obligations[i]
             if o.dwells is None:
@@ -234,23 +251,25 @@ def progress(sc: Scenario, spec: stl.Formula | str, times, states, *, offsets=No
             for j, conj in enumerate(o.dwells):
                 inside = all(h[k] for h in dwell_sets[i][j])
                 entered[i][j] = (entered[i][j] if entered[i][j] is not None else t) if inside else None
-                s = entered[i][j]
-                if s is None or not (o.window[0] - eps <= s <= deadline(o, prog.horizon) + eps):
+                if entered[i][j] is None or t < o.window[0] - eps:
                     continue
-                if t - s >= max(g.b for g in conj) - eps:
+                since = max(entered[i][j], o.window[0])
+                if since > deadline(o, prog.horizon) + eps:
+                    continue
+                if t - since >= dwell_length(conj) - eps:
                     pending.discard(i)
-                elif in_dwell is None or s < in_dwell[2]:
-                    in_dwell = (i, j, s)
-        if in_dwell is not None and in_dwell[0] not in pending:
-            in_dwell = None
+                else:
+                    dwelling.append((i, j, since))
+        dwelling = [d for d in dwelling if d[0] in pending]
         for g, holds in always:
             if broken is None and g.a - eps <= t <= g.b + eps and not holds[k]:
                 broken = f"broken: {g}"
-        late = [i for i in pending if t > deadline(obligations[i], prog.horizon) + eps
-                and not (in_dwell is not None and in_dwell[0] == i)]
+        in_progress = {d[0] for d in dwelling}
+        late = [i for i in sorted(pending) if t > deadline(obligations[i], prog.horizon) + eps and i not in in_progress]
         if broken is None and late:
             broken = "too late for " + _label(obligations[late[0]])
-        out.append(Step(frozenset(pending), in_dwell, broken))
+        out.append(ObligationState(frozenset(pending), min(dwelling, key=lambda d: d[2]) if dwelling else None,
+                                   broken))
     return out
 
 
@@ -258,11 +277,15 @@ def progress(sc: Scenario, spec: stl.Formula | str, times, states, *, offsets=No
 # The monitor
 
 
-def _shifts(times: np.ndarray, offsets, moving: str | None) -> dict[str, np.ndarray]:
+def _shifts(sc: Scenario, times: np.ndarray, offsets, moving: str | None) -> dict[str, np.ndarray]:
+    """``{moving: one shift per sample}`` (empty for a fixed map), checked."""
     if moving is None:
         if offsets is not None and np.any(np.asarray(offsets, dtype=float) != 0):
             raise ValueError("offsets without a moving region: name the region they move (moving=...)")
         return {}
+    if moving not in sc.regions:
+        raise ValueError(f"moving={moving!r} is no region of {sc.name}; its regions are "
+                         f"{', '.join(sorted(sc.regions))}")
     offsets = np.zeros(2) if offsets is None else np.asarray(offsets, dtype=float)
     return {moving: np.array(np.broadcast_to(offsets, (len(times), 2)))}
 
@@ -275,12 +298,13 @@ def _keep_outs(formula: stl.Formula) -> list[str] | None:
     return names if len(names) == len(parts) else None
 
 
-def _braking(sc: Scenario, state: np.ndarray) -> tuple[Box, float]:
-    """Where full braking takes a state: the path's bounding box in position, and the time it takes."""
+def _braking(sc: Scenario, state: np.ndarray) -> tuple[Box, np.ndarray, float]:
+    """Where full braking takes a state: the path's bounding box in position, the stop point, and the
+    time it takes."""
     u = sc.input_limit
     p, v = state[:2], state[2:4]
     stop = stopping_point(p, v, u)
-    return Box(tuple(np.minimum(p, stop)), tuple(np.maximum(p, stop))), float(np.max(np.abs(v) / u))
+    return Box(tuple(np.minimum(p, stop)), tuple(np.maximum(p, stop))), stop, float(np.max(np.abs(v) / u))
 
 
 def _hold_margin(sc: Scenario, box: Box, keep_out: list[Box], inside: list[Box]) -> float:
@@ -316,68 +340,78 @@ def remaining(sc: Scenario, spec: stl.Formula | str, times, states, stages: dict
     """The monitor over an execution: ``states[k]`` at ``times[k]``, with region ``moving`` shifted by
     ``offsets[k]`` (one offset, or one per sample), read from ``stages`` (pending set -> :class:`Stage`:
     :func:`engine_stages` or :func:`family_stages`). ``samples`` (indices) asks at those samples only;
-    the obligations are still followed over the whole execution."""
+    the obligations are still followed over the whole execution. A pending set that no source holds is
+    an error (nothing pending needs none: braking and holding certifies it)."""
     prog = programme_of(sc, spec)
     times, states = np.asarray(times, dtype=float), np.asarray(states, dtype=float)
-    shifts = _shifts(times, offsets, moving)
+    shifts = _shifts(sc, times, offsets, moving)
     offset_at = shifts[moving] if moving else np.zeros((len(times), 2))
-    steps = progress(sc, prog.formula, times, states, offsets=offsets, moving=moving)
+    followed = follow(sc, prog.formula, times, states, offsets=offsets, moving=moving)
     if samples is not None:
         index = np.asarray(samples, dtype=int)
-        times, states, offset_at, steps = times[index], states[index], offset_at[index], [steps[k] for k in index]
+        times, states, offset_at = times[index], states[index], offset_at[index]
+        followed = [followed[k] for k in index]
     always = _always(prog)
     keep_out_names = [_keep_outs(g.child) for g in always]
     values, margins = np.full(len(times), np.inf), np.zeros(len(times))
     # samples that read the same stage are asked in one call
     asked: dict[frozenset[int], list[int]] = {}
-    for k, step in enumerate(steps):
-        if step.broken is None and (step.pending or frozenset() in stages):
-            asked.setdefault(step.pending, []).append(k)
+    for k, state in enumerate(followed):
+        if state.broken is None and (state.pending or frozenset() in stages):
+            asked.setdefault(state.pending, []).append(k)
     for pending, rows in asked.items():
         found = _source(stages, pending)
         if found is None:
-            continue
+            names = ", ".join(_label(prog.obligations[i]) for i in sorted(pending))
+            raise ValueError(f"no stage source holds the pending obligations {sorted(pending)} ({names}): give "
+                             "one for them, or for a set that contains them")
         rows = np.array(rows)
         values[rows] = found[1].value(states[rows], times[rows], offset_at[rows])
         margins[rows] = found[1].delta
 
-    for k, step in enumerate(steps):
-        if step.broken is not None:
+    for k, state in enumerate(followed):
+        if state.broken is not None:
             values[k], margins[k] = np.inf, 0.0
             continue
         best = (values[k], margins[k])
+        if state.dwell is not None and times[k] > deadline(prog.obligations[state.dwell[0]], prog.horizon) + 1e-9:
+            best = (np.inf, 0.0)  # too late to begin the dwell afresh: only holding this one can still do
         regions = {n: (b.shifted(offset_at[k]) if n == moving else b) for n, b in sc.regions.items()}
-        active = [names for g, names in zip(always, keep_out_names) if g.a <= times[k] + 1e-9 and g.b >= times[k]]
-        pending_left = [_keep_outs(prog.obligations[i].constraint.formula) for i in step.pending
-                        if prog.obligations[i].constraint is not None]
-        rules = active + pending_left
+        # holding still must keep every G that is active now or later, and every pending until's left side
+        rules = [names for g, names in zip(always, keep_out_names) if g.b >= times[k] - 1e-9]
+        rules += [_keep_outs(prog.obligations[i].constraint.formula) for i in state.pending
+                  if prog.obligations[i].constraint is not None]
         if all(r is not None for r in rules):  # every constraint is a keep-out: braking can certify
             keep_out = [regions[n] for r in rules for n in r]
-            box, stop_time = _braking(sc, states[k])
-            if step.dwell is not None:
-                i, j, since = step.dwell
-                conj = prog.obligations[i].dwells[j]
-                inside = [g.child for g in conj]
-                end = since + max(g.b for g in conj)
-                rest = step.pending - {i}
-                found = _source(stages, rest) if rest or frozenset() in stages else None
-                if times[k] > deadline(prog.obligations[i], prog.horizon) + 1e-9:
-                    best = (np.inf, 0.0)  # too late to begin the dwell afresh
-                if (all(isinstance(f, stl.InRegion) and f.box.dims == (0, 1) for f in inside)
-                        and times[k] + stop_time <= end + 1e-9):
-                    margin_here = _hold_margin(sc, box, keep_out, [regions[f.name] for f in inside])
-                    if np.isfinite(margin_here):
-                        stop = np.array([*(np.array(box.lo) + np.array(box.hi) - states[k, :2]), 0.0, 0.0])
-                        if found is not None:
-                            best = _better(best, (float(found[1].value(stop[None], [end], offset_at[k][None])[0]),
-                                                  found[1].delta))
-                        elif not rest:
-                            best = _better(best, (_hold_margin(sc, Box(tuple(stop[:2]), tuple(stop[:2])),
-                                                               keep_out, []), 0.0))
-            if not step.pending:
+            box, stop, stop_time = _braking(sc, states[k])
+            if state.dwell is not None:
+                best = _better(best, _dwell_hold(sc, prog, state, times[k], box, stop, stop_time, keep_out,
+                                                 regions, stages, offset_at[k]))
+            if not state.pending:
                 best = _better(best, (_hold_margin(sc, box, keep_out, []), 0.0))
         values[k], margins[k] = best
-    return Timeline(times, [describe_pending(prog, s) for s in steps], values, margins)
+    return Timeline(times, [describe_state(prog, s) for s in followed], values, margins)
+
+
+def _dwell_hold(sc, prog, state, t, box, stop, stop_time, keep_out, regions, stages, offset) -> tuple[float, float]:
+    """The stop-and-hold certificate of a dwell in progress: brake inside the dwell's regions, clear of
+    every keep-out, by the dwell's end; then what remains, read at the stop point at rest at the end."""
+    i, j, since = state.dwell
+    conj = prog.obligations[i].dwells[j]
+    inside = [g.child for g in conj]
+    end = since + dwell_length(conj)
+    if not (all(isinstance(f, stl.InRegion) and f.box.dims == (0, 1) for f in inside) and t + stop_time <= end + 1e-9):
+        return np.inf, 0.0
+    if not np.isfinite(_hold_margin(sc, box, keep_out, [regions[f.name] for f in inside])):
+        return np.inf, 0.0
+    rest = state.pending - {i}
+    found = _source(stages, rest) if rest or frozenset() in stages else None
+    at_rest = np.array([*stop, 0.0, 0.0])
+    if found is not None:
+        return float(found[1].value(at_rest[None], [end], offset[None])[0]), found[1].delta
+    if not rest:  # nothing left after the dwell: hold at the stop point
+        return _hold_margin(sc, Box(tuple(stop), tuple(stop)), keep_out, []), 0.0
+    raise ValueError(f"no stage source holds what remains after the dwell ({sorted(rest)})")
 
 
 # --------------------------------------------------------------------------------------------
@@ -390,22 +424,23 @@ def pending_sets(prog: Programme) -> list[frozenset[int]]:
     return [frozenset(c) for size in range(n, -1, -1) for c in itertools.combinations(range(n), size)]
 
 
-def engine_stages(sc: Scenario, spec: stl.Formula | str, **solve_options) -> dict[frozenset[int], Stage]:
+def engine_stages(sc: Scenario, spec: stl.Formula | str, *, executor=None, progress: bool = True,
+                  **solve_options) -> dict[frozenset[int], Stage]:
     """Every stage of ``spec`` on the map as given, by the engine
     (:func:`stlreach_lite.reach.feasible_set` of each :func:`stage_spec`, cached; ``solve_options`` go
-    to it). The keep stage is there when the spec has ``G`` conjuncts."""
-    from . import reach
+    to it), solved here or on ``executor``'s workers (:func:`stlreach_lite.workers.solve_all`). The keep
+    stage is there when the spec has ``G`` conjuncts."""
+    from .workers import solve_all
 
     prog = programme_of(sc, spec)
-    out = {}
-    for pending in pending_sets(prog):
-        formula = stage_spec(prog, pending)
-        if formula is not None:
-            out[pending] = Stage(FixedMap(reach.feasible_set(sc, formula, **solve_options)))
-    return out
+    wanted = [(pending, stage_spec(prog, pending)) for pending in pending_sets(prog)]
+    wanted = [(pending, formula) for pending, formula in wanted if formula is not None]
+    tubes = solve_all([(sc, str(formula), solve_options) for _, formula in wanted], executor, progress=progress,
+                      desc="stage tubes")
+    return {pending: Stage(FixedMap(tube)) for (pending, _), tube in zip(wanted, tubes)}
 
 
-def _shifted_spec(prog: Programme, pending: frozenset[int]) -> tuple[stl.Formula, float]:
+def stage_family_spec(prog: Programme, pending: frozenset[int]) -> tuple[stl.Formula, float]:
     """A stage's spec and the shift it is read at: an end-anchored stage that starts at ``t_0 > 0`` is the
     ``T - t_0`` member of its family, read at ``t - t_0``; any other, itself at shift 0."""
     formula = stage_spec(prog, pending)
@@ -418,18 +453,18 @@ def _shifted_spec(prog: Programme, pending: frozenset[int]) -> tuple[stl.Formula
 def family_stages(sc: Scenario, spec: stl.Formula | str, moving: str, pending: list, **options) -> dict:
     """A family per pending set in ``pending`` (each a set of obligation indices): ``h_theta(t, x, c)`` of
     its stage with ``moving`` translated by ``c`` (:func:`stlreach_lite.families.fit`, ``options`` go to
-    it), of the shortest horizon that serves (:func:`_shifted_spec`)."""
+    it), of the shortest horizon that serves (:func:`stage_family_spec`)."""
     from .families import fit
 
     prog = programme_of(sc, spec)
     out = {}
     for stage in map(frozenset, pending):
-        formula, shift = _shifted_spec(prog, stage)
+        formula, shift = stage_family_spec(prog, stage)
         out[stage] = Stage(fit(sc, formula.horizon(), moving, spec=str(formula), **options), shift)
     return out
 
 
-def families(sc: Scenario, T: float, moving: str = "O", **options) -> dict:
+def notebook_families(sc: Scenario, T: float, moving: str = "O", **options) -> dict:
     """The families notebook 07 reads (shipped for scenario 1 at ``T = 15`` s): the whole mission's and
     the stage that remains once its dwells are done (for scenario 1, ``G[0,T-5] !O & F[0,T-5] goal``
     read at ``t - 5``)."""
@@ -439,10 +474,11 @@ def families(sc: Scenario, T: float, moving: str = "O", **options) -> dict:
     return family_stages(sc, prog.formula, moving, [everything, after_dwells], **options)
 
 
-def hj_truth(sc: Scenario, stages: dict, moving: str = "O", progress: bool = True) -> dict:
+def hj_truth(sc: Scenario, stages: dict, progress: bool = True) -> dict:
     """The HJ truth of family stages in the same shape (:class:`stlreach_lite.families.TubeFamily`: one
-    solve per offset and stage, on the family's grid), to check the network's verdicts."""
+    solve per offset and stage, on the family's grid, with the family's moving region), to check the
+    network's verdicts."""
     from .families import TubeFamily
 
-    return {pending: Stage(TubeFamily(sc, stage.values.spec, moving, progress), stage.shift)
+    return {pending: Stage(TubeFamily(sc, stage.values.spec, stage.values.moving, progress), stage.shift)
             for pending, stage in stages.items()}

@@ -97,7 +97,7 @@ def test_view_redraws_from_the_network(toy):
 def test_shipped_families_load_and_agree_with_a_fresh_tube():
     case = mpc.RUNTIME_ASSURANCE
     sc = scenarios.get(case.scenario)
-    stages = monitor.families(sc, case.T, case.obstacle, progress=False)
+    stages = monitor.notebook_families(sc, case.T, case.obstacle, progress=False)
     mission, goal_stage = (stages[frozenset({0, 1})].values, stages[frozenset({1})].values)
     assert mission.source == goal_stage.source == "shipped"
     assert goal_stage.spec == "G[0,10] !O & F[0,10] goal" and stages[frozenset({1})].shift == 5.0

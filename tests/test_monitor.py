@@ -36,7 +36,7 @@ def test_monitor_phases_follow_the_execution():
     states[:, :2] = [2.0, 2.0]
     states[(times >= 4) & (times < 10), :2] = t2  # in T2 from 4 s for 6 s
     states[times >= 12, :2] = goal
-    steps = monitor.progress(sc, sc.spec(15), times, states)
+    steps = monitor.follow(sc, sc.spec(15), times, states)
     assert steps[0].pending == {0, 1} and steps[int(4 / 0.5)].dwell == (0, 1, 4.0)
     assert steps[int(9 / 0.5)].pending == {1} and steps[-1].pending == set()
     mission, after_dwell = Fake(), Fake(-0.5)
@@ -89,6 +89,30 @@ def test_an_until_broken_before_its_key_is_infeasible_for_good():
         monitor.programme_of(sc, "F[0,5] K1 | G[0,5] !D1")
 
 
+def test_windows_later_constraints_and_state_conjuncts_are_read_as_the_spec_says():
+    sc = scenarios.get("either_or")
+    times = np.arange(0, 15.01, 0.5)
+    states = np.zeros((len(times), 4))
+    states[:, :2] = [2.0, 2.0]
+    states[(times >= 4) & (times <= 9), :2] = sc.regions["T1"].center  # in T1 from 4 s, before the window opens
+    followed = monitor.follow(sc, "F[5,10] G[0,3] T1 & G[0,15] !O", times, states)
+    assert followed[int(6 / 0.5)].dwell == (0, 0, 5.0)  # counted from the window's start, not the entry
+    assert followed[int(8 / 0.5)].pending == set()  # held from 5 to 8 s: met
+    # nothing pending, but G[5,15] !O is still to come: holding inside O cannot be certified before 5 s
+    states = np.zeros((4, 4))
+    states[0, :2], states[1:, :2] = sc.regions["goal"].center, sc.regions["O"].center
+    line = monitor.remaining(sc, "F[0,15] goal & G[5,15] !O", [0.0, 1.0, 2.0, 3.0], states, {})
+    assert line.phases == ["done"] * 4 and line.verdicts[0] == "certified" and line.verdicts[1:] == ["infeasible"] * 3
+    # a conjunct without time holds at t = 0 only
+    line = monitor.remaining(sc, "goal & F[0,15] T2", [0.0, 1.0], np.zeros((2, 4)),
+                             {frozenset({0}): monitor.Stage(Fake())})
+    assert line.phases[0].startswith("broken at t = 0") and line.verdicts == ["infeasible"] * 2
+    with pytest.raises(ValueError, match="no stage source holds the pending obligations"):
+        monitor.remaining(sc, sc.spec(15), times, np.zeros((len(times), 4)), {})
+    with pytest.raises(ValueError, match="is no region of either_or"):
+        monitor.remaining(sc, sc.spec(15), times, np.zeros((len(times), 4)), {}, offsets=(1.0, 0.0), moving="Q")
+
+
 OWN = scenarios.Scenario(
     "over_the_wall", "Over the wall", regions={"A": (1, 2, 6, 7), "wall": (4, 5, 0, 6), "goal": (8, 9, 1, 2)},
     roles={"A": "target", "wall": "obstacle", "goal": "goal"},
@@ -133,7 +157,7 @@ def test_the_engine_stages_are_the_programmes_own_and_the_monitor_reads_them():
     line = monitor.remaining(OWN, OWN.spec(), run.times, run.states, stages)
     whole = reach.feasible_set(OWN, OWN.spec(), **COARSE)
     assert line.values[0] == pytest.approx(float(whole.value(run.states[0], 0.0)), abs=1e-6)
-    steps = monitor.progress(OWN, OWN.spec(), run.times, run.states)
+    steps = monitor.follow(OWN, OWN.spec(), run.times, run.states)
     at_a = next(k for k, s in enumerate(steps) if s.pending == {1})
     goal_stage = reach.feasible_set(OWN, "G[0,20] !wall & F[0,20] goal", **COARSE)
     assert line.values[at_a] == pytest.approx(float(goal_stage.value(run.states[at_a], run.times[at_a])), abs=1e-6)
