@@ -12,7 +12,8 @@ The modules, by the paper's sections:
 - **3.2.1 MRA**: :mod:`~stlreach_lite.mra` (which stages a conjunction needs),
   :mod:`~stlreach_lite.programme` (STL to a programme of stages), :mod:`~stlreach_lite.executor` (runs
   it), :mod:`~stlreach_lite.tube_store` (stored tubes and the reuse of longer horizons),
-  :mod:`~stlreach_lite.reach` (the engine's public face: ``feasible_set``).
+  :mod:`~stlreach_lite.reach` (the engine's public face: ``feasible_set``), :mod:`~stlreach_lite.workers`
+  (independent solves here or on a Dask cluster).
 - **3.2.2 Deep reachability**: :mod:`~stlreach_lite.neural` (the penalised network),
   :mod:`~stlreach_lite.set_metrics` (a learned set against its truth, and its margin),
   :mod:`~stlreach_lite.query_cost` (Table 1), :mod:`~stlreach_lite.families` (beyond the paper: a
@@ -22,7 +23,7 @@ The modules, by the paper's sections:
   programme; HiGHS and Gurobi).
 - **3.3.2 MPC**: :mod:`~stlreach_lite.mpc` (tracking with barriers, on CasADi),
   :mod:`~stlreach_lite.barriers` (the discrete-time barrier and what it does on one step),
-  :mod:`~stlreach_lite.monitor` (beyond the paper: online feasibility of the rest of the mission).
+  :mod:`~stlreach_lite.monitor` (beyond the paper: online feasibility of what remains of a spec).
 - **4 Simulations**: :mod:`~stlreach_lite.scenarios` (the three scenarios, the conflict toy, a map of your
   own), :mod:`~stlreach_lite.stlpy_scenarios` (stlpy's benchmarks as scenarios),
   :mod:`~stlreach_lite.montecarlo` (Fig. 1 centre), :mod:`~stlreach_lite.clairvoyant` (could any control

@@ -74,7 +74,12 @@ def entry_path(kind: str, inputs: dict, folder: Path | None = None) -> Path:
 
 
 def contains(kind: str, inputs: dict) -> bool:
-    return entry_path(kind, inputs).exists()
+    return contains_key(kind, key(inputs))
+
+
+def contains_key(kind: str, entry_key: str) -> bool:
+    """Whether the cache holds the entry of this key (:func:`key` of its inputs)."""
+    return (cache_dir(kind) / f"{entry_key}.npz").exists()
 
 
 def load(kind: str, inputs: dict, folder: Path | None = None) -> dict[str, np.ndarray] | None:

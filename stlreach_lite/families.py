@@ -85,8 +85,23 @@ def family_tube(sc, spec: str, moving: str, offset, *, progress: bool = False):
     """The HJ tube of ``spec`` on ``sc`` with ``moving`` translated by ``offset`` (cached)."""
     from . import reach
 
+    return reach.feasible_set(*family_question(sc, spec, moving, offset)[:2], progress=progress,
+                              **family_tube_options(sc))
+
+
+def family_question(sc, spec: str, moving: str, offset) -> tuple:
+    """``(scenario, spec, options)`` of :func:`family_tube`, as :func:`stlreach_lite.workers.solve_all` takes it."""
     offset = tuple(float(v) for v in np.asarray(offset, dtype=float).reshape(-1))
-    return reach.feasible_set(sc.moved({moving: offset}), spec, progress=progress, **family_tube_options(sc))
+    return sc.moved({moving: offset}), spec, family_tube_options(sc)
+
+
+def family_tubes(sc, spec: str, moving: str, offsets, executor=None, *, progress: bool = False, desc: str = ""):
+    """The tubes of :func:`family_tube` at every offset: here one after another, or on ``executor``'s
+    workers (:func:`stlreach_lite.workers.solve_all`)."""
+    from .workers import solve_all
+
+    return solve_all([family_question(sc, spec, moving, c) for c in offsets], executor, progress=progress,
+                     desc=desc or f"HJ tubes, {moving} at {len(offsets)} offsets")
 
 
 class TubeFamily:
@@ -201,18 +216,17 @@ class FamilyNetwork:
         xs, ys = np.linspace(lo[i], hi[i], points), np.linspace(lo[j], hi[j], points)
         return slice_of(lambda x, s: self.value(x, s, offset), t, self.state_names, xs, ys, fixed)
 
-    def report(self, fresh: bool = False, progress: bool = True) -> FamilyReport:
+    def report(self, fresh: bool = False, progress: bool = True, executor=None) -> FamilyReport:
         """The learned set against fresh HJ solves at the held-out test offsets (10 by default). A shipped
         or cached network carries the report measured when it was trained; ``fresh=True`` measures anew
-        (one HJ solve per test offset, cached)."""
+        (one HJ solve per test offset, cached; on ``executor``'s workers if one is given)."""
         if self.stored_report is None or fresh:
-            from tqdm.auto import tqdm
-
             sc = self.scenario
             rows, far, near = [], [], []
-            for c in tqdm(self.family.held_out("test"), desc="report: HJ tubes at held-out offsets",
-                          disable=not progress, leave=False):
-                tube = family_tube(sc, self.spec, self.moving, c)
+            held_out = self.family.held_out("test")
+            tubes = family_tubes(sc, self.spec, self.moving, held_out, executor, progress=progress,
+                                 desc="report: HJ tubes at held-out offsets")
+            for c, tube in zip(held_out, tubes):
                 n, seed = self.family.samples_per_offset, self.family.seed
                 samples = {"uniform": uniform_samples(tube, n, seed=seed + 5),
                            "near": near_feasible_samples(tube, n, seed=seed + 6)}
@@ -263,7 +277,8 @@ def family_key(sc, spec: str, moving: str, family: FamilySettings, offsets: np.n
 
 
 def fit(sc, T: float, moving: str = "O", offsets=None, *, spec: str | None = None,
-        family: FamilySettings | None = None, progress: bool = True, use_cache: bool | str = True) -> FamilyNetwork:
+        family: FamilySettings | None = None, progress: bool = True, use_cache: bool | str = True,
+        executor=None) -> FamilyNetwork:
     r"""Train ``h_theta(t, x, c)`` on the HJ tubes of ``spec`` (default ``sc.spec_text(T)``) with region
     ``moving`` translated by each offset ``c`` of a lattice (``offsets``, default
     ``family.lattice()``: 4 x 4 over ``[-2, 2]^2`` m), with the paper's penalised loss (eq.
@@ -277,9 +292,12 @@ def fit(sc, T: float, moving: str = "O", offsets=None, *, spec: str | None = Non
     at confidence ``1 - family.beta``. Unlike :func:`fit`'s zero-violation margin (the worst error,
     here at the time window's edges, would keep 2 % of the feasible set), it discards the few worst
     samples. The samples are i.i.d. per offset but the offsets are few, so the bound does not carry
-    over in ``c``: :meth:`FamilyNetwork.report` measures the rate on further held-out offsets."""
+    over in ``c``: :meth:`FamilyNetwork.report` measures the rate on further held-out offsets.
+
+    ``executor`` (a ``dask.distributed.Client`` or any ``concurrent.futures.Executor``) solves the
+    training and calibration tubes on its workers (:mod:`stlreach_lite.workers`); the default solves
+    them here, one after another."""
     import torch
-    from tqdm.auto import tqdm
 
     read, write = cache.policy(use_cache)
     family = family or FamilySettings()
@@ -311,14 +329,13 @@ def fit(sc, T: float, moving: str = "O", offsets=None, *, spec: str | None = Non
                             FamilyReport(**report) if report else None)
         c = net.calibration
         if (c.get("false_safe"), c.get("beta")) != (family.false_safe, family.beta):  # another target: recalibrate
-            _calibrate_family(net, sc, progress)
+            _calibrate_family(net, sc, progress, executor)
             net.stored_report = None
             if write:
                 _save_family(net, path)
         return net
 
-    bar = tqdm(lattice, desc=f"HJ tubes, {moving} at {len(lattice)} offsets", disable=not progress)
-    tubes = [family_tube(sc, spec, moving, c) for c in bar]
+    tubes = family_tubes(sc, spec, moving, lattice, executor, progress=progress)
     first = tubes[0]
     inside = first.inside_bounds()
     values = np.stack([tube.values[:, inside] for tube in tubes]).astype(np.float32)  # (offsets, times, points)
@@ -334,25 +351,24 @@ def fit(sc, T: float, moving: str = "O", offsets=None, *, spec: str | None = Non
     del batch, clipped  # the training data, before calibration solves its tubes
     net = FamilyNetwork(sc, spec, moving, float(first.times[-1]), names, (lo, hi), first.axes, family,
                         lattice, model, history, train_seconds, source, clip, key)
-    _calibrate_family(net, sc, progress)
+    _calibrate_family(net, sc, progress, executor)
     if write:
         _save_family(net, path)
     return net
 
 
-def _calibrate_family(net: FamilyNetwork, sc, progress: bool) -> None:
+def _calibrate_family(net: FamilyNetwork, sc, progress: bool, executor=None) -> None:
     r"""The margin by the scenario approach with discarded samples: on ``N`` uniform samples of
     ``(t, x)`` at each calibration offset, ``delta`` is the smallest margin that leaves at most ``k``
     of them false-safe, ``k`` the largest count with ``P(Bin(N, eps) <= k) <= beta``: were the
     false-safe probability under ``delta`` above ``eps``, so few violations would happen with
     probability at most ``beta``. (The near-set samples are counted, not used.)"""
-    from tqdm.auto import tqdm
-
     f = net.family
+    held_out = f.held_out("calibration")
+    tubes = family_tubes(sc, net.spec, net.moving, held_out, executor, progress=progress,
+                         desc="calibrating the margin on held-out offsets")
     errors, total, near_errors, near_total, at_zero = [], 0, [], 0, 0
-    for index, c in enumerate(tqdm(f.held_out("calibration"), desc="calibrating the margin on held-out offsets",
-                                   disable=not progress, leave=False)):
-        tube = family_tube(sc, net.spec, net.moving, c)
+    for index, (c, tube) in enumerate(zip(held_out, tubes)):
         t, x, truth = uniform_samples(tube, f.samples_per_offset, seed=f.seed + 10 + index)
         pred = net.value(x, t, c)
         errors.append(-pred[truth >= 0])

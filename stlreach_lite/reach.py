@@ -34,7 +34,7 @@ __all__ = [
     "ACCURACY", "BIG", "ENGINE_REVISION", "KEEP_OUT_FLOOR", "RESOLUTION", "TIME_INVARIANT_MRA", "TIME_STEP",
     "GridSpec", "GridTooLargeError", "MRAOptions", "NaiveConjunctionWarning", "Programme", "SetComparison",
     "Tube", "TubeSlice", "box_beyond_bounds", "compare_sets", "default_grid", "feasible_set", "free_pair",
-    "programme", "slice_of", "time_feasible_set", "tube_key",
+    "keep", "programme", "settled_options", "slice_of", "time_feasible_set", "tube_key",
 ]
 
 #: hj-reachability accuracy per dynamics and fidelity, chosen against the closed forms
@@ -79,11 +79,11 @@ def _context(sc: Scenario, spec: stl.Formula | str, grid_points, accuracy, time_
     from .tube_store import context
 
     spec = _parsed(sc, spec)
-    grid = default_grid(sc, grid_points)
-    accuracy = accuracy or by_fidelity(**ACCURACY[sc.dynamics])
+    settled = settled_options(sc, grid_points=grid_points, accuracy=accuracy, time_step=time_step)
+    grid = default_grid(sc, settled["grid_points"])
+    accuracy, time_step = settled["accuracy"], settled["time_step"]
     if accuracy not in ("low", "medium", "high", "very_high"):
         raise ValueError(f"accuracy {accuracy!r}: use low, medium, high or very_high")
-    time_step = float(time_step or by_fidelity(**TIME_STEP[sc.dynamics]))
     cache.policy(use_cache)  # checks it
     if dwell_pad_cells is not None and not (isinstance(dwell_pad_cells, int) and dwell_pad_cells >= 0):
         raise ValueError(f"dwell_pad_cells must be a number of cells >= 0 or None, got {dwell_pad_cells!r}")
@@ -133,6 +133,29 @@ def feasible_set(sc: Scenario, spec: stl.Formula | str, *, grid_points: tuple[in
         read_from=ctx.read_from.get(str(spec), ""))
     names = tuple(stl.STATE_NAMES[: sc.state_dim]) if sc.dynamics == "double_integrator" else ("px", "py")
     return Tube(values, times, ctx.grid.axes(), str(spec), sc, names, provenance, parts)
+
+
+def settled_options(sc: Scenario, *, grid_points: tuple[int, ...] | None = None, accuracy: str | None = None,
+                    time_step: float | None = None, **options) -> dict:
+    """:func:`feasible_set`'s options with this process's fidelity defaults written out (grid points,
+    accuracy, time step), so that a worker with another ``STLREACH_FIDELITY`` solves the same question."""
+    return {"grid_points": default_grid(sc, grid_points).points,
+            "accuracy": accuracy or by_fidelity(**ACCURACY[sc.dynamics]),
+            "time_step": float(time_step or by_fidelity(**TIME_STEP[sc.dynamics])), **options}
+
+
+def keep(tube: Tube, sc: Scenario, spec: stl.Formula | str, *, replace: bool = False, grid_points=None,
+         accuracy=None, time_step=None, mra_options=None, dwell_pad_cells=DWELL_PAD_CELLS, **ignored) -> bool:
+    """Store a tube solved elsewhere (a worker's, :mod:`stlreach_lite.workers`) in this process's cache,
+    under the key :func:`tube_key` gives for the same arguments (``progress`` and ``use_cache`` are
+    ignored); ``False`` if one is there already and ``replace`` is not set."""
+    from .tube_store import store
+
+    unknown = sorted(set(ignored) - {"progress", "use_cache"})
+    if unknown:
+        raise TypeError(f"unknown option(s) {', '.join(unknown)}")
+    spec, ctx = _context(sc, spec, grid_points, accuracy, time_step, mra_options, False, True, dwell_pad_cells)
+    return store(ctx, spec, tube, replace)
 
 
 def time_feasible_set(sc: Scenario, spec: stl.Formula | str, runs: int = 1, **options) -> tuple[list[float], Tube]:

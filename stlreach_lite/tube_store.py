@@ -74,11 +74,34 @@ def cached(ctx: Context, what: str, regions: dict, compute, times=None):
     if cold:
         ctx.cold_seconds[what] = seconds
     if write:
-        log = np.array(json.dumps([dataclasses.asdict(m) for m in ctx.mra_log[logged:]]))
-        record = {"cold_seconds": np.array(seconds)} if cold else {}
-        cache.save("tubes", inputs, {"times": times, "values": values, "mra_log": log, **record,
-                                     **{f"part:{k}": v for k, v in parts.items()}})
+        cache.save("tubes", inputs, _entry(times, values, parts, ctx.mra_log[logged:], seconds if cold else None))
     return times, values, parts
+
+
+def _entry(times, values, parts: dict, mra_log, cold_seconds: float | None) -> dict:
+    """The arrays a tube is stored as: its times and values, the MRA records of its solve, the named
+    time-0 values, and the seconds of a solve with nothing cached (when it was one)."""
+    log = np.array(json.dumps([dataclasses.asdict(m) for m in mra_log]))
+    record = {} if cold_seconds is None else {"cold_seconds": np.array(cold_seconds)}
+    return {"times": times, "values": values, "mra_log": log, **record, **{f"part:{k}": v for k, v in parts.items()}}
+
+
+def store(ctx: Context, formula: stl.Formula, tube, replace: bool = False) -> bool:
+    """Store a tube of ``formula`` solved elsewhere (a worker's) under this context's key, unless one is
+    there already (``replace=True``: in any case); ``True`` if it was stored. A tube whose inputs key is
+    not this context's is refused: it answers another question."""
+    inputs = tube_inputs(ctx, str(formula), formula.regions())
+    if tube.provenance.inputs_key != cache.key(inputs):
+        raise ValueError(f"this tube answers other inputs (key {tube.provenance.inputs_key}) than asked here "
+                         f"(key {cache.key(inputs)}): another spec, other settings, or another version")
+    if cache.contains("tubes", inputs) and not replace:
+        return False
+    cache.save("tubes", inputs, _entry(tube.times, tube.values, tube.parts, tube.provenance.mra,
+                                       tube.provenance.cold_seconds))
+    horizon = end_anchored_horizon(formula, ctx.options)
+    if horizon is not None:
+        _record_horizon(ctx, formula, horizon)
+    return True
 
 
 def compiled_tube(ctx: Context, formula: stl.Formula):
