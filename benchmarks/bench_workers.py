@@ -7,13 +7,19 @@ plus the held-out ones) from an empty cache: once here, one after another, and o
 ``LocalCluster`` of ``--workers`` worker processes with one thread each, and checks that both give the
 same tubes.
 
-    .venv/bin/python benchmarks/bench_workers.py                  # 8 tubes, 2 workers (about 10 min on 2 cores)
+    .venv/bin/python benchmarks/bench_workers.py                  # 8 tubes, 2 workers (about 7 min on 2 cores)
     .venv/bin/python benchmarks/bench_workers.py --offsets 16     # the whole lattice
 
-It adds a row to ``paper_figures/REPORT.md``. On a machine with ``C`` cores, ``N`` workers of
-``C / N`` cores each finish ``n`` tubes of ``s`` seconds in about ``ceil(n / N) * s'``, where ``s'`` is
-one solve on ``C / N`` cores; JAX's solve uses every core it is given, so on one machine the gain is
-small, and the cluster pays off when its workers are other machines.
+It adds a row to ``paper_figures/REPORT.md``.
+
+Measured (fast grid, 2 cores, nothing else running): 8 tubes in 174 s in this process (21.8 s a tube,
+JAX on both cores) and 206 s on a LocalCluster of 2 one-thread workers (1.2 s to start it), the same
+tubes bit for bit. On one 2-core machine the cluster gains nothing: each worker solves on one core,
+about 2.4 times slower, and compiles the solver for itself. On paper, ``N`` workers of ``C`` cores
+each finish ``n`` tubes in about ``ceil(n / N)`` times one tube's solve on ``C`` cores, plus one
+compilation per worker: the family's 40 tubes at the fast grid (19.5 min here) take about 2 min on 8
+two-core workers, and at the paper grid (about 8 min a tube on 2 cores, 5 h here) about 16 min on
+20.
 """
 
 from __future__ import annotations

@@ -238,15 +238,23 @@ plt.show()
 # completed once $O$ has moved. A feasibility monitor can, if its network knows where $O$ is: the
 # families of notebook 05 ($\tilde h_\theta(t, x, c)$, trained on HJ tubes for 16 offsets of $O$)
 # are evaluated at every step, from the current state and time, with $O$ frozen where it is now, for
-# what remains of the mission: the MRA stage of the obligations still pending (section 3.2.1). The
-# monitor follows the spec's obligations along the run (`monitor.follow`): $o_1$, the 5 s dwell in
-# $T_1$ or $T_2$, and $o_2$, reaching the goal. While both are pending it reads the whole mission's
-# family; while dwelling, stopping and holding inside the target until the dwell ends (or a fresh
-# dwell); once the dwell is done, the stage $G_{[0,15]} \lnot O \land F_{[0,15]}\, goal$ (its own
-# family: the same tube as the 10 s one read at $t - 5$, since the dwell cannot end before 5 s);
-# after the goal, keeping clear of $O$. A stage without its own family (the dwell alone, if the goal
-# came first) is read from the whole mission's: more to do can only make the value larger, so that
-# is conservative. A green verdict means feasible, dark green certified (below $-\delta$).
+# what remains of the mission: the MRA stage of the obligations still pending (notebook 03, section
+# 3.2.1). The monitor follows the spec's obligations along the run (`monitor.follow`): $o_1$, the 5 s
+# dwell in $T_1$ or $T_2$, and $o_2$, reaching the goal.
+#
+# - While both are pending it reads the whole mission's family.
+# - While a dwell is under way, the better of two certificates: brake to rest inside the target, hold
+#   until the 5 s are up, then read the after-dwell stage there; or start the whole mission afresh.
+# - Once the dwell is done, the stage $G_{[0,15]} \lnot O \land F_{[0,15]}\, goal$. Its own family is
+#   the 10 s tube $G_{[0,10]} \lnot O \land F_{[0,10]}\, goal$ read at $t - 5$ (the second printed
+#   line): the dwell cannot end before 5 s, and with 10 s left the two ask the same.
+# - After the goal, nothing is pending: braking to rest clear of $O$ certifies the rest.
+#
+# A stage without its own family (the dwell alone, if the goal came first) is read from the whole
+# mission's: more to do can only make the value larger, so that is conservative. In the figure, dots
+# are dark green where certified (value below $-\delta$, the family's calibrated margin from notebook
+# 05, the dashed line), light green where feasible (below 0), red where infeasible; the phases run
+# along the top, and a red vertical line marks the first infeasible sample.
 
 # %%
 stages = monitor.notebook_families(sc1, CASE.T, CASE.obstacle)  # pending obligations -> the family of that stage
@@ -284,16 +292,20 @@ agree = np.sum((timeline.values[steps] < 0) == (truth.values < 0))
 print(f"{agree} of {len(steps)} steps agree with HJ on feasibility")
 
 # %% [markdown]
-# **Reading the verdicts.** The network and HJ agree, and both call this run's states infeasible
-# until the goal is reached, although the run succeeds. Once $O$ has stopped (here after 3 s) the
-# rest of the run is itself a trajectory of the same dynamics, inside the same bounds, that completes
-# what remains of the mission with $O$ where it is: from there on the red verdicts are the grid's.
-# The family's tubes are solved on the fast grid, cells of about 0.5 m, so $T_2$ and the goal (1 m
-# wide) are two or three grid points across, and its sets lie up to about two cells inside the true
-# ones (notebook 04; $O$ is also inflated by half a cell, `values.keep_out_value`). The values stay
-# small and positive (printed above). So the monitor errs on the safe side: at the steps checked
-# against HJ it certifies nothing HJ rejects, and "infeasible" close to zero means *not shown
-# feasible at this resolution*, not that the mission is lost.
+# **Reading the verdicts.** The network calls 149 of 151 samples infeasible, all of them before the
+# goal, although the run succeeds; HJ, asked at one step of each phase after $O$ stops, agrees at
+# every one (the printed count). Even at $t = 0$, before $O$ moves and with the MILP's plan as a
+# witness, the value is positive. Once $O$ has stopped (here after 3 s) the rest of the run is itself
+# a trajectory of the same dynamics, inside the same bounds, that completes what remains of the
+# mission with $O$ where it is: from there on the red verdicts are the grid's.
+#
+# The family's tubes are solved on the fast grid, with cells of about 0.5 m. $T_2$ and the goal (1 m
+# wide) are only two or three grid points across. The grid's feasible sets lie up to two cells inside
+# the true ones (notebook 04), and $O$ is inflated by half a cell (`values.keep_out_value`). The values
+# stay small and positive (printed above). The HJ here is on the same fast grid, so this checks the
+# network against its teacher, not against the true set: at the steps checked the monitor certifies
+# nothing HJ rejects, and "infeasible" close to zero means *not shown feasible at this resolution*,
+# not that the mission is lost.
 
 # %% [markdown]
 # ## Real time
@@ -561,10 +573,13 @@ print(f"BRT value at the start {own_tube.value(own_start):+.3f}; plan rho {own_p
 # cell (0.48 m) here. Keep that in mind for 07.4.
 
 # %% [markdown]
-# **Monitor it.** The monitor of "Beyond the paper" follows any spec of $F$, $G$ and $U$. Here the
-# obligations are $F A$ and $F\, goal$, and with the map fixed the engine gives the tube of every
-# stage (`monitor.engine_stages`: one per set of pending obligations, four here, on the same coarse
-# grid: about 15 s on 2 cores the first time, then cached).
+# **Monitor it.** The monitor of "Beyond the paper" follows any conjunction of $F$, $G$ and $U$
+# terms (it refuses a disjunction with time in it). Here the obligations are $F A$ and
+# $F\, goal$, and with the map fixed the engine (`reach.feasible_set`, as for the BRT) solves one tube
+# per set of pending obligations (`monitor.engine_stages`): {A, goal}, {A}, {goal}, and none (the keep
+# stage $G\, \lnot wall$ of notebook 04), on the same coarse grid, about 15 s on 2 cores the first time,
+# then cached. Nothing moves and no network is involved, so $\delta = 0$: feasible and certified
+# coincide.
 
 # %%
 own_stages = monitor.engine_stages(own, own.spec(), grid_points=(21, 21, 9, 9), progress=False)
@@ -575,13 +590,14 @@ plotting.draw_timeline(ax, own_line, "the monitor on the MPC's run over the wall
 plt.show()
 
 # %% [markdown]
-# **Reading the timeline.** At the start the monitor reads the whole spec's tube, the same value as
-# the BRT above; once $A$ is reached, the stage "keep off the wall and reach the goal". It certifies
-# the run for most of its first 9 s, then calls most of the way to the goal infeasible although the
-# run gets there: the values are small and positive, at most about 0.12, a quarter of a cell (0.5 m).
-# That is the coarse grid's error again, as in scenario 1's timeline above: "infeasible" near zero
-# means *not shown feasible at this resolution*. Once the goal is reached nothing is pending and the
-# keep stage certifies the rest.
+# **Reading the timeline.** At the start the monitor reads the whole spec's tube (the first dot,
+# $-0.13$, is the BRT value printed above); once $A$ is reached, the stage labelled `to do: reach goal`
+# (keep off the wall, reach the goal). It certifies 0-5.5 s and 5.7-8.7 s; the single red sample at
+# 5.6 s is what the red line "infeasible from 5.6 s" marks. From 8.8 s to 18.1 s it is red, apart from
+# 14.7-14.9 s, although the run gets there: the values are small and positive, at most about 0.12, a
+# quarter of a cell (0.48 m). That is the coarse grid's error again, as in scenario 1's timeline
+# above: "infeasible" near zero means *not shown feasible at this resolution*. Once the goal is
+# reached nothing is pending, and the keep stage (phase `done`) certifies the rest.
 
 # %% [markdown]
 # ## Exercises
