@@ -72,17 +72,18 @@ class Stage:
 
 
 class FixedMap:
-    """A tube of the map as given in a source's shape: ``value(x, t, offset)`` with offset 0 only."""
+    """A tube of one map in a source's shape: ``value(x, t, offset)`` at the one offset of the moving
+    region the tube was solved with (``offset``, default none: the map as given)."""
 
     delta = 0.0
 
-    def __init__(self, tube):
-        self.tube, self.spec = tube, tube.spec
+    def __init__(self, tube, offset=(0.0, 0.0)):
+        self.tube, self.spec, self.offset = tube, tube.spec, np.asarray(offset, dtype=float)
 
     def value(self, x, t, offset=(0.0, 0.0)) -> np.ndarray:
-        if np.any(np.asarray(offset, dtype=float) != 0):
-            raise ValueError("this stage tube is for the map as given; a moving region needs a family per "
-                             "stage (monitor.family_stages)")
+        if not np.allclose(np.asarray(offset, dtype=float), self.offset, rtol=0, atol=1e-9):
+            raise ValueError(f"this stage tube is for the moving region at offset {tuple(self.offset.tolist())} only; "
+                             "a region that moves needs a family per stage (monitor.family_stages)")
         x = np.atleast_2d(np.asarray(x, dtype=float))
         t = np.broadcast_to(np.asarray(t, dtype=float), (len(x),))
         return self.tube.value(x, np.minimum(t, self.tube.times[-1]))

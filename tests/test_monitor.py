@@ -162,5 +162,5 @@ def test_the_engine_stages_are_the_programmes_own_and_the_monitor_reads_them():
     goal_stage = reach.feasible_set(OWN, "G[0,20] !wall & F[0,20] goal", **COARSE)
     assert line.values[at_a] == pytest.approx(float(goal_stage.value(run.states[at_a], run.times[at_a])), abs=1e-6)
     assert line.phases[-1] == "done" and line.verdicts[-1] == "certified"
-    with pytest.raises(ValueError, match="for the map as given"):
+    with pytest.raises(ValueError, match=r"at offset \(0.0, 0.0\) only"):
         monitor.remaining(OWN, OWN.spec(), run.times, run.states, stages, offsets=(1.0, 0.0), moving="wall")

@@ -1,0 +1,82 @@
+"""Which grid would let the monitor's family resolve scenario 1's targets? The HJ truth on notebook 07's
+successful run, per grid.
+
+Notebook 07's runtime-assurance run succeeds, yet its monitor certifies almost nothing: the family is
+trained on tubes of the fast grid (31 x 31 x 11 x 11: 0.48 m cells against 1 m targets). A network can
+at best learn its teacher, so the question for a new family is what the *HJ truth* says on each
+candidate grid. For each grid this solves the two stage tubes the monitor reads (the whole mission,
+and the stage after the dwell), with O where it stopped, and runs the monitor on the run's samples
+after O stops. It prints the two tubes' solve time and the share of those samples the truth calls
+feasible (the bar for a new family: 80 %).
+
+Measured (2 cores): on every grid only the 2 or 3 samples after the goal are feasible. The median
+value before the goal is +0.160 (31 x 31 x 11 x 11), +0.100 (41 x 41 x 21 x 21) and +0.075
+(61 x 61 x 9 x 9, 0.25 m cells), and the stored times hardly move it (+0.154 at 0.25 s, +0.156 at
+0.1 s). The run meets the spec by a robustness of only +0.16 (its dwell; it reaches the goal at
+14.9 s of 15 and ends 0.2 m inside it), so the truth is about -0.16 along it, and every grid here
+errs by 0.23-0.32, more than that margin, shrinking slowly with the cells. No grid of these sizes
+certifies this run; a family that must needs far finer cells, or a run (or mission time) with slack.
+
+    .venv/bin/python benchmarks/bench_family_grid.py      # about 15 min on 2 cores
+
+It adds one row per grid to ``paper_figures/REPORT.md``.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+
+#: candidate (grid, spacing of stored times): the family's today, finer positions with fewer velocity
+#: cells (about its cost in points), the paper's resolution, and finer stored times (the dwell's
+#: arrival times are these); each at the fast fidelity's scheme (ENO2, RK2)
+CONFIGS = (((31, 31, 11, 11), 0.5), ((61, 61, 9, 9), 0.5), ((41, 41, 21, 21), 0.5),
+           ((31, 31, 11, 11), 0.25), ((31, 31, 11, 11), 0.1), ((61, 61, 9, 9), 0.25))
+
+
+def main() -> None:
+    os.environ.setdefault("STLREACH_FIDELITY", "fast")
+    import numpy as np
+
+    from stlreach_lite import monitor, mpc, reach, report, scenarios
+
+    case = mpc.RUNTIME_ASSURANCE
+    sc = scenarios.get(case.scenario)
+    run = mpc.simulate(sc, case.plan(), {case.obstacle: case.motion}, dt=0.1, controller="mpc_cbf", progress=False)
+    offsets = run.obstacle_offsets[case.obstacle]
+    after = np.flatnonzero(run.times >= case.motion.start + case.motion.duration)
+    final = tuple(float(v) for v in offsets[-1])
+    prog = monitor.programme_of(sc, sc.spec(case.T))
+    everything = frozenset(range(len(prog.obligations)))
+    after_dwell = frozenset(i for i in everything if not prog.obligations[i].dwells)
+    print(f"{len(after)} samples after O stops at {final} (run rho {run.rho:+.3f}); {os.cpu_count()} cores")
+    for grid, step in CONFIGS:
+        stages, seconds = {}, 0.0
+        for pending in (everything, after_dwell):
+            formula, shift = monitor.stage_family_spec(prog, pending)
+            start = time.perf_counter()
+            tube = reach.feasible_set(sc.moved({case.obstacle: final}), formula, grid_points=grid, accuracy="medium",
+                                      time_step=step, progress=False)
+            elapsed = time.perf_counter() - start
+            seconds += tube.provenance.cold_seconds or elapsed  # a cached tube keeps its solve's seconds
+            stages[pending] = monitor.Stage(monitor.FixedMap(tube, offset=final), shift)
+        line = monitor.remaining(sc, sc.spec(case.T), run.times, run.states, stages, offsets=offsets,
+                                 moving=case.obstacle, samples=after)
+        cells = (sc.state_bounds[1] - sc.state_bounds[0]) / np.array(grid)
+        share = float(np.mean(line.feasible))
+        pending = [k for k, phase in enumerate(line.phases) if phase != "done"]
+        median = float(np.median(line.values[pending]))
+        print(f"grid {grid} (cells {cells[0]:.2f} m, {cells[2]:.2f} m/s), stored every {step:g} s: the two tubes in "
+              f"{seconds:.0f} s; {line}; feasible {share:.0%}; median value before the goal {median:+.3f}", flush=True)
+        report.add_row("bench_family_grid", "Beyond the paper",
+                       f"HJ truth on notebook 07's run after O stops, grid {'x'.join(map(str, grid))}, times every "
+                       f"{step:g} s: samples feasible",
+                       "- (80 % wanted of a family)", f"{share:.0%} of {len(after)}",
+                       f"median value before the goal {median:+.3f}; cells {cells[0]:.2f} m / {cells[2]:.2f} m/s, "
+                       f"ENO2; the two stage tubes in {seconds:.0f} s "
+                       f"({os.cpu_count()} cores); benchmarks/bench_family_grid.py")
+    report.write_report()
+
+
+if __name__ == "__main__":
+    main()
