@@ -15,7 +15,9 @@ value before the goal is +0.160 (31 x 31 x 11 x 11), +0.100 (41 x 41 x 21 x 21) 
 0.1 s). The run meets the spec by a robustness of only +0.16 (its dwell; it reaches the goal at
 14.9 s of 15 and ends 0.2 m inside it), so the truth is about -0.16 along it, and every grid here
 errs by 0.23-0.32, more than that margin, shrinking slowly with the cells. No grid of these sizes
-certifies this run; a family that must needs far finer cells, or a run (or mission time) with slack.
+certifies this run; a family that must needs far finer cells, or a run with slack: with the same
+case at T = 17 s (run rho +0.095, one replan) the fast grid's truth calls 37 % of the samples after O
+stops feasible, at T = 20 s (run rho +0.358) 77 %.
 
     .venv/bin/python benchmarks/bench_family_grid.py      # about 15 min on 2 cores
 
@@ -34,13 +36,17 @@ CONFIGS = (((31, 31, 11, 11), 0.5), ((61, 61, 9, 9), 0.5), ((41, 41, 21, 21), 0.
            ((31, 31, 11, 11), 0.25), ((31, 31, 11, 11), 0.1), ((61, 61, 9, 9), 0.25))
 
 
-def main() -> None:
-    os.environ.setdefault("STLREACH_FIDELITY", "fast")
+#: the same case with more time: the plan's robustness grows with the slack, and the run's with it
+SLACK_TIMES = (17.0, 20.0)
+
+
+def truth_after_stop(case, grid, step):
+    """The monitor on ``case``'s MPC run from the moment O stops, reading HJ stage tubes of ``grid`` with O
+    where it stopped: ``(run, timeline, seconds of the two tubes' solves)``."""
     import numpy as np
 
-    from stlreach_lite import monitor, mpc, reach, report, scenarios
+    from stlreach_lite import monitor, mpc, reach, scenarios
 
-    case = mpc.RUNTIME_ASSURANCE
     sc = scenarios.get(case.scenario)
     run = mpc.simulate(sc, case.plan(), {case.obstacle: case.motion}, dt=0.1, controller="mpc_cbf", progress=False)
     offsets = run.obstacle_offsets[case.obstacle]
@@ -49,32 +55,49 @@ def main() -> None:
     prog = monitor.programme_of(sc, sc.spec(case.T))
     everything = frozenset(range(len(prog.obligations)))
     after_dwell = frozenset(i for i in everything if not prog.obligations[i].dwells)
-    print(f"{len(after)} samples after O stops at {final} (run rho {run.rho:+.3f}); {os.cpu_count()} cores")
-    for grid, step in CONFIGS:
-        stages, seconds = {}, 0.0
-        for pending in (everything, after_dwell):
-            formula, shift = monitor.stage_family_spec(prog, pending)
-            start = time.perf_counter()
-            tube = reach.feasible_set(sc.moved({case.obstacle: final}), formula, grid_points=grid, accuracy="medium",
-                                      time_step=step, progress=False)
-            elapsed = time.perf_counter() - start
-            seconds += tube.provenance.cold_seconds or elapsed  # a cached tube keeps its solve's seconds
-            stages[pending] = monitor.Stage(monitor.FixedMap(tube, offset=final), shift)
-        line = monitor.remaining(sc, sc.spec(case.T), run.times, run.states, stages, offsets=offsets,
-                                 moving=case.obstacle, samples=after)
+    stages, seconds = {}, 0.0
+    for pending in (everything, after_dwell):
+        formula, shift = monitor.stage_family_spec(prog, pending)
+        start = time.perf_counter()
+        tube = reach.feasible_set(sc.moved({case.obstacle: final}), formula, grid_points=grid, accuracy="medium",
+                                  time_step=step, progress=False)
+        elapsed = time.perf_counter() - start
+        seconds += tube.provenance.cold_seconds or elapsed  # a cached tube keeps its solve's seconds
+        stages[pending] = monitor.Stage(monitor.FixedMap(tube, offset=final), shift)
+    line = monitor.remaining(sc, sc.spec(case.T), run.times, run.states, stages, offsets=offsets,
+                             moving=case.obstacle, samples=after)
+    return run, line, seconds
+
+
+def main() -> None:
+    os.environ.setdefault("STLREACH_FIDELITY", "fast")
+    import dataclasses
+
+    import numpy as np
+
+    from stlreach_lite import mpc, report, scenarios
+
+    base = mpc.RUNTIME_ASSURANCE
+    sc = scenarios.get(base.scenario)
+    cases = [(base, grid, step) for grid, step in CONFIGS]
+    cases += [(dataclasses.replace(base, T=T), (31, 31, 11, 11), 0.5) for T in SLACK_TIMES]
+    print(f"{os.cpu_count()} cores")
+    for case, grid, step in cases:
+        run, line, seconds = truth_after_stop(case, grid, step)
         cells = (sc.state_bounds[1] - sc.state_bounds[0]) / np.array(grid)
         share = float(np.mean(line.feasible))
         pending = [k for k, phase in enumerate(line.phases) if phase != "done"]
         median = float(np.median(line.values[pending]))
-        print(f"grid {grid} (cells {cells[0]:.2f} m, {cells[2]:.2f} m/s), stored every {step:g} s: the two tubes in "
-              f"{seconds:.0f} s; {line}; feasible {share:.0%}; median value before the goal {median:+.3f}", flush=True)
+        print(f"T = {case.T:g} s (run rho {run.rho:+.3f}), grid {grid} (cells {cells[0]:.2f} m, {cells[2]:.2f} m/s), "
+              f"stored every {step:g} s: the two tubes in {seconds:.0f} s; after O stops {line}; feasible {share:.0%}; "
+              f"median value before the goal {median:+.3f}", flush=True)
         report.add_row("bench_family_grid", "Beyond the paper",
-                       f"HJ truth on notebook 07's run after O stops, grid {'x'.join(map(str, grid))}, times every "
-                       f"{step:g} s: samples feasible",
-                       "- (80 % wanted of a family)", f"{share:.0%} of {len(after)}",
-                       f"median value before the goal {median:+.3f}; cells {cells[0]:.2f} m / {cells[2]:.2f} m/s, "
-                       f"ENO2; the two stage tubes in {seconds:.0f} s "
-                       f"({os.cpu_count()} cores); benchmarks/bench_family_grid.py")
+                       f"HJ truth on notebook 07's run after O stops (T = {case.T:g} s), grid "
+                       f"{'x'.join(map(str, grid))}, times every {step:g} s: samples feasible", "- (80 % wanted of a family)",
+                       f"{share:.0%} of {len(line.times)}",
+                       f"run rho {run.rho:+.3f}; median value before the goal {median:+.3f}; cells {cells[0]:.2f} m / "
+                       f"{cells[2]:.2f} m/s, ENO2; the two stage tubes in {seconds:.0f} s ({os.cpu_count()} cores); "
+                       "benchmarks/bench_family_grid.py")
     report.write_report()
 
 
