@@ -93,7 +93,8 @@ def main() -> None:
               f"median value before the goal {median:+.3f}", flush=True)
         report.add_row("bench_family_grid", "Beyond the paper",
                        f"HJ truth on notebook 07's run after O stops (T = {case.T:g} s), grid "
-                       f"{'x'.join(map(str, grid))}, times every {step:g} s: samples feasible", "- (80 % wanted of a family)",
+                       f"{'x'.join(map(str, grid))}, times every {step:g} s: samples feasible",
+                       "- (80 % wanted of a family)",
                        f"{share:.0%} of {len(line.times)}",
                        f"run rho {run.rho:+.3f}; median value before the goal {median:+.3f}; cells {cells[0]:.2f} m / "
                        f"{cells[2]:.2f} m/s, ENO2; the two stage tubes in {seconds:.0f} s ({os.cpu_count()} cores); "
