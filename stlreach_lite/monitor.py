@@ -18,16 +18,21 @@ programme solves the same stages). Per sample (:func:`follow`):
 
 - an obligation is *met* at the first sample in its window where ``chi_i`` holds (an until's
   ``lambda_i`` at every sample before); a dwell ``F_[a,b] (G_[0,d] psi | ...)`` once ``psi`` has held
-  for ``d`` from an entry by ``b`` (a disjunct's conjuncts must hold together for its longest ``d``);
+  for ``d`` from the later of its entry and ``a``, that start no later than ``b`` (and ``T - d``; a
+  disjunct's conjuncts must hold together for its longest ``d``);
 - *broken*, for good (value ``+inf``): a ``G`` constraint or a pending until's ``lambda`` fails in its
-  window, or a pending obligation's window closes;
+  window, a pending obligation's window closes, or a conjunct without time fails at t = 0;
 - *dwelling* since ``s``: the dwell sub-problem "keep ``psi`` over ``[t, s + d]``, then
   ``W_{S \ i}`` at ``s + d``". Its certificate: braking at full input, ``p_j`` moves by
   ``v_j |v_j| / (2 u_max)`` in ``|v_j| / u_max`` s along a monotone path; if that box lies in ``psi``
   and clear of every keep-out, stopping and holding until ``s + d`` completes the dwell, and the value
-  is ``W_{S \ i}(s + d, (p_stop, 0))``. A fresh start, ``W_S(t, x)``, is the other certificate;
-- nothing pending: ``W_{empty}``, the keep stage, or, where no source gives it, brake and hold: the
-  braking box's clearance from every keep-out and the map's edges.
+  is ``W_{S \ i}(s + d, (p_stop, 0))``. A fresh start, ``W_S(t, x)``, is the other certificate (none
+  once the dwell's last start has passed);
+- nothing pending: ``W_{empty}``, the keep stage, and brake and hold: the braking box's clearance from
+  every keep-out still to come and the map's edges.
+
+Braking certifies only where every ``G`` still to come and every pending until's ``lambda`` keeps out of
+boxes of position.
 
 Where two certificates apply the monitor takes the better verdict. A value below 0 is feasible, below
 ``-delta`` (the stage source's calibrated margin) certified.
