@@ -53,10 +53,8 @@ def truth_after_stop(case, grid, step):
     after = np.flatnonzero(run.times >= case.motion.start + case.motion.duration)
     final = tuple(float(v) for v in offsets[-1])
     prog = monitor.programme_of(sc, sc.spec(case.T))
-    everything = frozenset(range(len(prog.obligations)))
-    after_dwell = frozenset(i for i in everything if not prog.obligations[i].dwells)
     stages, seconds = {}, 0.0
-    for pending in (everything, after_dwell):
+    for pending in monitor.notebook_pending_sets(prog):
         formula, shift = monitor.stage_family_spec(prog, pending)
         start = time.perf_counter()
         tube = reach.feasible_set(sc.moved({case.obstacle: final}), formula, grid_points=grid, accuracy="medium",

@@ -41,9 +41,7 @@ def main(offsets: int, n_workers: int) -> None:
     case = mpc.RUNTIME_ASSURANCE
     sc = scenarios.get(case.scenario)
     prog = monitor.programme_of(sc, sc.spec(case.T))
-    everything = frozenset(range(len(prog.obligations)))
-    after_dwell = frozenset(i for i in everything if not prog.obligations[i].dwells)
-    specs = [str(monitor.stage_family_spec(prog, pending)[0]) for pending in (everything, after_dwell)]
+    specs = [str(monitor.stage_family_spec(prog, pending)[0]) for pending in monitor.notebook_pending_sets(prog)]
     lattice = families.FamilySettings().lattice()[:offsets]
     questions = [families.family_question(sc, spec, case.obstacle, c) for spec in specs for c in lattice]
     print(f"{len(questions)} tubes ({len(lattice)} offsets x {len(specs)} specs), {os.cpu_count()} cores")

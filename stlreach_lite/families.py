@@ -85,8 +85,8 @@ def family_tube(sc, spec: str, moving: str, offset, *, progress: bool = False):
     """The HJ tube of ``spec`` on ``sc`` with ``moving`` translated by ``offset`` (cached)."""
     from . import reach
 
-    return reach.feasible_set(*family_question(sc, spec, moving, offset)[:2], progress=progress,
-                              **family_tube_options(sc))
+    moved, spec, options = family_question(sc, spec, moving, offset)
+    return reach.feasible_set(moved, spec, progress=progress, **options)
 
 
 def family_question(sc, spec: str, moving: str, offset) -> tuple:

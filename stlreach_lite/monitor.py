@@ -226,9 +226,11 @@ def follow(sc: Scenario, spec: stl.Formula | str, times, states, *, offsets=None
     """Per sample, which obligations remain (:class:`ObligationState`), ``moving`` shifted by
     ``offsets[k]``. A dwell counts from the later of its entry and its window's start; a spec's
     conjuncts without time (``state_parts``) are checked at the first sample, which must be at t = 0."""
-    prog = programme_of(sc, spec)
     times, states = np.asarray(times, dtype=float), np.asarray(states, dtype=float)
-    shifts = _shifts(sc, times, offsets, moving)
+    return _follow(programme_of(sc, spec), times, states, _shifts(sc, times, offsets, moving))
+
+
+def _follow(prog: Programme, times: np.ndarray, states: np.ndarray, shifts: dict) -> list[ObligationState]:
     eps = 1e-9
     if prog.state_parts and abs(times[0]) > eps:
         raise ValueError(f"the spec holds conjuncts at t = 0 ({', '.join(map(str, prog.state_parts))}): the execution "
@@ -352,7 +354,7 @@ def remaining(sc: Scenario, spec: stl.Formula | str, times, states, stages: dict
     times, states = np.asarray(times, dtype=float), np.asarray(states, dtype=float)
     shifts = _shifts(sc, times, offsets, moving)
     offset_at = shifts[moving] if moving else np.zeros((len(times), 2))
-    followed = follow(sc, prog.formula, times, states, offsets=offsets, moving=moving)
+    followed = _follow(prog, times, states, shifts)
     if samples is not None:
         index = np.asarray(samples, dtype=int)
         times, states, offset_at = times[index], states[index], offset_at[index]
@@ -470,14 +472,19 @@ def family_stages(sc: Scenario, spec: stl.Formula | str, moving: str, pending: l
     return out
 
 
-def notebook_families(sc: Scenario, T: float, moving: str = "O", **options) -> dict:
-    """The families notebook 07 reads (shipped for scenario 1 at ``T = 15`` s): the whole mission's and
-    the stage that remains once its dwells are done (for scenario 1, ``G[0,T-5] !O & F[0,T-5] goal``
-    read at ``t - 5``)."""
-    prog = programme_of(sc, sc.spec(T))
+def notebook_pending_sets(prog: Programme) -> tuple[frozenset[int], frozenset[int]]:
+    """The two stages notebook 07's monitor has families for: every obligation, and what remains once
+    the dwells are done."""
     everything = frozenset(range(len(prog.obligations)))
-    after_dwells = frozenset(i for i in everything if not prog.obligations[i].dwells)
-    return family_stages(sc, prog.formula, moving, [everything, after_dwells], **options)
+    return everything, frozenset(i for i in everything if not prog.obligations[i].dwells)
+
+
+def notebook_families(sc: Scenario, T: float, moving: str = "O", **options) -> dict:
+    """The families notebook 07 reads (shipped for scenario 1 at ``T = 15`` s), one per
+    :func:`notebook_pending_sets`: the whole mission's and the stage after the dwell (for scenario 1,
+    ``G[0,T-5] !O & F[0,T-5] goal`` read at ``t - 5``)."""
+    prog = programme_of(sc, sc.spec(T))
+    return family_stages(sc, prog.formula, moving, list(notebook_pending_sets(prog)), **options)
 
 
 def hj_truth(sc: Scenario, stages: dict, progress: bool = True) -> dict:
