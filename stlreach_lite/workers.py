@@ -38,6 +38,16 @@ def _solve(sc: Scenario, spec: str, options: dict) -> Tube:
     return reach.feasible_set(sc, spec, progress=False, **options)
 
 
+def _submit(executor, sc: Scenario, spec: str, options: dict):
+    """``executor.submit`` of one solve, a new task each time: for the same function and arguments a
+    dask ``Client`` would otherwise hand back a result it still holds from an earlier ask (its
+    ``pure=True`` default), answering from memory instead of the worker's solve or cache, and a
+    ``use_cache="refresh"`` ask would not be solved anew."""
+    if type(executor).__module__.split(".")[0] == "distributed":
+        return executor.submit(_solve, sc, spec, options, pure=False)
+    return executor.submit(_solve, sc, spec, options)
+
+
 def solve_all(questions: Sequence[tuple[Scenario, str, dict]], executor=None, *, progress: bool = True,
               desc: str = "HJ tubes") -> list[Tube]:
     """The tube of each ``(scenario, spec, feasible_set options)``, in order: solved here one after
@@ -58,7 +68,7 @@ def solve_all(questions: Sequence[tuple[Scenario, str, dict]], executor=None, *,
     local = [read and cache.contains_key("tubes", key) for (read, _), key in zip(policies, keys)]
     # a worker needs no spec template (the spec goes as text), and a template may be a closure that
     # does not pickle
-    futures = [None if here else executor.submit(_solve, dataclasses.replace(sc, spec_template=None), spec, options)
+    futures = [None if here else _submit(executor, dataclasses.replace(sc, spec_template=None), spec, options)
                for (sc, spec, options), here in zip(settled, local)]
     out = []
     try:
