@@ -2,8 +2,10 @@ r"""Beyond the paper: a value network conditioned on where a region is, ``h_thet
 
 The paper trains one network per map. When a region (scenario 1's obstacle ``O``) may be anywhere in
 a box of offsets ``c``, the same penalised loss (eq. (loss_function)) is minimised over ``(t, x, c)``
-on the HJ tubes of a lattice of offsets (:func:`fit`), and the margin is calibrated on held-out
-offsets by the scenario approach with discarded samples (:mod:`stlreach_lite.set_metrics`).
+on the HJ tubes of a lattice of offsets (:func:`fit`), and two margins per bin of time (certified
+feasible, certified infeasible) are calibrated on held-out offsets by the scenario approach with
+discarded samples, on continuous states drawn from the whole state box
+(:class:`stlreach_lite.set_metrics.TimeMargins`).
 :class:`TubeFamily` is the HJ truth in the same shape. The tubes are solved on the ``fast`` grid
 (:func:`family_tube_options`) at every fidelity.
 """
@@ -34,7 +36,15 @@ from .neural import (
     train,
 )
 from .scenarios import Scenario
-from .set_metrics import allowed_violations, calibrated_margin, classification, near_feasible_samples, uniform_samples
+from .set_metrics import (
+    TimeMargins,
+    calibrated_time_margins,
+    class_samples,
+    classification,
+    near_feasible_samples,
+    time_bins,
+    uniform_samples,
+)
 from .tube import accepts_one_state, free_pair, slice_of
 
 #: how far (metres per axis) a family's region may be moved: offsets in ``[-span, span]^2``
@@ -51,11 +61,14 @@ class FamilySettings:
     per_axis: int = 4
     calibration_offsets: int = 4
     test_offsets: int = 10
-    samples_per_offset: int = 20000  # calibration and report: as many uniform and as many near the set
-    #: the margin's target: a false-safe probability of at most ``false_safe`` with confidence ``1 - beta``
-    #: (over uniform times and states at the calibration offsets); not part of the weights' key
+    samples_per_offset: int = 20000  # the report: as many uniform and as many near the set
+    #: the margins' target (:class:`~stlreach_lite.set_metrics.TimeMargins`): per time bin, a false-safe
+    #: and a false-infeasible probability of at most ``false_safe`` each, all with confidence ``1 - beta``;
+    #: these three and ``per_bin`` set the margins, not the weights, and are not part of the key
     false_safe: float = 1e-3
     beta: float = 1e-6
+    time_bins: int = 8  # t = 0, then this many equal intervals of (0, T]
+    per_bin: int = 10000  # calibration samples of each class per bin and calibration offset
     #: every field that would default by fidelity is set: a family is the same at both fidelities
     training: TrainingSettings = field(default_factory=lambda: TrainingSettings(steps=8000, focus=0.5,
                                                                                 calibration_samples=20000))
@@ -152,9 +165,16 @@ class FamilyReport:
                          f"{r['false-unsafe']:17.3f} {r['certified false-unsafe']:10.3f}")
         s = self.summary
         lines.append(f"IoU (uniform off-grid samples) min {s['IoU min']:.3f}, mean {s['IoU mean']:.3f}; certified set "
-                     f"(margin delta = {self.delta:.4f}): false-safe | infeasible {s['certified false-safe']:.2e} of "
-                     f"{s['infeasible samples']:.0f} samples (near the set: {s['certified false-safe near']:.2e}), "
-                     f"false-unsafe | feasible {s['certified false-unsafe']:.3f}")
+                     f"(margins per time, at most {self.delta:.4f}): false-safe | infeasible "
+                     f"{s['certified false-safe']:.2e} of {s['infeasible samples']:.0f} samples (near the set: "
+                     f"{s['certified false-safe near']:.2e}), false-unsafe | feasible "
+                     f"{s['certified false-unsafe']:.3f}")
+        if "certified false-safe, worst bin" in s:
+            lines.append(f"per time bin ({s['class samples per bin']:.0f}+ samples of each class present): certified "
+                         f"false-safe | infeasible at most {s['certified false-safe, worst bin']:.2e} (t = 0: "
+                         f"{s['certified false-safe at t = 0']:.2e}); certified infeasible | feasible at most "
+                         f"{s['certified false-infeasible, worst bin']:.2e} (t = 0: "
+                         f"{s['certified false-infeasible at t = 0']:.2e})")
         lines.append(f"measured {self.measured}")
         return "\n".join(lines)
 
@@ -183,13 +203,26 @@ class FamilyNetwork:
     source: str  # cache.SOURCES: "computed" (trained) here, read from the "cache", or "shipped"
     clip: float
     key: str
-    delta: float = 0.0
-    calibration: dict[str, float] = field(default_factory=dict)
+    margins: TimeMargins | None = None  # per time bin, both sides (:func:`_calibrate_family`)
+    calibration: dict = field(default_factory=dict)
     stored_report: FamilyReport | None = field(default=None, repr=False)
 
     @property
     def settings(self) -> TrainingSettings:
         return self.family.training
+
+    @property
+    def delta(self) -> float:
+        """The largest safe margin over the time bins: ``h_theta < -delta`` certifies at every time."""
+        return float(max(self.margins.safe)) if self.margins else 0.0
+
+    def margin_at(self, t) -> np.ndarray:
+        """The safe margin at time ``t`` (one per time): certified feasible below ``-margin_at(t)``."""
+        return self.margins.safe_at(t)
+
+    def unsafe_margin_at(self, t) -> np.ndarray:
+        """The unsafe margin at time ``t``: certified infeasible above ``unsafe_margin_at(t)``."""
+        return self.margins.unsafe_at(t)
 
     @accepts_one_state
     def value(self, x, t=0.0, offset=(0.0, 0.0), chunk: int = 65536) -> np.ndarray:
@@ -206,8 +239,14 @@ class FamilyNetwork:
         return self.value(x, t, offset) < 0
 
     def certified_contains(self, x, t=0.0, offset=(0.0, 0.0)) -> np.ndarray:
-        """``h_theta < -delta``: feasible with the margin calibrated on held-out offsets."""
-        return self.value(x, t, offset) < -self.delta
+        """``h_theta < -margin_at(t)``: feasible with the margin calibrated on held-out offsets."""
+        x = np.atleast_2d(np.asarray(x, dtype=float))
+        return self.value(x, t, offset) < -np.broadcast_to(self.margin_at(t), (len(x),))
+
+    def certified_infeasible(self, x, t=0.0, offset=(0.0, 0.0)) -> np.ndarray:
+        """``h_theta > unsafe_margin_at(t)``: infeasible with the margin calibrated on held-out offsets."""
+        x = np.atleast_2d(np.asarray(x, dtype=float))
+        return self.value(x, t, offset) > np.broadcast_to(self.unsafe_margin_at(t), (len(x),))
 
     def slice(self, t: float = 0.0, offset=(0.0, 0.0), points: int = 121, **fixed: float):
         """The learned value on a ``points x points`` plane (a :class:`~stlreach_lite.tube.TubeSlice`)."""
@@ -219,37 +258,59 @@ class FamilyNetwork:
     def report(self, fresh: bool = False, progress: bool = True, executor=None) -> FamilyReport:
         """The learned set against fresh HJ solves at the held-out test offsets (10 by default). A shipped
         or cached network carries the report measured when it was trained; ``fresh=True`` measures anew
-        (one HJ solve per test offset, cached; on ``executor``'s workers if one is given)."""
+        (one HJ solve per test offset, cached; on ``executor``'s workers if one is given).
+
+        Per offset: IoU and false-safe / false-unsafe rates on uniform ``(t, x)`` and near the set, before
+        and after the margin of each sample's time. Pooled over the offsets, per time bin: the rates the
+        margins promise, on states uniform in the box conditioned on their class
+        (:func:`~stlreach_lite.set_metrics.class_samples`): certified false-safe among infeasible states
+        and certified false-infeasible among feasible ones."""
         if self.stored_report is None or fresh:
-            sc = self.scenario
+            sc, f = self.scenario, self.family
             rows, far, near = [], [], []
-            held_out = self.family.held_out("test")
+            held_out = f.held_out("test")
             tubes = family_tubes(sc, self.spec, self.moving, held_out, executor, progress=progress,
                                  desc="report: HJ tubes at held-out offsets")
-            for c, tube in zip(held_out, tubes):
-                n, seed = self.family.samples_per_offset, self.family.seed
+            per_bin = [[0, 0, 0, 0] for _ in self.margins.bins]  # false-safe, infeasible, false-infeasible, feasible
+            for index, (c, tube) in enumerate(zip(held_out, tubes)):
+                n, seed = f.samples_per_offset, f.seed
                 samples = {"uniform": uniform_samples(tube, n, seed=seed + 5),
                            "near": near_feasible_samples(tube, n, seed=seed + 6)}
                 row = {"dx": float(c[0]), "dy": float(c[1])}
                 for kind, (t, x, truth) in samples.items():
                     pred = self.value(x, t, c)
-                    plain, margin = classification(truth, pred, self.clip), classification(truth, pred + self.delta)
+                    plain = classification(truth, pred, self.clip)
+                    margin = classification(truth, pred + self.margin_at(t))
                     suffix = "" if kind == "uniform" else " near"
                     row.update({f"IoU{suffix}": plain["IoU"], f"false-safe{suffix}": plain["false-safe | infeasible"],
                                 f"false-unsafe{suffix}": plain["false-unsafe | feasible"],
                                 f"certified IoU{suffix}": margin["IoU"],
                                 f"certified false-safe{suffix}": margin["false-safe | infeasible"],
                                 f"certified false-unsafe{suffix}": margin["false-unsafe | feasible"]})
-                    (far if kind == "uniform" else near).append((truth, pred))
+                    (far if kind == "uniform" else near).append((truth, pred + self.margin_at(t)))
+                for b, times in enumerate(self.margins.bins):
+                    count = max(f.per_bin // 4, 1)
+                    t, x, _ = class_samples(tube, count, seed + 1000 * index + 2 * b, feasible=False, times=times)
+                    per_bin[b][0] += int(np.sum(self.value(x, t, c) < -self.margin_at(t)))
+                    per_bin[b][1] += len(t)
+                    t, x, _ = class_samples(tube, count, seed + 1000 * index + 2 * b + 1, feasible=True, times=times)
+                    per_bin[b][2] += int(np.sum(self.value(x, t, c) > self.unsafe_margin_at(t)))
+                    per_bin[b][3] += len(t)
                 rows.append(row)
             summary = {"IoU min": min(r["IoU"] for r in rows), "IoU mean": float(np.mean([r["IoU"] for r in rows]))}
             for name, pairs in (("", far), (" near", near)):
                 truth = np.concatenate([p[0] for p in pairs])
-                pred = np.concatenate([p[1] for p in pairs])
-                certified = classification(truth, pred + self.delta)
+                certified = classification(truth, np.concatenate([p[1] for p in pairs]))
                 summary[f"certified false-safe{name}"] = certified["false-safe | infeasible"]
                 summary[f"certified false-unsafe{name}"] = certified["false-unsafe | feasible"]
                 summary[f"infeasible samples{name}"] = float(np.sum(truth >= 0))
+            safe_rates = [fs / max(ni, 1) for fs, ni, _, _ in per_bin]
+            unsafe_rates = [fi / max(nf, 1) for _, _, fi, nf in per_bin]
+            summary.update({"certified false-safe at t = 0": safe_rates[0],
+                            "certified false-safe, worst bin": max(safe_rates),
+                            "certified false-infeasible, worst bin": max(unsafe_rates),
+                            "certified false-infeasible at t = 0": unsafe_rates[0],
+                            "class samples per bin": float(min(n for _, ni, _, nf in per_bin for n in (ni, nf) if n))})
             import platform
 
             self.stored_report = FamilyReport(rows, self.delta, summary,
@@ -271,7 +332,8 @@ def family_key(sc, spec: str, moving: str, family: FamilySettings, offsets: np.n
                 for c in offsets]
 
     settings = dataclasses.asdict(dataclasses.replace(family, training=family.training.resolved()))
-    del settings["false_safe"], settings["beta"]  # they set the margin, not the weights
+    for name in ("false_safe", "beta", "time_bins", "per_bin"):  # they set the margins, not the weights
+        del settings[name]
     return cache.key({"family": settings, "moving": moving, "tubes": keys(offsets),
                       "calibration tubes": keys(family.held_out("calibration")), "torch": version("torch")})
 
@@ -285,14 +347,13 @@ def fit(sc, T: float, moving: str = "O", offsets=None, *, spec: str | None = Non
     (loss_function)) over ``(t, x, c)``; then calibrate the margin on held-out offsets. Loads the
     shipped or cached weights when their key matches (no HJ solve then).
 
-    The margin (:func:`_calibrate_family`): on uniform samples of ``(t, x)`` at each of
-    ``family.calibration_offsets`` offsets drawn uniformly in the box (not in the lattice; truth: that
-    offset's tube), the smallest ``delta`` that leaves at most ``k`` of the ``N`` samples false-safe,
-    ``k`` allowed by the scenario approach for a false-safe probability ``family.false_safe`` (1e-3)
-    at confidence ``1 - family.beta``. Unlike :func:`fit`'s zero-violation margin (the worst error,
-    here at the time window's edges, would keep 2 % of the feasible set), it discards the few worst
-    samples. The samples are i.i.d. per offset but the offsets are few, so the bound does not carry
-    over in ``c``: :meth:`FamilyNetwork.report` measures the rate on further held-out offsets.
+    The margins (:func:`_calibrate_family`, :class:`~stlreach_lite.set_metrics.TimeMargins`): per bin of
+    time (``t = 0`` alone, then ``family.time_bins`` intervals), a safe one (certified feasible below
+    ``-safe``) and an unsafe one (certified infeasible above ``unsafe``), each with a false-safe
+    (false-infeasible) probability of at most ``family.false_safe`` among the infeasible (feasible)
+    states of the box at those times, at the calibration offsets, all with confidence
+    ``1 - family.beta``. The scenario approach discards the few worst samples: a zero-violation margin
+    (the worst error, at the time window's edges) would keep far less of the set.
 
     ``executor`` (a ``dask.distributed.Client`` or any ``concurrent.futures.Executor``) solves the
     training and calibration tubes on its workers (:mod:`stlreach_lite.workers`); the default solves
@@ -325,10 +386,12 @@ def fit(sc, T: float, moving: str = "O", offsets=None, *, spec: str | None = Non
         net = FamilyNetwork(sc, spec, moving, float(saved["horizon"]), names, (lo, hi),
                             tuple(np.array(a) for a in saved["axes"]), family, np.array(saved["offsets"]), model,
                             {k: list(v) for k, v in saved["history"].items()}, float(saved["train_seconds"]), source,
-                            float(saved["clip"]), key, float(saved["delta"]), dict(saved["calibration"]),
+                            float(saved["clip"]), key, _margins(saved.get("margins")), dict(saved["calibration"]),
                             FamilyReport(**report) if report else None)
         c = net.calibration
-        if (c.get("false_safe"), c.get("beta")) != (family.false_safe, family.beta):  # another target: recalibrate
+        wanted = (family.false_safe, family.beta, family.time_bins, family.per_bin)
+        if net.margins is None or tuple(c.get(k) for k in ("false_safe", "beta", "time_bins", "per_bin")) != wanted:
+            # margins of another target, or of the scheme before margins per time: calibrate anew
             _calibrate_family(net, sc, progress, executor)
             net.stored_report = None
             if write:
@@ -358,34 +421,38 @@ def fit(sc, T: float, moving: str = "O", offsets=None, *, spec: str | None = Non
 
 
 def _calibrate_family(net: FamilyNetwork, sc, progress: bool, executor=None) -> None:
-    r"""The margin by the scenario approach with discarded samples: on ``N`` uniform samples of
-    ``(t, x)`` at each calibration offset, ``delta`` is the smallest margin that leaves at most ``k``
-    of them false-safe, ``k`` the largest count with ``P(Bin(N, eps) <= k) <= beta``: were the
-    false-safe probability under ``delta`` above ``eps``, so few violations would happen with
-    probability at most ``beta``. (The near-set samples are counted, not used.)"""
+    r"""The margins of each time bin (:func:`~stlreach_lite.set_metrics.calibrated_time_margins`): at each
+    calibration offset (drawn uniformly in the box of offsets, not in the lattice; truth: that offset's
+    tube), ``per_bin`` states uniform in the state box conditioned on being infeasible, and as many
+    conditioned on being feasible, per bin of time. ``safe[b]`` is the smallest margin that leaves at
+    most ``k`` of the bin's infeasible samples with ``h_theta < -safe[b]``, ``unsafe[b]`` the same for
+    feasible samples with ``h_theta > unsafe[b]``, ``k`` allowed by the scenario approach at
+    ``beta / (2 B)``. The samples are i.i.d. per offset but the offsets are few, so the bound does not
+    carry over in ``c``: :meth:`FamilyNetwork.report` measures the rates at further held-out offsets."""
     f = net.family
     held_out = f.held_out("calibration")
     tubes = family_tubes(sc, net.spec, net.moving, held_out, executor, progress=progress,
-                         desc="calibrating the margin on held-out offsets")
-    errors, total, near_errors, near_total, at_zero = [], 0, [], 0, 0
+                         desc="calibrating the margins on held-out offsets")
+    bins = time_bins(net.horizon, f.time_bins)
+    safe_errors, unsafe_errors = [[] for _ in bins], [[] for _ in bins]
     for index, (c, tube) in enumerate(zip(held_out, tubes)):
-        t, x, truth = uniform_samples(tube, f.samples_per_offset, seed=f.seed + 10 + index)
-        pred = net.value(x, t, c)
-        errors.append(-pred[truth >= 0])
-        total += len(truth)
-        at_zero += int(np.sum((truth >= 0) & (pred < 0)))
-        t, x, truth = near_feasible_samples(tube, f.samples_per_offset, seed=f.seed + 20 + index)
-        pred = net.value(x, t, c)
-        near_errors.append(-pred[truth >= 0])
-        near_total += len(truth)
-    errors = np.concatenate(errors)
-    k = allowed_violations(total, f.false_safe, f.beta)
-    net.delta = calibrated_margin(errors, k)
-    near = np.concatenate(near_errors)
-    net.calibration = {"N": float(total), "offsets": float(f.calibration_offsets), "false_safe": f.false_safe,
-                       "beta": f.beta, "allowed": float(max(k, 0)), "violations": float(np.sum(errors > net.delta)),
-                       "violations_at_zero": float(at_zero),
-                       "near-set violations": float(np.sum(near > net.delta)), "near-set N": float(near_total)}
+        for b, times in enumerate(bins):
+            seed = f.seed + 10 + 1000 * index + 2 * b
+            t, x, _ = class_samples(tube, f.per_bin, seed, feasible=False, times=times)
+            safe_errors[b].append(-net.value(x, t, c))
+            t, x, _ = class_samples(tube, f.per_bin, seed + 1, feasible=True, times=times)
+            unsafe_errors[b].append(net.value(x, t, c))
+    net.margins, record = calibrated_time_margins(bins, [np.concatenate(e) for e in safe_errors],
+                                                  [np.concatenate(e) for e in unsafe_errors], f.false_safe, f.beta)
+    net.calibration = {"offsets": float(f.calibration_offsets), "false_safe": f.false_safe, "beta": f.beta,
+                       "time_bins": f.time_bins, "per_bin": f.per_bin, **record}
+
+
+def _margins(saved: dict | None) -> TimeMargins | None:
+    if not saved:
+        return None
+    return TimeMargins(tuple(tuple(map(float, b)) for b in saved["bins"]), tuple(map(float, saved["safe"])),
+                       tuple(map(float, saved["unsafe"])))
 
 
 def _save_family(net: FamilyNetwork, path: Path) -> Path:
@@ -393,7 +460,8 @@ def _save_family(net: FamilyNetwork, path: Path) -> Path:
 
     report = dataclasses.asdict(net.stored_report) if net.stored_report else None
     saved = {"state_dict": {k: v.cpu() for k, v in net.model.state_dict().items()}, "history": net.history,
-             "train_seconds": net.train_seconds, "clip": net.clip, "delta": net.delta,
+             "train_seconds": net.train_seconds, "clip": net.clip,
+             "margins": dataclasses.asdict(net.margins) if net.margins else None,
              "calibration": dict(net.calibration), "horizon": net.horizon,
              "axes": [[float(a) for a in axis] for axis in net.axes], "scenario": net.scenario.name, "spec": net.spec,
              "moving": net.moving, "offsets": net.offsets.tolist(), "report": report}

@@ -35,10 +35,16 @@ Braking certifies only where every ``G`` still to come and every pending until's
 boxes of position.
 
 Where two certificates apply the monitor takes the better verdict. A value below 0 is feasible, below
-``-delta`` (the stage source's calibrated margin) certified.
+``-delta(t)`` (the stage source's safe margin at that time) certified; above ``delta_u(t)`` (its unsafe
+margin) *certified infeasible*, the alarm. The alarm is raised only from a stage value itself (or a
+broken spec): during a dwell, and once nothing is pending, the certificates are sufficient conditions,
+and their failing says nothing. What the margins promise is what the source's calibration says
+(:class:`stlreach_lite.set_metrics.TimeMargins`: against the HJ tube on the source's grid, with the
+moving region frozen where it is now); an HJ tube of a fixed map has margins 0 against itself.
 
 The stage values come from a *source* per pending set: any object with ``value(x, t, offset)`` and
-``delta``, read at ``t - shift`` (:class:`Stage`). :func:`engine_stages` gives every stage of a fixed
+either ``margin_at(t)`` and ``unsafe_margin_at(t)`` or one ``delta`` (the unsafe margin then 0),
+read at ``t - shift`` (:class:`Stage`). :func:`engine_stages` gives every stage of a fixed
 map by the engine; :func:`family_stages` a family per stage for a moving region
 (:func:`stlreach_lite.families.fit`), and :func:`hj_truth` their HJ truth. A pending set without a
 source is read from the smallest one with a source that contains it: more obligations can only make
@@ -68,9 +74,13 @@ class Stage:
     values: object
     shift: float = 0.0
 
-    @property
-    def delta(self) -> float:
-        return float(self.values.delta)
+    def margins(self, t) -> tuple[np.ndarray, np.ndarray]:
+        """The safe and unsafe margins at the run's times ``t`` (the source's at ``t - shift``)."""
+        t = np.atleast_1d(np.asarray(t, dtype=float)) - self.shift
+        if hasattr(self.values, "margin_at"):
+            return (np.broadcast_to(self.values.margin_at(t), t.shape).astype(float),
+                    np.broadcast_to(self.values.unsafe_margin_at(t), t.shape).astype(float))
+        return np.full(t.shape, float(self.values.delta)), np.zeros(t.shape)
 
     def value(self, x, t, offset) -> np.ndarray:
         return np.asarray(self.values.value(x, np.asarray(t, dtype=float) - self.shift, offset), dtype=float)
@@ -106,12 +116,14 @@ class ObligationState:
 
 @dataclass
 class Timeline:
-    """The monitor's verdict at every sample: phase, value, the margin that applies, and the verdicts."""
+    """The monitor's verdict at every sample: phase, value, the two margins that apply, and the verdicts
+    ("certified", "feasible", "infeasible", "certified infeasible": the alarm)."""
 
     times: np.ndarray
     phases: list[str]
     values: np.ndarray
     margins: np.ndarray
+    unsafe_margins: np.ndarray
 
     @property
     def feasible(self) -> np.ndarray:
@@ -122,8 +134,19 @@ class Timeline:
         return self.values < -self.margins
 
     @property
+    def certified_infeasible(self) -> np.ndarray:
+        return self.values > self.unsafe_margins
+
+    @property
     def verdicts(self) -> list[str]:
-        return ["certified" if c else "feasible" if f else "infeasible" for c, f in zip(self.certified, self.feasible)]
+        return ["certified" if c else "feasible" if f else "certified infeasible" if a else "infeasible"
+                for c, f, a in zip(self.certified, self.feasible, self.certified_infeasible)]
+
+    @property
+    def first_alarm(self) -> float | None:
+        """The first time the monitor certifies what remains infeasible (``None``: never)."""
+        hits = np.flatnonzero(self.certified_infeasible)
+        return float(self.times[hits[0]]) if hits.size else None
 
     @property
     def first_infeasible(self) -> float | None:
@@ -132,10 +155,13 @@ class Timeline:
         return float(self.times[hits[0]]) if hits.size else None
 
     def describe(self) -> str:
-        counts = {v: self.verdicts.count(v) for v in ("certified", "feasible", "infeasible")}
-        first = self.first_infeasible
-        return (f"{len(self.times)} samples: " + ", ".join(f"{n} {v}" for v, n in counts.items())
-                + (f"; infeasible from t = {first:.1f} s" if first is not None else "; never infeasible"))
+        verdicts = self.verdicts
+        counts = {v: verdicts.count(v) for v in ("certified", "feasible", "infeasible", "certified infeasible")}
+        shown = [f"{n} {v}" for v, n in counts.items() if n or v != "certified infeasible"]
+        first, alarm = self.first_infeasible, self.first_alarm
+        return (f"{len(self.times)} samples: " + ", ".join(shown)
+                + (f"; infeasible from t = {first:.1f} s" if first is not None else "; never infeasible")
+                + (f"; alarm (certified infeasible) from t = {alarm:.1f} s" if alarm is not None else ""))
 
     def __str__(self) -> str:
         return self.describe()
@@ -361,7 +387,7 @@ def remaining(sc: Scenario, spec: stl.Formula | str, times, states, stages: dict
         followed = [followed[k] for k in index]
     always = _always(prog)
     keep_out_names = [_keep_outs(g.child) for g in always]
-    values, margins = np.full(len(times), np.inf), np.zeros(len(times))
+    values, margins, unsafe = np.full(len(times), np.inf), np.zeros(len(times)), np.full(len(times), np.inf)
     # samples that read the same stage are asked in one call
     asked: dict[frozenset[int], list[int]] = {}
     for k, state in enumerate(followed):
@@ -375,12 +401,16 @@ def remaining(sc: Scenario, spec: stl.Formula | str, times, states, stages: dict
                              "one for them, or for a set that contains them")
         rows = np.array(rows)
         values[rows] = found[1].value(states[rows], times[rows], offset_at[rows])
-        margins[rows] = found[1].delta
+        margins[rows], unsafe[rows] = found[1].margins(times[rows])
+        if found[0] != pending:  # read from a stage with more to do: an upper bound, no alarm from it
+            unsafe[rows] = np.inf
 
     for k, state in enumerate(followed):
         if state.broken is not None:
-            values[k], margins[k] = np.inf, 0.0
+            values[k], margins[k], unsafe[k] = np.inf, 0.0, 0.0
             continue
+        if state.dwell is not None or not (state.pending or frozenset() in stages):
+            unsafe[k] = np.inf  # a dwell under way, or holding: sufficient conditions only, no alarm from them
         best = (values[k], margins[k])
         if state.dwell is not None and times[k] > deadline(prog.obligations[state.dwell[0]], prog.horizon) + 1e-9:
             best = (np.inf, 0.0)  # too late to begin the dwell afresh: only holding this one can still do
@@ -398,7 +428,25 @@ def remaining(sc: Scenario, spec: stl.Formula | str, times, states, stages: dict
             if not state.pending:
                 best = _better(best, (_hold_margin(sc, box, keep_out, []), 0.0))
         values[k], margins[k] = best
-    return Timeline(times, [describe_state(prog, s) for s in followed], values, margins)
+    return Timeline(times, [describe_state(prog, s) for s in followed], values, margins, unsafe)
+
+
+def alarm(sc: Scenario, spec: stl.Formula | str, stages: dict, moving: str | None = None):
+    """The runtime assurance's question for :func:`stlreach_lite.mpc.simulate` (its ``alarm=``): at each
+    sample, is what remains certified infeasible? ``check(times, states, offsets)`` (the execution so
+    far, each moving region's offsets so far) runs :func:`remaining` at the latest sample and returns
+    why, or ``None``."""
+    formula = programme_of(sc, spec).formula
+
+    def check(times, states, offsets) -> str | None:
+        line = remaining(sc, formula, times, states, stages, offsets=None if moving is None else offsets[moving],
+                         moving=moving, samples=[len(times) - 1])
+        if not line.certified_infeasible[0]:
+            return None
+        return (f"what remains ({line.phases[0]}) is certified infeasible: value {line.values[0]:+.3f} above the "
+                f"unsafe margin {line.unsafe_margins[0]:.3f}")
+
+    return check
 
 
 def _dwell_hold(sc, prog, state, t, box, stop, stop_time, keep_out, regions, stages, offset) -> tuple[float, float]:
@@ -416,7 +464,7 @@ def _dwell_hold(sc, prog, state, t, box, stop, stop_time, keep_out, regions, sta
     found = _source(stages, rest) if rest or frozenset() in stages else None
     at_rest = np.array([*stop, 0.0, 0.0])
     if found is not None:
-        return float(found[1].value(at_rest[None], [end], offset[None])[0]), found[1].delta
+        return float(found[1].value(at_rest[None], [end], offset[None])[0]), float(found[1].margins([end])[0][0])
     if not rest:  # nothing left after the dwell: hold at the stop point
         return _hold_margin(sc, Box(tuple(stop), tuple(stop)), keep_out, []), 0.0
     raise ValueError(f"no stage source holds what remains after the dwell ({sorted(rest)})")

@@ -88,17 +88,23 @@ def draw_moving_region(ax, box, offsets, every: int = 10, color: str = "tab:red"
         ax.annotate("", c + offsets[-1], c + offsets[0], arrowprops={"arrowstyle": "->", "color": color})
 
 
-VERDICT_COLORS = {"certified": "darkgreen", "feasible": "yellowgreen", "infeasible": "tab:red"}
+VERDICT_COLORS = {"certified": "darkgreen", "feasible": "yellowgreen", "infeasible": "orange",
+                  "certified infeasible": "darkred"}
 
 
 def draw_timeline(ax, timeline, title: str | None = None):
     """A :class:`~stlreach_lite.monitor.Timeline`: the monitor's value against time (feasible below 0,
-    certified below the dashed margin), coloured by verdict, with the phases named along the top."""
+    certified below the dashed margin, certified infeasible above the dotted one), coloured by verdict,
+    with the phases named along the top, the share certified in the title and the first alarm marked."""
     t, values = timeline.times, np.clip(timeline.values, -2, 2)
     for verdict, color in VERDICT_COLORS.items():
         where = np.array([v == verdict for v in timeline.verdicts])
         ax.scatter(t[where], values[where], s=8, color=color, label=f"{verdict} ({where.sum()})")
-    ax.step(t, -timeline.margins, where="mid", color="k", ls="--", lw=0.8, label="margin $-\\delta$")
+    ax.step(t, -timeline.margins, where="mid", color="k", ls="--", lw=0.8, label="safe margin $-\\delta(t)$")
+    finite = np.isfinite(timeline.unsafe_margins)
+    if finite.any():
+        ax.step(t, np.where(finite, timeline.unsafe_margins, np.nan), where="mid", color="darkred", ls=":", lw=0.8,
+                label="unsafe margin $\\delta_u(t)$")
     ax.axhline(0, color="0.4", lw=0.8)
     changes = [0] + [k for k in range(1, len(t)) if timeline.phases[k] != timeline.phases[k - 1]]
     for k in changes:
@@ -107,14 +113,19 @@ def draw_timeline(ax, timeline, title: str | None = None):
                     textcoords="offset points", fontsize=7, rotation=90, va="top", ha="left")
     first = timeline.first_infeasible
     if first is not None:
-        ax.axvline(first, color="tab:red", lw=1.5)
+        ax.axvline(first, color="tab:orange", lw=1.2)
         ax.annotate(f"infeasible from {first:.1f} s", (first, 0.04), xycoords=("data", "axes fraction"),
-                    xytext=(14, 0), textcoords="offset points", color="tab:red", fontsize=8, va="bottom")
+                    xytext=(14, 0), textcoords="offset points", color="tab:orange", fontsize=8, va="bottom")
+    alarm = timeline.first_alarm
+    if alarm is not None:
+        ax.axvline(alarm, color="darkred", lw=1.8)
+        ax.annotate(f"alarm at {alarm:.1f} s", (alarm, 0.14), xycoords=("data", "axes fraction"),
+                    xytext=(14, 0), textcoords="offset points", color="darkred", fontsize=8, va="bottom")
     ax.set_xlabel("t [s]")
     ax.set_ylabel("value of what remains (clipped at $\\pm 2$)")
     ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0)  # beside: covers nothing
-    if title:
-        ax.set_title(title)
+    share = float(np.mean(timeline.certified)) if len(t) else 0.0
+    ax.set_title(f"{title + chr(10) if title else ''}certified feasible at {share:.0%} of {len(t)} samples")
     return ax
 
 

@@ -97,7 +97,7 @@ class MovingRegionView:
 
         start = time.perf_counter()
         value = self.family.value(self.states, self.t, (dx, dy)).reshape(self.points, self.points)
-        cells = (value < 0).astype(np.intp) + (value < -self.family.delta)
+        cells = (value < 0).astype(np.intp) + (value < -self.family.margin_at(self.t))
         per_pixel = cells.repeat(self.pixels, axis=0).repeat(self.pixels, axis=1).ravel()
         size = self.points * self.pixels
         image = self._tinted[per_pixel, np.arange(per_pixel.size)].reshape(size, size, 3)
@@ -124,7 +124,7 @@ class MovingRegionView:
         learned = slice_of(lambda x, s: self.family.value(x, s, (dx, dy)), self.t, tube.state_names, self.xs,
                            self.ys, rest)
         draw_zero_level(ax, learned, label="learned", colors="tab:blue", fill=True)
-        certified = type(learned)(learned.x, learned.y, learned.values + self.family.delta, learned.xlabel,
+        certified = type(learned)(learned.x, learned.y, learned.values + self.family.margin_at(self.t), learned.xlabel,
                                   learned.ylabel)
         draw_zero_level(ax, certified, label="certified", colors="navy", linestyles="--")
         draw_zero_level(ax, tube.slice(self.t, **rest), label="HJ truth", colors="k")

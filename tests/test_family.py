@@ -8,6 +8,7 @@ import pytest
 from stlreach_lite import families, monitor, mpc, neural, scenarios, set_metrics, widgets
 
 TINY = families.FamilySettings(span=1.0, per_axis=2, calibration_offsets=1, test_offsets=2, samples_per_offset=2000,
+                             time_bins=2, per_bin=20000,
                              training=neural.TrainingSettings(steps=300, batch_size=512, focus=0.5))
 
 
@@ -36,15 +37,54 @@ def test_family_trains_caches_and_answers_per_offset(toy):
     assert not np.any(net.certified_contains(x, 0.0, (0.5, 0.0)) & ~net.contains(x, 0.0, (0.5, 0.0)))
 
 
-def test_margin_leaves_at_most_the_allowed_false_safe_calibration_samples(toy):
+def test_margins_per_time_bin_leave_at_most_the_allowed_violations_on_both_sides(toy):
     sc, net = toy
     (c,) = TINY.held_out("calibration")
     tube = families.family_tube(sc, net.spec, "A", c)
-    t, x, truth = set_metrics.uniform_samples(tube, TINY.samples_per_offset, seed=TINY.seed + 10)
-    violations = np.sum(net.certified_contains(x, t, c) & (truth >= 0))
-    allowed = set_metrics.allowed_violations(TINY.samples_per_offset, TINY.false_safe, TINY.beta)
-    assert violations == net.calibration["violations"] <= max(allowed, 0)
-    assert net.calibration["N"] == TINY.samples_per_offset
+    bins = net.margins.bins
+    assert bins == ((0.0, 0.0), (0.0, 1.5), (1.5, 3.0))
+    share = TINY.beta / (2 * len(bins))
+    for b, (times, row) in enumerate(zip(bins, net.calibration["bins"])):
+        seed = TINY.seed + 10 + 2 * b
+        t, x, truth = set_metrics.class_samples(tube, TINY.per_bin, seed, feasible=False, times=times)
+        assert len(t) == TINY.per_bin and np.all(truth >= 0) and times[0] <= t.min() <= t.max() <= times[1]
+        false_safe = int(np.sum(net.certified_contains(x, t, c)))
+        t, x, truth = set_metrics.class_samples(tube, TINY.per_bin, seed + 1, feasible=True, times=times)
+        assert len(t) == TINY.per_bin and np.all(truth < 0)
+        false_infeasible = int(np.sum(net.certified_infeasible(x, t, c)))
+        allowed = set_metrics.allowed_violations(TINY.per_bin, TINY.false_safe, share)
+        assert allowed >= 0  # enough samples for the bound to discard some
+        assert false_safe == row["safe violations"] <= allowed
+        assert false_infeasible == row["unsafe violations"] <= allowed
+        # the smallest margins that do: a little less lets more through
+        value = net.value(x, t, c)
+        assert np.sum(value > net.margins.unsafe[b] * (1 - 1e-6) - 1e-9) > false_infeasible or net.margins.unsafe[b] == 0
+    assert net.delta == max(net.margins.safe) and net.margin_at(0.0)[0] == net.margins.safe[0]
+    assert net.margin_at(3.0)[0] == net.margin_at(10.0)[0] == net.margins.safe[2]
+
+
+def test_class_samples_are_uniform_over_their_class():
+    """Against plain rejection from uniform states: the same share of each quadrant of the plane."""
+    sc = scenarios.get("conflict")
+    tube = families.family_tube(sc, "F[0,3] A", "A", (0.0, 0.0))
+    t, x, truth = set_metrics.class_samples(tube, 40000, 1, feasible=True, times=(0.5, 2.0))
+    lo, hi = (np.asarray(b) for b in tube.state_bounds)
+    rng = np.random.default_rng(2)
+    xu = rng.uniform(lo, hi, size=(400000, 2))
+    tu = rng.uniform(0.5, 2.0, size=400000)
+    keep = tube.value(xu, tu) < 0
+    assert np.all(truth < 0) and 0.01 < keep.mean() < 0.5
+    for axis in (0, 1):
+        assert np.mean(x[:, axis]) == pytest.approx(np.mean(xu[keep, axis]), abs=0.05)
+        assert np.std(x[:, axis]) == pytest.approx(np.std(xu[keep, axis]), rel=0.03)
+    assert np.mean(t) == pytest.approx(np.mean(tu[keep]), abs=0.02)
+
+
+def test_time_margins_read_the_bin_of_each_time():
+    m = set_metrics.TimeMargins(set_metrics.time_bins(10.0, 2), (0.3, 0.1, 0.2), (0.5, 0.4, 0.6))
+    assert m.bins == ((0.0, 0.0), (0.0, 5.0), (5.0, 10.0))
+    assert m.safe_at([0.0, 1e-3, 5.0, 5.1, 12.0]).tolist() == [0.3, 0.1, 0.1, 0.2, 0.2]
+    assert m.unsafe_at(0.0).tolist() == [0.5]
 
 
 def test_allowed_violations_follow_the_binomial_tail():

@@ -70,10 +70,45 @@ def test_monitor_flags_an_obstacle_on_the_agent():
     offset = sc.regions["goal"].center - sc.regions["O"].center  # O sits on the goal at the end
     line = monitor.remaining(sc, sc.spec(15), times, states, fake_stages(sc, 15, Fake(), Fake()),
                              offsets=offset, moving="O")
-    assert line.phases[-1] == "broken: G[0,15] !O" and line.verdicts[-1] == "infeasible"
+    assert line.phases[-1] == "broken: G[0,15] !O" and line.verdicts[-1] == "certified infeasible"
     assert line.first_infeasible == pytest.approx(10.0)  # from the first sample at the goal, inside O
     with pytest.raises(ValueError, match="name the region they move"):
         monitor.remaining(sc, sc.spec(15), times, states, fake_stages(sc, 15, Fake(), Fake()), offsets=offset)
+
+
+class Calibrated(Fake):
+    """A fake family with margins per time: safe 0.1, unsafe 0.2 before 5 s, 0.05 after."""
+
+    def margin_at(self, t):
+        return np.full(np.shape(np.atleast_1d(t)), 0.1)
+
+    def unsafe_margin_at(self, t):
+        return np.where(np.atleast_1d(t) < 5, 0.2, 0.05)
+
+
+def test_the_alarm_is_raised_from_a_stage_value_above_its_unsafe_margin_only():
+    sc = scenarios.get("either_or")
+    times = np.arange(0, 15.01, 0.5)
+    states = np.zeros((len(times), 4))
+    states[:, :2] = [2.0, 2.0]
+    states[(times >= 8) & (times < 15), :2] = sc.regions["T2"].center  # dwelling from 8 s
+    stages = fake_stages(sc, 15, Calibrated(0.1), Calibrated(0.1))
+    line = monitor.remaining(sc, sc.spec(15), times, states, stages)
+    before = times < 5
+    assert np.all(line.unsafe_margins[before] == 0.2) and np.all(line.unsafe_margins[(times >= 5) & (times < 8)] == 0.05)
+    assert set(np.array(line.verdicts)[before]) == {"infeasible"}  # 0.1 is above 0 but within 0.2
+    assert set(np.array(line.verdicts)[(times >= 5) & (times < 8)]) == {"certified infeasible"}
+    assert line.first_alarm == pytest.approx(5.0)
+    dwelling = [k for k, p in enumerate(line.phases) if p == "dwelling in T2"]
+    assert dwelling and all(not line.certified_infeasible[k] for k in dwelling)  # a dwell under way: no alarm
+    # read from a stage with more to do (no source of its own): an upper bound, no alarm from it
+    only_mission = {frozenset({0, 1}): stages[frozenset({0, 1})]}
+    after = monitor.remaining(sc, sc.spec(15), times, states, only_mission)
+    assert after.phases[-1] == "to do: reach goal" and not after.certified_infeasible[-1]
+    check = monitor.alarm(sc, sc.spec(15), stages)
+    assert check(times[:3], states[:3], {}) is None
+    reason = check(times[:12], states[:12], {})
+    assert reason.startswith("what remains (to do: dwell in T1 | T2, reach goal) is certified infeasible")
 
 
 def test_an_until_broken_before_its_key_is_infeasible_for_good():
@@ -106,7 +141,7 @@ def test_windows_later_constraints_and_state_conjuncts_are_read_as_the_spec_says
     # a conjunct without time holds at t = 0 only
     line = monitor.remaining(sc, "goal & F[0,15] T2", [0.0, 1.0], np.zeros((2, 4)),
                              {frozenset({0}): monitor.Stage(Fake())})
-    assert line.phases[0].startswith("broken at t = 0") and line.verdicts == ["infeasible"] * 2
+    assert line.phases[0].startswith("broken at t = 0") and line.verdicts == ["certified infeasible"] * 2
     with pytest.raises(ValueError, match="no stage source holds the pending obligations"):
         monitor.remaining(sc, sc.spec(15), times, np.zeros((len(times), 4)), {})
     with pytest.raises(ValueError, match="is no region of either_or"):
