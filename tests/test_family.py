@@ -58,7 +58,8 @@ def test_margins_per_time_bin_leave_at_most_the_allowed_violations_on_both_sides
         assert false_infeasible == row["unsafe violations"] <= allowed
         # the smallest margins that do: a little less lets more through
         value = net.value(x, t, c)
-        assert np.sum(value > net.margins.unsafe[b] * (1 - 1e-6) - 1e-9) > false_infeasible or net.margins.unsafe[b] == 0
+        shrunk = net.margins.unsafe[b] * (1 - 1e-6) - 1e-9
+        assert np.sum(value > shrunk) > false_infeasible or net.margins.unsafe[b] == 0
     assert net.delta == max(net.margins.safe) and net.margin_at(0.0)[0] == net.margins.safe[0]
     assert net.margin_at(3.0)[0] == net.margin_at(10.0)[0] == net.margins.safe[2]
 

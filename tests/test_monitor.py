@@ -95,9 +95,10 @@ def test_the_alarm_is_raised_from_a_stage_value_above_its_unsafe_margin_only():
     stages = fake_stages(sc, 15, Calibrated(0.1), Calibrated(0.1))
     line = monitor.remaining(sc, sc.spec(15), times, states, stages)
     before = times < 5
-    assert np.all(line.unsafe_margins[before] == 0.2) and np.all(line.unsafe_margins[(times >= 5) & (times < 8)] == 0.05)
+    waiting = (times >= 5) & (times < 8)
+    assert np.all(line.unsafe_margins[before] == 0.2) and np.all(line.unsafe_margins[waiting] == 0.05)
     assert set(np.array(line.verdicts)[before]) == {"infeasible"}  # 0.1 is above 0 but within 0.2
-    assert set(np.array(line.verdicts)[(times >= 5) & (times < 8)]) == {"certified infeasible"}
+    assert set(np.array(line.verdicts)[waiting]) == {"certified infeasible"}
     assert line.first_alarm == pytest.approx(5.0)
     dwelling = [k for k, p in enumerate(line.phases) if p == "dwelling in T2"]
     assert dwelling and all(not line.certified_infeasible[k] for k in dwelling)  # a dwell under way: no alarm
