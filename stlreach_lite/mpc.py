@@ -57,6 +57,13 @@ the step says so and the controller keeps the plan it had (a negative-margin pla
 of the spec, where tracking the old one may still recover). At most ``Settings.max_replans`` per run.
 Each is recorded in :attr:`Run.events` (``replanned`` or ``replan failed``) and the plans in
 :attr:`Run.replans`.
+
+**Acting on an alarm** (``alarm=``, beyond the paper). A runtime monitor
+(:func:`stlreach_lite.monitor.alarm`) is asked at every sample whether what remains of the mission is
+*certified infeasible*. On its first alarm the MILP replans the rest from there, as above; if it
+finds no plan with ``rho >= 0`` either, the run aborts: the reference becomes the point where full
+braking stops, at rest, and the controller (barriers on) brakes there and holds, for the rest of the
+run. Each is an event: ``alarm``, then ``replanned`` or ``abort``.
 """
 
 from __future__ import annotations
@@ -322,13 +329,15 @@ class Run:
 
 def simulate(sc: Scenario, plan, obstacles: Mapping[str, Motion] | None = None, dt: float = 0.1, *,
              controller: str = "mpc_cbf", settings: Settings | None = None, duration: float | None = None,
-             substeps: int = 10, progress: bool = True) -> Run:
+             substeps: int = 10, alarm=None, progress: bool = True) -> Run:
     """Execute ``plan`` in closed loop with the MPC (``mpc_cbf``: with barrier constraints; ``mpc``:
     tracking only), or open loop (``open_loop``: the plan's inputs, as the MILP computed them).
 
     ``obstacles`` maps obstacle region names to their :class:`Motion` (regions not named stay put).
     ``duration`` defaults to the spec's horizon. The executed trajectory's robustness is evaluated
-    at ``dt`` with every moving region where it actually was at each sample.
+    at ``dt`` with every moving region where it actually was at each sample. ``alarm(times, states,
+    offsets)`` (:func:`stlreach_lite.monitor.alarm`): the runtime assurance acts on its first alarm
+    (module docstring).
     """
     from tqdm.auto import tqdm
 
@@ -371,9 +380,33 @@ def simulate(sc: Scenario, plan, obstacles: Mapping[str, Motion] | None = None, 
     ratio = plan.dt / dt
     samples_per_step = int(round(ratio)) if abs(ratio - round(ratio)) < 1e-9 else 0  # 0: no replanning
     can_replan = controller == "mpc_cbf" and settings.replan_error is not None and samples_per_step > 0
+    alarmed = respond = aborted = False
     for k in tqdm(range(steps), desc=f"{sc.name} {controller}", unit="step", disable=not progress, leave=False):
         t = k * dt
-        at_plan_sample = (can_replan and k and k % samples_per_step == 0
+        if alarm is not None and not alarmed and ctrl is not None:
+            reason = alarm(times[: k + 1], np.array(states), {name: o[: k + 1] for name, o in offsets.items()})
+            if reason:
+                alarmed = respond = True
+                events.append((t, f"alarm: {reason}"))
+        if respond and (samples_per_step == 0 or k % samples_per_step == 0):  # at the plan's next sample
+            respond = False
+            every = samples_per_step or 1
+            why = "no plan step is left to replan"
+            if k // every < len(plan.states) - 1:
+                new_plan, text = _replan(sc, spec, plan, np.array(states[::every]), offsets, k, every,
+                                         float(np.linalg.norm(x[:m] - ref[k, :m])))
+                replans.append((t, new_plan))
+                why = f"the MILP finds no plan for the rest either ({new_plan.status})"
+                if new_plan.feasible:
+                    events.append((t, text))
+                    ref[k:] = new_plan.path(np.arange(k, len(ref)) * dt)
+            if not replans or replans[-1][0] != t or not replans[-1][1].feasible:
+                aborted = True
+                lo, hi = sc.state_bounds
+                stop = np.clip(stopping_point(x[:m], x[m:], sc.input_limit), lo[:m], hi[:m])
+                ref[k:] = np.concatenate([stop, np.zeros(m)])
+                events.append((t, f"abort: {why}; braking to rest at ({stop[0]:.2f}, {stop[1]:.2f}) and holding"))
+        at_plan_sample = (can_replan and not aborted and k and k % samples_per_step == 0
                           and k // samples_per_step < len(plan.states) - 1 and len(replans) < settings.max_replans)
         error = float(np.linalg.norm(x[:m] - ref[k, :m])) if at_plan_sample else 0.0
         if at_plan_sample and error > settings.replan_error:

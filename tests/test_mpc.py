@@ -117,6 +117,24 @@ def test_replanning_from_where_the_agent_is(case_plan):
     assert not run.success
 
 
+def test_the_runtime_assurance_acts_on_an_alarm(case_plan):
+    def alarm_from(start):
+        return lambda times, states, offsets: "told to" if times[-1] >= start - 1e-9 else None
+
+    # O at -45 deg: by 6 s no plan is left; on the alarm (at 5.5 s) the MILP is asked at the next plan
+    # sample (6 s), finds none, and the run brakes to rest and holds there, clear of O
+    heading = np.radians(-45)
+    motion = mpc.Motion((0.5 * np.cos(heading), 0.5 * np.sin(heading)), 0.0, 3.0)
+    run = mpc.simulate(SC, case_plan, {CASE.obstacle: motion}, alarm=alarm_from(5.5), progress=False)
+    texts = [(t, text.split(":")[0]) for t, text in run.events if text.split(":")[0] in ("alarm", "abort", "replanned")]
+    assert texts[:2] == [(pytest.approx(5.5), "alarm"), (pytest.approx(6.0), "abort")], run.events
+    assert not any(text.startswith("replan") for t, text in run.events if t > 6.0)  # the abort holds
+    assert np.abs(run.states[-1, 2:]).max() < 0.05 and not run.collided and not run.success
+    # nothing moves: the MILP finds a plan from where the agent is, and the run goes on to succeed
+    run = mpc.simulate(SC, case_plan, alarm=alarm_from(2.0), progress=False)
+    assert [text.split(":")[0] for _, text in run.events][:2] == ["alarm", "replanned"] and run.success
+
+
 def test_escape_leaves_a_box_by_its_nearest_face():
     box = Box.from_extent(3, 5, 4, 6)
     u = mpc._escape_input(box, np.array([3.2, 5.5, 0.3, -0.2]), 0.1, np.array([-0.5, -0.5]), np.array([0.5, 0.5]))
