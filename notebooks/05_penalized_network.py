@@ -409,16 +409,26 @@ assert np.isfinite(checked.values).all()
 # map. `families.fit` adds the obstacle's offset $c = (\Delta x, \Delta y)$ as two more inputs,
 # $\tilde h_\theta(t, x, c)$, trained with the same penalised loss on the HJ tubes of scenario 1 at
 # $T = 15$ s (notebook 07's runtime-assurance mission) with $O$ moved to each of 16 offsets (a 4 x 4
-# lattice over $\pm 2$ m per axis). The margin $\delta$ is calibrated on 4 offsets held out of the
-# lattice, and the report measures the learned set on 10 further offsets against fresh HJ solves, on
-# states and times off the grid. The family's tubes are always solved on the fast grid (the paper
+# lattice over $\pm 2$ m per axis). Its margins are calibrated on 4 offsets held out of the lattice,
+# and the report measures the learned set on 10 further offsets against fresh HJ solves, on states and
+# times off the grid.
+#
+# A monitor asks at the time of its sample, and the slider below at $t = 0$, so one margin averaged
+# over uniform times is not enough: at $t = 0$, where the sets are widest, it let through 20 times the
+# false-safe rate it promised on average. The family has two margins per bin of time ($t = 0$ alone,
+# then 8 intervals of $(0, T]$): below $-\delta(t)$ its value certifies *feasible*, above
+# $\delta_u(t)$ *infeasible*. Each is the scenario approach's for a rate of at most $10^{-3}$, on
+# states drawn uniformly from the whole state box among those of its class (the rare feasible ones
+# too, `set_metrics.class_samples`), all 18 together with confidence $1 - 10^{-6}$. The report's
+# last line measures both rates per bin at the 10 test offsets. The family's tubes are always solved on the fast grid (the paper
 # grid would take about 8 minutes per tube); its weights ship with the package, so this loads in a
 # second (`report(fresh=True)` re-solves the 10 test tubes, 5-10 minutes).
 
 # %%
 sc1 = scenarios.get("either_or")
 family = families.fit(sc1, 15.0, moving="O")
-print(f"{family.source}: {family.spec}, trained on {len(family.offsets)} offsets of O, delta = {family.delta:.3f}")
+print(f"{family.source}: {family.spec}, trained on {len(family.offsets)} offsets of O")
+print("margins (certified feasible below -safe, infeasible above +unsafe):", family.margins.describe())
 print(family.report())
 
 # %% [markdown]
@@ -444,7 +454,9 @@ plt.show()
 # With $O$ 1.5 m lower, the HJ zero level of a fresh solve (black) and the family's learned set
 # (blue) are drawn over the moved map: the network was never trained at this offset, and the
 # certified part (dashed) is the set it vouches for with the margin. The learned line hugs the HJ
-# line, and the certified set lies a little inside both.
+# line; the certified set lies well inside both, a metre and more in places, because at $t = 0$ the
+# safe margin is the largest of its bins (0.15, printed above, against 0.05 from 3.75 s on): the
+# price of a promise that holds at the time the slider draws.
 
 # %% [markdown]
 # ## Exercises

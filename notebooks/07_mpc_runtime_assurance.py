@@ -251,10 +251,19 @@ plt.show()
 # - After the goal, nothing is pending: braking to rest clear of $O$ certifies the rest.
 #
 # A stage without its own family (the dwell alone, if the goal came first) is read from the whole
-# mission's: more to do can only make the value larger, so that is conservative. In the figure, dots
-# are dark green where certified (value below $-\delta$, the family's calibrated margin from notebook
-# 05, the dashed line), light green where feasible (below 0), red where infeasible; the phases run
-# along the top, and a red vertical line marks the first infeasible sample.
+# mission's: more to do can only make the value larger, so that is conservative.
+#
+# Each family carries two margins per bin of time (notebook 05), calibrated on held-out offsets of
+# $O$ on states drawn from the whole state box: below $-\delta(t)$ the value *certifies* that what
+# remains is feasible, above $\delta_u(t)$ it certifies that it is *infeasible*: the alarm. The alarm
+# is raised only from a stage's own value: during a dwell, and once nothing is pending, the monitor's
+# certificates are sufficient conditions, and their failing proves nothing.
+#
+# In the figure, dots are dark green where certified (below the dashed line $-\delta(t)$), light green
+# where feasible (below 0), orange where infeasible but not certified so, and dark red where certified
+# infeasible (above the dotted line $\delta_u(t)$). The phases run along the top; vertical lines mark
+# the first infeasible sample (orange) and the first alarm (dark red); the title gives the share
+# certified feasible.
 
 # %%
 stages = monitor.notebook_families(sc1, CASE.T, CASE.obstacle)  # pending obligations -> the family of that stage
@@ -293,11 +302,13 @@ print(f"{agree} of {len(steps)} steps agree with HJ on feasibility")
 
 # %% [markdown]
 # **Reading the verdicts.** The network calls 149 of 151 samples infeasible, all of them before the
-# goal, although the run succeeds; HJ, asked at one step of each phase after $O$ stops, agrees at
-# every one (the printed count). Even at $t = 0$, before $O$ moves and with the MILP's plan as a
-# witness, the value is positive. Once $O$ has stopped (here after 3 s) the rest of the run is itself
-# a trajectory of the same dynamics, inside the same bounds, that completes what remains of the
-# mission with $O$ where it is: from there on the red verdicts are the grid's.
+# goal, although the run succeeds, and 72 of them *certified* infeasible, from $t = 0$ on (recorded
+# at `fast`; the printed line above says what this machine found). HJ, asked at one step of each
+# phase after $O$ stops, agrees at every one (the printed count). Even at $t = 0$, before $O$ moves
+# and with the MILP's plan as a witness, the value is positive. Once $O$ has stopped (here after 3 s)
+# the rest of the run is itself a trajectory of the same dynamics, inside the same bounds, that
+# completes what remains of the mission with $O$ where it is: from there on the orange and dark red
+# verdicts are the grid's.
 #
 # The family's tubes are solved on the fast grid, with cells of about 0.5 m. $T_2$ and the goal (1 m
 # wide) are only two or three grid points across. The grid's feasible sets lie up to two cells inside
@@ -306,6 +317,24 @@ print(f"{agree} of {len(steps)} steps agree with HJ on feasibility")
 # network against its teacher, not against the true set: at the steps checked the monitor certifies
 # nothing HJ rejects, and "infeasible" close to zero means *not shown feasible at this resolution*,
 # not that the mission is lost.
+#
+# **What the two margins guarantee, and what they do not.** Measured at 10 offsets of $O$ held out of
+# training and calibration, per bin of time ($t = 0$ included), at most 3.2e-4 of the infeasible
+# states are certified feasible, and at most 4.8e-4 of the feasible ones certified infeasible
+# (`family.report()`, notebook 05). That is a promise about the network *against the HJ tube of its
+# grid*, for $O$ frozen where it is now. It is not a promise about the mission: the grid's sets lie
+# inside the true ones, and on this run the grid errs by 0.23 to 0.32
+# (`benchmarks/bench_family_grid.py`), more than the run's own margin of 0.16. So the monitor
+# certifies infeasible a run that succeeds: an alarm here would abort a mission that was going to be
+# met. It also knows nothing of where $O$ will go next.
+#
+# A second limit holds on every grid: the state bounds are a constraint of every stage, so a state at
+# the speed limit $|v_i| = 1$ has a value of at least 0 and is never certified feasible. The plan,
+# which needs all of its 15 s, runs at the limit for about a fifth of the samples after $O$ stops.
+# Until the family's grid resolves the targets and the run keeps clear of the bounds, read the alarm
+# as *infeasible on this grid*, not as *lost*. The runtime assurance can act on it
+# (`mpc.simulate(..., alarm=monitor.alarm(...))` replans, or brakes to rest and says why), but here
+# it would abort a mission that succeeds, so this notebook does not switch it on.
 
 # %% [markdown]
 # ## Real time
@@ -579,7 +608,8 @@ print(f"BRT value at the start {own_tube.value(own_start):+.3f}; plan rho {own_p
 # per set of pending obligations (`monitor.engine_stages`): {A, goal}, {A}, {goal}, and none (the keep
 # stage $G\, \lnot wall$ of notebook 04), on the same coarse grid, about 15 s on 2 cores the first time,
 # then cached. Nothing moves and no network is involved, so $\delta = 0$: feasible and certified
-# coincide.
+# coincide. An HJ tube raises no alarm: its sets lie inside the true ones, so its "feasible" is
+# conservative and its "infeasible" is not.
 
 # %%
 own_stages = monitor.engine_stages(own, own.spec(), grid_points=(21, 21, 9, 9), progress=False)
@@ -592,11 +622,11 @@ plt.show()
 # %% [markdown]
 # **Reading the timeline.** At the start the monitor reads the whole spec's tube (the first dot,
 # $-0.13$, is the BRT value printed above); once $A$ is reached, the stage labelled `to do: reach goal`
-# (keep off the wall, reach the goal). It certifies 0-5.5 s and 5.7-8.7 s; the single red sample at
-# 5.6 s is what the red line "infeasible from 5.6 s" marks. From 8.8 s to 18.1 s it is red, apart from
-# 14.7-14.9 s, although the run gets there: the values are small and positive, at most about 0.12, a
-# quarter of a cell (0.48 m). That is the coarse grid's error again, as in scenario 1's timeline
-# above: "infeasible" near zero means *not shown feasible at this resolution*. Once the goal is
+# (keep off the wall, reach the goal). It certifies 0-5.5 s and 5.7-8.7 s; the single orange sample
+# at 5.6 s is what the line "infeasible from 5.6 s" marks. From 8.8 s to 18.1 s it is orange, apart
+# from 14.7-14.9 s, although the run gets there: the values are small and positive, at most about
+# 0.12, a quarter of a cell (0.48 m). That is the coarse grid's error again, as in scenario 1's
+# timeline above: "infeasible" near zero means *not shown feasible at this resolution*. Once the goal is
 # reached nothing is pending, and the keep stage (phase `done`) certifies the rest.
 
 # %% [markdown]

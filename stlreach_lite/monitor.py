@@ -40,11 +40,13 @@ margin) *certified infeasible*, the alarm. The alarm is raised only from a stage
 broken spec): during a dwell, and once nothing is pending, the certificates are sufficient conditions,
 and their failing says nothing. What the margins promise is what the source's calibration says
 (:class:`stlreach_lite.set_metrics.TimeMargins`: against the HJ tube on the source's grid, with the
-moving region frozen where it is now); an HJ tube of a fixed map has margins 0 against itself.
+moving region frozen where it is now). A source with one ``delta`` and no unsafe margin (an HJ tube:
+:class:`FixedMap`, :func:`hj_truth`) raises no alarm: a grid's sets lie inside the true ones, so its
+"feasible" is conservative and its "infeasible" is not.
 
 The stage values come from a *source* per pending set: any object with ``value(x, t, offset)`` and
-either ``margin_at(t)`` and ``unsafe_margin_at(t)`` or one ``delta`` (the unsafe margin then 0),
-read at ``t - shift`` (:class:`Stage`). :func:`engine_stages` gives every stage of a fixed
+either ``margin_at(t)`` and ``unsafe_margin_at(t)`` or one ``delta`` (then no alarm), read at
+``t - shift`` (:class:`Stage`). :func:`engine_stages` gives every stage of a fixed
 map by the engine; :func:`family_stages` a family per stage for a moving region
 (:func:`stlreach_lite.families.fit`), and :func:`hj_truth` their HJ truth. A pending set without a
 source is read from the smallest one with a source that contains it: more obligations can only make
@@ -75,12 +77,13 @@ class Stage:
     shift: float = 0.0
 
     def margins(self, t) -> tuple[np.ndarray, np.ndarray]:
-        """The safe and unsafe margins at the run's times ``t`` (the source's at ``t - shift``)."""
+        """The safe and unsafe margins at the run's times ``t`` (the source's at ``t - shift``; a source
+        with one ``delta`` has no unsafe margin: ``+inf``)."""
         t = np.atleast_1d(np.asarray(t, dtype=float)) - self.shift
         if hasattr(self.values, "margin_at"):
             return (np.broadcast_to(self.values.margin_at(t), t.shape).astype(float),
                     np.broadcast_to(self.values.unsafe_margin_at(t), t.shape).astype(float))
-        return np.full(t.shape, float(self.values.delta)), np.zeros(t.shape)
+        return np.full(t.shape, float(self.values.delta)), np.full(t.shape, np.inf)
 
     def value(self, x, t, offset) -> np.ndarray:
         return np.asarray(self.values.value(x, np.asarray(t, dtype=float) - self.shift, offset), dtype=float)

@@ -135,7 +135,7 @@ def test_view_redraws_from_the_network(toy):
     assert view.widget() is not None
 
 
-def test_shipped_families_load_and_agree_with_a_fresh_tube():
+def test_shipped_families_load_and_agree_with_a_fresh_tube(private_cache):
     case = mpc.RUNTIME_ASSURANCE
     sc = scenarios.get(case.scenario)
     stages = monitor.notebook_families(sc, case.T, case.obstacle, progress=False)
