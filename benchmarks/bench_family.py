@@ -41,7 +41,7 @@ def main(fresh: bool) -> None:
     for name, net in (("mission", mission), ("goal stage", goal_stage)):
         reports[name] = net.report(fresh=fresh)
         print(f"\n{name}: {net.spec}, {len(net.offsets)} training offsets, {net.settings.steps} steps "
-              f"({net.train_seconds / 60:.1f} min), delta {net.delta:.4f}\n{reports[name]}")
+              f"({net.train_seconds / 60:.1f} min); margins {net.margins.describe()}\n{reports[name]}")
 
     rng = np.random.default_rng(0)
     lo, hi = (np.asarray(b) for b in mission.state_bounds)
@@ -73,6 +73,18 @@ def main(fresh: bool) -> None:
                    f"fast grid, {len(mission.offsets)} training offsets; redraw in the kernel "
                    f"{1e3 * queries[redraw]:.0f} ms ({view.points}^2 states), one state "
                    f"{1e3 * queries['one state']:.2f} ms ({os.cpu_count()} cores); benchmarks/bench_family.py")
+    worst = {k: max(m[k], g[k]) for k in ("certified false-safe, worst bin", "certified false-safe at t = 0",
+                                          "certified false-infeasible, worst bin")}
+    report.add_row("bench_family", "Beyond the paper", "obstacle-conditioned networks, scenario 1 T = 15 s: margins "
+                   "per time bin (t = 0 and 8 bins), on class-conditioned uniform states at 10 held-out offsets: "
+                   "worst bin's certified false-safe | infeasible and certified infeasible | feasible",
+                   "- (1e-3 targeted)",
+                   f"false-safe {worst['certified false-safe, worst bin']:.1e} (t = 0: "
+                   f"{worst['certified false-safe at t = 0']:.1e}); false-infeasible "
+                   f"{worst['certified false-infeasible, worst bin']:.1e}",
+                   f"both families; {min(m['class samples per bin'], g['class samples per bin']):.0f}+ samples of "
+                   f"each class per bin; t = 0 safe margins {mission.margin_at(0.0)[0]:.3f} / "
+                   f"{goal_stage.margin_at(0.0)[0]:.3f}; benchmarks/bench_family.py")
     report.write_report()
 
 

@@ -1,0 +1,91 @@
+"""What a run must leave the monitor before a family can certify it: time before the deadline, and
+room from the speed limit (#32 item 1's measurement, beyond the paper).
+
+Notebook 07's runtime-assurance run succeeds, but with a robustness of only +0.16 and at the end of
+its 15 s, and ``benchmarks/bench_family_grid.py`` shows that no grid up to 0.25 m cells certifies it.
+Two things stand in the way besides the grid:
+
+- **time**: the MILP maximises robustness, not slack, so a plan uses all of its horizon; a run that
+  finishes at its deadline has a value near 0 at its end, on any grid;
+- **the speed limit**: the state bounds are a constraint of every stage, so a state at
+  ``|v_i| = v_max`` has a value of at least 0, and is never certified; a time-tight plan rides the
+  limit.
+
+Each row runs the case's MPC with barriers on a plan of horizon ``plan_T``, planned and tracked with
+``|v_i| <= v_limit``, and monitors the mission with deadline ``deadline`` (its spec), reading the HJ
+truth on the family's grid (fast, 31 x 31 x 11 x 11) with O where it stopped, at the samples after O
+stops. It prints the share of those samples at the speed limit, feasible (value < 0) and below -0.07
+(about the families' safe margins after t = 2 s).
+
+    .venv/bin/python benchmarks/bench_monitor_slack.py      # about 5 min on 2 cores, 2 min cached
+
+It adds one row per configuration to ``paper_figures/REPORT.md``.
+"""
+
+from __future__ import annotations
+
+import os
+
+#: (plan horizon, mission deadline, speed limit of planner and MPC); the first is notebook 07's case
+CONFIGS = ((15.0, 15.0, 1.0), (20.0, 20.0, 1.0), (15.0, 20.0, 1.0), (16.0, 20.0, 1.0), (18.0, 20.0, 1.0),
+           (15.0, 20.0, 0.9), (16.0, 20.0, 0.9), (17.0, 20.0, 0.9))
+GRID = (31, 31, 11, 11)
+MARGIN = 0.07
+
+
+def monitored(plan_T: float, deadline: float, v_limit: float):
+    """``(run, timeline after O stops, share of those samples at the speed limit)``."""
+    import dataclasses
+
+    import numpy as np
+
+    from stlreach_lite import milp, monitor, mpc, reach, scenarios
+
+    case = mpc.RUNTIME_ASSURANCE
+    sc = scenarios.get(case.scenario)
+    lo, hi = (np.array(b, dtype=float) for b in sc.state_bounds)
+    lo[2:], hi[2:] = -v_limit, v_limit
+    slower = dataclasses.replace(sc, state_bounds=(lo, hi))
+    plan = milp.plan(slower, slower.spec(plan_T), x0=case.x0, dt=case.plan_dt)
+    run = mpc.simulate(slower, plan, {case.obstacle: case.motion}, dt=0.1, controller="mpc_cbf", progress=False)
+    offsets = run.obstacle_offsets[case.obstacle]
+    after = np.flatnonzero(run.times >= case.motion.start + case.motion.duration)
+    final = tuple(float(v) for v in offsets[-1])
+    prog = monitor.programme_of(sc, sc.spec(deadline))
+    stages = {}
+    for pending in monitor.notebook_pending_sets(prog):
+        formula, shift = monitor.stage_family_spec(prog, pending)
+        tube = reach.feasible_set(sc.moved({case.obstacle: final}), formula, grid_points=GRID, accuracy="medium",
+                                  time_step=0.5, progress=False)
+        stages[pending] = monitor.Stage(monitor.FixedMap(tube, offset=final), shift)
+    line = monitor.remaining(sc, sc.spec(deadline), run.times, run.states, stages, offsets=offsets,
+                             moving=case.obstacle, samples=after)
+    at_limit = float(np.mean(np.max(np.abs(run.states[after, 2:]), axis=1) > v_limit - 0.01))
+    return run, line, at_limit
+
+
+def main() -> None:
+    os.environ.setdefault("STLREACH_FIDELITY", "fast")
+    import numpy as np
+
+    from stlreach_lite import report
+
+    print(f"{os.cpu_count()} cores; HJ truth on {'x'.join(map(str, GRID))}")
+    for plan_T, deadline, v_limit in CONFIGS:
+        run, line, at_limit = monitored(plan_T, deadline, v_limit)
+        feasible, below = float(np.mean(line.values < 0)), float(np.mean(line.values < -MARGIN))
+        print(f"plan {plan_T:g} s, deadline {deadline:g} s, |v| <= {v_limit:g}: run rho {run.rho:+.3f} "
+              f"({'success' if run.success else 'fails'}); after O stops {len(line.times)} samples, "
+              f"{at_limit:.0%} at the speed limit, feasible {feasible:.0%}, below -{MARGIN:g} {below:.0%}", flush=True)
+        report.add_row("bench_monitor_slack", "Beyond the paper",
+                       f"HJ truth on notebook 07's case after O stops: plan {plan_T:g} s, deadline {deadline:g} s, "
+                       f"|v| <= {v_limit:g}: samples below -{MARGIN:g} (feasible)",
+                       "- (80 % wanted of a family)", f"{below:.0%} ({feasible:.0%}) of {len(line.times)}",
+                       f"run rho {run.rho:+.3f} ({'success' if run.success else 'fails'}) on its plan's spec; "
+                       f"{at_limit:.0%} of the samples at the speed limit; grid {'x'.join(map(str, GRID))}, ENO2; "
+                       "benchmarks/bench_monitor_slack.py")
+    report.write_report()
+
+
+if __name__ == "__main__":
+    main()
