@@ -39,15 +39,12 @@ def monitored(plan_T: float, deadline: float, v_limit: float):
 
     import numpy as np
 
-    from stlreach_lite import milp, monitor, mpc, reach, scenarios
+    from stlreach_lite import monitor, mpc, reach, scenarios
 
-    case = mpc.RUNTIME_ASSURANCE
+    case = dataclasses.replace(mpc.RUNTIME_ASSURANCE, T=plan_T, deadline=deadline, speed_limit=v_limit)
     sc = scenarios.get(case.scenario)
-    lo, hi = (np.array(b, dtype=float) for b in sc.state_bounds)
-    lo[2:], hi[2:] = -v_limit, v_limit
-    slower = dataclasses.replace(sc, state_bounds=(lo, hi))
-    plan = milp.plan(slower, slower.spec(plan_T), x0=case.x0, dt=case.plan_dt)
-    run = mpc.simulate(slower, plan, {case.obstacle: case.motion}, dt=0.1, controller="mpc_cbf", progress=False)
+    run = mpc.simulate(case.controlled(), case.plan(), {case.obstacle: case.motion}, dt=0.1, controller="mpc_cbf",
+                       progress=False)
     offsets = run.obstacle_offsets[case.obstacle]
     after = np.flatnonzero(run.times >= case.motion.start + case.motion.duration)
     final = tuple(float(v) for v in offsets[-1])

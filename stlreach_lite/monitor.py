@@ -407,6 +407,7 @@ def remaining(sc: Scenario, spec: stl.Formula | str, times, states, stages: dict
         margins[rows], unsafe[rows] = found[1].margins(times[rows])
         if found[0] != pending:  # read from a stage with more to do: an upper bound, no alarm from it
             unsafe[rows] = np.inf
+        unsafe[rows] = np.where(np.isfinite(values[rows]), unsafe[rows], np.inf)  # a source that knows nothing there
 
     for k, state in enumerate(followed):
         if state.broken is not None:

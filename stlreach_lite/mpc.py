@@ -119,7 +119,9 @@ class Motion:
 
 @dataclass(frozen=True)
 class Case:
-    """A runtime-assurance experiment: a scenario, mission time, start, and how an obstacle moves."""
+    """A runtime-assurance experiment: a scenario, the plan's horizon ``T``, start, and how an obstacle
+    moves. ``deadline`` (default ``T``) is the mission's when it allows more time than the plan takes;
+    ``speed_limit`` (default the scenario's) is the ``|v_i|`` the plan and the MPC keep to."""
 
     scenario: str
     T: float
@@ -127,13 +129,37 @@ class Case:
     obstacle: str
     motion: Motion
     plan_dt: float = 1.0
+    deadline: float | None = None
+    speed_limit: float | None = None
+
+    @property
+    def mission_T(self) -> float:
+        """The mission's horizon: what a monitor watches (``sc.spec(case.mission_T)``)."""
+        return self.T if self.deadline is None else self.deadline
+
+    def controlled(self) -> Scenario:
+        """The scenario the plan is made and the MPC runs on: the case's, with ``|v_i| <=
+        speed_limit`` when one is set (the map and the spec are the same)."""
+        import dataclasses
+
+        from . import scenarios
+
+        sc = scenarios.get(self.scenario)
+        if self.speed_limit is None:
+            return sc
+        lo, hi = (np.array(b, dtype=float) for b in sc.state_bounds)
+        if not 0 < self.speed_limit <= hi[2:].min():
+            raise ValueError(f"the case's speed limit must lie in (0, {hi[2:].min():g}], got {self.speed_limit}")
+        lo[2:], hi[2:] = -self.speed_limit, self.speed_limit
+        return dataclasses.replace(sc, state_bounds=(lo, hi))
 
     def plan(self, margin: float = 0.0):
         """The MILP plan of the case (the paper's), or one made around ``obstacle`` grown by ``margin``
-        metres (:meth:`~stlreach_lite.scenarios.Scenario.grown`); execute either on the scenario itself."""
-        from . import milp, scenarios
+        metres (:meth:`~stlreach_lite.scenarios.Scenario.grown`); execute either on
+        :meth:`controlled`."""
+        from . import milp
 
-        planning = scenarios.get(self.scenario).grown({self.obstacle: margin})
+        planning = self.controlled().grown({self.obstacle: margin})
         return milp.plan(planning, planning.spec(self.T), x0=self.x0, dt=self.plan_dt)
 
 
@@ -148,6 +174,15 @@ MOVING_OBSTACLE_MARGIN = 1.0
 #: under O between t = 2 and 4.3 s, 1.4 to 2.5 m below it, and O moving down 1.5 m (0.5 m/s for 3 s)
 #: lands on it.
 RUNTIME_ASSURANCE = Case("either_or", 15.0, (2.0, 2.0, 0.0, 0.0), "O", Motion((0.0, -0.5), 0.0, 3.0))
+
+#: Beyond the paper: the same start and motion of O, as the online monitor needs a run to be. A plan
+#: that uses its whole horizon ends with a value near 0, and a state at the speed limit is never
+#: certified (the state bounds are a constraint of every stage, so there the value is at least 0).
+#: So the mission allows 20 s, the plan aims at 16 s, and plan and MPC keep |v_i| <= 0.9 m/s
+#: (benchmarks/bench_monitor_slack.py: on the family's grid the HJ truth then calls 96 % of the
+#: samples after O stops feasible by more than 0.07, against 2 % for RUNTIME_ASSURANCE).
+MONITORED = Case("either_or", 16.0, (2.0, 2.0, 0.0, 0.0), "O", Motion((0.0, -0.5), 0.0, 3.0), deadline=20.0,
+                 speed_limit=0.9)
 
 
 def random_motions(count: int, seed: int = 0, speed=(0.1, 0.5), start=(0.0, 5.0), duration=(2.0, 6.0)) -> list[Motion]:

@@ -106,6 +106,10 @@ def test_the_alarm_is_raised_from_a_stage_value_above_its_unsafe_margin_only():
     only_mission = {frozenset({0, 1}): stages[frozenset({0, 1})]}
     after = monitor.remaining(sc, sc.spec(15), times, states, only_mission)
     assert after.phases[-1] == "to do: reach goal" and not after.certified_infeasible[-1]
+    # a source that knows nothing there (a family asked beyond its offsets answers +inf): no alarm
+    unknown = monitor.remaining(sc, sc.spec(15), times, states, fake_stages(sc, 15, Calibrated(np.inf),
+                                                                            Calibrated(np.inf)))
+    assert not unknown.certified_infeasible.any() and not unknown.feasible.any()
     check = monitor.alarm(sc, sc.spec(15), stages)
     assert check(times[:3], states[:3], {}) is None
     reason = check(times[:12], states[:12], {})
