@@ -74,6 +74,18 @@ def stopping_point(p, v, a_max):
     return p + v * abs(v) / (2 * a_max)
 
 
+def braking_path(x: np.ndarray, tau, a_max) -> np.ndarray:
+    """The states ``tau`` seconds (an array) into full braking from ``x = (p, v)``: each axis
+    decelerates at ``a_max`` until it rests at :func:`stopping_point`, then stays there."""
+    tau = np.asarray(tau, dtype=float)[:, None]
+    a_max = np.asarray(a_max, dtype=float)
+    axes = len(a_max)
+    p, v = np.asarray(x[:axes], dtype=float), np.asarray(x[axes:], dtype=float)
+    braking = np.minimum(tau, np.abs(v) / a_max)  # how long each axis has braked by then
+    decel = np.sign(v) * a_max
+    return np.concatenate([p + v * braking - 0.5 * decel * braking**2, v - decel * braking], axis=1)
+
+
 def plant_step(x: np.ndarray, u: np.ndarray, tau) -> np.ndarray:
     """The exact continuous solution of ``p' = v, v' = u`` from ``x`` after ``tau`` seconds of the input
     ``u`` held (any shape of ``tau``): ``p + v tau + u tau^2 / 2``, ``v + u tau``."""

@@ -77,7 +77,7 @@ import numpy as np
 
 from . import stl
 from .barriers import barrier, barrier_sharpness
-from .dynamics import plant_step, stopping_point, zoh_discretisation
+from .dynamics import braking_path, plant_step, stopping_point, zoh_discretisation
 from .scenarios import Scenario
 
 CONTROLLERS = ("mpc_cbf", "mpc", "open_loop")
@@ -364,12 +364,14 @@ class Run:
 
 def simulate(sc: Scenario, plan, obstacles: Mapping[str, Motion] | None = None, dt: float = 0.1, *,
              controller: str = "mpc_cbf", settings: Settings | None = None, duration: float | None = None,
-             substeps: int = 10, alarm=None, progress: bool = True) -> Run:
+             substeps: int = 10, alarm=None, mission: str | None = None, progress: bool = True) -> Run:
     """Execute ``plan`` in closed loop with the MPC (``mpc_cbf``: with barrier constraints; ``mpc``:
     tracking only), or open loop (``open_loop``: the plan's inputs, as the MILP computed them).
 
     ``obstacles`` maps obstacle region names to their :class:`Motion` (regions not named stay put).
-    ``duration`` defaults to the spec's horizon. The executed trajectory's robustness is evaluated
+    ``mission`` (default the plan's spec) is the spec the run must meet: its robustness, what a replan
+    plans for (to its horizon), and ``duration``'s default. A mission longer than the plan brakes to
+    rest after the plan ends instead of coasting. The executed trajectory's robustness is evaluated
     at ``dt`` with every moving region where it actually was at each sample. ``alarm(times, states,
     offsets)`` (:func:`stlreach_lite.monitor.alarm`): the runtime assurance acts on its first alarm
     (module docstring).
@@ -383,7 +385,7 @@ def simulate(sc: Scenario, plan, obstacles: Mapping[str, Motion] | None = None, 
         raise ValueError(f"the MPC is written for the double integrator; scenario {sc.name} is {sc.dynamics}")
     if not plan.feasible:
         raise ValueError(f"there is no plan to track: the MILP returned {plan.status}")
-    spec = stl.parse(plan.spec, sc.regions)
+    spec = stl.parse(plan.spec if mission is None else str(mission), sc.regions)
     obstacles = dict(obstacles or {})
     names = sc.obstacles
     for name in obstacles:
@@ -398,6 +400,11 @@ def simulate(sc: Scenario, plan, obstacles: Mapping[str, Motion] | None = None, 
     motions = {name: obstacles.get(name, still) for name in names}
     offsets = {name: motion.offset(times) for name, motion in motions.items()}
     ref = plan.path(np.arange(steps + N + 1) * dt)
+    plan_steps = int(round(spec.horizon() / plan.dt)) + 1  # the plan samples a replan spans
+    if plan_steps > len(plan.states):  # a longer mission: brake to rest after the plan, do not coast on
+        ends = np.arange(steps + N + 1) * dt > plan.times[-1]
+        ref[ends] = braking_path(plan.states[-1], np.arange(steps + N + 1)[ends] * dt - plan.times[-1],
+                                 sc.input_limit)
     ctrl = relaxed = None
     if controller != "open_loop":
         ctrl = _Controller(sc, float(dt), settings, names, use_barrier=controller == "mpc_cbf")
@@ -427,9 +434,9 @@ def simulate(sc: Scenario, plan, obstacles: Mapping[str, Motion] | None = None, 
             respond = False
             every = samples_per_step or 1
             why = "no plan step is left to replan"
-            if k // every < len(plan.states) - 1:
+            if k // every < plan_steps - 1:
                 new_plan, text = _replan(sc, spec, plan, np.array(states[::every]), offsets, k, every,
-                                         float(np.linalg.norm(x[:m] - ref[k, :m])))
+                                         float(np.linalg.norm(x[:m] - ref[k, :m])), plan_steps)
                 replans.append((t, new_plan))
                 why = f"the MILP finds no plan for the rest either ({new_plan.status})"
                 if new_plan.feasible:
@@ -442,11 +449,11 @@ def simulate(sc: Scenario, plan, obstacles: Mapping[str, Motion] | None = None, 
                 ref[k:] = np.concatenate([stop, np.zeros(m)])
                 events.append((t, f"abort: {why}; braking to rest at ({stop[0]:.2f}, {stop[1]:.2f}) and holding"))
         at_plan_sample = (can_replan and not aborted and k and k % samples_per_step == 0
-                          and k // samples_per_step < len(plan.states) - 1 and len(replans) < settings.max_replans)
+                          and k // samples_per_step < plan_steps - 1 and len(replans) < settings.max_replans)
         error = float(np.linalg.norm(x[:m] - ref[k, :m])) if at_plan_sample else 0.0
         if at_plan_sample and error > settings.replan_error:
             new_plan, text = _replan(sc, spec, plan, np.array(states[::samples_per_step]), offsets, k,
-                                     samples_per_step, error)
+                                     samples_per_step, error, plan_steps)
             replans.append((t, new_plan))
             events.append((t, text))
             if new_plan.feasible:
@@ -498,11 +505,10 @@ def simulate(sc: Scenario, plan, obstacles: Mapping[str, Motion] | None = None, 
 
 
 def _replan(sc: Scenario, spec: stl.Formula, plan, executed: np.ndarray, offsets: dict[str, np.ndarray], k: int,
-            samples_per_step: int, error: float):
+            samples_per_step: int, error: float, steps: int):
     """The MILP for the rest of the mission from ``executed[-1]`` (module docstring, Replanning)."""
     from . import milp
 
-    steps = len(plan.states)
     region_offsets = {}
     for name, shifts in offsets.items():
         seen = shifts[: k + 1 : samples_per_step]  # where the region was at the executed plan samples

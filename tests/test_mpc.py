@@ -135,6 +135,34 @@ def test_the_runtime_assurance_acts_on_an_alarm(case_plan):
     assert [text.split(":")[0] for _, text in run.events][:2] == ["alarm", "replanned"] and run.success
 
 
+def test_braking_path_is_the_plant_under_full_braking_and_rests_at_the_stopping_point():
+    from stlreach_lite.dynamics import braking_path, stopping_point
+
+    x, a = np.array([1.0, 2.0, 0.8, -0.4]), np.array([0.5, 0.5])
+    tau = np.linspace(0, 5, 51)
+    path = braking_path(x, tau, a)
+    early = tau <= 0.8 - 1e-9  # both axes still braking
+    assert np.allclose(path[early], mpc.plant_step(x, -np.sign(x[2:]) * a, tau[early]))
+    assert np.allclose(path[-1], [*stopping_point(x[:2], x[2:], a), 0, 0])
+
+
+def test_a_mission_longer_than_the_plan_is_replanned_to_its_deadline():
+    """mpc.MONITORED: a 16 s plan for a 20 s mission; O at -45 deg for 4 s pushes the agent off it, and
+    the replan plans for the mission's deadline; after the plan the agent brakes to rest."""
+    case = mpc.MONITORED
+    mission = str(SC.spec(case.mission_T))
+    heading = np.radians(-45)
+    motion = mpc.Motion((0.5 * np.cos(heading), 0.5 * np.sin(heading)), 0.0, 4.0)
+    plan = case.plan()
+    run = mpc.simulate(case.controlled(), plan, {case.obstacle: motion}, progress=False, mission=mission)
+    assert run.times[-1] == pytest.approx(case.mission_T) and run.spec == mission
+    replanned = [p for _, p in run.replans if p.feasible]
+    assert replanned and replanned[0].times[-1] == pytest.approx(case.mission_T) and run.success, run
+    assert np.abs(run.states[:, 2:]).max() <= case.speed_limit + 1e-6
+    alone = mpc.simulate(case.controlled(), plan, progress=False, mission=mission)
+    assert alone.success and np.abs(alone.states[-1, 2:]).max() < 1e-3  # at rest by the deadline
+
+
 def test_escape_leaves_a_box_by_its_nearest_face():
     box = Box.from_extent(3, 5, 4, 6)
     u = mpc._escape_input(box, np.array([3.2, 5.5, 0.3, -0.2]), 0.1, np.array([-0.5, -0.5]), np.array([0.5, 0.5]))
