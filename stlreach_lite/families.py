@@ -238,14 +238,14 @@ class FamilyNetwork:
     def contains(self, x, t=0.0, offset=(0.0, 0.0)) -> np.ndarray:
         return self.value(x, t, offset) < 0
 
+    @accepts_one_state
     def certified_contains(self, x, t=0.0, offset=(0.0, 0.0)) -> np.ndarray:
         """``h_theta < -margin_at(t)``: feasible with the margin calibrated on held-out offsets."""
-        x = np.atleast_2d(np.asarray(x, dtype=float))
         return self.value(x, t, offset) < -np.broadcast_to(self.margin_at(t), (len(x),))
 
+    @accepts_one_state
     def certified_infeasible(self, x, t=0.0, offset=(0.0, 0.0)) -> np.ndarray:
         """``h_theta > unsafe_margin_at(t)``: infeasible with the margin calibrated on held-out offsets."""
-        x = np.atleast_2d(np.asarray(x, dtype=float))
         return self.value(x, t, offset) > np.broadcast_to(self.unsafe_margin_at(t), (len(x),))
 
     def slice(self, t: float = 0.0, offset=(0.0, 0.0), points: int = 121, **fixed: float):
@@ -310,7 +310,8 @@ class FamilyNetwork:
                             "certified false-safe, worst bin": max(safe_rates),
                             "certified false-infeasible, worst bin": max(unsafe_rates),
                             "certified false-infeasible at t = 0": unsafe_rates[0],
-                            "class samples per bin": float(min(n for _, ni, _, nf in per_bin for n in (ni, nf) if n))})
+                            "class samples per bin": float(min((n for _, ni, _, nf in per_bin for n in (ni, nf) if n),
+                                                               default=0))})
             import platform
 
             self.stored_report = FamilyReport(rows, self.delta, summary,
@@ -345,7 +346,8 @@ def fit(sc, T: float, moving: str = "O", offsets=None, *, spec: str | None = Non
     ``moving`` translated by each offset ``c`` of a lattice (``offsets``, default
     ``family.lattice()``: 4 x 4 over ``[-2, 2]^2`` m), with the paper's penalised loss (eq.
     (loss_function)) over ``(t, x, c)``; then calibrate the margin on held-out offsets. Loads the
-    shipped or cached weights when their key matches (no HJ solve then).
+    shipped or cached weights when their key matches (no HJ solve then, unless the margins must be
+    calibrated anew for another target).
 
     The margins (:func:`_calibrate_family`, :class:`~stlreach_lite.set_metrics.TimeMargins`): per bin of
     time (``t = 0`` alone, then ``family.time_bins`` intervals), a safe one (certified feasible below

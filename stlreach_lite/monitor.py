@@ -40,9 +40,9 @@ margin) *certified infeasible*, the alarm. The alarm is raised only from a stage
 broken spec): during a dwell, and once nothing is pending, the certificates are sufficient conditions,
 and their failing says nothing. What the margins promise is what the source's calibration says
 (:class:`stlreach_lite.set_metrics.TimeMargins`: against the HJ tube on the source's grid, with the
-moving region frozen where it is now). A source with one ``delta`` and no unsafe margin (an HJ tube:
-:class:`FixedMap`, :func:`hj_truth`) raises no alarm: a grid's sets lie inside the true ones, so its
-"feasible" is conservative and its "infeasible" is not.
+moving region frozen where it is now), so a family's alarm too says *infeasible on its grid*, and a
+grid's sets lie inside the true ones. A source with one ``delta`` and no unsafe margin (an HJ tube:
+:class:`FixedMap`, :func:`hj_truth`) raises no alarm. A broken spec is certified infeasible.
 
 The stage values come from a *source* per pending set: any object with ``value(x, t, offset)`` and
 either ``margin_at(t)`` and ``unsafe_margin_at(t)`` or one ``delta`` (then no alarm), read at
@@ -69,9 +69,9 @@ from .scenarios import Scenario
 
 @dataclass(frozen=True)
 class Stage:
-    """The values of one pending set: ``values.value(x, t - shift, offset)``, certified below
-    ``-values.delta``. ``shift`` > 0 reads a shorter horizon's tube (the same values for an
-    end-anchored stage, from ``shift`` on)."""
+    """The values of one pending set: ``values.value(x, t - shift, offset)``, with the source's
+    margins at ``t - shift`` (:meth:`margins`). ``shift`` > 0 reads a shorter horizon's tube (the same
+    values for an end-anchored stage, from ``shift`` on)."""
 
     values: object
     shift: float = 0.0
@@ -532,7 +532,7 @@ def notebook_pending_sets(prog: Programme) -> tuple[frozenset[int], frozenset[in
 
 
 def notebook_families(sc: Scenario, T: float, moving: str = "O", **options) -> dict:
-    """The families notebook 07 reads (shipped for scenario 1 at ``T = 15`` s), one per
+    """The families notebook 07 reads (shipped for scenario 1 at ``T = 20`` s, ``mpc.MONITORED``), one per
     :func:`notebook_pending_sets`: the whole mission's and the stage after the dwell (for scenario 1,
     ``G[0,T-5] !O & F[0,T-5] goal`` read at ``t - 5``)."""
     prog = programme_of(sc, sc.spec(T))

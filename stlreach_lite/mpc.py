@@ -60,10 +60,14 @@ Each is recorded in :attr:`Run.events` (``replanned`` or ``replan failed``) and 
 
 **Acting on an alarm** (``alarm=``, beyond the paper). A runtime monitor
 (:func:`stlreach_lite.monitor.alarm`) is asked at every sample whether what remains of the mission is
-*certified infeasible*. On its first alarm the MILP replans the rest from there, as above; if it
-finds no plan with ``rho >= 0`` either, the run aborts: the reference becomes the point where full
-braking stops, at rest, and the controller (barriers on) brakes there and holds, for the rest of the
-run. Each is an event: ``alarm``, then ``replanned`` or ``abort``.
+*certified infeasible*. On its first alarm the MILP replans the rest at the plan's next sample, as
+above; if it finds no plan with ``rho >= 0`` either (or no plan sample is left, or the plan's step is
+no multiple of ``dt``), the run aborts: the reference becomes the point where full braking stops, at
+rest, and the controller (with its barriers, for ``mpc_cbf``) brakes there and holds, for the rest
+of the run. Each is an event: ``alarm``, then ``replanned`` or ``abort``.
+
+**A mission longer than the plan** (``mission=``): a replan first asks for a plan that ends when the
+old one did (keeping the slack), then for one that ends at the mission's deadline.
 """
 
 from __future__ import annotations
@@ -432,9 +436,9 @@ def simulate(sc: Scenario, plan, obstacles: Mapping[str, Motion] | None = None, 
                 events.append((t, f"alarm: {reason}"))
         if respond and (samples_per_step == 0 or k % samples_per_step == 0):  # at the plan's next sample
             respond = False
-            every = samples_per_step or 1
-            why = "no plan step is left to replan"
-            if k // every < plan_steps - 1:
+            every = samples_per_step
+            why = "no plan step is left to replan" if every else "the plan's step is no multiple of dt"
+            if every and k // every < plan_steps - 1:
                 new_plan, text = _replan(sc, spec, plan, np.array(states[::every]), offsets, k, every,
                                          float(np.linalg.norm(x[:m] - ref[k, :m])), plan_steps)
                 replans.append((t, new_plan))
@@ -506,16 +510,25 @@ def simulate(sc: Scenario, plan, obstacles: Mapping[str, Motion] | None = None, 
 
 def _replan(sc: Scenario, spec: stl.Formula, plan, executed: np.ndarray, offsets: dict[str, np.ndarray], k: int,
             samples_per_step: int, error: float, steps: int):
-    """The MILP for the rest of the mission from ``executed[-1]`` (module docstring, Replanning)."""
+    """The MILP for the rest of the mission from ``executed[-1]`` (module docstring, Replanning): first
+    to the old plan's end, where the mission's deadline (``steps`` plan samples) is later, then to it."""
     from . import milp
 
-    region_offsets = {}
-    for name, shifts in offsets.items():
-        seen = shifts[: k + 1 : samples_per_step]  # where the region was at the executed plan samples
-        region_offsets[name] = np.vstack([seen, np.repeat(shifts[k][None], steps - len(seen), axis=0)])
-    options = dict(dt=plan.dt, horizon=(steps - 1) * plan.dt, model=plan.model, solver=plan.solver, executed=executed,
-                   region_offsets={n: o for n, o in region_offsets.items() if np.any(o)}, time_limit=10.0)
-    new_plan = milp.plan(sc, spec, executed[0], **options)
+    own = stl.parse(plan.spec, sc.regions)
+    tries = [(f, n) for f, n in ((own, len(plan.states)), (spec, steps)) if n - 1 > k // samples_per_step]
+    if len(tries) == 2 and (str(tries[0][0]), tries[0][1]) == (str(tries[1][0]), tries[1][1]):
+        tries = tries[:1]  # the plan's own spec is the mission's
+    for formula, horizon_steps in tries:
+        region_offsets = {}
+        for name, shifts in offsets.items():
+            seen = shifts[: k + 1 : samples_per_step]  # where the region was at the executed plan samples
+            region_offsets[name] = np.vstack([seen, np.repeat(shifts[k][None], horizon_steps - len(seen), axis=0)])
+        options = dict(dt=plan.dt, horizon=(horizon_steps - 1) * plan.dt, model=plan.model, solver=plan.solver,
+                       executed=executed, region_offsets={n: o for n, o in region_offsets.items() if np.any(o)},
+                       time_limit=10.0)
+        new_plan = milp.plan(sc, formula, executed[0], **options)
+        if new_plan.feasible:
+            break
     if not new_plan.feasible:
         return new_plan, (f"replan failed: {error:.2f} m off the reference; MILP {new_plan.status} (no plan with "
                           "rho >= 0 for the rest of the mission from here), keeping the plan")

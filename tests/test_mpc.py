@@ -133,6 +133,24 @@ def test_the_runtime_assurance_acts_on_an_alarm(case_plan):
     # nothing moves: the MILP finds a plan from where the agent is, and the run goes on to succeed
     run = mpc.simulate(SC, case_plan, alarm=alarm_from(2.0), progress=False)
     assert [text.split(":")[0] for _, text in run.events][:2] == ["alarm", "replanned"] and run.success
+    # the monitor's own check in the loop: a stage calibrated to call everything infeasible alarms at once
+    from stlreach_lite import monitor
+
+    class Hopeless:
+        def value(self, x, t, offset):
+            return np.full(len(np.atleast_2d(x)), 1.0)
+
+        def margin_at(self, t):
+            return np.full(np.shape(np.atleast_1d(t)), 0.1)
+
+        def unsafe_margin_at(self, t):
+            return np.full(np.shape(np.atleast_1d(t)), 0.5)
+
+    prog = monitor.programme_of(SC, SC.spec(CASE.T))
+    stages = {p: monitor.Stage(Hopeless()) for p in monitor.notebook_pending_sets(prog)}
+    run = mpc.simulate(SC, case_plan, {CASE.obstacle: motion}, alarm=monitor.alarm(SC, SC.spec(CASE.T), stages, "O"),
+                       progress=False)
+    assert run.events[0][0] == 0.0 and run.events[0][1].startswith("alarm: what remains (to do: dwell")
 
 
 def test_braking_path_is_the_plant_under_full_braking_and_rests_at_the_stopping_point():
@@ -144,6 +162,9 @@ def test_braking_path_is_the_plant_under_full_braking_and_rests_at_the_stopping_
     early = tau <= 0.8 - 1e-9  # both axes still braking
     assert np.allclose(path[early], mpc.plant_step(x, -np.sign(x[2:]) * a, tau[early]))
     assert np.allclose(path[-1], [*stopping_point(x[:2], x[2:], a), 0, 0])
+    between = (tau > 0.8 + 1e-9) & (tau < 1.6 - 1e-9)  # y at rest, x still braking
+    assert np.allclose(path[between, 1], stopping_point(x[1], x[3], a[1])) and np.all(path[between, 3] == 0)
+    assert np.allclose(path[between, 2], x[2] - a[0] * tau[between])
 
 
 def test_a_mission_longer_than_the_plan_is_replanned_to_its_deadline():
