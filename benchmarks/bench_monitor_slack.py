@@ -12,10 +12,11 @@ Two things stand in the way besides the grid:
   limit.
 
 Each row runs the case's MPC with barriers on a plan of horizon ``plan_T``, planned and tracked with
-``|v_i| <= v_limit``, and monitors the mission with deadline ``deadline`` (its spec), reading the HJ
-truth on the family's grid (fast, 31 x 31 x 11 x 11) with O where it stopped, at the samples after O
-stops. It prints the share of those samples at the speed limit, feasible (value < 0) and below -0.07
-(about the families' safe margins after t = 2 s).
+``|v_i| <= v_limit``, as a run of the mission with deadline ``deadline`` (``mpc.simulate(mission=)``:
+it lasts the mission, replans toward its deadline and brakes to rest after the plan), and monitors
+that mission, reading the HJ truth on the family's grid (fast, 31 x 31 x 11 x 11) with O where it
+stopped, at the samples after O stops. It prints the share of those samples at the speed limit,
+feasible (value < 0) and below -0.07 (about the families' safe margins once the dwell is under way).
 
     .venv/bin/python benchmarks/bench_monitor_slack.py      # about 5 min on 2 cores, 2 min cached
 
@@ -44,7 +45,7 @@ def monitored(plan_T: float, deadline: float, v_limit: float):
     case = dataclasses.replace(mpc.RUNTIME_ASSURANCE, T=plan_T, deadline=deadline, speed_limit=v_limit)
     sc = scenarios.get(case.scenario)
     run = mpc.simulate(case.controlled(), case.plan(), {case.obstacle: case.motion}, dt=0.1, controller="mpc_cbf",
-                       progress=False)
+                       mission=str(sc.spec(deadline)), progress=False)
     offsets = run.obstacle_offsets[case.obstacle]
     after = np.flatnonzero(run.times >= case.motion.start + case.motion.duration)
     final = tuple(float(v) for v in offsets[-1])
@@ -71,14 +72,14 @@ def main() -> None:
     for plan_T, deadline, v_limit in CONFIGS:
         run, line, at_limit = monitored(plan_T, deadline, v_limit)
         feasible, below = float(np.mean(line.values < 0)), float(np.mean(line.values < -MARGIN))
-        print(f"plan {plan_T:g} s, deadline {deadline:g} s, |v| <= {v_limit:g}: run rho {run.rho:+.3f} "
+        print(f"plan {plan_T:g} s, deadline {deadline:g} s, |v| <= {v_limit:g}: mission rho {run.rho:+.3f} "
               f"({'success' if run.success else 'fails'}); after O stops {len(line.times)} samples, "
               f"{at_limit:.0%} at the speed limit, feasible {feasible:.0%}, below -{MARGIN:g} {below:.0%}", flush=True)
         report.add_row("bench_monitor_slack", "Beyond the paper",
                        f"HJ truth on notebook 07's case after O stops: plan {plan_T:g} s, deadline {deadline:g} s, "
                        f"|v| <= {v_limit:g}: samples below -{MARGIN:g} (feasible)",
                        "- (80 % wanted of a family)", f"{below:.0%} ({feasible:.0%}) of {len(line.times)}",
-                       f"run rho {run.rho:+.3f} ({'success' if run.success else 'fails'}) on its plan's spec; "
+                       f"run rho {run.rho:+.3f} ({'success' if run.success else 'fails'}) on the mission's spec; "
                        f"{at_limit:.0%} of the samples at the speed limit; grid {'x'.join(map(str, GRID))}, ENO2; "
                        "benchmarks/bench_monitor_slack.py")
     report.write_report()

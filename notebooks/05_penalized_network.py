@@ -61,6 +61,7 @@ import torch
 from stlreach_lite import (
     exercises,
     families,
+    mpc,
     neural,
     plotting,
     query_cost,
@@ -408,8 +409,8 @@ assert np.isfinite(checked.values).all()
 # A network trained on one map says nothing once $O$ has moved: the set it encodes belongs to the old
 # map. `families.fit` adds the obstacle's offset $c = (\Delta x, \Delta y)$ as two more inputs,
 # $\tilde h_\theta(t, x, c)$, trained with the same penalised loss on the HJ tubes of scenario 1 at
-# $T = 15$ s (notebook 07's runtime-assurance mission) with $O$ moved to each of 16 offsets (a 4 x 4
-# lattice over $\pm 2$ m per axis). Its margins are calibrated on 4 offsets held out of the lattice,
+# $T = 20$ s (the mission notebook 07's monitor watches, `mpc.MONITORED`) with $O$ moved to each of
+# 16 offsets (a 4 x 4 lattice over $\pm 2$ m per axis). Its margins are calibrated on 4 offsets held out of the lattice,
 # and the report measures the learned set on 10 further offsets against fresh HJ solves, on states and
 # times off the grid.
 #
@@ -417,16 +418,22 @@ assert np.isfinite(checked.values).all()
 # over uniform times is not enough: at $t = 0$, where the sets are widest, it let through 20 times the
 # false-safe rate it promised on average. The family has two margins per bin of time ($t = 0$ alone,
 # then 8 intervals of $(0, T]$): below $-\delta(t)$ its value certifies *feasible*, above
-# $\delta_u(t)$ *infeasible*. Each is the scenario approach's for a rate of at most $10^{-3}$, on
-# states drawn uniformly from the whole state box among those of its class (the rare feasible ones
-# too, `set_metrics.class_samples`), all 18 together with confidence $1 - 10^{-6}$. The report's
-# last line measures both rates per bin at the 10 test offsets. The family's tubes are always solved on the fast grid (the paper
-# grid would take about 8 minutes per tube); its weights ship with the package, so this loads in a
-# second (`report(fresh=True)` re-solves the 10 test tubes, 5-10 minutes).
+# $\delta_u(t)$ *infeasible*. Each is the smallest margin that leaves at most $k$ of $N$ calibration
+# samples wrong, with $k$ so small that a true rate above $10^{-3}$ would show more than $k$ wrong
+# with probability below $\beta$ (the scenario approach, as for the margin above, with a few samples
+# discarded). The samples are states drawn uniformly from the whole state box among those of the
+# margin's class (the rare feasible ones too, `set_metrics.class_samples`), at times uniform in the
+# bin, at the 4 calibration offsets; all 18 margins hold together with confidence $1 - 10^{-6}$.
+# Whether the rate carries over to other offsets is measured: the report's last line gives both rates
+# per bin at the 10 test offsets.
+#
+# The family's tubes are always solved on the fast grid (the paper grid would take about 8 minutes
+# per tube); its weights ship with the package, so this loads in a second (`report(fresh=True)`
+# re-solves the 10 test tubes, 5-10 minutes).
 
 # %%
 sc1 = scenarios.get("either_or")
-family = families.fit(sc1, 15.0, moving="O")
+family = families.fit(sc1, mpc.MONITORED.mission_T, moving="O")
 print(f"{family.source}: {family.spec}, trained on {len(family.offsets)} offsets of O")
 print("margins (certified feasible below -safe, infeasible above +unsafe):", family.margins.describe())
 print(family.report())
@@ -455,8 +462,10 @@ plt.show()
 # (blue) are drawn over the moved map: the network was never trained at this offset, and the
 # certified part (dashed) is the set it vouches for with the margin. The learned line hugs the HJ
 # line; the certified set lies well inside both, a metre and more in places, because at $t = 0$ the
-# safe margin is the largest of its bins (0.15, printed above, against 0.05 from 3.75 s on): the
-# price of a promise that holds at the time the slider draws.
+# safe margin is the largest of its bins (0.22, printed above, against 0.05 from 7.5 s on): the
+# price of a promise that holds at the time the slider draws. (From 12.5 s on the margins are 0: no
+# state can still meet the dwell then, the network says so everywhere, and there is no feasible
+# state for the unsafe margin to be calibrated on.)
 
 # %% [markdown]
 # ## Exercises

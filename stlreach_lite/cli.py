@@ -98,8 +98,8 @@ def ship_networks() -> int:
         net = neural.fit(reach.feasible_set(sc, sc.spec(T)), neural.TrainingSettings(**overrides))
         path = neural.ship(net)
         print(f"  {name} T = {T:g} {overrides or ''}: {net.source}, {path.name} ({path.stat().st_size / 1024:.0f} KiB)")
-    case = mpc.RUNTIME_ASSURANCE
-    stages = monitor.notebook_families(scenarios.get(case.scenario), case.T, case.obstacle)  # the fast grid, always
+    case = mpc.MONITORED
+    stages = monitor.notebook_families(scenarios.get(case.scenario), case.mission_T, case.obstacle)  # the fast grid
     for stage in stages.values():
         net = stage.values
         path = families.ship(net)

@@ -9,7 +9,7 @@ not survive a fork)::
 
     from dask.distributed import Client, LocalCluster
     client = Client(LocalCluster(n_workers=2, threads_per_worker=1))   # or Client("tcp://scheduler:8786")
-    families.fit(sc, 15.0, "O", executor=client)
+    families.fit(sc, 20.0, "O", executor=client)
 
 How results travel: **by value**. A worker solves with the cache it sees (its own, or this one on a
 shared file system) and sends the tube back; this process stores it in its own cache

@@ -49,6 +49,8 @@ def test_margins_per_time_bin_leave_at_most_the_allowed_violations_on_both_sides
         t, x, truth = set_metrics.class_samples(tube, TINY.per_bin, seed, feasible=False, times=times)
         assert len(t) == TINY.per_bin and np.all(truth >= 0) and times[0] <= t.min() <= t.max() <= times[1]
         false_safe = int(np.sum(net.certified_contains(x, t, c)))
+        safe = net.margins.safe[b]
+        assert np.sum(net.value(x, t, c) < -(safe * (1 - 1e-6) - 1e-9)) > false_safe or safe == 0
         t, x, truth = set_metrics.class_samples(tube, TINY.per_bin, seed + 1, feasible=True, times=times)
         assert len(t) == TINY.per_bin and np.all(truth < 0)
         false_infeasible = int(np.sum(net.certified_infeasible(x, t, c)))
@@ -136,12 +138,12 @@ def test_view_redraws_from_the_network(toy):
 
 
 def test_shipped_families_load_and_agree_with_a_fresh_tube(private_cache):
-    case = mpc.RUNTIME_ASSURANCE
+    case = mpc.MONITORED
     sc = scenarios.get(case.scenario)
-    stages = monitor.notebook_families(sc, case.T, case.obstacle, progress=False)
+    stages = monitor.notebook_families(sc, case.mission_T, case.obstacle, progress=False)
     mission, goal_stage = (stages[frozenset({0, 1})].values, stages[frozenset({1})].values)
     assert mission.source == goal_stage.source == "shipped"
-    assert goal_stage.spec == "G[0,10] !O & F[0,10] goal" and stages[frozenset({1})].shift == 5.0
+    assert goal_stage.spec == "G[0,15] !O & F[0,15] goal" and stages[frozenset({1})].shift == 5.0
     assert mission.report().summary["IoU min"] >= 0.9  # as measured when they were made
     c = goal_stage.family.held_out("test")[0]  # a fresh HJ solve at a held-out offset (about 10 s)
     tube = families.family_tube(sc, goal_stage.spec, case.obstacle, c)
