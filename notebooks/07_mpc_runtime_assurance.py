@@ -267,10 +267,10 @@ plt.show()
 # remains is barely feasible at every step, and even the HJ tube on the family's grid calls 98 % of
 # its samples after $O$ stops infeasible (`benchmarks/bench_family_grid.py`). More time is not enough:
 # the state bounds are a constraint of every stage, so a state at the speed limit $|v_i| = 1$ has a
-# value of at least 0 and is never certified, and a time-tight plan rides the limit. Watched against
+# value of at least 0 and is never certified, and a time-tight plan rides the limit: watched against
 # a 20 s deadline (the upper panel below; the run ends at 15 s), 22 % of its samples after $O$ stops
-# are at the limit, and the HJ tube calls 62 % of them feasible by more than 0.07
-# (`benchmarks/bench_monitor_slack.py`). The monitor therefore watches `mpc.MONITORED` (the lower
+# are at the limit (`benchmarks/bench_monitor_slack.py` measures such variants with the HJ truth).
+# The monitor therefore watches `mpc.MONITORED` (the lower
 # panel): the same start and the same motion of $O$, a mission that allows 20 s, a plan that aims to
 # finish in 16 s, and plan and MPC that keep $|v_i| \le 0.9$ m/s. After its plan the run brakes to
 # rest, and a replan first tries to keep the plan's 16 s, then the mission's 20 s.

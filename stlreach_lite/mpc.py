@@ -183,7 +183,7 @@ RUNTIME_ASSURANCE = Case("either_or", 15.0, (2.0, 2.0, 0.0, 0.0), "O", Motion((0
 #: that uses its whole horizon ends with a value near 0, and a state at the speed limit is never
 #: certified (the state bounds are a constraint of every stage, so there the value is at least 0).
 #: So the mission allows 20 s, the plan aims at 16 s, and plan and MPC keep |v_i| <= 0.9 m/s
-#: (benchmarks/bench_monitor_slack.py: on the family's grid the HJ truth then calls 96 % of the
+#: (benchmarks/bench_monitor_slack.py: on the family's grid the HJ truth then calls 97 % of the
 #: samples after O stops feasible by more than 0.07, against 2 % for RUNTIME_ASSURANCE).
 MONITORED = Case("either_or", 16.0, (2.0, 2.0, 0.0, 0.0), "O", Motion((0.0, -0.5), 0.0, 3.0), deadline=20.0,
                  speed_limit=0.9)
