@@ -731,6 +731,10 @@ exercises.check("07.4", answer)
 # - Keeping out of $O$ is not the mission: a detour can cost the dwell its deadline. Room in the plan
 #   (planning around $O$ grown by a margin) and a clairvoyant check separate the controller's failures
 #   from what no control could do; a feasibility monitor says, at every step, what can still be done.
+# - A monitor's certificate needs room: a run that ends at its deadline, or rides the speed limit,
+#   can never be certified. Its margins (one per bin of time, on each side) promise rates against the
+#   HJ tube of its grid, for states uniform in the box; on a run's states, near the set's boundary, it
+#   errs more often, and the grid's own error is not in them.
 #
 # ## Further reading
 #
