@@ -772,6 +772,13 @@ report.add_row(NOTEBOOK, "Fig. 1 right", "moving obstacle: plan collides, MPC av
                f"open loop clearance {case_runs['open_loop'].min_clearance:+.2f} m; MPC+barrier clearance "
                f"{case_runs['mpc_cbf'].min_clearance:+.2f} m, rho {case_runs['mpc_cbf'].rho:+.3f}",
                "T = 15 s from (2, 2): at T = 10 s no plan passes near O (see the notebook)")
+fig1_late = case_runs["mpc_cbf"].times >= WATCHED.motion.start + WATCHED.motion.duration
+report.add_row(NOTEBOOK, "Beyond the paper", "online monitor on mpc.MONITORED's run: samples after O stops certified "
+               "feasible by the families; agreement with HJ on the family's grid", "- (80 % wanted)",
+               f"{np.mean(timeline.certified[after_motion]):.0%} of {len(after_motion)}; HJ agrees at {agree}, "
+               f"certified but HJ-infeasible {wrongly_certified}, alarms where HJ is feasible {false_alarms}",
+               f"20 s mission, 16 s plan, |v| <= {WATCHED.speed_limit:g}; Fig. 1 right's run against the same mission: "
+               f"{np.mean(timelines[next(iter(timelines))].certified[fig1_late]):.0%}")
 report.add_row(NOTEBOOK, "MPC", "per-step solve time (median / max) vs dt = 100 ms", "real time (not quantified)",
                f"{np.median(step_ms):.1f} / {step_ms.max():.1f} ms, worst ratio {ratio:.2f}",
                f"{os.cpu_count()} CPU cores, ipopt warm-started, N = 20")
