@@ -43,16 +43,27 @@ SLACK_TIMES = (17.0, 20.0)
 def truth_after_stop(case, grid, step):
     """The monitor on ``case``'s MPC run from the moment O stops, reading HJ stage tubes of ``grid`` with O
     where it stopped: ``(run, timeline, seconds of the two tubes' solves)``."""
-    import numpy as np
-
-    from stlreach_lite import monitor, mpc, reach, scenarios
+    from stlreach_lite import mpc, scenarios
 
     sc = scenarios.get(case.scenario)
     run = mpc.simulate(sc, case.plan(), {case.obstacle: case.motion}, dt=0.1, controller="mpc_cbf", progress=False)
+    return (run, *truth_of_run(case, run, grid, step))
+
+
+def truth_of_run(case, run, grid, step):
+    """The monitor on ``run`` (an execution of ``case``) against the mission ``sc.spec(case.mission_T)``,
+    at the samples after O stops, reading HJ stage tubes of ``grid`` (stored every ``step`` s) with O
+    where it stopped: ``(timeline, seconds of the two tubes' solves)``."""
+    import numpy as np
+
+    from stlreach_lite import monitor, reach, scenarios
+
+    sc = scenarios.get(case.scenario)
+    spec = sc.spec(case.mission_T)
     offsets = run.obstacle_offsets[case.obstacle]
     after = np.flatnonzero(run.times >= case.motion.start + case.motion.duration)
     final = tuple(float(v) for v in offsets[-1])
-    prog = monitor.programme_of(sc, sc.spec(case.T))
+    prog = monitor.programme_of(sc, spec)
     stages, seconds = {}, 0.0
     for pending in monitor.notebook_pending_sets(prog):
         formula, shift = monitor.stage_family_spec(prog, pending)
@@ -62,9 +73,9 @@ def truth_after_stop(case, grid, step):
         elapsed = time.perf_counter() - start
         seconds += tube.provenance.cold_seconds or elapsed  # a cached tube keeps its solve's seconds
         stages[pending] = monitor.Stage(monitor.FixedMap(tube, offset=final), shift)
-    line = monitor.remaining(sc, sc.spec(case.T), run.times, run.states, stages, offsets=offsets,
-                             moving=case.obstacle, samples=after)
-    return run, line, seconds
+    line = monitor.remaining(sc, spec, run.times, run.states, stages, offsets=offsets, moving=case.obstacle,
+                             samples=after)
+    return line, seconds
 
 
 def main() -> None:

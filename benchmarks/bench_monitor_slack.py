@@ -27,6 +27,8 @@ from __future__ import annotations
 
 import os
 
+from bench_family_grid import truth_of_run
+
 #: (plan horizon, mission deadline, speed limit of planner and MPC); the first is notebook 07's case
 CONFIGS = ((15.0, 15.0, 1.0), (20.0, 20.0, 1.0), (15.0, 20.0, 1.0), (16.0, 20.0, 1.0), (18.0, 20.0, 1.0),
            (15.0, 20.0, 0.9), (16.0, 20.0, 0.9), (17.0, 20.0, 0.9))
@@ -40,24 +42,14 @@ def monitored(plan_T: float, deadline: float, v_limit: float):
 
     import numpy as np
 
-    from stlreach_lite import monitor, mpc, reach, scenarios
+    from stlreach_lite import mpc, scenarios
 
     case = dataclasses.replace(mpc.RUNTIME_ASSURANCE, T=plan_T, deadline=deadline, speed_limit=v_limit)
     sc = scenarios.get(case.scenario)
     run = mpc.simulate(case.controlled(), case.plan(), {case.obstacle: case.motion}, dt=0.1, controller="mpc_cbf",
                        mission=str(sc.spec(deadline)), progress=False)
-    offsets = run.obstacle_offsets[case.obstacle]
+    line, _ = truth_of_run(case, run, GRID, 0.5)
     after = np.flatnonzero(run.times >= case.motion.start + case.motion.duration)
-    final = tuple(float(v) for v in offsets[-1])
-    prog = monitor.programme_of(sc, sc.spec(deadline))
-    stages = {}
-    for pending in monitor.notebook_pending_sets(prog):
-        formula, shift = monitor.stage_family_spec(prog, pending)
-        tube = reach.feasible_set(sc.moved({case.obstacle: final}), formula, grid_points=GRID, accuracy="medium",
-                                  time_step=0.5, progress=False)
-        stages[pending] = monitor.Stage(monitor.FixedMap(tube, offset=final), shift)
-    line = monitor.remaining(sc, sc.spec(deadline), run.times, run.states, stages, offsets=offsets,
-                             moving=case.obstacle, samples=after)
     at_limit = float(np.mean(np.max(np.abs(run.states[after, 2:]), axis=1) > v_limit - 0.01))
     return run, line, at_limit
 
