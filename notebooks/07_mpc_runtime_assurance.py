@@ -287,15 +287,16 @@ executed = mpc.simulate(WATCHED.controlled(), watched_plan, {WATCHED.obstacle: W
 print(f"plan {watched_plan}\nMPC with barriers, |v| <= {WATCHED.speed_limit:g}: {executed}")
 offsets_o = executed.obstacle_offsets[WATCHED.obstacle]
 after_motion = np.flatnonzero(executed.times >= WATCHED.motion.start + WATCHED.motion.duration)
-timelines = {}
-for name, run in (("Fig. 1 right's run (15 s plan, |v| <= 1)", case_runs["mpc_cbf"]),
-                  ("mpc.MONITORED (16 s plan, |v| <= 0.9)", executed)):
+FIG1_RUN, WATCHED_RUN = "Fig. 1 right's run (15 s plan, |v| <= 1)", "mpc.MONITORED (16 s plan, |v| <= 0.9)"
+timelines, certified_after_stop = {}, {}
+for name, run in ((FIG1_RUN, case_runs["mpc_cbf"]), (WATCHED_RUN, executed)):
     timelines[name] = monitor.remaining(sc1, spec1, run.times, run.states, stages, moving=WATCHED.obstacle,
                                         offsets=run.obstacle_offsets[WATCHED.obstacle])
     late = run.times >= WATCHED.motion.start + WATCHED.motion.duration
-    print(f"{name}: {timelines[name]}\n  after O stops: {np.mean(timelines[name].certified[late]):.0%} of "
-          f"{late.sum()} samples certified feasible")
-timeline = timelines["mpc.MONITORED (16 s plan, |v| <= 0.9)"]
+    certified_after_stop[name] = np.mean(timelines[name].certified[late])
+    print(f"{name}: {timelines[name]}\n  after O stops: {certified_after_stop[name]:.0%} of {late.sum()} samples "
+          "certified feasible")
+timeline = timelines[WATCHED_RUN]
 fig_monitor, axes = plt.subplots(2, 1, figsize=(10, 6.5), sharex=True)
 for ax, (name, line) in zip(axes, timelines.items()):
     plotting.draw_timeline(ax, line, f"{name}, watched against the 20 s mission")
@@ -772,13 +773,12 @@ report.add_row(NOTEBOOK, "Fig. 1 right", "moving obstacle: plan collides, MPC av
                f"open loop clearance {case_runs['open_loop'].min_clearance:+.2f} m; MPC+barrier clearance "
                f"{case_runs['mpc_cbf'].min_clearance:+.2f} m, rho {case_runs['mpc_cbf'].rho:+.3f}",
                "T = 15 s from (2, 2): at T = 10 s no plan passes near O (see the notebook)")
-fig1_late = case_runs["mpc_cbf"].times >= WATCHED.motion.start + WATCHED.motion.duration
 report.add_row(NOTEBOOK, "Beyond the paper", "online monitor on mpc.MONITORED's run: samples after O stops certified "
                "feasible by the families; agreement with HJ on the family's grid", "- (80 % wanted)",
-               f"{np.mean(timeline.certified[after_motion]):.0%} of {len(after_motion)}; HJ agrees at {agree}, "
+               f"{certified_after_stop[WATCHED_RUN]:.0%} of {len(after_motion)}; HJ agrees at {agree}, "
                f"certified but HJ-infeasible {wrongly_certified}, alarms where HJ is feasible {false_alarms}",
                f"20 s mission, 16 s plan, |v| <= {WATCHED.speed_limit:g}; Fig. 1 right's run against the same mission: "
-               f"{np.mean(timelines[next(iter(timelines))].certified[fig1_late]):.0%}")
+               f"{certified_after_stop[FIG1_RUN]:.0%}")
 report.add_row(NOTEBOOK, "MPC", "per-step solve time (median / max) vs dt = 100 ms", "real time (not quantified)",
                f"{np.median(step_ms):.1f} / {step_ms.max():.1f} ms, worst ratio {ratio:.2f}",
                f"{os.cpu_count()} CPU cores, ipopt warm-started, N = 20")

@@ -427,6 +427,16 @@ def simulate(sc: Scenario, plan, obstacles: Mapping[str, Motion] | None = None, 
     samples_per_step = int(round(ratio)) if abs(ratio - round(ratio)) < 1e-9 else 0  # 0: no replanning
     can_replan = controller == "mpc_cbf" and settings.replan_error is not None and samples_per_step > 0
     alarmed = respond = aborted = False
+
+    def replan(k: int, t: float, error: float):
+        """The MILP from the agent's state at sample ``k``, recorded, and followed if it found a plan."""
+        new_plan, text = _replan(sc, spec, plan, np.array(states[::samples_per_step]), offsets, k, samples_per_step,
+                                 error, plan_steps)
+        replans.append((t, new_plan))
+        if new_plan.feasible:
+            ref[k:] = new_plan.path(np.arange(k, len(ref)) * dt)
+        return new_plan, text
+
     for k in tqdm(range(steps), desc=f"{sc.name} {controller}", unit="step", disable=not progress, leave=False):
         t = k * dt
         if alarm is not None and not alarmed and ctrl is not None:
@@ -436,17 +446,14 @@ def simulate(sc: Scenario, plan, obstacles: Mapping[str, Motion] | None = None, 
                 events.append((t, f"alarm: {reason}"))
         if respond and (samples_per_step == 0 or k % samples_per_step == 0):  # at the plan's next sample
             respond = False
-            every = samples_per_step
-            why = "no plan step is left to replan" if every else "the plan's step is no multiple of dt"
-            if every and k // every < plan_steps - 1:
-                new_plan, text = _replan(sc, spec, plan, np.array(states[::every]), offsets, k, every,
-                                         float(np.linalg.norm(x[:m] - ref[k, :m])), plan_steps)
-                replans.append((t, new_plan))
+            new_plan = None
+            why = "no plan step is left to replan" if samples_per_step else "the plan's step is no multiple of dt"
+            if samples_per_step and k // samples_per_step < plan_steps - 1:
+                new_plan, text = replan(k, t, float(np.linalg.norm(x[:m] - ref[k, :m])))
                 why = f"the MILP finds no plan for the rest either ({new_plan.status})"
-                if new_plan.feasible:
-                    events.append((t, text))
-                    ref[k:] = new_plan.path(np.arange(k, len(ref)) * dt)
-            if not replans or replans[-1][0] != t or not replans[-1][1].feasible:
+            if new_plan is not None and new_plan.feasible:
+                events.append((t, text))
+            else:
                 aborted = True
                 lo, hi = sc.state_bounds
                 stop = np.clip(stopping_point(x[:m], x[m:], sc.input_limit), lo[:m], hi[:m])
@@ -456,12 +463,7 @@ def simulate(sc: Scenario, plan, obstacles: Mapping[str, Motion] | None = None, 
                           and k // samples_per_step < plan_steps - 1 and len(replans) < settings.max_replans)
         error = float(np.linalg.norm(x[:m] - ref[k, :m])) if at_plan_sample else 0.0
         if at_plan_sample and error > settings.replan_error:
-            new_plan, text = _replan(sc, spec, plan, np.array(states[::samples_per_step]), offsets, k,
-                                     samples_per_step, error, plan_steps)
-            replans.append((t, new_plan))
-            events.append((t, text))
-            if new_plan.feasible:
-                ref[k:] = new_plan.path(np.arange(k, len(ref)) * dt)
+            events.append((t, replan(k, t, error)[1]))
         if ctrl is None:
             u = reference_input(plan, t)
         else:
