@@ -270,10 +270,12 @@ plt.show()
 # value of at least 0 and is never certified, and a time-tight plan rides the limit: watched against
 # a 20 s deadline (the upper panel below; the run ends at 15 s), 22 % of its samples after $O$ stops
 # are at the limit (`benchmarks/bench_monitor_slack.py` measures such variants with the HJ truth).
+# At $|v_i| = v$ the value is at least $v - 1$, so a certificate below $-\delta(t)$ needs
+# $1 - v > \delta(t)$, and the safe margins before 5 s are 0.18 to 0.21.
 # The monitor therefore watches `mpc.MONITORED` (the lower
 # panel): the same start and the same motion of $O$, a mission that allows 20 s, a plan that aims to
-# finish in 16 s, and plan and MPC that keep $|v_i| \le 0.9$ m/s. After its plan the run brakes to
-# rest, and a replan first tries to keep the plan's 16 s, then the mission's 20 s.
+# finish in 17 s, and plan and MPC that keep $|v_i| \le 0.8$ m/s. After its plan the run brakes to
+# rest, and a replan first tries to keep the plan's 17 s, then the mission's 20 s.
 
 # %%
 WATCHED = mpc.MONITORED
@@ -287,7 +289,8 @@ executed = mpc.simulate(WATCHED.controlled(), watched_plan, {WATCHED.obstacle: W
 print(f"plan {watched_plan}\nMPC with barriers, |v| <= {WATCHED.speed_limit:g}: {executed}")
 offsets_o = executed.obstacle_offsets[WATCHED.obstacle]
 after_motion = np.flatnonzero(executed.times >= WATCHED.motion.start + WATCHED.motion.duration)
-FIG1_RUN, WATCHED_RUN = "Fig. 1 right's run (15 s plan, |v| <= 1)", "mpc.MONITORED (16 s plan, |v| <= 0.9)"
+FIG1_RUN = "Fig. 1 right's run (15 s plan, |v| <= 1)"
+WATCHED_RUN = f"mpc.MONITORED ({WATCHED.T:g} s plan, |v| <= {WATCHED.speed_limit:g})"
 timelines, certified_after_stop = {}, {}
 for name, run in ((FIG1_RUN, case_runs["mpc_cbf"]), (WATCHED_RUN, executed)):
     timelines[name] = monitor.remaining(sc1, spec1, run.times, run.states, stages, moving=WATCHED.obstacle,
@@ -337,13 +340,13 @@ for phase, k in by_phase.items():
 # **Reading the verdicts.** Recorded at `fast` (the printed lines above say what this machine found):
 # Fig. 1 right's run (upper panel) is certified at 49 % of its 121 samples after $O$ stops; where it
 # rides the speed limit its value cannot go below 0. `mpc.MONITORED` (lower panel) is certified at
-# 75 % of its 171, short of the 80 % this monitor is meant to reach. The dwell, the way to the goal
-# and the rest after it are certified throughout; before the dwell the values are about $-0.1$,
-# inside the safe margins of the early bins (0.12 to 0.21: the network's error is largest where the
-# feasible set is widest). Network and HJ agree on feasibility at 167 of the 171 samples; one sample is
-# certified that HJ calls infeasible. Around 4 s, while the agent passes under $O$, HJ itself calls 12
-# samples infeasible although the run succeeds (the grid's error again), and the network raises 7
-# alarms there, one of them where HJ calls the sample feasible.
+# 85 % of its 171 (the aim was 80 %; at $|v_i| \le 0.9$ it was 75 %, its values held at $-0.1$ by the
+# speed limit, inside the early margins). The 26 samples not certified are those from 3.0 to 5.1 s,
+# while the agent passes 0.15 m under $O$, and 12.2 to 12.5 s, as the dwell ends. HJ itself calls 15
+# of them infeasible although the run succeeds (the grid's error: its $O$ is half a cell larger), and
+# the network raises 10 alarms there (3.9 to 4.8 s), one of them where HJ calls the sample feasible.
+# Network and HJ agree on feasibility at 168 of the 171 samples, and no sample is certified that HJ
+# calls infeasible.
 #
 # **What the two margins guarantee, and what they do not.** Measured at 10 offsets of $O$ held out of
 # training and calibration, per bin of time ($t = 0$ included), at most 5.2e-4 of the infeasible
@@ -732,10 +735,11 @@ exercises.check("07.4", answer)
 # - Keeping out of $O$ is not the mission: a detour can cost the dwell its deadline. Room in the plan
 #   (planning around $O$ grown by a margin) and a clairvoyant check separate the controller's failures
 #   from what no control could do; a feasibility monitor says, at every step, what can still be done.
-# - A monitor's certificate needs room: a run that ends at its deadline, or rides the speed limit,
-#   can never be certified. Its margins (one per bin of time, on each side) promise rates against the
-#   HJ tube of its grid, for states uniform in the box; on a run's states, near the set's boundary, it
-#   errs more often, and the grid's own error is not in them.
+# - A monitor's certificate needs room: a run that ends at its deadline can never be certified, and
+#   at $|v_i| = v$ the value is at least $v - 1$, so a speed limit must leave more than the margin.
+#   Its margins (one per bin of time, on each side) promise rates against the HJ tube of its grid,
+#   for states uniform in the box; on a run's states, near the set's boundary, it errs more often,
+#   and the grid's own error is not in them.
 #
 # ## Further reading
 #
@@ -777,7 +781,8 @@ report.add_row(NOTEBOOK, "Beyond the paper", "online monitor on mpc.MONITORED's 
                "feasible by the families; agreement with HJ on the family's grid", "- (80 % wanted)",
                f"{certified_after_stop[WATCHED_RUN]:.0%} of {len(after_motion)}; HJ agrees at {agree}, "
                f"certified but HJ-infeasible {wrongly_certified}, alarms where HJ is feasible {false_alarms}",
-               f"20 s mission, 16 s plan, |v| <= {WATCHED.speed_limit:g}; Fig. 1 right's run against the same mission: "
+               f"{WATCHED.mission_T:g} s mission, {WATCHED.T:g} s plan, |v| <= {WATCHED.speed_limit:g}; "
+               "Fig. 1 right's run against the same mission: "
                f"{certified_after_stop[FIG1_RUN]:.0%}")
 report.add_row(NOTEBOOK, "MPC", "per-step solve time (median / max) vs dt = 100 ms", "real time (not quantified)",
                f"{np.median(step_ms):.1f} / {step_ms.max():.1f} ms, worst ratio {ratio:.2f}",
@@ -795,6 +800,7 @@ for c in ("mpc_cbf", "mpc_cbf_margin"):
                       f"; of its contacts, {sum(v[2] for v in once_visible)} of {len(once_visible)} avoidable from "
                       "the state at which O starts to move"))
 assert agree >= 0.95 * len(after_motion) and wrongly_certified <= 2  # the network as its teacher, nearly
+assert certified_after_stop[WATCHED_RUN] >= 0.8, certified_after_stop  # what the monitor aims at on a run that succeeds
 assert all(run.success for _, _, runs in tracked.values() for run in runs.values()), tracked
 assert case_runs["open_loop"].collided and case_runs["mpc"].collided
 assert case_runs["mpc_cbf"].success

@@ -180,13 +180,14 @@ MOVING_OBSTACLE_MARGIN = 1.0
 RUNTIME_ASSURANCE = Case("either_or", 15.0, (2.0, 2.0, 0.0, 0.0), "O", Motion((0.0, -0.5), 0.0, 3.0))
 
 #: Beyond the paper: the same start and motion of O, as the online monitor needs a run to be. A plan
-#: that uses its whole horizon ends with a value near 0, and a state at the speed limit is never
-#: certified (the state bounds are a constraint of every stage, so there the value is at least 0).
-#: So the mission allows 20 s, the plan aims at 16 s, and plan and MPC keep |v_i| <= 0.9 m/s
-#: (benchmarks/bench_monitor_slack.py: on the family's grid the HJ truth then calls 97 % of the
-#: samples after O stops feasible by more than 0.07, against 2 % for RUNTIME_ASSURANCE).
-MONITORED = Case("either_or", 16.0, (2.0, 2.0, 0.0, 0.0), "O", Motion((0.0, -0.5), 0.0, 3.0), deadline=20.0,
-                 speed_limit=0.9)
+#: that uses its whole horizon ends with a value near 0, and a state at the speed limit cannot be
+#: certified by much: the state bounds are a constraint of every stage, so at ``|v_i| = v`` the value
+#: is at least ``v - 1``. A certificate below ``-delta(t)`` therefore needs ``1 - v > delta(t)``, and the
+#: families' safe margins are 0.18 to 0.21 before 5 s. So the mission allows 20 s, the plan aims at
+#: 17 s, and plan and MPC keep |v_i| <= 0.8 m/s (at 0.9 the families certify 75 % of the samples after
+#: O stops, at 0.8 85 %; benchmarks/bench_monitor_slack.py has the HJ truth of each).
+MONITORED = Case("either_or", 17.0, (2.0, 2.0, 0.0, 0.0), "O", Motion((0.0, -0.5), 0.0, 3.0), deadline=20.0,
+                 speed_limit=0.8)
 
 
 def random_motions(count: int, seed: int = 0, speed=(0.1, 0.5), start=(0.0, 5.0), duration=(2.0, 6.0)) -> list[Motion]:
