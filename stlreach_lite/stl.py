@@ -56,6 +56,8 @@ __all__ = [
     "parse",
     "robustness",
     "robustness_trace",
+    "robustness_bounds",
+    "violation_time",
     "required_steps",
     "to_stlpy",
     "STATE_NAMES",
@@ -612,34 +614,44 @@ def _sliding_max(x: np.ndarray, width: int) -> np.ndarray:
     return np.maximum(suffix[start], prefix[start + width - 1])
 
 
-def _trace(node: Formula, signal: np.ndarray, dt: float, offsets: Mapping[str, np.ndarray]) -> np.ndarray:
-    """``rho(node, k * dt)`` for every ``k`` at which the signal covers the node's horizon."""
-    if isinstance(node, Predicate):
-        idx = [i for i, _ in node.terms]
-        coef = np.array([c for _, c in node.terms])
-        return node.bound - signal[:, idx] @ coef
-    if isinstance(node, InRegion):
-        if node.name in offsets:  # the region moved: sample k sees it shifted by offsets[k]
+def _trace(node: Formula, signal: np.ndarray, dt: float, offsets: Mapping[str, np.ndarray],
+           unknown: tuple[int, float] | None = None) -> np.ndarray:
+    """``rho(node, k * dt)`` for every ``k`` at which the signal covers the node's horizon.
+
+    ``unknown = (known, fill)``: every atom reads ``fill`` from sample ``known`` on (the future of a
+    prefix; ``+inf`` gives the best any continuation can do, ``-inf`` the worst), and a negation
+    flips ``fill``: every other operator is monotone, so this bounds ``rho`` over all continuations."""
+    if isinstance(node, (Predicate, InRegion)):
+        if isinstance(node, Predicate):
+            idx = [i for i, _ in node.terms]
+            coef = np.array([c for _, c in node.terms])
+            rho = node.bound - signal[:, idx] @ coef
+        elif node.name in offsets:  # the region moved: sample k sees it shifted by offsets[k]
             shifted = signal.copy()
             shifted[:, list(node.box.dims)] -= offsets[node.name]
-            return -node.box.value(shifted)
-        return -node.box.value(signal)
+            rho = -node.box.value(shifted)
+        else:
+            rho = -node.box.value(signal)
+        if unknown is not None:
+            rho = np.asarray(rho, dtype=float).copy()
+            rho[unknown[0]:] = unknown[1]
+        return rho
     if isinstance(node, Not):
-        return -_trace(node.child, signal, dt, offsets)
+        return -_trace(node.child, signal, dt, offsets, None if unknown is None else (unknown[0], -unknown[1]))
     if isinstance(node, _NAry):
-        traces = [_trace(c, signal, dt, offsets) for c in node.children]
+        traces = [_trace(c, signal, dt, offsets, unknown) for c in node.children]
         n = min(len(r) for r in traces)
         stacked = np.stack([r[:n] for r in traces])
         return stacked.min(axis=0) if isinstance(node, And) else stacked.max(axis=0)
     if isinstance(node, (Eventually, Always)):
         a, b = whole_steps(node.a, dt), whole_steps(node.b, dt)
-        child = _trace(node.child, signal, dt, offsets)
+        child = _trace(node.child, signal, dt, offsets, unknown)
         if isinstance(node, Eventually):
             return _sliding_max(child[a:], b - a + 1)
         return -_sliding_max(-child[a:], b - a + 1)
     if isinstance(node, Until):
         a, b = whole_steps(node.a, dt), whole_steps(node.b, dt)
-        rho1, rho2 = _trace(node.left, signal, dt, offsets), _trace(node.right, signal, dt, offsets)
+        rho1, rho2 = _trace(node.left, signal, dt, offsets, unknown), _trace(node.right, signal, dt, offsets, unknown)
         n = min(len(rho1), len(rho2)) - b
         # running = min rho1 on [k, k + j]; best = max over j in [a, b] of min(rho2(k + j), running)
         running = np.full(n, np.inf)
@@ -722,6 +734,40 @@ def robustness(formula: Formula, signal, dt: float, t: float = 0.0, region_offse
     signal = _check_signal(formula, signal, dt, t)
     offsets = check_offsets(formula, signal, region_offsets)
     return float(_trace(formula, signal, float(dt), offsets)[whole_steps(t, dt)])
+
+
+def robustness_bounds(formula: Formula, signal, dt: float, known: int, region_offsets=None) -> tuple[float, float]:
+    """The robust satisfaction interval of a prefix (Deshmukh et al., *Robust online monitoring of
+    signal temporal logic*, FMSD 2017): the least and the greatest ``rho(formula, 0)`` over every
+    continuation of the first ``known`` samples of ``signal`` (the rest is not read). An upper
+    bound below 0 means the prefix has already violated the spec, whatever comes next; a lower bound
+    above 0, that it has already satisfied it."""
+    signal = np.asarray(signal, dtype=float)
+    if not 0 < known <= len(signal):
+        raise ValueError(f"known must count samples of the signal (1 to {len(signal)}), got {known}")
+    padded = signal.copy()
+    padded[known:] = signal[known - 1]  # read by no atom: any finite value will do
+    padded = _check_signal(formula, padded, dt, 0.0)
+    offsets = check_offsets(formula, padded, region_offsets)
+    lo, hi = (float(_trace(formula, padded, float(dt), offsets, (known, fill))[0]) for fill in (-np.inf, np.inf))
+    return lo, hi
+
+
+def violation_time(formula: Formula, signal, dt: float, region_offsets=None) -> float | None:
+    """The first time ``k * dt`` at which the prefix up to sample ``k`` violates ``formula`` whatever
+    follows (:func:`robustness_bounds`' upper bound below 0), or ``None`` if no prefix of ``signal``
+    does: when a run is seen to fail, not when it became unable to succeed."""
+    signal = np.asarray(signal, dtype=float)
+    if robustness_bounds(formula, signal, dt, len(signal), region_offsets)[1] >= 0:
+        return None
+    lo, hi = 0, len(signal) - 1  # the upper bound only falls as samples become known: bisect
+    while lo < hi:
+        mid = (lo + hi) // 2
+        if robustness_bounds(formula, signal, dt, mid + 1, region_offsets)[1] < 0:
+            hi = mid
+        else:
+            lo = mid + 1
+    return lo * float(dt)
 
 
 # --------------------------------------------------------------------------------------------

@@ -212,3 +212,40 @@ def test_non_finite_signals_are_refused_with_their_place():
     signal[7, 2] = np.inf
     with pytest.raises(ValueError, match="non-finite"):
         stl.robustness_trace(sc.spec(10), signal, dt=0.5)
+
+
+def test_a_prefix_is_seen_to_fail_when_no_continuation_can_save_it():
+    spec = stl.parse("F[0,2] px >= 1 & G[0,3] px <= 2")
+    rising = np.zeros((31, 4))
+    rising[:, 0] = np.linspace(0, 3, 31)  # px = 0.1 k: reaches 1 at 1 s, passes 2 after 2 s
+    assert stl.violation_time(spec, rising, 0.1) == pytest.approx(2.1)
+    resting = np.zeros((31, 4))  # px = 0: the eventually runs out at 2 s
+    assert stl.violation_time(spec, resting, 0.1) == pytest.approx(2.0)
+    assert stl.robustness_bounds(spec, resting, 0.1, 5) == (-np.inf, 2.0)  # G's part known, F's open
+    satisfied = np.zeros((31, 4))
+    satisfied[:, 0] = 1.5
+    assert stl.violation_time(spec, satisfied, 0.1) is None
+    with pytest.raises(ValueError, match="known must count"):
+        stl.robustness_bounds(spec, resting, 0.1, 0)
+
+
+def test_prefix_bounds_hold_the_robustness_of_every_continuation():
+    """Random formulas (with negations and until) and signals: the interval of each prefix contains
+    the robustness of the whole signal and of a continuation drawn afresh, narrows as samples become
+    known, and is the robustness once all are."""
+    rng = np.random.default_rng(7)
+    regions = random_regions(rng)
+    for _ in range(60):
+        dt = float(rng.choice([0.5, 1.0]))
+        formula = random_formula(rng, regions, depth=int(rng.integers(1, 4)), dt=dt, negate_temporal=True)
+        signal = random_signal(rng, formula, dt)
+        rho = stl.robustness(formula, signal, dt)
+        previous = (-np.inf, np.inf)
+        for known in range(1, len(signal) + 1):
+            lo, hi = stl.robustness_bounds(formula, signal, dt, known)
+            other = signal.copy()
+            other[known:] = rng.uniform(-2, 12, size=other[known:].shape)
+            assert lo <= rho <= hi and lo <= stl.robustness(formula, other, dt) <= hi
+            assert previous[0] <= lo and hi <= previous[1]
+            previous = (lo, hi)
+        assert previous == pytest.approx((rho, rho))
