@@ -32,7 +32,7 @@ from bench_family_grid import truth_of_run
 #: (plan horizon, mission deadline, speed limit of planner and MPC); the first is Fig. 1 right's case,
 #: the last ``mpc.MONITORED``
 CONFIGS = ((15.0, 15.0, 1.0), (20.0, 20.0, 1.0), (15.0, 20.0, 1.0), (16.0, 20.0, 1.0), (18.0, 20.0, 1.0),
-           (15.0, 20.0, 0.9), (16.0, 20.0, 0.9), (17.0, 20.0, 0.9), (16.0, 20.0, 0.8), (17.0, 20.0, 0.8))
+           (15.0, 20.0, 0.9), (16.0, 20.0, 0.9), (17.0, 20.0, 0.9), (17.0, 20.0, 0.8))
 GRID = (31, 31, 11, 11)
 MARGIN = 0.07
 
