@@ -79,6 +79,7 @@ from stlreach_lite import (
     reach,
     report,
     scenarios,
+    stl,
 )
 from stlreach_lite.config import by_fidelity
 from stlreach_lite.widgets import live
@@ -359,6 +360,76 @@ for phase, k in by_phase.items():
 # certifies infeasible may still be feasible, and it knows nothing of where $O$ will go next. The runtime
 # assurance can act on the alarm (`mpc.simulate(..., alarm=monitor.alarm(sc, spec, stages, "O"))`
 # replans with the MILP, or brakes to rest and holds, and says why in `run.events`).
+
+# %% [markdown]
+# ### An alarm
+# `mpc.ALARMED` is a run whose mission $O$ takes away. $O$ starts 2 m above its place in the map,
+# and at 2 s slides 2 m left in 2 s, onto $T_1$, which the plan (from (1, 3), at most 0.8 m/s) is
+# heading for. Once $T_1$ is covered, $T_2$ is too far to dwell in and still reach the goal by the
+# 20 s deadline. The same plan runs twice: once without the monitor, and once with the runtime
+# assurance acting on its alarm (`alarm=monitor.alarm(sc1, spec1, stages, "O")`): at the next plan
+# sample the MILP replans, and if it finds no plan the agent brakes to rest and holds.
+#
+# When does a run *fail*? `stl.violation_time` answers from the run alone: the first sample after
+# which no continuation can satisfy the spec (the upper end of the prefix's robust satisfaction
+# interval falls below 0). The MILP from the executed state at each whole second, with $O$ held where
+# it is then (`mpc.plan_from`), checks the alarm from outside: at this agent's 0.8 m/s, and at the
+# map's 1 m/s, which is what the families were trained on.
+
+# %%
+ALARM_CASE = mpc.ALARMED
+alarm_plan = ALARM_CASE.plan()
+moves = {ALARM_CASE.obstacle: ALARM_CASE.motion}
+print(f"plan {alarm_plan} | obstacle O {ALARM_CASE.motion.describe()}")
+alarm_runs = {
+    "without the monitor": mpc.simulate(ALARM_CASE.controlled(), alarm_plan, moves, dt=DT, mission=str(spec1)),
+    "acting on its alarm": mpc.simulate(ALARM_CASE.controlled(), alarm_plan, moves, dt=DT, mission=str(spec1),
+                                        alarm=monitor.alarm(sc1, spec1, stages, ALARM_CASE.obstacle)),
+}
+alarm_lines, seen_to_fail = {}, {}
+for name, run in alarm_runs.items():
+    where_o = {ALARM_CASE.obstacle: run.obstacle_offsets[ALARM_CASE.obstacle]}
+    alarm_lines[name] = monitor.remaining(sc1, spec1, run.times, run.states, stages, moving=ALARM_CASE.obstacle,
+                                          offsets=where_o[ALARM_CASE.obstacle])
+    seen_to_fail[name] = stl.violation_time(spec1, run.states, DT, where_o)
+    print(f"{name}: {run}\n  first alarm at {alarm_lines[name].first_alarm} s; seen to fail at {seen_to_fail[name]} s; "
+          f"least clearance to O {run.min_clearance:+.2f} m")
+    for t, text in run.events[:3]:
+        print(f"  t = {t:4.1f} s  {text}")
+last_plan = {}  # the last whole second from which each MILP still finds a plan
+for t in range(2, 7):
+    found = [mpc.plan_from(bounds, spec1, alarm_runs["acting on its alarm"], float(t))
+             for bounds in (ALARM_CASE.controlled(), sc1)]
+    for speed, p in zip((ALARM_CASE.speed_limit, 1.0), found):
+        last_plan[speed] = t if p.feasible else last_plan.get(speed)
+    said = [f"a plan, rho {p.rho:+.3f}" if p.feasible else "no plan" for p in found]
+    print(f"from the state at {t} s, O held there: |v| <= {ALARM_CASE.speed_limit:g}: {said[0]}; |v| <= 1: {said[1]}")
+fig_alarm, axes = plt.subplots(2, 1, figsize=(10, 6.5), sharex=True)
+for ax, (name, line) in zip(axes, alarm_lines.items()):
+    plotting.draw_timeline(ax, line, f"mpc.ALARMED {name}")
+    ax.axvline(seen_to_fail[name], color="black", lw=1.5, ls="-.", label="seen to fail")
+    for t, text in alarm_runs[name].events:
+        if text.startswith("abort"):
+            ax.axvline(t, color="tab:blue", lw=1.5, label="abort: brake to rest and hold")
+    ax.legend(loc="lower right", fontsize=8)
+fig_alarm.tight_layout()
+plt.show()
+
+# %% [markdown]
+# **Reading the alarm.** Recorded at `fast`: the monitor raises its alarm at 3.7 s, while $O$ is still
+# sliding, and 11.3 s before the run without it is seen to fail (at 15 s, when the last dwell could
+# have begun). The run that acts on it finds no plan at 4 s and brakes to rest at (0.97, 5.83), clear
+# of $O$ by 0.16 m, for the rest of the mission; the run without it keeps avoiding $O$ (the barrier),
+# misses both dwells and is seen to fail at 15 s. Neither can meet the mission: the alarm buys time
+# to stop safely, or to hand the mission back, not success.
+#
+# The outside check says how right the alarm was. At this agent's 0.8 m/s the MILP still finds a plan
+# from the state at 3 s and none from 4 s, so the alarm falls in the second the mission was lost. At
+# the map's 1 m/s, the model the families learned, there is still a plan at 4 s (robustness +0.12,
+# through $T_2$) and none from 5 s: for that model the alarm came at least 0.3 s early, although its
+# rate of false alarms is at most 4.8e-4 against the HJ tube of its grid: the grid's own error (here,
+# in how soon the agent can reach $T_2$) is not in that rate. A monitor that must never stop a
+# mission the map still allows needs a family on a finer grid.
 
 # %% [markdown]
 # ## Real time
@@ -765,6 +836,7 @@ exercises.check("07.4", answer)
 report.save_figure(fig_tracking, "07_tracking_three_scenarios")
 report.save_figure(fig_case, "fig1_right_runtime_assurance")
 report.save_figure(fig_monitor, "07_feasibility_monitor")
+report.save_figure(fig_alarm, "07_monitor_alarm")
 report.save_figure(fig_steps, "07_mpc_step_times")
 for name, (_, plan, runs) in tracked.items():
     report.add_row(NOTEBOOK, "Tracking", f"executed rho at dt = 0.1 s, {name}", "satisfied (not quantified)",
@@ -784,6 +856,15 @@ report.add_row(NOTEBOOK, "Beyond the paper", "online monitor on mpc.MONITORED's 
                f"{WATCHED.mission_T:g} s mission, {WATCHED.T:g} s plan, |v| <= {WATCHED.speed_limit:g}; "
                "Fig. 1 right's run against the same mission: "
                f"{certified_after_stop[FIG1_RUN]:.0%}")
+abort = next(text for _, text in alarm_runs["acting on its alarm"].events if text.startswith("abort"))
+report.add_row(NOTEBOOK, "Beyond the paper", "online monitor's alarm on mpc.ALARMED (O slides onto T1): the first "
+               "alarm, when the run without the monitor is seen to fail, and the runtime assurance's response",
+               "- (an alarm at least 1 s before the failure wanted)",
+               f"alarm at {alarm_lines['acting on its alarm'].first_alarm:g} s; seen to fail at "
+               f"{seen_to_fail['without the monitor']:g} s; {abort.split(';')[1].strip()}",
+               f"the MILP from the run's state with O held: last plan at {last_plan[ALARM_CASE.speed_limit]} s for "
+               f"|v| <= {ALARM_CASE.speed_limit:g}, at {last_plan[1.0]} s for |v| <= 1 (the families' model): "
+               "there the alarm came early; stl.violation_time")
 report.add_row(NOTEBOOK, "MPC", "per-step solve time (median / max) vs dt = 100 ms", "real time (not quantified)",
                f"{np.median(step_ms):.1f} / {step_ms.max():.1f} ms, worst ratio {ratio:.2f}",
                f"{os.cpu_count()} CPU cores, ipopt warm-started, N = 20")
@@ -801,6 +882,10 @@ for c in ("mpc_cbf", "mpc_cbf_margin"):
                       "the state at which O starts to move"))
 assert agree >= 0.95 * len(after_motion) and wrongly_certified <= 2  # the network as its teacher, nearly
 assert certified_after_stop[WATCHED_RUN] >= 0.8, certified_after_stop  # what the monitor aims at on a run that succeeds
+alarmed, unwatched = alarm_lines["acting on its alarm"], alarm_runs["without the monitor"]
+assert not unwatched.success and alarmed.first_alarm <= seen_to_fail["without the monitor"] - 1.0  # an early alarm
+assert any(text.startswith("abort") for _, text in alarm_runs["acting on its alarm"].events)
+assert alarm_runs["acting on its alarm"].min_clearance > 0  # the abort keeps clear of O
 assert all(run.success for _, _, runs in tracked.values() for run in runs.values()), tracked
 assert case_runs["open_loop"].collided and case_runs["mpc"].collided
 assert case_runs["mpc_cbf"].success

@@ -159,11 +159,14 @@ class Case:
 
     def plan(self, margin: float = 0.0):
         """The MILP plan of the case (the paper's), or one made around ``obstacle`` grown by ``margin``
-        metres (:meth:`~stlreach_lite.scenarios.Scenario.grown`); execute either on
-        :meth:`controlled`."""
+        metres (:meth:`~stlreach_lite.scenarios.Scenario.grown`), on the map as it is at ``t = 0`` (the
+        obstacle displaced by its motion's ``initial``); execute either on :meth:`controlled`."""
         from . import milp
 
-        planning = self.controlled().grown({self.obstacle: margin})
+        planning = self.controlled()
+        if any(self.motion.initial):
+            planning = planning.moved({self.obstacle: self.motion.initial})
+        planning = planning.grown({self.obstacle: margin})
         return milp.plan(planning, planning.spec(self.T), x0=self.x0, dt=self.plan_dt)
 
 
@@ -188,6 +191,14 @@ RUNTIME_ASSURANCE = Case("either_or", 15.0, (2.0, 2.0, 0.0, 0.0), "O", Motion((0
 #: O stops, at 0.8 85 %; benchmarks/bench_monitor_slack.py has the HJ truth of each).
 MONITORED = Case("either_or", 17.0, (2.0, 2.0, 0.0, 0.0), "O", Motion((0.0, -0.5), 0.0, 3.0), deadline=20.0,
                  speed_limit=0.8)
+
+
+#: Beyond the paper: a run whose mission O makes infeasible, for the monitor's alarm. O starts 2 m
+#: above its place in the map and, at 2 s, slides 2 m left in 2 s onto T1, which the plan (from
+#: (1, 3), T1's dwell from 5 s) is heading for; by then T2 is too far to dwell in and still reach the
+#: goal by the 20 s deadline at |v_i| <= 0.8.
+ALARMED = Case("either_or", 17.0, (1.0, 3.0, 0.0, 0.0), "O", Motion((-1.0, 0.0), 2.0, 2.0, (0.0, 2.0)),
+               deadline=20.0, speed_limit=0.8)
 
 
 def random_motions(count: int, seed: int = 0, speed=(0.1, 0.5), start=(0.0, 5.0), duration=(2.0, 6.0)) -> list[Motion]:
@@ -509,6 +520,26 @@ def simulate(sc: Scenario, plan, obstacles: Mapping[str, Motion] | None = None, 
     return Run(controller, times, states, np.array(inputs), ref[: steps + 1], float(dt), rho,
                float(clearance.min()) if steps else math.inf, clearance, np.array(seconds), events, offsets,
                str(spec), replans)
+
+
+def plan_from(sc: Scenario, spec: stl.Formula | str, run: Run, t: float, plan_dt: float = 1.0):
+    """Can ``spec`` still be met from where ``run`` is at ``t`` (a multiple of ``plan_dt``), with every
+    moving region held where it is then? The MILP on ``sc`` (its bounds: the case's
+    :meth:`Case.controlled` asks of this agent, the scenario of any agent) with the run so far fixed:
+    the outside check of an alarm. A :class:`~stlreach_lite.milp.Plan`; ``feasible`` says."""
+    from . import milp
+
+    ratio, k = plan_dt / run.dt, t / plan_dt
+    if abs(ratio - round(ratio)) > 1e-9 or abs(k - round(k)) > 1e-9 or not 0 <= t <= run.times[-1] + 1e-9:
+        raise ValueError(f"t must be a multiple of plan_dt = {plan_dt:g} s within the run and plan_dt a multiple "
+                         f"of the run's dt = {run.dt:g} s, got t = {t:g} s")
+    every, k = int(round(ratio)), int(round(k))
+    spec = stl.parse(spec, sc.regions) if isinstance(spec, str) else spec
+    steps = stl.whole_steps(spec.horizon(), plan_dt) + 1
+    held = {name: np.array([o[every * min(j, k)] for j in range(steps)]) for name, o in run.obstacle_offsets.items()
+            if np.any(o)}
+    return milp.plan(sc, spec, x0=run.states[0], dt=plan_dt, executed=run.states[: every * k + 1 : every],
+                     region_offsets=held)
 
 
 def _replan(sc: Scenario, spec: stl.Formula, plan, executed: np.ndarray, offsets: dict[str, np.ndarray], k: int,

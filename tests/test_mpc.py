@@ -184,6 +184,24 @@ def test_a_mission_longer_than_the_plan_is_replanned_to_its_deadline():
     assert alone.success and np.abs(alone.states[-1, 2:]).max() < 1e-2  # settled onto the braking path by the deadline
 
 
+def test_a_case_is_planned_on_the_map_as_it_is_at_the_start_and_checked_from_a_run():
+    """mpc.ALARMED's O starts 2 m above its place in the map: the plan is made around it there. From
+    the run's start, plan_from asks the MILP the question the plan answered; once O has covered T1 it
+    finds no plan for this agent (at 0.8 m/s) from 5 s on, nor for the map's 1 m/s from 6 s on."""
+    case = mpc.ALARMED
+    plan = case.plan()
+    assert plan.feasible and plan.question["regions"]["O"] == [3.0, 5.0, 6.0, 8.0]
+    mission = SC.spec(case.mission_T)
+    run = mpc.simulate(case.controlled(), plan, {case.obstacle: case.motion}, mission=str(mission), progress=False)
+    assert mpc.plan_from(case.controlled(), mission, run, 0.0).feasible
+    late = [mpc.plan_from(bounds, mission, run, t) for bounds, t in ((case.controlled(), 5.0), (SC, 6.0))]
+    assert not any(p.feasible for p in late), late
+    seen = stl.violation_time(mission, run.states, run.dt, {case.obstacle: run.obstacle_offsets[case.obstacle]})
+    assert not run.success and seen is not None and seen <= case.mission_T
+    with pytest.raises(ValueError, match="multiple of plan_dt"):
+        mpc.plan_from(SC, mission, run, 0.5)
+
+
 def test_escape_leaves_a_box_by_its_nearest_face():
     box = Box.from_extent(3, 5, 4, 6)
     u = mpc._escape_input(box, np.array([3.2, 5.5, 0.3, -0.2]), 0.1, np.array([-0.5, -0.5]), np.array([0.5, 0.5]))
