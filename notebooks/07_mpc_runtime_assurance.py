@@ -28,7 +28,8 @@
 #   mission is lost (its replans find no plan);
 # - how to tell a controller's failure from a motion nobody could have avoided (a clairvoyant check);
 # - beyond the paper, how a network that knows where the obstacle is monitors, at every step, whether
-#   what remains of the mission can still be done.
+#   what remains of the mission can still be done, and what its alarm is worth when the obstacle
+#   takes a target away.
 #
 # **Reproduces** the local layer of section 3.3.2 (eq. (mpc_single)) and the runtime assurance of
 # Fig. 1 right: the obstacle of scenario 1 moves downward during the mission, the MILP plan (which
@@ -811,6 +812,9 @@ exercises.check("07.4", answer)
 #   Its margins (one per bin of time, on each side) promise rates against the HJ tube of its grid,
 #   for states uniform in the box; on a run's states, near the set's boundary, it errs more often,
 #   and the grid's own error is not in them.
+# - An alarm buys time: when $O$ took $T_1$ away it came 11 s before the run was seen to fail, and
+#   the agent stopped clear of $O$. Check it from outside (the MILP from the run's state): here it
+#   was right for this agent and early for the map's faster one.
 #
 # ## Further reading
 #
