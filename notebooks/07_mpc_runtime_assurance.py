@@ -405,6 +405,13 @@ for t in range(2, 7):
         last_plan[speed] = t if p.feasible else last_plan.get(speed)
     said = [f"a plan, rho {p.rho:+.3f}" if p.feasible else "no plan" for p in found]
     print(f"from the state at {t} s, O held there: |v| <= {ALARM_CASE.speed_limit:g}: {said[0]}; |v| <= 1: {said[1]}")
+assured = alarm_runs["acting on its alarm"]
+k_abort = int(round(4.0 / DT))
+whole_mission = max(stages, key=len)  # the stage of every obligation
+hj_at_abort = float(np.ravel(hj_stages[whole_mission].values.value(
+    assured.states[k_abort], 4.0, assured.obstacle_offsets[ALARM_CASE.obstacle][k_abort]))[0])
+print(f"HJ on the family's grid at the state at 4 s: {hj_at_abort:+.3f}; the network: "
+      f"{alarm_lines['acting on its alarm'].values[k_abort]:+.3f}")
 fig_alarm, axes = plt.subplots(2, 1, figsize=(10, 6.5), sharex=True)
 for ax, (name, line) in zip(axes, alarm_lines.items()):
     plotting.draw_timeline(ax, line, f"mpc.ALARMED {name}")
@@ -428,9 +435,13 @@ plt.show()
 # from the state at 3 s and none from 4 s, so the alarm falls in the second the mission was lost. At
 # the map's 1 m/s, the model the families learned, there is still a plan at 4 s (robustness +0.12,
 # through $T_2$) and none from 5 s: for that model the alarm came at least 0.3 s early, although its
-# rate of false alarms is at most 4.8e-4 against the HJ tube of its grid: the grid's own error (here,
-# in how soon the agent can reach $T_2$) is not in that rate. A monitor that must never stop a
-# mission the map still allows needs a family on a finer grid.
+# rate of false alarms is at most 4.8e-4 against the HJ tube of its grid. The network was not what
+# erred: its teacher, the HJ tube of the family's grid, calls the 4 s state infeasible by +0.37 (the
+# printed line), and so do finer grids (+0.34 with twice the velocity cells, +0.38 with 51 x 51
+# positions, +0.24 with the paper's scheme), while from there the MILP finds a plan even at 0.9 m/s
+# whose path keeps the spec by +0.075 between its samples (`benchmarks/bench_alarm_truth.py`). That
+# error is the engine's, and no margin calibrated against the engine can bound it: a monitor that must
+# never stop a mission the map still allows needs HJ tubes that converge to the truth.
 
 # %% [markdown]
 # ## Real time
