@@ -28,17 +28,18 @@
 #   mission is lost (its replans find no plan);
 # - how to tell a controller's failure from a motion nobody could have avoided (a clairvoyant check);
 # - beyond the paper, how a network that knows where the obstacle is monitors, at every step, whether
-#   what remains of the mission can still be done, and what its alarm is worth when the obstacle
-#   takes a target away.
+#   what remains of the mission can still be done; what its alarm is worth when the obstacle takes a
+#   target away, how to check it from outside (the MILP from the run's state), and why calibrated
+#   margins cannot cover the HJ grid's own error.
 #
 # **Reproduces** the local layer of section 3.3.2 (eq. (mpc_single)) and the runtime assurance of
 # Fig. 1 right: the obstacle of scenario 1 moves downward during the mission, the MILP plan (which
 # does not know) collides, and the MPC avoids the obstacle while still satisfying the spec.
 #
 # **Needs** casadi (ipopt) and highspy for the plans, torch for the monitor's networks (shipped).
-# **Takes** under 2 minutes at `STLREACH_FIDELITY=fast` from an empty cache (101 s on 2 cores: 42 s
-# for the two HJ tubes that check the monitor, 31 s for the Monte Carlo's 12 obstacle motions) and
-# 15-20 minutes at `paper` (100 motions), plus a few minutes for the two HJ tubes.
+# **Takes** about 3 minutes at `STLREACH_FIDELITY=fast` from an empty cache on 2 cores (70 s with its
+# HJ tubes cached; the three tubes that check the monitor take about 110 s to solve) and 15-20
+# minutes at `paper` (100 motions), plus those three tubes.
 #
 # At every sample ($\Delta t = 0.1$ s) the controller solves
 # $\min_{\mathbf u} \|x_{N|k}-\bar x_{N|k}\|_P^2 + \sum_l \|x_{l|k}-\bar x_{l|k}\|_Q^2 + \|u_{l|k}-u_{l-1|k}\|_R^2$
@@ -255,13 +256,14 @@ plt.show()
 # A stage without its own family (the dwell alone, if the goal came first) is read from the whole
 # mission's: more to do can only make the value larger, so that is conservative.
 #
-# Each family carries two margins per bin of time (notebook 05), calibrated on held-out offsets of
-# $O$ on states drawn from the whole state box: below $-\delta(t)$ the value *certifies* that what
-# remains is feasible, above $\delta_u(t)$ it certifies that it is *infeasible*: the alarm. What
+# Each family carries two margins per bin of time (notebook 05), the *safe margin* $\delta(t)$ and
+# the *unsafe margin* $\delta_u(t)$, calibrated on held-out offsets of $O$ on states drawn from the
+# whole state box: below $-\delta(t)$ the value *certifies* that what remains is feasible, above
+# $\delta_u(t)$ it certifies that it is *infeasible*: the alarm. What
 # "certifies" promises is a rate: of the infeasible states of the box at the times of a bin, at most
 # $10^{-3}$ are called certified feasible (averaged over the bin's times), and the same for the
-# feasible ones and the alarm. The alarm is raised from a stage's own value, or when the spec is
-# broken; during a dwell, and once nothing is pending, the monitor's certificates are sufficient
+# feasible ones and the alarm. The alarm is raised from a stage's own value, or once the run has
+# already violated the spec; during a dwell, and once nothing is pending, the monitor's certificates are sufficient
 # conditions, their failing proves nothing, and the figure draws no dotted line $\delta_u$ there.
 #
 # **What a run must leave the monitor.** A certificate needs room, and Fig. 1 right's run leaves
@@ -278,6 +280,10 @@ plt.show()
 # panel): the same start and the same motion of $O$, a mission that allows 20 s, a plan that aims to
 # finish in 17 s, and plan and MPC that keep $|v_i| \le 0.8$ m/s. After its plan the run brakes to
 # rest, and a replan first tries to keep the plan's 17 s, then the mission's 20 s.
+#
+# The families know only the map's $|v_i| \le 1$: a certificate says that what remains is feasible
+# for an agent allowed 1 m/s, not necessarily for this slower one. An alarm (infeasible at 1 m/s)
+# does carry over to it: a slower agent can do less.
 
 # %%
 WATCHED = mpc.MONITORED
@@ -366,14 +372,22 @@ for phase, k in by_phase.items():
 # ### An alarm
 # `mpc.ALARMED` is a run whose mission $O$ takes away. $O$ starts 2 m above its place in the map,
 # and at 2 s slides 2 m left in 2 s, onto $T_1$, which the plan (from (1, 3), at most 0.8 m/s) is
-# heading for. Once $T_1$ is covered, $T_2$ is too far to dwell in and still reach the goal by the
-# 20 s deadline. The same plan runs twice: once without the monitor, and once with the runtime
-# assurance acting on its alarm (`alarm=monitor.alarm(sc1, spec1, stages, "O")`): at the next plan
-# sample the MILP replans, and if it finds no plan the agent brakes to rest and holds.
+# heading for. There, 2 m up and 2 m left, $O$ covers $T_1$ entirely, and that is the corner of the
+# offsets the families were trained on ($[-2, 2]^2$), so the monitor does not extrapolate. Once
+# $T_1$ is covered, $T_2$ is too far for this agent to dwell in and still reach the goal by the 20 s
+# deadline (the map's 1 m/s agent could, below). The same plan runs twice: once ignoring the
+# monitor, and once with the runtime assurance acting on its alarm
+# (`alarm=monitor.alarm(sc1, spec1, stages, "O")`). The alarm does not stop the agent by itself: at
+# the next plan sample the MILP replans, and only if it finds no plan does the agent brake to rest
+# and hold.
 #
-# When does a run *fail*? `stl.violation_time` answers from the run alone: the first sample after
-# which no continuation can satisfy the spec (the upper end of the prefix's robust satisfaction
-# interval falls below 0). The MILP from the executed state at each whole second, with $O$ held where
+# When does a run *fail*? For a prefix of the run, the *robust satisfaction interval* is the least
+# and the greatest robustness over every possible continuation (Deshmukh et al. 2017).
+# `stl.violation_time` returns the first sample at which its upper end is below 0: from then on no
+# continuation can satisfy the spec, and we say the run is *seen to fail*. That is when the run alone
+# proves the failure, not when the mission became impossible, which can be much earlier.
+#
+# The MILP from the executed state at each whole second, with $O$ held where
 # it is then (`mpc.plan_from`), checks the alarm from outside: at this agent's 0.8 m/s, and at the
 # map's 1 m/s, which is what the families were trained on.
 
@@ -383,7 +397,7 @@ alarm_plan = ALARM_CASE.plan()
 moves = {ALARM_CASE.obstacle: ALARM_CASE.motion}
 print(f"plan {alarm_plan} | obstacle O {ALARM_CASE.motion.describe()}")
 alarm_runs = {
-    "without the monitor": mpc.simulate(ALARM_CASE.controlled(), alarm_plan, moves, dt=DT, mission=str(spec1)),
+    "ignoring its alarm": mpc.simulate(ALARM_CASE.controlled(), alarm_plan, moves, dt=DT, mission=str(spec1)),
     "acting on its alarm": mpc.simulate(ALARM_CASE.controlled(), alarm_plan, moves, dt=DT, mission=str(spec1),
                                         alarm=monitor.alarm(sc1, spec1, stages, ALARM_CASE.obstacle)),
 }
@@ -424,24 +438,36 @@ fig_alarm.tight_layout()
 plt.show()
 
 # %% [markdown]
+# In each panel the dots are the monitor's verdicts, coloured as in the figure above (the upper run
+# computes them but does not act on them). The dark red line is the first alarm, the black dash-dot
+# line is when the run is seen to fail, and the blue line (lower panel) is the abort.
+#
 # **Reading the alarm.** Recorded at `fast`: the monitor raises its alarm at 3.7 s, while $O$ is still
-# sliding, and 11.3 s before the run without it is seen to fail (at 15 s, when the last dwell could
-# have begun). The run that acts on it finds no plan at 4 s and brakes to rest at (0.97, 5.83), clear
-# of $O$ by 0.16 m, for the rest of the mission; the run without it keeps avoiding $O$ (the barrier),
-# misses both dwells and is seen to fail at 15 s. Neither can meet the mission: the alarm buys time
-# to stop safely, or to hand the mission back, not success.
+# sliding, and 11.3 s before the run ignoring it is seen to fail (at 15 s, when the last dwell could
+# have begun). The run that acts on it finds no plan at 4 s and brakes to rest at (0.97, 5.83), just
+# left of and below $O$'s corner (least clearance over the run 0.16 m; at rest it is safe as long as
+# $O$ stays put). The run ignoring it keeps out of $O$ too (the barrier), misses both dwells and is
+# seen to fail at 15 s. Neither can meet the mission: the alarm tells it early, so that the mission
+# can be handed back 11 s before the run alone would show its failure, not success.
 #
 # The outside check says how right the alarm was. At this agent's 0.8 m/s the MILP still finds a plan
-# from the state at 3 s and none from 4 s, so the alarm falls in the second the mission was lost. At
-# the map's 1 m/s, the model the families learned, there is still a plan at 4 s (robustness +0.12,
-# through $T_2$) and none from 5 s: for that model the alarm came at least 0.3 s early, although its
-# rate of false alarms is at most 4.8e-4 against the HJ tube of its grid. The network was not what
-# erred: its teacher, the HJ tube of the family's grid, calls the 4 s state infeasible by +0.37 (the
-# printed line), and so do finer grids (+0.34 with twice the velocity cells, +0.38 with 51 x 51
-# positions, +0.24 with the paper's scheme), while from there the MILP finds a plan even at 0.9 m/s
-# whose path keeps the spec by +0.075 between its samples (`benchmarks/bench_alarm_truth.py`). That
-# error is the engine's, and no margin calibrated against the engine can bound it: a monitor that must
-# never stop a mission the map still allows needs HJ tubes that converge to the truth.
+# from the state at 3 s and none from 4 s, so the alarm is consistent with the MILP for this agent.
+# The MILP is asked only at whole seconds, and with $O$ frozen at 3.7 s a 0.3 m strip of $T_1$ is
+# still free, less than one cell of the family's grid: the alarm is right about where $O$ was going,
+# not provably about where it was. At the map's 1 m/s, the model the families learned, there is
+# still a plan at 4 s (robustness +0.12, through $T_2$); the state at 5 s is already the braking
+# run's, so what can be said is that for that model the alarm came at least 0.3 s early, although its
+# rate of false alarms is at most 4.8e-4 against the HJ tube of its grid. Had the agent been allowed
+# 1 m/s, the replan at 4 s would have found that plan and the early alarm would have cost one MILP
+# solve: this is why an alarm asks for a replan rather than stopping the agent.
+#
+# The network was not what erred. At the 4 s state it reads +0.22 and its teacher, the HJ tube of the
+# family's grid, +0.37 (the printed line). From there the MILP finds a plan even at 0.9 m/s, whose path
+# keeps the spec by only +0.075 between its samples (`benchmarks/bench_alarm_truth.py`), below the
+# error of every grid tried: +0.34 with twice the velocity cells, +0.38 with 51 x 51 positions, +0.24
+# with the paper's scheme. That error is the engine's, and no margin calibrated against the engine can
+# bound it: a monitor that must never stop a mission the map still allows needs HJ tubes that converge
+# to the truth.
 
 # %% [markdown]
 # ## Real time
@@ -817,15 +843,17 @@ exercises.check("07.4", answer)
 #   what fails is the mission: replans of the MILP that find no plan with $\rho \ge 0$.
 # - Keeping out of $O$ is not the mission: a detour can cost the dwell its deadline. Room in the plan
 #   (planning around $O$ grown by a margin) and a clairvoyant check separate the controller's failures
-#   from what no control could do; a feasibility monitor says, at every step, what can still be done.
+#   from what no control could do; a feasibility monitor says, where it can certify, whether what
+#   remains can still be done, for $O$ frozen where it is and the map's own speed limit.
 # - A monitor's certificate needs room: a run that ends at its deadline can never be certified, and
 #   at $|v_i| = v$ the value is at least $v - 1$, so a speed limit must leave more than the margin.
 #   Its margins (one per bin of time, on each side) promise rates against the HJ tube of its grid,
 #   for states uniform in the box; on a run's states, near the set's boundary, it errs more often,
 #   and the grid's own error is not in them.
-# - An alarm buys time: when $O$ took $T_1$ away it came 11 s before the run was seen to fail, and
-#   the agent stopped clear of $O$. Check it from outside (the MILP from the run's state): here it
-#   was right for this agent and early for the map's faster one.
+# - An alarm tells early: when $O$ took $T_1$ away it came 11 s before the run alone could show the
+#   failure, and within a second of when the MILP stopped finding plans for this agent. It asks for a
+#   replan, not a stop: checked from outside (the MILP from the run's state) it was early for the
+#   map's faster agent, by the HJ grid's own error, which no calibrated margin covers.
 #
 # ## Further reading
 #
@@ -837,6 +865,9 @@ exercises.check("07.4", answer)
 #   feasibility from terminal sets, and what it assumes.
 # - Wabersich & Zeilinger (2021), *A predictive safety filter for learning-based control of
 #   constrained nonlinear dynamical systems*: an MPC as a safety layer around another controller.
+# - Deshmukh, Donzé, Ghosh, Jin, Juniwal, Seshia (2017), *Robust online monitoring of signal temporal
+#   logic*, Formal Methods in System Design: the robust satisfaction interval of a prefix, which
+#   `stl.violation_time` reads.
 # - Hobbs, Mote, Abate, Coogan, Feron (2023), *Runtime assurance for safety-critical systems: an
 #   introduction to safety filtering approaches for complex control systems*: the survey of runtime assurance.
 # - Lindemann & Dimarogonas (2019), *Control barrier functions for signal temporal logic tasks*: barrier
@@ -873,10 +904,10 @@ report.add_row(NOTEBOOK, "Beyond the paper", "online monitor on mpc.MONITORED's 
                f"{certified_after_stop[FIG1_RUN]:.0%}")
 abort = next(text for _, text in alarm_runs["acting on its alarm"].events if text.startswith("abort"))
 report.add_row(NOTEBOOK, "Beyond the paper", "online monitor's alarm on mpc.ALARMED (O slides onto T1): the first "
-               "alarm, when the run without the monitor is seen to fail, and the runtime assurance's response",
+               "alarm, when the run ignoring it is seen to fail, and the runtime assurance's response",
                "- (an alarm at least 1 s before the failure wanted)",
                f"alarm at {alarm_lines['acting on its alarm'].first_alarm:g} s; seen to fail at "
-               f"{seen_to_fail['without the monitor']:g} s; {abort.split(';')[1].strip()}",
+               f"{seen_to_fail['ignoring its alarm']:g} s; {abort.split(';')[1].strip()}",
                f"the MILP from the run's state with O held: last plan at {last_plan[ALARM_CASE.speed_limit]} s for "
                f"|v| <= {ALARM_CASE.speed_limit:g}, at {last_plan[1.0]} s for |v| <= 1 (the families' model): "
                "there the alarm came early; stl.violation_time")
@@ -897,8 +928,8 @@ for c in ("mpc_cbf", "mpc_cbf_margin"):
                       "the state at which O starts to move"))
 assert agree >= 0.95 * len(after_motion) and wrongly_certified <= 2  # the network as its teacher, nearly
 assert certified_after_stop[WATCHED_RUN] >= 0.8, certified_after_stop  # what the monitor aims at on a run that succeeds
-alarmed, unwatched = alarm_lines["acting on its alarm"], alarm_runs["without the monitor"]
-assert not unwatched.success and alarmed.first_alarm <= seen_to_fail["without the monitor"] - 1.0  # an early alarm
+alarmed, unwatched = alarm_lines["acting on its alarm"], alarm_runs["ignoring its alarm"]
+assert not unwatched.success and alarmed.first_alarm <= seen_to_fail["ignoring its alarm"] - 1.0  # an early alarm
 assert any(text.startswith("abort") for _, text in alarm_runs["acting on its alarm"].events)
 assert alarm_runs["acting on its alarm"].min_clearance > 0  # the abort keeps clear of O
 assert all(run.success for _, _, runs in tracked.values() for run in runs.values()), tracked
