@@ -37,9 +37,9 @@
 # does not know) collides, and the MPC avoids the obstacle while still satisfying the spec.
 #
 # **Needs** casadi (ipopt) and highspy for the plans, torch for the monitor's networks (shipped).
-# **Takes** about 3 minutes at `STLREACH_FIDELITY=fast` from an empty cache on 2 cores (70 s with its
-# HJ tubes cached; the three tubes that check the monitor take about 110 s to solve) and 15-20
-# minutes at `paper` (100 motions), plus those three tubes.
+# **Takes** about 2 minutes at `STLREACH_FIDELITY=fast` from an empty cache on 2 cores (about 70 s
+# with the two HJ tubes that check the monitor cached, which take about 40 s to solve) and 15-20
+# minutes at `paper` (100 motions), plus those two tubes.
 #
 # At every sample ($\Delta t = 0.1$ s) the controller solves
 # $\min_{\mathbf u} \|x_{N|k}-\bar x_{N|k}\|_P^2 + \sum_l \|x_{l|k}-\bar x_{l|k}\|_Q^2 + \|u_{l|k}-u_{l-1|k}\|_R^2$
@@ -419,13 +419,7 @@ for t in range(2, 7):
         last_plan[speed] = t if p.feasible else last_plan.get(speed)
     said = [f"a plan, rho {p.rho:+.3f}" if p.feasible else "no plan" for p in found]
     print(f"from the state at {t} s, O held there: |v| <= {ALARM_CASE.speed_limit:g}: {said[0]}; |v| <= 1: {said[1]}")
-assured = alarm_runs["acting on its alarm"]
-k_abort = int(round(4.0 / DT))
-whole_mission = max(stages, key=len)  # the stage of every obligation
-hj_at_abort = float(np.ravel(hj_stages[whole_mission].values.value(
-    assured.states[k_abort], 4.0, assured.obstacle_offsets[ALARM_CASE.obstacle][k_abort]))[0])
-print(f"HJ on the family's grid at the state at 4 s: {hj_at_abort:+.3f}; the network: "
-      f"{alarm_lines['acting on its alarm'].values[k_abort]:+.3f}")
+print(f"the network at the state at 4 s: {alarm_lines['acting on its alarm'].values[int(round(4.0 / DT))]:+.3f}")
 fig_alarm, axes = plt.subplots(2, 1, figsize=(10, 6.5), sharex=True)
 for ax, (name, line) in zip(axes, alarm_lines.items()):
     plotting.draw_timeline(ax, line, f"mpc.ALARMED {name}")
@@ -461,9 +455,9 @@ plt.show()
 # 1 m/s, the replan at 4 s would have found that plan and the early alarm would have cost one MILP
 # solve: this is why an alarm asks for a replan rather than stopping the agent.
 #
-# The network was not what erred. At the 4 s state it reads +0.22 and its teacher, the HJ tube of the
-# family's grid, +0.37 (the printed line). From there the MILP finds a plan even at 0.9 m/s, whose path
-# keeps the spec by only +0.075 between its samples (`benchmarks/bench_alarm_truth.py`), below the
+# The network was not what erred. At the 4 s state it reads +0.22 (the printed line) and its teacher,
+# the HJ tube of the family's grid, +0.37 (`benchmarks/bench_alarm_truth.py`). From there the MILP
+# finds a plan even at 0.9 m/s, whose path keeps the spec by only +0.075 between its samples, below the
 # error of every grid tried: +0.34 with twice the velocity cells, +0.38 with 51 x 51 positions, +0.24
 # with the paper's scheme. That error is the engine's, and no margin calibrated against the engine can
 # bound it: a monitor that must never stop a mission the map still allows needs HJ tubes that converge
