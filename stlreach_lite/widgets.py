@@ -59,7 +59,8 @@ class MovingRegionView:
         tinted = [self._map_without_moving()]
         for name, alpha in (("learned", 0.45), ("certified", 0.7)):  # a certified cell is learned too
             tinted.append((1 - alpha) * tinted[-1] + alpha * np.array(self.COLORS[name], np.float32))
-        self._tinted = np.stack(tinted).astype(np.uint8).reshape(3, -1, 3)
+        p = self.pixels  # axes: class, cell row, pixel row in it, cell column, pixel column in it, rgb
+        self._tinted = np.stack(tinted).astype(np.uint8).reshape(3, points, p, points, p, 3)
         self.seconds: list[float] = []
         self.truth = None  # the TubeFamily behind the button, made on first use
 
@@ -98,9 +99,10 @@ class MovingRegionView:
         start = time.perf_counter()
         value = self.family.value(self.states, self.t, (dx, dy)).reshape(self.points, self.points)
         cells = (value < 0).astype(np.intp) + (value < -self.family.margin_at(self.t))
-        per_pixel = cells.repeat(self.pixels, axis=0).repeat(self.pixels, axis=1).ravel()
         size = self.points * self.pixels
-        image = self._tinted[per_pixel, np.arange(per_pixel.size)].reshape(size, size, 3)
+        copy = [cells[:, None, :, None, None] == c for c in (1, 2)]  # per cell, broadcast over its pixels
+        image = np.where(copy[1], self._tinted[2], np.where(copy[0], self._tinted[1], self._tinted[0])).reshape(
+            size, size, 3)
         rows, cols = self._pixel_box(self.sc.regions[self.family.moving].shifted((dx, dy)))
         image[rows, cols] = 0.4 * image[rows, cols] + 0.6 * np.array(self.COLORS["moving"], np.float32)
         buffer = io.BytesIO()
