@@ -412,7 +412,7 @@ for name, run in alarm_runs.items():
     for t, text in run.events[:3]:
         print(f"  t = {t:4.1f} s  {text}")
 last_plan = {}  # the last whole second from which each MILP still finds a plan
-for t in range(2, 7):
+for t in range(3, 6):  # the whole seconds around the alarm
     found = [mpc.plan_from(bounds, spec1, alarm_runs["acting on its alarm"], float(t))
              for bounds in (ALARM_CASE.controlled(), sc1)]
     for speed, p in zip((ALARM_CASE.speed_limit, 1.0), found):
