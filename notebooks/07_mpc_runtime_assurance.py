@@ -387,7 +387,7 @@ for phase, k in by_phase.items():
 # continuation can satisfy the spec, and we say the run is *seen to fail*. That is when the run alone
 # proves the failure, not when the mission became impossible, which can be much earlier.
 #
-# The MILP from the executed state at each whole second, with $O$ held where
+# The MILP from the executed state at the whole seconds around the alarm, with $O$ held where
 # it is then (`mpc.plan_from`), checks the alarm from outside: at this agent's 0.8 m/s, and at the
 # map's 1 m/s, which is what the families were trained on.
 
