@@ -536,10 +536,19 @@ def plan_from(sc: Scenario, spec: stl.Formula | str, run: Run, t: float, plan_dt
     every, k = int(round(ratio)), int(round(k))
     spec = stl.parse(spec, sc.regions) if isinstance(spec, str) else spec
     steps = stl.whole_steps(spec.horizon(), plan_dt) + 1
-    held = {name: np.array([o[every * min(j, k)] for j in range(steps)]) for name, o in run.obstacle_offsets.items()
-            if np.any(o)}
     return milp.plan(sc, spec, x0=run.states[0], dt=plan_dt, executed=run.states[: every * k + 1 : every],
-                     region_offsets=held)
+                     region_offsets=_held_offsets(run.obstacle_offsets, every * k, every, steps))
+
+
+def _held_offsets(offsets: dict[str, np.ndarray], k: int, every: int, steps: int) -> dict[str, np.ndarray]:
+    """Each moving region's shift at the plan samples of a MILP over ``steps`` of them: where it was at
+    the samples executed up to sample ``k`` (a plan sample, every ``every`` samples), then held where
+    it is at ``k``. Regions that never moved are left out."""
+    held = {}
+    for name, shifts in offsets.items():
+        seen = shifts[: k + 1 : every]
+        held[name] = np.vstack([seen, np.repeat(shifts[k][None], steps - len(seen), axis=0)])
+    return {name: o for name, o in held.items() if np.any(o)}
 
 
 def _replan(sc: Scenario, spec: stl.Formula, plan, executed: np.ndarray, offsets: dict[str, np.ndarray], k: int,
@@ -553,12 +562,8 @@ def _replan(sc: Scenario, spec: stl.Formula, plan, executed: np.ndarray, offsets
     if len(tries) == 2 and (str(tries[0][0]), tries[0][1]) == (str(tries[1][0]), tries[1][1]):
         tries = tries[:1]  # the plan's own spec is the mission's
     for formula, horizon_steps in tries:
-        region_offsets = {}
-        for name, shifts in offsets.items():
-            seen = shifts[: k + 1 : samples_per_step]  # where the region was at the executed plan samples
-            region_offsets[name] = np.vstack([seen, np.repeat(shifts[k][None], horizon_steps - len(seen), axis=0)])
         options = dict(dt=plan.dt, horizon=(horizon_steps - 1) * plan.dt, model=plan.model, solver=plan.solver,
-                       executed=executed, region_offsets={n: o for n, o in region_offsets.items() if np.any(o)},
+                       executed=executed, region_offsets=_held_offsets(offsets, k, samples_per_step, horizon_steps),
                        time_limit=10.0)
         new_plan = milp.plan(sc, formula, executed[0], **options)
         if new_plan.feasible:
