@@ -100,9 +100,9 @@ class MovingRegionView:
         value = self.family.value(self.states, self.t, (dx, dy)).reshape(self.points, self.points)
         cells = (value < 0).astype(np.intp) + (value < -self.family.margin_at(self.t))
         size = self.points * self.pixels
-        copy = [cells[:, None, :, None, None] == c for c in (1, 2)]  # per cell, broadcast over its pixels
-        image = np.where(copy[1], self._tinted[2], np.where(copy[0], self._tinted[1], self._tinted[0])).reshape(
-            size, size, 3)
+        which = cells[:, None, :, None, None]  # each cell's class, broadcast over its pixels
+        tinted = self._tinted
+        image = np.where(which == 2, tinted[2], np.where(which == 1, tinted[1], tinted[0])).reshape(size, size, 3)
         rows, cols = self._pixel_box(self.sc.regions[self.family.moving].shifted((dx, dy)))
         image[rows, cols] = 0.4 * image[rows, cols] + 0.6 * np.array(self.COLORS["moving"], np.float32)
         buffer = io.BytesIO()
