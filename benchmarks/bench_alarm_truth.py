@@ -51,7 +51,7 @@ def main() -> None:
     print(f"{os.cpu_count()} cores; mpc.ALARMED acting on its alarm, state at {AT:g} s {np.round(state, 3)}, "
           f"O held at {held}; events {run.events}")
     for speed in SPEEDS:
-        bounds = sc if speed == 1.0 else dataclasses.replace(case, speed_limit=speed).controlled()
+        bounds = dataclasses.replace(case, speed_limit=speed).controlled()  # 1.0: the map's own bounds
         plan = mpc.plan_from(bounds, spec, run, AT)
         between = ""
         if plan.feasible:

@@ -411,10 +411,11 @@ for name, run in alarm_runs.items():
           f"least clearance to O {run.min_clearance:+.2f} m")
     for t, text in run.events[:3]:
         print(f"  t = {t:4.1f} s  {text}")
+assured = alarm_runs["acting on its alarm"]
+abort_t, abort = next(((t, text) for t, text in assured.events if text.startswith("abort")), (None, None))
 last_plan = {}  # the last whole second from which each MILP still finds a plan
 for t in range(3, 6):  # the whole seconds around the alarm
-    found = [mpc.plan_from(bounds, spec1, alarm_runs["acting on its alarm"], float(t))
-             for bounds in (ALARM_CASE.controlled(), sc1)]
+    found = [mpc.plan_from(bounds, spec1, assured, float(t)) for bounds in (ALARM_CASE.controlled(), sc1)]
     for speed, p in zip((ALARM_CASE.speed_limit, 1.0), found):
         last_plan[speed] = t if p.feasible else last_plan.get(speed)
     said = [f"a plan, rho {p.rho:+.3f}" if p.feasible else "no plan" for p in found]
@@ -424,9 +425,8 @@ fig_alarm, axes = plt.subplots(2, 1, figsize=(10, 6.5), sharex=True)
 for ax, (name, line) in zip(axes, alarm_lines.items()):
     plotting.draw_timeline(ax, line, f"mpc.ALARMED {name}")
     ax.axvline(seen_to_fail[name], color="black", lw=1.5, ls="-.", label="seen to fail")
-    for t, text in alarm_runs[name].events:
-        if text.startswith("abort"):
-            ax.axvline(t, color="tab:blue", lw=1.5, label="abort: brake to rest and hold")
+    if alarm_runs[name] is assured and abort_t is not None:
+        ax.axvline(abort_t, color="tab:blue", lw=1.5, label="abort: brake to rest and hold")
     ax.legend(loc="lower right", fontsize=8)
 fig_alarm.tight_layout()
 plt.show()
@@ -896,7 +896,6 @@ report.add_row(NOTEBOOK, "Beyond the paper", "online monitor on mpc.MONITORED's 
                f"{WATCHED.mission_T:g} s mission, {WATCHED.T:g} s plan, |v| <= {WATCHED.speed_limit:g}; "
                "Fig. 1 right's run against the same mission: "
                f"{certified_after_stop[FIG1_RUN]:.0%}")
-abort = next(text for _, text in alarm_runs["acting on its alarm"].events if text.startswith("abort"))
 report.add_row(NOTEBOOK, "Beyond the paper", "online monitor's alarm on mpc.ALARMED (O slides onto T1): the first "
                "alarm, when the run ignoring it is seen to fail, and the runtime assurance's response",
                "- (an alarm at least 1 s before the failure wanted)",
@@ -924,8 +923,7 @@ assert agree >= 0.95 * len(after_motion) and wrongly_certified <= 2  # the netwo
 assert certified_after_stop[WATCHED_RUN] >= 0.8, certified_after_stop  # what the monitor aims at on a run that succeeds
 alarmed, unwatched = alarm_lines["acting on its alarm"], alarm_runs["ignoring its alarm"]
 assert not unwatched.success and alarmed.first_alarm <= seen_to_fail["ignoring its alarm"] - 1.0  # an early alarm
-assert any(text.startswith("abort") for _, text in alarm_runs["acting on its alarm"].events)
-assert alarm_runs["acting on its alarm"].min_clearance > 0  # the abort keeps clear of O
+assert abort is not None and assured.min_clearance > 0  # the runtime assurance aborts, clear of O
 assert all(run.success for _, _, runs in tracked.values() for run in runs.values()), tracked
 assert case_runs["open_loop"].collided and case_runs["mpc"].collided
 assert case_runs["mpc_cbf"].success
