@@ -4,6 +4,7 @@ notebooks and the registry name the same exercises."""
 import re
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from stlreach_lite import exercises
@@ -39,3 +40,33 @@ def test_an_unanswered_exercise_says_so_and_a_malformed_answer_is_wrong_with_a_r
     assert malformed.correct is False and "answer one of" in malformed.message
     with pytest.raises(KeyError, match="no exercise '99.9'"):
         exercises.check("99.9", 1)
+
+
+def test_a_function_answer_is_judged_on_every_case_and_a_mismatch_names_the_case_and_both_values():
+    compare = exercises.same_function(lambda x: 2.0 * x, lambda: [(1.0,), (np.arange(3.0),)])
+    assert compare(lambda x: x + x, None) is True
+    with pytest.raises(exercises.Mismatch, match=r"case 2 .*expected \[0\. 2\. 4\.\], got \[0\. 1\. 4\.\]"):
+        compare(lambda x: x ** 2 if np.ndim(x) else 2.0, None)
+    with pytest.raises(exercises.Mismatch, match="case 1 .*raised ZeroDivisionError"):
+        compare(lambda x: 1 / 0, None)
+    with pytest.raises(exercises.Mismatch, match="returned None"):
+        compare(lambda x: None, None)
+    with pytest.raises(exercises.Mismatch, match=r"expected shape \(\)"):
+        compare(lambda x: [x, x], None)
+    with pytest.raises(exercises.NotAnswered):
+        compare(lambda x: ..., None)
+
+    def unwritten(x):
+        raise NotImplementedError
+    with pytest.raises(exercises.NotAnswered):
+        compare(unwritten, None)
+    with pytest.raises(ValueError, match="pass the function itself"):
+        compare(3.0, None)
+
+
+@pytest.mark.parametrize("exercise_id", sorted(i for i, e in ALL.items() if e.takes_function))
+def test_a_build_it_key_is_a_function_written_from_scratch_not_the_library_reference(exercise_id):
+    """A Build it exercise's key is the teacher's few lines; judging it against the library is the test
+    above, so the key must not simply be the reference it is compared with."""
+    solution = exercises.solution(exercise_id)
+    assert ALL[exercise_id].wrong and callable(solution) and solution.__module__.startswith("stlreach_lite.exercises"), solution

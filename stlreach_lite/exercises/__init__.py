@@ -16,13 +16,26 @@ In a notebook an exercise is a cell the student edits::
 
 ``...`` (the placeholder) is "not answered yet": the check says so and passes nothing. The
 verdict prints as one line in a notebook and is also returned (``verdict.correct``).
+
+A **Build it** exercise takes a function instead of a value (:func:`register_function`): the
+student writes the method's core with a given signature, and the check calls it on fixed cases and
+on random ones the student does not see, compares each result with the library's within a
+tolerance, and on the first mismatch says which input, what was expected and what came back::
+
+    def robustness_eventually(rho, a, b):
+        raise NotImplementedError   # replace with your few lines
+    exercises.check("01.5", robustness_eventually)
+
+A function that still raises ``NotImplementedError`` (or returns ``...``) is "not answered yet".
 """
 
 from __future__ import annotations
 
 import importlib
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+
+import numpy as np
 
 #: the notebook modules that register exercises, in reading order
 LESSONS = ("stl_robustness", "reachable_sets", "mra_ordering", "hj_solving", "penalized_network",
@@ -40,6 +53,7 @@ class Exercise:
     hint: str
     explanation: str
     wrong: tuple = ()
+    takes_function: bool = False  # a Build it exercise: the answer is a function
 
 
 @dataclass(frozen=True)
@@ -72,14 +86,20 @@ class NotAnswered(Exception):
     still returns ``...``)."""
 
 
+class Mismatch(Exception):
+    """Raised by a comparison that can say where the answer went wrong (a function's first failing
+    case, what was expected and what it returned); the verdict shows the message before the hint."""
+
+
 def register(id: str, question: str, key: Callable[..., object], compare: Callable[[object, object], bool],
-             hint: str, explanation: str, wrong: tuple = ()) -> Exercise:
+             hint: str, explanation: str, wrong: tuple = (), takes_function: bool = False) -> Exercise:
     """Add an exercise (called by the lesson modules of this package at import)."""
     if id in _REGISTRY:
         raise ValueError(f"exercise {id!r} is registered twice")
     if not wrong:
         raise ValueError(f"exercise {id!r} needs at least one plausible wrong answer, for the tests")
-    exercise = _REGISTRY[id] = Exercise(id, question, key, compare, hint, explanation, tuple(wrong))
+    exercise = _REGISTRY[id] = Exercise(id, question, key, compare, hint, explanation, tuple(wrong),
+                                        takes_function)
     return exercise
 
 
@@ -102,17 +122,22 @@ def solution(id: str) -> object:
     return get(id).key()
 
 
+NOT_ANSWERED = "replace `...` (or a function's `raise NotImplementedError`) with your answer and run the cell again."
+
+
 def check(id: str, answer: object) -> Verdict:
     """Judge ``answer`` to exercise ``id``. Prints nothing itself: the returned verdict shows as the
     cell's output."""
     exercise = get(id)
     if answer is Ellipsis:
-        return Verdict(id, None, "replace `...` with your answer and run the cell again.")
+        return Verdict(id, None, NOT_ANSWERED)
     key = exercise.key()
     try:
         correct = bool(exercise.compare(answer, key))
     except NotAnswered:
-        return Verdict(id, None, "replace `...` with your answer and run the cell again.")
+        return Verdict(id, None, NOT_ANSWERED)
+    except Mismatch as mismatch:
+        return Verdict(id, False, f"{mismatch} {exercise.hint}")
     except (TypeError, ValueError) as error:  # an answer of the wrong kind is a wrong answer, said why
         return Verdict(id, False, f"could not compare your answer ({error}). {exercise.hint}")
     return Verdict(id, True, exercise.explanation) if correct else Verdict(id, False, exercise.hint)
@@ -151,3 +176,63 @@ def one_of(*options: str) -> Callable[[object, object], bool]:
 def same_set(answer, key) -> bool:
     """The same elements, in any order."""
     return set(answer) == set(key)
+
+
+# exercises that take a function ---------------------------------------------------------------
+
+def _short(value: object) -> str:
+    """A value as one short line for a verdict."""
+    text = np.array2string(np.asarray(value), precision=4, threshold=12, max_line_width=10_000) \
+        if isinstance(value, (np.ndarray, list, tuple)) else repr(value)
+    return text if len(text) <= 160 else text[:157] + "..."
+
+
+def same_function(reference: Callable, cases: Callable[[], Sequence[tuple]], atol: float = 1e-6,
+                  rtol: float = 0.0, describe: Callable[[tuple], str] | None = None
+                  ) -> Callable[[object, object], bool]:
+    """A comparison for a function answer: ``answer(*case)`` close to ``reference(*case)`` for every
+    case of ``cases()`` (fixed ones and random ones, drawn with a fixed seed), elementwise within
+    ``atol + rtol |expected|``. Raises :class:`Mismatch` at the first case that differs (or raises,
+    or returns the wrong shape), :class:`NotAnswered` for a function still raising
+    ``NotImplementedError`` or returning ``...``. ``describe(case)`` names a case in the message."""
+    def compare(answer, key) -> bool:
+        if not callable(answer):
+            raise ValueError("pass the function itself (its name, without calling it)")
+        for n, case in enumerate(cases(), start=1):
+            name = describe(case) if describe else ", ".join(_short(arg) for arg in case)
+            expected = reference(*case)
+            try:
+                got = answer(*case)
+            except NotImplementedError:
+                raise NotAnswered from None
+            except Exception as error:  # the student's code: any error is a wrong answer, said where
+                raise Mismatch(f"case {n} ({name}): your function raised {type(error).__name__}: {error}.") \
+                    from None
+            if got is Ellipsis or got is None:
+                if got is None:
+                    raise Mismatch(f"case {n} ({name}): your function returned None (a missing `return`?).")
+                raise NotAnswered
+            got_array, expected_array = np.asarray(got, dtype=float), np.asarray(expected, dtype=float)
+            if got_array.shape != expected_array.shape:
+                raise Mismatch(f"case {n} ({name}): expected shape {expected_array.shape}, "
+                               f"got {got_array.shape}.")
+            if not np.allclose(got_array, expected_array, atol=atol, rtol=rtol, equal_nan=True):
+                raise Mismatch(f"case {n} ({name}): expected {_short(expected)}, got {_short(got)}.")
+        return True
+    return compare
+
+
+def register_function(id: str, question: str, solution: Callable, reference: Callable,
+                      cases: Callable[[], Sequence[tuple]], hint: str, explanation: str, wrong: tuple,
+                      atol: float = 1e-6, rtol: float = 0.0,
+                      describe: Callable[[tuple], str] | None = None) -> Exercise:
+    """Add a Build it exercise: the answer is a function, judged by :func:`same_function` against
+    ``reference``, the library's own computation (``stl.robustness``, hj-reachability, the MILP).
+    ``solution`` is a teacher's from-scratch answer in a few lines (what :func:`solution` returns, so
+    the tests check it against the library too); ``wrong`` holds plausible wrong functions (an
+    off-by-one window, a max for a min, the wrong sign of a penalty)."""
+    if not callable(solution) or not all(callable(w) for w in wrong):
+        raise ValueError(f"exercise {id!r}: its solution and wrong answers must be functions")
+    return register(id, question, key=lambda: solution,
+                    compare=same_function(reference, cases, atol, rtol, describe),
+                    hint=hint, explanation=explanation, wrong=wrong, takes_function=True)
