@@ -31,6 +31,21 @@ ROLES = ("target", "goal", "obstacle", "door", "key", "road", "gate")
 DYNAMICS = ("double_integrator", "single_integrator")
 
 
+class ReadOnlyMapping(dict):
+    """A scenario's ``regions`` and ``roles``: a dict that refuses changes, so that a scenario (frozen,
+    hashed by content, a cache key's input) cannot change under a cell that holds it. A changed map is
+    a new scenario: :meth:`Scenario.moved`, :meth:`Scenario.grown`, :meth:`Scenario.with_regions`."""
+
+    def _refuse(self, *args, **kwargs):
+        raise TypeError("a scenario's regions and roles are read-only: make a new scenario with "
+                        "sc.moved({name: (dx, dy)}), sc.grown(...), sc.with_regions(...) or dataclasses.replace")
+
+    __setitem__ = __delitem__ = __ior__ = update = pop = popitem = clear = setdefault = _refuse
+
+    def __reduce__(self):  # pickles (to a worker) as a plain dict's items, without __setitem__
+        return (type(self), (dict(self),))
+
+
 @dataclass(frozen=True, eq=False)
 class Scenario:
     """A map of boxes, its bounds, its dynamics and its mission: what every layer (HJ, MILP, MPC, the
@@ -97,7 +112,7 @@ class Scenario:
             if not (np.all(np.array(box.lo) < hi) and np.all(np.array(box.hi) > lo)):
                 raise ValueError(f"scenario {self.name}: region {name!r} at extent {box.extent} lies off the map "
                                  f"(position bounds {lo.tolist()} to {hi.tolist()})")
-        object.__setattr__(self, "regions", regions)
+        object.__setattr__(self, "regions", ReadOnlyMapping(regions))
         roles = dict(self.roles)
         missing, extra = sorted(set(regions) - set(roles)), sorted(set(roles) - set(regions))
         if missing or extra:
@@ -108,7 +123,7 @@ class Scenario:
         if unknown:
             raise ValueError(f"scenario {self.name}: unknown role(s) {', '.join(unknown)}; roles are "
                              f"{', '.join(ROLES)}")
-        object.__setattr__(self, "roles", roles)
+        object.__setattr__(self, "roles", ReadOnlyMapping(roles))
         if not (isinstance(self.default_T, (int, float)) and math.isfinite(self.default_T) and self.default_T > 0):
             raise ValueError(f"scenario {self.name}: default_T must be a positive number of seconds, "
                              f"got {self.default_T!r}")

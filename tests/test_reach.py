@@ -191,8 +191,7 @@ def test_cache_returns_the_same_tube_and_changes_with_any_input():
     np.testing.assert_array_equal(first.values, again.values)
     other_T = reach.feasible_set(sc, "F[0,3] A", progress=False)
     assert not other_T.provenance.from_cache
-    moved = scenarios.get("conflict")
-    moved.regions["A"] = Box.from_extent(-3.0, -2.0, -0.5, 0.5)
+    moved = sc.moved({"A": (0.5, 0.0)})  # A at x in [-3, -2]
     shifted = reach.feasible_set(moved, "F[0,2] A", progress=False)
     assert not shifted.provenance.from_cache and not np.array_equal(shifted.values, first.values)
     finer = reach.feasible_set(sc, "F[0,2] A", grid_points=(41, 41), progress=False)

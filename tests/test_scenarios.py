@@ -4,6 +4,9 @@ import matplotlib
 
 matplotlib.use("Agg")
 
+import dataclasses
+import pickle
+
 import numpy as np
 import pytest
 
@@ -83,6 +86,24 @@ def test_moved_translates_the_named_regions_only():
     signal = np.repeat(x, 21, axis=0)
     assert stl.robustness(stl.parse("G[0,10] !O", sc.regions), signal, 0.5) > 0
     assert stl.robustness(stl.parse("G[0,10] !O", moved.regions), signal, 0.5) < 0
+
+
+def test_moved_is_a_new_scenario_and_the_old_one_cannot_be_changed_in_place():
+    sc = scenarios.get("conflict")
+    before = sc.regions["B"].extent
+    moved = sc.moved({"B": (-1.0, 0.0)})
+    assert moved is not sc and moved.regions is not sc.regions and moved != sc
+    assert sc.regions["B"].extent == before and moved.regions["B"].extent == (1.5, 2.5, -0.5, 0.5)
+    assert sc == scenarios.get("conflict") and hash(sc) == hash(scenarios.get("conflict"))
+    with pytest.raises(TypeError, match=r"read-only: make a new scenario with sc\.moved"):
+        sc.regions["B"] = moved.regions["B"]
+    for change in (lambda: sc.regions.update(B=moved.regions["B"]), lambda: sc.regions.pop("B"),
+                   lambda: sc.regions.clear(), lambda: sc.roles.update(B="obstacle")):
+        with pytest.raises(TypeError, match="read-only"):
+            change()
+    assert sc.regions["B"].extent == before and sc.roles["B"] == "target"
+    copied = pickle.loads(pickle.dumps(dataclasses.replace(sc, spec_template=None)))  # what a worker gets
+    assert copied.regions == sc.regions and isinstance(copied.regions, scenarios.ReadOnlyMapping)
 
 
 @pytest.mark.parametrize("offsets, message", [
