@@ -46,7 +46,6 @@ import numpy as np
 
 from stlreach_lite import closed_form, exercises, hjsolve, plotting, reach, report, scenarios, schemes, widgets
 from stlreach_lite.config import by_fidelity
-from stlreach_lite.regions import Box
 
 NOTEBOOK = "02_reachable_sets"
 
@@ -272,8 +271,7 @@ print(toy.spec_text(), "| A", toy.regions["A"].extent, "| B", toy.regions["B"].e
 
 def conflict_sets(T: float, b_center: float, progress: bool = True):
     """BRTs of F A, F B, their intersection and the truth on the grid, for B centred at x = b_center."""
-    sc = scenarios.get("conflict")
-    sc.regions["B"] = Box.from_extent(b_center - 0.5, b_center + 0.5, -0.5, 0.5)
+    sc = toy.moved({"B": (b_center - toy.regions["B"].center[0], 0.0)})  # a new scenario; toy is unchanged
     tube_a = reach.feasible_set(sc, f"F[0,{T:g}] A", progress=progress)
     tube_b = reach.feasible_set(sc, f"F[0,{T:g}] B", progress=progress)
     grid = reach.default_grid(sc)
