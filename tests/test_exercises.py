@@ -70,3 +70,11 @@ def test_a_build_it_key_is_a_function_written_from_scratch_not_the_library_refer
     above, so the key must not simply be the reference it is compared with."""
     solution = exercises.solution(exercise_id)
     assert ALL[exercise_id].wrong and callable(solution) and solution.__module__.startswith("stlreach_lite.exercises"), solution
+
+
+def test_a_grid_answer_that_differs_names_how_many_entries_and_the_first_one():
+    compare = exercises.same_function(lambda x: x + 1.0, lambda: [(np.zeros((3, 4)),)])
+    wrong = lambda x: np.where(np.arange(12).reshape(3, 4) >= 6, x, x + 1.0)  # noqa: E731
+    with pytest.raises(exercises.Mismatch, match=r"6 of 12 entries differ, the first at index \(1, 2\): "
+                                                 r"expected 1, got 0\."):
+        compare(wrong, None)

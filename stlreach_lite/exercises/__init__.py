@@ -216,7 +216,12 @@ def same_function(reference: Callable, cases: Callable[[], Sequence[tuple]], ato
             if got_array.shape != expected_array.shape:
                 raise Mismatch(f"case {n} ({name}): expected shape {expected_array.shape}, "
                                f"got {got_array.shape}.")
-            if not np.allclose(got_array, expected_array, atol=atol, rtol=rtol, equal_nan=True):
+            close = np.isclose(got_array, expected_array, atol=atol, rtol=rtol, equal_nan=True)
+            if not np.all(close) and close.ndim > 1:  # a grid of values: where it first differs, not the whole
+                first = tuple(int(i) for i in np.argwhere(~close)[0])
+                raise Mismatch(f"case {n} ({name}): {int((~close).sum())} of {close.size} entries differ, the first "
+                               f"at index {first}: expected {expected_array[first]:.6g}, got {got_array[first]:.6g}.")
+            if not np.all(close):
                 raise Mismatch(f"case {n} ({name}): expected {_short(expected)}, got {_short(got)}.")
         return True
     return compare
