@@ -203,9 +203,9 @@ def plain_reach_avoid(axes: tuple[np.ndarray, ...], dynamics_kind: str, input_bo
     """The textbook reach-avoid problem with hj-reachability's own ``hj.solve``: ``(remaining, values)``
     with ``values[k]`` the value ``V`` with ``remaining[k]`` seconds to go (``remaining[0] = 0``).
 
-    ``V(T, x) = max(h_T, h_C)(x)`` and backward in time the HJ PDE
-    ``dV/dt + min(0, H(x, grad V)) = 0``, each step projected onto the reach-avoid constraint
-    ``V <- max(min(V, h_T), h_C)``: keep ``V <= h_T`` (once in the target, done) and ``V >= h_C``
+    ``V(T, x) = max(h_T, h_C)(x)`` and backward in time the HJ PDE ``dV/dt + H(x, grad V) = 0``
+    (hj-reachability's default, identity Hamiltonian postprocessor), each step projected onto the
+    reach-avoid constraint ``V <- max(min(V, h_T), h_C)``: keep ``V <= h_T`` (once in the target, done) and ``V >= h_C``
     (never inside the avoid set). ``V(t, x) < 0``: ``x`` can reach the target by ``T`` avoiding.
     Without ``avoid`` it is the plain reach problem. No stages, no tubes: what the engine's stages
     are built from."""
