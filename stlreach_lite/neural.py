@@ -322,6 +322,16 @@ def penalised_loss(predicted, target, epsilon: float, penalty: float):
     return mse + penalty * term, mse, term
 
 
+def settled_guess(target, epsilon: float, penalty: float) -> np.ndarray:
+    """Where one point's share of eq. (loss_function), ``(h_theta - h)^2 + lambda 1{h > 0} max(0, eps - h_theta)``,
+    is smallest: ``h`` on a feasible point (``h <= 0``, the MSE alone), and on an infeasible one
+    ``max(h, min(h + lambda / 2, eps))``: below ``eps`` the MSE's pull ``2 (h_theta - h)`` balances the
+    penalty's ``lambda`` at ``h + lambda / 2``, the penalty stops at ``eps``, and a point already above
+    ``eps`` is left to the MSE. Where a network with room enough settles each point."""
+    h = np.asarray(target, dtype=float)
+    return np.where(h > 0, np.maximum(h, np.minimum(h + penalty / 2, epsilon)), h)
+
+
 def train(model, batch, settings: TrainingSettings, desc: str, progress: bool) -> tuple[dict[str, list], float]:
     """Minimise eq. (loss_function) over ``settings.steps`` batches ``(z, h) = batch()`` with Adam and a
     cosine learning-rate schedule: the loss history (about 100 rows) and the seconds."""

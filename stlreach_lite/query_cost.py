@@ -71,10 +71,13 @@ def whole_cost(hj_seconds: float, train_seconds: float, query_seconds: float) ->
     whenever training costs anything), and against the tube it was trained on (an unchanged map) it never
     does: that tube already answers every state at every time, and the network's cost includes its solve.
 
-    Returns ``{"whole": c_HJ + c_train, "break_even": n^*}``.
+    Returns ``{"whole": c_HJ + c_train, "break_even": n^*}`` (both ``nan`` when ``hj_seconds`` is: a
+    solve that was not timed).
     """
     whole = float(hj_seconds) + float(train_seconds)
     saved = float(hj_seconds) - float(query_seconds)  # what each query saves against a fresh solve
+    if math.isnan(saved):  # a solve that was not timed: neither is known
+        return {"whole": whole, "break_even": math.nan}
     if saved <= 0:
         return {"whole": whole, "break_even": math.inf}
     return {"whole": whole, "break_even": float(math.ceil(whole / saved - 1e-12))}

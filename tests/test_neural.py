@@ -4,6 +4,7 @@ each training to a second or two."""
 
 import numpy as np
 import pytest
+import torch
 
 from stlreach_lite import neural, query_cost, reach, scenarios, set_metrics
 
@@ -143,3 +144,38 @@ def test_whole_cost_counts_the_hj_data_and_the_training_and_one_query_never_pays
     assert query_cost.whole_cost(10.0, 0.0, 0.0)["break_even"] == 1  # free training: the first query pays
     assert query_cost.whole_cost(10.0, 1e-3, 0.0)["break_even"] == 2  # any training: one query never pays
     assert query_cost.whole_cost(1.0, 5.0, 2.0)["break_even"] == np.inf  # a query dearer than a solve
+    untimed = query_cost.whole_cost(np.nan, 5.0, 0.01)  # a solve not timed (notebook 05's flag off)
+    assert np.isnan(untimed["whole"]) and np.isnan(untimed["break_even"])
+
+
+def test_training_minimises_the_loss_function_the_lessons_check_against(monkeypatch):
+    # notebook 05's Build it exercise judges the student's loss against neural.penalised_loss: training must
+    # call that very function at every step, and its logged loss is that function's value
+    calls = []
+
+    def counted(predicted, target, epsilon, penalty):
+        calls.append((epsilon, penalty))
+        return original(predicted, target, epsilon, penalty)
+
+    original = neural.penalised_loss
+    monkeypatch.setattr(neural, "penalised_loss", counted)
+    settings = neural.TrainingSettings(steps=40, batch_size=256, calibration_samples=1000, penalty=0.3,
+                                       epsilon=0.2).resolved()
+    model = neural.mlp(3, settings)
+    z = torch.linspace(-1, 1, 256)[:, None].repeat(1, 3)
+    h = torch.linspace(-0.5, 0.5, 256)
+    history, _ = neural.train(model, lambda: (z, h), settings, "test", progress=False)
+    assert calls == [(0.2, 0.3)] * 40
+    with torch.no_grad():
+        final = original(model(z)[:, 0], h, 0.2, 0.3)
+    assert history["step"][-1] == 39 and history["loss"][-1] > 0 and float(final[0]) > 0
+
+
+def test_each_point_settles_where_its_share_of_the_loss_is_smallest():
+    h_theta = torch.linspace(-1, 1, 200001)
+    for h, epsilon, penalty in ((-0.3, 0.1, 0.05), (0.02, 0.1, 0.05), (0.08, 0.1, 0.05), (0.4, 0.1, 0.05),
+                                (0.02, 0.1, 0.5), (0.0, 0.1, 0.5)):
+        loss = (h_theta - h) ** 2 + penalty * (h > 0) * torch.relu(epsilon - h_theta)
+        best = float(h_theta[loss.argmin()])
+        assert float(neural.settled_guess(h, epsilon, penalty)) == pytest.approx(best, abs=2e-5)
+    assert neural.settled_guess([0.02, 0.08], 0.1, 0.05).tolist() == pytest.approx([0.045, 0.1])
