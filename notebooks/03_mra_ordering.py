@@ -211,8 +211,9 @@ print("stage solves (one per subset, one per obligation and subset, full enumera
 # points of the boxes, best order).
 #
 # `reach.programme` shows the stage problems before anything is solved: one line per stage, with
-# the obligations it can reach first (the `min` of their targets), the tubes they end in (`W{2,3}` is
-# "B and C still to do"), and the time span it is solved over.
+# the obligations it can reach first (the `min` of their targets), the tubes they end in, and the
+# time span it is solved over. An obligation is named by its target's region, and a tube by the
+# obligations still to do: `W{B,C}` is "B and C still to do".
 
 # %%
 three = toy.with_regions({"A": Box.from_extent(-4, -3, 2, 3), "B": Box.from_extent(2.5, 3.5, 2, 3),
@@ -277,7 +278,7 @@ answer = ...  # your answer: three whole numbers, (one per subset, one per oblig
 exercises.check("03.1", answer)
 
 # %% [markdown]
-# **03.2 · Read a programme.** In the programme of the three-target spec below, the stage `W{1,3}`
+# **03.2 · Read a programme.** In the programme of the three-target spec below, the stage `W{A,C}`
 # has $A$ and $C$ still to do. Which tubes do its targets read (the tubes it can end in)? Predict it
 # from the names first, then check on its line of the programme (`print(programme3)`). For yourself:
 # print it again with `mra_options=reach.MRAOptions(until_scope="own")`; why does it have more stages?
@@ -286,7 +287,7 @@ exercises.check("03.1", answer)
 three_targets = toy.with_regions({"A": Box.from_extent(-4, -3, 2, 3), "B": Box.from_extent(2.5, 3.5, 2, 3),
                                   "C": Box.from_extent(-0.5, 0.5, -4, -3)})
 programme3 = reach.programme(three_targets, "F[0,12] A & F[0,12] B & F[0,12] C")
-answer = ...  # your answer: a set of tube names, e.g. {"W{1,2}", "keep"}
+answer = ...  # your answer: a set of tube names, e.g. {"W{A,B}", "keep"}
 exercises.check("03.2", answer)
 
 # %% [markdown]

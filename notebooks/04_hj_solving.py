@@ -63,10 +63,11 @@ print("fidelity:", fidelity(), "| cores:", os.cpu_count())
 #
 # - `keep`, the invariance stage: $\Box_{[0,10]} \neg O$ must still hold once both obligations are
 #   done (the complement of a minimal BRT, as in notebook 02);
-# - `W{1}` and `W{2}`: each obligation alone, what remains once the other is done;
-# - `W{1,2}`, the BRT: one stage whose target is the `min` of its two reaches (do the dwell first
-#   and end in `W{2}`, or reach the goal first while `W{1}` still holds), since both orderings share
-#   its constraint.
+# - `W{T1|T2}` and `W{goal}`: each obligation alone, what remains once the other is done (a tube is
+#   named by the obligations still to do, each by its target's regions);
+# - `W{T1|T2,goal}`, the BRT: one stage whose target is the `min` of its two reaches (do the dwell
+#   first and end in `W{goal}`, or reach the goal first while `W{T1|T2}` still holds), since both
+#   orderings share its constraint.
 #
 # The dwell $\Diamond_{[0,5]}(\Box_{[0,5]} T_1 \vee \Box_{[0,5]} T_2)$ ends in the next stage's tube
 # at the end of the dwell, $s + 5$. Each stage is solved only over the times it is read: the
@@ -77,9 +78,10 @@ sc1 = scenarios.get("either_or")
 print(reach.programme(sc1, sc1.spec(10)))
 
 # %% [markdown]
-# Read the lines from the bottom: the result `W{1,2}` reads `W{2}` where a dwell ends and `W{1}` at
-# the same time $t$; both read `keep`. Nothing was solved to print this (`reach.programme` compiles
-# only); `reach.feasible_set` solves the stages in this order, from `keep` up.
+# Read the lines from the bottom: the result `W{T1|T2,goal}` reads `W{goal}` where a dwell ends and
+# `W{T1|T2}` at the same time $t$; both read `keep`. Nothing was solved to print this
+# (`reach.programme` compiles only); `reach.feasible_set` solves the stages in this order, from
+# `keep` up.
 
 
 # %%
@@ -253,7 +255,7 @@ exercises.check("04.1", answer)
 
 # %% [markdown]
 # **04.2 · Who reads the keep stage?** In the same programme, which stages read `keep`'s tube? Answer a
-# list of stage names, e.g. `["W{1}", "W{1,2}"]`.
+# list of stage names, e.g. `["W{K1}", "W{K1,goal}"]`.
 
 # %%
 answer = ...  # a list of stage names of reach.programme(sc3, sc3.spec(20))

@@ -127,43 +127,68 @@ class MRASchedule:
         return sum(isinstance(s, PlannedStage) for s in self.steps)
 
 
-def subset_name(subset: frozenset[int]) -> str:
-    return "W{" + ",".join(str(i + 1) for i in sorted(subset)) + "}" if subset else "keep"
+def checked_labels(n: int, labels=None) -> tuple[str, ...]:
+    """The names of ``n`` obligations: ``labels`` (unique, non-empty, without ``,``) or ``1 .. n``."""
+    if labels is None:
+        return tuple(str(i + 1) for i in range(n))
+    labels = tuple(str(label) for label in labels)
+    if len(labels) != n or len(set(labels)) != n or not all(labels) or any("," in label for label in labels):
+        raise ValueError(f"need {n} unique non-empty obligation names without ',', got {labels}")
+    return labels
 
 
-def schedule(n: int, share_suffixes: bool = True, one_per_subset: bool = False) -> MRASchedule:
+def subset_name(subset: frozenset[int], labels=None) -> str:
+    """``W{A,B}``: the tube of the obligations ``subset`` still to do, named by ``labels`` (default
+    their numbers from 1), in the obligations' order; ``keep`` for the empty set."""
+    if not subset:
+        return "keep"
+    labels = checked_labels(max(subset) + 1) if labels is None else tuple(labels)
+    return "W{" + ",".join(labels[i] for i in sorted(subset)) + "}"
+
+
+def schedule(n: int, share_suffixes: bool = True, one_per_subset: bool = False, labels=None) -> MRASchedule:
     """The stages of ``n`` reach obligations, each ordering a chain of stages ending in ``keep`` (the
     tube that must hold once every obligation is done). ``one_per_subset`` (with ``share_suffixes``,
-    for stages of a subset that share their constraint) merges the stages of each subset into one."""
+    for stages of a subset that share their constraint) merges the stages of each subset into one.
+
+    ``labels`` names the obligations in the stage names (default ``1 .. n``): ``W{A,C}`` is the tube
+    with ``A`` and ``C`` still to do; with a stage per obligation and subset, ``A first in W{A,C}`` is
+    its stage that reaches ``A`` first; by full enumeration, ``C in order A->C`` is the stage of the
+    ordering ``A, C`` that reaches ``C``."""
     if n < 1:
         raise ValueError("MRA needs at least one reach obligation")
+    labels = checked_labels(n, labels)
+
+    def tube(subset: frozenset[int]) -> str:
+        return subset_name(subset, labels)
+
     steps: list = []
     everything = frozenset(range(n))
     if share_suffixes:
         firsts = {}
         for size in range(1, n + 1):
             for subset in map(frozenset, itertools.combinations(range(n), size)):
-                reaches = [PlannedReach(i, subset_name(subset - {i})) for i in sorted(subset)]
+                reaches = [PlannedReach(i, tube(subset - {i})) for i in sorted(subset)]
                 if one_per_subset:
-                    steps.append(PlannedStage(subset_name(subset), tuple(reaches), subset))
+                    steps.append(PlannedStage(tube(subset), tuple(reaches), subset))
                     continue
                 members = []
                 for reach in reaches:
-                    name = f"o{reach.obligation + 1}|{subset_name(subset)}"
+                    name = f"{labels[reach.obligation]} first in {tube(subset)}"
                     steps.append(PlannedStage(name, (reach,), subset))
                     members.append(name)
                     if subset == everything:
                         firsts[reach.obligation] = name
-                steps.append(PlannedUnion(subset_name(subset), tuple(members)))
-        return MRASchedule(n, True, one_per_subset, tuple(steps), subset_name(everything), firsts, {})
+                steps.append(PlannedUnion(tube(subset), tuple(members)))
+        return MRASchedule(n, True, one_per_subset, tuple(steps), tube(everything), firsts, {})
     chains = {}
     for order in itertools.permutations(range(n)):
         then = "keep"
-        label = "".join(str(i + 1) for i in order)
+        label = "->".join(labels[i] for i in order)
         for position in range(n - 1, -1, -1):
-            name = f"o{order[position] + 1}|order {label}[{position + 1}]"
+            name = f"{labels[order[position]]} in order {label}"
             steps.append(PlannedStage(name, (PlannedReach(order[position], then),), frozenset(order[position:])))
             then = name
         chains[order] = then
-    steps.append(PlannedUnion("W{" + ",".join(str(i + 1) for i in range(n)) + "}", tuple(chains.values())))
+    steps.append(PlannedUnion(tube(everything), tuple(chains.values())))
     return MRASchedule(n, False, False, tuple(steps), steps[-1].name, {}, chains)

@@ -260,7 +260,7 @@ def draw_mra_lattice(n: int = 3, ax=None, names=None):
     names = list(names) if names is not None else [f"o{i + 1}" for i in range(n)]
     if len(names) != n:
         raise ValueError(f"need {n} names, got {len(names)}")
-    per_subset = mra.schedule(n, one_per_subset=True)
+    per_subset = mra.schedule(n, one_per_subset=True, labels=names)
     per_edge = mra.schedule(n).stage_solves
     enumeration = mra.schedule(n, share_suffixes=False).stage_solves
     stages = [s for s in per_subset.steps if isinstance(s, mra.PlannedStage)]

@@ -82,7 +82,8 @@ class TubeRead:
     at: ReadAt = ReadAt.SAME_TIME
 
     def __str__(self) -> str:
-        return f"{self.node}({self.at})"
+        node = f"[{self.node}]" if " " in self.node else self.node  # an enumerated ordering's stage
+        return f"{node}({self.at})"
 
 
 @dataclass(frozen=True)
@@ -112,19 +113,21 @@ class Dwell:
     def __str__(self) -> str:
         parts = " | ".join(" & ".join(map(str, conj)) for conj in self.disjuncts)
         return (f"dwell ({parts}) from s in [{self.window[0]:g}, {self.window[1]:g}], "
-                f"then {self.then}(s + d)")
+                f"then {TubeRead(self.then, ReadAt.DWELL_END)}")
 
 
 @dataclass(frozen=True)
 class Reach:
     """One way to leave a stage: reach obligation ``obligation``'s target. The target at time ``t`` is
     the ``max`` of the target terms (it exists only while every one is active) or the dwell family;
-    after ``active_until`` it is never active."""
+    after ``active_until`` it is never active. ``label``: the obligation's name in the printout
+    (:func:`obligation_labels`)."""
 
     obligation: int
     targets: tuple[Term, ...]
     active_until: float
     dwell: Dwell | None = None
+    label: str = ""
 
     @property
     def reads(self) -> tuple[TubeRead, ...]:
@@ -167,16 +170,20 @@ class Stage:
         return tuple(found) + tuple(r for reach in self.reaches for r in reach.reads)
 
     def __str__(self) -> str:
+        return self.line()
+
+    def line(self, width: int = 12) -> str:
+        """The printout's line, the name in a column ``width`` wide."""
         if not self.reaches:
             target = "none (keep the constraint to the end)"
         elif len(self.reaches) == 1:
             target = str(self.reaches[0])
         else:
-            target = "min(" + "; ".join(f"o{r.obligation + 1}: {r}" for r in self.reaches) + ")"
+            target = "min(" + "; ".join(f"{r.label or r.obligation + 1}: {r}" for r in self.reaches) + ")"
         constraint = " & ".join(["bounds", *map(str, self.constraints)])
         span = (f"[{self.needed_from:g}, {self.active_until:g}] s" if self.needed_from <= self.active_until
                 else "nothing (never active when read)")
-        return (f"{self.name:<12} solve {span}  {self.label}  |  target: {target}  |  "
+        return (f"{self.name:<{width}} solve {span}  {self.label}  |  target: {target}  |  "
                 f"constraint: {constraint}")
 
 
@@ -190,7 +197,10 @@ class Union:
     needed_from: float = 0.0
 
     def __str__(self) -> str:
-        return f"{self.name:<12} = min({', '.join(self.members)})"
+        return self.line()
+
+    def line(self, width: int = 12) -> str:
+        return f"{self.name:<{width}} = min({', '.join(self.members)})"
 
 
 @dataclass(frozen=True)
@@ -256,7 +266,8 @@ class Programme:
     def __str__(self) -> str:
         lines = [f"programme of {self.formula} over [0, {self.horizon:g}] s"]
         if self.obligations:
-            names = "; ".join(f"o{i + 1} = {o.formula}" for i, o in enumerate(self.obligations))
+            names = "; ".join(f"{label} = {o.formula}" for label, o in zip(obligation_labels(self.obligations),
+                                                                            self.obligations))
             p = self.schedule
             how = ("one stage per subset" if p.one_per_subset else
                    "suffix sharing" if p.share_suffixes else "full enumeration")
@@ -265,8 +276,10 @@ class Programme:
                          f"{mra.solves_with_sharing(p.n, one_per_subset=True)}, a stage per obligation "
                          f"{mra.solves_with_sharing(p.n)}, enumeration {mra.solves_full_enumeration(p.n)}); "
                          f"{describe_options(self.options)}")
-        for node in ((self.keep,) if self.keep else ()) + self.nodes:
-            lines.append("  " + str(node))
+        nodes = ((self.keep,) if self.keep else ()) + self.nodes
+        width = max([12, *(len(node.name) for node in nodes)])
+        for node in nodes:
+            lines.append("  " + node.line(width))
         combined = [*self.parts, *(f"[{f}]" for f in self.separate)]
         result = "max(" + ", ".join(combined) + ")" if len(combined) > 1 else (combined[0] if combined else
                                                                                   "the state bounds")
@@ -326,6 +339,30 @@ def horizon_family(formula: stl.Formula) -> str:
     return str(with_horizon(formula, formula.horizon() - min(c.b for c in conjuncts_of(formula))))
 
 
+def target_label(formula: stl.Formula) -> str | None:
+    """A short name of a target by its regions: ``K1``, ``T1|T2`` (a dwell in either), ``!D``; ``None``
+    where a part is no region (a linear predicate)."""
+    if isinstance(formula, stl.InRegion):
+        return formula.name
+    if isinstance(formula, stl.Not):
+        inner = target_label(formula.child)
+        return None if inner is None else "!" + inner
+    if isinstance(formula, (stl.Eventually, stl.Always)):
+        return target_label(formula.child)
+    if isinstance(formula, (stl.And, stl.Or)):
+        parts = [target_label(c) for c in formula.children]
+        return None if None in parts else ("&" if isinstance(formula, stl.And) else "|").join(parts)
+    return None
+
+
+def obligation_labels(obligations) -> tuple[str, ...]:
+    """The obligations' names in stage names and printouts: each by its target's regions
+    (:func:`target_label`: ``W{K1,goal}`` has ``K1`` and ``goal`` still to do), ``o<i>`` where the
+    target is no region, and ``<name>#<i>`` where two obligations share a target."""
+    labels = [target_label(o.target.formula) or f"o{i + 1}" for i, o in enumerate(obligations)]
+    return tuple(f"{label}#{i + 1}" if labels.count(label) > 1 else label for i, label in enumerate(labels))
+
+
 def dwell_disjuncts(node: stl.Formula) -> tuple[tuple[stl.Always, ...], ...] | None:
     """``node`` as a disjunction of conjunctions of ``G[0,d] psi`` (``psi`` without time), or ``None``."""
     out = []
@@ -369,13 +406,15 @@ def compile_formula(formula: stl.Formula, options: MRAOptions | None = None) -> 
     named: dict[str, str] = {}
     schedule = None
     if obligations:
-        schedule = mra.schedule(len(obligations), options.share_suffixes, one_per_subset=shares_constraints(options))
+        labels = obligation_labels(obligations)
+        schedule = mra.schedule(len(obligations), options.share_suffixes, one_per_subset=shares_constraints(options),
+                                labels=labels)
         active = {"keep": horizon}
         for step in schedule.steps:
             if isinstance(step, mra.PlannedUnion):
                 planned = Union(step.name, step.members, max(active[m] for m in step.members))
             else:
-                planned = _mra_stage(step, obligations, always, options, active, horizon)
+                planned = _mra_stage(step, obligations, labels, always, options, active, horizon)
             active[planned.name] = planned.active_until
             nodes.append(planned)
         parts.append(schedule.result)
@@ -398,13 +437,14 @@ def shares_constraints(options: MRAOptions) -> bool:
     return options.share_suffixes and options.until_scope == "pending"
 
 
-def _mra_stage(step: mra.PlannedStage, obligations: list[Obligation], always: list[Term], options: MRAOptions,
-               active: dict[str, float], horizon: float) -> Stage:
+def _mra_stage(step: mra.PlannedStage, obligations: list[Obligation], labels: tuple[str, ...], always: list[Term],
+               options: MRAOptions, active: dict[str, float], horizon: float) -> Stage:
     """The stage policy: reach one of ``step.reaches`` first, with ``step.pending`` still to do."""
     scope = step.pending if options.until_scope == "pending" else {r.obligation for r in step.reaches}
     constraints = tuple(always) + tuple(Term(obligations[j].constraint, (0.0, obligations[j].window[1]))
                                         for j in sorted(scope) if obligations[j].constraint is not None)
-    reaches = tuple(_reach(obligations[r.obligation], r, options, active, horizon) for r in step.reaches)
+    reaches = tuple(dataclasses.replace(_reach(obligations[r.obligation], r, options, active, horizon),
+                                        label=labels[r.obligation]) for r in step.reaches)
     rest = len(step.pending) - 1
     first = " or ".join(str(obligations[r.obligation].formula) for r in step.reaches)
     label = first + (f" then {rest} more" if rest else "")

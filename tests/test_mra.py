@@ -57,7 +57,7 @@ def test_conflict_toy_mra_equals_the_brute_force_truth():
     a, b = sc.regions["A"], sc.regions["B"]
     assert_matches_visit_time(sc, tube, lambda x: closed_form.visit_both_time(x, a, b, samples=201), T, "F A & F B")
     log = tube.provenance.mra[0]
-    assert log.orderings == 2 and log.stage_solves == 3  # W{1}, W{2}, W{1,2} (and the keep stage)
+    assert log.orderings == 2 and log.stage_solves == 3  # W{A}, W{B}, W{A,B} (and the keep stage)
 
 
 def test_dwell_obligation_ends_in_the_next_tube():

@@ -23,36 +23,40 @@ def stage(prog, name: str) -> Stage:
 
 
 def targets(stage: Stage, obligation: int) -> list[str]:
-    """The target terms of the reach of ``obligation`` (1-based, as the stage names count)."""
+    """The target terms of the reach of ``obligation`` (1-based, in the spec's order)."""
     return [str(t.source) for t in next(r for r in stage.reaches if r.obligation == obligation - 1).targets]
 
 
 def test_two_reach_obligations_give_one_stage_per_subset():
     prog = compiled("F[0,7] A & F[0,7] B")
-    assert [s.name for s in prog.stages] == ["keep", "W{1}", "W{2}", "W{1,2}"]
+    assert [s.name for s in prog.stages] == ["keep", "W{A}", "W{B}", "W{A,B}"]
     assert not any(isinstance(n, Union) for n in prog.nodes)
-    assert prog.parts == ("W{1,2}",)
+    assert prog.parts == ("W{A,B}",)
     # A first while B's tube (read at the same time t) still holds, or B first while A's does
-    top = stage(prog, "W{1,2}")
+    top = stage(prog, "W{A,B}")
     assert [r.obligation for r in top.reaches] == [0, 1]
-    assert targets(top, 1) == ["A", "W{2}(t)"] and targets(top, 2) == ["B", "W{1}(t)"]
-    assert stage(prog, "W{1}").reads == (TubeRead("keep", "t"),)
+    assert targets(top, 1) == ["A", "W{B}(t)"] and targets(top, 2) == ["B", "W{A}(t)"]
+    assert stage(prog, "W{A}").reads == (TubeRead("keep", "t"),)
     assert prog.schedule.stage_solves == mra.solves_with_sharing(2, one_per_subset=True) == 3
 
 
 def test_a_stage_per_obligation_full_enumeration_and_the_time_invariant_variant():
     # with until constraints in their own stage only, the stages of a subset differ: one per obligation
     per_obligation = compiled("F[0,7] A & F[0,7] B", until_scope="own")
-    assert [s.name for s in per_obligation.stages] == ["keep", "o1|W{1}", "o2|W{2}", "o1|W{1,2}", "o2|W{1,2}"]
-    top = next(n for n in per_obligation.nodes if isinstance(n, Union) and n.name == "W{1,2}")
-    assert top.members == ("o1|W{1,2}", "o2|W{1,2}")
+    assert [s.name for s in per_obligation.stages] == ["keep", "A first in W{A}", "B first in W{B}",
+                                                       "A first in W{A,B}", "B first in W{A,B}"]
+    top = next(n for n in per_obligation.nodes if isinstance(n, Union) and n.name == "W{A,B}")
+    assert top.members == ("A first in W{A,B}", "B first in W{A,B}")
     assert set(per_obligation.named) == {"first F[0,7] A", "first F[0,7] B"}
     assert per_obligation.schedule.stage_solves == mra.solves_with_sharing(2) == 4
     full = compiled("F[0,7] A & F[0,7] B & F[0,7] C", share_suffixes=False)
     assert full.schedule.stage_solves == mra.solves_full_enumeration(3) == 18
     assert len(full.named) == 6 and all(label.startswith("order ") for label in full.named)
+    # each ordering a chain: C's stage of the ordering B, A, C ends in keep; A's reads it at time t
+    assert targets(stage(full, "C in order B->A->C"), 3) == ["C", "keep(t)"]
+    assert targets(stage(full, "A in order B->A->C"), 1) == ["A", "[C in order B->A->C](t)"]
     invariant = reach.programme(SC, "F[0,7] A & F[0,7] B", reach.TIME_INVARIANT_MRA)
-    assert targets(stage(invariant, "o1|W{1,2}"), 1) == ["A", "W{2}(0)"]
+    assert targets(stage(invariant, "A first in W{A,B}"), 1) == ["A", "W{B}(0)"]
 
 
 def test_an_until_constraint_holds_until_its_own_target():
@@ -60,24 +64,24 @@ def test_an_until_constraint_holds_until_its_own_target():
     pending, own = compiled(text), compiled(text, until_scope="own")
     # with K still to do, the until's constraint !D holds on the way to B (the merged stage), and
     # in the paper's pairing only in K's own stage
-    assert "!D" in [str(t.source) for t in stage(pending, "W{1,2}").constraints]
-    assert "!D" not in [str(t.source) for t in stage(own, "o2|W{1,2}").constraints]
-    assert "!D" in [str(t.source) for t in stage(own, "o1|W{1,2}").constraints]
-    assert "!D" not in [str(t.source) for t in stage(pending, "W{2}").constraints]  # K already done
-    assert [str(t.source) for t in stage(pending, "W{1}").constraints] == ["!D"]
+    assert "!D" in [str(t.source) for t in stage(pending, "W{K,B}").constraints]
+    assert "!D" not in [str(t.source) for t in stage(own, "B first in W{K,B}").constraints]
+    assert "!D" in [str(t.source) for t in stage(own, "K first in W{K,B}").constraints]
+    assert "!D" not in [str(t.source) for t in stage(pending, "W{B}").constraints]  # K already done
+    assert [str(t.source) for t in stage(pending, "W{K}").constraints] == ["!D"]
 
 
 def test_a_dwell_ends_in_the_next_tube_and_its_stage_is_solved_over_its_window_only():
     prog = compiled("F[0,3] G[0,2] A & F[0,9] B")
-    top = stage(prog, "W{1,2}")
+    top = stage(prog, "W{A,B}")
     dwell = top.reaches[0].dwell
-    assert dwell is not None and dwell.then == "W{2}"
+    assert dwell is not None and dwell.then == "W{B}"
     assert dwell.window == (0.0, 3.0) and dwell.duration(dwell.disjuncts[0]) == 2
     assert top.reaches[0].active_until == 3.0
     # B first, then the dwell: B's target meets the dwell's tube, which is +BIG after 3 s
     assert top.reaches[1].active_until == 3.0 and top.active_until == 3.0
-    assert stage(prog, "W{2}").active_until == 9.0 and stage(prog, "keep").active_until == 9.0
-    assert TubeRead("W{2}", "s + d") in top.reads and TubeRead("W{1}", "t") in top.reads
+    assert stage(prog, "W{B}").active_until == 9.0 and stage(prog, "keep").active_until == 9.0
+    assert TubeRead("W{B}", "s + d") in top.reads and TubeRead("W{A}", "t") in top.reads
 
 
 def test_a_nested_spec_compiles_inside_out():
@@ -97,9 +101,30 @@ def test_scenario_one_prints_one_line_per_stage_without_jax():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     lines = out.splitlines()
     assert sum(line.strip().startswith(("keep", "W{")) for line in lines) == 4
-    assert any(line.strip().startswith("W{1,2}") and "dwell (G[0,5] T1 | G[0,5] T2)" in line
-               and "then W{2}(s + d)" in line and "goal on [0, 10] & W{1}(t)" in line for line in lines)
-    assert lines[-1] == "result: W{1,2}"
+    assert "MRA over 2 obligations (T1|T2 = F[0,5] (G[0,5] T1 | G[0,5] T2); goal = F[0,10] goal)" in out
+    assert any(line.strip().startswith("W{T1|T2,goal}") and "dwell (G[0,5] T1 | G[0,5] T2)" in line
+               and "then W{goal}(s + d)" in line and "goal: goal on [0, 10] & W{T1|T2}(t)" in line
+               for line in lines)
+    assert lines[-1] == "result: W{T1|T2,goal}"
+
+
+def test_obligations_are_named_by_their_target_regions_and_stage_names_stay_unique():
+    """The printout names each obligation by its target's regions (``W{A,C}``: A and C still to do), a
+    target without a region by its number, and two obligations on one region apart."""
+    prog = compiled("F[0,3] A & F[4,7] A & F[0,7] px <= 1 & (!D U[0,7] (K | C))")
+    assert [s.name for s in prog.stages if len(s.pending) == 1] == ["W{A#1}", "W{A#2}", "W{o3}", "W{K|C}"]
+    names = [node.name for node in prog.nodes]
+    assert len(set(names)) == len(names) and prog.parts == ("W{A#1,A#2,o3,K|C}",)
+    three = str(compiled("F[0,12] A & F[0,12] B & F[0,12] C"))
+    assert "(A = F[0,12] A; B = F[0,12] B; C = F[0,12] C)" in three
+    line = next(row for row in three.splitlines() if row.strip().startswith("W{A,C} "))
+    assert "A: A on [0, 12] & W{C}(t)" in line and "C: C on [0, 12] & W{A}(t)" in line
+    for options in ({"until_scope": "own"}, {"share_suffixes": False}):
+        nodes = [node.name for node in compiled("F[0,12] A & F[0,12] B & F[0,12] C", **options).nodes]
+        assert len(set(nodes)) == len(nodes), options
+    assert mra.subset_name(frozenset({0, 2})) == "W{1,3}"  # without names, the obligations' numbers
+    with pytest.raises(ValueError, match="unique"):
+        mra.schedule(2, labels=["A", "A"])
 
 
 def test_bad_specs_are_refused_before_compiling():

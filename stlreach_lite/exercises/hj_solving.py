@@ -8,9 +8,9 @@ from . import close_to, register
 
 
 def _names(answer) -> set[str]:
-    """Stage names as a set, ignoring case and spaces (``"w{1}"`` is ``"W{1}"``)."""
+    """Stage names as a set, ignoring case and spaces (``"w{k1}"`` is ``"W{K1}"``)."""
     if isinstance(answer, str) or not hasattr(answer, "__iter__"):
-        raise TypeError('give the stage names as a list, e.g. ["W{1}", "W{2}"]')
+        raise TypeError('give the stage names as a list, e.g. ["W{K1}", "W{K2}"]')
     return {"".join(str(name).split()).lower() for name in answer}
 
 
@@ -54,10 +54,10 @@ register(
     "04.2", "Scenario 3 at T = 20 s: which stages read the keep stage's tube? (a list of names)",
     key=_reads_keep, compare=same_stages,
     hint="look for keep(t) in the target column of the printed programme; which stages end the mission?",
-    explanation="W{1}, W{2} and W{3}: a stage with one obligation left ends the mission, so its target is that "
+    explanation="W{K1}, W{K2} and W{goal}: a stage with one obligation left ends the mission, so its target is that "
                 "obligation's set intersected with keep(t) (the invariants can still hold until T from there). "
                 "A stage with more to do targets the next W stage instead, which carries keep already.",
-    wrong=(["W{1,2,3}"], ["W{1}", "W{2}", "W{3}", "W{1,2,3}"], ["W{3}"]),
+    wrong=(["W{K1,K2,goal}"], ["W{K1}", "W{K2}", "W{goal}", "W{K1,K2,goal}"], ["W{goal}"]),
 )
 
 
@@ -93,9 +93,10 @@ register(
     key=_late_stages, compare=same_stages,
     hint="read the 'solve [a, b] s' of each line of the programme, then ask who reads that stage and at "
          "which times: a dwell that starts at s in [0, 5] ends at s + 5.",
-    explanation="keep and W{2}. W{2} is read only where W{1,2}'s dwell ends: started at s in [0, 5], it ends at "
-                "s + 5 in [5, 10]. keep is read where W{1}'s dwell ends (also in [5, 10]) and by W{2}'s target "
-                "keep(t) at the times W{2} is solved. So no value of theirs before 5 s is ever read. W{1} and "
-                "W{1,2} are read from 0 (the result at t = 0) and end at 5, the last time a dwell can start.",
-    wrong=(["keep"], ["W{2}"], ["W{1}", "W{1,2}"]),
+    explanation="keep and W{goal}. W{goal} is read only where W{T1|T2,goal}'s dwell ends: started at s in [0, 5], "
+                "it ends at s + 5 in [5, 10]. keep is read where W{T1|T2}'s dwell ends (also in [5, 10]) and by "
+                "W{goal}'s target keep(t) at the times W{goal} is solved. So no value of theirs before 5 s is ever "
+                "read. W{T1|T2} and W{T1|T2,goal} are read from 0 (the result at t = 0) and end at 5, the last "
+                "time a dwell can start.",
+    wrong=(["keep"], ["W{goal}"], ["W{T1|T2}", "W{T1|T2,goal}"]),
 )

@@ -44,8 +44,8 @@ THREE_TARGETS = {"A": Box.from_extent(-4, -3, 2, 3), "B": Box.from_extent(2.5, 3
 THREE_SPEC = "F[0,12] A & F[0,12] B & F[0,12] C"
 
 
-#: the stage of exercise 03.2: A and C (obligations 1 and 3) still to do
-STAGE_0302 = "W{1,3}"
+#: the stage of exercise 03.2: A and C still to do
+STAGE_0302 = "W{A,C}"
 
 
 def _tubes_read_by_stage() -> frozenset[str]:
@@ -59,7 +59,7 @@ def _tubes_read_by_stage() -> frozenset[str]:
 
 def _same_names(answer, key) -> bool:
     if isinstance(answer, str) or not hasattr(answer, "__iter__"):
-        raise ValueError('answer a set of tube names, e.g. {"keep", "W{2}"}')
+        raise ValueError('answer a set of tube names, e.g. {"keep", "W{B}"}')
     return {"".join(str(e).split()).lower() for e in answer} == {e.lower() for e in key}
 
 
@@ -67,12 +67,12 @@ register(
     "03.2", f"In the programme of {THREE_SPEC} (three targets on the conflict toy), which tubes do the targets "
             f"of the stage {STAGE_0302} read?",
     key=_tubes_read_by_stage, compare=_same_names,
-    hint="a tube is named by what is still to do. W{1,3} may reach either of its two obligations first: "
+    hint="a tube is named by what is still to do. W{A,C} may reach either of its two obligations first: "
          "after each, what is left?",
-    explanation="W{3} and W{1}: reaching A (o1) first leaves C to do, so that reach's target is A & W{3}(t); "
-                "reaching C (o3) first leaves A, so C & W{1}(t). Each is read at the arrival time t (time "
-                "coupling). keep is read only by W{1}, W{2} and W{3}, the stages with one obligation left.",
-    wrong=({"W{2}"}, {"W{1,2,3}"}, {"W{1}", "W{3}", "keep"}),
+    explanation="W{C} and W{A}: reaching A first leaves C to do, so that reach's target is A & W{C}(t); "
+                "reaching C first leaves A, so C & W{A}(t). Each is read at the arrival time t (time "
+                "coupling). keep is read only by W{A}, W{B} and W{C}, the stages with one obligation left.",
+    wrong=({"W{B}"}, {"W{A,B,C}"}, {"W{A}", "W{C}", "keep"}),
 )
 
 #: the state of exercise 03.3: the time-invariant variant accepts it, the time-coupled MRA does not
