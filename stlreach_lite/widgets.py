@@ -37,15 +37,20 @@ class MovingRegionView:
     """Two sliders drag a region (``family.moving``) while a family's learned feasible set
     ``{h_theta(t, x, c) < 0}`` (light) and its certified part ``{h_theta < -delta}`` (dark) redraw on the
     ``(p_x, p_y)`` plane at rest: the network on ``points^2`` states (by default finer than the
-    family's HJ grid), each cell's pixels taken from one of three copies of a map drawn once (plain,
-    tinted learned, tinted certified) and sent as a PNG: no matplotlib in the loop, so that a move
-    redraws at once. The button solves
-    the HJ tube for the current offset (:class:`~stlreach_lite.families.TubeFamily`) and draws it beside.
+    family's HJ grid), each cell's pixels taken from one of three copies of a picture drawn once (the
+    map with its axes, its legend and its region names, plain, tinted learned and tinted certified,
+    the names drawn over the tint so that they stay legible) and sent as a PNG: no matplotlib in the
+    loop, so that a move redraws at once. The button solves the HJ tube for the current offset
+    (:class:`~stlreach_lite.families.TubeFamily`: one HJ solve unless it is cached, with progress bars)
+    and draws it below.
 
     ``frame(dx, dy)`` is what a slider move runs (call it directly to test it); ``seconds`` keeps how
     long each took, network and image included (the browser's drawing is not counted)."""
 
     COLORS = {"learned": (70, 130, 230), "certified": (20, 50, 150), "moving": (214, 39, 40)}
+    ALPHAS = {"learned": 0.45, "certified": 0.7}  # a certified cell is tinted over the learned tint
+    #: the picture's margins around the map, in pixels: axes and their labels left and below, the legend right
+    MARGINS = {"left": 58, "bottom": 44, "top": 30, "right": 215}
 
     def __init__(self, sc, family, t: float = 0.0, points: int = 61, pixels: int = 6):
         import numpy as np
@@ -55,38 +60,71 @@ class MovingRegionView:
         self.xs, self.ys = np.linspace(xmin, xmax, points), np.linspace(ymin, ymax, points)
         gx, gy = np.meshgrid(self.xs, self.ys[::-1])  # image rows from the top
         self.states = np.column_stack([gx.ravel(), gy.ravel(), np.zeros((gx.size, sc.state_dim - 2))])
-        # per class of cell (0 infeasible, 1 learned, 2 certified) its pixels, flattened: a frame indexes them
-        tinted = [self._map_without_moving()]
-        for name, alpha in (("learned", 0.45), ("certified", 0.7)):  # a certified cell is learned too
-            tinted.append((1 - alpha) * tinted[-1] + alpha * np.array(self.COLORS[name], np.float32))
-        p = self.pixels  # axes: class, cell row, pixel row in it, cell column, pixel column in it, rgb
-        self._tinted = np.stack(tinted).astype(np.uint8).reshape(3, points, p, points, p, 3)
+        # the three copies of the picture (0 infeasible, 1 learned, 2 certified), and of their map part
+        # per cell: axes class, cell row, pixel row in it, cell column, pixel column in it, rgb
+        self._pictures = np.stack([self._picture(tint) for tint in (None, "learned", "certified")])
+        size, m = points * pixels, self.MARGINS
+        self._map_rows, self._map_cols = slice(m["top"], m["top"] + size), slice(m["left"], m["left"] + size)
+        self._tinted = self._pictures[:, self._map_rows, self._map_cols].reshape(3, points, pixels, points, pixels, 3)
         self.seconds: list[float] = []
         self.truth = None  # the TubeFamily behind the button, made on first use
 
-    def _map_without_moving(self):
-
+    def _picture(self, tint: str | None):
+        """The map without the moving region, its axes (metres), the legend and the region names, with
+        the whole map tinted ``tint`` (``learned``, or ``certified`` over ``learned``) under the names."""
         import numpy as np
+        from matplotlib.patches import Patch, Rectangle
 
-        from .plotting import draw_map
+        from .plotting import ROLE_STYLE, draw_map
 
-        size = self.points * self.pixels
-        fig = plt.figure(figsize=(size / 100, size / 100), dpi=100)
-        ax = fig.add_axes((0, 0, 1, 1))
-        draw_map(self.sc.without(self.family.moving), ax, labels=True)
-        ax.set_axis_off()
+        size, m = self.points * self.pixels, self.MARGINS
+        width, height = m["left"] + size + m["right"], m["bottom"] + size + m["top"]
+        fig = plt.figure(figsize=(width / 100, height / 100), dpi=100)
+        ax = fig.add_axes((m["left"] / width, m["bottom"] / height, size / width, size / height))
+        shown = self.sc.without(self.family.moving)
+        draw_map(shown, ax, labels=False)
+        ax.set_aspect("auto")  # the axes fill their pixels exactly: each cell is pixels x pixels
+        xmin, xmax, ymin, ymax = self.sc.position_bounds
+        layers = {"learned": ["learned"], "certified": ["learned", "certified"], None: []}[tint]
+        for layer in layers:
+            ax.add_patch(Rectangle((xmin, ymin), xmax - xmin, ymax - ymin, lw=0, zorder=5,
+                                   color=np.array(self.COLORS[layer]) / 255, alpha=self.ALPHAS[layer]))
+        for name, box in shown.regions.items():  # outlines and names over any tint, the names on a light box
+            if shown.roles[name] == "road":
+                continue
+            x0, x1, y0, y1 = box.extent
+            for lw, ec in ((3.0, "white"), (1.4, ROLE_STYLE[shown.roles[name]]["color"])):  # a colour on white
+                ax.add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, fill=False, lw=lw, zorder=6, ec=ec))
+            ax.annotate(name, box.center, ha="center", va="center", fontsize=9, zorder=7,
+                        bbox={"boxstyle": "round,pad=0.15", "fc": "white", "ec": "none", "alpha": 0.85})
+        ax.set_xlabel("$p_x$ [m]")
+        ax.set_ylabel("$p_y$ [m]")
+        ax.tick_params(labelsize=8)
+        ax.set_title(f"at rest, t = {self.t:g} s: the network's sets", fontsize=9)
+        white = np.ones(3)
+        learned = (1 - self.ALPHAS["learned"]) * white + self.ALPHAS["learned"] * np.array(self.COLORS["learned"]) / 255
+        certified = (1 - self.ALPHAS["certified"]) * learned + self.ALPHAS["certified"] * np.array(
+            self.COLORS["certified"]) / 255
+        handles = [Patch(color=learned, label="learned feasible\n$h_\\theta < 0$"),
+                   Patch(color=certified, label="certified feasible\n$h_\\theta < -\\delta(t)$"),
+                   Patch(color=np.array(self.COLORS["moving"]) / 255, alpha=0.6,
+                         label=f"{self.family.moving}, moved by the sliders"),
+                   Patch(color="white", ec="0.5", label="infeasible")]
+        ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.03, 1.0), borderaxespad=0, fontsize=8,
+                  frameon=False)
         fig.canvas.draw()
-        rgb = np.asarray(fig.canvas.buffer_rgba())[..., :3].astype(np.float32)
+        rgb = np.asarray(fig.canvas.buffer_rgba())[..., :3].copy()
         plt.close(fig)
-        return rgb[:size, :size]
+        return rgb[:height, :width]
 
     def _pixel_box(self, box):
+        """The rows and columns of the picture that ``box`` covers on the map."""
         xmin, xmax, ymin, ymax = self.sc.position_bounds
-        size = self.points * self.pixels
+        size, top, left = self.points * self.pixels, self.MARGINS["top"], self.MARGINS["left"]
         col = lambda x: int(round((x - xmin) / (xmax - xmin) * size))  # noqa: E731
         row = lambda y: int(round((ymax - y) / (ymax - ymin) * size))  # noqa: E731
-        return slice(max(0, row(box.hi[1])), min(size, row(box.lo[1]))), slice(max(0, col(box.lo[0])),
-                                                                               min(size, col(box.hi[0])))
+        return (slice(top + max(0, row(box.hi[1])), top + min(size, row(box.lo[1]))),
+                slice(left + max(0, col(box.lo[0])), left + min(size, col(box.hi[0]))))
 
     def frame(self, dx: float = 0.0, dy: float = 0.0) -> bytes:
         """The PNG for ``moving`` shifted by ``(dx, dy)``."""
@@ -102,13 +140,24 @@ class MovingRegionView:
         size = self.points * self.pixels
         which = cells[:, None, :, None, None]  # each cell's class, broadcast over its pixels
         tinted = self._tinted
-        image = np.where(which == 2, tinted[2], np.where(which == 1, tinted[1], tinted[0])).reshape(size, size, 3)
+        image = self._pictures[0].copy()  # the axes, the legend and the names: the same in every copy
+        cell_pixels = np.where(which == 2, tinted[2], np.where(which == 1, tinted[1], tinted[0]))
+        image[self._map_rows, self._map_cols] = cell_pixels.reshape(size, size, 3)
         rows, cols = self._pixel_box(self.sc.regions[self.family.moving].shifted((dx, dy)))
         image[rows, cols] = 0.4 * image[rows, cols] + 0.6 * np.array(self.COLORS["moving"], np.float32)
         buffer = io.BytesIO()
         Image.fromarray(image).save(buffer, format="png", compress_level=1)
         self.seconds.append(time.perf_counter() - start)
         return buffer.getvalue()
+
+    def truth_cached(self, dx: float = 0.0, dy: float = 0.0) -> bool:
+        """Whether the HJ tube behind :meth:`truth_figure` at this offset is in the cache (so the figure
+        costs a second, not a solve)."""
+        from . import cache, reach
+        from .families import family_question
+
+        moved, spec, options = family_question(self.sc, self.family.spec, self.family.moving, (dx, dy))
+        return cache.contains_key("tubes", reach.tube_key(moved, spec, **options))
 
     def truth_figure(self, dx: float = 0.0, dy: float = 0.0):
         """The HJ tube's zero level for the current offset over the learned and certified sets."""
@@ -120,22 +169,25 @@ class MovingRegionView:
             self.truth = TubeFamily(self.sc, self.family.spec, self.family.moving)
         tube = self.truth.tube((dx, dy))
         moved = self.sc.moved({self.family.moving: (dx, dy)})
-        fig, ax = plt.subplots(figsize=(5, 5))
+        fig, ax = plt.subplots(figsize=(7.2, 5))
         draw_map(moved, ax)
         rest = {name: 0.0 for name in tube.state_names[2:]}
         learned = slice_of(lambda x, s: self.family.value(x, s, (dx, dy)), self.t, tube.state_names, self.xs,
                            self.ys, rest)
-        draw_zero_level(ax, learned, label="learned", colors="tab:blue", fill=True)
+        draw_zero_level(ax, learned, label="learned $h_\\theta = 0$ (filled: feasible)", colors="tab:blue", fill=True)
         certified = type(learned)(learned.x, learned.y, learned.values + self.family.margin_at(self.t), learned.xlabel,
                                   learned.ylabel)
-        draw_zero_level(ax, certified, label="certified", colors="navy", linestyles="--")
-        draw_zero_level(ax, tube.slice(self.t, **rest), label="HJ truth", colors="k")
-        ax.legend(loc="upper right", fontsize=8)
-        ax.set_title(f"{self.family.moving} by ({dx:+.2f}, {dy:+.2f}) m, t = {self.t:g} s")
+        draw_zero_level(ax, certified, label="certified $h_\\theta = -\\delta(t)$", colors="navy", linestyles="--")
+        draw_zero_level(ax, tube.slice(self.t, **rest), label="HJ truth $h = 0$", colors="k")
+        ax.set_xlabel("$p_x$ [m]")
+        ax.set_ylabel("$p_y$ [m]")
+        ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0, fontsize=8)  # beside: covers nothing
+        ax.set_title(f"{self.family.moving} moved by ({dx:+.2f}, {dy:+.2f}) m, t = {self.t:g} s, at rest", fontsize=10)
+        fig.tight_layout()
         return fig
 
     def widget(self):
-        """The sliders, the picture, the last redraw's time and the HJ button."""
+        """The sliders, the picture, the last redraw's time and the HJ button (its cost on its label)."""
         import ipywidgets as w
         from IPython.display import display
 
@@ -147,7 +199,8 @@ class MovingRegionView:
                            style=style, continuous_update=True)
         picture = w.Image(value=self.frame(0.0, 0.0), format="png")
         timing = w.Label()
-        button = w.Button(description="HJ truth for this offset", icon="check", layout=w.Layout(width="auto"))
+        button = w.Button(description="HJ truth for this offset (one HJ solve: about a minute, unless cached)",
+                          icon="check", layout=w.Layout(width="auto"))
         out = w.Output()
 
         def moved(_change=None):
@@ -157,6 +210,10 @@ class MovingRegionView:
         def solve(_click=None):
             out.clear_output()
             with out:
+                cached = self.truth_cached(sx.value, sy.value)
+                print(f"{self.family.moving} at ({sx.value:+.2f}, {sy.value:+.2f}) m: "
+                      + ("the tube is cached, drawing it" if cached else
+                         "solving its HJ tube (about a minute on 2 cores; progress below)"))
                 display(self.truth_figure(sx.value, sy.value))
                 plt.close("all")
 
@@ -164,4 +221,4 @@ class MovingRegionView:
         sy.observe(moved, "value")
         button.on_click(solve)
         moved()
-        return w.VBox([w.HBox([sx, sy]), w.HBox([picture, out]), w.HBox([timing, button])])
+        return w.VBox([w.HBox([sx, sy]), picture, w.HBox([timing, button]), out])

@@ -135,6 +135,15 @@ def test_view_redraws_from_the_network(toy):
     first, moved = view.frame(0.0, 0.0), view.frame(0.8, -0.5)
     assert first[:4] == b"\x89PNG" and first != moved and len(view.seconds) == 2
     assert view.widget() is not None
+    # the button's figure: a solve the first time (then cached), its legend beside the map, not over it
+    assert not view.truth_cached(0.3, -0.2)
+    fig = view.truth_figure(0.3, -0.2)
+    assert view.truth_cached(0.3, -0.2)
+    fig.canvas.draw()
+    ax = fig.axes[0]
+    renderer = fig.canvas.get_renderer()
+    assert ax.get_legend().get_window_extent(renderer).x0 > ax.get_window_extent(renderer).x1
+    assert [t.get_text() for t in ax.get_legend().get_texts()][-1].startswith("HJ truth")
 
 
 def test_shipped_families_load_and_agree_with_a_fresh_tube(private_cache):
