@@ -3,6 +3,12 @@
 A :class:`GridSpec` is cell-centred: ``points[i]`` cells across the state bounds, their centres the
 grid points, plus ``pad`` points outside on each side, so that no point lies on a bound (where the
 bounds' value is exactly 0) and the bounds constraint is resolved inside the grid.
+
+A scenario of the package has a tuned resolution (:data:`RESOLUTION`). Any other map (a user's own,
+stlpy's benchmarks) gets its position cells from its geometry (:func:`geometric_points`): small enough
+that every target spans the scheme's stencil (:data:`STENCIL_POINTS`) and every passage between
+keep-out regions is at least :data:`MIN_GAP_CELLS` cells wide, never coarser than its dynamics'
+default, and capped per fidelity (:data:`GRID_CAP`).
 """
 
 from __future__ import annotations
@@ -21,11 +27,34 @@ from .scenarios import Scenario
 RESOLUTION = {
     "double_integrator": {"fast": (31, 31, 11, 11), "paper": (41, 41, 21, 21)},
     "single_integrator": {"fast": (51, 51), "paper": (101, 101)},
+    "either_or": {"fast": (31, 31, 11, 11), "paper": (41, 41, 21, 21)},
+    "conflict": {"fast": (51, 51), "paper": (101, 101)},
     "intersection": {"fast": (21, 41, 7, 7), "paper": (31, 61, 11, 11)},
     "door_key": {"fast": (31, 21, 9, 9), "paper": (46, 31, 15, 15)},
     "either_or_vertical": {"fast": (41, 21), "paper": (41, 21)},  # scenario 1's paper cells
 }
 PAD_CELLS = 2
+#: Grid points a target or dwell set must span on each axis for each hj-reachability accuracy: the
+#: width of the scheme's stencil (first-order upwind 2, ENO2 3, ENO3 4, WENO5 5). Narrower, the
+#: scheme's interpolant overshoots inside the set and values may lie below the truth: scenario 1's T2,
+#: three points wide in p_x at the paper grid (WENO5), keeps rest states the closed form does not
+#: reach by up to 0.038 (``benchmarks/bench_convergence.py``).
+STENCIL_POINTS = {"low": 2, "medium": 3, "high": 4, "very_high": 5}
+#: Position cells a passage between keep-out regions (or between one and the map's edge) must be wide
+#: for the grid to keep it open wherever it lies: each wall is inflated by half a cell
+#: (``values.keep_out_value``), and ``benchmarks/bench_resolution.py`` finds a slot of 1.25 to 1.75
+#: cells open or closed by where its edges fall between the nodes, and 2 cells open at both placements.
+MIN_GAP_CELLS = 2.0
+#: A map without a tuned resolution gets at most this many grid points in all and an estimated solve
+#: of at most this many seconds per stage solve (2 cores), per fidelity; past the cap it is solved at
+#: the cap, and ``reach.resolution`` names what the cap leaves unresolved.
+GRID_CAP = {"fast": {"points": 1_200_000, "stage_seconds": 60.0},
+            "paper": {"points": 4_000_000, "stage_seconds": 900.0}}
+#: Seconds of hj-reachability per grid point and solver step on 2 CPU cores, by accuracy (float32), for
+#: :func:`estimate_stage_seconds`; measured on the 4-D double integrator.
+SECONDS_PER_POINT_STEP = {"low": 2.0e-8, "medium": 4.5e-8, "high": 7.0e-8, "very_high": 1.1e-7}
+#: hj-reachability's default CFL number: a solver step is this share of the cell crossing time.
+CFL = 0.75
 #: Grid cells on each side of a dwell set in its sub-grid by default (WENO5's stencil reaches 3 cells
 #: past a point); ``feasible_set(..., dwell_pad_cells=None)`` solves every dwell sub-problem on the whole
 #: grid, the reference that ``benchmarks/bench_dwell_window.py`` compares the sub-grid with. Another
@@ -79,12 +108,152 @@ class GridSpec:
         return "x".join(str(n) for n in self.shape)
 
 
-def default_grid(sc: Scenario, points: tuple[int, ...] | None = None) -> GridSpec:
-    points = points or by_fidelity(**RESOLUTION.get(sc.name, RESOLUTION[sc.dynamics]))
+def has_tuned_resolution(sc: Scenario) -> bool:
+    return sc.name in RESOLUTION
+
+
+def default_grid(sc: Scenario, points: tuple[int, ...] | None = None, accuracy: str | None = None) -> GridSpec:
+    """The grid of ``sc``: ``points`` cells per state if given, else its tuned resolution, else
+    :func:`geometric_points` for ``accuracy`` (default: the fidelity's for its dynamics)."""
+    if points is None:
+        if has_tuned_resolution(sc):
+            points = by_fidelity(**RESOLUTION[sc.name])
+        else:
+            points = geometric_points(sc, accuracy or default_accuracy(sc)).points
     lo, hi = sc.state_bounds
     if len(points) != sc.state_dim:
         raise ValueError(f"grid points {points} must give one count per state ({sc.state_dim})")
     return GridSpec(tuple(lo.tolist()), tuple(hi.tolist()), tuple(int(n) for n in points))
+
+
+def default_accuracy(sc: Scenario) -> str:
+    """hj-reachability's accuracy for ``sc`` at this fidelity (``reach.ACCURACY``)."""
+    return by_fidelity(**ACCURACY[sc.dynamics])
+
+
+#: hj-reachability accuracy per dynamics and fidelity, chosen against the closed forms
+#: (``benchmarks/bench_reach.py`` measures the boundary's distance from the true one): the paper
+#: fidelity takes the most accurate scheme (WENO5, RK3), the fast one the cheapest that stays within
+#: two cells (ENO2, RK2); 2-D problems are cheap enough for WENO3, which chained MRA stages need.
+ACCURACY = {
+    "double_integrator": {"fast": "medium", "paper": "very_high"},
+    "single_integrator": {"fast": "high", "paper": "high"},
+}
+
+
+def position_axes(sc: Scenario) -> int:
+    return sc.state_dim // 2 if sc.dynamics == "double_integrator" else sc.state_dim
+
+
+def keep_out_regions(sc: Scenario) -> list[str]:
+    """The regions a spec keeps out of on this map (obstacles and doors): the walls of its passages."""
+    return [name for name, role in sc.roles.items() if role in ("obstacle", "door")]
+
+
+def _separation(a, b) -> np.ndarray:
+    """Per position axis, the free distance between boxes ``a`` and ``b`` (negative where they overlap)."""
+    return np.maximum(np.array(b.lo) - np.array(a.hi), np.array(a.lo) - np.array(b.hi))
+
+
+def passages(sc: Scenario) -> list[tuple[str, str, int, float]]:
+    """``(wall, other, axis, width)`` for every passage of the map: between two keep-out regions whose
+    extents overlap on every other position axis, the free width along the one axis where they are apart;
+    between a keep-out region and the map's edge (``other = "edge"``) where the region does not touch it.
+    Regions over other axes than the positions (a 1-D map's intervals) count on their own axes."""
+    walls = [(name, sc.regions[name]) for name in keep_out_regions(sc)]
+    lo, hi = sc.state_bounds
+    found = []
+    for i, (name_a, a) in enumerate(walls):
+        for name_b, b in walls[i + 1:]:
+            if a.dims != b.dims:
+                continue
+            gap = _separation(a, b)
+            apart = np.flatnonzero(gap > 1e-9)
+            if len(apart) == 1:
+                found.append((name_a, name_b, a.dims[apart[0]], float(gap[apart[0]])))
+        for k, dim in enumerate(a.dims):
+            for width in (a.lo[k] - lo[dim], hi[dim] - a.hi[k]):
+                if width > 1e-9:
+                    found.append((name_a, "edge", dim, float(width)))
+    return found
+
+
+def points_inside(axis: np.ndarray, lo: float, hi: float) -> int:
+    """The grid points of ``axis`` in ``[lo, hi]``."""
+    return int(np.count_nonzero((axis >= lo - 1e-9) & (axis <= hi + 1e-9)))
+
+
+def _needed_cells(sc: Scenario, accuracy: str, base: np.ndarray) -> np.ndarray:
+    """Per state, the fewest cells (at least ``base``) for which every passage is :data:`MIN_GAP_CELLS`
+    wide and every target spans :data:`STENCIL_POINTS` grid points, as :mod:`stlreach_lite.resolution`
+    counts them."""
+    lo, hi = sc.state_bounds
+    need = np.array(base, dtype=int)
+    for _, _, dim, gap in passages(sc):
+        need[dim] = max(need[dim], int(np.ceil(MIN_GAP_CELLS * (hi[dim] - lo[dim]) / gap - 1e-9)))
+    keep_out = set(keep_out_regions(sc))
+    targets = [(box.lo[k], box.hi[k], dim) for name, box in sc.regions.items() if name not in keep_out
+               for k, dim in enumerate(box.dims)]
+    for dim in range(sc.state_dim):
+        on_axis = [(a, b) for a, b, d in targets if d == dim]
+        for n in range(need[dim], 8 * need[dim]):
+            axis = GridSpec((float(lo[dim]),), (float(hi[dim]),), (n,)).axes()[0]
+            if all(points_inside(axis, a, b) >= STENCIL_POINTS[accuracy] for a, b in on_axis):
+                need[dim] = n
+                break
+    return need
+
+
+@dataclass(frozen=True)
+class GeometricGrid:
+    """What :func:`geometric_points` chose: the grid points, those the geometry asked for, and whether the
+    cap (:data:`GRID_CAP`) cut them."""
+
+    points: tuple[int, ...]
+    wanted: tuple[int, ...]
+    capped: bool
+
+
+def geometric_points(sc: Scenario, accuracy: str) -> GeometricGrid:
+    """Cells per state for a map without a tuned resolution: each position axis fine enough that every
+    target spans :data:`STENCIL_POINTS` and every passage :data:`MIN_GAP_CELLS` cells, the velocities at
+    their dynamics' default, never coarser than that default; then, if the grid is over the fidelity's
+    :data:`GRID_CAP` (points, or estimated seconds per stage solve), the position cells scaled down
+    together until it fits."""
+    base = np.array(by_fidelity(**RESOLUTION[sc.dynamics]))
+    wanted = tuple(int(n) for n in _needed_cells(sc, accuracy, base))
+    cap = by_fidelity(**GRID_CAP)
+    positions = position_axes(sc)
+    points = np.array(wanted)
+    for _ in range(200):
+        grid = GridSpec(tuple(sc.state_bounds[0].tolist()), tuple(sc.state_bounds[1].tolist()),
+                        tuple(int(n) for n in points))
+        if grid.size <= cap["points"] and estimate_stage_seconds(sc, grid, accuracy, sc.default_T) \
+                <= cap["stage_seconds"]:
+            break
+        shrunk = np.maximum(base[:positions], np.floor(points[:positions] * 0.95))
+        if np.array_equal(shrunk, points[:positions]):
+            break
+        points[:positions] = shrunk
+    return GeometricGrid(tuple(int(n) for n in points), wanted, tuple(int(n) for n in points) != wanted)
+
+
+def solver_steps(sc: Scenario, grid: GridSpec, horizon: float) -> int:
+    """hj-reachability's CFL steps over ``horizon`` seconds: the fastest cell crossing is a position
+    cell at the speed limit or a velocity cell at the input limit (the double integrator)."""
+    spacing = grid.spacing
+    if sc.dynamics == "double_integrator":
+        n = position_axes(sc)
+        v_max = np.maximum(np.abs(sc.state_bounds[0][n:]), np.abs(sc.state_bounds[1][n:]))
+        rates = np.concatenate([v_max / spacing[:n], sc.input_limit / spacing[n:]])
+    else:
+        rates = sc.input_limit / spacing
+    return int(np.ceil(horizon * float(rates.max()) / CFL))
+
+
+def estimate_stage_seconds(sc: Scenario, grid: GridSpec, accuracy: str, horizon: float) -> float:
+    """Estimated seconds of one stage solve over ``horizon`` on 2 CPU cores (:data:`SECONDS_PER_POINT_STEP`)."""
+    return SECONDS_PER_POINT_STEP[accuracy] * grid.size * solver_steps(sc, grid, horizon)
 
 
 def estimate_bytes(grid: GridSpec, n_times: int, tubes: int = 3) -> int:

@@ -8,7 +8,9 @@ problems (:func:`programme`, which needs no solver), then executed on hj-reachab
 
 - :mod:`~stlreach_lite.programme`: STL to stage problems (targets, constraints, windows, MRA),
 - :mod:`~stlreach_lite.mra`: orderings, suffix sharing and the MRA options,
-- :mod:`~stlreach_lite.grid`: grids, default resolutions, the memory guard,
+- :mod:`~stlreach_lite.grid`: grids, default resolutions (a map of one's own: from its geometry),
+  the memory guard,
+- :mod:`~stlreach_lite.resolution`: what a grid resolves of a map, before solving (:func:`resolution`),
 - :mod:`~stlreach_lite.values`: atoms and keep-out regions as values on the grid,
 - :mod:`~stlreach_lite.executor` and :mod:`~stlreach_lite.hjsolve`: running a programme (the only
   code that imports JAX), with the tube cache,
@@ -22,29 +24,23 @@ import time
 from . import cache, stl
 from .comparison import SetComparison, compare_sets
 from .config import by_fidelity
-from .grid import DWELL_PAD_CELLS, RESOLUTION, GridSpec, GridTooLargeError, default_grid
+from .grid import ACCURACY, DWELL_PAD_CELLS, RESOLUTION, GridSpec, GridTooLargeError, default_grid
 from .meta import ENGINE_REVISION
 from .mra import TIME_INVARIANT_MRA, MRAOptions
 from .programme import NaiveConjunctionWarning, Programme, compile_formula
+from .resolution import Resolution, resolution
 from .scenarios import Scenario
 from .tube import BIG, Provenance, Tube, TubeSlice, free_pair, slice_of
 from .values import KEEP_OUT_FLOOR, box_beyond_bounds
 
 __all__ = [
     "ACCURACY", "BIG", "ENGINE_REVISION", "KEEP_OUT_FLOOR", "RESOLUTION", "TIME_INVARIANT_MRA", "TIME_STEP",
-    "GridSpec", "GridTooLargeError", "MRAOptions", "NaiveConjunctionWarning", "Programme", "SetComparison",
+    "GridSpec", "GridTooLargeError", "MRAOptions", "NaiveConjunctionWarning", "Programme", "Resolution",
+    "SetComparison",
     "Tube", "TubeSlice", "box_beyond_bounds", "compare_sets", "default_grid", "feasible_set", "free_pair",
-    "keep", "programme", "settled_options", "slice_of", "time_feasible_set", "tube_key",
+    "keep", "programme", "resolution", "settled_options", "slice_of", "time_feasible_set", "tube_key",
 ]
 
-#: hj-reachability accuracy per dynamics and fidelity, chosen against the closed forms
-#: (``benchmarks/bench_reach.py`` measures the boundary's distance from the true one): the paper
-#: fidelity takes the most accurate scheme (WENO5, RK3), the fast one the cheapest that stays within
-#: two cells (ENO2, RK2); 2-D problems are cheap enough for WENO3, which chained MRA stages need.
-ACCURACY = {
-    "double_integrator": {"fast": "medium", "paper": "very_high"},
-    "single_integrator": {"fast": "high", "paper": "high"},
-}
 #: Spacing of a tube's stored times (seconds): time-coupled targets are interpolated between them.
 TIME_STEP = {
     "double_integrator": {"fast": 0.5, "paper": 0.25},
@@ -122,6 +118,9 @@ def feasible_set(sc: Scenario, spec: stl.Formula | str, *, grid_points: tuple[in
 
     spec, ctx = _context(sc, spec, grid_points, accuracy, time_step, mra_options, progress, use_cache,
                          dwell_pad_cells)
+    if progress and not cache.contains("tubes", tube_inputs(ctx, str(spec), spec.regions())):
+        announce_grid(sc, spec, ctx.grid.points if grid_points is None else grid_points, ctx.accuracy,
+                      given=grid_points is not None)
     start = time.perf_counter()
     times, values, parts = compiled_tube(ctx, spec)
     provenance = Provenance(
@@ -135,12 +134,28 @@ def feasible_set(sc: Scenario, spec: stl.Formula | str, *, grid_points: tuple[in
     return Tube(values, times, ctx.grid.axes(), str(spec), sc, names, provenance, parts)
 
 
+def announce_grid(sc: Scenario, spec: stl.Formula, points: tuple[int, ...], accuracy: str, given: bool) -> None:
+    """Before a solve: one printed line for a grid chosen from the map's geometry (its estimated time per
+    stage solve) and one for a grid that under-resolves the map (:func:`resolution`), nothing otherwise."""
+    from .grid import estimate_stage_seconds, has_tuned_resolution
+
+    found = resolution(sc, spec, grid_points=points if given else None, accuracy=accuracy)
+    if not given and not has_tuned_resolution(sc):
+        seconds = estimate_stage_seconds(sc, found.grid, accuracy, spec.horizon())
+        print(f"{sc.name}: grid {'x'.join(map(str, found.grid.points))} cells from the map's geometry "
+              f"({found.source}), about {seconds:.0f} s a stage solve on 2 cores (estimated)")
+    if not found.resolved:
+        print(f"{sc.name}: this grid under-resolves the map: {found.what_is_unresolved()} "
+              "(reach.resolution says more)")
+
+
 def settled_options(sc: Scenario, *, grid_points: tuple[int, ...] | None = None, accuracy: str | None = None,
                     time_step: float | None = None, **options) -> dict:
     """:func:`feasible_set`'s options with this process's fidelity defaults written out (grid points,
     accuracy, time step), so that a worker with another ``STLREACH_FIDELITY`` solves the same question."""
-    return {"grid_points": default_grid(sc, grid_points).points,
-            "accuracy": accuracy or by_fidelity(**ACCURACY[sc.dynamics]),
+    accuracy = accuracy or by_fidelity(**ACCURACY[sc.dynamics])
+    return {"grid_points": default_grid(sc, grid_points, accuracy).points,
+            "accuracy": accuracy,
             "time_step": float(time_step or by_fidelity(**TIME_STEP[sc.dynamics])), **options}
 
 

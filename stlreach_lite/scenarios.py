@@ -241,7 +241,8 @@ class Scenario:
     def with_regions(self, regions: dict[str, Box], name: str | None = None) -> Scenario:
         """The same dynamics and bounds with other regions, each a target, and no spec of its own
         (pass a spec text to :func:`stl.parse` with ``sc.regions``): toy instances for tests and notebooks.
-        The new name picks the grid: :data:`reach.RESOLUTION` falls back from the name to the dynamics."""
+        The new name picks the grid: a name with a tuned resolution (:data:`reach.RESOLUTION`) keeps it, any
+        other gets one from the map's geometry (:func:`stlreach_lite.grid.geometric_points`)."""
         return replace(self, name=name or f"{self.name}_variant", title=name or f"{self.title} (variant)",
                        regions=dict(regions), roles={k: "target" for k in regions}, spec_template=None,
                        paper_ref="", notes="")

@@ -215,7 +215,15 @@ class Tube:
             count = f"{len(runs)} x " if len(runs) > 1 else ""
             lines.append(f"  - {count}{name}: {sum(r.seconds for r in runs):.2f} s, "
                          f"{sum(r.steps for r in runs)} solver steps")
+        lines += ["resolution: " + line if n == 0 else line for n, line in enumerate(self.resolution().lines())]
         return "\n".join(lines)
+
+    def resolution(self):
+        """What this tube's grid resolves of its map (:func:`stlreach_lite.resolution.resolution`)."""
+        from .resolution import resolution
+
+        return resolution(self.scenario, self.spec, grid_points=self.provenance.grid.points,
+                          accuracy=self.provenance.accuracy)
 
 
 def free_pair(state_names: tuple[str, ...], fixed: dict[str, float]) -> tuple[int, int]:
