@@ -21,6 +21,7 @@ this benchmark asks T = 7.
 
     .venv/bin/python benchmarks/bench_stlpy.py            # the fast fidelity (a few minutes on 2 cores)
     .venv/bin/python benchmarks/bench_stlpy.py paper
+    .venv/bin/python benchmarks/bench_stlpy.py fast NarrowPassage   # one of them
 
 It adds one row per benchmark to ``paper_figures/REPORT.md`` (its fidelity column says which).
 """
@@ -60,7 +61,7 @@ def clear_states(sc, tube, count: int = 6, margin: float = CLEAR, seed: int = 0)
     return points[pick]
 
 
-def run(fidelity: str) -> None:
+def run(fidelity: str, only: list[str]) -> None:
     os.environ["STLREACH_FIDELITY"] = fidelity
     from stlpy.benchmarks import NarrowPassage, RandomMultitarget
 
@@ -68,7 +69,10 @@ def run(fidelity: str) -> None:
 
     print(f"{fidelity} fidelity, {os.cpu_count()} cores")
     for bench in (NarrowPassage(7), RandomMultitarget(3, 2, 2, 10, seed=1)):
+        if only and type(bench).__name__ not in only:
+            continue
         sc = stlpy_scenarios.from_stlpy(bench)
+        print(reach.resolution(sc, sc.spec()).summary())  # the grid from the map's geometry, before solving
         start = time.perf_counter()
         tube = reach.feasible_set(sc, sc.spec())
         solve = time.perf_counter() - start
@@ -85,17 +89,19 @@ def run(fidelity: str) -> None:
                 stlpy_rho.append(float(bench.GetSpecification().robustness(y, 0)[0]))
         name = type(bench).__name__
         least = f"{min(stlpy_rho):+.3f}" if stlpy_rho else "-"
-        print(f"{name}: BRT solved in {solve:.0f} s ({tube.rest_fraction():.3f} of the map at rest); "
+        grid = "x".join(map(str, tube.provenance.grid.points))
+        print(f"{name}: BRT on {grid} cells solved in {solve:.0f} s ({tube.rest_fraction():.3f} of the map at rest); "
               f"BRT and MILP agree on {agree} of {len(states)} clear states ({int(brt.sum())} BRT-feasible); "
               f"{planned} plans, least stlpy robustness {least}; {unproven} without a plan at the 20 s limit "
               "(counted as infeasible, not proven)", flush=True)
         report.add_row("bench_stlpy", "stlpy benchmarks as scenarios",
                        f"{name}: clear rest states where BRT and MILP agree / least stlpy robustness of a plan",
                        "-", f"{agree}/{len(states)} / {least}",
+                       f"grid {grid} cells from the map's geometry ({solve:.0f} s, {os.cpu_count()} cores); "
                        f"{planned} plans at dt = 1 s, {unproven} states unplanned at the 20 s limit (not proven "
                        "infeasible); stlpy_scenarios.from_stlpy; benchmarks/bench_stlpy.py")
     report.write_report()
 
 
 if __name__ == "__main__":
-    run(sys.argv[1] if len(sys.argv) > 1 else "fast")
+    run(sys.argv[1] if len(sys.argv) > 1 else "fast", sys.argv[2:])
