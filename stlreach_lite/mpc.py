@@ -80,7 +80,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import stl
-from .barriers import barrier, barrier_sharpness
+from .barriers import barrier, barrier_sharpness, condition_margin
 from .dynamics import braking_path, plant_step, stopping_point, zoh_discretisation
 from .scenarios import Scenario
 
@@ -289,7 +289,7 @@ class _Controller:
                 if relaxed:  # the least restrictive barrier (gamma = 1: outside at every sample), softened
                     g.append(h1 + S[j * N + k])
                 else:
-                    g.append(h1 - (1 - settings.gamma) * h0)
+                    g.append(condition_margin(h0, h1, settings.gamma))
                 g_lo.append(0.0)
                 g_hi.append(math.inf)
         if relaxed:
@@ -335,6 +335,59 @@ class _Controller:
         self.warm = {"x0": np.concatenate([X_next.ravel(), U_next.ravel(), slack]),
                      "lam_x0": np.asarray(sol["lam_x"]).ravel(), "lam_g0": np.asarray(sol["lam_g"]).ravel()}
         return X, U, status
+
+
+@dataclass(frozen=True)
+class _OneAxis:
+    """A stand-in scenario for :class:`_Controller` on one axis: ``x = (p, v)``, ``|u| <= a_max``, and
+    state bounds wide enough never to bind (so the terminal set does not either)."""
+
+    a_max: float
+    state_dim: int = 2
+
+    @property
+    def input_limit(self) -> np.ndarray:
+        return np.array([self.a_max])
+
+    @property
+    def state_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        return np.array([-1e6, -1e6]), np.array([1e6, 1e6])
+
+
+def receding_horizon_1d(x0, p_target: float, steps: int, horizon_steps: int = 10, dt: float = 0.1,
+                        a_max: float = 0.5, predictions: list | None = None) -> np.ndarray:
+    r"""The receding horizon of eq. (mpc_single) on one axis of the double integrator, without
+    obstacles: at every sample ``k`` the library's controller (:class:`_Controller`, the one
+    :func:`simulate` runs, with :class:`Settings`' weights) solves
+
+    .. math::  \min_{u_{0|k}, \dots, u_{N-1|k}}\; \|x_{N|k} - \bar x\|_P^2 + \sum_{l=0}^{N-1}
+               \|x_{l|k} - \bar x\|_Q^2 + (u_{l|k} - u_{l-1|k})^2
+               \quad\text{s.t.}\quad x_{0|k} = x_k,\; x_{l+1|k} = A_d x_{l|k} + B_d u_{l|k},\;
+               |u_{l|k}| \le a_{max}
+
+    with ``bar x = (p_target, 0)``, ``Q = diag(10, 1)``, ``P = 10 Q``, ``N = horizon_steps``, the exact
+    zero-order-hold model (:func:`~stlreach_lite.dynamics.zoh_discretisation`) and ``u_{-1|k}`` the input
+    applied at ``k - 1`` (0 at the start); applies the first input ``u_{0|k}``, steps the model, and
+    solves again from the new state. Returns the ``steps + 1`` closed-loop states ``(p, v)``; each
+    solve's predicted states ``x_{0|k}, ..., x_{N|k}`` are appended to ``predictions`` if a list is
+    given. (The state bounds and the terminal set of the full controller are left wide enough never
+    to bind.)"""
+    settings = Settings(horizon_steps=horizon_steps, q=(10.0, 1.0), r=(1.0,), margin=1.0)
+    controller = _Controller(_OneAxis(float(a_max)), dt, settings, [], use_barrier=False)
+    A, B = zoh_discretisation(dt, 1)
+    reference = np.tile([float(p_target), 0.0], (horizon_steps + 1, 1))
+    x, u_prev = np.asarray(x0, dtype=float), np.zeros(1)
+    states = [x]
+    for _ in range(steps):
+        predicted, inputs, status = controller.solve(x, u_prev, reference, np.zeros((2, 0)))
+        if inputs is None:
+            raise RuntimeError(f"ipopt found no solution on one axis from {x}: {status}")
+        if predictions is not None:
+            predictions.append(predicted)
+        u_prev = inputs[0]
+        x = A @ x + B @ u_prev
+        states.append(x)
+    return np.array(states)
 
 
 # --------------------------------------------------------------------------------------------

@@ -1,4 +1,5 @@
-"""What notebooks 06 and 07 add to the library: the greedy one-step barrier demo of notebook 07."""
+"""What notebooks 06 and 07 add to the library: the greedy one-step barrier demo of notebook 07, the braking
+barrier, the condition the MPC constrains, and the receding horizon on one axis."""
 
 import numpy as np
 import pytest
@@ -28,6 +29,53 @@ def test_a_smaller_gamma_approaches_more_slowly():
     assert slow.min_distance > fast.min_distance
 
 
-def test_the_largest_safe_gamma_of_exercise_07_1_is_0_1():
-    least = {g: barriers.greedy_approach(SC, g, obstacle="O", gap=1.0).min_distance for g in (0.1, 0.15)}
-    assert least[0.1] > 0 > least[0.15]  # one step ahead only: a little more gamma and it cannot brake in time
+def test_exercise_07_1s_key_lies_well_away_from_the_boundary_between_safe_and_unsafe():
+    """Every option of 07.1 keeps out of O, or enters it, by at least 0.15 m: a small change to the
+    barrier's smoothing or the input scan cannot flip the key."""
+    from stlreach_lite.exercises import mpc_runtime_assurance as lesson
+
+    least = lesson._least_distances()
+    assert lesson._largest_safe_gamma() == 0.03
+    assert all(abs(d) >= 0.15 for d in least.values()), least
+    assert all((d > 0) == (g <= 0.03) for g, d in least.items()), least  # safe below the boundary, unsafe above
+
+
+@pytest.mark.parametrize("gamma", [0.1, 0.3, 0.6, 1.0])
+def test_the_braking_barrier_can_always_be_met_and_keeps_the_agent_out(gamma):
+    """The distance where full braking stops has relative degree 1: the greedy agent under its condition
+    never lacks an admissible input and never enters O, even arriving at 0.8 m/s, where the plain distance
+    fails for gamma >= 0.3."""
+    for speed in (0.0, 0.8):
+        run = barriers.greedy_approach(SC, gamma, speed=speed, kind="braking")
+        assert run.stuck.size == 0 and run.min_distance >= 0.0
+    if gamma >= 0.3:
+        assert barriers.greedy_approach(SC, gamma, speed=0.8).min_distance < 0
+
+
+def test_the_full_input_away_from_the_face_never_lowers_the_braking_barrier():
+    """Left of O and level with it, closing on it or moving away: u_x = -a_max (braking, or speeding away)."""
+    box = SC.regions["O"]
+    kappa, a_max = barriers.barrier_sharpness(SC), SC.input_limit
+    rng = np.random.default_rng(3)
+    for _ in range(200):
+        x = np.array([rng.uniform(0, box.lo[0]), box.center[1], rng.uniform(-1, 1), 0.0])
+        u = np.array([-a_max[0], 0.0])
+        x_next = np.concatenate([x[:2] + 0.1 * x[2:] + 0.005 * u, x[2:] + 0.1 * u])
+        h_now = barriers.braking_barrier(box.lo, box.hi, x, kappa, a_max)
+        assert barriers.braking_barrier(box.lo, box.hi, x_next, kappa, a_max) >= h_now - 1e-12
+
+
+def test_the_condition_is_the_mpcs_constraint_and_holds_where_its_margin_is_non_negative():
+    h = lambda x: 1.0 - np.asarray(x)[..., 0]  # noqa: E731 (a wall at p = 1)
+    x_k, x_next = np.array([[0.0, 0.5], [0.5, 1.0]]), np.array([[0.05, 0.5], [0.7, 1.0]])
+    assert barriers.condition_holds(h, x_k, x_next, 0.3).tolist() == [True, False]  # 0.95 >= 0.7; 0.3 < 0.35
+    assert barriers.condition_margin(1.0, 0.7, 0.3) == pytest.approx(0.0)
+
+
+def test_the_one_axis_receding_horizon_brings_the_agent_to_rest_at_its_target_within_the_input_bound():
+    predictions = []
+    states = mpc.receding_horizon_1d((0.0, 0.0), 1.0, 40, predictions=predictions)
+    assert states.shape == (41, 2) and len(predictions) == 40 and predictions[0].shape == (11, 2)
+    assert np.abs(states[-1] - (1.0, 0.0)).max() < 0.02
+    inputs = np.diff(states[:, 1]) / 0.1
+    assert np.all(np.abs(inputs) <= 0.5 + 1e-6) and np.isclose(np.abs(inputs).max(), 0.5, atol=1e-3)  # saturates
