@@ -25,6 +25,7 @@ not proven so.
 
 from __future__ import annotations
 
+import collections
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -126,3 +127,66 @@ def _execute(sc: Scenario, x0: np.ndarray, inputs: np.ndarray, dt: float, obstac
         x = fine[-1]
         states.append(x)
     return np.array(states), clearance
+
+
+@dataclass
+class MotionTrials:
+    """:func:`motion_trials`' record. Per motion of ``motions``: ``runs[i]`` maps each label to its
+    closed-loop :class:`~stlreach_lite.mpc.Run`, ``avoidable[i]`` says whether the clairvoyant control
+    kept out of the obstacle. ``once_visible`` has one entry per contact of the ``watch`` label's runs:
+    ``(motion described, the run's clearance, avoidable from the agent's state at the first sample the
+    obstacle moves, that control's clearance)``. ``recoveries`` counts each counted label's events by
+    kind (``relaxed``, ``replanned``, ...), and ``ended_inside`` its runs that end inside the obstacle."""
+
+    motions: list
+    runs: list[dict]
+    avoidable: np.ndarray
+    once_visible: list[tuple]
+    recoveries: dict
+    ended_inside: int
+
+    def outcomes(self, label: str) -> np.ndarray:
+        """Per motion: success, contact, spec satisfied (booleans, one row each)."""
+        return np.array([(r[label].success, r[label].collided, r[label].rho >= 0) for r in self.runs], dtype=bool)
+
+    def success(self, label: str) -> float:
+        return float(self.outcomes(label)[:, 0].mean())
+
+    def contact_split(self, label: str) -> dict[str, tuple[int, int]]:
+        """Contacts on the motions the clairvoyant control avoids, and on the rest: ``(contacts, motions)``."""
+        contact = self.outcomes(label)[:, 1]
+        return {"avoidable": (int(contact[self.avoidable].sum()), int(self.avoidable.sum())),
+                "the rest": (int(contact[~self.avoidable].sum()), int((~self.avoidable).sum()))}
+
+
+def motion_trials(sc: Scenario, runs: Mapping[str, tuple], motions: list, obstacle: str, reference, *,
+                  dt: float = 0.1, duration: float | None = None, watch: str = "mpc_cbf",
+                  count: tuple[str, ...] = ("mpc_cbf",), progress: bool = True) -> MotionTrials:
+    """The Monte Carlo over obstacle motions: for each motion of ``obstacle``, every run of ``runs``
+    (label -> ``(plan, controller)``, :func:`stlreach_lite.mpc.simulate`) and the clairvoyant check
+    (:func:`avoidable`) on the ``reference`` plan until ``duration``. A contact of the ``watch`` label is
+    asked again from the agent's state at the first sample the obstacle moves (could a control that
+    sees the obstacle only once it moves have avoided it?). The labels in ``count`` have their recovery
+    events counted and their final states checked against the obstacle's final place."""
+    from tqdm.auto import tqdm
+
+    from .mpc import simulate
+
+    all_runs, avoid, once_visible = [], [], []
+    recoveries = {label: collections.Counter() for label in count}
+    ended_inside = 0
+    for motion in tqdm(motions, desc="Monte Carlo", unit="motion", disable=not progress):
+        moving = {obstacle: motion}
+        avoid.append(avoidable(sc, reference, moving, dt=dt, duration=duration).avoidable)
+        all_runs.append({})
+        for label, (plan, controller) in runs.items():
+            run = all_runs[-1][label] = simulate(sc, plan, moving, dt=dt, controller=controller, progress=False)
+            if label == watch and run.collided:
+                k = int(np.ceil(motion.start / dt - 1e-9))
+                seen = avoidable(sc, reference, moving, dt=dt, duration=duration, start=(k * dt, run.states[k]))
+                once_visible.append((motion.describe(), run.min_clearance, seen.avoidable, seen.min_clearance))
+            if label in recoveries:
+                recoveries[label].update(text.split(":")[0] for _, text in run.events)
+                final = sc.regions[obstacle].shifted(run.obstacle_offsets[obstacle][-1])
+                ended_inside += bool(final.contains(run.states[-1, :2]))
+    return MotionTrials(list(motions), all_runs, np.array(avoid, dtype=bool), once_visible, recoveries, ended_inside)

@@ -92,6 +92,50 @@ VERDICT_COLORS = {"certified": "darkgreen", "feasible": "yellowgreen", "infeasib
                   "certified infeasible": "darkred"}
 
 
+#: how :func:`draw_runtime_case` draws each kind of run: controller -> (label, colour, line style)
+RUN_STYLES = {"open_loop": ("MILP plan, open loop", "k", "--"), "mpc": ("MPC, no barrier", "tab:orange", "-"),
+              "mpc_cbf": ("MPC with barriers", "tab:blue", "-")}
+#: where a run had to recover or replan, and how (the first word of its event): the marker drawn there
+RECOVERY_MARKERS = {"relaxed": "o", "shifted": "s", "escape": "^", "braking": "x", "replanned": "D",
+                    "replan failed": "X"}
+
+
+def draw_runtime_case(sc: Scenario, runs: dict, obstacle: str, title: str = "", axes=None):
+    """Closed-loop runs (:class:`stlreach_lite.mpc.Run`, keyed by controller or by a label whose first
+    word is one) over the map with ``obstacle``'s motion (left), and each run's clearance to it against
+    time (right): a red star where a run first touches it, a marker where it recovered or replanned,
+    dotted the MILP's new plans. Returns the figure."""
+    if axes is None:
+        fig, axes = plt.subplots(1, 2, figsize=(13, 5.5), gridspec_kw={"width_ratios": [1, 1.2]})
+    ax, ax_c = axes
+    draw_map(sc, ax, labels=True)
+    first = next(iter(runs.values()))
+    draw_moving_region(ax, sc.regions[obstacle], first.obstacle_offsets[obstacle])
+    for key, run in runs.items():
+        label, color, ls = RUN_STYLES.get(run.controller, (key, None, "-"))
+        label = key if key not in RUN_STYLES else label
+        line = draw_trajectory(ax, run.states, color=color, ls=ls, label=f"{label}: rho {run.rho:+.2f}")
+        hit = np.flatnonzero(run.clearance <= 0)
+        if hit.size:
+            ax.plot(*run.states[hit[0], :2], "*", color="red", ms=14, mec="k")
+        for kind, marker in RECOVERY_MARKERS.items():
+            at = [int(round(t / run.dt)) for t, text in run.events if text.startswith(kind)]
+            if at:
+                ax.plot(*run.states[at, :2].T, marker, color="k", ms=6, mfc="none", label=f"{kind} ({len(at)}x)")
+        for _, new_plan in run.replans:
+            if new_plan.feasible:
+                ax.plot(*new_plan.states[:, :2].T, ":", color=line.get_color(), lw=1.2)
+        ax_c.plot(run.times[:-1], run.clearance, color=line.get_color(), label=label)
+    ax.legend(loc="lower right", fontsize=8)
+    ax.set_title(title)
+    ax_c.axhline(0, color="red", lw=1)
+    ax_c.set_xlabel("t [s]")
+    ax_c.set_ylabel(f"clearance to {obstacle} [m] ($L_\\infty$)")
+    ax_c.legend(fontsize=8)
+    ax.figure.tight_layout()
+    return ax.figure
+
+
 def draw_timeline(ax, timeline, title: str | None = None):
     """A :class:`~stlreach_lite.monitor.Timeline`: the monitor's value against time (feasible below 0,
     certified below the dashed margin, certified infeasible above the dotted one), coloured by verdict,
@@ -109,8 +153,7 @@ def draw_timeline(ax, timeline, title: str | None = None):
     changes = [0] + [k for k in range(1, len(t)) if timeline.phases[k] != timeline.phases[k - 1]]
     for k in changes:
         ax.axvline(t[k], color="0.7", lw=0.6)
-        ax.annotate(timeline.phases[k], (t[k], 1.0), xycoords=("data", "axes fraction"), xytext=(2, -3),
-                    textcoords="offset points", fontsize=7, rotation=90, va="top", ha="left")
+    rows = _phase_labels(ax, [(t[k], timeline.phases[k]) for k in changes], t[-1] if len(t) else 1.0)
     first = timeline.first_infeasible
     if first is not None:
         ax.axvline(first, color="tab:orange", lw=1.2)
@@ -125,8 +168,27 @@ def draw_timeline(ax, timeline, title: str | None = None):
     ax.set_ylabel("value of what remains (clipped at $\\pm 2$)")
     ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0)  # beside: covers nothing
     share = float(np.mean(timeline.certified)) if len(t) else 0.0
-    ax.set_title(f"{title + chr(10) if title else ''}certified feasible at {share:.0%} of {len(t)} samples")
+    ax.set_title(f"{title + chr(10) if title else ''}certified feasible at {share:.0%} of {len(t)} samples",
+                 pad=4 + 10 * rows)  # above the phase labels
     return ax
+
+
+def _phase_labels(ax, starts: list[tuple[float, str]], end: float, fontsize: float = 7) -> int:
+    """The phases' names in a band above the axes, each from the time it starts (on its grey line),
+    level, in as many rows as keep neighbours apart (no label over the dots); returns the rows used."""
+    width_pt = ax.get_position().width * ax.figure.get_figwidth() * 72  # the axes' width in points
+    t0 = starts[0][0] if starts else 0.0
+    per_pt = max(end - t0, 1e-9) / max(width_pt, 1.0)  # seconds per point along the time axis
+    row_ends: list[float] = []
+    for start, name in starts:
+        extent = (0.62 * fontsize * len(name) + 6) * per_pt  # a generous estimate of the label's width
+        row = next((r for r, free in enumerate(row_ends) if start >= free), len(row_ends))
+        if row == len(row_ends):
+            row_ends.append(0.0)
+        row_ends[row] = start + extent
+        ax.annotate(name, (start, 1.0), xycoords=("data", "axes fraction"), xytext=(2, 2 + 10 * row),
+                    textcoords="offset points", fontsize=fontsize, va="bottom", ha="left", annotation_clip=False)
+    return len(row_ends)
 
 
 # lesson figures: the course's map, a predicate's robustness over the plane, the MRA lattice -------
@@ -141,7 +203,7 @@ _ARCHITECTURE = {
     "mpc": (14.35, 3.0, 3.0, 1.45, "MPC with barrier\nconstraints (local, 10 Hz)\nnotebook 07", "#fff2cc"),
     "plant": (18.3, 3.0, 2.9, 1.45, "plant\ndouble integrator\n$x = (p, v)$", "0.9"),
     "env": (14.35, 5.5, 3.0, 1.0, "environment\nmoving obstacle", "#f4cccc"),
-    "monitor": (10.4, 0.6, 3.4, 1.0, "runtime monitor: the network's\nvalue of what remains at $x$\nnotebook 07",
+    "monitor": (10.4, 0.6, 3.4, 1.0, "runtime monitor: the network's\nvalue of what remains at $x$\nnotebook 08",
                 "#fff2cc"),
 }
 

@@ -33,6 +33,40 @@ def live(plot: Callable[..., object], **controls):
     return widget
 
 
+def live_with_status(plot: Callable[..., object], **controls):
+    """:func:`live` for a redraw that takes seconds: under the controls a line says "computing..." from
+    the moment a control changes until the new figure is drawn, then how long that took; the old
+    figure stays until the new one replaces it. ``plot`` is called once directly with the initial
+    values (so an error in it raises), and what that call displayed is the widget's first picture:
+    the cell runs it once, not twice. Returns the box of controls, status line and output."""
+    import time
+
+    import ipywidgets
+    from IPython.utils.capture import capture_output
+
+    initial = {name: control.value for name, control in controls.items()}
+    with capture_output() as shown:
+        result = plot(**initial)
+    status, out = ipywidgets.Label(value=""), ipywidgets.Output()
+    with out:
+        shown.show()
+
+    def redraw(_change=None):
+        status.value = "computing..."
+        start = time.perf_counter()
+        with out:
+            out.clear_output(wait=True)
+            plot(**{name: control.value for name, control in controls.items()})
+            plt.show()
+        status.value = f"redrawn in {time.perf_counter() - start:.1f} s"
+
+    for control in controls.values():
+        control.observe(redraw, "value")
+    box = ipywidgets.VBox([*controls.values(), status, out])
+    box.first_result = result
+    return box
+
+
 class MovingRegionView:
     """Two sliders drag a region (``family.moving``) while a family's learned feasible set
     ``{h_theta(t, x, c) < 0}`` (light) and its certified part ``{h_theta < -delta}`` (dark) redraw on the

@@ -69,5 +69,5 @@ def test_the_architecture_has_its_seven_blocks_each_naming_its_notebooks():
     ax = plotting.draw_architecture()
     assert sum(isinstance(p, FancyBboxPatch) for p in ax.patches) == 7
     text = " ".join(t.get_text() for t in ax.texts)
-    for taught in ("notebook 01", "02-04", "05 network", "notebook 06", "notebook 07"):
+    for taught in ("notebook 01", "02-04", "05 network", "notebook 06", "notebook 07", "notebook 08"):
         assert taught in text
