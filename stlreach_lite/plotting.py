@@ -45,8 +45,8 @@ def _map_frame(ax, sc: Scenario, title: str) -> None:
     ax.set_xlim(xmin, xmax)
     ax.set_ylim(ymin, ymax)
     ax.set_aspect("equal")
-    ax.set_xlabel("$p_x$")
-    ax.set_ylabel("$p_y$")
+    ax.set_xlabel("$p_x$ [m]")
+    ax.set_ylabel("$p_y$ [m]")
     ax.set_title(title)
 
 
