@@ -50,9 +50,11 @@ MIN_GAP_CELLS = 2.0
 #: the cap, and ``reach.resolution`` names what the cap leaves unresolved.
 GRID_CAP = {"fast": {"points": 1_200_000, "stage_seconds": 60.0},
             "paper": {"points": 4_000_000, "stage_seconds": 900.0}}
-#: Seconds of hj-reachability per grid point and solver step on 2 CPU cores, by accuracy (float32), for
-#: :func:`estimate_stage_seconds`; measured on the 4-D double integrator.
-SECONDS_PER_POINT_STEP = {"low": 2.0e-8, "medium": 4.5e-8, "high": 7.0e-8, "very_high": 1.1e-7}
+#: Seconds of hj-reachability per grid point and solver step on 2 idle CPU cores, by accuracy (float32),
+#: for :func:`estimate_stage_seconds`, from ``benchmarks/bench_reach.py``'s plain reach-avoid solve of
+#: scenario 1 over 10 s: 6.3 s at the fast grid (ENO2, 180 steps of 275,625 points), 54 s at the paper
+#: one (WENO5, 223 steps of 1.27 M points); low and high interpolated. A busy machine takes longer.
+SECONDS_PER_POINT_STEP = {"low": 5.0e-8, "medium": 1.3e-7, "high": 1.6e-7, "very_high": 1.9e-7}
 #: hj-reachability's default CFL number: a solver step is this share of the cell crossing time.
 CFL = 0.75
 #: Grid cells on each side of a dwell set in its sub-grid by default (WENO5's stencil reaches 3 cells
@@ -239,16 +241,18 @@ def geometric_points(sc: Scenario, accuracy: str) -> GeometricGrid:
 
 
 def solver_steps(sc: Scenario, grid: GridSpec, horizon: float) -> int:
-    """hj-reachability's CFL steps over ``horizon`` seconds: the fastest cell crossing is a position
-    cell at the speed limit or a velocity cell at the input limit (the double integrator)."""
+    """hj-reachability's CFL steps over ``horizon`` seconds: a step is :data:`CFL` over the sum, over the
+    states, of the fastest rate at which the state crosses its cell (the double integrator: the largest
+    speed on the grid, padding included, over a position cell; the input limit over a velocity cell)."""
     spacing = grid.spacing
     if sc.dynamics == "double_integrator":
         n = position_axes(sc)
-        v_max = np.maximum(np.abs(sc.state_bounds[0][n:]), np.abs(sc.state_bounds[1][n:]))
-        rates = np.concatenate([v_max / spacing[:n], sc.input_limit / spacing[n:]])
+        first, last = grid.domain
+        speed = np.maximum(np.abs(first[n:]), np.abs(last[n:]))
+        rates = np.concatenate([speed / spacing[:n], sc.input_limit / spacing[n:]])
     else:
         rates = sc.input_limit / spacing
-    return int(np.ceil(horizon * float(rates.max()) / CFL))
+    return int(np.ceil(horizon * float(rates.sum()) / CFL))
 
 
 def estimate_stage_seconds(sc: Scenario, grid: GridSpec, accuracy: str, horizon: float) -> float:
