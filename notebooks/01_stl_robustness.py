@@ -21,8 +21,9 @@
 #
 # **You will learn** how a signal temporal logic (STL) formula turns a sampled trajectory into one
 # number, its robustness $\rho$ (positive: satisfied, with that margin); that the robustness of a
-# predicate is a signed distance; how each operator composes its children's values; and how to check
-# an implementation against an independent one (stlpy).
+# predicate is a signed distance; how each operator composes its children's values, by writing
+# eventually, always and until on samples yourself; and how to check an implementation against an
+# independent one (stlpy).
 #
 # **Reproduces** the scenario maps, the left panels of the paper's Figs. 1, 2 and 3, and the
 # quantitative semantics of section 2.1, eqs. (stl_pred)-(stl_until), checked against stlpy.
@@ -107,8 +108,122 @@ plt.show()
 # $\Diamond_{[a,b]}$ (eventually, `F`) is the max over the window, $\square_{[a,b]}$ (always, `G`)
 # the min, and $\vee$ (`|`) the max of its children.
 #
-# Scenario 1's specification (eq. scen1_stl), in the package's text syntax: dwell 5 s in $T_1$ or
-# in $T_2$ some time in the first 15 s, never enter $O$, and reach the goal within 20 s.
+# ## Build it: F, G and U on a sampled signal
+#
+# On a signal sampled every $\Delta t$ seconds, the time $t = k\,\Delta t$ is sample $k$. Write a
+# window $[a, b]$ in samples (whole numbers; the library takes it in seconds, $a\,\Delta t$ to
+# $b\,\Delta t$) and the children's robustness as arrays, one value per sample,
+# $\rho_1[k] = \rho(x, k\Delta t, \phi_1)$. Eq. (stl_until) then reads
+#
+# $$\rho_{\phi_1\,\mathcal{U}_{[a,b]}\,\phi_2}[k] = \max_{j=a}^{b}\ \min\Big(\rho_2[k+j],\
+#   \min_{i=k}^{k+j}\rho_1[i]\Big),$$
+#
+# and with $\phi_1$ = true ($\rho_1 = +\infty$) it is eventually; always takes the min where
+# eventually takes the max:
+#
+# $$\rho_{\Diamond_{[a,b]}\phi}[k] = \max_{j=a}^{b}\rho[k+j], \qquad
+#   \rho_{\square_{[a,b]}\phi}[k] = \min_{j=a}^{b}\rho[k+j].$$
+#
+# Three details decide the numbers, and `stl.robustness` follows the formulas in each:
+#
+# - both ends of the window count, $j = a$ and $j = b$;
+# - $\phi_1$ must hold from sample $k$ itself, not from $k + a$, up to and including the switching
+#   sample $k + j$;
+# - at sample $k$ the formula reads samples up to $k + b$, so a signal of $N$ samples has a value at
+#   its first $N - b$ samples only. `stl.robustness_trace` returns exactly those: it neither pads
+#   the signal past its end nor shortens a window there (and `stl.robustness` at a later time
+#   refuses, saying how many samples are missing).
+#
+# The smallest example: a 1-D signal $x(t)$ (the state `x0` of the text syntax), $\phi_1$ = "$x \ge
+# 1$" (stay above 1) and $\phi_2$ = "$x \ge 4$" (reach 4), so $\rho_1 = x - 1$ and $\rho_2 = x - 4$
+# by eq. (stl_pred), with windows of 0 to 4 s, $b = 8$ samples at $\Delta t = 0.5$ s.
+
+# %%
+BUILD_DT = 0.5
+t_build = np.arange(0.0, 12.0 + BUILD_DT / 2, BUILD_DT)
+x_build = (2.5 + 2.2 * np.sin(0.8 * t_build))[:, None]  # one state, one row per sample
+child_rho = {r"$\rho_1$ of $x \geq 1$": x_build[:, 0] - 1.0, r"$\rho_2$ of $x \geq 4$": x_build[:, 0] - 4.0}
+operators = ["F[0,4] (x0 >= 4)", "G[0,4] (x0 >= 1)", "(x0 >= 1) U[0,4] (x0 >= 4)"]
+traces = {text: stl.robustness_trace(stl.parse(text), x_build, BUILD_DT) for text in operators}
+window = round(4 / BUILD_DT)
+print(f"{len(t_build)} samples; each operator has a value at the first {len(traces[operators[0]])} "
+      f"(N - b = {len(t_build)} - {window})")
+t_valued = t_build[: len(t_build) - window]
+until_below_f = t_valued[(traces[operators[2]] < 0) & (traces[operators[0]] > 0)]
+print(f"F[0,4] phi2 > 0 but phi1 U[0,4] phi2 < 0 at t = {until_below_f} s")
+
+fig_build, (ax_x, ax_children, ax_ops) = plt.subplots(3, 1, figsize=(10, 7.6), sharex=True)
+ax_x.plot(t_build, x_build[:, 0], ".-", color="k")
+for level, where, name in ((1.0, 1.2, r"$x = 1$: $\phi_1$'s line"), (4.0, 5.0, r"$x = 4$: $\phi_2$'s line")):
+    ax_x.axhline(level, color="0.5", ls="--", lw=0.8)
+    ax_x.text(where, level + 0.12, name, va="bottom", fontsize=9)
+ax_x.set_ylabel("signal $x(t)$")
+ax_x.set_title("a signal, its predicates' robustness per sample, and three operators over 0 to 4 s")
+for (label, rho_child), colour in zip(child_rho.items(), ("tab:blue", "tab:orange")):
+    ax_children.plot(t_build, rho_child, ".-", color=colour, label=label)
+ax_children.set_ylabel("robustness")
+for text, colour, style in zip(operators, ("tab:orange", "tab:blue", "tab:purple"), (".-", ".-", ".--")):
+    ax_ops.plot(t_valued, traces[text], style, color=colour, label=text.replace("x0", "x"))
+ax_ops.axvspan(t_valued[-1] + BUILD_DT / 2, t_build[-1] + BUILD_DT / 2, color="0.9")
+ax_ops.text((t_valued[-1] + t_build[-1]) / 2 + BUILD_DT / 2, 0.5, "no value here:\nthe 4 s window\nwould pass the end",
+            transform=ax_ops.get_xaxis_transform(), ha="center", va="center", fontsize=9)
+ax_ops.set_ylabel("robustness")
+ax_ops.set_xlabel("time t (s)")
+for ax in (ax_children, ax_ops):
+    ax.axhline(0, color="k", lw=0.8)
+    ax.legend(loc="center left", bbox_to_anchor=(1.01, 0.5), fontsize=9)
+fig_build.tight_layout()
+plt.show()
+
+# %% [markdown]
+# Read the bottom panel against the middle one. `F[0,4]` of $\phi_2$ is the best $\rho_2$ of the
+# next 4 s, so it is positive whenever $x$ reaches 4 within 4 s; `G[0,4]` of $\phi_1$ is the worst
+# $\rho_1$ of the next 4 s, negative as soon as the dip below 1 enters the window. The until is
+# never above F: it asks for 4 within 4 s *and* $x \ge 1$ from now until then. It can be above G,
+# which asks $x \ge 1$ over the whole window: at 1 s the signal reaches 4 before it dips, so the
+# until holds and G does not. At the times of the second printed line it is the other way round:
+# $x$ reaches 4 inside the window only after the dip, so F holds and the until fails. The last 4 s
+# have no value: their windows would need samples the signal does not have.
+#
+# **01.5 · F and G from samples.** Write the robustness of $\Diamond_{[a,b]}$ (`op = np.max`) and of
+# $\square_{[a,b]}$ (`op = np.min`) at every sample, from the child's robustness `rho` (one value
+# per sample) and a window of `a` to `b` samples. The check runs it on signals you do not see and
+# compares it with `stl.robustness_trace`.
+
+# %%
+def robustness_window(rho, a, b, op):
+    """rho: the child's robustness per sample, shape (N,); a <= b: the window in samples; op: np.max
+    (F) or np.min (G). Return the operator's robustness at samples 0 .. N - b - 1, shape (N - b,)."""
+    raise NotImplementedError  # your few lines here
+
+
+exercises.check("01.5", robustness_window)
+
+# %% [markdown]
+# **01.6 · Until from samples.** Write the robustness of $\phi_1\,\mathcal{U}_{[a,b]}\,\phi_2$ at
+# every sample from the children's robustness `rho1`, `rho2` (the same length) and a window of `a`
+# to `b` samples, eq. (stl_until) above. Once it says Right, `robustness_until(rho1, rho2, 0, 8)`
+# with the two arrays of `child_rho` is the purple curve of the figure.
+
+# %%
+def robustness_until(rho1, rho2, a, b):
+    """rho1, rho2: the children's robustness per sample, shape (N,); a <= b: the window in samples.
+    Return rho of phi1 U[a,b] phi2 at samples 0 .. N - b - 1, shape (N - b,)."""
+    raise NotImplementedError  # your few lines here
+
+
+exercises.check("01.6", robustness_until)
+
+# %% [markdown]
+# `stl.robustness` evaluates a formula tree the same way, node by node from the predicates up, for
+# every sample at once: a sliding-window maximum in linear time for `F` and `G`, and for `U` a
+# running minimum of $\rho_1$ as the switching time moves out. From here on the lesson uses it on
+# the 2-D paths of scenario 1.
+#
+# ## Scenario 1's specification
+#
+# In the package's text syntax (eq. scen1_stl): dwell 5 s in $T_1$ or in $T_2$ some time in the
+# first 15 s, never enter $O$, and reach the goal within 20 s.
 
 # %%
 spec = either_or.spec(T=20)
@@ -300,6 +415,9 @@ exercises.check("01.4", answer)
 #   margin); negation flips the sign.
 # - Conjunction and always take minima, disjunction and eventually maxima, until a max over
 #   switching times of a min: so one weak conjunct at one instant sets the margin of the whole spec.
+# - On samples, a window $[a, b]$ includes both ends, the until's $\phi_1$ is asked from the current
+#   sample to the switching one, and a signal of $N$ samples has a value at its first $N - b$ only
+#   (exercises 01.5 and 01.6).
 # - On sampled signals, `G` can only get worse with finer samples when the fine samples contain the
 #   coarse ones (exercise 01.3): a check at the samples is not a check between them.
 # - `stl.robustness` agrees with stlpy, an independent implementation, to rounding.

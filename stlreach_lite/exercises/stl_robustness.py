@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from .. import scenarios, signals, stl
-from . import close_to, one_of, register
+from . import close_to, one_of, register, register_function
 
 CONJUNCTS = ("F (G T1 | G T2)", "G !O", "F goal")  # the labels of notebook 01's bars, in the spec's order
 
@@ -102,4 +102,155 @@ register(
                 "is minus the largest of these, not the Euclidean distance (1.12). That is why the heat map's "
                 "level lines outside a box are squares.",
     wrong=(1.0, -np.hypot(1.0, 0.5), -0.5),
+)
+
+
+# Build it: F, G and U on a sampled signal ------------------------------------------------------
+#
+# The student gets the children's robustness as arrays, one value per sample (rho[k] at t = k dt),
+# and a window [a, b] in samples. The reference is stl.robustness_trace on a 1-D (or 2-D) signal
+# whose column i IS those values, read by the predicate x_i >= 0 (robustness x_i, eq. stl_pred):
+# the library's own evaluation of the formula, not a second copy of the loop.
+
+#: the sampling step the references use: a window of a..b samples is [a dt, b dt] seconds
+BUILD_DT = 0.5
+
+
+def _child(i: int) -> stl.Predicate:
+    """``x_i >= 0``: its robustness at sample k is the signal's column i there."""
+    return stl.parse(f"x{i} >= 0")
+
+
+def _signal(*columns) -> np.ndarray:
+    return np.stack([np.asarray(c, dtype=float) for c in columns], axis=1)
+
+
+def library_window(rho, a: int, b: int, op) -> np.ndarray:
+    """``stl.robustness_trace`` of ``F[a dt, b dt]`` (``op = np.max``) or ``G[a dt, b dt]`` (``np.min``)
+    of a child whose robustness per sample is ``rho``: one value per sample that the window fits."""
+    operator = stl.Eventually if op is np.max else stl.Always
+    return stl.robustness_trace(operator(_child(0), a * BUILD_DT, b * BUILD_DT), _signal(rho), BUILD_DT)
+
+
+def library_until(rho1, rho2, a: int, b: int) -> np.ndarray:
+    """``stl.robustness_trace`` of ``phi1 U[a dt, b dt] phi2`` for children with robustness ``rho1``,
+    ``rho2`` per sample (eq. stl_until)."""
+    formula = stl.Until(_child(0), _child(1), a * BUILD_DT, b * BUILD_DT)
+    return stl.robustness_trace(formula, _signal(rho1, rho2), BUILD_DT)
+
+
+def _windows(rng: np.random.Generator, count: int, longest: int = 24) -> list[tuple[int, int, int]]:
+    """``count`` random ``(samples, a, b)`` with ``0 <= a <= b < samples``; a few with ``a = b`` or
+    with ``b = samples - 1`` (one value left) come up among them."""
+    out = []
+    for _ in range(count):
+        n = int(rng.integers(4, longest + 1))
+        a = int(rng.integers(0, 4))
+        b = int(min(n - 1, a + rng.integers(0, 7)))
+        out.append((n, min(a, b), b))
+    return out
+
+
+def _window_cases() -> list[tuple]:
+    rng = np.random.default_rng(105)
+    ramp = np.array([0.0, 1.0, 3.0, 2.0, -1.0, 0.5, 4.0, -2.0])
+    cases = [(ramp, 0, 2, np.max), (ramp, 1, 3, np.min), (ramp, 2, 2, np.max), (ramp, 0, 7, np.min)]
+    for i, (n, a, b) in enumerate(_windows(rng, 12)):
+        cases.append((rng.normal(0.0, 1.0, n).round(2), a, b, np.max if i % 2 else np.min))
+    return cases
+
+
+def _describe_window(case) -> str:
+    rho, a, b, op = case
+    return f"{'F' if op is np.max else 'G'} over samples [{a}, {b}] of rho = {np.array2string(rho, precision=2)}"
+
+
+def _window_solution(rho, a, b, op):
+    return np.array([op(rho[k + a : k + b + 1]) for k in range(len(rho) - b)])
+
+
+def _window_end_excluded(rho, a, b, op):  # the window's last sample left out (Python's half-open slice)
+    return np.array([op(rho[k + a : max(k + b, k + a + 1)]) for k in range(len(rho) - b)])
+
+
+def _window_from_now(rho, a, b, op):  # the window starts at k, not at k + a
+    return np.array([op(rho[k : k + b + 1]) for k in range(len(rho) - b)])
+
+
+def _window_cut_at_the_end(rho, a, b, op):  # every sample that sees part of its window, cut at the end
+    return np.array([op(rho[k + a : k + b + 1]) for k in range(len(rho) - a)])
+
+
+def _window_always_max(rho, a, b, op):  # F's max for G as well
+    return np.array([np.max(rho[k + a : k + b + 1]) for k in range(len(rho) - b)])
+
+
+register_function(
+    "01.5", "rho of F[a,b] (op = np.max) and of G[a,b] (op = np.min) at every sample, from the child's robustness "
+            "per sample rho and a window of a..b samples",
+    solution=_window_solution, reference=library_window, cases=_window_cases, describe=_describe_window,
+    hint="at sample k the window is the samples k + a to k + b, both included (in Python rho[k + a : k + b + 1]); "
+         "the formula has a value only where the whole window is inside the signal, at k = 0 .. len(rho) - b - 1.",
+    explanation="out[k] = op(rho[k + a : k + b + 1]) for k = 0 .. len(rho) - b - 1, as stl.robustness_trace "
+                "computes it (with a sliding-window maximum in linear time, where this loop takes b - a + 1 "
+                "steps per sample). G is F of the negated child, negated: min(r) = -max(-r).",
+    wrong=(_window_end_excluded, _window_from_now, _window_cut_at_the_end, _window_always_max),
+)
+
+
+def _until_cases() -> list[tuple]:
+    rng = np.random.default_rng(106)
+    # phi1 fails at sample 1, before the window [2, 4] opens: only an until read from t itself sees it
+    rho1 = np.array([1.0, -0.5, 2.0, 2.0, 2.0, 1.5, -1.0, 2.0, 2.0])
+    rho2 = np.array([-3.0, -2.0, -1.0, 0.5, 1.0, -1.0, 2.0, -0.5, 3.0])
+    cases = [(rho1, rho2, 2, 4), (rho1, rho2, 0, 3), (rho1, rho2, 0, 0)]
+    for n, a, b in _windows(rng, 12):
+        cases.append((rng.normal(0.0, 1.0, n).round(2), rng.normal(0.0, 1.0, n).round(2), a, b))
+    return cases
+
+
+def _describe_until(case) -> str:
+    rho1, rho2, a, b = case
+    return (f"U over samples [{a}, {b}] with rho1 = {np.array2string(rho1, precision=2)}, "
+            f"rho2 = {np.array2string(rho2, precision=2)}")
+
+
+def _until_solution(rho1, rho2, a, b):
+    return np.array([max(min(rho2[k + j], rho1[k : k + j + 1].min()) for j in range(a, b + 1))
+                     for k in range(len(rho1) - b)])
+
+
+def _smallest(values) -> float:
+    return float(np.min(values)) if len(values) else np.inf
+
+
+def _until_from_window_start(rho1, rho2, a, b):  # phi1 asked only from t + a, not from t
+    return np.array([max(min(rho2[k + j], _smallest(rho1[k + a : k + j + 1])) for j in range(a, b + 1))
+                     for k in range(len(rho1) - b)])
+
+
+def _until_stlpy(rho1, rho2, a, b):  # stlpy 0.3.0's until: phi1 on [t + a, t' - 1]
+    return np.array([max(min(rho2[k + j], _smallest(rho1[k + a : k + j])) for j in range(a, b + 1))
+                     for k in range(len(rho1) - b)])
+
+
+def _until_only_at_switch(rho1, rho2, a, b):  # phi1 at the switching sample t' only
+    return np.array([max(min(rho2[k + j], rho1[k + j]) for j in range(a, b + 1)) for k in range(len(rho1) - b)])
+
+
+def _until_min_max_swapped(rho1, rho2, a, b):  # the worst switching time instead of the best
+    return np.array([min(min(rho2[k + j], rho1[k : k + j + 1].min()) for j in range(a, b + 1))
+                     for k in range(len(rho1) - b)])
+
+
+register_function(
+    "01.6", "rho of phi1 U[a,b] phi2 at every sample, from the children's robustness per sample rho1, rho2 and a "
+            "window of a..b samples (eq. stl_until)",
+    solution=_until_solution, reference=library_until, cases=_until_cases, describe=_describe_until,
+    hint="for each switching sample k + j (j = a .. b, both included) take min(rho2[k + j], the smallest rho1 "
+         "from sample k itself to k + j, both included), then the max over j; values at k = 0 .. len - b - 1.",
+    explanation="out[k] = max_{j=a..b} min(rho2[k+j], min(rho1[k : k+j+1])): phi1 must hold from t itself up to "
+                "and including the switching time t' (eq. stl_until), which is what stl.robustness computes "
+                "(keeping the running min of rho1 as j grows). stlpy 0.3.0 asks phi1 only on [t + a, t' - 1].",
+    wrong=(_until_from_window_start, _until_stlpy, _until_only_at_switch, _until_min_max_swapped),
 )
