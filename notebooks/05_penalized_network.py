@@ -19,35 +19,23 @@
 # %% [markdown]
 # # 05 · DeepSTLReach: the penalised value network
 #
-# **You will learn** how a network is fitted to an HJ value tube with the paper's loss, what the
-# penalty on false-safe errors does, how a margin $\delta$ certifies the learned set on held-out
+# **You will learn** how a network is fitted to an HJ value tube with the paper's loss (you write the
+# loss yourself, in torch, and check it against the library's), what the penalty on false-safe
+# errors does, how a margin $\delta$ certifies the learned set on held-out
 # states, what the network buys at query time (Table 1) and what it costs in all (its HJ data and its
 # training), and, beyond the paper, how one network can follow the obstacle when it moves.
 #
-# **Reproduces** Table 1 (both rows: hj-reachability against the trained network, timed side by
-# side in this run, with the network's whole cost and its break-even beside them) and the appendix
+# **Reproduces** Table 1 (both rows: hj-reachability's solve, as timed when the tube was solved, against
+# the trained network's queries, timed in this run, with the network's whole cost and its break-even
+# beside them) and the appendix
 # figure "Comparison of BRT between baseline and proposed framework" (HJ zero level in blue, the
 # network's in red dashed) for scenario 1 at $T = 9$ s and scenario 2 at $T = 10$ s, with the
 # metrics of section 3.2.2.
 #
-# **Needs** torch (CPU build) and the HJ tubes (from the cache, or solved here).
-# **Takes** (2 cores) about a minute at `STLREACH_FIDELITY=fast` once the tubes are cached (the
-# networks' weights ship with the package) and 2-3 minutes at `paper`, plus each tube's solve where
-# the cache has none (the report's cold solves: 36 s and 66 s at `fast`; 290 s and 792 s, about 4.8
-# and 13.2 minutes, at `paper`). Training anew costs 1,500 steps per network at
-# `fast` (about a minute each) and 30,000 at `paper` (about 12 minutes each on one PyTorch thread).
-# The obstacle-conditioned family at the end ships too; its HJ button solves one tube (about a minute).
-#
-# The network $\tilde h_\theta(t, x)$: four hidden layers of 128 ReLU units, trained on every grid
-# point at every stored time of the tube with
-# $$\mathcal L(\theta) = \mathbb E\big[(\tilde h_\theta - h)^2\big]
-#   + \lambda\,\mathbb E\big[\mathbf 1_{\{h>0\}} \max(0, \varepsilon - \tilde h_\theta)\big],
-#   \qquad \varepsilon = 0.1,\ \lambda = 0.05 .$$
-# The penalty acts where the spec is infeasible and pushes $\tilde h_\theta \ge \varepsilon$ there: it
-# shrinks the learned feasible set, so the error it fights is *false-safe* ($h \ge 0$, $\tilde h_\theta < 0$).
-# Beyond the paper the regression targets are clipped at 1 (signs kept, so the BRT is unchanged;
-# `stlreach_lite.neural` says why) and a margin $\delta$ is calibrated so that $\{\tilde h_\theta < -\delta\}$
-# has no false-safe point on a held-out sample.
+# **Needs** torch (CPU build) and the HJ tubes of notebook 04 (read from the cache, or solved here).
+# **Takes** about a minute once the tubes are there: the networks' weights ship with the package. Two
+# steps cost more and wait until you ask for them: timing an HJ solve from scratch for Table 1 (a flag
+# in its cell) and the HJ truth for a moved obstacle (a button); each states its cost where it is.
 
 # %%
 import os
@@ -79,11 +67,54 @@ TABLE1 = {"either_or": (10.0, 39.488, 0.038), "intersection": (15.0, 9.153, 0.00
 print("fidelity:", fidelity(), "| cores:", os.cpu_count())
 
 # %% [markdown]
+# ## Build it: the penalised loss
+#
+# The network $\tilde h_\theta(t, x)$ (four hidden layers of 128 ReLU units) is fitted to the dataset
+# $\mathcal D = \{(t_j, x_k, h(t_j, x_k))\}$ of an HJ tube: every grid point at every stored time. Its
+# loss, eq. (loss_function), is
+# $$\mathcal L(\theta) = \underbrace{\mathbb E_{\mathcal D}\big[(\tilde h_\theta - h)^2\big]}_{\text{MSE}}
+#   + \lambda\,\underbrace{\mathbb E_{\mathcal D}\big[\mathbf 1_{\{h>0\}}
+#     \max(0, \varepsilon - \tilde h_\theta)\big]}_{\text{penalty term}},
+#   \qquad \varepsilon = 0.1,\ \lambda = 0.05 .$$
+# In this paper $h < 0$ means *feasible* (the BRT is the set from which the spec can be met), so the
+# dangerous error is **false-safe**: $h \ge 0$ but $\tilde h_\theta < 0$, an infeasible state called
+# feasible. The penalty looks only at infeasible states ($\mathbf 1_{\{h>0\}}$) and costs only while the
+# guess is below $\varepsilon$: it pushes $\tilde h_\theta \ge \varepsilon$ there, a margin on the safe side.
+# (DeepReach, where the paper's network comes from, has the opposite sign: its value is negative on
+# the set to *avoid*, so its conservative penalty acts on the negative side.)
+#
+# On a mini-batch of $n$ points both expectations are means over the batch. One infeasible point
+# below $\varepsilon$ contributes the gradient $\frac1n\big(2(\tilde h_\theta - h) - \lambda\big)$: the MSE
+# pulls the guess toward $h$, the penalty lifts it by a constant $\lambda$. The two balance at
+# $\tilde h_\theta = h + \lambda/2$, and the penalty stops at $\varepsilon$, so a network with room enough
+# settles each infeasible point at
+# $$\tilde h_\theta^\star = \max\big(h,\ \min(h + \lambda/2,\ \varepsilon)\big)$$
+# and each feasible one at $h$ itself (`neural.settled_guess`). The learned feasible set
+# $\{\tilde h_\theta < 0\}$ shrinks: fewer false-safe errors, paid for with more false-unsafe ones, the
+# safe way to be wrong. Beyond the paper the regression targets are clipped at 1 (signs kept, so the
+# BRT is unchanged; `stlreach_lite.neural` says why).
+#
+# **Your turn.** Write the loss as a torch function of one batch. The check runs your function on
+# batches you do not see (of several sizes, with several $\varepsilon$ and $\lambda$) and compares it with
+# `neural.penalised_loss`, the function the library's training minimises.
+
+# %%
+def penalised_loss(h_theta, h, epsilon, lam):
+    """Eq. (loss_function) on one batch. h_theta: the network's guesses, h: the true values (1-D float
+    tensors of one length; h < 0 is feasible); epsilon, lam: numbers (lam is lambda). Return the loss as a
+    scalar tensor: the mean of (h_theta - h)^2 plus lam times the mean of 1{h > 0} max(0, epsilon - h_theta)."""
+    raise NotImplementedError  # your few lines of torch here
+
+
+exercises.check("05.4", penalised_loss)
+
+# %% [markdown]
 # ## The loss on five points
 #
 # Five states with their true values $h$ (two feasible, three not) and a network's guesses
-# $\tilde h_\theta$. The squared error counts every miss alike; the penalty term counts only the
-# infeasible states whose guess is below $\varepsilon$, and its gradient raises exactly those guesses.
+# $\tilde h_\theta$, through the library's loss. A push is $-\partial \mathcal L / \partial \tilde h_\theta$,
+# the direction gradient descent moves a guess (positive: up, toward "infeasible"); the last column
+# is where each guess settles, $\tilde h_\theta^\star$ above.
 
 # %%
 five_h = torch.tensor([-0.30, -0.05, 0.02, 0.08, 0.40])
@@ -92,63 +123,114 @@ LAMBDA, EPSILON = 0.05, 0.1
 loss, mse, penalty_term = neural.penalised_loss(five_guess, five_h, epsilon=EPSILON, penalty=LAMBDA)
 mse_push = -torch.autograd.grad(mse, five_guess, retain_graph=True)[0]  # -dL/dh_theta of each part
 penalty_push = -LAMBDA * torch.autograd.grad(penalty_term, five_guess)[0]
+settles = neural.settled_guess(five_h.numpy(), EPSILON, LAMBDA)
 print(f"loss = MSE {mse.detach().item():.4f} + {LAMBDA} x penalty term {penalty_term.detach().item():.4f} "
       f"= {loss.detach().item():.4f}")
-print("    h  guess  feasible  learned feasible  squared error  MSE push  penalty push  total push")
-for h_i, g_i, m_i, p_i in zip(five_h.tolist(), five_guess.detach().tolist(), mse_push.tolist(), penalty_push.tolist()):
+print("    h  guess  feasible  learned feasible  squared error  MSE push  penalty push  total push  settles at")
+for h_i, g_i, m_i, p_i, s_i in zip(five_h.tolist(), five_guess.detach().tolist(), mse_push.tolist(),
+                                   penalty_push.tolist(), settles):
     print(f"{h_i:5.2f} {g_i:6.2f} {str(h_i < 0):>9} {str(g_i < 0):>17} {(g_i - h_i) ** 2:14.4f} "
-          f"{m_i:9.3f} {p_i:13.3f} {m_i + p_i:11.3f}")
+          f"{m_i:9.3f} {p_i:13.3f} {m_i + p_i:11.3f} {s_i:11.3f}")
 
 # %% [markdown]
-# **Reading the table.** A push is $-\partial \mathcal L / \partial \tilde h_\theta$, the direction
-# gradient descent moves a guess (positive: up, toward "infeasible"). The third state is
-# **false-safe** ($h = 0.02 \ge 0$, guess $-0.03 < 0$): the network would call an infeasible state
-# feasible. The MSE already pushes it up by 0.02, exactly as much as every other state that misses by
-# 0.05 (the first is pushed down, the second and fifth up): it counts every miss alike. The penalty
-# adds $\lambda / 5 = 0.01$, half the MSE's push at the paper's $\lambda = 0.05$. What it changes is
-# *where the fit settles*, not the size of one step: on an infeasible state the MSE alone settles at
-# $\tilde h_\theta = h$, right at the boundary for this one, while with the penalty the per-point loss
-# $(\tilde h_\theta - h)^2 + \lambda \max(0, \varepsilon - \tilde h_\theta)$ is smallest at
-# $\tilde h_\theta = \max\big(h, \min(h + \lambda/2, \varepsilon)\big)$, here $0.045$: a margin on the safe
-# side. The fourth state (at 0.12) is already above $\varepsilon = 0.1$, so the penalty leaves it to the
-# MSE, which pulls it down toward its $h = 0.08$; on feasible states the penalty never acts.
-# Exercise 05.1 asks what a heavier $\lambda$ does.
+# **Reading the table.** The third state is **false-safe** ($h = 0.02 \ge 0$, guess $-0.03 < 0$). The
+# MSE pushes it up exactly as much as every other state that misses by 0.05 (the first is pushed
+# down, the second and fifth up): it counts every miss alike. The penalty adds $\lambda / 5$ (five
+# points in the batch). What it changes is *where the fit settles*, not the size of one step: the MSE
+# alone would settle this state at its $h$, right at the boundary, while with the penalty it settles
+# at $h + \lambda/2$, a margin on the safe side. The fourth state's guess is above $\varepsilon$, where
+# the penalty costs nothing, so only the MSE acts and pulls it down toward its $h$; but below
+# $\varepsilon$ the penalty lifts again, and since $h + \lambda/2 > \varepsilon$ the guess settles at
+# $\varepsilon$ itself (last column), not at $h$. On the feasible states the penalty never acts. Exercise
+# 05.1 asks what a heavier $\lambda$ does.
+
+# %% [markdown]
+# ## The library trains with this loss
+#
+# `neural.train` is the loop behind every network of this lesson: Adam on mini-batches, a cosine
+# learning-rate schedule, and at every step `neural.penalised_loss`, the function your check compared
+# with. On a 1-D toy (a value $h(x) = x - 0.3$ on $[0, 1]$, feasible below $x = 0.3$, the whole dataset
+# in each batch) a small network trained with $\lambda = 0$ follows $h$; with $\lambda = 0.5$ (ten times the
+# paper's, so that the lift shows at this scale) it settles near $\tilde h_\theta^\star$ and its zero
+# crossing moves into the feasible set.
+
+# %%
+toy_x = np.linspace(0.0, 1.0, 201, dtype=np.float32)
+toy_h = toy_x - 0.3
+toy_batch = (torch.from_numpy(2 * toy_x[:, None] - 1), torch.from_numpy(toy_h))  # input scaled to [-1, 1]
+fig_toy, ax = plt.subplots(figsize=(7, 4))
+ax.plot(toy_x, toy_h, color="k", lw=2.5, label="true value $h$ (where $\\lambda = 0$ settles)")
+for lam, color in ((0.0, "tab:orange"), (0.5, "tab:blue")):
+    toy_settings = neural.TrainingSettings(hidden=32, layers=2, steps=300, batch_size=len(toy_x), penalty=lam,
+                                           learning_rate=1e-2).resolved()
+    toy_net = neural.mlp(1, toy_settings)
+    toy_history, toy_seconds = neural.train(toy_net, lambda: toy_batch, toy_settings, "toy", progress=False)
+    with torch.no_grad():
+        fitted = toy_net(toy_batch[0])[:, 0].numpy()
+    zero = float(np.interp(0.0, fitted, toy_x))  # the fit rises with x
+    ax.plot(toy_x, fitted, color=color, ls="--", lw=1.8, label=f"network, $\\lambda = {lam:g}$: feasible below "
+            f"x = {zero:.3f}")
+    print(f"lambda = {lam:g}: {toy_settings.steps} steps in {toy_seconds:.2f} s, final loss "
+          f"{toy_history['loss'][-1]:.2e}, learned zero crossing x = {zero:.3f} (true 0.300)")
+ax.plot(toy_x, neural.settled_guess(toy_h, EPSILON, 0.5), color="tab:blue", ls=":", lw=1.5,
+        label="where $\\lambda = 0.5$ settles: $\\max(h, \\min(h + \\lambda/2, \\varepsilon))$")
+ax.axhline(0.0, color="0.5", lw=0.8)
+ax.axhline(EPSILON, color="0.5", lw=0.8, ls=":")
+ax.annotate("$\\varepsilon$", (0.6, EPSILON), xytext=(4, 0), textcoords="offset points", va="center")
+ax.set_xlim(0.1, 0.6)
+ax.set_ylim(-0.2, 0.3)
+ax.set_xlabel("state $x$ (1-D toy)")
+ax.set_ylabel("value (feasible below 0)")
+ax.legend(loc="upper left", fontsize=8)
+fig_toy.tight_layout()
+plt.show()
+
+# %% [markdown]
+# Where $h$ is just above 0 (infeasible, right of $x = 0.3$) the $\lambda = 0.5$ network lifts its guess
+# toward $\varepsilon$ (dotted), and it cannot jump there at once: the rise starts a little inside the
+# feasible set, so its zero crossing lies left of the true one. That is the conservatism the penalty
+# buys: the learned set is smaller than the true one. At the paper's $\lambda = 0.05$ the lift is
+# $\lambda/2 = 0.025$, a tenth as large, and the same effect shows in the rates of the next sections.
 
 # %% [markdown]
 # ## The baseline: hj-reachability, timed
 #
 # Scenario 1 at $T = 10$ s and scenario 2 at $T = 15$ s: the wall-clock seconds of the whole solve,
-# every MRA stage, run with nothing cached. A tube's cache entry records them when it is solved that
-# way (notebook 04 solves both), so the solve is not repeated; only a tube with no such record is
-# solved again here with the cache off. A process's
-# first solve on a grid includes JAX's compilation (about 20 s of scenario 1's paper-fidelity run;
-# `benchmarks/bench_reach.py` times warm solves).
+# every MRA stage, from scratch (nothing reused). A tube solved that way keeps its seconds with it, so
+# the tubes of notebook 04 usually bring them along. A tube that has none can be timed here: set
+# `TIME_FROM_SCRATCH = True` and run the cell again; it solves that tube once more, every stage, with
+# progress bars (about a minute per tube on 2 cores at this lesson's default grid, many minutes on the
+# paper's). Off, a tube without seconds shows `nan` in Table 1.
 
 # %%
+TIME_FROM_SCRATCH = False  # True: solve again, from scratch, each tube that has no such timing yet
 tubes, hj_seconds = {}, {}
 for name, (T, paper_baseline, _) in TABLE1.items():
     sc = scenarios.get(name)
     tubes[name] = reach.feasible_set(sc, sc.spec(T))
-    if tubes[name].provenance.cold_seconds is None:  # no cold solve on record: time one
-        _, tubes[name] = reach.time_feasible_set(sc, sc.spec(T))
-    hj_seconds[name] = tubes[name].provenance.cold_seconds
-    print(f"{name}, T = {T:g} s: {hj_seconds[name]:.1f} s on grid {tubes[name].provenance.grid.describe()}, "
+    if tubes[name].provenance.cold_seconds is None and TIME_FROM_SCRATCH:
+        tubes[name] = reach.feasible_set(sc, sc.spec(T), use_cache="refresh")  # reads nothing, stores the result
+    seconds = tubes[name].provenance.cold_seconds
+    hj_seconds[name] = np.nan if seconds is None else seconds
+    timing = (f"{seconds:.1f} s from scratch" if seconds is not None else
+              "not timed (set TIME_FROM_SCRATCH = True to solve it again and time it)")
+    print(f"{name}, T = {T:g} s: {timing}, grid {tubes[name].provenance.grid.describe()}, "
           f"{tubes[name].values.size:,} values; paper {paper_baseline} s")
 
 # %% [markdown]
 # ## Training
 #
 # One network per tube, and, for the ablation, the same network without the penalty ($\lambda = 0$) on
-# scenario 1. Training is seeded and deterministic; the weights are stored under a hash of the tube's
-# inputs and every training setting. These three ship with the package at both fidelities (trained by
-# this same code), so the cell below loads them; `neural.fit(tube, use_cache=False)` trains anew
-# (the training time is printed), and any change to the tube or a setting trains too.
+# scenario 1, each trained by `neural.fit` with the loss above. Training is seeded and deterministic,
+# and the three networks' weights ship with the package (trained by this same code), so the cell
+# loads them; each line says where its weights came from and how long their training took.
+# `neural.fit(tube, use_cache=False)` trains anew.
 #
-# At the `fast` fidelity (1,500 steps) half of each batch is drawn from the dataset points whose value
-# is below 0.25, the feasible set and a band around it (`TrainingSettings.focus`, beyond the paper):
-# scenario 1's feasible set is 0.09 % of the fast dataset, and uniform batches of 4,096 points hold
-# about four of its points, too few to learn it in 1,500 steps (near-feasible IoU 0.42 uniform, 0.83
-# focused). The `paper` fidelity samples uniformly, as the paper does, for 30,000 steps.
+# The shorter training (1,500 steps, the first line says which) draws half of each batch from the
+# dataset points whose value is below 0.25, the feasible set and a band around it
+# (`TrainingSettings.focus`, beyond the paper): scenario 1's feasible set is a tiny share of the
+# dataset (printed), so a uniform batch of 4,096 points holds only a few of its points, too few to
+# learn it in 1,500 steps. The paper's 30,000 steps sample uniformly, as the paper does.
 
 # %%
 nets = {name: neural.fit(tube) for name, tube in tubes.items()}
@@ -156,8 +238,9 @@ ablation = neural.fit(tubes["either_or"], neural.TrainingSettings(penalty=0.0))
 WHERE = {"computed": "trained here", "cache": "read from the cache", "shipped": "shipped with the package"}
 for name, net in {**nets, "either_or, lambda = 0": ablation}.items():
     focus = f", {net.settings.focus:.0%} of each batch near the set (beyond the paper)" if net.settings.focus else ""
+    feasible_share = np.mean(net.tube.values[:, net.tube.inside_bounds()] < 0)
     print(f"{name}: {net.settings.steps} steps{focus}, {net.train_seconds:.1f} s of training; "
-          f"weights {WHERE[net.source]}")
+          f"weights {WHERE[net.source]}; feasible share of the dataset {feasible_share:.2%}")
 
 fig_training, axes = plt.subplots(1, 2, figsize=(12, 3.5))
 for ax, (name, net) in zip(axes, nets.items()):
@@ -172,11 +255,11 @@ fig_training.tight_layout()
 plt.show()
 
 # %% [markdown]
-# **Reading it.** The MSE falls by two to three orders of magnitude in the first few hundred steps
-# and then flattens. The penalty term (before $\lambda$) settles near $5 \cdot 10^{-3}$ and stays: some
-# infeasible points keep a guess below $\varepsilon$, where the MSE pulls them toward their own small
-# $h$. Early on it is nearly idle (scenario 1's dip): the untrained network's output lies above
-# $\varepsilon$ almost everywhere.
+# **Reading it.** The MSE falls by orders of magnitude in the first few hundred steps and then
+# flattens. The penalty term (before $\lambda$) levels off and stays above zero: some infeasible points
+# keep a guess below $\varepsilon$, where the MSE pulls them toward their own small $h$ (the third and
+# fourth of the five points above). Early on it is nearly idle (scenario 1's dip): the untrained
+# network's output lies above $\varepsilon$ almost everywhere.
 
 # %% [markdown]
 # ## How good is the learned set?
@@ -185,9 +268,9 @@ plt.show()
 # continuous states and times drawn uniformly ("off-grid"), and drawn around the feasible set
 # ("near feasible": a feasible grid point moved by up to a cell and a time step), because uniform
 # samples hardly ever land in scenario 1's thin set. Rates are per class (false-safe among the truly
-# infeasible points, false-unsafe among the truly feasible) and over all points. Weights read from the
-# package or the cache carry the report measured when they were stored; `net.report(fresh=True)`
-# measures it anew (every dataset point through the network: about 10 s per network at `fast`).
+# infeasible points, false-unsafe among the truly feasible) and over all points. Shipped weights carry
+# the report measured when they were stored; `net.report(fresh=True)` measures it anew (every dataset
+# point through the network: seconds per network).
 
 # %%
 reports = {name: net.report() for name, net in nets.items()}
@@ -201,21 +284,20 @@ for where in ("grid", "near feasible"):
               f"lambda = 0 {ablation_report.metrics[where][key]:.3g}")
 
 # %% [markdown]
-# **Reading the numbers.** Scenario 1's feasible set is thin: 0.09 % of the dataset at the `fast`
-# grid (it is empty after $t = 5$ s, when the 5 s dwell can no longer start, and at rest it is a
-# small patch around $T_2$). Uniform off-grid samples then hold only a handful of feasible states
-# (the "feasible share (truth)" row), so their IoU moves by a whole step with each point; the
-# "near feasible" column (off-grid states and times around the set and its boundary) is the one to
-# read for scenario 1: IoU above 0.8 at both fidelities. On the grid, what remains wrong is mostly
-# false-unsafe (the safe way to be wrong); near the set, off the grid, false-safe states appear
-# along its boundary, where the value crosses zero between grid points. Scenario 2's set is larger
-# and its grid IoU is high (0.87 at `fast`, 0.97 at `paper`), but near the set about half of the
-# truly infeasible states are false-safe (0.49 at `fast`, 0.58 at `paper`). That rate is not a share
-# of the map (on the grid it is $10^{-3}$ or less): the near samples lie within one cell and one time
-# step of a feasible grid point, so their infeasible ones form a band about a cell wide just
-# outside the true boundary. The learned boundary lies a fraction of a cell outside the true one
-# along the set's long edges (the appendix figure below shows where), and so it calls about half of
-# that band feasible. The band is what the margin $\delta$ is there for. The penalty's work shows in
+# **Reading the numbers.** Scenario 1's feasible set is thin (its share of the dataset is printed
+# with the training above): it is empty after $t = 5$ s, when the 5 s dwell can no longer start, and
+# at rest it is a small patch around $T_2$. Uniform off-grid samples then hold only a handful of
+# feasible states (the "feasible share (truth)" row), so their IoU moves by a whole step with each
+# point; the "near feasible" column (off-grid states and times around the set and its boundary) is
+# the one to read for scenario 1. On the grid, what remains wrong is mostly false-unsafe (the safe
+# way to be wrong); near the set, off the grid, false-safe states appear along its boundary, where
+# the value crosses zero between grid points. Scenario 2's set is larger and its grid IoU high, but
+# near the set a large share of the truly infeasible states are false-safe. That rate is not a share
+# of the map (compare the grid's rate, orders of magnitude smaller): the near samples lie within one
+# cell and one time step of a feasible grid point, so their infeasible ones form a band about a cell
+# wide just outside the true boundary. The learned boundary lies a fraction of a cell outside the true
+# one along the set's long edges (the appendix figure below shows where), and so it calls a large part
+# of that band feasible. The band is what the margin $\delta$ is there for. The penalty's work shows in
 # the ablation's lines: without it ($\lambda = 0$) the false-safe rates are higher, on the grid and
 # near the set. The margin $\delta$ turns whatever was learned into a set with no false-safe point on
 # the calibration sample; the scenario bound says how much that sample certifies (Exercise 05.2).
@@ -227,9 +309,8 @@ for where in ("grid", "near feasible"):
 # window of these specs starts at 0 and ends at a fixed distance before $T$, so the $T = 10$ tube at
 # $t = 1$ *is* the $T = 9$ problem (and scenario 2's $T = 15$ tube at $t = 5$ the $T = 10$ one): the
 # networks answer both from their time input. The engine uses the same identity (notebook 04): the
-# HJ lines below are, unless cached from a solve of their own, the longer tubes read at the later
-# time (the line printed says which; the test suite checks that a read tube agrees with a direct
-# solve to $10^{-5}$). What the figure checks is the network.
+# HJ lines below may be the longer tubes read at the later time (the line printed says which). What
+# the figure checks is the network.
 
 # %%
 APPENDIX = {"either_or": (9.0, 1.0), "intersection": (10.0, 5.0)}  # T of the figure, time in the network's tube
@@ -240,7 +321,7 @@ for ax, (name, (T, t_net)) in zip(axes, APPENDIX.items()):
     hj = reach.feasible_set(sc, sc.spec(T))
     hj_slice = hj.slice(vx=0, vy=0)
     net_slice = nets[name].slice(t_net, points=201, vx=0, vy=0)
-    plotting.draw_map(sc, ax, labels=False)
+    plotting.draw_map(sc, ax, labels=True)
     plotting.draw_zero_level(ax, hj_slice, colors="tab:blue", label=f"HJ, T = {T:g} s")
     plotting.draw_zero_level(ax, net_slice, colors="tab:red", linestyles="--", label="network")
     # false-safe on the figure's plane: the network says feasible where the HJ tube does not
@@ -275,12 +356,12 @@ plt.show()
 fig, axes = plt.subplots(1, 2, figsize=(10, 6), gridspec_kw={"width_ratios": [1.5, 0.5]})
 for ax, (name, tube) in zip(axes, tubes.items()):
     paper_net = neural.pretrained(name)
-    plotting.draw_map(scenarios.get(name), ax, labels=False)
+    plotting.draw_map(scenarios.get(name), ax, labels=True)
     plotting.draw_zero_level(ax, tube.slice(0.0, vx=0, vy=0), colors="tab:blue",
                              label=f"HJ ({fidelity()} fidelity)")
     plotting.draw_zero_level(ax, paper_net.slice(0.0, points=201, vx=0, vy=0), colors="tab:green",
                              linestyles=":", label=f"network trained at paper fidelity (delta {paper_net.delta:.3f})")
-    ax.legend(loc="lower right", fontsize=8)
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.1), fontsize=8)  # below the map: covers nothing
     ax.set_title(f"{scenarios.get(name).title}, T = {TABLE1[name][0]:g} s, t = 0, at rest")
 fig.tight_layout()
 plt.show()
@@ -323,13 +404,13 @@ print(f"ours: {os.cpu_count()} CPU cores ({neural.device()}, {torch.get_num_thre
       "the paper's: an AMD Ryzen 7 8845HS with an RTX 4050 GPU")
 
 # %% [markdown]
-# **Reading it.** At the fast fidelity query (a) is a few hundred times faster than the solve (the
-# paper: about 1,000), (b) tens of times and (c) about a hundred thousand times. But the table
-# compares a network *query* with an HJ *solve*, and the network exists only after an HJ solve (its
-# dataset is the tube) and its training. The next cell adds the network's **whole cost**, the tube's
-# solve plus the training, and the break-even (`query_cost.whole_cost`): after how many queries the
-# network has paid for itself against solving HJ anew for each query, the comparison Table 1's ratio
-# makes.
+# **Reading it.** The ratios printed above are how many times faster each query is than the solve (the
+# paper reports about 1,000 for its query). Query (c), one state, wins by the most, the whole grid (b)
+# by the least. But the table compares a network *query* with an HJ *solve*, and the network exists
+# only after an HJ solve (its dataset is the tube) and its training. The next cell adds the network's
+# **whole cost**, the tube's solve plus the training, and the break-even (`query_cost.whole_cost`):
+# after how many queries the network has paid for itself against solving HJ anew for each query, the
+# comparison Table 1's ratio makes.
 
 # %%
 costs = {}
@@ -349,8 +430,8 @@ for name, net in nets.items():
 # %% [markdown]
 # The training seconds are the ones recorded with the weights: for weights shipped with the package
 # (the line says where they come from) that is the training that produced them, on the maintainers'
-# machine, not a time of this run. Every kind of query breaks even after two or three queries (at
-# the fast fidelity), since one query costs a small part of a solve: from then on the network is cheaper *if each query
+# machine, not a time of this run. Every kind of query breaks even after the few queries printed,
+# since one query costs a small part of a solve: from then on the network is cheaper *if each query
 # would otherwise need its own HJ solve*. For one query it never pays, and for any number of
 # queries of an unchanged map it never does either: the tube it was trained on already answers every
 # state at every time (by interpolation, `tube.value`), and the network's cost includes that tube's
@@ -362,16 +443,16 @@ for name, net in nets.items():
 # ## Move the slice
 #
 # The network's BRT (red, dashed) redraws for any time and velocity of the slice; the HJ tube's zero
-# level (blue) is interpolated at the same point. A redraw takes about 0.2 s (two contours, the
-# network on 151^2 states; the time is printed below the direct call), so the sliders redraw when
-# released.
+# level (blue) is interpolated at the same point. A redraw takes a fraction of a second (two
+# contours, the network on 151^2 states; the time is printed below the direct call), so the sliders
+# redraw when released.
 
 # %%
 def compare(name="either_or", t=0.0, vx=0.0, vy=0.0):
     sc, net, tube = scenarios.get(name), nets[name], tubes[name]
     t = min(t, float(tube.times[-1]))
     fig, ax = plt.subplots(figsize=(6, 6))
-    plotting.draw_map(sc, ax, labels=False)
+    plotting.draw_map(sc, ax, labels=True)
     plotting.draw_zero_level(ax, tube.slice(t, vx=vx, vy=vy), colors="tab:blue", label="HJ")
     plotting.draw_zero_level(ax, net.slice(t, points=151, vx=vx, vy=vy), colors="tab:red", linestyles="--",
                              label="network")
@@ -415,8 +496,8 @@ assert np.isfinite(checked.values).all()
 # times off the grid.
 #
 # A monitor asks at the time of its sample, and the slider below at $t = 0$, so one margin averaged
-# over uniform times is not enough: at $t = 0$, where the sets are widest, it let through 20 times the
-# false-safe rate it promised on average. The family has two margins per bin of time ($t = 0$ alone,
+# over uniform times is not enough: at $t = 0$, where the sets are widest, such a margin lets through
+# many times the false-safe rate it promises on average. The family has two margins per bin of time ($t = 0$ alone,
 # then 8 intervals of $(0, T]$): below $-\delta(t)$ its value certifies *feasible*, above
 # $\delta_u(t)$ *infeasible*. Each is the smallest margin that leaves at most $k$ of $N$ calibration
 # samples wrong, with $k$ so small that a true rate above $10^{-3}$ would show more than $k$ wrong
@@ -425,11 +506,8 @@ assert np.isfinite(checked.values).all()
 # margin's class (the rare feasible ones too, `set_metrics.class_samples`), at times uniform in the
 # bin, at the 4 calibration offsets; all 18 margins hold together with confidence $1 - 10^{-6}$.
 # Whether the rate carries over to other offsets is measured: the report's last line gives both rates
-# per bin at the 10 test offsets.
-#
-# The family's tubes are always solved on the fast grid (the paper grid would take about 8 minutes
-# per tube); its weights ship with the package, so this loads in a second (`report(fresh=True)`
-# re-solves the 10 test tubes, 5-10 minutes).
+# per bin at the 10 test offsets. The family's weights ship with the package, so the cell loads it in
+# a second.
 
 # %%
 sc1 = scenarios.get("either_or")
@@ -440,9 +518,9 @@ print(family.report())
 
 # %% [markdown]
 # Drag $O$ with the two sliders: the learned feasible set at rest at $t = 0$ (light blue) and its
-# certified part (dark blue) follow it, redrawn from the network alone. The button solves the HJ tube
-# for the current offset (half a minute to a minute on 2 cores, then cached) and draws its zero level
-# (black) over both.
+# certified part (dark blue) follow it, redrawn from the network alone. The button below the picture
+# solves the HJ tube for the current offset and draws its zero level over both: one HJ solve, about a
+# minute on 2 cores with a progress bar (a second once that offset's tube is cached).
 
 # %%
 view = widgets.MovingRegionView(sc1, family, t=0.0)
@@ -454,18 +532,29 @@ for dx, dy in np.random.default_rng(0).uniform(-2, 2, size=(20, 2)):  # what a s
 redraw_ms = 1e3 * np.array(view.seconds[1:])
 print(f"{len(redraw_ms)} moves: redraw median {np.median(redraw_ms):.0f} ms, max {redraw_ms.max():.0f} ms "
       f"({view.points}^2 network queries and the picture; {os.cpu_count()} cores)")
-fig_truth = view.truth_figure(0.0, -1.5)  # the button's function, called directly once: O 1.5 m lower
-plt.show()
 
 # %% [markdown]
-# With $O$ 1.5 m lower, the HJ zero level of a fresh solve (black) and the family's learned set
-# (blue) are drawn over the moved map: the network was never trained at this offset, and the
-# certified part (dashed) is the set it vouches for with the margin. The learned line hugs the HJ
-# line; the certified set lies well inside both, a metre and more in places, because at $t = 0$ the
-# safe margin is the largest of its bins (0.22, printed above, against 0.05 from 7.5 s on): the
-# price of a promise that holds at the time the slider draws. (From 12.5 s on the margins are 0: no
-# state can still meet the dwell then, the network says so everywhere, and there is no feasible
-# state for the unsafe margin to be calibrated on.)
+# The button's figure for $O$ 1.5 m lower, drawn here when its HJ tube is cached; otherwise set
+# `SOLVE_HJ_TRUTH = True` (one HJ solve, about a minute on 2 cores, with a progress bar) or press the
+# button above at that offset.
+
+# %%
+SOLVE_HJ_TRUTH = False  # True: solve the HJ tube for O 1.5 m lower if it is not cached (about a minute)
+if SOLVE_HJ_TRUTH or view.truth_cached(0.0, -1.5):
+    fig_truth = view.truth_figure(0.0, -1.5)  # the button's function, called directly
+    plt.show()
+else:
+    print("not cached: set SOLVE_HJ_TRUTH = True, or move O to dy = -1.5 and press the button")
+
+# %% [markdown]
+# With $O$ 1.5 m lower, the HJ zero level of a fresh solve (black) and the family's learned set (blue,
+# filled) are drawn over the moved map: the network was never trained at this offset, and the certified
+# part (dashed) is the set it vouches for with the margin. The learned line hugs the HJ line; the
+# certified set lies well inside both, a metre and more in places, because at $t = 0$ the safe margin
+# is the largest of its bins (the margins are printed with the family above): the price of a promise
+# that holds at the time the slider draws. (The last bins' margins are 0: no state can still meet the
+# dwell then, the network says so everywhere, and there is no feasible state for the unsafe margin to
+# be calibrated on.)
 
 # %% [markdown]
 # ## Exercises
@@ -512,8 +601,8 @@ exercises.check("05.3", answer)
 
 # %% [markdown]
 # **Going further** (no check: each costs a training). Train the scenario-1 network with
-# `neural.fit(tubes["either_or"], neural.TrainingSettings(penalty=0.5))` (about a minute at the fast
-# fidelity) and compare its `report()` with the one above: did the rates move as Exercise 05.1
+# `neural.fit(tubes["either_or"], neural.TrainingSettings(penalty=0.5))` (about a minute with the
+# shorter training) and compare its `report()` with the one above: did the rates move as Exercise 05.1
 # predicts, and did $\delta$? Time `net1.value` on one state and on 10,000 states with `%timeit`:
 # why does one state cost so much more per state?
 
@@ -521,14 +610,16 @@ exercises.check("05.3", answer)
 # ## Summary
 #
 # - DeepSTLReach fits a network $\tilde h_\theta(t, x)$ to an HJ tube with the MSE plus a one-sided
-#   penalty that lifts the guesses on infeasible states up to $\varepsilon$: the fit settles at
-#   $\max(h, \min(h + \lambda/2, \varepsilon))$ there, a margin against false-safe errors.
+#   penalty that lifts the guesses on infeasible states ($h > 0$ in this paper) up to $\varepsilon$: the
+#   fit settles at $\max(h, \min(h + \lambda/2, \varepsilon))$ there, a margin against false-safe errors.
+#   Both terms are means over the batch, and $\lambda$ weighs the penalty alone; the sign is the
+#   opposite of DeepReach's, whose value is negative on the set to avoid.
 # - The learned set is judged per class (false-safe among the infeasible, false-unsafe among the
 #   feasible), on and off the grid; a thin set must be measured where it is ("near feasible").
 # - A margin $\delta$ calibrated on $N$ held-out samples certifies a false-safe probability of at most
 #   $\ln(1/\beta)/N$ with confidence $1 - \beta$, against the grid tube.
-# - Queries (a) and (c) are hundreds of times faster than a solve or more, (b) tens to a few hundred
-#   times; but the network costs the solve plus its training: it pays only when each query would
+# - A query is many times faster than a solve (Table 1's ratios, (c) the most, (b) the least); but
+#   the network costs the solve plus its training: it pays only when each query would
 #   otherwise need a new HJ solve, never for queries of the map whose tube it was trained on.
 # - Conditioning on the obstacle's offset lets one network follow a moving obstacle, with its own
 #   calibrated margin.
@@ -550,8 +641,26 @@ exercises.check("05.3", answer)
 # ## Reproduce the paper
 #
 # Table 1 (both rows, and the network's whole cost beside them), the learned sets' metrics of section
-# 3.2.2 with the ablation, and the appendix figure's false-safe counts; the figures are saved; the
+# 3.2.2 with the ablation, and the appendix figure's false-safe counts go to the report
+# (`paper_figures/REPORT.md`, one row each, at the fidelity of this run); the figures are saved; the
 # asserts check the learned sets' quality and the margin's guarantee on its calibration sample.
+#
+# **Fidelities.** `STLREACH_FIDELITY=fast` (the default, and the test suite's) trains 1,500 steps per
+# network with focused batches on the coarse grid; `paper` trains 30,000 uniform steps on the
+# 45 x 45 x 25 x 25 grid (about 12 minutes per network on one PyTorch thread, were the shipped weights
+# not there). Focused batches were chosen at `fast` by measurement: scenario 1's near-feasible IoU was
+# 0.42 with uniform batches against 0.83 focused. Both fidelities' networks ship with the package
+# (`python -m stlreach_lite ship-networks` trains and stores them anew), so a run trains nothing
+# unless a tube or a setting changes. The obstacle-conditioned family is always trained on the fast
+# grid (a paper-grid tube would take about 8 minutes, and the family needs about twenty);
+# `family.report(fresh=True)` re-solves its 10 test tubes (5-10 minutes).
+#
+# **Table 1's baseline.** A tube's cache entry keeps the seconds of its solve when nothing was reused
+# (every MRA stage, the first solve on a grid including JAX's compilation: about 20 s of scenario 1's
+# paper-grid run; `benchmarks/bench_reach.py` times warm solves). `TIME_FROM_SCRATCH = True` solves a
+# tube that has no such record once more (36 s and 66 s at `fast`, 290 s and 792 s at `paper` in the
+# maintainers' runs); off, its row says "not timed". A tube read from a longer one (the appendix
+# figure's) agrees with a direct solve to $10^{-5}$ (the test suite checks it).
 
 # %%
 report.save_figure(fig_training, "05_training_curves")
@@ -559,8 +668,9 @@ report.save_figure(fig_appendix, "appendix_brt_hj_vs_network")
 for name, r in reports.items():
     T, paper_baseline, paper_proposed = TABLE1[name]
     q = rows[name]
+    timed = f"{hj_seconds[name]:.1f}" if np.isfinite(hj_seconds[name]) else "not timed (TIME_FROM_SCRATCH off)"
     report.add_row(NOTEBOOK, "Table 1, Baseline", f"hj-reachability seconds, {name} T = {T:g} s", f"{paper_baseline}",
-                   f"{hj_seconds[name]:.1f}",
+                   timed,
                    f"{os.cpu_count()} CPU cores, grid {tubes[name].provenance.grid.describe()}, "
                    "one solve with nothing cached, every MRA stage; paper: RTX 4050 GPU, grid not stated")
     report.add_row(NOTEBOOK, "Table 1, Proposed", f"network seconds, {name}: (a) 201^2 slice / (b) grid / (c) state",
