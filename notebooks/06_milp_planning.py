@@ -21,7 +21,10 @@
 #
 # **You will learn**
 # - how an STL spec becomes a mixed-integer linear program (section 3.3.1, eqs. (mpc1)-(mpc3)) whose
-#   optimum is the plan of largest robustness $\rho$;
+#   optimum is the plan of largest robustness $\rho$: the big-$M$ rows of a predicate, of *and* and
+#   *or*, and of the temporal operators, how $M$ is chosen, and what branch and bound does with them;
+# - to write those rows yourself for "$p$ in box $A$ or in box $B$" and solve them with
+#   `scipy.optimize.milp`, checked against the library's encoding;
 # - why a plan checked only at its samples can cut through a wall between them, and how the
 #   encoding here keeps the continuous path out;
 # - how the BRT of notebook 04 predicts which initial states the planner and the controller can
@@ -30,45 +33,20 @@
 #
 # **Reproduces** the global planner of section 3.3.1 (eqs. (mpc1)-(mpc3)), the Monte Carlo of
 # Fig. 1 centre (initial states planned by the MILP and executed by the MPC over the $T = 8$ s BRT;
-# $T = 10$ s at the fast fidelity, which says so where it runs)
-# and the executed trajectories of Figs. 2 and 3 right.
+# the cell says which horizon it checks) and the executed trajectories of Figs. 2 and 3 right.
 #
-# **Needs** highspy (HiGHS; Gurobi is optional), casadi for the MPC of notebook 07 that executes each
-# plan, and the tubes of notebook 04 (from the cache, or solved again). **Takes** about a minute at
-# `STLREACH_FIDELITY=fast` (60 s measured under nbmake on 2 cores) and about 5 minutes at `paper`,
-# once the tubes are cached (MILP answers are cached too, keyed by every input; the reference plans,
-# among them the door puzzle's 1-2 minutes of HiGHS, ship with the package:
-# `python -m stlreach_lite ship-plans` solves them anew).
-#
-# **The encoding.** Each predicate $\pi = (a^\top x \le b)$ at step $k$ gets a binary $z$ with two
-# rows, $a^\top x_k + \rho - M(1 - z) \le b$ and $a^\top x_k + \rho + Mz \ge b$ (one ranged row in the
-# printout below): $z = 1$ forces the margin $b - a^\top x_k \ge \rho$, and $z = 0$ forces it $\le
-# \rho$. The paper writes the first row as $a^\top x - M(1 - z + \rho) \le b$, with $\rho$ inside the
-# big-$M$ term; there $z = 1$ forces only $b - a^\top x \ge -M\rho$, no margin at all for $\rho \ge
-# 0$, so the rows here put $\rho$ outside it, which is what the paper's text says $z$ means. The
-# keep-out rows between samples (below) keep only the first row: their $z$ has to imply the margin,
-# never to report its absence, since negations are pushed down to the predicates before encoding and
-# the optimum maximises $\rho$. And, or, $\Diamond$, $\Box$ and $\mathcal U$ combine the $z$ of their
-# children with linear rows (`stlreach_lite.milp`'s docstring). The dynamics are the exact
-# zero-order-hold discretisation of $\dot p = v$, $\dot v = u$ at $\Delta t$ (the paper's $A = [[I,
-# I], [0, I]]$ is stlpy's Euler model at $\Delta t = 1$, available as `model="euler"`). The objective
-# maximises $\rho$ subject to $\rho \ge 0$.
-#
-# **Two additions to the paper's encoding** (on by default; `between_samples=False, brake_inside=False`
-# is the paper's). A keep-out region holds on the whole segment between two samples: both samples lie
-# beyond one separating line of the box (a face, or the diagonal through a corner) by $\rho$ plus a
-# bend margin: $a_{\max}\Delta t^2/8$ for a face, the most a held input bends one coordinate of the
-# path away from the chord, and $\sum_i |n_i|\, a_{\max}\Delta t^2/8 = \sqrt 2\, a_{\max}\Delta t^2/8$
-# for a corner's diagonal with unit normal $n$ (both coordinates bend). And every planned
-# state can still brake to rest inside the map (the MPC's terminal set), through linear chords of the
-# braking distance $v^2 / 2a_{\max}$.
+# **Needs** highspy (HiGHS; Gurobi is optional) and scipy, casadi for the MPC of notebook 07 that
+# executes each plan, and the tubes of notebook 04. **Takes** about a minute once the tubes are there
+# (the reference plans ship with the package).
 
 # %%
 import matplotlib.pyplot as plt
 import numpy as np
 from scipy import ndimage
+from scipy.optimize import Bounds, LinearConstraint
+from scipy.optimize import milp as scipy_milp
 
-from stlreach_lite import exercises, milp, montecarlo, mpc, plotting, reach, report, scenarios, stl
+from stlreach_lite import branch_and_bound, exercises, milp, montecarlo, mpc, plotting, reach, report, scenarios, stl
 from stlreach_lite.config import by_fidelity
 
 NOTEBOOK = "06_milp_planning"
@@ -85,7 +63,167 @@ def draw_plan(ax, plan, **style):
 
 
 # %% [markdown]
-# ## A small spec, encoded by hand
+# ## From STL to rows: predicates, *and*, *or*, and time
+#
+# A plan is $N$ steps of states $x_0, \dots, x_N$ and inputs $u_0, \dots, u_{N-1}$ linked by the linear
+# dynamics, and eqs. (mpc1)-(mpc3) ask that the spec's robustness $\rho$ be at least 0. Maximising
+# $\rho$ makes a linear programme once every part of the spec is written as linear rows; the *choice*
+# of which target, which step, which side of an obstacle is what the binaries carry.
+#
+# **A predicate.** $\pi = (a^\top x \le b)$ at step $k$ gets one binary $z \in \{0, 1\}$ ("$\pi$ holds
+# with margin $\rho$") and two rows
+# $$a^\top x_k + \rho - M(1 - z) \le b, \qquad a^\top x_k + \rho + M z \ge b .$$
+# With $z = 1$ the first is $b - a^\top x_k \ge \rho$, the margin; with $z = 0$ it asks nothing, as long
+# as $M$ is large enough (below). The second, with $z = 0$, says the margin is at most $\rho$, so that $z$
+# is also false when the margin is short (the library writes both as one ranged row,
+# $b \le a^\top x_k + \rho + Mz \le b + M$). The paper prints the first row as
+# $a^\top x - M(1 - z + \rho) \le b$, with $\rho$ inside the big-$M$ term; there $z = 1$ forces only
+# $b - a^\top x \ge -M\rho$, no margin at all for $\rho \ge 0$, so the rows here put $\rho$ outside it,
+# which is what the paper's text says $z$ means.
+#
+# **How $M$ is chosen.** A row with $z$ at 0 must never bind: $M$ has to be at least the largest
+# value $a^\top x_k + \rho - b$ can take over everything the variables may be (the state bounds, and
+# $\rho$'s own bounds). The library computes it per predicate from the state box
+# (`Encoder.big_m`), not a fixed 1000. **Too small**, and a predicate that is switched off still cuts
+# states away: the planner misses plans that exist, or reports a smaller $\rho$ than the best. **Too
+# large** is correct on paper but weak in practice: the LP relaxation (the same rows with
+# $0 \le z \le 1$) lets a fractional $z = 1 - \epsilon$ relax a row by $M\epsilon$, so its bound on $\rho$ is
+# loose and the solver explores more nodes; and a solver's integrality tolerance (about $10^{-6}$)
+# times a huge $M$ becomes real slack in the rows.
+#
+# **A box** is a conjunction: "$p$ in $A$" is its four half-planes
+# $-p_x \le -x_{\min}$, $p_x \le x_{\max}$, $-p_y \le -y_{\min}$, $p_y \le y_{\max}$ together. **And**
+# over children $z_1, \dots, z_n$ gets $z \le z_i$ for every $i$ and $z \ge \sum_i z_i - (n - 1)$; **or**
+# gets $z \ge z_i$ for every $i$ and $z \le \sum_i z_i$. These new $z$ can be continuous in $[0, 1]$: the
+# rows force them to 0 or 1 whenever the predicates' binaries are. (A compact variant for one box:
+# its four rows share one binary, $M(1 - z_A)$ in each; and "$A$ or $B$" at the top of a spec is then
+# simply $z_A + z_B \ge 1$. That is what you write below.)
+#
+# **Time.** Every subformula is encoded once per step. $\Diamond_{[a,b]}\varphi$ at step $k$ is the *or*
+# of $\varphi$'s $z$ at steps $k + a/\Delta t, \dots, k + b/\Delta t$, and $\Box_{[a,b]}\varphi$ their
+# *and*; $\varphi_1 \mathcal U_{[a,b]} \varphi_2$ is the *or* over the switching step $j$ of ($\varphi_2$ at
+# $j$ *and* $\varphi_1$ at every step from $k$ to $j$), the running *and* shared between switching steps.
+# Negations are pushed down to the predicates first (a negated predicate is the predicate with $-a$,
+# $-b$). The whole spec's $z$ at step 0 is fixed to 1, and the objective maximises $\rho$ (subject to
+# $\rho \ge 0$, eq. (mpc3)): the margin every predicate the plan relies on keeps.
+
+# %% [markdown]
+# ## What the solver does: branch and bound
+#
+# HiGHS (and Gurobi) solve such a programme by **branch and bound**. Drop integrality and solve the
+# LP relaxation: its optimum bounds every integral plan from above. If a binary is fractional there,
+# split the problem in two, $z \le 0$ and $z \ge 1$ (every integral point is in one of them, the
+# fractional optimum in neither), and solve each relaxation. A node whose solution is integral is a
+# plan, the best so far the **incumbent**; a node whose relaxation is no better than the incumbent is
+# **pruned by bound**: nothing below it can win. The search ends when no open node's bound exceeds the
+# incumbent (the solver's reported gap is the distance between the two).
+#
+# The smallest example: a point $x \in [0, 10]$ that must lie in $A = [1, 3]$ or in $B = [6, 7]$, with one
+# binary $z$ ($z = 1$: in $A$; $z = 0$: in $B$), and the objective $x + 3z$ (a reward for $A$). Each box's
+# two rows get their own $M$, the least that keeps them idle over $[0, 10]$, and, for comparison, $M = 100$
+# for all. `branch_and_bound.solve` is a few dozen lines of LP relaxations with `scipy.optimize.linprog`;
+# its answer is checked against `scipy.optimize.milp` (HiGHS).
+
+# %%
+def one_box_rows(tight: bool):
+    """Rows a.(x, z) <= b of "x in [1, 3] if z = 1, x in [6, 7] if z = 0" on x in [0, 10]."""
+    rows, upper = [], []
+    for a, b, on_when_one in ((-1, -1, True), (1, 3, True), (-1, -6, False), (1, 7, False)):
+        big_m = max(a * 0.0 - b, a * 10.0 - b) if tight else 100.0  # the row's largest excess over [0, 10]
+        rows.append([a, big_m if on_when_one else -big_m])  # a x <= b + M (1 - z), or a x <= b + M z
+        upper.append(b + big_m if on_when_one else b)
+    return np.array(rows, float), np.array(upper, float)
+
+
+reward, box = np.array([1.0, 3.0]), [(0.0, 10.0), (0.0, 1.0)]
+searches = {}
+for tight in (True, False):
+    rows_bb, upper_bb = one_box_rows(tight)
+    searches[tight] = branch_and_bound.solve(reward, rows_bb, upper_bb, box, integers=[1], names=["x", "z"])
+    check = scipy_milp(-reward, constraints=LinearConstraint(rows_bb, -np.inf, upper_bb), integrality=[0, 1],
+                       bounds=Bounds(*np.array(box).T))
+    root = searches[tight].nodes[0]
+    print(f"{'tight M' if tight else 'M = 100'}: root LP bound {root.value:.2f} at (x, z) = {root.x.round(2)}, "
+          f"{len(searches[tight].nodes)} nodes, optimum {searches[tight].value:.2f} at {searches[tight].x.round(2)}; "
+          f"scipy.optimize.milp: {-check.fun:.2f} at {check.x.round(2)}")
+
+fig_bb, (ax_plane, ax_tight, ax_loose) = plt.subplots(1, 3, figsize=(15, 4.4),
+                                                      gridspec_kw={"width_ratios": [1.5, 1, 1]})
+branch_and_bound.draw_relaxation(ax_plane, *one_box_rows(True), box, color="tab:blue", alpha=0.3)
+branch_and_bound.draw_relaxation(ax_plane, *one_box_rows(False), box, color="tab:orange", fill=False)
+for tight, color in ((True, "tab:blue"), (False, "tab:orange")):
+    root = searches[tight].nodes[0]
+    ax_plane.plot(*root.x, "o", color=color, ms=8, mec="k")
+    ax_plane.annotate(f"root LP optimum, {'tight M' if tight else 'M = 100'}: {root.value:.2f}", root.x,
+                      xytext=(-10, -16 if tight else 10), textcoords="offset points", ha="right", fontsize=8)
+ax_plane.plot([1, 3], [1, 1], color="k", lw=5, solid_capstyle="butt", label="integral: $z = 1$, $x$ in A")
+ax_plane.plot([6, 7], [0, 0], color="tab:green", lw=5, solid_capstyle="butt", label="integral: $z = 0$, $x$ in B")
+ax_plane.plot(*searches[True].x, "*", color="gold", ms=16, mec="k", label=f"optimum {searches[True].value:.0f}")
+ax_plane.plot([], [], "s", color="tab:blue", alpha=0.3, ms=10, label="LP relaxation, tight M")
+ax_plane.plot([], [], color="tab:orange", ls="--", label="LP relaxation, M = 100 (its edge)")
+ax_plane.set_xlabel("x [m]")
+ax_plane.set_ylabel("z (relaxed to [0, 1])")
+ax_plane.set_xlim(-0.3, 10.4)
+ax_plane.set_ylim(-0.08, 1.1)
+ax_plane.legend(loc="upper left", bbox_to_anchor=(0.0, -0.16), ncol=2, fontsize=8, frameon=False)
+ax_plane.set_title("max x + 3z: x in [1, 3] (z = 1) or in [6, 7] (z = 0)", fontsize=10)
+for ax, tight in ((ax_tight, True), (ax_loose, False)):
+    branch_and_bound.draw_tree(ax, searches[tight], ["x", "z"])
+    ax.set_title(f"branch and bound, {'tight M' if tight else 'M = 100'}", fontsize=10)
+fig_bb.tight_layout()
+plt.show()
+
+# %% [markdown]
+# **Reading it.** The integral plans are the two thick segments; the relaxation (shaded) is every
+# $(x, z)$ the rows allow with $z$ fractional, and its optimum lies between the segments. With the tight
+# $M$ the root's bound is close to the true optimum and the branch toward it ($z \le 0$, the nearer
+# integer) is taken first: it finds the optimum at once, and the other branch's LP cannot beat it
+# (pruned by bound). With $M = 100$ the relaxation reaches far beyond (its edge dashed), the root
+# bound lies far above every plan, and its fractional $z$ points to the worse branch first, whose plan
+# is then beaten. Here both searches solve three LPs; in a plan with hundreds of binaries a weak bound
+# prunes little and the tree grows. Both end at the optimum `scipy.optimize.milp` finds: a large $M$
+# costs time (and, huge, numerical trouble), a small one costs correctness.
+
+# %% [markdown]
+# ## Build it: "p in A or p in B"
+#
+# One point $p = (p_x, p_y)$, free in a box `reachable` (the positions one step of the dynamics can
+# reach, say), and two boxes $A$ and $B$. Find the largest margin $\rho$ with which $p$ can lie in $A$ or
+# in $B$: the robustness of the best point, positive inside a box (its distance to the nearest face),
+# negative when neither box can be reached (minus the distance to the nearer one). Write it as a
+# MILP over $(p_x, p_y, \rho, z_A, z_B)$ with `scipy.optimize.milp`: each box's four face rows with
+# its binary and a big-$M$ you choose from the bounds, the *or* row, and $\rho$ maximised. The check
+# compares your $\rho$ with the library's encoding of `A | B` (`milp_encoding.Encoder`, one binary per
+# face and the *and* / *or* rows above, solved by HiGHS) on cases you do not see.
+
+# %%
+def best_margin_either(box_a, box_b, reachable):
+    """box_a, box_b, reachable: boxes as (xmin, xmax, ymin, ymax) in metres. Return the largest rho (a float)
+    such that some p in `reachable` lies in A with margin rho or in B with margin rho: maximise rho subject to
+    a.p + rho - M (1 - z_box) <= b for each face a.p <= b of each box, z_A + z_B >= 1, z binary."""
+    raise NotImplementedError  # your rows and one call of scipy.optimize.milp here
+
+
+exercises.check("06.4", best_margin_either)
+
+# %% [markdown]
+# ## Two additions to the paper's encoding
+#
+# Both are on by default (`between_samples=False, brake_inside=False` is the paper's encoding). A
+# keep-out region holds on the whole segment between two samples: both samples lie beyond one
+# separating line of the box (a face, or the diagonal through a corner) by $\rho$ plus a bend margin:
+# $a_{\max}\Delta t^2/8$ for a face, the most a held input bends one coordinate of the path away from
+# the chord, and $\sum_i |n_i|\, a_{\max}\Delta t^2/8 = \sqrt 2\, a_{\max}\Delta t^2/8$ for a corner's
+# diagonal with unit normal $n$ (both coordinates bend). These keep-out rows keep only the first
+# predicate row ($z = 1$ implies the margin): their $z$ has to imply the margin, never to report its
+# absence, since negations are pushed down to the predicates and the optimum maximises $\rho$. And
+# every planned state can still brake to rest inside the map (the MPC's terminal set), through linear
+# chords of the braking distance $v^2 / 2a_{\max}$. The dynamics are the exact zero-order-hold
+# discretisation of $\dot p = v$, $\dot v = u$ at $\Delta t$ (the paper's $A = [[I, I], [0, I]]$ is
+# stlpy's Euler model at $\Delta t = 1$, available as `model="euler"`).
+
+# %% [markdown]
+# ## A small spec: the library's rows
 #
 # Three predicates over two steps of $\Delta t = 1$ s in free space ($|v_i| \le 1$, $|u_i| \le 0.5$):
 # reach $p_x \ge 2$, keep $v_x \le 0.8$, and reach $p_y \le 1$, from $(p_x, p_y, v_x, v_y) = (1, 1.5,
@@ -112,11 +250,12 @@ for label, conjunct in zip(small_spec.split(" & "), stl.parse(small_spec, free.r
 # other through the first input $u_0$: $v_{x,1} = 0.5 + u_0$ and $p_{x,2} = 2 + 1.5u_0 + 0.5u_1$ (with
 # $u_1 \le 0$, since $v_{x,2}$ has the same limit as $v_{x,1}$), so a faster start reaches further but
 # eats the speed limit's margin: $\rho \le 0.3 - u_0$ and $\rho \le 1.5u_0$ meet at $u_0 = 0.12$,
-# $\rho = 0.18$. The third predicate, $p_y \le 1$, has slack (its margin, 0.27, exceeds $\rho$): any $p_{y,2}$ up to
-# $1 - \rho$ that the inputs reach is as good, and the solver returns one of them. A margin equal to
+# $\rho = 0.18$. The third predicate, $p_y \le 1$, has slack (its printed margin exceeds $\rho$): any
+# $p_{y,2}$ up to $1 - \rho$ that the inputs reach is as good, and the solver returns one of them. A margin equal to
 # $\rho$ marks a candidate, not a proof: at a degenerate optimum a slack predicate can sit at $\rho$ by
 # chance (exercise 06.1). Each *or* row says "at least one step's $z$ is 1", each *and* "every $z$ is 1".
 # The rows named "brake inside" are the second addition above: with the 8 x 5 m map they do not bind.
+# The rows of each predicate carry their own $M$, computed from the state bounds and $\rho$'s.
 
 # %% [markdown]
 # ## Reference plans for the three scenarios
@@ -176,15 +315,14 @@ for name, plan in plans.items():
 # strictly inside (every state one grid cell around is inside too), strictly outside, and within a
 # cell of the zero level, where the grid's own error decides (counted apart). Each is planned by the
 # MILP and, where a plan exists, executed by the MPC with barriers of notebook 07 at
-# $\Delta t = 0.1$ s. The fast fidelity's grid has no $T = 8$ s set at rest (notebook 04 says why),
-# so there the check runs at $T = 10$ s, and the cell says so when it runs.
+# $\Delta t = 0.1$ s. The cell prints the horizon it checks (a coarse grid's $T = 8$ s set at rest is
+# empty, notebook 04 says why, and then the check runs at $T = 10$ s).
 
 # %%
 sc1 = scenarios.get("either_or")
 T1 = by_fidelity(fast=10, paper=8)
 if T1 != 8:
-    print(f"fast fidelity: T = {T1:g} s instead of the paper's 8 s (the fast grid's T = 8 s set at rest is empty, "
-          "notebook 04); STLREACH_FIDELITY=paper runs T = 8 s")
+    print(f"T = {T1:g} s instead of the paper's 8 s: this grid's T = 8 s set at rest is empty (notebook 04)")
 tube1 = reach.feasible_set(sc1, sc1.spec(T1))
 counts1 = by_fidelity(fast={"inside": 8, "outside": 8, "boundary": 8},
                       paper={"inside": 30, "outside": 30, "boundary": 40})
@@ -208,11 +346,11 @@ print(f"the T = {T1:g} s set at rest: {n_pieces} connected piece(s) on the grid,
       f"{np.bincount(pieces.ravel())[1:].tolist()} grid points each")
 
 # %% [markdown]
-# The set at rest (black contours) is drawn with the printed number of pieces: at the fast fidelity
-# ($T = 10$ s) two, around $T_2$ and around the goal; at the paper fidelity ($T = 8$ s) one, a small
-# patch on $T_2$, with red crosses (outside) right beside it. Green crosses lie in and near the set,
-# and the white executed paths run from each green cross through $T_2$ (the 5 s dwell) up to the
-# goal. And every grid node of that set at rest, not a sample of them:
+# The set at rest (black contours) has the printed number of pieces: at $T = 8$ s one, a small patch
+# on $T_2$, with red crosses (outside) right beside it; at $T = 10$ s a second one around the goal.
+# Green crosses lie in and near the set, and the white executed paths run from each green cross
+# through $T_2$ (the 5 s dwell) up to the goal. And every grid node of that set at rest, not a sample
+# of them:
 
 # %%
 lattice1 = montecarlo.lattice_check(sc1, sc1.spec(T1), tube1)
@@ -231,8 +369,8 @@ print(lattice1.describe())
 # its check is left to a longer session: `montecarlo.brt_check(scenarios.get("door_key"), ...)`).
 # Here a state inside the BRT may have no plan: the bend margin a held input needs between samples,
 # $a_{\max}\Delta t^2/8 = 0.125$ m at $a_{\max} = 1$ m/s$^2$ (more at a corner), is large against the
-# intersection's 0.3 m gaps. The table counts how often that happens; in the recorded runs no inside
-# state lacked a plan (5 of 5 at `fast`, 20 of 20 at `paper`), and the assert below allows a tenth.
+# intersection's 0.3 m gaps. The table counts how often that happens (the closing assert allows a
+# tenth of the inside states).
 
 # %%
 sc2 = scenarios.get("intersection")
@@ -340,9 +478,16 @@ exercises.check("06.3", answer)
 # %% [markdown]
 # ## Summary
 #
-# - A predicate $a^\top x \le b$ at a step becomes one row with a binary $z$ and a big-$M$; $\wedge$,
-#   $\vee$, $\Diamond$, $\Box$ become linear rows over the $z$; maximising $\rho$ gives the plan with the
-#   largest margin, and the predicates that bind are those that trade margin against each other.
+# - A predicate $a^\top x \le b$ at a step becomes a ranged row with a binary $z$ and a big-$M$; $\wedge$
+#   ($z \le z_i$, $z \ge \sum z_i - (n - 1)$), $\vee$ ($z \ge z_i$, $z \le \sum z_i$), and $\Diamond$ and $\Box$
+#   as *or* and *and* over the steps of their windows become linear rows over the $z$; maximising $\rho$
+#   gives the plan with the largest margin, and the predicates that bind are those that trade margin
+#   against each other.
+# - $M$ must bound the predicate over the state bounds (and $\rho$'s): too small cuts plans that exist,
+#   too large weakens the LP relaxation that branch and bound prunes with (a looser root bound, more
+#   nodes), never the optimum itself.
+# - Branch and bound solves LP relaxations, branches on a fractional binary ($z \le 0$ or $z \ge 1$),
+#   keeps the best integral plan (the incumbent) and prunes every node whose relaxation cannot beat it.
 # - A plan checked only at its samples can cut through a wall between them: the keep-out rows here hold
 #   on the segments (the bend margin $a_{\max}\Delta t^2/8$, $\sqrt 2$ times that at a corner), and a
 #   planned state can always brake inside the map. The door puzzle then needs $T = 21$ s, which the
@@ -369,7 +514,16 @@ exercises.check("06.3", answer)
 # %% [markdown]
 # ## Reproduce the paper
 #
-# The rows of the reproduction report, the figures of `paper_figures/`, and the claims checked.
+# The rows of the reproduction report (`paper_figures/REPORT.md`, at the fidelity of this run), the
+# figures of `paper_figures/`, and the claims checked.
+#
+# **Fidelities and caches.** The Monte Carlo runs at $T = 8$ s on the paper grid
+# (`STLREACH_FIDELITY=paper`, about 5 minutes once the tubes are cached) and at $T = 10$ s on the
+# coarse grid of a quick run (its $T = 8$ s set at rest is empty, notebook 04), with fewer states per
+# stratum. MILP answers are cached, keyed by every input of the question; the reference plans, among
+# them the door puzzle's 1-2 minutes of HiGHS, ship with the package
+# (`python -m stlreach_lite ship-plans` solves them anew). In the maintainers' runs no inside state of
+# scenario 2 lacked a plan (5 of 5 at `fast`, 20 of 20 at `paper`).
 
 # %%
 report.save_figure(fig_plans, "06_milp_plans")

@@ -1,12 +1,14 @@
 """Notebook 06's exercises: which predicates bind in a small MILP, the sign of a sampled plan's robustness on
-its continuous path, and whether a state just outside scenario 1's computed BRT has a plan."""
+its continuous path, whether a state just outside scenario 1's computed BRT has a plan, and (06.4, Build it)
+the big-M rows of a disjunction of two boxes in a small MILP of the student's, judged against the library's
+encoding (:class:`stlreach_lite.milp_encoding.Encoder`) on cases the student does not see."""
 
 from __future__ import annotations
 
 import numpy as np
 
 from .. import milp, scenarios, stl
-from . import one_of, register
+from . import one_of, register, register_function
 
 SMALL_X0 = (1.0, 1.5, 0.5, 0.0)
 SMALL_SPEC = "F[0,2] px >= 2 & G[0,2] vx <= 1 & F[0,2] py <= 1"
@@ -112,4 +114,140 @@ register(
                 "still be feasible, and the MILP, exact for its 1 s steps, shows one plan. Within a cell or so of "
                 "the zero level the grid cannot answer: that is why these states are counted apart.",
     wrong=("no",),
+)
+
+
+# 06.4 · Build it: the big-M rows of "p in A or p in B" -------------------------------------------
+
+def best_margin_either(box_a, box_b, reachable):
+    """The teacher's MILP: the largest margin rho with which a point p of ``reachable`` lies in box A or
+    in box B (boxes as (xmin, xmax, ymin, ymax)), with scipy.optimize.milp. Variables (px, py, rho, zA, zB);
+    each box's four faces a.p <= b hold with margin rho when its binary is 1 (big-M rows), and
+    zA + zB >= 1 is the disjunction."""
+    from scipy.optimize import Bounds, LinearConstraint, milp
+
+    lo, hi = np.array(reachable[0::2], float), np.array(reachable[1::2], float)
+    corners = np.array([box_a, box_b, reachable], float)
+    span = float(max(corners[:, 1].max() - corners[:, 0].min(), corners[:, 3].max() - corners[:, 2].min()))
+    rho_max = span  # |rho| <= the width of the picture: no margin can be larger
+    rows, upper = [], []
+    for k, (xmin, xmax, ymin, ymax) in enumerate((box_a, box_b)):
+        for a, b in (((-1, 0), -xmin), ((1, 0), xmax), ((0, -1), -ymin), ((0, 1), ymax)):
+            # M bounds a.p + rho - b over p in reachable and rho <= rho_max: the row is idle when z = 0
+            big_m = max(0.0, max(a[0] * x + a[1] * y for x in (lo[0], hi[0]) for y in (lo[1], hi[1])) + rho_max - b)
+            z = [0.0, 0.0]
+            z[k] = big_m
+            rows.append([a[0], a[1], 1.0, *z])  # a.p + rho + M z <= b + M, i.e. a.p + rho - M (1 - z) <= b
+            upper.append(b + big_m)
+    constraints = [LinearConstraint(rows, -np.inf, upper), LinearConstraint([[0, 0, 0, 1, 1]], 1, np.inf)]
+    result = milp(c=[0, 0, -1, 0, 0], constraints=constraints, integrality=[0, 0, 0, 1, 1],
+                  bounds=Bounds([*lo, -rho_max, 0, 0], [*hi, rho_max, 1, 1]))
+    return float(result.x[2])
+
+
+def _library_margin(box_a, box_b, reachable) -> float:
+    """The library's encoding of ``A | B`` (:class:`stlreach_lite.milp_encoding.Encoder`: a binary per face,
+    an *and* per box, an *or* over the two) at one point free in ``reachable``, solved by HiGHS."""
+    from ..lp import Model, solve_model
+    from ..milp_encoding import Encoder
+    from ..regions import Box
+
+    lo, hi = np.array(reachable[0::2], float), np.array(reachable[1::2], float)
+    model = Model()
+    x = np.array([[model.var(lo[i], hi[i], f"p{'xy'[i]}") for i in range(2)]])
+    span = float(np.max(np.abs(np.concatenate([hi - lo, lo, hi])))) + max(np.ptp(box_a), np.ptp(box_b))
+    rho_bounds = (-2 * span - 1, 2 * span + 1)
+    rho = model.var(*rho_bounds, "rho")
+    model.cost[rho] = 1.0
+    regions = {"A": Box.from_extent(*box_a), "B": Box.from_extent(*box_b)}
+    top = Encoder(model, x, lo, hi, rho, rho_bounds, 1.0, {}).encode(stl.parse("A | B", regions).nnf(), 0)
+    model.lb[top] = 1.0
+    solution = solve_model(model)
+    if solution.x is None:
+        raise RuntimeError(f"the library's MILP ended {solution.status}")
+    return float(solution.x[rho])
+
+
+def _either_cases() -> list[tuple]:
+    """Fixed cases (p can reach A only, both, neither; A and B far apart on a 10 m map) and random
+    ones: boxes and a reachable square on [-5, 5]^2, drawn with a fixed seed."""
+    cases = [((-3.5, -2.5, -0.5, 0.5), (2.5, 3.5, -0.5, 0.5), (-4.0, -2.0, -1.0, 1.0)),  # A only
+             ((-3.5, -2.5, -0.5, 0.5), (2.5, 3.5, -0.5, 0.5), (-1.0, 1.0, -1.0, 1.0)),  # neither: rho < 0
+             ((-4.0, 0.0, -1.0, 3.0), (1.0, 2.0, -4.0, -3.0), (-1.0, 1.5, -4.5, 0.0)),  # both, A deeper
+             ((-5.0, -4.0, 4.0, 5.0), (4.0, 5.0, -5.0, -4.0), (3.0, 5.0, -5.0, -3.0))]  # B only, far corners
+    rng = np.random.default_rng(64)
+    for _ in range(6):
+        boxes = []
+        for _ in range(3):
+            centre, half = rng.uniform(-4, 4, 2), rng.uniform(0.3, 1.2, 2)
+            x0, x1 = np.clip([centre[0] - half[0], centre[0] + half[0]], -5, 5)
+            y0, y1 = np.clip([centre[1] - half[1], centre[1] + half[1]], -5, 5)
+            boxes.append(tuple(round(float(v), 3) for v in (x0, x1, y0, y1)))
+        cases.append(tuple(boxes))
+    return cases
+
+
+def _describe_either(case) -> str:
+    a, b, reachable = case
+    return f"A = {a}, B = {b}, p in {reachable}"
+
+
+def _rows_with(box_a, box_b, reachable, big_m=None, flip=False, need=1.0, disjunction=True):
+    """The teacher's rows with one thing changed (for the wrong answers below)."""
+    from scipy.optimize import Bounds, LinearConstraint, milp
+
+    lo, hi = np.array(reachable[0::2], float), np.array(reachable[1::2], float)
+    rho_max = 20.0
+    rows, upper = [], []
+    for k, (xmin, xmax, ymin, ymax) in enumerate((box_a, box_b)):
+        for a, b in (((-1, 0), -xmin), ((1, 0), xmax), ((0, -1), -ymin), ((0, 1), ymax)):
+            m = big_m if big_m is not None else 2 * rho_max
+            z = [0.0, 0.0]
+            z[k] = -m if flip else m  # flipped: a.p + rho - M z <= b, the row idle when z = 1
+            rows.append([a[0], a[1], 1.0, *z])
+            upper.append(b if flip else b + m)
+    constraints = [LinearConstraint(rows, -np.inf, upper)]
+    if disjunction:
+        constraints.append(LinearConstraint([[0, 0, 0, 1, 1]], need, np.inf))
+    result = milp(c=[0, 0, -1, 0, 0], constraints=constraints, integrality=[0, 0, 0, 1, 1],
+                  bounds=Bounds([*lo, -rho_max, 0, 0], [*hi, rho_max, 1, 1]))
+    return float(result.x[2])
+
+
+def _m_too_small(box_a, box_b, reachable):
+    """Wrong: M = 1 m ("surely big enough"): a box far from p still constrains it when its binary is 0."""
+    return _rows_with(box_a, box_b, reachable, big_m=1.0)
+
+
+def _binary_flipped(box_a, box_b, reachable):
+    """Wrong: M z instead of M (1 - z): the binary that says "in this box" relaxes its rows instead."""
+    return _rows_with(box_a, box_b, reachable, flip=True)
+
+
+def _and_for_or(box_a, box_b, reachable):
+    """Wrong: zA + zB >= 2, both boxes at once: the rows of A & B, not A | B."""
+    return _rows_with(box_a, box_b, reachable, need=2.0)
+
+
+def _no_sum_row(box_a, box_b, reachable):
+    """Wrong: the disjunction's row zA + zB >= 1 forgotten: both binaries 0 relax everything."""
+    return _rows_with(box_a, box_b, reachable, disjunction=False)
+
+
+register_function(
+    "06.4", "Write the big-M MILP of 'p in A or p in B' for one point p free in a box, maximising the margin rho: "
+            "best_margin_either(box_a, box_b, reachable) -> rho.",
+    solution=best_margin_either, reference=_library_margin, cases=_either_cases, describe=_describe_either,
+    atol=1e-6,
+    hint="variables (px, py, rho, zA, zB), px and py bounded by `reachable`, zA and zB binary. Each face a.p <= b of A "
+         "gives a.p + rho - M (1 - zA) <= b (the same for B with zB), and zA + zB >= 1 is the 'or'. M must bound "
+         "a.p + rho - b over everything p and rho can be (the corners of `reachable`, and rho's own bound), or a "
+         "box with its binary at 0 still cuts the plan; maximise rho (scipy's milp minimises: c = -1 on rho).",
+    explanation="the library writes the same thing in pieces: one binary per face (a ranged row that also says "
+                "'margin <= rho' when it is 0), an 'and' over the four faces (z <= z_i, z >= sum z_i - 3) for each "
+                "box, and an 'or' over the two boxes (z >= z_A, z >= z_B, z <= z_A + z_B), with its M from the "
+                "state bounds and rho's bounds, as yours. Both answer the largest margin, the robustness of the "
+                "best point: inside a box, the distance to its nearest face; outside both, minus the distance to "
+                "the nearer one.",
+    wrong=(_m_too_small, _binary_flipped, _and_for_or, _no_sum_row),
 )
