@@ -185,25 +185,30 @@ def points_inside(axis: np.ndarray, lo: float, hi: float) -> int:
     return int(np.count_nonzero((axis >= lo - 1e-9) & (axis <= hi + 1e-9)))
 
 
-def _needed_cells(sc: Scenario, accuracy: str, base: np.ndarray) -> np.ndarray:
-    """Per state, the fewest cells (at least ``base``) for which every passage is :data:`MIN_GAP_CELLS`
-    wide and every target spans :data:`STENCIL_POINTS` grid points, as :mod:`stlreach_lite.resolution`
-    counts them."""
+def _requirements(sc: Scenario, accuracy: str, base: np.ndarray) -> list[tuple[int, int]]:
+    """``(state, cells)`` pairs: the fewest cells across that state's bounds (at least ``base``) for one
+    passage to be :data:`MIN_GAP_CELLS` wide, or for one target to span :data:`STENCIL_POINTS` grid
+    points on that axis as :mod:`stlreach_lite.resolution` counts them."""
     lo, hi = sc.state_bounds
-    need = np.array(base, dtype=int)
-    for _, _, dim, gap in passages(sc):
-        need[dim] = max(need[dim], int(np.ceil(MIN_GAP_CELLS * (hi[dim] - lo[dim]) / gap - 1e-9)))
+    needs = [(dim, int(np.ceil(MIN_GAP_CELLS * (hi[dim] - lo[dim]) / gap - 1e-9))) for _, _, dim, gap in passages(sc)]
     keep_out = set(keep_out_regions(sc))
-    targets = [(box.lo[k], box.hi[k], dim) for name, box in sc.regions.items() if name not in keep_out
-               for k, dim in enumerate(box.dims)]
-    for dim in range(sc.state_dim):
-        on_axis = [(a, b) for a, b, d in targets if d == dim]
-        for n in range(need[dim], 8 * need[dim]):
-            axis = GridSpec((float(lo[dim]),), (float(hi[dim]),), (n,)).axes()[0]
-            if all(points_inside(axis, a, b) >= STENCIL_POINTS[accuracy] for a, b in on_axis):
-                need[dim] = n
-                break
-    return need
+    for name, box in sc.regions.items():
+        if name in keep_out:
+            continue
+        for k, dim in enumerate(box.dims):
+            for n in range(int(base[dim]), 8 * int(base[dim])):
+                axis = GridSpec((float(lo[dim]),), (float(hi[dim]),), (n,)).axes()[0]
+                if points_inside(axis, box.lo[k], box.hi[k]) >= STENCIL_POINTS[accuracy]:
+                    needs.append((dim, n))
+                    break
+    return needs
+
+
+def _cells(base: np.ndarray, needs: list[tuple[int, int]]) -> tuple[int, ...]:
+    cells = np.array(base, dtype=int)
+    for dim, n in needs:
+        cells[dim] = max(cells[dim], n)
+    return tuple(int(n) for n in cells)
 
 
 @dataclass(frozen=True)
@@ -219,25 +224,23 @@ class GeometricGrid:
 def geometric_points(sc: Scenario, accuracy: str) -> GeometricGrid:
     """Cells per state for a map without a tuned resolution: each position axis fine enough that every
     target spans :data:`STENCIL_POINTS` and every passage :data:`MIN_GAP_CELLS` cells, the velocities at
-    their dynamics' default, never coarser than that default; then, if the grid is over the fidelity's
-    :data:`GRID_CAP` (points, or estimated seconds per stage solve), the position cells scaled down
-    together until it fits."""
+    their dynamics' default, never coarser than that default. If that grid is over the fidelity's
+    :data:`GRID_CAP` (points, or estimated seconds per stage solve), the hardest requirements (the most
+    cells asked) are given up one by one until the grid fits: a sliver between a wall and the edge does
+    not make the whole map fine; ``reach.resolution`` then names what is left unresolved."""
     base = np.array(by_fidelity(**RESOLUTION[sc.dynamics]))
-    wanted = tuple(int(n) for n in _needed_cells(sc, accuracy, base))
+    needs = sorted(_requirements(sc, accuracy, base), key=lambda need: need[1])
+    wanted = _cells(base, needs)
     cap = by_fidelity(**GRID_CAP)
-    positions = position_axes(sc)
-    points = np.array(wanted)
-    for _ in range(200):
-        grid = GridSpec(tuple(sc.state_bounds[0].tolist()), tuple(sc.state_bounds[1].tolist()),
-                        tuple(int(n) for n in points))
+    lo, hi = (tuple(b.tolist()) for b in sc.state_bounds)
+    while needs:
+        grid = GridSpec(lo, hi, _cells(base, needs))
         if grid.size <= cap["points"] and estimate_stage_seconds(sc, grid, accuracy, sc.default_T) \
                 <= cap["stage_seconds"]:
             break
-        shrunk = np.maximum(base[:positions], np.floor(points[:positions] * 0.95))
-        if np.array_equal(shrunk, points[:positions]):
-            break
-        points[:positions] = shrunk
-    return GeometricGrid(tuple(int(n) for n in points), wanted, tuple(int(n) for n in points) != wanted)
+        needs.pop()
+    points = _cells(base, needs)
+    return GeometricGrid(points, wanted, points != wanted)
 
 
 def solver_steps(sc: Scenario, grid: GridSpec, horizon: float) -> int:
