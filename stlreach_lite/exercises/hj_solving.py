@@ -1,10 +1,13 @@
-"""Notebook 04's exercises: what the engine solves (the stage programme) and the horizon identity.
-Every key compiles a programme (:func:`stlreach_lite.reach.programme`) and solves nothing."""
+"""Notebook 04's exercises: what the engine solves (the stage programme), the horizon identity, and
+the Build it of a grid-refinement study (the observed order of the error). Every key compiles a
+programme (:func:`stlreach_lite.reach.programme`) or fits a line, and solves nothing."""
 
 from __future__ import annotations
 
-from .. import programme, reach, scenarios
-from . import close_to, register
+import numpy as np
+
+from .. import convergence, programme, reach, scenarios
+from . import close_to, register, register_function
 
 
 def _names(answer) -> set[str]:
@@ -99,4 +102,75 @@ register(
                 "read. W{T1|T2} and W{T1|T2,goal} are read from 0 (the result at t = 0) and end at 5, the last "
                 "time a dwell can start.",
     wrong=(["keep"], ["W{goal}"], ["W{T1|T2}", "W{T1|T2,goal}"]),
+)
+
+
+# Build it: the observed order of a refinement study (the lesson's "Build it" section) ----------------
+
+#: the p_y axis's worst errors that ``benchmarks/bench_convergence.py`` measured at the paper's scheme
+#: (p_y cells 41 to 241), one fixed case of the check below: a measured study, flat at first
+MEASURED_AXIS = ((41, 61, 81, 121, 161, 241), (0.0884, 0.0884, 0.0666, 0.0511, 0.0409, 0.0336))
+
+
+def _order_solution(cell_sizes, errors):
+    """The teacher's few lines: the slope of the least-squares line through (log cell, log error)."""
+    x, y = np.log(np.asarray(cell_sizes, float)), np.log(np.asarray(errors, float))
+    x, y = x - x.mean(), y - y.mean()
+    return float(np.sum(x * y) / np.sum(x * x))
+
+
+def _order_cases() -> list[tuple]:
+    """An exact power law, the measured axis study (in either order), then random C dx^p studies with
+    multiplicative noise (seeded): 3 to 7 levels, refined by factors of 1.3 to 2, p from 0.3 to 2."""
+    cells = 15.0 / np.array([41.0, 81.0, 161.0])
+    measured_cells = 15.0 / np.array(MEASURED_AXIS[0], float)
+    measured = np.array(MEASURED_AXIS[1])
+    cases = [(cells, 0.7 * cells**0.5), (measured_cells, measured), (measured_cells[::-1], measured[::-1])]
+    rng = np.random.default_rng(405)
+    for _ in range(8):
+        levels = int(rng.integers(3, 8))
+        coarsest = rng.uniform(0.1, 1.0)
+        cells = coarsest / np.cumprod(np.r_[1.0, rng.uniform(1.3, 2.0, levels - 1)])
+        errors = rng.uniform(0.05, 5.0) * cells ** rng.uniform(0.3, 2.0) * np.exp(rng.normal(0.0, 0.1, levels))
+        cases.append((cells, errors))
+    return cases
+
+
+def _describe_order_case(case) -> str:
+    cells, errors = case
+    return f"cell sizes {np.array2string(cells, precision=4)}, errors {np.array2string(errors, precision=4)}"
+
+
+def _order_against_cells(cell_sizes, errors):  # the slope against the number of cells, 1 / cell: the sign flips
+    return _order_solution(1.0 / np.asarray(cell_sizes, float), errors)
+
+
+def _order_log_error_only(cell_sizes, errors):  # log of the error against the cell itself
+    x, y = np.asarray(cell_sizes, float), np.log(np.asarray(errors, float))
+    return float(np.polyfit(x, y, 1)[0])
+
+
+def _order_log_cell_only(cell_sizes, errors):  # the error itself against log cell
+    x, y = np.log(np.asarray(cell_sizes, float)), np.asarray(errors, float)
+    return float(np.polyfit(x, y, 1)[0])
+
+
+def _order_last_two(cell_sizes, errors):  # the two finest levels only, as given
+    cells, errs = np.asarray(cell_sizes, float), np.asarray(errors, float)
+    return float(np.log(errs[-1] / errs[-2]) / np.log(cells[-1] / cells[-2]))
+
+
+register_function(
+    "04.5", "The observed order of a refinement study: the least-squares slope of log(error) against "
+            "log(cell size)",
+    solution=_order_solution, reference=convergence.observed_order, cases=_order_cases,
+    describe=_describe_order_case, atol=1e-6, rtol=1e-6,
+    hint="e = C dx^p is a straight line once both sides are logarithms: log e = log C + p log dx. Put log of "
+         "the cell size (not of the number of cells) on the x axis and log of the error on the y axis, fit one "
+         "least-squares line through every level (not only the finest two), and return its slope as a float.",
+    explanation="p = sum((x - x.mean()) (y - y.mean())) / sum((x - x.mean())^2) with x = log dx, y = log e: "
+                "the slope of e = C dx^p on log-log axes (np.polyfit(x, y, 1)[0] computes the same). Fitting "
+                "every level averages out a level that is not yet in the asymptotic range (a measured study is "
+                "often flat at its coarsest levels); two levels alone would take that noise at face value.",
+    wrong=(_order_against_cells, _order_log_error_only, _order_log_cell_only, _order_last_two),
 )
