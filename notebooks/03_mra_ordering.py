@@ -20,9 +20,10 @@
 # # 03 · Multiple reach-avoid: orderings, time coupling, one stage per subset
 #
 # **You will learn** how multiple reach-avoid (MRA) turns a conjunction of reach obligations into a
-# sequence of reach-avoid problems, one per ordering, solved backward; why the next stage must be
-# read at the *same* time (the paper's step 2); how orderings share their work on the lattice of
-# obligations still to do; and which parts of the engine go beyond the paper.
+# sequence of reach-avoid problems, one per ordering, solved backward, by composing two orderings
+# and their union yourself from the stages' tubes; why the next stage must be read at the *same*
+# time (the paper's step 2); how orderings share their work on the lattice of obligations still to
+# do; and which parts of the engine go beyond the paper.
 #
 # **Reproduces** the MRA construction of section 3.2.1 ("Accommodating MRA problem"): for every
 # ordering of the reach obligations, solve the last stage, make it part of the previous stage's
@@ -42,7 +43,7 @@
 import matplotlib.pyplot as plt
 import numpy as np
 
-from stlreach_lite import closed_form, exercises, mra, plotting, reach, report, scenarios
+from stlreach_lite import closed_form, exercises, mra, mra_pieces, plotting, reach, report, scenarios
 from stlreach_lite.regions import Box
 from stlreach_lite.scenarios import Scenario
 
@@ -68,21 +69,95 @@ def plane(sc: Scenario, values: np.ndarray):
 # visits both. The paper's fix is MRA: fix an order of the visits, solve the *last* visit first, make
 # its tube part of the previous visit's target, and take the union over the orders.
 #
+# ## Build it: two orderings and their union
+#
+# For $\Diamond_{[0,T]} A \wedge \Diamond_{[0,T]} B$ and the ordering "$A$, then $B$", the paper's
+# steps (section 3.2.1) are:
+#
+# 1. solve the last stage: $W_B(t, x)$, the tube of reaching $B$ by $T$ (negative where, at time
+#    $t$, $B$ can still be reached in the $T - t$ seconds left);
+# 2. make it part of the first stage's target *at the same time*,
+#    $\bar h_A(t, x) = \max(h_A, W_B)(t, x)$: arriving in $A$ at time $t$ counts only where $B$ can
+#    still be reached from there in the time left; then solve the first stage, reaching
+#    $\{\bar h_A(s, \cdot) < 0\}$ at some $s \in [t, T]$.
+#
+# The same for "$B$, then $A$" with $\max(h_B, W_A)$, and the feasible set is the union over the two
+# orderings, the pointwise $\min$ of their values. Below are the pieces, computed by the engine for
+# the conflict toy on a small grid (0.4 m cells, stored times every 0.25 s, so that one stage solve
+# takes a few hundredths of a second): the targets' values $h_A, h_B$, the tubes $W_A, W_B$ (each
+# obligation alone), and `reach`, the engine's solver of one reach stage for a target given at every
+# stored time. The figure shows what step 2 reads: $W_B$'s zero level at a few times, shrinking
+# toward $B$ as the time left runs out.
+
+# %%
+pieces = mra_pieces.two_obligations(toy)
+h_A, h_B, W_A, W_B, reach_stage = pieces.arguments()
+print(f"h_A, h_B: {h_A.shape} grid points; W_A, W_B: {W_A.shape}, at {len(pieces.times)} stored times "
+      f"from 0 to {pieces.times[-1]:g} s; {reach_stage}")
+fig_pieces, ax = plt.subplots(figsize=(6, 5.2))
+plotting.draw_map(toy, ax)
+x_axis, y_axis = pieces.axes
+for t_read, colour in zip((0.0, 2.0, 4.0, 6.0), ("tab:blue", "tab:green", "tab:orange", "tab:red")):
+    k = int(np.argmin(np.abs(pieces.times - t_read)))
+    level = ax.contour(x_axis, y_axis, W_B[k].T, levels=[0.0], colors=colour, linewidths=1.6)
+    ax.clabel(level, fmt={0.0: f"t = {pieces.times[k]:g} s"}, fontsize=9)
+ax.set_title("$W_B(t) = 0$: on B's side of each line, B can\nstill be reached by T = 7 s from time t")
+plt.show()
+
+# %% [markdown]
+# At $t = 0$ the whole of $A$ is on $B$'s side of the line (7 s leave plenty for the 5 s leg from
+# $A$'s right face to $B$'s left face); by $t = 2$ s the line has moved to $A$'s right face, and from
+# then on no state of $A$ counts. So the target of "$A$, then $B$" shrinks as the arrival time grows
+# and is empty after 2 s: that is what reading $W_B$ at the same time $t$ means.
+#
+# **03.4 · The union over orderings.** Write the MRA value at $t = 0$ from these pieces: both
+# orderings composed as in step 2 and solved with `reach`, then their union. The check runs your
+# function on maps you do not see (two boxes elsewhere, other $T$) and compares it with the engine,
+# `reach.feasible_set` with every ordering solved apart (`MRAOptions(share_suffixes=False)`), on the
+# same grid. To try it on the toy first: `union_over_orderings(*pieces.arguments())` against
+# `pieces.union`.
+
+# %%
+def union_over_orderings(h_A, h_B, W_A, W_B, reach):
+    """h_A, h_B: the targets' values on the grid, shape (n_x, n_y), negative inside.
+    W_A, W_B: the tubes of the stage with only A (only B) left, shape (K, n_x, n_y), one row per
+    stored time: W_B[k] < 0 where B can still be reached by T from time pieces.times[k].
+    reach(target): the tube, shape (K, n_x, n_y), of reaching {target < 0}, for a target given at every
+    stored time, shape (K, n_x, n_y) (or one that does not change, shape (n_x, n_y)).
+    Return the MRA value at t = 0, shape (n_x, n_y): negative where A and B can both be visited by T."""
+    raise NotImplementedError  # your few lines here
+
+
+exercises.check("03.4", union_over_orderings)
+
+# %% [markdown]
+# The engine's full enumeration solves exactly these stages: the last stage of each ordering, then
+# the first with its time-coupled target, then the `min`. Its default, one tube per subset of
+# obligations still to do (below), gets the same set with one solve fewer. Next, the engine on the
+# lesson's grid, against the brute-force truth.
+#
 # ## Orderings and their union on the conflict toy
 #
-# $\Diamond_{[0,7]} A \wedge \Diamond_{[0,7]} B$: two orderings. Each is two stage solves (visit the
-# second target, then the first with the second's tube as part of its target); the union is the MRA
-# set, compared with the brute-force truth (`closed_form.visit_both_time`: the best order and entry
-# points, for $|u_i| \le 1$).
+# $\Diamond_{[0,7]} A \wedge \Diamond_{[0,7]} B$ on the lesson's grid: two orderings. Each is two
+# stage solves (visit the second target, then the first with the second's tube as part of its
+# target); the union is the MRA set, compared with the brute-force truth
+# (`closed_form.visit_both_time`: the best order and entry points, for $|u_i| \le 1$).
+#
+# A grid cannot decide a state within a cell or so of the true boundary: each stage's front is the
+# grid's to about a cell (notebook 02), and here a state's fate is decided by a chain of two stages.
+# So a disagreement with the truth within **2 cells** of the true boundary (`margin_cells=2`) counts
+# as the grid's; one farther away would be an error of the method. Below, with three obligations, a
+# chain of three stages, the margin is 3 cells for the same reason.
 
 # %%
 T = toy.default_T
+ENTRY_SAMPLES = 21  # entry points per side of a box for the truth, 5 cm apart: finer ones change no point of it
 full = reach.feasible_set(toy, toy.spec(T), mra_options=reach.MRAOptions(share_suffixes=False))
 print(full.describe())
 grid = reach.default_grid(toy)
 states = grid.states()
 inside = toy.in_bounds(states)
-truth = (closed_form.visit_both_time(states.reshape(-1, 2), toy.regions["A"], toy.regions["B"]) <= T)
+truth = closed_form.visit_both_time(states.reshape(-1, 2), toy.regions["A"], toy.regions["B"], ENTRY_SAMPLES) <= T
 truth = truth.reshape(inside.shape)
 union = full.values[0] < 0
 vs_truth = reach.compare_sets(union, truth, inside, margin_cells=2)
@@ -105,8 +180,8 @@ plt.show()
 # %% [markdown]
 # Each ordering's set surrounds the target it visits first: from near $A$ only "$A$, then $B$" fits
 # in 7 s, from near $B$ only the other order. Neither alone is the answer; their union (right)
-# matches the brute-force truth up to a cell or two at the boundary, where the grid rounds the
-# corners.
+# matches the brute-force truth up to the 2-cell margin at the boundary (the printed "away from it":
+# no disagreement farther out), where the grid rounds the corners.
 #
 # ## Time coupling: the next stage's tube at the arrival time
 #
@@ -126,14 +201,14 @@ print(f"time-invariant: {invariant_set[inside].sum()} feasible points, time-coup
       f"{only_invariant.sum()} points only the time-invariant variant accepts, of which "
       f"{(only_invariant & ~truth).sum()} are truly infeasible")
 print(f"the time-invariant set holds {invariant_set[inside].sum()} of the map's {inside.sum()} grid points")
-fig_coupling, ax = plt.subplots(figsize=(5.5, 5))
+fig_coupling, ax = plt.subplots(figsize=(5.5, 5.6))
 plotting.draw_map(toy, ax)
 plotting.draw_zero_level(ax, coupled.slice(), label="time-coupled", colors="k")
 ii, jj = np.nonzero(only_invariant)
-ax.plot(grid.axes()[0][ii], grid.axes()[1][jj], "x", color="tab:red", ms=3)
+ax.plot(grid.axes()[0][ii], grid.axes()[1][jj], "x", color="tab:red", ms=3, label="only the time-invariant variant")
 EXERCISE_STATE = (-1.0, 3.0)  # exercise 03.3's state
 ax.plot(*EXERCISE_STATE, "*", color="k", ms=12, label="exercise 03.3's state")
-ax.legend(loc="lower right", fontsize=8)
+ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.12), ncol=2, fontsize=8)
 ax.set_title("states only the time-invariant variant accepts (x)")
 plt.show()
 
@@ -161,11 +236,12 @@ left_of_wall = (states[..., 0] < -1) & inside
 wrong_left = (own.values[0] < 0) & left_of_wall
 print(f"left of the wall: {(pending.values[0] < 0)[left_of_wall].sum()} feasible with the until held until K, "
       f"{wrong_left.sum()} with it held in its own stage only")
-fig_until, ax = plt.subplots(figsize=(5.5, 5))
+fig_until, ax = plt.subplots(figsize=(5.5, 5.6))
 plotting.draw_map(walled, ax)
 plotting.draw_zero_level(ax, own.slice(), label="until in its own stage only", colors="tab:red", linestyles="--")
 plotting.draw_zero_level(ax, pending.slice(), label="until held until K", colors="k")
-ax.legend(loc="lower left", fontsize=8)
+ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.12), ncol=2, fontsize=8)
+ax.set_title(f"{until_spec}: the feasible sets")
 plt.show()
 
 # %% [markdown]
@@ -224,18 +300,31 @@ shared = reach.feasible_set(three, spec3)
 enumerated = reach.feasible_set(three, spec3, mra_options=reach.MRAOptions(share_suffixes=False))
 print("measured stage solves, one per subset vs full enumeration:", shared.provenance.mra[0].stage_solves, "vs",
       enumerated.provenance.mra[0].stage_solves)
-truth3 = closed_form.visit_all_time(states.reshape(-1, 2), list(three.regions.values())).reshape(inside.shape) <= 12
-vs_truth3 = {label: reach.compare_sets(tube.values[0] < 0, truth3, inside, margin_cells=1)
+truth3 = closed_form.visit_all_time(states.reshape(-1, 2), list(three.regions.values()), ENTRY_SAMPLES)
+truth3 = truth3.reshape(inside.shape) <= 12
+vs_truth3 = {label: reach.compare_sets(tube.values[0] < 0, truth3, inside, margin_cells=3)  # a chain of 3 stages
              for label, tube in (("one stage per subset", shared), ("full enumeration", enumerated))}
 for label, result in vs_truth3.items():
     print(f"{label}: {result.describe()}")
+shared_set, enumerated_set = (shared.values[0] < 0) & inside, (enumerated.values[0] < 0) & inside
+print(f"feasible by one stage per subset only: {(shared_set & ~enumerated_set).sum()} points; "
+      f"by full enumeration only: {(enumerated_set & ~shared_set).sum()}")
 
 # %% [markdown]
 # The engine solved the counts the lattice predicts. Against the truth, both schemes err in one
-# direction only: no state is wrongly called feasible, and some feasible states are lost, within a
-# few cells of the boundary (the `summary()` lines above: "at most ... cell(s)"). That is the grid's
-# dissipation of notebook 02, added once per stage: full enumeration, with more stages in a row on
-# each path, loses more states than one stage per subset.
+# direction only: no state is wrongly called feasible, and some feasible states are lost, none
+# farther than the margin from the true boundary (the printed "at most ... cell(s)" and "away from
+# it"): the grid's dissipation of notebook 02, at each stage's front. Full enumeration loses more:
+# the last printed line counts the states that only one of the two schemes keeps. Its chains are not
+# longer: from any state both schemes solve three reach stages in a row, one per
+# obligation. They differ in where the union over orderings is taken. One stage per subset takes it
+# *before* solving: $W_S$ is one solve whose target is the `min` of its reaches' targets, one front
+# for the union. Full enumeration takes it *after*: each of the six orderings is a chain solved
+# apart, its front dissipated on its own, and the result is the `min` of six separately shrunk
+# tubes (exercise 03.4 is this composition for two obligations). The reach value is monotone in its
+# target, a lower target never giving a higher value, so the two agree in exact arithmetic; on the
+# grid, a state near the union's boundary that the one solve of the union keeps can be lost by each
+# ordering's own solve.
 #
 # ## What is the paper's, and what goes beyond it
 #
@@ -244,17 +333,15 @@ for label, result in vs_truth3.items():
 # same time $t$. That is the engine's default. The variant that reads the next stage's set at time 0
 # (`reach.TIME_INVARIANT_MRA`, above) is a simplification, not the paper's.
 #
-# **Beyond the paper**, each measured on the three scenarios by `benchmarks/bench_extensions.py`
-# (its rows are in `paper_figures/REPORT.md`, with the fidelity they were made at):
+# **Beyond the paper** (each is measured on the paper's scenarios, see the closing section):
 #
 # - *An until's constraint held in every stage up to its own target* (`until_scope="pending"`): a
 #   later stage cannot cross a door that is still closed (the wall toy above: the paper's scope
-#   accepts states left of the wall). On scenario 2 at $T = 10$ s the two scopes give the same set.
-#   On scenario 3 at $T = 20$ s (the report's row is at the fast fidelity) they give the same set at
-#   rest, 7.99 % of the map, and nearly the same share of the 4-D grid, 1.63 % against 1.57 %: the
-#   orderings that would cross a closed door there run out of time anyway. That small gap is the
-#   stage count's, not the scope's: the paper's scope needs a stage per obligation and subset (12
-#   solves instead of 7, next item), and each stage adds its own dissipation at the boundary.
+#   accepts states left of the wall). On the paper's scenarios 2 and 3 the two scopes give the same
+#   set, or nearly: the orderings that would cross a closed door there run out of time anyway. Where
+#   they differ a little, it is the scheme's doing, not the scope's: the paper's scope needs a stage
+#   per obligation and subset (12 solves instead of 7 for scenario 3, next item), whose union is
+#   taken after solving, as in full enumeration above.
 # - *A dwell $\Diamond_{[0,a]}\Box_{[0,b]}$ ends in the next stage's tube at its end* $s + b$: the next
 #   obligation's time budget starts when the dwell ends. Scenario 1 only; it is part of the time
 #   coupling (there is no switch to measure it apart).
@@ -308,13 +395,14 @@ exercises.check("03.3", answer)
 #
 # - A conjunction of reach obligations is not the intersection of their BRTs: MRA solves one ordering
 #   backward, last visit first, each stage's target meeting the next stage's tube, and takes the union
-#   over orderings.
+#   over orderings (exercise 03.4 builds it from the stages' tubes).
 # - The next stage's tube must be read at the arrival time (the paper's step 2): reading its set at
 #   time 0 gives every leg the whole time budget and accepts infeasible states.
 # - An until's constraint must hold in every stage until its own target is reached, or a later stage
 #   may cross a door that is still closed.
 # - Orderings share their tails: one tube $W_S$ per subset of obligations still to do, $2^n - 1$
-#   stage solves instead of $n!\,n$, the same set in exact arithmetic.
+#   stage solves instead of $n!\,n$, the same set in exact arithmetic. On a grid the shared scheme
+#   loses fewer states, because it takes the union of the orderings before solving, not after.
 #
 # ## Further reading
 #
@@ -333,7 +421,11 @@ exercises.check("03.3", answer)
 #
 # ## Reproduce the paper
 #
-# Saves this notebook's figures, adds the report's rows, and asserts what the lesson showed.
+# Saves this notebook's figures, adds the report's rows, and asserts what the lesson showed. The
+# extensions beyond the paper are measured on the three scenarios by
+# `benchmarks/bench_extensions.py`, whose rows in `paper_figures/REPORT.md` say the fidelity they
+# were made at: on scenario 3 at $T = 20$ s and the fast fidelity, the two until scopes give the
+# same set at rest, 7.99 % of the map, and 1.63 % against 1.57 % of the 4-D grid.
 
 # %%
 report.save_figure(fig_orderings, "03_mra_orderings")
@@ -354,6 +446,7 @@ assert shared.provenance.mra[0].stage_solves == 7 and enumerated.provenance.mra[
 assert all(result.far_false_feasible == 0 for result in vs_truth3.values())
 assert all(result.false_feasible == 0 for result in vs_truth3.values())  # errs on the safe side only
 assert vs_truth3["one stage per subset"].false_infeasible <= vs_truth3["full enumeration"].false_infeasible
+assert (enumerated_set & ~shared_set).sum() < (shared_set & ~enumerated_set).sum()  # the union before solving
 assert invariant_set[inside].all()  # the time-invariant variant accepts every grid point (no boundary drawn)
 # exercise 03.3's state: accepted only by the time-invariant variant (at its nearest grid point),
 # truly infeasible

@@ -1,14 +1,16 @@
-"""Notebook 03's exercises: stage counts of multiple reach-avoid, reading a programme, and time
-coupling by hand on the conflict toy."""
+"""Notebook 03's exercises: stage counts of multiple reach-avoid, reading a programme, time coupling
+by hand on the conflict toy, and the union over orderings built from the stages' tubes."""
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
-from .. import closed_form, mra, reach, scenarios
+from .. import closed_form, mra, mra_pieces, reach, scenarios
 from ..programme import Stage, TubeRead
 from ..regions import Box
-from . import register
+from . import register, register_function
 
 SCHEMES = ("one stage per subset", "one per obligation and subset", "full enumeration")
 
@@ -105,4 +107,90 @@ register(
                 "takes 8.5 s. Each target alone is within 3.5 s, which is all the time-invariant variant "
                 "checks: it gives the second leg the full 7 s again.",
     wrong=((8.5, True), (7.5, False), (3.5, False)),
+)
+
+
+# Build it: the union over orderings from the stages' tubes ----------------------------------------
+
+def _box(centre) -> Box:
+    return Box.from_extent(centre[0] - 0.5, centre[0] + 0.5, centre[1] - 0.5, centre[1] + 0.5)
+
+
+@functools.cache
+def _union_pieces() -> tuple[mra_pieces.TwoObligations, ...]:
+    """The conflict toy at T = 7 s (the notebook's case), then three maps the student does not see: two
+    unit boxes at random places, 3 to 6 m apart along an axis, with 2 to 3 s more than the leg between
+    them takes (``|u_i| <= 1``: the leg takes the larger gap between their faces along an axis)."""
+    toy = scenarios.get("conflict")
+    rng = np.random.default_rng(304)
+    pieces = [mra_pieces.two_obligations(toy, progress=False)]
+    for _ in range(3):
+        while True:
+            centres = rng.uniform(-3.5, 3.5, (2, 2)).round(1)
+            if 3.0 <= np.abs(centres[0] - centres[1]).max() <= 6.0:
+                break
+        T = float(np.ceil(np.abs(centres[0] - centres[1]).max() - 1.0 + 2.0))
+        regions = {"A": _box(centres[0]), "B": _box(centres[1])}
+        pieces.append(mra_pieces.two_obligations(toy.with_regions(regions, name="conflict"), T, progress=False))
+    return tuple(pieces)
+
+
+def _union_cases() -> list[tuple]:
+    return [p.arguments() for p in _union_pieces()]
+
+
+def _describe_union(case) -> str:
+    reach_stage = case[-1]
+    def extent(name: str) -> str:
+        x0, x1, y0, y1 = reach_stage.scenario.regions[name].extent
+        return f"{name} = [{x0:.3g}, {x1:.3g}] x [{y0:.3g}, {y1:.3g}]"
+
+    boxes = "; ".join(extent(name) for name in ("A", "B"))
+    return f"{boxes}; T = {reach_stage.horizon:g} s"
+
+
+def engine_union(h_A, h_B, W_A, W_B, reach) -> np.ndarray:
+    """The engine's MRA value at t = 0 of F[0,T] A & F[0,T] B on the stage solver's map, grid and times, by
+    full enumeration of the orderings (``reach.feasible_set(..., MRAOptions(share_suffixes=False))``)."""
+    return reach.engine().values[0]
+
+
+def _union_solution(h_A, h_B, W_A, W_B, reach):
+    a_then_b = reach(np.maximum(h_A, W_B))  # reach A at t while B can still be reached from there by T
+    b_then_a = reach(np.maximum(h_B, W_A))
+    return np.minimum(a_then_b, b_then_a)[0]
+
+
+def _union_time_invariant(h_A, h_B, W_A, W_B, reach):  # the next stage's set at time 0 (the whole T left)
+    return np.minimum(reach(np.maximum(h_A, W_B[0])), reach(np.maximum(h_B, W_A[0])))[0]
+
+
+def _union_of_intersected_orderings(h_A, h_B, W_A, W_B, reach):  # max over the orderings: both at once
+    return np.maximum(reach(np.maximum(h_A, W_B)), reach(np.maximum(h_B, W_A)))[0]
+
+
+def _union_tubes_swapped(h_A, h_B, W_A, W_B, reach):  # A first, then A's own tube
+    return np.minimum(reach(np.maximum(h_A, W_A)), reach(np.maximum(h_B, W_B)))[0]
+
+
+def _union_one_ordering(h_A, h_B, W_A, W_B, reach):  # only "A, then B"
+    return reach(np.maximum(h_A, W_B))[0]
+
+
+def _union_no_mra(h_A, h_B, W_A, W_B, reach):  # the intersection of the two BRTs, no ordering at all
+    return np.maximum(W_A[0], W_B[0])
+
+
+register_function(
+    "03.4", "The MRA value at t = 0 of F[0,T] A & F[0,T] B from the targets h_A, h_B, the last stages' tubes "
+            "W_A, W_B and a reach-stage solver: both orderings composed as the paper's step 2, then their union",
+    solution=_union_solution, reference=engine_union, cases=_union_cases, describe=_describe_union, atol=1e-5,
+    hint="for 'A, then B' the first stage's target at each stored time t is A intersected with B's tube at that "
+         "same t, np.maximum(h_A, W_B) over all K times (not W_B[0], the tube at time 0); solve it with reach; "
+         "the same for 'B, then A'. The feasible set is the union of the two orderings (a min), at t = 0 (index 0).",
+    explanation="np.minimum(reach(np.maximum(h_A, W_B)), reach(np.maximum(h_B, W_A)))[0]: the paper's step 2 for "
+                "each ordering, then the union over the orderings. The engine's full enumeration solves exactly "
+                "these stages, so your value is its value to the last bit.",
+    wrong=(_union_time_invariant, _union_of_intersected_orderings, _union_tubes_swapped, _union_one_ordering,
+           _union_no_mra),
 )
