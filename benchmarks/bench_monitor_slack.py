@@ -69,7 +69,7 @@ def main() -> None:
               f"({'success' if run.success else 'fails'}); after O stops {len(line.times)} samples, "
               f"{at_limit:.0%} at the speed limit, feasible {feasible:.0%}, below -{MARGIN:g} {below:.0%}", flush=True)
         report.add_row("bench_monitor_slack", "Beyond the paper",
-                       f"HJ truth on notebook 07's case after O stops: plan {plan_T:g} s, deadline {deadline:g} s, "
+                       f"HJ truth on notebook 08's case after O stops: plan {plan_T:g} s, deadline {deadline:g} s, "
                        f"|v| <= {v_limit:g}: samples below -{MARGIN:g} (feasible)",
                        "- (80 % wanted of a family)", f"{below:.0%} ({feasible:.0%}) of {len(line.times)}",
                        f"run rho {run.rho:+.3f} ({'success' if run.success else 'fails'}) on the mission's spec; "

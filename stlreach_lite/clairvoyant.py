@@ -152,6 +152,38 @@ class MotionTrials:
     def success(self, label: str) -> float:
         return float(self.outcomes(label)[:, 0].mean())
 
+    def describe(self, names: Mapping[str, str] | None = None) -> str:
+        """The table of outcomes per label (``names`` gives each label's name), the counted labels'
+        recovery events and runs ending inside the obstacle, the contacts on avoidable motions and on the
+        rest, and each contact of the watched label asked again from when the obstacle starts moving."""
+        names = dict(names or {})
+        labels = list(self.runs[0]) if self.runs else []
+        width = max([len(names.get(label, label)) for label in labels] + [12])
+        lines = [f"{f'{len(self.runs)} motions':<{width}}   success   collided   spec satisfied"]
+        for label in labels:
+            won, hit, met = self.outcomes(label).mean(axis=0)
+            lines.append(f"{names.get(label, label):>{width}}   {won:7.0%}   {hit:8.0%}   {met:14.0%}")
+        lines.append("recovery steps and replans: " + "; ".join(f"{names.get(label, label)} {dict(c) or 'none'}"
+                                                                 for label, c in self.recoveries.items())
+                     + f"; runs that end inside the obstacle: {self.ended_inside}")
+        for label in self.recoveries:
+            split = self.contact_split(label)
+            lines.append(f"{names.get(label, label)}: contact on " + ", ".join(
+                f"{hits} of {total} {kind}" for kind, (hits, total) in split.items()) + " motions")
+        for describe, clearance, avoidable_then, best in self.once_visible:
+            lines.append(f"  contact (clearance {clearance:+.3f} m), {describe}: from the agent's state at the first "
+                         f"sample it moves, {'avoidable' if avoidable_then else 'no avoiding control found'} "
+                         f"(best clearance {best:+.3f} m)")
+        return "\n".join(lines)
+
+    def hardest(self, label: str) -> int:
+        """The motion whose ``label`` run had the most steps without a solution of the barrier problem
+        (:attr:`~stlreach_lite.mpc.Run.unsolved_steps`), ties broken by a failed run first, then by the
+        smallest clearance: the counterexample to look at."""
+        return max(range(len(self.runs)), key=lambda i: (len(self.runs[i][label].unsolved_steps),
+                                                         not self.runs[i][label].success,
+                                                         -self.runs[i][label].min_clearance))
+
     def contact_split(self, label: str) -> dict[str, tuple[int, int]]:
         """Contacts on the motions the clairvoyant control avoids, and on the rest: ``(contacts, motions)``."""
         contact = self.outcomes(label)[:, 1]

@@ -85,6 +85,8 @@ from .dynamics import braking_path, plant_step, stopping_point, zoh_discretisati
 from .scenarios import Scenario
 
 CONTROLLERS = ("mpc_cbf", "mpc", "open_loop")
+#: the events of a step whose barrier problem had no solution, by how the controller recovered (module docstring)
+RECOVERY_EVENTS = ("relaxed", "shifted", "escape", "braking")
 
 
 # --------------------------------------------------------------------------------------------
@@ -416,6 +418,12 @@ class Run:
     @property
     def collided(self) -> bool:
         return self.min_clearance <= 0.0
+
+    @property
+    def unsolved_steps(self) -> list[tuple[float, str]]:
+        """The events of the steps at which the barrier problem had no solution and the recovery acted
+        (:data:`RECOVERY_EVENTS`)."""
+        return [(t, text) for t, text in self.events if text.split(":")[0] in RECOVERY_EVENTS]
 
     @property
     def success(self) -> bool:

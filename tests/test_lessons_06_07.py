@@ -79,3 +79,25 @@ def test_the_one_axis_receding_horizon_brings_the_agent_to_rest_at_its_target_wi
     assert np.abs(states[-1] - (1.0, 0.0)).max() < 0.02
     inputs = np.diff(states[:, 1]) / 0.1
     assert np.all(np.abs(inputs) <= 0.5 + 1e-6) and np.isclose(np.abs(inputs).max(), 0.5, atol=1e-3)  # saturates
+
+
+def test_the_monte_carlo_record_splits_contacts_by_avoidability_and_picks_the_hardest_run():
+    from collections import Counter
+    from types import SimpleNamespace
+
+    from stlreach_lite import clairvoyant
+
+    def run(success, collided, rho, events=(), clearance=0.5):
+        return SimpleNamespace(success=success, collided=collided, rho=rho, events=list(events),
+                               min_clearance=clearance, unsolved_steps=[e for e in events if e[1].startswith("relaxed")])
+
+    runs = [{"mpc_cbf": run(True, False, 0.2, clearance=0.3)},
+            {"mpc_cbf": run(False, True, -0.1, clearance=-0.05)},
+            {"mpc_cbf": run(False, False, -0.3, [(4.0, "relaxed: slack 0.1"), (5.0, "replan failed: ...")])}]
+    trials = clairvoyant.MotionTrials([None] * 3, runs, np.array([True, False, True]), [],
+                                      {"mpc_cbf": Counter({"relaxed": 1, "replan failed": 1})}, 0)
+    assert trials.contact_split("mpc_cbf") == {"avoidable": (0, 2), "the rest": (1, 1)}
+    assert trials.success("mpc_cbf") == pytest.approx(1 / 3)
+    assert trials.hardest("mpc_cbf") == 2  # the most steps without a solution, before a failed run
+    text = trials.describe({"mpc_cbf": "MPC with barriers"})
+    assert "MPC with barriers" in text and "contact on 0 of 2 avoidable, 1 of 1 the rest motions" in text

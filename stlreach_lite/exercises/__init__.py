@@ -39,7 +39,7 @@ import numpy as np
 
 #: the notebook modules that register exercises, in reading order
 LESSONS = ("stl_robustness", "reachable_sets", "mra_ordering", "hj_solving", "penalized_network",
-           "milp_planning", "mpc_runtime_assurance")
+           "milp_planning", "mpc_runtime_assurance", "runtime_monitor")
 
 
 @dataclass(frozen=True)

@@ -1,5 +1,6 @@
-"""Notebook 07's exercises: how cautious a barrier's gamma is, room in the plan for a moving obstacle,
-whose fault a failure is (the clairvoyant check), and what a coarse BRT says on a map of one's own."""
+"""Notebook 07's exercises: a receding horizon on one axis and the discrete-time barrier condition
+(Build it), how cautious a barrier's gamma is, room in the plan for a moving obstacle, and whose fault
+a failure is (the clairvoyant check)."""
 
 from __future__ import annotations
 
@@ -7,19 +8,24 @@ from functools import lru_cache
 
 import numpy as np
 
-from .. import barriers, clairvoyant, mpc, reach, scenarios
-from . import one_of, register
+from .. import barriers, clairvoyant, mpc, scenarios
+from . import one_of, register, register_function
 
-#: the gammas of exercise 07.1
-GAMMAS = (0.05, 0.1, 0.15, 0.2, 0.25)
+#: the gammas of exercise 07.1: the boundary (least distance 0) lies near 0.13, and each option is
+#: at least 0.15 m from it (0.03: +0.15 m, 0.2: -0.26 m; tests/test_lessons_06_07.py checks it)
+GAMMAS = (0.01, 0.03, 0.2, 0.3, 0.6)
+
+
+def _least_distances() -> dict[float, float]:
+    """The greedy agent's least distance to O (1 m left of it at rest, the plain distance as barrier)
+    for each of ``GAMMAS`` (``barriers.greedy_approach``: a few milliseconds each)."""
+    sc = scenarios.get("either_or")
+    return {g: barriers.greedy_approach(sc, g, obstacle="O", gap=1.0).min_distance for g in GAMMAS}
 
 
 def _largest_safe_gamma() -> float:
-    """The largest of ``GAMMAS`` whose greedy agent (1 m left of O at rest) keeps a positive least
-    distance from O over its run (``barriers.greedy_approach``: a few milliseconds each)."""
-    sc = scenarios.get("either_or")
-    safe = [g for g in GAMMAS if barriers.greedy_approach(sc, g, obstacle="O", gap=1.0).min_distance > 0]
-    return max(safe)
+    """The largest of ``GAMMAS`` whose greedy agent keeps a positive least distance from O."""
+    return max(g for g, least in _least_distances().items() if least > 0)
 
 
 def _same_gamma(answer, key) -> bool:
@@ -30,16 +36,16 @@ def _same_gamma(answer, key) -> bool:
 
 
 register(
-    "07.1", "Of gamma = 0.05, 0.1, 0.15, 0.2, 0.25: the largest that keeps the greedy agent (1 m from O, at rest) "
-            "outside O over its 6 s?",
+    "07.1", "Of gamma = 0.01, 0.03, 0.2, 0.3, 0.6: the largest that keeps the greedy agent (1 m from O, at rest, "
+            "the plain distance as barrier) outside O over its 6 s?",
     key=_largest_safe_gamma, compare=_same_gamma,
-    hint="look at the least distance (min_distance) of barriers.greedy_approach for each gamma, with the gap of the "
+    hint="Look at the least distance (min_distance) of barriers.greedy_approach for each gamma, with the gap of the "
          "figure (1 m). Does it fall smoothly with gamma, or jump once the agent arrives too fast to brake?",
-    explanation="0.1: at 0.1 the least distance is +0.003 m, at 0.15 already -0.04 m, and it falls to -0.26 m at 0.2. "
-                "The condition is one step ahead only: a larger gamma lets the agent arrive faster, and from some "
-                "speed on no input in |u| <= 0.5 keeps h(x_k+1) >= (1 - gamma) h(x_k), so the agent crosses into O. "
-                "Caution costs time: a small gamma slows every approach, and every detour around O.",
-    wrong=(0.15, 0.2, 0.05),
+    explanation="0.03: its least distance is +0.15 m, and at 0.2 it is already -0.26 m (0.1, in the figure, keeps "
+                "out by only 3 mm). The condition looks one step ahead only: a larger gamma lets the agent arrive "
+                "faster, and from some speed on no input in |u| <= 0.5 keeps h(x_k+1) >= (1 - gamma) h(x_k), so the "
+                "agent crosses into O. Caution costs time: a small gamma slows every approach, and every detour.",
+    wrong=(0.2, 0.3, 0.01),
 )
 
 OUTCOMES = ("meets the spec", "contact with O", "keeps out of O, misses the spec")
@@ -68,7 +74,7 @@ def _paper_plan_outcome() -> str:
 register(
     "07.2", "O moves at 0.5 m/s heading -45 deg for 3 s: what does the MPC with barriers do on the paper's plan?",
     key=_paper_plan_outcome, compare=one_of(*OUTCOMES),
-    hint="look at where O's path crosses the plan's way to T2, and at how long the dwell in T2 leaves for a "
+    hint="Look at where O's path crosses the plan's way to T2, and at how long the dwell in T2 leaves for a "
          "detour; in a run, read min_clearance (contact if <= 0), rho (the spec with O where it was) and events "
          "(the replans).",
     explanation="it keeps out of O (the barrier holds), but O moves across the plan's path toward T2 and the "
@@ -103,7 +109,7 @@ register(
     "07.3", "For the motion of 07.2, combining the clairvoyant check with 07.2's outcome: what does the outcome "
             "blame, 'the controller', 'the plan', 'no one' or 'nothing failed'?",
     key=_blame, compare=one_of(*BLAME),
-    hint="look at what the clairvoyant check asks (keeping out of O, not meeting the spec) and at its answer "
+    hint="Look at what the clairvoyant check asks (keeping out of O, not meeting the spec) and at its answer "
          "(.avoidable, .min_clearance); then at which part of the promise 07.2's run broke, contact or the spec.",
     explanation="the plan: knowing the motion in advance, some control keeps out of O (the certificate's clearance "
                 "is positive), and the MPC kept out too; what failed in 07.2 is the spec's deadline, which the "
@@ -114,27 +120,149 @@ register(
 )
 
 
-def _own_map_start_in_coarse_brt() -> str:
-    """Whether notebook 07's own map's start (1, 1) at rest is inside the coarse grid's BRT at T = 16 s."""
-    own = scenarios.Scenario(
-        "over_the_wall", "Over the wall", regions={"A": (1, 2, 6, 7), "wall": (4, 5, 0, 6), "goal": (8, 9, 1, 2)},
-        roles={"A": "target", "wall": "obstacle", "goal": "goal"},
-        state_bounds=([0, 0, -1, -1], [10, 10, 1, 1]), input_bounds=([-0.5, -0.5], [0.5, 0.5]),
-        spec_template="F[0,{T}] A & G[0,{T}] !wall & F[0,{T}] goal", default_T=16)
-    tube = reach.feasible_set(own, own.spec(), grid_points=(21, 21, 9, 9), progress=False)
-    return "yes" if tube.value([1.0, 1.0, 0.0, 0.0]) < 0 else "no"
+# Build it: a receding horizon on one axis (07.4) ------------------------------------------------
+
+def _receding_horizon(x0, p_target, steps, N=10, dt=0.1, a_max=0.5):
+    """A teacher's answer to 07.4: casadi.Opti, one problem per sample, the first input applied."""
+    import casadi
+
+    A, B = np.array([[1.0, dt], [0.0, 1.0]]), np.array([0.5 * dt**2, dt])  # exact zero-order hold
+    target, Q = np.array([p_target, 0.0]), np.diag([10.0, 1.0])
+    x, u_prev, states = np.asarray(x0, dtype=float), 0.0, [np.asarray(x0, dtype=float)]
+    for _ in range(steps):
+        opti = casadi.Opti()
+        X, U = opti.variable(2, N + 1), opti.variable(N)
+        opti.subject_to(X[:, 0] == x)
+        cost = 0
+        for step in range(N):
+            opti.subject_to(X[:, step + 1] == A @ X[:, step] + B * U[step])
+            e = X[:, step] - target
+            cost += e.T @ Q @ e + (U[step] - (u_prev if step == 0 else U[step - 1])) ** 2
+        cost += 10 * (X[:, N] - target).T @ Q @ (X[:, N] - target)
+        opti.subject_to(opti.bounded(-a_max, U, a_max))
+        opti.minimize(cost)
+        opti.solver("ipopt", {"print_time": False}, {"print_level": 0, "sb": "yes"})
+        u_prev = float(opti.solve().value(U[0]))  # apply the first input; it is u_{-1} of the next problem
+        x = A @ x + B * u_prev
+        states.append(x)
+    return np.array(states)
 
 
-register(
-    "07.4", "On notebook 07's own map at T = 16 s, where the MILP plans from (1, 1) with rho about 0.48: is the "
-            "start inside the coarse grid's BRT, 'yes' or 'no'?",
-    key=_own_map_start_in_coarse_brt, compare=one_of("yes", "no"),
-    hint="the grid's BRT is typically an inner approximation: its boundary lies a cell or two inside the true one. "
-         "A cell here is 10 m / 21 = 0.48 m (the grid points are cell centres). Compare a cell or two (0.48-0.95 m) "
-         "with the plan's margin of 0.48 m: can the grid be trusted to keep the start?",
-    explanation="no: the coarse grid's value at the start is +0.08 (positive: outside its BRT), although the MILP "
-                "plans with margin 0.48. A cell is 0.48 m here, and the scheme's error of a cell or two (notebook 04) "
-                "is as large as the margin. It errs on the safe side: at T = 18 s the start is inside (value -0.05), "
-                "and a finer grid generally moves the boundary out, towards the truth.",
-    wrong=("yes",),
+def _rhc_variant(first: bool = True, bounds: bool = True, resolve: bool = True, carry: bool = True):
+    """A wrong receding horizon: the last input applied, no input bounds, one solve held, or the
+    previous input forgotten (``u_{-1} = 0`` at every sample)."""
+    def receding_horizon(x0, p_target, steps, N=10, dt=0.1, a_max=0.5):
+        import casadi
+
+        A, B = np.array([[1.0, dt], [0.0, 1.0]]), np.array([0.5 * dt**2, dt])
+        target, Q = np.array([p_target, 0.0]), np.diag([10.0, 1.0])
+        x, u_prev, held, states = np.asarray(x0, dtype=float), 0.0, None, [np.asarray(x0, dtype=float)]
+        for _ in range(steps):
+            if resolve or held is None:
+                opti = casadi.Opti()
+                X, U = opti.variable(2, N + 1), opti.variable(N)
+                opti.subject_to(X[:, 0] == x)
+                cost = 0
+                for step in range(N):
+                    opti.subject_to(X[:, step + 1] == A @ X[:, step] + B * U[step])
+                    e = X[:, step] - target
+                    cost += e.T @ Q @ e + (U[step] - (u_prev if step == 0 else U[step - 1])) ** 2
+                cost += 10 * (X[:, N] - target).T @ Q @ (X[:, N] - target)
+                if bounds:
+                    opti.subject_to(opti.bounded(-a_max, U, a_max))
+                opti.minimize(cost)
+                opti.solver("ipopt", {"print_time": False}, {"print_level": 0, "sb": "yes"})
+                held = float(opti.solve().value(U[0] if first else U[N - 1]))
+            x = A @ x + B * held
+            u_prev = held if carry else 0.0
+            states.append(x)
+        return np.array(states)
+    return receding_horizon
+
+
+def _rhc_cases() -> list[tuple]:
+    """Starts, targets and step counts: two fixed (one that brakes onto its target), two drawn."""
+    rng = np.random.default_rng(407)
+    drawn = [((float(rng.uniform(-1, 1)), float(rng.uniform(-0.5, 0.5))), float(rng.uniform(-1, 1)), 6)
+             for _ in range(2)]
+    return [((0.0, 0.0), 0.3, 8), ((1.8, 0.4), 2.0, 8), *drawn]
+
+
+register_function(
+    "07.4", "Write receding_horizon(x0, p_target, steps): at each sample solve eq. (mpc_single) on one axis "
+            "(N = 10, |u| <= 0.5, Q = diag(10, 1), P = 10 Q, (u_l - u_(l-1))^2), apply the first input, repeat; "
+            "return the steps + 1 states.",
+    solution=_receding_horizon, reference=mpc.receding_horizon_1d, cases=_rhc_cases,
+    hint="One casadi.Opti per sample: X = opti.variable(2, N + 1), U = opti.variable(N); X[:, 0] == x; "
+         "X[:, l + 1] == A @ X[:, l] + B * U[l]; opti.bounded(-a_max, U, a_max). Apply U[0] (not U[N - 1]), step "
+         "x = A @ x + B * u, and keep that u as u_(-1) of the next problem; solve again at every sample.",
+    explanation="Only the first input of each solution is applied; the rest of the plan is thrown away and "
+                "re-made from the state the plant reached, over a horizon that has moved one step on. That is "
+                "what makes it feedback: a disturbance or a moving obstacle is answered at the next sample. The "
+                "library's controller (mpc._Controller) solves the same problem with the state bounds, a terminal "
+                "set and one barrier constraint per obstacle and prediction step added.",
+    wrong=(_rhc_variant(first=False), _rhc_variant(bounds=False), _rhc_variant(resolve=False),
+           _rhc_variant(carry=False)),
+    atol=1e-4, describe=lambda case: f"x0 = {case[0]}, p_target = {case[1]:g}, {case[2]} steps",
+)
+
+
+# Build it: the discrete-time barrier condition (07.5) --------------------------------------------
+
+def _barrier_holds(h, x_k, x_next, gamma):
+    """A teacher's answer to 07.5."""
+    return h(x_next) >= (1 - gamma) * h(x_k)
+
+
+def wall_distance(x):
+    """The plain distance of one axis to a wall at p = 1 (the agent at p < 1): ``1 - p``."""
+    return 1.0 - np.asarray(x)[..., 0]
+
+
+def wall_braking(x):
+    """The braking barrier of one axis for the wall at p = 1: the smaller of ``1 - p`` and ``1 - p``
+    at the point where braking at 0.5 m/s^2 stops (``p + v |v| / (2 * 0.5)``)."""
+    x = np.asarray(x)
+    p, v = x[..., 0], x[..., 1]
+    return np.minimum(1.0 - p, 1.0 - (p + v * np.abs(v) / (2 * 0.5)))
+
+
+def _box_barrier(x):
+    """The library's barrier for scenario 1's O (``barriers.barrier``), on states ``(p_x, p_y, v_x, v_y)``."""
+    sc = scenarios.get("either_or")
+    box = sc.regions["O"]
+    return barriers.barrier(box.lo, box.hi, np.asarray(x)[..., :2].T, barriers.barrier_sharpness(sc))
+
+
+def _barrier_cases() -> list[tuple]:
+    """Five states per case, one step of the double integrator apart (random inputs), some inside the
+    obstacle, for the three barriers; gamma drawn in [0.05, 1]."""
+    rng = np.random.default_rng(507)
+    cases = []
+    for h, low, high in ((wall_distance, (0.0, -1.0), (1.5, 1.0)), (wall_braking, (0.0, -1.0), (1.5, 1.0)),
+                         (_box_barrier, (2.0, 4.0, -1.0, -1.0), (6.0, 8.0, 1.0, 1.0))):
+        for _ in range(2):
+            x_k = rng.uniform(low, high, size=(5, len(low)))
+            half = len(low) // 2
+            u = rng.uniform(-0.5, 0.5, size=(5, half))
+            x_next = np.concatenate([x_k[:, :half] + 0.1 * x_k[:, half:] + 0.005 * u, x_k[:, half:] + 0.1 * u], axis=1)
+            cases.append((h, x_k, x_next, float(rng.uniform(0.05, 1.0))))
+    return cases
+
+
+register_function(
+    "07.5", "Write barrier_holds(h, x_k, x_next, gamma): whether the discrete-time barrier condition holds for the "
+            "barrier function h (elementwise over stacked states).",
+    solution=_barrier_holds, reference=barriers.condition_holds, cases=_barrier_cases,
+    hint="The condition lets h shrink by at most the fraction gamma per step: h at the next state must be at least "
+         "(1 - gamma) times h at this one. Which of the two values does (1 - gamma) multiply, and which way does "
+         "the inequality point when h > 0 means safe?",
+    explanation="h(x_next) >= (1 - gamma) h(x_k): outside (h > 0) the value may fall by at most the fraction gamma "
+                "per step, so h_k >= (1 - gamma)^k h_0 > 0 as long as some input meets it; inside (h < 0) it asks the "
+                "value to come back up by that fraction. The MPC imposes exactly this at every prediction step "
+                "(barriers.condition_margin, eq. (mpc_cbf_single)).",
+    wrong=(lambda h, x_k, x_next, gamma: (1 - gamma) * h(x_next) >= h(x_k),
+           lambda h, x_k, x_next, gamma: -h(x_next) >= (1 - gamma) * -h(x_k),
+           lambda h, x_k, x_next, gamma: h(x_next) >= gamma * h(x_k)),
+    describe=lambda case: f"h = {case[0].__name__}, gamma = {case[3]:.2f}, {len(case[1])} states",
 )

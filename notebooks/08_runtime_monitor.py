@@ -1,0 +1,435 @@
+# ---
+# jupyter:
+#   execution:
+#     timeout: 300
+#   jupytext:
+#     cell_metadata_filter: -all
+#     formats: ipynb,py:percent
+#     notebook_metadata_filter: execution,kernelspec,jupytext,-jupytext.text_representation.jupytext_version
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#       format_version: '1.3'
+#   kernelspec:
+#     display_name: Python 3 (ipykernel)
+#     language: python
+#     name: python3
+# ---
+
+# %% [markdown]
+# # 08 · Beyond the paper: a runtime monitor of what remains of the mission
+#
+# **You will learn**
+# - how a network that knows where the obstacle is tells, at every step of a run, whether what
+#   remains of the mission can still be done: the stages of the mission (notebook 03) read along the
+#   run, and the two margins that turn a value into a certificate (notebook 05);
+# - what a run must leave the monitor for it to certify anything (time, and room from the speed limit);
+# - what its alarm is worth when the obstacle takes a target away: how early it comes, how to check it
+#   from outside (the MILP from the run's state), and why calibrated margins cannot cover the HJ grid's
+#   own error;
+# - how to verify, plan, execute and monitor a map and mission of your own.
+#
+# **Reproduces** nothing of the paper: its runtime assurance (Fig. 1 right, notebook 07) keeps the
+# agent out of the obstacle, and this lesson asks the next question, whether the mission can still be
+# met, with the obstacle-conditioned families of notebook 05.
+#
+# **Needs** torch (the shipped families), casadi and highspy (the runs and the MILP). **Takes** about
+# 30 s at `STLREACH_FIDELITY=fast` on 2 cores with the HJ tubes that check the monitor cached (about
+# a minute more to solve them the first time); at `paper` the same, plus those tubes and your map's
+# solved once at the paper's accuracy.
+
+# %%
+import dataclasses
+
+import matplotlib.pyplot as plt
+import numpy as np
+
+from stlreach_lite import exercises, milp, monitor, mpc, plotting, reach, report, scenarios, stl
+from stlreach_lite.exercises.runtime_monitor import COARSE_GRID, OVER_THE_WALL
+
+NOTEBOOK = "08_runtime_monitor"
+DT = 0.1
+
+# %% [markdown]
+# ## The stages a monitor reads
+#
+# The barrier of notebook 07 keeps the agent out of $O$, but it cannot say whether the mission can
+# still be completed once $O$ has moved. A feasibility monitor can, if its network knows where $O$ is:
+# the families of notebook 05, $\tilde h_\theta(t, x, c)$, trained on HJ tubes for 16 offsets $c$ of
+# $O$, are evaluated at every step from the current state and time, with $O$ frozen where it is now,
+# for what remains of the mission: the MRA stage of the obligations still pending (notebook 03,
+# section 3.2.1). The monitor follows the spec's obligations along the run (`monitor.follow`): $o_1$,
+# the 5 s dwell in $T_1$ or $T_2$, and $o_2$, reaching the goal.
+#
+# - While both are pending it reads the whole mission's family.
+# - While a dwell is under way, the better of two certificates: brake to rest inside the target and
+#   hold until the 5 s are up, then read the after-dwell stage there; or start the mission afresh.
+# - Once the dwell is done, the stage $G_{[0,20]} \lnot O \land F_{[0,20]}\, goal$. Its family is the
+#   15 s tube of $G_{[0,15]} \lnot O \land F_{[0,15]}\, goal$ read at $t - 5$: the dwell cannot end
+#   before 5 s, and with 15 s left the two ask the same.
+# - After the goal nothing is pending: braking to rest clear of $O$ certifies the rest.
+#
+# A stage without its own family (the dwell alone, if the goal came first) is read from the whole
+# mission's: more to do can only make the value larger, so that is conservative.
+#
+# Each family carries two margins per bin of time, calibrated on held-out offsets of $O$ on states
+# drawn from the whole box: below $-\delta(t)$ (the *safe margin*) the value *certifies* that what
+# remains is feasible; above $\delta_u(t)$ (the *unsafe margin*) it certifies that it is infeasible,
+# the *alarm*. "Certifies" promises a rate: of the infeasible states of the box at a bin's times, at
+# most $10^{-3}$ are called certified feasible, and the same for the feasible ones and the alarm; the
+# rates measured on held-out offsets are printed below. The alarm is raised from a stage's own value,
+# or once the run has violated the spec; during a dwell, and once nothing is pending, the
+# certificates are sufficient conditions only, and the figures draw no $\delta_u$ there.
+
+# %%
+sc1 = scenarios.get("either_or")
+WATCHED = mpc.MONITORED
+spec1 = sc1.spec(WATCHED.mission_T)
+stages = monitor.notebook_families(sc1, WATCHED.mission_T, WATCHED.obstacle)  # pending -> the family of that stage
+for pending, stage in stages.items():
+    promised = stage.values.report().summary
+    print(f"pending {sorted(i + 1 for i in pending)}: {stage.values.spec}, read at t - {stage.shift:g} s; on held-out "
+          f"offsets, certified feasible | infeasible at most {promised['certified false-safe, worst bin']:.1e} per "
+          f"bin, certified infeasible | feasible at most {promised['certified false-infeasible, worst bin']:.1e}")
+
+# %% [markdown]
+# ## What a run must leave the monitor
+#
+# A certificate needs room. Fig. 1 right's run (`mpc.RUNTIME_ASSURANCE`, notebook 07) leaves none:
+# its plan uses all of its 15 s, so against a 15 s deadline what remains is barely feasible at every
+# step. More time is not enough either: the state bounds are a constraint of every stage, so at
+# $|v_i| = v$ the value is at least $v - 1$, and a state at the speed limit $|v_i| = 1$ is never
+# certified. A certificate below $-\delta(t)$ needs $1 - v > \delta(t)$, and a time-tight plan rides the
+# limit. The monitor therefore watches `mpc.MONITORED`: the same start and motion of $O$, a mission
+# that allows 20 s, a plan that aims to finish in 17 s, and plan and MPC that keep $|v_i| \le 0.8$ m/s.
+# After its plan the run brakes to rest; a replan first tries to keep the plan's 17 s, then the
+# mission's 20 s. Both runs are watched against the 20 s mission (Fig. 1 right's run ends at 15 s).
+#
+# The families know only the map's $|v_i| \le 1$: a certificate says that what remains is feasible for
+# an agent allowed 1 m/s, not necessarily for this slower one. An alarm (infeasible at 1 m/s) does
+# carry over to it: a slower agent can do less.
+
+# %%
+FIG1 = mpc.RUNTIME_ASSURANCE
+fig1_run = mpc.simulate(sc1, FIG1.plan(), {FIG1.obstacle: FIG1.motion}, dt=DT, progress=False)  # notebook 07's run
+watched_plan = WATCHED.plan()
+executed = mpc.simulate(WATCHED.controlled(), watched_plan, {WATCHED.obstacle: WATCHED.motion}, dt=DT,
+                        mission=str(spec1), progress=False)  # the run lasts the mission's 20 s
+print(f"plan {watched_plan}\nMPC with barriers, |v| <= {WATCHED.speed_limit:g}: {executed}")
+offsets_o = executed.obstacle_offsets[WATCHED.obstacle]
+after_motion = np.flatnonzero(executed.times >= WATCHED.motion.start + WATCHED.motion.duration)
+FIG1_RUN = "Fig. 1 right's run (15 s plan, |v| <= 1)"
+WATCHED_RUN = f"mpc.MONITORED ({WATCHED.T:g} s plan, |v| <= {WATCHED.speed_limit:g})"
+timelines, certified_after_stop, at_limit = {}, {}, {}
+for name, run in ((FIG1_RUN, fig1_run), (WATCHED_RUN, executed)):
+    timelines[name] = monitor.remaining(sc1, spec1, run.times, run.states, stages, moving=WATCHED.obstacle,
+                                        offsets=run.obstacle_offsets[WATCHED.obstacle])
+    late = run.times >= WATCHED.motion.start + WATCHED.motion.duration
+    certified_after_stop[name] = np.mean(timelines[name].certified[late])
+    at_limit[name] = np.mean(np.abs(run.states[late, 2:]).max(axis=1) >= 0.999)
+    print(f"{name}: {timelines[name]}\n  after O stops: {certified_after_stop[name]:.0%} of {late.sum()} samples "
+          f"certified feasible, {at_limit[name]:.0%} at the map's speed limit")
+timeline = timelines[WATCHED_RUN]
+fig_monitor, axes = plt.subplots(2, 1, figsize=(10, 7), sharex=True)
+for ax, (name, line) in zip(axes, timelines.items()):
+    plotting.draw_timeline(ax, line, f"{name}, watched against the 20 s mission")
+fig_monitor.tight_layout()
+plt.show()
+
+# %% [markdown]
+# Dots are dark green where certified (below the dashed line $-\delta(t)$), light green where feasible
+# (below 0), orange where infeasible but not certified so, and dark red where certified infeasible
+# (above the dotted line $\delta_u(t)$). The phases are named above each panel, from the grey line
+# where each begins; vertical lines mark the first infeasible sample (orange) and the first alarm
+# (dark red).
+#
+# **Reading the verdicts.** The printed shares say how much of each run the monitor certifies after
+# $O$ stops. The upper run rides the speed limit (the printed share at the limit), and there its value
+# cannot go below 0. The lower run's uncertified samples lie where it passes just under $O$, and as
+# the dwell ends. While it passes under $O$ the monitor even raises alarms (dark red), on a run that
+# succeeds: what remains is feasible there by less than the grid resolves, and the check below says
+# how many of those samples HJ itself calls infeasible.
+#
+# ## Checked against HJ
+#
+# The same monitor with fresh HJ tubes for $O$ where it stopped (`monitor.hj_truth`: one solve per
+# stage, on the family's grid) instead of the networks, at every sample after $O$ stops.
+
+# %%
+hj_stages = monitor.hj_truth(sc1, stages, progress=True)
+truth = monitor.remaining(sc1, spec1, executed.times, executed.states, hj_stages, offsets=offsets_o,
+                          moving=WATCHED.obstacle, samples=after_motion)
+network = timeline.values[after_motion]
+agree = np.sum((network < 0) == (truth.values < 0))
+wrongly_certified = np.sum(timeline.certified[after_motion] & (truth.values >= 0))
+false_alarms = np.sum(timeline.certified_infeasible[after_motion] & (truth.values < 0))
+print(f"after O stops ({len(after_motion)} samples): network and HJ agree on feasibility at {agree}; the network "
+      f"certifies {np.sum(timeline.certified[after_motion])}, HJ calls {np.sum(truth.values < 0)} feasible; "
+      f"certified but HJ-infeasible: {wrongly_certified}; alarms where HJ calls it feasible: {false_alarms}")
+by_phase = {}
+for k, phase in zip(after_motion, truth.phases):  # one sample of each phase
+    by_phase.setdefault(phase, k)
+for phase, k in by_phase.items():
+    j = int(np.flatnonzero(after_motion == k)[0])
+    print(f"t = {executed.times[k]:4.1f} s, {phase:>36}: network {timeline.values[k]:+.3f} ({timeline.verdicts[k]}), "
+          f"HJ {truth.values[j]:+.3f}")
+
+# %% [markdown]
+# Network and HJ agree on nearly every sample (the printed count), and none is certified that HJ calls
+# infeasible. HJ itself calls some samples of this successful run infeasible, those under $O$ among
+# them: its $O$, on the grid, is half a cell larger than the true one. So most of the alarms are its
+# teacher's; the printed count says how many fall where HJ calls the sample feasible.
+#
+# **What the two margins guarantee, and what they do not.** The rates printed with the stages are
+# measured on states uniform in the box; a run's states lie near the boundary of the set, where the
+# errors are, so on a run the alarm is wrong more often. And they are a promise about the network
+# *against the HJ tube of its grid*, for $O$ frozen where it is now, not about the mission: the grid's
+# sets lie inside the true ones, by more than a cell's worth of value on these runs, so a state the
+# monitor certifies infeasible may still be feasible, and it knows nothing of where $O$ will go next.
+
+# %% [markdown]
+# ## An alarm
+#
+# `mpc.ALARMED` is a run whose mission $O$ takes away. $O$ starts 2 m above its place in the map,
+# and at 2 s slides 2 m left in 2 s, onto $T_1$, which the plan (from (1, 3), at most 0.8 m/s) is
+# heading for. There $O$ covers $T_1$, at the corner of the offsets the families were trained on
+# ($[-2, 2]^2$), so the monitor does not extrapolate. Once $T_1$ is covered, $T_2$ is too far for this
+# agent to dwell in and still reach the goal by 20 s. The same plan runs twice: ignoring the monitor,
+# and with the runtime assurance acting on its alarm (`alarm=monitor.alarm(sc1, spec1, stages, "O")`):
+# at the next plan sample the MILP replans, and only if it finds no plan does the agent brake to rest
+# and hold.
+#
+# When does a run *fail*? For a prefix of the run, the *robust satisfaction interval* is the least
+# and greatest robustness over every possible continuation (Deshmukh et al. 2017).
+# `stl.violation_time` returns the first sample at which its upper end is below 0: from then on no
+# continuation can satisfy the spec, and the run is *seen to fail*. That is when the run alone proves
+# the failure, not when the mission became impossible, which can be much earlier. The MILP from the
+# executed state at the whole seconds around the alarm, with $O$ held where it is then
+# (`mpc.plan_from`), checks the alarm from outside: at this agent's 0.8 m/s, and at the map's 1 m/s,
+# the model the families learned.
+
+# %%
+ALARM_CASE = mpc.ALARMED
+alarm_plan = ALARM_CASE.plan()
+moves = {ALARM_CASE.obstacle: ALARM_CASE.motion}
+print(f"plan {alarm_plan} | obstacle O {ALARM_CASE.motion.describe()}")
+alarm_runs = {
+    "ignoring its alarm": mpc.simulate(ALARM_CASE.controlled(), alarm_plan, moves, dt=DT, mission=str(spec1),
+                                       progress=False),
+    "acting on its alarm": mpc.simulate(ALARM_CASE.controlled(), alarm_plan, moves, dt=DT, mission=str(spec1),
+                                        alarm=monitor.alarm(sc1, spec1, stages, ALARM_CASE.obstacle), progress=False),
+}
+alarm_lines, seen_to_fail = {}, {}
+for name, run in alarm_runs.items():
+    where_o = {ALARM_CASE.obstacle: run.obstacle_offsets[ALARM_CASE.obstacle]}
+    alarm_lines[name] = monitor.remaining(sc1, spec1, run.times, run.states, stages, moving=ALARM_CASE.obstacle,
+                                          offsets=where_o[ALARM_CASE.obstacle])
+    seen_to_fail[name] = stl.violation_time(spec1, run.states, DT, where_o)
+    print(f"{name}: {run}\n  first alarm at {alarm_lines[name].first_alarm} s; seen to fail at {seen_to_fail[name]} s; "
+          f"least clearance to O {run.min_clearance:+.2f} m")
+    for t, text in run.events[:3]:
+        print(f"  t = {t:4.1f} s  {text}")
+assured = alarm_runs["acting on its alarm"]
+abort_t, abort = next(((t, text) for t, text in assured.events if text.startswith("abort")), (None, None))
+last_plan = {}  # the last whole second from which each MILP still finds a plan
+for t in range(3, 6):  # the whole seconds around the alarm
+    found = [mpc.plan_from(bounds, spec1, assured, float(t)) for bounds in (ALARM_CASE.controlled(), sc1)]
+    for speed, p in zip((ALARM_CASE.speed_limit, 1.0), found):
+        last_plan[speed] = t if p.feasible else last_plan.get(speed)
+    said = [f"a plan, rho {p.rho:+.3f}" if p.feasible else "no plan" for p in found]
+    print(f"from the state at {t} s, O held there: |v| <= {ALARM_CASE.speed_limit:g}: {said[0]}; |v| <= 1: {said[1]}")
+early = seen_to_fail["ignoring its alarm"] - alarm_lines["acting on its alarm"].first_alarm
+print(f"the alarm comes {early:.1f} s before the run ignoring it is seen to fail; the network at the state at 4 s: "
+      f"{alarm_lines['acting on its alarm'].values[int(round(4.0 / DT))]:+.3f}")
+fig_alarm, axes = plt.subplots(2, 1, figsize=(10, 7), sharex=True)
+for ax, (name, line) in zip(axes, alarm_lines.items()):
+    plotting.draw_timeline(ax, line, f"mpc.ALARMED {name}")
+    ax.axvline(seen_to_fail[name], color="black", lw=1.5, ls="-.", label="seen to fail")
+    if alarm_runs[name] is assured and abort_t is not None:
+        ax.axvline(abort_t, color="tab:blue", lw=1.5, label="abort: brake to rest and hold")
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0)  # beside the dots
+fig_alarm.tight_layout()
+plt.show()
+
+# %% [markdown]
+# In each panel the dots are the monitor's verdicts, coloured as above (the upper run computes them
+# but does not act on them). The dark red line is the first alarm, the black dash-dot line is when the
+# run is seen to fail, and the blue line (lower panel) is the abort.
+#
+# **Reading the alarm.** The alarm comes while $O$ is still sliding, seconds before the run ignoring
+# it is seen to fail (when the last dwell could have begun; the printed lines give both). That run
+# keeps out of $O$ too (the barrier), misses both dwells and fails; the run acting on the alarm finds
+# no plan at the next plan sample and brakes to rest beside $O$, clear of it. Neither can meet the
+# mission: the alarm tells it early, so that the mission can be handed back long before the run alone
+# would show its failure.
+#
+# The outside check says how right the alarm was. At this agent's speed limit the MILP finds a plan
+# from the state at 3 s and none from 4 s: the alarm is consistent with the MILP for this agent, and
+# right about where $O$ was going, if not provably about where it was at the alarm's sample (the MILP
+# is asked only at whole seconds). At the map's 1 m/s, the model the families learned, there is still
+# a plan at 4 s: for that model the alarm came early, although its rate of false alarms against the
+# HJ tube of its grid is small. Had the agent been allowed 1 m/s, the replan at 4 s would have found
+# that plan, and the early alarm would have cost one MILP solve: this is why an alarm asks for a
+# replan rather than stopping the agent. The network was not what erred: its teacher, the HJ tube of
+# the family's grid, reads that state infeasible too, by more than the network. That error is the
+# engine's, and no margin calibrated against the engine can bound it: a monitor that must never stop a
+# mission the map still allows needs HJ tubes that converge to the truth.
+
+# %% [markdown]
+# ## Your own map and mission
+#
+# Every layer takes any map of boxes. A `Scenario` is the regions (boxes, or their extents
+# `(x_min, x_max, y_min, y_max)`), a role for each (`obstacle` regions are what the barriers keep out
+# of; `target` and `goal` only set the colour, the spec says what to do with them), the state and input
+# bounds, and the spec with `{T}` for the mission time. It checks what it is given and names what is
+# wrong. Here: visit $A$ and the goal (in any order), never touching the wall. It is verified (the BRT,
+# on a coarse grid for speed), planned (the MILP) and executed (the MPC with barriers) in the same
+# calls as before. Change a box and run it again.
+
+# %%
+own = scenarios.Scenario(
+    "over_the_wall", "Over the wall", regions={"A": (1, 2, 6, 7), "wall": (4, 5, 0, 6), "goal": (8, 9, 1, 2)},
+    roles={"A": "target", "wall": "obstacle", "goal": "goal"},
+    state_bounds=([0, 0, -1, -1], [10, 10, 1, 1]), input_bounds=([-0.5, -0.5], [0.5, 0.5]),
+    spec_template="F[0,{T}] A & G[0,{T}] !wall & F[0,{T}] goal", default_T=20)
+own_start = np.array([1.0, 1.0, 0.0, 0.0])
+own_tube = reach.feasible_set(own, own.spec(), grid_points=(21, 21, 9, 9))  # verify (a progress bar if it solves)
+own_plan = milp.plan(own, own.spec(), x0=own_start)                        # plan
+own_run = mpc.simulate(own, own_plan, progress=False)                      # execute
+fig_own, ax = plt.subplots(figsize=(5, 5))
+plotting.draw_map(own, ax)
+plotting.draw_zero_level(ax, own_tube.slice(vx=0, vy=0), label="BRT at rest, T = 20 s", fill=True)
+plotting.draw_trajectory(ax, own_plan.states, label="MILP plan", color="tab:blue", ls="--")
+plotting.draw_trajectory(ax, own_run.states, label="MPC run", color="tab:orange")
+ax.plot(*own_start[:2], "k*", ms=10, label="start")
+ax.legend(loc="upper right", fontsize=8)
+plt.show()
+print(f"BRT value at the start {own_tube.value(own_start):+.3f}; plan rho {own_plan.rho:+.3f}; "
+      f"run rho {own_run.rho:+.3f}, least clearance to the wall {own_run.min_clearance:+.2f} m")
+
+# %% [markdown]
+# **Reading it.** The filled region is the set of rest states from which the spec can be met in 20 s,
+# as the coarse grid computes it; the start (the star) is inside, its value negative (printed). The
+# plan (dashed) meets the spec with the printed margin $\rho$; the MPC's run (orange) keeps a little
+# less, since it only tracks the plan. The grid certifies much less than the plan's margin: the coarse
+# grid gives away about a cell (10 m / 21 = 0.48 m) here. Keep that in mind for 08.1.
+#
+# **Monitor it.** The monitor follows any conjunction of $F$, $G$ and $U$ terms (it refuses a
+# disjunction with time in it). Here the obligations are $F A$ and $F\, goal$, and with the map fixed
+# the engine (`reach.feasible_set`, as for the BRT) solves one tube per set of pending obligations
+# (`monitor.engine_stages`): {A, goal}, {A}, {goal}, and none (the keep stage $G\, \lnot wall$ of
+# notebook 04), on the same coarse grid. Nothing moves and no network is involved, so $\delta = 0$:
+# feasible and certified coincide. An HJ tube raises no alarm: its sets lie inside the true ones, so
+# its "feasible" is conservative and its "infeasible" is not.
+
+# %%
+own_stages = monitor.engine_stages(own, own.spec(), grid_points=(21, 21, 9, 9))  # a progress bar if it solves
+own_line = monitor.remaining(own, own.spec(), own_run.times, own_run.states, own_stages)
+print(own_line)
+fig_own_monitor, ax = plt.subplots(figsize=(10, 3))
+plotting.draw_timeline(ax, own_line, "the monitor on the MPC's run over the wall")
+plt.show()
+
+# %% [markdown]
+# **Reading the timeline.** At the start the monitor reads the whole spec's tube (the first dot is the
+# BRT value printed above); once $A$ is reached, the stage `to do: reach goal`. Where the dots are
+# orange although the run gets there, the values are small and positive, a fraction of a cell: the
+# coarse grid's error again, as on scenario 1. "Infeasible" near zero means *not shown feasible at this
+# resolution*. Once the goal is reached nothing is pending, and the keep stage (`done`) certifies the rest.
+
+# %% [markdown]
+# ## Exercises
+#
+# **08.1 · A shorter mission on your own map.** On the map as given (`OVER_THE_WALL`, below: whatever
+# you changed above), with the mission time cut to $T = 16$ s, the MILP still plans from (1, 1) at
+# rest with a margin $\rho \approx 0.48$. Is the start inside the BRT that the coarse grid computes for
+# $T = 16$ s? Predict `"yes"` or `"no"`, then look at `given_tube_16.value(given_start)`. No new solve:
+# every window of this spec starts at 0 and ends at $T$, so the set with 16 s to go is the $T = 20$ s
+# tube read at $t = 4$ s.
+
+# %%
+given_16, given_start = dataclasses.replace(OVER_THE_WALL, default_T=16), np.array([1.0, 1.0, 0.0, 0.0])
+given_tube_16 = reach.feasible_set(given_16, given_16.spec(), grid_points=COARSE_GRID)  # read from T = 20 s
+answer = ...  # "yes" or "no"
+exercises.check("08.1", answer)
+
+# %% [markdown]
+# **Going further** (no check). Move $A$ to the other side of the wall, or make the wall taller so that
+# the way round it closes: what do the BRT, the MILP and the monitor each say? And run `mpc.ALARMED`
+# with `ALARM_CASE.controlled()` replaced by `sc1` (the map's 1 m/s): does the replan at the alarm
+# find the plan the outside check found?
+
+# %% [markdown]
+# ## Summary
+#
+# - A feasibility monitor reads, at every sample, the value of what remains of the mission: the MRA
+#   stage of the obligations still pending, from a family that knows where the obstacle is now.
+# - Its margins, one per bin of time on each side, turn values into certificates: below $-\delta(t)$
+#   feasible, above $\delta_u(t)$ infeasible (the alarm). They promise rates against the HJ tube of its
+#   grid, for states uniform in the box; on a run's states, near the set's boundary, it errs more often.
+# - A certificate needs room: a run that ends at its deadline can never be certified, and at
+#   $|v_i| = v$ the value is at least $v - 1$, so a speed limit must leave more than the margin.
+# - An alarm tells early: when $O$ took $T_1$ away it came seconds before the run alone could show the
+#   failure. It asks for a replan, not a stop: checked from outside it was early for the map's faster
+#   agent, by the HJ grid's own error, which no calibrated margin covers.
+# - Every layer (verify, plan, execute, monitor) takes any map of boxes and any conjunction of $F$, $G$
+#   and $U$.
+#
+# ## Further reading
+#
+# - Deshmukh, Donzé, Ghosh, Jin, Juniwal, Seshia (2017), *Robust online monitoring of signal temporal
+#   logic*, Formal Methods in System Design: the robust satisfaction interval of a prefix, which
+#   `stl.violation_time` reads.
+# - Hobbs, Mote, Abate, Coogan, Feron (2023), *Runtime assurance for safety-critical systems: an
+#   introduction to safety filtering approaches for complex control systems*: the survey of runtime assurance.
+# - Bansal, Chen, Herbert, Tomlin (2017), *Hamilton-Jacobi reachability: a brief overview and recent
+#   advances*: reachable sets as the certificates a monitor reads.
+# - Lindemann & Dimarogonas (2019), *Control barrier functions for signal temporal logic tasks*: barrier
+#   functions that enforce STL specifications themselves, not only keep-out regions.
+
+# %% [markdown]
+# ## Reproduce the paper
+#
+# Beyond the paper: the figures go to `paper_figures/` (`paper_figures/fast/` at `fast`) and the rows
+# below to its `REPORT.md`; the asserts check the claims the lesson makes. The families are shipped,
+# trained at the fast grid (`python -m stlreach_lite ship-networks`), so both fidelities read the same
+# networks; the HJ tubes of "Checked against HJ" and of your own map are solved once and cached.
+# Recorded at both fidelities: `mpc.MONITORED` certified at 85 % of its 171 samples after $O$ stops
+# (Fig. 1 right's run 49 % of 121; at $|v_i| \le 0.9$ it was 75 %), network and HJ agreeing at 168,
+# none certified that HJ calls infeasible; the alarm at 3.7 s, 11.3 s before the run ignoring it is
+# seen to fail at 15 s, the run acting on it braking to rest at (0.97, 5.83); the MILP's last plan
+# from 3 s at 0.8 m/s and from 4 s at 1 m/s (rho +0.12 through $T_2$).
+# `benchmarks/bench_family_grid.py` and `benchmarks/bench_monitor_slack.py` give the HJ truth of such
+# runs on finer grids and with more time (the grid's sets lie 0.23 to 0.32 inside the true ones on
+# Fig. 1 right's run); `benchmarks/bench_alarm_truth.py` finds, at the alarm's 4 s state, the
+# network at +0.22 and its HJ teacher at +0.37, while the MILP finds a plan even at 0.9 m/s that keeps
+# the spec by only +0.075 between samples, below the error of every grid tried (+0.34 with twice the
+# velocity cells, +0.38 with 51 x 51 positions, +0.24 with the paper's scheme).
+
+# %%
+report.save_figure(fig_monitor, "08_feasibility_monitor")
+report.save_figure(fig_alarm, "08_monitor_alarm")
+report.save_figure(fig_own_monitor, "08_monitor_own_map")
+report.add_row(NOTEBOOK, "Beyond the paper", "online monitor on mpc.MONITORED's run: samples after O stops certified "
+               "feasible by the families; agreement with HJ on the family's grid", "- (80 % wanted)",
+               f"{certified_after_stop[WATCHED_RUN]:.0%} of {len(after_motion)}; HJ agrees at {agree}, "
+               f"certified but HJ-infeasible {wrongly_certified}, alarms where HJ is feasible {false_alarms}",
+               f"{WATCHED.mission_T:g} s mission, {WATCHED.T:g} s plan, |v| <= {WATCHED.speed_limit:g}; "
+               "Fig. 1 right's run against the same mission: "
+               f"{certified_after_stop[FIG1_RUN]:.0%}")
+report.add_row(NOTEBOOK, "Beyond the paper", "online monitor's alarm on mpc.ALARMED (O slides onto T1): the first "
+               "alarm, when the run ignoring it is seen to fail, and the runtime assurance's response",
+               "- (an alarm at least 1 s before the failure wanted)",
+               f"alarm at {alarm_lines['acting on its alarm'].first_alarm:g} s; seen to fail at "
+               f"{seen_to_fail['ignoring its alarm']:g} s; {abort.split(';')[1].strip()}",
+               f"the MILP from the run's state with O held: last plan at {last_plan[ALARM_CASE.speed_limit]} s for "
+               f"|v| <= {ALARM_CASE.speed_limit:g}, at {last_plan[1.0]} s for |v| <= 1 (the families' model): "
+               "there the alarm came early; stl.violation_time")
+assert agree >= 0.95 * len(after_motion) and wrongly_certified <= 2  # the network as its teacher, nearly
+assert certified_after_stop[WATCHED_RUN] >= 0.8, certified_after_stop  # what the monitor aims at on a run that succeeds
+assert certified_after_stop[FIG1_RUN] < certified_after_stop[WATCHED_RUN]  # a run at its limits leaves less to certify
+alarmed, unwatched = alarm_lines["acting on its alarm"], alarm_runs["ignoring its alarm"]
+assert not unwatched.success and alarmed.first_alarm <= seen_to_fail["ignoring its alarm"] - 1.0  # an early alarm
+assert abort is not None and assured.min_clearance > 0  # the runtime assurance aborts, clear of O
+assert last_plan[ALARM_CASE.speed_limit] == 3 and last_plan[1.0] == 4  # the outside check, as the text reads it
+assert own_tube.value(own_start) < 0 and own_run.success  # your map as given: verified, planned, executed
