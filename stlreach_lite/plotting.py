@@ -158,12 +158,14 @@ def draw_timeline(ax, timeline, title: str | None = None):
     if first is not None:
         ax.axvline(first, color="tab:orange", lw=1.2)
         ax.annotate(f"infeasible from {first:.1f} s", (first, 0.04), xycoords=("data", "axes fraction"),
-                    xytext=(14, 0), textcoords="offset points", color="tab:orange", fontsize=8, va="bottom")
+                    xytext=(14, 0), textcoords="offset points", color="tab:orange", fontsize=8, va="bottom",
+                    bbox={"fc": "white", "ec": "none", "alpha": 0.8, "pad": 1})
     alarm = timeline.first_alarm
     if alarm is not None:
         ax.axvline(alarm, color="darkred", lw=1.8)
         ax.annotate(f"alarm at {alarm:.1f} s", (alarm, 0.14), xycoords=("data", "axes fraction"),
-                    xytext=(14, 0), textcoords="offset points", color="darkred", fontsize=8, va="bottom")
+                    xytext=(14, 0), textcoords="offset points", color="darkred", fontsize=8, va="bottom",
+                    bbox={"fc": "white", "ec": "none", "alpha": 0.8, "pad": 1})
     ax.set_xlabel("t [s]")
     ax.set_ylabel("value of what remains (clipped at $\\pm 2$)")
     ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0)  # beside: covers nothing
