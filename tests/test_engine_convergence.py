@@ -10,12 +10,12 @@ HEIGHTS = np.arange(4.55, 5.5, 0.1)  # the rest states of T2's lattice, 0.05 m f
 LEVELS = [(41, 21), (81, 41), (161, 81)]  # position x velocity cells; 41 x 21 is the paper grid's
 
 
-def _values(T: float, time_left: float, points: tuple[int, int]) -> np.ndarray:
+def _values(T: float, time_left: float, points: tuple[int, int], use_cache: bool = False) -> np.ndarray:
     """At the lattice's heights, the tube of ``spec(T)`` read where ``time_left`` seconds remain (the
     engine's reading of a shorter horizon from a longer one)."""
     sc = scenarios.either_or_vertical()
     tube = reach.feasible_set(sc, sc.spec(T), grid_points=points, accuracy="very_high", time_step=0.25,
-                              use_cache=False, progress=False)
+                              use_cache=use_cache, progress=False)
     return tube.value(np.stack([HEIGHTS, 0 * HEIGHTS], axis=1), t=T - time_left)
 
 
@@ -24,7 +24,8 @@ def test_refining_the_grid_moves_the_values_towards_the_closed_form_from_above()
     assert np.allclose(truth, [-0.05] + [-0.1] * 8 + [-0.05], atol=1e-4)
     worst = []
     for points in LEVELS:
-        error = _values(10.0, 8.0, points) - truth
+        # cached: notebook 04's refinement study (convergence.axis_refinement) solves these three tubes too
+        error = _values(10.0, 8.0, points, use_cache=True) - truth
         assert error.min() > -0.005, f"{points}: a value below the truth (more feasible than it is)"
         worst.append(float(error.max()))
     assert worst[0] > worst[1] > worst[2], f"largest error by level {worst}: it must fall as the grid refines"
