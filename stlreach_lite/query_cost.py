@@ -39,9 +39,11 @@ def median_seconds(fn, repeats: int = 5) -> float:
     return float(np.median(times))
 
 
-def time_queries(net, slice_points: int = 201, repeats: int = 5) -> dict[str, float]:
+def time_queries(net, slice_points: int = 201, repeats: int = 5, grid_repeats: int = 2) -> dict[str, float]:
     """Median seconds of a :class:`~stlreach_lite.neural.ValueNetwork`'s (a) BRT on a
-    ``slice_points^2`` ``(p_x, p_y)`` slice at rest, (b) whole grid at ``t = 0``, (c) one initial state."""
+    ``slice_points^2`` ``(p_x, p_y)`` slice at rest, (b) whole grid at ``t = 0``, (c) one initial state:
+    ``repeats`` calls each after one to warm up, and ``grid_repeats`` for (b), whose calls take seconds
+    each (the median of fewer, to keep a lesson's run short)."""
     names = net.tube.state_names
     rest = {n: 0.0 for n in names[2:]}
     grid_points = np.stack(np.meshgrid(*net.tube.axes, indexing="ij"), axis=-1).reshape(-1, len(names))
@@ -49,7 +51,7 @@ def time_queries(net, slice_points: int = 201, repeats: int = 5) -> dict[str, fl
 
     return {
         "slice": median_seconds(lambda: net.slice(0.0, slice_points, **rest), repeats),
-        "grid": median_seconds(lambda: net.value(grid_points, 0.0), repeats),
+        "grid": median_seconds(lambda: net.value(grid_points, 0.0), grid_repeats),
         "state": median_seconds(lambda: net.value(x0, 0.0), repeats),
         "slice_points": float(slice_points**2),
         "grid_points": float(len(grid_points)),
