@@ -88,8 +88,9 @@ def test_the_monte_carlo_record_splits_contacts_by_avoidability_and_picks_the_ha
     from stlreach_lite import clairvoyant
 
     def run(success, collided, rho, events=(), clearance=0.5):
+        unsolved = [e for e in events if e[1].startswith("relaxed")]
         return SimpleNamespace(success=success, collided=collided, rho=rho, events=list(events),
-                               min_clearance=clearance, unsolved_steps=[e for e in events if e[1].startswith("relaxed")])
+                               min_clearance=clearance, unsolved_steps=unsolved)
 
     runs = [{"mpc_cbf": run(True, False, 0.2, clearance=0.3)},
             {"mpc_cbf": run(False, True, -0.1, clearance=-0.05)},
