@@ -52,7 +52,6 @@ from stlreach_lite.grid import STENCIL_POINTS
 from stlreach_lite.stlpy_scenarios import from_stlpy
 
 NOTEBOOK = "04_hj_solving"
-print("fidelity:", fidelity(), "| cores:", os.cpu_count())
 
 # %% [markdown]
 # ## What is solved: the stage programme
@@ -198,7 +197,7 @@ fractions3 = {20: tubes3[20].rest_fraction()}
 # the corridor and the goal fit into 20 s.
 
 # %% [markdown]
-# ## The $T = 8$ s set: thin, and a grid's error as wide
+# ## The $T = 8$ s set and the grid's error
 #
 # **Another method.** The MILP of notebook 06 is exact at its samples: the input is held constant
 # over each step of $\Delta t$ (a zero-order hold, under which the discretised double integrator is
@@ -219,10 +218,10 @@ print(f"MILP plans from {len(planned8)} of {len(starts8)} rest states in T2 "
       f"{h8.min():.3f} to {h8.max():.3f} (feasible < 0)")
 
 # %% [markdown]
-# The MILP finds plans from these states: the true set is not empty. Wherever the tube's $h$ printed
-# beside is positive, the grid calls a feasible state infeasible: there its error is conservative (it
-# loses feasible states). How large is that error, and how fast does it shrink when the cell does?
-# The 4-D grid is too costly to refine in a lesson; one of its axes is not.
+# The MILP finds plans from these states (the count printed): the true set is not empty. Wherever
+# the tube's $h$ printed beside is positive, the grid calls a feasible state infeasible: there its
+# error is conservative (it loses feasible states). How large is that error, and how fast does it
+# shrink when the cell does? The 4-D grid is too costly to refine in a lesson; one of its axes is not.
 #
 # ## Build it: a grid-refinement study on the $p_y$ axis
 #
@@ -319,8 +318,9 @@ except NotImplementedError:
 # %% [markdown]
 # **Reading it.** Every level's values lie above the truth (left): the engine is conservative at
 # every level, and each refinement moves its values down towards the truth. On log-log axes (right)
-# the largest error falls roughly along a line, whose slope (printed) is closer to $1/2$ than to 1:
-# halving the cell takes off only about a third of the error, though WENO5 is a fifth-order scheme.
+# the largest error falls roughly along a line, whose slope $p$ (printed) is closer to $1/2$ than to
+# 1: halving the cell multiplies the error by $2^{-p}$, about 0.7 for $p = 1/2$, where a first-order
+# error would halve, and this with WENO5, a fifth-order scheme.
 #
 # ## Why the square root of the cell
 #
@@ -338,11 +338,14 @@ except NotImplementedError:
 # $$\| V_\Delta - V \|_\infty \le C\,\Delta^{1/2},$$
 # and for Lipschitz values no better rate holds in general. A scheme is monotone if a node's new
 # value never falls when a neighbour's value rises; first-order upwinding with Lax-Friedrichs
-# dissipation (`accuracy="low"`) is one. ENO and WENO are of high order where the value is smooth,
-# but they are not monotone (the theorem does not cover them), and no stencil is accurate across a
-# kink: the value's gradient jumps there, and the error made at the kink is carried along the
-# characteristics that leave it. The sup norm is decided there, which is why the measured slope
-# above is of the order of the bound's $1/2$, not of the scheme's five.
+# dissipation (`accuracy="low"`) is one. Why the square root: a monotone scheme's dissipation acts
+# like a diffusion of strength proportional to the cell, and over a time $t$ a diffusion rounds a
+# kink over a width of about $\sqrt{\Delta\, t}$; a value whose slope jumps at the kink is then off
+# by about that width times the jump, of order $\Delta^{1/2}$. ENO and WENO are of high order where
+# the value is smooth, but they are not monotone (the theorem does not cover them), no stencil is
+# accurate across a kink, and hj-reachability adds the same Lax-Friedrichs dissipation to every
+# scheme. The sup norm is decided at the kinks, which is why the measured slope above is of the
+# order of the bound's $1/2$, not of the scheme's five.
 #
 # ## What a grid resolves: `reach.resolution`
 #
@@ -379,9 +382,10 @@ for name, found in resolutions.items():
 # **Why the paper grid's $T = 8$ s set holds more of $T_2$ than a finer grid's.** Inside $T_2$ two
 # errors add up, and they have opposite signs.
 #
-# - Along $p_y$: the conservative error of the study above. At the paper grid's lines in $p_y$ (its
-#   coarsest level) the values lie above the truth by more than the 0.05 margin of $T_2$'s outermost
-#   rest states, so alone this error would lose them.
+# - Along $p_y$: the conservative error of the study above. At the paper grid's lines in $p_y$ (the
+#   study's coarsest level) the values lie above the truth by more than the 0.05 margin of some of
+#   $T_2$'s outermost rest states (not every height is feasible there), so alone this error would
+#   lose them.
 # - Along $p_x$: $T_2$ is 1 m wide and spans 3 of the paper grid's points (printed above), fewer
 #   than WENO5's 5. A state at rest in $T_2$ stays put in $p_x$, so its value along $p_x$ is the
 #   plateau of the left figure again, between T2's faces, and the stencil at each of the three points
@@ -402,20 +406,20 @@ print(f"closed form, T = 8 s: {int(np.sum(lattice_margin > 0))} of {lattice_marg
 
 # %% [markdown]
 # The 4-D solves at both grids take most of an hour, so the closing section reads their counts from
-# the benchmark that made them. The paper's figures keep their grid: a grid on which $T_2$ spans five
-# points in $p_x$ everywhere costs about five times as much, and the paper names no grid. The
+# the benchmark that made them. The paper's figures keep their grid: the paper names no grid, and the
+# 1.5 x grid has about four times the points and more time steps. The
 # under-resolution warning names a risk, not a certainty: $T_2$ spans only 3 and 4 points in $p_y$ on
 # these grids too, and the axis study finds no undershoot there; where a state must *stay put* in a
 # narrow set, it does.
 #
 # **A narrow passage** errs the other way. stlpy's NarrowPassage benchmark, a map of its own with
-# no tuned grid, on 31 x 31 x 11 x 11 cells (a double integrator's grid at the fast fidelity by
-# default) and on the grid its geometry asks for (every passage 2 cells wide, every target the
+# no tuned grid, on the double integrator's fast grid of 31 x 31 x 11 x 11 cells (the least a map
+# gets) and on the grid its geometry asks for (every passage 2 cells wide, every target the
 # stencil's points, `grid.geometric_points`), which is its default:
 
 # %%
 passage = from_stlpy(stlpy.benchmarks.NarrowPassage(7))
-passage_resolutions = {"a double integrator's grid": reach.resolution(
+passage_resolutions = {"the double integrator's fast grid": reach.resolution(
     passage, grid_points=reach.RESOLUTION["double_integrator"]["fast"]), "its own": reach.resolution(passage)}
 for name, found in passage_resolutions.items():
     print(f"{name}: {'x'.join(map(str, found.grid.points))} cells ({found.source}), "
@@ -548,7 +552,7 @@ exercises.check("04.4", answer)
 # same queries.
 
 # %%
-print("fidelity:", fidelity())
+print("fidelity:", fidelity(), "| cores:", os.cpu_count())
 for name in ("either_or", "intersection", "door_key"):
     sc = scenarios.get(name)
     print(f"{name}: " + "; ".join(
@@ -568,8 +572,8 @@ report.add_row(NOTEBOOK, "Fig. 1 centre, convergence",
                "p_y axis, T2 at rest, T = 8 s: largest value minus truth by level / observed order", "-",
                ", ".join(f"{lv.points[0]}x{lv.points[1]} {lv.worst:+.3f}" for lv in study.levels)
                + f" / {study.order():.2f}",
-               f"accuracy {study.accuracy}; never below the truth by more than "
-               f"{max(0.0, -min(lv.lowest for lv in study.levels)):.3f}; the value is Lipschitz with kinks, "
+               f"accuracy {study.accuracy}; smallest value minus truth over the levels "
+               f"{min(lv.lowest for lv in study.levels):+.3f} (conservative); the value is Lipschitz with kinks, "
                "and the classical bound of a monotone scheme is of order 1/2 (Crandall and Lions 1984)")
 paper_span = {s.axis: s.points for s in resolutions["paper grid, WENO5"].spans if s.name == "T2"}
 finer_span = {s.axis: s.points for s in resolutions["1.5 x the paper grid, WENO5"].spans if s.name == "T2"}
@@ -580,11 +584,11 @@ if len(full_map) >= 2:
                    "at 1.5x / by the closed form", "-",
                    f"{coarse.feasible} / {fine.feasible} / {truth_kept} of {coarse.states}",
                    f"T2 spans {paper_span['px']} points in p_x at the paper grid ({coarse.grid}), under WENO5's "
-                   f"{STENCIL_POINTS['very_high']}: values inside T2 lie down to "
-                   f"{coarse.lowest:+.3f} below the truth, which offsets the p_y axis's conservative error; at "
+                   f"{STENCIL_POINTS['very_high']}: values inside T2 lie up to "
+                   f"{-coarse.lowest:.3f} below the truth, which offsets the p_y axis's conservative error; at "
                    f"{fine.grid} T2 spans {finer_span['px']} points, every value is conservative ({fine.lowest:+.3f} "
-                   f"to {fine.worst:+.3f}), and the outer rows (margin 0.05) are lost; the paper fidelity keeps "
-                   "its grid (bench_convergence)")
+                   f"to {fine.worst:+.3f}), and states of the outer rows (margin 0.05) are lost; the paper fidelity "
+                   "keeps its grid (bench_convergence)")
 for fractions, item in ((fractions1, "Fig. 1 centre"), (fractions2, "Fig. 2"), (fractions3, "Fig. 3 right")):
     for T, share in fractions.items():
         report.add_row(NOTEBOOK, item, f"BRT at rest, T = {T:g} s: share of the map", "drawn (no number)",
@@ -611,14 +615,14 @@ for tubes in (tubes1, tubes2):
         inside_large = tubes[large].values[0] < 0
         assert np.mean(inside_small & ~inside_large) < 0.001  # a longer mission keeps every feasible state
 # the refinement study: conservative at every level, the error falls with every refinement, at a rate
-# of the order of the bound's 1/2 (between it and first order)
+# of the order of the bound's 1/2
 assert all(level.lowest > -0.005 for level in study.levels), [level.lowest for level in study.levels]
 assert np.all(np.diff(study.worst_errors) < 0), study.worst_errors
-assert 0.3 < study.order() < 1.0, study.order()
+assert 0.3 < study.order() < 0.75, study.order()  # closer to 1/2 than to 1
 # reach.resolution: T2 under WENO5's stencil in p_x at the paper grid, resolved at 1.5x; NarrowPassage's
 # passages closed at 31 cells, open at its own grid
 assert paper_span["px"] < STENCIL_POINTS["very_high"] <= finer_span["px"], (paper_span, finer_span)
-assert any(not p.resolved for p in passage_resolutions["a double integrator's grid"].passages)
+assert any(not p.resolved for p in passage_resolutions["the double integrator's fast grid"].passages)
 assert passage_resolutions["its own"].resolved
 assert truth_kept == lattice_margin.size  # the closed form keeps every rest state of T2's lattice
 if len(full_map) >= 2:  # the benchmark's counts, as the lesson explains them
