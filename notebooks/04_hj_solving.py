@@ -147,9 +147,9 @@ print("feasible share of the map at rest:", {T: round(f, 4) for T, f in fraction
 # %% [markdown]
 # ## Scenario 2 (Fig. 2 centre and right): $T = 10, 11$ s
 #
-# (Notebook 06 draws these sets again with executed trajectories over them, as the paper does: those
-# are the files in `paper_figures/`.) Every window here is $[0, T]$: one solve at $T = 15$ s (Table 1's
-# case, timed in notebook 05) holds both horizons of the figure, which are read from it.
+# (Notebook 06 draws these sets again with executed trajectories over them, as the paper does.) Every
+# window here is $[0, T]$: one solve at $T = 15$ s (Table 1's case, timed in notebook 05) holds both
+# horizons of the figure, which are read from it.
 #
 # Our geometry (the paper gives only bounds and roads; `print(scenarios._intersection.__doc__)` lists
 # what we chose): visit $g_1$,
@@ -407,10 +407,9 @@ print(f"closed form, T = 8 s: {int(np.sum(lattice_margin > 0))} of {lattice_marg
 # %% [markdown]
 # The 4-D solves at both grids take most of an hour, so the closing section reads their counts from
 # the benchmark that made them. The paper's figures keep their grid: the paper names no grid, and the
-# 1.5 x grid has about four times the points and more time steps. The
-# under-resolution warning names a risk, not a certainty: $T_2$ spans only 3 and 4 points in $p_y$ on
-# these grids too, and the axis study finds no undershoot there; where a state must *stay put* in a
-# narrow set, it does.
+# 1.5 x grid has about four times the points and more time steps. The under-resolution warning names
+# a risk, not a certainty: $T_2$ spans only 3 and 4 points in $p_y$ on these grids too, and the axis
+# study finds no undershoot there; where a state must *stay put* in a narrow set, it does.
 #
 # **A narrow passage** errs the other way. stlpy's NarrowPassage benchmark, a map of its own with
 # no tuned grid, on the double integrator's fast grid of 31 x 31 x 11 x 11 cells (the least a map
@@ -428,7 +427,7 @@ for name, found in passage_resolutions.items():
         print("    " + item.line())
 
 # %% [markdown]
-# On the coarser grid five passages are under 2 cells: the inflated walls may close them, and the set
+# On the coarser grid several passages are under 2 cells: the inflated walls may close them, and the set
 # loses the states that need them (the BRT then disagrees with the MILP on some clear states; the
 # closing section names the benchmark). On its own grid every passage and target is resolved. For a
 # map of your own, ask `reach.resolution` before the first solve; a solve on a grid that
@@ -529,7 +528,7 @@ exercises.check("04.4", answer)
 # (0.25 s between stored times) at both fidelities; its three levels are 2-D solves of seconds each.
 #
 # **Cache.** Tubes are stored on disk (`.stlreach_cache/`, or `$STLREACH_CACHE_DIR`) under a key of
-# everything that made them, so a re-run reads them, the study's too; notebooks 05-07 read this
+# everything that made them, so a re-run reads them, the study's too; the later notebooks read this
 # notebook's.
 #
 # **Benchmarks behind the lesson's claims.** `benchmarks/bench_reach.py` finds the farthest wrong
