@@ -132,13 +132,14 @@ plt.show()
 # position only. For $\dot p = v$, $\dot v = u$, its rate $\dot h = \nabla h \cdot v$ does not contain $u$;
 # the input first appears in $\ddot h$ (relative degree 2). Over one sample it moves the next position
 # by only $u\,\Delta t^2/2$ (2.5 mm at 0.5 m/s², 0.1 s), so closing at speed $v$ gives
-# $h(x_{k+1}) \approx h(x_k) - v\,\Delta t$ whatever the input. Once $v\,\Delta t > \gamma h + a_{max}\Delta t^2/2$
-# no input meets the condition: $C$ holds states (outside $O$, too fast to brake in time) from which the
-# agent must leave it. A barrier whose rate contains $u$ is the distance at the point where full
-# braking stops, $h_b(x) = \min\big(h(p),\ h(p + v|v|/(2 a_{max}))\big)$ (`barriers.braking_barrier`):
-# closing on $O$ it is $h - v^2/(2a_{max})$, full braking leaves the stopping point where it is, so
-# $h_b(x_{k+1}) \ge h_b(x_k) \ge (1-\gamma)h_b(x_k)$ wherever $h_b \ge 0$, and $\{h_b \ge 0\} \subset C$
-# is forward invariant.
+# $h(x_{k+1}) \approx h(x_k) - v\,\Delta t$ whatever the input. Once
+# $v\,\Delta t > \gamma h + a_{max}\Delta t^2/2$ no input meets the condition and the guarantee is gone;
+# from the states of $C$ too fast to brake before $O$, the agent enters $O$ whatever it does. A barrier
+# whose rate contains $u$ is the distance at the point where full braking stops,
+# $h_b(x) = \min\big(h(p),\ h(p + v|v|/(2 a_{max}))\big)$ (`barriers.braking_barrier`): closing on $O$
+# it is $h - v^2/(2a_{max})$, and full braking leaves the stopping point where it is, so
+# $h_b(x_{k+1}) \ge h_b(x_k) \ge (1-\gamma)h_b(x_k)$ wherever $h_b \ge 0$: $\{h_b \ge 0\} \subset C$ is
+# forward invariant.
 #
 # **07.5 · Write the condition.** `barrier_holds(h, x_k, x_next, gamma)`: whether it holds, for a
 # barrier function `h` that takes states stacked along the first axis (return an array of booleans).
@@ -147,7 +148,7 @@ plt.show()
 
 # %%
 def barrier_holds(h, x_k, x_next, gamma):
-    """h(x_next) >= (1 - gamma) h(x_k), elementwise."""
+    """Whether the condition above holds from x_k to x_next: booleans, one per stacked state."""
     raise NotImplementedError  # your line here
 
 
@@ -183,7 +184,7 @@ plt.show()
 # limits the approach. On the plain distance the condition then bites one step ahead only: with
 # $\gamma = 0.1$ the agent too is left without an admissible input for a few steps but stays outside,
 # barely; with $0.3$ and $0.6$ it arrives faster, finds that no input keeps the condition, and crosses
-# into $O$. On the braking barrier it slows from the start (its top speed is lower) and no step is
+# into $O$. On the braking barrier it starts braking sooner (its top speed is lower) and no step is
 # without an admissible input: the agent creeps up to $O$ and stays out, for every $\gamma$.
 #
 # The library's MPC keeps the plain (smoothed) distance but imposes the condition at every step of a
