@@ -24,6 +24,7 @@ heights), so the error ``value - (-r)`` is positive where the engine is conserva
 
 from __future__ import annotations
 
+import functools
 import json
 import re
 import time
@@ -65,12 +66,19 @@ def observed_order(cell_sizes, errors) -> float:
 
 def axis_truth(heights=HEIGHTS, time_left: float = TIME_LEFT) -> np.ndarray:
     """The true value at rest at ``heights`` on scenario 1's p_y axis with ``time_left`` seconds to go:
-    minus :func:`~stlreach_lite.closed_form.dwell_then_touch_margin` (NaN where infeasible)."""
+    minus :func:`~stlreach_lite.closed_form.dwell_then_touch_margin` (NaN where infeasible). Each height's
+    bisection is remembered (a lattice repeats the same heights)."""
+    heights = np.asarray(heights, float)
+    return np.array([_axis_truth_at(float(h), float(time_left)) for h in heights.ravel()]).reshape(heights.shape)
+
+
+@functools.lru_cache(maxsize=4096)
+def _axis_truth_at(height: float, time_left: float) -> float:
     sc = scenarios.either_or_vertical()
     t2, goal = sc.regions["T2"], sc.regions["goal"]
     a_max, v_max = float(sc.input_bounds[1][0]), float(sc.state_bounds[1][1])
-    return -closed_form.dwell_then_touch_margin(np.asarray(heights, float), t2.lo[0], t2.hi[0], DWELL,
-                                                goal.lo[0], goal.hi[0], time_left, a_max, v_max)
+    return -float(closed_form.dwell_then_touch_margin(height, t2.lo[0], t2.hi[0], DWELL, goal.lo[0], goal.hi[0],
+                                                      time_left, a_max, v_max))
 
 
 @dataclass(frozen=True)
