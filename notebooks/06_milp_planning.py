@@ -464,8 +464,8 @@ exercises.check("06.2", answer)
 
 # %% [markdown]
 # **06.3 · Just outside the set.** The state $(8.9, 5.1)$ at rest, right of $T_2$, lies just outside
-# scenario 1's $T = 10$ s BRT computed on the fast grid (value about $+0.12$ there, within a grid cell
-# of the zero level: one of the "boundary" states of the Monte Carlo above, when it runs at `fast`).
+# scenario 1's $T = 10$ s BRT computed on the coarse grid (value about $+0.12$ there, within a grid
+# cell of the zero level: one of the "boundary" states of the Monte Carlo above on that grid).
 # Does the MILP find a plan from it at $T = 10$ s? Answer `"yes"` or `"no"`, then plan it
 # (`milp.plan(sc1, sc1.spec(10), x_063, dt=1.0)`).
 
