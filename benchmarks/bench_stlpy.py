@@ -76,6 +76,7 @@ def run(fidelity: str, only: list[str]) -> None:
         start = time.perf_counter()
         tube = reach.feasible_set(sc, sc.spec())
         solve = time.perf_counter() - start
+        solve = tube.provenance.cold_seconds or solve  # a tube from the cache: the seconds of its cold solve
         states = clear_states(sc, tube)
         brt = tube.value(states, t=0.0) < 0
         agree, stlpy_rho, planned, unproven = 0, [], 0, 0

@@ -118,11 +118,12 @@ def feasible_set(sc: Scenario, spec: stl.Formula | str, *, grid_points: tuple[in
 
     spec, ctx = _context(sc, spec, grid_points, accuracy, time_step, mra_options, progress, use_cache,
                          dwell_pad_cells)
-    if progress and not cache.contains("tubes", tube_inputs(ctx, str(spec), spec.regions())):
-        announce_grid(sc, spec, ctx.grid.points if grid_points is None else grid_points, ctx.accuracy,
-                      given=grid_points is not None)
+    def announce() -> None:
+        if progress:
+            announce_grid(sc, spec, ctx.grid.points, ctx.accuracy, given=grid_points is not None)
+
     start = time.perf_counter()
-    times, values, parts = compiled_tube(ctx, spec)
+    times, values, parts = compiled_tube(ctx, spec, before_solve=announce)
     provenance = Provenance(
         grid=ctx.grid, accuracy=ctx.accuracy, time_step=ctx.time_step, dynamics=sc.dynamics,
         state_bounds=(tuple(sc.state_bounds[0].tolist()), tuple(sc.state_bounds[1].tolist())),

@@ -3,7 +3,8 @@ r"""What a grid resolves of a map, said before anything is solved (``reach.resol
 An HJ value on a grid of cell ``\Delta x`` is exact only for geometry the grid can see. Two things
 go wrong, and they err in opposite directions:
 
-- **A narrow target or dwell set** (a region the spec must reach or stay in) that spans fewer grid
+- **A narrow target or dwell set** (a region the spec must reach or stay in: a target, goal, key,
+  gate or road) that spans fewer grid
   points on an axis than the scheme's stencil (:data:`~stlreach_lite.grid.STENCIL_POINTS`: WENO5
   needs 5): the scheme's interpolant overshoots inside it, and values may lie *below* the truth, so
   the set may hold states that cannot meet the spec (not conservative).
@@ -43,6 +44,7 @@ class RegionSpan:
     axis: str
     points: int
     needed: int
+    role: str = "target"
 
     @property
     def resolved(self) -> bool:
@@ -51,7 +53,7 @@ class RegionSpan:
     def line(self) -> str:
         verdict = "resolved" if self.resolved else (
             f"under-resolved (< {self.needed}, the scheme's stencil): values inside may lie below the truth")
-        return f"target {self.name} spans {self.points} grid points in {self.axis}: {verdict}"
+        return f"{self.role} {self.name} spans {self.points} grid points in {self.axis}: {verdict}"
 
 
 @dataclass(frozen=True)
@@ -172,7 +174,7 @@ def resolution(sc: Scenario, spec: stl.Formula | str | None = None, *, grid_poin
             continue
         for k, dim in enumerate(box.dims):
             spans.append(RegionSpan(name, _axis_name(sc, dim), points_inside(axes[dim], box.lo[k], box.hi[k]),
-                                    STENCIL_POINTS[accuracy]))
+                                    STENCIL_POINTS[accuracy], sc.roles.get(name, "target")))
     found = [Passage(wall, other, _axis_name(sc, dim), width, width / float(grid.spacing[dim]))
              for wall, other, dim, width in passages(sc)
              if wall in named and (other == "edge" or other in named)]

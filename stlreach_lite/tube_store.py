@@ -10,6 +10,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import time
+from collections.abc import Callable
 
 import numpy as np
 
@@ -104,8 +105,9 @@ def store(ctx: Context, formula: stl.Formula, tube, replace: bool = False) -> bo
     return True
 
 
-def compiled_tube(ctx: Context, formula: stl.Formula):
-    """``(times, values, parts)`` of the tube of ``formula`` over its own horizon.
+def compiled_tube(ctx: Context, formula: stl.Formula, before_solve: Callable[[], None] | None = None):
+    """``(times, values, parts)`` of the tube of ``formula`` over its own horizon; ``before_solve()`` is
+    called only if it is solved (not read from the cache, nor from a longer horizon's tube).
 
     An end-anchored spec (:func:`~stlreach_lite.programme.end_anchored_horizon`) solved before at a
     longer horizon ``T'`` is read from that tube, ``h_T(t) = h_{T'}(t + T' - T)``, rather than solved;
@@ -119,7 +121,12 @@ def compiled_tube(ctx: Context, formula: stl.Formula):
         read = _from_longer_horizon(ctx, formula, horizon)
         if read is not None:
             return read
-    result = cached(ctx, str(formula), regions, lambda: solved_tube(ctx, formula))
+    def solve():
+        if before_solve is not None:
+            before_solve()
+        return solved_tube(ctx, formula)
+
+    result = cached(ctx, str(formula), regions, solve)
     if horizon is not None and write:
         _record_horizon(ctx, formula, horizon)
     return result

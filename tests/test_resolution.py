@@ -82,3 +82,8 @@ def test_a_solve_on_an_under_resolving_grid_says_so_in_one_line_and_describe_car
     assert "resolution: grid 21x21 cells" in tube.describe() and "target A spans" in tube.describe()
     reach.feasible_set(toy, "F[0,2] A", grid_points=(21, 21))  # from the cache: nothing printed
     assert "under-resolves" not in capsys.readouterr().out
+    shorter = reach.feasible_set(toy, "F[0,1.5] A", grid_points=(21, 21))  # read from the 2 s tube: nothing
+    assert shorter.provenance.read_from and "under-resolves" not in capsys.readouterr().out
+    gate = scenarios.get("intersection")
+    assert any(line.startswith("gate t1 spans 1 grid points") for line in map(str.strip, str(
+        reach.resolution(gate, gate.spec(), accuracy="medium")).splitlines()))
