@@ -102,3 +102,20 @@ def test_the_monte_carlo_record_splits_contacts_by_avoidability_and_picks_the_ha
     assert trials.hardest("mpc_cbf") == 2  # the most steps without a solution, before a failed run
     text = trials.describe({"mpc_cbf": "MPC with barriers"})
     assert "MPC with barriers" in text and "contact on 0 of 2 avoidable, 1 of 1 the rest motions" in text
+
+
+def test_a_slow_slider_says_it_is_computing_before_it_redraws_and_runs_its_plot_once_per_change():
+    """Notebook 07's obstacle slider (widgets.live_with_status): the status line reads "computing..."
+    while the plot runs, then how long it took; the cell's own first call is the only initial one."""
+    import ipywidgets
+
+    from stlreach_lite import widgets
+
+    calls, seen = [], []
+    slider = ipywidgets.FloatSlider(value=1.0)
+    box = widgets.live_with_status(lambda x: calls.append(x) or x, x=slider)
+    status = box.children[-2]
+    status.observe(lambda change: seen.append(change["new"]), "value")
+    slider.value = 2.0
+    assert calls == [1.0, 2.0] and box.first_result == 1.0
+    assert seen[0] == "computing..." and seen[-1].startswith("redrawn in")
