@@ -409,7 +409,6 @@ exercises.check("08.1", answer)
 # %%
 report.save_figure(fig_monitor, "08_feasibility_monitor")
 report.save_figure(fig_alarm, "08_monitor_alarm")
-report.save_figure(fig_own_monitor, "08_monitor_own_map")
 report.add_row(NOTEBOOK, "Beyond the paper", "online monitor on mpc.MONITORED's run: samples after O stops certified "
                "feasible by the families; agreement with HJ on the family's grid", "- (80 % wanted)",
                f"{certified_after_stop[WATCHED_RUN]:.0%} of {len(after_motion)}; HJ agrees at {agree}, "
