@@ -302,6 +302,13 @@ for where in ("grid", "near feasible"):
 # the ablation's lines: without it ($\lambda = 0$) the false-safe rates are higher, on the grid and
 # near the set. The margin $\delta$ turns whatever was learned into a set with no false-safe point on
 # the calibration sample; the scenario bound says how much that sample certifies (Exercise 05.2).
+#
+# **What $\delta$ is calibrated against.** The calibration's truth is the HJ tube of the grid the
+# network learned, so $\delta$ bounds the network's error against the engine, not the engine's error
+# against the true set. That second error is the grid's: notebook 04 measures it on the $p_y$ axis
+# against a closed form (conservative at every level there, falling like the square root of the cell),
+# and `reach.resolution` says where a grid is too coarse for its map, and in which direction it then
+# errs. A certificate is as good as both: the network's margin, and the engine's resolution.
 
 # %% [markdown]
 # ## The appendix figure

@@ -293,6 +293,7 @@ own = scenarios.Scenario(
     state_bounds=([0, 0, -1, -1], [10, 10, 1, 1]), input_bounds=([-0.5, -0.5], [0.5, 0.5]),
     spec_template="F[0,{T}] A & G[0,{T}] !wall & F[0,{T}] goal", default_T=20)
 own_start = np.array([1.0, 1.0, 0.0, 0.0])
+print(reach.resolution(own, own.spec(), grid_points=(21, 21, 9, 9)).summary())  # before solving: what it resolves
 own_tube = reach.feasible_set(own, own.spec(), grid_points=(21, 21, 9, 9))  # verify (a progress bar if it solves)
 own_plan = milp.plan(own, own.spec(), x0=own_start)                        # plan
 own_run = mpc.simulate(own, own_plan, progress=False)                      # execute
@@ -312,7 +313,11 @@ print(f"BRT value at the start {own_tube.value(own_start):+.3f}; plan rho {own_p
 # as the coarse grid computes it; the start (the star) is inside, its value negative (printed). The
 # plan (dashed) meets the spec with the printed margin $\rho$; the MPC's run (orange) keeps a little
 # less, since it only tracks the plan. The grid certifies much less than the plan's margin: the coarse
-# grid gives away about a cell (10 m / 21 = 0.48 m) here. Keep that in mind for 08.1.
+# grid gives away about a cell (10 m / 21 = 0.48 m) here. Keep that in mind for 08.1. The first
+# printed line, `reach.resolution`'s answer before anything is solved, says more: on this grid $A$ and
+# the goal span 2 grid points per axis, fewer than the fast scheme's stencil of 3, so values inside
+# them may lie below the truth; `reach.resolution(own, own.spec())` without `grid_points` gives the
+# grid this map's geometry asks for (the default when no grid is named).
 #
 # **Monitor it.** The monitor follows any conjunction of $F$, $G$ and $U$ terms (it refuses a
 # disjunction with time in it). Here the obligations are $F A$ and $F\, goal$, and with the map fixed
