@@ -22,8 +22,9 @@ ROLE_STYLE = {
 _DRAW_ORDER = ("road", "gate", "door", "obstacle", "target", "key", "goal")
 
 
-def draw_map(sc: Scenario, ax=None, labels: bool = True):
-    """Draw the scenario's regions over its position bounds and return the axes."""
+def draw_map(sc: Scenario, ax=None, labels: bool = True, label_size: float = 8):
+    """Draw the scenario's regions over its position bounds and return the axes (``label_size``: the
+    region names' font size, larger for a small map with few regions)."""
     if ax is None:
         _, ax = plt.subplots(figsize=(5, 5 * _aspect(sc)))
     for role in _DRAW_ORDER:
@@ -34,7 +35,7 @@ def draw_map(sc: Scenario, ax=None, labels: bool = True):
             ax.add_patch(Rectangle((xmin, ymin), xmax - xmin, ymax - ymin, lw=0.8,
                                    ec="0.3" if role != "road" else "none", **ROLE_STYLE[role]))
             if labels and role != "road":
-                ax.annotate(name, box.center, ha="center", va="center", fontsize=8)
+                ax.annotate(name, box.center, ha="center", va="center", fontsize=label_size)
     _map_frame(ax, sc, sc.title)
     return ax
 

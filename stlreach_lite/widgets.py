@@ -33,6 +33,22 @@ def live(plot: Callable[..., object], **controls):
     return widget
 
 
+def show_png(fig, dpi: float | None = None) -> None:
+    """Display ``fig`` as one PNG and close it: for a slider's redraw, instead of ``plt.show()``.
+
+    The notebook's inline backend saves a figure with ``bbox_inches="tight"``, which draws it twice
+    (once to measure, once to render), about half of a three-panel map's redraw time; a figure laid
+    out by hand (``fig.subplots_adjust``) needs neither."""
+    import io
+
+    from IPython.display import Image, display
+
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format="png", dpi=dpi or fig.dpi)
+    plt.close(fig)
+    display(Image(data=buffer.getvalue(), format="png"))
+
+
 def live_with_status(plot: Callable[..., object], **controls):
     """:func:`live` for a redraw that takes seconds: under the controls a line says "computing..." from
     the moment a control changes until the new figure is drawn, then how long that took; the old
