@@ -42,8 +42,9 @@ PAD_CELLS = 2
 STENCIL_POINTS = {"low": 2, "medium": 3, "high": 4, "very_high": 5}
 #: Position cells a passage between keep-out regions (or between one and the map's edge) must be wide
 #: for the grid to keep it open wherever it lies: each wall is inflated by half a cell
-#: (``values.keep_out_value``), and ``benchmarks/bench_resolution.py`` finds a slot of 1.25 to 1.75
-#: cells open or closed by where its edges fall between the nodes, and 2 cells open at both placements.
+#: (``values.keep_out_value``), and ``benchmarks/bench_resolution.py`` finds a slot of 1.5 cells open
+#: or closed by where its edges fall between the nodes, and 2 cells open at both placements (ENO2 and
+#: WENO5 alike; a wall one cell thick holds for both).
 MIN_GAP_CELLS = 2.0
 #: A map without a tuned resolution gets at most this many grid points in all and an estimated solve
 #: of at most this many seconds per stage solve (2 cores), per fidelity; past the cap it is solved at

@@ -10,7 +10,11 @@ go wrong, and they err in opposite directions:
   the set may hold states that cannot meet the spec (not conservative).
 - **A narrow passage** between two keep-out regions, or between one and the map's edge, narrower
   than :data:`~stlreach_lite.grid.MIN_GAP_CELLS` cells: each wall is inflated by half a cell, so the
-  grid may close it, and values lie *above* the truth (conservative: feasible states are lost).
+  grid may close it (values *above* the truth: conservative), or, where its edges fall well between
+  the nodes, keep it open. ``benchmarks/bench_resolution.py`` measures both, and one more thing: where
+  ENO2 or WENO5 keeps a passage of a few cells open, the value beyond it lies *below* the truth (by
+  about a cell at 1.5 to 2.5 cells wide, less at 4, none at 8; the first-order scheme does not), so
+  a margin read there is optimistic even when the passage is resolved.
 
 :func:`resolution` counts both for a scenario's regions (those of a spec, if given) on the grid that
 ``reach.feasible_set`` would use with the same options; ``tube.describe()`` carries its lines.
@@ -73,8 +77,8 @@ class Passage:
     def line(self) -> str:
         between = f"{self.wall} and the map's edge" if self.other == "edge" else f"{self.wall} and {self.other}"
         verdict = "resolved" if self.resolved else (
-            f"under-resolved (< {MIN_GAP_CELLS:g} cells): the inflated walls may close it, the set errs small "
-            "(conservative)")
+            f"under-resolved (< {MIN_GAP_CELLS:g} cells): the inflated walls may close it (conservative), or "
+            "it stays open where its edges fall between the nodes")
         return f"passage between {between} in {self.axis}: {self.metres:.3g} m = {self.cells:.2f} cells: {verdict}"
 
 
