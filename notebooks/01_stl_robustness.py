@@ -56,10 +56,12 @@ plt.show()
 
 # %% [markdown]
 # Read it left to right: a specification is first *verified* (is it feasible at all from the start
-# state?), then a mixed-integer programme plans a path that satisfies it, and a fast local MPC tracks
-# that plan while keeping a barrier distance from a moving obstacle; beside the loop, a monitor keeps
-# evaluating the verification's network on the plant's state. The specification drives every block,
-# so its language comes first.
+# state?), then a mixed-integer programme (an optimisation over continuous and yes/no variables,
+# notebook 06) plans a path that satisfies it, and a fast local MPC tracks that plan while keeping a
+# barrier distance (a safety margin enforced as a constraint, notebook 07) from a moving obstacle;
+# beside the loop, a monitor keeps evaluating the verification's network (the neural network that
+# learns the reach-avoid values, notebooks 05 and 08) on the plant's state. The specification drives
+# every block, so its language comes first.
 #
 # ## Predicates: robustness is a signed distance
 #
@@ -89,7 +91,8 @@ plt.show()
 # %% [markdown]
 # Blue is satisfied, red violated, and the black zero level is exactly the box's boundary. The
 # colour deepens with distance from it, linearly: $\rho$ measures *how robustly* the predicate holds,
-# so a state with $\rho = 0.4$ can be pushed up to 0.4 m in any direction and still satisfy it. Outside a
+# so a state with $\rho = 0.4$ can be pushed by less than 0.4 m in any direction and still satisfy it
+# (for a box, the $L^\infty$ signed distance: the push is measured along each axis). Outside a
 # box the level lines are squares, not circles: the margin is taken face by face. On the right,
 # $\neg O$ is the same picture with the colours swapped.
 #
@@ -222,8 +225,8 @@ exercises.check("01.6", robustness_until)
 #
 # ## Scenario 1's specification
 #
-# In the package's text syntax (eq. scen1_stl): dwell 5 s in $T_1$ or in $T_2$ some time in the
-# first 15 s, never enter $O$, and reach the goal within 20 s.
+# In the package's text syntax (eq. scen1_stl): a 5 s dwell in $T_1$ or $T_2$ that starts within
+# the first 15 s, never enter $O$, and reach the goal within 20 s.
 
 # %%
 spec = either_or.spec(T=20)
@@ -234,8 +237,11 @@ print("horizon:", spec.horizon(), "s")
 # ## The three scenario maps (left panels of Figs. 1-3)
 #
 # Targets and keys are blue, goals green, obstacles red, doors brown, the intersection's gates gold
-# and its roads grey. Scenario 2's geometry is ours: the paper gives only its bounds and roads
-# (`print(scenarios._intersection.__doc__)` lists what we chose, and why).
+# and its roads grey. Scenario 2's geometry is ours: the paper gives only its bounds and its two
+# roads, and we chose the two goals (one at the top of the vertical road, one at the right end of the
+# horizontal road), the two gates (the mouth of the right arm, so $g_1$ must come before $g_2$, and a
+# bar across the lower arm) and three obstacles (two leaving a 0.3 m gap on the way to $g_1$, one in
+# the left arm); `scenarios.get("intersection").regions` lists their boxes.
 
 # %%
 MAPS = {"fig1_left_map": "either_or", "fig2_left_map": "intersection", "fig3_left_map": "door_key"}
@@ -291,7 +297,13 @@ ax_bar.legend(fontsize=8)
 ax_bar.set_title("rho(spec) is the smallest bar of each colour")
 fig_trajectories.tight_layout()
 plt.show()
-{label: round(value, 3) for label, value in rho.items()}
+print({label: round(value, 3) for label, value in rho.items()})
+early = trajectories["leaves too early"]
+never_o_bars = {label: conjunct_margins(trajectories[label])[1] for label in ("satisfies", "leaves too early")}
+print("G !O bar: " + ", ".join(f"{label} {value:+.2f}" for label, value in never_o_bars.items()))
+t_inside = np.arange(len(early))[stl.robustness_trace(stl.parse("T1", either_or.regions), early, DT) > 0] * DT
+print(f"'leaves too early' is inside T1 at the samples from {t_inside[0]} s to {t_inside[-1]} s "
+      f"({len(t_inside)} samples); G[0,5] T1 needs {round(5 / DT) + 1} in a row")
 
 # %% [markdown]
 # The satisfying path ($\rho = +0.5$) has its margin set by its weakest conjuncts: how deep it stays
@@ -299,9 +311,9 @@ plt.show()
 # the obstacle makes $\rho(\square\neg O) = -0.83$: the path runs along the obstacle's centre line,
 # one unit from its top and bottom faces, and its deepest sample, 0.83 m from the left face, just
 # misses the middle (where it would be $-1$). Leaving $T_1$ at 7 s, after 3 s of dwell, makes the dwell
-# fail ($-0.375$) while the rest is that of the satisfying path (its $\square\neg O$ bar is the same
-# $+0.79$): the box is occupied for about 4.2 s, including the approach and departure, so no 5 s
-# window of $\square_{[0,5]} T_1$ fits inside it.
+# fail ($-0.375$) while the rest is that of the satisfying path (its $\square\neg O$ bar is the same,
+# second printed line): the box holds about 4 s of samples, including the approach and departure
+# (third line), so no 5 s window of $\square_{[0,5]} T_1$ fits inside it.
 #
 # ## Move a waypoint
 #

@@ -29,8 +29,8 @@ register(
     "01.1", "The dwell waypoint moves from (1.5, 6.5) straight toward O's centre (4, 5): which conjunct's "
             "robustness crosses zero first?",
     key=_first_to_cross, compare=one_of(*CONJUNCTS),
-    hint="the path reaches O only once the waypoint is near it; but how far can the waypoint move before "
-         "the 5 s wait is no longer inside T1, whose faces are 0.5 m from its centre?",
+    hint="which conjunct depends on where the waypoint is during the 5 s wait, and how far is that "
+         "from its zero line at the start?",
     explanation="the dwell, F (G T1 | G T2): the waiting point leaves the 1 m box T1 after about 0.6 m of "
                 "movement (the direction is diagonal), while the path still clears O by about half a metre "
                 "(G !O near +0.5) and the goal is untouched (+0.5).",
@@ -50,7 +50,7 @@ register(
     "01.2", "For the 'satisfies' path of signals.example_paths(), which is larger: rho of F[0,20] goal or of "
             "G[0,20] goal?",
     key=_f_minus_g, compare=one_of("F", "G", "equal"),
-    hint="F takes the best sample of the window, G the worst one: can the worst exceed the best?",
+    hint="write both as a max or a min over the same window of samples, then compare.",
     explanation="rho(F phi) = max_t rho_t(phi) >= min_t rho_t(phi) = rho(G phi), on any path and window. "
                 "Here G is negative: the path starts outside the goal.",
     wrong=("G", "equal"),
