@@ -22,8 +22,11 @@
 # **You will learn**
 # - what a backward reachable tube (BRT) is, and how its value function turns "can the system get
 #   there in time?" into a sign (the paper's section 2.2, eqs. brt and Bellman);
-# - how the Hamilton-Jacobi equation computes that value function on a grid (hj-reachability), checked
-#   against a closed form on one axis of the double integrator;
+# - where the Hamilton-Jacobi equation comes from: you write one step of grid value iteration (the
+#   dynamic programming principle) for one axis of the double integrator, and its limit as the time
+#   step shrinks is the HJ variational inequality;
+# - how hj-reachability solves that equation on a grid, checked against your value iteration and
+#   against a closed form on the same axis;
 # - how far a grid scheme moves a set's boundary (its *dissipation*), which every later "within a
 #   cell or two" refers to;
 # - how each STL operator becomes a set (eq. corresp): reach for $\Diamond$, reach-avoid for
@@ -33,18 +36,31 @@
 #
 # **Reproduces** the conflict example of section 3.2.1, with the intersection's error counted.
 #
-# **Needs** jax + hj-reachability, numpy, matplotlib, ipywidgets.
+# **Needs** jax + hj-reachability, numpy, scipy, matplotlib, ipywidgets.
 #
-# **Takes** under a minute at `STLREACH_FIDELITY=fast` (the default) and about a minute at `paper`
-# (the scheme study solves on a third, finer grid, and the conflict toy is solved on 105 x 105 points
-# instead of 55 x 55); tubes are cached, so a re-run is faster.
+# **Takes** about a minute on 2 cores the first time (the slider's tubes are solved once, with a
+# progress bar), less on a re-run.
 
 # %%
+import functools
+
 import ipywidgets as W
 import matplotlib.pyplot as plt
 import numpy as np
 
-from stlreach_lite import closed_form, exercises, hjsolve, plotting, reach, report, scenarios, schemes, widgets
+from stlreach_lite import (
+    closed_form,
+    exercises,
+    hjsolve,
+    plotting,
+    reach,
+    report,
+    scenarios,
+    schemes,
+    value_iteration,
+    widgets,
+    workers,
+)
 from stlreach_lite.config import by_fidelity
 
 NOTEBOOK = "02_reachable_sets"
@@ -75,24 +91,96 @@ NOTEBOOK = "02_reachable_sets"
 # time; the $\inf_u$ the best input. Its sign answers the question, and its size is a margin, just
 # like the robustness $\rho$ of notebook 01 (with the opposite sign: here negative is good).
 #
-# **The HJ equation.** $h$ satisfies a Hamilton-Jacobi variational inequality, which a grid solver
-# integrates backward from $t = T$:
+# ## Build it: value iteration, from dynamic programming to the HJ equation
+#
+# Eq. Bellman is an optimisation over whole input signals. Dynamic programming cuts it into short
+# steps. Write $h$ for $h_{\mathcal R^M}$ and cut the horizon at $t + \delta$: a trajectory either
+# reaches the target within $[t, t + \delta]$, or it is at $\xi(t + \delta)$ then, still in the
+# constraint, and the best it can do from there is worth $h(t + \delta, \xi(t + \delta))$. This is the
+# **dynamic programming principle**:
+#
+# $$h(t, x) = \inf_{u(\cdot)} \min\Big\{\min_{s \in [t, t+\delta]} \max\big\{h_{\mathcal T}(\xi(s)),
+#   \max_{\tau \in [t, s]} h_{\mathcal C}(\xi(\tau))\big\},\
+#   \max\big\{\max_{\tau \in [t, t+\delta]} h_{\mathcal C}(\xi(\tau)),\ h(t + \delta, \xi(t + \delta))\big\}\Big\}.$$
+#
+# **On a grid.** Take one step $\delta = \Delta t$, hold one input $u$ over it, look at the target and
+# the constraint at the step's start only, and move with one Euler step,
+# $\xi(t + \Delta t) \approx x + f(x, u)\,\Delta t$. With $V_k$ the value on the grid's nodes at
+# $t_k = k\,\Delta t$ and $V_N = \max(h_{\mathcal T}, h_{\mathcal C})$ at $t_N = T$, the principle
+# becomes the **Bellman recursion**, run backward from $k = N - 1$ to $0$:
+#
+# $$V_k(x) = \max\Big\{h_{\mathcal C}(x),\ \min\big\{h_{\mathcal T}(x),\
+#   \min_{u} V_{k+1}\big(x + f(x, u)\,\Delta t\big)\big\}\Big\}.$$
+#
+# The landing point $x + f\,\Delta t$ lies between nodes in general, so $V_{k+1}$ is read there by
+# linear interpolation. Without a constraint ($h_{\mathcal C} = -\infty$) it is the reach recursion
+# $V_k = \min(h_{\mathcal T}, \min_u V_{k+1}(x + f\,\Delta t))$: stop in the target now, or take the
+# best input for $\Delta t$ and go on optimally. This is value iteration with the target as a
+# stopping cost.
+#
+# **One axis.** $x = (p, v)$, $f(x, u) = (v, u)$, $|u| \le a_{max}$: the state lands at
+# $(p + v\,\Delta t,\ v + u\,\Delta t)$. Which inputs must the $\min_u$ try? In the limit below, one
+# step changes the value by $\Delta t\,(\partial_t V + \nabla V \cdot f)$, and
+# $\nabla V \cdot f = \partial_p V\, v + \partial_v V\, u$ is linear in $u$, so its minimum over
+# $[-a_{max}, a_{max}]$ is at an end: the best input is bang-bang,
+# $u = -a_{max}\,\mathrm{sign}(\partial_v V)$. Inside the speed limit $|v| \le 1$ the two ends would
+# do; *on* it, full acceleration leaves the constraint, and the best input is to cruise, $u = 0$: the
+# "accelerate, then cruise" of the closed form below. So $u \in \{-a_{max}, 0, a_{max}\}$ suffices
+# (the library's value iteration is run with two and with eleven inputs further down, to see it).
+
+# %% [markdown]
+# **02.6 · One Bellman step.** Write one backward step of the reach recursion for one axis. Your
+# function is called on grids, steps and bounds you do not see, and compared with the library's
+# `value_iteration.bellman_step`.
+
+# %%
+def bellman_step(V_next, p, v, dt, a_max, target):
+    """One backward step of the reach recursion, V_k = min(target, min_u V_next(x + f(x, u) dt)).
+
+    V_next, target: arrays of shape (len(p), len(v)); entry [i, j] is the value at (p[i], v[j]).
+    For each u in {-a_max, 0, a_max} the state lands at (p + v dt, v + u dt). Clip the landing points
+    onto the grid (np.clip), read V_next there by linear interpolation in p and in v (for instance
+    scipy.interpolate.RegularGridInterpolator((p, v), V_next)), keep the smallest value over u, and
+    return the smaller of that and target (same shape)."""
+    raise NotImplementedError  # your few lines here
+
+
+exercises.check("02.6", bellman_step)
+
+# %% [markdown]
+# **The limit: the HJ variational inequality.** Let $\Delta t \to 0$ in the reach recursion. For a
+# differentiable value, the read-out after one step is
+# $V(t + \Delta t, x + f\,\Delta t) = V(t, x) + \Delta t\,(\partial_t V + \nabla V \cdot f) + o(\Delta t)$.
+# Put it in the recursion and subtract $V(t, x)$ from both entries of the $\min$:
+#
+# $$0 = \min\Big\{h_{\mathcal T}(x) - V(t, x),\
+#   \Delta t\,\big(\partial_t V + \min_u \nabla V \cdot f(x, u)\big) + o(\Delta t)\Big\}.$$
+#
+# A $\min$ of two numbers is zero when both are $\ge 0$ and one is $0$; scaling the second by
+# $1/\Delta t > 0$ keeps that true. So in the limit
+#
+# $$\min\Big\{h_{\mathcal T} - h,\ \partial_t h + \min_u \nabla_x h \cdot f(x, u)\Big\} = 0,\qquad
+#   h(T, x) = h_{\mathcal T}(x),$$
+#
+# and with the constraint's outer $\max$ the **HJ variational inequality** of the reach-avoid value:
 #
 # $$\max\Big\{\min\big\{\partial_t h + \min_{u} \nabla_x h \cdot f(x, u),\ h_{\mathcal T} - h\big\},\
 #   h_{\mathcal C} - h\Big\} = 0, \qquad h(T, x) = \max(h_{\mathcal T}, h_{\mathcal C})(T, x).$$
 #
-# In a solver this is: one step of the PDE $\partial_t h + \min\{0, H(x, \nabla h)\} = 0$ with the
-# Hamiltonian $H(x, \lambda) = \min_u \lambda \cdot f(x, u)$, then the **reach-avoid projection**
-# $h \leftarrow \max(\min(h, h_{\mathcal T}), h_{\mathcal C})$: never above $h_{\mathcal T}$ (once in
-# the target, done), never below $h_{\mathcal C}$ (never outside the constraint).
+# Read it case by case: where stopping is not best ($h < h_{\mathcal T}$) and the constraint does
+# not bind, the value is carried along the best input, the PDE $\partial_t h + H(x, \nabla h) = 0$
+# with the Hamiltonian $H(x, \lambda) = \min_u \lambda \cdot f(x, u)$; where $h = h_{\mathcal T}$,
+# stopping is best; and $h$ is never below $h_{\mathcal C}$. Where $h$ has kinks it has no gradient,
+# and the equation holds in the viscosity sense, the one the upwind schemes below approximate. A
+# solver does what the Bellman step did, in the same order: one step of the PDE on the grid, then the
+# **reach-avoid projection** $h \leftarrow \max(\min(h, h_{\mathcal T}), h_{\mathcal C})$.
 #
-# ## One axis, by hand, against a closed form
+# ## One axis: value iteration, hj-reachability and a closed form
 #
 # One axis of the double integrator, $\dot p = v$, $\dot v = u$, $|u| \le 0.5$, $|v| \le 1$ (the
-# constraint), and the target $|p| \le 0.5$. Here $H(x, \lambda) = \lambda_p v - 0.5\,|\lambda_v|$:
-# the best input is bang-bang, $u = -0.5\,\mathrm{sign}(\lambda_v)$. One `hj.solve` does it
-# (`hjsolve.plain_reach_avoid`); the dashed lines are the closed form (`closed_form`: full
-# acceleration, then cruise), which nobody had to solve a PDE for.
+# constraint), and the target $|p| \le 0.5$. Here $H(x, \lambda) = \lambda_p v - 0.5\,|\lambda_v|$.
+# One `hj.solve` does it (`hjsolve.plain_reach_avoid`); the dashed lines are the closed form
+# (`closed_form`: full acceleration, then cruise), which nobody had to solve a PDE for.
 
 # %%
 p_axis, v_axis = np.linspace(-6, 6, 121), np.linspace(-1.2, 1.2, 49)  # 0.1 m cells; room for exercise 02.1
@@ -104,28 +192,103 @@ h_wall = np.maximum(0.25 - np.abs(P - 2.0), h_bounds)  # and now a wall at 1.75 
 _, walled = hjsolve.plain_reach_avoid((p_axis, v_axis), "double_integrator", (0.5,), h_target, h_wall,
                                       horizon=4.0, times=5)
 
-fig, (ax, ax_w) = plt.subplots(1, 2, figsize=(12, 4.2))
+fig, (ax, ax_w) = plt.subplots(1, 2, figsize=(12, 4.6), layout="constrained")
 for k, color in zip((1, 2, 4), ("tab:blue", "tab:orange", "tab:green")):
     ax.contour(p_axis, v_axis, values[k].T, levels=[0], colors=color)
     truth = closed_form.axis_reach_within(P, V, -0.5, 0.5, remaining[k], 0.5, 1.0) & (np.abs(V) <= 1)
     ax.contour(p_axis, v_axis, truth.T.astype(float), levels=[0.5], colors=color, linestyles="--")
     ax.plot([], [], color=color, label=f"h = 0 with {remaining[k]:g} s to go")
+ax.plot([], [], color="k", ls="--", label="dashed: the closed form")
 ax.axvspan(-0.5, 0.5, color="tab:green", alpha=0.15)
-ax.set(xlabel="$p$ [m]", ylabel="$v$ [m/s]", title="reach $|p| \\leq 0.5$ (dashed: closed form)")
-ax.legend(fontsize=8, loc="lower left")
+ax.set(xlabel="$p$ [m]", ylabel="$v$ [m/s]", title="reach $|p| \\leq 0.5$ (shaded) with hj-reachability")
+fig.legend(*ax.get_legend_handles_labels(), loc="outside lower left", ncol=4, fontsize=9)
 ax_w.contourf(p_axis, v_axis, walled[-1].T, levels=[-10, 0], colors=["tab:blue"], alpha=0.3)
 ax_w.contour(p_axis, v_axis, values[-1].T, levels=[0], colors="k", linestyles=":")
 ax_w.axvspan(1.75, 2.25, color="tab:red", alpha=0.4)
 ax_w.axvspan(-0.5, 0.5, color="tab:green", alpha=0.15)
-ax_w.set(xlabel="$p$ [m]", ylabel="$v$ [m/s]", title="reach-avoid with a wall, 4 s (dotted: without)")
+ax_w.set(xlabel="$p$ [m]", ylabel="$v$ [m/s]",
+         title="reach-avoid with a wall (red), 4 s: blue\n(dotted: the set without the wall)")
 plt.show()
 
 # %% [markdown]
 # **Reading it.** The set grows with the time to go, and it leans: moving toward the target
 # ($v < 0$ on the right) helps, moving away costs the time to turn round. The solver's lines sit just
-# inside the closed form's: the grid's error is conservative here (next section). With the wall, every
-# state on its right loses: on one axis there is no way around. Every later stage of the engine is
-# this problem in 4-D, with targets and constraints that change over time.
+# inside the closed form's: the grid's error is conservative here (a later section measures it). With
+# the wall, every state on its right loses: on one axis there is no way around. Every later stage of
+# the engine is this problem in 4-D, with targets and constraints that change over time.
+#
+# **Your Bellman step at scale.** `value_iteration.reach_avoid_values` runs the recursion you wrote,
+# with the constraint's $\max$, over 4 s on grids of (p, v): below on the lesson's grid (0.1 m by
+# 0.05 m/s cells) with steps of 0.1 s and 0.05 s, on a grid twice as fine, and with other input sets,
+# each against the closed form.
+
+# %%
+def value_iteration_run(cell: float, dt: float, controls=value_iteration.CONTROLS) -> dict:
+    """Value iteration for the one-axis reach-avoid problem (4 s to go) with cells of ``cell`` m by
+    ``cell / 2`` m/s, and its set against the closed form."""
+    p = np.linspace(-6, 6, int(round(12 / cell)) + 1)
+    v = np.linspace(-1.2, 1.2, int(round(2.4 / (cell / 2))) + 1)
+    Pg, Vg = np.meshgrid(p, v, indexing="ij")
+    _, vals = value_iteration.reach_avoid_values(p, v, 0.5, np.abs(Pg) - 0.5, np.abs(Vg) - 1.0, horizon=4.0, dt=dt,
+                                                 controls=controls)
+    if cell not in true_sets:
+        true_sets[cell] = closed_form.axis_reach_within(Pg, Vg, -0.5, 0.5, 4.0, 0.5, 1.0) & (np.abs(Vg) <= 1)
+    truth = true_sets[cell]
+    return {"value": vals[-1], "comparison": reach.compare_sets(vals[-1] < 0, truth, np.abs(Vg) <= 1, margin_cells=1)}
+
+
+true_sets = {}
+vi_runs = {(cell, dt): value_iteration_run(cell, dt) for cell, dt in ((0.1, 0.1), (0.1, 0.05), (0.05, 0.05))}
+hj_vs_truth = reach.compare_sets(values[-1] < 0, true_sets[0.1], np.abs(V) <= 1, margin_cells=1)
+
+
+def lost(c) -> float:
+    return c.false_infeasible / c.true_feasible
+
+
+fig_vi, (ax, ax_zoom) = plt.subplots(1, 2, figsize=(13, 4.8), layout="constrained")
+for a in (ax, ax_zoom):
+    a.contour(p_axis, v_axis, vi_runs[(0.1, 0.1)]["value"].T, levels=[0], colors="tab:purple", linewidths=2.5)
+    a.contour(p_axis, v_axis, vi_runs[(0.1, 0.05)]["value"].T, levels=[0], colors="tab:purple", linestyles=":")
+    a.contour(p_axis, v_axis, values[-1].T, levels=[0], colors="tab:blue")
+    a.contour(p_axis, v_axis, true_sets[0.1].T.astype(float), levels=[0.5], colors="k", linestyles="--")
+    a.set(xlabel="$p$ [m]", ylabel="$v$ [m/s]")
+ax.axvspan(-0.5, 0.5, color="tab:green", alpha=0.15)
+ax.add_patch(plt.Rectangle((2.0, -1.1), 2.8, 1.1, fill=False, ec="0.4", ls="-."))
+ax.set(xlim=(-5.5, 5.5), title="the BRT of $|p| \\leq 0.5$ (shaded) with 4 s to go, 0.1 m x 0.05 m/s cells")
+ax_zoom.set(xlim=(2.0, 4.8), ylim=(-1.1, 0.0), title="zoom on the dash-dotted box: where the methods differ")
+for name, style in (("value iteration, dt = 0.1 s", dict(color="tab:purple", lw=2.5)),
+                    ("value iteration, dt = 0.05 s", dict(color="tab:purple", ls=":")),
+                    ("hj-reachability (the PDE, ENO2)", dict(color="tab:blue")),
+                    ("closed form", dict(color="k", ls="--"))):
+    ax.plot([], [], label=name, **style)
+fig_vi.legend(loc="outside lower center", ncol=4, fontsize=9)
+plt.show()
+print(f"hj-reachability (ENO2, the same grid): {lost(hj_vs_truth):.1%} of the true BRT lost, "
+      f"{hj_vs_truth.false_feasible} states wrongly feasible")
+for (cell, dt), run in vi_runs.items():
+    print(f"value iteration, cells {cell:g} m, dt = {dt:g} s: {lost(run['comparison']):.1%} lost, "
+          f"{run['comparison'].false_feasible} wrongly feasible")
+inputs_study = {"{-a, a}": lost(value_iteration_run(0.1, 0.1, (-1.0, 1.0))["comparison"]),
+                "{-a, 0, a}": lost(vi_runs[(0.1, 0.1)]["comparison"]),
+                "eleven in [-a, a]": lost(value_iteration_run(0.1, 0.1, tuple(np.linspace(-1, 1, 11)))["comparison"])}
+print("value iteration, cells 0.1 m, dt = 0.1 s, inputs",
+      "; ".join(f"{k}: {share:.1%} lost" for k, share in inputs_study.items()))
+
+# %% [markdown]
+# **Reading it.** All the sets agree away from the boundary, and every grid method errs on the safe
+# side: no state wrongly feasible, some lost near the edge. Value iteration's error has two sources.
+# Its input is held over each whole step, and a held input can do less than one that changes at any
+# instant. And each step reads $V_{k+1}$ between nodes by linear interpolation, which averages
+# neighbouring values: a smearing (numerical dissipation) like an upwind scheme's, done once per step.
+# At $\Delta t = 0.1$ s the inputs change $v$ by exactly one cell and the fastest states move exactly
+# one cell in $p$, so many landing points are nodes and the averaging is mild: value iteration loses
+# fewer states than hj-reachability's ENO2 scheme here. Halve the step at the same cell and it loses
+# twice as many: twice as many interpolations, each smearing again. Halve the cell with the step and
+# the loss halves: value iteration converges when the cell shrinks with the step (the ratio of cell to
+# step held, or falling), not when the step shrinks alone. The inputs: without $u = 0$ the axis cannot
+# cruise at the speed limit, and loses more; eleven inputs do no better than three, as the bang-bang
+# argument said.
 
 # %% [markdown]
 # ## Always: the `keep` stage, the complement of the minimal BRT
@@ -155,7 +318,7 @@ ax.contour(p_axis, v_axis, can_stay.T.astype(float), levels=[0.5], colors="k", l
 ax.set(xlabel="$p$ [m]", ylabel="$v$ [m/s]",
        title="keep $|p| \\leq 2$ for 4 s: blue can, red is the minimal BRT\n(dashed: closed form)")
 plt.show()
-keep_vs_truth = reach.compare_sets(kept[-1] < 0, can_stay, np.abs(V) <= 1, margin_cells=1)
+keep_vs_truth = reach.compare_sets(kept[-1] < 0, can_stay, np.abs(V) <= 1, margin_cells=1)  # one solve: 1 cell
 print("keep stage against the closed form:", keep_vs_truth.describe())
 
 # %% [markdown]
@@ -170,7 +333,7 @@ print("keep stage against the closed form:", keep_vs_truth.describe())
 # and for a reach problem the zero level moves inward. Below, the one-axis reach problem (4 s to go)
 # with each of hj-reachability's accuracies (`low`: first order; `medium`: ENO2 with RK2;
 # `very_high`: WENO5 with RK3) on grids of increasing size, each compared with the closed form
-# (`schemes.axis_reach`). The fast fidelity's 4-D grids use `medium`, the paper fidelity's `very_high`.
+# (`schemes.axis_reach`).
 
 # %%
 GRIDS = by_fidelity(fast=(41, 81), paper=(41, 81, 161))
@@ -178,7 +341,7 @@ SCHEMES = {"low": "tab:red", "medium": "tab:orange", "very_high": "tab:blue"}
 print("grids (position points):", GRIDS, "| schemes:", ", ".join(SCHEMES))
 study = {(scheme, n): schemes.axis_reach(n, scheme) for scheme in SCHEMES for n in GRIDS}
 
-fig_schemes, (ax_zoom, ax_lost, ax_err) = plt.subplots(1, 3, figsize=(15, 4.2))
+fig_schemes, (ax_zoom, ax_lost, ax_err) = plt.subplots(1, 3, figsize=(15, 4.6), layout="constrained")
 for scheme, color in SCHEMES.items():
     run = study[(scheme, 81)]
     ax_zoom.contour(run.p, run.v, run.value.T, levels=[0], colors=color)
@@ -193,14 +356,11 @@ ax_zoom.contour(run.p, run.v, run.truth.T.astype(float), levels=[0.5], colors="k
 ax_zoom.plot([], [], color="k", ls="--", label="closed form")
 ax_zoom.set(xlim=(1.5, 4.0), ylim=(-1.05, 0.6), xlabel="$p$ [m]", ylabel="$v$ [m/s]",
             title="the boundary on 81 points, zoomed")
-ax_zoom.legend(fontsize=8, loc="lower left")
 ax_lost.set(xlabel="cell size [m]", ylabel="share of the true BRT lost", xscale="log", yscale="log",
             title="states wrongly called infeasible")
 ax_err.set(xlabel="cell size [m]", ylabel="worst disagreement [cells]", xscale="log", ylim=(0, None),
            title="the farthest of them from the true boundary")
-for ax in (ax_lost, ax_err):
-    ax.legend(fontsize=8)
-fig_schemes.tight_layout()
+fig_schemes.legend(*ax_zoom.get_legend_handles_labels(), loc="outside lower center", ncol=4, fontsize=9)
 plt.show()
 for (scheme, n), run in study.items():
     c = run.comparison
@@ -265,90 +425,167 @@ for text in ("F[0,7] A", "!B U[0,7] A", "G[0,7] !B & F[0,7] A"):
 # $\min_{y \in A} \|x - y\|_\infty + d_\infty(y, B)$ (and $B$ first), by brute force over a fine sample
 # of entry points (`closed_form.visit_both_time`).
 
+# %% [markdown]
+# **One long tube holds every shorter horizon.** $\Diamond_{[0,T]} A$ asks the same at every instant:
+# reach $A$ in the time that is left. With dynamics and targets that do not change over time, its
+# value depends on the time to go only, $h_T(t, x) = h_{12}(t + 12 - T, x)$, so the tube of
+# $\Diamond_{[0,12]} A$ read at $t = 12 - T$ is the BRT of $\Diamond_{[0,T]} A$ for every $T \le 12$ s
+# (the engine itself reads a shorter horizon from a longer tube it has solved before). One 12 s tube
+# for $A$, and one for $B$ at each place the slider below can put it, serve the whole section. The
+# slider's horizons are whole seconds, so the tubes keep one snapshot a second (`time_step=1.0`; the
+# solver's own steps between snapshots are as small as ever, only fewer of them are stored):
+
 # %%
 print(toy.spec_text(), "| A", toy.regions["A"].extent, "| B", toy.regions["B"].extent)
+SLIDER_T = np.arange(4.0, 12.5, 1.0)  # the T slider's values [s]
+SLIDER_B = np.arange(-3.0, 4.25, 0.5)  # where its other slider puts B's centre x [m]
+LONGEST = float(SLIDER_T.max())
 
 
-def conflict_sets(T: float, b_center: float, progress: bool = True):
-    """BRTs of F A, F B, their intersection and the truth on the grid, for B centred at x = b_center."""
-    sc = toy.moved({"B": (b_center - toy.regions["B"].center[0], 0.0)})  # a new scenario; toy is unchanged
-    tube_a = reach.feasible_set(sc, f"F[0,{T:g}] A", progress=progress)
-    tube_b = reach.feasible_set(sc, f"F[0,{T:g}] B", progress=progress)
+def with_b_at(b_center: float):
+    """The toy with B centred at x = b_center: a new scenario (toy itself never changes)."""
+    return toy.moved({"B": (b_center - toy.regions["B"].center[0], 0.0)})
+
+
+SNAPSHOTS = {"time_step": 1.0}  # one stored time a second
+long_tubes = workers.solve_all([(toy, f"F[0,{LONGEST:g}] A", SNAPSHOTS)]
+                               + [(with_b_at(b), f"F[0,{LONGEST:g}] B", SNAPSHOTS) for b in SLIDER_B],
+                               desc=f"F[0,{LONGEST:g}] A, and F[0,{LONGEST:g}] B at {len(SLIDER_B)} places")
+del long_tubes  # on disk now; each redraw reads the two it needs
+
+
+@functools.lru_cache(maxsize=4)
+def long_tube(name: str, b_center: float):
+    """The 12 s tube of F name with B centred at x = b_center (A's is the same for every B), and the
+    horizon each grid state needs: where its value, from one stored horizon to the next, crosses 0."""
+    tube = reach.feasible_set(with_b_at(b_center), f"F[0,{LONGEST:g}] {name}", progress=False, **SNAPSHOTS)
+    horizons, h = LONGEST - tube.times[::-1], tube.values[::-1]  # h[k]: the value with horizons[k] to go
+    first = np.argmax(h < 0, axis=0)  # the first horizon at which the state is in the set
+    before = np.maximum(first - 1, 0)
+    h_before, h_first = np.take_along_axis(h, before[None], 0)[0], np.take_along_axis(h, first[None], 0)[0]
+    crossing = horizons[before] + (horizons[first] - horizons[before]) * h_before / np.maximum(h_before - h_first,
+                                                                                               1e-9)
+    need = np.where(first == 0, horizons[0], crossing)
+    return tube, np.where((h < 0).any(axis=0), need, np.nan)
+
+
+@functools.cache
+def visit_both_time(b_center: float) -> np.ndarray:
+    """The truth on the grid: the time to visit both A and B from each state (entry points 5 cm apart:
+    within 0.05 s of the exact minimum, under a third of a cell)."""
+    sc = with_b_at(b_center)
+    states = reach.default_grid(sc).states()
+    return closed_form.visit_both_time(states.reshape(-1, 2), sc.regions["A"], sc.regions["B"],
+                                       samples=21).reshape(states.shape[:-1])
+
+
+def conflict_sets(T: float, b_center: float) -> dict:
+    """For B centred at x = b_center: the BRTs of F[0,T] A and F[0,T] B (the 12 s tubes at t = 12 - T)
+    and the horizon each state needs, the intersection, the truth and the time visiting both needs."""
+    sc = with_b_at(b_center)
     grid = reach.default_grid(sc)
     states = grid.states()
-    inside = sc.in_bounds(states)
-    flat = states.reshape(-1, 2)
-    in_a = tube_a.contains(flat).reshape(inside.shape)
-    in_b = tube_b.contains(flat).reshape(inside.shape)
-    intersection = in_a & in_b
-    truth = (closed_form.visit_both_time(flat, sc.regions["A"], sc.regions["B"], samples=41) <= T).reshape(inside.shape)
-    return sc, grid, inside, in_a, in_b, intersection, truth
+    inside, flat = sc.in_bounds(states), states.reshape(-1, 2)
+    out = {"sc": sc, "grid": grid, "inside": inside, "T": T}
+    for name in ("A", "B"):
+        tube, out[f"need_{name}"] = long_tube(name, b_center if name == "B" else B0)
+        out[f"in_{name}"] = tube.contains(flat, t=LONGEST - T).reshape(inside.shape)
+    out["intersection"] = out["in_A"] & out["in_B"]
+    out["both_time"] = visit_both_time(b_center)
+    out["truth"] = out["both_time"] <= T
+    return out
 
 
 T0, B0 = toy.default_T, 3.0
-sc, grid, inside, in_a, in_b, intersection, truth = conflict_sets(T0, B0)
+sets = conflict_sets(T0, B0)
+inside, truth, intersection = sets["inside"], sets["truth"], sets["intersection"]
 comparison = reach.compare_sets(intersection, truth, inside, margin_cells=1)
 print("intersection of the two BRTs:", comparison.describe())
 
 # what the engine answers for the conjunction itself: multiple reach-avoid (notebook 03)
 mra_tube = reach.feasible_set(toy, toy.spec(T0))
-mra_set = mra_tube.contains(grid.states().reshape(-1, 2)).reshape(inside.shape)
+mra_set = mra_tube.contains(sets["grid"].states().reshape(-1, 2)).reshape(inside.shape)
 mra_comparison = reach.compare_sets(mra_set, truth, inside, margin_cells=2)
 print("the engine's answer, multiple reach-avoid (notebook 03):", mra_comparison.describe())
 
+# %% [markdown]
+# The comparisons count a wrong state as "far" when it lies more than `margin_cells` from the true
+# boundary. One reach solve moves a boundary by about a cell (the scheme study above), and an
+# intersection of two such sets by no more: one cell. The multiple reach-avoid answer chains two
+# reach stages (the first box, then the second), each adding its own smearing: two cells.
+
 # %%
-def draw_conflict(sc, grid, inside, in_a, in_b, intersection, truth, title=""):
-    ax_x, ax_y = grid.axes()
-    wrong = intersection & ~truth & inside
-    fig, axes = plt.subplots(1, 3, figsize=(15, 4.8))
-    for ax, mask, name in ((axes[0], in_a, "BRT of F A"), (axes[1], in_b, "BRT of F B")):
-        plotting.draw_map(sc, ax)
-        ax.contourf(ax_x, ax_y, mask.T.astype(float), levels=[0.5, 1.5], colors=["tab:blue"], alpha=0.2)
-        ax.contour(ax_x, ax_y, mask.T.astype(float), levels=[0.5], colors="k")
-        ax.set_title(name)
+def draw_conflict(sets: dict):
+    """Three panels: each BRT (filled, at the slider's T) with the lines where its edge is for other
+    horizons, and the intersection against the truth (filled) with the time visiting both needs."""
+    sc, T, inside = sets["sc"], sets["T"], sets["inside"]
+    ax_x, ax_y = sets["grid"].axes()
+    wrong = sets["intersection"] & ~sets["truth"] & inside
+    fig, axes = plt.subplots(1, 3, figsize=(16, 6.0))
+    fig.subplots_adjust(left=0.04, right=0.99, bottom=0.08, top=0.8, wspace=0.2)
+
+    def whole(mask):
+        return ": all of the map" if mask[inside].all() else ""
+
+    def filled(ax, mask, color):
+        ax.contourf(ax_x, ax_y, mask.T.astype(float), levels=[0.5, 1.5], colors=[color], alpha=0.25)
+        ax.contour(ax_x, ax_y, mask.T.astype(float), levels=[0.5], colors=color, linewidths=1.5)
+
+    def time_lines(ax, field, levels, color):
+        lines = ax.contour(ax_x, ax_y, field.T, levels=levels, colors=color, linewidths=0.8)
+        ax.clabel(lines, levels=levels[::2], fmt="%g s", fontsize=9)
+
+    for ax, name in zip(axes[:2], ("A", "B")):
+        mask = sets[f"in_{name}"]
+        filled(ax, mask, "tab:blue")
+        time_lines(ax, sets[f"need_{name}"], np.arange(1.0, 12.0), "0.25")  # the BRT's edge at T = 1, 2, ... s
+        plotting.draw_map(sc, ax, label_size=14)
+        ax.set_title(f"BRT of F[0,{T:g}] {name} (blue){whole(mask)}\nlines: the time to reach {name}", fontsize=11)
     ax = axes[2]
-    plotting.draw_map(sc, ax)
-    ax.contour(ax_x, ax_y, intersection.T.astype(float), levels=[0.5], colors="k", linestyles="--")
-    ax.contourf(ax_x, ax_y, truth.T.astype(float), levels=[0.5, 1.5], colors=["tab:green"], alpha=0.3)
+    filled(ax, sets["truth"], "tab:green")
+    ax.contour(ax_x, ax_y, sets["intersection"].T.astype(float), levels=[0.5], colors="k", linestyles="--")
+    time_lines(ax, sets["both_time"], np.arange(5.0, 16.0), "darkgreen")
     ii, jj = np.nonzero(wrong)
-    ax.plot(ax_x[ii], ax_y[jj], "x", color="tab:red", ms=3, alpha=0.6)
-    ax.set_title(f"intersection (dashed) vs truth (green){title}\n{wrong.sum()} states wrongly feasible "
-                 f"({wrong.sum() / inside.sum():.1%} of the map)")
-    fig.tight_layout()
+    ax.plot(ax_x[ii], ax_y[jj], "x", color="tab:red", ms=3, alpha=0.7)
+    plotting.draw_map(sc, ax, label_size=14)
+    ax.set_title(f"truth (green){whole(sets['truth'])}; lines: the time to visit both\n"
+                 f"intersection (dashed){whole(sets['intersection'])}\n"
+                 f"red x: {wrong.sum()} states wrongly feasible ({wrong.sum() / inside.sum():.1%})", fontsize=11)
+    fig.suptitle(f"F[0,{T:g}] A & F[0,{T:g}] B on the toy, B centred at x = {sc.regions['B'].center[0]:g} m",
+                 fontsize=13)
     return fig
 
 
-fig_conflict = draw_conflict(sc, grid, inside, in_a, in_b, intersection, truth, f", T = {T0:g} s")
+fig_conflict = draw_conflict(sets)
 plt.show()
 
 # %% [markdown]
-# Each target alone is reachable from most of the map within $T$, so the intersection accepts
-# nearly everything between the two boxes. But visiting both costs at least the 5 s between them
-# plus the way to the nearer one: only a band around each box is truly feasible. The red crosses
-# are states the intersection wrongly calls feasible; states it wrongly rejects would be the sign of
-# a bug (an intersection can only over-approximate) and only appear within a cell of the boundary.
-# The engine's own answer for the conjunction, multiple reach-avoid, agrees with the truth up to the
-# grid (notebook 03 shows how).
+# Each target alone is reachable from most of the map within $T$ (its edge moves out 1 m per second
+# of $T$, the toy's top speed), so the intersection accepts nearly everything between the two boxes.
+# But visiting both costs at least the 5 s between them plus the way to the nearer one: only a band
+# around each box is truly feasible. The red crosses are states the intersection wrongly calls
+# feasible; states it wrongly rejects would be the sign of a bug (an intersection can only
+# over-approximate) and only appear within a cell of the boundary. The engine's own answer for the
+# conjunction, multiple reach-avoid, agrees with the truth up to the grid (notebook 03 shows how).
 
 # %% [markdown]
 # ## Move B, change T
 #
-# Each change solves two small reach problems the first time (about 2 s on 2 cores, more on a busy
-# machine), then reads them from the cache, so the figure redraws when you release a slider.
+# Every slider position reads the tubes solved above, so the figure redraws when you release a
+# slider without solving anything.
 
 # %%
 def draw_for(T=T0, b_center=B0):
-    sets = conflict_sets(T, b_center, progress=False)
-    draw_conflict(*sets, f", T = {T:g} s")
-    plt.show()
-    sc_, grid_, inside_, _, _, inter_, truth_ = sets
-    return reach.compare_sets(inter_, truth_, inside_, margin_cells=1)
+    sets_now = conflict_sets(T, b_center)
+    widgets.show_png(draw_conflict(sets_now))  # one PNG: half the time of plt.show()'s two passes
+    return reach.compare_sets(sets_now["intersection"], sets_now["truth"], sets_now["inside"], margin_cells=1)
 
 
 conflict_view = widgets.live(
     draw_for,
-    T=W.FloatSlider(value=T0, min=4.0, max=12.0, step=1.0, description="T [s]", continuous_update=False),
-    b_center=W.FloatSlider(value=B0, min=-3.0, max=4.0, step=0.5, description="B centre x",
+    T=W.FloatSlider(value=T0, min=SLIDER_T.min(), max=SLIDER_T.max(), step=1.0, description="T [s]",
+                    continuous_update=False),
+    b_center=W.FloatSlider(value=B0, min=SLIDER_B.min(), max=SLIDER_B.max(), step=0.5, description="B centre x",
                            continuous_update=False),
 )
 conflict_view
@@ -417,8 +654,15 @@ exercises.check("02.5", answer)
 #
 # - A BRT is the set of states from which some input reaches a target in time while keeping a
 #   constraint; its value function $h$ is negative exactly there, and its size is a margin.
-# - hj-reachability computes $h$ backward in time: one step of the HJ PDE, then the reach-avoid
-#   projection $h \leftarrow \max(\min(h, h_{\mathcal T}), h_{\mathcal C})$.
+# - The dynamic programming principle cuts eq. Bellman into steps: on a grid, the Bellman recursion
+#   $V_k = \max\{h_{\mathcal C}, \min\{h_{\mathcal T}, \min_u V_{k+1}(x + f\,\Delta t)\}\}$ (value
+#   iteration, which you wrote for one axis), and as $\Delta t \to 0$ the HJ variational inequality.
+#   A bang-bang problem needs only the ends of the input set, and $u = 0$ where a state constraint
+#   binds.
+# - hj-reachability computes $h$ backward in time the same way: one step of the HJ PDE, then the
+#   reach-avoid projection $h \leftarrow \max(\min(h, h_{\mathcal T}), h_{\mathcal C})$. Value
+#   iteration with interpolation smears more (once per step), and converges only when the cell
+#   shrinks with the step.
 # - Grid schemes are dissipative: the computed BRT lies inside the true one (on the safe side), most
 #   of its error within a cell of the boundary, a few cells at the boundary's corners; the lost share
 #   halves with the cell size, and WENO5 loses less than ENO2.
@@ -438,11 +682,26 @@ exercises.check("02.5", answer)
 # - I. Mitchell, "A toolbox of level set methods", 2007, and S. Osher, R. Fedkiw, *Level Set Methods
 #   and Dynamic Implicit Surfaces*, 2003 (the upwind ENO/WENO schemes and their dissipation).
 # - hj-reachability (StanfordASL), the JAX solver used here: its quickstart notebook.
+# - R. Tedrake, *Underactuated Robotics*, the dynamic programming chapter (value iteration on a grid
+#   for this double integrator), and M. Falcone, R. Ferretti, *Semi-Lagrangian Approximation Schemes
+#   for Linear and Hamilton-Jacobi Equations*, SIAM 2013 (the Bellman recursion with interpolation as
+#   a scheme for the HJ equation, and its convergence).
 #
 # ## Reproduce the paper
 #
-# The conflict example's figure and its numbers go to `paper_figures/`, and the checks that the
-# notebook's claims hold.
+# The conflict example's figure and its numbers go to `paper_figures/<fidelity>/` and to a row of
+# `paper_figures/REPORT.md`; the cell below also checks that the lesson's claims hold on this run.
+#
+# **Fidelity.** `STLREACH_FIDELITY=fast` (the default) and `paper` differ here in three places: the
+# scheme study adds a third, finer grid (161 points); the conflict toy is solved on 105 x 105 points
+# instead of 55 x 55; and the 4-D grids of the later notebooks use hj-reachability's `very_high`
+# (WENO5 with RK3) instead of `medium` (ENO2 with RK2). The one-axis solves and the value iteration
+# are the same at both.
+#
+# **Cache.** Tubes are stored on disk (`.stlreach_cache/`, or `$STLREACH_CACHE_DIR`) under a key of
+# everything that made them, so a re-run reads them. The slider section's 16 tubes of 12 s are
+# solved the first time the lesson runs (its progress bar); after that, every slider position is a
+# read of two of them.
 
 # %%
 report.save_figure(fig_conflict, "02_conflict_example")
@@ -464,3 +723,14 @@ assert keep_vs_truth.far_false_feasible == 0 and keep_vs_truth.far_false_infeasi
 assert all(run.comparison.far_false_feasible == 0 for run in study.values())  # schemes err on the safe side
 assert worst["very_high"] <= worst["medium"] <= worst["low"]
 assert conflict_view.first_result.far_false_infeasible == 0  # the slider's function, called directly by live
+# Build it: every grid method errs on the safe side; value iteration at dt = 0.1 s loses fewer states than
+# hj-reachability, at 0.05 s more; it converges when cell and step shrink together, not with the step alone;
+# u = 0 matters at the speed limit, more inputs do not
+assert hj_vs_truth.false_feasible == 0 and all(run["comparison"].false_feasible == 0 for run in vi_runs.values())
+vi_lost = {key: lost(run["comparison"]) for key, run in vi_runs.items()}
+assert vi_lost[(0.1, 0.1)] < lost(hj_vs_truth) < vi_lost[(0.1, 0.05)]
+assert vi_lost[(0.1, 0.05)] > 1.5 * vi_lost[(0.1, 0.1)] and vi_lost[(0.05, 0.05)] < 0.7 * vi_lost[(0.1, 0.1)]
+assert inputs_study["{-a, a}"] > inputs_study["{-a, 0, a}"] == inputs_study["eleven in [-a, a]"]
+# the slider's BRTs, read from the 12 s tubes at t = 12 - T, are the engine's answer for F[0,T]
+in_a_engine = reach.feasible_set(toy, f"F[0,{T0:g}] A", progress=False).contains(sets["grid"].states().reshape(-1, 2))
+assert np.array_equal(in_a_engine.reshape(inside.shape), sets["in_A"])

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from .. import closed_form, scenarios, signals, stl
+from .. import closed_form, scenarios, signals, stl, value_iteration
 from ..regions import Box
-from . import NotAnswered, close_to, equal, register
+from . import NotAnswered, close_to, equal, register, register_function
 
 register(
     "02.1", "With |u| <= 1 and 4 s to go, how far from the target's edge can the axis start at rest?",
@@ -124,4 +124,81 @@ register(
     explanation="none: one visit serves both obligations, so reaching A in time is reaching B in time, and "
                 "there is no competition for the max to miss.",
     wrong=(1, 500),
+)
+
+
+# Build it: one backward Bellman step of grid value iteration (the lesson's "Build it" section) ------
+
+def _bellman_step(V_next, p, v, dt, a_max, target):
+    """The teacher's few lines: for each input, read V_next where the Euler step lands (clamped onto
+    the grid, linear in p and in v), keep the best input, and stop if the target is better."""
+    from scipy.interpolate import RegularGridInterpolator
+
+    read = RegularGridInterpolator((p, v), V_next)
+    P, V = np.meshgrid(p, v, indexing="ij")
+    best = np.inf
+    for u in (-a_max, 0.0, a_max):
+        landing = np.stack([np.clip(P + V * dt, p[0], p[-1]), np.clip(V + u * dt, v[0], v[-1])], axis=-1)
+        best = np.minimum(best, read(landing))
+    return np.minimum(target, best)
+
+
+def _bellman_cases() -> list[tuple]:
+    """The lesson's reach problem on a small grid, then random values and targets on random grids,
+    steps and input bounds (seeded), so that each input, the clamping and the min with the target matter."""
+    p, v = np.linspace(-3, 3, 31), np.linspace(-1.2, 1.2, 13)
+    P, V = np.meshgrid(p, v, indexing="ij")
+    target = np.abs(P) - 0.5
+    cases = [(np.maximum(target, np.abs(V) - 1.0), p, v, 0.1, 0.5, target)]
+    rng = np.random.default_rng(206)
+    for _ in range(5):
+        p = np.linspace(-rng.uniform(1, 4), rng.uniform(1, 4), int(rng.integers(9, 25)))
+        v = np.linspace(-rng.uniform(0.5, 1.5), rng.uniform(0.5, 1.5), int(rng.integers(7, 15)))
+        shape = (len(p), len(v))
+        cases.append((rng.normal(size=shape), p, v, float(rng.uniform(0.05, 0.4)), float(rng.uniform(0.25, 1.5)),
+                      rng.normal(size=shape) + 0.5))
+    return cases
+
+
+def _describe_bellman_case(case) -> str:
+    V_next, p, v, dt, a_max, _ = case
+    return (f"a {len(p)} x {len(v)} grid over p in [{p[0]:.2f}, {p[-1]:.2f}], v in [{v[0]:.2f}, {v[-1]:.2f}], "
+            f"dt = {dt:.3f}, a_max = {a_max:.3f}")
+
+
+def _step_with(V_next, p, v, dt, a_max, target, inputs, sign=1.0, pick=np.minimum, stop=np.minimum):
+    """A Bellman step with one thing changed, for the wrong answers below."""
+    from scipy.interpolate import RegularGridInterpolator
+
+    read = RegularGridInterpolator((p, v), V_next)
+    P, V = np.meshgrid(p, v, indexing="ij")
+    values = [read(np.stack([np.clip(P + sign * V * dt, p[0], p[-1]), np.clip(V + sign * u * dt, v[0], v[-1])],
+                            axis=-1)) for u in inputs]
+    best = values[0]
+    for value in values[1:]:
+        best = pick(best, value)
+    return stop(target, best)
+
+
+register_function(
+    "02.6", "One backward Bellman step of grid value iteration for one axis of the double integrator.",
+    solution=_bellman_step, reference=value_iteration.bellman_step, cases=_bellman_cases,
+    describe=_describe_bellman_case, atol=1e-9, rtol=1e-9,
+    hint="for each u in {-a_max, 0, a_max}, the state lands at (p + v dt, v + u dt) after dt: read V_next "
+         "there (clip onto the grid, then interpolate linearly in p and v), keep the smallest over u (the "
+         "best input), then take the smaller of that and the target's value (stopping in the target is "
+         "allowed).",
+    explanation="V_k = min(l, min_u V_{k+1}(x + f(x, u) dt)) is the dynamic programming principle over one "
+                "step: stop now, or take the best input for dt and continue optimally. The inputs are the "
+                "ends of [-a_max, a_max] because the Hamiltonian is linear in u, and 0 for the cruise at the "
+                "speed limit, where full acceleration would leave the constraint.",
+    wrong=(
+        lambda V_next, p, v, dt, a_max, target: _step_with(V_next, p, v, dt, a_max, target, (-a_max, 0.0, a_max),
+                                                           stop=np.maximum),   # max with the target
+        lambda V_next, p, v, dt, a_max, target: _step_with(V_next, p, v, dt, a_max, target, (0.0,)),  # u = 0 only
+        lambda V_next, p, v, dt, a_max, target: _step_with(V_next, p, v, dt, a_max, target, (-a_max, 0.0, a_max),
+                                                           sign=-1.0),   # x - f dt: traced forward, not backward
+        lambda V_next, p, v, dt, a_max, target: _step_with(V_next, p, v, dt, a_max, target, (-a_max, 0.0, a_max),
+                                                           pick=np.maximum),   # the worst input
+    ),
 )
