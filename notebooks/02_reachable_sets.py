@@ -38,8 +38,8 @@
 #
 # **Needs** jax + hj-reachability, numpy, scipy, matplotlib, ipywidgets.
 #
-# **Takes** about a minute on 2 cores the first time (the slider's tubes are solved once, with a
-# progress bar), less on a re-run.
+# **Takes** about half a minute on 2 cores (about a minute at the paper fidelity); the slider
+# section's tubes are solved once, with a progress bar, and read from then on.
 
 # %%
 import functools
