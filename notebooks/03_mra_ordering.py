@@ -28,10 +28,9 @@
 # **Reproduces** the MRA construction of section 3.2.1 ("Accommodating MRA problem"): for every
 # ordering of the reach obligations, solve the last stage, make it part of the previous stage's
 # target, and so on backward; the union over orderings is the feasible set. The paper's step 2
-# reads the next stage's *tube* at the time of arrival (the time budget is shared); beyond the
-# paper, and the default here: a dwell ends in the next tube at the end of the dwell, an until's
-# constraint holds in every stage up to its own target, and orderings with the same remaining
-# obligations share a tube.
+# reads the next stage's *tube* at the time of arrival (the time budget is shared). What the engine
+# adds beyond the paper is listed, once its terms are defined, in the section "What is the paper's,
+# and what goes beyond it".
 #
 # **Needs** jax + hj-reachability, and notebook 02's value functions, BRTs and the STL-to-set
 # correspondence. **Takes** about 1-2 minutes at `STLREACH_FIDELITY=fast` and at `paper` when the
@@ -185,7 +184,9 @@ plt.show()
 #
 # ## Time coupling: the next stage's tube at the arrival time
 #
-# The paper's step 2 writes $\bar h_{T}(t, x) = \max(h_T, h_R)(t, x)$: the previous stage's target
+# For the $i$-th visit of an ordering, with target $\mathcal T_i$ and $\mathcal R_{i+1}$ the tube of
+# the visits after it, the paper's step 2 writes $\bar h_{\mathcal T_i}(t, x) = \max(h_{\mathcal T_i},
+# h_{\mathcal R_{i+1}})(t, x)$: the stage's target
 # at time $t$ is intersected with the next stage's tube *at the same time* $t$, so the obligations
 # share the time budget. A tempting simplification reads the next stage's set at time 0 instead
 # (`reach.TIME_INVARIANT_MRA`): a state may then reach $A$ after 4 s and still be counted as able to
@@ -254,7 +255,9 @@ plt.show()
 # Three obligations have six orderings. Solving each ordering on its own repeats work: the orderings
 # $(A, B, C)$ and $(B, A, C)$ end with the same stage, "only $C$ still to do". Name each tube by what
 # is still to do, $W_S$ for the subset $S$ of pending obligations, with $W_\emptyset$ the `keep`
-# stage (the G constraints to the end). Then
+# stage (the G constraints to the end). Write $\mathrm{RA}(g, c)$ for the reach-avoid value (the
+# tube) with target $\{g < 0\}$ and constraint $\{c < 0\}$, and $C_S$ for the constraint of the
+# stages of $S$. Then
 #
 # $$W_S = \min_{i \in S} \mathrm{RA}\big(\max(h_i, W_{S \setminus i}),\ C_S\big):$$
 #
@@ -329,7 +332,8 @@ print(f"feasible by one stage per subset only: {(shared_set & ~enumerated_set).s
 # ## What is the paper's, and what goes beyond it
 #
 # **The paper's algorithm** is the time-coupled composition of step 2,
-# $\bar h_T(t, x) = \max(h_T, h_R)(t, x)$: every stage's target meets the next stage's tube at the
+# $\bar h_{\mathcal T_i}(t, x) = \max(h_{\mathcal T_i}, h_{\mathcal R_{i+1}})(t, x)$: every stage's
+# target meets the next stage's tube at the
 # same time $t$. That is the engine's default. The variant that reads the next stage's set at time 0
 # (`reach.TIME_INVARIANT_MRA`, above) is a simplification, not the paper's.
 #
@@ -344,7 +348,7 @@ print(f"feasible by one stage per subset only: {(shared_set & ~enumerated_set).s
 #   taken after solving, as in full enumeration above.
 # - *A dwell $\Diamond_{[0,a]}\Box_{[0,b]}$ ends in the next stage's tube at its end* $s + b$: the next
 #   obligation's time budget starts when the dwell ends. Scenario 1 only; it is part of the time
-#   coupling (there is no switch to measure it apart).
+#   coupling (no option turns it off, so it cannot be measured separately).
 # - *Suffix sharing* (`share_suffixes`) and *one stage per subset*: one tube per set of remaining
 #   obligations, solved as one reach-avoid problem when its stages share their constraint. The same
 #   sets in exact arithmetic; 7 stage solves instead of 18 for scenario 3 (12 with a stage per
@@ -371,9 +375,7 @@ exercises.check("03.1", answer)
 # print it again with `mra_options=reach.MRAOptions(until_scope="own")`; why does it have more stages?
 
 # %%
-three_targets = toy.with_regions({"A": Box.from_extent(-4, -3, 2, 3), "B": Box.from_extent(2.5, 3.5, 2, 3),
-                                  "C": Box.from_extent(-0.5, 0.5, -4, -3)})
-programme3 = reach.programme(three_targets, "F[0,12] A & F[0,12] B & F[0,12] C")
+programme3 = reach.programme(three, spec3)  # the three-target map and spec of the lattice section
 answer = ...  # your answer: a set of tube names, e.g. {"W{A,B}", "keep"}
 exercises.check("03.2", answer)
 
@@ -423,9 +425,10 @@ exercises.check("03.3", answer)
 #
 # Saves this notebook's figures, adds the report's rows, and asserts what the lesson showed. The
 # extensions beyond the paper are measured on the three scenarios by
-# `benchmarks/bench_extensions.py`, whose rows in `paper_figures/REPORT.md` say the fidelity they
-# were made at: on scenario 3 at $T = 20$ s and the fast fidelity, the two until scopes give the
-# same set at rest, 7.99 % of the map, and 1.63 % against 1.57 % of the 4-D grid.
+# `benchmarks/bench_extensions.py`, whose rows in `paper_figures/REPORT.md` (not computed or printed
+# here) say the fidelity they were made at: the row for scenario 3 at $T = 20$ s and the fast
+# fidelity reads the same set at rest under both until scopes, 7.99 % of the map, and 1.63 % against
+# 1.57 % of the 4-D grid.
 
 # %%
 report.save_figure(fig_orderings, "03_mra_orderings")

@@ -185,9 +185,9 @@ register_function(
     "03.4", "The MRA value at t = 0 of F[0,T] A & F[0,T] B from the targets h_A, h_B, the last stages' tubes "
             "W_A, W_B and a reach-stage solver: both orderings composed as the paper's step 2, then their union",
     solution=_union_solution, reference=engine_union, cases=_union_cases, describe=_describe_union, atol=1e-5,
-    hint="for 'A, then B' the first stage's target at each stored time t is A intersected with B's tube at that "
-         "same t, np.maximum(h_A, W_B) over all K times (not W_B[0], the tube at time 0); solve it with reach; "
-         "the same for 'B, then A'. The feasible set is the union of the two orderings (a min), at t = 0 (index 0).",
+    hint="for 'A, then B': which stored time of W_B must the first stage's target at stored time k read? "
+         "Then: is the union of the two orderings a min or a max of their values, and at which time do you "
+         "return it?",
     explanation="np.minimum(reach(np.maximum(h_A, W_B)), reach(np.maximum(h_B, W_A)))[0]: the paper's step 2 for "
                 "each ordering, then the union over the orderings. The engine's full enumeration solves exactly "
                 "these stages, so your value is its value to the last bit.",
