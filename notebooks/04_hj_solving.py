@@ -118,9 +118,8 @@ def draw_brts(sc, tubes, colors=("k", "tab:purple", "tab:orange"), ax=None):
 # nor the sets change with time. So what is asked at time $t$ depends only on the time left,
 # $$h_T(t, x) = h_{T'}(t + T' - T, x), \qquad T' \ge T:$$
 # the $T = 10$ s tube read from $t = 2$ s *is* the $T = 8$ s tube. The engine solves the longest
-# horizon and reads the shorter ones from it, unless they are cached already (a test checks that a
-# read tube and a solved one agree to $10^{-5}$; they differ by float rounding, about $10^{-6}$).
-# The first line printed below says which.
+# horizon and reads the shorter ones from it, unless they are cached already. The first line
+# printed below says which.
 
 # %%
 sc1, tubes1 = brts("either_or", (8, 9, 10))
@@ -151,8 +150,7 @@ print("feasible share of the map at rest:", {T: round(f, 4) for T, f in fraction
 # window here is $[0, T]$: one solve at $T = 15$ s (Table 1's case, timed in notebook 05) holds both
 # horizons of the figure, which are read from it.
 #
-# Our geometry (the paper gives only bounds and roads; `print(scenarios._intersection.__doc__)` lists
-# what we chose): visit $g_1$,
+# Our geometry (the paper gives only bounds and roads; notebook 01 lists what we chose): visit $g_1$,
 # then $g_2$ (the gate $t_1$ closes the right arm until $g_1$), never below the gate $t_2$ before
 # $g_2$, on the roads, around the obstacles.
 
@@ -177,8 +175,9 @@ print("feasible share of the map at rest:", {T: round(f, 4) for T, f in fraction
 # ## Scenario 3 (Fig. 3 right): $T = 20$ s
 #
 # Two keys, two doors, one goal: three reach obligations, so $3! = 6$ orderings; with one stage per
-# subset of obligations still to do, the programme needs $2^3 - 1 = 7$ stage solves (and the keep
-# stage) instead of $3! \cdot 3 = 18$. The until constraints hold until their own key is reached,
+# subset of obligations still to do (notebook 03), the programme needs far fewer stage solves (and
+# the keep stage) than the $3! \cdot 3 = 18$ of enumerating them (exercise 04.1 counts them). The
+# until constraints hold until their own key is reached,
 # in every stage (notebook 03). Exercises 04.1 and 04.2 read its programme.
 
 # %%
@@ -199,20 +198,24 @@ fractions3 = {20: tubes3[20].rest_fraction()}
 # %% [markdown]
 # ## The $T = 8$ s set and the grid's error
 #
-# **Another method.** The MILP of notebook 06 is exact at its samples: the input is held constant
+# **Another method.** The MILP (mixed-integer linear programme) is a planner, built in notebook 06;
+# here it is a black box that answers whether a plan exists. It is exact at its samples: the input
+# is held constant
 # over each step of $\Delta t$ (a zero-order hold, under which the discretised double integrator is
 # exact), and the specification is checked at the samples $0, \Delta t, 2\Delta t, \dots$ only
-# (notebook 06 adds the obstacle between them). From rest at a 3 x 3 lattice of points in $T_2$,
-# with $\Delta t = 0.5$ s, it plans.
+# (notebook 06 adds the obstacle between them). From rest at a 3 x 3 lattice of interior points of
+# $T_2$, 0.25 m or more inside its faces (on a face the true value is 0, a knife edge that proves
+# nothing either way), with $\Delta t = 0.5$ s, it plans.
 
 # %%
 T2 = sc1.regions["T2"]
-starts8 = np.array([(x, y, 0.0, 0.0) for x in np.linspace(T2.lo[0], T2.hi[0], 3)
-                    for y in np.linspace(T2.lo[1], T2.hi[1], 3)])
+INSET = 0.25  # m inside T2's faces, off the knife edge where the true value is 0
+starts8 = np.array([(x, y, 0.0, 0.0) for x in np.linspace(T2.lo[0] + INSET, T2.hi[0] - INSET, 3)
+                    for y in np.linspace(T2.lo[1] + INSET, T2.hi[1] - INSET, 3)])
 plans8 = [milp.plan(sc1, sc1.spec(8), x0, dt=0.5) for x0 in starts8]
 planned8 = [p for p in plans8 if p.feasible]
 h8 = tubes1[8].value(starts8)
-print(f"MILP plans from {len(planned8)} of {len(starts8)} rest states in T2 "
+print(f"MILP plans from {len(planned8)} of {len(starts8)} interior rest states of T2 "
       f"(rho {min((p.rho for p in planned8), default=np.nan):.3f} to "
       f"{max((p.rho for p in planned8), default=np.nan):.3f}); the HJ tube's h there: "
       f"{h8.min():.3f} to {h8.max():.3f} (feasible < 0)")
@@ -403,13 +406,22 @@ for name, found in resolutions.items():
 lattice_margin = convergence.lattice_truth()
 print(f"closed form, T = 8 s: {int(np.sum(lattice_margin > 0))} of {lattice_margin.size} rest states of T2's "
       f"lattice feasible, with margins {np.nanmin(lattice_margin):.2f} to {np.nanmax(lattice_margin):.2f} m")
+full_map = convergence.benchmark_full_map()  # stored 4-D solves (closing section), coarse to fine
+for level, name in zip(full_map, ("the paper grid", "1.5 x the paper grid")):
+    print(f"4-D solve on {name} ({level.grid} points): {level.feasible} of {level.states} rest states of "
+          f"T2's lattice feasible at T = 8 s, value - truth {level.lowest:+.3f} to {level.worst:+.3f}")
+if not full_map:
+    print("no stored 4-D solves of the full map (the closing section says which benchmark makes them)")
 
 # %% [markdown]
-# The 4-D solves at both grids take most of an hour, so the closing section reads their counts from
-# the benchmark that made them. The paper's figures keep their grid: the paper names no grid, and the
-# 1.5 x grid has about four times the points and more time steps. The under-resolution warning names
-# a risk, not a certainty: $T_2$ spans only 3 and 4 points in $p_y$ on these grids too, and the axis
-# study finds no undershoot there; where a state must *stay put* in a narrow set, it does.
+# The last two lines are the 4-D solves at both grids (most of an hour, so they are read from the
+# stored run the closing section names): the paper grid keeps more of the lattice than the finer
+# grid, with values on both sides of the truth; the finer grid's are all above it. The paper's
+# figures keep their grid: the paper names no grid, and the 1.5 x grid has about four times the
+# points and more time steps. The under-resolution warning names a risk, not a certainty: $T_2$
+# spans only 3 and 4 points in $p_y$ on these grids too. In $p_y$ the dwell moves through $T_2$, and
+# the axis study finds no undershoot; in $p_x$ the state stays put, and there the under-resolved
+# stencil undershoots.
 #
 # **A narrow passage** errs the other way. stlpy's NarrowPassage benchmark, a map of its own with
 # no tuned grid, on the double integrator's fast grid of 31 x 31 x 11 x 11 cells (the least a map
@@ -534,7 +546,8 @@ exercises.check("04.4", answer)
 # **Benchmarks behind the lesson's claims.** `benchmarks/bench_reach.py` finds the farthest wrong
 # state of a free-space reach about two cells from the true boundary with the fast fidelity's ENO2
 # scheme and one with WENO5, 3-4 cells where the boundary has a corner.
-# `benchmarks/bench_convergence.py` refines the full map (read below) and the $p_y$ axis further;
+# `benchmarks/bench_convergence.py` refines the full map (its stored rows, at the paper fidelity,
+# are the 4-D counts printed beside the closed form's) and the $p_y$ axis further;
 # `benchmarks/bench_dwell_crop.py` solves a crop of the map on the same grid lines and finds that with
 # 7.4 s to go, 0.1 s short of the 7.5 s every rest state in $T_2$ needs, the paper grid calls none of
 # them feasible: the undershoot does not turn an infeasible state feasible there.
@@ -557,10 +570,6 @@ for name in ("either_or", "intersection", "door_key"):
     print(f"{name}: " + "; ".join(
         f"{fid} {reach.default_grid(sc, reach.RESOLUTION[name][fid]).describe()} grid points, "
         f"accuracy {reach.ACCURACY[sc.dynamics][fid]}" for fid in ("fast", "paper")))
-full_map = convergence.benchmark_full_map()  # bench_convergence's stored rows, at the paper fidelity
-for level in full_map:
-    print(f"full map, grid {level.grid} points (bench_convergence): {level.feasible} of {level.states} rest "
-          f"states of T2's lattice feasible at T = 8 s, value - truth {level.lowest:+.3f} to {level.worst:+.3f}")
 if not full_map:
     print("full map: no stored rows of benchmarks/bench_convergence.py (run it at the paper fidelity)")
 
@@ -600,7 +609,7 @@ if fractions1[8] == 0:
                    f"|v| = 1 at T2's edge) and the grid's conservative error "
                    f"({tubes1[8].provenance.accuracy} scheme) is wider; "
                    f"the MILP (dt = 0.5 s) plans "
-                   f"from {len(planned8)} of {len(starts8)} rest states in T2 (rho up to "
+                   f"from {len(planned8)} of {len(starts8)} interior rest states of T2 (rho up to "
                    f"{max(p.rho for p in planned8):.2f}), so the true set is not empty")
 all_fractions = [fractions1[9], fractions1[10], *fractions2.values(), *fractions3.values()]
 assert all(0 < f < 1 for f in all_fractions), all_fractions  # non-empty and smaller than the map
