@@ -423,10 +423,9 @@ if not full_map:
 # the axis study finds no undershoot; in $p_x$ the state stays put, and there the under-resolved
 # stencil undershoots.
 #
-# **A narrow passage** errs the other way. stlpy's NarrowPassage benchmark, a map of its own with
-# no tuned grid, on the double integrator's fast grid of 31 x 31 x 11 x 11 cells (the least a map
-# gets) and on the grid its geometry asks for (every passage 2 cells wide, every target the
-# stencil's points, `grid.geometric_points`), which is its default:
+# **A narrow passage** errs the other way. stlpy's NarrowPassage benchmark (no tuned grid) on the
+# double integrator's fast grid, the least a map gets, and on its default, the grid its geometry
+# asks for (`grid.geometric_points`: every passage 2 cells wide, every target the stencil's points):
 
 # %%
 passage = from_stlpy(stlpy.benchmarks.NarrowPassage(7))
@@ -439,11 +438,9 @@ for name, found in passage_resolutions.items():
         print("    " + item.line())
 
 # %% [markdown]
-# On the coarser grid several passages are under 2 cells: the inflated walls may close them, and the set
-# loses the states that need them (the BRT then disagrees with the MILP on some clear states; the
-# closing section names the benchmark). On its own grid every passage and target is resolved. For a
-# map of your own, ask `reach.resolution` before the first solve; a solve on a grid that
-# under-resolves its map also says so in one printed line.
+# On the coarser grid several passages are under 2 cells: the inflated walls may close them, and the
+# set loses the states that need them. On its own grid everything is resolved. For a map of your
+# own, ask `reach.resolution` before the first solve (a solve on an under-resolving grid says so).
 
 # %% [markdown]
 # ## Exercises
