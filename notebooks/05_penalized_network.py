@@ -21,9 +21,9 @@
 #
 # **You will learn** how a network is fitted to an HJ value tube with the paper's loss (you write the
 # loss yourself, in torch, and check it against the library's), what the penalty on false-safe
-# errors does, how a margin $\delta$ certifies the learned set on held-out
-# states, what the network buys at query time (Table 1) and what it costs in all (its HJ data and its
-# training), and, beyond the paper, how one network can follow the obstacle when it moves.
+# errors does, how a margin $\delta$ (the learned set shrunk to $\{\tilde h_\theta < -\delta\}$)
+# certifies it on held-out states, what the network buys at query time (Table 1) and what it costs in
+# all (its HJ data and its training), and, beyond the paper, how one network can follow the obstacle when it moves.
 #
 # **Reproduces** Table 1 (both rows: hj-reachability's solve, as timed when the tube was solved, against
 # the trained network's queries, timed in this run, with the network's whole cost and its break-even
@@ -80,8 +80,8 @@ print("fidelity:", fidelity(), "| cores:", os.cpu_count())
 # dangerous error is **false-safe**: $h \ge 0$ but $\tilde h_\theta < 0$, an infeasible state called
 # feasible. The penalty looks only at infeasible states ($\mathbf 1_{\{h>0\}}$) and costs only while the
 # guess is below $\varepsilon$: it pushes $\tilde h_\theta \ge \varepsilon$ there, a margin on the safe side.
-# (DeepReach, where the paper's network comes from, has the opposite sign: its value is negative on
-# the set to *avoid*, so its conservative penalty acts on the negative side.)
+# (DeepReach learns the value from the HJ PDE's residual, with no such penalty; its value is negative
+# on the set to avoid, so a conservative correction would act on the other sign.)
 #
 # On a mini-batch of $n$ points both expectations are means over the batch. One infeasible point
 # below $\varepsilon$ contributes the gradient $\frac1n\big(2(\tilde h_\theta - h) - \lambda\big)$: the MSE
@@ -136,9 +136,10 @@ for h_i, g_i, m_i, p_i, s_i in zip(five_h.tolist(), five_guess.detach().tolist()
 # **Reading the table.** The third state is **false-safe** ($h = 0.02 \ge 0$, guess $-0.03 < 0$). The
 # MSE pushes it up exactly as much as every other state that misses by 0.05 (the first is pushed
 # down, the second and fifth up): it counts every miss alike. The penalty adds $\lambda / 5$ (five
-# points in the batch). What it changes is *where the fit settles*, not the size of one step: the MSE
-# alone would settle this state at its $h$, right at the boundary, while with the penalty it settles
-# at $h + \lambda/2$, a margin on the safe side. The fourth state's guess is above $\varepsilon$, where
+# points in the batch), so this state's total push is half as large again as its MSE push (the
+# columns above). More than the step, it moves *where the fit settles*: the MSE alone would settle
+# this state at its $h$, right at the boundary, while with the penalty it settles at
+# $h + \lambda/2$, a margin on the safe side. The fourth state's guess is above $\varepsilon$, where
 # the penalty costs nothing, so only the MSE acts and pulls it down toward its $h$; but below
 # $\varepsilon$ the penalty lifts again, and since $h + \lambda/2 > \varepsilon$ the guess settles at
 # $\varepsilon$ itself (last column), not at $h$. On the feasible states the penalty never acts. Exercise
@@ -172,6 +173,10 @@ for lam, color in ((0.0, "tab:orange"), (0.5, "tab:blue")):
             f"x = {zero:.3f}")
     print(f"lambda = {lam:g}: {toy_settings.steps} steps in {toy_seconds:.2f} s, final loss "
           f"{toy_history['loss'][-1]:.2e}, learned zero crossing x = {zero:.3f} (true 0.300)")
+just_right = 1e-3  # a true value just above 0, and the lift each lambda settles at there
+lifts = {lam: float(neural.settled_guess(just_right, EPSILON, lam)) - just_right for lam in (0.5, LAMBDA)}
+print(f"lift just right of the boundary: lambda = 0.5 {lifts[0.5]:.3f} (epsilon caps it), lambda = {LAMBDA:g} "
+      f"{lifts[LAMBDA]:.3f}: {lifts[LAMBDA] / lifts[0.5]:.2f} as large")
 ax.plot(toy_x, neural.settled_guess(toy_h, EPSILON, 0.5), color="tab:blue", ls=":", lw=1.5,
         label="where $\\lambda = 0.5$ settles: $\\max(h, \\min(h + \\lambda/2, \\varepsilon))$")
 ax.axhline(0.0, color="0.5", lw=0.8)
@@ -190,17 +195,16 @@ plt.show()
 # toward $\varepsilon$ (dotted), and it cannot jump there at once: the rise starts a little inside the
 # feasible set, so its zero crossing lies left of the true one. That is the conservatism the penalty
 # buys: the learned set is smaller than the true one. At the paper's $\lambda = 0.05$ the lift is
-# $\lambda/2 = 0.025$, a tenth as large, and the same effect shows in the rates of the next sections.
+# $\lambda/2$, while at $\lambda = 0.5$ the cap $\varepsilon$ holds it to $\varepsilon - h$: just right of
+# the boundary a quarter as large (printed above), and the same effect shows in the rates of the next
+# sections.
 
 # %% [markdown]
 # ## The baseline: hj-reachability, timed
 #
 # Scenario 1 at $T = 10$ s and scenario 2 at $T = 15$ s: the wall-clock seconds of the whole solve,
-# every MRA stage, from scratch (nothing reused). A tube solved that way keeps its seconds with it, so
-# the tubes of notebook 04 usually bring them along. A tube that has none can be timed here: set
-# `TIME_FROM_SCRATCH = True` and run the cell again; it solves that tube once more, every stage, with
-# progress bars (about a minute per tube on 2 cores at this lesson's default grid, many minutes on the
-# paper's). Off, a tube without seconds shows `nan` in Table 1.
+# every MRA stage, from scratch (nothing reused), kept with the tube when it was solved; a tube without
+# them shows `nan` unless `TIME_FROM_SCRATCH = True` (Reproduce the paper says what that costs).
 
 # %%
 TIME_FROM_SCRATCH = False  # True: solve again, from scratch, each tube that has no such timing yet
@@ -221,10 +225,8 @@ for name, (T, paper_baseline, _) in TABLE1.items():
 # ## Training
 #
 # One network per tube, and, for the ablation, the same network without the penalty ($\lambda = 0$) on
-# scenario 1, each trained by `neural.fit` with the loss above. Training is seeded and deterministic,
-# and the three networks' weights ship with the package (trained by this same code), so the cell
-# loads them; each line says where its weights came from and how long their training took.
-# `neural.fit(tube, use_cache=False)` trains anew.
+# scenario 1, each trained by `neural.fit` with the loss above (seeded and deterministic); each line
+# says where its weights came from and how long their training took (Reproduce the paper says more).
 #
 # The shorter training (1,500 steps, the first line says which) draws half of each batch from the
 # dataset points whose value is below 0.25, the feasible set and a band around it
@@ -269,9 +271,8 @@ plt.show()
 # continuous states and times drawn uniformly ("off-grid"), and drawn around the feasible set
 # ("near feasible": a feasible grid point moved by up to a cell and a time step), because uniform
 # samples hardly ever land in scenario 1's thin set. Rates are per class (false-safe among the truly
-# infeasible points, false-unsafe among the truly feasible) and over all points. Shipped weights carry
-# the report measured when they were stored; `net.report(fresh=True)` measures it anew (every dataset
-# point through the network: seconds per network).
+# infeasible points, false-unsafe among the truly feasible) and over all points; `net.report(fresh=True)`
+# measures them anew.
 
 # %%
 reports = {name: net.report() for name, net in nets.items()}
@@ -299,9 +300,17 @@ for where in ("grid", "near feasible"):
 # wide just outside the true boundary. The learned boundary lies a fraction of a cell outside the true
 # one along the set's long edges (the appendix figure below shows where), and so it calls a large part
 # of that band feasible. The band is what the margin $\delta$ is there for. The penalty's work shows in
-# the ablation's lines: without it ($\lambda = 0$) the false-safe rates are higher, on the grid and
-# near the set. The margin $\delta$ turns whatever was learned into a set with no false-safe point on
-# the calibration sample; the scenario bound says how much that sample certifies (Exercise 05.2).
+# the ablation's lines: compare the false-safe rates with and without it ($\lambda = 0$), on the grid
+# and near the set (the closing cell asserts that they are lower with it).
+#
+# **The margin $\delta$.** After training, `neural.fit` draws $N$ calibration samples (times and states
+# uniform over the tube's horizon and state box, truth from the tube; Exercise 05.2 prints $N$) and sets
+# $\delta \ge 0$ to the smallest number such that no sample with $h \ge 0$ has $\tilde h_\theta < -\delta$
+# (`set_metrics.calibrated_margin` with no violation allowed). The certified set is
+# $\{\tilde h_\theta < -\delta\}$: it holds no false-safe calibration sample. Were the false-safe states
+# under $\delta$ of probability $p$, $N$ clean samples would occur with probability $(1 - p)^N$, small
+# when $p$ is large; which $p$ that rules out with confidence $1 - \beta$ is Exercise 05.2. (The
+# obstacle-conditioned family at the end allows a few violations, $k$ of $N$.)
 #
 # **What $\delta$ is calibrated against.** The calibration's truth is the HJ tube of the grid the
 # network learned, so $\delta$ bounds the network's error against the engine, not the engine's error
@@ -387,11 +396,14 @@ plt.show()
 #
 # Three queries, each timed here against the hj-reachability solve that produces the same answer:
 # (a) the BRT on the figure's $(p_x, p_y)$ plane at rest (201 x 201 points), (b) the whole grid at
-# $t = 0$, (c) one initial state. Inference runs without autograd, in float32, in batches, on all
-# cores. What bounds it is arithmetic: the network costs a fixed number of FLOPs per point.
+# $t = 0$, (c) one initial state. Inference runs without autograd, in float32, in batches, on half the
+# cores (`neural.torch_threads`: a network this small gains little from more threads; the count is
+# printed). What bounds it is arithmetic: the network costs a fixed number of FLOPs per point.
 
 # %%
 flop_rate = query_cost.measured_flop_rate()
+with neural.torch_threads() as query_torch:
+    query_threads = query_torch.get_num_threads()  # the threads every query below runs on
 rows = {}
 for name, net in nets.items():
     q = query_cost.time_queries(net)
@@ -408,7 +420,7 @@ for name, net in nets.items():
 print(f"\n{'':>12} {'Scenario 1':>24} {'Scenario 2':>24}")
 print(f"{'Baseline':>12} " + " ".join(f"{hj_seconds[n]:>10.3f} (paper {TABLE1[n][1]:>6})" for n in TABLE1))
 print(f"{'Proposed':>12} " + " ".join(f"{rows[n]['slice']:>10.4f} (paper {TABLE1[n][2]:>6})" for n in TABLE1))
-print(f"ours: {os.cpu_count()} CPU cores ({neural.device()}, {torch.get_num_threads()} PyTorch thread(s)), no GPU; "
+print(f"ours: {os.cpu_count()} CPU cores ({neural.device()}, {query_threads} PyTorch thread(s)), no GPU; "
       "the paper's: an AMD Ryzen 7 8845HS with an RTX 4050 GPU")
 
 # %% [markdown]
@@ -436,16 +448,15 @@ for name, net in nets.items():
           f"{net.tube.values.size:,} values")
 
 # %% [markdown]
-# The training seconds are the ones recorded with the weights: for weights shipped with the package
-# (the line says where they come from) that is the training that produced them, on the maintainers'
-# machine, not a time of this run. Every kind of query breaks even after the few queries printed,
+# The training seconds are those of the training that produced the weights (the line says where they
+# come from). Every kind of query breaks even after the few queries printed,
 # since one query costs a small part of a solve: from then on the network is cheaper *if each query
 # would otherwise need its own HJ solve*. For one query it never pays, and for any number of
 # queries of an unchanged map it never does either: the tube it was trained on already answers every
 # state at every time (by interpolation, `tube.value`), and the network's cost includes that tube's
 # solve. What the network offers beyond the tube is its size (the parameters against the tube's
 # values above) and an answer between grid points; in the paper's setting it is the monitor that
-# runs online (notebook 07).
+# runs online (notebook 08).
 
 # %% [markdown]
 # ## Move the slice
@@ -498,7 +509,7 @@ assert np.isfinite(checked.values).all()
 # A network trained on one map says nothing once $O$ has moved: the set it encodes belongs to the old
 # map. `families.fit` adds the obstacle's offset $c = (\Delta x, \Delta y)$ as two more inputs,
 # $\tilde h_\theta(t, x, c)$, trained with the same penalised loss on the HJ tubes of scenario 1 at
-# $T = 20$ s (the mission notebook 07's monitor watches, `mpc.MONITORED`) with $O$ moved to each of
+# $T = 20$ s (the mission notebook 08's monitor watches, `mpc.MONITORED`) with $O$ moved to each of
 # 16 offsets (a 4 x 4 lattice over $\pm 2$ m per axis). Its margins are calibrated on 4 offsets held out of the lattice,
 # and the report measures the learned set on 10 further offsets against fresh HJ solves, on states and
 # times off the grid.
@@ -555,14 +566,14 @@ else:
     print("not cached: set SOLVE_HJ_TRUTH = True, or move O to dy = -1.5 and press the button")
 
 # %% [markdown]
-# With $O$ 1.5 m lower, the HJ zero level of a fresh solve (black) and the family's learned set (blue,
-# filled) are drawn over the moved map: the network was never trained at this offset, and the certified
-# part (dashed) is the set it vouches for with the margin. The learned line hugs the HJ line; the
-# certified set lies well inside both, a metre and more in places, because at $t = 0$ the safe margin
-# is the largest of its bins (the margins are printed with the family above): the price of a promise
-# that holds at the time the slider draws. (The last bins' margins are 0: no state can still meet the
-# dwell then, the network says so everywhere, and there is no feasible state for the unsafe margin to
-# be calibrated on.)
+# If the figure is drawn above: with $O$ 1.5 m lower, the HJ zero level of a fresh solve (black) and
+# the family's learned set (blue, filled) are drawn over the moved map: the network was never trained
+# at this offset, and the certified part (dashed) is the set it vouches for with the margin. The
+# learned line hugs the HJ line; the certified set lies well inside both, a metre and more in places,
+# because at $t = 0$ the safe margin is the largest of its bins (the margins are printed with the
+# family above): the price of a promise that holds at the time the slider draws. (The last bins'
+# margins are 0: no state can still meet the dwell then, the network says so everywhere, and there is
+# no feasible state for the unsafe margin to be calibrated on.)
 
 # %% [markdown]
 # ## Exercises
@@ -585,14 +596,14 @@ exercises.check("05.1", answer)
 # %% [markdown]
 # **05.2 · What the margin certifies.** The shipped fast network of scenario 1 chose $\delta$ so that none
 # of its $N$ calibration samples (uniform states and times, truth from the tube) is false-safe under
-# it. With confidence $1 - \beta$, $\beta = 10^{-6}$, what probability $\epsilon$ that a fresh uniform
+# it. With confidence $1 - \beta$, $\beta = 10^{-6}$, what probability $p$ that a fresh uniform
 # sample is false-safe under the margin does that certify? (The scenario approach: if the error
-# region had probability $\epsilon$, all $N$ samples would miss it with probability $(1 - \epsilon)^N$.)
+# region had probability $p$, all $N$ samples would miss it with probability $(1 - p)^N$.)
 
 # %%
 net1 = neural.pretrained("either_or", "fast")  # scenario 1, T = 10 s, lambda = 0.05, the fast weights
 print(f"delta = {net1.delta:.4f}, N = {net1.calibration['N']:,.0f}, beta = {net1.settings.beta:g}")
-answer = ...  # epsilon, a number
+answer = ...  # p, a number
 exercises.check("05.2", answer)
 
 # %% [markdown]
@@ -642,8 +653,8 @@ exercises.check("05.3", answer)
 #   programs*: the scenario approach behind the margin's $\ln(1/\beta)/N$.
 # - Lin & Bansal (2023), *Generating formal safety assurances for high-dimensional reachability*: a
 #   learned value function verified by sampling and corrected by a margin, as the $\delta$ here.
-# - Chen, Tam, Herbert, Bansal, Tomlin (2018), *Signal temporal logic meets reachability*: the tubes
-#   this network is trained on.
+# - Chen, Tam, Livingston, Pavone (2018), *Signal temporal logic meets reachability: connections and
+#   applications* (WAFR 2018): the tubes this network is trained on.
 
 # %% [markdown]
 # ## Reproduce the paper
@@ -659,16 +670,20 @@ exercises.check("05.3", answer)
 # not there). Focused batches were chosen at `fast` by measurement: scenario 1's near-feasible IoU was
 # 0.42 with uniform batches against 0.83 focused. Both fidelities' networks ship with the package
 # (`python -m stlreach_lite ship-networks` trains and stores them anew), so a run trains nothing
-# unless a tube or a setting changes. The obstacle-conditioned family is always trained on the fast
-# grid (a paper-grid tube would take about 8 minutes, and the family needs about twenty);
+# unless a tube or a setting changes (`neural.fit(tube, use_cache=False)` trains anew). Shipped
+# weights carry the training seconds of the maintainers' machine and the report measured when they were
+# stored (`net.report(fresh=True)`: every dataset point through the network, seconds per network).
+# The obstacle-conditioned family is always trained on the fast grid (a paper-grid tube would take
+# about 8 minutes, and the family needs about twenty);
 # `family.report(fresh=True)` re-solves its 10 test tubes (5-10 minutes).
 #
 # **Table 1's baseline.** A tube's cache entry keeps the seconds of its solve when nothing was reused
 # (every MRA stage, the first solve on a grid including JAX's compilation: about 20 s of scenario 1's
 # paper-grid run; `benchmarks/bench_reach.py` times warm solves). `TIME_FROM_SCRATCH = True` solves a
-# tube that has no such record once more (36 s and 66 s at `fast`, 290 s and 792 s at `paper` in the
-# maintainers' runs); off, its row says "not timed". A tube read from a longer one (the appendix
-# figure's) agrees with a direct solve to $10^{-5}$ (the test suite checks it).
+# tube that has no such record once more, every stage, with progress bars (36 s and 66 s at `fast`,
+# 290 s and 792 s at `paper` in the maintainers' runs); off, its row says "not timed". A tube read
+# from a longer one (the appendix figure's) agrees with a direct solve to $10^{-5}$ (the test suite
+# checks it).
 
 # %%
 report.save_figure(fig_training, "05_training_curves")
@@ -685,7 +700,7 @@ for name, r in reports.items():
                    f"{paper_proposed} (query not stated)", f"{q['slice']:.4f} / {q['grid']:.3f} / {q['state']:.5f}",
                    f"ratios {hj_seconds[name] / q['slice']:,.0f} / {hj_seconds[name] / q['grid']:,.0f} / "
                    f"{hj_seconds[name] / q['state']:,.0f} (paper about 1,000); CPU float32, "
-                   f"{torch.get_num_threads()} PyTorch thread(s)")
+                   f"{query_threads} PyTorch thread(s)")
     whole = costs["slice"][name]["whole"]
     report.add_row(NOTEBOOK, "Table 1, Proposed (whole cost)",
                    f"network seconds in all, {name}: HJ data + training; break-even queries (a) / (b) / (c)",
@@ -718,6 +733,8 @@ ratio_a = min(hj_seconds[n] / rows[n]["slice"] for n in rows)
 print(f"smallest speed-up for query (a): {ratio_a:,.0f}")
 assert reports["intersection"].metrics["grid"]["IoU"] > by_fidelity(fast=0.5, paper=0.8)
 assert reports["either_or"].metrics["near feasible"]["IoU"] >= 0.8  # off-grid, around the thin set
+for where in ("grid", "near feasible"):  # the ablation: the penalty lowers the false-safe rate
+    assert with_penalty[where][false_safe] < without[where][false_safe], (where, with_penalty, without)
 for net in nets.values():  # no false-safe calibration sample survives the margin
     s = net.settings
     t_cal, x_cal, truth_cal = set_metrics.uniform_samples(net.tube, s.calibration_samples, s.seed + 1)

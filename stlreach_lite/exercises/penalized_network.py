@@ -44,18 +44,18 @@ register(
 
 def _certified_rate() -> float:
     """The false-safe probability that the shipped fast scenario-1 network's margin certifies: the
-    smallest eps with (1 - eps)^N <= beta, bounded by ln(1/beta) / N (no violation among N samples)."""
+    smallest p with (1 - p)^N <= beta, bounded by ln(1/beta) / N (no violation among N samples)."""
     net = neural.pretrained("either_or", "fast")
     return math.log(1 / net.settings.beta) / net.calibration["N"]
 
 
 register(
     "05.2", "The shipped fast scenario-1 network's delta leaves none of its N calibration samples false-safe. "
-            "At confidence 1 - beta, beta = 1e-6, what false-safe probability epsilon does that certify?",
+            "At confidence 1 - beta, beta = 1e-6, what false-safe probability p does that certify?",
     key=_certified_rate, compare=close_to(0.02, relative=True),
-    hint="read N from net.calibration['N']. With probability (1 - epsilon)^N, N independent samples all miss an "
-         "error region of probability epsilon; set that equal to beta and solve for epsilon.",
-    explanation="epsilon = ln(1 / beta) / N = 13.8 / N (from (1 - eps)^N <= exp(-eps N) = beta): about 6.9e-4 for "
+    hint="read N from net.calibration['N']. With probability (1 - p)^N, N independent samples all miss an "
+         "error region of probability p; set that equal to beta and solve for p.",
+    explanation="p = ln(1 / beta) / N = 13.8 / N (from (1 - p)^N <= exp(-p N) = beta): about 6.9e-4 for "
                 "N = 20,000. Not 1 / N: a clean sample of N points only certifies what a small beta allows. It "
                 "certifies uniform states and times against the grid tube, not against the exact value function.",
     wrong=(5e-5, 1e-6, 0.0),
@@ -127,7 +127,7 @@ def _penalty_pushes_down(h_theta, h, epsilon, lam):
 
 
 def _deepreach_sign(h_theta, h, epsilon, lam):
-    """Wrong: DeepReach's convention, where the BRT is the set to avoid: on h < 0 push h_theta below -epsilon."""
+    """Wrong: the sign of DeepReach's value (negative on the set to avoid): on h < 0 push h_theta below -epsilon."""
     import torch
 
     return torch.mean((h_theta - h) ** 2) + lam * torch.mean((h < 0).float() * torch.relu(h_theta + epsilon))
