@@ -66,30 +66,33 @@ def draw_plan(ax, plan, **style):
 # ## From STL to rows: predicates, *and*, *or*, and time
 #
 # A plan is $N$ steps of states $x_0, \dots, x_N$ and inputs $u_0, \dots, u_{N-1}$ linked by the linear
-# dynamics, and eqs. (mpc1)-(mpc3) ask that the spec's robustness $\rho$ be at least 0. Maximising
-# $\rho$ makes a linear programme once every part of the spec is written as linear rows; the *choice*
-# of which target, which step, which side of an obstacle is what the binaries carry.
+# dynamics, and eqs. (mpc1)-(mpc3) ask that the spec's robustness $\rho$ be at least 0. The paper leaves
+# the cost $J$ of (mpc1) open; the library maximises $\rho$. Maximising $\rho$ makes a linear programme
+# once every part of the spec is written as linear rows; the *choice* of which target, which step, which
+# side of an obstacle is what the binaries carry.
 #
 # **A predicate.** $\pi = (a^\top x \le b)$ at step $k$ gets one binary $z \in \{0, 1\}$ ("$\pi$ holds
 # with margin $\rho$") and two rows
 # $$a^\top x_k + \rho - M(1 - z) \le b, \qquad a^\top x_k + \rho + M z \ge b .$$
 # With $z = 1$ the first is $b - a^\top x_k \ge \rho$, the margin; with $z = 0$ it asks nothing, as long
-# as $M$ is large enough (below). The second, with $z = 0$, says the margin is at most $\rho$, so that $z$
-# is also false when the margin is short (the library writes both as one ranged row,
+# as $M$ is large enough (below). The second, with $z = 0$, forces the margin to be at most $\rho$: $z$
+# must be 1 whenever the margin exceeds $\rho$ (with $z = 1$ it asks nothing; the library writes both
+# as one ranged row,
 # $b \le a^\top x_k + \rho + Mz \le b + M$). The paper prints the first row as
 # $a^\top x - M(1 - z + \rho) \le b$, with $\rho$ inside the big-$M$ term; there $z = 1$ forces only
 # $b - a^\top x \ge -M\rho$, no margin at all for $\rho \ge 0$, so the rows here put $\rho$ outside it,
 # which is what the paper's text says $z$ means.
 #
-# **How $M$ is chosen.** A row with $z$ at 0 must never bind: $M$ has to be at least the largest
-# value $a^\top x_k + \rho - b$ can take over everything the variables may be (the state bounds, and
-# $\rho$'s own bounds). The library computes it per predicate from the state box
-# (`Encoder.big_m`), not a fixed 1000. **Too small**, and a predicate that is switched off still cuts
-# states away: the planner misses plans that exist, or reports a smaller $\rho$ than the best. **Too
-# large** is correct on paper but weak in practice: the LP relaxation (the same rows with
-# $0 \le z \le 1$) lets a fractional $z = 1 - \epsilon$ relax a row by $M\epsilon$, so its bound on $\rho$ is
-# loose and the solver explores more nodes; and a solver's integrality tolerance (about $10^{-6}$)
-# times a huge $M$ becomes real slack in the rows.
+# **How $M$ is chosen.** A row that is meant to ask nothing must never bind: for the first row ($z = 0$)
+# $M$ has to be at least the largest value $a^\top x_k + \rho - b$ can take over everything the
+# variables may be (the state bounds, and $\rho$'s own bounds), and for the second ($z = 1$) at least
+# the largest value of $b - a^\top x_k - \rho$. The library takes the larger of the two, per predicate,
+# from the state box and $\rho$'s bounds (`Encoder.big_m`), not a fixed 1000. **Too small**, and a
+# predicate that is switched off still cuts states away: the planner misses plans that exist, or reports
+# a smaller $\rho$ than the best. **Too large** is correct on paper but weak in practice: the LP
+# relaxation (the same rows with $0 \le z \le 1$) lets a fractional $z = 1 - \epsilon$ relax a row by
+# $M\epsilon$, so its bound on $\rho$ is loose and the solver explores more nodes; and a solver's
+# integrality tolerance (about $10^{-6}$) times a huge $M$ becomes real slack in the rows.
 #
 # **A box** is a conjunction: "$p$ in $A$" is its four half-planes
 # $-p_x \le -x_{\min}$, $p_x \le x_{\max}$, $-p_y \le -y_{\min}$, $p_y \le y_{\max}$ together. **And**
@@ -200,7 +203,9 @@ plt.show()
 def best_margin_either(box_a, box_b, reachable):
     """box_a, box_b, reachable: boxes as (xmin, xmax, ymin, ymax) in metres. Return the largest rho (a float)
     such that some p in `reachable` lies in A with margin rho or in B with margin rho: maximise rho subject to
-    a.p + rho - M (1 - z_box) <= b for each face a.p <= b of each box, z_A + z_B >= 1, z binary."""
+    a.p + rho - M (1 - z_box) <= b for each face a.p <= b of each box, z_A + z_B >= 1, z binary. rho is free
+    and may be negative (neither box reachable): give it bounds, since scipy.optimize.milp bounds every
+    variable to [0, inf) unless told, and choose each M to cover its row at rho's bounds."""
     raise NotImplementedError  # your rows and one call of scipy.optimize.milp here
 
 
@@ -258,6 +263,22 @@ for label, conjunct in zip(small_spec.split(" & "), stl.parse(small_spec, free.r
 # The rows of each predicate carry their own $M$, computed from the state bounds and $\rho$'s.
 
 # %% [markdown]
+# **Exercise 06.2 · Sampled or continuous** (before you see the plans below). The paper's sampled
+# encoding planned the door puzzle at $T = 20$ s with $\rho > 0$ at its 1 s samples. Now evaluate the
+# same spec on the same plan's path sampled every 0.1 s, the inputs held between the 1 s samples as the
+# plant holds them. Predict the sign of $\rho$ there: `"positive"`, `"zero"` or `"negative"`. Then
+# compute it (`plan.path` gives the states at any times, `stl.robustness` the robustness of a sampled
+# signal).
+
+# %%
+door = scenarios.get("door_key")
+sampled_062 = milp.plan(door, door.spec(20), x0=(6.0, 5.0, 0.0, 0.0), dt=1.0, between_samples=False,
+                        brake_inside=False)  # shipped with the package: loads at once
+print(sampled_062)
+answer = ...  # the sign of rho on the 0.1 s path: "positive", "zero" or "negative"
+exercises.check("06.2", answer)
+
+# %% [markdown]
 # ## Reference plans for the three scenarios
 #
 # These are the trajectories the MPC of notebook 07 tracks. For the door puzzle the paper's sampled
@@ -293,8 +314,8 @@ plt.show()
 # deep it goes into the targets, how far it stays from the walls), so the planner pushes each plan
 # to the middle of the regions it visits. The door puzzle needs $T = 21$ s: at $T = 20$ s and
 # $\Delta t = 1$ s no plan that keeps out of the walls between samples can also stop inside the map
-# (ask `milp.plan(..., min_rho=None)`: its best margin is $-0.05$); the sampled plan (red, dashed)
-# reaches the goal at 2 m/s, 0.8 m from the end wall, and cuts two corners.
+# (`milp.plan(..., min_rho=None)` returns the best margin, negative); the sampled plan (red, dashed)
+# reaches the goal and cuts two corners.
 #
 # Every plan is checked against the robustness function at its samples (at least its $\rho$: the
 # keep-out rows add the bend margin) and against the obstacles on its continuous path:
@@ -369,8 +390,7 @@ print(lattice1.describe())
 # its check is left to a longer session: `montecarlo.brt_check(scenarios.get("door_key"), ...)`).
 # Here a state inside the BRT may have no plan: the bend margin a held input needs between samples,
 # $a_{\max}\Delta t^2/8 = 0.125$ m at $a_{\max} = 1$ m/s$^2$ (more at a corner), is large against the
-# intersection's 0.3 m gaps. The table counts how often that happens (the closing assert allows a
-# tenth of the inside states).
+# intersection's 0.3 m gaps. The table counts how often that happens.
 
 # %%
 sc2 = scenarios.get("intersection")
@@ -431,6 +451,7 @@ print(f"the T = 20 s BRT at the door puzzle's start {PLANS['door_key'][2]}: h = 
 # ## Exercises
 #
 # Each exercise cell names what it asks about; replace `...` with your answer and run the cell.
+# (Exercise 06.2 comes before the reference plans, whose figure would answer it.)
 #
 # **06.1 · The margin's price.** In the small spec, raise the speed limit to $v_x \le 1$. Before you
 # plan it: which predicates bind? A predicate binds when loosening it raises the optimal $\rho$: plan
@@ -446,21 +467,6 @@ print(plan_061, "\n", plan_061.states.round(3))
 # loosened = milp.plan(free, spec_061.replace("py <= 1", "py <= 1.05"), x_061, dt=1.0); print(loosened.rho)
 answer = ...  # a set of the predicates that bind, among "px >= 2", "vx <= 1", "py <= 1"
 exercises.check("06.1", answer)
-
-# %% [markdown]
-# **06.2 · Sampled or continuous.** The paper's sampled encoding planned the door puzzle at
-# $T = 20$ s with $\rho > 0$ at its 1 s samples. Now evaluate the same spec on the same plan's path
-# sampled every 0.1 s, the inputs held between the 1 s samples as the plant holds them. Predict the
-# sign of $\rho$ there: `"positive"`, `"zero"` or `"negative"`. Then compute it (`plan.path` gives the
-# states at any times, `stl.robustness` the robustness of a sampled signal).
-
-# %%
-door = scenarios.get("door_key")
-sampled_062 = milp.plan(door, door.spec(20), x0=(6.0, 5.0, 0.0, 0.0), dt=1.0, between_samples=False,
-                        brake_inside=False)  # shipped with the package: loads at once
-print(sampled_062)
-answer = ...  # the sign of rho on the 0.1 s path: "positive", "zero" or "negative"
-exercises.check("06.2", answer)
 
 # %% [markdown]
 # **06.3 · Just outside the set.** The state $(8.9, 5.1)$ at rest, right of $T_2$, lies just outside
@@ -522,8 +528,8 @@ exercises.check("06.3", answer)
 # coarse grid of a quick run (its $T = 8$ s set at rest is empty, notebook 04), with fewer states per
 # stratum. MILP answers are cached, keyed by every input of the question; the reference plans, among
 # them the door puzzle's 1-2 minutes of HiGHS, ship with the package
-# (`python -m stlreach_lite ship-plans` solves them anew). In the maintainers' runs no inside state of
-# scenario 2 lacked a plan (5 of 5 at `fast`, 20 of 20 at `paper`).
+# (`python -m stlreach_lite ship-plans` solves them anew). The closing asserts allow a tenth of
+# scenario 2's inside states without a plan.
 
 # %%
 report.save_figure(fig_plans, "06_milp_plans")

@@ -106,9 +106,8 @@ def _boundary_state_plans() -> str:
 register(
     "06.3", "(8.9, 5.1) at rest lies just outside the fast T = 10 s BRT: does the MILP find a plan from it?",
     key=_boundary_state_plans, compare=one_of("yes", "no"),
-    hint="compare +0.12 with the fast grid's cell (about 0.5 m), and recall which way notebook 04 found the "
-         "computed set's error to go (inside or outside the true set), and what the Monte Carlo's boundary "
-         "stratum showed.",
+    hint="compare +0.12 with the fast grid's cell (about 0.5 m): can the grid tell? What does notebook 04 say "
+         "about the sign of the grid's error?",
     explanation="yes (rho about +0.07): the computed BRT is conservative (obstacles grown by half a cell, the "
                 "scheme's dissipation, about two cells of error on the fast grid), so a state just outside it can "
                 "still be feasible, and the MILP, exact for its 1 s steps, shows one plan. Within a cell or so of "
@@ -239,10 +238,12 @@ register_function(
             "best_margin_either(box_a, box_b, reachable) -> rho.",
     solution=best_margin_either, reference=_library_margin, cases=_either_cases, describe=_describe_either,
     atol=1e-6,
-    hint="variables (px, py, rho, zA, zB), px and py bounded by `reachable`, zA and zB binary. Each face a.p <= b of A "
-         "gives a.p + rho - M (1 - zA) <= b (the same for B with zB), and zA + zB >= 1 is the 'or'. M must bound "
-         "a.p + rho - b over everything p and rho can be (the corners of `reachable`, and rho's own bound), or a "
-         "box with its binary at 0 still cuts the plan; maximise rho (scipy's milp minimises: c = -1 on rho).",
+    hint="variables (px, py, rho, zA, zB), px and py bounded by `reachable`, zA and zB binary, rho free: give it "
+         "bounds below 0 too (scipy's milp bounds every variable to [0, inf) by default), e.g. minus and plus "
+         "the width of the picture. Each face a.p <= b of A gives a.p + rho - M (1 - zA) <= b (the same for B "
+         "with zB), and zA + zB >= 1 is the 'or'. M must bound a.p + rho - b over everything p and rho can be "
+         "(the corners of `reachable`, and rho's bounds), or a box with its binary at 0 still cuts the plan; "
+         "maximise rho (scipy's milp minimises: c = -1 on rho).",
     explanation="the library writes the same thing in pieces: one binary per face (a ranged row that also says "
                 "'margin <= rho' when it is 0), an 'and' over the four faces (z <= z_i, z >= sum z_i - 3) for each "
                 "box, and an 'or' over the two boxes (z >= z_A, z >= z_B, z <= z_A + z_B), with its M from the "
