@@ -14,7 +14,9 @@ at (2.3-2.7, 0.8-1.2) behind a wall across the map:
   conservative.
 
 Measured (2 cores, busy: the solves' times are not the point): every wall from one cell thick holds at
-medium (ENO2) and very_high (WENO5). A slot of one cell is closed at both; 1.5 cells is open with its
+medium (ENO2) and very_high (WENO5); walls of 0.3 and 0.5 cells (asked by hand, not in the sweep) let
+the value through, -0.012 and -0.001 at medium, -0.088 and -0.069 at very_high. A slot of one cell
+is closed at both; 1.5 cells is open with its
 edges on the cell faces and closed with them on the nodes; from 2 cells it is open at both
 placements. Every open slot's value lies below the truth: at 1.5, 2 and 2.5 cells by up to 0.12, 0.11 and
 0.11 (medium) and 0.24, 0.27 and 0.30 (very_high); a 4-cell slot by 0.03 (medium) and an 8-cell one

@@ -46,6 +46,10 @@ STENCIL_POINTS = {"low": 2, "medium": 3, "high": 4, "very_high": 5}
 #: or closed by where its edges fall between the nodes, and 2 cells open at both placements (ENO2 and
 #: WENO5 alike; a wall one cell thick holds for both).
 MIN_GAP_CELLS = 2.0
+#: Position cells a keep-out region must be thick on each axis: ``benchmarks/bench_resolution.py`` finds a
+#: wall one cell thick holding at ENO2 and WENO5, and walls of 0.3 and 0.5 cells letting the value
+#: through (the start behind them reads feasible: below the truth).
+MIN_WALL_CELLS = 1.0
 #: A map without a tuned resolution gets at most this many grid points in all and an estimated solve
 #: of at most this many seconds per stage solve (2 cores), per fidelity; past the cap it is solved at
 #: the cap, and ``reach.resolution`` names what the cap leaves unresolved.
@@ -186,12 +190,22 @@ def points_inside(axis: np.ndarray, lo: float, hi: float) -> int:
     return int(np.count_nonzero((axis >= lo - 1e-9) & (axis <= hi + 1e-9)))
 
 
+def wall_thicknesses(sc: Scenario) -> list[tuple[str, int, float]]:
+    """``(wall, axis, metres)``: each keep-out region's thickness on each of its axes, within the map."""
+    lo, hi = sc.state_bounds
+    return [(name, dim, float(min(box.hi[k], hi[dim]) - max(box.lo[k], lo[dim])))
+            for name in keep_out_regions(sc) for k, dim in enumerate(sc.regions[name].dims)
+            for box in (sc.regions[name],)]
+
+
 def _requirements(sc: Scenario, accuracy: str, base: np.ndarray) -> list[tuple[int, int]]:
     """``(state, cells)`` pairs: the fewest cells across that state's bounds (at least ``base``) for one
-    passage to be :data:`MIN_GAP_CELLS` wide, or for one target to span :data:`STENCIL_POINTS` grid
-    points on that axis as :mod:`stlreach_lite.resolution` counts them."""
+    passage to be :data:`MIN_GAP_CELLS` wide, one wall :data:`MIN_WALL_CELLS` thick, or one target to
+    span :data:`STENCIL_POINTS` grid points on that axis as :mod:`stlreach_lite.resolution` counts them."""
     lo, hi = sc.state_bounds
     needs = [(dim, int(np.ceil(MIN_GAP_CELLS * (hi[dim] - lo[dim]) / gap - 1e-9))) for _, _, dim, gap in passages(sc)]
+    needs += [(dim, int(np.ceil(MIN_WALL_CELLS * (hi[dim] - lo[dim]) / width - 1e-9)))
+              for _, dim, width in wall_thicknesses(sc) if width > 0]
     keep_out = set(keep_out_regions(sc))
     for name, box in sc.regions.items():
         if name in keep_out:
@@ -224,7 +238,8 @@ class GeometricGrid:
 
 def geometric_points(sc: Scenario, accuracy: str) -> GeometricGrid:
     """Cells per state for a map without a tuned resolution: each position axis fine enough that every
-    target spans :data:`STENCIL_POINTS` and every passage :data:`MIN_GAP_CELLS` cells, the velocities at
+    target spans :data:`STENCIL_POINTS`, every passage is :data:`MIN_GAP_CELLS` and every wall
+    :data:`MIN_WALL_CELLS` cells, the velocities at
     their dynamics' default, never coarser than that default. If that grid is over the fidelity's
     :data:`GRID_CAP` (points, or estimated seconds per stage solve), the hardest requirements (the most
     cells asked) are given up one by one until the grid fits: a sliver between a wall and the edge does

@@ -1,11 +1,10 @@
 r"""What a grid resolves of a map, said before anything is solved (``reach.resolution``).
 
-An HJ value on a grid of cell ``\Delta x`` is exact only for geometry the grid can see. Two things
-go wrong, and they err in opposite directions:
+An HJ value on a grid of cell ``\Delta x`` is exact only for geometry the grid can see. Three things
+go wrong, not all in the same direction:
 
 - **A narrow target or dwell set** (a region the spec must reach or stay in: a target, goal, key,
-  gate or road) that spans fewer grid
-  points on an axis than the scheme's stencil (:data:`~stlreach_lite.grid.STENCIL_POINTS`: WENO5
+  gate or road) that spans fewer grid points on an axis than the scheme's stencil (:data:`~stlreach_lite.grid.STENCIL_POINTS`: WENO5
   needs 5): the scheme's interpolant overshoots inside it, and values may lie *below* the truth, so
   the set may hold states that cannot meet the spec (not conservative).
 - **A narrow passage** between two keep-out regions, or between one and the map's edge, narrower
@@ -15,9 +14,12 @@ go wrong, and they err in opposite directions:
   ENO2 or WENO5 keeps a passage of a few cells open, the value beyond it lies *below* the truth (by
   about a cell at 1.5 to 2.5 cells wide, less at 4, none at 8; the first-order scheme does not), so
   a margin read there is optimistic even when the passage is resolved.
+- **A thin wall**: a keep-out region thinner than :data:`~stlreach_lite.grid.MIN_WALL_CELLS` cell on
+  an axis lets the value through (a start behind a solid wall half a cell thick reads feasible): below
+  the truth.
 
-:func:`resolution` counts both for a scenario's regions (those of a spec, if given) on the grid that
-``reach.feasible_set`` would use with the same options; ``tube.describe()`` carries its lines.
+:func:`resolution` counts all three for a scenario's regions (those of a spec, if given) on the grid
+that ``reach.feasible_set`` would use with the same options; ``tube.describe()`` carries its lines.
 """
 
 from __future__ import annotations
@@ -27,6 +29,7 @@ from dataclasses import dataclass
 from . import stl
 from .grid import (
     MIN_GAP_CELLS,
+    MIN_WALL_CELLS,
     STENCIL_POINTS,
     GridSpec,
     default_accuracy,
@@ -36,6 +39,7 @@ from .grid import (
     keep_out_regions,
     passages,
     points_inside,
+    wall_thicknesses,
 )
 from .scenarios import Scenario
 
@@ -83,6 +87,25 @@ class Passage:
 
 
 @dataclass(frozen=True)
+class Wall:
+    """How many position cells thick keep-out region ``name`` is along ``axis``."""
+
+    name: str
+    axis: str
+    metres: float
+    cells: float
+
+    @property
+    def resolved(self) -> bool:
+        return self.cells >= MIN_WALL_CELLS - 1e-9
+
+    def line(self) -> str:
+        verdict = "resolved" if self.resolved else (
+            f"under-resolved (< {MIN_WALL_CELLS:g} cell): values may leak through it (below the truth)")
+        return f"wall {self.name} is {self.metres:.3g} m = {self.cells:.2f} cells thick in {self.axis}: {verdict}"
+
+
+@dataclass(frozen=True)
 class Resolution:
     """:func:`resolution`'s answer: every target's span and every passage's width on ``grid``."""
 
@@ -91,12 +114,13 @@ class Resolution:
     accuracy: str
     spans: tuple[RegionSpan, ...]
     passages: tuple[Passage, ...]
+    walls: tuple[Wall, ...]
     source: str  # where the grid came from: "given", "tuned", "geometry" or "geometry, capped"
     wanted: tuple[int, ...] | None = None  # what the geometry asked for, where a cap cut it
 
     @property
-    def unresolved(self) -> tuple[RegionSpan | Passage, ...]:
-        return tuple(x for x in (*self.spans, *self.passages) if not x.resolved)
+    def unresolved(self) -> tuple[RegionSpan | Wall | Passage, ...]:
+        return tuple(x for x in (*self.spans, *self.walls, *self.passages) if not x.resolved)
 
     @property
     def resolved(self) -> bool:
@@ -105,7 +129,7 @@ class Resolution:
     def summary(self) -> str:
         """One line: the grid, and what it does not resolve."""
         head = (f"grid {'x'.join(map(str, self.grid.points))} cells ({self.source}, accuracy {self.accuracy}): "
-                f"{len(self.spans)} target spans, {len(self.passages)} passages")
+                f"{len(self.spans)} target spans, {len(self.walls)} wall thicknesses, {len(self.passages)} passages")
         if self.resolved:
             return head + ", all resolved"
         return head + f"; under-resolved: {self.what_is_unresolved()}"
@@ -125,16 +149,18 @@ class Resolution:
 
     def __str__(self) -> str:
         rows = [self.summary()] + (self.lines()[1:2] if self.wanted is not None else [])
-        rows += [f"  {x.line()}" for x in (*self.spans, *self.passages)]
+        rows += [f"  {x.line()}" for x in (*self.spans, *self.walls, *self.passages)]
         return "\n".join(rows)
 
     def _repr_pretty_(self, printer, cycle) -> None:
         printer.text(str(self))
 
 
-def _short(x: RegionSpan | Passage) -> str:
+def _short(x: RegionSpan | Wall | Passage) -> str:
     if isinstance(x, RegionSpan):
         return f"{x.name} {x.points} points in {x.axis} (< {x.needed}, values may lie below the truth)"
+    if isinstance(x, Wall):
+        return f"wall {x.name} {x.cells:.2f} cells thick in {x.axis} (values may leak through it)"
     other = "edge" if x.other == "edge" else x.other
     return f"{x.wall}-{other} passage {x.cells:.2f} cells in {x.axis} (may close: conservative)"
 
@@ -182,4 +208,6 @@ def resolution(sc: Scenario, spec: stl.Formula | str | None = None, *, grid_poin
     found = [Passage(wall, other, _axis_name(sc, dim), width, width / float(grid.spacing[dim]))
              for wall, other, dim, width in passages(sc)
              if wall in named and (other == "edge" or other in named)]
-    return Resolution(sc.name, grid, accuracy, tuple(spans), tuple(found), source, wanted)
+    walls = [Wall(name, _axis_name(sc, dim), width, width / float(grid.spacing[dim]))
+             for name, dim, width in wall_thicknesses(sc) if name in named]
+    return Resolution(sc.name, grid, accuracy, tuple(spans), tuple(found), tuple(walls), source, wanted)

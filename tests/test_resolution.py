@@ -87,3 +87,16 @@ def test_a_solve_on_an_under_resolving_grid_says_so_in_one_line_and_describe_car
     gate = scenarios.get("intersection")
     assert any(line.startswith("gate t1 spans 1 grid points") for line in map(str.strip, str(
         reach.resolution(gate, gate.spec(), accuracy="medium")).splitlines()))
+
+
+def test_a_wall_thinner_than_a_cell_is_named_and_a_geometric_grid_makes_it_a_cell_thick():
+    sc = scenarios.Scenario(
+        "thin_wall", "A thin wall", regions={"wall": (4.9, 5.1, 0, 10), "goal": (8, 9, 4, 5)},
+        roles={"wall": "obstacle", "goal": "goal"},
+        state_bounds=([0, 0, -1, -1], [10, 10, 1, 1]), input_bounds=([-0.5, -0.5], [0.5, 0.5]),
+        spec_template="F[0,{T}] goal & G[0,{T}] !wall", default_T=10)
+    coarse = reach.resolution(sc, sc.spec(), grid_points=(31, 31, 11, 11), accuracy="medium")
+    thin = [w for w in coarse.walls if not w.resolved]
+    assert [(w.name, w.axis) for w in thin] == [("wall", "px")] and "leak" in thin[0].line()
+    own = reach.resolution(sc, sc.spec(), accuracy="medium")
+    assert own.resolved and own.grid.points[0] >= 50  # 0.2 m thick: cells of 0.2 m at most
