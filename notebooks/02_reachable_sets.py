@@ -59,7 +59,6 @@ from stlreach_lite import (
     schemes,
     value_iteration,
     widgets,
-    workers,
 )
 from stlreach_lite.config import by_fidelity
 
@@ -119,11 +118,11 @@ NOTEBOOK = "02_reachable_sets"
 # stopping cost.
 #
 # **One axis.** $x = (p, v)$, $f(x, u) = (v, u)$, $|u| \le a_{max}$: the state lands at
-# $(p + v\,\Delta t,\ v + u\,\Delta t)$. Which inputs must the $\min_u$ try? In the limit below, one
-# step changes the value by $\Delta t\,(\partial_t V + \nabla V \cdot f)$, and
-# $\nabla V \cdot f = \partial_p V\, v + \partial_v V\, u$ is linear in $u$, so its minimum over
-# $[-a_{max}, a_{max}]$ is at an end: the best input is bang-bang,
-# $u = -a_{max}\,\mathrm{sign}(\partial_v V)$. Inside the speed limit $|v| \le 1$ the two ends would
+# $(p + v\,\Delta t,\ v + u\,\Delta t)$. Which inputs must the $\min_u$ try? The input moves only the
+# second coordinate, by $u\,\Delta t$, so for a short step and a smooth $V_{k+1}$ the read-out is
+# $V_{k+1}(p + v\,\Delta t,\ v + u\,\Delta t) \approx V_{k+1}(p + v\,\Delta t,\ v) + \partial_v V_{k+1}\,u\,\Delta t$:
+# linear in $u$, so its minimum over $[-a_{max}, a_{max}]$ is at an end, and the best input is
+# bang-bang, $u = -a_{max}\,\mathrm{sign}(\partial_v V_{k+1})$. Inside the speed limit $|v| \le 1$ the two ends would
 # do; *on* it, full acceleration leaves the constraint, and the best input is to cruise, $u = 0$: the
 # "accelerate, then cruise" of the closed form below. So $u \in \{-a_{max}, 0, a_{max}\}$ suffices
 # (the library's value iteration is run with two and with eleven inputs further down, to see it).
@@ -281,12 +280,19 @@ print("value iteration, cells 0.1 m, dt = 0.1 s, inputs",
 # Its input is held over each whole step, and a held input can do less than one that changes at any
 # instant. And each step reads $V_{k+1}$ between nodes by linear interpolation, which averages
 # neighbouring values: a smearing (numerical dissipation) like an upwind scheme's, done once per step.
-# At $\Delta t = 0.1$ s the inputs change $v$ by exactly one cell and the fastest states move exactly
-# one cell in $p$, so many landing points are nodes and the averaging is mild: value iteration loses
-# fewer states than hj-reachability's ENO2 scheme here. Halve the step at the same cell and it loses
-# twice as many: twice as many interpolations, each smearing again. Halve the cell with the step and
-# the loss halves: value iteration converges when the cell shrinks with the step (the ratio of cell to
-# step held, or falling), not when the step shrinks alone. The inputs: without $u = 0$ the axis cannot
+# At $\Delta t = 0.1$ s every input changes $v$ by 0 or exactly one cell, so the landing points are
+# nodes in $v$ and the read-out interpolates in $p$ only; in $p$ they are nodes only for $v = 0$ and
+# at the speed limit $v = \pm 1$ (one cell in $p$), elsewhere they fall between nodes. The averaging is
+# mild, and value iteration loses fewer states than hj-reachability's ENO2 scheme here. Halve the step
+# at the same cell and it loses about twice as many: the landing points fall between nodes in $v$ too,
+# and there are twice as many interpolations, each smearing again. Halve the cell with the step (their
+# ratio held, and the alignment with the nodes kept) and the loss about halves. That is what these
+# three runs show: two comparisons, no rate. The theory asks for more: the classical error bound of
+# this scheme (Falcone and Ferretti, further reading) has a term of order $\Delta x / \Delta t$ (an
+# interpolation error of order $\Delta x$ in each of $T / \Delta t$ steps), so it promises convergence
+# only when the cell shrinks faster than the step, $\Delta x / \Delta t \to 0$. With the ratio held, as
+# in the third run, that bound does not shrink: the halving seen here is better than it promises. With
+# the step shrinking alone it grows, as the second run does. The inputs: without $u = 0$ the axis cannot
 # cruise at the speed limit, and loses more; eleven inputs do no better than three, as the bang-bang
 # argument said.
 
@@ -364,20 +370,27 @@ fig_schemes.legend(*ax_zoom.get_legend_handles_labels(), loc="outside lower cent
 plt.show()
 for (scheme, n), run in study.items():
     c = run.comparison
-    print(f"{scheme:>9}, {n:>3} points ({run.cell:.3f} m cells): {c.false_infeasible} states wrongly infeasible, "
-          f"{c.false_feasible} wrongly feasible, at most {c.worst_cells} cell(s) from the true boundary")
+    print(f"{scheme:>9}, {n:>3} points ({run.cell:.3f} m cells): {c.false_infeasible} states wrongly infeasible "
+          f"({c.false_infeasible / c.true_feasible:.1%} of the true BRT), {c.false_feasible} wrongly feasible, "
+          f"at most {c.worst_cells} cell(s) from the true boundary")
+for n in GRIDS:
+    lost_states = {scheme: study[(scheme, n)].comparison.false_infeasible for scheme in SCHEMES}
+    print(f"{n:>3} points: very_high loses {1 - lost_states['very_high'] / lost_states['medium']:.0%} fewer states "
+          f"than medium, low {lost_states['low'] / lost_states['medium']:.1f} times as many")
 
 # %% [markdown]
 # **Reading it.** Every scheme errs on the safe side here: no state is wrongly called feasible, some
 # are wrongly called infeasible, so the computed BRT is a slightly smaller set (an inner
 # approximation). The share lost halves with each halving of the cell for every scheme (first-order
-# convergence of the set), and the higher-order schemes lose less: `very_high` (WENO5) about 20 % fewer
-# states than `medium` (ENO2), the first-order `low` about twice as many. Most lost states lie within
-# one cell of the true boundary; the farthest, 3-4 cells off for `medium` and `very_high` (up to 8 for
-# `low`), sit where the boundary has a corner (the speed limit $|v| = 1$ meets the edge of what full
-# acceleration reaches), a kink that no scheme resolves better than its stencil. This is the error
-# behind "within a cell or two of the boundary" in notebooks 04-07, and why a thin set (scenario 1
-# at $T = 8$ s, notebook 04) can vanish on a coarse grid.
+# convergence of the set, seen on the grids printed: one halving from 41 to 81 points, a second to
+# 161 where that grid is run), and the higher-order schemes lose less: `very_high` (WENO5) about a
+# fifth fewer states than `medium` (ENO2), the first-order `low` about twice as many (the last
+# lines). Most lost states lie within one cell of the true boundary; the farthest (the "at most"
+# above: 3-4 cells for `medium` and `very_high`, more for `low`) sit where the boundary has a corner
+# (the speed limit $|v| = 1$ meets the edge of what full acceleration reaches), a kink that no
+# scheme resolves better than its stencil. This is the error behind "within a cell or two of the
+# boundary" in notebooks 04-07, and why a thin set (scenario 1 at $T = 8$ s, notebook 04) can vanish
+# on a coarse grid.
 
 # %% [markdown]
 # ## From STL to sets
@@ -406,14 +419,16 @@ for (scheme, n), run in study.items():
 
 # %%
 toy = scenarios.get("conflict")
-for text in ("F[0,7] A", "!B U[0,7] A", "G[0,7] !B & F[0,7] A"):
+for text in ("F[0,7] A", "(py <= 3) U[0,7] A", "G[0,7] !B & F[0,7] A"):
     print(reach.programme(toy, text), end="\n\n")
 
 # %% [markdown]
-# Each programme ends with its `result`. Every one has a `keep` stage: once its reach is done, a
-# mission must still be able to keep its $\square$ constraints (here the state bounds, and $\neg B$)
-# to the end; the reach's target is intersected with it (`keep(t)`). The until's constraint $\neg B$
-# holds while reaching $A$; the $\square$'s holds for all of $[0, 7]$.
+# Read only the indented stage lines (and the `result`): the line under each title, and the stage's
+# name `W{A}`, use notebook 03's vocabulary; here `W{A}` is simply the reach of $A$. Every programme
+# has a `keep` stage: once its reach is done, a mission must still be able to keep its $\square$
+# constraints (here the state bounds, and $\neg B$) to the end; the reach's target is intersected
+# with it (`keep(t)`). The until's constraint $p_y \le 3$ holds while reaching $A$ (it is in the
+# reach stage only); the $\square$'s $\neg B$ holds for all of $[0, 7]$ (it is in `keep` too).
 #
 # ## Where the correspondence breaks: the conflict example
 #
@@ -426,14 +441,11 @@ for text in ("F[0,7] A", "!B U[0,7] A", "G[0,7] !B & F[0,7] A"):
 # of entry points (`closed_form.visit_both_time`).
 
 # %% [markdown]
-# **One long tube holds every shorter horizon.** $\Diamond_{[0,T]} A$ asks the same at every instant:
-# reach $A$ in the time that is left. With dynamics and targets that do not change over time, its
-# value depends on the time to go only, $h_T(t, x) = h_{12}(t + 12 - T, x)$, so the tube of
-# $\Diamond_{[0,12]} A$ read at $t = 12 - T$ is the BRT of $\Diamond_{[0,T]} A$ for every $T \le 12$ s
-# (the engine itself reads a shorter horizon from a longer tube it has solved before). One 12 s tube
-# for $A$, and one for $B$ at each place the slider below can put it, serve the whole section. The
-# slider's horizons are whole seconds, so the tubes keep one snapshot a second (`time_step=1.0`; the
-# solver's own steps between snapshots are as small as ever, only fewer of them are stored):
+# **One long tube holds every shorter horizon.** With dynamics and targets that do not change over
+# time a reach value depends on the time to go only, $h_T(t, x) = h_{12}(t + 12 - T, x)$, so the tube
+# of $\Diamond_{[0,12]} A$ read at $t = 12 - T$ is the BRT of $\Diamond_{[0,T]} A$ for every
+# $T \le 12$ s. One 12 s tube for $A$, and one for $B$ at each place the slider below can put it,
+# serve the whole section (`widgets.HorizonTubes`):
 
 # %%
 print(toy.spec_text(), "| A", toy.regions["A"].extent, "| B", toy.regions["B"].extent)
@@ -447,32 +459,19 @@ def with_b_at(b_center: float):
     return toy.moved({"B": (b_center - toy.regions["B"].center[0], 0.0)})
 
 
-SNAPSHOTS = {"time_step": 1.0}  # one stored time a second
-long_tubes = workers.solve_all([(toy, f"F[0,{LONGEST:g}] A", SNAPSHOTS)]
-                               + [(with_b_at(b), f"F[0,{LONGEST:g}] B", SNAPSHOTS) for b in SLIDER_B],
-                               desc=f"F[0,{LONGEST:g}] A, and F[0,{LONGEST:g}] B at {len(SLIDER_B)} places")
-del long_tubes  # on disk now; each redraw reads the two it needs
+def tube_key(name: str, b_center: float):
+    return "A" if name == "A" else ("B", b_center)  # A's tube is the same wherever B is
 
 
-@functools.lru_cache(maxsize=4)
-def long_tube(name: str, b_center: float):
-    """The 12 s tube of F name with B centred at x = b_center (A's is the same for every B), and the
-    horizon each grid state needs: where its value, from one stored horizon to the next, crosses 0."""
-    tube = reach.feasible_set(with_b_at(b_center), f"F[0,{LONGEST:g}] {name}", progress=False, **SNAPSHOTS)
-    horizons, h = LONGEST - tube.times[::-1], tube.values[::-1]  # h[k]: the value with horizons[k] to go
-    first = np.argmax(h < 0, axis=0)  # the first horizon at which the state is in the set
-    before = np.maximum(first - 1, 0)
-    h_before, h_first = np.take_along_axis(h, before[None], 0)[0], np.take_along_axis(h, first[None], 0)[0]
-    crossing = horizons[before] + (horizons[first] - horizons[before]) * h_before / np.maximum(h_before - h_first,
-                                                                                               1e-9)
-    need = np.where(first == 0, horizons[0], crossing)
-    return tube, np.where((h < 0).any(axis=0), need, np.nan)
+long_tubes = widgets.HorizonTubes({"A": (toy, "A")} | {("B", b): (with_b_at(b), "B") for b in SLIDER_B},
+                                  longest=LONGEST, time_step=1.0)  # the slider's T steps by whole seconds
 
 
 @functools.cache
 def visit_both_time(b_center: float) -> np.ndarray:
     """The truth on the grid: the time to visit both A and B from each state (entry points 5 cm apart:
-    within 0.05 s of the exact minimum, under a third of a cell)."""
+    within 0.05 s of the exact minimum, 0.05 m at 1 m/s: a quarter of the fast grid's 0.2 m cell, half
+    of the paper grid's 0.1 m one)."""
     sc = with_b_at(b_center)
     states = reach.default_grid(sc).states()
     return closed_form.visit_both_time(states.reshape(-1, 2), sc.regions["A"], sc.regions["B"],
@@ -488,8 +487,8 @@ def conflict_sets(T: float, b_center: float) -> dict:
     inside, flat = sc.in_bounds(states), states.reshape(-1, 2)
     out = {"sc": sc, "grid": grid, "inside": inside, "T": T}
     for name in ("A", "B"):
-        tube, out[f"need_{name}"] = long_tube(name, b_center if name == "B" else B0)
-        out[f"in_{name}"] = tube.contains(flat, t=LONGEST - T).reshape(inside.shape)
+        out[f"need_{name}"] = long_tubes.read(tube_key(name, b_center))[1]
+        out[f"in_{name}"] = long_tubes.brt(tube_key(name, b_center), T, flat).reshape(inside.shape)
     out["intersection"] = out["in_A"] & out["in_B"]
     out["both_time"] = visit_both_time(b_center)
     out["truth"] = out["both_time"] <= T
@@ -609,10 +608,12 @@ exercises.check("02.1", answer)
 # %% [markdown]
 # **02.2 · A wall you can cross fast.** Make the wall forbidden only for $|v| < 0.5$. Write the avoid
 # set as a function `forbidden(p, v)`, positive exactly where the state is forbidden (inside the
-# wall $1.75 \le p \le 2.25$ *and* slow). The wall alone is `0.25 - np.abs(p - 2.0)`, "slow" is
-# `0.5 - np.abs(v)`: how do you combine two sets that must *both* hold? Then try it in the solve
-# (`np.maximum(forbidden(P, V), h_bounds)` as the avoid argument): which states right of the wall
-# become feasible again?
+# wall $1.75 \le p \le 2.25$ *and* slow). Mind the sign: here positive means *inside* (like $\rho$ in
+# notebook 01), the opposite of the table's $h$, which is negative inside. The wall alone is
+# `0.25 - np.abs(p - 2.0)`, "slow" is `0.5 - np.abs(v)`: how do you combine two sets that must *both*
+# hold, with this sign? Then try it in the solve (`np.maximum(forbidden(P, V), h_bounds)` as the
+# avoid argument: read as an $h$, `forbidden` is negative where the state is allowed): which states
+# right of the wall become feasible again?
 
 # %%
 def forbidden(p, v):
@@ -661,8 +662,8 @@ exercises.check("02.5", answer)
 #   binds.
 # - hj-reachability computes $h$ backward in time the same way: one step of the HJ PDE, then the
 #   reach-avoid projection $h \leftarrow \max(\min(h, h_{\mathcal T}), h_{\mathcal C})$. Value
-#   iteration with interpolation smears more (once per step), and converges only when the cell
-#   shrinks with the step.
+#   iteration with interpolation smears once per step, so a shorter step alone loses more; its
+#   classical error bound asks the cell to shrink faster than the step ($\Delta x / \Delta t \to 0$).
 # - Grid schemes are dissipative: the computed BRT lies inside the true one (on the safe side), most
 #   of its error within a cell of the boundary, a few cells at the boundary's corners; the lost share
 #   halves with the cell size, and WENO5 loses less than ENO2.
@@ -699,9 +700,11 @@ exercises.check("02.5", answer)
 # are the same at both.
 #
 # **Cache.** Tubes are stored on disk (`.stlreach_cache/`, or `$STLREACH_CACHE_DIR`) under a key of
-# everything that made them, so a re-run reads them. The slider section's 16 tubes of 12 s are
-# solved the first time the lesson runs (its progress bar); after that, every slider position is a
-# read of two of them.
+# everything that made them, so a re-run reads them. The slider section's 16 tubes of 12 s (one
+# snapshot stored a second, as the T slider steps) are solved the first time the lesson runs (its
+# progress bar) and not kept in memory; after that, every slider position is a read of two of them
+# from the disk, the last few kept in memory (the engine itself reads a shorter horizon from a longer
+# tube it has solved before).
 
 # %%
 report.save_figure(fig_conflict, "02_conflict_example")
@@ -724,8 +727,8 @@ assert all(run.comparison.far_false_feasible == 0 for run in study.values())  # 
 assert worst["very_high"] <= worst["medium"] <= worst["low"]
 assert conflict_view.first_result.far_false_infeasible == 0  # the slider's function, called directly by live
 # Build it: every grid method errs on the safe side; value iteration at dt = 0.1 s loses fewer states than
-# hj-reachability, at 0.05 s more; it converges when cell and step shrink together, not with the step alone;
-# u = 0 matters at the speed limit, more inputs do not
+# hj-reachability, at 0.05 s more; halving cell and step together about halves its loss, halving the step
+# alone about doubles it; u = 0 matters at the speed limit, more inputs do not
 assert hj_vs_truth.false_feasible == 0 and all(run["comparison"].false_feasible == 0 for run in vi_runs.values())
 vi_lost = {key: lost(run["comparison"]) for key, run in vi_runs.items()}
 assert vi_lost[(0.1, 0.1)] < lost(hj_vs_truth) < vi_lost[(0.1, 0.05)]

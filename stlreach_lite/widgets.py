@@ -272,3 +272,62 @@ class MovingRegionView:
         button.on_click(solve)
         moved()
         return w.VBox([w.HBox([sx, sy]), picture, w.HBox([timing, button]), out])
+
+
+def entry_horizons(times, values):
+    """The time to go each grid state needs to be in a reach tube's set: where its value, from one
+    stored time to the next, crosses 0 (linearly between them); ``nan`` where it never is.
+
+    ``times`` (ascending, ending at the horizon) and ``values`` (one grid per time) are a tube's
+    ``times`` and ``values``; ``values[k]`` is the value with ``times[-1] - times[k]`` to go. A state
+    already in the set with nothing to go needs 0."""
+    import numpy as np
+
+    to_go, h = times[-1] - np.asarray(times)[::-1], np.asarray(values)[::-1]  # h[k]: to_go[k] to go
+    first = np.argmax(h < 0, axis=0)  # the first stored horizon at which the state is in the set
+    before = np.maximum(first - 1, 0)
+    h_before = np.take_along_axis(h, before[None], 0)[0]
+    h_first = np.take_along_axis(h, first[None], 0)[0]
+    crossing = to_go[before] + (to_go[first] - to_go[before]) * h_before / np.maximum(h_before - h_first, 1e-9)
+    need = np.where(first == 0, to_go[0], crossing)
+    return np.where((h < 0).any(axis=0), need, np.nan)
+
+
+class HorizonTubes:
+    """Reach tubes of ``F[0,longest] name``, solved once, that answer ``F[0,T] name`` for every
+    ``T <= longest``: a slider of ``T`` (and of where a region is) without a solve per position.
+
+    With dynamics and targets that do not change over time, a reach value depends on the time to go
+    only, ``h_T(t, x) = h_longest(t + longest - T, x)``: the long tube read at ``t = longest - T`` is
+    the BRT of ``F[0,T] name``. ``questions`` maps a key (what a slider picks) to ``(scenario, name)``.
+    The constructor solves them all (one progress bar, the disk cache first) and keeps none in memory;
+    the tubes store one snapshot every ``time_step`` seconds (the solver's own steps are as small as
+    ever), enough for a slider that steps by whole ``time_step``; :meth:`read` takes one from the disk
+    cache, the last ``keep`` read kept in memory."""
+
+    def __init__(self, questions: dict, longest: float, time_step: float = 1.0, keep: int = 4):
+        import functools
+
+        from . import workers
+
+        self.questions, self.longest = dict(questions), float(longest)
+        self.options = {"time_step": float(time_step)}
+        workers.solve_all([(sc, self.spec(name), self.options) for sc, name in self.questions.values()],
+                          desc=f"{len(self.questions)} tubes of F[0,{self.longest:g}]")
+        self.read = functools.lru_cache(maxsize=keep)(self._read)
+
+    def spec(self, name: str) -> str:
+        return f"F[0,{self.longest:g}] {name}"
+
+    def _read(self, key):
+        """``(tube, need)``: the long tube of ``key`` and the horizon each grid state needs
+        (:func:`entry_horizons`)."""
+        from . import reach
+
+        sc, name = self.questions[key]
+        tube = reach.feasible_set(sc, self.spec(name), progress=False, **self.options)
+        return tube, entry_horizons(tube.times, tube.values)
+
+    def brt(self, key, T: float, states):
+        """Whether each of ``states`` (shape ``(n, state_dim)``) is in the BRT of ``F[0,T] name``."""
+        return self.read(key)[0].contains(states, t=self.longest - T)
