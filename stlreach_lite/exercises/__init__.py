@@ -98,6 +98,7 @@ def register(id: str, question: str, key: Callable[..., object], compare: Callab
         raise ValueError(f"exercise {id!r} is registered twice")
     if not wrong:
         raise ValueError(f"exercise {id!r} needs at least one plausible wrong answer, for the tests")
+    hint = hint[:1].upper() + hint[1:]  # it follows a full stop in a verdict
     exercise = _REGISTRY[id] = Exercise(id, question, key, compare, hint, explanation, tuple(wrong),
                                         takes_function)
     return exercise
