@@ -123,8 +123,8 @@ NOTEBOOK = "02_reachable_sets"
 # $V_{k+1}(p + v\,\Delta t,\ v + u\,\Delta t) \approx V_{k+1}(p + v\,\Delta t,\ v) + \partial_v V_{k+1}\,u\,\Delta t$:
 # linear in $u$, so its minimum over $[-a_{max}, a_{max}]$ is at an end, and the best input is
 # bang-bang, $u = -a_{max}\,\mathrm{sign}(\partial_v V_{k+1})$. Inside the speed limit $|v| \le 1$
-# the two ends would do; *on* it, full acceleration leaves the constraint, and the best input is to cruise, $u = 0$: the
-# "accelerate, then cruise" of the closed form below. So $u \in \{-a_{max}, 0, a_{max}\}$ suffices
+# the two ends would do; *on* it, full acceleration leaves the constraint, and the best input is to
+# cruise, $u = 0$: the "accelerate, then cruise" of the closed form below. So $u \in \{-a_{max}, 0, a_{max}\}$ suffices
 # (the library's value iteration is run with two and with eleven inputs further down, to see it).
 
 # %% [markdown]
