@@ -82,7 +82,12 @@ LABELS = {c: style[0] for c, style in plotting.RUN_STYLES.items()}
 
 # %%
 def receding_horizon(x0, p_target, steps, N=10, dt=0.1, a_max=0.5):
-    """The one-axis MPC above in closed loop from x0 = (p, v): the states, shape (steps + 1, 2)."""
+    """The one-axis MPC above in closed loop from x0 = (p, v): the states, shape (steps + 1, 2).
+
+    At each sample k minimise 10 ||x_N - x_ref||^2_Q + sum_{l<N} ||x_l - x_ref||^2_Q + (u_l - u_{l-1})^2,
+    x_ref = (p_target, 0), Q = diag(10, 1), u_{-1} the input applied at k - 1 (0 at the start),
+    s.t. x_0 = x_k, x_{l+1} = A_d x_l + B_d u_l, |u_l| <= a_max; apply u_0 and step the plant with
+    the same A_d, B_d (the exact zero-order hold above)."""
     raise NotImplementedError  # your few lines here
 
 
@@ -101,7 +106,9 @@ for N, color in HORIZONS.items():
     executed_1d[N] = mpc.receding_horizon_1d((0.0, 0.0), 1.0, 40, horizon_steps=N, predictions=predictions)
     gap = max(np.abs(predicted[: len(executed_1d[N]) - k, 0] - executed_1d[N][k: k + N + 1, 0]).max()
               for k, predicted in enumerate(predictions))  # each prediction against what then happened
-    print(f"N = {N:2d} ({N * DT:.1f} s): overshoot {executed_1d[N][:, 0].max() - 1:+.3f} m; after 4 s p = "
+    peak = executed_1d[N][:, 1].max()
+    print(f"N = {N:2d} ({N * DT:.1f} s): peak speed {peak:.2f} m/s (a full stop from it takes {peak / 0.5:.1f} s), "
+          f"overshoot {executed_1d[N][:, 0].max() - 1:+.3f} m; after 4 s p = "
           f"{executed_1d[N][-1, 0]:.3f} m, v = {executed_1d[N][-1, 1]:+.3f} m/s; a prediction and what then "
           f"happened differ by at most {gap:.3f} m")
     ax.plot(DT * np.arange(len(executed_1d[N])), executed_1d[N][:, 0], color=color, lw=1.6, label=f"executed, N = {N}")
@@ -111,8 +118,10 @@ ax.legend(loc="lower right", fontsize=8)
 plt.show()
 
 # %% [markdown]
-# Stopping from 0.5 m/s at 0.5 m/s² takes 1 s: a horizon shorter than that sees the target too late to
-# brake onto it, and overshoots (the printed lines). With nothing the model does not know, each
+# The printed peak speeds are about 0.7 m/s, and a full stop from there at 0.5 m/s² takes 1.4-1.5 s.
+# The horizons of 5 and 10 steps (0.5 and 1 s) are shorter than that stop: they see the target too
+# late, brake late and overshoot (the printed overshoots); 20 steps (2 s) hold the whole stop, and the
+# overshoot nearly vanishes. With nothing the model does not know, each
 # solve's prediction is nearly what then happens (the printed gap): the executed path is made of the
 # predictions' first steps, and re-solving changes little. Feedback pays off when something the
 # prediction did not know happens, as when the obstacle moves below.
@@ -136,10 +145,11 @@ plt.show()
 # $v\,\Delta t > \gamma h + a_{max}\Delta t^2/2$ no input meets the condition and the guarantee is gone;
 # from the states of $C$ too fast to brake before $O$, the agent enters $O$ whatever it does. A barrier
 # whose rate contains $u$ is the distance at the point where full braking stops,
-# $h_b(x) = \min\big(h(p),\ h(p + v|v|/(2 a_{max}))\big)$ (`barriers.braking_barrier`): closing on $O$
-# it is $h - v^2/(2a_{max})$, and full braking leaves the stopping point where it is, so
-# $h_b(x_{k+1}) \ge h_b(x_k) \ge (1-\gamma)h_b(x_k)$ wherever $h_b \ge 0$: $\{h_b \ge 0\} \subset C$ is
-# forward invariant.
+# $h_b(x) = \min\big(h(p),\ h(p + v|v|/(2 a_{max}))\big)$ (`barriers.braking_barrier`). On one axis,
+# closing straight on a face, it is $h - v^2/(2a_{max})$, and full braking leaves the stopping point
+# where it is, so $h_b(x_{k+1}) \ge h_b(x_k) \ge (1-\gamma)h_b(x_k)$ wherever $h_b \ge 0$:
+# $\{h_b \ge 0\} \subset C$ is forward invariant. In 2-D an oblique braking path can pass closer to
+# $O$ (near a corner) than either of its ends, and $h_b$ must be the minimum along the braking path.
 #
 # **07.5 · Write the condition.** `barrier_holds(h, x_k, x_next, gamma)`: whether it holds, for a
 # barrier function `h` that takes states stacked along the first axis (return an array of booleans).
@@ -208,9 +218,11 @@ plt.show()
 #   unhindered. (With $\gamma = 0.1$ it would brake from 1 m.)
 # - A replan when the agent is more than 0.5 m from its reference at one of the plan's 1 s samples:
 #   a box's signed distance moves by at most as much as the agent does, so an agent within $d$ of its
-#   reference keeps all but $d$ of the plan's robustness $\rho$, and the plans here have $\rho \le 0.5$.
-#   Beyond that none is sure to hold, and the MILP plans the rest from where the agent is (the states
-#   so far fixed, so a dwell under way counts; $O$ where it is now).
+#   reference keeps all but $d$ of the plan's robustness $\rho$. That argument covers deviations up to
+#   the plan's $\rho$ only (Fig. 1 right's plan: the $\rho$ printed below, 0.5 at most for the plans
+#   here): 0.5 m tolerates deviations the argument does not cover, and trades that guarantee for fewer
+#   replans. A replan plans the rest from where the agent is (the states so far fixed, so a
+#   dwell under way counts; $O$ where it is now).
 #
 # Beyond the paper, **recovery**: if the barrier problem has no solution, a softened one (outside $O$
 # at every predicted sample, violations paid for heavily) is solved; if that fails too, the controller
@@ -258,14 +270,21 @@ plt.show()
 #
 # The paper runs this case at $T = 10$ s. There the feasible set is small (notebook 04): every plan
 # starts near $T_2$ or the goal and runs between the two, far from $O$, and an obstacle moving down
-# cannot meet it. So it is run at $T = 15$ s from $(2, 2)$ at rest: the plan passes under $O$ between
-# $t = 2$ and $4.3$ s, 1.4 to 2.5 m below it, and $O$ moving down 1.5 m (0.5 m/s for 3 s) lands on it.
+# cannot meet it. So it is run at $T = 15$ s from $(2, 2)$ at rest: the plan passes under $O$ (the
+# printed times and gaps, on its continuous path), and $O$ moving down 1.5 m (0.5 m/s for 3 s) lands
+# on it.
 
 # %%
 CASE = mpc.RUNTIME_ASSURANCE
 sc1 = scenarios.get(CASE.scenario)
 plan1 = CASE.plan()  # the paper's plan: the MILP knows O only where it is at the start
 print(plan1, "| obstacle", CASE.obstacle, CASE.motion.describe())
+box_o, dense_t = sc1.regions[CASE.obstacle], np.arange(0.0, CASE.T + 1e-9, 0.05)
+dense = plan1.path(dense_t)  # the plan's continuous trajectory, every 0.05 s
+under = (dense[:, 0] >= box_o.lo[0]) & (dense[:, 0] <= box_o.hi[0]) & (dense[:, 1] < box_o.lo[1])
+below = box_o.lo[1] - dense[under, 1]
+print(f"the plan passes under O from t = {dense_t[under].min():.2f} to {dense_t[under].max():.2f} s, "
+      f"{below.min():.2f} to {below.max():.2f} m below it")
 moving = {CASE.obstacle: CASE.motion}
 case_runs = {c: mpc.simulate(sc1, plan1, moving, dt=DT, controller=c, progress=False) for c in mpc.CONTROLLERS}
 for c, run in case_runs.items():
@@ -304,9 +323,12 @@ plt.show()
 # Seeded random motions of $O$: speed 0.1-0.5 m/s, any direction, starting between 0 and 5 s and
 # lasting 2-6 s. Success means no contact with the obstacle (checked between samples too) and the spec
 # met with the obstacle where it actually was. A fourth run, beyond the paper, tracks a plan made
-# around $O$ grown by `mpc.MOVING_OBSTACLE_MARGIN` = 1 m: an agent closing on $O$ at 0.5 m/s while $O$
-# starts toward it at 0.5 m/s closes at 1 m/s, and braking at 0.5 m/s² takes it
-# $1^2/(2 \cdot 0.5) = 1$ m closer, relative to $O$, before it moves away as fast as $O$ comes.
+# around $O$ grown by `mpc.MOVING_OBSTACLE_MARGIN` = 1 m. The margin *assumes* the agent closes on $O$
+# at 0.5 m/s: with $O$ starting toward it at 0.5 m/s they close at 1 m/s, and braking at 0.5 m/s² takes
+# it $1^2/(2 \cdot 0.5) = 1$ m closer, relative to $O$, before it moves away as fast as $O$ comes. The
+# plan itself closes on $O$ faster than that (the first printed line, from its continuous path): at
+# 1 m/s the same argument asks $(1 + 0.5)^2/(2 \cdot 0.5) = 2.25$ m. So 1 m is not a worst case, only
+# room, and what it buys is what the Monte Carlo measures.
 #
 # Not every contact is the controller's fault: a fast obstacle can run into an agent that cannot get
 # out of its way. For each motion a clairvoyant reference (`clairvoyant.avoidable`: one NLP over the
@@ -318,6 +340,9 @@ plt.show()
 MC_SPEED = (0.1, 0.5)  # m/s, the range of the obstacle speeds drawn
 MOTIONS = mpc.random_motions(by_fidelity(fast=12, paper=100), seed=0, speed=MC_SPEED)  # fast: the first 12 of 100
 MARGIN = mpc.MOVING_OBSTACLE_MARGIN
+distance_o = box_o.value(dense)  # the plan's L-inf distance to O where it starts
+closing = -np.gradient(distance_o, dense_t)[distance_o < 2.0]
+print(f"the paper's plan within 2 m of O closes on it at up to {closing.max():.2f} m/s (the margin assumes 0.5)")
 plan1_margin = CASE.plan(margin=MARGIN)
 print(f"plan with a {MARGIN:g} m margin around O: {plan1_margin}")
 LABELS["mpc_cbf_margin"] = f"MPC w/ barriers, {MARGIN:g} m plan"
@@ -333,7 +358,20 @@ print(f"the margin costs the plan robustness: rho {plan1.rho:.3f} -> {plan1_marg
 # **Reading the split.** On the same motions, the plan open loop and the MPC without barrier touch
 # $O$ where it moves onto them; the MPC with barriers keeps out wherever the clairvoyant check finds a
 # way. The margin costs the plan robustness (the last line) and buys room for the detours that a
-# moving $O$ forces, as in 07.2.
+# moving $O$ forces.
+
+# %% [markdown]
+# **07.2 · Room in the plan.** $O$ moves at 0.5 m/s heading $-45°$ (down and right, across the
+# plan's way to $T_2$) for 3 s from the start. Predict what the MPC with barriers does on the paper's
+# plan (no margin): `"meets the spec"`, `"contact with O"` or `"keeps out of O, misses the spec"`.
+# Then run it: `mpc.simulate` with `motion_072`, or the sliders of "Move the obstacle yourself" (heading
+# $-45°$, plan margin 0). Answer it before reading on: the next section shows a run of the same kind.
+
+# %%
+motion_072 = mpc.Motion((0.5 * np.cos(np.radians(-45)), 0.5 * np.sin(np.radians(-45))), 0.0, 3.0)
+plan_072 = mpc.RUNTIME_ASSURANCE.plan()  # the paper's plan, margin 0
+answer = ...  # "meets the spec", "contact with O" or "keeps out of O, misses the spec"
+exercises.check("07.2", answer)
 
 # %% [markdown]
 # ## The paper's guarantee, examined
@@ -354,10 +392,8 @@ print(f"the margin costs the plan robustness: rho {plan1.rho:.3f} -> {plan1_marg
 # So the claim holds for a known environment, as the paper's setup assumes, not for "unexpected
 # environmental changes". Two feasibilities differ: the barrier problem's (eq. (mpc_single), the
 # claim's subject) and the mission's (a plan with $\rho \ge 0$ for what remains, the MILP's question
-# when it replans). The counterexample is the Monte Carlo's run of the MPC with barriers with the most
-# steps at which the barrier problem had no solution (`trials.hardest`: ties broken by a failed run,
-# then by the smallest clearance); if the sample holds no such step and no failed run, its closest
-# call is run again at the top of the Monte Carlo's speed range.
+# when it replans). The counterexample below is a hard run of the Monte Carlo's sample for the MPC
+# with barriers (how it is picked: "Reproduce the paper").
 
 # %%
 pick = trials.hardest("mpc_cbf")
@@ -439,7 +475,8 @@ assert replay(plan_margin=1.5) is None  # O grown by 1.5 m closes the way: the s
 # %% [markdown]
 # ## Exercises
 #
-# Replace `...` with your answer and run the cell (07.4 and 07.5 are in the Build it sections).
+# Replace `...` with your answer and run the cell (07.4 and 07.5 are in the Build it sections, 07.2
+# before "The paper's guarantee, examined").
 #
 # **07.1 · The largest safe gamma.** The greedy agent of "Build it: forward invariance" starts 1 m left
 # of $O$ at rest and heads for it under the one-step condition on the plain distance. Of
@@ -451,18 +488,6 @@ sc_071 = scenarios.get("either_or")
 gammas_071 = (0.01, 0.03, 0.2, 0.3, 0.6)
 answer = ...  # one of gammas_071: the largest that keeps the greedy agent (gap 1 m) outside O
 exercises.check("07.1", answer)
-
-# %% [markdown]
-# **07.2 · Room in the plan.** $O$ moves at 0.5 m/s heading $-45°$ (down and right, across the
-# plan's way to $T_2$) for 3 s from the start. Predict what the MPC with barriers does on the paper's
-# plan (no margin): `"meets the spec"`, `"contact with O"` or `"keeps out of O, misses the spec"`.
-# Then run it: the sliders (heading $-45°$, plan margin 0) or `mpc.simulate` with `motion_072`.
-
-# %%
-motion_072 = mpc.Motion((0.5 * np.cos(np.radians(-45)), 0.5 * np.sin(np.radians(-45))), 0.0, 3.0)
-plan_072 = mpc.RUNTIME_ASSURANCE.plan()  # the paper's plan, margin 0
-answer = ...  # "meets the spec", "contact with O" or "keeps out of O, misses the spec"
-exercises.check("07.2", answer)
 
 # %% [markdown]
 # **07.3 · Whose fault?** For the motion of 07.2 (built again below), the clairvoyant check
@@ -492,8 +517,9 @@ exercises.check("07.3", answer)
 # - The discrete-time barrier condition $h(x_{k+1}) \ge (1-\gamma)h(x_k)$ makes $\{h \ge 0\}$ forward
 #   invariant only where some input always meets it. A plain distance has relative degree 2 for a
 #   double integrator: a fast agent reaches states where no input does. The braking barrier (the
-#   distance where full braking stops) has relative degree 1 and can always be met; the MPC gets the
-#   same from a horizon long enough to stop.
+#   distance where full braking stops) has relative degree 1; on one axis, closing straight on a face,
+#   full braking always meets it (in 2-D it must be the minimum along the braking path). The MPC gets
+#   the same from a horizon long enough to stop.
 # - An MPC that tracks the MILP plan with one such constraint per obstacle and prediction step keeps
 #   out of an obstacle that moves onto the plan, where the plan itself and a tracking MPC without the
 #   barrier collide (Fig. 1 right), in a few milliseconds per step.
@@ -519,7 +545,11 @@ exercises.check("07.3", answer)
 #
 # The figures go to `paper_figures/` (`paper_figures/fast/` at the `fast` fidelity) and the rows below
 # to its `REPORT.md`; the asserts check the claims the lesson makes. At `fast` the Monte Carlo runs the
-# first 12 of the 100 motions that `paper` runs; there every run of the MPC with barriers succeeds
+# first 12 of the 100 motions that `paper` runs. The counterexample of "The paper's guarantee,
+# examined" is the Monte Carlo's run of the MPC with barriers with the most steps at which the barrier
+# problem had no solution (`trials.hardest`: ties broken by a failed run, then by the smallest
+# clearance); if the sample holds no such step and no failed run, its closest call is run again at the
+# top of the Monte Carlo's speed range. At `fast` every run of the MPC with barriers succeeds
 # with a solution at every step, so the counterexample is the closest call run again at 0.5 m/s. At
 # `paper` (`make reproduce`), the MPC with barriers keeps out of $O$ on all 100 motions and meets the
 # spec on 98, with the margin plan on all 100, and the rule picks one of the two failed runs unchanged

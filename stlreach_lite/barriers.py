@@ -65,7 +65,9 @@ def braking_barrier(box_lo, box_hi, x, kappa: float, a_max, xp=np):
     agent on that segment and its stopping point where it is (exactly, under the zero-order hold, while
     the speed does not pass zero within the step; otherwise both move back, away from the face), so it
     never lowers this barrier: where it is ``>= 0``, that input meets the condition
-    ``h(x_{k+1}) >= (1 - gamma) h(x_k)`` on every step."""
+    ``h(x_{k+1}) >= (1 - gamma) h(x_k)`` on every step. That holds on one axis only: in 2-D an oblique
+    braking path can pass closer to the box (near a corner) than either of its ends, and a barrier
+    with the same guarantee must take the minimum of ``h^j`` along the whole braking path."""
     half = len(x) // 2
     stop = stopping_point(x[:half], x[half:], a_max)
     return xp.fmin(barrier(box_lo, box_hi, x[:half], kappa, xp), barrier(box_lo, box_hi, stop, kappa, xp))
