@@ -22,7 +22,7 @@
 # **You will learn**
 # - how a network that knows where the obstacle is tells, at every step of a run, whether what
 #   remains of the mission can still be done: the stages of the mission (notebook 03) read along the
-#   run, and the two margins that turn a value into a certificate (notebook 05);
+#   run, and the two margins that turn a value into a certificate (notebook 05; you write the verdict);
 # - what a run must leave the monitor for it to certify anything (time, and room from the speed limit);
 # - what its alarm is worth when the obstacle takes a target away: how early it comes, how to check it
 #   from outside (the MILP from the run's state), and why calibrated margins cannot cover the HJ grid's
@@ -54,12 +54,14 @@ DT = 0.1
 # ## The stages a monitor reads
 #
 # The barrier of notebook 07 keeps the agent out of $O$, but it cannot say whether the mission can
-# still be completed once $O$ has moved. A feasibility monitor can, if its network knows where $O$ is:
-# the families of notebook 05, $\tilde h_\theta(t, x, c)$, trained on HJ tubes for 16 offsets $c$ of
-# $O$, are evaluated at every step from the current state and time, with $O$ frozen where it is now,
-# for what remains of the mission: the MRA stage of the obligations still pending (notebook 03,
-# section 3.2.1). The monitor follows the spec's obligations along the run (`monitor.follow`): $o_1$,
-# the 5 s dwell in $T_1$ or $T_2$, and $o_2$, reaching the goal.
+# still be completed once $O$ has moved. A feasibility monitor can, if its network knows where $O$ is.
+# A *family* (notebook 05) is one network $\tilde h_\theta(t, x, c)$ for all maps with $O$ offset by
+# $c$, trained on HJ tubes for 16 offsets. A *stage* is what remains of the mission as one MRA problem:
+# the obligations still pending (notebook 03, section 3.2.1), with a family of its own. At every step
+# the monitor evaluates the stage's family at the current state and time, with $O$ frozen where it is
+# now. It follows the spec's obligations along the run (`monitor.follow`): $o_1$, the 5 s dwell in
+# $T_1$ or $T_2$, and $o_2$, reaching the goal; the *phase* is its name for where the run stands
+# (`to do: ...`, `dwelling in T2`, `done`).
 #
 # - While both are pending it reads the whole mission's family.
 # - While a dwell is under way, the better of two certificates: brake to rest inside the target and
@@ -72,14 +74,16 @@ DT = 0.1
 # A stage without its own family (the dwell alone, if the goal came first) is read from the whole
 # mission's: more to do can only make the value larger, so that is conservative.
 #
-# Each family carries two margins per bin of time, calibrated on held-out offsets of $O$ on states
-# drawn from the whole box: below $-\delta(t)$ (the *safe margin*) the value *certifies* that what
-# remains is feasible; above $\delta_u(t)$ (the *unsafe margin*) it certifies that it is infeasible,
-# the *alarm*. "Certifies" promises a rate: of the infeasible states of the box at a bin's times, at
-# most $10^{-3}$ are called certified feasible, and the same for the feasible ones and the alarm; the
-# rates measured on held-out offsets are printed below. The alarm is raised from a stage's own value,
-# or once the run has violated the spec; during a dwell, and once nothing is pending, the
-# certificates are sufficient conditions only, and the figures draw no $\delta_u$ there.
+# Each family carries two margins per *bin* of time (the calibration splits the horizon into short
+# intervals and takes one margin per interval), calibrated on held-out offsets of $O$ on states drawn
+# from the whole box. A *certificate* is a value beyond its margin: below $-\delta(t)$ (the *safe
+# margin*) the value *certifies* that what remains is feasible; above $\delta_u(t)$ (the *unsafe
+# margin*) it certifies that it is infeasible, the *alarm*. "Certifies" promises a rate: of the
+# infeasible states of the box at a bin's times, at most $10^{-3}$ are called certified feasible, and
+# the same for the feasible ones and the alarm; the rates measured on held-out offsets are printed
+# below. The alarm is raised from a stage's own value, or once the run has violated the spec; during a
+# dwell, and once nothing is pending, the certificates are sufficient conditions only, and the figures
+# draw no $\delta_u$ there.
 
 # %%
 sc1 = scenarios.get("either_or")
@@ -91,6 +95,32 @@ for pending, stage in stages.items():
     print(f"pending {sorted(i + 1 for i in pending)}: {stage.values.spec}, read at t - {stage.shift:g} s; on held-out "
           f"offsets, certified feasible | infeasible at most {promised['certified false-safe, worst bin']:.1e} per "
           f"bin, certified infeasible | feasible at most {promised['certified false-infeasible, worst bin']:.1e}")
+
+# %% [markdown]
+# ## Build it: the monitor's verdict
+#
+# At each sample the monitor has a stage value $v = \tilde h_\theta(t, x, c)$ and the two margins of
+# its time's bin, $\delta(t)$ and $\delta_u(t)$. Its verdict, in this order:
+#
+# $$\text{certified if } v < -\delta(t);\quad \text{feasible if } v < 0;\quad
+#   \text{certified infeasible (the alarm) if } v > \delta_u(t);\quad \text{else infeasible.}$$
+#
+# The inequalities are strict: a value exactly at a margin certifies nothing. Where no alarm may be
+# raised (a dwell under way, a stage read from a family with more to do) the monitor passes
+# $\delta_u = +\infty$, and the last case is all that is left above 0.
+#
+# **08.2 · Write it.** `verdict(v, delta, delta_u)` returns one of `"certified"`, `"feasible"`,
+# `"infeasible"`, `"certified infeasible"`. The check compares it, on values at and around both
+# margins that you do not see, with the library's `monitor.verdict`, which `monitor.remaining` applies
+# at every sample of a run (the timelines below, where the teacher's answer is run on every sample too).
+
+# %%
+def verdict(v, delta, delta_u):
+    """The monitor's verdict on the stage value v with the safe margin delta and the unsafe margin delta_u."""
+    raise NotImplementedError  # your few lines here
+
+
+exercises.check("08.2", verdict)
 
 # %% [markdown]
 # ## What a run must leave the monitor
@@ -130,6 +160,10 @@ for name, run in ((FIG1_RUN, fig1_run), (WATCHED_RUN, executed)):
     print(f"{name}: {timelines[name]}\n  after O stops: {certified_after_stop[name]:.0%} of {late.sum()} samples "
           f"certified feasible, {at_limit[name]:.0%} at the map's speed limit")
 timeline = timelines[WATCHED_RUN]
+teacher = exercises.solution("08.2")  # 08.2's rule, written from scratch, on every sample of both runs
+same = [teacher(v, m, u) == said for line in timelines.values()
+        for v, m, u, said in zip(line.values, line.margins, line.unsafe_margins, line.verdicts)]
+print(f"08.2's rule and the library's verdicts agree at {sum(same)} of {len(same)} samples")
 fig_monitor, axes = plt.subplots(2, 1, figsize=(10, 7), sharex=True)
 for ax, (name, line) in zip(axes, timelines.items()):
     plotting.draw_timeline(ax, line, f"{name}, watched against the 20 s mission")
@@ -184,8 +218,9 @@ for phase, k in by_phase.items():
 # measured on states uniform in the box; a run's states lie near the boundary of the set, where the
 # errors are, so on a run the alarm is wrong more often. And they are a promise about the network
 # *against the HJ tube of its grid*, for $O$ frozen where it is now, not about the mission: the grid's
-# sets lie inside the true ones, by more than a cell's worth of value on these runs, so a state the
-# monitor certifies infeasible may still be feasible, and it knows nothing of where $O$ will go next.
+# sets lie inside the true ones (by how much on such runs, the benchmarks named in "Reproduce the
+# paper" measure on finer grids), so a state the monitor certifies infeasible may still be feasible,
+# and it knows nothing of where $O$ will go next.
 
 # %% [markdown]
 # ## An alarm
@@ -263,17 +298,23 @@ plt.show()
 # mission: the alarm tells it early, so that the mission can be handed back long before the run alone
 # would show its failure.
 #
-# The outside check says how right the alarm was. At this agent's speed limit the MILP finds a plan
-# from the state at 3 s and none from 4 s: the alarm is consistent with the MILP for this agent, and
-# right about where $O$ was going, if not provably about where it was at the alarm's sample (the MILP
-# is asked only at whole seconds). At the map's 1 m/s, the model the families learned, there is still
-# a plan at 4 s: for that model the alarm came early, although its rate of false alarms against the
-# HJ tube of its grid is small. Had the agent been allowed 1 m/s, the replan at 4 s would have found
-# that plan, and the early alarm would have cost one MILP solve: this is why an alarm asks for a
-# replan rather than stopping the agent. The network was not what erred: its teacher, the HJ tube of
-# the family's grid, reads that state infeasible too, by more than the network. That error is the
-# engine's, and no margin calibrated against the engine can bound it: a monitor that must never stop a
-# mission the map still allows needs HJ tubes that converge to the truth.
+# **Consistent for this agent.** The outside check says how right the alarm was. At this agent's
+# speed limit, 0.8 m/s, the MILP finds a plan from the state at 3 s and none from 4 s (the printed
+# lines): the alarm agrees with the MILP for this agent, and is right about where $O$ was going, if not
+# provably about where it was at the alarm's sample (the MILP is asked only at whole seconds).
+#
+# **Early for the 1 m/s model.** At the map's 1 m/s, the model the families learned, there is still a
+# plan at 4 s: for that model the alarm came early, although its rate of false alarms against the HJ
+# tube of its grid is small. Had the agent been allowed 1 m/s, the replan at 4 s would have found that
+# plan, and the early alarm would have cost one MILP solve: this is why an alarm asks for a replan
+# rather than stopping the agent.
+#
+# **The HJ grid's error, not the network's.** The network's value at the 4 s state is printed above.
+# Its teacher, the HJ tube of the family's grid, reads that state infeasible too, by more than the
+# network (that HJ solve takes about a minute, so it is not run here: the benchmark `bench_alarm_truth`
+# in "Reproduce the paper"). That error is the engine's, and no margin calibrated against the engine
+# can bound it: a monitor that must never stop a mission the map still allows needs HJ tubes that
+# converge to the truth.
 
 # %% [markdown]
 # ## Your own map and mission
@@ -313,7 +354,7 @@ print(f"BRT value at the start {own_tube.value(own_start):+.3f}; plan rho {own_p
 # as the coarse grid computes it; the start (the star) is inside, its value negative (printed). The
 # plan (dashed) meets the spec with the printed margin $\rho$; the MPC's run (orange) keeps a little
 # less, since it only tracks the plan. The grid certifies much less than the plan's margin: the coarse
-# grid gives away about a cell (10 m / 21 = 0.48 m) here. Keep that in mind for 08.1. The first
+# grid gives away about a cell (10 m / 21 = 0.48 m) here. The first
 # printed line, `reach.resolution`'s answer before anything is solved, says more: on this grid $A$ and
 # the goal span 2 grid points per axis, fewer than the fast scheme's stencil of 3, so values inside
 # them may lie below the truth; `reach.resolution(own, own.spec())` without `grid_points` gives the
@@ -346,15 +387,16 @@ plt.show()
 # ## Exercises
 #
 # **08.1 · A shorter mission on your own map.** On the map as given (`OVER_THE_WALL`, below: whatever
-# you changed above), with the mission time cut to $T = 16$ s, the MILP still plans from (1, 1) at
-# rest with a margin $\rho \approx 0.48$. Is the start inside the BRT that the coarse grid computes for
-# $T = 16$ s? Predict `"yes"` or `"no"`, then look at `given_tube_16.value(given_start)`. No new solve:
-# every window of this spec starts at 0 and ends at $T$, so the set with 16 s to go is the $T = 20$ s
-# tube read at $t = 4$ s.
+# you changed above), with the mission time cut to $T = 14$ s, the MILP still plans from (1, 1) at
+# rest, with $\rho \approx 0$ (at 13 s it finds none). Is the start inside the BRT that the coarse
+# grid computes for $T = 14$ s, at the accuracy named in the cell? Predict `"yes"` or `"no"`, then look
+# at `given_tube_14.value(given_start)`. No new solve: every window of this spec starts at 0 and ends
+# at $T$, so the set with 14 s to go is the $T = 20$ s tube read at $t = 6$ s.
 
 # %%
-given_16, given_start = dataclasses.replace(OVER_THE_WALL, default_T=16), np.array([1.0, 1.0, 0.0, 0.0])
-given_tube_16 = reach.feasible_set(given_16, given_16.spec(), grid_points=COARSE_GRID)  # read from T = 20 s
+given_14, given_start = dataclasses.replace(OVER_THE_WALL, default_T=14), np.array([1.0, 1.0, 0.0, 0.0])
+given_tube_14 = reach.feasible_set(given_14, given_14.spec(), grid_points=COARSE_GRID,
+                                   accuracy="medium")  # read from T = 20 s
 answer = ...  # "yes" or "no"
 exercises.check("08.1", answer)
 
@@ -395,21 +437,16 @@ exercises.check("08.1", answer)
 # %% [markdown]
 # ## Reproduce the paper
 #
-# Beyond the paper: the figures go to `paper_figures/` (`paper_figures/fast/` at `fast`) and the rows
-# below to its `REPORT.md`; the asserts check the claims the lesson makes. The families are shipped,
-# trained at the fast grid (`python -m stlreach_lite ship-networks`), so both fidelities read the same
-# networks; the HJ tubes of "Checked against HJ" and of your own map are solved once and cached.
-# Recorded at both fidelities: `mpc.MONITORED` certified at 85 % of its 171 samples after $O$ stops
-# (Fig. 1 right's run 49 % of 121; at $|v_i| \le 0.9$ it was 75 %), network and HJ agreeing at 168,
-# none certified that HJ calls infeasible; the alarm at 3.7 s, 11.3 s before the run ignoring it is
-# seen to fail at 15 s, the run acting on it braking to rest at (0.97, 5.83); the MILP's last plan
-# from 3 s at 0.8 m/s and from 4 s at 1 m/s (rho +0.12 through $T_2$).
-# `benchmarks/bench_family_grid.py` and `benchmarks/bench_monitor_slack.py` give the HJ truth of such
-# runs on finer grids and with more time (the grid's sets lie 0.23 to 0.32 inside the true ones on
-# Fig. 1 right's run); `benchmarks/bench_alarm_truth.py` finds, at the alarm's 4 s state, the
-# network at +0.22 and its HJ teacher at +0.37, while the MILP finds a plan even at 0.9 m/s that keeps
-# the spec by only +0.075 between samples, below the error of every grid tried (+0.34 with twice the
-# velocity cells, +0.38 with 51 x 51 positions, +0.24 with the paper's scheme).
+# Beyond the paper: the figures go to `paper_figures/` (`paper_figures/fast/` at `fast`) and two rows
+# to its `REPORT.md`, "online monitor on mpc.MONITORED's run" and "online monitor's alarm on
+# mpc.ALARMED"; the asserts check the claims the lesson makes. The families are shipped, trained at the
+# fast grid (`python -m stlreach_lite ship-networks`), so both fidelities read the same networks; the
+# HJ tubes of "Checked against HJ" and of your own map are solved once and cached. The HJ truth of such
+# runs on finer grids and with more time: the rows of `benchmarks/bench_family_grid.py` ("HJ truth on
+# notebook 07's run after O stops") and `benchmarks/bench_monitor_slack.py` ("HJ truth on notebook
+# 07's case after O stops"). The alarm's 4 s state, by HJ on several grids and by the MILP at several
+# speed limits: the rows of `benchmarks/bench_alarm_truth.py` ("mpc.ALARMED: HJ value of the mission at
+# the state where the runtime assurance aborted", "mpc.ALARMED: the MILP from the state where ...").
 
 # %%
 report.save_figure(fig_monitor, "08_feasibility_monitor")

@@ -117,6 +117,25 @@ class ObligationState:
     broken: str | None = None
 
 
+VERDICTS = ("certified", "feasible", "infeasible", "certified infeasible")
+
+
+def verdict(value: float, margin: float, unsafe_margin: float) -> str:
+    r"""The monitor's verdict on one stage value :math:`v` with the safe margin :math:`\delta(t)` and the
+    unsafe margin :math:`\delta_u(t)` that apply at its time: ``"certified"`` (feasible, certified) if
+    :math:`v < -\delta`; else ``"feasible"`` if :math:`v < 0`; else ``"certified infeasible"`` (the
+    alarm) if :math:`v > \delta_u`; else ``"infeasible"`` (not shown feasible, no alarm). Where no
+    alarm may be raised (a source with one ``delta``, a stage read from a source with more to do, a
+    dwell under way, nothing pending and no keep stage) :func:`remaining` sets the unsafe margin to
+    ``+inf``, so the alarm cannot occur. The inequalities are strict: a value exactly at a margin is
+    not certified either way. :attr:`Timeline.verdicts` is this rule at every sample."""
+    if value < -margin:
+        return VERDICTS[0]
+    if value < 0:
+        return VERDICTS[1]
+    return VERDICTS[3] if value > unsafe_margin else VERDICTS[2]
+
+
 @dataclass
 class Timeline:
     """The monitor's verdict at every sample: phase, value, the two margins that apply, and the verdicts
@@ -142,8 +161,7 @@ class Timeline:
 
     @property
     def verdicts(self) -> list[str]:
-        return ["certified" if c else "feasible" if f else "certified infeasible" if a else "infeasible"
-                for c, f, a in zip(self.certified, self.feasible, self.certified_infeasible)]
+        return [verdict(v, m, u) for v, m, u in zip(self.values, self.margins, self.unsafe_margins)]
 
     @property
     def first_alarm(self) -> float | None:

@@ -116,6 +116,18 @@ def test_the_alarm_is_raised_from_a_stage_value_above_its_unsafe_margin_only():
     assert reason.startswith("what remains (to do: dwell in T1 | T2, reach goal) is certified infeasible")
 
 
+def test_the_verdict_rule_is_strict_at_both_margins_and_the_timeline_uses_it(monkeypatch):
+    assert monitor.verdict(-0.2, 0.1, 0.3) == "certified" and monitor.verdict(-0.1, 0.1, 0.3) == "feasible"
+    assert monitor.verdict(0.0, 0.1, 0.3) == "infeasible" and monitor.verdict(0.3, 0.1, 0.3) == "infeasible"
+    assert monitor.verdict(0.31, 0.1, 0.3) == "certified infeasible"
+    assert monitor.verdict(5.0, 0.1, np.inf) == "infeasible"  # no alarm may be raised
+    line = monitor.Timeline(np.arange(3.0), ["p"] * 3, np.array([-1.0, 0.5, 2.0]), np.full(3, 0.1), np.full(3, 1.0))
+    assert line.verdicts == ["certified", "infeasible", "certified infeasible"]
+    calls = []
+    monkeypatch.setattr(monitor, "verdict", lambda v, m, u: calls.append((v, m, u)) or "stub")
+    assert line.verdicts == ["stub"] * 3 and calls == [(-1.0, 0.1, 1.0), (0.5, 0.1, 1.0), (2.0, 0.1, 1.0)]
+
+
 def test_an_until_broken_before_its_key_is_infeasible_for_good():
     """The door puzzle's !D1 U K1: passing door 1 before key 1 breaks the spec, whatever comes after."""
     sc = scenarios.get("door_key")

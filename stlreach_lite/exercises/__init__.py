@@ -213,6 +213,10 @@ def same_function(reference: Callable, cases: Callable[[], Sequence[tuple]], ato
                 if got is None:
                     raise Mismatch(f"case {n} ({name}): your function returned None (a missing `return`?).")
                 raise NotAnswered
+            if isinstance(expected, str):  # a verdict in words: the same words
+                if got != expected:
+                    raise Mismatch(f"case {n} ({name}): expected {expected!r}, got {_short(got)}.")
+                continue
             got_array, expected_array = np.asarray(got, dtype=float), np.asarray(expected, dtype=float)
             if got_array.shape != expected_array.shape:
                 raise Mismatch(f"case {n} ({name}): expected shape {expected_array.shape}, "
