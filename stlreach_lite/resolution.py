@@ -4,9 +4,10 @@ An HJ value on a grid of cell ``\Delta x`` is exact only for geometry the grid c
 go wrong, not all in the same direction:
 
 - **A narrow target or dwell set** (a region the spec must reach or stay in: a target, goal, key,
-  gate or road) that spans fewer grid points on an axis than the scheme's stencil (:data:`~stlreach_lite.grid.STENCIL_POINTS`: WENO5
-  needs 5): the scheme's interpolant overshoots inside it, and values may lie *below* the truth, so
-  the set may hold states that cannot meet the spec (not conservative).
+  gate or road) that spans fewer grid points on an axis than the scheme's stencil
+  (:data:`~stlreach_lite.grid.STENCIL_POINTS`: WENO5 needs 5): the scheme's interpolant overshoots
+  inside it, and values may lie *below* the truth, so the set may hold states that cannot meet the
+  spec (not conservative).
 - **A narrow passage** between two keep-out regions, or between one and the map's edge, narrower
   than :data:`~stlreach_lite.grid.MIN_GAP_CELLS` cells: each wall is inflated by half a cell, so the
   grid may close it (values *above* the truth: conservative), or, where its edges fall well between

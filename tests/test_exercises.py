@@ -69,7 +69,8 @@ def test_a_build_it_key_is_a_function_written_from_scratch_not_the_library_refer
     """A Build it exercise's key is the teacher's few lines; judging it against the library is the test
     above, so the key must not simply be the reference it is compared with."""
     solution = exercises.solution(exercise_id)
-    assert ALL[exercise_id].wrong and callable(solution) and solution.__module__.startswith("stlreach_lite.exercises"), solution
+    assert ALL[exercise_id].wrong and callable(solution), solution
+    assert solution.__module__.startswith("stlreach_lite.exercises"), solution
 
 
 def test_a_grid_answer_that_differs_names_how_many_entries_and_the_first_one():
