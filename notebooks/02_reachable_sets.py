@@ -38,7 +38,7 @@
 #
 # **Needs** jax + hj-reachability, numpy, scipy, matplotlib, ipywidgets.
 #
-# **Takes** about half a minute on 2 cores (about a minute at the paper fidelity); the slider
+# **Takes** about half a minute on 2 cores at the fast fidelity (about a minute at the paper one); the slider
 # section's tubes are solved once, with a progress bar, and read from then on.
 
 # %%

@@ -33,9 +33,10 @@
 # metrics of section 3.2.2.
 #
 # **Needs** torch (CPU build) and the HJ tubes of notebook 04 (read from the cache, or solved here).
-# **Takes** about a minute once the tubes are there: the networks' weights ship with the package. Two
-# steps cost more and wait until you ask for them: timing an HJ solve from scratch for Table 1 (a flag
-# in its cell) and the HJ truth for a moved obstacle (a button); each states its cost where it is.
+# **Takes** about a minute at the fast fidelity once the tubes are there: the networks' weights ship
+# with the package. Two steps cost more and wait until you ask for them: timing an HJ solve from
+# scratch for Table 1 (a flag in its cell) and the HJ truth for a moved obstacle (a button); each
+# states its cost where it is.
 
 # %%
 import os

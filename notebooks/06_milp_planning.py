@@ -36,8 +36,8 @@
 # the cell says which horizon it checks) and the executed trajectories of Figs. 2 and 3 right.
 #
 # **Needs** highspy (HiGHS; Gurobi is optional) and scipy, casadi for the MPC of notebook 07 that
-# executes each plan, and the tubes of notebook 04. **Takes** about a minute once the tubes are there
-# (the reference plans ship with the package).
+# executes each plan, and the tubes of notebook 04. **Takes** about a minute at the fast fidelity once
+# the tubes are there (the reference plans ship with the package).
 
 # %%
 import matplotlib.pyplot as plt
