@@ -81,7 +81,14 @@ def plane(sc: Scenario, values: np.ndarray):
 #    $\{\bar h_A(s, \cdot) < 0\}$ at some $s \in [t, T]$.
 #
 # The same for "$B$, then $A$" with $\max(h_B, W_A)$, and the feasible set is the union over the two
-# orderings, the pointwise $\min$ of their values. Below are the pieces, computed by the engine for
+# orderings, the pointwise $\min$ of their values. Why the union is exact, not only sufficient: a
+# trajectory that meets the spec visits $A$ and $B$, one of them first; say $A$, at time $t$. From
+# there it still reaches $B$ by $T$, so $W_B(t, x(t)) < 0$ and $x(t)$ lies in $\{\bar h_A(t, \cdot) <
+# 0\}$: the start is in ordering "$A$, then $B$"'s set. Conversely, a start in that set has a path into
+# $A$ at some $t$ with $W_B(t, \cdot) < 0$ there, and by the dynamic programming principle it can go on
+# to $B$ in time. Reading $W_B$ at time 0 instead would give the second leg the whole $T$ again.
+#
+# Below are the pieces, computed by the engine for
 # the conflict toy on a small grid (0.4 m cells, stored times every 0.25 s, so that one stage solve
 # takes a few hundredths of a second): the targets' values $h_A, h_B$, the tubes $W_A, W_B$ (each
 # obligation alone), and `reach`, the engine's solver of one reach stage for a target given at every

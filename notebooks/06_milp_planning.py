@@ -219,7 +219,10 @@ exercises.check("06.4", best_margin_either)
 # separating line of the box (a face, or the diagonal through a corner) by $\rho$ plus a bend margin:
 # $a_{\max}\Delta t^2/8$ for a face, the most a held input bends one coordinate of the path away from
 # the chord, and $\sum_i |n_i|\, a_{\max}\Delta t^2/8 = \sqrt 2\, a_{\max}\Delta t^2/8$ for a corner's
-# diagonal with unit normal $n$ (both coordinates bend). These keep-out rows keep only the first
+# diagonal with unit normal $n$ (both coordinates bend). The $\Delta t^2/8$: with the input $u$ held
+# over a step, one coordinate is $p(s) = p_0 + v_0 s + u s^2/2$ for $s \in [0, \Delta t]$, and its
+# distance from the chord through $p(0)$ and $p(\Delta t)$ is $|u|\, s(\Delta t - s)/2$, largest at the
+# midpoint: $|u| \Delta t^2/8 \le a_{\max}\Delta t^2/8$. These keep-out rows keep only the first
 # predicate row ($z = 1$ implies the margin): their $z$ has to imply the margin, never to report its
 # absence, since negations are pushed down to the predicates and the optimum maximises $\rho$. And
 # every planned state can still brake to rest inside the map (the MPC's terminal set), through linear
