@@ -188,7 +188,7 @@ plt.show()
 # $x$ reaches 4 inside the window only after the dip, so F holds and the until fails. The last 4 s
 # have no value: their windows would need samples the signal does not have.
 #
-# **01.5 · F and G from samples.** Write the robustness of $\Diamond_{[a,b]}$ (`op = np.max`) and of
+# **01.1 · F and G from samples.** Write the robustness of $\Diamond_{[a,b]}$ (`op = np.max`) and of
 # $\square_{[a,b]}$ (`op = np.min`) at every sample, from the child's robustness `rho` (one value
 # per sample) and a window of `a` to `b` samples. The check runs it on signals you do not see and
 # compares it with `stl.robustness_trace`.
@@ -200,10 +200,10 @@ def robustness_window(rho, a, b, op):
     raise NotImplementedError  # your few lines here
 
 
-exercises.check("01.5", robustness_window)
+exercises.check("01.1", robustness_window)
 
 # %% [markdown]
-# **01.6 · Until from samples.** Write the robustness of $\phi_1\,\mathcal{U}_{[a,b]}\,\phi_2$ at
+# **01.2 · Until from samples.** Write the robustness of $\phi_1\,\mathcal{U}_{[a,b]}\,\phi_2$ at
 # every sample from the children's robustness `rho1`, `rho2` (the same length) and a window of `a`
 # to `b` samples, eq. (stl_until) above. Once it says Right, `robustness_until(rho1, rho2, 0, 8)`
 # with the two arrays of `child_rho` is the purple curve of the figure.
@@ -215,7 +215,7 @@ def robustness_until(rho1, rho2, a, b):
     raise NotImplementedError  # your few lines here
 
 
-exercises.check("01.6", robustness_until)
+exercises.check("01.2", robustness_until)
 
 # %% [markdown]
 # `stl.robustness` evaluates a formula tree the same way, node by node from the predicates up, for
@@ -351,7 +351,7 @@ waypoint_view
 
 # %% [markdown]
 # At the default waypoint, the centre of $T_1$, every bar is positive and the smallest is 0.5. Move
-# it and watch which bar shrinks first: that is exercise 01.1 below.
+# it and watch which bar shrinks first: that is exercise 01.3 below.
 #
 # ## Checked against stlpy
 #
@@ -375,16 +375,16 @@ print(f"largest difference from stlpy: {gap:.1e}")
 # Each exercise ends in a cell: replace `...` with your answer and run the cell; the check says
 # whether it is right, with a hint if not. Compute in scratch cells of your own where it helps.
 #
-# **01.1 · Which conjunct decides?** Move the dwell waypoint from the centre of $T_1$, (1.5, 6.5),
+# **01.3 · Which conjunct decides?** Move the dwell waypoint from the centre of $T_1$, (1.5, 6.5),
 # along the straight line toward the centre of $O$, (4, 5). Before trying it with the sliders: which
 # of the three conjuncts' robustness crosses zero first?
 
 # %%
 answer = ...  # your answer: one of "F (G T1 | G T2)", "G !O", "F goal"
-exercises.check("01.1", answer)
+exercises.check("01.3", answer)
 
 # %% [markdown]
-# **01.2 · F against G.** For the "satisfies" path, which is larger: $\rho$ of `F[0,20] goal` or of
+# **01.4 · F against G.** For the "satisfies" path, which is larger: $\rho$ of `F[0,20] goal` or of
 # `G[0,20] goal`? Predict, then compute both with `stl.robustness`. Must it always be so?
 
 # %%
@@ -392,10 +392,10 @@ path = signals.example_paths(dt=0.5)["satisfies"]
 f_goal = stl.parse("F[0,20] goal", either_or.regions)
 g_goal = stl.parse("G[0,20] goal", either_or.regions)
 answer = ...  # your answer: one of "F", "G", "equal"
-exercises.check("01.2", answer)
+exercises.check("01.4", answer)
 
 # %% [markdown]
-# **01.3 · Sampling.** Sample a path twice as often, every 0.25 s instead of 0.5 s (the same
+# **01.5 · Sampling.** Sample a path twice as often, every 0.25 s instead of 0.5 s (the same
 # waypoints, so the new samples include the old ones). Can $\rho$ of `G[0,20] !O` only fall (or
 # stay), only rise (or stay), or either? Try it on the "crosses the obstacle" path.
 
@@ -404,10 +404,10 @@ coarse = signals.example_paths(dt=0.5)["crosses the obstacle"]
 fine = signals.example_paths(dt=0.25)["crosses the obstacle"]
 never_o = stl.parse("G[0,20] !O", either_or.regions)
 answer = ...  # your answer: one of "fall or stay", "rise or stay", "either"
-exercises.check("01.3", answer)
+exercises.check("01.5", answer)
 
 # %% [markdown]
-# **01.4 · A predicate by hand.** A state held still at $(p_x, p_y) = (3, 7.5)$, right of and above
+# **01.6 · A predicate by hand.** A state held still at $(p_x, p_y) = (3, 7.5)$, right of and above
 # $T_1 = [1, 2] \times [6, 7]$. What is $\rho$ of the predicate `T1` there? Work it out from the
 # faces, then check it on the heat map or with `stl.robustness`.
 
@@ -415,7 +415,7 @@ exercises.check("01.3", answer)
 state = np.array([[3.0, 7.5, 0.0, 0.0]])  # one sample: (p_x, p_y, v_x, v_y)
 in_t1 = stl.parse("T1", either_or.regions)
 answer = ...  # your answer: a number
-exercises.check("01.4", answer)
+exercises.check("01.6", answer)
 
 # %% [markdown]
 # ## Summary
@@ -429,9 +429,9 @@ exercises.check("01.4", answer)
 #   switching times of a min: so one weak conjunct at one instant sets the margin of the whole spec.
 # - On samples, a window $[a, b]$ includes both ends, the until's $\phi_1$ is asked from the current
 #   sample to the switching one, and a signal of $N$ samples has a value at its first $N - b$ only
-#   (exercises 01.5 and 01.6).
+#   (exercises 01.1 and 01.2).
 # - On sampled signals, `G` can only get worse with finer samples when the fine samples contain the
-#   coarse ones (exercise 01.3): a check at the samples is not a check between them.
+#   coarse ones (exercise 01.5): a check at the samples is not a check between them.
 # - `stl.robustness` agrees with stlpy, an independent implementation, to rounding.
 #
 # ## Further reading

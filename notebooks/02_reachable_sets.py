@@ -128,7 +128,7 @@ NOTEBOOK = "02_reachable_sets"
 # (the library's value iteration is run with two and with eleven inputs further down, to see it).
 
 # %% [markdown]
-# **02.6 · One Bellman step.** Write one backward step of the reach recursion for one axis. Your
+# **02.1 · One Bellman step.** Write one backward step of the reach recursion for one axis. Your
 # function is called on grids, steps and bounds you do not see, and compared with the library's
 # `value_iteration.bellman_step`.
 
@@ -144,7 +144,7 @@ def bellman_step(V_next, p, v, dt, a_max, target):
     raise NotImplementedError  # your few lines here
 
 
-exercises.check("02.6", bellman_step)
+exercises.check("02.1", bellman_step)
 
 # %% [markdown]
 # **The limit: the HJ variational inequality.** Let $\Delta t \to 0$ in the reach recursion. For a
@@ -182,7 +182,7 @@ exercises.check("02.6", bellman_step)
 # (`closed_form`: full acceleration, then cruise), which nobody had to solve a PDE for.
 
 # %%
-p_axis, v_axis = np.linspace(-6, 6, 121), np.linspace(-1.2, 1.2, 49)  # 0.1 m cells; room for exercise 02.1
+p_axis, v_axis = np.linspace(-6, 6, 121), np.linspace(-1.2, 1.2, 49)  # 0.1 m cells; room for exercise 02.2
 P, V = np.meshgrid(p_axis, v_axis, indexing="ij")
 h_target, h_bounds = np.abs(P) - 0.5, np.abs(V) - 1.0
 remaining, values = hjsolve.plain_reach_avoid((p_axis, v_axis), "double_integrator", (0.5,), h_target, h_bounds,
@@ -595,7 +595,7 @@ conflict_view
 # Each exercise ends in a cell with `answer = ...`: replace the `...` with your answer and run the
 # cell; the check says whether it is right, and if not, gives a hint.
 #
-# **02.1 · Stronger brakes.** In the one-axis example, allow $|u| \le 1$ instead of 0.5. With 4 s to go,
+# **02.2 · Stronger brakes.** In the one-axis example, allow $|u| \le 1$ instead of 0.5. With 4 s to go,
 # from rest, how far (in metres) from the target's edge can the axis start and still reach it?
 # (Accelerate until $|v| = 1$, then cruise; `closed_form.axis_position_range(p, v, t, a_max, v_max)`
 # gives the reachable interval, and you can re-run the solve with `(1.0,)` to see it: the axis
@@ -603,10 +603,10 @@ conflict_view
 
 # %%
 answer = ...  # metres from the target's edge, at rest, 4 s to go, |u| <= 1
-exercises.check("02.1", answer)
+exercises.check("02.2", answer)
 
 # %% [markdown]
-# **02.2 · A wall you can cross fast.** Make the wall forbidden only for $|v| < 0.5$. Write the avoid
+# **02.3 · A wall you can cross fast.** Make the wall forbidden only for $|v| < 0.5$. Write the avoid
 # set as a function `forbidden(p, v)`, positive exactly where the state is forbidden (inside the
 # wall $1.75 \le p \le 2.25$ *and* slow). Mind the sign: here positive means *inside* (like $\rho$ in
 # notebook 01), the opposite of the table's $h$, which is negative inside. The wall alone is
@@ -620,18 +620,18 @@ def forbidden(p, v):
     return ...  # positive inside the wall and slow
 
 
-exercises.check("02.2", forbidden)
+exercises.check("02.3", forbidden)
 
 # %% [markdown]
-# **02.3 · An until in words.** On the toy, write "reach $A$ within 7 s, and keep out of $B$ until
+# **02.4 · An until in words.** On the toy, write "reach $A$ within 7 s, and keep out of $B$ until
 # then" in the package's syntax (notebook 01; `reach.programme(toy, text)` shows what it compiles to).
 
 # %%
 answer = ...  # a spec text, e.g. "F[0,7] A"
-exercises.check("02.3", answer)
+exercises.check("02.4", answer)
 
 # %% [markdown]
-# **02.4 · Long enough for anything?** From which horizon $T$ on (to 0.1 s) can *every* state of the
+# **02.5 · Long enough for anything?** From which horizon $T$ on (to 0.1 s) can *every* state of the
 # toy's map visit both $A$ and $B$, so that the intersection's error vanishes? Work it out from the
 # geometry first (the single integrator moves at up to 1 m/s in each axis at once, so a time is an
 # $L_\infty$ distance; find the worst state), then check it with `closed_form.visit_both_time` on
@@ -640,15 +640,15 @@ exercises.check("02.3", answer)
 
 # %%
 answer = ...  # seconds
-exercises.check("02.4", answer)
+exercises.check("02.5", answer)
 
 # %% [markdown]
-# **02.5 · Overlapping targets.** Move $B$ onto $A$ ("B centre x" at $-3$). How many states does the
+# **02.6 · Overlapping targets.** Move $B$ onto $A$ ("B centre x" at $-3$). How many states does the
 # intersection then wrongly call feasible at $T = 7$ s, and why?
 
 # %%
 answer = ...  # a number of grid states
-exercises.check("02.5", answer)
+exercises.check("02.6", answer)
 
 # %% [markdown]
 # ## Summary

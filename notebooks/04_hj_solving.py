@@ -176,9 +176,9 @@ print("feasible share of the map at rest:", {T: round(f, 4) for T, f in fraction
 #
 # Two keys, two doors, one goal: three reach obligations, so $3! = 6$ orderings; with one stage per
 # subset of obligations still to do (notebook 03), the programme needs far fewer stage solves (and
-# the keep stage) than the $3! \cdot 3 = 18$ of enumerating them (exercise 04.1 counts them). The
+# the keep stage) than the $3! \cdot 3 = 18$ of enumerating them (exercise 04.2 counts them). The
 # until constraints hold until their own key is reached,
-# in every stage (notebook 03). Exercises 04.1 and 04.2 read its programme.
+# in every stage (notebook 03). Exercises 04.2 and 04.3 read its programme.
 
 # %%
 sc3, tubes3 = brts("door_key", (20,))
@@ -248,7 +248,7 @@ print(f"MILP plans from {len(planned8)} of {len(starts8)} interior rest states o
 # $$p = \frac{\sum_k (x_k - \bar x)(y_k - \bar y)}{\sum_k (x_k - \bar x)^2}.$$
 
 # %% [markdown]
-# **04.5 · The observed order.** Write it. Your function is called on studies you do not see (exact
+# **04.1 · The observed order.** Write it. Your function is called on studies you do not see (exact
 # and noisy power laws, a measured study) and compared with the library's
 # `convergence.observed_order`.
 
@@ -262,7 +262,7 @@ def observed_order(cell_sizes, errors):
     raise NotImplementedError  # your few lines here
 
 
-exercises.check("04.5", observed_order)
+exercises.check("04.1", observed_order)
 
 # %% [markdown]
 # **The library runs the study.** `convergence.axis_refinement` solves the axis at three levels,
@@ -316,7 +316,7 @@ try:
     print(f"observed order on the p_y axis: {yours:.2f} by your observed_order, {study.order():.2f} by the library's")
 except NotImplementedError:
     print(f"observed order on the p_y axis: {study.order():.2f} by the library's convergence.observed_order "
-          "(04.5 is not written yet)")
+          "(04.1 is not written yet)")
 
 # %% [markdown]
 # **Reading it.** Every level's values lie above the truth (left): the engine is conservative at
@@ -448,7 +448,7 @@ for name, found in passage_resolutions.items():
 # Each check recompiles the programme (nothing is solved): replace `...` with your answer and run
 # the cell.
 #
-# **04.1 · The door puzzle's stage count.** Print scenario 3's programme (the cell does). How many stage
+# **04.2 · The door puzzle's stage count.** Print scenario 3's programme (the cell does). How many stage
 # solves does its MRA need, the keep stage not counted? Compare with the $3! \cdot 3$ of
 # enumerating every ordering (notebook 03).
 
@@ -456,18 +456,18 @@ for name, found in passage_resolutions.items():
 sc3 = scenarios.get("door_key")
 print(reach.programme(sc3, sc3.spec(20)))
 answer = ...  # a number
-exercises.check("04.1", answer)
+exercises.check("04.2", answer)
 
 # %% [markdown]
-# **04.2 · Who reads the keep stage?** In the same programme, which stages read `keep`'s tube? Answer a
+# **04.3 · Who reads the keep stage?** In the same programme, which stages read `keep`'s tube? Answer a
 # list of stage names, e.g. `["W{K1}", "W{K1,goal}"]`.
 
 # %%
 answer = ...  # a list of stage names of reach.programme(sc3, sc3.spec(20))
-exercises.check("04.2", answer)
+exercises.check("04.3", answer)
 
 # %% [markdown]
-# **04.3 · The horizon identity.** Scenario 2's $T = 15$ s tube is solved. At which time $t$ of it do you
+# **04.4 · The horizon identity.** Scenario 2's $T = 15$ s tube is solved. At which time $t$ of it do you
 # read the $T = 11$ s BRT, the set from which the $T = 11$ s mission can start? (Every window of
 # scenario 2's spec is $[0, T]$.)
 
@@ -475,17 +475,17 @@ exercises.check("04.2", answer)
 sc2 = scenarios.get("intersection")
 print("T = 15:", sc2.spec(15), "\nT = 11:", sc2.spec(11))
 answer = ...  # a time in seconds
-exercises.check("04.3", answer)
+exercises.check("04.4", answer)
 
 # %% [markdown]
-# **04.4 · Solved over half the horizon.** In scenario 1's programme at $T = 10$ s, which stages are solved
+# **04.5 · Solved over half the horizon.** In scenario 1's programme at $T = 10$ s, which stages are solved
 # over $[5, 10]$ s only? Then say to yourself why no value of theirs before 5 s is ever read.
 
 # %%
 sc1 = scenarios.get("either_or")
 print(reach.programme(sc1, sc1.spec(10)))
 answer = ...  # a list of stage names
-exercises.check("04.4", answer)
+exercises.check("04.5", answer)
 
 # %% [markdown]
 # ## Summary

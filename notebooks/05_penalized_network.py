@@ -107,7 +107,7 @@ def penalised_loss(h_theta, h, epsilon, lam):
     raise NotImplementedError  # your few lines of torch here
 
 
-exercises.check("05.4", penalised_loss)
+exercises.check("05.1", penalised_loss)
 
 # %% [markdown]
 # ## The loss on five points
@@ -144,7 +144,7 @@ for h_i, g_i, m_i, p_i, s_i in zip(five_h.tolist(), five_guess.detach().tolist()
 # the penalty costs nothing, so only the MSE acts and pulls it down toward its $h$; but below
 # $\varepsilon$ the penalty lifts again, and since $h + \lambda/2 > \varepsilon$ the guess settles at
 # $\varepsilon$ itself (last column), not at $h$. On the feasible states the penalty never acts. Exercise
-# 05.1 asks what a heavier $\lambda$ does.
+# 05.2 asks what a heavier $\lambda$ does.
 
 # %% [markdown]
 # ## The library trains with this loss
@@ -305,12 +305,12 @@ for where in ("grid", "near feasible"):
 # and near the set (the closing cell asserts that they are lower with it).
 #
 # **The margin $\delta$.** After training, `neural.fit` draws $N$ calibration samples (times and states
-# uniform over the tube's horizon and state box, truth from the tube; Exercise 05.2 prints $N$) and sets
+# uniform over the tube's horizon and state box, truth from the tube; Exercise 05.3 prints $N$) and sets
 # $\delta \ge 0$ to the smallest number such that no sample with $h \ge 0$ has $\tilde h_\theta < -\delta$
 # (`set_metrics.calibrated_margin` with no violation allowed). The certified set is
 # $\{\tilde h_\theta < -\delta\}$: it holds no false-safe calibration sample. Were the false-safe states
 # under $\delta$ of probability $p$, $N$ clean samples would occur with probability $(1 - p)^N$, small
-# when $p$ is large; which $p$ that rules out with confidence $1 - \beta$ is Exercise 05.2. (The
+# when $p$ is large; which $p$ that rules out with confidence $1 - \beta$ is Exercise 05.3. (The
 # obstacle-conditioned family at the end allows a few violations, $k$ of $N$.)
 #
 # **What $\delta$ is calibrated against.** The calibration's truth is the HJ tube of the grid the
@@ -582,7 +582,7 @@ else:
 # Each check computes its key from the loss or from a shipped network (loaded in a second, no
 # training): replace `...` with your answer and run the cell.
 #
-# **05.1 · A heavier penalty.** Take the five states of the loss section with $\lambda = 0.5$ instead of
+# **05.2 · A heavier penalty.** Take the five states of the loss section with $\lambda = 0.5$ instead of
 # 0.05. What is the push up, $-\partial \mathcal L / \partial \tilde h_\theta$, on the third (false-safe)
 # state? Work it out from the table's columns (which of them scales with $\lambda$?) or with
 # `neural.penalised_loss`. Then predict what training with it does to the false-safe and the
@@ -592,10 +592,10 @@ else:
 five_h = torch.tensor([-0.30, -0.05, 0.02, 0.08, 0.40])  # the five states' true values
 five_guess = torch.tensor([-0.25, -0.10, -0.03, 0.12, 0.35], requires_grad=True)  # and the guesses
 answer = ...  # the push on the third state at lambda = 0.5, a number
-exercises.check("05.1", answer)
+exercises.check("05.2", answer)
 
 # %% [markdown]
-# **05.2 · What the margin certifies.** The shipped fast network of scenario 1 chose $\delta$ so that none
+# **05.3 · What the margin certifies.** The shipped fast network of scenario 1 chose $\delta$ so that none
 # of its $N$ calibration samples (uniform states and times, truth from the tube) is false-safe under
 # it. With confidence $1 - \beta$, $\beta = 10^{-6}$, what probability $p$ that a fresh uniform
 # sample is false-safe under the margin does that certify? (The scenario approach: if the error
@@ -605,10 +605,10 @@ exercises.check("05.1", answer)
 net1 = neural.pretrained("either_or", "fast")  # scenario 1, T = 10 s, lambda = 0.05, the fast weights
 print(f"delta = {net1.delta:.4f}, N = {net1.calibration['N']:,.0f}, beta = {net1.settings.beta:g}")
 answer = ...  # p, a number
-exercises.check("05.2", answer)
+exercises.check("05.3", answer)
 
 # %% [markdown]
-# **05.3 · What query (a) costs.** The network has five inputs $(t, p_x, p_y, v_x, v_y)$, four hidden
+# **05.4 · What query (a) costs.** The network has five inputs $(t, p_x, p_y, v_x, v_y)$, four hidden
 # layers of 128 units and one output. Counting a multiply-add as 2 FLOPs (the linear layers only),
 # how many FLOPs does query (a), the 201 x 201 slice, cost? Compare with the time Table 1 measured
 # for (a) and with the machine's GFLOP/s printed there.
@@ -617,12 +617,12 @@ exercises.check("05.2", answer)
 net1 = neural.pretrained("either_or", "fast")
 print(net1.model)
 answer = ...  # FLOPs, a number
-exercises.check("05.3", answer)
+exercises.check("05.4", answer)
 
 # %% [markdown]
 # **Going further** (no check: each costs a training). Train the scenario-1 network with
 # `neural.fit(tubes["either_or"], neural.TrainingSettings(penalty=0.5))` (about a minute with the
-# shorter training) and compare its `report()` with the one above: did the rates move as Exercise 05.1
+# shorter training) and compare its `report()` with the one above: did the rates move as Exercise 05.2
 # predicts, and did $\delta$? Time `net1.value` on one state and on 10,000 states with `%timeit`:
 # why does one state cost so much more per state?
 

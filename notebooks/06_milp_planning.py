@@ -209,7 +209,7 @@ def best_margin_either(box_a, box_b, reachable):
     raise NotImplementedError  # your rows and one call of scipy.optimize.milp here
 
 
-exercises.check("06.4", best_margin_either)
+exercises.check("06.1", best_margin_either)
 
 # %% [markdown]
 # ## Two additions to the paper's encoding
@@ -261,7 +261,7 @@ for label, conjunct in zip(small_spec.split(" & "), stl.parse(small_spec, free.r
 # $\rho = 0.18$. The third predicate, $p_y \le 1$, has slack (its printed margin exceeds $\rho$): any
 # $p_{y,2}$ up to $1 - \rho$ that the inputs reach is as good, and the solver returns one of them. A margin equal to
 # $\rho$ marks a candidate, not a proof: at a degenerate optimum a slack predicate can sit at $\rho$ by
-# chance (exercise 06.1). Each *or* row says "at least one step's $z$ is 1", each *and* "every $z$ is 1".
+# chance (exercise 06.3). Each *or* row says "at least one step's $z$ is 1", each *and* "every $z$ is 1".
 # The rows named "brake inside" are the second addition above: with the 8 x 5 m map they do not bind.
 # The rows of each predicate carry their own $M$, computed from the state bounds and $\rho$'s.
 
@@ -387,7 +387,7 @@ print(lattice1.describe())
 # than the distance to the zero level. The MILP plans with inputs held for 1 s, less authority than
 # the continuous-time control the BRT assumes, so a state just inside the true set may have no plan;
 # the computed BRT has its own error near the zero level (notebook 04): which way it goes there is
-# exercise 06.3's question.
+# exercise 06.4's question.
 #
 # The same check for scenario 2 at $T = 10$ s (the door puzzle's MILP takes 20-40 s per state, so
 # its check is left to a longer session: `montecarlo.brt_check(scenarios.get("door_key"), ...)`).
@@ -456,7 +456,7 @@ print(f"the T = 20 s BRT at the door puzzle's start {PLANS['door_key'][2]}: h = 
 # Each exercise cell names what it asks about; replace `...` with your answer and run the cell.
 # (Exercise 06.2 comes before the reference plans, whose figure would answer it.)
 #
-# **06.1 · The margin's price.** In the small spec, raise the speed limit to $v_x \le 1$. Before you
+# **06.3 · The margin's price.** In the small spec, raise the speed limit to $v_x \le 1$. Before you
 # plan it: which predicates bind? A predicate binds when loosening it raises the optimal $\rho$: plan
 # again with its bound moved by 0.05 (`px >= 1.95`, `vx <= 1.05` or `py <= 1.05`) and compare. Answer
 # the set of binding predicates as written in the spec, `{"px >= 2"}` for instance.
@@ -469,10 +469,10 @@ plan_061 = milp.plan(free, spec_061, x_061, dt=1.0)
 print(plan_061, "\n", plan_061.states.round(3))
 # loosened = milp.plan(free, spec_061.replace("py <= 1", "py <= 1.05"), x_061, dt=1.0); print(loosened.rho)
 answer = ...  # a set of the predicates that bind, among "px >= 2", "vx <= 1", "py <= 1"
-exercises.check("06.1", answer)
+exercises.check("06.3", answer)
 
 # %% [markdown]
-# **06.3 · Just outside the set.** The state $(8.9, 5.1)$ at rest, right of $T_2$, lies just outside
+# **06.4 · Just outside the set.** The state $(8.9, 5.1)$ at rest, right of $T_2$, lies just outside
 # scenario 1's $T = 10$ s BRT computed on the coarse grid (value about $+0.12$ there, within a grid
 # cell of the zero level: one of the "boundary" states of the Monte Carlo above on that grid).
 # Does the MILP find a plan from it at $T = 10$ s? Answer `"yes"` or `"no"`, then plan it
@@ -482,7 +482,7 @@ exercises.check("06.1", answer)
 sc1 = scenarios.get("either_or")
 x_063 = np.array([8.9, 5.1, 0.0, 0.0])
 answer = ...  # "yes" or "no": does the MILP plan from x_063 at T = 10 s?
-exercises.check("06.3", answer)
+exercises.check("06.4", answer)
 
 # %% [markdown]
 # ## Summary

@@ -73,7 +73,7 @@ LABELS = {c: style[0] for c, style in plotting.RUN_STYLES.items()}
 # sample (0 at the start): the last term asks for smooth inputs, and it is where one solve hands
 # something to the next.
 #
-# **07.4 · Write it.** `receding_horizon(x0, p_target, steps)` returns the `steps + 1` closed-loop
+# **07.1 · Write it.** `receding_horizon(x0, p_target, steps)` returns the `steps + 1` closed-loop
 # states. One `casadi.Opti()` per sample: `X = opti.variable(2, N + 1)`, `U = opti.variable(N)`,
 # `opti.subject_to(...)` (`opti.bounded(-a_max, U, a_max)` for the box), `opti.minimize(cost)`,
 # `opti.solver("ipopt", {"print_time": False}, {"print_level": 0, "sb": "yes"})` (quiet) and
@@ -91,7 +91,7 @@ def receding_horizon(x0, p_target, steps, N=10, dt=0.1, a_max=0.5):
     raise NotImplementedError  # your few lines here
 
 
-exercises.check("07.4", receding_horizon)
+exercises.check("07.1", receding_horizon)
 
 # %% [markdown]
 # The library's controller solves the same problem from $(0, 0)$ to $p^\star = 1$ m, with horizons of
@@ -151,7 +151,7 @@ plt.show()
 # $\{h_b \ge 0\} \subset C$ is forward invariant. In 2-D an oblique braking path can pass closer to
 # $O$ (near a corner) than either of its ends, and $h_b$ must be the minimum along the braking path.
 #
-# **07.5 · Write the condition.** `barrier_holds(h, x_k, x_next, gamma)`: whether it holds, for a
+# **07.2 · Write the condition.** `barrier_holds(h, x_k, x_next, gamma)`: whether it holds, for a
 # barrier function `h` that takes states stacked along the first axis (return an array of booleans).
 # The check tries the plain distance to a wall, its braking barrier and the library's barrier of $O$
 # (`barriers.condition_holds` is the library's, the expression the MPC constrains).
@@ -162,7 +162,7 @@ def barrier_holds(h, x_k, x_next, gamma):
     raise NotImplementedError  # your line here
 
 
-exercises.check("07.5", barrier_holds)
+exercises.check("07.2", barrier_holds)
 
 # %% [markdown]
 # A *greedy* agent (`barriers.greedy_approach`) starts 1 m left of $O$ at rest and at every step takes,
@@ -204,10 +204,10 @@ plt.show()
 # %% [markdown]
 # ## The controller at scale
 #
-# `mpc.simulate` runs the library's controller at every sample $\Delta t = 0.1$ s: 07.4's problem on
+# `mpc.simulate` runs the library's controller at every sample $\Delta t = 0.1$ s: 07.1's problem on
 # both axes, tracking the MILP plan's own continuous trajectory $\bar x_{l|k}$, with the state bounds,
 # a terminal set $\Gamma$ (the states that can brake to rest inside the map,
-# $p_i + v_i|v_i|/(2a_{max})$ within the bounds) and, per obstacle and prediction step, 07.5's condition
+# $p_i + v_i|v_i|/(2a_{max})$ within the bounds) and, per obstacle and prediction step, 07.2's condition
 # on $h^j$, a log-sum-exp rounding of the box's $L_\infty$ signed distance that reaches at most 1 % of the
 # map's shorter side beyond its faces (`barriers.barrier`). Its numbers:
 #
@@ -361,7 +361,7 @@ print(f"the margin costs the plan robustness: rho {plan1.rho:.3f} -> {plan1_marg
 # moving $O$ forces.
 
 # %% [markdown]
-# **07.2 · Room in the plan.** $O$ moves at 0.5 m/s heading $-45°$ (down and right, across the
+# **07.3 · Room in the plan.** $O$ moves at 0.5 m/s heading $-45°$ (down and right, across the
 # plan's way to $T_2$) for 3 s from the start. Predict what the MPC with barriers does on the paper's
 # plan (no margin): `"meets the spec"`, `"contact with O"` or `"keeps out of O, misses the spec"`.
 # Then run it: `mpc.simulate` with `motion_072`, or the sliders of "Move the obstacle yourself" (heading
@@ -371,7 +371,7 @@ print(f"the margin costs the plan robustness: rho {plan1.rho:.3f} -> {plan1_marg
 motion_072 = mpc.Motion((0.5 * np.cos(np.radians(-45)), 0.5 * np.sin(np.radians(-45))), 0.0, 3.0)
 plan_072 = mpc.RUNTIME_ASSURANCE.plan()  # the paper's plan, margin 0
 answer = ...  # "meets the spec", "contact with O" or "keeps out of O, misses the spec"
-exercises.check("07.2", answer)
+exercises.check("07.3", answer)
 
 # %% [markdown]
 # ## The paper's guarantee, examined
@@ -432,7 +432,7 @@ plt.show()
 # open loop and the MPC with barriers; the last one plans around $O$ grown by that margin (1 m by
 # default, 0 for the paper's plan; a new margin is one MILP solve, then kept). Each release costs two
 # closed-loop simulations, a second or two: the line under the sliders says when it is computing.
-# Exercises 07.2 and 07.3 use the heading $-45°$.
+# Exercises 07.3 and 07.5 use the heading $-45°$.
 
 # %%
 PLANS = {0.0: plan1, MARGIN: plan1_margin}  # margin around O -> the MILP's plan: one solve per new margin
@@ -475,10 +475,10 @@ assert replay(plan_margin=1.5) is None  # O grown by 1.5 m closes the way: the s
 # %% [markdown]
 # ## Exercises
 #
-# Replace `...` with your answer and run the cell (07.4 and 07.5 are in the Build it sections, 07.2
+# Replace `...` with your answer and run the cell (07.1 and 07.2 are in the Build it sections, 07.3
 # before "The paper's guarantee, examined").
 #
-# **07.1 · The largest safe gamma.** The greedy agent of "Build it: forward invariance" starts 1 m left
+# **07.4 · The largest safe gamma.** The greedy agent of "Build it: forward invariance" starts 1 m left
 # of $O$ at rest and heads for it under the one-step condition on the plain distance. Of
 # $\gamma \in \{0.01, 0.03, 0.2, 0.3, 0.6\}$, which is the largest that keeps it outside $O$ over its
 # 6 s (least distance $> 0$)? Predict from the figure, then run the agent yourself.
@@ -487,12 +487,12 @@ assert replay(plan_margin=1.5) is None  # O grown by 1.5 m closes the way: the s
 sc_071 = scenarios.get("either_or")
 gammas_071 = (0.01, 0.03, 0.2, 0.3, 0.6)
 answer = ...  # one of gammas_071: the largest that keeps the greedy agent (gap 1 m) outside O
-exercises.check("07.1", answer)
+exercises.check("07.4", answer)
 
 # %% [markdown]
-# **07.3 · Whose fault?** For the motion of 07.2 (built again below), the clairvoyant check
+# **07.5 · Whose fault?** For the motion of 07.3 (built again below), the clairvoyant check
 # (`clairvoyant.avoidable`) asks whether any control that knows the motion in advance keeps out of
-# $O$. Combine its answer with 07.2's outcome: what does the run's outcome blame? `"the controller"`
+# $O$. Combine its answer with 07.3's outcome: what does the run's outcome blame? `"the controller"`
 # (a control keeping out of $O$ existed, and the MPC touched $O$), `"the plan"` ($O$ was kept out of,
 # but the mission was missed: no room for the detour), `"no one"` (no control keeps out of $O$) or
 # `"nothing failed"` (the MPC met the spec).
@@ -501,13 +501,13 @@ exercises.check("07.1", answer)
 motion_073 = mpc.Motion((0.5 * np.cos(np.radians(-45)), 0.5 * np.sin(np.radians(-45))), 0.0, 3.0)
 plan_073 = mpc.RUNTIME_ASSURANCE.plan()  # the paper's plan, margin 0
 answer = ...  # "the controller", "the plan", "no one" or "nothing failed"
-exercises.check("07.3", answer)
+exercises.check("07.5", answer)
 
 # %% [markdown]
-# **Going further** (no check). Run 07.2's motion on plans around $O$ grown by 0.5 m and 1 m
+# **Going further** (no check). Run 07.3's motion on plans around $O$ grown by 0.5 m and 1 m
 # (`CASE.plan(margin=...)`): which meets the spec, at what cost in $\rho$? Run Fig. 1 right with
 # `settings=mpc.Settings(gamma=g)` for $\gamma = 0.1$ and $0.6$: does a smaller $\gamma$ keep farther
-# from $O$ in closed loop too? Add `barriers.braking_barrier` to 07.4's loop as a wall's constraint.
+# from $O$ in closed loop too? Add `barriers.braking_barrier` to 07.1's loop as a wall's constraint.
 
 # %% [markdown]
 # ## Summary

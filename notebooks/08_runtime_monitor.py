@@ -109,7 +109,7 @@ for pending, stage in stages.items():
 # raised (a dwell under way, a stage read from a family with more to do) the monitor passes
 # $\delta_u = +\infty$, and the last case is all that is left above 0.
 #
-# **08.2 · Write it.** `verdict(v, delta, delta_u)` returns one of `"certified"`, `"feasible"`,
+# **08.1 · Write it.** `verdict(v, delta, delta_u)` returns one of `"certified"`, `"feasible"`,
 # `"infeasible"`, `"certified infeasible"`. The check compares it, on values at and around both
 # margins that you do not see, with the library's `monitor.verdict`, which `monitor.remaining` applies
 # at every sample of a run (the timelines below, where the teacher's answer is run on every sample too).
@@ -120,7 +120,7 @@ def verdict(v, delta, delta_u):
     raise NotImplementedError  # your few lines here
 
 
-exercises.check("08.2", verdict)
+exercises.check("08.1", verdict)
 
 # %% [markdown]
 # ## What a run must leave the monitor
@@ -160,10 +160,10 @@ for name, run in ((FIG1_RUN, fig1_run), (WATCHED_RUN, executed)):
     print(f"{name}: {timelines[name]}\n  after O stops: {certified_after_stop[name]:.0%} of {late.sum()} samples "
           f"certified feasible, {at_limit[name]:.0%} at the map's speed limit")
 timeline = timelines[WATCHED_RUN]
-teacher = exercises.solution("08.2")  # 08.2's rule, written from scratch, on every sample of both runs
+teacher = exercises.solution("08.1")  # 08.1's rule, written from scratch, on every sample of both runs
 same = [teacher(v, m, u) == said for line in timelines.values()
         for v, m, u, said in zip(line.values, line.margins, line.unsafe_margins, line.verdicts)]
-print(f"08.2's rule and the library's verdicts agree at {sum(same)} of {len(same)} samples")
+print(f"08.1's rule and the library's verdicts agree at {sum(same)} of {len(same)} samples")
 fig_monitor, axes = plt.subplots(2, 1, figsize=(10, 7), sharex=True)
 for ax, (name, line) in zip(axes, timelines.items()):
     plotting.draw_timeline(ax, line, f"{name}, watched against the 20 s mission")
@@ -386,7 +386,7 @@ plt.show()
 # %% [markdown]
 # ## Exercises
 #
-# **08.1 · A shorter mission on your own map.** On the map as given (`OVER_THE_WALL`, below: whatever
+# **08.2 · A shorter mission on your own map.** On the map as given (`OVER_THE_WALL`, below: whatever
 # you changed above), with the mission time cut to $T = 14$ s, the MILP still plans from (1, 1) at
 # rest, with $\rho \approx 0$ (at 13 s it finds none). Is the start inside the BRT that the coarse
 # grid computes for $T = 14$ s, at the accuracy named in the cell? Predict `"yes"` or `"no"`, then look
@@ -398,7 +398,7 @@ given_14, given_start = dataclasses.replace(OVER_THE_WALL, default_T=14), np.arr
 given_tube_14 = reach.feasible_set(given_14, given_14.spec(), grid_points=COARSE_GRID,
                                    accuracy="medium")  # read from T = 20 s
 answer = ...  # "yes" or "no"
-exercises.check("08.1", answer)
+exercises.check("08.2", answer)
 
 # %% [markdown]
 # **Going further** (no check). Move $A$ to the other side of the wall, or make the wall taller so that

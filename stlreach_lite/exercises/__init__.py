@@ -1,4 +1,4 @@
-"""Exercises that check themselves: ``exercises.check("01.1", answer)`` says right or wrong.
+"""Exercises that check themselves: ``exercises.check("01.3", answer)`` says right or wrong.
 
 Each notebook's exercises are registered in the module of this package named after the notebook
 (``stl_robustness`` for notebook 01, and so on). An exercise holds
@@ -12,7 +12,7 @@ Each notebook's exercises are registered in the module of this package named aft
 In a notebook an exercise is a cell the student edits::
 
     answer = ...   # replace ... with your answer
-    exercises.check("01.1", answer)
+    exercises.check("01.3", answer)
 
 ``...`` (the placeholder) is "not answered yet": the check says so and passes nothing. The
 verdict prints as one line in a notebook and is also returned (``verdict.correct``).
@@ -24,7 +24,7 @@ tolerance, and on the first mismatch says which input, what was expected and wha
 
     def robustness_eventually(rho, a, b):
         raise NotImplementedError   # replace with your few lines
-    exercises.check("01.5", robustness_eventually)
+    exercises.check("01.1", robustness_eventually)
 
 A function that still raises ``NotImplementedError`` (or returns ``...``) is "not answered yet".
 """

@@ -28,7 +28,7 @@ def _same_ints(answer, key) -> bool:
 
 
 register(
-    "03.1", "Stage solves for a conjunction of 4 reach obligations, as (one stage per subset, one per "
+    "03.2", "Stage solves for a conjunction of 4 reach obligations, as (one stage per subset, one per "
             "obligation and subset, full enumeration)?",
     key=_counts, compare=_same_ints,
     hint="count on the lattice: a node per non-empty subset; an edge per (subset, obligation in it); and "
@@ -46,7 +46,7 @@ THREE_TARGETS = {"A": Box.from_extent(-4, -3, 2, 3), "B": Box.from_extent(2.5, 3
 THREE_SPEC = "F[0,12] A & F[0,12] B & F[0,12] C"
 
 
-#: the stage of exercise 03.2: A and C still to do
+#: the stage of exercise 03.3: A and C still to do
 STAGE_0302 = "W{A,C}"
 
 
@@ -66,7 +66,7 @@ def _same_names(answer, key) -> bool:
 
 
 register(
-    "03.2", f"In the programme of {THREE_SPEC} (three targets on the conflict toy), which tubes do the targets "
+    "03.3", f"In the programme of {THREE_SPEC} (three targets on the conflict toy), which tubes do the targets "
             f"of the stage {STAGE_0302} read?",
     key=_tubes_read_by_stage, compare=_same_names,
     hint="a tube is named by what is still to do. W{A,C} may reach either of its two obligations first: "
@@ -77,7 +77,7 @@ register(
     wrong=({"W{B}"}, {"W{A,B,C}"}, {"W{A}", "W{C}", "keep"}),
 )
 
-#: the state of exercise 03.3: the time-invariant variant accepts it, the time-coupled MRA does not
+#: the state of exercise 03.4: the time-invariant variant accepts it, the time-coupled MRA does not
 STATE_0303 = (-1.0, 3.0)
 
 
@@ -98,7 +98,7 @@ def _same_time_and_verdict(answer, key) -> bool:
 
 
 register(
-    "03.3", "From the state (-1, 3) of the conflict toy, the least time to visit A and B in the better order, "
+    "03.4", "From the state (-1, 3) of the conflict toy, the least time to visit A and B in the better order, "
             "and is it above T = 7 s? Answer (time, True/False).",
     key=_visit_time_and_verdict, compare=_same_time_and_verdict,
     hint="closed_form.visit_in_order(x, first, second) gives one order's time; compute both orders and "
@@ -182,7 +182,7 @@ def _union_no_mra(h_A, h_B, W_A, W_B, reach):  # the intersection of the two BRT
 
 
 register_function(
-    "03.4", "The MRA value at t = 0 of F[0,T] A & F[0,T] B from the targets h_A, h_B, the last stages' tubes "
+    "03.1", "The MRA value at t = 0 of F[0,T] A & F[0,T] B from the targets h_A, h_B, the last stages' tubes "
             "W_A, W_B and a reach-stage solver: both orderings composed as the paper's step 2, then their union",
     solution=_union_solution, reference=engine_union, cases=_union_cases, describe=_describe_union, atol=1e-5,
     hint="for 'A, then B': which stored time of W_B must the first stage's target at stored time k read? "

@@ -9,7 +9,7 @@ from ..regions import Box
 from . import NotAnswered, close_to, equal, register, register_function
 
 register(
-    "02.1", "With |u| <= 1 and 4 s to go, how far from the target's edge can the axis start at rest?",
+    "02.2", "With |u| <= 1 and 4 s to go, how far from the target's edge can the axis start at rest?",
     key=lambda: float(closed_form.axis_position_range(0.0, 0.0, 4.0, 1.0, 1.0)[1]), compare=close_to(0.05),
     hint="from rest, full acceleration first, until the speed limit of 1 m/s.",
     explanation="0.5 m while accelerating for 1 s, then 3 m at 1 m/s: 3.5 m, against 1 + 2 = 3 m with "
@@ -36,7 +36,7 @@ def _same_set(answer, key) -> bool:
 
 
 register(
-    "02.2", "The wall forbidden only for |v| < 0.5, as a function positive inside the forbidden set.",
+    "02.3", "The wall forbidden only for |v| < 0.5, as a function positive inside the forbidden set.",
     key=lambda: _forbidden, compare=_same_set,
     hint="test your function on a slow state in the wall, a fast one in the wall, and a slow one outside it.",
     explanation="np.minimum(0.25 - |p - 2|, 0.5 - |v|) is positive only where both are: in the wall and "
@@ -72,7 +72,7 @@ def _same_meaning(answer, key) -> bool:
 
 
 register(
-    "02.3", "Reach A within 7 s, keeping out of B until then, in the package's syntax.",
+    "02.4", "Reach A within 7 s, keeping out of B until then, in the package's syntax.",
     key=lambda: "!B U[0,7] A", compare=_same_meaning,
     hint="'keep out of B until A' is an until: its left side holds on the way, its right side is the "
          "target. G[0,7] !B would keep out of B even after A is reached.",
@@ -91,7 +91,7 @@ def _worst_visit_both_time() -> float:
 
 
 register(
-    "02.4", "From which T on can every state of the toy's map visit both A and B?",
+    "02.5", "From which T on can every state of the toy's map visit both A and B?",
     key=_worst_visit_both_time, compare=close_to(0.15),
     hint="a time here is an L-infinity distance. Which state of the map is worst off? It must cover the way "
          "to the nearer box, then the way from that box to the other.",
@@ -117,7 +117,7 @@ def _wrongly_feasible_with_b_on_a(T: float = 7.0) -> int:
 
 
 register(
-    "02.5", "With B exactly on A, how many states does the intersection wrongly call feasible?",
+    "02.6", "With B exactly on A, how many states does the intersection wrongly call feasible?",
     key=_wrongly_feasible_with_b_on_a, compare=equal,
     hint="with the two boxes on top of each other, how many visits does a trajectory need to satisfy both "
          "obligations?",
@@ -181,7 +181,7 @@ def _step_with(V_next, p, v, dt, a_max, target, inputs, sign=1.0, pick=np.minimu
 
 
 register_function(
-    "02.6", "One backward Bellman step of grid value iteration for one axis of the double integrator.",
+    "02.1", "One backward Bellman step of grid value iteration for one axis of the double integrator.",
     solution=_bellman_step, reference=value_iteration.bellman_step, cases=_bellman_cases,
     describe=_describe_bellman_case, atol=1e-9, rtol=1e-9,
     hint="for each u in {-a_max, 0, a_max}, the state lands at (p + v dt, v + u dt) after dt: read V_next "

@@ -18,7 +18,7 @@ OVER_THE_WALL = scenarios.Scenario(
     spec_template="F[0,{T}] A & G[0,{T}] !wall & F[0,{T}] goal", default_T=20)
 #: the coarse grid notebook 08 verifies and monitors its own map on
 COARSE_GRID = (21, 21, 9, 9)
-#: the mission time of exercise 08.1, and the accuracy its tube is solved at (named, so that the key is
+#: the mission time of exercise 08.2, and the accuracy its tube is solved at (named, so that the key is
 #: the same at every fidelity): the grid's value at the start is about +0.33, two thirds of a cell from 0
 T_081, ACCURACY_081 = 14, "medium"
 
@@ -32,7 +32,7 @@ def _own_map_start_in_coarse_brt() -> str:
 
 
 register(
-    "08.1", "On notebook 08's own map at T = 14 s, where the MILP still plans from (1, 1) at rest (rho about 0): is "
+    "08.2", "On notebook 08's own map at T = 14 s, where the MILP still plans from (1, 1) at rest (rho about 0): is "
             "the start inside the coarse grid's BRT, 'yes' or 'no'?",
     key=_own_map_start_in_coarse_brt, compare=one_of("yes", "no"),
     hint="Which way does the grid err: are its sets inside the true ones, or around them? A cell here is "
@@ -46,10 +46,10 @@ register(
 )
 
 
-# Build it: the monitor's verdict from a value and its two margins (08.2) -------------------------
+# Build it: the monitor's verdict from a value and its two margins (08.1) -------------------------
 
 def _verdict(v, delta, delta_u):
-    """A teacher's answer to 08.2."""
+    """A teacher's answer to 08.1."""
     if v < -delta:
         return "certified"
     if v < 0:
@@ -82,7 +82,7 @@ def _verdict_cases() -> list[tuple]:
 
 
 register_function(
-    "08.2", "Write verdict(v, delta, delta_u): the monitor's verdict on a stage value v with the safe margin delta "
+    "08.1", "Write verdict(v, delta, delta_u): the monitor's verdict on a stage value v with the safe margin delta "
             "and the unsafe margin delta_u: 'certified', 'feasible', 'infeasible' or 'certified infeasible'.",
     solution=_verdict, reference=monitor.verdict, cases=_verdict_cases,
     hint="Test in this order: certified feasible (below minus the safe margin), feasible (below 0), then the alarm "

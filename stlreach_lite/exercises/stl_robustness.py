@@ -26,7 +26,7 @@ def _first_to_cross() -> str:
 
 
 register(
-    "01.1", "The dwell waypoint moves from (1.5, 6.5) straight toward O's centre (4, 5): which conjunct's "
+    "01.3", "The dwell waypoint moves from (1.5, 6.5) straight toward O's centre (4, 5): which conjunct's "
             "robustness crosses zero first?",
     key=_first_to_cross, compare=one_of(*CONJUNCTS),
     hint="which conjunct depends on where the waypoint is during the 5 s wait, and how far is that "
@@ -47,7 +47,7 @@ def _f_minus_g() -> float:
 
 
 register(
-    "01.2", "For the 'satisfies' path of signals.example_paths(), which is larger: rho of F[0,20] goal or of "
+    "01.4", "For the 'satisfies' path of signals.example_paths(), which is larger: rho of F[0,20] goal or of "
             "G[0,20] goal?",
     key=_f_minus_g, compare=one_of("F", "G", "equal"),
     hint="write both as a max or a min over the same window of samples, then compare.",
@@ -72,7 +72,7 @@ def _finer_sampling() -> str:
 
 
 register(
-    "01.3", "The same path sampled every 0.25 s instead of 0.5 s: can rho of G[0,20] !O only fall (or stay), "
+    "01.5", "The same path sampled every 0.25 s instead of 0.5 s: can rho of G[0,20] !O only fall (or stay), "
             "only rise (or stay), or either?",
     key=_finer_sampling, compare=one_of("fall or stay", "rise or stay", "either"),
     hint="G is a minimum over the samples. Which samples does the path sampled every 0.25 s contain?",
@@ -82,7 +82,7 @@ register(
 )
 
 
-#: the point of exercise 01.4 (a state held still there)
+#: the point of exercise 01.6 (a state held still there)
 POINT_0104 = (3.0, 7.5)
 
 
@@ -94,7 +94,7 @@ def _held_still_t1() -> float:
 
 
 register(
-    "01.4", "rho of the predicate T1 for a state held still at (p_x, p_y) = (3, 7.5)?",
+    "01.6", "rho of the predicate T1 for a state held still at (p_x, p_y) = (3, 7.5)?",
     key=_held_still_t1, compare=close_to(0.01),
     hint="T1 is the box [1, 2] x [6, 7]: rho = -max over its four faces of (how far the point is past that "
          "face). Which face is the point farthest past, and what sign does being outside give?",
@@ -186,7 +186,7 @@ def _window_always_max(rho, a, b, op):  # F's max for G as well
 
 
 register_function(
-    "01.5", "rho of F[a,b] (op = np.max) and of G[a,b] (op = np.min) at every sample, from the child's robustness "
+    "01.1", "rho of F[a,b] (op = np.max) and of G[a,b] (op = np.min) at every sample, from the child's robustness "
             "per sample rho and a window of a..b samples",
     solution=_window_solution, reference=library_window, cases=_window_cases, describe=_describe_window,
     hint="at sample k the window is the samples k + a to k + b, both included (in Python rho[k + a : k + b + 1]); "
@@ -244,7 +244,7 @@ def _until_min_max_swapped(rho1, rho2, a, b):  # the worst switching time instea
 
 
 register_function(
-    "01.6", "rho of phi1 U[a,b] phi2 at every sample, from the children's robustness per sample rho1, rho2 and a "
+    "01.2", "rho of phi1 U[a,b] phi2 at every sample, from the children's robustness per sample rho1, rho2 and a "
             "window of a..b samples (eq. stl_until)",
     solution=_until_solution, reference=library_until, cases=_until_cases, describe=_describe_until,
     hint="for each switching sample k + j (j = a .. b, both included) take min(rho2[k + j], the smallest rho1 "
