@@ -122,27 +122,40 @@ register(
 
 # Build it: a receding horizon on one axis (07.1) ------------------------------------------------
 
-def _receding_horizon(x0, p_target, steps, N=10, dt=0.1, a_max=0.5):
-    """A teacher's answer to 07.1: casadi.Opti, one problem per sample, the first input applied."""
+def _zero_order_hold(dt):
+    return np.array([[1.0, dt], [0.0, 1.0]]), np.array([0.5 * dt**2, dt])  # exact zero-order hold
+
+
+def _one_axis_problem(x, u_prev, p_target, N, dt, a_max, bounds=True) -> np.ndarray:
+    """The N inputs that solve eq. (mpc_single) on one axis from ``x`` (casadi.Opti): Q = diag(10, 1),
+    P = 10 Q, the input change from ``u_prev`` weighed 1, |u| <= a_max (unless ``bounds`` is off)."""
     import casadi
 
-    A, B = np.array([[1.0, dt], [0.0, 1.0]]), np.array([0.5 * dt**2, dt])  # exact zero-order hold
+    A, B = _zero_order_hold(dt)
     target, Q = np.array([p_target, 0.0]), np.diag([10.0, 1.0])
+    opti = casadi.Opti()
+    X, U = opti.variable(2, N + 1), opti.variable(N)
+    opti.subject_to(X[:, 0] == x)
+    cost = 0
+    for step in range(N):
+        opti.subject_to(X[:, step + 1] == A @ X[:, step] + B * U[step])
+        e = X[:, step] - target
+        cost += e.T @ Q @ e + (U[step] - (u_prev if step == 0 else U[step - 1])) ** 2
+    cost += 10 * (X[:, N] - target).T @ Q @ (X[:, N] - target)
+    if bounds:
+        opti.subject_to(opti.bounded(-a_max, U, a_max))
+    opti.minimize(cost)
+    opti.solver("ipopt", {"print_time": False}, {"print_level": 0, "sb": "yes"})
+    return np.atleast_1d(np.asarray(opti.solve().value(U), dtype=float))
+
+
+def _receding_horizon(x0, p_target, steps, N=10, dt=0.1, a_max=0.5):
+    """A teacher's answer to 07.1: one problem per sample (:func:`_one_axis_problem`), the first input
+    applied."""
+    A, B = _zero_order_hold(dt)
     x, u_prev, states = np.asarray(x0, dtype=float), 0.0, [np.asarray(x0, dtype=float)]
     for _ in range(steps):
-        opti = casadi.Opti()
-        X, U = opti.variable(2, N + 1), opti.variable(N)
-        opti.subject_to(X[:, 0] == x)
-        cost = 0
-        for step in range(N):
-            opti.subject_to(X[:, step + 1] == A @ X[:, step] + B * U[step])
-            e = X[:, step] - target
-            cost += e.T @ Q @ e + (U[step] - (u_prev if step == 0 else U[step - 1])) ** 2
-        cost += 10 * (X[:, N] - target).T @ Q @ (X[:, N] - target)
-        opti.subject_to(opti.bounded(-a_max, U, a_max))
-        opti.minimize(cost)
-        opti.solver("ipopt", {"print_time": False}, {"print_level": 0, "sb": "yes"})
-        u_prev = float(opti.solve().value(U[0]))  # apply the first input; it is u_{-1} of the next problem
+        u_prev = float(_one_axis_problem(x, u_prev, p_target, N, dt, a_max)[0])  # the first input; u_(-1) next
         x = A @ x + B * u_prev
         states.append(x)
     return np.array(states)
@@ -152,27 +165,12 @@ def _rhc_variant(first: bool = True, bounds: bool = True, resolve: bool = True, 
     """A wrong receding horizon: the last input applied, no input bounds, one solve held, or the
     previous input forgotten (``u_{-1} = 0`` at every sample)."""
     def receding_horizon(x0, p_target, steps, N=10, dt=0.1, a_max=0.5):
-        import casadi
-
-        A, B = np.array([[1.0, dt], [0.0, 1.0]]), np.array([0.5 * dt**2, dt])
-        target, Q = np.array([p_target, 0.0]), np.diag([10.0, 1.0])
+        A, B = _zero_order_hold(dt)
         x, u_prev, held, states = np.asarray(x0, dtype=float), 0.0, None, [np.asarray(x0, dtype=float)]
         for _ in range(steps):
             if resolve or held is None:
-                opti = casadi.Opti()
-                X, U = opti.variable(2, N + 1), opti.variable(N)
-                opti.subject_to(X[:, 0] == x)
-                cost = 0
-                for step in range(N):
-                    opti.subject_to(X[:, step + 1] == A @ X[:, step] + B * U[step])
-                    e = X[:, step] - target
-                    cost += e.T @ Q @ e + (U[step] - (u_prev if step == 0 else U[step - 1])) ** 2
-                cost += 10 * (X[:, N] - target).T @ Q @ (X[:, N] - target)
-                if bounds:
-                    opti.subject_to(opti.bounded(-a_max, U, a_max))
-                opti.minimize(cost)
-                opti.solver("ipopt", {"print_time": False}, {"print_level": 0, "sb": "yes"})
-                held = float(opti.solve().value(U[0] if first else U[N - 1]))
+                inputs = _one_axis_problem(x, u_prev, p_target, N, dt, a_max, bounds)
+                held = float(inputs[0] if first else inputs[N - 1])
             x = A @ x + B * held
             u_prev = held if carry else 0.0
             states.append(x)
