@@ -193,9 +193,9 @@ def points_inside(axis: np.ndarray, lo: float, hi: float) -> int:
 def wall_thicknesses(sc: Scenario) -> list[tuple[str, int, float]]:
     """``(wall, axis, metres)``: each keep-out region's thickness on each of its axes, within the map."""
     lo, hi = sc.state_bounds
+    walls = [(name, sc.regions[name]) for name in keep_out_regions(sc)]
     return [(name, dim, float(min(box.hi[k], hi[dim]) - max(box.lo[k], lo[dim])))
-            for name in keep_out_regions(sc) for k, dim in enumerate(sc.regions[name].dims)
-            for box in (sc.regions[name],)]
+            for name, box in walls for k, dim in enumerate(box.dims)]
 
 
 def _requirements(sc: Scenario, accuracy: str, base: np.ndarray) -> list[tuple[int, int]]:

@@ -24,7 +24,17 @@ import time
 from . import cache, stl
 from .comparison import SetComparison, compare_sets
 from .config import by_fidelity
-from .grid import ACCURACY, DWELL_PAD_CELLS, RESOLUTION, GridSpec, GridTooLargeError, default_grid
+from .grid import (
+    ACCURACY,
+    DWELL_PAD_CELLS,
+    RESOLUTION,
+    GridSpec,
+    GridTooLargeError,
+    default_accuracy,
+    default_grid,
+    estimate_stage_seconds,
+    has_tuned_resolution,
+)
 from .meta import ENGINE_REVISION
 from .mra import TIME_INVARIANT_MRA, MRAOptions
 from .programme import NaiveConjunctionWarning, Programme, compile_formula
@@ -138,8 +148,6 @@ def feasible_set(sc: Scenario, spec: stl.Formula | str, *, grid_points: tuple[in
 def announce_grid(sc: Scenario, spec: stl.Formula, points: tuple[int, ...], accuracy: str, given: bool) -> None:
     """Before a solve: one printed line for a grid chosen from the map's geometry (its estimated time per
     stage solve) and one for a grid that under-resolves the map (:func:`resolution`), nothing otherwise."""
-    from .grid import estimate_stage_seconds, has_tuned_resolution
-
     found = resolution(sc, spec, grid_points=points if given else None, accuracy=accuracy)
     if not given and not has_tuned_resolution(sc):
         seconds = estimate_stage_seconds(sc, found.grid, accuracy, spec.horizon())
@@ -154,7 +162,7 @@ def settled_options(sc: Scenario, *, grid_points: tuple[int, ...] | None = None,
                     time_step: float | None = None, **options) -> dict:
     """:func:`feasible_set`'s options with this process's fidelity defaults written out (grid points,
     accuracy, time step), so that a worker with another ``STLREACH_FIDELITY`` solves the same question."""
-    accuracy = accuracy or by_fidelity(**ACCURACY[sc.dynamics])
+    accuracy = accuracy or default_accuracy(sc)
     return {"grid_points": default_grid(sc, grid_points, accuracy).points,
             "accuracy": accuracy,
             "time_step": float(time_step or by_fidelity(**TIME_STEP[sc.dynamics])), **options}
