@@ -1,7 +1,7 @@
 """Was the monitor's alarm on ``mpc.ALARMED`` right? The MILP and the HJ tube under refinement, at the
 state from which the runtime assurance found no plan (beyond the paper).
 
-In notebook 08 the monitor raises its alarm at 3.7 s and the run acting on it aborts at 4 s. At the
+In notebook 09 the monitor raises its alarm at 3.7 s and the run acting on it aborts at 4 s. At the
 agent's own ``|v_i| <= 0.8`` the MILP finds no plan from the 4 s state, with O held where it stopped;
 at the map's ``|v_i| <= 1``, the model the families learned, it does. This asks the MILP from that
 state at several speed limits, checks the ``|v_i| <= 1`` plan's own path between its samples (the

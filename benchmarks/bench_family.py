@@ -5,7 +5,7 @@ Loads (or, when the shipped weights do not match, makes: about 25 minutes on 2 c
 families of ``monitor.notebook_families`` for scenario 1's monitored mission (``mpc.MONITORED``,
 ``T = 20`` s), then prints per-query times
 (median of repeats, one PyTorch thread per the package's default): one state, the monitor over one
-execution (151 samples), a 121^2 slice, and notebook 05's slider redraw in the kernel (network and
+execution (151 samples), a 121^2 slice, and notebook 06's slider redraw in the kernel (network and
 picture; the browser's side is what ``tests/test_browser.py`` records).
 With ``--fresh`` it re-solves the HJ tubes of the held-out test offsets for the report (5-10 min);
 without, it prints the report stored with the weights. Adds one row to ``paper_figures/REPORT.md``.

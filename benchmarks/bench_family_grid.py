@@ -1,7 +1,7 @@
-"""Which grid would let the monitor's family resolve scenario 1's targets? The HJ truth on notebook 08's
+"""Which grid would let the monitor's family resolve scenario 1's targets? The HJ truth on notebook 09's
 successful run, per grid.
 
-Notebook 07's runtime-assurance run succeeds, yet its monitor certifies almost nothing: the family is
+Notebook 08's runtime-assurance run succeeds, yet its monitor certifies almost nothing: the family is
 trained on tubes of the fast grid (31 x 31 x 11 x 11: 0.48 m cells against 1 m targets). A network can
 at best learn its teacher, so the question for a new family is what the *HJ truth* says on each
 candidate grid. For each grid this solves the two stage tubes the monitor reads (the whole mission,
@@ -101,7 +101,7 @@ def main() -> None:
               f"stored every {step:g} s: the two tubes in {seconds:.0f} s; after O stops {line}; feasible {share:.0%}; "
               f"median value before the goal {median:+.3f}", flush=True)
         report.add_row("bench_family_grid", "Beyond the paper",
-                       f"HJ truth on notebook 08's run after O stops (T = {case.T:g} s), grid "
+                       f"HJ truth on notebook 09's run after O stops (T = {case.T:g} s), grid "
                        f"{'x'.join(map(str, grid))}, times every {step:g} s: samples feasible",
                        "- (80 % wanted of a family)",
                        f"{share:.0%} of {len(line.times)}",

@@ -11,7 +11,7 @@ row to ``paper_figures/REPORT.md`` (its fidelity column says which).
 
 Measured (fast fidelity, 2 cores): 8 stage tubes in 121 s from an empty cache; 211 samples, 7
 certified (after the goal), 204 infeasible. The fast grid's door-puzzle tube excludes the start
-(+0.61 at T = 21 s; the T = 20 s BRT of notebook 06 also does), so the monitor cannot certify a run
+(+0.61 at T = 21 s; the T = 20 s BRT of notebook 07 also does), so the monitor cannot certify a run
 whose plan the grid does not resolve: the keys are 1 m and the goal 0.8 m wide, against cells of
 0.5 m.
 """

@@ -1,7 +1,7 @@
 """What a run must leave the monitor before a family can certify it: time before the deadline, and
 room from the speed limit (#32 item 1's measurement, beyond the paper).
 
-Notebook 07's runtime-assurance run succeeds, but with a robustness of only +0.16 and at the end of
+Notebook 08's runtime-assurance run succeeds, but with a robustness of only +0.16 and at the end of
 its 15 s, and ``benchmarks/bench_family_grid.py`` shows that no grid up to 0.25 m cells certifies it.
 Two things stand in the way besides the grid:
 
@@ -69,7 +69,7 @@ def main() -> None:
               f"({'success' if run.success else 'fails'}); after O stops {len(line.times)} samples, "
               f"{at_limit:.0%} at the speed limit, feasible {feasible:.0%}, below -{MARGIN:g} {below:.0%}", flush=True)
         report.add_row("bench_monitor_slack", "Beyond the paper",
-                       f"HJ truth on notebook 08's case after O stops: plan {plan_T:g} s, deadline {deadline:g} s, "
+                       f"HJ truth on notebook 09's case after O stops: plan {plan_T:g} s, deadline {deadline:g} s, "
                        f"|v| <= {v_limit:g}: samples below -{MARGIN:g} (feasible)",
                        "- (80 % wanted of a family)", f"{below:.0%} ({feasible:.0%}) of {len(line.times)}",
                        f"run rho {run.rho:+.3f} ({'success' if run.success else 'fails'}) on the mission's spec; "

@@ -1,7 +1,7 @@
 """Per scenario, in one fidelity: the grid, the reach obligations, the MRA orderings, the stage solves
 against those of full enumeration, the seconds (one run, compilation included, the cache not read) and
 the peak resident memory. Each scenario runs in its own process so that peaks do not mix. The tube
-it solves is stored in the cache (the cases are notebook 04's), so a benchmark run serves the notebook.
+it solves is stored in the cache (the cases are notebook 05's), so a benchmark run serves the notebook.
 
     .venv/bin/python benchmarks/bench_scenarios.py fast       # all three scenarios
     .venv/bin/python benchmarks/bench_scenarios.py paper door_key

@@ -1,6 +1,6 @@
 """The family's HJ tubes solved in this process against a dask ``LocalCluster`` (:mod:`stlreach_lite.workers`).
 
-Notebook 08's families are trained on the tubes of scenario 1 (T = 15 s) with O moved to each offset of
+Notebook 09's families are trained on the tubes of scenario 1 (T = 15 s) with O moved to each offset of
 a lattice, for two specs (the whole mission and the stage after the dwell). This solves the first
 ``--offsets`` lattice offsets of both specs (default 4, so 8 tubes; the whole lattice is 16, 32 tubes
 plus the held-out ones) from an empty cache: once here, one after another, and once on a

@@ -57,10 +57,10 @@ plt.show()
 # %% [markdown]
 # Read it left to right: a specification is first *verified* (is it feasible at all from the start
 # state?), then a mixed-integer programme (an optimisation over continuous and yes/no variables,
-# notebook 06) plans a path that satisfies it, and a fast local MPC tracks that plan while keeping a
-# barrier distance (a safety margin enforced as a constraint, notebook 07) from a moving obstacle;
+# notebook 07) plans a path that satisfies it, and a fast local MPC tracks that plan while keeping a
+# barrier distance (a safety margin enforced as a constraint, notebook 08) from a moving obstacle;
 # beside the loop, a monitor keeps evaluating the verification's network (the neural network that
-# learns the reach-avoid values, notebooks 05 and 08) on the plant's state. The specification drives
+# learns the reach-avoid values, notebooks 06 and 09) on the plant's state. The specification drives
 # every block, so its language comes first.
 #
 # ## Predicates: robustness is a signed distance
@@ -254,12 +254,12 @@ plt.show()
 # %% [markdown]
 # Scenario 1 (left) asks for a choice: dwell in $T_1$ or in $T_2$, on either side of $O$. Scenario 2
 # (middle) is a crossing whose gates open and close; scenario 3 (right) is a puzzle of keys that open
-# doors, where the order of the visits matters (notebooks 03 and 04).
+# doors, where the order of the visits matters (notebooks 04 and 05).
 #
 # ## Three trajectories through scenario 1
 #
 # Piecewise-linear paths at $\Delta t = 0.5$ s from `signals.example_paths()` (robustness does not
-# care about dynamics; the planners of notebooks 06 and 07 produce dynamically feasible ones):
+# care about dynamics; the planners of notebooks 07 and 08 produce dynamically feasible ones):
 #
 # - **satisfies**: dwell in $T_1$ from 4 s to 10 s, then go to the goal above the obstacle;
 # - **crosses the obstacle**: goes straight through $O$ to $T_2$;
@@ -446,7 +446,7 @@ exercises.check("01.6", answer)
 #   temporal logics for control, with robustness and synthesis.
 # - Kurtz & Lin, 2022, *Mixed-integer programming for signal temporal logic with fewer binary
 #   variables* (stlpy): the reference implementation checked above, and the MILP encoding of
-#   notebook 06.
+#   notebook 07.
 #
 # ## Reproduce the paper
 #

@@ -389,7 +389,7 @@ for n in GRIDS:
 # above: 3-4 cells for `medium` and `very_high`, more for `low`) sit where the boundary has a corner
 # (the speed limit $|v| = 1$ meets the edge of what full acceleration reaches), a kink that no
 # scheme resolves better than its stencil. This is the error behind "within a cell or two of the
-# boundary" in notebooks 04-07, and why a thin set (scenario 1 at $T = 8$ s, notebook 04) can vanish
+# boundary" in notebooks 05-08, and why a thin set (scenario 1 at $T = 8$ s, notebook 05) can vanish
 # on a coarse grid.
 
 # %% [markdown]
@@ -424,7 +424,7 @@ for text in ("F[0,7] A", "(py <= 3) U[0,7] A", "G[0,7] !B & F[0,7] A"):
 
 # %% [markdown]
 # Read only the indented stage lines (and the `result`): the line under each title, and the stage's
-# name `W{A}`, use notebook 03's vocabulary; here `W{A}` is simply the reach of $A$. Every programme
+# name `W{A}`, use notebook 04's vocabulary; here `W{A}` is simply the reach of $A$. Every programme
 # has a `keep` stage: once its reach is done, a mission must still be able to keep its $\square$
 # constraints (here the state bounds, and $\neg B$) to the end; the reach's target is intersected
 # with it (`keep(t)`). The until's constraint $p_y \le 3$ holds while reaching $A$ (it is in the
@@ -501,11 +501,11 @@ inside, truth, intersection = sets["inside"], sets["truth"], sets["intersection"
 comparison = reach.compare_sets(intersection, truth, inside, margin_cells=1)
 print("intersection of the two BRTs:", comparison.describe())
 
-# what the engine answers for the conjunction itself: multiple reach-avoid (notebook 03)
+# what the engine answers for the conjunction itself: multiple reach-avoid (notebook 04)
 mra_tube = reach.feasible_set(toy, toy.spec(T0))
 mra_set = mra_tube.contains(sets["grid"].states().reshape(-1, 2)).reshape(inside.shape)
 mra_comparison = reach.compare_sets(mra_set, truth, inside, margin_cells=2)
-print("the engine's answer, multiple reach-avoid (notebook 03):", mra_comparison.describe())
+print("the engine's answer, multiple reach-avoid (notebook 04):", mra_comparison.describe())
 
 # %% [markdown]
 # The comparisons count a wrong state as "far" when it lies more than `margin_cells` from the true
@@ -565,7 +565,7 @@ plt.show()
 # around each box is truly feasible. The red crosses are states the intersection wrongly calls
 # feasible; states it wrongly rejects would be the sign of a bug (an intersection can only
 # over-approximate) and only appear within a cell of the boundary. The engine's own answer for the
-# conjunction, multiple reach-avoid, agrees with the truth up to the grid (notebook 03 shows how).
+# conjunction, multiple reach-avoid, agrees with the truth up to the grid (notebook 04 shows how).
 
 # %% [markdown]
 # ## Move B, change T
@@ -670,7 +670,7 @@ exercises.check("02.6", answer)
 # - STL maps to sets: predicates to signed distances, $\wedge$/$\vee$ to $\max$/$\min$, until and
 #   eventually to reach-avoid BRTs, always to the `keep` stage (the complement of a minimal BRT).
 # - For two temporal obligations $\wedge$ is not $\max$: the intersection over-approximates, because
-#   the two reaches compete for the same time. Multiple reach-avoid (notebook 03) fixes it.
+#   the two reaches compete for the same time. Multiple reach-avoid (notebook 04) fixes it.
 #
 # ## Further reading
 #

@@ -1,6 +1,6 @@
 r"""Branch and bound on a small mixed-integer linear programme, node by node: the core of what a MILP
 solver (HiGHS, Gurobi) does with the programmes of :mod:`stlreach_lite.milp_encoding`, written out so
-that notebook 06 can draw it.
+that notebook 07 can draw it.
 
 The programme is ``max c.x`` subject to ``A_ub x <= b_ub`` and ``lo <= x <= hi``, with the variables
 of ``integers`` integral. Each node solves the **LP relaxation** (integrality dropped) over its own

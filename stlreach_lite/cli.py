@@ -1,6 +1,6 @@
 """``python -m stlreach_lite reproduce``: run every notebook in order and write ``REPORT.md``;
 ``python -m stlreach_lite cache [--clear [KIND]]``: list the cache's entries with their sizes, or
-delete them; ``python -m stlreach_lite ship-networks``: train (or load) notebook 05's networks at
+delete them; ``python -m stlreach_lite ship-networks``: train (or load) notebook 06's networks at
 ``$STLREACH_FIDELITY`` and the runtime monitor's obstacle-conditioned families (always at the fast
 grid), and store their weights in ``stlreach_lite/pretrained/`` (for maintainers, after a change that
 alters a tube or a training setting); ``python -m stlreach_lite ship-plans``:
@@ -120,11 +120,11 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m stlreach_lite")
     sub = parser.add_subparsers(dest="command", required=True)
     rep = sub.add_parser("reproduce", help="run the notebooks and write paper_figures/REPORT.md")
-    rep.add_argument("notebooks", nargs="*", help="prefixes such as 01 or 04_hj (default: all)")
+    rep.add_argument("notebooks", nargs="*", help="prefixes such as 01 or 05_hj (default: all)")
     cached = sub.add_parser("cache", help="list the cached tubes, networks and plans with their sizes, or clear them")
     cached.add_argument("--clear", nargs="?", const="all", metavar="KIND",
                         help="delete every entry, or those of one kind (tubes, networks, plans)")
-    ship = sub.add_parser("ship-networks", help="store notebook 05's networks in stlreach_lite/pretrained/")
+    ship = sub.add_parser("ship-networks", help="store notebook 06's networks in stlreach_lite/pretrained/")
     sub.add_parser("ship-plans", help="solve the shipped MILP plans anew into stlreach_lite/pretrained/plans/")
     for command in (rep, ship):
         command.add_argument("--fidelity", choices=FIDELITIES, help=f"overrides ${FIDELITY_VARIABLE}")

@@ -34,9 +34,9 @@ __all__ = ["ENCODING_REVISION", "Plan", "PlanOptions", "REFERENCE_PLANS", "SHIPP
 #: Bumped whenever the encoding changes, so that a cached plan is never one of an older encoding.
 ENCODING_REVISION = 2
 
-#: The reference plans drawn in notebook 06 and tracked in notebook 07: scenario -> (T, dt, x0).
+#: The reference plans drawn in notebook 07 and tracked in notebook 08: scenario -> (T, dt, x0).
 #: The door puzzle takes T = 21 s, not the paper's 20: at dt = 1 s no plan kept out of the walls
-#: between samples can also stop inside the map by T = 20 s (notebook 06 sets the paper's sampled plan
+#: between samples can also stop inside the map by T = 20 s (notebook 07 sets the paper's sampled plan
 #: beside it).
 REFERENCE_PLANS = {
     "either_or": (10.0, 1.0, (7.5, 5.0, 0.0, 0.0)),
@@ -49,7 +49,7 @@ REFERENCE_TIME_LIMIT = 1800.0
 #: The plans that ship with the package, read when the plan cache has none (maintainers write them with
 #: ``python -m stlreach_lite ship-plans``): ``(scenario, T, dt, x0, plan options)`` each. The reference
 #: plans and, from the door puzzle's reference start, its plan in the paper's sampled encoding at
-#: T = 20 s (notebook 06's comparison); the door puzzle's take HiGHS the longest.
+#: T = 20 s (notebook 07's comparison); the door puzzle's take HiGHS the longest.
 SHIPPED_PLANS = tuple((name, T, dt, x0, {}) for name, (T, dt, x0) in REFERENCE_PLANS.items()) + (
     ("door_key", 20.0, *REFERENCE_PLANS["door_key"][1:], {"between_samples": False, "brake_inside": False}),)
 SHIPPED_PLANS_DIR = Path(__file__).parent / "pretrained" / "plans"

@@ -1,5 +1,5 @@
 r"""The pieces of multiple reach-avoid for two reach obligations, to compose by hand and compare with
-the engine (section 3.2.1; notebook 03's Build it).
+the engine (section 3.2.1; notebook 04's Build it).
 
 For :math:`\Diamond_{[0,T]} A \wedge \Diamond_{[0,T]} B` and the ordering "A, then B" the paper's
 steps are: solve the last stage, the tube :math:`W_B(t, x)` of reaching :math:`B` by :math:`T`

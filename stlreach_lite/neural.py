@@ -26,7 +26,7 @@ samples of time and state, ``delta`` is the smallest margin with no false-safe s
 certified set is ``{h_theta < -delta}`` (:mod:`stlreach_lite.set_metrics` says what it guarantees).
 
 Weights are cached under a hash of the tube's inputs and every training setting (:func:`network_key`,
-``torch.load(..., weights_only=True)``); notebook 05's networks (:data:`NOTEBOOK_NETWORKS`) ship with
+``torch.load(..., weights_only=True)``); notebook 06's networks (:data:`NOTEBOOK_NETWORKS`) ship with
 the package at both fidelities, so a reader loads them instead of waiting. The pieces of every
 network here (the MLP, scaled inputs, focused batches, training loop, stored weights) are this
 module's; :mod:`stlreach_lite.families` builds the obstacle-conditioned family from them.
@@ -52,7 +52,7 @@ from .tube import BIG, accepts_one_state, free_pair, slice_of
 
 #: weights trained by the maintainers (``python -m stlreach_lite ship-networks``, at each fidelity)
 PRETRAINED_DIR = Path(__file__).parent / "pretrained"
-#: the networks of notebook 05: (scenario, mission time T, TrainingSettings fields that differ)
+#: the networks of notebook 06: (scenario, mission time T, TrainingSettings fields that differ)
 NOTEBOOK_NETWORKS = (("either_or", 10.0, {}), ("intersection", 15.0, {}), ("either_or", 10.0, {"penalty": 0.0}))
 
 
@@ -442,7 +442,7 @@ def _ships_for(saved: dict) -> tuple[str, str, float]:
 
 def pretrained(scenario: str, fidelity: str = "paper", penalty: float | None = None) -> ValueNetwork:
     """A network of :data:`NOTEBOOK_NETWORKS` shipped with the package, loaded without its tube (its
-    :class:`TubeOutline` instead): ``pretrained("either_or")`` is notebook 05's paper-fidelity network
+    :class:`TubeOutline` instead): ``pretrained("either_or")`` is notebook 06's paper-fidelity network
     of scenario 1 (T = 10 s), ``penalty=0.0`` its ablation. Queries, slices and the calibrated margin
     work, and :meth:`ValueNetwork.report` gives the report shipped with them (measuring anew needs the
     tube: ``fit(tube)`` loads the same weights with it)."""

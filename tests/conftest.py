@@ -6,14 +6,14 @@ os.environ.setdefault("MPLBACKEND", "Agg")
 
 
 #: these solve or read the same scenario tubes at the fast fidelity: one worker runs them in this order,
-#: so each tube is solved once (the reference tests store them, the README's code and notebook 04 read
-#: them and 04 adds the other horizons, 05 and 06 read them)
-SHARED_TUBES = ("test_engine_reference.py", "test_readme.py", "04_hj_solving.ipynb", "05_penalized_network.ipynb",
-                "06_milp_planning.ipynb")
+#: so each tube is solved once (the reference tests store them, the README's code and notebook 05 read
+#: them and 05 adds the other horizons, 06 and 07 read them)
+SHARED_TUBES = ("test_engine_reference.py", "test_readme.py", "05_hj_solving.ipynb", "06_penalized_network.ipynb",
+                "07_milp_planning.ipynb")
 #: files that solve the same tubes as each other (a module-scoped fixture's, or a notebook's and a
 #: test's): each group on one worker, so each tube is solved once
 ONE_WORKER = {"test_montecarlo.py": "test_montecarlo", "test_mra.py": "conflict_toy",
-              "03_mra_ordering.ipynb": "conflict_toy"}
+              "04_mra_ordering.ipynb": "conflict_toy"}
 
 
 def pytest_collection_modifyitems(config, items):

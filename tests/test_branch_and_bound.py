@@ -1,4 +1,4 @@
-"""Notebook 06's branch and bound: the same optimum as HiGHS's MILP on random small programmes, a root
+"""Notebook 07's branch and bound: the same optimum as HiGHS's MILP on random small programmes, a root
 bound above it, and every pruned node's bound at or below the incumbent that pruned it."""
 
 import numpy as np

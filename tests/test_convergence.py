@@ -1,5 +1,5 @@
 """convergence: the observed order of a refinement study, the p_y axis's truth, and the benchmark's
-stored full-map rows that notebook 04 quotes."""
+stored full-map rows that notebook 05 quotes."""
 
 import json
 

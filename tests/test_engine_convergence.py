@@ -24,7 +24,7 @@ def test_refining_the_grid_moves_the_values_towards_the_closed_form_from_above()
     assert np.allclose(truth, [-0.05] + [-0.1] * 8 + [-0.05], atol=1e-4)
     worst = []
     for points in LEVELS:
-        # cached: notebook 04's refinement study (convergence.axis_refinement) solves these three tubes too
+        # cached: notebook 05's refinement study (convergence.axis_refinement) solves these three tubes too
         error = _values(10.0, 8.0, points, use_cache=True) - truth
         assert error.min() > -0.005, f"{points}: a value below the truth (more feasible than it is)"
         worst.append(float(error.max()))

@@ -66,7 +66,7 @@ def write() -> None:
 @pytest.mark.parametrize("name", CASES)
 def test_engine_reproduces_the_reference_tubes(name):
     reference = np.load(REFERENCE)
-    tube = solve(name, use_cache="refresh")  # solved anew; stored, so notebook 04 loads rather than repeats it
+    tube = solve(name, use_cache="refresh")  # solved anew; stored, so notebook 05 loads rather than repeats it
     assert tube.values.shape == tuple(reference[f"{name}:shape"])
     assert int((tube.values[0] < 0).sum()) == int(reference[f"{name}:feasible_t0"])
     ours, ref = sample(name, tube.values).astype(float), reference[f"{name}:samples"].astype(float)

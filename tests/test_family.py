@@ -1,6 +1,6 @@
 """The obstacle-conditioned family (beyond the paper): a tiny family on the 2D conflict toy (target A
 moved) trains, caches, calibrates and reports against fresh HJ tubes; the shipped families of
-notebook 07 load without a solve and agree with a fresh HJ tube at a held-out offset."""
+notebook 08 load without a solve and agree with a fresh HJ tube at a held-out offset."""
 
 import numpy as np
 import pytest

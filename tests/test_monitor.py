@@ -22,7 +22,7 @@ class Fake:
 
 
 def fake_stages(sc, T, mission, after_dwell):
-    """Scenario 1's two stages, as notebook 08 reads them, with fakes for the families."""
+    """Scenario 1's two stages, as notebook 09 reads them, with fakes for the families."""
     prog = monitor.programme_of(sc, sc.spec(T))
     assert [bool(o.dwells) for o in prog.obligations] == [True, False]  # o1: the dwell, o2: the goal
     return {frozenset({0, 1}): monitor.Stage(mission), frozenset({1}): monitor.Stage(after_dwell, shift=5.0)}
@@ -174,7 +174,7 @@ COARSE = {"grid_points": (21, 21, 9, 9), "progress": False}
 
 
 def test_the_engine_stages_are_the_programmes_own_and_the_monitor_reads_them():
-    """Notebook 08's own map: each stage spec's tube is the stage the MRA programme of the whole spec
+    """Notebook 09's own map: each stage spec's tube is the stage the MRA programme of the whole spec
     solves (captured from the executor); the monitor reads the whole spec at the start and the stage
     'keep off the wall, reach the goal' once A is reached."""
     from stlreach_lite import executor

@@ -7,15 +7,15 @@ from stlreach_lite import closed_form, mra, reach, scenarios, stl
 from stlreach_lite.regions import Box
 from stlreach_lite.scenarios import Scenario
 
-#: these solve what notebook 03 solves (same inputs, same cache keys): they solve anew and store in the
-#: session's cache, and 03, on the same worker after them (``tests/conftest.py``), reads their tubes
-SOLVED_FOR_NOTEBOOK_03 = {"test_conflict_toy_mra_equals_the_brute_force_truth",
+#: these solve what notebook 04 solves (same inputs, same cache keys): they solve anew and store in the
+#: session's cache, and 04, on the same worker after them (``tests/conftest.py``), reads their tubes
+SOLVED_FOR_NOTEBOOK_04 = {"test_conflict_toy_mra_equals_the_brute_force_truth",
                           "test_one_stage_per_subset_and_full_enumeration_against_the_three_target_truth"}
 
 
 @pytest.fixture(autouse=True)
 def private_cache(request, tmp_path, monkeypatch):
-    if request.node.originalname not in SOLVED_FOR_NOTEBOOK_03:
+    if request.node.originalname not in SOLVED_FOR_NOTEBOOK_04:
         monkeypatch.setenv("STLREACH_CACHE_DIR", str(tmp_path / "cache"))
 
 

@@ -1,4 +1,4 @@
-"""The pieces of a two-obligation MRA (notebook 03's Build it) are the engine's: composed by hand they
+"""The pieces of a two-obligation MRA (notebook 04's Build it) are the engine's: composed by hand they
 give the engine's values exactly, by full enumeration and by one stage per subset."""
 
 import numpy as np

@@ -63,7 +63,7 @@ def test_shipped_weights_are_read_when_the_cache_has_none(tube, tmp_path, monkey
 
 @pytest.mark.parametrize("fidelity", ["fast", "paper"])
 def test_notebook_networks_ship_for_the_current_engine_and_settings(fidelity, monkeypatch):
-    # notebook 05 loads these instead of training; a change to a tube's inputs, the engine revision
+    # notebook 06 loads these instead of training; a change to a tube's inputs, the engine revision
     # or a training default changes the key, and this names the command that ships them anew
     monkeypatch.setenv("STLREACH_FIDELITY", fidelity)
     missing = []
@@ -144,12 +144,12 @@ def test_whole_cost_counts_the_hj_data_and_the_training_and_one_query_never_pays
     assert query_cost.whole_cost(10.0, 0.0, 0.0)["break_even"] == 1  # free training: the first query pays
     assert query_cost.whole_cost(10.0, 1e-3, 0.0)["break_even"] == 2  # any training: one query never pays
     assert query_cost.whole_cost(1.0, 5.0, 2.0)["break_even"] == np.inf  # a query dearer than a solve
-    untimed = query_cost.whole_cost(np.nan, 5.0, 0.01)  # a solve not timed (notebook 05's flag off)
+    untimed = query_cost.whole_cost(np.nan, 5.0, 0.01)  # a solve not timed (notebook 06's flag off)
     assert np.isnan(untimed["whole"]) and np.isnan(untimed["break_even"])
 
 
 def test_training_minimises_the_loss_function_the_lessons_check_against(monkeypatch):
-    # notebook 05's Build it exercise judges the student's loss against neural.penalised_loss: training must
+    # notebook 06's Build it exercise judges the student's loss against neural.penalised_loss: training must
     # call that very function at every step, and its logged loss is that function's value
     calls = []
 

@@ -1,4 +1,4 @@
-"""Notebook 04's exercises: what the engine solves (the stage programme), the horizon identity, and
+"""Notebook 05's exercises: what the engine solves (the stage programme), the horizon identity, and
 the Build it of a grid-refinement study (the observed order of the error). Every key compiles a
 programme (:func:`stlreach_lite.reach.programme`) or fits a line, and solves nothing."""
 
@@ -37,7 +37,7 @@ def _stage_solves() -> int:
 
 
 register(
-    "04.2", "Scenario 3 at T = 20 s: how many stage solves does the MRA need (the keep stage not counted)?",
+    "05.2", "Scenario 3 at T = 20 s: how many stage solves does the MRA need (the keep stage not counted)?",
     key=_stage_solves, compare=close_to(0.0),
     hint="print(reach.programme(sc3, sc3.spec(20))) and count the lines named W{...}: one per what? "
          "(its second line says how the plan is made)",
@@ -54,7 +54,7 @@ def _reads_keep() -> set[str]:
 
 
 register(
-    "04.3", "Scenario 3 at T = 20 s: which stages read the keep stage's tube? (a list of names)",
+    "05.3", "Scenario 3 at T = 20 s: which stages read the keep stage's tube? (a list of names)",
     key=_reads_keep, compare=same_stages,
     hint="look for keep(t) in the target column of the printed programme; which stages end the mission?",
     explanation="W{K1}, W{K2} and W{goal}: a stage with one obligation left ends the mission, so its target is that "
@@ -74,7 +74,7 @@ def _read_time() -> float:
 
 
 register(
-    "04.4", "Scenario 2's T = 15 s tube is solved. At which time t do you read it to get the T = 11 s BRT "
+    "05.4", "Scenario 2's T = 15 s tube is solved. At which time t do you read it to get the T = 11 s BRT "
             "(the T = 11 s mission's set at its start)?",
     key=_read_time, compare=close_to(1e-6),
     hint="what is asked at time t depends only on the time left, T - t.",
@@ -92,7 +92,7 @@ def _late_stages() -> set[str]:
 
 
 register(
-    "04.5", "Scenario 1 at T = 10 s: which stages are solved over [5, 10] s only? (a list of names)",
+    "05.5", "Scenario 1 at T = 10 s: which stages are solved over [5, 10] s only? (a list of names)",
     key=_late_stages, compare=same_stages,
     hint="read the 'solve [a, b] s' of each line of the programme, then ask who reads that stage and at "
          "which times: a dwell that starts at s in [0, 5] ends at s + 5.",
@@ -161,7 +161,7 @@ def _order_last_two(cell_sizes, errors):  # the two finest levels only, as given
 
 
 register_function(
-    "04.1", "The observed order of a refinement study: the least-squares slope of log(error) against "
+    "05.1", "The observed order of a refinement study: the least-squares slope of log(error) against "
             "log(cell size)",
     solution=_order_solution, reference=convergence.observed_order, cases=_order_cases,
     describe=_describe_order_case, atol=1e-6, rtol=1e-6,

@@ -1,5 +1,5 @@
-"""Notebook 06's exercises: which predicates bind in a small MILP, the sign of a sampled plan's robustness on
-its continuous path, whether a state just outside scenario 1's computed BRT has a plan, and (06.1, Build it)
+"""Notebook 07's exercises: which predicates bind in a small MILP, the sign of a sampled plan's robustness on
+its continuous path, whether a state just outside scenario 1's computed BRT has a plan, and (07.1, Build it)
 the big-M rows of a disjunction of two boxes in a small MILP of the student's, judged against the library's
 encoding (:class:`stlreach_lite.milp_encoding.Encoder`) on cases the student does not see."""
 
@@ -46,7 +46,7 @@ def _same_predicates(answer, key) -> bool:
 
 
 register(
-    "06.3", "With the speed limit raised to vx <= 1, which predicates of the small spec bind?",
+    "07.3", "With the speed limit raised to vx <= 1, which predicates of the small spec bind?",
     key=_binding, compare=_same_predicates,
     hint="a predicate binds when loosening it raises the optimal rho: plan again with px >= 1.95 (or vx <= 1.05, "
          "or py <= 1.05) and compare the rho. Which two predicates does the first input u0 trade against "
@@ -79,7 +79,7 @@ def _sampled_sign_on_path() -> str:
 
 
 register(
-    "06.2", "The sign of the door puzzle's rho on the sampled T = 20 s plan's path, sampled every 0.1 s: "
+    "07.2", "The sign of the door puzzle's rho on the sampled T = 20 s plan's path, sampled every 0.1 s: "
             "'positive', 'zero' or 'negative'?",
     key=_sampled_sign_on_path, compare=one_of("positive", "zero", "negative"),
     hint="the keep-out conjuncts are minima over every sample of the signal: what do the samples that the "
@@ -104,9 +104,9 @@ def _boundary_state_plans() -> str:
 
 
 register(
-    "06.4", "(8.9, 5.1) at rest lies just outside the fast T = 10 s BRT: does the MILP find a plan from it?",
+    "07.4", "(8.9, 5.1) at rest lies just outside the fast T = 10 s BRT: does the MILP find a plan from it?",
     key=_boundary_state_plans, compare=one_of("yes", "no"),
-    hint="compare +0.12 with the fast grid's cell (about 0.5 m): can the grid tell? What does notebook 04 say "
+    hint="compare +0.12 with the fast grid's cell (about 0.5 m): can the grid tell? What does notebook 05 say "
          "about the sign of the grid's error?",
     explanation="yes (rho about +0.07): the computed BRT is conservative (obstacles grown by half a cell, the "
                 "scheme's dissipation, about two cells of error on the fast grid), so a state just outside it can "
@@ -116,7 +116,7 @@ register(
 )
 
 
-# 06.1 · Build it: the big-M rows of "p in A or p in B" -------------------------------------------
+# 07.1 · Build it: the big-M rows of "p in A or p in B" -------------------------------------------
 
 def best_margin_either(box_a, box_b, reachable):
     """The teacher's MILP: the largest margin rho with which a point p of ``reachable`` lies in box A or
@@ -234,7 +234,7 @@ def _no_sum_row(box_a, box_b, reachable):
 
 
 register_function(
-    "06.1", "Write the big-M MILP of 'p in A or p in B' for one point p free in a box, maximising the margin rho: "
+    "07.1", "Write the big-M MILP of 'p in A or p in B' for one point p free in a box, maximising the margin rho: "
             "best_margin_either(box_a, box_b, reachable) -> rho.",
     solution=best_margin_either, reference=_library_margin, cases=_either_cases, describe=_describe_either,
     atol=1e-6,

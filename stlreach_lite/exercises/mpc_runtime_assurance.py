@@ -1,4 +1,4 @@
-"""Notebook 07's exercises: a receding horizon on one axis and the discrete-time barrier condition
+"""Notebook 08's exercises: a receding horizon on one axis and the discrete-time barrier condition
 (Build it), how cautious a barrier's gamma is, room in the plan for a moving obstacle, and whose fault
 a failure is (the clairvoyant check)."""
 
@@ -11,8 +11,8 @@ import numpy as np
 from .. import barriers, clairvoyant, mpc, scenarios
 from . import one_of, register, register_function
 
-#: the gammas of exercise 07.4: the boundary (least distance 0) lies near 0.13, and each option is
-#: at least 0.15 m from it (0.03: +0.15 m, 0.2: -0.26 m; tests/test_lessons_06_07.py checks it)
+#: the gammas of exercise 08.4: the boundary (least distance 0) lies near 0.13, and each option is
+#: at least 0.15 m from it (0.03: +0.15 m, 0.2: -0.26 m; tests/test_lessons_07_08.py checks it)
 GAMMAS = (0.01, 0.03, 0.2, 0.3, 0.6)
 
 
@@ -36,7 +36,7 @@ def _same_gamma(answer, key) -> bool:
 
 
 register(
-    "07.4", "Of gamma = 0.01, 0.03, 0.2, 0.3, 0.6: the largest that keeps the greedy agent (1 m from O, at rest, "
+    "08.4", "Of gamma = 0.01, 0.03, 0.2, 0.3, 0.6: the largest that keeps the greedy agent (1 m from O, at rest, "
             "the plain distance as barrier) outside O over its 6 s?",
     key=_largest_safe_gamma, compare=_same_gamma,
     hint="Look at the least distance (min_distance) of barriers.greedy_approach for each gamma, with the gap of the "
@@ -52,7 +52,7 @@ OUTCOMES = ("meets the spec", "contact with O", "keeps out of O, misses the spec
 
 
 def heading_motion(heading: float = -45.0, speed: float = 0.5, start: float = 0.0, duration: float = 3.0) -> mpc.Motion:
-    """O's motion of exercises 07.3 and 07.5: ``speed`` m/s at ``heading`` degrees from ``start`` for ``duration``."""
+    """O's motion of exercises 08.3 and 08.5: ``speed`` m/s at ``heading`` degrees from ``start`` for ``duration``."""
     a = np.radians(heading)
     return mpc.Motion((speed * np.cos(a), speed * np.sin(a)), start, duration)
 
@@ -72,7 +72,7 @@ def _paper_plan_outcome() -> str:
 
 
 register(
-    "07.3", "O moves at 0.5 m/s heading -45 deg for 3 s: what does the MPC with barriers do on the paper's plan?",
+    "08.3", "O moves at 0.5 m/s heading -45 deg for 3 s: what does the MPC with barriers do on the paper's plan?",
     key=_paper_plan_outcome, compare=one_of(*OUTCOMES),
     hint="Look at where O's path crosses the plan's way to T2, and at how long the dwell in T2 leaves for a "
          "detour; in a run, read min_clearance (contact if <= 0), rho (the spec with O where it was) and events "
@@ -87,7 +87,7 @@ register(
 
 @lru_cache(maxsize=1)
 def _clairvoyant_avoidable() -> bool:
-    """Whether the clairvoyant control (one NLP, the true motion known) keeps out of O for 07.3's motion."""
+    """Whether the clairvoyant control (one NLP, the true motion known) keeps out of O for 08.3's motion."""
     case = mpc.RUNTIME_ASSURANCE
     sc = scenarios.get(case.scenario)
     return bool(clairvoyant.avoidable(sc, case.plan(), {case.obstacle: heading_motion()}, dt=0.1,
@@ -98,7 +98,7 @@ BLAME = ("the controller", "the plan", "no one", "nothing failed")
 
 
 def _blame() -> str:
-    """What 07.3's outcome blames, given the clairvoyant check: no avoiding control -> no one; contact that a
+    """What 08.3's outcome blames, given the clairvoyant check: no avoiding control -> no one; contact that a
     control could avoid -> the controller; kept out but missed the spec -> the plan; else nothing failed."""
     if not _clairvoyant_avoidable():
         return "no one"
@@ -106,13 +106,13 @@ def _blame() -> str:
 
 
 register(
-    "07.5", "For the motion of 07.3, combining the clairvoyant check with 07.3's outcome: what does the outcome "
+    "08.5", "For the motion of 08.3, combining the clairvoyant check with 08.3's outcome: what does the outcome "
             "blame, 'the controller', 'the plan', 'no one' or 'nothing failed'?",
     key=_blame, compare=one_of(*BLAME),
     hint="Look at what the clairvoyant check asks (keeping out of O, not meeting the spec) and at its answer "
-         "(.avoidable, .min_clearance); then at which part of the promise 07.3's run broke, contact or the spec.",
+         "(.avoidable, .min_clearance); then at which part of the promise 08.3's run broke, contact or the spec.",
     explanation="the plan: knowing the motion in advance, some control keeps out of O (the certificate's clearance "
-                "is positive), and the MPC kept out too; what failed in 07.3 is the spec's deadline, which the "
+                "is positive), and the MPC kept out too; what failed in 08.3 is the spec's deadline, which the "
                 "clairvoyant check does not ask about. So this is not a safety failure of the controller: the plan "
                 "left no room for the detour, and the plan made around O grown by 1 m, which leaves that room, "
                 "meets the spec.",
@@ -120,7 +120,7 @@ register(
 )
 
 
-# Build it: a receding horizon on one axis (07.1) ------------------------------------------------
+# Build it: a receding horizon on one axis (08.1) ------------------------------------------------
 
 def _zero_order_hold(dt):
     return np.array([[1.0, dt], [0.0, 1.0]]), np.array([0.5 * dt**2, dt])  # exact zero-order hold
@@ -150,7 +150,7 @@ def _one_axis_problem(x, u_prev, p_target, N, dt, a_max, bounds=True) -> np.ndar
 
 
 def _receding_horizon(x0, p_target, steps, N=10, dt=0.1, a_max=0.5):
-    """A teacher's answer to 07.1: one problem per sample (:func:`_one_axis_problem`), the first input
+    """A teacher's answer to 08.1: one problem per sample (:func:`_one_axis_problem`), the first input
     applied."""
     A, B = _zero_order_hold(dt)
     x, u_prev, states = np.asarray(x0, dtype=float), 0.0, [np.asarray(x0, dtype=float)]
@@ -187,7 +187,7 @@ def _rhc_cases() -> list[tuple]:
 
 
 register_function(
-    "07.1", "Write receding_horizon(x0, p_target, steps): at each sample solve eq. (mpc_single) on one axis "
+    "08.1", "Write receding_horizon(x0, p_target, steps): at each sample solve eq. (mpc_single) on one axis "
             "(N = 10, |u| <= 0.5, Q = diag(10, 1), P = 10 Q, (u_l - u_(l-1))^2), apply the first input, repeat; "
             "return the steps + 1 states.",
     solution=_receding_horizon, reference=mpc.receding_horizon_1d, cases=_rhc_cases,
@@ -205,10 +205,10 @@ register_function(
 )
 
 
-# Build it: the discrete-time barrier condition (07.2) --------------------------------------------
+# Build it: the discrete-time barrier condition (08.2) --------------------------------------------
 
 def _barrier_holds(h, x_k, x_next, gamma):
-    """A teacher's answer to 07.2."""
+    """A teacher's answer to 08.2."""
     return h(x_next) >= (1 - gamma) * h(x_k)
 
 
@@ -249,7 +249,7 @@ def _barrier_cases() -> list[tuple]:
 
 
 register_function(
-    "07.2", "Write barrier_holds(h, x_k, x_next, gamma): whether the discrete-time barrier condition holds for the "
+    "08.2", "Write barrier_holds(h, x_k, x_next, gamma): whether the discrete-time barrier condition holds for the "
             "barrier function h (elementwise over stacked states).",
     solution=_barrier_holds, reference=barriers.condition_holds, cases=_barrier_cases,
     hint="The condition lets h shrink by at most the fraction gamma per step: h at the next state must be at least "

@@ -1,4 +1,4 @@
-"""Notebook 03's exercises: stage counts of multiple reach-avoid, reading a programme, time coupling
+"""Notebook 04's exercises: stage counts of multiple reach-avoid, reading a programme, time coupling
 by hand on the conflict toy, and the union over orderings built from the stages' tubes."""
 
 from __future__ import annotations
@@ -28,7 +28,7 @@ def _same_ints(answer, key) -> bool:
 
 
 register(
-    "03.2", "Stage solves for a conjunction of 4 reach obligations, as (one stage per subset, one per "
+    "04.2", "Stage solves for a conjunction of 4 reach obligations, as (one stage per subset, one per "
             "obligation and subset, full enumeration)?",
     key=_counts, compare=_same_ints,
     hint="count on the lattice: a node per non-empty subset; an edge per (subset, obligation in it); and "
@@ -39,14 +39,14 @@ register(
     wrong=((16, 32, 96), (15, 32, 24), (15, 24, 96)),
 )
 
-#: three unit boxes on the conflict toy (the geometry of notebook 03's three-obligation example; the
+#: three unit boxes on the conflict toy (the geometry of notebook 04's three-obligation example; the
 #: structure of the programme does not depend on it)
 THREE_TARGETS = {"A": Box.from_extent(-4, -3, 2, 3), "B": Box.from_extent(2.5, 3.5, 2, 3),
                  "C": Box.from_extent(-0.5, 0.5, -4, -3)}
 THREE_SPEC = "F[0,12] A & F[0,12] B & F[0,12] C"
 
 
-#: the stage of exercise 03.3: A and C still to do
+#: the stage of exercise 04.3: A and C still to do
 STAGE_0302 = "W{A,C}"
 
 
@@ -66,7 +66,7 @@ def _same_names(answer, key) -> bool:
 
 
 register(
-    "03.3", f"In the programme of {THREE_SPEC} (three targets on the conflict toy), which tubes do the targets "
+    "04.3", f"In the programme of {THREE_SPEC} (three targets on the conflict toy), which tubes do the targets "
             f"of the stage {STAGE_0302} read?",
     key=_tubes_read_by_stage, compare=_same_names,
     hint="a tube is named by what is still to do. W{A,C} may reach either of its two obligations first: "
@@ -77,7 +77,7 @@ register(
     wrong=({"W{B}"}, {"W{A,B,C}"}, {"W{A}", "W{C}", "keep"}),
 )
 
-#: the state of exercise 03.4: the time-invariant variant accepts it, the time-coupled MRA does not
+#: the state of exercise 04.4: the time-invariant variant accepts it, the time-coupled MRA does not
 STATE_0303 = (-1.0, 3.0)
 
 
@@ -98,7 +98,7 @@ def _same_time_and_verdict(answer, key) -> bool:
 
 
 register(
-    "03.4", "From the state (-1, 3) of the conflict toy, the least time to visit A and B in the better order, "
+    "04.4", "From the state (-1, 3) of the conflict toy, the least time to visit A and B in the better order, "
             "and is it above T = 7 s? Answer (time, True/False).",
     key=_visit_time_and_verdict, compare=_same_time_and_verdict,
     hint="closed_form.visit_in_order(x, first, second) gives one order's time; compute both orders and "
@@ -182,7 +182,7 @@ def _union_no_mra(h_A, h_B, W_A, W_B, reach):  # the intersection of the two BRT
 
 
 register_function(
-    "03.1", "The MRA value at t = 0 of F[0,T] A & F[0,T] B from the targets h_A, h_B, the last stages' tubes "
+    "04.1", "The MRA value at t = 0 of F[0,T] A & F[0,T] B from the targets h_A, h_B, the last stages' tubes "
             "W_A, W_B and a reach-stage solver: both orderings composed as the paper's step 2, then their union",
     solution=_union_solution, reference=engine_union, cases=_union_cases, describe=_describe_union, atol=1e-5,
     hint="for 'A, then B': which stored time of W_B must the first stage's target at stored time k read? "

@@ -1,4 +1,4 @@
-"""Notebook 05's exercises: the penalised loss built from scratch (05.1, judged against
+"""Notebook 06's exercises: the penalised loss built from scratch (06.1, judged against
 :func:`stlreach_lite.neural.penalised_loss` on batches the student does not see), the penalty's push on
 the five points, what the margin's sample certifies, and what a query costs. The keys run the loss on
 a few numbers or read a shipped network's settings and architecture (loaded in a second, no tube, no
@@ -13,7 +13,7 @@ import numpy as np
 from .. import neural
 from . import close_to, register, register_function
 
-#: notebook 05's five states: their true values h and a network's guesses h_theta
+#: notebook 06's five states: their true values h and a network's guesses h_theta
 FIVE_H = (-0.30, -0.05, 0.02, 0.08, 0.40)
 FIVE_GUESS = (-0.25, -0.10, -0.03, 0.12, 0.35)
 
@@ -29,7 +29,7 @@ def _push_on_third(penalty: float = 0.5) -> float:
 
 
 register(
-    "05.2", "On the five points, with lambda = 0.5 instead of 0.05: the push up (-dL/dh_theta) on the third point?",
+    "06.2", "On the five points, with lambda = 0.5 instead of 0.05: the push up (-dL/dh_theta) on the third point?",
     key=_push_on_third, compare=close_to(2e-3),
     hint="the push is a sum of two parts, one from each term of the loss: look at the table's 'MSE push' and "
          "'penalty push' columns for the third state. Which of the two scales with lambda, and which stays?",
@@ -50,7 +50,7 @@ def _certified_rate() -> float:
 
 
 register(
-    "05.3", "The shipped fast scenario-1 network's delta leaves none of its N calibration samples false-safe. "
+    "06.3", "The shipped fast scenario-1 network's delta leaves none of its N calibration samples false-safe. "
             "At confidence 1 - beta, beta = 1e-6, what false-safe probability p does that certify?",
     key=_certified_rate, compare=close_to(0.02, relative=True),
     hint="read N from net.calibration['N']. With probability (1 - p)^N, N independent samples all miss an "
@@ -69,7 +69,7 @@ def _slice_flops() -> float:
 
 
 register(
-    "05.4", "Query (a) evaluates the network on 201 x 201 states. Inputs (t, p_x, p_y, v_x, v_y), four hidden layers "
+    "06.4", "Query (a) evaluates the network on 201 x 201 states. Inputs (t, p_x, p_y, v_x, v_y), four hidden layers "
             "of 128 units, one output; counting a multiply-add as 2 FLOPs: how many FLOPs in all?",
     key=_slice_flops, compare=close_to(0.02, relative=True),
     hint="count the weights of each linear layer (print(net1.model) lists their in and out sizes): one point "
@@ -81,7 +81,7 @@ register(
 )
 
 
-# 05.1 · Build it: the penalised loss of eq. (loss_function) ------------------------------------
+# 06.1 · Build it: the penalised loss of eq. (loss_function) ------------------------------------
 
 def penalised_loss(h_theta, h, epsilon, lam):
     """The teacher's eq. (loss_function) on a batch: MSE plus lambda times the mean of the one-sided
@@ -163,7 +163,7 @@ def _no_lambda(h_theta, h, epsilon, lam):
 
 
 register_function(
-    "05.1", "Write eq. (loss_function): penalised_loss(h_theta, h, epsilon, lam) -> the loss of a batch (a "
+    "06.1", "Write eq. (loss_function): penalised_loss(h_theta, h, epsilon, lam) -> the loss of a batch (a "
             "scalar tensor): the mean squared error plus lambda times the mean of 1{h > 0} max(0, epsilon - h_theta).",
     solution=penalised_loss, reference=_library_loss, cases=_loss_cases, describe=_describe_loss_case,
     atol=1e-7, rtol=1e-5,

@@ -1,4 +1,4 @@
-"""Notebook 08's exercises: what a coarse BRT says on a map of one's own, and the monitor's verdict
+"""Notebook 09's exercises: what a coarse BRT says on a map of one's own, and the monitor's verdict
 from a value and its two margins (Build it)."""
 
 from __future__ import annotations
@@ -10,21 +10,21 @@ import numpy as np
 from .. import monitor, reach, scenarios
 from . import one_of, register, register_function
 
-#: notebook 08's own map as given ("Your own map and mission"): visit A and the goal, never the wall
+#: notebook 09's own map as given ("Your own map and mission"): visit A and the goal, never the wall
 OVER_THE_WALL = scenarios.Scenario(
     "over_the_wall", "Over the wall", regions={"A": (1, 2, 6, 7), "wall": (4, 5, 0, 6), "goal": (8, 9, 1, 2)},
     roles={"A": "target", "wall": "obstacle", "goal": "goal"},
     state_bounds=([0, 0, -1, -1], [10, 10, 1, 1]), input_bounds=([-0.5, -0.5], [0.5, 0.5]),
     spec_template="F[0,{T}] A & G[0,{T}] !wall & F[0,{T}] goal", default_T=20)
-#: the coarse grid notebook 08 verifies and monitors its own map on
+#: the coarse grid notebook 09 verifies and monitors its own map on
 COARSE_GRID = (21, 21, 9, 9)
-#: the mission time of exercise 08.2, and the accuracy its tube is solved at (named, so that the key is
+#: the mission time of exercise 09.2, and the accuracy its tube is solved at (named, so that the key is
 #: the same at every fidelity): the grid's value at the start is about +0.33, two thirds of a cell from 0
 T_081, ACCURACY_081 = 14, "medium"
 
 
 def _own_map_start_in_coarse_brt() -> str:
-    """Whether notebook 08's own map's start (1, 1) at rest is inside the coarse grid's BRT at T = 14 s (read
+    """Whether notebook 09's own map's start (1, 1) at rest is inside the coarse grid's BRT at T = 14 s (read
     from the T = 20 s tube at t = 6 s: every window of the spec starts at 0 and ends at T)."""
     own = dataclasses.replace(OVER_THE_WALL, default_T=T_081)
     tube = reach.feasible_set(own, own.spec(), grid_points=COARSE_GRID, accuracy=ACCURACY_081, progress=False)
@@ -32,7 +32,7 @@ def _own_map_start_in_coarse_brt() -> str:
 
 
 register(
-    "08.2", "On notebook 08's own map at T = 14 s, where the MILP still plans from (1, 1) at rest (rho about 0): is "
+    "09.2", "On notebook 09's own map at T = 14 s, where the MILP still plans from (1, 1) at rest (rho about 0): is "
             "the start inside the coarse grid's BRT, 'yes' or 'no'?",
     key=_own_map_start_in_coarse_brt, compare=one_of("yes", "no"),
     hint="Which way does the grid err: are its sets inside the true ones, or around them? A cell here is "
@@ -46,10 +46,10 @@ register(
 )
 
 
-# Build it: the monitor's verdict from a value and its two margins (08.1) -------------------------
+# Build it: the monitor's verdict from a value and its two margins (09.1) -------------------------
 
 def _verdict(v, delta, delta_u):
-    """A teacher's answer to 08.1."""
+    """A teacher's answer to 09.1."""
     if v < -delta:
         return "certified"
     if v < 0:
@@ -82,7 +82,7 @@ def _verdict_cases() -> list[tuple]:
 
 
 register_function(
-    "08.1", "Write verdict(v, delta, delta_u): the monitor's verdict on a stage value v with the safe margin delta "
+    "09.1", "Write verdict(v, delta, delta_u): the monitor's verdict on a stage value v with the safe margin delta "
             "and the unsafe margin delta_u: 'certified', 'feasible', 'infeasible' or 'certified infeasible'.",
     solution=_verdict, reference=monitor.verdict, cases=_verdict_cases,
     hint="Test in this order: certified feasible (below minus the safe margin), feasible (below 0), then the alarm "

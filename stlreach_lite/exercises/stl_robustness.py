@@ -77,7 +77,7 @@ register(
     key=_finer_sampling, compare=one_of("fall or stay", "rise or stay", "either"),
     hint="G is a minimum over the samples. Which samples does the path sampled every 0.25 s contain?",
     explanation="only fall or stay: the finer samples include every old one, and a minimum over more "
-                "values cannot be larger. A plan checked only at its samples can hide a collision (notebook 06).",
+                "values cannot be larger. A plan checked only at its samples can hide a collision (notebook 07).",
     wrong=("either", "rise or stay"),
 )
 

@@ -17,7 +17,7 @@
 # ---
 
 # %% [markdown]
-# # 06 · Global planning: STL to MILP, and Fig. 1 centre's Monte Carlo
+# # 07 · Global planning: STL to MILP, and Fig. 1 centre's Monte Carlo
 #
 # **You will learn**
 # - how an STL spec becomes a mixed-integer linear program (section 3.3.1, eqs. (mpc1)-(mpc3)) whose
@@ -27,7 +27,7 @@
 #   `scipy.optimize.milp`, checked against the library's encoding;
 # - why a plan checked only at its samples can cut through a wall between them, and how the
 #   encoding here keeps the continuous path out;
-# - how the BRT of notebook 04 predicts which initial states the planner and the controller can
+# - how the BRT of notebook 05 predicts which initial states the planner and the controller can
 #   serve: the paper's Fig. 1 centre, checked on states chosen so that the check can fail;
 # - to check yourself: three exercises whose answers the notebook checks (`exercises.check`).
 #
@@ -35,8 +35,8 @@
 # Fig. 1 centre (initial states planned by the MILP and executed by the MPC over the $T = 8$ s BRT;
 # the cell says which horizon it checks) and the executed trajectories of Figs. 2 and 3 right.
 #
-# **Needs** highspy (HiGHS; Gurobi is optional) and scipy, casadi for the MPC of notebook 07 that
-# executes each plan, and the tubes of notebook 04. **Takes** about a minute at the fast fidelity once
+# **Needs** highspy (HiGHS; Gurobi is optional) and scipy, casadi for the MPC of notebook 08 that
+# executes each plan, and the tubes of notebook 05. **Takes** about a minute at the fast fidelity once
 # the tubes are there (the reference plans ship with the package).
 
 # %%
@@ -49,7 +49,7 @@ from scipy.optimize import milp as scipy_milp
 from stlreach_lite import branch_and_bound, exercises, milp, montecarlo, mpc, plotting, reach, report, scenarios, stl
 from stlreach_lite.config import by_fidelity
 
-NOTEBOOK = "06_milp_planning"
+NOTEBOOK = "07_milp_planning"
 PLANS = milp.REFERENCE_PLANS  # scenario: (T, dt, the initial state of the drawn reference plan)
 
 
@@ -209,7 +209,7 @@ def best_margin_either(box_a, box_b, reachable):
     raise NotImplementedError  # your rows and one call of scipy.optimize.milp here
 
 
-exercises.check("06.1", best_margin_either)
+exercises.check("07.1", best_margin_either)
 
 # %% [markdown]
 # ## Two additions to the paper's encoding
@@ -261,12 +261,12 @@ for label, conjunct in zip(small_spec.split(" & "), stl.parse(small_spec, free.r
 # $\rho = 0.18$. The third predicate, $p_y \le 1$, has slack (its printed margin exceeds $\rho$): any
 # $p_{y,2}$ up to $1 - \rho$ that the inputs reach is as good, and the solver returns one of them. A margin equal to
 # $\rho$ marks a candidate, not a proof: at a degenerate optimum a slack predicate can sit at $\rho$ by
-# chance (exercise 06.3). Each *or* row says "at least one step's $z$ is 1", each *and* "every $z$ is 1".
+# chance (exercise 07.3). Each *or* row says "at least one step's $z$ is 1", each *and* "every $z$ is 1".
 # The rows named "brake inside" are the second addition above: with the 8 x 5 m map they do not bind.
 # The rows of each predicate carry their own $M$, computed from the state bounds and $\rho$'s.
 
 # %% [markdown]
-# **Exercise 06.2 · Sampled or continuous** (before you see the plans below). The paper's sampled
+# **Exercise 07.2 · Sampled or continuous** (before you see the plans below). The paper's sampled
 # encoding planned the door puzzle at $T = 20$ s with $\rho > 0$ at its 1 s samples. Now evaluate the
 # same spec on the same plan's path sampled every 0.1 s, the inputs held between the 1 s samples as the
 # plant holds them. Predict the sign of $\rho$ there: `"positive"`, `"zero"` or `"negative"`. Then
@@ -279,12 +279,12 @@ sampled_062 = milp.plan(door, door.spec(20), x0=(6.0, 5.0, 0.0, 0.0), dt=1.0, be
                         brake_inside=False)  # shipped with the package: loads at once
 print(sampled_062)
 answer = ...  # the sign of rho on the 0.1 s path: "positive", "zero" or "negative"
-exercises.check("06.2", answer)
+exercises.check("07.2", answer)
 
 # %% [markdown]
 # ## Reference plans for the three scenarios
 #
-# These are the trajectories the MPC of notebook 07 tracks. For the door puzzle the paper's sampled
+# These are the trajectories the MPC of notebook 08 tracks. For the door puzzle the paper's sampled
 # encoding at $T = 20$ s is drawn beside ours (dashed): checked only at its 1 s samples, at up to
 # 2 m/s, its path runs through the walls' corners between them.
 
@@ -338,15 +338,15 @@ for name, plan in plans.items():
 # covers a few per cent of the map, so the states are **stratified** (`stlreach_lite.montecarlo`):
 # strictly inside (every state one grid cell around is inside too), strictly outside, and within a
 # cell of the zero level, where the grid's own error decides (counted apart). Each is planned by the
-# MILP and, where a plan exists, executed by the MPC with barriers of notebook 07 at
+# MILP and, where a plan exists, executed by the MPC with barriers of notebook 08 at
 # $\Delta t = 0.1$ s. The cell prints the horizon it checks (a coarse grid's $T = 8$ s set at rest is
-# empty, notebook 04 says why, and then the check runs at $T = 10$ s).
+# empty, notebook 05 says why, and then the check runs at $T = 10$ s).
 
 # %%
 sc1 = scenarios.get("either_or")
 T1 = by_fidelity(fast=10, paper=8)
 if T1 != 8:
-    print(f"T = {T1:g} s instead of the paper's 8 s: this grid's T = 8 s set at rest is empty (notebook 04)")
+    print(f"T = {T1:g} s instead of the paper's 8 s: this grid's T = 8 s set at rest is empty (notebook 05)")
 tube1 = reach.feasible_set(sc1, sc1.spec(T1))
 counts1 = by_fidelity(fast={"inside": 8, "outside": 8, "boundary": 8},
                       paper={"inside": 30, "outside": 30, "boundary": 40})
@@ -386,8 +386,8 @@ print(lattice1.describe())
 # On the boundary stratum both answers can occur: there the grid's error (about a cell) is larger
 # than the distance to the zero level. The MILP plans with inputs held for 1 s, less authority than
 # the continuous-time control the BRT assumes, so a state just inside the true set may have no plan;
-# the computed BRT has its own error near the zero level (notebook 04): which way it goes there is
-# exercise 06.4's question.
+# the computed BRT has its own error near the zero level (notebook 05): which way it goes there is
+# exercise 07.4's question.
 #
 # The same check for scenario 2 at $T = 10$ s (the door puzzle's MILP takes 20-40 s per state, so
 # its check is left to a longer session: `montecarlo.brt_check(scenarios.get("door_key"), ...)`).
@@ -454,9 +454,9 @@ print(f"the T = 20 s BRT at the door puzzle's start {PLANS['door_key'][2]}: h = 
 # ## Exercises
 #
 # Each exercise cell names what it asks about; replace `...` with your answer and run the cell.
-# (Exercise 06.2 comes before the reference plans, whose figure would answer it.)
+# (Exercise 07.2 comes before the reference plans, whose figure would answer it.)
 #
-# **06.3 · The margin's price.** In the small spec, raise the speed limit to $v_x \le 1$. Before you
+# **07.3 · The margin's price.** In the small spec, raise the speed limit to $v_x \le 1$. Before you
 # plan it: which predicates bind? A predicate binds when loosening it raises the optimal $\rho$: plan
 # again with its bound moved by 0.05 (`px >= 1.95`, `vx <= 1.05` or `py <= 1.05`) and compare. Answer
 # the set of binding predicates as written in the spec, `{"px >= 2"}` for instance.
@@ -469,10 +469,10 @@ plan_061 = milp.plan(free, spec_061, x_061, dt=1.0)
 print(plan_061, "\n", plan_061.states.round(3))
 # loosened = milp.plan(free, spec_061.replace("py <= 1", "py <= 1.05"), x_061, dt=1.0); print(loosened.rho)
 answer = ...  # a set of the predicates that bind, among "px >= 2", "vx <= 1", "py <= 1"
-exercises.check("06.3", answer)
+exercises.check("07.3", answer)
 
 # %% [markdown]
-# **06.4 · Just outside the set.** The state $(8.9, 5.1)$ at rest, right of $T_2$, lies just outside
+# **07.4 · Just outside the set.** The state $(8.9, 5.1)$ at rest, right of $T_2$, lies just outside
 # scenario 1's $T = 10$ s BRT computed on the coarse grid (value about $+0.12$ there, within a grid
 # cell of the zero level: one of the "boundary" states of the Monte Carlo above on that grid).
 # Does the MILP find a plan from it at $T = 10$ s? Answer `"yes"` or `"no"`, then plan it
@@ -482,7 +482,7 @@ exercises.check("06.3", answer)
 sc1 = scenarios.get("either_or")
 x_063 = np.array([8.9, 5.1, 0.0, 0.0])
 answer = ...  # "yes" or "no": does the MILP plan from x_063 at T = 10 s?
-exercises.check("06.4", answer)
+exercises.check("07.4", answer)
 
 # %% [markdown]
 # ## Summary
@@ -528,14 +528,14 @@ exercises.check("06.4", answer)
 #
 # **Fidelities and caches.** The Monte Carlo runs at $T = 8$ s on the paper grid
 # (`STLREACH_FIDELITY=paper`, about 5 minutes once the tubes are cached) and at $T = 10$ s on the
-# coarse grid of a quick run (its $T = 8$ s set at rest is empty, notebook 04), with fewer states per
+# coarse grid of a quick run (its $T = 8$ s set at rest is empty, notebook 05), with fewer states per
 # stratum. MILP answers are cached, keyed by every input of the question; the reference plans, among
 # them the door puzzle's 1-2 minutes of HiGHS, ship with the package
 # (`python -m stlreach_lite ship-plans` solves them anew). The closing asserts allow a tenth of
 # scenario 2's inside states without a plan.
 
 # %%
-report.save_figure(fig_plans, "06_milp_plans")
+report.save_figure(fig_plans, "07_milp_plans")
 report.save_figure(fig_mc, "fig1_center_monte_carlo")
 report.save_figure(fig2, "fig2_center_right_brt")
 report.save_figure(fig3, "fig3_right_brt")

@@ -17,21 +17,21 @@
 # ---
 
 # %% [markdown]
-# # 08 · Beyond the paper: a runtime monitor of what remains of the mission
+# # 09 · Beyond the paper: a runtime monitor of what remains of the mission
 #
 # **You will learn**
 # - how a network that knows where the obstacle is tells, at every step of a run, whether what
-#   remains of the mission can still be done: the stages of the mission (notebook 03) read along the
-#   run, and the two margins that turn a value into a certificate (notebook 05; you write the verdict);
+#   remains of the mission can still be done: the stages of the mission (notebook 04) read along the
+#   run, and the two margins that turn a value into a certificate (notebook 06; you write the verdict);
 # - what a run must leave the monitor for it to certify anything (time, and room from the speed limit);
 # - what its alarm is worth when the obstacle takes a target away: how early it comes, how to check it
 #   from outside (the MILP from the run's state), and why calibrated margins cannot cover the HJ grid's
 #   own error;
 # - how to verify, plan, execute and monitor a map and mission of your own.
 #
-# **Reproduces** nothing of the paper: its runtime assurance (Fig. 1 right, notebook 07) keeps the
+# **Reproduces** nothing of the paper: its runtime assurance (Fig. 1 right, notebook 08) keeps the
 # agent out of the obstacle, and this lesson asks the next question, whether the mission can still be
-# met, with the obstacle-conditioned families of notebook 05.
+# met, with the obstacle-conditioned families of notebook 06.
 #
 # **Needs** torch (the shipped families), casadi and highspy (the runs and the MILP). **Takes** about
 # 30 s at `STLREACH_FIDELITY=fast` on 2 cores with the HJ tubes that check the monitor cached (about
@@ -47,17 +47,17 @@ import numpy as np
 from stlreach_lite import exercises, milp, monitor, mpc, plotting, reach, report, scenarios, stl
 from stlreach_lite.exercises.runtime_monitor import COARSE_GRID, OVER_THE_WALL
 
-NOTEBOOK = "08_runtime_monitor"
+NOTEBOOK = "09_runtime_monitor"
 DT = 0.1
 
 # %% [markdown]
 # ## The stages a monitor reads
 #
-# The barrier of notebook 07 keeps the agent out of $O$, but it cannot say whether the mission can
+# The barrier of notebook 08 keeps the agent out of $O$, but it cannot say whether the mission can
 # still be completed once $O$ has moved. A feasibility monitor can, if its network knows where $O$ is.
-# A *family* (notebook 05) is one network $\tilde h_\theta(t, x, c)$ for all maps with $O$ offset by
+# A *family* (notebook 06) is one network $\tilde h_\theta(t, x, c)$ for all maps with $O$ offset by
 # $c$, trained on HJ tubes for 16 offsets. A *stage* is what remains of the mission as one MRA problem:
-# the obligations still pending (notebook 03, section 3.2.1), with a family of its own. At every step
+# the obligations still pending (notebook 04, section 3.2.1), with a family of its own. At every step
 # the monitor evaluates the stage's family at the current state and time, with $O$ frozen where it is
 # now. It follows the spec's obligations along the run (`monitor.follow`): $o_1$, the 5 s dwell in
 # $T_1$ or $T_2$, and $o_2$, reaching the goal; the *phase* is its name for where the run stands
@@ -109,7 +109,7 @@ for pending, stage in stages.items():
 # raised (a dwell under way, a stage read from a family with more to do) the monitor passes
 # $\delta_u = +\infty$, and the last case is all that is left above 0.
 #
-# **08.1 · Write it.** `verdict(v, delta, delta_u)` returns one of `"certified"`, `"feasible"`,
+# **09.1 · Write it.** `verdict(v, delta, delta_u)` returns one of `"certified"`, `"feasible"`,
 # `"infeasible"`, `"certified infeasible"`. The check compares it, on values at and around both
 # margins that you do not see, with the library's `monitor.verdict`, which `monitor.remaining` applies
 # at every sample of a run (the timelines below, where the teacher's answer is run on every sample too).
@@ -120,12 +120,12 @@ def verdict(v, delta, delta_u):
     raise NotImplementedError  # your few lines here
 
 
-exercises.check("08.1", verdict)
+exercises.check("09.1", verdict)
 
 # %% [markdown]
 # ## What a run must leave the monitor
 #
-# A certificate needs room. Fig. 1 right's run (`mpc.RUNTIME_ASSURANCE`, notebook 07) leaves none:
+# A certificate needs room. Fig. 1 right's run (`mpc.RUNTIME_ASSURANCE`, notebook 08) leaves none:
 # its plan uses all of its 15 s, so against a 15 s deadline what remains is barely feasible at every
 # step. More time is not enough either: the state bounds are a constraint of every stage, so at
 # $|v_i| = v$ the value is at least $v - 1$, and a state at the speed limit $|v_i| = 1$ is never
@@ -141,7 +141,7 @@ exercises.check("08.1", verdict)
 
 # %%
 FIG1 = mpc.RUNTIME_ASSURANCE
-fig1_run = mpc.simulate(sc1, FIG1.plan(), {FIG1.obstacle: FIG1.motion}, dt=DT, progress=False)  # notebook 07's run
+fig1_run = mpc.simulate(sc1, FIG1.plan(), {FIG1.obstacle: FIG1.motion}, dt=DT, progress=False)  # notebook 08's run
 watched_plan = WATCHED.plan()
 executed = mpc.simulate(WATCHED.controlled(), watched_plan, {WATCHED.obstacle: WATCHED.motion}, dt=DT,
                         mission=str(spec1), progress=False)  # the run lasts the mission's 20 s
@@ -160,10 +160,10 @@ for name, run in ((FIG1_RUN, fig1_run), (WATCHED_RUN, executed)):
     print(f"{name}: {timelines[name]}\n  after O stops: {certified_after_stop[name]:.0%} of {late.sum()} samples "
           f"certified feasible, {at_limit[name]:.0%} at the map's speed limit")
 timeline = timelines[WATCHED_RUN]
-teacher = exercises.solution("08.1")  # 08.1's rule, written from scratch, on every sample of both runs
+teacher = exercises.solution("09.1")  # 09.1's rule, written from scratch, on every sample of both runs
 same = [teacher(v, m, u) == said for line in timelines.values()
         for v, m, u, said in zip(line.values, line.margins, line.unsafe_margins, line.verdicts)]
-print(f"08.1's rule and the library's verdicts agree at {sum(same)} of {len(same)} samples")
+print(f"09.1's rule and the library's verdicts agree at {sum(same)} of {len(same)} samples")
 fig_monitor, axes = plt.subplots(2, 1, figsize=(10, 7), sharex=True)
 for ax, (name, line) in zip(axes, timelines.items()):
     plotting.draw_timeline(ax, line, f"{name}, watched against the 20 s mission")
@@ -364,7 +364,7 @@ print(f"BRT value at the start {own_tube.value(own_start):+.3f}; plan rho {own_p
 # disjunction with time in it). Here the obligations are $F A$ and $F\, goal$, and with the map fixed
 # the engine (`reach.feasible_set`, as for the BRT) solves one tube per set of pending obligations
 # (`monitor.engine_stages`): {A, goal}, {A}, {goal}, and none (the keep stage $G\, \lnot wall$ of
-# notebook 04), on the same coarse grid. Nothing moves and no network is involved, so $\delta = 0$:
+# notebook 05), on the same coarse grid. Nothing moves and no network is involved, so $\delta = 0$:
 # feasible and certified coincide. An HJ tube raises no alarm: its sets lie inside the true ones, so
 # its "feasible" is conservative and its "infeasible" is not.
 
@@ -386,7 +386,7 @@ plt.show()
 # %% [markdown]
 # ## Exercises
 #
-# **08.2 · A shorter mission on your own map.** On the map as given (`OVER_THE_WALL`, below: whatever
+# **09.2 · A shorter mission on your own map.** On the map as given (`OVER_THE_WALL`, below: whatever
 # you changed above), with the mission time cut to $T = 14$ s, the MILP still plans from (1, 1) at
 # rest, with $\rho \approx 0$ (at 13 s it finds none). Is the start inside the BRT that the coarse
 # grid computes for $T = 14$ s, at the accuracy named in the cell? Predict `"yes"` or `"no"`, then look
@@ -398,7 +398,7 @@ given_14, given_start = dataclasses.replace(OVER_THE_WALL, default_T=14), np.arr
 given_tube_14 = reach.feasible_set(given_14, given_14.spec(), grid_points=COARSE_GRID,
                                    accuracy="medium")  # read from T = 20 s
 answer = ...  # "yes" or "no"
-exercises.check("08.2", answer)
+exercises.check("09.2", answer)
 
 # %% [markdown]
 # **Going further** (no check). Move $A$ to the other side of the wall, or make the wall taller so that
@@ -443,14 +443,14 @@ exercises.check("08.2", answer)
 # fast grid (`python -m stlreach_lite ship-networks`), so both fidelities read the same networks; the
 # HJ tubes of "Checked against HJ" and of your own map are solved once and cached. The HJ truth of such
 # runs on finer grids and with more time: the rows of `benchmarks/bench_family_grid.py` ("HJ truth on
-# notebook 07's run after O stops") and `benchmarks/bench_monitor_slack.py` ("HJ truth on notebook
-# 07's case after O stops"). The alarm's 4 s state, by HJ on several grids and by the MILP at several
+# notebook 09's run after O stops") and `benchmarks/bench_monitor_slack.py` ("HJ truth on notebook
+# 09's case after O stops"). The alarm's 4 s state, by HJ on several grids and by the MILP at several
 # speed limits: the rows of `benchmarks/bench_alarm_truth.py` ("mpc.ALARMED: HJ value of the mission at
 # the state where the runtime assurance aborted", "mpc.ALARMED: the MILP from the state where ...").
 
 # %%
-report.save_figure(fig_monitor, "08_feasibility_monitor")
-report.save_figure(fig_alarm, "08_monitor_alarm")
+report.save_figure(fig_monitor, "09_feasibility_monitor")
+report.save_figure(fig_alarm, "09_monitor_alarm")
 report.add_row(NOTEBOOK, "Beyond the paper", "online monitor on mpc.MONITORED's run: samples after O stops certified "
                "feasible by the families; agreement with HJ on the family's grid", "- (80 % wanted)",
                f"{certified_after_stop[WATCHED_RUN]:.0%} of {len(after_motion)}; HJ agrees at {agree}, "

@@ -17,7 +17,7 @@
 # ---
 
 # %% [markdown]
-# # 07 · MPC with barrier constraints
+# # 08 · MPC with barrier constraints
 #
 # **You will learn**
 # - the receding horizon: solve over $N$ steps, apply the first input, shift, repeat (you write it
@@ -36,7 +36,7 @@
 #
 # **Needs** casadi (ipopt) and highspy (the MILP's replans). **Takes** about a minute at
 # `STLREACH_FIDELITY=fast` on 2 cores, most of it the Monte Carlo, and 15-20 minutes at `paper`.
-# Notebook 08 watches these runs with an online monitor.
+# Notebook 09 watches these runs with an online monitor.
 
 # %%
 import os
@@ -50,7 +50,7 @@ from stlreach_lite import barriers, clairvoyant, exercises, milp, mpc, plotting,
 from stlreach_lite.config import by_fidelity
 from stlreach_lite.widgets import live_with_status
 
-NOTEBOOK = "07_mpc_runtime_assurance"
+NOTEBOOK = "08_mpc_runtime_assurance"
 DT = 0.1
 LABELS = {c: style[0] for c, style in plotting.RUN_STYLES.items()}
 
@@ -73,7 +73,7 @@ LABELS = {c: style[0] for c, style in plotting.RUN_STYLES.items()}
 # sample (0 at the start): the last term asks for smooth inputs, and it is where one solve hands
 # something to the next.
 #
-# **07.1 · Write it.** `receding_horizon(x0, p_target, steps)` returns the `steps + 1` closed-loop
+# **08.1 · Write it.** `receding_horizon(x0, p_target, steps)` returns the `steps + 1` closed-loop
 # states. One `casadi.Opti()` per sample: `X = opti.variable(2, N + 1)`, `U = opti.variable(N)`,
 # `opti.subject_to(...)` (`opti.bounded(-a_max, U, a_max)` for the box), `opti.minimize(cost)`,
 # `opti.solver("ipopt", {"print_time": False}, {"print_level": 0, "sb": "yes"})` (quiet) and
@@ -91,7 +91,7 @@ def receding_horizon(x0, p_target, steps, N=10, dt=0.1, a_max=0.5):
     raise NotImplementedError  # your few lines here
 
 
-exercises.check("07.1", receding_horizon)
+exercises.check("08.1", receding_horizon)
 
 # %% [markdown]
 # The library's controller solves the same problem from $(0, 0)$ to $p^\star = 1$ m, with horizons of
@@ -151,7 +151,7 @@ plt.show()
 # $\{h_b \ge 0\} \subset C$ is forward invariant. In 2-D an oblique braking path can pass closer to
 # $O$ (near a corner) than either of its ends, and $h_b$ must be the minimum along the braking path.
 #
-# **07.2 · Write the condition.** `barrier_holds(h, x_k, x_next, gamma)`: whether it holds, for a
+# **08.2 · Write the condition.** `barrier_holds(h, x_k, x_next, gamma)`: whether it holds, for a
 # barrier function `h` that takes states stacked along the first axis (return an array of booleans).
 # The check tries the plain distance to a wall, its braking barrier and the library's barrier of $O$
 # (`barriers.condition_holds` is the library's, the expression the MPC constrains).
@@ -162,7 +162,7 @@ def barrier_holds(h, x_k, x_next, gamma):
     raise NotImplementedError  # your line here
 
 
-exercises.check("07.2", barrier_holds)
+exercises.check("08.2", barrier_holds)
 
 # %% [markdown]
 # A *greedy* agent (`barriers.greedy_approach`) starts 1 m left of $O$ at rest and at every step takes,
@@ -204,10 +204,10 @@ plt.show()
 # %% [markdown]
 # ## The controller at scale
 #
-# `mpc.simulate` runs the library's controller at every sample $\Delta t = 0.1$ s: 07.1's problem on
+# `mpc.simulate` runs the library's controller at every sample $\Delta t = 0.1$ s: 08.1's problem on
 # both axes, tracking the MILP plan's own continuous trajectory $\bar x_{l|k}$, with the state bounds,
 # a terminal set $\Gamma$ (the states that can brake to rest inside the map,
-# $p_i + v_i|v_i|/(2a_{max})$ within the bounds) and, per obstacle and prediction step, 07.2's condition
+# $p_i + v_i|v_i|/(2a_{max})$ within the bounds) and, per obstacle and prediction step, 08.2's condition
 # on $h^j$, a log-sum-exp rounding of the box's $L_\infty$ signed distance that reaches at most 1 % of the
 # map's shorter side beyond its faces (`barriers.barrier`). Its numbers:
 #
@@ -232,7 +232,7 @@ plt.show()
 # %% [markdown]
 # ## Tracking the three reference plans (nothing moves)
 #
-# The plans of notebook 06, executed three ways. The robustness is evaluated on the executed
+# The plans of notebook 07, executed three ways. The robustness is evaluated on the executed
 # trajectory at $\Delta t = 0.1$ s, ten times finer than the plan's samples, and the clearance on ten
 # points per sample interval: this is where a plan checked only at its samples shows.
 
@@ -261,14 +261,14 @@ plt.show()
 # %% [markdown]
 # **What this shows.** All three executions meet the spec in every scenario, with positive clearance
 # between samples, and the MPC's path (blue) lies on the open-loop plan's (dashed): the plans were made
-# for it (notebook 06), out of the walls between samples and able to brake inside the map. (The door
+# for it (notebook 07), out of the walls between samples and able to brake inside the map. (The door
 # puzzle's plan takes $T = 21$ s: at 20 s the paper's sampled encoding cuts two wall corners, which an
 # MPC that keeps out of the walls cannot follow.)
 
 # %% [markdown]
 # ## Fig. 1 right: the obstacle moves downward
 #
-# The paper runs this case at $T = 10$ s. There the feasible set is small (notebook 04): every plan
+# The paper runs this case at $T = 10$ s. There the feasible set is small (notebook 05): every plan
 # starts near $T_2$ or the goal and runs between the two, far from $O$, and an obstacle moving down
 # cannot meet it. So it is run at $T = 15$ s from $(2, 2)$ at rest: the plan passes under $O$ (the
 # printed times and gaps, on its continuous path), and $O$ moving down 1.5 m (0.5 m/s for 3 s) lands
@@ -361,7 +361,7 @@ print(f"the margin costs the plan robustness: rho {plan1.rho:.3f} -> {plan1_marg
 # moving $O$ forces.
 
 # %% [markdown]
-# **07.3 · Room in the plan.** $O$ moves at 0.5 m/s heading $-45°$ (down and right, across the
+# **08.3 · Room in the plan.** $O$ moves at 0.5 m/s heading $-45°$ (down and right, across the
 # plan's way to $T_2$) for 3 s from the start. Predict what the MPC with barriers does on the paper's
 # plan (no margin): `"meets the spec"`, `"contact with O"` or `"keeps out of O, misses the spec"`.
 # Then run it: `mpc.simulate` with `motion_072`, or the sliders of "Move the obstacle yourself" (heading
@@ -371,7 +371,7 @@ print(f"the margin costs the plan robustness: rho {plan1.rho:.3f} -> {plan1_marg
 motion_072 = mpc.Motion((0.5 * np.cos(np.radians(-45)), 0.5 * np.sin(np.radians(-45))), 0.0, 3.0)
 plan_072 = mpc.RUNTIME_ASSURANCE.plan()  # the paper's plan, margin 0
 answer = ...  # "meets the spec", "contact with O" or "keeps out of O, misses the spec"
-exercises.check("07.3", answer)
+exercises.check("08.3", answer)
 
 # %% [markdown]
 # ## The paper's guarantee, examined
@@ -423,7 +423,7 @@ plt.show()
 # printed distance), the replans of the MILP (the events) find no plan with $\rho \ge 0$ for the rest,
 # and the executed $\rho$ is negative. Nothing in the MPC's problem (a tracking cost and a terminal set
 # for the map) knows the spec's deadlines: a guarantee for the mission needs room in the plan, or the
-# feasible set of what remains, which notebook 08 watches online.
+# feasible set of what remains, which notebook 09 watches online.
 
 # %% [markdown]
 # ## Move the obstacle yourself
@@ -432,7 +432,7 @@ plt.show()
 # open loop and the MPC with barriers; the last one plans around $O$ grown by that margin (1 m by
 # default, 0 for the paper's plan; a new margin is one MILP solve, then kept). Each release costs two
 # closed-loop simulations, a second or two: the line under the sliders says when it is computing.
-# Exercises 07.3 and 07.5 use the heading $-45°$.
+# Exercises 08.3 and 08.5 use the heading $-45°$.
 
 # %%
 PLANS = {0.0: plan1, MARGIN: plan1_margin}  # margin around O -> the MILP's plan: one solve per new margin
@@ -475,10 +475,10 @@ assert replay(plan_margin=1.5) is None  # O grown by 1.5 m closes the way: the s
 # %% [markdown]
 # ## Exercises
 #
-# Replace `...` with your answer and run the cell (07.1 and 07.2 are in the Build it sections, 07.3
+# Replace `...` with your answer and run the cell (08.1 and 08.2 are in the Build it sections, 08.3
 # before "The paper's guarantee, examined").
 #
-# **07.4 · The largest safe gamma.** The greedy agent of "Build it: forward invariance" starts 1 m left
+# **08.4 · The largest safe gamma.** The greedy agent of "Build it: forward invariance" starts 1 m left
 # of $O$ at rest and heads for it under the one-step condition on the plain distance. Of
 # $\gamma \in \{0.01, 0.03, 0.2, 0.3, 0.6\}$, which is the largest that keeps it outside $O$ over its
 # 6 s (least distance $> 0$)? Predict from the figure, then run the agent yourself.
@@ -487,12 +487,12 @@ assert replay(plan_margin=1.5) is None  # O grown by 1.5 m closes the way: the s
 sc_071 = scenarios.get("either_or")
 gammas_071 = (0.01, 0.03, 0.2, 0.3, 0.6)
 answer = ...  # one of gammas_071: the largest that keeps the greedy agent (gap 1 m) outside O
-exercises.check("07.4", answer)
+exercises.check("08.4", answer)
 
 # %% [markdown]
-# **07.5 · Whose fault?** For the motion of 07.3 (built again below), the clairvoyant check
+# **08.5 · Whose fault?** For the motion of 08.3 (built again below), the clairvoyant check
 # (`clairvoyant.avoidable`) asks whether any control that knows the motion in advance keeps out of
-# $O$. Combine its answer with 07.3's outcome: what does the run's outcome blame? `"the controller"`
+# $O$. Combine its answer with 08.3's outcome: what does the run's outcome blame? `"the controller"`
 # (a control keeping out of $O$ existed, and the MPC touched $O$), `"the plan"` ($O$ was kept out of,
 # but the mission was missed: no room for the detour), `"no one"` (no control keeps out of $O$) or
 # `"nothing failed"` (the MPC met the spec).
@@ -501,13 +501,13 @@ exercises.check("07.4", answer)
 motion_073 = mpc.Motion((0.5 * np.cos(np.radians(-45)), 0.5 * np.sin(np.radians(-45))), 0.0, 3.0)
 plan_073 = mpc.RUNTIME_ASSURANCE.plan()  # the paper's plan, margin 0
 answer = ...  # "the controller", "the plan", "no one" or "nothing failed"
-exercises.check("07.5", answer)
+exercises.check("08.5", answer)
 
 # %% [markdown]
-# **Going further** (no check). Run 07.3's motion on plans around $O$ grown by 0.5 m and 1 m
+# **Going further** (no check). Run 08.3's motion on plans around $O$ grown by 0.5 m and 1 m
 # (`CASE.plan(margin=...)`): which meets the spec, at what cost in $\rho$? Run Fig. 1 right with
 # `settings=mpc.Settings(gamma=g)` for $\gamma = 0.1$ and $0.6$: does a smaller $\gamma$ keep farther
-# from $O$ in closed loop too? Add `barriers.braking_barrier` to 07.1's loop as a wall's constraint.
+# from $O$ in closed loop too? Add `barriers.braking_barrier` to 08.1's loop as a wall's constraint.
 
 # %% [markdown]
 # ## Summary
@@ -557,11 +557,11 @@ exercises.check("07.5", answer)
 # 6-8 ms and a worst case of 19-59 ms on 2 cores, depending on the machine's load.
 
 # %%
-report.save_figure(fig_rhc, "07_receding_horizon_one_axis")
-report.save_figure(fig_barrier, "07_barrier_condition")
-report.save_figure(fig_tracking, "07_tracking_three_scenarios")
+report.save_figure(fig_rhc, "08_receding_horizon_one_axis")
+report.save_figure(fig_barrier, "08_barrier_condition")
+report.save_figure(fig_tracking, "08_tracking_three_scenarios")
 report.save_figure(fig_case, "fig1_right_runtime_assurance")
-report.save_figure(fig_steps, "07_mpc_step_times")
+report.save_figure(fig_steps, "08_mpc_step_times")
 for name, (_, plan, runs) in tracked.items():
     report.add_row(NOTEBOOK, "Tracking", f"executed rho at dt = 0.1 s, {name}", "satisfied (not quantified)",
                    ", ".join(f"{c} {runs[c].rho:+.3f}" for c in mpc.CONTROLLERS),

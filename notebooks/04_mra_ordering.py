@@ -17,7 +17,7 @@
 # ---
 
 # %% [markdown]
-# # 03 · Multiple reach-avoid: orderings, time coupling, one stage per subset
+# # 04 · Multiple reach-avoid: orderings, time coupling, one stage per subset
 #
 # **You will learn** how multiple reach-avoid (MRA) turns a conjunction of reach obligations into a
 # sequence of reach-avoid problems, one per ordering, solved backward, by composing two orderings
@@ -46,7 +46,7 @@ from stlreach_lite import closed_form, exercises, mra, mra_pieces, plotting, rea
 from stlreach_lite.regions import Box
 from stlreach_lite.scenarios import Scenario
 
-NOTEBOOK = "03_mra_ordering"
+NOTEBOOK = "04_mra_ordering"
 toy = scenarios.get("conflict")
 
 
@@ -116,7 +116,7 @@ plt.show()
 # then on no state of $A$ counts. So the target of "$A$, then $B$" shrinks as the arrival time grows
 # and is empty after 2 s: that is what reading $W_B$ at the same time $t$ means.
 #
-# **03.1 · The union over orderings.** Write the MRA value at $t = 0$ from these pieces: both
+# **04.1 · The union over orderings.** Write the MRA value at $t = 0$ from these pieces: both
 # orderings composed as in step 2 and solved with `reach`, then their union. The check runs your
 # function on maps you do not see (two boxes elsewhere, other $T$) and compares it with the engine,
 # `reach.feasible_set` with every ordering solved apart (`MRAOptions(share_suffixes=False)`), on the
@@ -134,7 +134,7 @@ def union_over_orderings(h_A, h_B, W_A, W_B, reach):
     raise NotImplementedError  # your few lines here
 
 
-exercises.check("03.1", union_over_orderings)
+exercises.check("04.1", union_over_orderings)
 
 # %% [markdown]
 # The engine's full enumeration solves exactly these stages: the last stage of each ordering, then
@@ -198,7 +198,7 @@ plt.show()
 # share the time budget. A tempting simplification reads the next stage's set at time 0 instead
 # (`reach.TIME_INVARIANT_MRA`): a state may then reach $A$ after 4 s and still be counted as able to
 # reach $B$ "within 7 s" from there, although only 3 s are left. The star marks the state of
-# exercise 03.4.
+# exercise 04.4.
 
 # %%
 invariant = reach.feasible_set(toy, toy.spec(T), mra_options=reach.TIME_INVARIANT_MRA)
@@ -214,8 +214,8 @@ plotting.draw_map(toy, ax)
 plotting.draw_zero_level(ax, coupled.slice(), label="time-coupled", colors="k")
 ii, jj = np.nonzero(only_invariant)
 ax.plot(grid.axes()[0][ii], grid.axes()[1][jj], "x", color="tab:red", ms=3, label="only the time-invariant variant")
-EXERCISE_STATE = (-1.0, 3.0)  # exercise 03.4's state
-ax.plot(*EXERCISE_STATE, "*", color="k", ms=12, label="exercise 03.4's state")
+EXERCISE_STATE = (-1.0, 3.0)  # exercise 04.4's state
+ax.plot(*EXERCISE_STATE, "*", color="k", ms=12, label="exercise 04.4's state")
 ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.12), ncol=2, fontsize=8)
 ax.set_title("states only the time-invariant variant accepts (x)")
 plt.show()
@@ -232,7 +232,7 @@ plt.show()
 # (left) and both $K$ and $B$ (right): $K$ must come before any crossing of $D$, so nothing left of
 # the wall is feasible. Pairing the until's constraint with its own stage only (as the paper's
 # algorithm does) lets the ordering $B, K$ cross $D$ on the way to $B$. The door puzzle (scenario
-# 3, notebook 04) has the same structure: going for $K_1$ must keep out of both doors.
+# 3, notebook 05) has the same structure: going for $K_1$ must keep out of both doors.
 
 # %%
 walled = toy.with_regions({"D": Box.from_extent(-1, 0, -5, 5), "K": Box.from_extent(3, 4, 2, 3),
@@ -291,7 +291,7 @@ print("stage solves (one per subset, one per obligation and subset, full enumera
 # (7). One stage per obligation and subset solves each edge once (12): needed when the stages of a
 # subset have different constraints, as with `until_scope="own"`. Full enumeration solves every
 # top-to-bottom path on its own, 6 paths of 3 edges (18). The first grows like $2^n$, the last like
-# $n!$ (printed above for a few $n$; 4 is exercise 03.2). In exact arithmetic all three give the
+# $n!$ (printed above for a few $n$; 4 is exercise 04.2). In exact arithmetic all three give the
 # same set; on a grid each stage adds the scheme's dissipation at the boundary, so we check two of
 # them against the brute-force truth (`closed_form.visit_all_time`: dynamic programming over entry
 # points of the boxes, best order).
@@ -331,7 +331,7 @@ print(f"feasible by one stage per subset only: {(shared_set & ~enumerated_set).s
 # *before* solving: $W_S$ is one solve whose target is the `min` of its reaches' targets, one front
 # for the union. Full enumeration takes it *after*: each of the six orderings is a chain solved
 # apart, its front dissipated on its own, and the result is the `min` of six separately shrunk
-# tubes (exercise 03.1 is this composition for two obligations). The reach value is monotone in its
+# tubes (exercise 04.1 is this composition for two obligations). The reach value is monotone in its
 # target, a lower target never giving a higher value, so the two agree in exact arithmetic; on the
 # grid, a state near the union's boundary that the one solve of the union keeps can be lost by each
 # ordering's own solve.
@@ -366,17 +366,17 @@ print(f"feasible by one stage per subset only: {(shared_set & ~enumerated_set).s
 # Each exercise ends in a cell: replace `...` with your answer and run the cell; the check says
 # whether it is right, with a hint if not.
 #
-# **03.2 · Count the stages.** How many stage solves does a conjunction of 4 reach obligations need
+# **04.2 · Count the stages.** How many stage solves does a conjunction of 4 reach obligations need
 # with one stage per subset, with one per obligation and subset, and by full enumeration? Count on
 # the lattice of 4 obligations in your head (nodes, edges, paths) before computing with
 # `mra.solves_with_sharing` and `mra.solves_full_enumeration`.
 
 # %%
 answer = ...  # your answer: three whole numbers, (one per subset, one per obligation and subset, enumeration)
-exercises.check("03.2", answer)
+exercises.check("04.2", answer)
 
 # %% [markdown]
-# **03.3 · Read a programme.** In the programme of the three-target spec below, the stage `W{A,C}`
+# **04.3 · Read a programme.** In the programme of the three-target spec below, the stage `W{A,C}`
 # has $A$ and $C$ still to do. Which tubes do its targets read (the tubes it can end in)? Predict it
 # from the names first, then check on its line of the programme (`print(programme3)`). For yourself:
 # print it again with `mra_options=reach.MRAOptions(until_scope="own")`; why does it have more stages?
@@ -384,10 +384,10 @@ exercises.check("03.2", answer)
 # %%
 programme3 = reach.programme(three, spec3)  # the three-target map and spec of the lattice section
 answer = ...  # your answer: a set of tube names, e.g. {"W{A,B}", "keep"}
-exercises.check("03.3", answer)
+exercises.check("04.3", answer)
 
 # %% [markdown]
-# **03.4 · Time coupling by hand.** The state $x = (-1, 3)$ (the star in the time-coupling figure)
+# **04.4 · Time coupling by hand.** The state $x = (-1, 3)$ (the star in the time-coupling figure)
 # is accepted by the time-invariant variant and rejected by the time-coupled MRA. With
 # `closed_form.visit_in_order(points, first, second)` (points of shape `(k, 2)`), compute the least
 # time to visit $A$ and $B$ from it in the better of the two orders, and say whether it is above
@@ -397,14 +397,14 @@ exercises.check("03.3", answer)
 x = np.array([[-1.0, 3.0]])
 A, B = toy.regions["A"], toy.regions["B"]
 answer = ...  # your answer: (time in seconds, True if it is above T = 7 s else False)
-exercises.check("03.4", answer)
+exercises.check("04.4", answer)
 
 # %% [markdown]
 # ## Summary
 #
 # - A conjunction of reach obligations is not the intersection of their BRTs: MRA solves one ordering
 #   backward, last visit first, each stage's target meeting the next stage's tube, and takes the union
-#   over orderings (exercise 03.1 builds it from the stages' tubes).
+#   over orderings (exercise 04.1 builds it from the stages' tubes).
 # - The next stage's tube must be read at the arrival time (the paper's step 2): reading its set at
 #   time 0 gives every leg the whole time budget and accepts infeasible states.
 # - An until's constraint must hold in every stage until its own target is reached, or a later stage
@@ -438,9 +438,9 @@ exercises.check("03.4", answer)
 # 1.57 % of the 4-D grid.
 
 # %%
-report.save_figure(fig_orderings, "03_mra_orderings")
-report.save_figure(fig_coupling, "03_paper_vs_time_coupled")
-report.save_figure(fig_until, "03_until_scope")
+report.save_figure(fig_orderings, "04_mra_orderings")
+report.save_figure(fig_coupling, "04_paper_vs_time_coupled")
+report.save_figure(fig_until, "04_until_scope")
 report.add_row(NOTEBOOK, "Sec. 3.2.1 MRA", "conflict toy: MRA vs brute-force truth",
                "MRA is exact (claim)", vs_truth.describe().split(";")[0] + f"; worst {vs_truth.worst_cells} cells",
                "disagreements only at the boundary, where hj's dissipation rounds kinks")
@@ -458,7 +458,7 @@ assert all(result.false_feasible == 0 for result in vs_truth3.values())  # errs 
 assert vs_truth3["one stage per subset"].false_infeasible <= vs_truth3["full enumeration"].false_infeasible
 assert (enumerated_set & ~shared_set).sum() < (shared_set & ~enumerated_set).sum()  # the union before solving
 assert invariant_set[inside].all()  # the time-invariant variant accepts every grid point (no boundary drawn)
-# exercise 03.4's state: accepted only by the time-invariant variant (at its nearest grid point),
+# exercise 04.4's state: accepted only by the time-invariant variant (at its nearest grid point),
 # truly infeasible
 nearest = np.unravel_index(np.argmin(np.linalg.norm(states - np.array(EXERCISE_STATE), axis=-1)), inside.shape)
 assert only_invariant[nearest] and not truth[nearest], nearest

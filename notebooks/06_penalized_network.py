@@ -17,7 +17,7 @@
 # ---
 
 # %% [markdown]
-# # 05 · DeepSTLReach: the penalised value network
+# # 06 · DeepSTLReach: the penalised value network
 #
 # **You will learn** how a network is fitted to an HJ value tube with the paper's loss (you write the
 # loss yourself, in torch, and check it against the library's), what the penalty on false-safe
@@ -32,7 +32,7 @@
 # network's in red dashed) for scenario 1 at $T = 9$ s and scenario 2 at $T = 10$ s, with the
 # metrics of section 3.2.2.
 #
-# **Needs** torch (CPU build) and the HJ tubes of notebook 04 (read from the cache, or solved here).
+# **Needs** torch (CPU build) and the HJ tubes of notebook 05 (read from the cache, or solved here).
 # **Takes** about a minute at the fast fidelity once the tubes are there: the networks' weights ship
 # with the package. Two steps cost more and wait until you ask for them: timing an HJ solve from
 # scratch for Table 1 (a flag in its cell) and the HJ truth for a moved obstacle (a button); each
@@ -63,7 +63,7 @@ from stlreach_lite import (
 from stlreach_lite.config import by_fidelity, fidelity
 from stlreach_lite.widgets import live
 
-NOTEBOOK = "05_penalized_network"
+NOTEBOOK = "06_penalized_network"
 TABLE1 = {"either_or": (10.0, 39.488, 0.038), "intersection": (15.0, 9.153, 0.009)}  # T, paper baseline, proposed
 print("fidelity:", fidelity(), "| cores:", os.cpu_count())
 
@@ -107,7 +107,7 @@ def penalised_loss(h_theta, h, epsilon, lam):
     raise NotImplementedError  # your few lines of torch here
 
 
-exercises.check("05.1", penalised_loss)
+exercises.check("06.1", penalised_loss)
 
 # %% [markdown]
 # ## The loss on five points
@@ -144,7 +144,7 @@ for h_i, g_i, m_i, p_i, s_i in zip(five_h.tolist(), five_guess.detach().tolist()
 # the penalty costs nothing, so only the MSE acts and pulls it down toward its $h$; but below
 # $\varepsilon$ the penalty lifts again, and since $h + \lambda/2 > \varepsilon$ the guess settles at
 # $\varepsilon$ itself (last column), not at $h$. On the feasible states the penalty never acts. Exercise
-# 05.2 asks what a heavier $\lambda$ does.
+# 06.2 asks what a heavier $\lambda$ does.
 
 # %% [markdown]
 # ## The library trains with this loss
@@ -305,17 +305,17 @@ for where in ("grid", "near feasible"):
 # and near the set (the closing cell asserts that they are lower with it).
 #
 # **The margin $\delta$.** After training, `neural.fit` draws $N$ calibration samples (times and states
-# uniform over the tube's horizon and state box, truth from the tube; Exercise 05.3 prints $N$) and sets
+# uniform over the tube's horizon and state box, truth from the tube; Exercise 06.3 prints $N$) and sets
 # $\delta \ge 0$ to the smallest number such that no sample with $h \ge 0$ has $\tilde h_\theta < -\delta$
 # (`set_metrics.calibrated_margin` with no violation allowed). The certified set is
 # $\{\tilde h_\theta < -\delta\}$: it holds no false-safe calibration sample. Were the false-safe states
 # under $\delta$ of probability $p$, $N$ clean samples would occur with probability $(1 - p)^N$, small
-# when $p$ is large; which $p$ that rules out with confidence $1 - \beta$ is Exercise 05.3. (The
+# when $p$ is large; which $p$ that rules out with confidence $1 - \beta$ is Exercise 06.3. (The
 # obstacle-conditioned family at the end allows a few violations, $k$ of $N$.)
 #
 # **What $\delta$ is calibrated against.** The calibration's truth is the HJ tube of the grid the
 # network learned, so $\delta$ bounds the network's error against the engine, not the engine's error
-# against the true set. That second error is the grid's: notebook 04 measures it on the $p_y$ axis
+# against the true set. That second error is the grid's: notebook 05 measures it on the $p_y$ axis
 # against a closed form (conservative at every level there, falling like the square root of the cell),
 # and `reach.resolution` says where a grid is too coarse for its map, and in which direction it then
 # errs. A certificate is as good as both: the network's margin, and the engine's resolution.
@@ -326,7 +326,7 @@ for where in ("grid", "near feasible"):
 # The paper compares the two BRTs for scenario 1 at $T = 9$ s and scenario 2 at $T = 10$ s. Every
 # window of these specs starts at 0 and ends at a fixed distance before $T$, so the $T = 10$ tube at
 # $t = 1$ *is* the $T = 9$ problem (and scenario 2's $T = 15$ tube at $t = 5$ the $T = 10$ one): the
-# networks answer both from their time input. The engine uses the same identity (notebook 04): the
+# networks answer both from their time input. The engine uses the same identity (notebook 05): the
 # HJ lines below may be the longer tubes read at the later time (the line printed says which). What
 # the figure checks is the network.
 
@@ -387,7 +387,7 @@ plt.show()
 # %% [markdown]
 # When this run is at the `fast` fidelity (the line's label says which), scenario 1's set learned at
 # the paper fidelity (green, dotted) is larger than this run's HJ set: the finer paper grid keeps
-# more of the thin set (the coarse grid's error is conservative, notebook 04), and the network
+# more of the thin set (the coarse grid's error is conservative, notebook 05), and the network
 # learned it from there. When this run is at `paper`, the blue line is the tube that network was
 # trained on, and the two follow each other as in the appendix figure. On scenario 2 the two lines
 # nearly coincide at either fidelity.
@@ -457,7 +457,7 @@ for name, net in nets.items():
 # state at every time (by interpolation, `tube.value`), and the network's cost includes that tube's
 # solve. What the network offers beyond the tube is its size (the parameters against the tube's
 # values above) and an answer between grid points; in the paper's setting it is the monitor that
-# runs online (notebook 08).
+# runs online (notebook 09).
 
 # %% [markdown]
 # ## Move the slice
@@ -510,7 +510,7 @@ assert np.isfinite(checked.values).all()
 # A network trained on one map says nothing once $O$ has moved: the set it encodes belongs to the old
 # map. `families.fit` adds the obstacle's offset $c = (\Delta x, \Delta y)$ as two more inputs,
 # $\tilde h_\theta(t, x, c)$, trained with the same penalised loss on the HJ tubes of scenario 1 at
-# $T = 20$ s (the mission notebook 08's monitor watches, `mpc.MONITORED`) with $O$ moved to each of
+# $T = 20$ s (the mission notebook 09's monitor watches, `mpc.MONITORED`) with $O$ moved to each of
 # 16 offsets (a 4 x 4 lattice over $\pm 2$ m per axis). Its margins are calibrated on 4 offsets held out of the lattice,
 # and the report measures the learned set on 10 further offsets against fresh HJ solves, on states and
 # times off the grid.
@@ -582,7 +582,7 @@ else:
 # Each check computes its key from the loss or from a shipped network (loaded in a second, no
 # training): replace `...` with your answer and run the cell.
 #
-# **05.2 · A heavier penalty.** Take the five states of the loss section with $\lambda = 0.5$ instead of
+# **06.2 · A heavier penalty.** Take the five states of the loss section with $\lambda = 0.5$ instead of
 # 0.05. What is the push up, $-\partial \mathcal L / \partial \tilde h_\theta$, on the third (false-safe)
 # state? Work it out from the table's columns (which of them scales with $\lambda$?) or with
 # `neural.penalised_loss`. Then predict what training with it does to the false-safe and the
@@ -592,10 +592,10 @@ else:
 five_h = torch.tensor([-0.30, -0.05, 0.02, 0.08, 0.40])  # the five states' true values
 five_guess = torch.tensor([-0.25, -0.10, -0.03, 0.12, 0.35], requires_grad=True)  # and the guesses
 answer = ...  # the push on the third state at lambda = 0.5, a number
-exercises.check("05.2", answer)
+exercises.check("06.2", answer)
 
 # %% [markdown]
-# **05.3 · What the margin certifies.** The shipped fast network of scenario 1 chose $\delta$ so that none
+# **06.3 · What the margin certifies.** The shipped fast network of scenario 1 chose $\delta$ so that none
 # of its $N$ calibration samples (uniform states and times, truth from the tube) is false-safe under
 # it. With confidence $1 - \beta$, $\beta = 10^{-6}$, what probability $p$ that a fresh uniform
 # sample is false-safe under the margin does that certify? (The scenario approach: if the error
@@ -605,10 +605,10 @@ exercises.check("05.2", answer)
 net1 = neural.pretrained("either_or", "fast")  # scenario 1, T = 10 s, lambda = 0.05, the fast weights
 print(f"delta = {net1.delta:.4f}, N = {net1.calibration['N']:,.0f}, beta = {net1.settings.beta:g}")
 answer = ...  # p, a number
-exercises.check("05.3", answer)
+exercises.check("06.3", answer)
 
 # %% [markdown]
-# **05.4 · What query (a) costs.** The network has five inputs $(t, p_x, p_y, v_x, v_y)$, four hidden
+# **06.4 · What query (a) costs.** The network has five inputs $(t, p_x, p_y, v_x, v_y)$, four hidden
 # layers of 128 units and one output. Counting a multiply-add as 2 FLOPs (the linear layers only),
 # how many FLOPs does query (a), the 201 x 201 slice, cost? Compare with the time Table 1 measured
 # for (a) and with the machine's GFLOP/s printed there.
@@ -617,12 +617,12 @@ exercises.check("05.3", answer)
 net1 = neural.pretrained("either_or", "fast")
 print(net1.model)
 answer = ...  # FLOPs, a number
-exercises.check("05.4", answer)
+exercises.check("06.4", answer)
 
 # %% [markdown]
 # **Going further** (no check: each costs a training). Train the scenario-1 network with
 # `neural.fit(tubes["either_or"], neural.TrainingSettings(penalty=0.5))` (about a minute with the
-# shorter training) and compare its `report()` with the one above: did the rates move as Exercise 05.2
+# shorter training) and compare its `report()` with the one above: did the rates move as Exercise 06.2
 # predicts, and did $\delta$? Time `net1.value` on one state and on 10,000 states with `%timeit`:
 # why does one state cost so much more per state?
 
@@ -687,7 +687,7 @@ exercises.check("05.4", answer)
 # checks it).
 
 # %%
-report.save_figure(fig_training, "05_training_curves")
+report.save_figure(fig_training, "06_training_curves")
 report.save_figure(fig_appendix, "appendix_brt_hj_vs_network")
 for name, r in reports.items():
     T, paper_baseline, paper_proposed = TABLE1[name]

@@ -1,4 +1,4 @@
-"""What notebooks 06 and 07 add to the library: the greedy one-step barrier demo of notebook 07, the braking
+"""What notebooks 07 and 08 add to the library: the greedy one-step barrier demo of notebook 08, the braking
 barrier, the condition the MPC constrains, and the receding horizon on one axis."""
 
 import numpy as np
@@ -29,8 +29,8 @@ def test_a_smaller_gamma_approaches_more_slowly():
     assert slow.min_distance > fast.min_distance
 
 
-def test_exercise_07_1s_key_lies_well_away_from_the_boundary_between_safe_and_unsafe():
-    """Every option of 07.4 keeps out of O, or enters it, by at least 0.15 m: a small change to the
+def test_exercise_08_1s_key_lies_well_away_from_the_boundary_between_safe_and_unsafe():
+    """Every option of 08.4 keeps out of O, or enters it, by at least 0.15 m: a small change to the
     barrier's smoothing or the input scan cannot flip the key."""
     from stlreach_lite.exercises import mpc_runtime_assurance as lesson
 
@@ -105,7 +105,7 @@ def test_the_monte_carlo_record_splits_contacts_by_avoidability_and_picks_the_ha
 
 
 def test_a_slow_slider_says_it_is_computing_before_it_redraws_and_runs_its_plot_once_per_change():
-    """Notebook 07's obstacle slider (widgets.live_with_status): the status line reads "computing..."
+    """Notebook 08's obstacle slider (widgets.live_with_status): the status line reads "computing..."
     while the plot runs, then how long it took; the cell's own first call is the only initial one."""
     import ipywidgets
 

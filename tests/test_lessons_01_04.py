@@ -1,4 +1,4 @@
-"""The lesson figures of notebooks 01 and 03: a predicate's robustness over the plane, the course's
+"""The lesson figures of notebooks 01 and 04: a predicate's robustness over the plane, the course's
 block diagram and the MRA lattice."""
 
 import matplotlib
@@ -69,5 +69,5 @@ def test_the_architecture_has_its_seven_blocks_each_naming_its_notebooks():
     ax = plotting.draw_architecture()
     assert sum(isinstance(p, FancyBboxPatch) for p in ax.patches) == 7
     text = " ".join(t.get_text() for t in ax.texts)
-    for taught in ("notebook 01", "02-04", "05 network", "notebook 06", "notebook 07", "notebook 08"):
+    for taught in ("notebook 01", "02-05", "06 network", "notebook 07", "notebook 08", "notebook 09"):
         assert taught in text

@@ -17,7 +17,7 @@
 # ---
 
 # %% [markdown]
-# # 04 · HJ solving: the scenario BRTs
+# # 05 · HJ solving: the scenario BRTs
 #
 # **You will learn** what the engine solves for a whole STL mission (the *stage programme*: one
 # backward HJ problem per subset of obligations still to do, each solved only over the times it is
@@ -29,10 +29,10 @@
 # **Reproduces** the BRT zero levels (the black lines) of Fig. 1 centre (scenario 1, here at
 # $T = 8, 9, 10$ s), Fig. 2 centre and right (scenario 2, $T = 10, 11$ s) and Fig. 3 right
 # (scenario 3, $T = 20$ s), each on the $(p_x, p_y)$ slice at zero velocity. (Table 1 is timed in
-# notebook 05, beside the network.)
+# notebook 06, beside the network.)
 #
 # **Needs** jax + hj-reachability, and notebooks 02 (value functions, BRTs, the HJ equation) and
-# 03 (the time-coupled multiple reach-avoid, MRA). **Takes** under a minute once the tubes are
+# 04 (the time-coupled multiple reach-avoid, MRA). **Takes** under a minute once the tubes are
 # solved; the first run solves them (minutes, with progress bars). The closing section says what
 # each fidelity solves.
 #
@@ -51,7 +51,7 @@ from stlreach_lite.config import fidelity
 from stlreach_lite.grid import STENCIL_POINTS
 from stlreach_lite.stlpy_scenarios import from_stlpy
 
-NOTEBOOK = "04_hj_solving"
+NOTEBOOK = "05_hj_solving"
 
 # %% [markdown]
 # ## What is solved: the stage programme
@@ -146,8 +146,8 @@ print("feasible share of the map at rest:", {T: round(f, 4) for T, f in fraction
 # %% [markdown]
 # ## Scenario 2 (Fig. 2 centre and right): $T = 10, 11$ s
 #
-# (Notebook 06 draws these sets again with executed trajectories over them, as the paper does.) Every
-# window here is $[0, T]$: one solve at $T = 15$ s (Table 1's case, timed in notebook 05) holds both
+# (Notebook 07 draws these sets again with executed trajectories over them, as the paper does.) Every
+# window here is $[0, T]$: one solve at $T = 15$ s (Table 1's case, timed in notebook 06) holds both
 # horizons of the figure, which are read from it.
 #
 # Our geometry (the paper gives only bounds and roads; notebook 01 lists what we chose): visit $g_1$,
@@ -175,10 +175,10 @@ print("feasible share of the map at rest:", {T: round(f, 4) for T, f in fraction
 # ## Scenario 3 (Fig. 3 right): $T = 20$ s
 #
 # Two keys, two doors, one goal: three reach obligations, so $3! = 6$ orderings; with one stage per
-# subset of obligations still to do (notebook 03), the programme needs far fewer stage solves (and
-# the keep stage) than the $3! \cdot 3 = 18$ of enumerating them (exercise 04.2 counts them). The
+# subset of obligations still to do (notebook 04), the programme needs far fewer stage solves (and
+# the keep stage) than the $3! \cdot 3 = 18$ of enumerating them (exercise 05.2 counts them). The
 # until constraints hold until their own key is reached,
-# in every stage (notebook 03). Exercises 04.2 and 04.3 read its programme.
+# in every stage (notebook 04). Exercises 05.2 and 05.3 read its programme.
 
 # %%
 sc3, tubes3 = brts("door_key", (20,))
@@ -198,12 +198,12 @@ fractions3 = {20: tubes3[20].rest_fraction()}
 # %% [markdown]
 # ## The $T = 8$ s set and the grid's error
 #
-# **Another method.** The MILP (mixed-integer linear programme) is a planner, built in notebook 06;
+# **Another method.** The MILP (mixed-integer linear programme) is a planner, built in notebook 07;
 # here it is a black box that answers whether a plan exists. It is exact at its samples: the input
 # is held constant
 # over each step of $\Delta t$ (a zero-order hold, under which the discretised double integrator is
 # exact), and the specification is checked at the samples $0, \Delta t, 2\Delta t, \dots$ only
-# (notebook 06 adds the obstacle between them). From rest at a 3 x 3 lattice of interior points of
+# (notebook 07 adds the obstacle between them). From rest at a 3 x 3 lattice of interior points of
 # $T_2$, 0.25 m or more inside its faces (on a face the true value is 0, a knife edge that proves
 # nothing either way), with $\Delta t = 0.5$ s, it plans.
 
@@ -248,7 +248,7 @@ print(f"MILP plans from {len(planned8)} of {len(starts8)} interior rest states o
 # $$p = \frac{\sum_k (x_k - \bar x)(y_k - \bar y)}{\sum_k (x_k - \bar x)^2}.$$
 
 # %% [markdown]
-# **04.1 · The observed order.** Write it. Your function is called on studies you do not see (exact
+# **05.1 · The observed order.** Write it. Your function is called on studies you do not see (exact
 # and noisy power laws, a measured study) and compared with the library's
 # `convergence.observed_order`.
 
@@ -262,7 +262,7 @@ def observed_order(cell_sizes, errors):
     raise NotImplementedError  # your few lines here
 
 
-exercises.check("04.1", observed_order)
+exercises.check("05.1", observed_order)
 
 # %% [markdown]
 # **The library runs the study.** `convergence.axis_refinement` solves the axis at three levels,
@@ -316,7 +316,7 @@ try:
     print(f"observed order on the p_y axis: {yours:.2f} by your observed_order, {study.order():.2f} by the library's")
 except NotImplementedError:
     print(f"observed order on the p_y axis: {study.order():.2f} by the library's convergence.observed_order "
-          "(04.1 is not written yet)")
+          "(05.1 is not written yet)")
 
 # %% [markdown]
 # **Reading it.** Every level's values lie above the truth (left): the engine is conservative at
@@ -448,26 +448,26 @@ for name, found in passage_resolutions.items():
 # Each check recompiles the programme (nothing is solved): replace `...` with your answer and run
 # the cell.
 #
-# **04.2 · The door puzzle's stage count.** Print scenario 3's programme (the cell does). How many stage
+# **05.2 · The door puzzle's stage count.** Print scenario 3's programme (the cell does). How many stage
 # solves does its MRA need, the keep stage not counted? Compare with the $3! \cdot 3$ of
-# enumerating every ordering (notebook 03).
+# enumerating every ordering (notebook 04).
 
 # %%
 sc3 = scenarios.get("door_key")
 print(reach.programme(sc3, sc3.spec(20)))
 answer = ...  # a number
-exercises.check("04.2", answer)
+exercises.check("05.2", answer)
 
 # %% [markdown]
-# **04.3 · Who reads the keep stage?** In the same programme, which stages read `keep`'s tube? Answer a
+# **05.3 · Who reads the keep stage?** In the same programme, which stages read `keep`'s tube? Answer a
 # list of stage names, e.g. `["W{K1}", "W{K1,goal}"]`.
 
 # %%
 answer = ...  # a list of stage names of reach.programme(sc3, sc3.spec(20))
-exercises.check("04.3", answer)
+exercises.check("05.3", answer)
 
 # %% [markdown]
-# **04.4 · The horizon identity.** Scenario 2's $T = 15$ s tube is solved. At which time $t$ of it do you
+# **05.4 · The horizon identity.** Scenario 2's $T = 15$ s tube is solved. At which time $t$ of it do you
 # read the $T = 11$ s BRT, the set from which the $T = 11$ s mission can start? (Every window of
 # scenario 2's spec is $[0, T]$.)
 
@@ -475,17 +475,17 @@ exercises.check("04.3", answer)
 sc2 = scenarios.get("intersection")
 print("T = 15:", sc2.spec(15), "\nT = 11:", sc2.spec(11))
 answer = ...  # a time in seconds
-exercises.check("04.4", answer)
+exercises.check("05.4", answer)
 
 # %% [markdown]
-# **04.5 · Solved over half the horizon.** In scenario 1's programme at $T = 10$ s, which stages are solved
+# **05.5 · Solved over half the horizon.** In scenario 1's programme at $T = 10$ s, which stages are solved
 # over $[5, 10]$ s only? Then say to yourself why no value of theirs before 5 s is ever read.
 
 # %%
 sc1 = scenarios.get("either_or")
 print(reach.programme(sc1, sc1.spec(10)))
 answer = ...  # a list of stage names
-exercises.check("04.5", answer)
+exercises.check("05.5", answer)
 
 # %% [markdown]
 # ## Summary
@@ -519,7 +519,7 @@ exercises.check("04.5", answer)
 # - Osher & Fedkiw (2003), *Level set methods and dynamic implicit surfaces*: the textbook on the
 #   schemes and on why a coarse grid smears a thin set.
 # - Bansal & Tomlin (2021), *DeepReach*: learning the value function instead of gridding it, the
-#   idea notebook 05 builds on.
+#   idea notebook 06 builds on.
 # - Crandall & Lions (1984), *Two approximations of solutions of Hamilton-Jacobi equations*, Math.
 #   Comp. 43: the $\Delta^{1/2}$ error bound of monotone schemes for Lipschitz viscosity solutions.
 # - Souganidis (1985), *Approximation schemes for viscosity solutions of Hamilton-Jacobi equations*,
@@ -554,10 +554,10 @@ exercises.check("04.5", answer)
 # **Figures and rows.** The figure of scenario 1 and the refinement study's are saved, and the share
 # of the map at rest of each drawn set is reported (the paper draws them without a number), with the
 # study's errors by level and why the $T = 8$ s set holds what it does. The BRT figures of scenarios
-# 2 and 3 (`fig2_center_right_brt`, `fig3_right_brt`) are saved by notebook 06, which draws these
+# 2 and 3 (`fig2_center_right_brt`, `fig3_right_brt`) are saved by notebook 07, which draws these
 # same sets with executed trajectories over them, as the paper does; this notebook's `fig_brt2` and
 # `fig_brt3` are shown only. Table 1's baseline row (hj-reachability for scenario 1 at $T = 10$ s
-# and scenario 2 at $T = 15$ s) is reported by notebook 05, beside the network that answers the
+# and scenario 2 at $T = 15$ s) is reported by notebook 06, beside the network that answers the
 # same queries.
 
 # %%
@@ -572,7 +572,7 @@ if not full_map:
 
 # %%
 report.save_figure(fig_brt1, "fig1_center_brt")
-report.save_figure(fig_refinement, "04_axis_refinement")
+report.save_figure(fig_refinement, "05_axis_refinement")
 report.add_row(NOTEBOOK, "Fig. 1 centre, convergence",
                "p_y axis, T2 at rest, T = 8 s: largest value minus truth by level / observed order", "-",
                ", ".join(f"{lv.points[0]}x{lv.points[1]} {lv.worst:+.3f}" for lv in study.levels)
@@ -598,7 +598,7 @@ for fractions, item in ((fractions1, "Fig. 1 centre"), (fractions2, "Fig. 2"), (
     for T, share in fractions.items():
         report.add_row(NOTEBOOK, item, f"BRT at rest, T = {T:g} s: share of the map", "drawn (no number)",
                        f"{share:.3f}",
-                       "time-coupled MRA, the paper's step 2 (the time-invariant variant is larger: notebook 03)")
+                       "time-coupled MRA, the paper's step 2 (the time-invariant variant is larger: notebook 04)")
 assert planned8, "the MILP found no T = 8 plan from T2"  # the claim above: the true set is not empty
 if fractions1[8] == 0:
     report.add_row(NOTEBOOK, "Fig. 1 centre", "BRT at rest, T = 8 s", "non-empty (drawn)", "empty",
