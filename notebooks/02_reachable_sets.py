@@ -17,7 +17,7 @@
 # ---
 
 # %% [markdown]
-# # 02 · Reachable sets: value functions, the HJ equation, STL as sets, and the conflict example
+# # 02 · Reachable sets: value functions and the HJ equation
 #
 # **You will learn**
 # - what a backward reachable tube (BRT) is, and how its value function turns "can the system get
@@ -27,39 +27,24 @@
 #   step shrinks is the HJ variational inequality;
 # - how hj-reachability solves that equation on a grid, checked against your value iteration and
 #   against a closed form on the same axis;
+# - how $\square$ (stay in a set) becomes the `keep` stage: the complement of the paper's minimal BRT;
 # - how far a grid scheme moves a set's boundary (its *dissipation*), which every later "within a
-#   cell or two" refers to;
-# - how each STL operator becomes a set (eq. corresp): reach for $\Diamond$, reach-avoid for
-#   $\mathcal U$, and, for $\square$, the `keep` stage: the complement of the paper's minimal BRT;
-# - where the correspondence breaks: $\Diamond A \wedge \Diamond B$ is not the intersection of the
-#   two BRTs (the paper's "example of conflict", section 3.2.1), measured against a brute-force truth.
+#   cell or two" refers to.
 #
-# **Reproduces** the conflict example of section 3.2.1, with the intersection's error counted.
+# Lesson 03 builds on it: every STL operator as a set, and where that correspondence breaks.
 #
-# **Needs** jax + hj-reachability, numpy, scipy, matplotlib, ipywidgets.
+# **Reproduces** the one-axis BRTs of section 2.2 against a closed form, with each scheme's error counted.
 #
-# **Takes** about half a minute on 2 cores at the fast fidelity (about a minute at the paper one); the slider
-# section's tubes are solved once, with a progress bar, and read from then on.
+# **Needs** jax + hj-reachability, numpy, scipy, matplotlib.
+#
+# **Takes** about 10 seconds on 2 cores at the fast fidelity (measured with nbmake; the paper fidelity's
+# scheme study adds a finer grid).
 
 # %%
-import functools
-
-import ipywidgets as W
 import matplotlib.pyplot as plt
 import numpy as np
 
-from stlreach_lite import (
-    closed_form,
-    exercises,
-    hjsolve,
-    plotting,
-    reach,
-    report,
-    scenarios,
-    schemes,
-    value_iteration,
-    widgets,
-)
+from stlreach_lite import closed_form, exercises, hjsolve, reach, report, schemes, value_iteration
 from stlreach_lite.config import by_fidelity
 
 NOTEBOOK = "02_reachable_sets"
@@ -309,7 +294,7 @@ print("value iteration, cells 0.1 m, dt = 0.1 s, inputs",
 # $$h_{\square\phi}(t, x) = \inf_{u(\cdot)} \max_{s \in [t, T]} h_\phi(\xi(s)), \qquad
 #   h \leftarrow \max(h, h_\phi) \text{ after each step.}$$
 #
-# The engine calls this the **keep** stage (you will see it in every programme printed below).
+# The engine calls this the **keep** stage (every programme lesson 03 prints has one).
 # On one axis, "keep $|p| \le 2$ for 4 s" is feasible exactly when full braking stops the axis
 # before the edge, $p + v|v|/(2 \cdot 0.5) \in [-2, 2]$ (`closed_form.axis_can_stay`):
 
@@ -389,205 +374,8 @@ for n in GRIDS:
 # above: 3-4 cells for `medium` and `very_high`, more for `low`) sit where the boundary has a corner
 # (the speed limit $|v| = 1$ meets the edge of what full acceleration reaches), a kink that no
 # scheme resolves better than its stencil. This is the error behind "within a cell or two of the
-# boundary" in notebooks 05-08, and why a thin set (scenario 1 at $T = 8$ s, notebook 05) can vanish
-# on a coarse grid.
-
-# %% [markdown]
-# ## From STL to sets
-#
-# With $\mathcal S_\phi$ the states from which $\phi$ can be satisfied, the paper's correspondence
-# (eq. corresp) is $\rho_\phi(x) > 0 \Leftrightarrow h_{\mathcal S_\phi}(x) < 0$, and operator by
-# operator:
-#
-# | STL | set | value function | stage |
-# |---|---|---|---|
-# | predicate $\pi$ | $\{\rho_\pi > 0\}$ | $h = -\rho_\pi$ | a target or a constraint |
-# | $\phi_1 \wedge \phi_2$ | intersection | $\max(h_1, h_2)$ | |
-# | $\phi_1 \vee \phi_2$ | union | $\min(h_1, h_2)$ | |
-# | $\phi_1 \mathcal U_{[a,b]} \phi_2$ | BRT (eqs. brt, until) | eq. Bellman | reach-avoid |
-# | $\Diamond_{[a,b]} \phi = \top \mathcal U_{[a,b]} \phi$ | BRT, no constraint | eq. Bellman | reach |
-# | $\square_{[a,b]} \phi$ | complement of a minimal BRT | $\inf_u \max_s h_\phi$ | keep |
-#
-# For the until, the target is $\mathcal S_{\phi_2}$ during $[a, b]$ and the constraint
-# $\mathcal S_{\phi_1}$; for the always, the minimal BRT is that of $\neg\phi$ during $[a, b]$.
-# The eventually row corrects a slip of the paper, which writes $\Diamond\phi = \emptyset\,\mathcal U\,\phi$:
-# the left side of the until must hold all the way, so it must be $\top$ (always true, the whole
-# space as its constraint set), not the empty set, which no trajectory stays in.
-#
-# `reach.programme` compiles a spec into these stages without solving anything. On the 2-D toy of
-# the next section (a single integrator $\dot p = u$, $|u_i| \le 1$, on $[-5, 5]^2$, boxes $A$ and $B$):
-
-# %%
-toy = scenarios.get("conflict")
-for text in ("F[0,7] A", "(py <= 3) U[0,7] A", "G[0,7] !B & F[0,7] A"):
-    print(reach.programme(toy, text), end="\n\n")
-
-# %% [markdown]
-# Read only the indented stage lines (and the `result`): the line under each title, and the stage's
-# name `W{A}`, use notebook 04's vocabulary; here `W{A}` is simply the reach of $A$. Every programme
-# has a `keep` stage: once its reach is done, a mission must still be able to keep its $\square$
-# constraints (here the state bounds, and $\neg B$) to the end; the reach's target is intersected
-# with it (`keep(t)`). The until's constraint $p_y \le 3$ holds while reaching $A$ (it is in the
-# reach stage only); the $\square$'s $\neg B$ holds for all of $[0, 7]$ (it is in `keep` too).
-#
-# ## Where the correspondence breaks: the conflict example
-#
-# The table says $\wedge$ is $\max$, and for predicates that is exact. For two *temporal*
-# obligations it is not: $\Diamond_{[0,T]} A \wedge \Diamond_{[0,T]} B$ needs one trajectory that
-# visits both, but $\max(h_{\Diamond A}, h_{\Diamond B})$ accepts a state if one trajectory reaches
-# $A$ in time and *another* reaches $B$. The truth on the toy is computable directly: the time to
-# visit both boxes is a minimum over the two orders and over the entry point $y$ into the first box,
-# $\min_{y \in A} \|x - y\|_\infty + d_\infty(y, B)$ (and $B$ first), by brute force over a fine sample
-# of entry points (`closed_form.visit_both_time`).
-
-# %% [markdown]
-# **One long tube holds every shorter horizon.** With dynamics and targets that do not change over
-# time a reach value depends on the time to go only, $h_T(t, x) = h_{12}(t + 12 - T, x)$, so the tube
-# of $\Diamond_{[0,12]} A$ read at $t = 12 - T$ is the BRT of $\Diamond_{[0,T]} A$ for every
-# $T \le 12$ s. One 12 s tube for $A$, and one for $B$ at each place the slider below can put it,
-# serve the whole section (`widgets.HorizonTubes`):
-
-# %%
-print(toy.spec_text(), "| A", toy.regions["A"].extent, "| B", toy.regions["B"].extent)
-SLIDER_T = np.arange(4.0, 12.5, 1.0)  # the T slider's values [s]
-SLIDER_B = np.arange(-3.0, 4.25, 0.5)  # where its other slider puts B's centre x [m]
-LONGEST = float(SLIDER_T.max())
-
-
-def with_b_at(b_center: float):
-    """The toy with B centred at x = b_center: a new scenario (toy itself never changes)."""
-    return toy.moved({"B": (b_center - toy.regions["B"].center[0], 0.0)})
-
-
-def tube_key(name: str, b_center: float):
-    return "A" if name == "A" else ("B", b_center)  # A's tube is the same wherever B is
-
-
-long_tubes = widgets.HorizonTubes({"A": (toy, "A")} | {("B", b): (with_b_at(b), "B") for b in SLIDER_B},
-                                  longest=LONGEST, time_step=1.0)  # the slider's T steps by whole seconds
-
-
-@functools.cache
-def visit_both_time(b_center: float) -> np.ndarray:
-    """The truth on the grid: the time to visit both A and B from each state (entry points 5 cm apart:
-    within 0.05 s of the exact minimum, 0.05 m at 1 m/s: a quarter of the fast grid's 0.2 m cell, half
-    of the paper grid's 0.1 m one)."""
-    sc = with_b_at(b_center)
-    states = reach.default_grid(sc).states()
-    return closed_form.visit_both_time(states.reshape(-1, 2), sc.regions["A"], sc.regions["B"],
-                                       samples=21).reshape(states.shape[:-1])
-
-
-def conflict_sets(T: float, b_center: float) -> dict:
-    """For B centred at x = b_center: the BRTs of F[0,T] A and F[0,T] B (the 12 s tubes at t = 12 - T)
-    and the horizon each state needs, the intersection, the truth and the time visiting both needs."""
-    sc = with_b_at(b_center)
-    grid = reach.default_grid(sc)
-    states = grid.states()
-    inside, flat = sc.in_bounds(states), states.reshape(-1, 2)
-    out = {"sc": sc, "grid": grid, "inside": inside, "T": T}
-    for name in ("A", "B"):
-        out[f"need_{name}"] = long_tubes.read(tube_key(name, b_center))[1]
-        out[f"in_{name}"] = long_tubes.brt(tube_key(name, b_center), T, flat).reshape(inside.shape)
-    out["intersection"] = out["in_A"] & out["in_B"]
-    out["both_time"] = visit_both_time(b_center)
-    out["truth"] = out["both_time"] <= T
-    return out
-
-
-T0, B0 = toy.default_T, 3.0
-sets = conflict_sets(T0, B0)
-inside, truth, intersection = sets["inside"], sets["truth"], sets["intersection"]
-comparison = reach.compare_sets(intersection, truth, inside, margin_cells=1)
-print("intersection of the two BRTs:", comparison.describe())
-
-# what the engine answers for the conjunction itself: multiple reach-avoid (notebook 04)
-mra_tube = reach.feasible_set(toy, toy.spec(T0))
-mra_set = mra_tube.contains(sets["grid"].states().reshape(-1, 2)).reshape(inside.shape)
-mra_comparison = reach.compare_sets(mra_set, truth, inside, margin_cells=2)
-print("the engine's answer, multiple reach-avoid (notebook 04):", mra_comparison.describe())
-
-# %% [markdown]
-# The comparisons count a wrong state as "far" when it lies more than `margin_cells` from the true
-# boundary. One reach solve moves a boundary by about a cell (the scheme study above), and an
-# intersection of two such sets by no more: one cell. The multiple reach-avoid answer chains two
-# reach stages (the first box, then the second), each adding its own smearing: two cells.
-
-# %%
-def draw_conflict(sets: dict):
-    """Three panels: each BRT (filled, at the slider's T) with the lines where its edge is for other
-    horizons, and the intersection against the truth (filled) with the time visiting both needs."""
-    sc, T, inside = sets["sc"], sets["T"], sets["inside"]
-    ax_x, ax_y = sets["grid"].axes()
-    wrong = sets["intersection"] & ~sets["truth"] & inside
-    fig, axes = plt.subplots(1, 3, figsize=(16, 6.0))
-    fig.subplots_adjust(left=0.04, right=0.99, bottom=0.08, top=0.8, wspace=0.2)
-
-    def whole(mask):
-        return ": all of the map" if mask[inside].all() else ""
-
-    def filled(ax, mask, color):
-        ax.contourf(ax_x, ax_y, mask.T.astype(float), levels=[0.5, 1.5], colors=[color], alpha=0.25)
-        ax.contour(ax_x, ax_y, mask.T.astype(float), levels=[0.5], colors=color, linewidths=1.5)
-
-    def time_lines(ax, field, levels, color):
-        lines = ax.contour(ax_x, ax_y, field.T, levels=levels, colors=color, linewidths=0.8)
-        ax.clabel(lines, levels=levels[::2], fmt="%g s", fontsize=9)
-
-    for ax, name in zip(axes[:2], ("A", "B")):
-        mask = sets[f"in_{name}"]
-        filled(ax, mask, "tab:blue")
-        time_lines(ax, sets[f"need_{name}"], np.arange(1.0, 12.0), "0.25")  # the BRT's edge at T = 1, 2, ... s
-        plotting.draw_map(sc, ax, label_size=14)
-        ax.set_title(f"BRT of F[0,{T:g}] {name} (blue){whole(mask)}\nlines: the time to reach {name}", fontsize=11)
-    ax = axes[2]
-    filled(ax, sets["truth"], "tab:green")
-    ax.contour(ax_x, ax_y, sets["intersection"].T.astype(float), levels=[0.5], colors="k", linestyles="--")
-    time_lines(ax, sets["both_time"], np.arange(5.0, 16.0), "darkgreen")
-    ii, jj = np.nonzero(wrong)
-    ax.plot(ax_x[ii], ax_y[jj], "x", color="tab:red", ms=3, alpha=0.7)
-    plotting.draw_map(sc, ax, label_size=14)
-    ax.set_title(f"truth (green){whole(sets['truth'])}; lines: the time to visit both\n"
-                 f"intersection (dashed){whole(sets['intersection'])}\n"
-                 f"red x: {wrong.sum()} states wrongly feasible ({wrong.sum() / inside.sum():.1%})", fontsize=11)
-    fig.suptitle(f"F[0,{T:g}] A & F[0,{T:g}] B on the toy, B centred at x = {sc.regions['B'].center[0]:g} m",
-                 fontsize=13)
-    return fig
-
-
-fig_conflict = draw_conflict(sets)
-plt.show()
-
-# %% [markdown]
-# Each target alone is reachable from most of the map within $T$ (its edge moves out 1 m per second
-# of $T$, the toy's top speed), so the intersection accepts nearly everything between the two boxes.
-# But visiting both costs at least the 5 s between them plus the way to the nearer one: only a band
-# around each box is truly feasible. The red crosses are states the intersection wrongly calls
-# feasible; states it wrongly rejects would be the sign of a bug (an intersection can only
-# over-approximate) and only appear within a cell of the boundary. The engine's own answer for the
-# conjunction, multiple reach-avoid, agrees with the truth up to the grid (notebook 04 shows how).
-
-# %% [markdown]
-# ## Move B, change T
-#
-# Every slider position reads the tubes solved above, so the figure redraws when you release a
-# slider without solving anything.
-
-# %%
-def draw_for(T=T0, b_center=B0):
-    sets_now = conflict_sets(T, b_center)
-    widgets.show_png(draw_conflict(sets_now))  # one PNG: half the time of plt.show()'s two passes
-    return reach.compare_sets(sets_now["intersection"], sets_now["truth"], sets_now["inside"], margin_cells=1)
-
-
-conflict_view = widgets.live(
-    draw_for,
-    T=W.FloatSlider(value=T0, min=SLIDER_T.min(), max=SLIDER_T.max(), step=1.0, description="T [s]",
-                    continuous_update=False),
-    b_center=W.FloatSlider(value=B0, min=SLIDER_B.min(), max=SLIDER_B.max(), step=0.5, description="B centre x",
-                           continuous_update=False),
-)
-conflict_view
+# boundary" in notebooks 03 and 05-08, and why a thin set (scenario 1 at $T = 8$ s, notebook 05) can
+# vanish on a coarse grid.
 
 # %% [markdown]
 # ## Exercises
@@ -623,34 +411,6 @@ def forbidden(p, v):
 exercises.check("02.3", forbidden)
 
 # %% [markdown]
-# **02.4 · An until in words.** On the toy, write "reach $A$ within 7 s, and keep out of $B$ until
-# then" in the package's syntax (notebook 01; `reach.programme(toy, text)` shows what it compiles to).
-
-# %%
-answer = ...  # a spec text, e.g. "F[0,7] A"
-exercises.check("02.4", answer)
-
-# %% [markdown]
-# **02.5 · Long enough for anything?** From which horizon $T$ on (to 0.1 s) can *every* state of the
-# toy's map visit both $A$ and $B$, so that the intersection's error vanishes? Work it out from the
-# geometry first (the single integrator moves at up to 1 m/s in each axis at once, so a time is an
-# $L_\infty$ distance; find the worst state), then check it with `closed_form.visit_both_time` on
-# points of the map (the largest time over them). The T slider steps by 1 s, so it only brackets
-# the answer: red crosses at the whole second below it, none at the one above.
-
-# %%
-answer = ...  # seconds
-exercises.check("02.5", answer)
-
-# %% [markdown]
-# **02.6 · Overlapping targets.** Move $B$ onto $A$ ("B centre x" at $-3$). How many states does the
-# intersection then wrongly call feasible at $T = 7$ s, and why?
-
-# %%
-answer = ...  # a number of grid states
-exercises.check("02.6", answer)
-
-# %% [markdown]
 # ## Summary
 #
 # - A BRT is the set of states from which some input reaches a target in time while keeping a
@@ -667,15 +427,12 @@ exercises.check("02.6", answer)
 # - Grid schemes are dissipative: the computed BRT lies inside the true one (on the safe side), most
 #   of its error within a cell of the boundary, a few cells at the boundary's corners; the lost share
 #   halves with the cell size, and WENO5 loses less than ENO2.
-# - STL maps to sets: predicates to signed distances, $\wedge$/$\vee$ to $\max$/$\min$, until and
-#   eventually to reach-avoid BRTs, always to the `keep` stage (the complement of a minimal BRT).
-# - For two temporal obligations $\wedge$ is not $\max$: the intersection over-approximates, because
-#   the two reaches compete for the same time. Multiple reach-avoid (notebook 04) fixes it.
+# - $\square$ (stay in a set) is the `keep` stage: the complement of a minimal BRT, one value function
+#   solved like a reach with no target. Lesson 03 turns every STL operator into such a stage, and
+#   finds where the correspondence breaks.
 #
 # ## Further reading
 #
-# - M. Chen, Q. Tam, S. Livingston, M. Pavone, "Signal temporal logic meets reachability: connections
-#   and applications", WAFR 2018 (the STL-to-BRT correspondence used here, and the conflict).
 # - S. Bansal, M. Chen, S. Herbert, C. Tomlin, "Hamilton-Jacobi reachability: a brief overview and
 #   recent advances", CDC 2017 (BRTs, value functions, the HJ-VI).
 # - J. Fisac, M. Chen, C. Tomlin, S. Sastry, "Reach-avoid problems with time-varying dynamics,
@@ -690,28 +447,15 @@ exercises.check("02.6", answer)
 #
 # ## Reproduce the paper
 #
-# The conflict example's figure and its numbers go to `paper_figures/<fidelity>/` and to a row of
+# The scheme study's figure and its numbers go to `paper_figures/<fidelity>/` and to a row of
 # `paper_figures/REPORT.md`; the cell below also checks that the lesson's claims hold on this run.
 #
-# **Fidelity.** `STLREACH_FIDELITY=fast` (the default) and `paper` differ here in three places: the
-# scheme study adds a third, finer grid (161 points); the conflict toy is solved on 105 x 105 points
-# instead of 55 x 55; and the 4-D grids of the later notebooks use hj-reachability's `very_high`
-# (WENO5 with RK3) instead of `medium` (ENO2 with RK2). The one-axis solves and the value iteration
-# are the same at both.
-#
-# **Cache.** Tubes are stored on disk (`.stlreach_cache/`, or `$STLREACH_CACHE_DIR`) under a key of
-# everything that made them, so a re-run reads them. The slider section's 16 tubes of 12 s (one
-# snapshot stored a second, as the T slider steps) are solved the first time the lesson runs (its
-# progress bar) and not kept in memory; after that, every slider position is a read of two of them
-# from the disk, the last few kept in memory (the engine itself reads a shorter horizon from a longer
-# tube it has solved before).
+# **Fidelity.** `STLREACH_FIDELITY=fast` (the default) and `paper` differ here in one place: the
+# scheme study adds a third, finer grid (161 points). The one-axis solves, the keep stage and the
+# value iteration are the same at both. (The 4-D grids of the later notebooks use hj-reachability's
+# `very_high`, WENO5 with RK3, at `paper` instead of `medium`, ENO2 with RK2, at `fast`.)
 
 # %%
-report.save_figure(fig_conflict, "02_conflict_example")
-wrong_share = comparison.false_feasible / comparison.points
-report.add_row(NOTEBOOK, "Sec. 3.2.1 conflict example", "states wrongly feasible under max(h_FA, h_FB)",
-               "some (illustration only)", f"{comparison.false_feasible} of {comparison.points} ({wrong_share:.1%})",
-               f"single integrator toy, T = {T0:g} s; truth by brute force over orders and entry points")
 report.save_figure(fig_schemes, "02_scheme_dissipation")
 worst = {scheme: max(study[(scheme, n)].comparison.worst_cells for n in GRIDS) for scheme in SCHEMES}
 finest = {scheme: study[(scheme, GRIDS[-1])].comparison for scheme in SCHEMES}
@@ -719,13 +463,9 @@ report.add_row(NOTEBOOK, "Sec. 2.2 (schemes)", "one-axis BRT vs closed form: wor
                f"{', '.join(map(str, GRIDS))} points / share of the BRT lost at {GRIDS[-1]}", "-",
                ", ".join(f"{s} {worst[s]} / {c.false_infeasible / c.true_feasible:.1%}" for s, c in finest.items()),
                "no state wrongly feasible: dissipation shrinks the set (an inner approximation)")
-assert mra_comparison.far_false_feasible == 0 and mra_comparison.far_false_infeasible == 0  # MRA fixes it
-assert comparison.far_false_feasible > 0.05 * comparison.points  # the intersection over-approximates
-assert comparison.far_false_infeasible == 0  # and never under-approximates (beyond one cell)
 assert keep_vs_truth.far_false_feasible == 0 and keep_vs_truth.far_false_infeasible == 0  # keep = closed form
 assert all(run.comparison.far_false_feasible == 0 for run in study.values())  # schemes err on the safe side
 assert worst["very_high"] <= worst["medium"] <= worst["low"]
-assert conflict_view.first_result.far_false_infeasible == 0  # the slider's function, called directly by live
 # Build it: every grid method errs on the safe side; value iteration at dt = 0.1 s loses fewer states than
 # hj-reachability, at 0.05 s more; halving cell and step together about halves its loss, halving the step
 # alone about doubles it; u = 0 matters at the speed limit, more inputs do not
@@ -734,6 +474,3 @@ vi_lost = {key: lost(run["comparison"]) for key, run in vi_runs.items()}
 assert vi_lost[(0.1, 0.1)] < lost(hj_vs_truth) < vi_lost[(0.1, 0.05)]
 assert vi_lost[(0.1, 0.05)] > 1.5 * vi_lost[(0.1, 0.1)] and vi_lost[(0.05, 0.05)] < 0.7 * vi_lost[(0.1, 0.1)]
 assert inputs_study["{-a, a}"] > inputs_study["{-a, 0, a}"] == inputs_study["eleven in [-a, a]"]
-# the slider's BRTs, read from the 12 s tubes at t = 12 - T, are the engine's answer for F[0,T]
-in_a_engine = reach.feasible_set(toy, f"F[0,{T0:g}] A", progress=False).contains(sets["grid"].states().reshape(-1, 2))
-assert np.array_equal(in_a_engine.reshape(inside.shape), sets["in_A"])

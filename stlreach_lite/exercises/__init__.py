@@ -38,8 +38,8 @@ from dataclasses import dataclass
 import numpy as np
 
 #: the notebook modules that register exercises, in reading order
-LESSONS = ("stl_robustness", "reachable_sets", "mra_ordering", "hj_solving", "penalized_network",
-           "milp_planning", "mpc_runtime_assurance", "runtime_monitor")
+LESSONS = ("stl_robustness", "reachable_sets", "conflict_example", "mra_ordering", "hj_solving",
+           "penalized_network", "milp_planning", "mpc_runtime_assurance", "runtime_monitor")
 
 
 @dataclass(frozen=True)
