@@ -32,11 +32,11 @@
 # adds beyond the paper is listed, once its terms are defined, in the section "What is the paper's,
 # and what goes beyond it".
 #
-# **Needs** jax + hj-reachability, and notebook 02's value functions, BRTs and the STL-to-set
-# correspondence. **Takes** about 1-2 minutes at `STLREACH_FIDELITY=fast` and at `paper` when the
-# tubes are not cached yet (about 20 s when they are): the examples are 2D single integrators,
-# $\dot p = u$, $|u_i| \le 1$, where the truth is a brute-force minimum over orders and entry
-# points. Each solve shows a progress bar.
+# **Needs** jax + hj-reachability, notebook 02's value functions and BRTs, and notebook 03's
+# STL-to-set correspondence and conflict example. **Takes** about 1-2 minutes at
+# `STLREACH_FIDELITY=fast` and at `paper` when the tubes are not cached yet (about 20 s when they
+# are): the examples are 2D single integrators, $\dot p = u$, $|u_i| \le 1$, where the truth is a
+# brute-force minimum over orders and entry points. Each solve shows a progress bar.
 
 # %%
 import matplotlib.pyplot as plt
@@ -60,7 +60,7 @@ def plane(sc: Scenario, values: np.ndarray):
 # %% [markdown]
 # ## Why one BRT per obligation is not enough
 #
-# Notebook 02 turned each STL operator into a set: $\Diamond_{[0,T]} A$ is the backward reachable
+# Notebook 03 turned each STL operator into a set: $\Diamond_{[0,T]} A$ is the backward reachable
 # tube (BRT) of $A$, and a conjunction is the intersection, $h_{\phi_1 \wedge \phi_2} =
 # \max(h_{\phi_1}, h_{\phi_2})$. For $\Diamond_{[0,T]} A \wedge \Diamond_{[0,T]} B$ that
 # intersection is only an over-approximation: it asks that $A$ be reachable within $T$ and that $B$
