@@ -1,5 +1,5 @@
 r"""Grid-refinement studies against a closed form: how fast the engine's value approaches the truth as
-the cell shrinks (notebook 04's Build it; ``benchmarks/bench_convergence.py`` runs the same study
+the cell shrinks (notebook 05's Build it; ``benchmarks/bench_convergence.py`` runs the same study
 further and on the full map).
 
 **The observed order.** If the error at cell size :math:`\Delta` behaves like
