@@ -35,46 +35,12 @@ values +0.093 to +0.157, so the undershoot puts no infeasible rest state in the 
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import time
 
 import numpy as np
 
-from stlreach_lite import closed_form, reach, scenarios, stl
+from stlreach_lite import closed_form, convergence, reach, scenarios, stl
 from stlreach_lite.grid import DWELL_PAD_CELLS
-from stlreach_lite.regions import Box
-
-READ_AT = 2.0  # s: the T = 8 s question read from the T = 10 s tube
-
-
-def spec(time_left: float) -> str:
-    """The spec whose tube, read at ``READ_AT``, asks for the goal within ``time_left`` seconds."""
-    return f"F[0,5] G[0,5] T2 & F[0,{READ_AT + time_left:g}] goal"
-MAP = 15.0  # m: scenario 1's map side, over which N cells are counted
-CROP = {"x": (15 / 41, 26 / 41), "y": (8 / 41, 28 / 41)}  # of the map side: x 5.5-9.5 m, y 2.9-10.2 m
-
-
-def cropped(n: int, m: int, node_at: float | None = None, y_only: bool = False):
-    """Scenario 1 with T2 and the goal only, on bounds on the full map's grid lines (``n`` cells per
-    15 m), and its grid points ``(px, py, vx, vy)``. ``y_only``: T2 and the goal as intervals of ``p_y``
-    over the whole crop (the lattice's truth is the same: x never binds there by 0.05 m or more)."""
-    sc = scenarios.get("either_or")
-    h = MAP / n
-    (x0, x1), (y0, y1) = ((round(a * n) * h, round(b * n) * h) for a, b in CROP.values())
-    if node_at is not None:
-        shift = node_at - (y0 + (np.floor((node_at - y0) / h - 0.5) + 0.5) * h)
-        y0, y1 = y0 + shift, y1 + shift
-    regions = {"T2": sc.regions["T2"], "goal": sc.regions["goal"]}
-    if y_only:
-        regions = {name: Box((box.lo[1],), (box.hi[1],), (1,)) for name, box in regions.items()}
-    crop = sc.with_regions(regions, "either_or_crop")
-    crop = dataclasses.replace(crop, state_bounds=(np.array([x0, y0, -1.0, -1.0]), np.array([x1, y1, 1.0, 1.0])))
-    return crop, (round((x1 - x0) / h), round((y1 - y0) / h), m, m)
-
-
-def lattice() -> np.ndarray:
-    x, y = np.meshgrid(np.arange(7.05, 8.0, 0.1), np.arange(4.55, 5.5, 0.1), indexing="ij")
-    return np.stack([x.ravel(), y.ravel(), np.zeros(x.size), np.zeros(x.size)], axis=1)
 
 
 def truth_margin(states: np.ndarray, time_left: float) -> np.ndarray:
@@ -91,15 +57,16 @@ def truth_margin(states: np.ndarray, time_left: float) -> np.ndarray:
 
 def run(n: int, m: int, time_step: float, node_at: float | None, y_only: bool = False,
         pad: int | None = DWELL_PAD_CELLS, time_left: float = 8.0) -> None:
-    sc, points = cropped(n, m, node_at, y_only)
+    sc, points = convergence.crop(n, m, node_at, y_only)
     full = scenarios.get("either_or")
     t2, goal = full.regions["T2"], full.regions["goal"]
     start = time.perf_counter()
-    tube = reach.feasible_set(sc, stl.parse(spec(time_left), sc.regions), grid_points=points, accuracy="very_high",
-                              time_step=time_step, progress=False, use_cache=False, dwell_pad_cells=pad)
+    tube = reach.feasible_set(sc, stl.parse(convergence.crop_spec(time_left), sc.regions), grid_points=points,
+                              accuracy="very_high", time_step=time_step, progress=False, use_cache=False,
+                              dwell_pad_cells=pad)
     seconds = time.perf_counter() - start
-    states = lattice()
-    values = tube.value(states, t=READ_AT)
+    states = convergence.crop_lattice()
+    values = tube.value(states, t=convergence.CROP_READ_AT)
     arrival = closed_form.dwell_then_touch_time(states[:, 1], t2.lo[1], t2.hi[1], 5.0, goal.lo[1], 0.5, 1.0)
     truth = arrival <= time_left + 1e-9
     x = states[:, 0]

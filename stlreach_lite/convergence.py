@@ -24,6 +24,7 @@ heights), so the error ``value - (-r)`` is positive where the engine is conserva
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import json
 import re
@@ -34,6 +35,7 @@ import numpy as np
 
 from . import closed_form, reach, scenarios
 from .meta import project_root
+from .regions import Box
 
 #: T2's lattice of rest states in p_y (``benchmarks/bench_dwell_crop.py``'s), 0.05 m from its faces at the ends
 HEIGHTS = np.round(np.arange(4.55, 5.5, 0.1), 2)
@@ -169,6 +171,55 @@ def axis_refinement(levels=AXIS_LEVELS, *, accuracy: str = AXIS_ACCURACY, time_s
         found.append(AxisLevel((int(n), int(m)), span / n, heights, values, truth, seconds,
                                bool(tube.provenance.from_cache)))
     return AxisRefinement(tuple(found), accuracy, float(time_step))
+
+
+# scenario 1 cropped around T2 and the goal: the full map's grid lines at a few per cent of its cost ---------
+
+#: s: the crop's tube is read at this time (the T = 8 s question from a longer tube, as the engine reads it)
+CROP_READ_AT = 2.0
+#: of the full map's 15 m side: the crop's x 5.5-9.5 m and y 2.9-10.2 m, rounded to the grid's lines
+CROP = {"x": (15 / 41, 26 / 41), "y": (8 / 41, 28 / 41)}
+
+
+def crop_spec(time_left: float) -> str:
+    """The crop's spec: its tube, read at :data:`CROP_READ_AT`, asks for the goal within ``time_left`` s
+    after a 5 s dwell in T2 that begins within 3 s."""
+    return f"F[0,5] G[0,5] T2 & F[0,{CROP_READ_AT + time_left:g}] goal"
+
+
+def crop(n: int, m: int, node_at: float | None = None, y_only: bool = False):
+    """Scenario 1 with T2 and the goal only (T1 and O are far from the states asked about), on bounds on
+    the full map's grid lines (``n`` position cells per 15 m, ``m`` velocity cells), and its grid points
+    ``(px, py, vx, vy)``: its grid points are the full map's. ``node_at``: shift the y bounds so that a grid
+    point lies at that height. ``y_only``: T2 and the goal as intervals of ``p_y`` over the whole crop."""
+    sc = scenarios.get("either_or")
+    h = 15.0 / n
+    (x0, x1), (y0, y1) = ((round(a * n) * h, round(b * n) * h) for a, b in CROP.values())
+    if node_at is not None:
+        shift = node_at - (y0 + (np.floor((node_at - y0) / h - 0.5) + 0.5) * h)
+        y0, y1 = y0 + shift, y1 + shift
+    regions = {"T2": sc.regions["T2"], "goal": sc.regions["goal"]}
+    if y_only:
+        regions = {name: Box((box.lo[1],), (box.hi[1],), (1,)) for name, box in regions.items()}
+    cropped = sc.with_regions(regions, "either_or_crop")
+    cropped = dataclasses.replace(cropped, state_bounds=(np.array([x0, y0, -1.0, -1.0]), np.array([x1, y1, 1.0, 1.0])))
+    return cropped, (round((x1 - x0) / h), round((y1 - y0) / h), m, m)
+
+
+def crop_lattice() -> np.ndarray:
+    """The 100 rest states of T2's lattice (``WIDTHS`` x ``HEIGHTS``, p_x major), as states ``(100, 4)``."""
+    x, y = np.meshgrid(WIDTHS, HEIGHTS, indexing="ij")
+    return np.stack([x.ravel(), y.ravel(), np.zeros(x.size), np.zeros(x.size)], axis=1)
+
+
+def crop_values(n: int, m: int, time_left: float, *, accuracy: str, time_step: float = 0.5,
+                use_cache: bool | str = True, **solve_options) -> np.ndarray:
+    """The engine's values at :func:`crop_lattice` with ``time_left`` s to the goal, on the crop of
+    ``n x m`` cells (``solve_options`` go to :func:`stlreach_lite.reach.feasible_set`)."""
+    sc, points = crop(n, m)
+    tube = reach.feasible_set(sc, crop_spec(time_left), grid_points=points, accuracy=accuracy, time_step=time_step,
+                              progress=False, use_cache=use_cache, **solve_options)
+    return tube.value(crop_lattice(), t=CROP_READ_AT)
 
 
 # the full map, from the benchmark's stored rows (its solves take most of an hour) ---------------------

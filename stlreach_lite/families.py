@@ -221,8 +221,17 @@ class FamilyNetwork:
         return self.margins.safe_at(t)
 
     def unsafe_margin_at(self, t) -> np.ndarray:
-        """The unsafe margin at time ``t``: certified infeasible above ``unsafe_margin_at(t)``."""
+        """The unsafe margin at time ``t``: certified infeasible above ``unsafe_margin_at(t)`` *on the grid
+        of its teacher* (the network against the HJ tube; :attr:`engine_error` is the grid's against the truth)."""
         return self.margins.unsafe_at(t)
+
+    @property
+    def engine_error(self):
+        """How far the teacher's grid can lie above the truth (:func:`stlreach_lite.engine_error.bound`): what
+        the monitor's alarm adds to :meth:`unsafe_margin_at`."""
+        from .engine_error import bound
+
+        return bound(self.scenario, **family_tube_options(self.scenario))
 
     @accepts_one_state
     def value(self, x, t=0.0, offset=(0.0, 0.0), chunk: int = 65536) -> np.ndarray:

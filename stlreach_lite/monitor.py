@@ -35,14 +35,16 @@ Braking certifies only where every ``G`` still to come and every pending until's
 boxes of position.
 
 Where two certificates apply the monitor takes the better verdict. A value below 0 is feasible, below
-``-delta(t)`` (the stage source's safe margin at that time) certified; above ``delta_u(t)`` (its unsafe
-margin) *certified infeasible*, the alarm. The alarm is raised only from a stage value itself (or a
-broken spec): during a dwell, and once nothing is pending, the certificates are sufficient conditions,
-and their failing says nothing. What the margins promise is what the source's calibration says
-(:class:`stlreach_lite.set_metrics.TimeMargins`: against the HJ tube on the source's grid, with the
-moving region frozen where it is now), so a family's alarm too says *infeasible on its grid*, and a
-grid's sets lie inside the true ones. A source with one ``delta`` and no unsafe margin (an HJ tube:
-:class:`FixedMap`, :func:`hj_truth`) raises no alarm. A broken spec is certified infeasible.
+``-delta(t)`` (the stage source's safe margin at that time) certified; above ``delta_u(t) + e`` (its
+unsafe margin plus its grid's error bound) *certified infeasible*, the alarm. The alarm is raised only
+from a stage value itself (or a broken spec): during a dwell, and once nothing is pending, the
+certificates are sufficient conditions, and their failing says nothing. The margins promise what the
+source's calibration says (:class:`stlreach_lite.set_metrics.TimeMargins`: against the HJ tube on the
+source's grid, with the moving region frozen where it is now), and a grid's sets lie inside the true
+ones: ``delta_u(t)`` alone would say *infeasible on its grid*. The allowance ``e``
+(:mod:`stlreach_lite.engine_error`) covers how far the grid's value can lie above the truth, so that the
+engine's own error does not raise the alarm. A source with one ``delta`` and no unsafe margin (an HJ
+tube: :class:`FixedMap`, :func:`hj_truth`) raises no alarm. A broken spec is certified infeasible.
 
 The stage values come from a *source* per pending set: any object with ``value(x, t, offset)`` and
 either ``margin_at(t)`` and ``unsafe_margin_at(t)`` or one ``delta`` (then no alarm), read at
@@ -76,13 +78,23 @@ class Stage:
     values: object
     shift: float = 0.0
 
-    def margins(self, t) -> tuple[np.ndarray, np.ndarray]:
-        """The safe and unsafe margins at the run's times ``t`` (the source's at ``t - shift``; a source
-        with one ``delta`` has no unsafe margin: ``+inf``)."""
+    @property
+    def engine_error(self) -> float:
+        """What the alarm allows for the source's grid lying above the truth (0 for a source that says
+        nothing of it; :mod:`stlreach_lite.engine_error`)."""
+        known = getattr(self.values, "engine_error", None)
+        return 0.0 if known is None else float(known.bound)
+
+    def margins(self, t, cover_engine_error: bool = True) -> tuple[np.ndarray, np.ndarray]:
+        """The safe margin and the alarm's threshold at the run's times ``t``: the source's margins at
+        ``t - shift``, the unsafe one plus :attr:`engine_error` (``cover_engine_error=False``: the unsafe
+        margin alone, an alarm that says "infeasible on the grid"). A source with one ``delta`` has no
+        unsafe margin: ``+inf``."""
         t = np.atleast_1d(np.asarray(t, dtype=float)) - self.shift
         if hasattr(self.values, "margin_at"):
+            allowance = self.engine_error if cover_engine_error else 0.0
             return (np.broadcast_to(self.values.margin_at(t), t.shape).astype(float),
-                    np.broadcast_to(self.values.unsafe_margin_at(t), t.shape).astype(float))
+                    np.broadcast_to(self.values.unsafe_margin_at(t) + allowance, t.shape).astype(float))
         return np.full(t.shape, float(self.values.delta)), np.full(t.shape, np.inf)
 
     def value(self, x, t, offset) -> np.ndarray:
@@ -138,8 +150,10 @@ def verdict(value: float, margin: float, unsafe_margin: float) -> str:
 
 @dataclass
 class Timeline:
-    """The monitor's verdict at every sample: phase, value, the two margins that apply, and the verdicts
-    ("certified", "feasible", "infeasible", "certified infeasible": the alarm)."""
+    """The monitor's verdict at every sample: phase, value, the safe margin and the alarm's threshold
+    that apply (``unsafe_margins``: the unsafe margin plus the grid's error bound, ``+inf`` where no
+    alarm may be raised), and the verdicts ("certified", "feasible", "infeasible", "certified
+    infeasible": the alarm)."""
 
     times: np.ndarray
     phases: list[str]
@@ -391,12 +405,14 @@ def _better(a: tuple[float, float], b: tuple[float, float]) -> tuple[float, floa
 
 
 def remaining(sc: Scenario, spec: stl.Formula | str, times, states, stages: dict, *, offsets=None,
-              moving: str | None = None, samples=None) -> Timeline:
+              moving: str | None = None, samples=None, cover_engine_error: bool = True) -> Timeline:
     """The monitor over an execution: ``states[k]`` at ``times[k]``, with region ``moving`` shifted by
     ``offsets[k]`` (one offset, or one per sample), read from ``stages`` (pending set -> :class:`Stage`:
     :func:`engine_stages` or :func:`family_stages`). ``samples`` (indices) asks at those samples only;
     the obligations are still followed over the whole execution. A pending set that no source holds is
-    an error (nothing pending needs none: braking and holding certifies it)."""
+    an error (nothing pending needs none: braking and holding certifies it). The alarm's threshold is
+    each source's unsafe margin plus its grid's error bound (``cover_engine_error=False``: the unsafe
+    margin alone, as before that bound, to compare)."""
     prog = programme_of(sc, spec)
     times, states = np.asarray(times, dtype=float), np.asarray(states, dtype=float)
     shifts = _shifts(sc, times, offsets, moving)
@@ -422,7 +438,7 @@ def remaining(sc: Scenario, spec: stl.Formula | str, times, states, stages: dict
                              "one for them, or for a set that contains them")
         rows = np.array(rows)
         values[rows] = found[1].value(states[rows], times[rows], offset_at[rows])
-        margins[rows], unsafe[rows] = found[1].margins(times[rows])
+        margins[rows], unsafe[rows] = found[1].margins(times[rows], cover_engine_error)
         if found[0] != pending:  # read from a stage with more to do: an upper bound, no alarm from it
             unsafe[rows] = np.inf
         unsafe[rows] = np.where(np.isfinite(values[rows]), unsafe[rows], np.inf)  # a source that knows nothing there
@@ -453,7 +469,8 @@ def remaining(sc: Scenario, spec: stl.Formula | str, times, states, stages: dict
     return Timeline(times, [describe_state(prog, s) for s in followed], values, margins, unsafe)
 
 
-def alarm(sc: Scenario, spec: stl.Formula | str, stages: dict, moving: str | None = None):
+def alarm(sc: Scenario, spec: stl.Formula | str, stages: dict, moving: str | None = None, *,
+          cover_engine_error: bool = True):
     """The runtime assurance's question for :func:`stlreach_lite.mpc.simulate` (its ``alarm=``): at each
     sample, is what remains certified infeasible? ``check(times, states, offsets)`` (the execution so
     far, each moving region's offsets so far) runs :func:`remaining` at the latest sample and returns
@@ -462,11 +479,11 @@ def alarm(sc: Scenario, spec: stl.Formula | str, stages: dict, moving: str | Non
 
     def check(times, states, offsets) -> str | None:
         line = remaining(sc, formula, times, states, stages, offsets=None if moving is None else offsets[moving],
-                         moving=moving, samples=[len(times) - 1])
+                         moving=moving, samples=[len(times) - 1], cover_engine_error=cover_engine_error)
         if not line.certified_infeasible[0]:
             return None
         return (f"what remains ({line.phases[0]}) is certified infeasible: value {line.values[0]:+.3f} above the "
-                f"unsafe margin {line.unsafe_margins[0]:.3f}")
+                f"alarm threshold {line.unsafe_margins[0]:.3f}")
 
     return check
 

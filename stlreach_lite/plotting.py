@@ -149,7 +149,7 @@ def draw_timeline(ax, timeline, title: str | None = None):
     finite = np.isfinite(timeline.unsafe_margins)
     if finite.any():
         ax.step(t, np.where(finite, timeline.unsafe_margins, np.nan), where="mid", color="darkred", ls=":", lw=0.8,
-                label="unsafe margin $\\delta_u(t)$")
+                label="alarm threshold $\\delta_u(t) + e_\\Delta$")
     ax.axhline(0, color="0.4", lw=0.8)
     changes = [0] + [k for k in range(1, len(t)) if timeline.phases[k] != timeline.phases[k - 1]]
     for k in changes:
