@@ -29,7 +29,7 @@ def test_a_smaller_gamma_approaches_more_slowly():
     assert slow.min_distance > fast.min_distance
 
 
-def test_exercise_08_1s_key_lies_well_away_from_the_boundary_between_safe_and_unsafe():
+def test_exercise_08_4s_key_lies_well_away_from_the_boundary_between_safe_and_unsafe():
     """Every option of 08.4 keeps out of O, or enters it, by at least 0.15 m: a small change to the
     barrier's smoothing or the input scan cannot flip the key."""
     from stlreach_lite.exercises import mpc_runtime_assurance as lesson
