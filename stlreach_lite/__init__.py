@@ -27,7 +27,8 @@ The modules, by the paper's sections:
   small enough to draw).
 - **3.3.2 MPC**: :mod:`~stlreach_lite.mpc` (tracking with barriers, on CasADi),
   :mod:`~stlreach_lite.barriers` (the discrete-time barrier and what it does on one step),
-  :mod:`~stlreach_lite.monitor` (beyond the paper: online feasibility of what remains of a spec).
+  :mod:`~stlreach_lite.monitor` (beyond the paper: online feasibility of what remains of a spec),
+  :mod:`~stlreach_lite.engine_error` (how far a grid's value lies above the truth: what the alarm allows for).
 - **4 Simulations**: :mod:`~stlreach_lite.scenarios` (the three scenarios, the conflict toy, a map of your
   own), :mod:`~stlreach_lite.stlpy_scenarios` (stlpy's benchmarks as scenarios),
   :mod:`~stlreach_lite.montecarlo` (Fig. 1 centre), :mod:`~stlreach_lite.clairvoyant` (could any control

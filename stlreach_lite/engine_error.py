@@ -2,7 +2,7 @@ r"""How far the engine's value can lie above the truth on a grid: the allowance 
 to its unsafe margin (beyond the paper).
 
 The grid's sets lie inside the true ones: the engine's value :math:`V_\Delta` on a grid of cell
-:math:`\Delta` is conservative, :math:`V_\Delta \ge V` near the set (notebook 04). A family's unsafe margin
+:math:`\Delta` is conservative, :math:`V_\Delta \ge V` near the set (notebook 05). A family's unsafe margin
 :math:`\delta_u(t)` bounds the network's error against :math:`V_\Delta`
 (:class:`~stlreach_lite.set_metrics.TimeMargins`), not :math:`V_\Delta`'s against :math:`V`: a value
 above :math:`\delta_u(t)` says "infeasible on the grid", and where what remains is feasible by less than

@@ -560,14 +560,14 @@ def family_stages(sc: Scenario, spec: stl.Formula | str, moving: str, pending: l
 
 
 def notebook_pending_sets(prog: Programme) -> tuple[frozenset[int], frozenset[int]]:
-    """The two stages notebook 08's monitor has families for: every obligation, and what remains once
+    """The two stages notebook 09's monitor has families for: every obligation, and what remains once
     the dwells are done."""
     everything = frozenset(range(len(prog.obligations)))
     return everything, frozenset(i for i in everything if not prog.obligations[i].dwells)
 
 
 def notebook_families(sc: Scenario, T: float, moving: str = "O", **options) -> dict:
-    """The families notebook 08 reads (shipped for scenario 1 at ``T = 20`` s, ``mpc.MONITORED``), one per
+    """The families notebook 09 reads (shipped for scenario 1 at ``T = 20`` s, ``mpc.MONITORED``), one per
     :func:`notebook_pending_sets`: the whole mission's and the stage after the dwell (for scenario 1,
     ``G[0,T-5] !O & F[0,T-5] goal`` read at ``t - 5``)."""
     prog = programme_of(sc, sc.spec(T))
