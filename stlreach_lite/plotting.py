@@ -201,7 +201,7 @@ def _phase_labels(ax, starts: list[tuple[float, str]], end: float, fontsize: flo
 _ARCHITECTURE = {
     "spec": (1.6, 3.0, 2.9, 1.45, "STL specification $\\varphi$\ntext syntax, robustness $\\rho$\nnotebook 01", "0.9"),
     "brt": (6.0, 3.0, 3.9, 1.45, "BRT verification\nHJ tube or DeepSTLReach network:\nis $\\varphi$ feasible "
-                                  "from $x_0$?\n02-05 sets, conflict, MRA, HJ · 06 network", "#cfe2f3"),
+                                  "from $x_0$?\nnotebooks 02-05 · 06 network", "#cfe2f3"),
     "milp": (10.4, 3.0, 2.9, 1.45, "MILP global plan\nwaypoints that satisfy $\\varphi$\nnotebook 07", "#d9ead3"),
     "mpc": (14.35, 3.0, 3.0, 1.45, "MPC with barrier\nconstraints (local, 10 Hz)\nnotebook 08", "#fff2cc"),
     "plant": (18.3, 3.0, 2.9, 1.45, "plant\ndouble integrator\n$x = (p, v)$", "0.9"),
