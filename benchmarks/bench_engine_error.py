@@ -6,13 +6,20 @@ at whole seconds ``t`` of scenario 1's 20 s mission, with velocities in
 ``[-0.8, 0.8]``; a state is kept where the grid's value of the whole mission lies in ``[-0.1, 0.8]``, the band
 where an alarm is decided. From each, the MILP plans what remains (``sc.spec(20 - t)`` from the state, O
 held at its offset: the mission is end-anchored, so that is the stage the tube holds at ``t``), and the
-plan's continuous path is checked between its samples (0.1 s). A path that keeps the spec with
-robustness ``rho`` is a trajectory, so the true value there is at most ``-rho``, and
+plan's continuous path is checked between its samples (0.1 s), with the state bounds as one more
+constraint (the engine's value holds them: a path at 0.95 m/s keeps ``|v| <= 1`` by only 0.05). A path that
+keeps both with robustness ``rho`` is a trajectory, so the true value there is at most ``-rho``, and
 ``value - (-rho)`` is a lower bound on the grid's error at that state. None of these states lies on a
 run the monitor is tested on.
 
-    .venv/bin/python benchmarks/bench_engine_error.py          # 40 states, about 5 min on 2 cores
-    .venv/bin/python benchmarks/bench_engine_error.py 80
+    .venv/bin/python benchmarks/bench_engine_error.py 400      # what ships: about 2 min on 2 cores once the
+                                                               # six tubes are cached (about 2 min each cold)
+
+Measured (2 cores, the family grid 31 x 31 x 11 x 11, ENO2): of 400 states, 216 have a MILP plan; the
+grid's error there is at least 0.055 at the median, 0.375 at the 95th percentile and 0.772 at worst, at a
+state moving at 0.5 m/s beside O, where the grid reads +0.77 and a plan keeps the spec with margin 0. The
+closed-form parts sum to 0.443 (keep-out inflation 0.242, the axis's scheme 0.202), exceeded at 8 states:
+the 4-D scheme dissipates more beside an obstacle at speed than the axis does at rest.
 
 Writes the measured errors per state to ``stlreach_lite/data/engine_error_milp.json`` as it goes (the
 monitor reads the worst one, for the family's grid, beside the closed-form bound) and adds a row to
@@ -26,7 +33,7 @@ import os
 import sys
 import time
 
-STATES = 40
+STATES = 400
 MISSION_T = 20.0
 NEAR = 1.5  # m around O's box
 BAND = (-0.1, 0.8)  # the grid values kept: where an alarm is decided
@@ -71,7 +78,10 @@ def main(count: int) -> None:
         path_rho = None
         if plan.feasible:
             times = np.arange(0.0, MISSION_T - t + 1e-9, 0.1)
-            path_rho = float(stl.robustness(stl.parse(remaining, moved.regions), plan.path(times), 0.1))
+            path = plan.path(times)
+            lo, hi = moved.state_bounds  # the value keeps the state bounds as a constraint: so does the witness
+            inside = float(np.min(np.minimum(path - lo, hi - path)))
+            path_rho = min(float(stl.robustness(stl.parse(remaining, moved.regions), path, 0.1)), inside)
         row = {"offset": [float(v) for v in c], "t": t, "state": [round(float(v), 4) for v in x], "value": value,
                "milp": plan.status, "plan_rho": None if plan.rho is None else float(plan.rho), "path_rho": path_rho,
                "error_at_least": None if path_rho is None else value + path_rho}

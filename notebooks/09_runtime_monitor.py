@@ -24,9 +24,10 @@
 #   remains of the mission can still be done: the stages of the mission (notebook 04) read along the
 #   run, and the two margins that turn a value into a certificate (notebook 06; you write the verdict);
 # - what a run must leave the monitor for it to certify anything (time, and room from the speed limit);
-# - what its alarm is worth when the obstacle takes a target away: how early it comes, how to check it
-#   from outside (the MILP from the run's state), and why calibrated margins cannot cover the HJ grid's
-#   own error;
+# - why a margin calibrated against the HJ tube says nothing of the HJ grid's own error, and how the
+#   alarm's threshold allows for that error, so that the engine cannot raise it on a run that succeeds;
+# - what the alarm is worth when the obstacle takes a target away: how early it comes, and how to check
+#   it from outside (the MILP from the run's state);
 # - how to verify, plan, execute and monitor a map and mission of your own.
 #
 # **Reproduces** nothing of the paper: its runtime assurance (Fig. 1 right, notebook 08) keeps the
@@ -83,7 +84,8 @@ DT = 0.1
 # the same for the feasible ones and the alarm; the rates measured on held-out offsets are printed
 # below. The alarm is raised from a stage's own value, or once the run has violated the spec; during a
 # dwell, and once nothing is pending, the certificates are sufficient conditions only, and the figures
-# draw no $\delta_u$ there.
+# draw no alarm threshold there. That threshold is $\delta_u(t)$ plus an allowance $e_\Delta$ for the
+# HJ grid's own error, derived in "The grid's own error" below.
 
 # %%
 sc1 = scenarios.get("either_or")
@@ -105,9 +107,10 @@ for pending, stage in stages.items():
 # $$\text{certified if } v < -\delta(t);\quad \text{feasible if } v < 0;\quad
 #   \text{certified infeasible (the alarm) if } v > \delta_u(t);\quad \text{else infeasible.}$$
 #
-# The inequalities are strict: a value exactly at a margin certifies nothing. Where no alarm may be
-# raised (a dwell under way, a stage read from a family with more to do) the monitor passes
-# $\delta_u = +\infty$, and the last case is all that is left above 0.
+# The inequalities are strict: a value exactly at a margin certifies nothing. The monitor passes as
+# $\delta_u$ the alarm's threshold, $\delta_u(t) + e_\Delta$ (below); where no alarm may be raised (a
+# dwell under way, a stage read from a family with more to do) it passes $+\infty$, and the last case
+# is all that is left above 0.
 #
 # **09.1 · Write it.** `verdict(v, delta, delta_u)` returns one of `"certified"`, `"feasible"`,
 # `"infeasible"`, `"certified infeasible"`. The check compares it, on values at and around both
@@ -173,16 +176,16 @@ plt.show()
 # %% [markdown]
 # Dots are dark green where certified (below the dashed line $-\delta(t)$), light green where feasible
 # (below 0), orange where infeasible but not certified so, and dark red where certified infeasible
-# (above the dotted line $\delta_u(t)$). The phases are named above each panel, from the grey line
+# (above the dotted alarm threshold $\delta_u(t) + e_\Delta$). The phases are named above each panel, from the grey line
 # where each begins; vertical lines mark the first infeasible sample (orange) and the first alarm
 # (dark red).
 #
 # **Reading the verdicts.** The printed shares say how much of each run the monitor certifies after
 # $O$ stops. The upper run rides the speed limit (the printed share at the limit), and there its value
 # cannot go below 0. The lower run's uncertified samples lie where it passes just under $O$, and as
-# the dwell ends. While it passes under $O$ the monitor even raises alarms (dark red), on a run that
-# succeeds: what remains is feasible there by less than the grid resolves, and the check below says
-# how many of those samples HJ itself calls infeasible.
+# the dwell ends. Under $O$ both runs' values rise above 0 (orange), on runs that succeed: what
+# remains is feasible there by less than the grid resolves. Neither rises above the alarm threshold:
+# no alarm (the printed counts). Why the threshold sits where it does is the next two sections' story.
 #
 # ## Checked against HJ
 #
@@ -211,16 +214,58 @@ for phase, k in by_phase.items():
 # %% [markdown]
 # Network and HJ agree on nearly every sample (the printed count), and none is certified that HJ calls
 # infeasible. HJ itself calls some samples of this successful run infeasible, those under $O$ among
-# them: its $O$, on the grid, is half a cell larger than the true one. So most of the alarms are its
-# teacher's; the printed count says how many fall where HJ calls the sample feasible.
+# them: its $O$, on the grid, is half a cell larger than the true one. Where the network says
+# infeasible it follows its teacher.
 #
 # **What the two margins guarantee, and what they do not.** The rates printed with the stages are
 # measured on states uniform in the box; a run's states lie near the boundary of the set, where the
 # errors are, so on a run the alarm is wrong more often. And they are a promise about the network
-# *against the HJ tube of its grid*, for $O$ frozen where it is now, not about the mission: the grid's
-# sets lie inside the true ones (by how much on such runs, the benchmarks named in "Reproduce the
-# paper" measure on finer grids), so a state the monitor certifies infeasible may still be feasible,
-# and it knows nothing of where $O$ will go next.
+# *against the HJ tube of its grid*, for $O$ frozen where it is now, not about the mission, and it
+# knows nothing of where $O$ will go next.
+#
+# ## The grid's own error
+#
+# The grid is conservative: its sets lie inside the true ones, so a network value above $\delta_u(t)$
+# says only *infeasible on this grid*. Under $O$ above, what remains is feasible by less than the grid
+# resolves, and an alarm at $\delta_u(t)$ would abort runs that succeed. So the alarm asks for more:
+#
+# $$\tilde h_\theta(t, x, c) > \delta_u(t) + e_\Delta, \qquad e_\Delta \ge \sup\,(V_\Delta - V),$$
+#
+# with $V_\Delta$ the grid's value and $V$ the true one. Above the threshold neither the network's error
+# against its grid (within $\delta_u$, at the promised rate) nor the grid's against the truth (within
+# $e_\Delta$) explains the value. `engine_error.bound` builds $e_\Delta$ from what the engine does to a
+# value, each part measured against a truth no one here wrote:
+#
+# - **Keep-out inflation.** Every region to keep out of is inflated by half the largest position cell
+#   $\Delta_p$, which shifts that constraint's value by exactly $\Delta_p / 2$. The value is a min over
+#   controls of a max over the constraints along the path (eq. HJ-VI), and shifting one constraint by
+#   $d$ moves a max, and then a min, by at most $d$.
+# - **The scheme's dissipation.** The largest excess over the closed form on the $p_y$ axis (notebook
+#   05's Build it) at this grid's cells and scheme.
+# - **The MILP's witnesses.** From states drawn near $O$ at whole seconds of the mission (none on a run
+#   of this lesson), a MILP plan whose continuous path keeps the spec and the state bounds with
+#   robustness $\rho$ is a trajectory, so $V \le -\rho$ and $V_\Delta + \rho$ is a lower bound of the
+#   grid's error there. Where the worst of them exceeds the first two parts' sum, the bound takes it.
+
+# %%
+allowance = next(iter(stages.values())).values.engine_error  # both stages' families share one grid
+print(allowance)
+alarm_samples = {}  # run -> (alarm samples at delta_u alone, at delta_u + e)
+for name, run in ((FIG1_RUN, fig1_run), (WATCHED_RUN, executed)):
+    plain = monitor.remaining(sc1, spec1, run.times, run.states, stages, moving=WATCHED.obstacle,
+                              offsets=run.obstacle_offsets[WATCHED.obstacle], cover_engine_error=False)
+    alarm_samples[name] = (int(plain.certified_infeasible.sum()), int(timelines[name].certified_infeasible.sum()))
+    print(f"{name}: alarm samples at delta_u(t) alone {alarm_samples[name][0]} (first at {plain.first_alarm:.1f} s); "
+          f"at delta_u(t) + e {alarm_samples[name][1]}")
+
+# %% [markdown]
+# **Reading it.** The first line is the bound and its parts. At $\delta_u(t)$ alone both successful runs
+# raised alarms while they passed under $O$; with the allowance neither does. The MILP's worst witness
+# is larger than the two closed-form parts together: moving fast beside an obstacle, the 4-D scheme
+# dissipates more than the axis does at rest, so the estimate from the axis alone would not have been
+# enough. The allowance is no theorem either: it is the largest error seen, and a state where the grid
+# errs more could still raise a false alarm. It shrinks with the cell (both closed-form parts do), so a
+# finer grid buys an earlier alarm.
 
 # %% [markdown]
 # ## An alarm
@@ -239,7 +284,7 @@ for phase, k in by_phase.items():
 # `stl.violation_time` returns the first sample at which its upper end is below 0: from then on no
 # continuation can satisfy the spec, and the run is *seen to fail*. That is when the run alone proves
 # the failure, not when the mission became impossible, which can be much earlier. The MILP from the
-# executed state at the whole seconds around the alarm, with $O$ held where it is then
+# executed state at whole seconds from 3 s to the alarm, with $O$ held where it is then
 # (`mpc.plan_from`), checks the alarm from outside: at this agent's 0.8 m/s, and at the map's 1 m/s,
 # the model the families learned.
 
@@ -260,21 +305,27 @@ for name, run in alarm_runs.items():
     alarm_lines[name] = monitor.remaining(sc1, spec1, run.times, run.states, stages, moving=ALARM_CASE.obstacle,
                                           offsets=where_o[ALARM_CASE.obstacle])
     seen_to_fail[name] = stl.violation_time(spec1, run.states, DT, where_o)
-    print(f"{name}: {run}\n  first alarm at {alarm_lines[name].first_alarm} s; seen to fail at {seen_to_fail[name]} s; "
+    print(f"{name}: {run}\n  first alarm at {alarm_lines[name].first_alarm:.1f} s; seen to fail at {seen_to_fail[name]:.1f} s; "
           f"least clearance to O {run.min_clearance:+.2f} m")
     for t, text in run.events[:3]:
         print(f"  t = {t:4.1f} s  {text}")
 assured = alarm_runs["acting on its alarm"]
 abort_t, abort = next(((t, text) for t, text in assured.events if text.startswith("abort")), (None, None))
 last_plan = {}  # the last whole second from which each MILP still finds a plan
-for t in range(3, 6):  # the whole seconds around the alarm
+first_alarm = alarm_lines["acting on its alarm"].first_alarm
+for t in [3, 4, 5, 6, int(first_alarm)]:  # from before O covers T1 to the alarm
     found = [mpc.plan_from(bounds, spec1, assured, float(t)) for bounds in (ALARM_CASE.controlled(), sc1)]
     for speed, p in zip((ALARM_CASE.speed_limit, 1.0), found):
         last_plan[speed] = t if p.feasible else last_plan.get(speed)
     said = [f"a plan, rho {p.rho:+.3f}" if p.feasible else "no plan" for p in found]
     print(f"from the state at {t} s, O held there: |v| <= {ALARM_CASE.speed_limit:g}: {said[0]}; |v| <= 1: {said[1]}")
 early = seen_to_fail["ignoring its alarm"] - alarm_lines["acting on its alarm"].first_alarm
-print(f"the alarm comes {early:.1f} s before the run ignoring it is seen to fail; the network at the state at 4 s: "
+ignored = alarm_runs["ignoring its alarm"]
+plain_alarm = monitor.remaining(sc1, spec1, ignored.times, ignored.states, stages, moving=ALARM_CASE.obstacle,
+                                offsets=ignored.obstacle_offsets[ALARM_CASE.obstacle],
+                                cover_engine_error=False).first_alarm  # the unsafe margin alone
+print(f"the alarm comes {early:.1f} s before the run ignoring it is seen to fail (at delta_u(t) alone it came at "
+      f"{plain_alarm:.1f} s); the network at the state at 4 s: "
       f"{alarm_lines['acting on its alarm'].values[int(round(4.0 / DT))]:+.3f}")
 fig_alarm, axes = plt.subplots(2, 1, figsize=(10, 7), sharex=True)
 for ax, (name, line) in zip(axes, alarm_lines.items()):
@@ -291,30 +342,24 @@ plt.show()
 # but does not act on them). The dark red line is the first alarm, the black dash-dot line is when the
 # run is seen to fail, and the blue line (lower panel) is the abort.
 #
-# **Reading the alarm.** The alarm comes while $O$ is still sliding, seconds before the run ignoring
-# it is seen to fail (when the last dwell could have begun; the printed lines give both). That run
-# keeps out of $O$ too (the barrier), misses both dwells and fails; the run acting on the alarm finds
-# no plan at the next plan sample and brakes to rest beside $O$, clear of it. Neither can meet the
-# mission: the alarm tells it early, so that the mission can be handed back long before the run alone
-# would show its failure.
+# **Reading the alarm.** $O$ stops over $T_1$ at 4 s. From then on the value climbs, and once it
+# passes the threshold the alarm comes, seconds before the run ignoring it is seen to fail (when the
+# last dwell could have begun; the printed lines give both). That run keeps out of $O$ too (the
+# barrier), misses both dwells and fails; the run acting on the alarm finds no plan at the next plan
+# sample and brakes to rest, clear of $O$. Neither can meet the mission: the alarm tells it early, so
+# that the mission can be handed back long before the run alone would show its failure.
 #
-# **Consistent for this agent.** The outside check says how right the alarm was. At this agent's
-# speed limit, 0.8 m/s, the MILP finds a plan from the state at 3 s and none from 4 s (the printed
-# lines): the alarm agrees with the MILP for this agent, and is right about where $O$ was going, if not
-# provably about where it was at the alarm's sample (the MILP is asked only at whole seconds).
+# **Checked from outside.** At this agent's 0.8 m/s the MILP finds a plan from the state at 3 s and
+# none from 4 s on; at the map's 1 m/s, the model the families learned, a plan at 4 s and none from
+# 5 s on (the printed lines). The alarm comes after both models' last plan: it is right for the map
+# and for this slower agent (at the whole seconds the MILP is asked).
 #
-# **Early for the 1 m/s model.** At the map's 1 m/s, the model the families learned, there is still a
-# plan at 4 s: for that model the alarm came early, although its rate of false alarms against the HJ
-# tube of its grid is small. Had the agent been allowed 1 m/s, the replan at 4 s would have found that
-# plan, and the early alarm would have cost one MILP solve: this is why an alarm asks for a replan
-# rather than stopping the agent.
-#
-# **The HJ grid's error, not the network's.** The network's value at the 4 s state is printed above.
-# Its teacher, the HJ tube of the family's grid, reads that state infeasible too, by more than the
-# network (that HJ solve takes about a minute, so it is not run here: the benchmark `bench_alarm_truth`
-# in "Reproduce the paper"). That error is the engine's, and no margin calibrated against the engine
-# can bound it: a monitor that must never stop a mission the map still allows needs HJ tubes that
-# converge to the truth.
+# **What the allowance costs.** At $\delta_u(t)$ alone the alarm came earlier (the printed time), while
+# the map's 1 m/s still had a plan at 4 s: that early alarm was the grid's error, the same error that
+# raised alarms on the successful runs above. The network's value at the 4 s state is printed; its
+# teacher, the HJ tube of the family's grid, reads that state infeasible too, where the MILP finds a
+# plan (the benchmark `bench_alarm_truth` in "Reproduce the paper"). Covering that error makes the alarm
+# trustworthy and later; a finer grid, with a smaller $e_\Delta$, would make it earlier again.
 
 # %% [markdown]
 # ## Your own map and mission
@@ -412,13 +457,16 @@ exercises.check("09.2", answer)
 # - A feasibility monitor reads, at every sample, the value of what remains of the mission: the MRA
 #   stage of the obligations still pending, from a family that knows where the obstacle is now.
 # - Its margins, one per bin of time on each side, turn values into certificates: below $-\delta(t)$
-#   feasible, above $\delta_u(t)$ infeasible (the alarm). They promise rates against the HJ tube of its
+#   feasible, above $\delta_u(t)$ infeasible on the grid. They promise rates against the HJ tube of its
 #   grid, for states uniform in the box; on a run's states, near the set's boundary, it errs more often.
+# - The grid's own error is not in those margins. The alarm's threshold adds a bound of it,
+#   $e_\Delta$ (keep-out inflation, the scheme's dissipation, the MILP's witnesses), so that the
+#   engine cannot raise an alarm on a run that succeeds.
 # - A certificate needs room: a run that ends at its deadline can never be certified, and at
 #   $|v_i| = v$ the value is at least $v - 1$, so a speed limit must leave more than the margin.
 # - An alarm tells early: when $O$ took $T_1$ away it came seconds before the run alone could show the
-#   failure. It asks for a replan, not a stop: checked from outside it was early for the map's faster
-#   agent, by the HJ grid's own error, which no calibrated margin covers.
+#   failure, after the last plan the MILP finds. It asks for a replan, not a stop. The allowance makes
+#   it later than the grid alone would: a finer grid buys it back.
 # - Every layer (verify, plan, execute, monitor) takes any map of boxes and any conjunction of $F$, $G$
 #   and $U$.
 #
@@ -437,9 +485,13 @@ exercises.check("09.2", answer)
 # %% [markdown]
 # ## Reproduce the paper
 #
-# Beyond the paper: the figures go to `paper_figures/` (`paper_figures/fast/` at `fast`) and two rows
-# to its `REPORT.md`, "online monitor on mpc.MONITORED's run" and "online monitor's alarm on
-# mpc.ALARMED"; the asserts check the claims the lesson makes. The families are shipped, trained at the
+# Beyond the paper: the figures go to `paper_figures/` (`paper_figures/fast/` at `fast`) and three rows
+# to its `REPORT.md`, "online monitor on mpc.MONITORED's run", "online monitor's false alarms" and
+# "online monitor's alarm on mpc.ALARMED"; the asserts check the claims the lesson makes. The MILP's
+# witnesses of the grid's error are measured by `benchmarks/bench_engine_error.py` (shipped in
+# `stlreach_lite/pretrained/engine_error_milp.json`, its row "the family grid's value above the truth
+# near O"), and the false alarms over the Monte Carlo's 100 obstacle motions of notebook 08, before and
+# after the allowance, by `benchmarks/bench_false_alarms.py`. The families are shipped, trained at the
 # fast grid (`python -m stlreach_lite ship-networks`), so both fidelities read the same networks; the
 # HJ tubes of "Checked against HJ" and of your own map are solved once and cached. The HJ truth of such
 # runs on finer grids and with more time: the rows of `benchmarks/bench_family_grid.py` ("HJ truth on
@@ -464,8 +516,14 @@ report.add_row(NOTEBOOK, "Beyond the paper", "online monitor's alarm on mpc.ALAR
                f"alarm at {alarm_lines['acting on its alarm'].first_alarm:g} s; seen to fail at "
                f"{seen_to_fail['ignoring its alarm']:g} s; {abort.split(';')[1].strip()}",
                f"the MILP from the run's state with O held: last plan at {last_plan[ALARM_CASE.speed_limit]} s for "
-               f"|v| <= {ALARM_CASE.speed_limit:g}, at {last_plan[1.0]} s for |v| <= 1 (the families' model): "
-               "there the alarm came early; stl.violation_time")
+               f"|v| <= {ALARM_CASE.speed_limit:g}, at {last_plan[1.0]} s for |v| <= 1 (the families' model); "
+               f"at delta_u alone the alarm came at {plain_alarm:g} s; stl.violation_time")
+report.add_row(NOTEBOOK, "Beyond the paper", "online monitor's false alarms on runs that meet their mission (alarm "
+               "samples), at the unsafe margin alone and with the engine-error allowance",
+               "- (none wanted)", "; ".join(f"{name}: {before} before, {after} after"
+                                            for name, (before, after) in alarm_samples.items()),
+               f"allowance e = {allowance.bound:.3f} ({allowance.witnesses} MILP witnesses); "
+               "benchmarks/bench_false_alarms.py has the Monte Carlo's")
 assert agree >= 0.95 * len(after_motion) and wrongly_certified <= 2  # the network as its teacher, nearly
 assert certified_after_stop[WATCHED_RUN] >= 0.8, certified_after_stop  # what the monitor aims at on a run that succeeds
 assert certified_after_stop[FIG1_RUN] < certified_after_stop[WATCHED_RUN]  # a run at its limits leaves less to certify
@@ -473,4 +531,6 @@ alarmed, unwatched = alarm_lines["acting on its alarm"], alarm_runs["ignoring it
 assert not unwatched.success and alarmed.first_alarm <= seen_to_fail["ignoring its alarm"] - 1.0  # an early alarm
 assert abort is not None and assured.min_clearance > 0  # the runtime assurance aborts, clear of O
 assert last_plan[ALARM_CASE.speed_limit] == 3 and last_plan[1.0] == 4  # the outside check, as the text reads it
+assert alarmed.first_alarm > last_plan[1.0] and plain_alarm < last_plan[1.0] + 1  # after the last plan; early without e
+assert all(after == 0 < before for before, after in alarm_samples.values())  # the grid's error raises no alarm now
 assert own_tube.value(own_start) < 0 and own_run.success  # your map as given: verified, planned, executed
