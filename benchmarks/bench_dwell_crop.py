@@ -11,6 +11,7 @@ touches the goal at 7.5 s (x never binds: it stays in T2's and the goal's x rang
 feasible.
 
     .venv/bin/python benchmarks/bench_dwell_crop.py                       # 41x21 and 61x31
+    .venv/bin/python benchmarks/bench_dwell_crop.py --time-left 7.4       # none may be feasible
     .venv/bin/python benchmarks/bench_dwell_crop.py --grids 61x21 --time-step 0.25 --pad none
 
 ``--grids NxM``: N position cells per 15 m of the full map and M velocity cells (the paper grid is
@@ -39,7 +40,7 @@ import time
 
 import numpy as np
 
-from stlreach_lite import closed_form, convergence, reach, scenarios, stl
+from stlreach_lite import closed_form, convergence, reach, report, scenarios, stl
 from stlreach_lite.grid import DWELL_PAD_CELLS
 
 
@@ -80,6 +81,15 @@ def run(n: int, m: int, time_step: float, node_at: float | None, y_only: bool = 
     column = np.isclose(x, 7.45)
     if truth.any():
         print("  at x = 7.45, value minus truth by height:", " ".join(f"{e:+.3f}" for e in error[column]))
+    wrongly = int(((values < 0) & ~truth).sum())
+    if node_at is None and not y_only and pad == DWELL_PAD_CELLS:  # the crop as the test asks it
+        report.add_row("bench_dwell_crop", "Fig. 1 centre, convergence",
+                       f"crop around T2, {time_left:g} s to the goal, grid {n}x{m} (very_high): lattice rest states "
+                       "feasible / of them infeasible by the closed form", f"- (closed form: {int(truth.sum())})",
+                       f"{int((values < 0).sum())}/100 / {wrongly}",
+                       f"values {values.min():+.3f} to {values.max():+.3f}; {seconds:.0f} s on 2 cores; "
+                       "benchmarks/bench_dwell_crop.py")
+        report.write_report()
     lost = states[(values >= 0) & truth]
     if len(lost):
         print(f"  lost: y in {sorted(set(np.round(lost[:, 1], 2).tolist()))}, "
