@@ -118,16 +118,14 @@ ax.legend(loc="lower right", fontsize=8)
 plt.show()
 
 # %% [markdown]
-# The printed peak speeds are about 0.7 m/s, and a full stop from there at 0.5 m/s² takes 1.4-1.5 s.
-# The horizons of 5 and 10 steps (0.5 and 1 s) are shorter than that stop: they see the target too
-# late, brake late and overshoot (the printed overshoots); 20 steps (2 s) hold the whole stop, and the
-# overshoot nearly vanishes. With nothing the model does not know, each
-# solve's prediction is nearly what then happens (the printed gap): the executed path is made of the
-# predictions' first steps, and re-solving changes little. Feedback pays off when something the
-# prediction did not know happens, as when the obstacle moves below.
+# A full stop from the printed peak speeds takes longer than 5 or 10 steps (0.5 and 1 s) can see:
+# those horizons see the target too late, brake late and overshoot; 20 steps (2 s) hold the whole stop.
+# With nothing the model does not know, each prediction is nearly what then happens (the printed gap),
+# so re-solving changes little. Feedback pays off when something the prediction did not know happens,
+# as when the obstacle moves below.
 
 # %% [markdown]
-# ## Build it: forward invariance and the barrier condition
+# ## Build it: forward invariance and the braking barrier
 #
 # A set $C = \{x : h(x) \ge 0\}$ is *forward invariant* if a state in it stays in it. The
 # discrete-time barrier condition (Zeng et al. 2021) asks the input at $x_k$ to give
@@ -135,71 +133,93 @@ plt.show()
 # $$h(x_{k+1}) \ge (1-\gamma)\, h(x_k), \qquad 0 < \gamma \le 1,$$
 #
 # so $h$ may shrink by at most the fraction $\gamma$ per step and $h(x_k) \ge (1-\gamma)^k h(x_0) \ge 0$:
-# $C$ is forward invariant, *provided some admissible input meets the condition at every state of $C$*.
+# $C$ is forward invariant, *provided some admissible input meets the condition at every state of $C$*
+# (`barriers.condition_holds` is this comparison, the one the MPC constrains).
 #
 # **Relative degree.** Take for $h$ the plain distance to the obstacle $O$, a function of the
 # position only. For $\dot p = v$, $\dot v = u$, its rate $\dot h = \nabla h \cdot v$ does not contain $u$;
 # the input first appears in $\ddot h$ (relative degree 2). Over one sample it moves the next position
 # by only $u\,\Delta t^2/2$ (2.5 mm at 0.5 m/s², 0.1 s), so closing at speed $v$ gives
 # $h(x_{k+1}) \approx h(x_k) - v\,\Delta t$ whatever the input. Once
-# $v\,\Delta t > \gamma h + a_{max}\Delta t^2/2$ no input meets the condition and the guarantee is gone;
-# from the states of $C$ too fast to brake before $O$, the agent enters $O$ whatever it does. A barrier
-# whose rate contains $u$ is the distance at the point where full braking stops,
-# $h_b(x) = \min\big(h(p),\ h(p + v|v|/(2 a_{max}))\big)$ (`barriers.braking_barrier`). On one axis,
-# closing straight on a face, it is $h - v^2/(2a_{max})$, and full braking leaves the stopping point
-# where it is, so $h_b(x_{k+1}) \ge h_b(x_k) \ge (1-\gamma)h_b(x_k)$ wherever $h_b \ge 0$:
-# $\{h_b \ge 0\} \subset C$ is forward invariant. In 2-D an oblique braking path can pass closer to
-# $O$ (near a corner) than either of its ends, and $h_b$ must be the minimum along the braking path.
+# $v\,\Delta t > \gamma h + a_{max}\Delta t^2/2$ no input meets the condition: the agent is too fast to
+# brake before $O$ and enters it whatever it does.
 #
-# **08.2 · Write the condition.** `barrier_holds(h, x_k, x_next, gamma)`: whether it holds, for a
-# barrier function `h` that takes states stacked along the first axis (return an array of booleans).
-# The check tries the plain distance to a wall, its braking barrier and the library's barrier of $O$
-# (`barriers.condition_holds` is the library's, the expression the MPC constrains).
+# **The braking barrier.** Measure instead the distance left *after braking at full input*. From speed
+# $v$, braking at $a_{max}$ stops after $v^2/(2a_{max})$ in the direction of $v$, at
+# $p + v|v|/(2a_{max})$, and the braking path runs from $p$ to there, so
+#
+# $$h_b(p, v) = \min\big(h(p),\; h(p + v|v|/(2a_{max}))\big).$$
+#
+# Full braking leaves the stopping point where it is (exactly, under the zero-order hold), so it never
+# lowers $h_b$: $h_b(x_{k+1}) \ge h_b(x_k) \ge (1-\gamma)h_b(x_k)$ wherever $h_b \ge 0$, and
+# $\{h_b \ge 0\} \subset C$ is forward invariant. Its rate contains $u$ (relative degree 1). In 2-D an
+# oblique braking path can pass closer to $O$ (near a corner) than either of its ends, and $h_b$ must be
+# the minimum along the whole path; on one axis, closing straight on a face, the two ends suffice.
+#
+# **08.2 · Write it.** `braking_barrier_1d(p, v, wall, a_max)` for one axis and a wall at $p = $ `wall`
+# (free for $p <$ `wall`, so $h(p) = $ `wall` $- p$): $h_b$ above, one value per state for arrays `p`
+# and `v` of the same shape. The check compares it with the library's `barriers.braking_barrier` on
+# states you do not see, in front of the wall and behind it, closing on it and moving away.
 
 # %%
-def barrier_holds(h, x_k, x_next, gamma):
-    """Whether the condition above holds from x_k to x_next: booleans, one per stacked state."""
-    raise NotImplementedError  # your line here
+def braking_barrier_1d(p, v, wall, a_max=0.5):
+    """The braking barrier of one axis for a wall at p = wall: the wall's distance at the point where
+    full braking from (p, v) stops, or where the agent is, whichever is smaller. Arrays in, array out."""
+    raise NotImplementedError  # your line or two here
 
 
-exercises.check("08.2", barrier_holds)
+verdict_082 = exercises.check("08.2", braking_barrier_1d)
+verdict_082
 
 # %% [markdown]
-# A *greedy* agent (`barriers.greedy_approach`) starts 1 m left of $O$ at rest and at every step takes,
-# of the inputs $|u_x| \le 0.5$, the one that brings it closest while the condition holds; where none
-# does it brakes fully (a cross). Left, the condition on the plain distance; right, on the braking
-# barrier. Both panels draw the plain distance, which says whether the agent is inside $O$.
+# A *greedy* agent (`barriers.greedy_approach`) starts 1 m left of $O$ at rest, level with its centre,
+# and at every step takes, of the inputs $|u_x| \le 0.5$, the one that brings it closest while
+# `barriers.condition_holds` holds; where none does it brakes fully (a cross). Left, the condition on
+# the plain distance; right, on your braking barrier (the teacher's until 08.2 says Right), its wall
+# where the library's smoothed distance to $O$ is zero (`margin` short of the face). Both panels draw
+# the plain distance, which says whether the agent is inside $O$.
 
 # %%
 sc_demo = scenarios.get("either_or")
+box_demo = sc_demo.regions["O"]
+margin = np.log(4) / barriers.barrier_sharpness(sc_demo)  # where the smoothed distance to O's face is zero
+mine = braking_barrier_1d if verdict_082 else exercises.solution("08.2")  # yours once 08.2 says Right
+
+
+def my_barrier(states):  # states (p_x, p_y, v_x, v_y): the x axis closes on O's left face
+    return mine(states[..., 0], states[..., 2], box_demo.lo[0] - margin, 0.5)
+
+
 greedy_runs = {}  # (barrier, gamma): the greedy agent's run
 fig_barrier, axes = plt.subplots(1, 2, figsize=(12, 3.6), sharey=True)
-for ax, kind in zip(axes, ("distance", "braking")):
+for ax, (kind, title) in zip(axes, {"distance": "the plain distance", "braking": "your braking barrier"}.items()):
     for gamma, color in ((0.1, "tab:blue"), (0.3, "tab:orange"), (0.6, "tab:green")):
-        greedy = greedy_runs[kind, gamma] = barriers.greedy_approach(sc_demo, gamma, obstacle="O", gap=1.0, dt=DT,
-                                                                     kind=kind)
+        greedy = greedy_runs[kind, gamma] = barriers.greedy_approach(
+            sc_demo, gamma, obstacle="O", gap=1.0, dt=DT, kind="distance" if kind == "distance" else my_barrier)
         ax.plot(greedy.times, greedy.distances, color=color, label=f"gamma = {gamma}")
         ax.plot(greedy.times[greedy.stuck], greedy.distances[greedy.stuck], "x", color=color, ms=8, mew=2)
         print(f"{kind:>8}, gamma = {gamma}: least distance {greedy.min_distance:+.3f} m, top speed "
               f"{greedy.speeds.max():.2f} m/s, {len(greedy.stuck)} steps with no admissible input")
     ax.axhline(0, color="tab:red", lw=1)
-    ax.set(xlabel="t [s]", title=f"condition on the {'plain distance' if kind == 'distance' else 'braking barrier'}")
+    ax.set(xlabel="t [s]", title=f"condition on {title}")
     ax.legend(loc="upper right", fontsize=8)
 axes[0].set_ylabel("distance to O, h [m] (< 0: inside)")
 fig_barrier.tight_layout()
 plt.show()
+library_gap = max(np.abs(run.distances - barriers.greedy_approach(sc_demo, g, kind="braking").distances).max()
+                  for (kind, g), run in greedy_runs.items() if kind == "braking")
+print(f"margin {margin:.2f} m; with barriers.braking_barrier instead of yours the runs differ by {library_gap:.1e} m")
 
 # %% [markdown]
 # **Reading it.** For the first second all six curves coincide: the input bound, not the barrier,
 # limits the approach. On the plain distance the condition then bites one step ahead only: with
 # $\gamma = 0.1$ the agent too is left without an admissible input for a few steps but stays outside,
-# barely; with $0.3$ and $0.6$ it arrives faster, finds that no input keeps the condition, and crosses
-# into $O$. On the braking barrier it starts braking sooner (its top speed is lower) and no step is
-# without an admissible input: the agent creeps up to $O$ and stays out, for every $\gamma$.
-#
-# The library's MPC keeps the plain (smoothed) distance but imposes the condition at every step of a
-# 2 s prediction, long enough to hold a full stop from the speed limit: the horizon does what the
-# braking barrier does in one step.
+# barely; with $0.3$ and $0.6$ it arrives faster, finds no input that keeps the condition, and crosses
+# into $O$. On your braking barrier it brakes sooner (a lower top speed), no step is without an
+# admissible input, and it creeps up to $O$ and stays out for every $\gamma$. The library's MPC keeps
+# the plain (smoothed) distance but imposes the condition at every step of a 2 s prediction, long
+# enough to hold a full stop from the speed limit: the horizon does what the braking barrier does in
+# one step.
 
 # %% [markdown]
 # ## The controller at scale
@@ -207,27 +227,24 @@ plt.show()
 # `mpc.simulate` runs the library's controller at every sample $\Delta t = 0.1$ s: 08.1's problem on
 # both axes, tracking the MILP plan's own continuous trajectory $\bar x_{l|k}$, with the state bounds,
 # a terminal set $\Gamma$ (the states that can brake to rest inside the map,
-# $p_i + v_i|v_i|/(2a_{max})$ within the bounds) and, per obstacle and prediction step, 08.2's condition
-# on $h^j$, a log-sum-exp rounding of the box's $L_\infty$ signed distance that reaches at most 1 % of the
-# map's shorter side beyond its faces (`barriers.barrier`). Its numbers:
+# $p_i + v_i|v_i|/(2a_{max})$ within the bounds) and, per obstacle and prediction step, the barrier
+# condition on $h^j$, a log-sum-exp rounding of the box's $L_\infty$ signed distance that reaches at
+# most 1 % of the map's shorter side beyond its faces (`barriers.barrier`). Its numbers:
 #
 # - $N = 20$ steps, 2 s: the time full braking takes from the speed limit (1 m/s at 0.5 m/s²), so a
-#   prediction can hold a whole stop (the one-axis loop overshot with horizons shorter than its stop).
-# - $\gamma = 0.3$: the condition caps the closing speed at $\gamma h/\Delta t$, which is below the
-#   speed limit only within $h = 1 \cdot 0.1/0.3 = 0.33$ m of $O$; farther out the plan is tracked
-#   unhindered. (With $\gamma = 0.1$ it would brake from 1 m.)
+#   prediction holds a whole stop (the one-axis loop overshot with shorter horizons).
+# - $\gamma = 0.3$: the condition caps the closing speed at $\gamma h/\Delta t$, below the speed limit
+#   only within $h = 0.1/0.3 = 0.33$ m of $O$; farther out the plan is tracked unhindered.
 # - A replan when the agent is more than 0.5 m from its reference at one of the plan's 1 s samples:
 #   a box's signed distance moves by at most as much as the agent does, so an agent within $d$ of its
-#   reference keeps all but $d$ of the plan's robustness $\rho$. That argument covers deviations up to
-#   the plan's $\rho$ only (Fig. 1 right's plan: the $\rho$ printed below, 0.5 at most for the plans
-#   here): 0.5 m tolerates deviations the argument does not cover, and trades that guarantee for fewer
-#   replans. A replan plans the rest from where the agent is (the states so far fixed, so a
-#   dwell under way counts; $O$ where it is now).
+#   reference keeps all but $d$ of the plan's robustness $\rho$. That covers deviations up to the
+#   plan's $\rho$ only (0.5 at most here): 0.5 m trades that guarantee for fewer replans. A replan
+#   plans the rest from where the agent is ($O$ where it is now, a dwell under way counted).
 #
 # Beyond the paper, **recovery**: if the barrier problem has no solution, a softened one (outside $O$
 # at every predicted sample, violations paid for heavily) is solved; if that fails too, the controller
-# applies the rest of its previous solution, brakes, or, inside $O$, leaves by the nearest face. Each is
-# recorded in `run.events` and marked in the figures.
+# applies the rest of its previous solution, brakes, or, inside $O$, leaves by the nearest face
+# (`run.events`, marked in the figures).
 
 # %% [markdown]
 # ## Tracking the three reference plans (nothing moves)
@@ -239,14 +256,11 @@ plt.show()
 # %%
 tracked = {}
 for name, (T, _, _) in tqdm(milp.REFERENCE_PLANS.items(), desc="scenarios", unit="scenario"):
-    sc = scenarios.get(name)
-    plan = milp.reference_plan(name)
+    sc, plan = scenarios.get(name), milp.reference_plan(name)
     runs = {c: mpc.simulate(sc, plan, dt=DT, controller=c, progress=False) for c in mpc.CONTROLLERS}
     tracked[name] = (sc, plan, runs)
-    print(f"{name} (T = {T:g} s, plan rho {plan.rho:.3f} at its samples)")
-    for c, run in runs.items():
-        print(f"  {LABELS[c]:>22}: {run}")
-
+    print(f"{name} (T = {T:g} s, plan rho {plan.rho:.3f}):", "; ".join(
+        f"{LABELS[c]} rho {run.rho:+.3f}, clearance {run.min_clearance:+.2f} m" for c, run in runs.items()))
 fig_tracking, axes = plt.subplots(1, 3, figsize=(16, 5), gridspec_kw={"width_ratios": [1, 0.6, 1.4]})
 for ax, (sc, _, runs) in zip(axes, tracked.values()):
     plotting.draw_map(sc, ax, labels=True)
@@ -259,11 +273,10 @@ fig_tracking.tight_layout()
 plt.show()
 
 # %% [markdown]
-# **What this shows.** All three executions meet the spec in every scenario, with positive clearance
-# between samples, and the MPC's path (blue) lies on the open-loop plan's (dashed): the plans were made
-# for it (notebook 07), out of the walls between samples and able to brake inside the map. (The door
-# puzzle's plan takes $T = 21$ s: at 20 s the paper's sampled encoding cuts two wall corners, which an
-# MPC that keeps out of the walls cannot follow.)
+# All three executions meet the spec in every scenario with positive clearance between samples, and
+# the MPC's path (blue) lies on the open-loop plan's (dashed): the plans were made for it (notebook 07),
+# out of the walls between samples and able to brake inside the map. (The door puzzle's plan takes
+# $T = 21$ s: at 20 s the paper's sampled encoding cuts two wall corners.)
 
 # %% [markdown]
 # ## Fig. 1 right: the obstacle moves downward
@@ -299,10 +312,9 @@ plt.show()
 # (`stl.robustness(..., region_offsets=...)`), so a collision shows as $\rho < 0$.
 
 # %% [markdown]
-# ## Real time
-# Every ipopt solve of the runs above (warm-started from the previous, shifted solution) against the
-# sample period. Real time needs the worst case: a ratio above 1 means some step overran the period
-# on this machine (the times vary with its load).
+# **Real time.** Every ipopt solve of the runs above (warm-started from the previous, shifted
+# solution) against the sample period. Real time needs the worst case: a ratio above 1 means some step
+# overran the period on this machine (the times vary with its load).
 
 # %%
 step_ms = 1e3 * np.concatenate([case_runs["mpc_cbf"].step_seconds,
@@ -314,27 +326,23 @@ fig_steps, ax = plt.subplots(figsize=(6, 3))
 ax.hist(step_ms, bins=40)
 ax.axvline(1e3 * DT, color="red", label="dt")
 ax.set(xlabel="solve time per step [ms]", ylabel="steps")
-ax.legend()
+ax.legend(loc="upper center")
 plt.show()
 
 # %% [markdown]
 # ## Monte Carlo over obstacle motions
 #
-# Seeded random motions of $O$: speed 0.1-0.5 m/s, any direction, starting between 0 and 5 s and
-# lasting 2-6 s. Success means no contact with the obstacle (checked between samples too) and the spec
-# met with the obstacle where it actually was. A fourth run, beyond the paper, tracks a plan made
-# around $O$ grown by `mpc.MOVING_OBSTACLE_MARGIN` = 1 m. The margin *assumes* the agent closes on $O$
-# at 0.5 m/s: with $O$ starting toward it at 0.5 m/s they close at 1 m/s, and braking at 0.5 m/s² takes
-# it $1^2/(2 \cdot 0.5) = 1$ m closer, relative to $O$, before it moves away as fast as $O$ comes. The
-# plan itself closes on $O$ faster than that (the first printed line, from its continuous path): at
-# 1 m/s the same argument asks $(1 + 0.5)^2/(2 \cdot 0.5) = 2.25$ m. So 1 m is not a worst case, only
-# room, and what it buys is what the Monte Carlo measures.
+# Seeded random motions of $O$: 0.1-0.5 m/s, any direction, starting at 0-5 s, lasting 2-6 s. Success
+# is no contact (checked between samples too) and the spec met with $O$ where it actually was. A fourth
+# run, beyond the paper, tracks a plan around $O$ grown by `mpc.MOVING_OBSTACLE_MARGIN` = 1 m: with $O$
+# and the agent closing at 0.5 m/s each, braking at 0.5 m/s² takes the agent $1^2/(2 \cdot 0.5) = 1$ m
+# closer, relative to $O$. The plan closes faster than 0.5 m/s (the first printed line), which would
+# ask $(1 + 0.5)^2/(2 \cdot 0.5) = 2.25$ m: 1 m is room, not a worst case.
 #
-# Not every contact is the controller's fault: a fast obstacle can run into an agent that cannot get
-# out of its way. For each motion a clairvoyant reference (`clairvoyant.avoidable`: one NLP over the
-# whole mission with the true obstacle trajectory) looks for inputs that keep out of $O$, checked on
-# the plant between samples; contacts are counted on the avoidable motions and on the rest. (ipopt
-# is local: "no avoiding control found" means likely, not proven, unavoidable.)
+# Not every contact is the controller's fault. For each motion a clairvoyant reference
+# (`clairvoyant.avoidable`: one NLP over the mission with the true motion, checked between samples)
+# looks for inputs that keep out of $O$; contacts are counted on the avoidable motions and on the rest
+# (ipopt is local: "no avoiding control found" means likely, not proven, unavoidable).
 
 # %%
 MC_SPEED = (0.1, 0.5)  # m/s, the range of the obstacle speeds drawn
@@ -355,21 +363,20 @@ print(trials.describe(LABELS))
 print(f"the margin costs the plan robustness: rho {plan1.rho:.3f} -> {plan1_margin.rho:.3f}")
 
 # %% [markdown]
-# **Reading the split.** On the same motions, the plan open loop and the MPC without barrier touch
-# $O$ where it moves onto them; the MPC with barriers keeps out wherever the clairvoyant check finds a
-# way. The margin costs the plan robustness (the last line) and buys room for the detours that a
-# moving $O$ forces.
+# On the same motions, the plan open loop and the MPC without barrier touch $O$ where it moves onto
+# them; the MPC with barriers keeps out wherever the clairvoyant check finds a way. The margin costs
+# the plan robustness (the last line) and buys room for the detours that a moving $O$ forces.
 
 # %% [markdown]
 # **08.3 · Room in the plan.** $O$ moves at 0.5 m/s heading $-45°$ (down and right, across the
 # plan's way to $T_2$) for 3 s from the start. Predict what the MPC with barriers does on the paper's
 # plan (no margin): `"meets the spec"`, `"contact with O"` or `"keeps out of O, misses the spec"`.
-# Then run it: `mpc.simulate` with `motion_072`, or the sliders of "Move the obstacle yourself" (heading
+# Then run it: `mpc.simulate` with `motion_083`, or the sliders of "Move the obstacle yourself" (heading
 # $-45°$, plan margin 0). Answer it before reading on: the next section shows a run of the same kind.
 
 # %%
-motion_072 = mpc.Motion((0.5 * np.cos(np.radians(-45)), 0.5 * np.sin(np.radians(-45))), 0.0, 3.0)
-plan_072 = mpc.RUNTIME_ASSURANCE.plan()  # the paper's plan, margin 0
+motion_083 = mpc.Motion((0.5 * np.cos(np.radians(-45)), 0.5 * np.sin(np.radians(-45))), 0.0, 3.0)
+plan_083 = plan1  # the paper's plan, margin 0
 answer = ...  # "meets the spec", "contact with O" or "keeps out of O, misses the spec"
 exercises.check("08.3", answer)
 
@@ -389,11 +396,10 @@ exercises.check("08.3", answer)
 #    map" is invariant for the map's bounds, but a state at rest is safe from $O$ only while $O$ does
 #    not move onto it.
 #
-# So the claim holds for a known environment, as the paper's setup assumes, not for "unexpected
-# environmental changes". Two feasibilities differ: the barrier problem's (eq. (mpc_single), the
-# claim's subject) and the mission's (a plan with $\rho \ge 0$ for what remains, the MILP's question
-# when it replans). The counterexample below is a hard run of the Monte Carlo's sample for the MPC
-# with barriers (how it is picked: "Reproduce the paper").
+# So the claim holds for a known environment, not for "unexpected environmental changes". And two
+# feasibilities differ: the barrier problem's (the claim's subject) and the mission's (a plan with
+# $\rho \ge 0$ for what remains, the MILP's question when it replans). Below, a hard run of the Monte
+# Carlo's sample for the MPC with barriers (how it is picked: "Reproduce the paper").
 
 # %%
 pick = trials.hardest("mpc_cbf")
@@ -416,38 +422,31 @@ fig_counter = plotting.draw_runtime_case(sc1, counter_runs, CASE.obstacle, f"O {
 plt.show()
 
 # %% [markdown]
-# **What it shows.** Safety holds: the printed count of steps without a solution of the barrier
-# problem is zero and the clearance stays positive, so eq. (mpc_single) stays recursively feasible
-# in this run although $O$'s motion changed its constraints. What is lost is the *mission's*
-# feasibility, which the MPC's problem does not contain: $O$ pushes the agent off its reference (the
-# printed distance), the replans of the MILP (the events) find no plan with $\rho \ge 0$ for the rest,
-# and the executed $\rho$ is negative. Nothing in the MPC's problem (a tracking cost and a terminal set
-# for the map) knows the spec's deadlines: a guarantee for the mission needs room in the plan, or the
-# feasible set of what remains, which notebook 09 watches online.
+# **What it shows.** Safety holds: no step without a solution of the barrier problem and a positive
+# clearance, so eq. (mpc_single) stays recursively feasible here although $O$'s motion changed its
+# constraints. What is lost is the *mission*: $O$ pushes the agent off its reference (the printed
+# distance), the MILP's replans (the events) find no plan with $\rho \ge 0$, and the executed $\rho$ is
+# negative. Nothing in the MPC's problem knows the spec's deadlines: a guarantee for the mission needs
+# room in the plan, or the feasible set of what remains, which notebook 09 watches online.
 
 # %% [markdown]
 # ## Move the obstacle yourself
 #
-# The sliders shift $O$ before the start, set its speed, heading and start time, and re-run the plan
-# open loop and the MPC with barriers; the last one plans around $O$ grown by that margin (1 m by
-# default, 0 for the paper's plan; a new margin is one MILP solve, then kept). Each release costs two
-# closed-loop simulations, a second or two: the line under the sliders says when it is computing.
-# Exercises 08.3 and 08.5 use the heading $-45°$.
+# The sliders shift $O$ before the start, set its motion, and re-run the plan open loop and the MPC
+# with barriers; the last one plans around $O$ grown by that margin (0 for the paper's plan; a new
+# margin is one MILP solve, then kept). Each release costs two closed-loop simulations, a second or
+# two: the line under the sliders says when it is computing.
 
 # %%
 PLANS = {0.0: plan1, MARGIN: plan1_margin}  # margin around O -> the MILP's plan: one solve per new margin
 
 
-def plan_around(margin):
-    if margin not in PLANS:
-        PLANS[margin] = CASE.plan(margin=margin)
-    return PLANS[margin]
-
-
 def replay(shift_x=0.0, shift_y=0.0, speed=0.5, heading=-90.0, start=0.0, duration=3.0, plan_margin=0.0):
     a = np.radians(heading)
     motion = mpc.Motion((speed * np.cos(a), speed * np.sin(a)), start, duration, (shift_x, shift_y))
-    plan = plan_around(plan_margin)
+    if plan_margin not in PLANS:
+        PLANS[plan_margin] = CASE.plan(margin=plan_margin)
+    plan = PLANS[plan_margin]
     if not plan.feasible:  # O grown this much closes the way: the MILP says so, and there is nothing to track
         print(f"no plan to track: with O grown by {plan_margin:g} m the MILP finds the spec {plan.status}")
         return None
@@ -458,16 +457,13 @@ def replay(shift_x=0.0, shift_y=0.0, speed=0.5, heading=-90.0, start=0.0, durati
     return runs
 
 
-SLIDER = {"style": {"description_width": "initial"}, "continuous_update": False}  # each redraw costs seconds
-live_with_status(
-    replay, shift_x=w.FloatSlider(value=0, min=-2, max=2, step=0.25, description="O shift x [m]", **SLIDER),
-    shift_y=w.FloatSlider(value=0, min=-2, max=2, step=0.25, description="O shift y [m]", **SLIDER),
-    speed=w.FloatSlider(value=0.5, min=0, max=1, step=0.05, description="speed [m/s]", **SLIDER),
-    heading=w.FloatSlider(value=-90, min=-180, max=180, step=15, description="heading [deg]", **SLIDER),
-    start=w.FloatSlider(value=0, min=0, max=10, description="starts at [s]", **SLIDER),
-    duration=w.FloatSlider(value=3, min=0, max=8, step=0.5, description="moves for [s]", **SLIDER),
-    plan_margin=w.FloatSlider(value=MARGIN, min=0, max=1.5, step=0.25, description="plan margin around O [m]",
-                              **SLIDER))
+SLIDERS = {"shift_x": (0, -2, 2, 0.25, "O shift x [m]"), "shift_y": (0, -2, 2, 0.25, "O shift y [m]"),
+           "speed": (0.5, 0, 1, 0.05, "speed [m/s]"), "heading": (-90, -180, 180, 15, "heading [deg]"),
+           "start": (0, 0, 10, 0.1, "starts at [s]"), "duration": (3, 0, 8, 0.5, "moves for [s]"),
+           "plan_margin": (MARGIN, 0, 1.5, 0.25, "plan margin around O [m]")}  # value, min, max, step, label
+live_with_status(replay, **{name: w.FloatSlider(value=v, min=lo, max=hi, step=step, description=label,
+                                                style={"description_width": "initial"}, continuous_update=False)
+                            for name, (v, lo, hi, step, label) in SLIDERS.items()})  # each redraw costs seconds
 
 # %%
 assert replay(plan_margin=1.5) is None  # O grown by 1.5 m closes the way: the slider says so, no traceback
@@ -475,22 +471,21 @@ assert replay(plan_margin=1.5) is None  # O grown by 1.5 m closes the way: the s
 # %% [markdown]
 # ## Exercises
 #
-# Replace `...` with your answer and run the cell (08.1 and 08.2 are in the Build it sections, 08.3
-# before "The paper's guarantee, examined").
+# Replace `...` with your answer and run the cell (08.1-08.3 come earlier).
 #
-# **08.4 · The largest safe gamma.** The greedy agent of "Build it: forward invariance" starts 1 m left
-# of $O$ at rest and heads for it under the one-step condition on the plain distance. Of
+# **08.4 · The largest safe gamma.** The greedy agent of "Build it: forward invariance" heads for $O$
+# from 1 m at rest under the one-step condition on the plain distance. Of
 # $\gamma \in \{0.01, 0.03, 0.2, 0.3, 0.6\}$, which is the largest that keeps it outside $O$ over its
 # 6 s (least distance $> 0$)? Predict from the figure, then run the agent yourself.
 
 # %%
-sc_071 = scenarios.get("either_or")
-gammas_071 = (0.01, 0.03, 0.2, 0.3, 0.6)
-answer = ...  # one of gammas_071: the largest that keeps the greedy agent (gap 1 m) outside O
+sc_084 = scenarios.get("either_or")
+gammas_084 = (0.01, 0.03, 0.2, 0.3, 0.6)
+answer = ...  # one of gammas_084: the largest that keeps the greedy agent (gap 1 m) outside O
 exercises.check("08.4", answer)
 
 # %% [markdown]
-# **08.5 · Whose fault?** For the motion of 08.3 (built again below), the clairvoyant check
+# **08.5 · Whose fault?** For the motion of 08.3 (`motion_083`), the clairvoyant check
 # (`clairvoyant.avoidable`) asks whether any control that knows the motion in advance keeps out of
 # $O$. Combine its answer with 08.3's outcome: what does the run's outcome blame? `"the controller"`
 # (a control keeping out of $O$ existed, and the MPC touched $O$), `"the plan"` ($O$ was kept out of,
@@ -498,8 +493,6 @@ exercises.check("08.4", answer)
 # `"nothing failed"` (the MPC met the spec).
 
 # %%
-motion_073 = mpc.Motion((0.5 * np.cos(np.radians(-45)), 0.5 * np.sin(np.radians(-45))), 0.0, 3.0)
-plan_073 = mpc.RUNTIME_ASSURANCE.plan()  # the paper's plan, margin 0
 answer = ...  # "the controller", "the plan", "no one" or "nothing failed"
 exercises.check("08.5", answer)
 
@@ -507,7 +500,7 @@ exercises.check("08.5", answer)
 # **Going further** (no check). Run 08.3's motion on plans around $O$ grown by 0.5 m and 1 m
 # (`CASE.plan(margin=...)`): which meets the spec, at what cost in $\rho$? Run Fig. 1 right with
 # `settings=mpc.Settings(gamma=g)` for $\gamma = 0.1$ and $0.6$: does a smaller $\gamma$ keep farther
-# from $O$ in closed loop too? Add `barriers.braking_barrier` to 08.1's loop as a wall's constraint.
+# from $O$ in closed loop too? Add 08.2's barrier condition for a wall to 08.1's loop as a constraint.
 
 # %% [markdown]
 # ## Summary
@@ -516,10 +509,9 @@ exercises.check("08.5", answer)
 #   reached: the executed path is made of the predictions' first steps.
 # - The discrete-time barrier condition $h(x_{k+1}) \ge (1-\gamma)h(x_k)$ makes $\{h \ge 0\}$ forward
 #   invariant only where some input always meets it. A plain distance has relative degree 2 for a
-#   double integrator: a fast agent reaches states where no input does. The braking barrier (the
-#   distance where full braking stops) has relative degree 1; on one axis, closing straight on a face,
-#   full braking always meets it (in 2-D it must be the minimum along the braking path). The MPC gets
-#   the same from a horizon long enough to stop.
+#   double integrator: a fast agent reaches states where no input does. The braking barrier
+#   $\min(h(p), h(p + v|v|/2a_{max}))$ has relative degree 1: full braking always meets it (in 2-D, the
+#   minimum along the braking path). The MPC gets the same from a horizon long enough to stop.
 # - An MPC that tracks the MILP plan with one such constraint per obstacle and prediction step keeps
 #   out of an obstacle that moves onto the plan, where the plan itself and a tracking MPC without the
 #   barrier collide (Fig. 1 right), in a few milliseconds per step.
@@ -546,15 +538,13 @@ exercises.check("08.5", answer)
 # The figures go to `paper_figures/` (`paper_figures/fast/` at the `fast` fidelity) and the rows below
 # to its `REPORT.md`; the asserts check the claims the lesson makes. At `fast` the Monte Carlo runs the
 # first 12 of the 100 motions that `paper` runs. The counterexample of "The paper's guarantee,
-# examined" is the Monte Carlo's run of the MPC with barriers with the most steps at which the barrier
-# problem had no solution (`trials.hardest`: ties broken by a failed run, then by the smallest
-# clearance); if the sample holds no such step and no failed run, its closest call is run again at the
-# top of the Monte Carlo's speed range. At `fast` every run of the MPC with barriers succeeds
-# with a solution at every step, so the counterexample is the closest call run again at 0.5 m/s. At
-# `paper` (`make reproduce`), the MPC with barriers keeps out of $O$ on all 100 motions and meets the
-# spec on 98, with the margin plan on all 100, and the rule picks one of the two failed runs unchanged
-# (2 failed replans, no step without a solution). The solve times of "Real time" were a median of
-# 6-8 ms and a worst case of 19-59 ms on 2 cores, depending on the machine's load.
+# examined" is the Monte Carlo's run of the MPC with barriers with the most steps without a solution
+# of the barrier problem (`trials.hardest`: ties broken by a failed run, then by the smallest
+# clearance); if the sample holds no such step and no failed run (as at `fast`), its closest call is
+# run again at the top of the speed range. At `paper` (`make reproduce`) the MPC with barriers keeps
+# out of $O$ on all 100 motions and meets the spec on 98 (the margin plan on 100), and the rule picks
+# one of the two failed runs. The solve times of "Real time" were a median of 6-8 ms and a worst case
+# of 19-59 ms on 2 cores, depending on the machine's load.
 
 # %%
 report.save_figure(fig_rhc, "08_receding_horizon_one_axis")

@@ -30,6 +30,7 @@ but imposes the condition at every step of a horizon long enough to stop from th
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -103,7 +104,7 @@ class GreedyApproach:
 
 def greedy_approach(sc: Scenario, gamma: float, obstacle: str = "O", gap: float = 1.0, steps: int = 60,
                     dt: float = 0.1, inputs: int = 201, margin: float | None = None, speed: float = 0.0,
-                    kind: str = "distance") -> GreedyApproach:
+                    kind: str | Callable = "distance") -> GreedyApproach:
     r"""The discrete-time barrier condition on one step, seen by a greedy controller.
 
     The agent starts ``gap`` metres left of ``obstacle``'s left face, level with its centre, moving
@@ -113,15 +114,16 @@ def greedy_approach(sc: Scenario, gamma: float, obstacle: str = "O", gap: float 
     .. math::  h(x_{k+1}) \ge (1 - \gamma)\, h(x_k)
 
     with ``h`` the plain :func:`barrier` (``kind="distance"``) or :func:`braking_barrier`
-    (``kind="braking"``). Where no scanned input meets it the agent brakes fully (``u_x`` at its
-    lower bound) and the sample is recorded in ``stuck``. ``distances`` is always the plain
+    (``kind="braking"``), or ``kind`` itself if it is a function of states ``(p_x, p_y, v_x, v_y)``
+    stacked along the first axis (a barrier of the student's). Where no scanned input meets it the agent
+    brakes fully (``u_x`` at its lower bound) and the sample is recorded in ``stuck``. ``distances`` is always the plain
     ``h^j(p)``, the distance that says whether the agent is inside. With the plain distance the
     condition gives ``h_k \ge (1-\gamma)^k h_0 > 0`` only while it can be met; looking one step ahead,
     it cannot see that a fast agent will be unable to brake in time. The braking barrier can always
     be met from where it is ``>= 0``.
     """
-    if kind not in ("distance", "braking"):
-        raise ValueError(f"kind is 'distance' or 'braking', got {kind!r}")
+    if not callable(kind) and kind not in ("distance", "braking"):
+        raise ValueError(f"kind is 'distance', 'braking' or a barrier function, got {kind!r}")
     box = sc.regions[obstacle]
     kappa = barrier_sharpness(sc, margin)
     a_max = float(sc.input_limit[0])
@@ -133,7 +135,7 @@ def greedy_approach(sc: Scenario, gamma: float, obstacle: str = "O", gap: float 
     def braking(states):
         return braking_barrier(box.lo, box.hi, states.T, kappa, limits[:, None] if states.ndim > 1 else limits)
 
-    h = distance if kind == "distance" else braking
+    h = kind if callable(kind) else distance if kind == "distance" else braking
     ux = np.linspace(-a_max, a_max, inputs)
     x = np.array([box.lo[0] - gap, box.center[1], float(speed), 0.0])
     distances, speeds, stuck = [], [], []

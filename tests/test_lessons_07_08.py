@@ -119,3 +119,19 @@ def test_a_slow_slider_says_it_is_computing_before_it_redraws_and_runs_its_plot_
     slider.value = 2.0
     assert calls == [1.0, 2.0] and box.first_result == 1.0
     assert seen[0] == "computing..." and seen[-1].startswith("redrawn in")
+
+
+def test_a_students_braking_barrier_on_os_zero_level_runs_the_greedy_agent_as_the_librarys_does():
+    """Notebook 08 runs the greedy agent on the student's one-axis braking barrier (08.2), the wall where the
+    smoothed distance to O is zero on the agent's line: the same run as barriers.braking_barrier's."""
+    from stlreach_lite import exercises
+
+    mine, box = exercises.solution("08.2"), SC.regions["O"]
+    wall = box.lo[0] - np.log(4) / barriers.barrier_sharpness(SC)
+    for gamma in (0.1, 0.6):
+        run = barriers.greedy_approach(SC, gamma, kind=lambda s: mine(s[..., 0], s[..., 2], wall, 0.5))
+        library = barriers.greedy_approach(SC, gamma, kind="braking")
+        assert run.stuck.size == 0 and run.min_distance >= 0
+        assert np.abs(run.distances - library.distances).max() < 1e-3
+    with pytest.raises(ValueError):
+        barriers.greedy_approach(SC, 0.3, kind="braking_barrier")

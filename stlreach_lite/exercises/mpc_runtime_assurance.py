@@ -1,4 +1,4 @@
-"""Notebook 08's exercises: a receding horizon on one axis and the discrete-time barrier condition
+"""Notebook 08's exercises: a receding horizon on one axis and the braking barrier of one axis
 (Build it), how cautious a barrier's gamma is, room in the plan for a moving obstacle, and whose fault
 a failure is (the clairvoyant check)."""
 
@@ -205,62 +205,55 @@ register_function(
 )
 
 
-# Build it: the discrete-time barrier condition (08.2) --------------------------------------------
+# Build it: the braking barrier of one axis (08.2) ------------------------------------------------
 
-def _barrier_holds(h, x_k, x_next, gamma):
-    """A teacher's answer to 08.2."""
-    return h(x_next) >= (1 - gamma) * h(x_k)
-
-
-def wall_distance(x):
-    """The plain distance of one axis to a wall at p = 1 (the agent at p < 1): ``1 - p``."""
-    return 1.0 - np.asarray(x)[..., 0]
+#: a wall as a box: its far faces this far away, so that the nearest face is the wall's
+_FAR = 1e3
+#: a sharpness at which the library's smoothing of the box distance is below 1e-8 m
+_SHARP = 1e9
 
 
-def wall_braking(x):
-    """The braking barrier of one axis for the wall at p = 1: the smaller of ``1 - p`` and ``1 - p``
-    at the point where braking at 0.5 m/s^2 stops (``p + v |v| / (2 * 0.5)``)."""
-    x = np.asarray(x)
-    p, v = x[..., 0], x[..., 1]
-    return np.minimum(1.0 - p, 1.0 - (p + v * np.abs(v) / (2 * 0.5)))
+def _braking_barrier_1d(p, v, wall, a_max=0.5):
+    """A teacher's answer to 08.2: the wall's distance at the point where full braking stops."""
+    return np.minimum(wall - p, wall - (p + v * np.abs(v) / (2 * a_max)))
 
 
-def _box_barrier(x):
-    """The library's barrier for scenario 1's O (``barriers.barrier``), on states ``(p_x, p_y, v_x, v_y)``."""
-    sc = scenarios.get("either_or")
-    box = sc.regions["O"]
-    return barriers.barrier(box.lo, box.hi, np.asarray(x)[..., :2].T, barriers.barrier_sharpness(sc))
+def _library_wall_barrier(p, v, wall, a_max=0.5):
+    """``barriers.braking_barrier`` for the wall ``p_x >= wall`` (the box ``[wall, wall + 1e3] x [-1e3, 1e3]``,
+    smoothed so sharply that its value is the distance to the face) at ``p_y = v_y = 0``."""
+    p, v = np.broadcast_arrays(np.asarray(p, dtype=float), np.asarray(v, dtype=float))
+    zeros = np.zeros_like(p)
+    return barriers.braking_barrier((wall, -_FAR), (wall + _FAR, _FAR), np.stack([p, zeros, v, zeros]), _SHARP,
+                                    a_max)
 
 
-def _barrier_cases() -> list[tuple]:
-    """Five states per case, one step of the double integrator apart (random inputs), some inside the
-    obstacle, for the three barriers; gamma drawn in [0.05, 1]."""
-    rng = np.random.default_rng(507)
-    cases = []
-    for h, low, high in ((wall_distance, (0.0, -1.0), (1.5, 1.0)), (wall_braking, (0.0, -1.0), (1.5, 1.0)),
-                         (_box_barrier, (2.0, 4.0, -1.0, -1.0), (6.0, 8.0, 1.0, 1.0))):
-        for _ in range(2):
-            x_k = rng.uniform(low, high, size=(5, len(low)))
-            half = len(low) // 2
-            u = rng.uniform(-0.5, 0.5, size=(5, half))
-            x_next = np.concatenate([x_k[:, :half] + 0.1 * x_k[:, half:] + 0.005 * u, x_k[:, half:] + 0.1 * u], axis=1)
-            cases.append((h, x_k, x_next, float(rng.uniform(0.05, 1.0))))
-    return cases
+def _braking_cases() -> list[tuple]:
+    """Six states per case, positions on both sides of the wall, speeds toward it and away; the wall and
+    a_max drawn."""
+    rng = np.random.default_rng(508)
+    fixed = (np.array([0.0, 0.0, 0.5, 0.9, 1.2, 0.2]), np.array([0.0, 0.5, -0.5, 0.3, 0.4, 1.0]), 1.0, 0.5)
+    drawn = []
+    for a_max in (0.5, 1.0, 0.5):
+        wall = float(rng.uniform(-1, 3))
+        drawn.append((wall + rng.uniform(-2, 0.3, size=6), rng.uniform(-1, 1, size=6), wall, a_max))
+    return [fixed, *drawn]
 
 
 register_function(
-    "08.2", "Write barrier_holds(h, x_k, x_next, gamma): whether the discrete-time barrier condition holds for the "
-            "barrier function h (elementwise over stacked states).",
-    solution=_barrier_holds, reference=barriers.condition_holds, cases=_barrier_cases,
-    hint="The condition lets h shrink by at most the fraction gamma per step: h at the next state must be at least "
-         "(1 - gamma) times h at this one. Which of the two values does (1 - gamma) multiply, and which way does "
-         "the inequality point when h > 0 means safe?",
-    explanation="h(x_next) >= (1 - gamma) h(x_k): outside (h > 0) the value may fall by at most the fraction gamma "
-                "per step, so h_k >= (1 - gamma)^k h_0 > 0 as long as some input meets it; inside (h < 0) it asks the "
-                "value to come back up by that fraction. The MPC imposes exactly this at every prediction step "
-                "(barriers.condition_margin, eq. (mpc_cbf_single)).",
-    wrong=(lambda h, x_k, x_next, gamma: (1 - gamma) * h(x_next) >= h(x_k),
-           lambda h, x_k, x_next, gamma: -h(x_next) >= (1 - gamma) * -h(x_k),
-           lambda h, x_k, x_next, gamma: h(x_next) >= gamma * h(x_k)),
-    describe=lambda case: f"h = {case[0].__name__}, gamma = {case[3]:.2f}, {len(case[1])} states",
+    "08.2", "Write braking_barrier_1d(p, v, wall, a_max): for a wall at p = wall (free for p < wall), the distance "
+            "to the wall left at the point where braking at full input a_max stops (one value per state).",
+    solution=_braking_barrier_1d, reference=_library_wall_barrier, cases=_braking_cases,
+    hint="Braking at a_max from speed v stops after v^2 / (2 a_max), in the direction of v: at p + v |v| / (2 a_max). "
+         "Only a speed toward the wall (v > 0) uses up distance; moving away, the stopping point lies behind you and "
+         "the nearest point of the braking path is where you are: take the smaller of the two distances.",
+    explanation="h_b = min(h(p), h(p + v|v| / (2 a_max))) = (wall - p) - max(v, 0)^2 / (2 a_max). Its rate contains "
+                "the input (relative degree 1): braking at full input keeps the stopping point where it is, so "
+                "h_b(x_k+1) >= h_b(x_k) >= (1 - gamma) h_b(x_k) wherever h_b >= 0, and {h_b >= 0} is forward "
+                "invariant. barriers.braking_barrier is the same on the smoothed distance of a box; in 2-D it must "
+                "be the least distance along the whole braking path (a corner can come closer than either end).",
+    wrong=(lambda p, v, wall, a_max=0.5: wall - p,
+           lambda p, v, wall, a_max=0.5: wall - p - v**2 / (2 * a_max),
+           lambda p, v, wall, a_max=0.5: wall - p - np.maximum(v, 0) ** 2 / a_max),
+    describe=lambda case: f"wall = {case[2]:.2f}, a_max = {case[3]:g}, p = {np.round(case[0], 2).tolist()}, "
+                          f"v = {np.round(case[1], 2).tolist()}",
 )
