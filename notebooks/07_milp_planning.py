@@ -52,16 +52,6 @@ from stlreach_lite.config import by_fidelity
 NOTEBOOK = "07_milp_planning"
 PLANS = milp.REFERENCE_PLANS  # scenario: (T, dt, the initial state of the drawn reference plan)
 
-
-def draw_plan(ax, plan, **style):
-    """A plan's continuous path (its inputs held between samples) and its samples."""
-    path = plan.path(np.linspace(0, plan.times[-1], 20 * len(plan.inputs) + 1))
-    line, = ax.plot(*path[:, :2].T, lw=1.6, **style)
-    ax.plot(*plan.states[:, :2].T, ".", color=line.get_color(), ms=5)
-    ax.plot(*plan.states[0, :2], "o", color=line.get_color(), ms=6)
-    return line
-
-
 # %% [markdown]
 # ## From STL to rows: predicates, *and*, *or*, and time
 #
@@ -216,19 +206,15 @@ exercises.check("07.1", best_margin_either)
 #
 # Both are on by default (`between_samples=False, brake_inside=False` is the paper's encoding). A
 # keep-out region holds on the whole segment between two samples: both samples lie beyond one
-# separating line of the box (a face, or the diagonal through a corner) by $\rho$ plus a bend margin:
-# $a_{\max}\Delta t^2/8$ for a face, the most a held input bends one coordinate of the path away from
-# the chord, and $\sum_i |n_i|\, a_{\max}\Delta t^2/8 = \sqrt 2\, a_{\max}\Delta t^2/8$ for a corner's
-# diagonal with unit normal $n$ (both coordinates bend). The $\Delta t^2/8$: with the input $u$ held
-# over a step, one coordinate is $p(s) = p_0 + v_0 s + u s^2/2$ for $s \in [0, \Delta t]$, and its
+# separating line of the box (a face, or the diagonal through a corner) by $\rho$ plus a bend margin.
+# With the input $u$ held over a step, one coordinate is $p(s) = p_0 + v_0 s + u s^2/2$, and its
 # distance from the chord through $p(0)$ and $p(\Delta t)$ is $|u|\, s(\Delta t - s)/2$, largest at the
-# midpoint: $|u| \Delta t^2/8 \le a_{\max}\Delta t^2/8$. These keep-out rows keep only the first
-# predicate row ($z = 1$ implies the margin): their $z$ has to imply the margin, never to report its
-# absence, since negations are pushed down to the predicates and the optimum maximises $\rho$. And
-# every planned state can still brake to rest inside the map (the MPC's terminal set), through linear
-# chords of the braking distance $v^2 / 2a_{\max}$. The dynamics are the exact zero-order-hold
-# discretisation of $\dot p = v$, $\dot v = u$ at $\Delta t$ (the paper's $A = [[I, I], [0, I]]$ is
-# stlpy's Euler model at $\Delta t = 1$, available as `model="euler"`).
+# midpoint: $a_{\max}\Delta t^2/8$ for a face, $\sqrt 2$ times that for a corner's diagonal (both
+# coordinates bend). These rows keep only the first predicate row ($z = 1$ implies the margin; the
+# optimum maximises $\rho$, so nothing needs to report its absence). And every planned state can
+# brake to rest inside the map (the MPC's terminal set), through linear chords of the braking distance
+# $v^2 / 2a_{\max}$. The dynamics are the exact zero-order hold of $\dot p = v$, $\dot v = u$ (the
+# paper's $A = [[I, I], [0, I]]$ is stlpy's Euler model at $\Delta t = 1$, `model="euler"`).
 
 # %% [markdown]
 # ## A small spec: the library's rows
@@ -253,17 +239,14 @@ for label, conjunct in zip(small_spec.split(" & "), stl.parse(small_spec, free.r
     print(f"{label:>18}: margin {margin:.3f}" + ("  (= rho)" if abs(margin - small.rho) < 1e-4 else ""))
 
 # %% [markdown]
-# **Reading it.** $\rho = 0.18$, and two predicates **bind** (loosening either one would raise $\rho$):
-# the plan reaches $p_x = 2.18 = 2 + \rho$ and keeps $v_x = 0.62 = 0.8 - \rho$. They pull against each
-# other through the first input $u_0$: $v_{x,1} = 0.5 + u_0$ and $p_{x,2} = 2 + 1.5u_0 + 0.5u_1$ (with
-# $u_1 \le 0$, since $v_{x,2}$ has the same limit as $v_{x,1}$), so a faster start reaches further but
-# eats the speed limit's margin: $\rho \le 0.3 - u_0$ and $\rho \le 1.5u_0$ meet at $u_0 = 0.12$,
-# $\rho = 0.18$. The third predicate, $p_y \le 1$, has slack (its printed margin exceeds $\rho$): any
-# $p_{y,2}$ up to $1 - \rho$ that the inputs reach is as good, and the solver returns one of them. A margin equal to
-# $\rho$ marks a candidate, not a proof: at a degenerate optimum a slack predicate can sit at $\rho$ by
-# chance (exercise 07.3). Each *or* row says "at least one step's $z$ is 1", each *and* "every $z$ is 1".
-# The rows named "brake inside" are the second addition above: with the 8 x 5 m map they do not bind.
-# The rows of each predicate carry their own $M$, computed from the state bounds and $\rho$'s.
+# **Reading it.** Two predicates **bind** (loosening either one would raise $\rho$): the plan reaches
+# $p_x = 2 + \rho$ and keeps $v_x = 0.8 - \rho$. They pull against each other through the first input
+# $u_0$: $v_{x,1} = 0.5 + u_0$ and $p_{x,2} = 2 + 1.5u_0 + 0.5u_1$ (with $u_1 \le 0$, since $v_{x,2}$ has
+# the same limit), so a faster start reaches further but eats the speed limit's margin:
+# $\rho \le 0.3 - u_0$ and $\rho \le 1.5u_0$ meet at $u_0 = 0.12$, $\rho = 0.18$. The third, $p_y \le 1$,
+# has slack (its printed margin exceeds $\rho$). A margin equal to $\rho$ marks a candidate, not a
+# proof: at a degenerate optimum a slack predicate can sit at $\rho$ by chance (exercise 07.3). The
+# rows named "brake inside" (the second addition above) do not bind on the 8 x 5 m map.
 
 # %% [markdown]
 # **Exercise 07.2 · Sampled or continuous** (before you see the plans below). The paper's sampled
@@ -275,9 +258,9 @@ for label, conjunct in zip(small_spec.split(" & "), stl.parse(small_spec, free.r
 
 # %%
 door = scenarios.get("door_key")
-sampled_062 = milp.plan(door, door.spec(20), x0=(6.0, 5.0, 0.0, 0.0), dt=1.0, between_samples=False,
+sampled_072 = milp.plan(door, door.spec(20), x0=(6.0, 5.0, 0.0, 0.0), dt=1.0, between_samples=False,
                         brake_inside=False)  # shipped with the package: loads at once
-print(sampled_062)
+print(sampled_072)
 answer = ...  # the sign of rho on the 0.1 s path: "positive", "zero" or "negative"
 exercises.check("07.2", answer)
 
@@ -285,29 +268,25 @@ exercises.check("07.2", answer)
 # ## Reference plans for the three scenarios
 #
 # These are the trajectories the MPC of notebook 08 tracks. For the door puzzle the paper's sampled
-# encoding at $T = 20$ s is drawn beside ours (dashed): checked only at its 1 s samples, at up to
-# 2 m/s, its path runs through the walls' corners between them.
+# encoding at $T = 20$ s (07.2's plan) is drawn beside ours (dashed). Every plan is checked against
+# the robustness function at its samples (at least its $\rho$: the keep-out rows add the bend margin)
+# and against the obstacles on its continuous path.
 
 # %%
-plans = {}
-for name, (T, _, _) in PLANS.items():
-    sc = scenarios.get(name)
-    plans[name] = milp.reference_plan(name)
-    print(f"{name}, T = {T:g} s: {plans[name]}, continuous clearance {plans[name].clearance():+.3f} m")
-door = scenarios.get("door_key")
-sampled = milp.plan(door, door.spec(20), x0=PLANS["door_key"][2], dt=1.0, between_samples=False, brake_inside=False)
-print(f"door_key, T = 20 s, the paper's sampled encoding: {sampled}, continuous clearance "
-      f"{sampled.clearance():+.3f} m")
-
+plans, sampled = {name: milp.reference_plan(name) for name in PLANS}, sampled_072
+for name, plan in plans.items():
+    rho_check = stl.robustness(scenarios.get(name).spec(PLANS[name][0]), plan.states, plan.dt)
+    print(f"{name}, T = {PLANS[name][0]:g} s: {plan}; robustness at the samples {rho_check:.4f}, "
+          f"continuous clearance {plan.clearance(substeps=100):+.4f} m")
+print(f"door_key, T = 20 s, the paper's sampled encoding: continuous clearance {sampled.clearance():+.3f} m")
 fig_plans, axes = plt.subplots(1, 3, figsize=(16, 5), gridspec_kw={"width_ratios": [1, 0.6, 1.4]})
 for ax, (name, plan) in zip(axes, plans.items()):
-    sc = scenarios.get(name)
-    plotting.draw_map(sc, ax)
-    draw_plan(ax, plan, color="k", label=f"plan, T = {PLANS[name][0]:g} s: rho {plan.rho:.3f}, "
-              f"clearance {plan.clearance():+.2f} m")
+    plotting.draw_map(scenarios.get(name), ax)
+    plotting.draw_plan(ax, plan, color="k", label=f"plan, T = {PLANS[name][0]:g} s: rho {plan.rho:.3f}, "
+                       f"clearance {plan.clearance():+.2f} m")
     if name == "door_key":
-        draw_plan(ax, sampled, color="tab:red", ls="--",
-                  label=f"sampled encoding, T = 20 s: clearance {sampled.clearance():+.2f} m")
+        plotting.draw_plan(ax, sampled, color="tab:red", ls="--",
+                           label=f"sampled encoding, T = 20 s: clearance {sampled.clearance():+.2f} m")
     ax.legend(loc="lower right", fontsize=7)
 fig_plans.tight_layout()
 plt.show()
@@ -317,18 +296,8 @@ plt.show()
 # deep it goes into the targets, how far it stays from the walls), so the planner pushes each plan
 # to the middle of the regions it visits. The door puzzle needs $T = 21$ s: at $T = 20$ s and
 # $\Delta t = 1$ s no plan that keeps out of the walls between samples can also stop inside the map
-# (`milp.plan(..., min_rho=None)` returns the best margin, negative); the sampled plan (red, dashed)
-# reaches the goal and cuts two corners.
-#
-# Every plan is checked against the robustness function at its samples (at least its $\rho$: the
-# keep-out rows add the bend margin) and against the obstacles on its continuous path:
-
-# %%
-for name, plan in plans.items():
-    sc = scenarios.get(name)
-    rho_check = stl.robustness(sc.spec(PLANS[name][0]), plan.states, plan.dt)
-    print(f"{name}: solver rho {plan.rho:.4f}, robustness at the samples {rho_check:.4f}, "
-          f"continuous clearance {plan.clearance(substeps=100):+.4f} m")
+# (`milp.plan(..., min_rho=None)` returns the best margin, negative); the sampled plan (red, dashed),
+# checked only at its 1 s samples, at up to 2 m/s, cuts two wall corners between them.
 
 # %% [markdown]
 # ## Fig. 1 centre: does the BRT predict what the planner and the controller can do?
@@ -352,9 +321,6 @@ counts1 = by_fidelity(fast={"inside": 8, "outside": 8, "boundary": 8},
                       paper={"inside": 30, "outside": 30, "boundary": 40})
 check1 = montecarlo.brt_check(sc1, sc1.spec(T1), tube1, counts1)
 print(check1.describe())
-print(check1.describe(brief=True))
-
-# %%
 fig_mc, (ax, zoom) = plt.subplots(1, 2, figsize=(13, 6))
 montecarlo.draw(ax, check1)
 montecarlo.draw(zoom, check1)
@@ -363,8 +329,6 @@ zoom.set_ylim(3.5, 9.5)
 zoom.set_title("the same, around T2 and the goal")
 fig_mc.tight_layout()
 plt.show()
-
-# %%
 pieces, n_pieces = ndimage.label(tube1.slice(vx=0, vy=0).values < 0)
 print(f"the T = {T1:g} s set at rest: {n_pieces} connected piece(s) on the grid, "
       f"{np.bincount(pieces.ravel())[1:].tolist()} grid points each")
@@ -444,17 +408,14 @@ print(f"the T = 20 s BRT at the door puzzle's start {PLANS['door_key'][2]}: h = 
 
 # %% [markdown]
 # Scenario 2's executed paths (blue) start inside their shaded sets, and every executed path keeps
-# positive clearance. The door
-# puzzle's start $(6, 5)$ at rest lies outside the $T = 20$ s BRT, though: the HJ solve, in
-# continuous time and with no sampling at all, agrees with the MILP that keeping out of the walls the
-# whole way takes more than 20 s from there. The paper's $T = 20$ s result relies on a plan checked
-# at its samples.
+# positive clearance. The door puzzle's start $(6, 5)$ at rest lies outside the $T = 20$ s BRT: the HJ
+# solve, in continuous time, agrees with the MILP that keeping out of the walls takes more than 20 s
+# from there. The paper's $T = 20$ s result relies on a plan checked at its samples.
 
 # %% [markdown]
 # ## Exercises
 #
-# Each exercise cell names what it asks about; replace `...` with your answer and run the cell.
-# (Exercise 07.2 comes before the reference plans, whose figure would answer it.)
+# Replace `...` with your answer and run the cell (07.1 and 07.2 come earlier).
 #
 # **07.3 · The margin's price.** In the small spec, raise the speed limit to $v_x \le 1$. Before you
 # plan it: which predicates bind? A predicate binds when loosening it raises the optimal $\rho$: plan
@@ -463,11 +424,11 @@ print(f"the T = 20 s BRT at the door puzzle's start {PLANS['door_key'][2]}: h = 
 
 # %%
 free = scenarios.free_space({}, hi=(8.0, 5.0))
-spec_061 = "F[0,2] px >= 2 & G[0,2] vx <= 1 & F[0,2] py <= 1"
-x_061 = [1.0, 1.5, 0.5, 0.0]
-plan_061 = milp.plan(free, spec_061, x_061, dt=1.0)
-print(plan_061, "\n", plan_061.states.round(3))
-# loosened = milp.plan(free, spec_061.replace("py <= 1", "py <= 1.05"), x_061, dt=1.0); print(loosened.rho)
+spec_073 = "F[0,2] px >= 2 & G[0,2] vx <= 1 & F[0,2] py <= 1"
+x_073 = [1.0, 1.5, 0.5, 0.0]
+plan_073 = milp.plan(free, spec_073, x_073, dt=1.0)
+print(plan_073, "\n", plan_073.states.round(3))
+# loosened = milp.plan(free, spec_073.replace("py <= 1", "py <= 1.05"), x_073, dt=1.0); print(loosened.rho)
 answer = ...  # a set of the predicates that bind, among "px >= 2", "vx <= 1", "py <= 1"
 exercises.check("07.3", answer)
 
@@ -476,36 +437,31 @@ exercises.check("07.3", answer)
 # scenario 1's $T = 10$ s BRT computed on the coarse grid (value about $+0.12$ there, within a grid
 # cell of the zero level: one of the "boundary" states of the Monte Carlo above on that grid).
 # Does the MILP find a plan from it at $T = 10$ s? Answer `"yes"` or `"no"`, then plan it
-# (`milp.plan(sc1, sc1.spec(10), x_063, dt=1.0)`).
+# (`milp.plan(sc1, sc1.spec(10), x_074, dt=1.0)`).
 
 # %%
 sc1 = scenarios.get("either_or")
-x_063 = np.array([8.9, 5.1, 0.0, 0.0])
-answer = ...  # "yes" or "no": does the MILP plan from x_063 at T = 10 s?
+x_074 = np.array([8.9, 5.1, 0.0, 0.0])
+answer = ...  # "yes" or "no": does the MILP plan from x_074 at T = 10 s?
 exercises.check("07.4", answer)
 
 # %% [markdown]
 # ## Summary
 #
 # - A predicate $a^\top x \le b$ at a step becomes a ranged row with a binary $z$ and a big-$M$; $\wedge$
-#   ($z \le z_i$, $z \ge \sum z_i - (n - 1)$), $\vee$ ($z \ge z_i$, $z \le \sum z_i$), and $\Diamond$ and $\Box$
-#   as *or* and *and* over the steps of their windows become linear rows over the $z$; maximising $\rho$
-#   gives the plan with the largest margin, and the predicates that bind are those that trade margin
-#   against each other.
+#   ($z \le z_i$, $z \ge \sum z_i - (n - 1)$), $\vee$ ($z \ge z_i$, $z \le \sum z_i$), and $\Diamond$, $\Box$
+#   as *or*, *and* over their windows' steps; maximising $\rho$ gives the plan of largest margin, and the
+#   predicates that bind are those that trade margin against each other.
 # - $M$ must bound the predicate over the state bounds (and $\rho$'s): too small cuts plans that exist,
-#   too large weakens the LP relaxation that branch and bound prunes with (a looser root bound, more
-#   nodes), never the optimum itself.
+#   too large weakens the LP relaxation that branch and bound prunes with, never the optimum itself.
 # - Branch and bound solves LP relaxations, branches on a fractional binary ($z \le 0$ or $z \ge 1$),
 #   keeps the best integral plan (the incumbent) and prunes every node whose relaxation cannot beat it.
 # - A plan checked only at its samples can cut through a wall between them: the keep-out rows here hold
-#   on the segments (the bend margin $a_{\max}\Delta t^2/8$, $\sqrt 2$ times that at a corner), and a
-#   planned state can always brake inside the map. The door puzzle then needs $T = 21$ s, which the
-#   continuous-time BRT confirms.
+#   on the segments (the bend margin $a_{\max}\Delta t^2/8$), and every planned state can brake inside
+#   the map. The door puzzle then needs $T = 21$ s, which the continuous-time BRT confirms.
 # - The BRT predicts the planner: inside it every sampled state plans and executes, outside none
-#   plans; within a grid cell of its zero level, the grid's error decides, so those states are counted
-#   apart.
-# - The MILP plans with inputs held for 1 s, less authority than the BRT's continuous control, so the
-#   two can disagree near the boundary in either direction.
+#   plans; within a grid cell of its zero level the grid's error decides (counted apart), and the
+#   MILP's inputs held for 1 s have less authority than the BRT's continuous control.
 #
 # ## Further reading
 #

@@ -84,12 +84,12 @@ register(
     key=_sampled_sign_on_path, compare=one_of("positive", "zero", "negative"),
     hint="the keep-out conjuncts are minima over every sample of the signal: what do the samples that the "
          "0.1 s path adds between the plan's 1 s steps see near the walls' corners? Compare "
-         "sampled_062.clearance() too.",
+         "sampled_072.clearance() too.",
     explanation="negative (about -0.23): between its 1 s samples the held inputs carry the path through two wall "
                 "corners, and G !wall takes its minimum over the fine samples too, so rho is about minus the "
-                "depth of the deepest cut (sampled_062.clearance()). Its positive rho counted the 1 s "
+                "depth of the deepest cut (sampled_072.clearance()). Its positive rho counted the 1 s "
                 "samples only: rho(path sampled every 0.1 s) = stl.robustness(door.spec(20), "
-                "sampled_062.path(np.arange(201) * 0.1), 0.1).",
+                "sampled_072.path(np.arange(201) * 0.1), 0.1).",
     wrong=("positive", "zero"),
 )
 
