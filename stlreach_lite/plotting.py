@@ -64,6 +64,16 @@ def draw_trajectory(ax, signal, label: str | None = None, **style):
     return line
 
 
+def draw_plan(ax, plan, **style):
+    """A MILP plan's continuous path (its inputs held between samples, 20 points per sample), its samples
+    (dots) and its start (circle); returns the path's line."""
+    path = plan.path(np.linspace(0, plan.times[-1], 20 * len(plan.inputs) + 1))
+    line, = ax.plot(*path[:, :2].T, lw=1.6, **style)
+    ax.plot(*plan.states[:, :2].T, ".", color=line.get_color(), ms=5)
+    ax.plot(*plan.states[0, :2], "o", color=line.get_color(), ms=6)
+    return line
+
+
 def draw_zero_level(ax, tube_slice, label: str | None = None, fill: bool = False, **style):
     """The BRT boundary ``h = 0`` of a :class:`~stlreach_lite.reach.TubeSlice` (feasible inside)."""
     style = {"colors": "k", "linewidths": 1.5, **style}
