@@ -73,6 +73,17 @@ def test_a_build_it_key_is_a_function_written_from_scratch_not_the_library_refer
     assert solution.__module__.startswith("stlreach_lite.exercises"), solution
 
 
+def test_a_function_that_returns_several_values_is_judged_on_each_and_a_mismatch_names_which():
+    compare = exercises.same_function(lambda x: (np.array([x, 2 * x]), 3.0 * x), lambda: [(1.0,)])
+    assert compare(lambda x: [np.array([x, x + x]), x * 3.0], None) is True
+    with pytest.raises(exercises.Mismatch, match=r"returned value 2 of 2: expected 3\.0, got 2\.0"):
+        compare(lambda x: (np.array([x, 2 * x]), 2.0 * x), None)
+    with pytest.raises(exercises.Mismatch, match=r"returned value 1 of 2: expected shape \(2,\), got \(\)"):
+        compare(lambda x: (x, 3.0 * x), None)
+    with pytest.raises(exercises.Mismatch, match=r"expected 2 returned values \(a tuple\), got \[\[1\. 2\.\]\]"):
+        compare(lambda x: (np.array([x, 2 * x]),), None)
+
+
 def test_a_grid_answer_that_differs_names_how_many_entries_and_the_first_one():
     compare = exercises.same_function(lambda x: x + 1.0, lambda: [(np.zeros((3, 4)),)])
     wrong = lambda x: np.where(np.arange(12).reshape(3, 4) >= 6, x, x + 1.0)  # noqa: E731

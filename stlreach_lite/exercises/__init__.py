@@ -183,8 +183,11 @@ def same_set(answer, key) -> bool:
 
 def _short(value: object) -> str:
     """A value as one short line for a verdict."""
-    text = np.array2string(np.asarray(value), precision=4, threshold=12, max_line_width=10_000) \
-        if isinstance(value, (np.ndarray, list, tuple)) else repr(value)
+    try:
+        text = np.array2string(np.asarray(value), precision=4, threshold=12, max_line_width=10_000) \
+            if isinstance(value, (np.ndarray, list, tuple)) else repr(value)
+    except ValueError:  # a ragged tuple (an array and a number): each part on its own
+        text = "(" + ", ".join(_short(part) for part in value) + ")"
     return text if len(text) <= 160 else text[:157] + "..."
 
 
@@ -195,7 +198,8 @@ def same_function(reference: Callable, cases: Callable[[], Sequence[tuple]], ato
     case of ``cases()`` (fixed ones and random ones, drawn with a fixed seed), elementwise within
     ``atol + rtol |expected|``. Raises :class:`Mismatch` at the first case that differs (or raises,
     or returns the wrong shape), :class:`NotAnswered` for a function still raising
-    ``NotImplementedError`` or returning ``...``. ``describe(case)`` names a case in the message."""
+    ``NotImplementedError`` or returning ``...``. ``describe(case)`` names a case in the message. A
+    reference that returns a tuple asks for a tuple of as many values, each compared on its own."""
     def compare(answer, key) -> bool:
         if not callable(answer):
             raise ValueError("pass the function itself (its name, without calling it)")
@@ -213,22 +217,31 @@ def same_function(reference: Callable, cases: Callable[[], Sequence[tuple]], ato
                 if got is None:
                     raise Mismatch(f"case {n} ({name}): your function returned None (a missing `return`?).")
                 raise NotAnswered
-            if isinstance(expected, str):  # a verdict in words: the same words
-                if got != expected:
-                    raise Mismatch(f"case {n} ({name}): expected {expected!r}, got {_short(got)}.")
-                continue
-            got_array, expected_array = np.asarray(got, dtype=float), np.asarray(expected, dtype=float)
-            if got_array.shape != expected_array.shape:
-                raise Mismatch(f"case {n} ({name}): expected shape {expected_array.shape}, "
-                               f"got {got_array.shape}.")
-            close = np.isclose(got_array, expected_array, atol=atol, rtol=rtol, equal_nan=True)
-            if not np.all(close) and close.ndim > 1:  # a grid of values: where it first differs, not the whole
-                first = tuple(int(i) for i in np.argwhere(~close)[0])
-                raise Mismatch(f"case {n} ({name}): {int((~close).sum())} of {close.size} entries differ, the first "
-                               f"at index {first}: expected {expected_array[first]:.6g}, got {got_array[first]:.6g}.")
-            if not np.all(close):
-                raise Mismatch(f"case {n} ({name}): expected {_short(expected)}, got {_short(got)}.")
+            where = f"case {n} ({name})"
+            if isinstance(expected, tuple):  # several returned values (e.g. errors and an order): each judged alone
+                if not isinstance(got, (tuple, list)) or len(got) != len(expected):
+                    raise Mismatch(f"{where}: expected {len(expected)} returned values (a tuple), got {_short(got)}.")
+                for k, (expected_part, got_part) in enumerate(zip(expected, got), start=1):
+                    same_value(f"{where}, returned value {k} of {len(expected)}", expected_part, got_part)
+            else:
+                same_value(where, expected, got)
         return True
+
+    def same_value(where: str, expected, got) -> None:
+        if isinstance(expected, str):  # a verdict in words: the same words
+            if got != expected:
+                raise Mismatch(f"{where}: expected {expected!r}, got {_short(got)}.")
+            return
+        got_array, expected_array = np.asarray(got, dtype=float), np.asarray(expected, dtype=float)
+        if got_array.shape != expected_array.shape:
+            raise Mismatch(f"{where}: expected shape {expected_array.shape}, got {got_array.shape}.")
+        close = np.isclose(got_array, expected_array, atol=atol, rtol=rtol, equal_nan=True)
+        if not np.all(close) and close.ndim > 1:  # a grid of values: where it first differs, not the whole
+            first = tuple(int(i) for i in np.argwhere(~close)[0])
+            raise Mismatch(f"{where}: {int((~close).sum())} of {close.size} entries differ, the first "
+                           f"at index {first}: expected {expected_array[first]:.6g}, got {got_array[first]:.6g}.")
+        if not np.all(close):
+            raise Mismatch(f"{where}: expected {_short(expected)}, got {_short(got)}.")
     return compare
 
 
