@@ -1,6 +1,8 @@
 """Checks that apply to every item, the notebooks under ``--nbmake`` included (a conftest in
 ``tests/`` would not reach ``notebooks/``): an executed notebook's outputs hold no warning and no
-traceback."""
+traceback. A notebook that passes is kept, outputs and all, in ``build/executed/<fidelity>/`` (the
+course website's pages are built from it: ``stlreach_lite.site``); one that fails loses the copy an
+earlier run left there."""
 
 import re
 from pathlib import Path
@@ -50,11 +52,22 @@ EXECUTED: dict = {}
 
 @pytest.hookimpl(wrapper=True)
 def pytest_runtest_call(item):
-    """A notebook that ran through fails all the same if a cell's output shows a warning or a traceback."""
-    result = yield
-    if getattr(item, "nbmake", False):
+    """A notebook that ran through fails all the same if a cell's output shows a warning or a traceback;
+    one that passes is saved for the website, one that fails loses its saved copy."""
+    if not getattr(item, "nbmake", False):
+        return (yield)
+    from stlreach_lite import config, site
+
+    name = Path(item.filename).stem
+    try:
+        result = yield
         nb = EXECUTED.pop(str(Path(item.config.rootdir) / item.filename), None)
         assert nb is not None, f"nbmake ran {item.filename} but its executed notebook was not kept"
         noise = noisy_outputs(nb)
         assert not noise, f"{item.filename}: warning or error text in the outputs:\n" + "\n".join(noise)
+    except BaseException:
+        EXECUTED.pop(str(Path(item.config.rootdir) / item.filename), None)
+        site.forget_executed(name, config.fidelity())
+        raise
+    site.save_executed(nb, name, config.fidelity())
     return result

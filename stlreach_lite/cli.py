@@ -1,4 +1,5 @@
 """``python -m stlreach_lite reproduce``: run every notebook in order and write ``REPORT.md``;
+``python -m stlreach_lite site``: the course as a static website in ``build/site/`` (``make site``);
 ``python -m stlreach_lite cache [--clear [KIND]]``: list the cache's entries with their sizes, or
 delete them; ``python -m stlreach_lite ship-networks``: train (or load) notebook 06's networks at
 ``$STLREACH_FIDELITY`` and the runtime monitor's obstacle-conditioned families (always at the fast
@@ -10,7 +11,9 @@ solve the MILP plans of ``milp.SHIPPED_PLANS`` anew and store them in ``stlreach
 The notebooks save their figures and report rows through :mod:`stlreach_lite.report`; this
 command only executes them (at ``--fidelity`` or ``$STLREACH_FIDELITY``, ``fast`` by default; ``make
 reproduce`` asks for ``paper``) and gathers the rows.
-Each notebook is read from its ``.py`` source (jupytext); no file in ``notebooks/`` is modified.
+Each notebook is read from its ``.py`` source (jupytext); no file in ``notebooks/`` is modified. The
+executed notebooks are kept in ``build/executed/<fidelity>/`` (ignored by git), where ``make site``
+reads their outputs.
 """
 
 from __future__ import annotations
@@ -31,15 +34,23 @@ def notebook_paths(folder: Path) -> list[Path]:
 
 
 def run_notebook(path: Path) -> float:
-    """Execute one notebook in its own folder with a fresh kernel; return the seconds it took."""
+    """Execute one notebook in its own folder with a fresh kernel, keep it executed in
+    ``build/executed/<fidelity>/`` (for the website) and return the seconds it took."""
     import jupytext
     from nbclient import NotebookClient
+
+    from . import site
 
     nb = jupytext.read(path)
     start = time.perf_counter()
     client = NotebookClient(nb, timeout=None, kernel_name="python3",
                             resources={"metadata": {"path": str(path.parent)}})
-    client.execute()
+    try:
+        client.execute()
+    except BaseException:
+        site.forget_executed(path.stem, fidelity())
+        raise
+    site.save_executed(nb, path.stem, fidelity())
     return time.perf_counter() - start
 
 
@@ -126,6 +137,7 @@ def main(argv: list[str] | None = None) -> int:
                         help="delete every entry, or those of one kind (tubes, networks, plans)")
     ship = sub.add_parser("ship-networks", help="store notebook 06's networks in stlreach_lite/pretrained/")
     sub.add_parser("ship-plans", help="solve the shipped MILP plans anew into stlreach_lite/pretrained/plans/")
+    sub.add_parser("site", help="build the course website into build/site/ from the executed notebooks")
     for command in (rep, ship):
         command.add_argument("--fidelity", choices=FIDELITIES, help=f"overrides ${FIDELITY_VARIABLE}")
     args = parser.parse_args(argv)
@@ -133,6 +145,10 @@ def main(argv: list[str] | None = None) -> int:
         return show_cache(args.clear)
     if args.command == "ship-plans":
         return ship_plans()
+    if args.command == "site":
+        from . import site
+
+        return site.main()
     if args.fidelity:
         os.environ[FIDELITY_VARIABLE] = args.fidelity
     return ship_networks() if args.command == "ship-networks" else reproduce(args.notebooks)

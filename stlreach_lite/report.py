@@ -97,3 +97,24 @@ def write_report() -> Path:
     path = folder / "REPORT.md"
     path.write_text("\n".join(lines) + "\n")
     return path
+
+
+#: an item naming one of the paper's figures, its table, a section, an equation or its appendix
+_PAPER_ITEM = re.compile(r"\b(Fig\.|Figs\.|Table|Sec\.|Section|eqs?\.|Appendix)", re.IGNORECASE)
+
+
+def rows(folder: Path | None = None) -> list[dict]:
+    """Every row ``REPORT.md`` gathers from ``folder`` (default :func:`figures_dir`), in its order."""
+    folder = folder or figures_dir()
+    return [row for path in sorted((folder / "rows").glob("*.json")) for row in _rows(path)]
+
+
+def beyond_the_paper(row: dict) -> bool:
+    """Whether a report row measures something beyond the paper: its item says so ("Beyond the paper",
+    "Sec. 3.2.1, beyond the paper"), or a benchmark made it and its item names none of the paper's
+    figures, table, sections or equations (stlpy's benchmarks as scenarios). The other rows are the
+    paper's figures, its Table 1 and its claims, each reproduced by a lesson or a benchmark."""
+    item = row.get("item", "")
+    if "beyond the paper" in item.lower():
+        return True
+    return row.get("notebook", "").startswith("bench_") and not _PAPER_ITEM.search(item)

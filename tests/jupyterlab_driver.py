@@ -77,8 +77,10 @@ def jupyterlab_server(tmp: Path, env: dict[str, str] | None = None, args: tuple[
 
 
 @contextmanager
-def chromium_driver(script_timeout: float | None = None):
-    """Debian's Chromium, headless, under selenium's ChromeDriver; quit afterwards."""
+def chromium_driver(script_timeout: float | None = None, logs: bool = False):
+    """Debian's Chromium, headless, under selenium's ChromeDriver; quit afterwards. With ``logs`` the
+    driver keeps the console's messages (``driver.get_log("browser")``) and the DevTools network
+    events (``driver.get_log("performance")``)."""
     from selenium import webdriver
     from selenium.webdriver.chrome.service import Service
 
@@ -86,6 +88,8 @@ def chromium_driver(script_timeout: float | None = None):
     options.binary_location = CHROMIUM
     for flag in ("--headless=new", "--no-sandbox", "--disable-dev-shm-usage", "--window-size=1400,1000"):
         options.add_argument(flag)
+    if logs:
+        options.set_capability("goog:loggingPrefs", {"browser": "ALL", "performance": "ALL"})
     driver = webdriver.Chrome(service=Service(CHROMEDRIVER), options=options)
     if script_timeout is not None:
         driver.set_script_timeout(script_timeout)

@@ -1,0 +1,216 @@
+"""The course website (``make site``), built from the fast outputs this test run made and opened page by
+page in headless Chromium.
+
+``make test`` runs pytest twice: first the unit tests and the notebooks (the conftest keeps each
+notebook that passes in ``build/executed/fast/``), then this file with ``STLREACH_SITE_CHECK=required``,
+which fails where a lesson has no executed notebook or one older than its source (a check that skipped
+would pass silently). Run alone (``pytest tests/test_site.py``) it builds from whatever the last run
+left, and skips where no lesson was ever executed. The site it builds goes to ``build/site-check/site/``
+(``make site``'s ``build/site/`` is left alone) with one screenshot per page beside it; it skips without
+Chromium and ChromeDriver, like ``test_browser.py``, except under ``required``.
+
+On every page: no image is broken, every link inside the site leads to a file and an anchor that
+exist, the math is typeset (MathJax's elements, none of its error boxes), the console shows no error,
+and no request leaves the site (Chromium's network events). The built HTML and CSS hold no URL of a
+script, style, image or font outside it.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import time
+from pathlib import Path
+from urllib.parse import unquote, urlsplit
+
+import pytest
+from jupyterlab_driver import CHROMEDRIVER, CHROMIUM, ROOT, chromium_driver, poll
+
+from stlreach_lite import site
+
+CHECK = ROOT / "build" / "site-check"
+SITE = CHECK / "site"
+REQUIRED = os.environ.get("STLREACH_SITE_CHECK") == "required"
+#: the test run's outputs: fast (a paper run's outputs would be older than this run's edits)
+FIDELITIES = ("fast",)
+PAGE_TIMEOUT = 30
+
+# a page's state once loaded: its images, its links, MathJax's typesetting, the slider notes
+PAGE_STATE = """
+const done = arguments[arguments.length - 1];
+const typeset = (window.MathJax && MathJax.startup && MathJax.startup.promise) || Promise.resolve();
+typeset.then(() => {
+  const images = Array.from(document.images);
+  done({
+    images: images.map(img => ({src: img.src, ok: img.complete && img.naturalWidth > 0})),
+    links: Array.from(document.querySelectorAll('a[href]')).map(a => a.href),
+    math_sources: document.querySelectorAll('.math, mjx-container').length,
+    typeset: document.querySelectorAll('mjx-container').length,
+    math_errors: Array.from(document.querySelectorAll('mjx-merror')).map(e => e.textContent).slice(0, 5),
+    mathjax: !!window.MathJax,
+    notes: Array.from(document.querySelectorAll('.slider-note')).map(note => {
+      const area = note.closest('.cell_output') || note.parentElement;
+      return !!(area && area.querySelector('img'));
+    }),
+  });
+}).catch(error => done({error: String(error)}));
+"""
+
+# an external resource in the built files: a script, style, image or font with a URL of its own
+EXTERNAL_IN_HTML = re.compile(r"""<(?:script|link|img|source|iframe)\b[^>]*\b(?:src|href)\s*=\s*["']\s*"""
+                              r"""(?:https?:)?//""", re.IGNORECASE)
+EXTERNAL_IN_CSS = re.compile(r"""(?:url\(\s*["']?|@import\s+["'])\s*(?:https?:)?//""", re.IGNORECASE)
+
+
+def lesson_problems() -> list[str]:
+    """What stands between the test run's outputs and a site of every lesson: one line per lesson
+    that has no executed notebook of the fast fidelity, or one older than its source."""
+    problems = []
+    for lesson in site.lessons(ROOT, FIDELITIES):
+        source = ROOT / "notebooks" / f"{lesson.name}.py"
+        if lesson.executed is None:
+            problems.append(f"{lesson.name}: no executed notebook in {site.executed_dir('fast', ROOT)}")
+        elif lesson.executed.stat().st_mtime < source.stat().st_mtime:
+            problems.append(f"{lesson.name}: its executed notebook is older than {source.name}")
+    return problems
+
+
+@pytest.fixture(scope="module")
+def built():
+    """The site built from the fast outputs, and the seconds the build took."""
+    problems = lesson_problems()
+    if problems and REQUIRED:
+        pytest.fail("make test's notebooks left no usable outputs for the site:\n" + "\n".join(problems))
+    if len(problems) == len(site.lessons(ROOT)):
+        pytest.skip("no lesson was executed yet (make test executes them, then runs this file)")
+    if not (CHROMIUM and CHROMEDRIVER) and not REQUIRED:
+        pytest.skip("no Chromium and ChromeDriver on this machine (Debian: apt-get install chromium "
+                    "chromium-driver; .ci/run installs them)")
+    start = time.perf_counter()
+    index = site.build(SITE, ROOT, fidelities=FIDELITIES)
+    seconds = time.perf_counter() - start
+    return index, seconds, problems
+
+
+def site_pages(root: Path) -> list[Path]:
+    return sorted(p for p in root.rglob("*.html") if not p.relative_to(root).parts[0].startswith("_"))
+
+
+def test_built_files_load_nothing_from_outside(built):
+    index, _, _ = built
+    found = []
+    for path in index.parent.rglob("*"):
+        if path.suffix in (".html", ".css"):
+            text = path.read_text(errors="replace")
+            pattern = EXTERNAL_IN_HTML if path.suffix == ".html" else EXTERNAL_IN_CSS
+            found += [f"{path.relative_to(index.parent)}: ...{text[m.start():m.end() + 60]}"
+                      for m in pattern.finditer(text)]
+    assert not found, "resources from outside the site:\n" + "\n".join(found[:20])
+
+
+def test_pages_say_their_fidelity_and_split_the_report(built):
+    """Every lesson page names its fidelity and links its source; the report has its two parts, with
+    every row of paper_figures/ in exactly one of them."""
+    index, _, problems = built
+    root = index.parent
+    for lesson in site.lessons(ROOT, FIDELITIES):
+        page = (root / "lessons" / f"{lesson.name}.html").read_text()
+        if lesson.executed:
+            assert "Outputs on this page: the <strong>fast</strong> fidelity" in page, lesson.name
+        assert f'{lesson.name}.py' in page and "_downloads/" in page, f"{lesson.name}: no link to its source"
+    front = (root / "index.html").read_text()
+    assert all(f"lessons/{lesson.name}.html" in front for lesson in site.lessons(ROOT))
+    report = (root / "report.html").read_text()
+    paper, beyond = report.index("The paper’s figures, table and claims"), report.index("Beyond the paper (")
+    assert paper < beyond
+    from stlreach_lite import report as report_rows
+
+    rows = report_rows.rows(ROOT / "paper_figures")
+    counts = re.findall(r"<h2>[^<]*\((\d+) rows\)", report)
+    assert [int(c) for c in counts] == [sum(not report_rows.beyond_the_paper(r) for r in rows),
+                                        sum(report_rows.beyond_the_paper(r) for r in rows)]
+    assert sum(map(int, counts)) == len(rows)
+
+
+def test_every_page_in_chromium(built):
+    """Each page opened in headless Chromium: images, internal links, typeset math, console, requests."""
+    index, build_seconds, _ = built
+    root = index.parent.resolve()
+    pages = site_pages(root)
+    assert {"index.html", "report.html"} <= {p.name for p in pages}
+    for old in CHECK.glob("*.png"):
+        old.unlink()
+    ids: dict[Path, set[str]] = {}
+
+    def anchors(path: Path) -> set[str]:
+        if path not in ids:
+            ids[path] = set(re.findall(r"""\bid=["']([^"']+)["']""", path.read_text(errors="replace")))
+        return ids[path]
+
+    failures, timings = [], []
+    start = time.perf_counter()
+    with chromium_driver(script_timeout=PAGE_TIMEOUT, logs=True) as driver:
+        for page in pages:
+            name = str(page.relative_to(root))
+            opened = time.perf_counter()
+            driver.get(page.as_uri())
+            state = driver.execute_async_script(PAGE_STATE)
+            if "error" in state:
+                failures.append(f"{name}: {state['error']}")
+                continue
+            if not all(img["ok"] for img in state["images"]):  # give late images a moment, then judge
+                poll(lambda: all(driver.execute_script("return Array.from(document.images).map("
+                                                       "i => i.complete && i.naturalWidth > 0)")), 5, 0.5)
+                state = driver.execute_async_script(PAGE_STATE)
+            failures += [f"{name}: broken image {img['src']}" for img in state["images"] if not img["ok"]]
+            for href in state["links"]:
+                parts = urlsplit(href)
+                if parts.scheme != "file":
+                    continue
+                target = Path(unquote(parts.path))
+                if not target.is_relative_to(root):
+                    failures.append(f"{name}: link out of the site {href}")
+                elif not target.exists():
+                    failures.append(f"{name}: broken link {href}")
+                elif parts.fragment and target.suffix == ".html" and unquote(parts.fragment) not in anchors(target):
+                    failures.append(f"{name}: link to a missing anchor {href}")
+            if state["mathjax"] or state["math_sources"]:
+                if not state["typeset"]:
+                    failures.append(f"{name}: math on the page but nothing typeset by MathJax")
+                failures += [f"{name}: MathJax error {text!r}" for text in state["math_errors"]]
+            failures += [f"{name}: a slider note with no figure before it" for ok in state["notes"] if not ok]
+            for entry in driver.get_log("browser"):
+                if entry["level"] == "SEVERE":
+                    failures.append(f"{name}: console error {entry['message'][:300]}")
+            for entry in driver.get_log("performance"):
+                message = json.loads(entry["message"])["message"]
+                if message["method"] != "Network.requestWillBeSent":
+                    continue
+                url = message["params"]["request"]["url"]
+                parts = urlsplit(url)
+                inside = parts.scheme == "file" and Path(unquote(parts.path)).is_relative_to(root)
+                if not inside and parts.scheme not in ("data", "blob", "about"):
+                    failures.append(f"{name}: a request leaves the site: {url[:200]}")
+            driver.save_screenshot(str(CHECK / (name.replace("/", "__").removesuffix(".html") + ".png")))
+            timings.append(f"{time.perf_counter() - opened:5.1f} s  {name}: {len(state['images'])} images, "
+                           f"{state['typeset']} formulas, {len(state['notes'])} slider notes")
+    browse_seconds = time.perf_counter() - start
+    (CHECK / "timings.txt").write_text(
+        f"site build {build_seconds:.1f} s, {len(pages)} pages in Chromium {browse_seconds:.1f} s\n"
+        + "\n".join(timings) + "\n")
+    assert not failures, f"{len(failures)} problems on the site's pages:\n" + "\n".join(failures[:40])
+
+
+def test_every_widget_shows_its_figure_at_its_default(built):
+    """A lesson whose executed notebook shows a widget gets, in its place, the widget's figure and the
+    note that it moves in JupyterLab, once per widget."""
+    index, _, _ = built
+    for lesson in site.lessons(ROOT, FIDELITIES):
+        if lesson.executed is None:
+            continue
+        nb = json.loads(lesson.executed.read_text())
+        views = site.slider_views(nb)
+        page = (index.parent / "lessons" / f"{lesson.name}.html").read_text()
+        assert page.count('class="course-note slider-note"') == views, lesson.name
+        assert "widget-view+json" not in page and "jupyter-widgets" not in page, lesson.name
