@@ -21,20 +21,18 @@
 #
 # **You will learn** what the engine solves for a whole STL mission (the *stage programme*: one
 # backward HJ problem per subset of obligations still to do, each solved only over the times it is
-# read), why one solve at the longest horizon holds every shorter one, how to read the resulting
-# feasible sets at rest, and how far to trust a grid: you measure how fast its value approaches a
-# closed form as the cell shrinks (and why no faster), and you ask a grid, before solving, what it
-# cannot resolve of a map.
+# read), why one solve at the longest horizon holds every shorter one, and how far to trust a grid:
+# you build a grid-refinement study that measures how fast the value approaches a closed form as the
+# cell shrinks, derive why it cannot be faster, and ask a grid, before solving, what it cannot
+# resolve of a map.
 #
 # **Reproduces** the BRT zero levels (the black lines) of Fig. 1 centre (scenario 1, here at
 # $T = 8, 9, 10$ s), Fig. 2 centre and right (scenario 2, $T = 10, 11$ s) and Fig. 3 right
-# (scenario 3, $T = 20$ s), each on the $(p_x, p_y)$ slice at zero velocity. (Table 1 is timed in
-# notebook 06, beside the network.)
+# (scenario 3, $T = 20$ s), each on the $(p_x, p_y)$ slice at zero velocity.
 #
 # **Needs** jax + hj-reachability, and notebooks 02 (value functions, BRTs, the HJ equation) and
 # 04 (the time-coupled multiple reach-avoid, MRA). **Takes** under a minute once the tubes are
-# solved; the first run solves them (minutes, with progress bars). The closing section says what
-# each fidelity solves.
+# solved; the first run solves them (minutes, with progress bars).
 #
 # The dynamics are the continuous double integrator $\dot p = v$, $\dot v = u$ (the paper's
 # $A = [[I, I], [0, I]]$ is stlpy's discrete model at $\Delta t = 1$; see `stlreach_lite.dynamics`).
@@ -79,16 +77,22 @@ print(reach.programme(sc1, sc1.spec(10)))
 
 # %% [markdown]
 # Read the lines from the bottom: the result `W{T1|T2,goal}` reads `W{goal}` where a dwell ends and
-# `W{T1|T2}` at the same time $t$; both read `keep`. Nothing was solved to print this
-# (`reach.programme` compiles only); `reach.feasible_set` solves the stages in this order, from
-# `keep` up.
+# `W{T1|T2}` at the same time $t$; both read `keep`. `reach.feasible_set` solves them from `keep` up.
+#
+# ## One solve for every horizon: scenario 1 (Fig. 1 centre)
+#
+# Every window of `spec(T)` starts at 0 and ends a fixed time before $T$ (the dwell must start by
+# $T - 5$, the goal be reached by $T$), and neither the dynamics nor the sets change with time. So
+# what is asked at time $t$ depends only on the time left,
+# $$h_T(t, x) = h_{T'}(t + T' - T, x), \qquad T' \ge T:$$
+# the $T = 10$ s tube read from $t = 2$ s *is* the $T = 8$ s tube. The engine solves the longest
+# horizon and reads the shorter ones from it (each line printed below says how its tube was got).
 
 
 # %%
 def brts(name: str, horizons):
-    """The tube of each horizon, the longest solved first: the shorter ones are read from it."""
-    sc = scenarios.get(name)
-    tubes = {}
+    """The tube of each horizon, the longest solved first (the shorter ones are read from it)."""
+    sc, tubes = scenarios.get(name), {}
     for T in sorted(horizons, reverse=True):
         tube = tubes[T] = reach.feasible_set(sc, sc.spec(T))
         p = tube.provenance
@@ -97,34 +101,9 @@ def brts(name: str, horizons):
     return sc, dict(sorted(tubes.items()))
 
 
-def draw_brts(sc, tubes, colors=("k", "tab:purple", "tab:orange"), ax=None):
-    """Each tube's zero level at rest; a horizon whose set at rest is empty is said, not drawn."""
-    ax = plotting.draw_map(sc, ax)
-    for (T, tube), color in zip(tubes.items(), colors):
-        at_rest = tube.slice(vx=0, vy=0)
-        if np.any(at_rest.values < 0):
-            plotting.draw_zero_level(ax, at_rest, label=f"BRT, T = {T:g} s", colors=color)
-        else:
-            print(f"{sc.name}, T = {T:g} s: no feasible state at rest on this grid, so no line is drawn")
-    ax.legend(loc="lower right", fontsize=8)
-    return ax
-
-
-# %% [markdown]
-# ## Scenario 1 (Fig. 1 centre): $T = 8, 9, 10$ s
-#
-# **One solve for three horizons.** Every window of `spec(T)` starts at 0 and ends a fixed time
-# before $T$ (the dwell must start by $T - 5$, the goal be reached by $T$), and neither the dynamics
-# nor the sets change with time. So what is asked at time $t$ depends only on the time left,
-# $$h_T(t, x) = h_{T'}(t + T' - T, x), \qquad T' \ge T:$$
-# the $T = 10$ s tube read from $t = 2$ s *is* the $T = 8$ s tube. The engine solves the longest
-# horizon and reads the shorter ones from it, unless they are cached already. The first line
-# printed below says which.
-
-# %%
 sc1, tubes1 = brts("either_or", (8, 9, 10))
-fig_brt1, ax = plt.subplots(figsize=(6, 6))
-draw_brts(sc1, tubes1, ax=ax)
+fig_brt1, ax = plt.subplots(figsize=(6, 6.6))
+plotting.draw_brts(sc1, tubes1, ax=ax)
 ax.set_title("Scenario 1: BRT at rest (Fig. 1 centre)")
 plt.show()
 fractions1 = {T: t.rest_fraction() for T, t in tubes1.items()}
@@ -133,79 +112,56 @@ print("feasible share of the map at rest:", {T: round(f, 4) for T, f in fraction
 # %% [markdown]
 # **Reading it.** The feasible set at rest is small (the shares printed above): a state must reach a
 # target, stay there 5 s, and still reach the goal by $T$ at $|v| \le 1$, $|u| \le 0.5$. At
-# $T = 9$ s it is a patch on $T_2$, just below the goal (dwell there, then go up); on a fine enough
-# grid a thin sliver inside the goal joins it (touch the goal first, then dwell in $T_2$). At
-# $T = 10$ s the set is wider around $T_2$, and the patch around the goal is there: there is time
-# for that other ordering of the two obligations. With $T = 8$ only states in $T_2$ qualify, and
-# only just: the dwell must end at $T_2$'s top edge near full speed ($v_y \approx 1$ after
-# accelerating over the box's 1 m height), leaving 0.5 s of slack for the 2.5 m to the goal. That
-# set is thin, and a grid's error can be as wide as it: on a coarse grid the $T = 8$ set at rest
-# can vanish (the line printed above the figure says whether it did on this run's grid). The second
-# half of this lesson measures that error.
-
-# %% [markdown]
-# ## Scenario 2 (Fig. 2 centre and right): $T = 10, 11$ s
+# $T = 9$ s it is a patch on $T_2$, just below the goal (dwell there, then go up). At $T = 10$ s it
+# is wider around $T_2$, and a patch around the goal appears: there is time for the other ordering
+# (touch the goal, then dwell in $T_2$). At $T = 8$ only states in $T_2$ qualify, and only just: the
+# dwell must end at $T_2$'s top edge near full speed ($v_y \approx 1$ after a metre of run-up),
+# leaving 0.5 s of slack for the 2.5 m to the goal. That set is thin, and a grid's error can be as
+# wide as it: on a coarse grid it vanishes (the legend says whether it did on this run's grid). The
+# second half of this lesson measures that error.
 #
-# (Notebook 07 draws these sets again with executed trajectories over them, as the paper does.) Every
-# window here is $[0, T]$: one solve at $T = 15$ s (Table 1's case, timed in notebook 06) holds both
-# horizons of the figure, which are read from it.
+# ## Scenarios 2 and 3 (Fig. 2 centre and right, Fig. 3 right)
 #
-# Our geometry (the paper gives only bounds and roads; notebook 01 lists what we chose): visit $g_1$,
-# then $g_2$ (the gate $t_1$ closes the right arm until $g_1$), never below the gate $t_2$ before
-# $g_2$, on the roads, around the obstacles.
+# Scenario 2 (our geometry: the paper gives only bounds and roads, notebook 01 lists what we chose):
+# visit $g_1$, then $g_2$ (the gate $t_1$ closes the right arm until $g_1$), never below the gate
+# $t_2$ before $g_2$, on the roads, around the obstacles. Every window is $[0, T]$, so one solve at
+# $T = 15$ s holds both horizons of the figure. Scenario 3, two keys, two doors, one goal, has three
+# reach obligations, $3! = 6$ orderings, and one stage per subset of them still to do (notebook 04;
+# exercises 05.2 and 05.3 read its programme). Notebook 07 draws these sets again with executed
+# trajectories over them, as the paper does.
 
 # %%
 sc2, tubes2 = brts("intersection", (10, 11, 15))
-fig_brt2, axes = plt.subplots(1, 2, figsize=(8, 6))
-for ax, T in zip(axes, (10, 11)):
-    draw_brts(sc2, {T: tubes2[T]}, ax=ax)
-    ax.set_title(f"Scenario 2, T = {T:g} s")
-fig_brt2.tight_layout()
+sc3, tubes3 = brts("door_key", (20,))
+fig_brt23, axes = plt.subplots(1, 3, figsize=(15, 5.4), gridspec_kw={"width_ratios": [1, 1, 2.2]})
+panels = ((2, sc2, 10, tubes2, "Fig. 2 centre"), (2, sc2, 11, tubes2, "Fig. 2 right"),
+          (3, sc3, 20, tubes3, "Fig. 3 right"))
+for ax, (number, sc, T, tubes, figure) in zip(axes, panels):
+    plotting.draw_brts(sc, {T: tubes[T]}, ax=ax)
+    ax.set_title(f"Scenario {number}, T = {T:g} s ({figure})")
+fig_brt23.tight_layout()
 plt.show()
 fractions2 = {T: tubes2[T].rest_fraction() for T in (10, 11)}
-print("feasible share of the map at rest:", {T: round(f, 4) for T, f in fractions2.items()})
-
-# %% [markdown]
-# **Reading it.** The feasible states at rest fill the upper arm around $g_1$ and reach down between
-# $O_1$ and $O_2$ into the crossing: from there $g_1$ can be visited and then $g_2$, through the gate
-# $t_1$ (open once $g_1$ is visited), within $T$. One second more ($T = 11$, right) reaches further
-# down into the crossing. States on the other arms are too far from $g_1$ to do both in time.
-
-# %% [markdown]
-# ## Scenario 3 (Fig. 3 right): $T = 20$ s
-#
-# Two keys, two doors, one goal: three reach obligations, so $3! = 6$ orderings; with one stage per
-# subset of obligations still to do (notebook 04), the programme needs far fewer stage solves (and
-# the keep stage) than the $3! \cdot 3 = 18$ of enumerating them (exercise 05.2 counts them). The
-# until constraints hold until their own key is reached,
-# in every stage (notebook 04). Exercises 05.2 and 05.3 read its programme.
-
-# %%
-sc3, tubes3 = brts("door_key", (20,))
-fig_brt3, ax = plt.subplots(figsize=(8, 5.5))
-draw_brts(sc3, tubes3, ax=ax)
-ax.set_title("Scenario 3: BRT at rest, T = 20 s (Fig. 3 right)")
-plt.show()
-print(tubes3[20].describe())
 fractions3 = {20: tubes3[20].rest_fraction()}
+print("feasible share of the map at rest:", {f"scenario 2, T = {T:g}": round(f, 4) for T, f in fractions2.items()},
+      {"scenario 3, T = 20": round(fractions3[20], 4)})
 
 # %% [markdown]
-# **Reading it.** The feasible rest states are two patches, one around each key, at the far left of
-# the map. A door stays closed until its key is held, so every mission fetches both keys before the
-# corridor through $D_2$ and $D_1$ to the goal; only from near a key do the other key (around $O_4$),
-# the corridor and the goal fit into 20 s.
-
-# %% [markdown]
+# **Reading it.** In scenario 2 the feasible states at rest fill the upper arm around $g_1$ and reach
+# down between $O_1$ and $O_2$ into the crossing: from there $g_1$ and then $g_2$, through the gate
+# $t_1$, fit into $T$; one second more ($T = 11$) reaches further into the crossing, and the other
+# arms are too far from $g_1$. In scenario 3 they are two patches, one around each key: a door stays
+# closed until its key is held, so every mission fetches both keys before the corridor through $D_2$
+# and $D_1$ to the goal, and only from near a key does the rest fit into 20 s.
+#
 # ## The $T = 8$ s set and the grid's error
 #
 # **Another method.** The MILP (mixed-integer linear programme) is a planner, built in notebook 07;
-# here it is a black box that answers whether a plan exists. It is exact at its samples: the input
-# is held constant
-# over each step of $\Delta t$ (a zero-order hold, under which the discretised double integrator is
-# exact), and the specification is checked at the samples $0, \Delta t, 2\Delta t, \dots$ only
-# (notebook 07 adds the obstacle between them). From rest at a 3 x 3 lattice of interior points of
-# $T_2$, 0.25 m or more inside its faces (on a face the true value is 0, a knife edge that proves
-# nothing either way), with $\Delta t = 0.5$ s, it plans.
+# here it is a black box that answers whether a plan exists. It is exact at its samples: the input is
+# held over each step of $\Delta t$ (under which the discretised double integrator is exact), and the
+# spec is checked at the samples $0, \Delta t, 2\Delta t, \dots$ only. From rest at a 3 x 3 lattice of
+# interior points of $T_2$, 0.25 m or more inside its faces (on a face the true value is 0, a knife
+# edge that proves nothing either way), with $\Delta t = 0.5$ s, it plans.
 
 # %%
 T2 = sc1.regions["T2"]
@@ -221,107 +177,72 @@ print(f"MILP plans from {len(planned8)} of {len(starts8)} interior rest states o
       f"{h8.min():.3f} to {h8.max():.3f} (feasible < 0)")
 
 # %% [markdown]
-# The MILP finds plans from these states (the count printed): the true set is not empty. Wherever
-# the tube's $h$ printed beside is positive, the grid calls a feasible state infeasible: there its
-# error is conservative (it loses feasible states). How large is that error, and how fast does it
-# shrink when the cell does? The 4-D grid is too costly to refine in a lesson; one of its axes is not.
+# The MILP finds plans (the count printed): the true set is not empty. Where the tube's $h$ beside
+# is positive, the grid calls a feasible state infeasible: its error is conservative. How large is
+# it, and how fast does it shrink with the cell? The 4-D grid is too costly to refine; one axis is not.
 #
 # ## Build it: a grid-refinement study on the $p_y$ axis
 #
 # **One axis with a closed form.** Hold $p_x$ inside $T_2$'s and the goal's common range at
 # $v_x = 0$: scenario 1's spec through $T_2$ becomes a problem in $(p_y, v_y)$ alone
 # (`scenarios.either_or_vertical()`): stay in $4.5 \le p_y \le 5.5$ for 5 s, then reach
-# $8 \le p_y \le 9$, within $T = 8$ s. A grid of $n$ cells on it has the full map's grid lines in
-# $p_y$. The closed form gives the robustness $r$ with which a rest state meets it
-# (`closed_form.dwell_then_touch_margin`: the largest $r$ for which the problem with every
-# constraint tightened by $r$ is still feasible), and the true value is $V = -r$: $-0.1$ inside
-# $T_2$, rising to 0 at its faces.
+# $8 \le p_y \le 9$, within 8 s. A grid of $n$ cells on $0 \le p_y \le 15$ m has the full map's grid
+# lines in $p_y$ and the cell $\Delta = 15\ \mathrm{m} / n$ (the grid is cell-centred). The closed
+# form (`closed_form.dwell_then_touch_margin`) gives the robustness $r$ with which a rest state meets
+# the spec: the largest $r$ for which the problem with every constraint tightened by $r$ is still
+# feasible. The true value is $V = -r$ (`convergence.axis_truth`): $-0.1$ inside $T_2$, rising to 0
+# at its faces.
 #
-# **The study.** Solve on grids of $n$ cells for growing $n$, read the value at rest at ten heights
-# of $T_2$, $p_i = 4.55, 4.65, \dots, 5.45$ m, and take the largest error
-# $$e(\Delta) = \max_i \big(V_\Delta(p_i) - V(p_i)\big), \qquad \Delta = 15\ \mathrm{m} / n.$$
-# A conservative engine has $e \ge 0$ (its values above the truth). If $e(\Delta) \approx
+# **The study.** The engine solves `spec(10)` once and reads the 8 s question at $t = 2$ s (the
+# horizon identity above). On each level $\Delta_k$, read the value at rest at heights $p_i$ in $T_2$
+# (the lesson's: 4.55, 4.65, ..., 5.45 m, `convergence.HEIGHTS`) and take the largest error
+# $$e_k = \max_i \big(V_{\Delta_k}(p_i) - V(p_i)\big).$$
+# A conservative engine has $e_k \ge 0$ (its values above the truth). If $e(\Delta) \approx
 # C\,\Delta^p$, then $\log e = \log C + p \log \Delta$: the levels lie on a line in log-log
 # coordinates, and its slope $p$ is the scheme's **observed order**. Measured levels are not exactly
 # on a line; the least-squares slope through all of them, with $x_k = \log \Delta_k$ and
 # $y_k = \log e_k$, is
 # $$p = \frac{\sum_k (x_k - \bar x)(y_k - \bar y)}{\sum_k (x_k - \bar x)^2}.$$
-
-# %% [markdown]
-# **05.1 · The observed order.** Write it. Your function is called on studies you do not see (exact
-# and noisy power laws, a measured study) and compared with the library's
-# `convergence.observed_order`.
+#
+# **05.1 · The refinement study.** Write it: one solve per level, the errors, the slope. Your function
+# is called on studies you do not see (other subsets and orders of the levels, other heights) and
+# compared with the library's `convergence.axis_refinement`.
 
 # %%
-def observed_order(cell_sizes, errors):
-    """The observed order p of errors = C * cell_sizes**p: the least-squares slope of log(errors)
-    against log(cell_sizes).
+def refinement_study(levels, heights):
+    """levels: (p_y cells n, v_y cells m) pairs, e.g. ((41, 21), (81, 41)); heights: rest heights in T2 (m).
 
-    cell_sizes, errors: 1-D arrays of the same length, one entry per level (in any order), all > 0.
-    Return p as a float."""
+    For each level, solve sc.spec(10) for sc = scenarios.either_or_vertical() with
+    reach.feasible_set(sc, ..., grid_points=(n, m), accuracy="very_high", time_step=0.25, progress=False)
+    and read tube.value(states, t=...) at the rest states (height, 0) with 8 s to go.
+    Return (worst, p): worst, a 1-D array of the largest value - truth per level (in the order given),
+    with the truth convergence.axis_truth(heights); p, the least-squares slope of log(worst) against
+    log(cell), a float."""
     raise NotImplementedError  # your few lines here
 
 
-exercises.check("05.1", observed_order)
+exercises.check("05.1", refinement_study)
 
 # %% [markdown]
-# **The library runs the study.** `convergence.axis_refinement` solves the axis at three levels,
-# each halving the cell (41 x 21 cells in $(p_y, v_y)$ has the paper grid's lines in $p_y$), with the
-# scheme of the paper's figures (WENO5 with RK3, `accuracy="very_high"`), and reads each level beside
-# the truth.
+# **The library runs the study** (`convergence.axis_refinement`) at three levels, each halving the
+# cell, with the scheme of the paper's figures (WENO5 with RK3), and the cell runs yours beside it.
 
 # %%
 study = convergence.axis_refinement()
 print(study)
-
-# %%
-def draw_refinement(study):
-    """Left: the value at rest at each level beside the truth. Right: the largest error against the
-    cell on log-log axes, with lines of slope 1/2 and 1 through the coarsest level."""
-    fig, (left, right) = plt.subplots(1, 2, figsize=(11, 4.4))
-    heights = np.union1d(study.levels[0].heights, [4.5, 4.6, 5.4, 5.5])  # the truth's kinks among them
-    left.axvspan(4.5, 5.5, color="tab:green", alpha=0.08)
-    left.axhline(0, color="0.6", lw=0.8)
-    left.text(5.0, 0.006, "above 0: infeasible", ha="center", va="bottom", fontsize=9, color="0.35")
-    left.plot(heights, convergence.axis_truth(heights), "k--", lw=1.5, label="truth (closed form)")
-    colors = plt.cm.viridis(np.linspace(0.15, 0.8, len(study.levels)))
-    for level, color in zip(study.levels, colors):
-        n, m = level.points
-        left.plot(level.heights, level.values, "o-", color=color, ms=4, label=f"{n} x {m} cells")
-    left.set(xlabel="$p_y$ at rest (m); $T_2$ is 4.5 to 5.5 m", ylabel="value with 8 s to go (m)",
-             title="The value at rest, approaching from above")
-    left.legend(loc="upper left", bbox_to_anchor=(0.0, -0.2), ncol=2, fontsize=9, frameon=False)
-    cells, worst = study.cell_sizes, study.worst_errors
-    right.loglog(cells, worst, "o-", color="tab:blue", lw=2, label="largest value - truth over the 10 heights")
-    guide = np.array([cells.min() * 0.9, cells.max() * 1.05])
-    for order, style in ((0.5, ":"), (1.0, "-.")):
-        line = worst[0] * (guide / cells[0]) ** order
-        right.loglog(guide, line, style, color="0.35", lw=1.2)
-        right.annotate(f"slope {order:g}", (guide[0], line[0]), textcoords="offset points", xytext=(-6, 0),
-                       ha="right", va="center", fontsize=9, color="0.25")
-    right.set_xlim(guide[0] / 1.7, guide[1] * 1.1)
-    right.set_xticks(cells, [f"{c:.2f}\n({lv.points[0]} cells)" for c, lv in zip(cells, study.levels)])
-    right.set_yticks([0.02, 0.04, 0.06, 0.1], ["0.02", "0.04", "0.06", "0.1"])
-    right.minorticks_off()
-    right.set(xlabel="$p_y$ cell $\\Delta$ (m)", ylabel="value - truth (m)", title="The error against the cell")
-    right.legend(loc="upper left", bbox_to_anchor=(0.0, -0.2), fontsize=9, frameon=False)
-    fig.tight_layout()
-    return fig
-
-
-fig_refinement = draw_refinement(study)
+fig_refinement = plotting.draw_refinement(study)
 plt.show()
 try:
-    yours = observed_order(study.cell_sizes, study.worst_errors)
-    print(f"observed order on the p_y axis: {yours:.2f} by your observed_order, {study.order():.2f} by the library's")
+    worst, order = refinement_study(convergence.AXIS_LEVELS, convergence.HEIGHTS)
+    print(f"yours: largest errors {np.round(worst, 4)}, order {order:.2f}; the library's: "
+          f"{np.round(study.worst_errors, 4)}, {study.order():.2f}")
 except NotImplementedError:
-    print(f"observed order on the p_y axis: {study.order():.2f} by the library's convergence.observed_order "
-          "(05.1 is not written yet)")
+    print(f"observed order on the p_y axis: {study.order():.2f} (the library's; 05.1 is not written yet)")
 
 # %% [markdown]
 # **Reading it.** Every level's values lie above the truth (left): the engine is conservative at
 # every level, and each refinement moves its values down towards the truth. On log-log axes (right)
-# the largest error falls roughly along a line, whose slope $p$ (printed) is closer to $1/2$ than to
+# the largest error falls roughly along a line whose slope $p$ (printed) is closer to $1/2$ than to
 # 1: halving the cell multiplies the error by $2^{-p}$, about 0.7 for $p = 1/2$, where a first-order
 # error would halve, and this with WENO5, a fifth-order scheme.
 #
@@ -347,8 +268,8 @@ except NotImplementedError:
 # by about that width times the jump, of order $\Delta^{1/2}$. ENO and WENO are of high order where
 # the value is smooth, but they are not monotone (the theorem does not cover them), no stencil is
 # accurate across a kink, and hj-reachability adds the same Lax-Friedrichs dissipation to every
-# scheme. The sup norm is decided at the kinks, which is why the measured slope above is of the
-# order of the bound's $1/2$, not of the scheme's five.
+# scheme. The sup norm is decided at the kinks: hence a measured slope of the order of the bound's
+# $1/2$, not of the scheme's five.
 #
 # ## What a grid resolves: `reach.resolution`
 #
@@ -363,7 +284,7 @@ except NotImplementedError:
 #   inflated by half a cell, so the grid may close it, and values lie *above* the truth (conservative).
 #
 # `reach.resolution(sc, spec, grid_points=..., accuracy=...)` counts both, without solving. Scenario
-# 1's $T = 8$ s spec on the paper grid (WENO5):
+# 1's $T = 8$ s spec on the paper grid (WENO5), then $T_2$ on three grids:
 
 # %%
 paper_points = reach.RESOLUTION["either_or"]["paper"]
@@ -373,59 +294,45 @@ grids = {"fast grid, ENO2": (reach.RESOLUTION["either_or"]["fast"], reach.ACCURA
                                          reach.ACCURACY["double_integrator"]["paper"])}
 resolutions = {name: reach.resolution(sc1, sc1.spec(8), grid_points=points, accuracy=accuracy)
                for name, (points, accuracy) in grids.items()}
-print(resolutions["paper grid, WENO5"])
-print("\nT2 on each grid:")
+print(str(resolutions["paper grid, WENO5"]).splitlines()[0])  # its summary line; the T2 lines follow
 for name, found in resolutions.items():
-    print(f"{name} ({'x'.join(map(str, found.grid.points))} cells):")
-    for span in found.spans:
-        if span.name == "T2":
-            print("    " + span.line())
+    print(f"{name} ({'x'.join(map(str, found.grid.points))} cells): "
+          + "; ".join(span.line() for span in found.spans if span.name == "T2"))
 
 # %% [markdown]
 # **Why the paper grid's $T = 8$ s set holds more of $T_2$ than a finer grid's.** Inside $T_2$ two
-# errors add up, and they have opposite signs.
-#
-# - Along $p_y$: the conservative error of the study above. At the paper grid's lines in $p_y$ (the
-#   study's coarsest level) the values lie above the truth by more than the 0.05 margin of some of
-#   $T_2$'s outermost rest states (not every height is feasible there), so alone this error would
-#   lose them.
-# - Along $p_x$: $T_2$ is 1 m wide and spans 3 of the paper grid's points (printed above), fewer
-#   than WENO5's 5. A state at rest in $T_2$ stays put in $p_x$, so its value along $p_x$ is the
-#   plateau of the left figure again, between T2's faces, and the stencil at each of the three points
-#   reaches across a face into the steep rise outside: the scheme overshoots, and the values inside
-#   $T_2$ come out *below* the truth.
-#
-# At the paper grid the second error partly cancels the first, so the set at rest keeps more of
-# $T_2$'s rest states than the conservative error alone would leave: for the wrong reason. On a grid
-# 1.5 times finer, $T_2$ spans 5 points in $p_x$ (printed above), the undershoot is gone, and what is
-# left is the conservative error along $p_y$, still larger than the 0.05 margin on the lattice's
-# outer rows: fewer states, every one of them truly feasible. The truth keeps all of them (the
-# closed form, on $T_2$'s 10 x 10 lattice of rest states):
+# errors of opposite signs add up. Along $p_y$, the study's conservative error: at the paper grid's
+# lines (its coarsest level) the values lie above the truth by more than the 0.05 margin of $T_2$'s
+# outer rest states, which alone would lose some of them. Along $p_x$, $T_2$ spans 3 of the paper
+# grid's points (printed above), fewer than WENO5's 5; a state at rest stays put in $p_x$, its value
+# along $p_x$ is a plateau between $T_2$'s faces, and each point's stencil reaches across a face into
+# the steep rise outside: the scheme overshoots, and values inside $T_2$ come out *below* the truth.
+# At the paper grid this partly cancels the first error, so its set keeps more rest states: for the
+# wrong reason. At 1.5 times finer, $T_2$ spans 5 points in $p_x$, the undershoot is gone, and fewer
+# states remain, each truly feasible. The closed form on $T_2$'s 10 x 10 lattice of rest states, and
+# the 4-D solves at both grids (most of an hour, read from the stored run the closing section names):
 
 # %%
 lattice_margin = convergence.lattice_truth()
 print(f"closed form, T = 8 s: {int(np.sum(lattice_margin > 0))} of {lattice_margin.size} rest states of T2's "
       f"lattice feasible, with margins {np.nanmin(lattice_margin):.2f} to {np.nanmax(lattice_margin):.2f} m")
-full_map = convergence.benchmark_full_map()  # stored 4-D solves (closing section), coarse to fine
+full_map = convergence.benchmark_full_map()  # stored 4-D solves, coarse to fine
 for level, name in zip(full_map, ("the paper grid", "1.5 x the paper grid")):
-    print(f"4-D solve on {name} ({level.grid} points): {level.feasible} of {level.states} rest states of "
-          f"T2's lattice feasible at T = 8 s, value - truth {level.lowest:+.3f} to {level.worst:+.3f}")
+    print(f"4-D solve on {name} ({level.grid} points): {level.feasible} of {level.states} feasible, "
+          f"value - truth {level.lowest:+.3f} to {level.worst:+.3f}")
 if not full_map:
     print("no stored 4-D solves of the full map (the closing section says which benchmark makes them)")
 
 # %% [markdown]
-# The last two lines are the 4-D solves at both grids (most of an hour, so they are read from the
-# stored run the closing section names): the paper grid keeps more of the lattice than the finer
-# grid, with values on both sides of the truth; the finer grid's are all above it. The paper's
-# figures keep their grid: the paper names no grid, and the 1.5 x grid has about four times the
-# points and more time steps. The under-resolution warning names a risk, not a certainty: $T_2$
-# spans only 3 and 4 points in $p_y$ on these grids too. In $p_y$ the dwell moves through $T_2$, and
-# the axis study finds no undershoot; in $p_x$ the state stays put, and there the under-resolved
-# stencil undershoots.
+# The paper grid keeps more of the lattice than the finer grid, with values on both sides of the
+# truth; the finer grid's are all above it. The paper's figures keep their grid (the paper names
+# none; the finer one has four times the points). The warning names a risk, not a certainty: $T_2$
+# spans only 3 and 4 points in $p_y$ too, but there the dwell moves through it and the study finds
+# no undershoot.
 #
 # **A narrow passage** errs the other way. stlpy's NarrowPassage benchmark (no tuned grid) on the
-# double integrator's fast grid, the least a map gets, and on its default, the grid its geometry
-# asks for (`grid.geometric_points`: every passage 2 cells wide, every target the stencil's points):
+# double integrator's fast grid, and on the grid its geometry asks for (`grid.geometric_points`:
+# every passage 2 cells wide, every target the stencil's points):
 
 # %%
 passage = from_stlpy(stlpy.benchmarks.NarrowPassage(7))
@@ -439,14 +346,12 @@ for name, found in passage_resolutions.items():
 
 # %% [markdown]
 # On the coarser grid several passages are under 2 cells: the inflated walls may close them, and the
-# set loses the states that need them. On its own grid everything is resolved. For a map of your
+# set loses the states that need them; on its own grid everything is resolved. For a map of your
 # own, ask `reach.resolution` before the first solve (a solve on an under-resolving grid says so).
-
-# %% [markdown]
+#
 # ## Exercises
 #
-# Each check recompiles the programme (nothing is solved): replace `...` with your answer and run
-# the cell.
+# Each check recompiles the programme (nothing is solved): replace `...` with your answer.
 #
 # **05.2 · The door puzzle's stage count.** Print scenario 3's programme (the cell does). How many stage
 # solves does its MRA need, the keep stage not counted? Compare with the $3! \cdot 3$ of
@@ -491,22 +396,18 @@ exercises.check("05.5", answer)
 # ## Summary
 #
 # - A spec with several reach obligations compiles to a **stage programme**: one backward HJ problem
-#   per subset of obligations still to do ($2^n - 1$ stages, not $n! \cdot n$), plus the keep stage
-#   of the invariants, which the last reaches end in.
-# - Each stage is solved only over the times it is read: a dwell's next stage from the dwell's
-#   earliest end, the result from 0.
+#   per subset of obligations still to do ($2^n - 1$, not $n! \cdot n$), plus the keep stage of the
+#   invariants, each solved only over the times it is read.
 # - For an end-anchored spec (every window $[0, T - c]$), $h_T(t, x) = h_{T'}(t + T' - T, x)$: one
 #   solve at the longest horizon answers every shorter one.
 # - Where the grid resolves the map its error is conservative: a thin set (scenario 1 at $T = 8$ s)
-#   can vanish on a coarse grid, while a sampled planner (the MILP) still finds plans there.
-# - Refined on scenario 1's $p_y$ axis, the value approaches the closed form from above at every
-#   level, with an observed order (the least-squares slope of $\log e$ against $\log \Delta$) near
-#   $1/2$: the value is Lipschitz with kinks, and $C\,\Delta^{1/2}$ is the classical bound of a
-#   monotone scheme for such values (Crandall and Lions); a high-order scheme does no better at a kink.
+#   can vanish on a coarse grid while a sampled planner (the MILP) still finds plans there.
+# - Your refinement study: on scenario 1's $p_y$ axis the value approaches the closed form from
+#   above, with an observed order near $1/2$, the classical bound of a monotone scheme for a
+#   Lipschitz value with kinks; a high-order scheme does no better at a kink.
 # - `reach.resolution` says before solving what a grid cannot resolve: a target narrower than the
-#   scheme's stencil (values may lie below the truth: the paper grid's $T_2$ in $p_x$, which is why
-#   its $T = 8$ s set keeps more of $T_2$ than a finer, conservative grid's) and a passage narrower
-#   than 2 cells (it may close: conservative).
+#   stencil (values may lie below the truth: the paper grid's $T_2$ in $p_x$, which is why its
+#   $T = 8$ s set keeps more of $T_2$ than a finer grid's) and a passage under 2 cells (it may close).
 #
 # ## Further reading
 #
@@ -514,51 +415,39 @@ exercises.check("05.5", answer)
 #   to BRT correspondence and the reach-avoid stages these programmes are made of.
 # - Bansal, Chen, Herbert, Tomlin (2017), *Hamilton-Jacobi reachability: a brief overview and recent
 #   advances*: the HJ-VI, maximal and minimal BRTs, and why grids scale exponentially with the state.
-# - Mitchell (2007), *A toolbox of level set methods*: the numerical schemes (ENO, WENO) behind
-#   hj-reachability's solves and their dissipation.
-# - Osher & Fedkiw (2003), *Level set methods and dynamic implicit surfaces*: the textbook on the
-#   schemes and on why a coarse grid smears a thin set.
-# - Bansal & Tomlin (2021), *DeepReach*: learning the value function instead of gridding it, the
-#   idea notebook 06 builds on.
+# - Mitchell (2007), *A toolbox of level set methods*, and Osher & Fedkiw (2003), *Level set methods
+#   and dynamic implicit surfaces*: the schemes (ENO, WENO) behind hj-reachability and why a coarse
+#   grid smears a thin set.
 # - Crandall & Lions (1984), *Two approximations of solutions of Hamilton-Jacobi equations*, Math.
-#   Comp. 43: the $\Delta^{1/2}$ error bound of monotone schemes for Lipschitz viscosity solutions.
-# - Souganidis (1985), *Approximation schemes for viscosity solutions of Hamilton-Jacobi equations*,
-#   J. Differential Equations 59: the same bound for a general class of monotone schemes.
+#   Comp. 43, and Souganidis (1985), J. Differential Equations 59: the $\Delta^{1/2}$ bound of
+#   monotone schemes for Lipschitz viscosity solutions.
 # - Osher & Shu (1991), *High-order essentially nonoscillatory schemes for Hamilton-Jacobi
 #   equations*, SIAM J. Numer. Anal. 28: ENO and WENO for HJ, of high order where the value is smooth.
+# - Bansal & Tomlin (2021), *DeepReach*: learning the value function instead of gridding it, the
+#   idea notebook 06 builds on.
 
 # %% [markdown]
 # ## Reproduce the paper
 #
-# **Fidelities and grids.** `STLREACH_FIDELITY=fast` (the default) and `paper` solve the scenarios on
-# the grids and schemes printed below (`reach.RESOLUTION`, `reach.ACCURACY`). Cold, the fast
-# fidelity's solves take 3-7 minutes on 2 cores (the door puzzle's 20 s and 8 stages are the largest
-# part), the paper's most of an hour. The $p_y$-axis study uses the paper's scheme and time step
-# (0.25 s between stored times) at both fidelities; its three levels are 2-D solves of seconds each.
+# **Fidelities, grids and cache.** `STLREACH_FIDELITY=fast` (the default) and `paper` solve the
+# scenarios on the grids and schemes printed below (`reach.RESOLUTION`, `reach.ACCURACY`): cold, 3-7
+# minutes on 2 cores at fast (mostly the door puzzle's 8 stages), most of an hour at paper. The
+# $p_y$-axis study and exercise 05.1's cases use the paper's scheme and time step at both fidelities
+# (2-D solves of seconds each). Tubes are stored on disk (`.stlreach_cache/`, or
+# `$STLREACH_CACHE_DIR`) under a key of everything that made them; re-runs and later notebooks read them.
 #
-# **Cache.** Tubes are stored on disk (`.stlreach_cache/`, or `$STLREACH_CACHE_DIR`) under a key of
-# everything that made them, so a re-run reads them, the study's too; the later notebooks read this
-# notebook's.
+# **Benchmarks behind the claims** (rows in `paper_figures/REPORT.md`): `bench_convergence.py` refines
+# the full map (its stored paper-fidelity rows are the 4-D counts printed beside the closed form's)
+# and the $p_y$ axis further; `bench_dwell_crop.py` solves a crop of the map on the same grid lines:
+# with 7.4 s to go, 0.1 s short of what every rest state in $T_2$ needs, the paper grid calls none of
+# them feasible (the undershoot does not make an infeasible state feasible there); `bench_reach.py`
+# measures how far a free-space reach errs from the true boundary (about two cells, 3-4 at a corner);
+# `bench_stlpy.py` counts NarrowPassage's rest states where the BRT and the MILP agree.
 #
-# **Benchmarks behind the lesson's claims.** `benchmarks/bench_reach.py` finds the farthest wrong
-# state of a free-space reach about two cells from the true boundary with the fast fidelity's ENO2
-# scheme and one with WENO5, 3-4 cells where the boundary has a corner.
-# `benchmarks/bench_convergence.py` refines the full map (its stored rows, at the paper fidelity,
-# are the 4-D counts printed beside the closed form's) and the $p_y$ axis further;
-# `benchmarks/bench_dwell_crop.py` solves a crop of the map on the same grid lines and finds that with
-# 7.4 s to go, 0.1 s short of the 7.5 s every rest state in $T_2$ needs, the paper grid calls none of
-# them feasible: the undershoot does not turn an infeasible state feasible there.
-# `benchmarks/bench_stlpy.py` counts NarrowPassage's clear rest states where the BRT and the MILP
-# agree. Their rows are in `paper_figures/REPORT.md`.
-#
-# **Figures and rows.** The figure of scenario 1 and the refinement study's are saved, and the share
-# of the map at rest of each drawn set is reported (the paper draws them without a number), with the
-# study's errors by level and why the $T = 8$ s set holds what it does. The BRT figures of scenarios
-# 2 and 3 (`fig2_center_right_brt`, `fig3_right_brt`) are saved by notebook 07, which draws these
-# same sets with executed trajectories over them, as the paper does; this notebook's `fig_brt2` and
-# `fig_brt3` are shown only. Table 1's baseline row (hj-reachability for scenario 1 at $T = 10$ s
-# and scenario 2 at $T = 15$ s) is reported by notebook 06, beside the network that answers the
-# same queries.
+# **Figures and rows.** Scenario 1's figure and the study's are saved, with each drawn set's share of
+# the map at rest (the paper gives no number), the study's errors by level and why the $T = 8$ s set
+# holds what it does. Notebook 07 saves the BRT figures of scenarios 2 and 3 (`fig2_center_right_brt`,
+# `fig3_right_brt`) with executed trajectories over them; notebook 06 times and reports Table 1.
 
 # %%
 print("fidelity:", fidelity(), "| cores:", os.cpu_count())
@@ -603,22 +492,17 @@ assert planned8, "the MILP found no T = 8 plan from T2"  # the claim above: the 
 if fractions1[8] == 0:
     report.add_row(NOTEBOOK, "Fig. 1 centre", "BRT at rest, T = 8 s", "non-empty (drawn)", "empty",
                    f"grid {tubes1[8].provenance.grid.describe()}: the true set is thin (the dwell ends near "
-                   f"|v| = 1 at T2's edge) and the grid's conservative error "
-                   f"({tubes1[8].provenance.accuracy} scheme) is wider; "
-                   f"the MILP (dt = 0.5 s) plans "
-                   f"from {len(planned8)} of {len(starts8)} interior rest states of T2 (rho up to "
-                   f"{max(p.rho for p in planned8):.2f}), so the true set is not empty")
+                   f"|v| = 1 at T2's edge) and the grid's conservative error ({tubes1[8].provenance.accuracy} "
+                   f"scheme) is wider; the MILP (dt = 0.5 s) plans from {len(planned8)} of {len(starts8)} interior "
+                   f"rest states of T2 (rho up to {max(p.rho for p in planned8):.2f}), so the true set is not empty")
 all_fractions = [fractions1[9], fractions1[10], *fractions2.values(), *fractions3.values()]
 assert all(0 < f < 1 for f in all_fractions), all_fractions  # non-empty and smaller than the map
 assert fractions1[8] < 1
 # grows with T (for horizons read from one tube: the value can only fall as the time left grows)
 assert fractions1[8] <= fractions1[9] <= fractions1[10] and fractions2[10] <= fractions2[11]
-for tubes in (tubes1, tubes2):
-    Ts = sorted(tubes)
-    for small, large in zip(Ts, Ts[1:]):
-        inside_small = tubes[small].values[0] < 0
-        inside_large = tubes[large].values[0] < 0
-        assert np.mean(inside_small & ~inside_large) < 0.001  # a longer mission keeps every feasible state
+for tubes in (tubes1, tubes2):  # a longer mission keeps every feasible state
+    for small, large in zip(sorted(tubes), sorted(tubes)[1:]):
+        assert np.mean((tubes[small].values[0] < 0) & ~(tubes[large].values[0] < 0)) < 0.001
 # the refinement study: conservative at every level, the error falls with every refinement, at a rate
 # of the order of the bound's 1/2
 assert all(level.lowest > -0.005 for level in study.levels), [level.lowest for level in study.levels]

@@ -383,3 +383,55 @@ def draw_mra_lattice(n: int = 3, ax=None, names=None):
     ax.legend(loc="upper left", fontsize=8, frameon=False)
     ax.set_title(f"MRA with {n} obligations: the tubes $W_S$ of the obligations $S$ still to do")
     return ax
+
+
+def draw_brts(sc: Scenario, tubes: dict, ax=None, colors=("k", "tab:purple", "tab:orange"), label_size: float = 8):
+    """Each tube's BRT zero level at rest (``v = 0``) over the scenario's map, one colour per horizon
+    (``tubes``: horizon in s -> :class:`~stlreach_lite.tube.Tube`). A horizon whose set at rest is empty
+    on the tube's grid gets a legend entry that says so instead of a line. The legend sits below the map."""
+    ax = draw_map(sc, ax, label_size=label_size)
+    for (T, tube), color in zip(tubes.items(), colors):
+        at_rest = tube.slice(vx=0, vy=0)
+        if np.any(at_rest.values < 0):
+            draw_zero_level(ax, at_rest, label=f"BRT, T = {T:g} s", colors=color)
+        else:
+            ax.plot([], [], color=color, ls=":", label=f"T = {T:g} s: none at rest on this grid")
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.12), ncol=min(3, len(tubes)), fontsize=8, frameon=False)
+    return ax
+
+
+def draw_refinement(study):
+    """A grid-refinement study (:class:`~stlreach_lite.convergence.AxisRefinement`). Left: the value at
+    rest at each level beside the closed form's truth. Right: the largest error against the cell on
+    log-log axes, with lines of slope 1/2 and 1 through the coarsest level. Returns the figure."""
+    from .convergence import axis_truth
+
+    fig, (left, right) = plt.subplots(1, 2, figsize=(11, 4.4))
+    heights = np.union1d(study.levels[0].heights, [4.5, 4.6, 5.4, 5.5])  # the truth's kinks among them
+    left.axvspan(4.5, 5.5, color="tab:green", alpha=0.08)
+    left.axhline(0, color="0.6", lw=0.8)
+    left.text(5.0, 0.006, "above 0: infeasible", ha="center", va="bottom", fontsize=9, color="0.35")
+    left.plot(heights, axis_truth(heights), "k--", lw=1.5, label="truth (closed form)")
+    for level, color in zip(study.levels, plt.cm.viridis(np.linspace(0.15, 0.8, len(study.levels)))):
+        n, m = level.points
+        left.plot(level.heights, level.values, "o-", color=color, ms=4, label=f"{n} x {m} cells")
+    left.set(xlabel="$p_y$ at rest (m); $T_2$ is 4.5 to 5.5 m", ylabel="value with 8 s to go (m)",
+             title="The value at rest, approaching from above")
+    left.legend(loc="upper left", bbox_to_anchor=(0.0, -0.2), ncol=2, fontsize=9, frameon=False)
+    cells, worst = study.cell_sizes, study.worst_errors
+    right.loglog(cells, worst, "o-", color="tab:blue", lw=2,
+                 label=f"largest value - truth over the {len(study.levels[0].heights)} heights")
+    guide = np.array([cells.min() * 0.9, cells.max() * 1.05])
+    for order, style in ((0.5, ":"), (1.0, "-.")):
+        line = worst[0] * (guide / cells[0]) ** order
+        right.loglog(guide, line, style, color="0.35", lw=1.2)
+        right.annotate(f"slope {order:g}", (guide[0], line[0]), textcoords="offset points", xytext=(-6, 0),
+                       ha="right", va="center", fontsize=9, color="0.25")
+    right.set_xlim(guide[0] / 1.7, guide[1] * 1.1)
+    right.set_xticks(cells, [f"{c:.2f}\n({lv.points[0]} cells)" for c, lv in zip(cells, study.levels)])
+    right.set_yticks([0.02, 0.04, 0.06, 0.1], ["0.02", "0.04", "0.06", "0.1"])
+    right.minorticks_off()
+    right.set(xlabel="$p_y$ cell $\\Delta$ (m)", ylabel="value - truth (m)", title="The error against the cell")
+    right.legend(loc="upper left", bbox_to_anchor=(0.0, -0.2), fontsize=9, frameon=False)
+    fig.tight_layout()
+    return fig

@@ -1,6 +1,7 @@
 """Notebook 05's exercises: what the engine solves (the stage programme), the horizon identity, and
-the Build it of a grid-refinement study (the observed order of the error). Every key compiles a
-programme (:func:`stlreach_lite.reach.programme`) or fits a line, and solves nothing."""
+the Build it of a grid-refinement study on scenario 1's p_y axis. The keys of 05.2-05.5 compile a
+programme (:func:`stlreach_lite.reach.programme`) and solve nothing; 05.1's cases solve a few coarse 2-D
+grids (about a second each, cached after the first run)."""
 
 from __future__ import annotations
 
@@ -105,72 +106,104 @@ register(
 )
 
 
-# Build it: the observed order of a refinement study (the lesson's "Build it" section) ----------------
+# Build it: a grid-refinement study on scenario 1's p_y axis (the lesson's "Build it" section) -----------
 
-#: the p_y axis's worst errors that ``benchmarks/bench_convergence.py`` measured at the paper's scheme
-#: (p_y cells 41 to 241), one fixed case of the check below: a measured study, flat at first
-MEASURED_AXIS = ((41, 61, 81, 121, 161, 241), (0.0884, 0.0884, 0.0666, 0.0511, 0.0409, 0.0336))
-
-
-def _order_solution(cell_sizes, errors):
-    """The teacher's few lines: the slope of the least-squares line through (log cell, log error)."""
-    x, y = np.log(np.asarray(cell_sizes, float)), np.log(np.asarray(errors, float))
-    x, y = x - x.mean(), y - y.mean()
-    return float(np.sum(x * y) / np.sum(x * x))
+#: the cases' levels are the lesson's own (``convergence.AXIS_LEVELS``, at its scheme and time step): the tubes
+#: the lesson's study and ``tests/test_engine_convergence.py`` solve anyway, so the check adds no solve
+CHECK_LEVELS = convergence.AXIS_LEVELS
 
 
-def _order_cases() -> list[tuple]:
-    """An exact power law, the measured axis study (in either order), then random C dx^p studies with
-    multiplicative noise (seeded): 3 to 7 levels, refined by factors of 1.3 to 2, p from 0.3 to 2."""
-    cells = 15.0 / np.array([41.0, 81.0, 161.0])
-    measured_cells = 15.0 / np.array(MEASURED_AXIS[0], float)
-    measured = np.array(MEASURED_AXIS[1])
-    cases = [(cells, 0.7 * cells**0.5), (measured_cells, measured), (measured_cells[::-1], measured[::-1])]
-    rng = np.random.default_rng(405)
-    for _ in range(8):
-        levels = int(rng.integers(3, 8))
-        coarsest = rng.uniform(0.1, 1.0)
-        cells = coarsest / np.cumprod(np.r_[1.0, rng.uniform(1.3, 2.0, levels - 1)])
-        errors = rng.uniform(0.05, 5.0) * cells ** rng.uniform(0.3, 2.0) * np.exp(rng.normal(0.0, 0.1, levels))
-        cases.append((cells, errors))
+def _axis_values(levels, heights, t):
+    """The engine's value at rest at ``heights`` on each level's grid, read at time ``t`` of the tube of
+    spec(10) (``t = 2`` s: 8 s to go), and the p_y cell of each level."""
+    sc = scenarios.either_or_vertical()
+    states = np.stack([np.asarray(heights, float), np.zeros(len(heights))], axis=1)
+    values, cells = [], []
+    for n, m in levels:
+        tube = reach.feasible_set(sc, sc.spec(10), grid_points=(n, m), accuracy="very_high", time_step=0.25,
+                                  progress=False)
+        values.append(tube.value(states, t=t))
+        cells.append(15.0 / n)
+    return np.array(values), np.array(cells)
+
+
+def _study_solution(levels, heights):
+    """The teacher's few lines: solve each level, read it with 8 s to go, the largest error against the
+    closed form, then the least-squares slope of log(error) against log(cell)."""
+    values, cells = _axis_values(levels, heights, t=2.0)
+    worst = (values - convergence.axis_truth(heights)).max(axis=1)
+    x, y = np.log(cells) - np.log(cells).mean(), np.log(worst) - np.log(worst).mean()
+    return worst, float(np.sum(x * y) / np.sum(x * x))
+
+
+def _study_reference(levels, heights):
+    """The library's study (:func:`stlreach_lite.convergence.axis_refinement`)."""
+    study = convergence.axis_refinement(levels, heights=heights)
+    return study.worst_errors, study.order()
+
+
+def _study_cases() -> list[tuple]:
+    """Two fixed studies (the lesson's, coarse to fine on T2's ten heights; two levels fine to coarse),
+    then random ones (seeded): two or three of the levels in a random order, at a random subset of the
+    heights."""
+    coarse, middle, fine = CHECK_LEVELS
+    heights = convergence.HEIGHTS
+    cases = [((coarse, middle, fine), heights), ((fine, coarse), heights)]
+    rng = np.random.default_rng(501)
+    for _ in range(3):
+        picked = rng.permutation(len(CHECK_LEVELS))[: int(rng.integers(2, 4))]
+        subset = np.sort(rng.choice(heights, size=int(rng.integers(3, 8)), replace=False))
+        cases.append((tuple(CHECK_LEVELS[k] for k in picked), subset))
     return cases
 
 
-def _describe_order_case(case) -> str:
-    cells, errors = case
-    return f"cell sizes {np.array2string(cells, precision=4)}, errors {np.array2string(errors, precision=4)}"
+def _describe_study_case(case) -> str:
+    levels, heights = case
+    return f"levels {', '.join(f'{n}x{m}' for n, m in levels)}, heights {np.array2string(heights, precision=2)}"
 
 
-def _order_against_cells(cell_sizes, errors):  # the slope against the number of cells, 1 / cell: the sign flips
-    return _order_solution(1.0 / np.asarray(cell_sizes, float), errors)
+def _order(cells, worst):
+    with np.errstate(invalid="ignore", divide="ignore"):  # a wrong error can be negative: no logarithm
+        return float(np.polyfit(np.log(cells), np.log(worst), 1)[0]) if np.all(worst > 0) else float("nan")
 
 
-def _order_log_error_only(cell_sizes, errors):  # log of the error against the cell itself
-    x, y = np.asarray(cell_sizes, float), np.log(np.asarray(errors, float))
-    return float(np.polyfit(x, y, 1)[0])
+def _study_wrong_sign(levels, heights):  # value minus the margin r, not minus the true value -r
+    values, cells = _axis_values(levels, heights, t=2.0)
+    worst = (values + convergence.axis_truth(heights)).max(axis=1)
+    return worst, _order(cells, worst)
 
 
-def _order_log_cell_only(cell_sizes, errors):  # the error itself against log cell
-    x, y = np.log(np.asarray(cell_sizes, float)), np.asarray(errors, float)
-    return float(np.polyfit(x, y, 1)[0])
+def _study_mean(levels, heights):  # the mean error over the heights, not the largest
+    values, cells = _axis_values(levels, heights, t=2.0)
+    worst = (values - convergence.axis_truth(heights)).mean(axis=1)
+    return worst, _order(cells, worst)
 
 
-def _order_last_two(cell_sizes, errors):  # the two finest levels only, as given
-    cells, errs = np.asarray(cell_sizes, float), np.asarray(errors, float)
-    return float(np.log(errs[-1] / errs[-2]) / np.log(cells[-1] / cells[-2]))
+def _study_at_start(levels, heights):  # read at t = 0 (10 s to go), not with 8 s to go
+    values, cells = _axis_values(levels, heights, t=0.0)
+    worst = (values - convergence.axis_truth(heights)).max(axis=1)
+    return worst, _order(cells, worst)
+
+
+def _study_against_cell_count(levels, heights):  # the slope against n, not against the cell 15 / n
+    values, cells = _axis_values(levels, heights, t=2.0)
+    worst = (values - convergence.axis_truth(heights)).max(axis=1)
+    return worst, _order(15.0 / cells, worst)
 
 
 register_function(
-    "05.1", "The observed order of a refinement study: the least-squares slope of log(error) against "
-            "log(cell size)",
-    solution=_order_solution, reference=convergence.observed_order, cases=_order_cases,
-    describe=_describe_order_case, atol=1e-6, rtol=1e-6,
-    hint="e = C dx^p is a straight line once both sides are logarithms: log e = log C + p log dx. Put log of "
-         "the cell size (not of the number of cells) on the x axis and log of the error on the y axis, fit one "
-         "least-squares line through every level (not only the finest two), and return its slope as a float.",
-    explanation="p = sum((x - x.mean()) (y - y.mean())) / sum((x - x.mean())^2) with x = log dx, y = log e: "
-                "the slope of e = C dx^p on log-log axes (np.polyfit(x, y, 1)[0] computes the same). Fitting "
-                "every level averages out a level that is not yet in the asymptotic range (a measured study is "
-                "often flat at its coarsest levels); two levels alone would take that noise at face value.",
-    wrong=(_order_against_cells, _order_log_error_only, _order_log_cell_only, _order_last_two),
+    "05.1", "A grid-refinement study on scenario 1's p_y axis: at each level the largest value - truth at rest "
+            "with 8 s to go, then the observed order",
+    solution=_study_solution, reference=_study_reference, cases=_study_cases, describe=_describe_study_case,
+    atol=1e-6, rtol=1e-6,
+    hint="read each tube at t = 2.0 (a 10 s tube with 8 s to go), take the error as value - "
+         "convergence.axis_truth(heights) (the truth is the value -r, not the margin r) and its largest over the "
+         "heights (not the mean). The order is the least-squares slope of log(error) against log(cell), the "
+         "cell 15 / n metres (not n).",
+    explanation="Each level is one HJ solve on a (p_y, v_y) grid; its value with 8 s to go minus the closed "
+                "form's -r is positive where the grid is conservative, and the largest over the heights is the "
+                "sup-norm error that a bound like C cell^(1/2) speaks of. Fitting log e = log C + p log(cell) "
+                "through every level, not only the finest two, gives the order p and averages out a level not "
+                "yet in the asymptotic range.",
+    wrong=(_study_wrong_sign, _study_mean, _study_at_start, _study_against_cell_count),
 )
