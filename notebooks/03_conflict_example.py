@@ -24,19 +24,11 @@
 #   $\mathcal U$, and the `keep` stage for $\square$, and how `reach.programme` compiles a spec into
 #   these stages;
 # - where the correspondence breaks: $\Diamond A \wedge \Diamond B$ is not the intersection of the
-#   two BRTs (the paper's "example of conflict", section 3.2.1), measured against a brute-force truth;
-# - why one long tube holds every shorter horizon, which lets the sliders below move $B$ and change
-#   $T$ without solving anything.
+#   two BRTs (the paper's "example of conflict", section 3.2.1), measured against the true time to
+#   visit both boxes, which you build yourself.
 #
 # **Builds on** lesson 02: the value function $h$ of a BRT, its sign, the reach-avoid and keep stages,
 # and a grid's error of about a cell at the boundary.
-#
-# **Reproduces** the conflict example of section 3.2.1, with the intersection's error counted.
-#
-# **Needs** jax + hj-reachability, numpy, matplotlib, ipywidgets.
-#
-# **Takes** under 10 seconds on 2 cores at the fast fidelity once its tubes are stored (measured with
-# nbmake); the first run solves the slider section's tubes once, with a progress bar.
 
 # %%
 import functools
@@ -46,6 +38,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from stlreach_lite import closed_form, exercises, plotting, reach, report, scenarios, widgets
+from stlreach_lite.exercises.conflict_example import PATHS_0302, paths_0302
 
 NOTEBOOK = "03_conflict_example"
 
@@ -79,11 +72,10 @@ NOTEBOOK = "03_conflict_example"
 # %%
 toy = scenarios.get("conflict")
 for text in ("F[0,7] A", "(py <= 3) U[0,7] A", "G[0,7] !B & F[0,7] A"):
-    print(reach.programme(toy, text), end="\n\n")
+    print(reach.programme(toy, text).text(brief=True), end="\n\n")
 
 # %% [markdown]
-# Read only the indented stage lines (and the `result`): the line under each title, and the stage's
-# name `W{A}`, use notebook 04's vocabulary; here `W{A}` is simply the reach of $A$. Every programme
+# Each indented line is a stage; `W{A}` is the reach of $A$ (lesson 04 explains the name). Every programme
 # has a `keep` stage: once its reach is done, a mission must still be able to keep its $\square$
 # constraints (here the state bounds, and $\neg B$) to the end; the reach's target is intersected
 # with it (`keep(t)`). The until's constraint $p_y \le 3$ holds while reaching $A$ (it is in the
@@ -94,20 +86,57 @@ for text in ("F[0,7] A", "(py <= 3) U[0,7] A", "G[0,7] !B & F[0,7] A"):
 # The table says $\wedge$ is $\max$, and for predicates that is exact. For two *temporal*
 # obligations it is not: $\Diamond_{[0,T]} A \wedge \Diamond_{[0,T]} B$ needs one trajectory that
 # visits both, but $\max(h_{\Diamond A}, h_{\Diamond B})$ accepts a state if one trajectory reaches
-# $A$ in time and *another* reaches $B$. The truth on the toy is computable directly: the time to
-# visit both boxes is a minimum over the two orders and over the entry point $y$ into the first box,
-# $\min_{y \in A} \|x - y\|_\infty + d_\infty(y, B)$ (and $B$ first), by brute force over a fine sample
-# of entry points (`closed_form.visit_both_time`).
-
-# %% [markdown]
-# **One long tube holds every shorter horizon.** With dynamics and targets that do not change over
-# time a reach value depends on the time to go only, $h_T(t, x) = h_{12}(t + 12 - T, x)$, so the tube
-# of $\Diamond_{[0,12]} A$ read at $t = 12 - T$ is the BRT of $\Diamond_{[0,T]} A$ for every
-# $T \le 12$ s. One 12 s tube for $A$, and one for $B$ at each place the slider below can put it,
-# serve the whole section (`widgets.HorizonTubes`):
+# $A$ in time and *another* reaches $B$. To see how much it gets wrong we need the truth: the least
+# time $\tau_{AB}(x)$ in which one trajectory from $x$ visits both boxes.
+#
+# ## Build it: the time to visit both boxes
+#
+# On the toy the truth has a closed form up to one minimum. Each axis moves at up to 1 m/s on its
+# own, so going from $x$ to $y$ takes the slower axis's time, the $L_\infty$ distance
+# $\|x - y\|_\infty = \max_i |x_i - y_i|$, and reaching a box takes $d_\infty(y, B) = \min_{z \in B}
+# \|y - z\|_\infty = \max_i \max(lo_i - y_i,\ y_i - hi_i,\ 0)$ for the box's corners $lo, hi$. A
+# trajectory that visits $A$ first enters it at some $y \in A$ and then goes on to $B$; the best
+# one minimises over the entry point, and the better order wins:
+#
+# $$\tau_{AB}(x) = \min\Big(\min_{y \in A} \|x - y\|_\infty + d_\infty(y, B),\ \ \min_{y \in B}
+# \|x - y\|_\infty + d_\infty(y, A)\Big).$$
+#
+# Visiting both within $T$ is $\tau_{AB}(x) \le T$. The intersection of the two BRTs checks instead
+# $\max(d_\infty(x, A), d_\infty(x, B)) \le T$: each box on its own, the leg between them never
+# counted.
+#
+# **03.1 · Build it.** Write $\tau_{AB}$, taking the minimum over a grid of entry points of the first
+# box (21 x 21 of its points are enough: the check allows 0.1 s). The check compares it with the
+# library's brute force (`closed_form.visit_both_time`, on a finer grid of entry points) on the toy
+# and on boxes you do not see.
 
 # %%
-print(toy.spec_text(), "| A", toy.regions["A"].extent, "| B", toy.regions["B"].extent)
+def visit_both_time(x, A, B):
+    """x: states, shape (k, 2). A, B: boxes, with corners A.lo and A.hi (each (p_x, p_y)).
+    Return shape (k,): the least time in which p' = u, |u_i| <= 1, visits both boxes from each state."""
+    raise NotImplementedError  # your few lines here
+
+
+exercises.check("03.1", visit_both_time)
+
+# %% [markdown]
+# From a few states of the toy, the library's $\tau_{AB}$ (what your function should return) against
+# the time the intersection believes is enough:
+
+# %%
+A_box, B_box = toy.regions["A"], toy.regions["B"]
+print(toy.spec_text(), "| A", A_box.extent, "| B", B_box.extent)
+probes = np.array([[0.0, 0.0], [-1.0, 3.0], [-5.0, 5.0]])
+reach_each = np.maximum(*(closed_form.linf_distance_to_box(probes, box) for box in (A_box, B_box)))
+for x, alone, both in zip(probes, reach_each, closed_form.visit_both_time(probes, A_box, B_box)):
+    print(f"from {x}: each box alone within {alone:g} s, both in {both:g} s")
+
+# %% [markdown]
+# Between the boxes each is 2.5 s away, but visiting both takes 7.5 s: the 5 s between them count
+# once the first is reached. The library's version runs on every point of the grid below. The two
+# BRTs are read from 12 s tubes (why one tube serves every shorter horizon is in "Move B, change T").
+
+# %%
 SLIDER_T = np.arange(4.0, 12.5, 1.0)  # the T slider's values [s]
 SLIDER_B = np.arange(-3.0, 4.25, 0.5)  # where its other slider puts B's centre x [m]
 LONGEST = float(SLIDER_T.max())
@@ -160,17 +189,11 @@ inside, truth, intersection = sets["inside"], sets["truth"], sets["intersection"
 comparison = reach.compare_sets(intersection, truth, inside, margin_cells=1)
 print("intersection of the two BRTs:", comparison.describe())
 
-# what the engine answers for the conjunction itself: multiple reach-avoid (notebook 04)
-mra_tube = reach.feasible_set(toy, toy.spec(T0))
-mra_set = mra_tube.contains(sets["grid"].states().reshape(-1, 2)).reshape(inside.shape)
-mra_comparison = reach.compare_sets(mra_set, truth, inside, margin_cells=2)
-print("the engine's answer, multiple reach-avoid (notebook 04):", mra_comparison.describe())
 
 # %% [markdown]
-# The comparisons count a wrong state as "far" when it lies more than `margin_cells` from the true
-# boundary. One reach solve moves a boundary by about a cell (lesson 02's scheme study), and an
-# intersection of two such sets by no more: one cell. The multiple reach-avoid answer chains two
-# reach stages (the first box, then the second), each adding its own smearing: two cells.
+# The comparison counts a wrong state as "far" when it lies more than `margin_cells` from the true
+# boundary: one reach solve moves a boundary by about a cell (lesson 02's scheme study), and an
+# intersection of two such sets by no more.
 
 # %%
 def draw_conflict(sets: dict):
@@ -222,15 +245,18 @@ plt.show()
 # of $T$, the toy's top speed), so the intersection accepts nearly everything between the two boxes.
 # But visiting both costs at least the 5 s between them plus the way to the nearer one: only a band
 # around each box is truly feasible. The red crosses are states the intersection wrongly calls
-# feasible; states it wrongly rejects would be the sign of a bug (an intersection can only
-# over-approximate) and only appear within a cell of the boundary. The engine's own answer for the
-# conjunction, multiple reach-avoid, agrees with the truth up to the grid (notebook 04 shows how).
+# feasible. The intersection itself can only over-approximate; the few states it rejects wrongly lie
+# within a cell of the boundary: the grid's error (lesson 02). The engine's own answer for the
+# conjunction, multiple reach-avoid (lesson 04), agrees with the truth up to the grid.
 
 # %% [markdown]
 # ## Move B, change T
 #
-# Every slider position reads the tubes solved above, so the figure redraws when you release a
-# slider without solving anything.
+# With dynamics and targets that do not change over time a reach value depends on the time to go
+# only, $h_T(t, x) = h_{12}(t + 12 - T, x)$, so the tube of $\Diamond_{[0,12]} A$ read at
+# $t = 12 - T$ is the BRT of $\Diamond_{[0,T]} A$ for every $T \le 12$ s. One 12 s tube for $A$,
+# and one for $B$ at each place the slider can put it (`widgets.HorizonTubes`), serve every slider
+# position: the figure redraws when you release a slider without solving anything.
 
 # %%
 def draw_for(T=T0, b_center=B0):
@@ -255,42 +281,55 @@ conflict_view
 # cell; the check says whether it is right, and if not, gives a hint.
 
 # %% [markdown]
-# **03.1 · An until in words.** On the toy, write "reach $A$ within 7 s, and keep out of $B$ until
-# then" in the package's syntax (notebook 01; `reach.programme(toy, text)` shows what it compiles to).
+# **03.2 · An until in words, and on paths.** On the toy, write "reach $A$ within 7 s, and keep out
+# of $B$ until then" in the package's syntax (notebook 01), and say which of the three paths drawn
+# below satisfy it. Decide from the picture, not with `stl.robustness`.
 
 # %%
-answer = ...  # a spec text, e.g. "F[0,7] A"
-exercises.check("03.1", answer)
-
-# %% [markdown]
-# **03.2 · Long enough for anything?** From which horizon $T$ on (to 0.1 s) can *every* state of the
-# toy's map visit both $A$ and $B$, so that the intersection's error vanishes? Work it out from the
-# geometry first (the single integrator moves at up to 1 m/s in each axis at once, so a time is an
-# $L_\infty$ distance; find the worst state), then check it with `closed_form.visit_both_time` on
-# points of the map (the largest time over them). The T slider steps by 1 s, so it only brackets
-# the answer: red crosses at the whole second below it, none at the one above.
+fig_paths, ax = plt.subplots(figsize=(5.5, 4.6))
+plotting.draw_map(toy, ax, label_size=12)
+for (name, path), (what, *_) in zip(paths_0302().items(), PATHS_0302.values()):
+    ax.plot(path[:, 0], path[:, 1], ".-", ms=5, label=f"{name}: {what}")
+    ax.annotate(name, path[0], xytext=(0, 6), textcoords="offset points", ha="center", fontsize=10)
+ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.1), fontsize=9)
+ax.set_title("three paths, one dot every 0.5 s")
+plt.show()
 
 # %%
-answer = ...  # seconds
+answer = ...  # (a spec text, a set of path names), e.g. ("F[0,7] A", {"P1"})
 exercises.check("03.2", answer)
 
 # %% [markdown]
-# **03.3 · Overlapping targets.** Move $B$ onto $A$ ("B centre x" at $-3$). How many states does the
-# intersection then wrongly call feasible at $T = 7$ s, and why?
+# **03.3 · Long enough for anything?** From which horizon $T$ on (to 0.1 s) can *every* state of the
+# toy's map visit both $A$ and $B$? Work it out from the geometry first (find the worst state), then
+# check it with your `visit_both_time` of 03.1 on points of the map. The T slider steps by 1 s, so
+# it only brackets the answer: red crosses at the whole second below it, none at the one above.
 
 # %%
-answer = ...  # a number of grid states
+answer = ...  # seconds
 exercises.check("03.3", answer)
+
+# %% [markdown]
+# **03.4 · When the error vanishes.** Put $B$ at $x = 0$ ("B centre x" at 0). From which horizon $T$
+# on (to 0.1 s) does the intersection wrongly accept no state? It is not the horizon at which the
+# whole map becomes feasible: find the states that can reach each box in time but not both. The T
+# slider brackets your answer between two whole seconds.
+
+# %%
+answer = ...  # seconds
+exercises.check("03.4", answer)
 
 # %% [markdown]
 # ## Summary
 #
 # - STL maps to sets: predicates to signed distances, $\wedge$/$\vee$ to $\max$/$\min$, until and
 #   eventually to reach-avoid BRTs, always to the `keep` stage (the complement of a minimal BRT).
+# - For two temporal obligations $\wedge$ is not $\max$: the intersection checks each box on its own,
+#   $\max(d_\infty(x, A), d_\infty(x, B)) \le T$, while one trajectory needs $\tau_{AB}(x) \le T$,
+#   the leg between the boxes included (you built $\tau_{AB}$ in 03.1). Multiple reach-avoid
+#   (lesson 04) fixes it.
 # - With dynamics and targets fixed in time, one long tube holds the BRT of every shorter horizon,
 #   read at $t = T_{long} - T$.
-# - For two temporal obligations $\wedge$ is not $\max$: the intersection over-approximates, because
-#   the two reaches compete for the same time. Multiple reach-avoid (notebook 04) fixes it.
 #
 # ## Further reading
 #
@@ -301,8 +340,14 @@ exercises.check("03.3", answer)
 #
 # ## Reproduce the paper
 #
+# This lesson reproduces the conflict example of section 3.2.1, with the intersection's error
+# counted. It needs jax + hj-reachability, numpy, matplotlib and ipywidgets, and takes under half
+# a minute at the fast fidelity once its tubes are stored (measured with nbmake); the first run
+# solves the slider section's tubes once, with a progress bar.
+#
 # The conflict example's figure and its numbers go to `paper_figures/<fidelity>/` and to a row of
-# `paper_figures/REPORT.md`; the cell below also checks that the lesson's claims hold on this run.
+# `paper_figures/REPORT.md`; the cell below also checks that the lesson's claims hold on this run,
+# among them that multiple reach-avoid (lesson 04) matches the truth where the intersection does not.
 #
 # **Fidelity.** `STLREACH_FIDELITY=fast` (the default) and `paper` differ here in one place: the
 # conflict toy is solved on 105 x 105 points instead of 55 x 55.
@@ -320,6 +365,8 @@ wrong_share = comparison.false_feasible / comparison.points
 report.add_row(NOTEBOOK, "Sec. 3.2.1 conflict example", "states wrongly feasible under max(h_FA, h_FB)",
                "some (illustration only)", f"{comparison.false_feasible} of {comparison.points} ({wrong_share:.1%})",
                f"single integrator toy, T = {T0:g} s; truth by brute force over orders and entry points")
+mra_set = reach.feasible_set(toy, toy.spec(T0), progress=False).contains(sets["grid"].states().reshape(-1, 2))
+mra_comparison = reach.compare_sets(mra_set.reshape(inside.shape), truth, inside, margin_cells=2)  # two chained stages
 assert mra_comparison.far_false_feasible == 0 and mra_comparison.far_false_infeasible == 0  # MRA fixes it
 assert comparison.far_false_feasible > 0.05 * comparison.points  # the intersection over-approximates
 assert comparison.far_false_infeasible == 0  # and never under-approximates (beyond one cell)

@@ -264,8 +264,13 @@ class Programme:
         return tuple(found)
 
     def __str__(self) -> str:
+        return self.text()
+
+    def text(self, brief: bool = False) -> str:
+        """The printout: a title, the MRA's counts and options (left out when ``brief``), a line per
+        stage, and how the tubes combine into the result."""
         lines = [f"programme of {self.formula} over [0, {self.horizon:g}] s"]
-        if self.obligations:
+        if self.obligations and not brief:
             names = "; ".join(f"{label} = {o.formula}" for label, o in zip(obligation_labels(self.obligations),
                                                                             self.obligations))
             p = self.schedule

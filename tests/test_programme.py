@@ -148,3 +148,11 @@ def test_end_anchored_horizon_and_with_horizon():
         with_horizon(parse("F[1,10] A"), 15)
     with pytest.raises(ValueError, match="no member with horizon 4"):
         with_horizon(parse("F[0,5] G[0,5] A & F[0,10] B"), 4)
+
+
+def test_a_brief_printout_keeps_the_stage_lines_and_drops_the_mra_counts():
+    programme = compiled("G[0,7] !B & F[0,7] A")
+    full, brief = str(programme).splitlines(), programme.text(brief=True).splitlines()
+    assert any(line.startswith("MRA over 1 obligations") for line in full)
+    assert not any(line.startswith("MRA over") for line in brief)
+    assert brief == [line for line in full if not line.startswith("MRA over")]
