@@ -235,32 +235,41 @@ def lesson_notebook(nb: dict, lesson: Lesson, source_link: str) -> dict:
 @dataclass(frozen=True)
 class PaperFigure:
     """One of the paper's figures: its label, its caption (quoted from the paper), and its panels as
-    ``(panel, figure file in paper_figures/, lesson that makes it)``."""
+    ``(panel, figure file in paper_figures/)``; :func:`figure_lesson` finds the lesson that saves each."""
 
     label: str
     caption: str
-    panels: tuple[tuple[str, str, str], ...]
+    panels: tuple[tuple[str, str], ...]
 
 
 PAPER_FIGURES = (
     PaperFigure("Fig. 1", "Simulation environment and results of Scenario 1. (*Left*) Scenario 1 map. (*Center*) "
                 "Simulation result with $T=8 [s]$. (*Right*) Runtime assurance of MPC under unexpected environment "
                 "changes with $T=10[s]$",
-                (("Left", "fig1_left_map", "01_stl_robustness"), ("Center", "fig1_center_brt", "05_hj_solving"),
-                 ("Center, the Monte Carlo", "fig1_center_monte_carlo", "07_milp_planning"),
-                 ("Right", "fig1_right_runtime_assurance", "08_mpc_runtime_assurance"))),
+                (("Left", "fig1_left_map"), ("Center", "fig1_center_brt"),
+                 ("Center, the Monte Carlo", "fig1_center_monte_carlo"), ("Right", "fig1_right_runtime_assurance"))),
     PaperFigure("Fig. 2", "Simulation environment and results of Scenario 2. (*Left*) Scenario 2 map. (*Center*) "
                 "Simulation result with $T=10[s]$. (*Right*) Simulation result with $T=11[s]$.",
-                (("Left", "fig2_left_map", "01_stl_robustness"),
-                 ("Center and right", "fig2_center_right_brt", "07_milp_planning"))),
+                (("Left", "fig2_left_map"), ("Center and right", "fig2_center_right_brt"))),
     PaperFigure("Fig. 3", "Simulation environment and results of Scenario 3. (*Left*) Scenario 3 map. (*Right*) "
                 "Simulation result with $T=20s$.",
-                (("Left", "fig3_left_map", "01_stl_robustness"), ("Right", "fig3_right_brt", "07_milp_planning"))),
-    PaperFigure("Section 3.2.1's figure", "Example of conflict",
-                (("", "03_conflict_example", "03_conflict_example"),)),
+                (("Left", "fig3_left_map"), ("Right", "fig3_right_brt"))),
+    PaperFigure("Section 3.2.1's figure", "Example of conflict", (("", "03_conflict_example"),)),
     PaperFigure("Appendix figure", "(*Left*) Scenario 1, $T=9[s]$ (*Right*) Scenario 2, $T=10[s]$",
-                (("Left and right", "appendix_brt_hj_vs_network", "06_penalized_network"),)),
+                (("Left and right", "appendix_brt_hj_vs_network"),)),
 )
+
+
+def figure_lesson(image: str, root: Path | None = None) -> str | None:
+    """The lesson whose source saves ``paper_figures/<image>.png`` (names it in quotes and calls
+    ``report.save_figure``), or ``None``."""
+    for source in sorted(((root or project_root()) / "notebooks").glob("[0-9][0-9]_*.py")):
+        text = source.read_text()
+        if f'"{image}"' in text and "save_figure(" in text:
+            return source.stem
+    return None
+
+
 #: the paper's Table 1, "Computation time ([s])": (row, report item) in the paper's order
 TABLE_1 = (("Baseline", "Table 1, Baseline"), ("Proposed", "Table 1, Proposed"))
 
@@ -275,13 +284,15 @@ def _table(header: list[str], body: list[list[str]]) -> str:
     return "\n".join(lines)
 
 
-def _lesson_link(name: str, folder: str = "lessons/") -> str:
-    return f"[{name[:2]}]({folder}{name}.ipynb)"
+def _lesson_link(name: str, titles: dict[str, str]) -> str:
+    return f"[{titles.get(name, name)}](lessons/{name}.ipynb)"
 
 
-def front_page(found: list[Lesson], report_rows: list[dict], figures_fidelity: str) -> str:
+def front_page(found: list[Lesson], report_rows: list[dict], figures_fidelity: str, root: Path | None = None) -> str:
     """``index.md``: the sequence of lessons, the paper's figures beside their captions, Table 1."""
-    fidelities = sorted({lesson.fidelity or "none" for lesson in found})
+    titles = {lesson.name: lesson.title for lesson in found}
+    counts = {fid: sum(lesson.fidelity == fid for lesson in found) for fid in (*PREFERRED_FIDELITIES, None)}
+    outputs = "; ".join(f"{n} at the {fid} fidelity" if fid else f"{n} not run yet" for fid, n in counts.items() if n)
     sequence = _table(
         ["#", "lesson", "what it teaches", "takes (fast, 2 cores)", "outputs here"],
         [[lesson.number, f"[{lesson.title}](lessons/{lesson.name}.ipynb)", lesson.teaches, lesson.takes,
@@ -296,9 +307,9 @@ def front_page(found: list[Lesson], report_rows: list[dict], figures_fidelity: s
         "MPC with barriers, one lesson each. Read the lessons here; run them in JupyterLab "
         "(`.venv/bin/jupyter lab notebooks/`), where the exercises check your answers and the sliders move.",
         "",
-        f"```{{container}} course-note fidelity-note\nLesson outputs on this site: {', '.join(fidelities)} fidelity "
-        "(each lesson's page says which). The figures and the table below, and the report, are the "
-        f"committed `paper_figures/` at the {figures_fidelity} fidelity (`make reproduce` writes them).\n```",
+        f"```{{container}} course-note fidelity-note\nThe lessons' outputs on this site: {outputs} (each lesson's "
+        f"page says which). The figures and the table below are the committed `paper_figures/`, at the "
+        f"{figures_fidelity} fidelity (`make reproduce` writes them); so is the [report](report.md).\n```",
         "",
         "## The lessons, in reading order",
         "",
@@ -311,11 +322,13 @@ def front_page(found: list[Lesson], report_rows: list[dict], figures_fidelity: s
     ]
     for figure in PAPER_FIGURES:
         parts += [f"### {figure.label}", "", "```{list-table}", ":widths: 60 40", ""]
-        for index, (panel, image, lesson) in enumerate(figure.panels):
+        for index, (panel, image) in enumerate(figure.panels):
+            lesson = figure_lesson(image, root)
+            made_by = f"made by lesson {_lesson_link(lesson, titles)}" if lesson else "no lesson saves it now"
             caption = f"The paper's caption: \u201c{figure.caption}\u201d\n\n    " if index == 0 else ""
             where = f"**{panel}**: " if panel else ""
             parts += [f"* - ![{figure.label} {panel}](figures/{image}.png)",
-                      f"  - {caption}{where}`{image}.png`, made by lesson {_lesson_link(lesson)}", ""]
+                      f"  - {caption}{where}`{image}.png`, {made_by}", ""]
         parts += ["```", ""]
     by_item = {}
     for row in report_rows:
@@ -324,7 +337,7 @@ def front_page(found: list[Lesson], report_rows: list[dict], figures_fidelity: s
              for name, item in TABLE_1 for row in by_item.get(item, [])]
     parts += ["## Table 1", "", "> Computation time ([s])", ">", "> (the paper's caption)", "",
               _table(["", "quantity", "paper", "ours", "note"], table), "",
-              "Made by lesson " + _lesson_link("06_penalized_network") + ". Every reproduced figure and number, "
+              f"Made by lesson {_lesson_link('06_penalized_network', titles)}. Every reproduced figure and number, "
               "with the paper's value beside ours: [the reproduction report](report.md).", "",
               "```{toctree}", ":hidden:", ":maxdepth: 1", "",
               *[f"lessons/{lesson.name}" for lesson in found], "report", "```", ""]
@@ -344,7 +357,7 @@ def _paper_order(row: dict, notebooks: list[str]) -> tuple:
     return kind, number if kind == 0 else 0, place
 
 
-def report_page(report_rows: list[dict], figures_fidelity: str) -> str:
+def report_page(report_rows: list[dict]) -> str:
     """``report.md``: REPORT.md's rows in two parts, the paper's figures, table and claims first, then
     the measurements beyond the paper (:func:`stlreach_lite.report.beyond_the_paper`)."""
     from .report import beyond_the_paper
@@ -355,6 +368,8 @@ def report_page(report_rows: list[dict], figures_fidelity: str) -> str:
     beyond = [r for r in report_rows if beyond_the_paper(r)]
     beyond.sort(key=lambda r: notebooks.index(r["notebook"]))
     header = ["item", "quantity", "paper", "ours", "fidelity", "made by", "note"]
+    made_at = [row["fidelity"] for row in report_rows]
+    fidelities = ", ".join(f"{made_at.count(fid)} rows at the {fid} fidelity" for fid in sorted(set(made_at)))
 
     def body(rows):
         return [[r["item"], r["quantity"], r["paper"], r["ours"], r["fidelity"], r["notebook"], r["note"]]
@@ -363,20 +378,20 @@ def report_page(report_rows: list[dict], figures_fidelity: str) -> str:
     return "\n".join([
         "# Reproduction report",
         "",
-        f"```{{container}} course-note fidelity-note\nThe rows of `paper_figures/REPORT.md` at the {figures_fidelity} "
-        "fidelity (`make reproduce` writes them): the paper's value, ours, the fidelity, the lesson or benchmark "
-        "that made the row (`benchmarks/bench_*.py`), and why they differ where they do.\n```",
+        "```{container} course-note fidelity-note\nThe rows of the committed `paper_figures/REPORT.md` (`make "
+        "reproduce` writes the lessons' rows, each benchmark in `benchmarks/` its own): the paper's value, ours, "
+        f"the fidelity it was made at ({fidelities}), what made it, and why they differ where they do.\n```",
         "",
         f"## The paper's figures, table and claims ({len(paper)} rows)",
         "",
-        _table(header, body(paper)),
+        "::::{container} report-table", _table(header, body(paper)), "::::",
         "",
         f"## Beyond the paper ({len(beyond)} rows)",
         "",
         "Measurements the paper does not make: the benchmarks of the engine, the network conditioned on where "
         "the obstacle is, and the runtime monitor.",
         "",
-        _table(header, body(beyond)),
+        "::::{container} report-table", _table(header, body(beyond)), "::::",
         "",
     ])
 
@@ -412,6 +427,10 @@ CSS = '''\
 .course-note { border-left: 4px solid #2a6fb0; background: #eef4fb; padding: 0.4em 0.8em; margin: 0.6em 0; }
 .slider-note { font-style: italic; }
 table.docutils td, table.docutils th { vertical-align: top; }
+/* the report's seven columns: the page's full width, a smaller type */
+.bd-article-container:has(.report-table) { max-width: none; }
+.report-table table { font-size: 0.78em; }
+.report-table td, .report-table th { padding: 0.25em 0.45em; }
 '''
 
 
@@ -430,12 +449,13 @@ def write_sources(target: Path, found: list[Lesson], root: Path) -> None:
     (target / "_static" / "course.css").write_text(CSS)
     figures = root / "paper_figures"
     report_rows = rows(figures)
-    figures_fidelity = ", ".join(sorted({row["fidelity"] for row in report_rows})) or "paper"
+    lesson_rows = [row for row in report_rows if not row["notebook"].startswith("bench_")]
+    figures_fidelity = " and ".join(sorted({row["fidelity"] for row in lesson_rows})) or "paper"
     for figure in PAPER_FIGURES:
-        for _, image, _ in figure.panels:
+        for _, image in figure.panels:
             shutil.copy2(figures / f"{image}.png", target / "figures" / f"{image}.png")
-    (target / "index.md").write_text(front_page(found, report_rows, figures_fidelity))
-    (target / "report.md").write_text(report_page(report_rows, figures_fidelity))
+    (target / "index.md").write_text(front_page(found, report_rows, figures_fidelity, root))
+    (target / "report.md").write_text(report_page(report_rows))
     for lesson in found:
         source = root / "notebooks" / f"{lesson.name}.py"
         shutil.copy2(source, target / "lessons" / "src" / source.name)

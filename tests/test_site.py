@@ -119,6 +119,7 @@ def test_pages_say_their_fidelity_and_split_the_report(built):
         if lesson.executed:
             assert "Outputs on this page: the <strong>fast</strong> fidelity" in page, lesson.name
         assert f'{lesson.name}.py' in page and "_downloads/" in page, f"{lesson.name}: no link to its source"
+        assert "exercises.solution(" not in page, f"{lesson.name}: a key is asked for on the page"
     front = (root / "index.html").read_text()
     assert all(f"lessons/{lesson.name}.html" in front for lesson in site.lessons(ROOT))
     report = (root / "report.html").read_text()
@@ -214,3 +215,55 @@ def test_every_widget_shows_its_figure_at_its_default(built):
         page = (index.parent / "lessons" / f"{lesson.name}.html").read_text()
         assert page.count('class="course-note slider-note"') == views, lesson.name
         assert "widget-view+json" not in page and "jupyter-widgets" not in page, lesson.name
+
+
+def test_each_paper_figure_is_saved_by_a_lesson():
+    """The front page shows each of the paper's figures from paper_figures/ and names the lesson that saves it."""
+    for figure in site.PAPER_FIGURES:
+        for _, image in figure.panels:
+            assert (ROOT / "paper_figures" / f"{image}.png").exists(), image
+            assert site.figure_lesson(image, ROOT), f"no lesson saves {image} (the front page shows it)"
+
+
+def test_a_slider_becomes_its_figure_and_a_note_and_a_progress_bar_goes():
+    """lesson_notebook on a notebook of two widgets: a slider view (its Output area holds a PNG) and a
+    tqdm progress bar; the page's notebook keeps the PNG, adds the note naming the slider's default,
+    drops the bar and the widget state, and names the fidelity and the source under the title."""
+    models = {
+        "box": {"model_name": "VBoxModel", "state": {"children": ["IPY_MODEL_slider", "IPY_MODEL_out"]}},
+        "slider": {"model_name": "FloatSliderModel", "state": {"description": "T [s]", "value": 7.0}},
+        "out": {"model_name": "OutputModel", "state": {"outputs": [
+            {"output_type": "display_data", "metadata": {}, "data": {"image/png": "iVBORw0KGgo="}}]}},
+        "bar": {"model_name": "HBoxModel", "state": {"children": ["IPY_MODEL_progress"]}},
+        "progress": {"model_name": "FloatProgressModel", "state": {"value": 3.0}},
+    }
+
+    def view(model_id):
+        return {"output_type": "display_data", "metadata": {},
+                "data": {site.WIDGET_VIEW: {"model_id": model_id}, "text/plain": "interactive(...)"}}
+
+    nb = {"cells": [{"cell_type": "markdown", "metadata": {}, "source": "# 99 · A lesson\n\nIntro."},
+                    {"cell_type": "code", "metadata": {}, "source": "view", "outputs": [view("bar"), view("box")]}],
+          "metadata": {"widgets": {site.WIDGET_STATE: {"state": models}}}, "nbformat": 4, "nbformat_minor": 5}
+    lesson = site.Lesson("99_lesson", "99 · A lesson", "", "", Path("x.ipynb"), "fast")
+    page = site.lesson_notebook(nb, lesson, "src/99_lesson.py")
+    assert site.slider_views(nb) == 1 and "widgets" not in page["metadata"]
+    outputs = page["cells"][1]["outputs"]
+    assert [list(o["data"])[0] for o in outputs] == ["image/png", "text/html"]
+    assert "default values (T [s] = 7)" in outputs[1]["data"]["text/html"]
+    title, banner = page["cells"][0]["source"].split("\n\n")[:2]
+    assert title == "# 99 · A lesson" and "**fast** fidelity" in banner and "<src/99_lesson.py>" in banner
+
+
+def test_the_report_splits_by_item():
+    from stlreach_lite.report import beyond_the_paper
+
+    def row(item, notebook):
+        return {"item": item, "notebook": notebook}
+
+    assert not beyond_the_paper(row("Fig. 1 centre", "05_hj_solving"))
+    assert not beyond_the_paper(row("Monte Carlo", "08_mpc_runtime_assurance"))  # a lesson's check of a claim
+    assert not beyond_the_paper(row("Fig. 1 centre, convergence", "bench_convergence"))
+    assert beyond_the_paper(row("Sec. 3.2.1, beyond the paper", "bench_extensions"))
+    assert beyond_the_paper(row("Beyond the paper", "09_runtime_monitor"))
+    assert beyond_the_paper(row("stlpy benchmarks as scenarios", "bench_stlpy"))
