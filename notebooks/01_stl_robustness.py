@@ -25,13 +25,7 @@
 # eventually, always and until on samples yourself; and how to check an implementation against an
 # independent one (stlpy).
 #
-# **Reproduces** the scenario maps, the left panels of the paper's Figs. 1, 2 and 3, and the
-# quantitative semantics of section 2.1, eqs. (stl_pred)-(stl_until), checked against stlpy.
-#
-# **Needs** numpy, matplotlib, stlpy and ipywidgets (all in `make reproduce` / `make test`).
-#
-# **Takes** a few seconds at both fidelities (`STLREACH_FIDELITY=fast` and `paper`): nothing here
-# depends on a grid or a training run.
+# **Builds on** Python and numpy only: this is the course's first lesson.
 
 # %%
 import ipywidgets as W
@@ -90,11 +84,11 @@ plt.show()
 
 # %% [markdown]
 # Blue is satisfied, red violated, and the black zero level is exactly the box's boundary. The
-# colour deepens with distance from it, linearly: $\rho$ measures *how robustly* the predicate holds,
-# so a state with $\rho = 0.4$ can be pushed by less than 0.4 m in any direction and still satisfy it
-# (for a box, the $L^\infty$ signed distance: the push is measured along each axis). Outside a
-# box the level lines are squares, not circles: the margin is taken face by face. On the right,
-# $\neg O$ is the same picture with the colours swapped.
+# colour deepens with distance from it, linearly: $\rho$ measures *how robustly* the predicate holds.
+# Inside a box, any push shorter than $\rho$ keeps the state in (the nearest face is $\rho$ away);
+# outside, $\rho$ is minus the $L^\infty$ distance to the box (how far the point is past its farthest
+# face), so the level lines there are squares, not circles. On the right, $\neg O$ is the same picture
+# with the colours swapped.
 #
 # ## Temporal operators
 #
@@ -299,7 +293,7 @@ fig_trajectories.tight_layout()
 plt.show()
 print({label: round(value, 3) for label, value in rho.items()})
 early = trajectories["leaves too early"]
-never_o_bars = {label: conjunct_margins(trajectories[label])[1] for label in ("satisfies", "leaves too early")}
+never_o_bars = {label: conjunct_margins(sig)[1] for label, sig in trajectories.items()}
 print("G !O bar: " + ", ".join(f"{label} {value:+.2f}" for label, value in never_o_bars.items()))
 t_inside = np.arange(len(early))[stl.robustness_trace(stl.parse("T1", either_or.regions), early, DT) > 0] * DT
 print(f"'leaves too early' is inside T1 at the samples from {t_inside[0]} s to {t_inside[-1]} s "
@@ -319,14 +313,13 @@ print(f"'leaves too early' is inside T1 at the samples from {t_inside[0]} s to {
 #
 # The sliders move the dwell point of the satisfying path (`signals.dwell_path(waypoint)`, which waits
 # there from 4 s to 10 s). Inside $T_1$ the margin is the distance to the nearest face; outside, the
-# dwell (and so the whole spec) fails. A redraw takes about half a second, so the figure updates when
-# you release a slider.
+# dwell (and so the whole spec) fails. The figure updates when you release a slider.
 
 # %%
 def draw_with_waypoint(wx=1.5, wy=6.5):
     sig = signals.dwell_path((wx, wy), dt=DT)
     value = stl.robustness(spec, sig, DT)
-    fig, (ax_map, ax_bar) = plt.subplots(1, 2, figsize=(11, 4.4))
+    fig, (ax_map, ax_bar) = plt.subplots(1, 2, figsize=(11, 4.4), layout="constrained")
     plotting.draw_map(either_or, ax_map)
     plotting.draw_trajectory(ax_map, sig, color="k")
     ax_map.plot(wx, wy, "s", color="orange", ms=9)
@@ -337,7 +330,8 @@ def draw_with_waypoint(wx=1.5, wy=6.5):
     ax_bar.bar(range(3), margins, color=["tab:green" if m > 0 else "tab:red" for m in margins])
     ax_bar.axhline(0, color="k", lw=0.8)
     ax_bar.set_xticks(range(3), CONJUNCT_LABELS)
-    ax_bar.set_ylim(-3, 1.5)
+    ax_bar.set_ylim(-3.5, 1.5)  # fixed, so that bars compare across waypoints: every waypoint on the map fits
+    ax_bar.set(ylabel="robustness of each conjunct", title="green: the conjunct holds, red: it fails")
     plt.show()
     return value
 
@@ -350,8 +344,8 @@ waypoint_view = widgets.live(
 waypoint_view
 
 # %% [markdown]
-# At the default waypoint, the centre of $T_1$, every bar is positive and the smallest is 0.5. Move
-# it and watch which bar shrinks first: that is exercise 01.3 below.
+# At the default waypoint, the centre of $T_1$, every bar is positive. Move it and watch which bar
+# shrinks first, and how fast: exercise 01.3 below asks where it reaches zero.
 #
 # ## Checked against stlpy
 #
@@ -375,45 +369,41 @@ print(f"largest difference from stlpy: {gap:.1e}")
 # Each exercise ends in a cell: replace `...` with your answer and run the cell; the check says
 # whether it is right, with a hint if not. Compute in scratch cells of your own where it helps.
 #
-# **01.3 · Which conjunct decides?** Move the dwell waypoint from the centre of $T_1$, (1.5, 6.5),
-# along the straight line toward the centre of $O$, (4, 5). Before trying it with the sliders: which
-# of the three conjuncts' robustness crosses zero first?
+# **01.3 · Where the dwell gives way.** Move the dwell waypoint from the centre of $T_1 = [1, 2]
+# \times [6, 7]$, (1.5, 6.5), along the straight line toward the centre of $O$, (4, 5). The dwell
+# conjunct is the first bar to reach zero. After how many metres along that line does it? Work it out
+# from $T_1$'s faces and the line's direction, then try it with the sliders.
 
 # %%
-answer = ...  # your answer: one of "F (G T1 | G T2)", "G !O", "F goal"
+answer = ...  # metres moved along the line from (1.5, 6.5) when the dwell's robustness is 0
 exercises.check("01.3", answer)
 
 # %% [markdown]
-# **01.4 · F against G.** For the "satisfies" path, which is larger: $\rho$ of `F[0,20] goal` or of
-# `G[0,20] goal`? Predict, then compute both with `stl.robustness`. Must it always be so?
+# **01.4 · F against G.** The "satisfies" path goes from (2, 3) at 0 s to the waypoint (1.5, 6.5) at
+# 4 s, waits there until 10 s, reaches the goal's centre (7.5, 8.5) at 17 s and stays there until 20 s
+# (straight lines between these points). The goal is $[7, 8] \times [8, 9]$. What is $\rho$ of
+# `F[0,20] goal` minus $\rho$ of `G[0,20] goal` on it? Can that difference be negative on any path?
 
 # %%
-path = signals.example_paths(dt=0.5)["satisfies"]
-f_goal = stl.parse("F[0,20] goal", either_or.regions)
-g_goal = stl.parse("G[0,20] goal", either_or.regions)
-answer = ...  # your answer: one of "F", "G", "equal"
+answer = ...  # a number: rho(F[0,20] goal) - rho(G[0,20] goal) on the "satisfies" path
 exercises.check("01.4", answer)
 
 # %% [markdown]
-# **01.5 · Sampling.** Sample a path twice as often, every 0.25 s instead of 0.5 s (the same
-# waypoints, so the new samples include the old ones). Can $\rho$ of `G[0,20] !O` only fall (or
-# stay), only rise (or stay), or either? Try it on the "crosses the obstacle" path.
+# **01.5 · Sampling.** The "crosses the obstacle" path goes straight from (2, 5) at 0 s to (7.5, 5)
+# at 6 s, along the centre line of $O = [3, 5] \times [4, 6]$. Sampled every 0.5 s, its `G[0,20] !O`
+# is the second bar of the figure above (printed under it). Sample it twice as often, every 0.25 s
+# (the new samples include the old ones): what is $\rho$ of `G[0,20] !O` now?
 
 # %%
-coarse = signals.example_paths(dt=0.5)["crosses the obstacle"]
-fine = signals.example_paths(dt=0.25)["crosses the obstacle"]
-never_o = stl.parse("G[0,20] !O", either_or.regions)
-answer = ...  # your answer: one of "fall or stay", "rise or stay", "either"
+answer = ...  # a number: rho of G[0,20] !O on the path sampled every 0.25 s
 exercises.check("01.5", answer)
 
 # %% [markdown]
 # **01.6 · A predicate by hand.** A state held still at $(p_x, p_y) = (3, 7.5)$, right of and above
 # $T_1 = [1, 2] \times [6, 7]$. What is $\rho$ of the predicate `T1` there? Work it out from the
-# faces, then check it on the heat map or with `stl.robustness`.
+# faces; the heat map at the top lets you check its sign.
 
 # %%
-state = np.array([[3.0, 7.5, 0.0, 0.0]])  # one sample: (p_x, p_y, v_x, v_y)
-in_t1 = stl.parse("T1", either_or.regions)
 answer = ...  # your answer: a number
 exercises.check("01.6", answer)
 
@@ -431,7 +421,8 @@ exercises.check("01.6", answer)
 #   sample to the switching one, and a signal of $N$ samples has a value at its first $N - b$ only
 #   (exercises 01.1 and 01.2).
 # - On sampled signals, `G` can only get worse with finer samples when the fine samples contain the
-#   coarse ones (exercise 01.5): a check at the samples is not a check between them.
+#   coarse ones (exercise 01.5: a sample nearer the obstacle's middle appears): a check at the samples
+#   is not a check between them.
 # - `stl.robustness` agrees with stlpy, an independent implementation, to rounding.
 #
 # ## Further reading
@@ -450,8 +441,12 @@ exercises.check("01.6", answer)
 #
 # ## Reproduce the paper
 #
-# Saves the figures of this notebook and the scenario maps (left panels of Figs. 1-3), adds the
-# report's rows, and asserts what the lesson showed.
+# This lesson reproduces the scenario maps (the left panels of the paper's Figs. 1, 2 and 3) and the
+# quantitative semantics of section 2.1, eqs. (stl_pred)-(stl_until), checked against stlpy. It needs
+# numpy, matplotlib, stlpy and ipywidgets (all in `make reproduce` / `make test`) and takes a few
+# seconds at both fidelities (`STLREACH_FIDELITY=fast` and `paper`): nothing here depends on a grid
+# or a training run. The cell below saves the figures and the maps, adds the report's rows, and
+# asserts what the lesson showed.
 
 # %%
 for figure_name, name in MAPS.items():

@@ -36,8 +36,10 @@ def test_the_key_passes_and_each_wrong_answer_fails(exercise_id):
 def test_an_unanswered_exercise_says_so_and_a_malformed_answer_is_wrong_with_a_reason():
     verdict = exercises.check("01.3", ...)
     assert verdict.correct is None and "replace `...`" in str(verdict)
-    malformed = exercises.check("01.3", "the obstacle")
-    assert malformed.correct is False and "answer one of" in malformed.message
+    malformed = exercises.check("01.3", "the obstacle")  # a number is asked for
+    assert malformed.correct is False and "could not compare your answer" in malformed.message
+    with pytest.raises(ValueError, match="answer one of 'yes', 'no'"):
+        exercises.one_of("yes", "no")("maybe", "yes")
     with pytest.raises(KeyError, match="no exercise '99.9'"):
         exercises.check("99.9", 1)
 

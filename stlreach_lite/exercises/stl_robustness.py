@@ -5,36 +5,48 @@ from __future__ import annotations
 import numpy as np
 
 from .. import scenarios, signals, stl
-from . import close_to, one_of, register, register_function
-
-CONJUNCTS = ("F (G T1 | G T2)", "G !O", "F goal")  # the labels of notebook 01's bars, in the spec's order
+from . import close_to, register, register_function
 
 
-def _first_to_cross() -> str:
-    """Move the dwell waypoint of ``signals.dwell_path`` from (1.5, 6.5) straight toward O's centre
-    (4, 5) in 401 steps; the conjunct whose robustness turns negative first."""
+def _dwell_margin(distance: float) -> float:
+    """rho of the dwell conjunct of ``signals.dwell_path`` with its waypoint ``distance`` metres from
+    T1's centre (1.5, 6.5) along the straight line toward O's centre."""
     sc = scenarios.get("either_or")
-    conjuncts = sc.spec(20).children
     start, centre = np.array([1.5, 6.5]), np.array(sc.regions["O"].center)
-    for s in np.linspace(0.0, 1.0, 401):
-        path = signals.dwell_path(start + s * (centre - start))
-        margins = [stl.robustness(c, path, signals.EXAMPLE_DT) for c in conjuncts]
-        negative = [label for label, m in zip(CONJUNCTS, margins) if m < 0]
-        if negative:
-            return negative[0]
-    raise AssertionError("no conjunct crosses zero on the way to O")
+    direction = (centre - start) / np.linalg.norm(centre - start)
+    dwell = sc.spec(20).children[0]
+    return stl.robustness(dwell, signals.dwell_path(start + distance * direction), signals.EXAMPLE_DT)
+
+
+def _dwell_gives_way() -> float:
+    """The distance along the line at which the dwell's robustness reaches zero, by bisection on the
+    library's robustness; asserts that the other two conjuncts still hold there (the dwell is first)."""
+    lo, hi = 0.0, 1.5
+    if not (_dwell_margin(lo) > 0 > _dwell_margin(hi)):
+        raise AssertionError("the dwell does not cross zero between 0 and 1.5 m")
+    for _ in range(40):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if _dwell_margin(mid) > 0 else (lo, mid)
+    sc = scenarios.get("either_or")
+    start, centre = np.array([1.5, 6.5]), np.array(sc.regions["O"].center)
+    path = signals.dwell_path(start + lo * (centre - start) / np.linalg.norm(centre - start))
+    others = [stl.robustness(c, path, signals.EXAMPLE_DT) for c in sc.spec(20).children[1:]]
+    if min(others) <= 0:
+        raise AssertionError(f"another conjunct fails before the dwell: {others}")
+    return lo
 
 
 register(
-    "01.3", "The dwell waypoint moves from (1.5, 6.5) straight toward O's centre (4, 5): which conjunct's "
-            "robustness crosses zero first?",
-    key=_first_to_cross, compare=one_of(*CONJUNCTS),
-    hint="which conjunct depends on where the waypoint is during the 5 s wait, and how far is that "
-         "from its zero line at the start?",
-    explanation="the dwell, F (G T1 | G T2): the waiting point leaves the 1 m box T1 after about 0.6 m of "
-                "movement (the direction is diagonal), while the path still clears O by about half a metre "
-                "(G !O near +0.5) and the goal is untouched (+0.5).",
-    wrong=("G !O", "F goal"),
+    "01.3", "The dwell waypoint moves from T1's centre (1.5, 6.5) straight toward O's centre (4, 5): after how many "
+            "metres along that line does the dwell conjunct's robustness reach zero?",
+    key=_dwell_gives_way, compare=close_to(0.03),
+    hint="while the waypoint is inside T1 the dwell's robustness is its distance to T1's nearest face, 0.5 m at "
+         "the centre. The line's direction is (2.5, -1.5) / |(2.5, -1.5)|: which face does the waypoint reach "
+         "first, and after what distance along the line?",
+    explanation="about 0.58 m: the unit direction is (0.857, -0.514), so the waypoint's x grows 0.857 m per metre "
+                "moved and reaches the face x = 2 (0.5 m away) after 0.5 / 0.857 = 0.58 m, long before the face "
+                "y = 6 (0.5 / 0.514 = 0.97 m). The other two conjuncts are still positive there.",
+    wrong=(0.5, 0.97, np.hypot(0.5, 0.5)),
 )
 
 
@@ -43,42 +55,48 @@ def _f_minus_g() -> float:
     path = signals.example_paths()["satisfies"]
     f = stl.robustness(stl.parse("F[0,20] goal", sc.regions), path, signals.EXAMPLE_DT)
     g = stl.robustness(stl.parse("G[0,20] goal", sc.regions), path, signals.EXAMPLE_DT)
-    return "F" if f > g else "G" if g > f else "equal"
+    return f - g
 
 
 register(
-    "01.4", "For the 'satisfies' path of signals.example_paths(), which is larger: rho of F[0,20] goal or of "
-            "G[0,20] goal?",
-    key=_f_minus_g, compare=one_of("F", "G", "equal"),
-    hint="write both as a max or a min over the same window of samples, then compare.",
-    explanation="rho(F phi) = max_t rho_t(phi) >= min_t rho_t(phi) = rho(G phi), on any path and window. "
-                "Here G is negative: the path starts outside the goal.",
-    wrong=("G", "equal"),
+    "01.4", "For the 'satisfies' path of signals.example_paths(), rho of F[0,20] goal minus rho of G[0,20] goal?",
+    key=_f_minus_g, compare=close_to(0.01),
+    hint="F is the best sample's margin in the goal, G the worst one's. Where is the path deepest in the goal, and "
+         "where is it farthest from it (past which face, by how much)? The start is not the farthest point.",
+    explanation="6.0: F = +0.5 (the path ends at the goal's centre, 0.5 m from every face); G = -5.5, at the "
+                "waypoint (1.5, 6.5), 5.5 m left of the face x = 7 (the start (2, 3) is only 5 m past its "
+                "farthest face). The difference is never negative: a max over a window is at least its min, "
+                "rho(F phi) >= rho(G phi) on every path.",
+    wrong=(5.5, -6.0, 0.0),
 )
 
 
-def _finer_sampling() -> str:
-    """G[0,20] !O on the obstacle-crossing path at dt and dt / 2: the finer samples hold the coarse ones."""
+def _finer_sampling() -> float:
+    """rho of G[0,20] !O on the obstacle-crossing path sampled every dt / 2; asserts that it is no larger
+    than at dt on both that path and the satisfying one (the finer samples hold the coarse ones)."""
     sc = scenarios.get("either_or")
     formula = stl.parse("G[0,20] !O", sc.regions)
-    changes = []
+    fine_dt = signals.EXAMPLE_DT / 2
     for label in ("satisfies", "crosses the obstacle"):
         coarse = stl.robustness(formula, signals.example_paths(signals.EXAMPLE_DT)[label], signals.EXAMPLE_DT)
-        fine = stl.robustness(formula, signals.example_paths(signals.EXAMPLE_DT / 2)[label], signals.EXAMPLE_DT / 2)
-        changes.append(fine - coarse)
-    if max(changes) > 1e-12:
-        raise AssertionError(f"finer sampling raised G's robustness: {changes}")
-    return "fall or stay"
+        fine = stl.robustness(formula, signals.example_paths(fine_dt)[label], fine_dt)
+        if fine > coarse + 1e-12:
+            raise AssertionError(f"finer sampling raised G's robustness on {label!r}: {coarse} -> {fine}")
+    return stl.robustness(formula, signals.example_paths(fine_dt)["crosses the obstacle"], fine_dt)
 
 
 register(
-    "01.5", "The same path sampled every 0.25 s instead of 0.5 s: can rho of G[0,20] !O only fall (or stay), "
-            "only rise (or stay), or either?",
-    key=_finer_sampling, compare=one_of("fall or stay", "rise or stay", "either"),
-    hint="G is a minimum over the samples. Which samples does the path sampled every 0.25 s contain?",
-    explanation="only fall or stay: the finer samples include every old one, and a minimum over more "
-                "values cannot be larger. A plan checked only at its samples can hide a collision (notebook 07).",
-    wrong=("either", "rise or stay"),
+    "01.5", "The 'crosses the obstacle' path sampled every 0.25 s instead of 0.5 s: rho of G[0,20] !O?",
+    key=_finer_sampling, compare=close_to(0.01),
+    hint="G is the minimum over the samples of rho(!O) = minus the distance to O's nearest face inside O. The path "
+         "moves 5.5 m in 6 s: list the samples' x near the obstacle's middle x = 4 (every 0.25 s) and take the "
+         "deepest one.",
+    explanation="-0.9375: at 0.9167 m/s the samples are 0.229 m apart; the one at 2.25 s, x = 4.0625, is 0.9375 m "
+                "from the right face (1 m from the top and bottom ones), deeper than the old deepest, x = 3.83 "
+                "at 2 s (-0.83). The finer samples include every old one, so G can only fall or stay; the "
+                "continuous path reaches -1 at x = 4, which no sample hits. A plan checked only at its samples "
+                "can hide a collision (notebook 07).",
+    wrong=(-0.8333, -1.0, 0.9375),
 )
 
 
