@@ -62,12 +62,38 @@ def axis_reach_within(p, v, lo: float, hi: float, horizon: float, a_max: float, 
     return np.any([axis_can_be_in(p, v, lo, hi, t, a_max, v_max) for t in np.linspace(0, horizon, steps + 1)], axis=0)
 
 
+def axis_reach_margin(p, v, lo: float, hi: float, horizon: float, a_max: float, v_max: float,
+                      steps: int = 400):
+    """A continuous margin (m) of :func:`axis_reach_within`: ``min_t max(lo - p_max(t), p_min(t) - hi)``
+    over the same time grid, ``<= 0`` exactly where the axis can be in ``[lo, hi]`` by ``horizon``. Its
+    zero contour draws the true boundary between grid nodes, where a contour of the boolean set
+    would draw a staircase."""
+    best = np.inf
+    for t in np.linspace(0, horizon, steps + 1):
+        p_min, p_max = axis_position_range(p, v, t, a_max, v_max)
+        best = np.minimum(best, np.maximum(lo - p_max, p_min - hi))
+    return best
+
+
+def _braking_excursion(p, v, t, a_max: float):
+    """The farthest point along ``v`` over ``[0, t]`` under full braking from ``(p, v)``."""
+    sigma = np.minimum(t, np.abs(v) / a_max)
+    return p + v * sigma - np.sign(v) * 0.5 * a_max * sigma**2
+
+
 def axis_can_stay(p, v, lo: float, hi: float, t, a_max: float):
     """Whether the axis can stay in ``[lo, hi]`` over all of ``[0, t]`` (brake as hard as possible)."""
     p, v, t = np.asarray(p, float), np.asarray(v, float), np.asarray(t, float)
-    sigma = np.minimum(t, np.abs(v) / a_max)
-    excursion = p + v * sigma - np.sign(v) * 0.5 * a_max * sigma**2
+    excursion = _braking_excursion(p, v, t, a_max)
     return (p >= lo) & (p <= hi) & (excursion >= lo) & (excursion <= hi)
+
+
+def axis_stay_margin(p, v, lo: float, hi: float, t, a_max: float):
+    """A continuous margin (m) of :func:`axis_can_stay`, ``<= 0`` exactly where it is true: how far the
+    start or the braking excursion lies past ``[lo, hi]``'s nearer face (for a smooth zero contour)."""
+    p, v, t = np.asarray(p, float), np.asarray(v, float), np.asarray(t, float)
+    excursion = _braking_excursion(p, v, t, a_max)
+    return np.maximum.reduce([lo - p, p - hi, lo - excursion, excursion - hi])
 
 
 def box_reachable_times(states, box: Box, times, a_max: float, v_max: float) -> np.ndarray:

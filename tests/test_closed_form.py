@@ -75,3 +75,19 @@ def test_dwell_then_touch_margin_is_zero_at_the_shortest_horizon_and_nan_below()
                                                   np.array([7.4, 7.5, 8.0]), A_MAX, V_MAX)
     assert np.isnan(margins[0])
     assert margins[1:] == pytest.approx([0.0, 0.1], abs=1e-4)
+
+
+def test_the_axis_margins_are_continuous_and_below_zero_exactly_on_their_sets():
+    """axis_reach_margin and axis_stay_margin (the smooth boundaries lesson 02 draws) are <= 0 exactly
+    where axis_reach_within and axis_can_stay are true, and move by at most a few cells' worth between
+    neighbouring nodes (no jump: their zero contour is not a staircase)."""
+    p, v = np.linspace(-6, 6, 121), np.linspace(-1.2, 1.2, 49)
+    P, V = np.meshgrid(p, v, indexing="ij")
+    reach_margin = closed_form.axis_reach_margin(P, V, -0.5, 0.5, 4.0, 0.5, 1.0)
+    assert np.array_equal(reach_margin <= 0, closed_form.axis_reach_within(P, V, -0.5, 0.5, 4.0, 0.5, 1.0))
+    stay_margin = closed_form.axis_stay_margin(P, V, -2.0, 2.0, 4.0, 0.5)
+    assert np.array_equal(stay_margin <= 0, closed_form.axis_can_stay(P, V, -2.0, 2.0, 4.0, 0.5))
+    for margin in (reach_margin, stay_margin):
+        assert 0 < (margin <= 0).sum() < margin.size
+        assert np.abs(np.diff(margin, axis=0)).max() <= 0.1 + 1e-9  # 1-Lipschitz in p (0.1 m cells)
+        assert np.abs(np.diff(margin, axis=1)).max() <= 0.5  # and bounded steps in v
