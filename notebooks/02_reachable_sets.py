@@ -31,14 +31,8 @@
 # - how far a grid scheme moves a set's boundary (its *dissipation*), which every later "within a
 #   cell or two" refers to.
 #
-# Lesson 03 builds on it: every STL operator as a set, and where that correspondence breaks.
-#
-# **Reproduces** the one-axis BRTs of section 2.2 against a closed form, with each scheme's error counted.
-#
-# **Needs** jax + hj-reachability, numpy, scipy, matplotlib.
-#
-# **Takes** about 10 seconds on 2 cores at the fast fidelity (measured with nbmake; the paper fidelity's
-# scheme study adds a finer grid).
+# **Builds on** lesson 01: a specification's margin as one signed number (here the value function's,
+# negative where the answer is yes). Lesson 03 builds on this one: every STL operator as a set.
 
 # %%
 import matplotlib.pyplot as plt
@@ -159,12 +153,31 @@ exercises.check("02.1", bellman_step)
 # solver does what the Bellman step did, in the same order: one step of the PDE on the grid, then the
 # **reach-avoid projection** $h \leftarrow \max(\min(h, h_{\mathcal T}), h_{\mathcal C})$.
 #
+# ## The paper's system: two decoupled axes
+#
+# > **The 4-D double integrator.** Every scenario of the paper drives a point mass in the plane:
+# > $x = (p_x, p_y, v_x, v_y)$, $u = (a_x, a_y)$, $\dot x = A x + B u$ with, in continuous time,
+# > $A = \begin{bmatrix} 0 & I \\ 0 & 0 \end{bmatrix}$, $B = \begin{bmatrix} 0 \\ I \end{bmatrix}$
+# > ($I$ the 2x2 identity) and bounds per axis, in scenario 1 $|u_i| \le 0.5$ and $|v_i| \le 1$.
+# > No entry couples $x$ to $y$ and the bounds are boxes, so the plant is two copies of one axis,
+# > $\dot p = v$, $\dot v = u$ (`dynamics.hj_dynamics`), and a state can be in a box at time $t$
+# > exactly when each axis can be in its interval then (`closed_form`). That is why this lesson works
+# > on one axis and the later ones solve the same problem on a 4-D grid. The paper prints
+# > $A = \begin{bmatrix} I & I \\ 0 & I \end{bmatrix}$: that is a *discrete* model, stlpy's Euler
+# > step at $\Delta t = 1$ s, with no $\Delta t^2/2$ term for the input in the position. The planners
+# > of lessons 07 and 08 use the exact zero-order hold at their step instead
+# > (`dynamics.zoh_discretisation`):
+# > $A_d = \begin{bmatrix} I & \Delta t\, I \\ 0 & I \end{bmatrix}$,
+# > $B_d = \begin{bmatrix} \Delta t^2/2\, I \\ \Delta t\, I \end{bmatrix}$.
+#
 # ## One axis: value iteration, hj-reachability and a closed form
 #
 # One axis of the double integrator, $\dot p = v$, $\dot v = u$, $|u| \le 0.5$, $|v| \le 1$ (the
 # constraint), and the target $|p| \le 0.5$. Here $H(x, \lambda) = \lambda_p v - 0.5\,|\lambda_v|$.
 # One `hj.solve` does it (`hjsolve.plain_reach_avoid`); the dashed lines are the closed form
-# (`closed_form`: full acceleration, then cruise), which nobody had to solve a PDE for.
+# (`closed_form`: full acceleration, then cruise), which nobody had to solve a PDE for. It is drawn as
+# the zero level of a continuous margin (`closed_form.axis_reach_margin`, in metres), so that its line
+# is the true boundary between the grid's nodes, not a staircase of cells.
 
 # %%
 p_axis, v_axis = np.linspace(-6, 6, 121), np.linspace(-1.2, 1.2, 49)  # 0.1 m cells; room for exercise 02.2
@@ -179,8 +192,8 @@ _, walled = hjsolve.plain_reach_avoid((p_axis, v_axis), "double_integrator", (0.
 fig, (ax, ax_w) = plt.subplots(1, 2, figsize=(12, 4.6), layout="constrained")
 for k, color in zip((1, 2, 4), ("tab:blue", "tab:orange", "tab:green")):
     ax.contour(p_axis, v_axis, values[k].T, levels=[0], colors=color)
-    truth = closed_form.axis_reach_within(P, V, -0.5, 0.5, remaining[k], 0.5, 1.0) & (np.abs(V) <= 1)
-    ax.contour(p_axis, v_axis, truth.T.astype(float), levels=[0.5], colors=color, linestyles="--")
+    truth_margin = np.maximum(closed_form.axis_reach_margin(P, V, -0.5, 0.5, remaining[k], 0.5, 1.0), h_bounds)
+    ax.contour(p_axis, v_axis, truth_margin.T, levels=[0], colors=color, linestyles="--")
     ax.plot([], [], color=color, label=f"h = 0 with {remaining[k]:g} s to go")
 ax.plot([], [], color="k", ls="--", label="dashed: the closed form")
 ax.axvspan(-0.5, 0.5, color="tab:green", alpha=0.15)
@@ -235,7 +248,7 @@ for a in (ax, ax_zoom):
     a.contour(p_axis, v_axis, vi_runs[(0.1, 0.1)]["value"].T, levels=[0], colors="tab:purple", linewidths=2.5)
     a.contour(p_axis, v_axis, vi_runs[(0.1, 0.05)]["value"].T, levels=[0], colors="tab:purple", linestyles=":")
     a.contour(p_axis, v_axis, values[-1].T, levels=[0], colors="tab:blue")
-    a.contour(p_axis, v_axis, true_sets[0.1].T.astype(float), levels=[0.5], colors="k", linestyles="--")
+    a.contour(p_axis, v_axis, truth_margin.T, levels=[0], colors="k", linestyles="--")  # 4 s, from the first figure
     a.set(xlabel="$p$ [m]", ylabel="$v$ [m/s]")
 ax.axvspan(-0.5, 0.5, color="tab:green", alpha=0.15)
 ax.add_patch(plt.Rectangle((2.0, -1.1), 2.8, 1.1, fill=False, ec="0.4", ls="-."))
@@ -268,18 +281,22 @@ print("value iteration, cells 0.1 m, dt = 0.1 s, inputs",
 # At $\Delta t = 0.1$ s every input changes $v$ by 0 or exactly one cell, so the landing points are
 # nodes in $v$ and the read-out interpolates in $p$ only; in $p$ they are nodes only for $v = 0$ and
 # at the speed limit $v = \pm 1$ (one cell in $p$), elsewhere they fall between nodes. The averaging is
-# mild, and value iteration loses fewer states than hj-reachability's ENO2 scheme here. Halve the step
-# at the same cell and it loses about twice as many: the landing points fall between nodes in $v$ too,
-# and there are twice as many interpolations, each smearing again. Halve the cell with the step (their
-# ratio held, and the alignment with the nodes kept) and the loss about halves. That is what these
-# three runs show: two comparisons, no rate. The theory asks for more: the classical error bound of
-# this scheme (Falcone and Ferretti, further reading) has a term of order $\Delta x / \Delta t$ (an
-# interpolation error of order $\Delta x$ in each of $T / \Delta t$ steps), so it promises convergence
-# only when the cell shrinks faster than the step, $\Delta x / \Delta t \to 0$. With the ratio held, as
-# in the third run, that bound does not shrink: the halving seen here is better than it promises. With
-# the step shrinking alone it grows, as the second run does. The inputs: without $u = 0$ the axis cannot
-# cruise at the speed limit, and loses more; eleven inputs do no better than three, as the bang-bang
-# argument said.
+# mild, and value iteration loses fewer states than hj-reachability's ENO2 scheme here.
+#
+# **Step and cell.** Halve the step at the same cell and it loses about twice as many: the landing
+# points fall between nodes in $v$ too, and there are twice as many interpolations, each smearing
+# again. Halve the cell with the step (their ratio held, and the alignment with the nodes kept) and
+# the loss about halves. These three runs are two comparisons, not a rate.
+#
+# **What theory promises.** The classical error bound of this scheme (Falcone and Ferretti, further
+# reading) has a term of order $\Delta x / \Delta t$ (an interpolation error of order $\Delta x$ in
+# each of $T / \Delta t$ steps), so it promises convergence only when the cell shrinks faster than the
+# step, $\Delta x / \Delta t \to 0$. With the ratio held, as in the third run, that bound does not
+# shrink: the halving seen here is better than it promises. With the step shrinking alone it grows, as
+# the second run does.
+#
+# **The inputs.** Without $u = 0$ the axis cannot cruise at the speed limit, and loses more; eleven
+# inputs do no better than three, as the bang-bang argument said (the last printed line).
 
 # %% [markdown]
 # ## Always: the `keep` stage, the complement of the minimal BRT
@@ -302,14 +319,16 @@ print("value iteration, cells 0.1 m, dt = 0.1 s, inputs",
 h_stay = np.maximum(np.abs(P) - 2.0, h_bounds)  # phi: |p| <= 2 and |v| <= 1
 _, kept = hjsolve.plain_keep((p_axis, v_axis), "double_integrator", (0.5,), h_stay, horizon=4.0, times=2)
 can_stay = closed_form.axis_can_stay(P, V, -2.0, 2.0, 4.0, 0.5) & (np.abs(V) <= 1)
+stay_margin = np.maximum(closed_form.axis_stay_margin(P, V, -2.0, 2.0, 4.0, 0.5), h_bounds)  # <= 0 on can_stay
 fig_keep, ax = plt.subplots(figsize=(6, 4))
 ax.contourf(p_axis, v_axis, kept[-1].T, levels=[-10, 0], colors=["tab:blue"], alpha=0.3)
 ax.contourf(p_axis, v_axis, kept[-1].T, levels=[0, 10], colors=["tab:red"], alpha=0.12)
-ax.contour(p_axis, v_axis, can_stay.T.astype(float), levels=[0.5], colors="k", linestyles="--")
+ax.contour(p_axis, v_axis, stay_margin.T, levels=[0], colors="k", linestyles="--")
 ax.set(xlabel="$p$ [m]", ylabel="$v$ [m/s]",
        title="keep $|p| \\leq 2$ for 4 s: blue can, red is the minimal BRT\n(dashed: closed form)")
 plt.show()
-keep_vs_truth = reach.compare_sets(kept[-1] < 0, can_stay, np.abs(V) <= 1, margin_cells=1)  # one solve: 1 cell
+# margin_cells=1: one solve moves a boundary by about a cell, so only disagreements farther out count as errors
+keep_vs_truth = reach.compare_sets(kept[-1] < 0, can_stay, np.abs(V) <= 1, margin_cells=1)
 print("keep stage against the closed form:", keep_vs_truth.describe())
 
 # %% [markdown]
@@ -343,7 +362,9 @@ for scheme, color in SCHEMES.items():
                  color=color, label=scheme)
     ax_err.plot(cell_sizes, [r.comparison.worst_cells for r in runs], "o-", color=color, label=scheme)
 run = study[("medium", 81)]
-ax_zoom.contour(run.p, run.v, run.truth.T.astype(float), levels=[0.5], colors="k", linestyles="--")
+P81, V81 = np.meshgrid(run.p, run.v, indexing="ij")
+ax_zoom.contour(run.p, run.v, np.maximum(closed_form.axis_reach_margin(P81, V81, -0.5, 0.5, 4.0, 0.5, 1.0),
+                                         np.abs(V81) - 1.0).T, levels=[0], colors="k", linestyles="--")
 ax_zoom.plot([], [], color="k", ls="--", label="closed form")
 ax_zoom.set(xlim=(1.5, 4.0), ylim=(-1.05, 0.6), xlabel="$p$ [m]", ylabel="$v$ [m/s]",
             title="the boundary on 81 points, zoomed")
@@ -384,10 +405,9 @@ for n in GRIDS:
 # cell; the check says whether it is right, and if not, gives a hint.
 #
 # **02.2 · Stronger brakes.** In the one-axis example, allow $|u| \le 1$ instead of 0.5. With 4 s to go,
-# from rest, how far (in metres) from the target's edge can the axis start and still reach it?
-# (Accelerate until $|v| = 1$, then cruise; `closed_form.axis_position_range(p, v, t, a_max, v_max)`
-# gives the reachable interval, and you can re-run the solve with `(1.0,)` to see it: the axis
-# spans $\pm 6$ m, room for the answer.)
+# from rest, how far (in metres) from the target's edge can the axis start and still reach it? Work
+# it out from the bang-bang argument of the Build it, keeping the speed limit $|v| \le 1$; you can
+# re-run the solve with `(1.0,)` to see it (the axis spans $\pm 6$ m, room for the answer).
 
 # %%
 answer = ...  # metres from the target's edge, at rest, 4 s to go, |u| <= 1
@@ -396,12 +416,11 @@ exercises.check("02.2", answer)
 # %% [markdown]
 # **02.3 · A wall you can cross fast.** Make the wall forbidden only for $|v| < 0.5$. Write the avoid
 # set as a function `forbidden(p, v)`, positive exactly where the state is forbidden (inside the
-# wall $1.75 \le p \le 2.25$ *and* slow). Mind the sign: here positive means *inside* (like $\rho$ in
-# notebook 01), the opposite of the table's $h$, which is negative inside. The wall alone is
-# `0.25 - np.abs(p - 2.0)`, "slow" is `0.5 - np.abs(v)`: how do you combine two sets that must *both*
-# hold, with this sign? Then try it in the solve (`np.maximum(forbidden(P, V), h_bounds)` as the
-# avoid argument: read as an $h$, `forbidden` is negative where the state is allowed): which states
-# right of the wall become feasible again?
+# wall $1.75 \le p \le 2.25$ *and* slow). That is the same sign as the constraint $h_{\mathcal C}$ of the
+# solve, which is positive outside the allowed set. The wall alone is `0.25 - np.abs(p - 2.0)`, "slow"
+# is `0.5 - np.abs(v)`, each positive inside its set: how do two conditions that must *both* hold
+# combine, with this sign? Then try it in the solve (`np.maximum(forbidden(P, V), h_bounds)` as the
+# constraint argument): which states right of the wall become feasible again?
 
 # %%
 def forbidden(p, v):
@@ -409,6 +428,17 @@ def forbidden(p, v):
 
 
 exercises.check("02.3", forbidden)
+
+# %% [markdown]
+# **02.4 · A Hamiltonian by hand.** A vehicle that brakes harder than it accelerates: on one axis,
+# $\dot p = v$, $\dot v = u$ with $-0.8 \le u \le 0.3$. At the state $(p, v) = (1, 0.8)$ the value's
+# gradient is $\nabla h = (\lambda_p, \lambda_v) = (2, 3)$. What is the Hamiltonian
+# $H(x, \lambda) = \min_u \lambda \cdot f(x, u)$ there? (Which end of the input interval attains it,
+# and why an end?)
+
+# %%
+answer = ...  # a number: H(x, lambda) at x = (1, 0.8), lambda = (2, 3), -0.8 <= u <= 0.3
+exercises.check("02.4", answer)
 
 # %% [markdown]
 # ## Summary
@@ -447,8 +477,11 @@ exercises.check("02.3", forbidden)
 #
 # ## Reproduce the paper
 #
-# The scheme study's figure and its numbers go to `paper_figures/<fidelity>/` and to a row of
-# `paper_figures/REPORT.md`; the cell below also checks that the lesson's claims hold on this run.
+# This lesson reproduces the one-axis BRTs of section 2.2 against a closed form, with each scheme's
+# error counted. It needs jax + hj-reachability, numpy, scipy and matplotlib, and takes well under a
+# minute on 2 cores at the fast fidelity. The scheme study's figure and its numbers go to
+# `paper_figures/<fidelity>/` and to a row of `paper_figures/REPORT.md`; the cell below also checks
+# that the lesson's claims hold on this run.
 #
 # **Fidelity.** `STLREACH_FIDELITY=fast` (the default) and `paper` differ here in one place: the
 # scheme study adds a third, finer grid (161 points). The one-axis solves, the keep stage and the

@@ -1,5 +1,5 @@
-"""Notebook 02's exercises: one Bellman step of value iteration (02.1, Build it), and one-axis BRTs
-(02.2, 02.3)."""
+"""Notebook 02's exercises: one Bellman step of value iteration (02.1, Build it), one-axis BRTs
+(02.2, 02.3) and a Hamiltonian by hand (02.4)."""
 
 from __future__ import annotations
 
@@ -13,7 +13,8 @@ register(
     key=lambda: float(closed_form.axis_position_range(0.0, 0.0, 4.0, 1.0, 1.0)[1]), compare=close_to(0.05),
     hint="from rest, full acceleration first, until the speed limit of 1 m/s.",
     explanation="0.5 m while accelerating for 1 s, then 3 m at 1 m/s: 3.5 m, against 1 + 2 = 3 m with "
-                "|u| <= 0.5 (2 s to reach 1 m/s). The set at v = 0 then reaches |p| = 4 instead of 3.5.",
+                "|u| <= 0.5 (2 s to reach 1 m/s). The set at v = 0 then reaches |p| = 4 instead of 3.5. "
+                "closed_form.axis_position_range(p, v, t, a_max, v_max) gives this interval for any state.",
     wrong=(3.0, 8.0),
 )
 
@@ -121,4 +122,47 @@ register_function(
         lambda V_next, p, v, dt, a_max, target: _step_with(V_next, p, v, dt, a_max, target, (-a_max, 0.0, a_max),
                                                            pick=np.maximum),   # the worst input
     ),
+)
+
+
+# A Hamiltonian by hand (the HJ section): an input interval that is not symmetric -------------------
+
+#: exercise 02.4's input interval, state and gradient
+INPUT_0204, STATE_0204, GRADIENT_0204 = (-0.8, 0.3), (1.0, 0.8), (2.0, 3.0)
+
+
+def _asymmetric_hamiltonian() -> float:
+    """hj-reachability's own Hamiltonian (its generic control-affine form: the optimal control over the
+    box, then lambda . f) of one axis p' = v, v' = u with u in INPUT_0204, at STATE_0204, GRADIENT_0204."""
+    import hj_reachability as hj
+    import jax.numpy as jnp
+
+    class _Axis(hj.ControlAndDisturbanceAffineDynamics):
+        def __init__(self):
+            super().__init__("min", "max", hj.sets.Box(jnp.array(INPUT_0204[:1]), jnp.array(INPUT_0204[1:])),
+                             hj.sets.Box(jnp.zeros(1), jnp.zeros(1)))
+
+        def open_loop_dynamics(self, state, time):
+            return jnp.array([state[1], 0.0])
+
+        def control_jacobian(self, state, time):
+            return jnp.array([[0.0], [1.0]])
+
+        def disturbance_jacobian(self, state, time):
+            return jnp.zeros((2, 1))
+
+    return float(_Axis().hamiltonian(jnp.array(STATE_0204), 0.0, 0.0, jnp.array(GRADIENT_0204)))
+
+
+register(
+    "02.4", "H(x, lambda) = min_u lambda . f(x, u) for p' = v, v' = u, -0.8 <= u <= 0.3, at (p, v) = (1, 0.8) "
+            "and lambda = (2, 3)?",
+    key=_asymmetric_hamiltonian, compare=close_to(0.01),
+    hint="lambda . f = lambda_p v + lambda_v u: the first term does not depend on u, the second is linear in u, so "
+         "its minimum over an interval is at an end. Which end, for lambda_v > 0?",
+    explanation="-0.8: lambda_p v = 2 x 0.8 = 1.6, and lambda_v u = 3u is smallest at u = -0.8 (full braking), "
+                "-2.4. A linear function's minimum over an interval is at an end (bang-bang), and which end "
+                "follows the sign of lambda_v = d_v h. With a symmetric |u| <= a this is the lesson's "
+                "lambda_p v - a |lambda_v|.",
+    wrong=(0.7, 2.5, -2.4),
 )
