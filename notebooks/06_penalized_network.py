@@ -23,7 +23,8 @@
 # loss yourself, in torch, and check it against the library's), what the penalty on false-safe
 # errors does, how a margin $\delta$ (the learned set shrunk to $\{\tilde h_\theta < -\delta\}$)
 # certifies it on held-out states, what the network buys at query time (Table 1) and what it costs in
-# all (its HJ data and its training), and, beyond the paper, how one network can follow the obstacle when it moves.
+# all (its HJ data and its training). (A network that also knows where the obstacle is comes with the
+# monitor that reads it, in notebook 09.)
 #
 # **Reproduces** Table 1 (both rows: hj-reachability's solve, as timed when the tube was solved, against
 # the trained network's queries, timed in this run, with the network's whole cost and its break-even
@@ -34,9 +35,8 @@
 #
 # **Needs** torch (CPU build) and the HJ tubes of notebook 05 (read from the cache, or solved here).
 # **Takes** about a minute at the fast fidelity once the tubes are there: the networks' weights ship
-# with the package. Two steps cost more and wait until you ask for them: timing an HJ solve from
-# scratch for Table 1 (a flag in its cell) and the HJ truth for a moved obstacle (a button); each
-# states its cost where it is.
+# with the package. Timing an HJ solve from scratch for Table 1 costs more and waits for a flag in
+# its cell, which states its cost.
 
 # %%
 import os
@@ -49,8 +49,6 @@ import torch
 
 from stlreach_lite import (
     exercises,
-    families,
-    mpc,
     neural,
     plotting,
     query_cost,
@@ -58,7 +56,6 @@ from stlreach_lite import (
     report,
     scenarios,
     set_metrics,
-    widgets,
 )
 from stlreach_lite.config import by_fidelity, fidelity
 from stlreach_lite.widgets import live
@@ -310,8 +307,8 @@ for where in ("grid", "near feasible"):
 # (`set_metrics.calibrated_margin` with no violation allowed). The certified set is
 # $\{\tilde h_\theta < -\delta\}$: it holds no false-safe calibration sample. Were the false-safe states
 # under $\delta$ of probability $p$, $N$ clean samples would occur with probability $(1 - p)^N$, small
-# when $p$ is large; which $p$ that rules out with confidence $1 - \beta$ is Exercise 06.3. (The
-# obstacle-conditioned family at the end allows a few violations, $k$ of $N$.)
+# when $p$ is large; which $p$ that rules out with confidence $1 - \beta$ is Exercise 06.3. (Notebook
+# 09's obstacle-conditioned family allows a few violations, $k$ of $N$.)
 #
 # **What $\delta$ is calibrated against.** The calibration's truth is the HJ tube of the grid the
 # network learned, so $\delta$ bounds the network's error against the engine, not the engine's error
@@ -505,78 +502,6 @@ assert np.isfinite(checked.values).all()
 # in between.
 
 # %% [markdown]
-# ## Beyond the paper: a network that knows where the obstacle is
-#
-# A network trained on one map says nothing once $O$ has moved: the set it encodes belongs to the old
-# map. `families.fit` adds the obstacle's offset $c = (\Delta x, \Delta y)$ as two more inputs,
-# $\tilde h_\theta(t, x, c)$, trained with the same penalised loss on the HJ tubes of scenario 1 at
-# $T = 20$ s (the mission notebook 09's monitor watches, `mpc.MONITORED`) with $O$ moved to each of
-# 16 offsets (a 4 x 4 lattice over $\pm 2$ m per axis). Its margins are calibrated on 4 offsets held out of the lattice,
-# and the report measures the learned set on 10 further offsets against fresh HJ solves, on states and
-# times off the grid.
-#
-# A monitor asks at the time of its sample, and the slider below at $t = 0$, so one margin averaged
-# over uniform times is not enough: at $t = 0$, where the sets are widest, such a margin lets through
-# many times the false-safe rate it promises on average. The family has two margins per bin of time ($t = 0$ alone,
-# then 8 intervals of $(0, T]$): below $-\delta(t)$ its value certifies *feasible*, above
-# $\delta_u(t)$ *infeasible*. Each is the smallest margin that leaves at most $k$ of $N$ calibration
-# samples wrong, with $k$ so small that a true rate above $10^{-3}$ would show more than $k$ wrong
-# with probability below $\beta$ (the scenario approach, as for the margin above, with a few samples
-# discarded). The samples are states drawn uniformly from the whole state box among those of the
-# margin's class (the rare feasible ones too, `set_metrics.class_samples`), at times uniform in the
-# bin, at the 4 calibration offsets; all 18 margins hold together with confidence $1 - 10^{-6}$.
-# Whether the rate carries over to other offsets is measured: the report's last line gives both rates
-# per bin at the 10 test offsets. The family's weights ship with the package, so the cell loads it in
-# a second.
-
-# %%
-sc1 = scenarios.get("either_or")
-family = families.fit(sc1, mpc.MONITORED.mission_T, moving="O")
-print(f"{family.source}: {family.spec}, trained on {len(family.offsets)} offsets of O")
-print("margins (certified feasible below -safe, infeasible above +unsafe):", family.margins.describe())
-print(family.report())
-
-# %% [markdown]
-# Drag $O$ with the two sliders: the learned feasible set at rest at $t = 0$ (light blue) and its
-# certified part (dark blue) follow it, redrawn from the network alone. The button below the picture
-# solves the HJ tube for the current offset and draws its zero level over both: one HJ solve, about a
-# minute on 2 cores with a progress bar (a second once that offset's tube is cached).
-
-# %%
-view = widgets.MovingRegionView(sc1, family, t=0.0)
-view.widget()
-
-# %%
-for dx, dy in np.random.default_rng(0).uniform(-2, 2, size=(20, 2)):  # what a slider move runs, timed
-    view.frame(dx, dy)
-redraw_ms = 1e3 * np.array(view.seconds[1:])
-print(f"{len(redraw_ms)} moves: redraw median {np.median(redraw_ms):.0f} ms, max {redraw_ms.max():.0f} ms "
-      f"({view.points}^2 network queries and the picture; {os.cpu_count()} cores)")
-
-# %% [markdown]
-# The button's figure for $O$ 1.5 m lower, drawn here when its HJ tube is cached; otherwise set
-# `SOLVE_HJ_TRUTH = True` (one HJ solve, about a minute on 2 cores, with a progress bar) or press the
-# button above at that offset.
-
-# %%
-SOLVE_HJ_TRUTH = False  # True: solve the HJ tube for O 1.5 m lower if it is not cached (about a minute)
-if SOLVE_HJ_TRUTH or view.truth_cached(0.0, -1.5):
-    fig_truth = view.truth_figure(0.0, -1.5)  # the button's function, called directly
-    plt.show()
-else:
-    print("not cached: set SOLVE_HJ_TRUTH = True, or move O to dy = -1.5 and press the button")
-
-# %% [markdown]
-# If the figure is drawn above: with $O$ 1.5 m lower, the HJ zero level of a fresh solve (black) and
-# the family's learned set (blue, filled) are drawn over the moved map: the network was never trained
-# at this offset, and the certified part (dashed) is the set it vouches for with the margin. The
-# learned line hugs the HJ line; the certified set lies well inside both, a metre and more in places,
-# because at $t = 0$ the safe margin is the largest of its bins (the margins are printed with the
-# family above): the price of a promise that holds at the time the slider draws. (The last bins'
-# margins are 0: no state can still meet the dwell then, the network says so everywhere, and there is
-# no feasible state for the unsafe margin to be calibrated on.)
-
-# %% [markdown]
 # ## Exercises
 #
 # Each check computes its key from the loss or from a shipped network (loaded in a second, no
@@ -641,8 +566,6 @@ exercises.check("06.4", answer)
 # - A query is many times faster than a solve (Table 1's ratios, (c) the most, (b) the least); but
 #   the network costs the solve plus its training: it pays only when each query would
 #   otherwise need a new HJ solve, never for queries of the map whose tube it was trained on.
-# - Conditioning on the obstacle's offset lets one network follow a moving obstacle, with its own
-#   calibrated margin.
 #
 # ## Further reading
 #
@@ -674,9 +597,6 @@ exercises.check("06.4", answer)
 # unless a tube or a setting changes (`neural.fit(tube, use_cache=False)` trains anew). Shipped
 # weights carry the training seconds of the maintainers' machine and the report measured when they were
 # stored (`net.report(fresh=True)`: every dataset point through the network, seconds per network).
-# The obstacle-conditioned family is always trained on the fast grid (a paper-grid tube would take
-# about 8 minutes, and the family needs about twenty);
-# `family.report(fresh=True)` re-solves its 10 test tubes (5-10 minutes).
 #
 # **Table 1's baseline.** A tube's cache entry keeps the seconds of its solve when nothing was reused
 # (every MRA stage, the first solve on a grid including JAX's compilation: about 20 s of scenario 1's

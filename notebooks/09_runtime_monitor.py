@@ -20,9 +20,10 @@
 # # 09 · Beyond the paper: a runtime monitor of what remains of the mission
 #
 # **You will learn**
-# - how a network that knows where the obstacle is tells, at every step of a run, whether what
-#   remains of the mission can still be done: the stages of the mission (notebook 04) read along the
-#   run, and the two margins that turn a value into a certificate (notebook 06; you write the verdict);
+# - how one network can know where the obstacle is (a *family*), and how its margins are calibrated
+#   bin by bin of time (you write the calibration of one bin's margin);
+# - how a monitor reads, at every step of a run, whether what remains of the mission can still be
+#   done: the stages of the mission (notebook 04) and the family's two margins;
 # - what a run must leave the monitor for it to certify anything (time, and room from the speed limit);
 # - why a margin calibrated against the HJ tube says nothing of the HJ grid's own error, and how the
 #   alarm's threshold allows for that error, so that the engine cannot raise it on a run that succeeds;
@@ -32,39 +33,177 @@
 #
 # **Reproduces** nothing of the paper: its runtime assurance (Fig. 1 right, notebook 08) keeps the
 # agent out of the obstacle, and this lesson asks the next question, whether the mission can still be
-# met, with the obstacle-conditioned families of notebook 06.
+# met.
 #
 # **Needs** torch (the shipped families), casadi and highspy (the runs and the MILP). **Takes** about
-# 30 s at `STLREACH_FIDELITY=fast` on 2 cores with the HJ tubes that check the monitor cached (about
+# 40 s at `STLREACH_FIDELITY=fast` on 2 cores with the HJ tubes that check the monitor cached (about
 # a minute more to solve them the first time); at `paper` the same, plus those tubes and your map's
-# solved once at the paper's accuracy.
+# solved once at the paper's accuracy. The HJ truth for a moved obstacle waits for a button.
 
 # %%
 import dataclasses
+import os
 
 import matplotlib.pyplot as plt
 import numpy as np
 
-from stlreach_lite import exercises, milp, monitor, mpc, plotting, reach, report, scenarios, stl
-from stlreach_lite.exercises.runtime_monitor import COARSE_GRID, OVER_THE_WALL
+from stlreach_lite import exercises, families, milp, monitor, mpc, plotting, reach, report, scenarios, stl
+from stlreach_lite.exercises.runtime_monitor import COARSE_GRID, OVER_THE_WALL, calibration_tail
+from stlreach_lite.set_metrics import allowed_violations
+from stlreach_lite.widgets import MovingRegionView
 
 NOTEBOOK = "09_runtime_monitor"
 DT = 0.1
 
 # %% [markdown]
+# ## A network that knows where the obstacle is
+#
+# A network trained on one map (notebook 06) says nothing once $O$ has moved: the set it encodes
+# belongs to the old map. A *family* (`families.fit`) adds the obstacle's offset $c = (\Delta x, \Delta y)$
+# as two more inputs, $\tilde h_\theta(t, x, c)$, trained with notebook 06's penalised loss on the HJ
+# tubes of scenario 1 at $T = 20$ s (the mission this lesson watches, `mpc.MONITORED`) with $O$ moved
+# to each of 16 offsets (a 4 x 4 lattice over $\pm 2$ m per axis).
+#
+# A monitor asks at the time of its sample, so one margin averaged over uniform times is not enough:
+# at $t = 0$, where the sets are widest, such a margin lets through many times the false-safe rate it
+# promises on average. The family has two margins per *bin* of time ($t = 0$ alone, then 8 intervals
+# of $(0, T]$): below $-\delta(t)$ (the *safe margin*) its value *certifies* feasible, above $\delta_u(t)$
+# (the *unsafe margin*) infeasible; a value beyond its margin is a *certificate*. Each margin promises a
+# rate: of the infeasible states of the box at a bin's times, at most $10^{-3}$ are certified feasible
+# (and the same for the feasible ones and the unsafe side). They are calibrated (next section) on states
+# drawn uniformly from the box among those of the margin's class (`set_metrics.class_samples`), at times
+# uniform in the bin, at 4 offsets held out of the lattice; the report's last line gives both rates per
+# bin at 10 further offsets, against fresh HJ solves. The weights ship with the package: the cell loads
+# them in a second.
+
+# %%
+sc1 = scenarios.get("either_or")
+family = families.fit(sc1, mpc.MONITORED.mission_T, moving="O")
+print(f"{family.source}: {family.spec}, trained on {len(family.offsets)} offsets of O")
+print("margins (certified feasible below -safe, infeasible above +unsafe):", family.margins.describe())
+print(family.report())
+
+# %% [markdown]
+# Drag $O$ with the two sliders: the learned feasible set at rest at $t = 0$ (light blue) and its
+# certified part (dark blue) follow it, redrawn from the network alone. The button below the picture
+# solves the HJ tube for the current offset and draws its zero level over both: one HJ solve, about a
+# minute on 2 cores with a progress bar (a second once that offset's tube is cached).
+
+# %%
+view = MovingRegionView(sc1, family, t=0.0)
+view.widget()
+
+# %%
+for dx, dy in np.random.default_rng(0).uniform(-2, 2, size=(20, 2)):  # what a slider move runs, timed
+    view.frame(dx, dy)
+redraw_ms = 1e3 * np.array(view.seconds[1:])
+print(f"{len(redraw_ms)} moves: redraw median {np.median(redraw_ms):.0f} ms, max {redraw_ms.max():.0f} ms "
+      f"({view.points}^2 network queries and the picture; {os.cpu_count()} cores)")
+
+# %% [markdown]
+# The button's figure for $O$ 1.5 m lower is drawn here when its HJ tube is cached; otherwise set
+# `SOLVE_HJ_TRUTH = True` (one HJ solve, about a minute on 2 cores, with a progress bar). There the
+# learned line (blue, filled) hugs the HJ line of a fresh solve (black), at an offset the network was
+# never trained at; the certified part (dashed) lies well inside both, a metre and more in places,
+# because at $t = 0$ the safe margin is the largest of its bins (printed above): the price of a promise
+# that holds at the time the slider draws. (The last bins' margins are 0: no state can still meet the
+# dwell then, and no feasible state is left to calibrate the unsafe margin on.)
+
+# %%
+SOLVE_HJ_TRUTH = False  # True: solve the HJ tube for O 1.5 m lower if it is not cached (about a minute)
+if SOLVE_HJ_TRUTH or view.truth_cached(0.0, -1.5):
+    fig_truth = view.truth_figure(0.0, -1.5)  # the button's function, called directly
+    plt.show()
+else:
+    print("not cached: set SOLVE_HJ_TRUTH = True, or move O to dy = -1.5 and press the button")
+
+# %% [markdown]
+# ## Build it: one bin's margin
+#
+# Take one bin and the safe side: $N$ calibration samples whose truth is infeasible ($h \ge 0$) and the
+# network's values $\tilde h_\theta$ at them. A sample *violates* the margin $\delta$ if
+# $\tilde h_\theta < -\delta$ (certified feasible, though infeasible). Its *error* $e = -\tilde h_\theta$
+# is the margin it would slip past, so the violations are the errors above $\delta$. Sort them,
+# $e_{(1)} \ge e_{(2)} \ge \dots \ge e_{(N)}$: a $\delta$ below $e_{(k+1)}$ leaves $k + 1$ errors above it,
+# $\delta = e_{(k+1)}$ at most $k$, and a margin is never negative, so
+# $$\delta = \max\big(0,\ e_{(k+1)}\big) \quad (0 \text{ if } N \le k);$$
+# the unsafe margin is the same rule with $e = \tilde h_\theta$ at the feasible samples (violations
+# $\tilde h_\theta > \delta_u$).
+#
+# Why allow $k$ violations? With $k = 0$ (notebook 06's network) one unlucky sample sets the margin.
+# The scenario approach with discarded samples: were the true violation rate $\varepsilon$, the count
+# among $N$ i.i.d. samples would be $\mathrm{Bin}(N, \varepsilon)$, and at most $k$ of them would be seen
+# with probability $P(\mathrm{Bin}(N, \varepsilon) \le k)$. `set_metrics.allowed_violations` takes the
+# largest $k$ for which that is at most $\beta / 18$ (the confidence split over the 18 margins, so that
+# all hold together with confidence $1 - \beta$); seeing at most $k$ then rules out a rate above
+# $\varepsilon = 10^{-3}$.
+#
+# **09.1 · Write it.** The check runs your function on arrays you do not see (ties, $k = 0$, bins
+# whose samples are all on the right side, both sides, and one bin of the family's own samples) and
+# compares it with the library's `set_metrics.calibrated_margin`.
+
+# %%
+def bin_margin(h_theta, k, side):
+    """h_theta: the network's values (a 1-D numpy array) at one bin's calibration samples of one class:
+    the infeasible ones (side "safe") or the feasible ones (side "unsafe"); k: the violations allowed
+    (an int >= 0). Return the smallest margin >= 0 that leaves at most k samples with h_theta < -margin
+    (side "safe") or with h_theta > margin (side "unsafe"); 0 when there are k samples or fewer."""
+    raise NotImplementedError  # your few lines of numpy here
+
+
+exercises.check("09.1", bin_margin)
+
+# %% [markdown]
+# **The family's 18 margins, from their samples.** The family calibrated its margins with this rule on
+# 10,000 samples of each class per bin at each of the 4 calibration offsets. The largest 50 errors of
+# each bin and side ship with the package (`calibration_tail`: all that a margin with $k < 50$ depends
+# on). The cell takes $k$ from the library, runs 09.1's rule on them (the teacher's; yours gives the
+# same once it says Right) and compares with the family's margins; the figure shows the $t = 0$ bin.
+
+# %%
+tail = calibration_tail()
+share = tail["beta"] / (2 * len(tail["bins"]))  # beta split over the 2 B margins
+margin_rule, differences = exercises.solution("09.1"), []
+for b in tail["bins"]:
+    for side in ("safe", "unsafe"):
+        n = b["N"][side]
+        k = allowed_violations(n, tail["false_safe"], share) if n else 0  # no samples: margin 0
+        differences.append(abs(margin_rule(b["h_theta"][side], max(k, 0), side) - b["margin"][side]))
+first = tail["bins"][0]
+k0 = allowed_violations(first["N"]["safe"], tail["false_safe"], share)
+print(f"N = {first['N']['safe']:,} per bin and side, rate {tail['false_safe']:g}, beta / 18 = {share:.1e}: "
+      f"k = {k0} violations allowed; 09.1's rule reproduces all {len(differences)} margins of the family, "
+      f"largest difference {max(differences):.1e}")
+fig_tail, ax = plt.subplots(figsize=(8, 3.6))
+rank = np.arange(1, 31)
+for side, color, name in (("safe", "tab:blue", "$e = -h_\\theta$ at infeasible samples"),
+                          ("unsafe", "tab:red", "$e = h_\\theta$ at feasible samples")):
+    errors = (-1 if side == "safe" else 1) * first["h_theta"][side][:30]
+    ax.plot(rank, errors, "o", color=color, ms=4, label=f"{name}: margin {first['margin'][side]:.3f}")
+    ax.plot(rank[k0:], errors[k0:], "o", color=color, ms=4, mfc="white")  # kept: at or below the margin
+    ax.axhline(first["margin"][side], color=color, lw=0.8, ls="--")
+ax.axvline(k0 + 0.5, color="0.4", lw=1)
+ax.annotate(f"filled: the {k0} largest,\ndiscarded", (k0 + 0.2, 0.14), ha="right", fontsize=8)
+ax.annotate("open: kept, at or\nbelow the margin", (k0 + 0.8, 0.14), ha="left", fontsize=8)
+ax.set_xlabel("rank of the error among the bin's 40,000 samples (1: the largest)")
+ax.set_ylabel("error $e$ [m]")
+ax.set_title("t = 0 bin: each margin is the (k+1)-th largest error (dashed)", fontsize=10)
+ax.legend(loc="center right", fontsize=8)
+fig_tail.tight_layout()
+plt.show()
+
+# %% [markdown]
 # ## The stages a monitor reads
 #
 # The barrier of notebook 08 keeps the agent out of $O$, but it cannot say whether the mission can
-# still be completed once $O$ has moved. A feasibility monitor can, if its network knows where $O$ is.
-# A *family* (notebook 06) is one network $\tilde h_\theta(t, x, c)$ for all maps with $O$ offset by
-# $c$, trained on HJ tubes for 16 offsets. A *stage* is what remains of the mission as one MRA problem:
-# the obligations still pending (notebook 04, section 3.2.1), with a family of its own. At every step
-# the monitor evaluates the stage's family at the current state and time, with $O$ frozen where it is
-# now. It follows the spec's obligations along the run (`monitor.follow`): $o_1$, the 5 s dwell in
-# $T_1$ or $T_2$, and $o_2$, reaching the goal; the *phase* is its name for where the run stands
-# (`to do: ...`, `dwelling in T2`, `done`).
+# still be completed once $O$ has moved. A monitor with the family above can. A *stage* is what remains
+# of the mission as one MRA problem: the obligations still pending (notebook 04, section 3.2.1), with a
+# family of its own. At every step the monitor evaluates the stage's family at the current state and
+# time, with $O$ frozen where it is now. It follows the spec's obligations along the run
+# (`monitor.follow`): $o_1$, the 5 s dwell in $T_1$ or $T_2$, and $o_2$, reaching the goal; the *phase*
+# is its name for where the run stands (`to do: ...`, `dwelling in T2`, `done`).
 #
-# - While both are pending it reads the whole mission's family.
+# - While both are pending it reads the whole mission's family (the one above).
 # - While a dwell is under way, the better of two certificates: brake to rest inside the target and
 #   hold until the 5 s are up, then read the after-dwell stage there; or start the mission afresh.
 # - Once the dwell is done, the stage $G_{[0,20]} \lnot O \land F_{[0,20]}\, goal$. Its family is the
@@ -75,20 +214,14 @@ DT = 0.1
 # A stage without its own family (the dwell alone, if the goal came first) is read from the whole
 # mission's: more to do can only make the value larger, so that is conservative.
 #
-# Each family carries two margins per *bin* of time (the calibration splits the horizon into short
-# intervals and takes one margin per interval), calibrated on held-out offsets of $O$ on states drawn
-# from the whole box. A *certificate* is a value beyond its margin: below $-\delta(t)$ (the *safe
-# margin*) the value *certifies* that what remains is feasible; above $\delta_u(t)$ (the *unsafe
-# margin*) it certifies that it is infeasible, the *alarm*. "Certifies" promises a rate: of the
-# infeasible states of the box at a bin's times, at most $10^{-3}$ are called certified feasible, and
-# the same for the feasible ones and the alarm; the rates measured on held-out offsets are printed
-# below. The alarm is raised from a stage's own value, or once the run has violated the spec; during a
-# dwell, and once nothing is pending, the certificates are sufficient conditions only, and the figures
-# draw no alarm threshold there. That threshold is $\delta_u(t)$ plus an allowance $e_\Delta$ for the
-# HJ grid's own error, derived in "The grid's own error" below.
+# At each sample the verdict on the stage value $v$ (`monitor.verdict`) is, in this order: *certified*
+# if $v < -\delta(t)$; *feasible* if $v < 0$; *certified infeasible*, the **alarm**, if $v$ is above the
+# alarm's threshold $\delta_u(t) + e_\Delta$, where $e_\Delta$ allows for the HJ grid's own error ("The
+# grid's own error" below); else *infeasible*. The inequalities are strict. The alarm is raised from a
+# stage's own value, or once the run has violated the spec; during a dwell, and once nothing is
+# pending, the certificates are sufficient conditions only: the threshold is $+\infty$ there.
 
 # %%
-sc1 = scenarios.get("either_or")
 WATCHED = mpc.MONITORED
 spec1 = sc1.spec(WATCHED.mission_T)
 stages = monitor.notebook_families(sc1, WATCHED.mission_T, WATCHED.obstacle)  # pending -> the family of that stage
@@ -99,48 +232,18 @@ for pending, stage in stages.items():
           f"bin, certified infeasible | feasible at most {promised['certified false-infeasible, worst bin']:.1e}")
 
 # %% [markdown]
-# ## Build it: the monitor's verdict
-#
-# At each sample the monitor has a stage value $v = \tilde h_\theta(t, x, c)$ and the two margins of
-# its time's bin, $\delta(t)$ and $\delta_u(t)$. Its verdict, in this order:
-#
-# $$\text{certified if } v < -\delta(t);\quad \text{feasible if } v < 0;\quad
-#   \text{certified infeasible (the alarm) if } v > \delta_u(t);\quad \text{else infeasible.}$$
-#
-# The inequalities are strict: a value exactly at a margin certifies nothing. The monitor passes as
-# $\delta_u$ the alarm's threshold, $\delta_u(t) + e_\Delta$ (below); where no alarm may be raised (a
-# dwell under way, a stage read from a family with more to do) it passes $+\infty$, and the last case
-# is all that is left above 0.
-#
-# **09.1 · Write it.** `verdict(v, delta, delta_u)` returns one of `"certified"`, `"feasible"`,
-# `"infeasible"`, `"certified infeasible"`. The check compares it, on values at and around both
-# margins that you do not see, with the library's `monitor.verdict`, which `monitor.remaining` applies
-# at every sample of a run (the timelines below, where the teacher's answer is run on every sample too).
-
-# %%
-def verdict(v, delta, delta_u):
-    """The monitor's verdict on the stage value v with the safe margin delta and the unsafe margin delta_u."""
-    raise NotImplementedError  # your few lines here
-
-
-exercises.check("09.1", verdict)
-
-# %% [markdown]
 # ## What a run must leave the monitor
 #
-# A certificate needs room. Fig. 1 right's run (`mpc.RUNTIME_ASSURANCE`, notebook 08) leaves none:
-# its plan uses all of its 15 s, so against a 15 s deadline what remains is barely feasible at every
-# step. More time is not enough either: the state bounds are a constraint of every stage, so at
-# $|v_i| = v$ the value is at least $v - 1$, and a state at the speed limit $|v_i| = 1$ is never
-# certified. A certificate below $-\delta(t)$ needs $1 - v > \delta(t)$, and a time-tight plan rides the
-# limit. The monitor therefore watches `mpc.MONITORED`: the same start and motion of $O$, a mission
-# that allows 20 s, a plan that aims to finish in 17 s, and plan and MPC that keep $|v_i| \le 0.8$ m/s.
-# After its plan the run brakes to rest; a replan first tries to keep the plan's 17 s, then the
-# mission's 20 s. Both runs are watched against the 20 s mission (Fig. 1 right's run ends at 15 s).
-#
-# The families know only the map's $|v_i| \le 1$: a certificate says that what remains is feasible for
-# an agent allowed 1 m/s, not necessarily for this slower one. An alarm (infeasible at 1 m/s) does
-# carry over to it: a slower agent can do less.
+# A certificate needs room. Fig. 1 right's run (`mpc.RUNTIME_ASSURANCE`, notebook 08) uses all of its
+# 15 s, so against a 15 s deadline what remains is barely feasible at every step. More time is not
+# enough either: the state bounds are a constraint of every stage, so at $|v_i| = v$ the value is at
+# least $v - 1$, and a certificate below $-\delta(t)$ needs $1 - v > \delta(t)$, while a time-tight plan
+# rides the limit. The monitor therefore watches `mpc.MONITORED`: the same start and motion of $O$, a
+# mission that allows 20 s, a plan that aims to finish in 17 s, and plan and MPC that keep
+# $|v_i| \le 0.8$ m/s (after its plan the run brakes to rest; a replan first tries to keep the plan's
+# 17 s, then the mission's 20 s). Both runs are watched against the 20 s mission. The families know only
+# the map's $|v_i| \le 1$: a certificate is for an agent allowed 1 m/s, while an alarm carries over to
+# this slower one (a slower agent can do less).
 
 # %%
 FIG1 = mpc.RUNTIME_ASSURANCE
@@ -163,10 +266,6 @@ for name, run in ((FIG1_RUN, fig1_run), (WATCHED_RUN, executed)):
     print(f"{name}: {timelines[name]}\n  after O stops: {certified_after_stop[name]:.0%} of {late.sum()} samples "
           f"certified feasible, {at_limit[name]:.0%} at the map's speed limit")
 timeline = timelines[WATCHED_RUN]
-teacher = exercises.solution("09.1")  # 09.1's rule, written from scratch, on every sample of both runs
-same = [teacher(v, m, u) == said for line in timelines.values()
-        for v, m, u, said in zip(line.values, line.margins, line.unsafe_margins, line.verdicts)]
-print(f"09.1's rule and the library's verdicts agree at {sum(same)} of {len(same)} samples")
 fig_monitor, axes = plt.subplots(2, 1, figsize=(10, 7), sharex=True)
 for ax, (name, line) in zip(axes, timelines.items()):
     plotting.draw_timeline(ax, line, f"{name}, watched against the 20 s mission")
@@ -174,18 +273,16 @@ fig_monitor.tight_layout()
 plt.show()
 
 # %% [markdown]
-# Dots are dark green where certified (below the dashed line $-\delta(t)$), light green where feasible
-# (below 0), orange where infeasible but not certified so, and dark red where certified infeasible
-# (above the dotted alarm threshold $\delta_u(t) + e_\Delta$). The phases are named above each panel, from the grey line
-# where each begins; vertical lines mark the first infeasible sample (orange) and the first alarm
-# (dark red).
+# Dots are dark green where certified (below the dashed line $-\delta(t)$), light green where feasible,
+# orange where infeasible but not certified so, dark red where certified infeasible (above the dotted
+# alarm threshold); phases are named above each panel from the grey line where each begins, and
+# vertical lines mark the first infeasible sample (orange) and the first alarm (dark red).
 #
-# **Reading the verdicts.** The printed shares say how much of each run the monitor certifies after
-# $O$ stops. The upper run rides the speed limit (the printed share at the limit), and there its value
-# cannot go below 0. The lower run's uncertified samples lie where it passes just under $O$, and as
-# the dwell ends. Under $O$ both runs' values rise above 0 (orange), on runs that succeed: what
-# remains is feasible there by less than the grid resolves. Neither rises above the alarm threshold:
-# no alarm (the printed counts). Why the threshold sits where it does is the next two sections' story.
+# **Reading the verdicts.** The upper run rides the speed limit (the printed share), where its value
+# cannot go below 0. The lower run's uncertified samples lie where it passes just under $O$, and as the
+# dwell ends. Under $O$ both runs' values rise above 0 (orange) on runs that succeed: what remains is
+# feasible there by less than the grid resolves. Neither rises above the alarm threshold (the printed
+# counts); why the threshold sits where it does is the next two sections' story.
 #
 # ## Checked against HJ
 #
@@ -305,8 +402,8 @@ for name, run in alarm_runs.items():
     alarm_lines[name] = monitor.remaining(sc1, spec1, run.times, run.states, stages, moving=ALARM_CASE.obstacle,
                                           offsets=where_o[ALARM_CASE.obstacle])
     seen_to_fail[name] = stl.violation_time(spec1, run.states, DT, where_o)
-    print(f"{name}: {run}\n  first alarm at {alarm_lines[name].first_alarm:.1f} s; seen to fail at {seen_to_fail[name]:.1f} s; "
-          f"least clearance to O {run.min_clearance:+.2f} m")
+    print(f"{name}: {run}\n  first alarm at {alarm_lines[name].first_alarm:.1f} s; seen to fail at "
+          f"{seen_to_fail[name]:.1f} s; least clearance to O {run.min_clearance:+.2f} m")
     for t, text in run.events[:3]:
         print(f"  t = {t:4.1f} s  {text}")
 assured = alarm_runs["acting on its alarm"]
@@ -456,6 +553,10 @@ exercises.check("09.2", answer)
 #
 # - A feasibility monitor reads, at every sample, the value of what remains of the mission: the MRA
 #   stage of the obligations still pending, from a family that knows where the obstacle is now.
+# - A family $\tilde h_\theta(t, x, c)$ takes the obstacle's offset as an input, so one network follows
+#   a moving obstacle. Each of its margins is the $(k+1)$-th largest error of a bin's calibration
+#   samples of one class (at least 0), $k$ the violations the scenario approach allows for $N$, the
+#   rate and $\beta$ (you wrote it in 09.1; the library's reproduces all 18).
 # - Its margins, one per bin of time on each side, turn values into certificates: below $-\delta(t)$
 #   feasible, above $\delta_u(t)$ infeasible on the grid. They promise rates against the HJ tube of its
 #   grid, for states uniform in the box; on a run's states, near the set's boundary, it errs more often.
@@ -492,7 +593,8 @@ exercises.check("09.2", answer)
 # `stlreach_lite/pretrained/engine_error_milp.json`, its row "the family grid's value above the truth
 # near O"), and the false alarms over the Monte Carlo's 100 obstacle motions of notebook 08, before and
 # after the allowance, by `benchmarks/bench_false_alarms.py`. The families are shipped, trained at the
-# fast grid (`python -m stlreach_lite ship-networks`), so both fidelities read the same networks; the
+# fast grid (`python -m stlreach_lite ship-networks`), so both fidelities read the same networks, and
+# the Build it's calibration tails with them (`scripts/ship_calibration_tail.py`); the
 # HJ tubes of "Checked against HJ" and of your own map are solved once and cached. The HJ truth of such
 # runs on finer grids and with more time: the rows of `benchmarks/bench_family_grid.py` ("HJ truth on
 # notebook 09's run after O stops") and `benchmarks/bench_monitor_slack.py` ("HJ truth on notebook
@@ -534,3 +636,4 @@ assert last_plan[ALARM_CASE.speed_limit] == 3 and last_plan[1.0] == 4  # the out
 assert alarmed.first_alarm > last_plan[1.0] and plain_alarm < last_plan[1.0] + 1  # after the last plan; early without e
 assert all(after == 0 < before for before, after in alarm_samples.values())  # the grid's error raises no alarm now
 assert own_tube.value(own_start) < 0 and own_run.success  # your map as given: verified, planned, executed
+assert max(differences) < 1e-5  # 09.1's rule on the shipped tails gives the family's 18 margins

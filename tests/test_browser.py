@@ -1,13 +1,13 @@
-"""Notebook 06 as a student meets it: JupyterLab on localhost, driven headless by a real Chromium.
+"""Notebook 09 as a student meets it: JupyterLab on localhost, driven headless by a real Chromium.
 
-The test opens ``notebooks/06_penalized_network.py`` (a double click opens it as a notebook), runs
+The test opens ``notebooks/09_runtime_monitor.py`` (a double click opens it as a notebook), runs
 its imports and the section of the moving-obstacle view (the family's weights ship, so these cells
 solve nothing; ``pytest --nbmake`` runs every cell of the notebook, and ``scripts/browser_pass.py``
 every cell of every notebook in JupyterLab), moves the obstacle's ``O dx`` slider a few steps, waits
 for each new picture, saves the notebook and checks that ``git status`` shows neither file of the pair
 as changed (the .py is saved without outputs; the .ipynb that holds them is ignored by git).
 Screenshots before and after the moves are kept in ``build/browser/``, with the page's own times
-from each key press to the new picture (``06_redraw_ms.txt``: a record, not a pass mark). It skips,
+from each key press to the new picture (``09_redraw_ms.txt``: a record, not a pass mark). It skips,
 saying why, where no Chromium and ChromeDriver are installed (``.ci/run`` installs Debian's
 ``chromium`` and ``chromium-driver``).
 """
@@ -21,11 +21,11 @@ from pathlib import Path
 import pytest
 from jupyterlab_driver import CHROMEDRIVER, CHROMIUM, ROOT, chromium_driver, jupyterlab_server, poll
 
-NOTEBOOK = Path("notebooks") / "06_penalized_network.py"
+NOTEBOOK = Path("notebooks") / "09_runtime_monitor.py"
 SCREENSHOTS = ROOT / "build" / "browser"
 SLIDER = "O dx [m]"
 MOVES = 6
-SECTION = "a network that knows where the obstacle is"  # the heading of the section that is run
+SECTION = "A network that knows where the obstacle is"  # the heading of the section that is run
 VIEW_CELL = "MovingRegionView("  # the code cell that shows the view ends it
 RUN_TIMEOUT = 300  # seconds for the cells run (about 20 s on 2 cores)
 REDRAW_TIMEOUT = 60
@@ -121,7 +121,7 @@ def chromium():
 
 
 class NotebookPair(list):
-    """Notebook 06's ``.py`` and ``.ipynb``, with their bytes before the test and after its save."""
+    """Notebook 09's ``.py`` and ``.ipynb``, with their bytes before the test and after its save."""
 
     def __init__(self, paths: list[Path]):
         super().__init__(paths)
@@ -134,7 +134,7 @@ class NotebookPair(list):
 
 @pytest.fixture
 def pair_restored():
-    """Notebook 06's pair as it was before the test, written back afterwards (saving in JupyterLab
+    """Notebook 09's pair as it was before the test, written back afterwards (saving in JupyterLab
     puts this run's outputs into the .ipynb, which git ignores). A file that changed after the test's
     own save was edited by someone else meanwhile: it is left as it is, not overwritten."""
     pair = NotebookPair([ROOT / NOTEBOOK, (ROOT / NOTEBOOK).with_suffix(".ipynb")])
@@ -158,7 +158,7 @@ def git_changes(paths: list[Path]) -> str | None:
                           text=True, check=True).stdout
 
 
-def test_notebook_06_opens_in_jupyterlab_and_its_obstacle_slider_redraws(jupyterlab, chromium, pair_restored):
+def test_notebook_09_opens_in_jupyterlab_and_its_obstacle_slider_redraws(jupyterlab, chromium, pair_restored):
     from selenium.webdriver.common.by import By
     from selenium.webdriver.common.keys import Keys
 
@@ -194,7 +194,7 @@ def test_notebook_06_opens_in_jupyterlab_and_its_obstacle_slider_redraws(jupyter
     readout = slider.find_element(By.CSS_SELECTOR, ".widget-readout")
     handle = slider.find_element(By.CSS_SELECTOR, ".noUi-handle")
     driver.execute_script("arguments[0].scrollIntoView({block: 'center'});", view)
-    driver.save_screenshot(str(SCREENSHOTS / "06_before_slider.png"))
+    driver.save_screenshot(str(SCREENSHOTS / "09_before_slider.png"))
     driver.execute_script(WATCH_REDRAWS, handle, image)
     start_value = float(readout.text)
     for move in range(MOVES):
@@ -208,9 +208,9 @@ def test_notebook_06_opens_in_jupyterlab_and_its_obstacle_slider_redraws(jupyter
     pictures = driver.execute_script("return window.stlreachPictures;")
     assert len(keys) == MOVES and len(pictures) >= MOVES, (keys, pictures)
     painted = [next(p.get("painted", float("nan")) for p in pictures if p["src"] > k) - k for k in keys]
-    (SCREENSHOTS / "06_redraw_ms.txt").write_text(
+    (SCREENSHOTS / "09_redraw_ms.txt").write_text(
         "key press to painted picture, page clock (ms): " + ", ".join(f"{ms:.0f}" for ms in painted) + "\n")
-    driver.save_screenshot(str(SCREENSHOTS / "06_after_slider.png"))
+    driver.save_screenshot(str(SCREENSHOTS / "09_after_slider.png"))
     assert not driver.execute_script(NOTEBOOK_STATE)["errors"]
 
     driver.execute_script("window.jupyterapp.commands.execute('docmanager:save');")

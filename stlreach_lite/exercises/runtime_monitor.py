@@ -1,13 +1,15 @@
-"""Notebook 09's exercises: what a coarse BRT says on a map of one's own, and the monitor's verdict
-from a value and its two margins (Build it)."""
+"""Notebook 09's exercises: one time bin's margin calibrated from its samples (Build it, against
+:func:`stlreach_lite.set_metrics.calibrated_margin`), and what a coarse BRT says on a map of one's own."""
 
 from __future__ import annotations
 
 import dataclasses
+import json
+from pathlib import Path
 
 import numpy as np
 
-from .. import monitor, reach, scenarios
+from .. import reach, scenarios, set_metrics
 from . import one_of, register, register_function
 
 #: notebook 09's own map as given ("Your own map and mission"): visit A and the goal, never the wall
@@ -46,53 +48,93 @@ register(
 )
 
 
-# Build it: the monitor's verdict from a value and its two margins (09.1) -------------------------
+# Build it: one time bin's margin, calibrated from its samples (09.1) -----------------------------
 
-def _verdict(v, delta, delta_u):
-    """A teacher's answer to 09.1."""
-    if v < -delta:
-        return "certified"
-    if v < 0:
-        return "feasible"
-    return "certified infeasible" if v > delta_u else "infeasible"
+#: the shipped tail of notebook 09's family calibration (``scripts/ship_calibration_tail.py``)
+CALIBRATION_TAIL = Path(__file__).resolve().parent.parent / "pretrained" / "family_calibration_tail.json"
 
 
-def _verdict_variant(swapped: bool = False, sign: bool = False, inclusive: bool = False):
-    """A wrong verdict: the two margins swapped, ``v < delta`` for ``v < -delta``, or ``<=`` for ``<``."""
-    def verdict(v, delta, delta_u):
-        safe, unsafe = (delta_u, delta) if swapped else (delta, delta_u)
-        bound = safe if sign else -safe
-        if (v <= bound) if inclusive else (v < bound):
-            return "certified"
-        if v < 0:
-            return "feasible"
-        return "certified infeasible" if ((v >= unsafe) if inclusive else (v > unsafe)) else "infeasible"
-    return verdict
+def calibration_tail() -> dict:
+    """The whole-mission family's calibration, per time bin: its sample counts ``N`` of each class, the
+    network's lowest values ``h_theta`` at the infeasible samples (``"safe"``) and its highest at the
+    feasible ones (``"unsafe"``), the largest errors of each, which are all that a margin allowing fewer
+    violations than their number depends on, and the family's own margins."""
+    saved = json.loads(CALIBRATION_TAIL.read_text())
+    bins = [{"bin": tuple(b["bin"]), "N": {"safe": b["safe N"], "unsafe": b["unsafe N"]},
+             "h_theta": {"safe": -np.array(b["safe tail"]), "unsafe": np.array(b["unsafe tail"])},
+             "margin": {"safe": b["safe margin"], "unsafe": b["unsafe margin"]}} for b in saved["bins"]]
+    return {**{k: saved[k] for k in ("spec", "false_safe", "beta", "tail")}, "bins": bins}
 
 
-def _verdict_cases() -> list[tuple]:
-    """Values at and around both margins (a value exactly at one), an unsafe margin of +inf (no alarm
-    may be raised), and values and margins drawn at random."""
-    rng = np.random.default_rng(802)
-    fixed = [(-0.2, 0.1, 0.3), (-0.1, 0.1, 0.3), (-0.05, 0.1, 0.3), (0.0, 0.1, 0.3), (0.2, 0.1, 0.3),
-             (0.3, 0.1, 0.3), (0.31, 0.1, 0.3), (-0.25, 0.3, 0.1), (5.0, 0.1, np.inf)]
-    drawn = [(float(rng.uniform(-0.6, 0.6)), float(rng.uniform(0.02, 0.3)), float(rng.uniform(0.02, 0.3)))
-             for _ in range(12)]
-    return fixed + drawn
+def _bin_margin(h_theta, k, side):
+    """A teacher's answer to 09.1: the (k+1)-th largest error, at least 0."""
+    errors = np.sort(-np.asarray(h_theta) if side == "safe" else np.asarray(h_theta))[::-1]
+    return float(max(errors[k], 0.0)) if k < len(errors) else 0.0
+
+
+def _library_margin(h_theta, k, side):
+    """The library's margin (:func:`stlreach_lite.set_metrics.calibrated_margin`) of the side's errors."""
+    return set_metrics.calibrated_margin(-np.asarray(h_theta) if side == "safe" else np.asarray(h_theta), k)
+
+
+def _kth_largest(h_theta, k, side):
+    """Wrong: the k-th largest error instead of the (k+1)-th (it discards one sample fewer than allowed)."""
+    errors = np.sort(-np.asarray(h_theta) if side == "safe" else np.asarray(h_theta))[::-1]
+    return float(max(errors[max(k - 1, 0)], 0.0)) if len(errors) else 0.0
+
+
+def _no_sign_flip(h_theta, k, side):
+    """Wrong: the safe side's errors taken as h_theta, not -h_theta (the unsafe side's rule on both)."""
+    errors = np.sort(np.asarray(h_theta))[::-1]
+    return float(max(errors[k], 0.0)) if k < len(errors) else 0.0
+
+
+def _max_ignoring_k(h_theta, k, side):
+    """Wrong: the largest error of all, as if no violation were allowed (k ignored)."""
+    errors = -np.asarray(h_theta) if side == "safe" else np.asarray(h_theta)
+    return float(max(errors.max(), 0.0)) if len(errors) else 0.0
+
+
+def _negative_allowed(h_theta, k, side):
+    """Wrong: no floor at 0, so a bin whose samples are all on the right side gets a negative margin."""
+    errors = np.sort(-np.asarray(h_theta) if side == "safe" else np.asarray(h_theta))[::-1]
+    return float(errors[k]) if k < len(errors) else 0.0
+
+
+def _margin_cases() -> list[tuple]:
+    """Small arrays with ties, k = 0, every sample already on the right side, fewer samples than k + 1,
+    both sides; seeded random arrays rounded to two decimals (ties); and one bin of the shipped tail."""
+    rng = np.random.default_rng(901)
+    tied = np.array([-0.3, -0.1, -0.1, 0.2, -0.05])
+    fixed = [(tied, 0, "safe"), (tied, 1, "safe"), (tied, 2, "safe"), (-tied, 1, "unsafe"), (-tied, 2, "unsafe"),
+             (np.array([0.4, 0.2, 0.1]), 0, "safe"), (np.array([-0.4, -0.2, -0.1]), 1, "unsafe"),
+             (np.array([-0.2, -0.1]), 3, "safe")]
+    drawn = [(np.round(rng.normal(0.0, 0.15, n), 2), int(rng.integers(1, 6)), side)
+             for n, side in ((40, "safe"), (40, "unsafe"), (200, "safe"), (200, "unsafe"), (1000, "safe"))]
+    first = calibration_tail()["bins"][0]
+    return fixed + drawn + [(first["h_theta"]["safe"], 10, "safe")]
+
+
+def _describe_margin_case(case) -> str:
+    h_theta, k, side = case
+    kind = "infeasible (side 'safe')" if side == "safe" else "feasible (side 'unsafe')"
+    return f"{len(h_theta)} values h_theta at {kind} samples, k = {k}"
 
 
 register_function(
-    "09.1", "Write verdict(v, delta, delta_u): the monitor's verdict on a stage value v with the safe margin delta "
-            "and the unsafe margin delta_u: 'certified', 'feasible', 'infeasible' or 'certified infeasible'.",
-    solution=_verdict, reference=monitor.verdict, cases=_verdict_cases,
-    hint="Test in this order: certified feasible (below minus the safe margin), feasible (below 0), then the alarm "
-         "(above the unsafe margin), else infeasible. The inequalities are strict: a value exactly at a margin is "
-         "not certified. And which margin goes with which side?",
-    explanation="v < -delta: certified feasible; v < 0: feasible; v > delta_u: certified infeasible, the alarm; "
-                "else infeasible (not shown feasible, no alarm). The safe margin delta bounds, at the promised "
-                "rate, how far the network may read a state lower than its HJ teacher, the unsafe margin how far "
-                "higher, so each certificate needs the value beyond its own margin. Where no alarm may be raised "
-                "(a dwell under way, a stage read from one with more to do) the monitor passes delta_u = +inf.",
-    wrong=(_verdict_variant(swapped=True), _verdict_variant(sign=True), _verdict_variant(inclusive=True)),
-    describe=lambda case: f"v = {case[0]:+.3f}, delta = {case[1]:.3f}, delta_u = {case[2]:.3f}",
+    "09.1", "Write bin_margin(h_theta, k, side): the smallest margin >= 0 that leaves at most k of one bin's "
+            "calibration samples on the wrong side: h_theta < -margin among infeasible samples (side 'safe'), "
+            "h_theta > margin among feasible ones (side 'unsafe').",
+    solution=_bin_margin, reference=_library_margin, cases=_margin_cases, describe=_describe_margin_case,
+    hint="turn each value into an error, the amount by which the sample would slip past a margin of 0: -h_theta "
+         "for the safe side, h_theta for the unsafe side. Sort the errors from the largest down: a margin below "
+         "the (k+1)-th largest leaves k + 1 errors above it, so that one is the smallest margin allowed. A margin "
+         "is never negative, and with k + 1 samples or fewer, 0 will do.",
+    explanation="sort the errors (-h_theta on the safe side, h_theta on the unsafe side) from the largest down and "
+                "take the (k+1)-th, errors[k] counting from 0, raised to 0 (set_metrics.calibrated_margin). Exactly "
+                "the k largest errors lie above it (fewer with ties): the scenario approach discards k samples, "
+                "and k comes from N, the rate and beta (set_metrics.allowed_violations: 10 of 40,000 at 1e-3 and "
+                "beta / 18). The k-th largest discards one sample too few; the largest of all discards none and "
+                "pays for one unlucky sample in every bin.",
+    wrong=(_kth_largest, _no_sign_flip, _max_ignoring_k, _negative_allowed),
 )
