@@ -448,8 +448,10 @@ exercises.check("02.4", answer)
 # - The dynamic programming principle cuts eq. Bellman into steps: on a grid, the Bellman recursion
 #   $V_k = \max\{h_{\mathcal C}, \min\{h_{\mathcal T}, \min_u V_{k+1}(x + f\,\Delta t)\}\}$ (value
 #   iteration, which you wrote for one axis), and as $\Delta t \to 0$ the HJ variational inequality.
-#   A bang-bang problem needs only the ends of the input set, and $u = 0$ where a state constraint
-#   binds.
+#   A bang-bang problem needs only the ends of the input set (the Hamiltonian is linear in $u$,
+#   exercise 02.4), and $u = 0$ where a state constraint binds.
+# - The paper's 4-D double integrator is two decoupled copies of this axis; its printed $A$ is a
+#   discrete Euler step, the planners use the exact zero-order hold.
 # - hj-reachability computes $h$ backward in time the same way: one step of the HJ PDE, then the
 #   reach-avoid projection $h \leftarrow \max(\min(h, h_{\mathcal T}), h_{\mathcal C})$. Value
 #   iteration with interpolation smears once per step, so a shorter step alone loses more; its
