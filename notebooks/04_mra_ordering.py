@@ -25,24 +25,15 @@
 # time (the paper's step 2); how orderings share their work on the lattice of obligations still to
 # do; and which parts of the engine go beyond the paper.
 #
-# **Reproduces** the MRA construction of section 3.2.1 ("Accommodating MRA problem"): for every
-# ordering of the reach obligations, solve the last stage, make it part of the previous stage's
-# target, and so on backward; the union over orderings is the feasible set. The paper's step 2
-# reads the next stage's *tube* at the time of arrival (the time budget is shared). What the engine
-# adds beyond the paper is listed, once its terms are defined, in the section "What is the paper's,
-# and what goes beyond it".
-#
-# **Needs** jax + hj-reachability, notebook 02's value functions and BRTs, and notebook 03's
-# STL-to-set correspondence and conflict example. **Takes** about 1-2 minutes at
-# `STLREACH_FIDELITY=fast` and at `paper` when the tubes are not cached yet (about 20 s when they
-# are): the examples are 2D single integrators, $\dot p = u$, $|u_i| \le 1$, where the truth is a
-# brute-force minimum over orders and entry points. Each solve shows a progress bar.
+# **Builds on** lesson 02's value functions and BRTs and lesson 03's STL-to-set correspondence, its
+# conflict example and the time to visit both boxes, $\tau_{AB}$, the truth on the 2-D single
+# integrator $\dot p = u$, $|u_i| \le 1$.
 
 # %%
 import matplotlib.pyplot as plt
 import numpy as np
 
-from stlreach_lite import closed_form, exercises, mra, mra_pieces, plotting, reach, report, scenarios
+from stlreach_lite import closed_form, exercises, meta, mra, mra_pieces, plotting, reach, report, scenarios
 from stlreach_lite.regions import Box
 from stlreach_lite.scenarios import Scenario
 
@@ -111,10 +102,10 @@ ax.set_title("$W_B(t) = 0$: on B's side of each line, B can\nstill be reached by
 plt.show()
 
 # %% [markdown]
-# At $t = 0$ the whole of $A$ is on $B$'s side of the line (7 s leave plenty for the 5 s leg from
-# $A$'s right face to $B$'s left face); by $t = 2$ s the line has moved to $A$'s right face, and from
-# then on no state of $A$ counts. So the target of "$A$, then $B$" shrinks as the arrival time grows
-# and is empty after 2 s: that is what reading $W_B$ at the same time $t$ means.
+# At $t = 0$ the whole of $A$ is on $B$'s side of the line (7 s leave plenty for the leg from $A$
+# to $B$); as $t$ grows the line moves toward $B$, and once it has passed $A$'s right face no state
+# of $A$ counts. So the target of "$A$, then $B$" shrinks as the arrival time grows and is empty
+# after some time (exercise 04.4 asks when): that is what reading $W_B$ at the same time $t$ means.
 #
 # **04.1 · The union over orderings.** Write the MRA value at $t = 0$ from these pieces: both
 # orderings composed as in step 2 and solved with `reach`, then their union. The check runs your
@@ -139,15 +130,16 @@ exercises.check("04.1", union_over_orderings)
 # %% [markdown]
 # The engine's full enumeration solves exactly these stages: the last stage of each ordering, then
 # the first with its time-coupled target, then the `min`. Its default, one tube per subset of
-# obligations still to do (below), gets the same set with one solve fewer. Next, the engine on the
-# lesson's grid, against the brute-force truth.
+# obligations still to do (below), solves one stage fewer and gets the same set in exact arithmetic
+# (the `min` over orderings commutes with the reach); on the grid it keeps a little more (below).
+# Next, the engine on the lesson's grid, against the brute-force truth.
 #
 # ## Orderings and their union on the conflict toy
 #
 # $\Diamond_{[0,7]} A \wedge \Diamond_{[0,7]} B$ on the lesson's grid: two orderings. Each is two
 # stage solves (visit the second target, then the first with the second's tube as part of its
 # target); the union is the MRA set, compared with the brute-force truth
-# (`closed_form.visit_both_time`: the best order and entry points, for $|u_i| \le 1$).
+# $\tau_{AB} \le T$ (`closed_form.visit_both_time`, lesson 03's exercise 03.1).
 #
 # A grid cannot decide a state within a cell or so of the true boundary: each stage's front is the
 # grid's to about a cell (notebook 02), and here a state's fate is decided by a chain of two stages.
@@ -209,6 +201,9 @@ print(f"time-invariant: {invariant_set[inside].sum()} feasible points, time-coup
       f"{only_invariant.sum()} points only the time-invariant variant accepts, of which "
       f"{(only_invariant & ~truth).sum()} are truly infeasible")
 print(f"the time-invariant set holds {invariant_set[inside].sum()} of the map's {inside.sum()} grid points")
+single = {name: reach.feasible_set(toy, f"F[0,{T:g}] {name}", progress=False).values[0] < 0 for name in "AB"}
+print(f"wrongly feasible: time-invariant variant {(invariant_set & ~truth & inside).sum() / inside.sum():.1%}, "
+      f"the intersection of lesson 03 {(single['A'] & single['B'] & ~truth & inside).sum() / inside.sum():.1%}")
 fig_coupling, ax = plt.subplots(figsize=(5.5, 5.6))
 plotting.draw_map(toy, ax)
 plotting.draw_zero_level(ax, coupled.slice(), label="time-coupled", colors="k")
@@ -221,10 +216,13 @@ ax.set_title("states only the time-invariant variant accepts (x)")
 plt.show()
 
 # %% [markdown]
-# The time-invariant variant accepts every grid point of the map (the last printed line), so it has
-# no boundary to draw: only the time-coupled set's (black) is. Of the states it adds (the crosses),
-# most are truly infeasible (the counts printed above), because the second leg is checked against
-# the full 7 s again. Time coupling, as the paper writes it, is not a detail.
+# The time-invariant variant accepts every grid point of the map, so it has no boundary to draw:
+# only the time-coupled set's (black) is. Of the states it adds (the crosses), most are truly
+# infeasible, because the second leg is checked against the full 7 s again. It does worse than
+# lesson 03's intersection (the last printed line): every point of $A$ reaches $B$ within 7 s, so
+# "$A$, then $B$" keeps all of $A$ as its target and is the BRT of $A$ alone, and the union of the
+# orderings is the *union* of the two single BRTs, not even their intersection. Time coupling, as the
+# paper writes it, is not a detail.
 #
 # ## An until holds until its own target
 #
@@ -282,19 +280,18 @@ plt.show()
 fig_lattice, ax = plt.subplots(figsize=(11, 5.5))
 plotting.draw_mra_lattice(3, ax, names=["A", "B", "C"])
 plt.show()
-counts = {n: (mra.solves_with_sharing(n, one_per_subset=True), mra.solves_with_sharing(n),
-             mra.solves_full_enumeration(n)) for n in (1, 2, 3, 6, 8)}
-print("stage solves (one per subset, one per obligation and subset, full enumeration):", counts)
+print("stage solves for 3 obligations (one per subset, one per obligation and subset, full enumeration):",
+      mra.solves_with_sharing(3, one_per_subset=True), mra.solves_with_sharing(3), mra.solves_full_enumeration(3))
 
 # %% [markdown]
 # The three schemes are three ways to walk this picture. One stage per subset solves each node once
 # (7). One stage per obligation and subset solves each edge once (12): needed when the stages of a
 # subset have different constraints, as with `until_scope="own"`. Full enumeration solves every
-# top-to-bottom path on its own, 6 paths of 3 edges (18). The first grows like $2^n$, the last like
-# $n!$ (printed above for a few $n$; 4 is exercise 04.2). In exact arithmetic all three give the
-# same set; on a grid each stage adds the scheme's dissipation at the boundary, so we check two of
-# them against the brute-force truth (`closed_form.visit_all_time`: dynamic programming over entry
-# points of the boxes, best order).
+# top-to-bottom path on its own, 6 paths of 3 edges (18); exercise 04.2 asks how each grows with $n$.
+# In exact arithmetic all three give the same set; on a grid each stage adds the scheme's
+# dissipation at the boundary, so we check two of them against the brute-force truth
+# (`closed_form.visit_all_time`: $\tau_{AB}$ of lesson 03 for three boxes, by dynamic programming
+# over entry points, best order).
 #
 # `reach.programme` shows the stage problems before anything is solved: one line per stage, with
 # the obligations it can reach first (the `min` of their targets), the tubes they end in, and the
@@ -331,72 +328,51 @@ print(f"feasible by one stage per subset only: {(shared_set & ~enumerated_set).s
 # *before* solving: $W_S$ is one solve whose target is the `min` of its reaches' targets, one front
 # for the union. Full enumeration takes it *after*: each of the six orderings is a chain solved
 # apart, its front dissipated on its own, and the result is the `min` of six separately shrunk
-# tubes (exercise 04.1 is this composition for two obligations). The reach value is monotone in its
-# target, a lower target never giving a higher value, so the two agree in exact arithmetic; on the
-# grid, a state near the union's boundary that the one solve of the union keeps can be lost by each
-# ordering's own solve.
-#
-# ## What is the paper's, and what goes beyond it
-#
-# **The paper's algorithm** is the time-coupled composition of step 2,
-# $\bar h_{\mathcal T_i}(t, x) = \max(h_{\mathcal T_i}, h_{\mathcal R_{i+1}})(t, x)$: every stage's
-# target meets the next stage's tube at the
-# same time $t$. That is the engine's default. The variant that reads the next stage's set at time 0
-# (`reach.TIME_INVARIANT_MRA`, above) is a simplification, not the paper's.
-#
-# **Beyond the paper** (each is measured on the paper's scenarios, see the closing section):
-#
-# - *An until's constraint held in every stage up to its own target* (`until_scope="pending"`): a
-#   later stage cannot cross a door that is still closed (the wall toy above: the paper's scope
-#   accepts states left of the wall). On the paper's scenarios 2 and 3 the two scopes give the same
-#   set, or nearly: the orderings that would cross a closed door there run out of time anyway. Where
-#   they differ a little, it is the scheme's doing, not the scope's: the paper's scope needs a stage
-#   per obligation and subset (12 solves instead of 7 for scenario 3, next item), whose union is
-#   taken after solving, as in full enumeration above.
-# - *A dwell $\Diamond_{[0,a]}\Box_{[0,b]}$ ends in the next stage's tube at its end* $s + b$: the next
-#   obligation's time budget starts when the dwell ends. Scenario 1 only; it is part of the time
-#   coupling (no option turns it off, so it cannot be measured separately).
-# - *Suffix sharing* (`share_suffixes`) and *one stage per subset*: one tube per set of remaining
-#   obligations, solved as one reach-avoid problem when its stages share their constraint. The same
-#   sets in exact arithmetic; 7 stage solves instead of 18 for scenario 3 (12 with a stage per
-#   obligation, which `until_scope="own"` needs, since there the stages' constraints differ).
+# tubes (exercise 04.1 is this composition for two obligations). The two agree in exact arithmetic
+# because the `min` over orderings commutes with the reach (the Bellman equation's minima, above):
+# the reach of a union of targets is the union of their reaches. On the grid, a state near the
+# union's boundary that the one solve of the union keeps can be lost by each ordering's own solve.
 #
 # ## Exercises
 #
 # Each exercise ends in a cell: replace `...` with your answer and run the cell; the check says
 # whether it is right, with a hint if not.
 #
-# **04.2 · Count the stages.** How many stage solves does a conjunction of 4 reach obligations need
-# with one stage per subset, with one per obligation and subset, and by full enumeration? Count on
-# the lattice of 4 obligations in your head (nodes, edges, paths) before computing with
-# `mra.solves_with_sharing` and `mra.solves_full_enumeration`.
+# **04.2 · Count the stages.** Write, as formulas in $n$, the stage solves a conjunction of $n$
+# reach obligations needs with one stage per subset, with one per obligation and subset, and by full
+# enumeration. Count on the lattice (nodes, edges, top-to-bottom paths); the check compares your
+# formulas with the engine's counts for $n = 1, \dots, 8$.
 
 # %%
-answer = ...  # your answer: three whole numbers, (one per subset, one per obligation and subset, enumeration)
-exercises.check("04.2", answer)
+def stage_solves(n):
+    """Return (one stage per subset, one per obligation and subset, full enumeration) for n obligations."""
+    raise NotImplementedError  # your three formulas here
+
+
+exercises.check("04.2", stage_solves)
 
 # %% [markdown]
-# **04.3 · Read a programme.** In the programme of the three-target spec below, the stage `W{A,C}`
-# has $A$ and $C$ still to do. Which tubes do its targets read (the tubes it can end in)? Predict it
-# from the names first, then check on its line of the programme (`print(programme3)`). For yourself:
-# print it again with `mra_options=reach.MRAOptions(until_scope="own")`; why does it have more stages?
+# **04.3 · Which tubes a stage reads.** Add a fourth target $D$ to the three-target spec:
+# $\Diamond A \wedge \Diamond B \wedge \Diamond C \wedge \Diamond D$, each within 12 s. The stage
+# `W{A,C,D}` has $A$, $C$ and $D$ still to do. Which tubes do its targets read, and at which time,
+# the arrival time `t` or the start `0`? Derive it from $W_S$'s equation, and write each as the
+# programme does, e.g. `"W{A,B}(t)"`. Then check by printing
+# `reach.programme(three.with_regions(three.regions | {"D": Box.from_extent(3, 4, -4, -3)}),
+# spec3 + " & F[0,12] D")`.
 
 # %%
-programme3 = reach.programme(three, spec3)  # the three-target map and spec of the lattice section
-answer = ...  # your answer: a set of tube names, e.g. {"W{A,B}", "keep"}
+answer = ...  # your answer: a set of tube reads, e.g. {"W{A,B}(t)", "keep(0)"}
 exercises.check("04.3", answer)
 
 # %% [markdown]
 # **04.4 · Time coupling by hand.** The state $x = (-1, 3)$ (the star in the time-coupling figure)
-# is accepted by the time-invariant variant and rejected by the time-coupled MRA. With
-# `closed_form.visit_in_order(points, first, second)` (points of shape `(k, 2)`), compute the least
-# time to visit $A$ and $B$ from it in the better of the two orders, and say whether it is above
-# $T = 7$ s.
+# is accepted by the time-invariant variant and rejected by the time-coupled MRA. For the ordering
+# "$A$, then $B$", work out by hand (times are $L_\infty$ distances) the earliest time at which a
+# trajectory from $x$ can arrive in $A$, and the latest arrival time in $A$ from which $B$ can still
+# be reached by $T = 7$ s (the first figure's lines of $W_B$ show where it lies).
 
 # %%
-x = np.array([[-1.0, 3.0]])
-A, B = toy.regions["A"], toy.regions["B"]
-answer = ...  # your answer: (time in seconds, True if it is above T = 7 s else False)
+answer = ...  # your answer: (earliest arrival in A, latest useful arrival in A), in seconds
 exercises.check("04.4", answer)
 
 # %% [markdown]
@@ -407,11 +383,20 @@ exercises.check("04.4", answer)
 #   over orderings (exercise 04.1 builds it from the stages' tubes).
 # - The next stage's tube must be read at the arrival time (the paper's step 2): reading its set at
 #   time 0 gives every leg the whole time budget and accepts infeasible states.
-# - An until's constraint must hold in every stage until its own target is reached, or a later stage
-#   may cross a door that is still closed.
 # - Orderings share their tails: one tube $W_S$ per subset of obligations still to do, $2^n - 1$
 #   stage solves instead of $n!\,n$, the same set in exact arithmetic. On a grid the shared scheme
 #   loses fewer states, because it takes the union of the orderings before solving, not after.
+#
+# What is the paper's and what goes beyond it:
+#
+# - *The paper's*: the time-coupled composition of step 2, every stage's target meeting the next
+#   stage's tube at the same time $t$ (the engine's default; `reach.TIME_INVARIANT_MRA` is a
+#   simplification, not the paper's).
+# - *Beyond it, an until held up to its own target* in every stage (`until_scope="pending"`, the
+#   wall above), and a dwell $\Diamond_{[0,a]}\Box_{[0,b]}$ ending in the next stage's tube at its end
+#   $s + b$ (lesson 05 shows it on scenario 1).
+# - *Beyond it, one stage per subset*: one tube per set of obligations still to do, one reach-avoid
+#   problem where its stages share their constraint (7 stage solves instead of 18 above).
 #
 # ## Further reading
 #
@@ -430,14 +415,23 @@ exercises.check("04.4", answer)
 #
 # ## Reproduce the paper
 #
-# Saves this notebook's figures, adds the report's rows, and asserts what the lesson showed. The
-# extensions beyond the paper are measured on the three scenarios by
-# `benchmarks/bench_extensions.py`, whose rows in `paper_figures/REPORT.md` (not computed or printed
-# here) say the fidelity they were made at: the row for scenario 3 at $T = 20$ s and the fast
-# fidelity reads the same set at rest under both until scopes, 7.99 % of the map, and 1.63 % against
-# 1.57 % of the 4-D grid.
+# This lesson reproduces the MRA construction of section 3.2.1 ("Accommodating MRA problem"): for
+# every ordering of the reach obligations, solve the last stage, make it part of the previous
+# stage's target, and so on backward; the union over orderings is the feasible set, with the next
+# stage's tube read at the arrival time (step 2). It needs jax + hj-reachability and takes about 1-2
+# minutes at either fidelity when the tubes are not cached yet (well under a minute when they are);
+# each solve shows a progress bar.
+#
+# The cell below saves the figures, adds the report's rows, and asserts what the lesson showed. The
+# extensions beyond the paper are measured on the paper's three scenarios by
+# `benchmarks/bench_extensions.py`; the cell prints its rows in `paper_figures/REPORT.md` where it
+# has been run (each says its fidelity). On scenarios 2 and 3 the two until scopes give the same
+# set, or nearly: the orderings that would cross a closed door there run out of time anyway.
 
 # %%
+for row in report.rows(meta.project_root() / "paper_figures"):
+    if row["notebook"] == "bench_extensions":
+        print(f"{row['quantity']}: {row['ours']} ({row['fidelity']})")
 report.save_figure(fig_orderings, "04_mra_orderings")
 report.save_figure(fig_coupling, "04_paper_vs_time_coupled")
 report.save_figure(fig_until, "04_until_scope")
@@ -458,6 +452,7 @@ assert all(result.false_feasible == 0 for result in vs_truth3.values())  # errs 
 assert vs_truth3["one stage per subset"].false_infeasible <= vs_truth3["full enumeration"].false_infeasible
 assert (enumerated_set & ~shared_set).sum() < (shared_set & ~enumerated_set).sum()  # the union before solving
 assert invariant_set[inside].all()  # the time-invariant variant accepts every grid point (no boundary drawn)
+assert np.array_equal(invariant_set & inside, (single["A"] | single["B"]) & inside)  # the union of the two BRTs
 # exercise 04.4's state: accepted only by the time-invariant variant (at its nearest grid point),
 # truly infeasible
 nearest = np.unravel_index(np.argmin(np.linalg.norm(states - np.array(EXERCISE_STATE), axis=-1)), inside.shape)

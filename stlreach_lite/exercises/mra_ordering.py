@@ -1,9 +1,11 @@
-"""Notebook 04's exercises: stage counts of multiple reach-avoid, reading a programme, time coupling
-by hand on the conflict toy, and the union over orderings built from the stages' tubes."""
+"""Notebook 04's exercises: the union over orderings built from the stages' tubes (04.1), the stage
+counts of multiple reach-avoid as formulas in n (04.2), the tubes a stage reads (04.3), and time
+coupling by hand on the conflict toy (04.4)."""
 
 from __future__ import annotations
 
 import functools
+import math
 
 import numpy as np
 
@@ -12,101 +14,121 @@ from ..programme import Stage, TubeRead
 from ..regions import Box
 from . import register, register_function
 
-SCHEMES = ("one stage per subset", "one per obligation and subset", "full enumeration")
+# 04.2: the stage counts as formulas in n ------------------------------------------------------------
 
-
-def _counts(n: int = 4) -> tuple[int, int, int]:
+def _library_counts(n: int) -> tuple[int, int, int]:
+    """The library's stage solves for n reach obligations: one per subset, one per obligation and
+    subset, full enumeration."""
     return (mra.solves_with_sharing(n, one_per_subset=True), mra.solves_with_sharing(n),
             mra.solves_full_enumeration(n))
 
 
-def _same_ints(answer, key) -> bool:
-    answer = tuple(answer)
-    if len(answer) != len(key) or not all(float(a).is_integer() for a in answer):
-        raise ValueError(f"answer {len(key)} whole numbers, in the order asked")
-    return tuple(int(a) for a in answer) == tuple(key)
+def _counts_solution(n):
+    return 2 ** n - 1, n * 2 ** (n - 1), math.factorial(n) * n
 
 
-register(
-    "04.2", "Stage solves for a conjunction of 4 reach obligations, as (one stage per subset, one per "
-            "obligation and subset, full enumeration)?",
-    key=_counts, compare=_same_ints,
-    hint="count on the lattice: a node per non-empty subset; an edge per (subset, obligation in it); and "
-         "for enumeration, every ordering solved on its own, one stage per obligation along it.",
-    explanation="(15, 32, 96): 2^4 - 1 = 15 non-empty subsets; sum_k k C(4, k) = 4 * 2^3 = 32 edges; "
-                "4! = 24 orderings of 4 stages each, 96. The shared programme grows like 2^n, "
-                "enumeration like n!.",
-    wrong=((16, 32, 96), (15, 32, 24), (15, 24, 96)),
+def _counts_with_empty_subset(n):  # the empty subset counted as a stage (it is keep, shared by every spec)
+    return 2 ** n, n * 2 ** (n - 1), math.factorial(n) * n
+
+
+def _counts_orderings_only(n):  # one solve per ordering, not one per stage along it
+    return 2 ** n - 1, n * 2 ** (n - 1), math.factorial(n)
+
+
+def _counts_edges_squared(n):  # an edge per (obligation, obligation) pair instead of per (subset, obligation)
+    return 2 ** n - 1, n ** 2, math.factorial(n) * n
+
+
+register_function(
+    "04.2", "The stage solves for a conjunction of n reach obligations, as formulas in n: (one stage per "
+            "subset, one per obligation and subset, full enumeration)",
+    solution=_counts_solution, reference=_library_counts, cases=lambda: [(n,) for n in range(1, 9)],
+    describe=lambda case: f"n = {case[0]}", atol=0.0,
+    hint="count on the lattice: a node per non-empty subset of the n obligations; an edge per subset and "
+         "obligation in it (sum over k of k times the number of subsets of size k); and for enumeration, "
+         "every ordering solved on its own, one stage per obligation along it.",
+    explanation="(2^n - 1, n 2^(n-1), n! n): the non-empty subsets; sum_k k C(n, k) = n 2^(n-1) edges (each "
+                "obligation lies in half the subsets); n! orderings of n stages each. For n = 4: 15, 32 and 96. "
+                "The shared programme grows like 2^n, enumeration like n!.",
+    wrong=(_counts_with_empty_subset, _counts_orderings_only, _counts_edges_squared),
 )
 
+# 04.3: which tubes a stage reads, and when ----------------------------------------------------------
+
 #: three unit boxes on the conflict toy (the geometry of notebook 04's three-obligation example; the
-#: structure of the programme does not depend on it)
+#: structure of the programme does not depend on it), and a fourth for exercise 04.3
 THREE_TARGETS = {"A": Box.from_extent(-4, -3, 2, 3), "B": Box.from_extent(2.5, 3.5, 2, 3),
                  "C": Box.from_extent(-0.5, 0.5, -4, -3)}
 THREE_SPEC = "F[0,12] A & F[0,12] B & F[0,12] C"
+FOUR_TARGETS = THREE_TARGETS | {"D": Box.from_extent(3, 4, -4, -3)}
+FOUR_SPEC = THREE_SPEC + " & F[0,12] D"
 
-
-#: the stage of exercise 04.3: A and C still to do
-STAGE_0302 = "W{A,C}"
+#: the stage of exercise 04.3: A, C and D still to do
+STAGE_0403 = "W{A,C,D}"
 
 
 def _tubes_read_by_stage() -> frozenset[str]:
-    """The tubes that the targets of stage ``STAGE_0302`` of the three-obligation programme read (the
-    tubes it can end in)."""
-    programme = reach.programme(scenarios.get("conflict").with_regions(THREE_TARGETS), THREE_SPEC)
-    stage = next(node for node in programme.nodes if isinstance(node, Stage) and node.name == STAGE_0302)
-    return frozenset(term.source.node for r in stage.reaches for term in r.targets
+    """The tubes, with the time each is read at, that the targets of stage ``STAGE_0403`` of the
+    four-obligation programme read (compiled only, nothing solved)."""
+    programme = reach.programme(scenarios.get("conflict").with_regions(FOUR_TARGETS), FOUR_SPEC)
+    stage = next(node for node in programme.nodes if isinstance(node, Stage) and node.name == STAGE_0403)
+    return frozenset(str(term.source) for r in stage.reaches for term in r.targets
                      if isinstance(term.source, TubeRead))
 
 
-def _same_names(answer, key) -> bool:
+def _same_reads(answer, key) -> bool:
     if isinstance(answer, str) or not hasattr(answer, "__iter__"):
-        raise ValueError('answer a set of tube names, e.g. {"keep", "W{B}"}')
-    return {"".join(str(e).split()).lower() for e in answer} == {e.lower() for e in key}
+        raise ValueError('answer a set of tube reads, e.g. {"W{A,B}(t)", "keep(0)"}')
+    return {"".join(str(e).split()).lower() for e in answer} == {"".join(e.split()).lower() for e in key}
 
 
 register(
-    "04.3", f"In the programme of {THREE_SPEC} (three targets on the conflict toy), which tubes do the targets "
-            f"of the stage {STAGE_0302} read?",
-    key=_tubes_read_by_stage, compare=_same_names,
-    hint="a tube is named by what is still to do. W{A,C} may reach either of its two obligations first: "
-         "after each, what is left?",
-    explanation="W{C} and W{A}: reaching A first leaves C to do, so that reach's target is A & W{C}(t); "
-                "reaching C first leaves A, so C & W{A}(t). Each is read at the arrival time t (time "
-                "coupling). keep is read only by W{A}, W{B} and W{C}, the stages with one obligation left.",
-    wrong=({"W{B}"}, {"W{A,B,C}"}, {"W{A}", "W{C}", "keep"}),
+    "04.3", f"In the programme of {FOUR_SPEC} (four targets on the conflict toy), which tubes do the targets "
+            f"of the stage {STAGE_0403} read, and at which time?",
+    key=_tubes_read_by_stage, compare=_same_reads,
+    hint="a tube is named by what is still to do. W{A,C,D} may reach any of its three obligations first: after "
+         "each, what is left? And is the rest's tube read where the first target is reached, or at the start?",
+    explanation="W{C,D}(t), W{A,D}(t) and W{A,C}(t): reaching A first leaves C and D to do, so that reach's "
+                "target is A & W{C,D}(t), and so on; each is read at the arrival time t, so that the obligations "
+                "left have only the time that is left (the paper's step 2).",
+    wrong=({"W{C,D}(0)", "W{A,D}(0)", "W{A,C}(0)"}, {"W{A}(t)", "W{C}(t)", "W{D}(t)"},
+           {"W{C,D}(t)", "W{A,D}(t)", "W{A,C}(t)", "keep(t)"}, {"W{A,B,C,D}(t)"}),
 )
 
+# 04.4: time coupling by hand ------------------------------------------------------------------------
+
 #: the state of exercise 04.4: the time-invariant variant accepts it, the time-coupled MRA does not
-STATE_0303 = (-1.0, 3.0)
+STATE_0404 = (-1.0, 3.0)
 
 
-def _visit_time_and_verdict() -> tuple[float, bool]:
-    """The single integrator's least time to visit A and B from STATE_0303 in the better order, and
-    whether it exceeds the toy's T = 7 s."""
+def _arrival_and_deadline() -> tuple[float, float]:
+    """From STATE_0404 on the conflict toy: the earliest arrival in A, and the latest arrival in A from
+    which B can still be reached by T (T minus the shortest leg from a point of A to B)."""
     toy = scenarios.get("conflict")
     a, b = toy.regions["A"], toy.regions["B"]
-    x = np.array([STATE_0303])
-    best = float(min(closed_form.visit_in_order(x, a, b)[0], closed_form.visit_in_order(x, b, a)[0]))
-    return best, best > toy.default_T
+    earliest = float(closed_form.linf_distance_to_box(np.array([STATE_0404]), a)[0])
+    axes = [np.linspace(lo, hi, 41) for lo, hi in zip(a.lo, a.hi)]
+    points_of_a = np.stack(np.meshgrid(*axes), axis=-1).reshape(-1, 2)
+    return earliest, float(toy.default_T - closed_form.linf_distance_to_box(points_of_a, b).min())
 
 
-def _same_time_and_verdict(answer, key) -> bool:
-    if isinstance(answer, str) or len(answer) != 2 or not isinstance(answer[1], (bool, np.bool_)):
-        raise ValueError("answer a pair: (time in seconds, True or False)")
-    return abs(float(answer[0]) - key[0]) <= 0.05 and bool(answer[1]) == key[1]
+def _same_pair(answer, key) -> bool:
+    if isinstance(answer, str) or len(answer) != 2:
+        raise ValueError("answer a pair of times in seconds: (earliest arrival in A, latest useful arrival in A)")
+    return all(abs(float(a) - k) <= 0.05 for a, k in zip(answer, key))
 
 
 register(
-    "04.4", "From the state (-1, 3) of the conflict toy, the least time to visit A and B in the better order, "
-            "and is it above T = 7 s? Answer (time, True/False).",
-    key=_visit_time_and_verdict, compare=_same_time_and_verdict,
-    hint="closed_form.visit_in_order(x, first, second) gives one order's time; compute both orders and "
-         "keep the smaller. Each leg alone is short: is the sum?",
-    explanation="7.5 s (A first: 2.5 s to A's top-right corner, then 5 s across to B), above T = 7 s; B first "
-                "takes 8.5 s. Each target alone is within 3.5 s, which is all the time-invariant variant "
-                "checks: it gives the second leg the full 7 s again.",
-    wrong=((8.5, True), (7.5, False), (3.5, False)),
+    "04.4", "From (-1, 3) on the conflict toy: the earliest time it can arrive in A, and the latest arrival time "
+            "in A from which B can still be reached by T = 7 s. Answer (earliest, latest) in seconds.",
+    key=_arrival_and_deadline, compare=_same_pair,
+    hint="times are L-infinity distances (each axis at 1 m/s on its own). The earliest arrival: the slower "
+         "axis's way from (-1, 3) to A. The latest: T minus the shortest way from any point of A to B.",
+    explanation="2.5 s (the y distance from 3 down to A's top, 0.5) and 2 s (7 s minus the 5 m from A's right "
+                "face to B's left face): it cannot arrive before its deadline, so 'A, then B' fails (and 'B, then "
+                "A' is longer). The time-invariant variant reads W_B at time 0, where A is all inside, and so "
+                "sets no deadline but T itself.",
+    wrong=((2.5, 7.0), (3.5, 2.0), (2.5, 1.0), (1.5, 2.0)),
 )
 
 
