@@ -1,4 +1,5 @@
-# The README's two commands: `make reproduce` (paper figures + REPORT.md) and `make test`.
+# The README's commands: `make reproduce` (paper figures + REPORT.md), `make test` and `make site` (the course
+# as a website in build/site/, from the executed notebooks that the other two leave in build/executed/).
 # Each creates .venv from requirements-lock.txt the first time, and again when the lock changes.
 PYTHON ?= $(shell command -v python3.11 || command -v python3)
 VENV := .venv
@@ -7,7 +8,7 @@ STAMP := $(VENV)/.installed-from-lock
 
 LAB_SETTINGS := $(VENV)/share/jupyter/lab/settings/overrides.json
 
-.PHONY: reproduce test lint sync lock
+.PHONY: reproduce test site lint sync lock
 
 $(STAMP): requirements-lock.txt pyproject.toml
 	rm -rf $(VENV)
@@ -31,9 +32,17 @@ $(LAB_SETTINGS): jupyter/overrides.json $(STAMP)
 reproduce: $(STAMP) $(LAB_SETTINGS) $(NOTEBOOK_PAIRS)
 	STLREACH_FIDELITY=paper $(BIN)/python -m stlreach_lite reproduce
 
-# each notebook's cell time budget is in its metadata (execution.timeout), sized for a loaded machine
+# each notebook's cell time budget is in its metadata (execution.timeout), sized for a loaded machine; the
+# second pass builds the website from the outputs the first one kept and opens its pages in Chromium
+# (STLREACH_SITE_CHECK=required: it fails, rather than skips, without them)
 test: $(STAMP) $(LAB_SETTINGS) $(NOTEBOOK_PAIRS)
-	STLREACH_FIDELITY=fast $(BIN)/python -m pytest -n 2 --dist loadgroup --nbmake --durations=25 tests notebooks
+	STLREACH_FIDELITY=fast $(BIN)/python -m pytest -n 2 --dist loadgroup --nbmake --durations=25 \
+	  --ignore=tests/test_site.py tests notebooks
+	STLREACH_FIDELITY=fast STLREACH_SITE_CHECK=required $(BIN)/python -m pytest --durations=5 tests/test_site.py
+
+# the paper fidelity's outputs where `make reproduce` left them, else the fast ones `make test` left
+site: $(STAMP)
+	$(BIN)/python -m stlreach_lite site
 
 lint: $(STAMP)
 	$(BIN)/ruff check stlreach_lite tests notebooks benchmarks
