@@ -357,7 +357,7 @@ def _paper_order(row: dict, notebooks: list[str]) -> tuple:
     return kind, number if kind == 0 else 0, place
 
 
-def report_page(report_rows: list[dict]) -> str:
+def report_page(report_rows: list[dict], lesson_names: set[str] = frozenset()) -> str:
     """``report.md``: REPORT.md's rows in two parts, the paper's figures, table and claims first, then
     the measurements beyond the paper (:func:`stlreach_lite.report.beyond_the_paper`)."""
     from .report import beyond_the_paper
@@ -371,8 +371,11 @@ def report_page(report_rows: list[dict]) -> str:
     made_at = [row["fidelity"] for row in report_rows]
     fidelities = ", ".join(f"{made_at.count(fid)} rows at the {fid} fidelity" for fid in sorted(set(made_at)))
 
+    def made_by(notebook):  # a lesson's page, or the benchmark's (or a lesson's that is no more) name
+        return f"[{notebook}](lessons/{notebook}.ipynb)" if notebook in lesson_names else notebook
+
     def body(rows):
-        return [[r["item"], r["quantity"], r["paper"], r["ours"], r["fidelity"], r["notebook"], r["note"]]
+        return [[r["item"], r["quantity"], r["paper"], r["ours"], r["fidelity"], made_by(r["notebook"]), r["note"]]
                 for r in rows]
 
     return "\n".join([
@@ -428,7 +431,8 @@ CSS = '''\
 .slider-note { font-style: italic; }
 table.docutils td, table.docutils th { vertical-align: top; }
 /* the report's seven columns: the page's full width, a smaller type */
-.bd-article-container:has(.report-table) { max-width: none; }
+.bd-content:has(.report-table) .bd-article-container { max-width: none !important; }
+.bd-content:has(.report-table) .bd-sidebar-secondary { display: none; }
 .report-table table { font-size: 0.78em; }
 .report-table td, .report-table th { padding: 0.25em 0.45em; }
 '''
@@ -455,7 +459,7 @@ def write_sources(target: Path, found: list[Lesson], root: Path) -> None:
         for _, image in figure.panels:
             shutil.copy2(figures / f"{image}.png", target / "figures" / f"{image}.png")
     (target / "index.md").write_text(front_page(found, report_rows, figures_fidelity, root))
-    (target / "report.md").write_text(report_page(report_rows))
+    (target / "report.md").write_text(report_page(report_rows, {lesson.name for lesson in found}))
     for lesson in found:
         source = root / "notebooks" / f"{lesson.name}.py"
         shutil.copy2(source, target / "lessons" / "src" / source.name)

@@ -6,8 +6,8 @@ notebook that passes in ``build/executed/fast/``), then this file with ``STLREAC
 which fails where a lesson has no executed notebook or one older than its source (a check that skipped
 would pass silently). Run alone (``pytest tests/test_site.py``) it builds from whatever the last run
 left, and skips where no lesson was ever executed. The site it builds goes to ``build/site-check/site/``
-(``make site``'s ``build/site/`` is left alone) with one screenshot per page beside it; it skips without
-Chromium and ChromeDriver, like ``test_browser.py``, except under ``required``.
+(``make site``'s ``build/site/`` is left alone) with one screenshot per page beside it. Without Chromium and
+ChromeDriver the browser's test skips, like ``test_browser.py``; the checks of the built files still run.
 
 On every page: no image is broken, every link inside the site leads to a file and an anchor that
 exist, the math is typeset (MathJax's elements, none of its error boxes), the console shows no error,
@@ -84,9 +84,6 @@ def built():
         pytest.fail("make test's notebooks left no usable outputs for the site:\n" + "\n".join(problems))
     if len(problems) == len(site.lessons(ROOT)):
         pytest.skip("no lesson was executed yet (make test executes them, then runs this file)")
-    if not (CHROMIUM and CHROMEDRIVER) and not REQUIRED:
-        pytest.skip("no Chromium and ChromeDriver on this machine (Debian: apt-get install chromium "
-                    "chromium-driver; .ci/run installs them)")
     start = time.perf_counter()
     index = site.build(SITE, ROOT, fidelities=FIDELITIES)
     seconds = time.perf_counter() - start
@@ -134,6 +131,8 @@ def test_pages_say_their_fidelity_and_split_the_report(built):
     assert sum(map(int, counts)) == len(rows)
 
 
+@pytest.mark.skipif(not (CHROMIUM and CHROMEDRIVER), reason="no Chromium and ChromeDriver on this machine (Debian: "
+                    "apt-get install chromium chromium-driver; .ci/run installs them)")
 def test_every_page_in_chromium(built):
     """Each page opened in headless Chromium: images, internal links, typeset math, console, requests."""
     index, build_seconds, _ = built
@@ -267,3 +266,19 @@ def test_the_report_splits_by_item():
     assert beyond_the_paper(row("Sec. 3.2.1, beyond the paper", "bench_extensions"))
     assert beyond_the_paper(row("Beyond the paper", "09_runtime_monitor"))
     assert beyond_the_paper(row("stlpy benchmarks as scenarios", "bench_stlpy"))
+
+
+def test_a_lesson_page_prefers_the_paper_fidelity(tmp_path):
+    """Where make reproduce left a lesson's executed notebook, its page is built from it; else from make test's."""
+    (tmp_path / "notebooks").mkdir()
+    for name in ("01_one", "02_two"):
+        (tmp_path / "notebooks" / f"{name}.py").write_text(f"# %% [markdown]\n# # {name[:2]} · {name[3:]}\n")
+        site.save_executed({"cells": []}, name, "fast", tmp_path)
+    site.save_executed({"cells": []}, "02_two", "paper", tmp_path)
+    (tmp_path / "README.md").write_text("| 02 | `02_two`: the second | Sec. 1 | `x` | about 10 s |\n")
+    one, two = site.lessons(tmp_path)
+    assert (one.fidelity, two.fidelity) == ("fast", "paper") and two.executed.parent.name == "paper"
+    assert (one.title, two.title, two.teaches, two.takes) == ("01 · one", "02 · two", "the second", "about 10 s")
+    assert site.lessons(tmp_path, ("fast",))[1].fidelity == "fast"
+    site.forget_executed("01_one", "fast", tmp_path)
+    assert site.lessons(tmp_path)[0].executed is None
