@@ -420,6 +420,7 @@ html_theme_options = {"use_download_button": False, "use_fullscreen_button": Fal
 html_static_path = ["_static"]
 html_css_files = ["course.css"]
 html_use_index = False
+html_show_search_summary = False  # a summary fetches each page found, which a page opened from the disk may not
 html_copy_source = False
 html_show_sourcelink = False
 html_last_updated_fmt = "%Y-%m-%d %H:%M"

@@ -11,8 +11,8 @@ ChromeDriver the browser's test skips, like ``test_browser.py``; the checks of t
 
 On every page: no image is broken, every link inside the site leads to a file and an anchor that
 exist, the math is typeset (MathJax's elements, none of its error boxes), the console shows no error,
-and no request leaves the site (Chromium's network events). The built HTML and CSS hold no URL of a
-script, style, image or font outside it.
+and no request leaves the site (Chromium's network events); the search page, asked for a word, lists
+pages. The built HTML and CSS hold no URL of a script, style, image or font outside it.
 """
 
 from __future__ import annotations
@@ -35,6 +35,8 @@ REQUIRED = os.environ.get("STLREACH_SITE_CHECK") == "required"
 #: the test run's outputs: fast (a paper run's outputs would be older than this run's edits)
 FIDELITIES = ("fast",)
 PAGE_TIMEOUT = 30
+SEARCHED = "robustness"  # the search page is opened with this query: each lesson names it
+SEARCH_RESULTS = "return document.querySelectorAll('#search-results li').length"
 
 # a page's state once loaded: its images, its links, MathJax's typesetting, the slider notes
 PAGE_STATE = """
@@ -154,8 +156,10 @@ def test_every_page_in_chromium(built):
         for page in pages:
             name = str(page.relative_to(root))
             opened = time.perf_counter()
-            driver.get(page.as_uri())
+            driver.get(page.as_uri() + (f"?q={SEARCHED}" if name == "search.html" else ""))
             state = driver.execute_async_script(PAGE_STATE)
+            if name == "search.html" and not poll(lambda: driver.execute_script(SEARCH_RESULTS), 15, 0.5):
+                failures.append(f"search.html: no page found for {SEARCHED!r}")
             if "error" in state:
                 failures.append(f"{name}: {state['error']}")
                 continue
