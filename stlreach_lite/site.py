@@ -72,6 +72,8 @@ class Lesson:
     takes: str
     executed: Path | None
     fidelity: str | None
+    #: whether the lesson's source has changed since its executed notebook was made (its cells differ)
+    stale: bool = False
 
     @property
     def number(self) -> str:
@@ -95,9 +97,23 @@ def _title(source: Path) -> str:
     return match.group(1).strip() if match else source.stem
 
 
+def _cells(nb: dict) -> list[tuple[str, str]]:
+    def text(source):
+        return "".join(source) if isinstance(source, list) else source
+
+    return [(cell["cell_type"], text(cell["source"])) for cell in nb.get("cells", [])]
+
+
+def same_cells(executed: Path, source: Path) -> bool:
+    """Whether an executed notebook was made from the lesson's source as it is now: the same cells."""
+    import jupytext
+
+    return _cells(json.loads(executed.read_text())) == _cells(jupytext.read(source))
+
+
 def lessons(root: Path | None = None, fidelities: tuple[str, ...] = PREFERRED_FIDELITIES) -> list[Lesson]:
     """Every lesson in reading order, each with the executed notebook its page shows: the first of
-    ``fidelities`` (paper before fast) that a run left."""
+    ``fidelities`` (paper before fast) that a run left, and whether the source changed since."""
     root = root or project_root()
     table = readme_lessons(root)
     found = []
@@ -109,7 +125,8 @@ def lessons(root: Path | None = None, fidelities: tuple[str, ...] = PREFERRED_FI
                 executed, fid = path, candidate
                 break
         teaches, takes = table.get(source.stem[:2], ("", ""))
-        found.append(Lesson(source.stem, _title(source), teaches, takes, executed, fid))
+        stale = executed is not None and not same_cells(executed, source)
+        found.append(Lesson(source.stem, _title(source), teaches, takes, executed, fid, stale))
     return found
 
 
@@ -215,6 +232,9 @@ def lesson_notebook(nb: dict, lesson: Lesson, source_link: str) -> dict:
     nb.get("metadata", {}).pop("widgets", None)
     where = (f"Outputs on this page: {FIDELITY_WORDS.get(lesson.fidelity, lesson.fidelity)}."
              if lesson.fidelity else "No executed outputs yet: run `make test` or `make reproduce`, then `make site`.")
+    if lesson.stale:
+        where += (" **The lesson's source has changed since they were made**: the text is the run's; run it again "
+                  "for outputs of the text as it is now.")
     line = (f"{where} Source: {{download}}`{lesson.name}.py <{source_link}>` (jupytext percent format; "
             f"`.venv/bin/jupyter lab notebooks/{lesson.name}.py` opens it as a notebook).")
     banner = f"```{{container}} course-note fidelity-note\n{line}\n```"
@@ -465,7 +485,7 @@ def write_sources(target: Path, found: list[Lesson], root: Path) -> None:
         source = root / "notebooks" / f"{lesson.name}.py"
         shutil.copy2(source, target / "lessons" / "src" / source.name)
         nb = json.loads(lesson.executed.read_text()) if lesson.executed else json.loads(jupytext.writes(
-            jupytext.read(source), fmt="ipynb"))
+            jupytext.read(source), fmt="ipynb"))  # a stale notebook keeps its own cells: its outputs are theirs
         page = lesson_notebook(nb, lesson, f"src/{source.name}")
         (target / "lessons" / f"{lesson.name}.ipynb").write_text(json.dumps(page, indent=1, ensure_ascii=False))
 
@@ -511,7 +531,8 @@ def main() -> int:
         print(error)
         return 1
     for lesson in lessons():
-        print(f"  {lesson.name}: {lesson.fidelity or 'no outputs yet'}")
+        print(f"  {lesson.name}: {lesson.fidelity or 'no outputs yet'}"
+              + (" (its source has changed since: run it again)" if lesson.stale else ""))
     size = sum(f.stat().st_size for f in index.parent.rglob("*") if f.is_file())
     print(f"built {index} ({size / 2**20:.1f} MiB) in {time.perf_counter() - start:.0f} s; open it in a browser")
     return 0

@@ -3,8 +3,8 @@ page in headless Chromium.
 
 ``make test`` runs pytest twice: first the unit tests and the notebooks (the conftest keeps each
 notebook that passes in ``build/executed/fast/``), then this file with ``STLREACH_SITE_CHECK=required``,
-which fails where a lesson has no executed notebook or one older than its source (a check that skipped
-would pass silently). Run alone (``pytest tests/test_site.py``) it builds from whatever the last run
+which fails where a lesson has no executed notebook or one made from cells its source no longer has (a
+check that skipped would pass silently). Run alone (``pytest tests/test_site.py``) it builds from whatever the last run
 left, and skips where no lesson was ever executed. The site it builds goes to ``build/site-check/site/``
 (``make site``'s ``build/site/`` is left alone) with one screenshot per page beside it. Without Chromium and
 ChromeDriver the browser's test skips, like ``test_browser.py``; the checks of the built files still run.
@@ -67,14 +67,14 @@ EXTERNAL_IN_CSS = re.compile(r"""(?:url\(\s*["']?|@import\s+["'])\s*(?:https?:)?
 
 def lesson_problems() -> list[str]:
     """What stands between the test run's outputs and a site of every lesson: one line per lesson
-    that has no executed notebook of the fast fidelity, or one older than its source."""
+    that has no executed notebook of the fast fidelity, or one made from other cells than its source's."""
     problems = []
     for lesson in site.lessons(ROOT, FIDELITIES):
         source = ROOT / "notebooks" / f"{lesson.name}.py"
         if lesson.executed is None:
             problems.append(f"{lesson.name}: no executed notebook in {site.executed_dir('fast', ROOT)}")
-        elif lesson.executed.stat().st_mtime < source.stat().st_mtime:
-            problems.append(f"{lesson.name}: its executed notebook is older than {source.name}")
+        elif lesson.stale:
+            problems.append(f"{lesson.name}: its executed notebook's cells are not those of {source.name} now")
     return problems
 
 
@@ -282,6 +282,10 @@ def test_a_lesson_page_prefers_the_paper_fidelity(tmp_path):
     (tmp_path / "README.md").write_text("| 02 | `02_two`: the second | Sec. 1 | `x` | about 10 s |\n")
     one, two = site.lessons(tmp_path)
     assert (one.fidelity, two.fidelity) == ("fast", "paper") and two.executed.parent.name == "paper"
+    assert one.stale and two.stale  # their executed notebooks hold no cells, the sources one each
+    cells = [{"cell_type": "markdown", "metadata": {}, "source": "# 01 · one"}]
+    site.save_executed({"cells": cells}, "01_one", "fast", tmp_path)
+    assert not site.lessons(tmp_path)[0].stale
     assert (one.title, two.title, two.teaches, two.takes) == ("01 · one", "02 · two", "the second", "about 10 s")
     assert site.lessons(tmp_path, ("fast",))[1].fidelity == "fast"
     site.forget_executed("01_one", "fast", tmp_path)
