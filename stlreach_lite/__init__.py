@@ -40,7 +40,7 @@ The modules, by the paper's sections:
   cache, then what ships), :mod:`~stlreach_lite.config` (fidelity), :mod:`~stlreach_lite.report`
   (figures and ``REPORT.md``), :mod:`~stlreach_lite.plotting`, :mod:`~stlreach_lite.widgets`,
   :mod:`~stlreach_lite.exercises`, :mod:`~stlreach_lite.cli` (``python -m stlreach_lite``),
-  :mod:`~stlreach_lite.meta`.
+  :mod:`~stlreach_lite.meta`, :mod:`~stlreach_lite.site` (the course as a website: ``make site``).
 """
 
 __version__ = "0.1.0"

@@ -8,9 +8,14 @@ where that run left them, else the fast fidelity's, and says which. The front pa
 report page are the committed ``paper_figures/`` (what ``make reproduce`` writes).
 
 What the pages add to a notebook (:func:`lesson_notebook`): a line naming the fidelity of its outputs
-and linking its ``.py`` source (copied beside the page, as text), and under each slider a note that it
-moves in JupyterLab: a widget's view is replaced by what it showed at its default values (the
-outputs and pictures kept in the notebook's widget state), since a static page runs no kernel.
+(and saying so where the lesson's source has changed since they were made) with a link to download its
+``.py`` source, and under each slider a note that it moves in JupyterLab: a widget's view is replaced
+by what it showed at its default values (the outputs and pictures kept in the notebook's widget
+state), since a static page runs no kernel; a progress bar's widget is dropped.
+
+The report page splits ``REPORT.md``'s rows with :func:`stlreach_lite.report.beyond_the_paper`: the
+paper's figures, Table 1 and claims first (figures by number, then the table, then the claims, each in
+lesson order), then what the paper does not measure.
 
 Nothing on a page loads from outside the site: MathJax is bundled (sphinx-mathjax-offline), the
 theme's fonts and scripts ship in it, and the widget manager (which a CDN would serve) is left out.
