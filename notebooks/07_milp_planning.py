@@ -27,17 +27,12 @@
 #   `scipy.optimize.milp`, checked against the library's encoding;
 # - why a plan checked only at its samples can cut through a wall between them, and how the
 #   encoding here keeps the continuous path out;
-# - how the BRT of notebook 05 predicts which initial states the planner and the controller can
-#   serve: the paper's Fig. 1 centre, checked on states chosen so that the check can fail;
-# - to check yourself: three exercises whose answers the notebook checks (`exercises.check`).
+# - how the BRT of notebook 05 predicts which initial states the planner can serve and its plan be
+#   executed: the paper's Fig. 1 centre, checked on states chosen so that the check can fail (the
+#   executor is the MPC with barriers, used here as a black box and built in notebook 08);
+# - to check yourself: four exercises whose answers the notebook checks (`exercises.check`).
 #
-# **Reproduces** the global planner of section 3.3.1 (eqs. (mpc1)-(mpc3)), the Monte Carlo of
-# Fig. 1 centre (initial states planned by the MILP and executed by the MPC over the $T = 8$ s BRT;
-# the cell says which horizon it checks) and the executed trajectories of Figs. 2 and 3 right.
-#
-# **Needs** highspy (HiGHS; Gurobi is optional) and scipy, casadi for the MPC of notebook 08 that
-# executes each plan, and the tubes of notebook 05. **Takes** about a minute at the fast fidelity once
-# the tubes are there (the reference plans ship with the package).
+# **Builds on** notebook 01 (STL robustness) and notebook 05 (the BRTs of the three scenarios).
 
 # %%
 import matplotlib.pyplot as plt
@@ -46,7 +41,7 @@ from scipy import ndimage
 from scipy.optimize import Bounds, LinearConstraint
 from scipy.optimize import milp as scipy_milp
 
-from stlreach_lite import branch_and_bound, exercises, milp, montecarlo, mpc, plotting, reach, report, scenarios, stl
+from stlreach_lite import branch_and_bound, exercises, milp, montecarlo, plotting, reach, report, scenarios, stl
 from stlreach_lite.config import by_fidelity
 
 NOTEBOOK = "07_milp_planning"
@@ -204,17 +199,40 @@ exercises.check("07.1", best_margin_either)
 # %% [markdown]
 # ## Two additions to the paper's encoding
 #
-# Both are on by default (`between_samples=False, brake_inside=False` is the paper's encoding). A
-# keep-out region holds on the whole segment between two samples: both samples lie beyond one
-# separating line of the box (a face, or the diagonal through a corner) by $\rho$ plus a bend margin.
-# With the input $u$ held over a step, one coordinate is $p(s) = p_0 + v_0 s + u s^2/2$, and its
-# distance from the chord through $p(0)$ and $p(\Delta t)$ is $|u|\, s(\Delta t - s)/2$, largest at the
-# midpoint: $a_{\max}\Delta t^2/8$ for a face, $\sqrt 2$ times that for a corner's diagonal (both
-# coordinates bend). These rows keep only the first predicate row ($z = 1$ implies the margin; the
-# optimum maximises $\rho$, so nothing needs to report its absence). And every planned state can
-# brake to rest inside the map (the MPC's terminal set), through linear chords of the braking distance
-# $v^2 / 2a_{\max}$. The dynamics are the exact zero-order hold of $\dot p = v$, $\dot v = u$ (the
-# paper's $A = [[I, I], [0, I]]$ is stlpy's Euler model at $\Delta t = 1$, `model="euler"`).
+# Both are on by default (`between_samples=False, brake_inside=False` is the paper's encoding).
+#
+# **Out of a wall between samples.** With the input $u$ held over a step, one coordinate moves as
+# $p(s) = p_0 + v_0 s + u s^2/2$, and its distance from the chord through $p(0)$ and $p(\Delta t)$ is
+# $|u|\, s(\Delta t - s)/2$, largest at the midpoint: $a_{\max}\Delta t^2/8$. A chord whose two ends lie
+# beyond one line stays beyond it (a half-plane is convex), so a keep-out box holds on the whole
+# segment when both samples lie beyond one separating line (a face, or the diagonal through a corner)
+# by $\rho$ plus that bend ($\sqrt 2$ times it for a diagonal: both coordinates bend). These rows keep
+# only the first predicate row ($z = 1$ implies the margin; the optimum maximises $\rho$). The cell
+# draws one step of the intersection's plan, $a_{\max} = 1$ m/s², $\Delta t = 1$ s.
+
+# %%
+a_max, dt_plan, v0 = 1.0, 1.0, 0.5  # input bound [m/s^2], plan step [s], speed at the step's start [m/s]
+s = np.linspace(0.0, dt_plan, 101)
+held = v0 * s + a_max * s**2 / 2  # p(s) - p_0 with u = a_max held over the step
+chord = held[-1] * s / dt_plan  # the straight line through the step's two samples
+fig_bend, ax = plt.subplots(figsize=(6.5, 3))
+ax.plot(s, held, label=r"path, input held at $a_{\max}$")
+ax.plot(s, chord, "k--", label="chord between the two samples")
+ax.annotate("", (0.5, held[50]), (0.5, chord[50]), arrowprops={"arrowstyle": "<->", "color": "tab:red"})
+ax.text(0.52, (held[50] + chord[50]) / 2, r"$a_{\max}\Delta t^2/8$", color="tab:red", va="center")
+ax.set(xlabel="s, time into the step [s]", ylabel="$p(s) - p_0$ [m]")
+ax.legend(loc="upper left", fontsize=8)
+plt.show()
+print(f"largest gap {np.max(chord - held):.4f} m at s = {s[np.argmax(chord - held)]:.2f} s; "
+      f"a_max dt^2 / 8 = {a_max * dt_plan**2 / 8:.4f} m")
+
+# %% [markdown]
+# **Able to stop inside the map.** Every planned state can brake to rest inside the map (the terminal
+# set of notebook 08's MPC): $p + v|v|/2a_{\max}$ within the bounds. The braking distance $v^2/2a_{\max}$
+# is convex, so the broken line through four of its chords lies above it, and "the largest chord plus
+# $p$ within the bound" is a few linear rows per state, without binaries, and a little conservative. The
+# dynamics are the exact zero-order hold of $\dot p = v$, $\dot v = u$ (the paper's
+# $A = [[I, I], [0, I]]$ is stlpy's Euler model at $\Delta t = 1$, `model="euler"`).
 
 # %% [markdown]
 # ## A small spec: the library's rows
@@ -245,23 +263,23 @@ for label, conjunct in zip(small_spec.split(" & "), stl.parse(small_spec, free.r
 # the same limit), so a faster start reaches further but eats the speed limit's margin:
 # $\rho \le 0.3 - u_0$ and $\rho \le 1.5u_0$ meet at $u_0 = 0.12$, $\rho = 0.18$. The third, $p_y \le 1$,
 # has slack (its printed margin exceeds $\rho$). A margin equal to $\rho$ marks a candidate, not a
-# proof: at a degenerate optimum a slack predicate can sit at $\rho$ by chance (exercise 07.3). The
+# proof: at a degenerate optimum a slack predicate can sit at $\rho$ by chance. The
 # rows named "brake inside" (the second addition above) do not bind on the 8 x 5 m map.
 
 # %% [markdown]
 # **Exercise 07.2 · Sampled or continuous** (before you see the plans below). The paper's sampled
-# encoding planned the door puzzle at $T = 20$ s with $\rho > 0$ at its 1 s samples. Now evaluate the
-# same spec on the same plan's path sampled every 0.1 s, the inputs held between the 1 s samples as the
-# plant holds them. Predict the sign of $\rho$ there: `"positive"`, `"zero"` or `"negative"`. Then
-# compute it (`plan.path` gives the states at any times, `stl.robustness` the robustness of a sampled
-# signal).
+# encoding plans the door puzzle at $T = 20$ s with $\rho > 0$ at its 1 s samples (printed). Evaluate
+# the same spec on the same plan's path sampled every 0.1 s, the inputs held between the 1 s samples as
+# the plant holds them: what is $\rho$ there (within 0.01)? `plan.path(times)` gives the states at any
+# times, and notebook 01's robustness function takes a sampled signal and its step. Predict its sign
+# first: which conjunct can the new samples change?
 
 # %%
 door = scenarios.get("door_key")
 sampled_072 = milp.plan(door, door.spec(20), x0=(6.0, 5.0, 0.0, 0.0), dt=1.0, between_samples=False,
                         brake_inside=False)  # shipped with the package: loads at once
 print(sampled_072)
-answer = ...  # the sign of rho on the 0.1 s path: "positive", "zero" or "negative"
+answer = ...  # rho of door.spec(20) on sampled_072's path sampled every 0.1 s over 20 s
 exercises.check("07.2", answer)
 
 # %% [markdown]
@@ -307,9 +325,9 @@ plt.show()
 # covers a few per cent of the map, so the states are **stratified** (`stlreach_lite.montecarlo`):
 # strictly inside (every state one grid cell around is inside too), strictly outside, and within a
 # cell of the zero level, where the grid's own error decides (counted apart). Each is planned by the
-# MILP and, where a plan exists, executed by the MPC with barriers of notebook 08 at
-# $\Delta t = 0.1$ s. The cell prints the horizon it checks (a coarse grid's $T = 8$ s set at rest is
-# empty, notebook 05 says why, and then the check runs at $T = 10$ s).
+# MILP and, where a plan exists, executed at $\Delta t = 0.1$ s by the MPC with barriers (notebook 08
+# builds it; here it only has to follow the plan). The cell prints the horizon it checks (a coarse
+# grid's $T = 8$ s set at rest is empty, notebook 05 says why, and then the check runs at $T = 10$ s).
 
 # %%
 sc1 = scenarios.get("either_or")
@@ -321,13 +339,10 @@ counts1 = by_fidelity(fast={"inside": 8, "outside": 8, "boundary": 8},
                       paper={"inside": 30, "outside": 30, "boundary": 40})
 check1 = montecarlo.brt_check(sc1, sc1.spec(T1), tube1, counts1)
 print(check1.describe())
-fig_mc, (ax, zoom) = plt.subplots(1, 2, figsize=(13, 6))
+fig_mc, (ax, zoom) = plt.subplots(1, 2, figsize=(12, 6), layout="constrained", width_ratios=[1, 0.7])
 montecarlo.draw(ax, check1)
-montecarlo.draw(zoom, check1)
-zoom.set_xlim(5.5, 9.5)
-zoom.set_ylim(3.5, 9.5)
-zoom.set_title("the same, around T2 and the goal")
-fig_mc.tight_layout()
+montecarlo.draw(zoom, check1, legend=False)
+zoom.set(xlim=(5.5, 9.5), ylim=(3.5, 9.5), title="the same, around T2 and the goal")
 plt.show()
 pieces, n_pieces = ndimage.label(tube1.slice(vx=0, vy=0).values < 0)
 print(f"the T = {T1:g} s set at rest: {n_pieces} connected piece(s) on the grid, "
@@ -353,11 +368,9 @@ print(lattice1.describe())
 # the computed BRT has its own error near the zero level (notebook 05): which way it goes there is
 # exercise 07.4's question.
 #
-# The same check for scenario 2 at $T = 10$ s (the door puzzle's MILP takes 20-40 s per state, so
-# its check is left to a longer session: `montecarlo.brt_check(scenarios.get("door_key"), ...)`).
-# Here a state inside the BRT may have no plan: the bend margin a held input needs between samples,
-# $a_{\max}\Delta t^2/8 = 0.125$ m at $a_{\max} = 1$ m/s$^2$ (more at a corner), is large against the
-# intersection's 0.3 m gaps. The table counts how often that happens.
+# The same check for scenario 2 at $T = 10$ s. Here a state inside the BRT may have no plan: the bend
+# margin a held input needs between samples, $a_{\max}\Delta t^2/8$ (the figure of "Two additions";
+# more at a corner), is large against the intersection's 0.3 m gaps. The table counts how often.
 
 # %%
 sc2 = scenarios.get("intersection")
@@ -368,81 +381,33 @@ check2 = montecarlo.brt_check(sc2, sc2.spec(10), tube2, counts2)
 print(check2.describe())
 
 # %% [markdown]
-# ## Figs. 2 and 3 right: executed trajectories over the sets
-#
-# The paper calls Figs. 2 and 3 simulation results: trajectories drawn over the BRTs. Here each is
-# the reference plan of its scenario, executed by the MPC with barriers at $\Delta t = 0.1$ s.
-# Scenario 2 at both horizons; scenario 3 over its $T = 20$ s set, with the plan at $T = 21$ s (above).
-
-# %%
-def executed_over_set(ax, sc, tube, plan, title):
-    run = mpc.simulate(sc, plan, dt=0.1, controller="mpc_cbf")
-    plotting.draw_map(sc, ax, labels=False)
-    plotting.draw_zero_level(ax, tube.slice(vx=0, vy=0), label=f"BRT at rest, T = {tube.times[-1]:g} s", fill=True)
-    plotting.draw_trajectory(ax, run.states, color="tab:blue",
-                             label=f"executed: rho {run.rho:+.3f}, clearance {run.min_clearance:+.2f} m")
-    ax.legend(loc="lower right", fontsize=7)
-    ax.set_title(title)
-    return run
-
-
-executed = {}
-fig2, axes = plt.subplots(1, 2, figsize=(8, 6))
-for ax, T in zip(axes, (10, 11)):
-    plan = milp.plan(sc2, sc2.spec(T), x0=PLANS["intersection"][2], dt=1.0)
-    executed[f"intersection T = {T}"] = executed_over_set(ax, sc2, reach.feasible_set(sc2, sc2.spec(T)),
-                                                           plan, f"Scenario 2, T = {T:g} s")
-fig2.tight_layout()
-plt.show()
-
-fig3, ax = plt.subplots(figsize=(8, 5.5))
-tube3 = reach.feasible_set(door, door.spec(20))
-h_start = float(tube3.value(PLANS["door_key"][2]))
-executed["door_key T = 21"] = executed_over_set(ax, door, tube3, plans["door_key"],
-                                                "Scenario 3: BRT at T = 20 s, plan at T = 21 s")
-fig3.tight_layout()
-plt.show()
-for label, run in executed.items():
-    print(f"{label}: {run}")
-print(f"the T = 20 s BRT at the door puzzle's start {PLANS['door_key'][2]}: h = {h_start:+.3f} (feasible < 0)")
-
-# %% [markdown]
-# Scenario 2's executed paths (blue) start inside their shaded sets, and every executed path keeps
-# positive clearance. The door puzzle's start $(6, 5)$ at rest lies outside the $T = 20$ s BRT: the HJ
-# solve, in continuous time, agrees with the MILP that keeping out of the walls takes more than 20 s
-# from there. The paper's $T = 20$ s result relies on a plan checked at its samples.
-
-# %% [markdown]
 # ## Exercises
 #
 # Replace `...` with your answer and run the cell (07.1 and 07.2 come earlier).
 #
-# **07.3 · The margin's price.** In the small spec, raise the speed limit to $v_x \le 1$. Before you
-# plan it: which predicates bind? A predicate binds when loosening it raises the optimal $\rho$: plan
-# again with its bound moved by 0.05 (`px >= 1.95`, `vx <= 1.05` or `py <= 1.05`) and compare. Answer
-# the set of binding predicates as written in the spec, `{"px >= 2"}` for instance.
+# **07.3 · The margin's price.** In the small spec, raise the speed limit to $v_x \le 1$. Redo the
+# reading of the small spec by hand: which two predicates pull against each other through $u_0$, what
+# do they ask of $\rho$, and where do the two bounds meet? Answer the new optimal $\rho$ (within 0.01),
+# then plan it to check.
 
 # %%
 free = scenarios.free_space({}, hi=(8.0, 5.0))
 spec_073 = "F[0,2] px >= 2 & G[0,2] vx <= 1 & F[0,2] py <= 1"
 x_073 = [1.0, 1.5, 0.5, 0.0]
-plan_073 = milp.plan(free, spec_073, x_073, dt=1.0)
-print(plan_073, "\n", plan_073.states.round(3))
-# loosened = milp.plan(free, spec_073.replace("py <= 1", "py <= 1.05"), x_073, dt=1.0); print(loosened.rho)
-answer = ...  # a set of the predicates that bind, among "px >= 2", "vx <= 1", "py <= 1"
+answer = ...  # the optimal rho of spec_073 from x_073 (dt = 1 s), derived by hand
 exercises.check("07.3", answer)
 
 # %% [markdown]
 # **07.4 · Just outside the set.** The state $(8.9, 5.1)$ at rest, right of $T_2$, lies just outside
-# scenario 1's $T = 10$ s BRT computed on the coarse grid (value about $+0.12$ there, within a grid
-# cell of the zero level: one of the "boundary" states of the Monte Carlo above on that grid).
-# Does the MILP find a plan from it at $T = 10$ s? Answer `"yes"` or `"no"`, then plan it
-# (`milp.plan(sc1, sc1.spec(10), x_074, dt=1.0)`).
+# scenario 1's $T = 10$ s BRT on the coarse grid of a quick run (the cell prints this run's value; a
+# coarse cell is about 0.5 m): one of the "boundary" states of the Monte Carlo above. Is it feasible,
+# and with what margin? Plan it from there at $T = 10$ s and answer the best plan's $\rho$ (within
+# 0.01; a negative number if no plan has $\rho \ge 0$), then read the plan: which deadline sets it?
 
 # %%
-sc1 = scenarios.get("either_or")
 x_074 = np.array([8.9, 5.1, 0.0, 0.0])
-answer = ...  # "yes" or "no": does the MILP plan from x_074 at T = 10 s?
+print(f"scenario 1's T = 10 s BRT at x_074: {reach.feasible_set(sc1, sc1.spec(10)).value(x_074):+.3f} (feasible < 0)")
+answer = ...  # the rho of the MILP's best plan from x_074 at T = 10 s (dt = 1 s)
 exercises.check("07.4", answer)
 
 # %% [markdown]
@@ -458,7 +423,7 @@ exercises.check("07.4", answer)
 #   keeps the best integral plan (the incumbent) and prunes every node whose relaxation cannot beat it.
 # - A plan checked only at its samples can cut through a wall between them: the keep-out rows here hold
 #   on the segments (the bend margin $a_{\max}\Delta t^2/8$), and every planned state can brake inside
-#   the map. The door puzzle then needs $T = 21$ s, which the continuous-time BRT confirms.
+#   the map, which is why the door puzzle needs $T = 21$ s here.
 # - The BRT predicts the planner: inside it every sampled state plans and executes, outside none
 #   plans; within a grid cell of its zero level the grid's error decides (counted apart), and the
 #   MILP's inputs held for 1 s have less authority than the BRT's continuous control.
@@ -479,22 +444,28 @@ exercises.check("07.4", answer)
 # %% [markdown]
 # ## Reproduce the paper
 #
-# The rows of the reproduction report (`paper_figures/REPORT.md`, at the fidelity of this run), the
-# figures of `paper_figures/`, and the claims checked.
+# **Reproduces** the global planner of section 3.3.1 (eqs. (mpc1)-(mpc3)) and the Monte Carlo of Fig. 1
+# centre (initial states planned by the MILP and executed by the MPC over the $T = 8$ s BRT). The
+# executed trajectories of Figs. 2 and 3 right are drawn by notebook 08, after the MPC that executes
+# them. **Needs** highspy (HiGHS; Gurobi is optional) and scipy, casadi for the executing MPC, and the
+# tubes of notebook 05. **Takes** about a minute at the fast fidelity once the tubes are there.
+#
+# The cell below writes the rows of the reproduction report (`paper_figures/REPORT.md`, at the fidelity
+# of this run) and the figures of `paper_figures/`, and asserts the claims checked.
 #
 # **Fidelities and caches.** The Monte Carlo runs at $T = 8$ s on the paper grid
 # (`STLREACH_FIDELITY=paper`, about 5 minutes once the tubes are cached) and at $T = 10$ s on the
 # coarse grid of a quick run (its $T = 8$ s set at rest is empty, notebook 05), with fewer states per
-# stratum. MILP answers are cached, keyed by every input of the question; the reference plans, among
-# them the door puzzle's 1-2 minutes of HiGHS, ship with the package
-# (`python -m stlreach_lite ship-plans` solves them anew). The closing asserts allow a tenth of
-# scenario 2's inside states without a plan.
+# stratum. The door puzzle's Monte Carlo is left out: its MILP takes 20-40 s per state
+# (`montecarlo.brt_check(scenarios.get("door_key"), ...)` runs it). MILP answers are cached, keyed by
+# every input of the question; the reference plans, among them the door puzzle's 1-2 minutes of HiGHS,
+# ship with the package (`python -m stlreach_lite ship-plans` solves them anew). The closing asserts
+# allow a tenth of scenario 2's inside states without a plan.
 
 # %%
 report.save_figure(fig_plans, "07_milp_plans")
+report.save_figure(fig_bend, "07_held_input_bend")
 report.save_figure(fig_mc, "fig1_center_monte_carlo")
-report.save_figure(fig2, "fig2_center_right_brt")
-report.save_figure(fig3, "fig3_right_brt")
 report.add_row(NOTEBOOK, "Fig. 1 centre", f"initial states: inside the BRT succeed, outside fail (T = {T1:g} s)",
                "all inside succeed, all outside fail", check1.describe(brief=True),
                f"stratified, {len(check1.trials)} states; MILP dt = 1 s, then the MPC with barriers"
@@ -504,12 +475,6 @@ report.add_row(NOTEBOOK, "Fig. 1 centre", f"every grid node of the T = {T1:g} s 
                f"grid {tube1.provenance.grid.describe()}, {tube1.provenance.accuracy} scheme")
 report.add_row(NOTEBOOK, "Monte Carlo, intersection", "BRT vs MILP and MPC, T = 10 s", "-", check2.describe(brief=True),
                f"stratified, {len(check2.trials)} states (beyond the paper)")
-report.add_row(NOTEBOOK, "Fig. 3 right", "door puzzle executed, plan T = 21 s", "trajectory drawn (T = 20 s)",
-               f"MPC with barriers: rho {executed['door_key T = 21'].rho:+.3f}, continuous clearance "
-               f"{executed['door_key T = 21'].min_clearance:+.2f} m",
-               "at T = 20 s no plan kept out of the walls between samples can stop inside the map (dt = 1 s), "
-               f"and the T = 20 s BRT excludes the start (h = {h_start:+.2f}); the sampled encoding's T = 20 s plan "
-               f"has clearance {sampled.clearance():+.2f} m")
 solve_seconds = np.array([t.plan.solve_seconds for c in (check1, check2) for t in c.trials])
 report.add_row(NOTEBOOK, "MILP", "HiGHS solve seconds over the Monte Carlo (scenarios 1 and 2)", "-",
                f"median {np.median(solve_seconds):.2f}, max {solve_seconds.max():.2f}",
@@ -524,5 +489,4 @@ assert check2.count("inside", planned=True, executed=True) >= 0.9 * check2.count
 for name, plan in plans.items():
     assert plan.feasible and plan.clearance(substeps=100) > 0, (name, plan)
 assert sampled.clearance() < 0  # the sampled encoding's plan does cut a corner
-assert h_start > 0  # and the T = 20 s BRT excludes the door puzzle's start (the text above)
-assert all(run.success for run in executed.values()), executed
+assert abs(np.max(chord - held) - a_max * dt_plan**2 / 8) < 1e-4  # the bend margin

@@ -165,10 +165,10 @@ def check_states(sc: Scenario, spec: stl.Formula | str, tube: Tube, states: np.n
     return BRTCheck(sc, float(T), tube, trials, shortfall or {})
 
 
-def draw(ax, check: BRTCheck, velocity=(0.0, 0.0)) -> None:
+def draw(ax, check: BRTCheck, velocity=(0.0, 0.0), legend: bool = True) -> None:
     """The paper's Fig. 1 centre: the BRT's value at ``velocity`` (colour) and zero level (black),
     green / red crosses where the MILP plans / does not, the executed trajectories in white and
-    blue crosses at their final states."""
+    blue crosses at their final states; the legend (``legend``) below the axes, off the data."""
     from . import plotting
 
     cut = check.tube.slice(vx=velocity[0], vy=velocity[1])
@@ -188,5 +188,6 @@ def draw(ax, check: BRTCheck, velocity=(0.0, 0.0)) -> None:
     ax.plot([], [], color="white", lw=1.0, label="executed (MPC with barriers)")
     ax.plot([], [], "x", color="tab:blue", mew=2, label="final state")
     ax.set_title(f"{check.scenario.title}, T = {check.T:g} s")
-    ax.legend(loc="lower right", fontsize=7, facecolor="0.85")
+    if legend:
+        ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.1), ncol=4, fontsize=8, facecolor="0.8")
 

@@ -1,5 +1,5 @@
-"""Notebook 07's exercises: which predicates bind in a small MILP, the sign of a sampled plan's robustness on
-its continuous path, whether a state just outside scenario 1's computed BRT has a plan, and (07.1, Build it)
+"""Notebook 07's exercises: the optimal margin of a small MILP derived by hand, a sampled plan's robustness on
+its continuous path, the best margin from a state just outside scenario 1's computed BRT, and (07.1, Build it)
 the big-M rows of a disjunction of two boxes in a small MILP of the student's, judged against the library's
 encoding (:class:`stlreach_lite.milp_encoding.Encoder`) on cases the student does not see."""
 
@@ -8,54 +8,28 @@ from __future__ import annotations
 import numpy as np
 
 from .. import milp, scenarios, stl
-from . import one_of, register, register_function
+from . import close_to, register, register_function
 
 SMALL_X0 = (1.0, 1.5, 0.5, 0.0)
 SMALL_SPEC = "F[0,2] px >= 2 & G[0,2] vx <= 1 & F[0,2] py <= 1"
-#: each predicate of the small spec and the same predicate loosened by 0.05
-LOOSENED = {"px >= 2": "px >= 1.95", "vx <= 1": "vx <= 1.05", "py <= 1": "py <= 1.05"}
 
 
-def _free():
-    return scenarios.free_space({}, hi=(8.0, 5.0))
-
-
-def _rho(spec: str) -> float:
-    return milp.plan(_free(), spec, SMALL_X0, dt=1.0).rho
-
-
-def _binding() -> frozenset:
-    """The predicates that bind: loosening one by 0.05 and planning again raises the optimal rho.
-    (A margin equal to rho on the solver's plan is not enough: the optimum can be degenerate.)"""
-    rho = _rho(SMALL_SPEC)
-    return frozenset(p for p, loose in LOOSENED.items() if _rho(SMALL_SPEC.replace(p, loose)) > rho + 1e-6)
-
-
-def _norm(text) -> str:
-    return "".join(str(text).split()).lower()
-
-
-def _same_predicates(answer, key) -> bool:
-    """The same predicates as the key, in any order and spacing; a single text names one predicate."""
-    answer = [answer] if isinstance(answer, str) else list(answer)
-    known = {_norm(p) for p in LOOSENED}
-    for text in answer:
-        if _norm(text) not in known:
-            raise ValueError(f"name predicates among {', '.join(repr(p) for p in LOOSENED)}")
-    return {_norm(t) for t in answer} == {_norm(t) for t in key}
+def _small_rho() -> float:
+    """The optimal rho of the small spec with the speed limit raised to vx <= 1 (dt = 1 s)."""
+    return float(milp.plan(scenarios.free_space({}, hi=(8.0, 5.0)), SMALL_SPEC, SMALL_X0, dt=1.0).rho)
 
 
 register(
-    "07.3", "With the speed limit raised to vx <= 1, which predicates of the small spec bind?",
-    key=_binding, compare=_same_predicates,
-    hint="a predicate binds when loosening it raises the optimal rho: plan again with px >= 1.95 (or vx <= 1.05, "
-         "or py <= 1.05) and compare the rho. Which two predicates does the first input u0 trade against "
-         "each other? (A margin equal to rho on the solver's plan is a hint, not a proof.)",
-    explanation="the same two as at vx <= 0.8: v_x1 = 0.5 + u0 <= 1 - rho and p_x2 = 2 + 1.5 u0 >= 2 + rho meet at "
-                "u0 = 0.2, rho = 0.30 (v_x1 = 0.7 = 1 - rho, p_x2 = 2.3). Raising the limit raises rho, but the speed "
-                "limit still binds. p_y <= 1 does not: loosening it leaves rho at 0.30 (any p_y2 up to 1 - rho "
-                "that the inputs reach is as good, so the solver's plan may show its margin at rho by chance).",
-    wrong=({"px >= 2", "py <= 1"}, {"px >= 2", "vx <= 1", "py <= 1"}, {"vx <= 1"}),
+    "07.3", "With the speed limit raised to vx <= 1, what is the small spec's optimal rho (within 0.01)?",
+    key=_small_rho, compare=close_to(0.01),
+    hint="the same two predicates pull against each other through the first input u0 as in the reading above: "
+         "v_x1 = 0.5 + u0 must stay below the new limit by rho, and p_x2 = 1 + 0.5 + 0.5 u0 + (0.5 + u0) + u1/2 "
+         "must pass 2 by rho with u1 <= 0. Write both as bounds on rho in u0 and find where they meet.",
+    explanation="0.30: v_x1 = 0.5 + u0 <= 1 - rho gives rho <= 0.5 - u0, and p_x2 = 2 + 1.5 u0 + 0.5 u1 >= 2 + rho "
+                "with u1 = 0 gives rho <= 1.5 u0; they meet at u0 = 0.2, rho = 0.30 (v_x1 = 0.7, p_x2 = 2.3). The "
+                "speed limit still binds (raising it raised rho from 0.18), and p_y <= 1 does not: any p_y2 up to "
+                "1 - rho that the inputs reach is as good.",
+    wrong=(0.18, 0.5, 0.2),
 )
 
 DOOR_X0 = (6.0, 5.0, 0.0, 0.0)
@@ -69,28 +43,17 @@ def _sampled_rho_on_path() -> float:
     return float(stl.robustness(door.spec(20), path, 0.1))
 
 
-def _sign(value: float, tol: float = 1e-6) -> str:
-    return "positive" if value > tol else "negative" if value < -tol else "zero"
-
-
-def _sampled_sign_on_path() -> str:
-    """The sign of rho on the sampled plan's 0.1 s path (the robustness itself: ``_sampled_rho_on_path``)."""
-    return _sign(_sampled_rho_on_path())
-
-
 register(
-    "07.2", "The sign of the door puzzle's rho on the sampled T = 20 s plan's path, sampled every 0.1 s: "
-            "'positive', 'zero' or 'negative'?",
-    key=_sampled_sign_on_path, compare=one_of("positive", "zero", "negative"),
-    hint="the keep-out conjuncts are minima over every sample of the signal: what do the samples that the "
-         "0.1 s path adds between the plan's 1 s steps see near the walls' corners? Compare "
-         "sampled_072.clearance() too.",
-    explanation="negative (about -0.23): between its 1 s samples the held inputs carry the path through two wall "
-                "corners, and G !wall takes its minimum over the fine samples too, so rho is about minus the "
-                "depth of the deepest cut (sampled_072.clearance()). Its positive rho counted the 1 s "
-                "samples only: rho(path sampled every 0.1 s) = stl.robustness(door.spec(20), "
-                "sampled_072.path(np.arange(201) * 0.1), 0.1).",
-    wrong=("positive", "zero"),
+    "07.2", "The door puzzle's rho on the sampled T = 20 s plan's path, sampled every 0.1 s (within 0.01)?",
+    key=_sampled_rho_on_path, compare=close_to(0.01),
+    hint="the times are np.arange(201) * 0.1 (0 to 20 s), the states sampled_072.path(times), and "
+         "stl.robustness(spec, states, dt) takes the step of the signal, here 0.1. Which conjunct does a sample "
+         "between the 1 s steps change: the keep-out G[0,20] of the walls takes its minimum over every sample.",
+    explanation="about -0.23: between its 1 s samples the held inputs carry the path through two wall corners, and "
+                "G !wall takes its minimum over the fine samples too, so rho is minus the depth of the deepest cut "
+                "(sampled_072.clearance() says the same). Its positive rho at the samples counted the 1 s samples "
+                "only.",
+    wrong=(0.2216, 0.0, 0.23),
 )
 
 #: near a "boundary" state of the fast run's Monte Carlo of scenario 1 at T = 10 s (at rest, right of T2),
@@ -98,21 +61,25 @@ register(
 BOUNDARY_STATE = (8.9, 5.1, 0.0, 0.0)
 
 
-def _boundary_state_plans() -> str:
+def _boundary_state_rho() -> float:
+    """The best margin of scenario 1's T = 10 s spec from :data:`BOUNDARY_STATE` (negative: no plan)."""
     sc = scenarios.get("either_or")
-    return "yes" if milp.plan(sc, sc.spec(10), BOUNDARY_STATE, dt=1.0).feasible else "no"
+    return float(milp.plan(sc, sc.spec(10), BOUNDARY_STATE, dt=1.0, min_rho=None).rho)
 
 
 register(
-    "07.4", "(8.9, 5.1) at rest lies just outside the fast T = 10 s BRT: does the MILP find a plan from it?",
-    key=_boundary_state_plans, compare=one_of("yes", "no"),
-    hint="compare +0.12 with the fast grid's cell (about 0.5 m): can the grid tell? What does notebook 05 say "
-         "about the sign of the grid's error?",
-    explanation="yes (rho about +0.07): the computed BRT is conservative (obstacles grown by half a cell, the "
-                "scheme's dissipation, about two cells of error on the fast grid), so a state just outside it can "
-                "still be feasible, and the MILP, exact for its 1 s steps, shows one plan. Within a cell or so of "
-                "the zero level the grid cannot answer: that is why these states are counted apart.",
-    wrong=("no",),
+    "07.4", "(8.9, 5.1) at rest lies just outside the coarse T = 10 s BRT: the rho of the MILP's best plan from it "
+            "(within 0.01)?",
+    key=_boundary_state_rho, compare=close_to(0.01),
+    hint="plan it as the small spec was planned: milp.plan(sc1, sc1.spec(10), x_074, dt=1.0) (min_rho=None returns "
+         "the best margin even below 0), and read .rho. Compare the BRT's value with the coarse grid's cell (about "
+         "0.5 m): can the grid tell? What does notebook 05 say about the sign of the grid's error?",
+    explanation="about +0.07: the state is feasible, with little room. The plan dwells in T2 and climbs to the goal, "
+                "entering it 0.07 m deep at the 10 s deadline: the goal's deadline sets the margin. The computed BRT "
+                "is conservative (obstacles grown by half a cell, the scheme's dissipation, about two cells of error "
+                "on the coarse grid), so a state just outside it can still be feasible; within a cell or so of the "
+                "zero level the grid cannot answer, which is why these states are counted apart.",
+    wrong=(-0.12, 0.0, 0.12),
 )
 
 
