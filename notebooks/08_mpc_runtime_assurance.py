@@ -20,35 +20,26 @@
 # # 08 · MPC with barrier constraints
 #
 # **You will learn**
-# - the receding horizon: solve over $N$ steps, apply the first input, shift, repeat (you write it
-#   on one axis with casadi);
-# - forward invariance and the discrete-time barrier condition $h(x_{k+1}) \ge (1-\gamma)\,h(x_k)$,
-#   and why a plain distance is not a barrier for a double integrator (relative degree 2);
+# - the receding horizon: solve over $N$ steps, apply the first input, repeat (you write it on one axis);
+# - forward invariance and the discrete-time barrier condition $h(x_{k+1}) \ge (1-\gamma)\,h(x_k)$, why
+#   a plain distance is not a barrier for a double integrator, and the braking barrier that is (you write it);
 # - how an MPC that tracks the MILP plan with one such condition per obstacle stays safe when the
-#   obstacle moves (Fig. 1 right), and whether it keeps up with real time;
-# - what the paper's "recursive feasibility and provable safety" assumes, a run where the barrier
-#   problem keeps its solution and the mission is lost all the same, and how to tell a controller's
-#   failure from a motion nobody could have avoided (a clairvoyant check).
+#   obstacle moves (Fig. 1 right), whether it keeps up with real time, and the executed trajectories
+#   of Figs. 2 and 3 right over their BRTs;
+# - what the paper's "recursive feasibility and provable safety" assumes, and how to tell a
+#   controller's failure from a motion nobody could have avoided (a clairvoyant check).
 #
-# **Reproduces** the local layer of section 3.3.2 (eq. (mpc_single)) and the runtime assurance of
-# Fig. 1 right: the obstacle of scenario 1 moves downward during the mission, the MILP plan (which
-# does not know) collides, and the MPC avoids the obstacle while still satisfying the spec.
-#
-# **Needs** casadi (ipopt) and highspy (the MILP's replans). **Takes** about a minute at
-# `STLREACH_FIDELITY=fast` on 2 cores, most of it the Monte Carlo, and 15-20 minutes at `paper`.
-# Notebook 09 watches these runs with an online monitor.
+# **Builds on** notebook 07 (the MILP plans it tracks) and notebook 05 (the BRTs it draws them over).
 
 # %%
 import os
 
-import ipywidgets as w
 import matplotlib.pyplot as plt
 import numpy as np
 from tqdm.auto import tqdm
 
-from stlreach_lite import barriers, clairvoyant, exercises, milp, mpc, plotting, report, scenarios
+from stlreach_lite import barriers, clairvoyant, exercises, milp, mpc, plotting, reach, report, scenarios, widgets
 from stlreach_lite.config import by_fidelity
-from stlreach_lite.widgets import live_with_status
 
 NOTEBOOK = "08_mpc_runtime_assurance"
 DT = 0.1
@@ -82,12 +73,9 @@ LABELS = {c: style[0] for c, style in plotting.RUN_STYLES.items()}
 
 # %%
 def receding_horizon(x0, p_target, steps, N=10, dt=0.1, a_max=0.5):
-    """The one-axis MPC above in closed loop from x0 = (p, v): the states, shape (steps + 1, 2).
-
-    At each sample k minimise 10 ||x_N - x_ref||^2_Q + sum_{l<N} ||x_l - x_ref||^2_Q + (u_l - u_{l-1})^2,
-    x_ref = (p_target, 0), Q = diag(10, 1), u_{-1} the input applied at k - 1 (0 at the start),
-    s.t. x_0 = x_k, x_{l+1} = A_d x_l + B_d u_l, |u_l| <= a_max; apply u_0 and step the plant with
-    the same A_d, B_d (the exact zero-order hold above)."""
+    """The one-axis MPC above in closed loop from x0 = (p, v): the states, shape (steps + 1, 2). At each
+    sample solve the problem above from x_k (u_{-1}: the input applied at k - 1, 0 at the start), apply
+    u_0 and step the plant with the same A_d, B_d (the exact zero-order hold)."""
     raise NotImplementedError  # your few lines here
 
 
@@ -108,9 +96,8 @@ for N, color in HORIZONS.items():
               for k, predicted in enumerate(predictions))  # each prediction against what then happened
     peak = executed_1d[N][:, 1].max()
     print(f"N = {N:2d} ({N * DT:.1f} s): peak speed {peak:.2f} m/s (a full stop from it takes {peak / 0.5:.1f} s), "
-          f"overshoot {executed_1d[N][:, 0].max() - 1:+.3f} m; after 4 s p = "
-          f"{executed_1d[N][-1, 0]:.3f} m, v = {executed_1d[N][-1, 1]:+.3f} m/s; a prediction and what then "
-          f"happened differ by at most {gap:.3f} m")
+          f"overshoot {executed_1d[N][:, 0].max() - 1:+.3f} m; after 4 s p = {executed_1d[N][-1, 0]:.3f} m, v = "
+          f"{executed_1d[N][-1, 1]:+.3f} m/s; a prediction and what then happened differ by at most {gap:.3f} m")
     ax.plot(DT * np.arange(len(executed_1d[N])), executed_1d[N][:, 0], color=color, lw=1.6, label=f"executed, N = {N}")
 ax.axhline(1.0, color="k", ls="--", lw=0.8, label="target $p^\\star$")
 ax.set(xlabel="t [s]", ylabel="position p [m]")
@@ -118,11 +105,10 @@ ax.legend(loc="lower right", fontsize=8)
 plt.show()
 
 # %% [markdown]
-# A full stop from the printed peak speeds takes longer than 5 or 10 steps (0.5 and 1 s) can see:
-# those horizons see the target too late, brake late and overshoot; 20 steps (2 s) hold the whole stop.
-# With nothing the model does not know, each prediction is nearly what then happens (the printed gap),
-# so re-solving changes little. Feedback pays off when something the prediction did not know happens,
-# as when the obstacle moves below.
+# A full stop from the printed peak speeds takes longer than 5 or 10 steps (0.5 and 1 s) can see: those
+# horizons see the target too late, brake late and overshoot; 20 steps (2 s) see nearly the whole stop
+# and overshoot by only about 2 cm. With nothing the model does not know, each prediction is nearly
+# what then happens (the printed gap): feedback pays off when something unforeseen happens, as below.
 
 # %% [markdown]
 # ## Build it: forward invariance and the braking barrier
@@ -136,13 +122,13 @@ plt.show()
 # $C$ is forward invariant, *provided some admissible input meets the condition at every state of $C$*
 # (`barriers.condition_holds` is this comparison, the one the MPC constrains).
 #
-# **Relative degree.** Take for $h$ the plain distance to the obstacle $O$, a function of the
-# position only. For $\dot p = v$, $\dot v = u$, its rate $\dot h = \nabla h \cdot v$ does not contain $u$;
-# the input first appears in $\ddot h$ (relative degree 2). Over one sample it moves the next position
-# by only $u\,\Delta t^2/2$ (2.5 mm at 0.5 m/s², 0.1 s), so closing at speed $v$ gives
-# $h(x_{k+1}) \approx h(x_k) - v\,\Delta t$ whatever the input. Once
-# $v\,\Delta t > \gamma h + a_{max}\Delta t^2/2$ no input meets the condition: the agent is too fast to
-# brake before $O$ and enters it whatever it does.
+# **Relative degree.** Take for $h$ the plain distance to the obstacle $O$. For $\dot p = v$,
+# $\dot v = u$, its rate $\dot h = \nabla h \cdot v$ does not contain $u$; the input first appears in
+# $\ddot h$ (relative degree 2). Over one sample it moves the next position by only $u\,\Delta t^2/2$
+# (2.5 mm at 0.5 m/s², 0.1 s), so closing at speed $v$ gives $h(x_{k+1}) \approx h(x_k) - v\,\Delta t$
+# whatever the input. Once
+# $v\,\Delta t > \gamma h + a_{max}\Delta t^2/2$ no input meets the condition. Whether the agent then
+# enters $O$ depends on how fast it is ($\gamma = 0.1$ below does not).
 #
 # **The braking barrier.** Measure instead the distance left *after braking at full input*. From speed
 # $v$, braking at $a_{max}$ stops after $v^2/(2a_{max})$ in the direction of $v$, at
@@ -156,10 +142,9 @@ plt.show()
 # oblique braking path can pass closer to $O$ (near a corner) than either of its ends, and $h_b$ must be
 # the minimum along the whole path; on one axis, closing straight on a face, the two ends suffice.
 #
-# **08.2 · Write it.** `braking_barrier_1d(p, v, wall, a_max)` for one axis and a wall at $p = $ `wall`
-# (free for $p <$ `wall`, so $h(p) = $ `wall` $- p$): $h_b$ above, one value per state for arrays `p`
-# and `v` of the same shape. The check compares it with the library's `barriers.braking_barrier` on
-# states you do not see, in front of the wall and behind it, closing on it and moving away.
+# **08.2 · Write it.** `braking_barrier_1d(p, v, wall, a_max)`: $h_b$ above for one axis and a wall at
+# $p = $ `wall` (free for $p <$ `wall`, $h(p) = $ `wall` $- p$), one value per state of arrays `p`, `v`.
+# The check compares it with `barriers.braking_barrier` on states you do not see, on both sides.
 
 # %%
 def braking_barrier_1d(p, v, wall, a_max=0.5):
@@ -175,34 +160,30 @@ verdict_082
 # A *greedy* agent (`barriers.greedy_approach`) starts 1 m left of $O$ at rest, level with its centre,
 # and at every step takes, of the inputs $|u_x| \le 0.5$, the one that brings it closest while
 # `barriers.condition_holds` holds; where none does it brakes fully (a cross). Left, the condition on
-# the plain distance; right, on your braking barrier (the teacher's until 08.2 says Right), its wall
-# where the library's smoothed distance to $O$ is zero (`margin` short of the face). Both panels draw
-# the plain distance, which says whether the agent is inside $O$.
+# the plain distance; right, on your braking barrier (the reference solution until 08.2 says Right),
+# its wall where the library's smoothed distance to $O$ is zero. That distance is a log-sum-exp of the
+# four faces' distances (sharpness $k$) minus $\ln 4/k$, so beside a face it lies $\ln 4/k$ below the
+# true one: its zero level lies `margin` $= \ln 4/k$ outside the face. Both panels draw the plain distance.
 
 # %%
 sc_demo = scenarios.get("either_or")
-box_demo = sc_demo.regions["O"]
-margin = np.log(4) / barriers.barrier_sharpness(sc_demo)  # where the smoothed distance to O's face is zero
+margin = np.log(4) / barriers.barrier_sharpness(sc_demo)  # ln 4 / k: the smoothed distance's zero, off the face
 mine = braking_barrier_1d if verdict_082 else exercises.solution("08.2")  # yours once 08.2 says Right
 
 
 def my_barrier(states):  # states (p_x, p_y, v_x, v_y): the x axis closes on O's left face
-    return mine(states[..., 0], states[..., 2], box_demo.lo[0] - margin, 0.5)
+    return mine(states[..., 0], states[..., 2], sc_demo.regions["O"].lo[0] - margin, 0.5)
 
 
 greedy_runs = {}  # (barrier, gamma): the greedy agent's run
 fig_barrier, axes = plt.subplots(1, 2, figsize=(12, 3.6), sharey=True)
 for ax, (kind, title) in zip(axes, {"distance": "the plain distance", "braking": "your braking barrier"}.items()):
-    for gamma, color in ((0.1, "tab:blue"), (0.3, "tab:orange"), (0.6, "tab:green")):
+    for gamma in (0.1, 0.3, 0.6):
         greedy = greedy_runs[kind, gamma] = barriers.greedy_approach(
             sc_demo, gamma, obstacle="O", gap=1.0, dt=DT, kind="distance" if kind == "distance" else my_barrier)
-        ax.plot(greedy.times, greedy.distances, color=color, label=f"gamma = {gamma}")
-        ax.plot(greedy.times[greedy.stuck], greedy.distances[greedy.stuck], "x", color=color, ms=8, mew=2)
         print(f"{kind:>8}, gamma = {gamma}: least distance {greedy.min_distance:+.3f} m, top speed "
               f"{greedy.speeds.max():.2f} m/s, {len(greedy.stuck)} steps with no admissible input")
-    ax.axhline(0, color="tab:red", lw=1)
-    ax.set(xlabel="t [s]", title=f"condition on {title}")
-    ax.legend(loc="upper right", fontsize=8)
+    plotting.draw_greedy_runs(ax, {g: greedy_runs[kind, g] for g in (0.1, 0.3, 0.6)}, f"condition on {title}")
 axes[0].set_ylabel("distance to O, h [m] (< 0: inside)")
 fig_barrier.tight_layout()
 plt.show()
@@ -213,13 +194,11 @@ print(f"margin {margin:.2f} m; with barriers.braking_barrier instead of yours th
 # %% [markdown]
 # **Reading it.** For the first second all six curves coincide: the input bound, not the barrier,
 # limits the approach. On the plain distance the condition then bites one step ahead only: with
-# $\gamma = 0.1$ the agent too is left without an admissible input for a few steps but stays outside,
-# barely; with $0.3$ and $0.6$ it arrives faster, finds no input that keeps the condition, and crosses
-# into $O$. On your braking barrier it brakes sooner (a lower top speed), no step is without an
-# admissible input, and it creeps up to $O$ and stays out for every $\gamma$. The library's MPC keeps
-# the plain (smoothed) distance but imposes the condition at every step of a 2 s prediction, long
-# enough to hold a full stop from the speed limit: the horizon does what the braking barrier does in
-# one step.
+# $\gamma = 0.1$ the agent is left without an admissible input for a few steps but stays outside,
+# barely; with $0.3$ and $0.6$ it arrives faster and crosses into $O$. On your braking barrier it brakes
+# sooner, always has an admissible input, and stays out for every $\gamma$. The library's MPC keeps the
+# plain (smoothed) distance but imposes the condition at every step of a 2 s prediction, long enough
+# to hold a full stop from the speed limit: the horizon does what the braking barrier does in one step.
 
 # %% [markdown]
 # ## The controller at scale
@@ -228,30 +207,26 @@ print(f"margin {margin:.2f} m; with barriers.braking_barrier instead of yours th
 # both axes, tracking the MILP plan's own continuous trajectory $\bar x_{l|k}$, with the state bounds,
 # a terminal set $\Gamma$ (the states that can brake to rest inside the map,
 # $p_i + v_i|v_i|/(2a_{max})$ within the bounds) and, per obstacle and prediction step, the barrier
-# condition on $h^j$, a log-sum-exp rounding of the box's $L_\infty$ signed distance that reaches at
-# most 1 % of the map's shorter side beyond its faces (`barriers.barrier`). Its numbers:
+# condition on the smoothed distance $h^j$ of the figure above (`barriers.barrier`). Its numbers:
 #
-# - $N = 20$ steps, 2 s: the time full braking takes from the speed limit (1 m/s at 0.5 m/s²), so a
-#   prediction holds a whole stop (the one-axis loop overshot with shorter horizons).
+# - $N = 20$ steps, 2 s: the time full braking takes from the speed limit (1 m/s at 0.5 m/s²).
 # - $\gamma = 0.3$: the condition caps the closing speed at $\gamma h/\Delta t$, below the speed limit
 #   only within $h = 0.1/0.3 = 0.33$ m of $O$; farther out the plan is tracked unhindered.
-# - A replan when the agent is more than 0.5 m from its reference at one of the plan's 1 s samples:
-#   a box's signed distance moves by at most as much as the agent does, so an agent within $d$ of its
-#   reference keeps all but $d$ of the plan's robustness $\rho$. That covers deviations up to the
-#   plan's $\rho$ only (0.5 at most here): 0.5 m trades that guarantee for fewer replans. A replan
-#   plans the rest from where the agent is ($O$ where it is now, a dwell under way counted).
+# - A replan when the agent is more than 0.5 m from its reference at one of the plan's 1 s samples
+#   (an agent within $d$ of its reference keeps all but $d$ of the plan's $\rho$, since a box's signed
+#   distance moves by at most as much as the agent): from where the agent is, $O$ where it is now.
 #
-# Beyond the paper, **recovery**: if the barrier problem has no solution, a softened one (outside $O$
-# at every predicted sample, violations paid for heavily) is solved; if that fails too, the controller
-# applies the rest of its previous solution, brakes, or, inside $O$, leaves by the nearest face
-# (`run.events`, marked in the figures).
+# Beyond the paper, **recovery**: if the barrier problem has no solution, a softened one (violations
+# paid for heavily) is solved; if that fails too, the controller applies the rest of its previous
+# solution, brakes, or, inside $O$, leaves by the nearest face (`run.events`, marked in the figures).
 
 # %% [markdown]
-# ## Tracking the three reference plans (nothing moves)
+# ## Tracking the three reference plans, and Figs. 2 and 3 right
 #
-# The plans of notebook 07, executed three ways. The robustness is evaluated on the executed
-# trajectory at $\Delta t = 0.1$ s, ten times finer than the plan's samples, and the clearance on ten
-# points per sample interval: this is where a plan checked only at its samples shows.
+# The plans of notebook 07, executed three ways, nothing moving; the robustness is evaluated every
+# $\Delta t = 0.1$ s and the clearance on ten points per interval, where a plan checked only at its
+# samples shows. The paper's Figs. 2 and 3 draw such runs over the BRTs of notebook 05: scenario 2 at
+# $T = 10$ and $11$ s, and the door puzzle, whose plan takes $T = 21$ s (notebook 07), over its 20 s set.
 
 # %%
 tracked = {}
@@ -261,31 +236,36 @@ for name, (T, _, _) in tqdm(milp.REFERENCE_PLANS.items(), desc="scenarios", unit
     tracked[name] = (sc, plan, runs)
     print(f"{name} (T = {T:g} s, plan rho {plan.rho:.3f}):", "; ".join(
         f"{LABELS[c]} rho {run.rho:+.3f}, clearance {run.min_clearance:+.2f} m" for c, run in runs.items()))
-fig_tracking, axes = plt.subplots(1, 3, figsize=(16, 5), gridspec_kw={"width_ratios": [1, 0.6, 1.4]})
-for ax, (sc, _, runs) in zip(axes, tracked.values()):
-    plotting.draw_map(sc, ax, labels=True)
-    for c in ("open_loop", "mpc_cbf"):
-        _, color, ls = plotting.RUN_STYLES[c]
-        plotting.draw_trajectory(ax, runs[c].states, color=color, ls=ls, label=f"{LABELS[c]}: rho {runs[c].rho:+.2f}")
-    ax.legend(loc="lower right", fontsize=7)
-    ax.set_title(sc.title)
-fig_tracking.tight_layout()
+sc2, door, shown = scenarios.get("intersection"), scenarios.get("door_key"), ("open_loop", "mpc_cbf")
+plan_11 = milp.plan(sc2, sc2.spec(11), x0=milp.REFERENCE_PLANS["intersection"][2], dt=1.0)
+DOOR = "Scenario 3: BRT at T = 20 s, plan at T = 21 s"
+over_sets = {"Scenario 2, T = 10 s": (sc2, 10, {c: tracked["intersection"][2][c] for c in shown}),
+             "Scenario 2, T = 11 s": (sc2, 11, {c: mpc.simulate(sc2, plan_11, dt=DT, controller=c, progress=False)
+                                               for c in shown}),
+             DOOR: (door, 20, {c: tracked["door_key"][2][c] for c in shown})}
+(fig2, axes2), (fig3, ax3) = plt.subplots(1, 2, figsize=(8, 6), layout="constrained"), plt.subplots(figsize=(8, 5.5))
+h_start = {}  # the BRT's value at each run's start (feasible < 0)
+for ax, (title, (sc, T, runs)) in zip((*axes2, ax3), over_sets.items()):
+    tube = reach.feasible_set(sc, sc.spec(T))
+    h_start[title] = float(tube.value(runs["mpc_cbf"].states[0]))
+    plotting.draw_runs_over_set(ax, sc, tube, runs, title)
+    print(f"{title}: MPC with barriers {runs['mpc_cbf']}; the BRT at its start h = {h_start[title]:+.3f}")
 plt.show()
 
 # %% [markdown]
-# All three executions meet the spec in every scenario with positive clearance between samples, and
-# the MPC's path (blue) lies on the open-loop plan's (dashed): the plans were made for it (notebook 07),
-# out of the walls between samples and able to brake inside the map. (The door puzzle's plan takes
-# $T = 21$ s: at 20 s the paper's sampled encoding cuts two wall corners.)
+# All three executions meet the spec with positive clearance between samples, and the MPC's path
+# (blue) lies on the open-loop plan's (dashed): the plans were made for it, out of the walls between
+# samples and able to brake inside the map. Scenario 2's paths start inside their shaded sets. The door
+# puzzle's start lies outside the $T = 20$ s BRT (printed $h > 0$): consistent with the MILP needing more
+# than 20 s, not a proof (the grid errs near its zero level, notebook 05; the $T = 21$ s set, which
+# would say whether 21 s suffice on the grid, takes minutes to solve and is not drawn).
 
 # %% [markdown]
 # ## Fig. 1 right: the obstacle moves downward
 #
-# The paper runs this case at $T = 10$ s. There the feasible set is small (notebook 05): every plan
-# starts near $T_2$ or the goal and runs between the two, far from $O$, and an obstacle moving down
-# cannot meet it. So it is run at $T = 15$ s from $(2, 2)$ at rest: the plan passes under $O$ (the
-# printed times and gaps, on its continuous path), and $O$ moving down 1.5 m (0.5 m/s for 3 s) lands
-# on it.
+# The paper runs this case at $T = 10$ s, where every feasible plan runs between $T_2$ and the goal,
+# far from $O$ (notebook 05). So it is run at $T = 15$ s from $(2, 2)$ at rest: the plan passes under
+# $O$ (the printed times and gaps), and $O$ moving down 1.5 m (0.5 m/s for 3 s) lands on it.
 
 # %%
 CASE = mpc.RUNTIME_ASSURANCE
@@ -298,23 +278,19 @@ under = (dense[:, 0] >= box_o.lo[0]) & (dense[:, 0] <= box_o.hi[0]) & (dense[:, 
 below = box_o.lo[1] - dense[under, 1]
 print(f"the plan passes under O from t = {dense_t[under].min():.2f} to {dense_t[under].max():.2f} s, "
       f"{below.min():.2f} to {below.max():.2f} m below it")
-moving = {CASE.obstacle: CASE.motion}
-case_runs = {c: mpc.simulate(sc1, plan1, moving, dt=DT, controller=c, progress=False) for c in mpc.CONTROLLERS}
-for c, run in case_runs.items():
-    print(f"{LABELS[c]:>22}: {run}")
+case_runs = {c: mpc.simulate(sc1, plan1, {CASE.obstacle: CASE.motion}, dt=DT, controller=c, progress=False)
+             for c in mpc.CONTROLLERS}
+print("\n".join(f"{LABELS[c]:>22}: {run}" for c, run in case_runs.items()))
 fig_case = plotting.draw_runtime_case(sc1, case_runs, CASE.obstacle, f"Scenario 1, T = {CASE.T:g} s, O moving downward")
 plt.show()
 
 # %% [markdown]
-# The red star marks where the open-loop plan and the barrier-free MPC first touch the obstacle;
-# their clearance (right) drops below zero while $O$ comes down, and the MPC with barriers keeps its
-# own above zero. The robustness evaluates $\neg O$ against the obstacle where it *was* at each sample
-# (`stl.robustness(..., region_offsets=...)`), so a collision shows as $\rho < 0$.
-
-# %% [markdown]
-# **Real time.** Every ipopt solve of the runs above (warm-started from the previous, shifted
-# solution) against the sample period. Real time needs the worst case: a ratio above 1 means some step
-# overran the period on this machine (the times vary with its load).
+# The red star marks where the open-loop plan and the barrier-free MPC first touch the obstacle; the
+# MPC with barriers keeps its clearance (right) above zero. The robustness evaluates $\neg O$ where $O$
+# *was* at each sample (`stl.robustness(..., region_offsets=...)`), so a collision shows as $\rho < 0$.
+#
+# **Real time.** Every ipopt solve of the runs above (warm-started from the previous, shifted solution)
+# against the sample period: a worst-case ratio above 1 means some step overran it on this machine.
 
 # %%
 step_ms = 1e3 * np.concatenate([case_runs["mpc_cbf"].step_seconds,
@@ -334,22 +310,20 @@ plt.show()
 #
 # Seeded random motions of $O$: 0.1-0.5 m/s, any direction, starting at 0-5 s, lasting 2-6 s. Success
 # is no contact (checked between samples too) and the spec met with $O$ where it actually was. A fourth
-# run, beyond the paper, tracks a plan around $O$ grown by `mpc.MOVING_OBSTACLE_MARGIN` = 1 m: with $O$
-# and the agent closing at 0.5 m/s each, braking at 0.5 m/s² takes the agent $1^2/(2 \cdot 0.5) = 1$ m
-# closer, relative to $O$. The plan closes faster than 0.5 m/s (the first printed line), which would
-# ask $(1 + 0.5)^2/(2 \cdot 0.5) = 2.25$ m: 1 m is room, not a worst case.
+# run, beyond the paper, tracks a plan around $O$ grown by `mpc.MOVING_OBSTACLE_MARGIN` (its docstring
+# derives it from a closing speed of 0.5 m/s; the plan closes faster, the first printed line, so it is
+# room, not a worst case).
 #
 # Not every contact is the controller's fault. For each motion a clairvoyant reference
-# (`clairvoyant.avoidable`: one NLP over the mission with the true motion, checked between samples)
-# looks for inputs that keep out of $O$; contacts are counted on the avoidable motions and on the rest
-# (ipopt is local: "no avoiding control found" means likely, not proven, unavoidable).
+# (`clairvoyant.avoidable`: one NLP over the mission with the true motion) looks for inputs that keep
+# out of $O$; contacts are counted on the avoidable motions and on the rest (ipopt is local: "none
+# found" means likely, not proven, unavoidable).
 
 # %%
 MC_SPEED = (0.1, 0.5)  # m/s, the range of the obstacle speeds drawn
 MOTIONS = mpc.random_motions(by_fidelity(fast=12, paper=100), seed=0, speed=MC_SPEED)  # fast: the first 12 of 100
 MARGIN = mpc.MOVING_OBSTACLE_MARGIN
-distance_o = box_o.value(dense)  # the plan's L-inf distance to O where it starts
-closing = -np.gradient(distance_o, dense_t)[distance_o < 2.0]
+closing = -np.gradient(box_o.value(dense), dense_t)[box_o.value(dense) < 2.0]  # the plan's speed toward O
 print(f"the paper's plan within 2 m of O closes on it at up to {closing.max():.2f} m/s (the margin assumes 0.5)")
 plan1_margin = CASE.plan(margin=MARGIN)
 print(f"plan with a {MARGIN:g} m margin around O: {plan1_margin}")
@@ -360,23 +334,20 @@ trials = clairvoyant.motion_trials(sc1, RUNS, MOTIONS, CASE.obstacle, plan1, dt=
 success = {label: trials.success(label) for label in RUNS}
 contact_split = {c: trials.contact_split(c) for c in ("mpc_cbf", "mpc_cbf_margin")}
 print(trials.describe(LABELS))
-print(f"the margin costs the plan robustness: rho {plan1.rho:.3f} -> {plan1_margin.rho:.3f}")
 
 # %% [markdown]
 # On the same motions, the plan open loop and the MPC without barrier touch $O$ where it moves onto
 # them; the MPC with barriers keeps out wherever the clairvoyant check finds a way. The margin costs
-# the plan robustness (the last line) and buys room for the detours that a moving $O$ forces.
+# the plan robustness (the printed plans' rho) and buys room for the detours that a moving $O$ forces.
 
 # %% [markdown]
-# **08.3 · Room in the plan.** $O$ moves at 0.5 m/s heading $-45°$ (down and right, across the
-# plan's way to $T_2$) for 3 s from the start. Predict what the MPC with barriers does on the paper's
-# plan (no margin): `"meets the spec"`, `"contact with O"` or `"keeps out of O, misses the spec"`.
-# Then run it: `mpc.simulate` with `motion_083`, or the sliders of "Move the obstacle yourself" (heading
-# $-45°$, plan margin 0). Answer it before reading on: the next section shows a run of the same kind.
+# **08.3 · Room in the plan.** $O$ moves at 0.5 m/s heading $-45°$ (across the plan's way to $T_2$)
+# for 3 s from the start. Predict what the MPC with barriers does on the paper's plan (no margin):
+# `"meets the spec"`, `"contact with O"` or `"keeps out of O, misses the spec"`. Then run it
+# (`mpc.simulate` with `plan1` and `motion_083`, or the sliders at the end: heading $-45°$, margin 0).
 
 # %%
 motion_083 = mpc.Motion((0.5 * np.cos(np.radians(-45)), 0.5 * np.sin(np.radians(-45))), 0.0, 3.0)
-plan_083 = plan1  # the paper's plan, margin 0
 answer = ...  # "meets the spec", "contact with O" or "keeps out of O, misses the spec"
 exercises.check("08.3", answer)
 
@@ -388,34 +359,29 @@ exercises.check("08.3", answer)
 # Diehl 2017, ch. 2): if the problem at step $k$ has a solution, its tail, shifted by one step and
 # extended by one step inside the terminal set $\Gamma$, is a solution at $k + 1$. That needs
 #
-# 1. **the constraints at $k+1$ to be those predicted at $k$**: a static environment, or one whose
-#    motion the controller knows. Here it sees $O$ where it is now and extrapolates it at constant
-#    velocity; when $O$ starts, turns or stops, step $k+1$'s barrier constraints are not those the tail
-#    was built for;
-# 2. **$\Gamma$ to be control invariant and inside every constraint.** "Can brake to rest inside the
-#    map" is invariant for the map's bounds, but a state at rest is safe from $O$ only while $O$ does
-#    not move onto it.
+# 1. **the constraints at $k+1$ to be those predicted at $k$**: a known environment. Here the
+#    controller extrapolates $O$ at constant velocity; when $O$ starts, turns or stops, step $k+1$'s
+#    barrier constraints are not those the tail was built for;
+# 2. **$\Gamma$ to be control invariant and inside every constraint**: a state at rest inside the map
+#    is safe from $O$ only while $O$ does not move onto it.
 #
 # So the claim holds for a known environment, not for "unexpected environmental changes". And two
 # feasibilities differ: the barrier problem's (the claim's subject) and the mission's (a plan with
-# $\rho \ge 0$ for what remains, the MILP's question when it replans). Below, a hard run of the Monte
-# Carlo's sample for the MPC with barriers (how it is picked: "Reproduce the paper").
+# $\rho \ge 0$ for what remains). Below, the Monte Carlo's hardest run of the MPC with barriers.
 
 # %%
 pick = trials.hardest("mpc_cbf")
 counter_motion, picked = MOTIONS[pick], trials.runs[pick]["mpc_cbf"]
-print(f"picked motion {pick} of {len(MOTIONS)}: O {counter_motion.describe()}; {picked}")
 if picked.success and not picked.unsolved_steps:  # a close call only: the same motion, faster
     heading = np.asarray(counter_motion.velocity) / np.hypot(*counter_motion.velocity)
     counter_motion = mpc.Motion(tuple(MC_SPEED[1] * heading), counter_motion.start, counter_motion.duration)
-    print(f"every run of the sample succeeded, solved at every step: its closest call again, at {MC_SPEED[1]:g} m/s")
+    print(f"motion {pick}, the sample's closest call ({picked}), again at {MC_SPEED[1]:g} m/s")
 counter_runs = {c: mpc.simulate(sc1, plan1, {CASE.obstacle: counter_motion}, dt=DT, controller=c, progress=False)
                 for c in ("open_loop", "mpc_cbf")}
 counter_run = counter_runs["mpc_cbf"]
 off_reference = np.linalg.norm(counter_run.states[:, :2] - counter_run.reference[:, :2], axis=1)
-print(f"O {counter_motion.describe()}\nMPC with barriers: {counter_run}")
-print(f"steps without a solution of the barrier problem: {len(counter_run.unsolved_steps)}; farthest from "
-      f"the reference {off_reference.max():.2f} m")
+print(f"O {counter_motion.describe()}\nMPC with barriers: {counter_run}; steps without a solution of the barrier "
+      f"problem: {len(counter_run.unsolved_steps)}; farthest from the reference {off_reference.max():.2f} m")
 for t, text in counter_run.events[:6]:
     print(f"  t = {t:4.1f} s  {text}")
 fig_counter = plotting.draw_runtime_case(sc1, counter_runs, CASE.obstacle, f"O {counter_motion.describe()}")
@@ -430,136 +396,97 @@ plt.show()
 # room in the plan, or the feasible set of what remains, which notebook 09 watches online.
 
 # %% [markdown]
-# ## Move the obstacle yourself
-#
-# The sliders shift $O$ before the start, set its motion, and re-run the plan open loop and the MPC
-# with barriers; the last one plans around $O$ grown by that margin (0 for the paper's plan; a new
-# margin is one MILP solve, then kept). Each release costs two closed-loop simulations, a second or
-# two: the line under the sliders says when it is computing.
-
-# %%
-PLANS = {0.0: plan1, MARGIN: plan1_margin}  # margin around O -> the MILP's plan: one solve per new margin
-
-
-def replay(shift_x=0.0, shift_y=0.0, speed=0.5, heading=-90.0, start=0.0, duration=3.0, plan_margin=0.0):
-    a = np.radians(heading)
-    motion = mpc.Motion((speed * np.cos(a), speed * np.sin(a)), start, duration, (shift_x, shift_y))
-    if plan_margin not in PLANS:
-        PLANS[plan_margin] = CASE.plan(margin=plan_margin)
-    plan = PLANS[plan_margin]
-    if not plan.feasible:  # O grown this much closes the way: the MILP says so, and there is nothing to track
-        print(f"no plan to track: with O grown by {plan_margin:g} m the MILP finds the spec {plan.status}")
-        return None
-    runs = {c: mpc.simulate(sc1, plan, {CASE.obstacle: motion}, dt=DT, controller=c, progress=False)
-            for c in ("open_loop", "mpc_cbf")}
-    plotting.draw_runtime_case(sc1, runs, CASE.obstacle, motion.describe())
-    plt.show()
-    return runs
-
-
-SLIDERS = {"shift_x": (0, -2, 2, 0.25, "O shift x [m]"), "shift_y": (0, -2, 2, 0.25, "O shift y [m]"),
-           "speed": (0.5, 0, 1, 0.05, "speed [m/s]"), "heading": (-90, -180, 180, 15, "heading [deg]"),
-           "start": (0, 0, 10, 0.1, "starts at [s]"), "duration": (3, 0, 8, 0.5, "moves for [s]"),
-           "plan_margin": (MARGIN, 0, 1.5, 0.25, "plan margin around O [m]")}  # value, min, max, step, label
-live_with_status(replay, **{name: w.FloatSlider(value=v, min=lo, max=hi, step=step, description=label,
-                                                style={"description_width": "initial"}, continuous_update=False)
-                            for name, (v, lo, hi, step, label) in SLIDERS.items()})  # each redraw costs seconds
-
-# %%
-assert replay(plan_margin=1.5) is None  # O grown by 1.5 m closes the way: the slider says so, no traceback
-
-# %% [markdown]
 # ## Exercises
 #
 # Replace `...` with your answer and run the cell (08.1-08.3 come earlier).
-#
-# **08.4 · The largest safe gamma.** The greedy agent of "Build it: forward invariance" heads for $O$
-# from 1 m at rest under the one-step condition on the plain distance. Of
-# $\gamma \in \{0.01, 0.03, 0.2, 0.3, 0.6\}$, which is the largest that keeps it outside $O$ over its
-# 6 s (least distance $> 0$)? Predict from the figure, then run the agent yourself.
+# **08.4 · Where the one-step condition fails.** The greedy agent of "Build it: forward invariance"
+# with $\gamma = 0.3$ closes on $O$ under the condition on the plain distance at the top speed the cell
+# printed. From the relative-degree argument ($h(x_{k+1}) = h(x_k) - v\Delta t + a\Delta t^2/2$ at
+# best, braking at $a_{max}$), below which distance $h$ to $O$ can no input meet the condition at that
+# speed? Answer in metres (within 0.004), then find it in the figure: the first cross.
 
 # %%
-sc_084 = scenarios.get("either_or")
-gammas_084 = (0.01, 0.03, 0.2, 0.3, 0.6)
-answer = ...  # one of gammas_084: the largest that keeps the greedy agent (gap 1 m) outside O
+answer = ...  # metres: below it no |u| <= 0.5 m/s^2 meets h(x_k+1) >= 0.7 h(x_k) at the printed top speed
 exercises.check("08.4", answer)
 
 # %% [markdown]
-# **08.5 · Whose fault?** For the motion of 08.3 (`motion_083`), the clairvoyant check
-# (`clairvoyant.avoidable`) asks whether any control that knows the motion in advance keeps out of
-# $O$. Combine its answer with 08.3's outcome: what does the run's outcome blame? `"the controller"`
-# (a control keeping out of $O$ existed, and the MPC touched $O$), `"the plan"` ($O$ was kept out of,
-# but the mission was missed: no room for the detour), `"no one"` (no control keeps out of $O$) or
-# `"nothing failed"` (the MPC met the spec).
+# **08.5 · Whose fault?** For 08.3's motion, the clairvoyant check (`clairvoyant.avoidable`) asks
+# whether any control that knows the motion in advance keeps out of $O$. Combined with 08.3's outcome,
+# what does the run blame? `"the controller"` (a way out existed, the MPC touched $O$), `"the plan"`
+# (kept out of $O$, missed the spec: no room for the detour), `"no one"` (no control keeps out of $O$)
+# or `"nothing failed"` (the MPC met the spec).
 
 # %%
 answer = ...  # "the controller", "the plan", "no one" or "nothing failed"
 exercises.check("08.5", answer)
 
 # %% [markdown]
-# **Going further** (no check). Run 08.3's motion on plans around $O$ grown by 0.5 m and 1 m
-# (`CASE.plan(margin=...)`): which meets the spec, at what cost in $\rho$? Run Fig. 1 right with
-# `settings=mpc.Settings(gamma=g)` for $\gamma = 0.1$ and $0.6$: does a smaller $\gamma$ keep farther
-# from $O$ in closed loop too? Add 08.2's barrier condition for a wall to 08.1's loop as a constraint.
-
-# %% [markdown]
 # ## Summary
 #
 # - A receding horizon solves over $N$ steps, applies the first input and solves again from the state
 #   reached: the executed path is made of the predictions' first steps.
-# - The discrete-time barrier condition $h(x_{k+1}) \ge (1-\gamma)h(x_k)$ makes $\{h \ge 0\}$ forward
-#   invariant only where some input always meets it. A plain distance has relative degree 2 for a
-#   double integrator: a fast agent reaches states where no input does. The braking barrier
-#   $\min(h(p), h(p + v|v|/2a_{max}))$ has relative degree 1: full braking always meets it (in 2-D, the
-#   minimum along the braking path). The MPC gets the same from a horizon long enough to stop.
-# - An MPC that tracks the MILP plan with one such constraint per obstacle and prediction step keeps
-#   out of an obstacle that moves onto the plan, where the plan itself and a tracking MPC without the
-#   barrier collide (Fig. 1 right), in a few milliseconds per step.
+# - $h(x_{k+1}) \ge (1-\gamma)h(x_k)$ makes $\{h \ge 0\}$ forward invariant only where some input meets
+#   it. A plain distance has relative degree 2 (a fast agent reaches states where no input does); the
+#   braking barrier has relative degree 1. The MPC gets the same from a horizon long enough to stop.
+# - Tracking the MILP plan with one such constraint per obstacle and prediction step keeps out of an
+#   obstacle that moves onto the plan, where the plan and an MPC without barriers collide (Fig. 1 right).
 # - Recursive feasibility and safety rest on a known environment and a safe control-invariant terminal
-#   set, which a moving obstacle breaks. The barrier problem can keep its solution while the mission is
+#   set, which a moving obstacle breaks; the barrier problem can keep its solution while the mission is
 #   lost. Room in the plan and a clairvoyant check separate the controller's failures from the rest.
 #
 # ## Further reading
 #
 # - Rawlings, Mayne, Diehl (2017), *Model predictive control: theory, computation, and design*: the
 #   receding horizon, recursive feasibility from terminal sets, and what it assumes.
-# - Ames, Coogan, Egerstedt, Notomista, Sreenath, Tabuada (2019), *Control barrier functions: theory
-#   and applications*: forward invariance and the barrier conditions this controller discretises.
 # - Zeng, Zhang, Sreenath (2021), *Safety-critical model predictive control with discrete-time control
 #   barrier function*: the constraint $h(x_{k+1}) \ge (1-\gamma)h(x_k)$ inside an MPC, as here.
 # - Xiao & Belta (2019), *Control barrier functions for systems with high relative degree*: barriers
 #   for a position constraint on a double integrator, the question of the braking barrier.
-# - Wabersich & Zeilinger (2021), *A predictive safety filter for learning-based control of
-#   constrained nonlinear dynamical systems*: an MPC as a safety layer around another controller.
+
+# %% [markdown]
+# ## Move the obstacle yourself
+#
+# The sliders shift $O$, set its motion and the margin the MILP plans around it (0: the paper's plan; a
+# new margin is one MILP solve), and re-run the plan open loop and the MPC with barriers (seconds).
+
+# %%
+obstacle_box, replay = widgets.moving_obstacle(CASE, {0.0: plan1, MARGIN: plan1_margin}, dt=DT, margin=MARGIN)
+obstacle_box
 
 # %% [markdown]
 # ## Reproduce the paper
 #
-# The figures go to `paper_figures/` (`paper_figures/fast/` at the `fast` fidelity) and the rows below
-# to its `REPORT.md`; the asserts check the claims the lesson makes. At `fast` the Monte Carlo runs the
-# first 12 of the 100 motions that `paper` runs. The counterexample of "The paper's guarantee,
-# examined" is the Monte Carlo's run of the MPC with barriers with the most steps without a solution
-# of the barrier problem (`trials.hardest`: ties broken by a failed run, then by the smallest
-# clearance); if the sample holds no such step and no failed run (as at `fast`), its closest call is
-# run again at the top of the speed range. At `paper` (`make reproduce`) the MPC with barriers keeps
-# out of $O$ on all 100 motions and meets the spec on 98 (the margin plan on 100), and the rule picks
-# one of the two failed runs. The solve times of "Real time" were a median of 6-8 ms and a worst case
-# of 19-59 ms on 2 cores, depending on the machine's load.
+# **Reproduces** the local layer of section 3.3.2 (eq. (mpc_single)), the runtime assurance of Fig. 1
+# right (the MILP plan collides with the moving obstacle, the MPC avoids it and meets the spec) and
+# the executed trajectories of Figs. 2 and 3 right. **Needs** casadi (ipopt), highspy and the tubes of
+# notebook 05. **Takes** about two minutes at `STLREACH_FIDELITY=fast` on 2 cores, most of it the Monte
+# Carlo, and 15-20 minutes at `paper`.
+#
+# The figures go to `paper_figures/` (`fast/` at `fast`), the rows to its `REPORT.md`, and the asserts
+# check the lesson's claims. At `fast` the Monte Carlo runs the first 12 of the 100 motions of `paper`.
+# The counterexample of "The paper's guarantee, examined" is the Monte
+# Carlo's run of the MPC with barriers with the most steps without a solution (`trials.hardest`: ties
+# broken by a failed run, then by the least clearance); if there is none and no run failed, its closest
+# call is run again at the top of the speed range.
 
 # %%
 report.save_figure(fig_rhc, "08_receding_horizon_one_axis")
 report.save_figure(fig_barrier, "08_barrier_condition")
-report.save_figure(fig_tracking, "08_tracking_three_scenarios")
 report.save_figure(fig_case, "fig1_right_runtime_assurance")
 report.save_figure(fig_steps, "08_mpc_step_times")
+report.save_figure(fig2, "fig2_center_right_brt")
+report.save_figure(fig3, "fig3_right_brt")
 for name, (_, plan, runs) in tracked.items():
     report.add_row(NOTEBOOK, "Tracking", f"executed rho at dt = 0.1 s, {name}", "satisfied (not quantified)",
                    ", ".join(f"{c} {runs[c].rho:+.3f}" for c in mpc.CONTROLLERS),
-                   f"plan rho {plan.rho:.3f}, continuous clearance {plan.clearance():+.2f} m"
-                   + (f"; T = {milp.REFERENCE_PLANS[name][0]:g} s (at 20 s no plan safe between samples can stop in "
-                      "the map)" if name == "door_key" else ""))
-report.add_row(NOTEBOOK, "Fig. 1 right", "moving obstacle: plan collides, MPC avoids and satisfies",
-               "yes (T = 10 s)",
+                   f"plan rho {plan.rho:.3f}, T = {milp.REFERENCE_PLANS[name][0]:g} s, continuous clearance "
+                   f"{plan.clearance():+.2f} m")
+door_run = over_sets[DOOR][2]["mpc_cbf"]
+report.add_row(NOTEBOOK, "Fig. 3 right", "door puzzle executed, plan T = 21 s", "trajectory drawn (T = 20 s)",
+               f"MPC with barriers: rho {door_run.rho:+.3f}, continuous clearance {door_run.min_clearance:+.2f} m",
+               "at T = 20 s no plan kept out of the walls between samples can stop inside the map (dt = 1 s, "
+               f"notebook 07); the T = 20 s BRT excludes the start (h = {h_start[DOOR]:+.2f})")
+report.add_row(NOTEBOOK, "Fig. 1 right", "moving obstacle: plan collides, MPC avoids and satisfies", "yes (T = 10 s)",
                f"open loop clearance {case_runs['open_loop'].min_clearance:+.2f} m; MPC+barrier clearance "
                f"{case_runs['mpc_cbf'].min_clearance:+.2f} m, rho {case_runs['mpc_cbf'].rho:+.3f}",
                "T = 15 s from (2, 2): at T = 10 s no plan passes near O (see the notebook)")
@@ -583,9 +510,11 @@ assert executed_1d[5][:, 0].max() > executed_1d[10][:, 0].max() > executed_1d[20
 assert greedy_runs["distance", 0.1].min_distance > 0 > greedy_runs["distance", 0.3].min_distance  # one-step trap
 assert all(r.min_distance >= 0 and not r.stuck.size for (kind, _), r in greedy_runs.items() if kind == "braking")
 assert all(run.success for _, _, runs in tracked.values() for run in runs.values()), tracked
-assert case_runs["open_loop"].collided and case_runs["mpc"].collided
-assert case_runs["mpc_cbf"].success
+assert case_runs["open_loop"].collided and case_runs["mpc"].collided and case_runs["mpc_cbf"].success
 assert success["mpc_cbf"] >= 0.9 and success["mpc_cbf"] > success["open_loop"]
 assert trials.ended_inside == 0  # recovery leaves a keep-out region instead of braking inside it
 assert contact_split["mpc_cbf"]["avoidable"][0] == contact_split["mpc_cbf_margin"]["avoidable"][0] == 0
 assert not counter_run.unsolved_steps and not counter_run.success  # the counterexample: the mission, not a step
+assert all(run.success for *_, runs in over_sets.values() for run in runs.values()) and h_start[DOOR] > 0
+assert all(h < 0 for title, h in h_start.items() if title != DOOR)  # scenario 2's starts lie inside its sets
+assert replay(plan_margin=1.5) is None  # O grown by 1.5 m closes the way: the slider says so, no traceback

@@ -147,6 +147,34 @@ def draw_runtime_case(sc: Scenario, runs: dict, obstacle: str, title: str = "", 
     return ax.figure
 
 
+def draw_runs_over_set(ax, sc: Scenario, tube, runs: dict, title: str = ""):
+    """Closed-loop runs (:class:`stlreach_lite.mpc.Run` by controller, drawn in :data:`RUN_STYLES`) over the
+    map and the BRT at rest of ``tube`` (shaded inside its zero level): the paper's Figs. 2 and 3 right.
+    Each run's label gives its robustness and continuous clearance. Returns the axes."""
+    draw_map(sc, ax, labels=False)
+    draw_zero_level(ax, tube.slice(vx=0, vy=0), label=f"BRT at rest, T = {tube.times[-1]:g} s", fill=True)
+    for controller, run in runs.items():
+        label, color, ls = RUN_STYLES[controller]
+        draw_trajectory(ax, run.states, color=color, ls=ls,
+                        label=f"{label}: rho {run.rho:+.3f}, clearance {run.min_clearance:+.2f} m")
+    ax.legend(loc="lower right", fontsize=7)
+    ax.set_title(title)
+    return ax
+
+
+def draw_greedy_runs(ax, runs: dict, title: str = ""):
+    """Greedy one-step barrier runs (:func:`stlreach_lite.barriers.greedy_approach`, keyed by gamma): the
+    plain distance to the obstacle against time, a cross at each step with no admissible input, and the
+    obstacle's face at 0 (red). Returns the axes."""
+    for (gamma, run), color in zip(runs.items(), ("tab:blue", "tab:orange", "tab:green", "tab:purple")):
+        ax.plot(run.times, run.distances, color=color, label=f"gamma = {gamma}")
+        ax.plot(run.times[run.stuck], run.distances[run.stuck], "x", color=color, ms=8, mew=2)
+    ax.axhline(0, color="tab:red", lw=1)
+    ax.set(xlabel="t [s]", title=title)
+    ax.legend(loc="upper right", fontsize=8)
+    return ax
+
+
 def draw_timeline(ax, timeline, title: str | None = None):
     """A :class:`~stlreach_lite.monitor.Timeline`: the monitor's value against time (feasible below 0,
     certified below the dashed margin, certified infeasible above the dotted one), coloured by verdict,

@@ -331,3 +331,46 @@ class HorizonTubes:
     def brt(self, key, T: float, states):
         """Whether each of ``states`` (shape ``(n, state_dim)``) is in the BRT of ``F[0,T] name``."""
         return self.read(key)[0].contains(states, t=self.longest - T)
+
+
+def moving_obstacle(case, plans: dict, dt: float = 0.1, margin: float = 0.0):
+    """Notebook 08's sliders for a runtime-assurance ``case`` (:class:`stlreach_lite.mpc.Case`): shift its
+    obstacle before the start, set its motion (speed, heading, start, duration) and the margin the MILP
+    plans around it, and redraw the plan run open loop and by the MPC with barriers
+    (:func:`~stlreach_lite.plotting.draw_runtime_case`). ``plans`` maps a margin to its plan and gains one
+    MILP solve per new margin; ``margin`` is the slider's first value. Returns ``(box, replay)``: the widget
+    (:func:`live_with_status`: each redraw is two closed-loop simulations, seconds) and the function a
+    slider calls, which returns the two runs, or ``None`` (and says why) where the obstacle grown by
+    ``plan_margin`` leaves no plan to track."""
+    import ipywidgets
+    import numpy as np
+
+    from . import mpc, plotting, scenarios
+
+    sc = scenarios.get(case.scenario)
+
+    def replay(shift_x=0.0, shift_y=0.0, speed=0.5, heading=-90.0, start=0.0, duration=3.0, plan_margin=0.0):
+        a = np.radians(heading)
+        motion = mpc.Motion((speed * np.cos(a), speed * np.sin(a)), start, duration, (shift_x, shift_y))
+        if plan_margin not in plans:
+            plans[plan_margin] = case.plan(margin=plan_margin)
+        plan = plans[plan_margin]
+        if not plan.feasible:  # grown this much the obstacle closes the way: the MILP says so
+            print(f"no plan to track: with {case.obstacle} grown by {plan_margin:g} m the MILP finds the spec "
+                  f"{plan.status}")
+            return None
+        runs = {c: mpc.simulate(sc, plan, {case.obstacle: motion}, dt=dt, controller=c, progress=False)
+                for c in ("open_loop", "mpc_cbf")}
+        plotting.draw_runtime_case(sc, runs, case.obstacle, motion.describe())
+        plt.show()
+        return runs
+
+    o = case.obstacle
+    sliders = {"shift_x": (0, -2, 2, 0.25, f"{o} shift x [m]"), "shift_y": (0, -2, 2, 0.25, f"{o} shift y [m]"),
+               "speed": (0.5, 0, 1, 0.05, "speed [m/s]"), "heading": (-90, -180, 180, 15, "heading [deg]"),
+               "start": (0, 0, 10, 0.1, "starts at [s]"), "duration": (3, 0, 8, 0.5, "moves for [s]"),
+               "plan_margin": (margin, 0, 1.5, 0.25, f"plan margin around {o} [m]")}  # value, min, max, step
+    box = live_with_status(replay, **{name: ipywidgets.FloatSlider(
+        value=v, min=lo, max=hi, step=step, description=label, style={"description_width": "initial"},
+        continuous_update=False) for name, (v, lo, hi, step, label) in sliders.items()})
+    return box, replay

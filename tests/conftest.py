@@ -7,9 +7,9 @@ os.environ.setdefault("MPLBACKEND", "Agg")
 
 #: these solve or read the same scenario tubes at the fast fidelity: one worker runs them in this order,
 #: so each tube is solved once (the reference tests store them, the README's code and notebook 05 read
-#: them and 05 adds the other horizons, 06 and 07 read them)
+#: them and 05 adds the other horizons, 06, 07 and 08 read them)
 SHARED_TUBES = ("test_engine_reference.py", "test_readme.py", "05_hj_solving.ipynb", "06_penalized_network.ipynb",
-                "07_milp_planning.ipynb")
+                "07_milp_planning.ipynb", "08_mpc_runtime_assurance.ipynb")
 #: files that solve the same tubes as each other (a module-scoped fixture's, or a notebook's and a
 #: test's): each group on one worker, so each tube is solved once
 ONE_WORKER = {"test_montecarlo.py": "test_montecarlo", "test_mra.py": "conflict_toy",

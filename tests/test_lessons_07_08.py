@@ -29,15 +29,18 @@ def test_a_smaller_gamma_approaches_more_slowly():
     assert slow.min_distance > fast.min_distance
 
 
-def test_exercise_08_4s_key_lies_well_away_from_the_boundary_between_safe_and_unsafe():
-    """Every option of 08.4 keeps out of O, or enters it, by at least 0.15 m: a small change to the
-    barrier's smoothing or the input scan cannot flip the key."""
+@pytest.mark.parametrize("gamma", [0.2, 0.3, 0.6])
+def test_exercise_08_4s_bound_says_where_the_greedy_agent_is_first_left_without_an_admissible_input(gamma):
+    """Exercise 08.4's bound h < (v dt - a_max dt^2 / 2) / gamma: the greedy agent's first step with no
+    admissible input lies below the bound for its speed, and every step before it above the bound for its own."""
     from stlreach_lite.exercises import mpc_runtime_assurance as lesson
 
-    least = lesson._least_distances()
-    assert lesson._largest_safe_gamma() == 0.03
-    assert all(abs(d) >= 0.15 for d in least.values()), least
-    assert all((d > 0) == (g <= 0.03) for g, d in least.items()), least  # safe below the boundary, unsafe above
+    run = barriers.greedy_approach(SC, gamma, obstacle="O", gap=1.0, dt=0.1)
+    first = int(run.stuck[0])
+    bound = lesson.condition_fails_below(run.speeds, gamma=gamma)
+    assert run.distances[first] < bound[first]
+    assert np.all(run.distances[:first] >= bound[:first])
+    assert lesson._threshold_at_top_speed() == pytest.approx(lesson.condition_fails_below(0.8), abs=1e-3)
 
 
 @pytest.mark.parametrize("gamma", [0.1, 0.3, 0.6, 1.0])

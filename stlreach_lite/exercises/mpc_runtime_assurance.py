@@ -1,6 +1,6 @@
 """Notebook 08's exercises: a receding horizon on one axis and the braking barrier of one axis
-(Build it), how cautious a barrier's gamma is, room in the plan for a moving obstacle, and whose fault
-a failure is (the clairvoyant check)."""
+(Build it), the distance at which the one-step condition on a plain distance fails, room in the plan for
+a moving obstacle, and whose fault a failure is (the clairvoyant check)."""
 
 from __future__ import annotations
 
@@ -9,43 +9,40 @@ from functools import lru_cache
 import numpy as np
 
 from .. import barriers, clairvoyant, mpc, scenarios
-from . import one_of, register, register_function
+from . import close_to, one_of, register, register_function
 
-#: the gammas of exercise 08.4: the boundary (least distance 0) lies near 0.13, and each option is
-#: at least 0.15 m from it (0.03: +0.15 m, 0.2: -0.26 m; tests/test_lessons_07_08.py checks it)
-GAMMAS = (0.01, 0.03, 0.2, 0.3, 0.6)
-
-
-def _least_distances() -> dict[float, float]:
-    """The greedy agent's least distance to O (1 m left of it at rest, the plain distance as barrier)
-    for each of ``GAMMAS`` (``barriers.greedy_approach``: a few milliseconds each)."""
-    sc = scenarios.get("either_or")
-    return {g: barriers.greedy_approach(sc, g, obstacle="O", gap=1.0).min_distance for g in GAMMAS}
+#: exercise 08.4: the greedy agent's gamma (the figure's middle one) and the plant's numbers
+GAMMA_084, DT_084, A_MAX_084 = 0.3, 0.1, 0.5
 
 
-def _largest_safe_gamma() -> float:
-    """The largest of ``GAMMAS`` whose greedy agent keeps a positive least distance from O."""
-    return max(g for g, least in _least_distances().items() if least > 0)
+def greedy_084():
+    """The greedy agent of exercise 08.4: 1 m left of O at rest, the condition on the plain distance."""
+    return barriers.greedy_approach(scenarios.get("either_or"), GAMMA_084, obstacle="O", gap=1.0, dt=DT_084)
 
 
-def _same_gamma(answer, key) -> bool:
-    value = float(answer)
-    if not any(abs(value - g) < 1e-9 for g in GAMMAS):
-        raise ValueError(f"answer one of {', '.join(f'{g:g}' for g in GAMMAS)}")
-    return abs(value - float(key)) < 1e-9
+def condition_fails_below(speed: float, gamma: float = GAMMA_084, dt: float = DT_084, a_max: float = A_MAX_084):
+    """The distance h below which no |u| <= a_max meets h(x_k+1) >= (1 - gamma) h(x_k) for an agent closing
+    at ``speed``: at best (full braking) h(x_k+1) = h(x_k) - v dt + a_max dt^2 / 2, so the condition fails
+    where v dt - a_max dt^2 / 2 > gamma h."""
+    return (speed * dt - a_max * dt**2 / 2) / gamma
+
+
+def _threshold_at_top_speed() -> float:
+    return condition_fails_below(float(greedy_084().speeds.max()))
 
 
 register(
-    "08.4", "Of gamma = 0.01, 0.03, 0.2, 0.3, 0.6: the largest that keeps the greedy agent (1 m from O, at rest, "
-            "the plain distance as barrier) outside O over its 6 s?",
-    key=_largest_safe_gamma, compare=_same_gamma,
-    hint="Look at the least distance (min_distance) of barriers.greedy_approach for each gamma, with the gap of the "
-         "figure (1 m). Does it fall smoothly with gamma, or jump once the agent arrives too fast to brake?",
-    explanation="0.03: its least distance is +0.15 m, and at 0.2 it is already -0.26 m (0.1, in the figure, keeps "
-                "out by only 3 mm). The condition looks one step ahead only: a larger gamma lets the agent arrive "
-                "faster, and from some speed on no input in |u| <= 0.5 keeps h(x_k+1) >= (1 - gamma) h(x_k), so the "
-                "agent crosses into O. Caution costs time: a small gamma slows every approach, and every detour.",
-    wrong=(0.2, 0.3, 0.01),
+    "08.4", "The greedy agent with gamma = 0.3 closes on O at its printed top speed: below which distance h can no "
+            "input meet the condition on the plain distance (within 0.004 m)?",
+    key=_threshold_at_top_speed, compare=close_to(0.004),
+    hint="at best the agent brakes fully, so h(x_k+1) = h(x_k) - v dt + a_max dt^2 / 2 (dt = 0.1 s, a_max = 0.5 "
+         "m/s^2). Put that into h(x_k+1) >= (1 - gamma) h(x_k) and solve for the h at which it just holds.",
+    explanation="(v dt - a_max dt^2 / 2) / gamma = (0.08 - 0.0025) / 0.3, about 0.26 m at v = 0.8 m/s: the first "
+                "cross of gamma = 0.3 in the figure is the first sample below it (the one before lies above the "
+                "bound for its own, lower speed). The input moves the next position by only a_max dt^2 / 2 = "
+                "2.5 mm, against v dt = 8 cm of coasting: relative degree 2. A smaller gamma asks for the same "
+                "closing speed from farther out, so the agent is slowed before it gets that fast.",
+    wrong=(0.2667, 0.275, 0.64),
 )
 
 OUTCOMES = ("meets the spec", "contact with O", "keeps out of O, misses the spec")
