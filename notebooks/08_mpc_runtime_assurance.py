@@ -459,7 +459,7 @@ obstacle_box
 # **Reproduces** the local layer of section 3.3.2 (eq. (mpc_single)), the runtime assurance of Fig. 1
 # right (the MILP plan collides with the moving obstacle, the MPC avoids it and meets the spec) and
 # the executed trajectories of Figs. 2 and 3 right. **Needs** casadi (ipopt), highspy and the tubes of
-# notebook 05. **Takes** about two minutes at `STLREACH_FIDELITY=fast` on 2 cores, most of it the Monte
+# notebook 05. **Takes** about a minute at `STLREACH_FIDELITY=fast` on 2 cores, most of it the Monte
 # Carlo, and 15-20 minutes at `paper`.
 #
 # The figures go to `paper_figures/` (`fast/` at `fast`), the rows to its `REPORT.md`, and the asserts
