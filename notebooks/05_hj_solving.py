@@ -446,7 +446,7 @@ exercises.check("05.5", answer)
 #
 # **Figures and rows.** Scenario 1's figure and the study's are saved, with each drawn set's share of
 # the map at rest (the paper gives no number), the study's errors by level and why the $T = 8$ s set
-# holds what it does. Notebook 07 saves the BRT figures of scenarios 2 and 3 (`fig2_center_right_brt`,
+# holds what it does. Notebook 08 saves the BRT figures of scenarios 2 and 3 (`fig2_center_right_brt`,
 # `fig3_right_brt`) with executed trajectories over them; notebook 06 times and reports Table 1.
 
 # %%
