@@ -26,13 +26,8 @@
 # cell shrinks, derive why it cannot be faster, and ask a grid, before solving, what it cannot
 # resolve of a map.
 #
-# **Reproduces** the BRT zero levels (the black lines) of Fig. 1 centre (scenario 1, here at
-# $T = 8, 9, 10$ s), Fig. 2 centre and right (scenario 2, $T = 10, 11$ s) and Fig. 3 right
-# (scenario 3, $T = 20$ s), each on the $(p_x, p_y)$ slice at zero velocity.
-#
-# **Needs** jax + hj-reachability, and notebooks 02 (value functions, BRTs, the HJ equation) and
-# 04 (the time-coupled multiple reach-avoid, MRA). **Takes** under a minute once the tubes are
-# solved; the first run solves them (minutes, with progress bars).
+# **Builds on** lessons 02 (value functions, BRTs, the HJ equation) and 04 (the time-coupled
+# multiple reach-avoid, MRA).
 #
 # The dynamics are the continuous double integrator $\dot p = v$, $\dot v = u$ (the paper's
 # $A = [[I, I], [0, I]]$ is stlpy's discrete model at $\Delta t = 1$; see `stlreach_lite.dynamics`).
@@ -428,6 +423,12 @@ exercises.check("05.5", answer)
 
 # %% [markdown]
 # ## Reproduce the paper
+#
+# **Reproduces** the BRT zero levels (the black lines) of Fig. 1 centre (scenario 1, here at
+# $T = 8, 9, 10$ s), Fig. 2 centre and right (scenario 2, $T = 10, 11$ s) and Fig. 3 right
+# (scenario 3, $T = 20$ s), each on the $(p_x, p_y)$ slice at zero velocity. **Needs** jax +
+# hj-reachability. **Takes** under a minute once the tubes are solved; the first run solves them
+# (minutes, with progress bars).
 #
 # **Fidelities, grids and cache.** `STLREACH_FIDELITY=fast` (the default) and `paper` solve the
 # scenarios on the grids and schemes printed below (`reach.RESOLUTION`, `reach.ACCURACY`): cold, 3-7

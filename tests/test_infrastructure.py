@@ -126,10 +126,16 @@ def test_notebook_pair_in_sync(py):
 
 
 @pytest.mark.parametrize("py", NOTEBOOKS, ids=lambda p: p.name)
-def test_notebook_opens_with_what_it_reproduces_and_ends_by_checking(py):
+def test_notebook_opens_with_its_goal_and_ends_by_reproducing_and_checking(py):
+    """A lesson opens with what the student learns and what it builds on; what it reproduces, what it
+    needs and how long it takes at each fidelity is the closing "Reproduce the paper" section's."""
     nb = jupytext.read(py)
     first = nb.cells[0]
-    assert first.cell_type == "markdown" and "Reproduces" in first.source and "fast" in first.source
+    assert first.cell_type == "markdown" and "You will learn" in first.source
+    assert "Builds on" in first.source or py.name.startswith("01"), f"{py.name}: say what the lesson builds on"
+    closing = [c.source.lower() for c in nb.cells if c.cell_type == "markdown"
+               and c.source.startswith("## Reproduce the paper")]
+    assert closing and "fidelit" in closing[0], f"{py.name} must close with 'Reproduce the paper' and its fidelities"
     code = "\n".join(c.source for c in nb.cells if c.cell_type == "code")
     last_code = [c.source for c in nb.cells if c.cell_type == "code"][-1]
     assert "assert " in last_code, f"{py.name} must end by asserting what it reproduces"
