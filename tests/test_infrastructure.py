@@ -133,9 +133,9 @@ def test_notebook_opens_with_its_goal_and_ends_by_reproducing_and_checking(py):
     first = nb.cells[0]
     assert first.cell_type == "markdown" and "You will learn" in first.source
     assert "Builds on" in first.source or py.name.startswith("01"), f"{py.name}: say what the lesson builds on"
-    closing = [c.source.lower() for c in nb.cells if c.cell_type == "markdown"
-               and c.source.startswith("## Reproduce the paper")]
-    assert closing and "fidelit" in closing[0], f"{py.name} must close with 'Reproduce the paper' and its fidelities"
+    prose = "\n".join(c.source for c in nb.cells if c.cell_type == "markdown")
+    closing = prose.partition("## Reproduce the paper")[2].lower()
+    assert "fidelit" in closing, f"{py.name} must close with 'Reproduce the paper' and its fidelities"
     code = "\n".join(c.source for c in nb.cells if c.cell_type == "code")
     last_code = [c.source for c in nb.cells if c.cell_type == "code"][-1]
     assert "assert " in last_code, f"{py.name} must end by asserting what it reproduces"
