@@ -23,20 +23,10 @@
 # loss yourself, in torch, and check it against the library's), what the penalty on false-safe
 # errors does, how a margin $\delta$ (the learned set shrunk to $\{\tilde h_\theta < -\delta\}$)
 # certifies it on held-out states, what the network buys at query time (Table 1) and what it costs in
-# all (its HJ data and its training). (A network that also knows where the obstacle is comes with the
-# monitor that reads it, in notebook 09.)
+# all (its HJ data and its training).
 #
-# **Reproduces** Table 1 (both rows: hj-reachability's solve, as timed when the tube was solved, against
-# the trained network's queries, timed in this run, with the network's whole cost and its break-even
-# beside them) and the appendix
-# figure "Comparison of BRT between baseline and proposed framework" (HJ zero level in blue, the
-# network's in red dashed) for scenario 1 at $T = 9$ s and scenario 2 at $T = 10$ s, with the
-# metrics of section 3.2.2.
-#
-# **Needs** torch (CPU build) and the HJ tubes of notebook 05 (read from the cache, or solved here).
-# **Takes** about a minute at the fast fidelity once the tubes are there: the networks' weights ship
-# with the package. Timing an HJ solve from scratch for Table 1 costs more and waits for a flag in
-# its cell, which states its cost.
+# **Builds on** notebook 05: the HJ tubes this network learns from. (A network that also knows where
+# the obstacle is comes with the monitor that reads it, in notebook 09.)
 
 # %%
 import os
@@ -47,16 +37,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 import torch
 
-from stlreach_lite import (
-    exercises,
-    neural,
-    plotting,
-    query_cost,
-    reach,
-    report,
-    scenarios,
-    set_metrics,
-)
+from stlreach_lite import exercises, neural, plotting, query_cost, reach, report, scenarios, set_metrics
 from stlreach_lite.config import by_fidelity, fidelity
 from stlreach_lite.widgets import live
 
@@ -78,8 +59,8 @@ print("fidelity:", fidelity(), "| cores:", os.cpu_count())
 # dangerous error is **false-safe**: $h \ge 0$ but $\tilde h_\theta < 0$, an infeasible state called
 # feasible. The penalty looks only at infeasible states ($\mathbf 1_{\{h>0\}}$) and costs only while the
 # guess is below $\varepsilon$: it pushes $\tilde h_\theta \ge \varepsilon$ there, a margin on the safe side.
-# (DeepReach learns the value from the HJ PDE's residual, with no such penalty; its value is negative
-# on the set to avoid, so a conservative correction would act on the other sign.)
+# (DeepReach learns the value from the HJ PDE's residual, with no such penalty, and its value is
+# negative on the set to avoid: a conservative correction there acts on the other sign.)
 #
 # On a mini-batch of $n$ points both expectations are means over the batch. One infeasible point
 # below $\varepsilon$ contributes the gradient $\frac1n\big(2(\tilde h_\theta - h) - \lambda\big)$: the MSE
@@ -109,10 +90,9 @@ exercises.check("06.1", penalised_loss)
 # %% [markdown]
 # ## The loss on five points
 #
-# Five states with their true values $h$ (two feasible, three not) and a network's guesses
-# $\tilde h_\theta$, through the library's loss. A push is $-\partial \mathcal L / \partial \tilde h_\theta$,
-# the direction gradient descent moves a guess (positive: up, toward "infeasible"); the last column
-# is where each guess settles, $\tilde h_\theta^\star$ above.
+# Five states' true values $h$ (two feasible, three not) and a network's guesses $\tilde h_\theta$,
+# through the library's loss. A push, $-\partial \mathcal L / \partial \tilde h_\theta$, is where gradient
+# descent moves a guess (positive: up, toward "infeasible"); the last column is $\tilde h_\theta^\star$.
 
 # %%
 five_h = torch.tensor([-0.30, -0.05, 0.02, 0.08, 0.40])
@@ -132,70 +112,53 @@ for h_i, g_i, m_i, p_i, s_i in zip(five_h.tolist(), five_guess.detach().tolist()
 
 # %% [markdown]
 # **Reading the table.** The third state is **false-safe** ($h = 0.02 \ge 0$, guess $-0.03 < 0$). The
-# MSE pushes it up exactly as much as every other state that misses by 0.05 (the first is pushed
-# down, the second and fifth up): it counts every miss alike. The penalty adds $\lambda / 5$ (five
-# points in the batch), so this state's total push is half as large again as its MSE push (the
-# columns above). More than the step, it moves *where the fit settles*: the MSE alone would settle
-# this state at its $h$, right at the boundary, while with the penalty it settles at
-# $h + \lambda/2$, a margin on the safe side. The fourth state's guess is above $\varepsilon$, where
-# the penalty costs nothing, so only the MSE acts and pulls it down toward its $h$; but below
-# $\varepsilon$ the penalty lifts again, and since $h + \lambda/2 > \varepsilon$ the guess settles at
-# $\varepsilon$ itself (last column), not at $h$. On the feasible states the penalty never acts. Exercise
-# 06.2 asks what a heavier $\lambda$ does.
+# MSE pushes it as hard as every other miss of 0.05: it counts every miss alike. The penalty adds
+# $\lambda / 5$ (five points in the batch), and, more than the step, it moves *where the fit settles*:
+# at $h + \lambda/2$, a margin on the safe side, instead of at $h$, right on the boundary. The fourth
+# state's guess is above $\varepsilon$, where only the MSE acts; it pulls the guess down until the
+# penalty lifts again below $\varepsilon$, so it settles at $\varepsilon$ (since $h + \lambda/2 >
+# \varepsilon$). On the feasible states the penalty never acts. Exercise 06.2 asks what a heavier
+# $\lambda$ does.
 
 # %% [markdown]
 # ## The library trains with this loss
 #
-# `neural.train` is the loop behind every network of this lesson: Adam on mini-batches, a cosine
-# learning-rate schedule, and at every step `neural.penalised_loss`, the function your check compared
-# with. On a 1-D toy (a value $h(x) = x - 0.3$ on $[0, 1]$, feasible below $x = 0.3$, the whole dataset
-# in each batch) a small network trained with $\lambda = 0$ follows $h$; with $\lambda = 0.5$ (ten times the
-# paper's, so that the lift shows at this scale) it settles near $\tilde h_\theta^\star$ and its zero
+# `neural.train`, the loop behind every network here, runs Adam on mini-batches with a cosine schedule
+# and `neural.penalised_loss` at every step. On a 1-D toy ($h(x) = x - 0.3$ on $[0, 1]$, feasible below
+# 0.3, the whole dataset in each batch) a small network with $\lambda = 0$ follows $h$; with $\lambda = 0.5$
+# (ten times the paper's, so that the lift shows) it settles near $\tilde h_\theta^\star$, and its zero
 # crossing moves into the feasible set.
 
 # %%
 toy_x = np.linspace(0.0, 1.0, 201, dtype=np.float32)
 toy_h = toy_x - 0.3
 toy_batch = (torch.from_numpy(2 * toy_x[:, None] - 1), torch.from_numpy(toy_h))  # input scaled to [-1, 1]
-fig_toy, ax = plt.subplots(figsize=(7, 4))
-ax.plot(toy_x, toy_h, color="k", lw=2.5, label="true value $h$ (where $\\lambda = 0$ settles)")
-for lam, color in ((0.0, "tab:orange"), (0.5, "tab:blue")):
+toy_fits = {}  # lambda -> the network's values at toy_x
+for lam in (0.0, 0.5):
     toy_settings = neural.TrainingSettings(hidden=32, layers=2, steps=300, batch_size=len(toy_x), penalty=lam,
                                            learning_rate=1e-2).resolved()
     toy_net = neural.mlp(1, toy_settings)
     toy_history, toy_seconds = neural.train(toy_net, lambda: toy_batch, toy_settings, "toy", progress=False)
     with torch.no_grad():
-        fitted = toy_net(toy_batch[0])[:, 0].numpy()
-    zero = float(np.interp(0.0, fitted, toy_x))  # the fit rises with x
-    ax.plot(toy_x, fitted, color=color, ls="--", lw=1.8, label=f"network, $\\lambda = {lam:g}$: feasible below "
-            f"x = {zero:.3f}")
+        toy_fits[lam] = toy_net(toy_batch[0])[:, 0].numpy()
     print(f"lambda = {lam:g}: {toy_settings.steps} steps in {toy_seconds:.2f} s, final loss "
-          f"{toy_history['loss'][-1]:.2e}, learned zero crossing x = {zero:.3f} (true 0.300)")
+          f"{toy_history['loss'][-1]:.2e}, learned zero crossing x = {np.interp(0.0, toy_fits[lam], toy_x):.3f} "
+          "(true 0.300)")
 just_right = 1e-3  # a true value just above 0, and the lift each lambda settles at there
 lifts = {lam: float(neural.settled_guess(just_right, EPSILON, lam)) - just_right for lam in (0.5, LAMBDA)}
 print(f"lift just right of the boundary: lambda = 0.5 {lifts[0.5]:.3f} (epsilon caps it), lambda = {LAMBDA:g} "
       f"{lifts[LAMBDA]:.3f}: {lifts[LAMBDA] / lifts[0.5]:.2f} as large")
-ax.plot(toy_x, neural.settled_guess(toy_h, EPSILON, 0.5), color="tab:blue", ls=":", lw=1.5,
-        label="where $\\lambda = 0.5$ settles: $\\max(h, \\min(h + \\lambda/2, \\varepsilon))$")
-ax.axhline(0.0, color="0.5", lw=0.8)
-ax.axhline(EPSILON, color="0.5", lw=0.8, ls=":")
-ax.annotate("$\\varepsilon$", (0.6, EPSILON), xytext=(4, 0), textcoords="offset points", va="center")
-ax.set_xlim(0.1, 0.6)
-ax.set_ylim(-0.2, 0.3)
-ax.set_xlabel("state $x$ (1-D toy)")
-ax.set_ylabel("value (feasible below 0)")
-ax.legend(loc="upper left", fontsize=8)
+fig_toy, ax = plt.subplots(figsize=(7, 4))
+plotting.draw_penalty_toy(ax, toy_x, toy_h, toy_fits, EPSILON)
 fig_toy.tight_layout()
 plt.show()
 
 # %% [markdown]
-# Where $h$ is just above 0 (infeasible, right of $x = 0.3$) the $\lambda = 0.5$ network lifts its guess
-# toward $\varepsilon$ (dotted), and it cannot jump there at once: the rise starts a little inside the
-# feasible set, so its zero crossing lies left of the true one. That is the conservatism the penalty
-# buys: the learned set is smaller than the true one. At the paper's $\lambda = 0.05$ the lift is
-# $\lambda/2$, while at $\lambda = 0.5$ the cap $\varepsilon$ holds it to $\varepsilon - h$: just right of
-# the boundary a quarter as large (printed above), and the same effect shows in the rates of the next
-# sections.
+# Just right of $x = 0.3$ (infeasible) the $\lambda = 0.5$ network lifts its guess toward $\varepsilon$
+# (dotted), and a smooth network cannot jump there: its rise starts inside the feasible set, so its zero
+# crossing lies left of the true one. That is the conservatism the penalty buys, a learned set smaller
+# than the true one. The paper's $\lambda = 0.05$ lifts by $\lambda/2$ there, a quarter of what the cap
+# $\varepsilon$ allows $\lambda = 0.5$ (printed above).
 
 # %% [markdown]
 # ## The baseline: hj-reachability, timed
@@ -214,23 +177,19 @@ for name, (T, paper_baseline, _) in TABLE1.items():
         tubes[name] = reach.feasible_set(sc, sc.spec(T), use_cache="refresh")  # reads nothing, stores the result
     seconds = tubes[name].provenance.cold_seconds
     hj_seconds[name] = np.nan if seconds is None else seconds
-    timing = (f"{seconds:.1f} s from scratch" if seconds is not None else
-              "not timed (set TIME_FROM_SCRATCH = True to solve it again and time it)")
-    print(f"{name}, T = {T:g} s: {timing}, grid {tubes[name].provenance.grid.describe()}, "
-          f"{tubes[name].values.size:,} values; paper {paper_baseline} s")
+    print(f"{name}, T = {T:g} s: " + (f"{seconds:.1f} s from scratch" if seconds is not None else "not timed")
+          + f", grid {tubes[name].provenance.grid.describe()}, {tubes[name].values.size:,} values; "
+          f"paper {paper_baseline} s")
 
 # %% [markdown]
 # ## Training
 #
 # One network per tube, and, for the ablation, the same network without the penalty ($\lambda = 0$) on
-# scenario 1, each trained by `neural.fit` with the loss above (seeded and deterministic); each line
-# says where its weights came from and how long their training took (Reproduce the paper says more).
-#
-# The shorter training (1,500 steps, the first line says which) draws half of each batch from the
-# dataset points whose value is below 0.25, the feasible set and a band around it
-# (`TrainingSettings.focus`, beyond the paper): scenario 1's feasible set is a tiny share of the
-# dataset (printed), so a uniform batch of 4,096 points holds only a few of its points, too few to
-# learn it in 1,500 steps. The paper's 30,000 steps sample uniformly, as the paper does.
+# scenario 1, each trained by `neural.fit` with the loss above (seeded and deterministic). The shorter
+# training (its steps printed) draws half of each batch from the points whose value is below 0.25, the
+# feasible set and a band around it (`TrainingSettings.focus`, beyond the paper): scenario 1's feasible
+# set is a tiny share of the dataset (printed), too few points of a uniform batch of 4,096 to learn it
+# from in that many steps. The paper's 30,000 steps sample uniformly, as the paper does.
 
 # %%
 nets = {name: neural.fit(tube) for name, tube in tubes.items()}
@@ -243,79 +202,59 @@ for name, net in {**nets, "either_or, lambda = 0": ablation}.items():
           f"weights {WHERE[net.source]}; feasible share of the dataset {feasible_share:.2%}")
 
 fig_training, axes = plt.subplots(1, 2, figsize=(12, 3.5))
-for ax, (name, net) in zip(axes, nets.items()):
-    history = net.history
-    ax.semilogy(history["step"], history["loss"], label="loss")
-    ax.semilogy(history["step"], history["mse"], label="MSE", ls="--")
-    ax.semilogy(history["step"], np.maximum(history["penalty"], 1e-8), label="penalty term (before lambda)", ls=":")
-    ax.set_title(f"{scenarios.get(name).title}, T = {TABLE1[name][0]:g} s")
-    ax.set_xlabel("training step")
-    ax.set_ylabel("batch loss and its terms (log scale)")
-    ax.legend(fontsize=8)
+plotting.draw_training_curves(axes, {f"{scenarios.get(n).title}, T = {TABLE1[n][0]:g} s": net.history
+                                     for n, net in nets.items()})
 fig_training.tight_layout()
 plt.show()
 
 # %% [markdown]
-# **Reading it.** The MSE falls by orders of magnitude in the first few hundred steps and then
-# flattens. The penalty term (before $\lambda$) levels off and stays above zero: some infeasible points
-# keep a guess below $\varepsilon$, where the MSE pulls them toward their own small $h$ (the third and
-# fourth of the five points above). Early on it is nearly idle (scenario 1's dip): the untrained
-# network's output lies above $\varepsilon$ almost everywhere.
+# **Reading it.** The MSE falls by orders of magnitude in the first few hundred steps, then flattens. The
+# penalty term levels off above zero: some infeasible points keep a guess below $\varepsilon$, where the
+# MSE pulls them toward their own small $h$ (the third and fourth of the five points). Early on it is
+# nearly idle (scenario 1's dip): the untrained network's output lies above $\varepsilon$ almost everywhere.
 
 # %% [markdown]
 # ## How good is the learned set?
 #
-# On the grid (the training points) and off it, with the truth from the tube's interpolation: random
-# continuous states and times drawn uniformly ("off-grid"), and drawn around the feasible set
-# ("near feasible": a feasible grid point moved by up to a cell and a time step), because uniform
-# samples hardly ever land in scenario 1's thin set. Rates are per class (false-safe among the truly
-# infeasible points, false-unsafe among the truly feasible) and over all points; `net.report(fresh=True)`
-# measures them anew.
+# On the grid (the training points) and off it, truth from the tube's interpolation: states and times
+# drawn uniformly ("off-grid") and around the feasible set ("near feasible": a feasible grid point moved
+# by up to a cell and a time step). Rates are per class (false-safe among the truly infeasible,
+# false-unsafe among the truly feasible) and over all points.
 
 # %%
 reports = {name: net.report() for name, net in nets.items()}
 for name, r in reports.items():
     print(f"--- {name}\n{r}\n")
 ablation_report = ablation.report()
-print("--- ablation, scenario 1 without the penalty (lambda = 0)\n", ablation_report, sep="")
-for where in ("grid", "near feasible"):
-    for key in ("false-safe | infeasible", "false-unsafe | feasible", "IoU"):
-        print(f"{where:>14} {key:>24}: lambda = 0.05 {reports['either_or'].metrics[where][key]:.3g}, "
-              f"lambda = 0 {ablation_report.metrics[where][key]:.3g}")
+print("--- the ablation, scenario 1 at lambda = 0.05 | lambda = 0 (grid; near feasible):")
+for key in ("false-safe | infeasible", "false-unsafe | feasible", "IoU"):
+    print(f"{key:>24}: " + "; ".join(f"{reports['either_or'].metrics[w][key]:.3g} | "
+                                      f"{ablation_report.metrics[w][key]:.3g}" for w in ("grid", "near feasible")))
 
 # %% [markdown]
-# **Reading the numbers.** Scenario 1's feasible set is thin (its share of the dataset is printed
-# with the training above): it is empty after $t = 5$ s, when the 5 s dwell can no longer start, and
-# at rest it is a small patch around $T_2$. Uniform off-grid samples then hold only a handful of
-# feasible states (the "feasible share (truth)" row), so their IoU moves by a whole step with each
-# point; the "near feasible" column (off-grid states and times around the set and its boundary) is
-# the one to read for scenario 1. On the grid, what remains wrong is mostly false-unsafe (the safe
-# way to be wrong); near the set, off the grid, false-safe states appear along its boundary, where
-# the value crosses zero between grid points. Scenario 2's set is larger and its grid IoU high, but
-# near the set a large share of the truly infeasible states are false-safe. That rate is not a share
-# of the map (compare the grid's rate, orders of magnitude smaller): the near samples lie within one
-# cell and one time step of a feasible grid point, so their infeasible ones form a band about a cell
-# wide just outside the true boundary. The learned boundary lies a fraction of a cell outside the true
-# one along the set's long edges (the appendix figure below shows where), and so it calls a large part
-# of that band feasible. The band is what the margin $\delta$ is there for. The penalty's work shows in
-# the ablation's lines: compare the false-safe rates with and without it ($\lambda = 0$), on the grid
-# and near the set (the closing cell asserts that they are lower with it).
+# **Reading the numbers.** Scenario 1's feasible set is thin: empty after $t = 5$ s, when the 5 s dwell
+# can no longer start, and at rest a small patch around $T_2$. Uniform samples hold only a handful of its
+# states (the "feasible share (truth)" row), so for scenario 1 read the "near feasible" column. On the
+# grid what remains wrong is mostly false-unsafe, the safe way to be wrong. Near the set, false-safe states
+# appear along the boundary, where the value crosses zero between grid points: scenario 2's near rate
+# is large, yet not a share of the map (compare its grid rate): the near samples' infeasible ones form
+# a band a cell wide just outside the true boundary, and the learned boundary lies a fraction of a cell
+# outside it along the long edges (the appendix figure shows where). That band is what the margin
+# $\delta$ is for. The penalty's work is the ablation's first line: lower false-safe rates with it, on
+# the grid and near the set (the closing cell asserts it).
 #
 # **The margin $\delta$.** After training, `neural.fit` draws $N$ calibration samples (times and states
-# uniform over the tube's horizon and state box, truth from the tube; Exercise 06.3 prints $N$) and sets
-# $\delta \ge 0$ to the smallest number such that no sample with $h \ge 0$ has $\tilde h_\theta < -\delta$
-# (`set_metrics.calibrated_margin` with no violation allowed). The certified set is
-# $\{\tilde h_\theta < -\delta\}$: it holds no false-safe calibration sample. Were the false-safe states
-# under $\delta$ of probability $p$, $N$ clean samples would occur with probability $(1 - p)^N$, small
-# when $p$ is large; which $p$ that rules out with confidence $1 - \beta$ is Exercise 06.3. (Notebook
-# 09's obstacle-conditioned family allows a few violations, $k$ of $N$.)
+# uniform over the tube's horizon and box, truth from the tube) and sets $\delta \ge 0$ to the smallest
+# number such that no sample with $h \ge 0$ has $\tilde h_\theta < -\delta$ (`set_metrics.calibrated_margin`
+# with no violation allowed). The certified set $\{\tilde h_\theta < -\delta\}$ holds no false-safe
+# calibration sample. Were the false-safe states under $\delta$ of probability $p$, $N$ clean samples
+# would occur with probability $(1 - p)^N$; which $p$ that rules out with confidence $1 - \beta$ is
+# Exercise 06.3. (Notebook 09's family allows a few violations, $k$ of $N$.)
 #
-# **What $\delta$ is calibrated against.** The calibration's truth is the HJ tube of the grid the
-# network learned, so $\delta$ bounds the network's error against the engine, not the engine's error
-# against the true set. That second error is the grid's: notebook 05 measures it on the $p_y$ axis
-# against a closed form (conservative at every level there, falling like the square root of the cell),
-# and `reach.resolution` says where a grid is too coarse for its map, and in which direction it then
-# errs. A certificate is as good as both: the network's margin, and the engine's resolution.
+# **What $\delta$ is calibrated against**: the HJ tube of the grid the network learned. It bounds the
+# network's error against the engine, not the engine's against the true set, which is the grid's
+# (notebook 05 measures it on the $p_y$ axis; `reach.resolution` says where a grid is too coarse for its
+# map). A certificate is as good as both.
 
 # %% [markdown]
 # ## The appendix figure
@@ -323,9 +262,8 @@ for where in ("grid", "near feasible"):
 # The paper compares the two BRTs for scenario 1 at $T = 9$ s and scenario 2 at $T = 10$ s. Every
 # window of these specs starts at 0 and ends at a fixed distance before $T$, so the $T = 10$ tube at
 # $t = 1$ *is* the $T = 9$ problem (and scenario 2's $T = 15$ tube at $t = 5$ the $T = 10$ one): the
-# networks answer both from their time input. The engine uses the same identity (notebook 05): the
-# HJ lines below may be the longer tubes read at the later time (the line printed says which). What
-# the figure checks is the network.
+# networks answer both from their time input, and the engine may read the HJ lines from the longer
+# tubes the same way (notebook 05; the printed line says which).
 
 # %%
 APPENDIX = {"either_or": (9.0, 1.0), "intersection": (10.0, 5.0)}  # T of the figure, time in the network's tube
@@ -336,16 +274,10 @@ for ax, (name, (T, t_net)) in zip(axes, APPENDIX.items()):
     hj = reach.feasible_set(sc, sc.spec(T))
     hj_slice = hj.slice(vx=0, vy=0)
     net_slice = nets[name].slice(t_net, points=201, vx=0, vy=0)
-    plotting.draw_map(sc, ax, labels=True)
-    plotting.draw_zero_level(ax, hj_slice, colors="tab:blue", label=f"HJ, T = {T:g} s")
-    plotting.draw_zero_level(ax, net_slice, colors="tab:red", linestyles="--", label="network")
-    # false-safe on the figure's plane: the network says feasible where the HJ tube does not
     truth = reach.slice_of(hj.value, 0.0, hj.state_names, net_slice.x, net_slice.y, {"vx": 0.0, "vy": 0.0})
-    wrong = (net_slice.values < 0) & (truth.values >= 0)
-    gx, gy = np.meshgrid(net_slice.x, net_slice.y)
-    ax.plot(gx[wrong], gy[wrong], ".", color="k", ms=2, label=f"false-safe ({wrong.sum()} of {wrong.size})")
-    ax.legend(loc="lower right", fontsize=8)
-    ax.set_title(f"{sc.title}, T = {T:g} s")
+    wrong = (net_slice.values < 0) & (truth.values >= 0)  # false-safe: feasible for the network, not for HJ
+    plotting.draw_learned_brt(ax, sc, hj_slice, net_slice, f"{sc.title}, T = {T:g} s", hj_label=f"HJ, T = {T:g} s",
+                              false_safe=wrong)
     appendix[name] = {"false_safe": int(wrong.sum())}
     source = f"read from {hj.provenance.read_from}" if hj.provenance.read_from else "solved for it"
     print(f"{name}, HJ tube for T = {T:g} s ({source}): the network at t = {t_net:g} s has "
@@ -354,40 +286,33 @@ fig_appendix.tight_layout()
 plt.show()
 
 # %% [markdown]
-# **Reading it.** On scenario 1 the network's line follows the small HJ patch on $T_2$, and its few
-# false-safe points lie on that patch's boundary. On scenario 2 it follows the upper arm, cuts into
-# the crossing below $O_1$ and $O_2$ (false-unsafe there, the safe way to be wrong) and oversteps the
-# HJ line along the arm's edges, where the false-safe points are: all on the boundary, which is what
-# the margin $\delta$ is for.
-
-# %% [markdown]
-# ## The paper-fidelity networks, at once
+# **Reading it.** On scenario 1 the network follows the small HJ patch on $T_2$, its few false-safe
+# points on the patch's boundary. On scenario 2 it follows the upper arm, cuts into the crossing below
+# $O_1$ and $O_2$ (false-unsafe, the safe way to be wrong) and oversteps the HJ line along the arm's
+# edges, where the false-safe points are: all on the boundary, which is what $\delta$ is for.
 #
-# The networks trained at the paper fidelity (30,000 steps on the 45 x 45 x 25 x 25 grid) ship with
-# the package too: `neural.pretrained(name)` loads one in a second, without its tube, so their learned
-# sets can be drawn at any fidelity (here over this run's HJ tube, whose grid may be coarser).
+# **The paper-fidelity networks, at once.** Those trained on the paper's 45 x 45 x 25 x 25 grid (30,000
+# steps) ship too: `neural.pretrained(name)` loads one in a second, without its tube, so they can be
+# drawn over this run's HJ tube, whatever its grid (the blue label names this run's fidelity).
 
 # %%
 fig, axes = plt.subplots(1, 2, figsize=(10, 6), gridspec_kw={"width_ratios": [1.5, 0.5]})
 for ax, (name, tube) in zip(axes, tubes.items()):
     paper_net = neural.pretrained(name)
-    plotting.draw_map(scenarios.get(name), ax, labels=True)
-    plotting.draw_zero_level(ax, tube.slice(0.0, vx=0, vy=0), colors="tab:blue",
-                             label=f"HJ ({fidelity()} fidelity)")
-    plotting.draw_zero_level(ax, paper_net.slice(0.0, points=201, vx=0, vy=0), colors="tab:green",
-                             linestyles=":", label=f"network trained at paper fidelity (delta {paper_net.delta:.3f})")
-    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.1), fontsize=8)  # below the map: covers nothing
-    ax.set_title(f"{scenarios.get(name).title}, T = {TABLE1[name][0]:g} s, t = 0, at rest")
+    plotting.draw_learned_brt(ax, scenarios.get(name), tube.slice(0.0, vx=0, vy=0),
+                              paper_net.slice(0.0, points=201, vx=0, vy=0),
+                              f"{scenarios.get(name).title}, T = {TABLE1[name][0]:g} s, t = 0, at rest",
+                              hj_label=f"HJ ({fidelity()} fidelity)", legend_below=True,
+                              net_label=f"network trained at paper fidelity (delta {paper_net.delta:.3f})",
+                              net_style={"colors": "tab:green", "linestyles": ":"})
 fig.tight_layout()
 plt.show()
 
 # %% [markdown]
-# When this run is at the `fast` fidelity (the line's label says which), scenario 1's set learned at
-# the paper fidelity (green, dotted) is larger than this run's HJ set: the finer paper grid keeps
-# more of the thin set (the coarse grid's error is conservative, notebook 05), and the network
-# learned it from there. When this run is at `paper`, the blue line is the tube that network was
-# trained on, and the two follow each other as in the appendix figure. On scenario 2 the two lines
-# nearly coincide at either fidelity.
+# At the `fast` fidelity scenario 1's paper-fidelity set (green, dotted) is larger than this run's HJ
+# set: the finer grid keeps more of the thin set (a coarse grid errs on the conservative side, notebook
+# 05). At `paper` the blue line is the tube that network learned, and the two follow each other. On
+# scenario 2 they nearly coincide at either fidelity.
 
 # %% [markdown]
 # ## Table 1
@@ -395,8 +320,8 @@ plt.show()
 # Three queries, each timed here against the hj-reachability solve that produces the same answer:
 # (a) the BRT on the figure's $(p_x, p_y)$ plane at rest (201 x 201 points), (b) the whole grid at
 # $t = 0$, (c) one initial state. Inference runs without autograd, in float32, in batches, on half the
-# cores (`neural.torch_threads`: a network this small gains little from more threads; the count is
-# printed). What bounds it is arithmetic: the network costs a fixed number of FLOPs per point.
+# cores (`neural.torch_threads`: a network this small gains little from more). A batch is bound by
+# arithmetic, a fixed number of FLOPs per point (Exercise 06.4 counts them).
 
 # %%
 flop_rate = query_cost.measured_flop_rate()
@@ -410,84 +335,60 @@ for name, net in nets.items():
     print(f"{name}: (a) {q['slice']:.4f} s, (b) {q['grid']:.4f} s for {q['grid_points']:,.0f} points, "
           f"(c) {1e6 * q['state']:.0f} us; HJ {hj_seconds[name]:.1f} s -> ratios "
           f"{hj_seconds[name] / q['slice']:,.0f} / {hj_seconds[name] / q['grid']:,.0f} / "
-          f"{hj_seconds[name] / q['state']:,.0f}")
-    print(f"   (a) needs {net.flops_per_point * q['slice_points'] / 1e9:.2f} GFLOP: at this machine's measured "
-          f"{flop_rate / 1e9:.0f} GFLOP/s (float32 matmul) that is {bound:.4f} s, "
-          f"{bound / q['slice']:.0%} of the time taken")
+          f"{hj_seconds[name] / q['state']:,.0f}; (a)'s arithmetic alone at this machine's {flop_rate / 1e9:.0f} "
+          f"GFLOP/s (float32 matmul): {bound / q['slice']:.0%} of its time")
 
-print(f"\n{'':>12} {'Scenario 1':>24} {'Scenario 2':>24}")
+print(f"{'':>12} {'Scenario 1':>24} {'Scenario 2':>24}")
 print(f"{'Baseline':>12} " + " ".join(f"{hj_seconds[n]:>10.3f} (paper {TABLE1[n][1]:>6})" for n in TABLE1))
 print(f"{'Proposed':>12} " + " ".join(f"{rows[n]['slice']:>10.4f} (paper {TABLE1[n][2]:>6})" for n in TABLE1))
 print(f"ours: {os.cpu_count()} CPU cores ({neural.device()}, {query_threads} PyTorch thread(s)), no GPU; "
       "the paper's: an AMD Ryzen 7 8845HS with an RTX 4050 GPU")
-
-# %% [markdown]
-# **Reading it.** The ratios printed above are how many times faster each query is than the solve (the
-# paper reports about 1,000 for its query). Query (c), one state, wins by the most, the whole grid (b)
-# by the least. But the table compares a network *query* with an HJ *solve*, and the network exists
-# only after an HJ solve (its dataset is the tube) and its training. The next cell adds the network's
-# **whole cost**, the tube's solve plus the training, and the break-even (`query_cost.whole_cost`):
-# after how many queries the network has paid for itself against solving HJ anew for each query, the
-# comparison Table 1's ratio makes.
-
-# %%
-costs = {}
-print(f"{'':>28} {'Scenario 1':>14} {'Scenario 2':>14}")
-print(f"{'Proposed, whole cost [s]':>28} " + " ".join(
-    f"{hj_seconds[n] + nets[n].train_seconds:>14.1f}" for n in TABLE1))
-for kind, label in (("slice", "(a) slice"), ("grid", "(b) grid"), ("state", "(c) state")):
-    costs[kind] = {n: query_cost.whole_cost(hj_seconds[n], nets[n].train_seconds, rows[n][kind]) for n in TABLE1}
-    print(f"{'break-even, ' + label:>28} " + " ".join(f"{costs[kind][n]['break_even']:>8.0f} queries"
-                                                      for n in TABLE1))
+# a network exists only after its HJ solve and its training: its whole cost, and the break-even against
+# solving HJ anew for each query (the comparison Table 1's ratio makes)
+costs = {kind: {n: query_cost.whole_cost(hj_seconds[n], nets[n].train_seconds, rows[n][kind]) for n in TABLE1}
+         for kind in ("slice", "grid", "state")}
 for name, net in nets.items():
     parameters = sum(p.numel() for p in net.model.parameters())
-    print(f"{name}: HJ data {hj_seconds[name]:.1f} s + training {net.train_seconds:.1f} s ({net.settings.steps} "
-          f"steps, weights {WHERE[net.source]}); the network holds {parameters:,} parameters, the tube "
-          f"{net.tube.values.size:,} values")
+    print(f"{name}: whole cost {costs['slice'][name]['whole']:.1f} s = HJ {hj_seconds[name]:.1f} s + training "
+          f"{net.train_seconds:.1f} s (weights {WHERE[net.source]}); break-even after (a) / (b) / (c) "
+          + " / ".join(f"{costs[k][name]['break_even']:.0f}" for k in costs)
+          + f" queries; {parameters:,} parameters against the tube's {net.tube.values.size:,} values")
 
 # %% [markdown]
-# The training seconds are those of the training that produced the weights (the line says where they
-# come from). Every kind of query breaks even after the few queries printed,
-# since one query costs a small part of a solve: from then on the network is cheaper *if each query
-# would otherwise need its own HJ solve*. For one query it never pays, and for any number of
-# queries of an unchanged map it never does either: the tube it was trained on already answers every
-# state at every time (by interpolation, `tube.value`), and the network's cost includes that tube's
-# solve. What the network offers beyond the tube is its size (the parameters against the tube's
-# values above) and an answer between grid points; in the paper's setting it is the monitor that
-# runs online (notebook 09).
+# **Reading it.** The ratios are how many times faster each query is than the solve (the paper reports
+# about 1,000): (c), one state, wins by the most, (b), the whole grid, by the least. But the network's
+# **whole cost** is the tube's solve plus its training (`query_cost.whole_cost`). Every query breaks
+# even after a few (printed), so from then on the network is cheaper *if each query would otherwise
+# need its own HJ solve*. For one query it never pays, nor for any number of queries of an unchanged
+# map: the tube it learned already answers every state at every time (`tube.value` interpolates). What
+# it offers beyond the tube is its size (parameters against values) and, in the paper's setting, the
+# monitor that runs online (notebook 09).
 
 # %% [markdown]
 # ## Move the slice
 #
-# The network's BRT (red, dashed) redraws for any time and velocity of the slice; the HJ tube's zero
-# level (blue) is interpolated at the same point. A redraw takes a fraction of a second (two
-# contours, the network on 151^2 states; the time is printed below the direct call), so the sliders
-# redraw when released.
+# The network's BRT (red, dashed) redraws for any time and velocity of the slice, over the HJ tube's
+# (blue) at the same point; the sliders redraw when released (the time of one redraw is printed below).
 
 # %%
 def compare(name="either_or", t=0.0, vx=0.0, vy=0.0):
     sc, net, tube = scenarios.get(name), nets[name], tubes[name]
-    t = min(t, float(tube.times[-1]))
+    t = min(t, float(tube.times[-1]))  # a shorter tube is read at its own end
     fig, ax = plt.subplots(figsize=(6, 6))
-    plotting.draw_map(sc, ax, labels=True)
-    plotting.draw_zero_level(ax, tube.slice(t, vx=vx, vy=vy), colors="tab:blue", label="HJ")
-    plotting.draw_zero_level(ax, net.slice(t, points=151, vx=vx, vy=vy), colors="tab:red", linestyles="--",
-                             label="network")
-    ax.legend(loc="lower right", fontsize=8)
-    ax.set_title(f"{name}: t = {t:g} s, v = ({vx:g}, {vy:g})")
+    plotting.draw_learned_brt(ax, sc, tube.slice(t, vx=vx, vy=vy), net.slice(t, points=151, vx=vx, vy=vy),
+                              f"{name}: t = {t:g} s, v = ({vx:g}, {vy:g}) m/s")
     plt.show()
     return net.slice(t, points=51, vx=vx, vy=vy)
 
 
-WIDE = {"description_width": "initial"}
-longest = max(float(tube.times[-1]) for tube in tubes.values())  # a shorter tube is read at its own end
-live(compare, name=w.Dropdown(options=list(nets), description="scenario"),
-     t=w.FloatSlider(value=0, min=0, max=longest, step=0.5, description="t [s]", style=WIDE,
-                     continuous_update=False),
-     vx=w.FloatSlider(value=0, min=-0.3, max=0.3, step=0.05, description="vx [m/s]", style=WIDE,
-                      continuous_update=False),
-     vy=w.FloatSlider(value=0, min=-0.3, max=0.3, step=0.05, description="vy [m/s]", style=WIDE,
-                      continuous_update=False))
+def slider(label, low, high, step):  # redraws when released
+    return w.FloatSlider(value=0, min=low, max=high, step=step, description=label,
+                         style={"description_width": "initial"}, continuous_update=False)
+
+
+longest = max(float(tube.times[-1]) for tube in tubes.values())
+live(compare, name=w.Dropdown(options=list(nets), description="scenario"), t=slider("t [s]", 0, longest, 0.5),
+     vx=slider("vx [m/s]", -0.3, 0.3, 0.05), vy=slider("vy [m/s]", -0.3, 0.3, 0.05))
 
 # %%
 start = time.perf_counter()
@@ -496,35 +397,27 @@ print(f"one redraw: {time.perf_counter() - start:.2f} s")
 assert np.isfinite(checked.values).all()
 
 # %% [markdown]
-# The network's line (red) follows the HJ line (blue) at this time and velocity too, with small
-# departures where the set narrows (between $O_1$ and $O_2$, along the crossing's lower edge): the
-# network was trained on every stored time of the tube, and its input takes any time and velocity
-# in between.
+# Here too the network follows HJ, with small departures where the set narrows (between $O_1$ and $O_2$):
+# it learned every stored time of the tube, and its input takes any time and velocity in between.
 
 # %% [markdown]
 # ## Exercises
 #
-# Each check computes its key from the loss or from a shipped network (loaded in a second, no
-# training): replace `...` with your answer and run the cell.
+# Replace `...` with your answer and run the cell (the keys need no training).
 #
 # **06.2 · A heavier penalty.** Take the five states of the loss section with $\lambda = 0.5$ instead of
 # 0.05. What is the push up, $-\partial \mathcal L / \partial \tilde h_\theta$, on the third (false-safe)
-# state? Work it out from the table's columns (which of them scales with $\lambda$?) or with
-# `neural.penalised_loss`. Then predict what training with it does to the false-safe and the
-# false-unsafe rates; the explanation says.
+# state? Work it out from the table's columns: which of them scales with $\lambda$? Then predict what
+# training with it does to the false-safe and the false-unsafe rates; the explanation says.
 
 # %%
-five_h = torch.tensor([-0.30, -0.05, 0.02, 0.08, 0.40])  # the five states' true values
-five_guess = torch.tensor([-0.25, -0.10, -0.03, 0.12, 0.35], requires_grad=True)  # and the guesses
 answer = ...  # the push on the third state at lambda = 0.5, a number
 exercises.check("06.2", answer)
 
 # %% [markdown]
 # **06.3 · What the margin certifies.** The shipped fast network of scenario 1 chose $\delta$ so that none
-# of its $N$ calibration samples (uniform states and times, truth from the tube) is false-safe under
-# it. With confidence $1 - \beta$, $\beta = 10^{-6}$, what probability $p$ that a fresh uniform
-# sample is false-safe under the margin does that certify? (The scenario approach: if the error
-# region had probability $p$, all $N$ samples would miss it with probability $(1 - p)^N$.)
+# of its $N$ calibration samples is false-safe under it. With confidence $1 - \beta$, $\beta = 10^{-6}$,
+# what probability $p$ that a fresh uniform sample is false-safe under the margin does that certify?
 
 # %%
 net1 = neural.pretrained("either_or", "fast")  # scenario 1, T = 10 s, lambda = 0.05, the fast weights
@@ -535,37 +428,33 @@ exercises.check("06.3", answer)
 # %% [markdown]
 # **06.4 · What query (a) costs.** The network has five inputs $(t, p_x, p_y, v_x, v_y)$, four hidden
 # layers of 128 units and one output. Counting a multiply-add as 2 FLOPs (the linear layers only),
-# how many FLOPs does query (a), the 201 x 201 slice, cost? Compare with the time Table 1 measured
-# for (a) and with the machine's GFLOP/s printed there.
+# how many FLOPs does query (a), the 201 x 201 slice, cost? At the GFLOP/s Table 1 printed, how long
+# does that arithmetic take against the time Table 1 measured for (a)?
 
 # %%
-net1 = neural.pretrained("either_or", "fast")
 print(net1.model)
 answer = ...  # FLOPs, a number
 exercises.check("06.4", answer)
 
 # %% [markdown]
-# **Going further** (no check: each costs a training). Train the scenario-1 network with
-# `neural.fit(tubes["either_or"], neural.TrainingSettings(penalty=0.5))` (about a minute with the
-# shorter training) and compare its `report()` with the one above: did the rates move as Exercise 06.2
-# predicts, and did $\delta$? Time `net1.value` on one state and on 10,000 states with `%timeit`:
-# why does one state cost so much more per state?
+# **Going further** (no check: each costs a training). Train with
+# `neural.fit(tubes["either_or"], neural.TrainingSettings(penalty=0.5))` (about a minute) and compare its
+# `report()` with the one above: did the rates move as 06.2 predicts, and did $\delta$? Time `net1.value`
+# on one state and on 10,000 with `%timeit`: why does one state cost so much more per state?
 
 # %% [markdown]
 # ## Summary
 #
-# - DeepSTLReach fits a network $\tilde h_\theta(t, x)$ to an HJ tube with the MSE plus a one-sided
-#   penalty that lifts the guesses on infeasible states ($h > 0$ in this paper) up to $\varepsilon$: the
-#   fit settles at $\max(h, \min(h + \lambda/2, \varepsilon))$ there, a margin against false-safe errors.
-#   Both terms are means over the batch, and $\lambda$ weighs the penalty alone; the sign is the
-#   opposite of DeepReach's, whose value is negative on the set to avoid.
+# - DeepSTLReach fits $\tilde h_\theta(t, x)$ to an HJ tube with the MSE plus a one-sided penalty (you
+#   wrote it in 06.1): both means over the batch, $\lambda$ on the penalty alone, which lifts guesses on
+#   infeasible states ($h > 0$ here, the opposite of DeepReach's sign) to $\max(h, \min(h + \lambda/2,
+#   \varepsilon))$, a margin against false-safe errors.
 # - The learned set is judged per class (false-safe among the infeasible, false-unsafe among the
 #   feasible), on and off the grid; a thin set must be measured where it is ("near feasible").
-# - A margin $\delta$ calibrated on $N$ held-out samples certifies a false-safe probability of at most
+# - A margin $\delta$ with no false-safe sample among $N$ certifies a false-safe probability of at most
 #   $\ln(1/\beta)/N$ with confidence $1 - \beta$, against the grid tube.
-# - A query is many times faster than a solve (Table 1's ratios, (c) the most, (b) the least); but
-#   the network costs the solve plus its training: it pays only when each query would
-#   otherwise need a new HJ solve, never for queries of the map whose tube it was trained on.
+# - A query is many times faster than a solve ((c) the most, (b) the least), but the network costs the
+#   solve plus its training: it pays only when each query would otherwise need a new HJ solve.
 #
 # ## Further reading
 #
@@ -583,75 +472,70 @@ exercises.check("06.4", answer)
 # %% [markdown]
 # ## Reproduce the paper
 #
-# Table 1 (both rows, and the network's whole cost beside them), the learned sets' metrics of section
-# 3.2.2 with the ablation, and the appendix figure's false-safe counts go to the report
-# (`paper_figures/REPORT.md`, one row each, at the fidelity of this run); the figures are saved; the
-# asserts check the learned sets' quality and the margin's guarantee on its calibration sample.
+# **Reproduces** Table 1 (both rows: hj-reachability's solve, timed when the tube was solved, against
+# the network's queries timed in this run, with its whole cost and break-even beside them), the
+# learned sets' metrics of section 3.2.2 with the ablation, and the appendix figure "Comparison of BRT
+# between baseline and proposed framework" with its false-safe counts: one row each in
+# `paper_figures/REPORT.md` at this run's fidelity; the figures are saved; the asserts check the learned
+# sets' quality and the margin's guarantee on its calibration sample. **Needs** torch (CPU build) and
+# notebook 05's HJ tubes (cached, or solved here). **Takes** about a minute at `fast` once the tubes are
+# there; the networks' weights ship with the package.
 #
 # **Fidelities.** `STLREACH_FIDELITY=fast` (the default, and the test suite's) trains 1,500 steps per
-# network with focused batches on the coarse grid; `paper` trains 30,000 uniform steps on the
-# 45 x 45 x 25 x 25 grid (about 12 minutes per network on one PyTorch thread, were the shipped weights
-# not there). Focused batches were chosen at `fast` by measurement: scenario 1's near-feasible IoU was
-# 0.42 with uniform batches against 0.83 focused. Both fidelities' networks ship with the package
-# (`python -m stlreach_lite ship-networks` trains and stores them anew), so a run trains nothing
-# unless a tube or a setting changes (`neural.fit(tube, use_cache=False)` trains anew). Shipped
-# weights carry the training seconds of the maintainers' machine and the report measured when they were
-# stored (`net.report(fresh=True)`: every dataset point through the network, seconds per network).
+# network with focused batches on the coarse grid (chosen by measurement: scenario 1's near-feasible IoU
+# was 0.42 uniform against 0.83 focused); `paper` trains 30,000 uniform steps on the 45 x 45 x 25 x 25
+# grid (about 12 minutes per network on one PyTorch thread). Both fidelities' networks ship
+# (`python -m stlreach_lite ship-networks` trains them anew; `neural.fit(tube, use_cache=False)` one), with
+# the training seconds of the maintainers' machine and the report measured when stored
+# (`net.report(fresh=True)` measures anew).
 #
 # **Table 1's baseline.** A tube's cache entry keeps the seconds of its solve when nothing was reused
-# (every MRA stage, the first solve on a grid including JAX's compilation: about 20 s of scenario 1's
-# paper-grid run; `benchmarks/bench_reach.py` times warm solves). `TIME_FROM_SCRATCH = True` solves a
-# tube that has no such record once more, every stage, with progress bars (36 s and 66 s at `fast`,
-# 290 s and 792 s at `paper` in the maintainers' runs); off, its row says "not timed". A tube read
-# from a longer one (the appendix figure's) agrees with a direct solve to $10^{-5}$ (the test suite
-# checks it).
+# (every MRA stage; the first solve on a grid includes JAX's compilation, about 20 s of scenario 1's
+# paper-grid run; `benchmarks/bench_reach.py` times warm solves). `TIME_FROM_SCRATCH = True` solves a tube
+# without that record again, with progress bars (36 s and 66 s at `fast`, 290 s and 792 s at `paper` in
+# the maintainers' runs); off, its row says "not timed". A tube read from a longer one (the appendix
+# figure's) agrees with a direct solve to $10^{-5}$ (the test suite checks it).
 
 # %%
 report.save_figure(fig_training, "06_training_curves")
 report.save_figure(fig_appendix, "appendix_brt_hj_vs_network")
+false_safe, false_unsafe = "false-safe | infeasible", "false-unsafe | feasible"
 for name, r in reports.items():
-    T, paper_baseline, paper_proposed = TABLE1[name]
-    q = rows[name]
-    timed = f"{hj_seconds[name]:.1f}" if np.isfinite(hj_seconds[name]) else "not timed (TIME_FROM_SCRATCH off)"
+    (T, paper_baseline, paper_proposed), q, hj, net = TABLE1[name], rows[name], hj_seconds[name], nets[name]
     report.add_row(NOTEBOOK, "Table 1, Baseline", f"hj-reachability seconds, {name} T = {T:g} s", f"{paper_baseline}",
-                   timed,
+                   f"{hj:.1f}" if np.isfinite(hj) else "not timed (TIME_FROM_SCRATCH off)",
                    f"{os.cpu_count()} CPU cores, grid {tubes[name].provenance.grid.describe()}, "
                    "one solve with nothing cached, every MRA stage; paper: RTX 4050 GPU, grid not stated")
     report.add_row(NOTEBOOK, "Table 1, Proposed", f"network seconds, {name}: (a) 201^2 slice / (b) grid / (c) state",
                    f"{paper_proposed} (query not stated)", f"{q['slice']:.4f} / {q['grid']:.3f} / {q['state']:.5f}",
-                   f"ratios {hj_seconds[name] / q['slice']:,.0f} / {hj_seconds[name] / q['grid']:,.0f} / "
-                   f"{hj_seconds[name] / q['state']:,.0f} (paper about 1,000); CPU float32, "
+                   "ratios " + " / ".join(f"{hj / q[k]:,.0f}" for k in costs) + " (paper about 1,000); CPU float32, "
                    f"{query_threads} PyTorch thread(s)")
-    whole = costs["slice"][name]["whole"]
     report.add_row(NOTEBOOK, "Table 1, Proposed (whole cost)",
                    f"network seconds in all, {name}: HJ data + training; break-even queries (a) / (b) / (c)",
-                   "not stated", f"{whole:.1f} = {hj_seconds[name]:.1f} + {nets[name].train_seconds:.1f}; "
-                   + " / ".join(f"{costs[k][name]['break_even']:.0f}" for k in ("slice", "grid", "state")),
-                   f"training seconds recorded with the weights ({WHERE[nets[name].source]}: the training that "
+                   "not stated", f"{costs['slice'][name]['whole']:.1f} = {hj:.1f} + {net.train_seconds:.1f}; "
+                   + " / ".join(f"{costs[k][name]['break_even']:.0f}" for k in costs),
+                   f"training seconds recorded with the weights ({WHERE[net.source]}: the training that "
                    "produced them); break-even against a fresh HJ solve per query; one query, or any number of an "
                    "unchanged map (its tube answers them all), never pays")
     g, m = r.metrics["grid"], r.metrics["near feasible"]
     report.add_row(NOTEBOOK, "Section 3.2.2", f"learned BRT, {name} T = {T:g} s: grid / near the feasible set",
-                   "figure only", f"IoU {g['IoU']:.2f} / {m['IoU']:.2f}, false-safe "
-                   f"{g['false-safe | infeasible']:.1e} / {m['false-safe | infeasible']:.1e}, false-unsafe "
-                   f"{g['false-unsafe | feasible']:.2f} / {m['false-unsafe | feasible']:.2f}, delta {r.delta:.3f}",
-                   f"{nets[name].settings.steps} steps; delta keeps {r.calibration['feasible_kept']:.0%} of the "
-                   "feasible grid")
+                   "figure only", f"IoU {g['IoU']:.2f} / {m['IoU']:.2f}, false-safe {g[false_safe]:.1e} / "
+                   f"{m[false_safe]:.1e}, false-unsafe {g[false_unsafe]:.2f} / {m[false_unsafe]:.2f}, "
+                   f"delta {r.delta:.3f}",
+                   f"{net.settings.steps} steps; delta keeps {r.calibration['feasible_kept']:.0%} of the feasible grid")
 with_penalty, without = reports["either_or"].metrics, ablation_report.metrics
-false_safe = "false-safe | infeasible"
 report.add_row(NOTEBOOK, "Section 3.2.2 ablation", "either_or T = 10 s, lambda = 0.05 vs 0: false-safe | infeasible, "
                "grid / near the feasible set", "penalty reduces false-safe (claim)",
                " / ".join(f"{with_penalty[w][false_safe]:.1e} vs {without[w][false_safe]:.1e}"
                           for w in ("grid", "near feasible")),
-               f"false-unsafe | feasible on the grid {with_penalty['grid']['false-unsafe | feasible']:.2f} vs "
-               f"{without['grid']['false-unsafe | feasible']:.2f}")
+               f"false-unsafe | feasible on the grid {with_penalty['grid'][false_unsafe]:.2f} vs "
+               f"{without['grid'][false_unsafe]:.2f}")
 for name, a in appendix.items():
     report.add_row(NOTEBOOK, "Appendix figure",
                    f"{name} T = {APPENDIX[name][0]:g}: false-safe points on the 201^2 plane", "drawn",
                    f"{a['false_safe']}", "network read at a later time of the longer tube; see the notebook")
 
-ratio_a = min(hj_seconds[n] / rows[n]["slice"] for n in rows)
-print(f"smallest speed-up for query (a): {ratio_a:,.0f}")
+print(f"smallest speed-up for query (a): {min(hj_seconds[n] / rows[n]['slice'] for n in rows):,.0f}")
 assert reports["intersection"].metrics["grid"]["IoU"] > by_fidelity(fast=0.5, paper=0.8)
 assert reports["either_or"].metrics["near feasible"]["IoU"] >= 0.8  # off-grid, around the thin set
 for where in ("grid", "near feasible"):  # the ablation: the penalty lowers the false-safe rate

@@ -463,3 +463,117 @@ def draw_refinement(study):
     right.legend(loc="upper left", bbox_to_anchor=(0.0, -0.2), fontsize=9, frameon=False)
     fig.tight_layout()
     return fig
+
+
+def draw_learned_brt(ax, sc: Scenario, hj_slice, net_slice, title: str, hj_label: str = "HJ",
+                     net_label: str = "network", net_style: dict | None = None, false_safe=None,
+                     legend_below: bool = False):
+    """A learned BRT against an HJ tube on one ``(p_x, p_y)`` slice (both :class:`~stlreach_lite.reach.TubeSlice`):
+    the map, the tube's zero level in blue and the network's (red, dashed, unless ``net_style`` says
+    otherwise). ``false_safe``, a boolean mask on ``net_slice``'s points, marks in black where the network
+    says feasible ($\\tilde h_\\theta < 0$) and the tube does not. The legend sits in the lower right, or
+    below the map with ``legend_below`` (where the sets reach that corner). Returns the axes."""
+    draw_map(sc, ax, labels=True)
+    draw_zero_level(ax, hj_slice, colors="tab:blue", label=hj_label)
+    draw_zero_level(ax, net_slice, label=net_label, **(net_style or {"colors": "tab:red", "linestyles": "--"}))
+    if false_safe is not None:
+        gx, gy = np.meshgrid(net_slice.x, net_slice.y)
+        ax.plot(gx[false_safe], gy[false_safe], ".", color="k", ms=2,
+                label=f"false-safe ({false_safe.sum()} of {false_safe.size})")
+    if legend_below:
+        ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.1), fontsize=8)  # below the map: covers nothing
+    else:
+        ax.legend(loc="lower right", fontsize=8)
+    ax.set_title(title)
+    return ax
+
+
+def draw_training_curves(axes, histories: dict):
+    """Training curves, one panel per network (``histories``: panel title -> a training history with
+    ``step``, ``loss``, ``mse`` and ``penalty``): the batch loss of eq. (loss_function) and its two terms,
+    the penalty term before $\\lambda$, on a log scale."""
+    for ax, (title, history) in zip(axes, histories.items()):
+        ax.semilogy(history["step"], history["loss"], label="loss")
+        ax.semilogy(history["step"], history["mse"], label="MSE", ls="--")
+        ax.semilogy(history["step"], np.maximum(history["penalty"], 1e-8), label="penalty term (before lambda)",
+                    ls=":")
+        ax.set(title=title, xlabel="training step", ylabel="batch loss and its terms (log scale)")
+        ax.legend(fontsize=8)
+    return axes
+
+
+def draw_calibration_tail(ax, calibration_bin: dict, k: int, ranks: int = 30):
+    """One time bin's calibration (an entry of ``calibration_tail()["bins"]``): the largest errors of each
+    side by rank, $e = -\\tilde h_\\theta$ at the infeasible samples (safe margin, blue) and
+    $e = \\tilde h_\\theta$ at the feasible ones (unsafe margin, red). The ``k`` largest, the violations
+    allowed, are filled, the rest open; each margin, the (k+1)-th largest error, is dashed."""
+    rank = np.arange(1, ranks + 1)
+    for side, color, name in (("safe", "tab:blue", "$e = -h_\\theta$ at infeasible samples"),
+                              ("unsafe", "tab:red", "$e = h_\\theta$ at feasible samples")):
+        errors = (-1 if side == "safe" else 1) * np.asarray(calibration_bin["h_theta"][side][:ranks])
+        margin = calibration_bin["margin"][side]
+        ax.plot(rank[:k], errors[:k], "o", color=color, ms=4, label=f"{name}: margin {margin:.3f}")
+        ax.plot(rank[k:], errors[k:], "o", color=color, ms=4, mfc="white")
+        ax.axhline(margin, color=color, lw=0.8, ls="--")
+    ax.axvline(k + 0.5, color="0.4", lw=1)
+    between = (calibration_bin["margin"]["safe"] + calibration_bin["margin"]["unsafe"]) / 2  # clear of both sides
+    for x, text, align in ((k + 0.2, f"filled: the {k} largest,\ndiscarded", "right"),
+                           (k + 0.8, "open: kept, at or\nbelow the margin", "left")):
+        ax.annotate(text, (x, between), ha=align, va="center", fontsize=8)
+    samples = calibration_bin["N"]["safe"]
+    ax.set(xlabel=f"rank of the error among the side's {samples:,} samples (1: the largest)", ylabel="error $e$ [m]")
+    low, high = calibration_bin["bin"]
+    which = f"t = {low:g} s" if low == high else f"t in ({low:g}, {high:g}] s"
+    ax.set_title(f"{which} bin: each margin is the (k+1)-th largest error (dashed)", fontsize=10)
+    ax.legend(loc="center right", fontsize=8)
+    return ax
+
+
+def draw_verified_mission(ax, sc: Scenario, tube_slice, plan, run, start, T: float):
+    """Verify, plan, execute on one map: the BRT at rest (filled), the MILP plan's samples (dashed), the
+    MPC's run (orange) and the start (star)."""
+    draw_map(sc, ax)
+    draw_zero_level(ax, tube_slice, label=f"BRT at rest, T = {T:g} s", fill=True)
+    draw_trajectory(ax, plan.states, label="MILP plan", color="tab:blue", ls="--")
+    draw_trajectory(ax, run.states, label="MPC run", color="tab:orange")
+    ax.plot(*start[:2], "k*", ms=10, label="start")
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.12), ncol=2, fontsize=8, frameon=False)  # below the map
+    return ax
+
+
+def draw_alarm_case(lines: dict, seen_to_fail: dict, abort: dict | None = None, title: str = ""):
+    """The monitor's timelines of runs of one case (``lines``: run name -> Timeline), one panel each, with
+    the time each run is seen to fail (black dash-dot, ``stl.violation_time``) and, where ``abort`` names
+    it (run name -> time), the runtime assurance's abort (blue). Returns the figure."""
+    fig, axes = plt.subplots(len(lines), 1, figsize=(10, 3.5 * len(lines)), sharex=True, squeeze=False)
+    for ax, (name, line) in zip(axes[:, 0], lines.items()):
+        draw_timeline(ax, line, f"{title} {name}".strip())
+        ax.axvline(seen_to_fail[name], color="black", lw=1.5, ls="-.", label="seen to fail")
+        if abort and abort.get(name) is not None:
+            ax.axvline(abort[name], color="tab:blue", lw=1.5, label="abort: brake to rest and hold")
+        ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0)  # beside the dots
+    fig.tight_layout()
+    return fig
+
+
+def draw_penalty_toy(ax, x, h, fits: dict, epsilon: float):
+    """A 1-D toy of eq. (loss_function): the true value ``h(x)`` (feasible below 0), each network's fit
+    (``fits``: lambda -> the fitted values at ``x``, dashed, its zero crossing in the legend) and, dotted,
+    where the largest lambda settles, ``neural.settled_guess``. The view is the band around the boundary."""
+    from .neural import settled_guess
+
+    ax.plot(x, h, color="k", lw=2.5, label="true value $h$ (where $\\lambda = 0$ settles)")
+    colors = ("tab:orange", "tab:blue", "tab:purple", "tab:brown")[:len(fits)]
+    for (lam, fitted), color in zip(fits.items(), colors):
+        zero = float(np.interp(0.0, fitted, x))  # the fit rises with x
+        ax.plot(x, fitted, color=color, ls="--", lw=1.8, label=f"network, $\\lambda = {lam:g}$: feasible below "
+                f"x = {zero:.3f}")
+    heaviest = max(fits)
+    ax.plot(x, settled_guess(h, epsilon, heaviest), color=colors[-1], ls=":", lw=1.5,
+            label=f"where $\\lambda = {heaviest:g}$ settles: $\\max(h, \\min(h + \\lambda/2, \\varepsilon))$")
+    ax.axhline(0.0, color="0.5", lw=0.8)
+    ax.axhline(epsilon, color="0.5", lw=0.8, ls=":")
+    ax.annotate("$\\varepsilon$", (0.6, epsilon), xytext=(4, 0), textcoords="offset points", va="center")
+    ax.set(xlim=(0.1, 0.6), ylim=(-0.2, 0.3), xlabel="state $x$ (1-D toy, no unit)", ylabel="value (feasible below 0)")
+    ax.legend(loc="upper left", fontsize=8)
+    return ax
