@@ -23,32 +23,22 @@
 # - how one network can know where the obstacle is (a *family*), and how its margins are calibrated
 #   bin by bin of time (you write the calibration of one bin's margin);
 # - how a monitor reads, at every step of a run, whether what remains of the mission can still be
-#   done: the stages of the mission (notebook 04) and the family's two margins;
-# - what a run must leave the monitor for it to certify anything (time, and room from the speed limit);
+#   done, and what a run must leave it (time, and room from the speed limit) to certify anything;
 # - why a margin calibrated against the HJ tube says nothing of the HJ grid's own error, and how the
-#   alarm's threshold allows for that error, so that the engine cannot raise it on a run that succeeds;
-# - what the alarm is worth when the obstacle takes a target away: how early it comes, and how to check
-#   it from outside (the MILP from the run's state);
+#   alarm's threshold allows for it, so that the engine cannot raise the alarm on a run that succeeds;
+# - how early the alarm comes when the obstacle takes a target away, and how to check it from outside;
 # - how to verify, plan, execute and monitor a map and mission of your own.
 #
-# **Reproduces** nothing of the paper: its runtime assurance (Fig. 1 right, notebook 08) keeps the
-# agent out of the obstacle, and this lesson asks the next question, whether the mission can still be
-# met.
-#
-# **Needs** torch (the shipped families), casadi and highspy (the runs and the MILP). **Takes** about
-# 40 s at `STLREACH_FIDELITY=fast` on 2 cores with the HJ tubes that check the monitor cached (about
-# a minute more to solve them the first time); at `paper` the same, plus those tubes and your map's
-# solved once at the paper's accuracy. The HJ truth for a moved obstacle waits for a button.
+# **Builds on** notebooks 04 (the stages of a mission), 06 (a network and its margin) and 08 (the runs).
 
 # %%
-import dataclasses
 import os
 
 import matplotlib.pyplot as plt
 import numpy as np
 
 from stlreach_lite import exercises, families, milp, monitor, mpc, plotting, reach, report, scenarios, stl
-from stlreach_lite.exercises.runtime_monitor import COARSE_GRID, OVER_THE_WALL, calibration_tail
+from stlreach_lite.exercises.runtime_monitor import ACCURACY_092, COARSE_GRID, OVER_THE_WALL, calibration_tail
 from stlreach_lite.set_metrics import allowed_violations
 from stlreach_lite.widgets import MovingRegionView
 
@@ -58,23 +48,20 @@ DT = 0.1
 # %% [markdown]
 # ## A network that knows where the obstacle is
 #
-# A network trained on one map (notebook 06) says nothing once $O$ has moved: the set it encodes
-# belongs to the old map. A *family* (`families.fit`) adds the obstacle's offset $c = (\Delta x, \Delta y)$
-# as two more inputs, $\tilde h_\theta(t, x, c)$, trained with notebook 06's penalised loss on the HJ
-# tubes of scenario 1 at $T = 20$ s (the mission this lesson watches, `mpc.MONITORED`) with $O$ moved
-# to each of 16 offsets (a 4 x 4 lattice over $\pm 2$ m per axis).
+# A network trained on one map (notebook 06) says nothing once $O$ has moved. A *family*
+# (`families.fit`) adds the obstacle's offset $c = (\Delta x, \Delta y)$ as two more inputs,
+# $\tilde h_\theta(t, x, c)$, trained with notebook 06's loss on the HJ tubes of scenario 1 at $T = 20$ s
+# (the mission this lesson watches, `mpc.MONITORED`) with $O$ moved to each of 16 offsets (a 4 x 4
+# lattice over $\pm 2$ m per axis).
 #
-# A monitor asks at the time of its sample, so one margin averaged over uniform times is not enough:
-# at $t = 0$, where the sets are widest, such a margin lets through many times the false-safe rate it
-# promises on average. The family has two margins per *bin* of time ($t = 0$ alone, then 8 intervals
-# of $(0, T]$): below $-\delta(t)$ (the *safe margin*) its value *certifies* feasible, above $\delta_u(t)$
-# (the *unsafe margin*) infeasible; a value beyond its margin is a *certificate*. Each margin promises a
-# rate: of the infeasible states of the box at a bin's times, at most $10^{-3}$ are certified feasible
-# (and the same for the feasible ones and the unsafe side). They are calibrated (next section) on states
-# drawn uniformly from the box among those of the margin's class (`set_metrics.class_samples`), at times
-# uniform in the bin, at 4 offsets held out of the lattice; the report's last line gives both rates per
-# bin at 10 further offsets, against fresh HJ solves. The weights ship with the package: the cell loads
-# them in a second.
+# A monitor asks at the time of its sample, and one margin averaged over uniform times lets through, at
+# $t = 0$ where the sets are widest, many times the false-safe rate it promises. So the family has two
+# margins per *bin* of time ($t = 0$ alone, then 8 intervals of $(0, T]$): below $-\delta(t)$ (the *safe
+# margin*) its value *certifies* feasible, above $\delta_u(t)$ (the *unsafe margin*) infeasible. Each
+# promises that at most $10^{-3}$ of the states of the other class at the bin's times are certified
+# wrongly. They are calibrated (next section) on states drawn uniformly among those of the margin's class
+# (`set_metrics.class_samples`), at times uniform in the bin, at 4 offsets held out of the lattice; the
+# report's last line checks both rates per bin at 10 further offsets against fresh HJ solves.
 
 # %%
 sc1 = scenarios.get("either_or")
@@ -85,9 +72,9 @@ print(family.report())
 
 # %% [markdown]
 # Drag $O$ with the two sliders: the learned feasible set at rest at $t = 0$ (light blue) and its
-# certified part (dark blue) follow it, redrawn from the network alone. The button below the picture
-# solves the HJ tube for the current offset and draws its zero level over both: one HJ solve, about a
-# minute on 2 cores with a progress bar (a second once that offset's tube is cached).
+# certified part (dark blue) follow it, redrawn from the network alone (timed below). The button solves
+# the HJ tube for the current offset and draws its zero level over both (about a minute on 2 cores, with
+# a progress bar; a second once cached).
 
 # %%
 view = MovingRegionView(sc1, family, t=0.0)
@@ -101,13 +88,11 @@ print(f"{len(redraw_ms)} moves: redraw median {np.median(redraw_ms):.0f} ms, max
       f"({view.points}^2 network queries and the picture; {os.cpu_count()} cores)")
 
 # %% [markdown]
-# The button's figure for $O$ 1.5 m lower is drawn here when its HJ tube is cached; otherwise set
-# `SOLVE_HJ_TRUTH = True` (one HJ solve, about a minute on 2 cores, with a progress bar). There the
-# learned line (blue, filled) hugs the HJ line of a fresh solve (black), at an offset the network was
-# never trained at; the certified part (dashed) lies well inside both, a metre and more in places,
-# because at $t = 0$ the safe margin is the largest of its bins (printed above): the price of a promise
-# that holds at the time the slider draws. (The last bins' margins are 0: no state can still meet the
-# dwell then, and no feasible state is left to calibrate the unsafe margin on.)
+# The button's figure for $O$ 1.5 m lower, drawn when its tube is cached (or with `SOLVE_HJ_TRUTH =
+# True`): the learned line (blue, filled) hugs a fresh HJ solve's (black) at an offset the network never
+# saw; the certified part (dashed) lies well inside both, a metre and more in places, because at $t = 0$
+# the safe margin is the largest of its bins (printed above): the price of a promise that holds at the
+# time the slider draws. (The last bins' margins are 0: no feasible state is left then.)
 
 # %%
 SOLVE_HJ_TRUTH = False  # True: solve the HJ tube for O 1.5 m lower if it is not cached (about a minute)
@@ -121,26 +106,23 @@ else:
 # ## Build it: one bin's margin
 #
 # Take one bin and the safe side: $N$ calibration samples whose truth is infeasible ($h \ge 0$) and the
-# network's values $\tilde h_\theta$ at them. A sample *violates* the margin $\delta$ if
-# $\tilde h_\theta < -\delta$ (certified feasible, though infeasible). Its *error* $e = -\tilde h_\theta$
-# is the margin it would slip past, so the violations are the errors above $\delta$. Sort them,
+# network's values $\tilde h_\theta$ there. A sample *violates* the margin $\delta$ if $\tilde h_\theta <
+# -\delta$; its *error* $e = -\tilde h_\theta$ is the margin it would slip past. Sort the errors,
 # $e_{(1)} \ge e_{(2)} \ge \dots \ge e_{(N)}$: a $\delta$ below $e_{(k+1)}$ leaves $k + 1$ errors above it,
 # $\delta = e_{(k+1)}$ at most $k$, and a margin is never negative, so
 # $$\delta = \max\big(0,\ e_{(k+1)}\big) \quad (0 \text{ if } N \le k);$$
 # the unsafe margin is the same rule with $e = \tilde h_\theta$ at the feasible samples (violations
 # $\tilde h_\theta > \delta_u$).
 #
-# Why allow $k$ violations? With $k = 0$ (notebook 06's network) one unlucky sample sets the margin.
-# The scenario approach with discarded samples: were the true violation rate $\varepsilon$, the count
-# among $N$ i.i.d. samples would be $\mathrm{Bin}(N, \varepsilon)$, and at most $k$ of them would be seen
-# with probability $P(\mathrm{Bin}(N, \varepsilon) \le k)$. `set_metrics.allowed_violations` takes the
-# largest $k$ for which that is at most $\beta / 18$ (the confidence split over the 18 margins, so that
-# all hold together with confidence $1 - \beta$); seeing at most $k$ then rules out a rate above
+# Why allow $k$ violations? With $k = 0$ (notebook 06) one unlucky sample sets the margin. Were the true
+# violation rate $\varepsilon$, the count among $N$ i.i.d. samples would be $\mathrm{Bin}(N, \varepsilon)$:
+# at most $k$ are seen with probability $P(\mathrm{Bin}(N, \varepsilon) \le k)$. `set_metrics.allowed_violations`
+# takes the largest $k$ for which that is at most $\beta / 18$ (the confidence split over the 18 margins,
+# so all hold together with confidence $1 - \beta$); seeing at most $k$ then rules out a rate above
 # $\varepsilon = 10^{-3}$.
 #
-# **09.1 · Write it.** The check runs your function on arrays you do not see (ties, $k = 0$, bins
-# whose samples are all on the right side, both sides, and one bin of the family's own samples) and
-# compares it with the library's `set_metrics.calibrated_margin`.
+# **09.1 · Write it.** The check runs your function on arrays you do not see (ties, $k = 0$, all samples
+# on the right side, both sides, one bin of the family's own) against `set_metrics.calibrated_margin`.
 
 # %%
 def bin_margin(h_theta, k, side):
@@ -154,11 +136,10 @@ def bin_margin(h_theta, k, side):
 exercises.check("09.1", bin_margin)
 
 # %% [markdown]
-# **The family's 18 margins, from their samples.** The family calibrated its margins with this rule on
-# 10,000 samples of each class per bin at each of the 4 calibration offsets. The largest 50 errors of
-# each bin and side ship with the package (`calibration_tail`: all that a margin with $k < 50$ depends
-# on). The cell takes $k$ from the library, runs 09.1's rule on them (the teacher's; yours gives the
-# same once it says Right) and compares with the family's margins; the figure shows the $t = 0$ bin.
+# **The family's 18 margins, from their samples.** The family calibrated with this rule on 10,000
+# samples of each class per bin at each of the 4 calibration offsets. The largest 50 errors of each bin
+# and side ship (`calibration_tail`: all that a margin with $k < 50$ depends on). The cell runs 09.1's
+# rule (the teacher's; yours once it says Right) on them and compares with the family's margins.
 
 # %%
 tail = calibration_tail()
@@ -175,51 +156,36 @@ print(f"N = {first['N']['safe']:,} per bin and side, rate {tail['false_safe']:g}
       f"k = {k0} violations allowed; 09.1's rule reproduces all {len(differences)} margins of the family, "
       f"largest difference {max(differences):.1e}")
 fig_tail, ax = plt.subplots(figsize=(8, 3.6))
-rank = np.arange(1, 31)
-for side, color, name in (("safe", "tab:blue", "$e = -h_\\theta$ at infeasible samples"),
-                          ("unsafe", "tab:red", "$e = h_\\theta$ at feasible samples")):
-    errors = (-1 if side == "safe" else 1) * first["h_theta"][side][:30]
-    ax.plot(rank, errors, "o", color=color, ms=4, label=f"{name}: margin {first['margin'][side]:.3f}")
-    ax.plot(rank[k0:], errors[k0:], "o", color=color, ms=4, mfc="white")  # kept: at or below the margin
-    ax.axhline(first["margin"][side], color=color, lw=0.8, ls="--")
-ax.axvline(k0 + 0.5, color="0.4", lw=1)
-ax.annotate(f"filled: the {k0} largest,\ndiscarded", (k0 + 0.2, 0.14), ha="right", fontsize=8)
-ax.annotate("open: kept, at or\nbelow the margin", (k0 + 0.8, 0.14), ha="left", fontsize=8)
-ax.set_xlabel("rank of the error among the bin's 40,000 samples (1: the largest)")
-ax.set_ylabel("error $e$ [m]")
-ax.set_title("t = 0 bin: each margin is the (k+1)-th largest error (dashed)", fontsize=10)
-ax.legend(loc="center right", fontsize=8)
+plotting.draw_calibration_tail(ax, first, k0)  # the t = 0 bin
 fig_tail.tight_layout()
 plt.show()
 
 # %% [markdown]
 # ## The stages a monitor reads
 #
-# The barrier of notebook 08 keeps the agent out of $O$, but it cannot say whether the mission can
-# still be completed once $O$ has moved. A monitor with the family above can. A *stage* is what remains
-# of the mission as one MRA problem: the obligations still pending (notebook 04, section 3.2.1), with a
-# family of its own. At every step the monitor evaluates the stage's family at the current state and
-# time, with $O$ frozen where it is now. It follows the spec's obligations along the run
-# (`monitor.follow`): $o_1$, the 5 s dwell in $T_1$ or $T_2$, and $o_2$, reaching the goal; the *phase*
-# is its name for where the run stands (`to do: ...`, `dwelling in T2`, `done`).
+# The barrier of notebook 08 keeps the agent out of $O$, but cannot say whether the mission can still be
+# completed once $O$ has moved. A monitor with the family can. A *stage* is what remains of the mission
+# as one MRA problem, the obligations still pending (notebook 04, section 3.2.1), with a family of its
+# own, evaluated at the current state and time with $O$ frozen where it is now. The monitor follows
+# the obligations along the run (`monitor.follow`): $o_1$, the 5 s dwell in $T_1$ or $T_2$, and $o_2$,
+# reaching the goal; the *phase* names where the run stands (`to do: ...`, `dwelling in T2`, `done`).
 #
 # - While both are pending it reads the whole mission's family (the one above).
-# - While a dwell is under way, the better of two certificates: brake to rest inside the target and
-#   hold until the 5 s are up, then read the after-dwell stage there; or start the mission afresh.
-# - Once the dwell is done, the stage $G_{[0,20]} \lnot O \land F_{[0,20]}\, goal$. Its family is the
-#   15 s tube of $G_{[0,15]} \lnot O \land F_{[0,15]}\, goal$ read at $t - 5$: the dwell cannot end
-#   before 5 s, and with 15 s left the two ask the same.
+# - During a dwell, the better of two certificates: brake to rest inside the target, hold until the 5 s
+#   are up and read the after-dwell stage there; or start the mission afresh.
+# - After the dwell, the stage $G_{[0,20]} \lnot O \land F_{[0,20]}\, goal$: the 15 s tube of
+#   $G_{[0,15]} \lnot O \land F_{[0,15]}\, goal$ read at $t - 5$ (the dwell cannot end before 5 s).
 # - After the goal nothing is pending: braking to rest clear of $O$ certifies the rest.
 #
-# A stage without its own family (the dwell alone, if the goal came first) is read from the whole
-# mission's: more to do can only make the value larger, so that is conservative.
+# A stage without its own family (the dwell alone, if the goal came first) reads the whole mission's:
+# more to do can only make the value larger, so that is conservative.
 #
-# At each sample the verdict on the stage value $v$ (`monitor.verdict`) is, in this order: *certified*
-# if $v < -\delta(t)$; *feasible* if $v < 0$; *certified infeasible*, the **alarm**, if $v$ is above the
-# alarm's threshold $\delta_u(t) + e_\Delta$, where $e_\Delta$ allows for the HJ grid's own error ("The
-# grid's own error" below); else *infeasible*. The inequalities are strict. The alarm is raised from a
-# stage's own value, or once the run has violated the spec; during a dwell, and once nothing is
-# pending, the certificates are sufficient conditions only: the threshold is $+\infty$ there.
+# The verdict on the stage value $v$ (`monitor.verdict`) is, in this order: *certified* if
+# $v < -\delta(t)$; *feasible* if $v < 0$; *certified infeasible*, the **alarm**, if $v > \delta_u(t) +
+# e_\Delta$, where $e_\Delta$ allows for the HJ grid's own error ("The grid's own error" below); else
+# *infeasible*. The alarm is raised from a stage's own value, or once the run has violated the spec;
+# during a dwell and once nothing is pending the certificates are sufficient conditions only, and the
+# threshold is $+\infty$.
 
 # %%
 WATCHED = mpc.MONITORED
@@ -235,23 +201,19 @@ for pending, stage in stages.items():
 # ## What a run must leave the monitor
 #
 # A certificate needs room. Fig. 1 right's run (`mpc.RUNTIME_ASSURANCE`, notebook 08) uses all of its
-# 15 s, so against a 15 s deadline what remains is barely feasible at every step. More time is not
-# enough either: the state bounds are a constraint of every stage, so at $|v_i| = v$ the value is at
-# least $v - 1$, and a certificate below $-\delta(t)$ needs $1 - v > \delta(t)$, while a time-tight plan
-# rides the limit. The monitor therefore watches `mpc.MONITORED`: the same start and motion of $O$, a
-# mission that allows 20 s, a plan that aims to finish in 17 s, and plan and MPC that keep
-# $|v_i| \le 0.8$ m/s (after its plan the run brakes to rest; a replan first tries to keep the plan's
-# 17 s, then the mission's 20 s). Both runs are watched against the 20 s mission. The families know only
-# the map's $|v_i| \le 1$: a certificate is for an agent allowed 1 m/s, while an alarm carries over to
-# this slower one (a slower agent can do less).
+# 15 s, so against a 15 s deadline what remains is barely feasible at every step. Time is not all: the
+# state bounds are a constraint of every stage, so at $|v_i| = v$ the value is at least $v - 1$, and a
+# certificate needs $1 - v > \delta(t)$, while a time-tight plan rides the limit. So the monitor watches
+# `mpc.MONITORED`: the same start and motion of $O$, a 20 s mission, a plan that aims at 17 s, and
+# $|v_i| \le 0.8$ m/s (after the plan the run brakes to rest). Both runs are watched against the 20 s
+# mission. The families know the map's $|v_i| \le 1$: a certificate is for an agent allowed 1 m/s, while
+# an alarm carries over to this slower one (a slower agent can do less).
 
 # %%
 FIG1 = mpc.RUNTIME_ASSURANCE
 fig1_run = mpc.simulate(sc1, FIG1.plan(), {FIG1.obstacle: FIG1.motion}, dt=DT, progress=False)  # notebook 08's run
-watched_plan = WATCHED.plan()
-executed = mpc.simulate(WATCHED.controlled(), watched_plan, {WATCHED.obstacle: WATCHED.motion}, dt=DT,
+executed = mpc.simulate(WATCHED.controlled(), WATCHED.plan(), {WATCHED.obstacle: WATCHED.motion}, dt=DT,
                         mission=str(spec1), progress=False)  # the run lasts the mission's 20 s
-print(f"plan {watched_plan}\nMPC with barriers, |v| <= {WATCHED.speed_limit:g}: {executed}")
 offsets_o = executed.obstacle_offsets[WATCHED.obstacle]
 after_motion = np.flatnonzero(executed.times >= WATCHED.motion.start + WATCHED.motion.duration)
 FIG1_RUN = "Fig. 1 right's run (15 s plan, |v| <= 1)"
@@ -263,8 +225,8 @@ for name, run in ((FIG1_RUN, fig1_run), (WATCHED_RUN, executed)):
     late = run.times >= WATCHED.motion.start + WATCHED.motion.duration
     certified_after_stop[name] = np.mean(timelines[name].certified[late])
     at_limit[name] = np.mean(np.abs(run.states[late, 2:]).max(axis=1) >= 0.999)
-    print(f"{name}: {timelines[name]}\n  after O stops: {certified_after_stop[name]:.0%} of {late.sum()} samples "
-          f"certified feasible, {at_limit[name]:.0%} at the map's speed limit")
+    print(f"{name}: {run}\n  {timelines[name]}\n  after O stops: {certified_after_stop[name]:.0%} of "
+          f"{late.sum()} samples certified feasible, {at_limit[name]:.0%} at the map's speed limit")
 timeline = timelines[WATCHED_RUN]
 fig_monitor, axes = plt.subplots(2, 1, figsize=(10, 7), sharex=True)
 for ax, (name, line) in zip(axes, timelines.items()):
@@ -273,16 +235,15 @@ fig_monitor.tight_layout()
 plt.show()
 
 # %% [markdown]
-# Dots are dark green where certified (below the dashed line $-\delta(t)$), light green where feasible,
-# orange where infeasible but not certified so, dark red where certified infeasible (above the dotted
-# alarm threshold); phases are named above each panel from the grey line where each begins, and
-# vertical lines mark the first infeasible sample (orange) and the first alarm (dark red).
+# Dots are dark green where certified (below the dashed $-\delta(t)$), light green where feasible, orange
+# where infeasible but not certified so, dark red above the dotted alarm threshold; phases are named
+# above each panel from the grey line where each begins.
 #
 # **Reading the verdicts.** The upper run rides the speed limit (the printed share), where its value
 # cannot go below 0. The lower run's uncertified samples lie where it passes just under $O$, and as the
-# dwell ends. Under $O$ both runs' values rise above 0 (orange) on runs that succeed: what remains is
-# feasible there by less than the grid resolves. Neither rises above the alarm threshold (the printed
-# counts); why the threshold sits where it does is the next two sections' story.
+# dwell ends. Under $O$ both values rise above 0 (orange) on runs that succeed: what remains is feasible
+# there by less than the grid resolves. Neither rises above the alarm threshold; why it sits where it
+# does is the next two sections' story.
 #
 # ## Checked against HJ
 #
@@ -300,38 +261,34 @@ false_alarms = np.sum(timeline.certified_infeasible[after_motion] & (truth.value
 print(f"after O stops ({len(after_motion)} samples): network and HJ agree on feasibility at {agree}; the network "
       f"certifies {np.sum(timeline.certified[after_motion])}, HJ calls {np.sum(truth.values < 0)} feasible; "
       f"certified but HJ-infeasible: {wrongly_certified}; alarms where HJ calls it feasible: {false_alarms}")
-by_phase = {}
-for k, phase in zip(after_motion, truth.phases):  # one sample of each phase
-    by_phase.setdefault(phase, k)
-for phase, k in by_phase.items():
-    j = int(np.flatnonzero(after_motion == k)[0])
+for phase in dict.fromkeys(truth.phases):  # the first sample of each phase
+    j = truth.phases.index(phase)
+    k = after_motion[j]
     print(f"t = {executed.times[k]:4.1f} s, {phase:>36}: network {timeline.values[k]:+.3f} ({timeline.verdicts[k]}), "
           f"HJ {truth.values[j]:+.3f}")
 
 # %% [markdown]
-# Network and HJ agree on nearly every sample (the printed count), and none is certified that HJ calls
-# infeasible. HJ itself calls some samples of this successful run infeasible, those under $O$ among
-# them: its $O$, on the grid, is half a cell larger than the true one. Where the network says
-# infeasible it follows its teacher.
+# Network and HJ agree on nearly every sample, and none is certified that HJ calls infeasible. HJ itself
+# calls samples under $O$ infeasible on this successful run (its $O$, on the grid, is half a cell larger
+# than the true one): where the network says infeasible it follows its teacher.
 #
-# **What the two margins guarantee, and what they do not.** The rates printed with the stages are
-# measured on states uniform in the box; a run's states lie near the boundary of the set, where the
-# errors are, so on a run the alarm is wrong more often. And they are a promise about the network
-# *against the HJ tube of its grid*, for $O$ frozen where it is now, not about the mission, and it
-# knows nothing of where $O$ will go next.
+# **What the two margins guarantee, and what they do not.** Their rates are measured on states uniform
+# in the box; a run's states lie near the set's boundary, where the errors are, so on a run a verdict is
+# wrong more often. And they promise about the network *against the HJ tube of its grid*, for $O$ frozen
+# where it is now: nothing about where $O$ goes next.
 #
 # ## The grid's own error
 #
-# The grid is conservative: its sets lie inside the true ones, so a network value above $\delta_u(t)$
-# says only *infeasible on this grid*. Under $O$ above, what remains is feasible by less than the grid
-# resolves, and an alarm at $\delta_u(t)$ would abort runs that succeed. So the alarm asks for more:
+# The grid's sets lie inside the true ones, so a value above $\delta_u(t)$ says only *infeasible on this
+# grid*. Under $O$ above, what remains is feasible by less than the grid resolves, and an alarm at
+# $\delta_u(t)$ would abort runs that succeed. So the alarm asks for more:
 #
 # $$\tilde h_\theta(t, x, c) > \delta_u(t) + e_\Delta, \qquad e_\Delta \ge \sup\,(V_\Delta - V),$$
 #
-# with $V_\Delta$ the grid's value and $V$ the true one. Above the threshold neither the network's error
-# against its grid (within $\delta_u$, at the promised rate) nor the grid's against the truth (within
-# $e_\Delta$) explains the value. `engine_error.bound` builds $e_\Delta$ from what the engine does to a
-# value, each part measured against a truth no one here wrote:
+# with $V_\Delta$ the grid's value and $V$ the true one: above it neither the network's error against
+# its grid (within $\delta_u$, at the promised rate) nor the grid's against the truth (within $e_\Delta$)
+# explains the value. `engine_error.bound` builds $e_\Delta$ from what the engine does to a value, each
+# part measured against a truth no one here wrote:
 #
 # - **Keep-out inflation.** Every region to keep out of is inflated by half the largest position cell
 #   $\Delta_p$, which shifts that constraint's value by exactly $\Delta_p / 2$. The value is a min over
@@ -340,9 +297,9 @@ for phase, k in by_phase.items():
 # - **The scheme's dissipation.** The largest excess over the closed form on the $p_y$ axis (notebook
 #   05's Build it) at this grid's cells and scheme.
 # - **The MILP's witnesses.** From states drawn near $O$ at whole seconds of the mission (none on a run
-#   of this lesson), a MILP plan whose continuous path keeps the spec and the state bounds with
-#   robustness $\rho$ is a trajectory, so $V \le -\rho$ and $V_\Delta + \rho$ is a lower bound of the
-#   grid's error there. Where the worst of them exceeds the first two parts' sum, the bound takes it.
+#   here), a MILP plan whose continuous path keeps the spec and the bounds with robustness $\rho$ is a
+#   trajectory, so $V \le -\rho$ and $V_\Delta + \rho$ bounds the grid's error there from below. Where
+#   the worst of them exceeds the first two parts' sum, the bound takes it.
 
 # %%
 allowance = next(iter(stages.values())).values.engine_error  # both stages' families share one grid
@@ -357,45 +314,38 @@ for name, run in ((FIG1_RUN, fig1_run), (WATCHED_RUN, executed)):
 
 # %% [markdown]
 # **Reading it.** The first line is the bound and its parts. At $\delta_u(t)$ alone both successful runs
-# raised alarms while they passed under $O$; with the allowance neither does. The MILP's worst witness
-# is larger than the two closed-form parts together: moving fast beside an obstacle, the 4-D scheme
-# dissipates more than the axis does at rest, so the estimate from the axis alone would not have been
-# enough. The allowance is no theorem either: it is the largest error seen, and a state where the grid
-# errs more could still raise a false alarm. It shrinks with the cell (both closed-form parts do), so a
-# finer grid buys an earlier alarm.
+# raised alarms under $O$; with the allowance neither does. The MILP's worst witness exceeds the two
+# closed-form parts together: moving fast beside an obstacle, the 4-D scheme dissipates more than the
+# axis at rest, so the axis alone would not have been enough. Nor is the allowance a theorem: it is the
+# largest error seen, and a state where the grid errs more could still raise a false alarm. It shrinks
+# with the cell (both closed-form parts do), so a finer grid buys an earlier alarm.
 
 # %% [markdown]
 # ## An alarm
 #
-# `mpc.ALARMED` is a run whose mission $O$ takes away. $O$ starts 2 m above its place in the map,
-# and at 2 s slides 2 m left in 2 s, onto $T_1$, which the plan (from (1, 3), at most 0.8 m/s) is
-# heading for. There $O$ covers $T_1$, at the corner of the offsets the families were trained on
-# ($[-2, 2]^2$), so the monitor does not extrapolate. Once $T_1$ is covered, $T_2$ is too far for this
-# agent to dwell in and still reach the goal by 20 s. The same plan runs twice: ignoring the monitor,
-# and with the runtime assurance acting on its alarm (`alarm=monitor.alarm(sc1, spec1, stages, "O")`):
-# at the next plan sample the MILP replans, and only if it finds no plan does the agent brake to rest
-# and hold.
+# `mpc.ALARMED` is a run whose mission $O$ takes away. $O$ starts 2 m above its place in the map and at
+# 2 s slides 2 m left in 2 s, onto $T_1$, which the plan (from (1, 3), at most 0.8 m/s) is heading for,
+# at the corner of the offsets the families were trained on ($[-2, 2]^2$: no extrapolation). Then $T_2$
+# is too far to dwell in and still reach the goal by 20 s. The same plan runs twice: ignoring the
+# monitor, and with the runtime assurance acting on its alarm (`monitor.alarm(sc1, spec1, stages, "O")`):
+# at the next plan sample the MILP replans, and only if it finds no plan does the agent brake and hold.
 #
-# When does a run *fail*? For a prefix of the run, the *robust satisfaction interval* is the least
-# and greatest robustness over every possible continuation (Deshmukh et al. 2017).
-# `stl.violation_time` returns the first sample at which its upper end is below 0: from then on no
-# continuation can satisfy the spec, and the run is *seen to fail*. That is when the run alone proves
-# the failure, not when the mission became impossible, which can be much earlier. The MILP from the
-# executed state at whole seconds from 3 s to the alarm, with $O$ held where it is then
-# (`mpc.plan_from`), checks the alarm from outside: at this agent's 0.8 m/s, and at the map's 1 m/s,
-# the model the families learned.
+# When does a run *fail*? The *robust satisfaction interval* of a prefix is the least and greatest
+# robustness over every continuation (Deshmukh et al. 2017); `stl.violation_time` returns the first
+# sample at which its upper end is below 0, when the run is *seen to fail*: the run alone proves the
+# failure then, while the mission may have become impossible much earlier. The MILP from the executed
+# state at whole seconds from 3 s to the alarm, with $O$ held there (`mpc.plan_from`), checks the alarm
+# from outside, at this agent's 0.8 m/s and at the map's 1 m/s, the model the families learned.
 
 # %%
 ALARM_CASE = mpc.ALARMED
 alarm_plan = ALARM_CASE.plan()
 moves = {ALARM_CASE.obstacle: ALARM_CASE.motion}
 print(f"plan {alarm_plan} | obstacle O {ALARM_CASE.motion.describe()}")
-alarm_runs = {
-    "ignoring its alarm": mpc.simulate(ALARM_CASE.controlled(), alarm_plan, moves, dt=DT, mission=str(spec1),
-                                       progress=False),
-    "acting on its alarm": mpc.simulate(ALARM_CASE.controlled(), alarm_plan, moves, dt=DT, mission=str(spec1),
-                                        alarm=monitor.alarm(sc1, spec1, stages, ALARM_CASE.obstacle), progress=False),
-}
+alarm_runs = {name: mpc.simulate(ALARM_CASE.controlled(), alarm_plan, moves, dt=DT, mission=str(spec1), alarm=alarm,
+                                 progress=False)
+              for name, alarm in (("ignoring its alarm", None),
+                                  ("acting on its alarm", monitor.alarm(sc1, spec1, stages, ALARM_CASE.obstacle)))}
 alarm_lines, seen_to_fail = {}, {}
 for name, run in alarm_runs.items():
     where_o = {ALARM_CASE.obstacle: run.obstacle_offsets[ALARM_CASE.obstacle]}
@@ -416,7 +366,7 @@ for t in [3, 4, 5, 6, int(first_alarm)]:  # from before O covers T1 to the alarm
         last_plan[speed] = t if p.feasible else last_plan.get(speed)
     said = [f"a plan, rho {p.rho:+.3f}" if p.feasible else "no plan" for p in found]
     print(f"from the state at {t} s, O held there: |v| <= {ALARM_CASE.speed_limit:g}: {said[0]}; |v| <= 1: {said[1]}")
-early = seen_to_fail["ignoring its alarm"] - alarm_lines["acting on its alarm"].first_alarm
+early = seen_to_fail["ignoring its alarm"] - first_alarm
 ignored = alarm_runs["ignoring its alarm"]
 plain_alarm = monitor.remaining(sc1, spec1, ignored.times, ignored.states, stages, moving=ALARM_CASE.obstacle,
                                 offsets=ignored.obstacle_offsets[ALARM_CASE.obstacle],
@@ -424,50 +374,39 @@ plain_alarm = monitor.remaining(sc1, spec1, ignored.times, ignored.states, stage
 print(f"the alarm comes {early:.1f} s before the run ignoring it is seen to fail (at delta_u(t) alone it came at "
       f"{plain_alarm:.1f} s); the network at the state at 4 s: "
       f"{alarm_lines['acting on its alarm'].values[int(round(4.0 / DT))]:+.3f}")
-fig_alarm, axes = plt.subplots(2, 1, figsize=(10, 7), sharex=True)
-for ax, (name, line) in zip(axes, alarm_lines.items()):
-    plotting.draw_timeline(ax, line, f"mpc.ALARMED {name}")
-    ax.axvline(seen_to_fail[name], color="black", lw=1.5, ls="-.", label="seen to fail")
-    if alarm_runs[name] is assured and abort_t is not None:
-        ax.axvline(abort_t, color="tab:blue", lw=1.5, label="abort: brake to rest and hold")
-    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0)  # beside the dots
-fig_alarm.tight_layout()
+fig_alarm = plotting.draw_alarm_case(alarm_lines, seen_to_fail, {"acting on its alarm": abort_t}, "mpc.ALARMED")
 plt.show()
 
 # %% [markdown]
-# In each panel the dots are the monitor's verdicts, coloured as above (the upper run computes them
-# but does not act on them). The dark red line is the first alarm, the black dash-dot line is when the
-# run is seen to fail, and the blue line (lower panel) is the abort.
+# The dots are the monitor's verdicts, coloured as above (the upper run computes them but does not act
+# on them); the black dash-dot line is when the run is seen to fail, the blue one the abort.
 #
-# **Reading the alarm.** $O$ stops over $T_1$ at 4 s. From then on the value climbs, and once it
-# passes the threshold the alarm comes, seconds before the run ignoring it is seen to fail (when the
-# last dwell could have begun; the printed lines give both). That run keeps out of $O$ too (the
-# barrier), misses both dwells and fails; the run acting on the alarm finds no plan at the next plan
-# sample and brakes to rest, clear of $O$. Neither can meet the mission: the alarm tells it early, so
-# that the mission can be handed back long before the run alone would show its failure.
+# **Reading the alarm.** $O$ stops over $T_1$ at 4 s. From then on the value climbs, and once it passes
+# the threshold the alarm comes, seconds before the run ignoring it is seen to fail (when the last dwell
+# could have begun; both printed). That run keeps out of $O$ (the barrier), misses both dwells and
+# fails; the run acting on the alarm finds no plan at the next plan sample and brakes to rest, clear of
+# $O$. Neither can meet the mission: the alarm tells it early, so that the mission can be handed back.
 #
-# **Checked from outside.** At this agent's 0.8 m/s the MILP finds a plan from the state at 3 s and
-# none from 4 s on; at the map's 1 m/s, the model the families learned, a plan at 4 s and none from
-# 5 s on (the printed lines). The alarm comes after both models' last plan: it is right for the map
-# and for this slower agent (at the whole seconds the MILP is asked).
+# **Checked from outside.** At this agent's 0.8 m/s the MILP finds a plan from the state at 3 s and none
+# from 4 s on; at the map's 1 m/s a plan at 4 s and none from 5 s on (printed). The alarm comes after
+# both models' last plan: it is right for the map and for this slower agent (at the seconds asked).
 #
-# **What the allowance costs.** At $\delta_u(t)$ alone the alarm came earlier (the printed time), while
-# the map's 1 m/s still had a plan at 4 s: that early alarm was the grid's error, the same error that
-# raised alarms on the successful runs above. The network's value at the 4 s state is printed; its
-# teacher, the HJ tube of the family's grid, reads that state infeasible too, where the MILP finds a
-# plan (the benchmark `bench_alarm_truth` in "Reproduce the paper"). Covering that error makes the alarm
-# trustworthy and later; a finer grid, with a smaller $e_\Delta$, would make it earlier again.
+# **What the allowance costs.** At $\delta_u(t)$ alone the alarm came earlier (printed), while the map's
+# 1 m/s still had a plan at 4 s: that early alarm was the grid's error, the same that raised alarms on
+# the successful runs. The network's value at the 4 s state is printed; its teacher, the HJ tube of the
+# family's grid, reads that state infeasible too, where the MILP finds a plan (`bench_alarm_truth`,
+# "Reproduce the paper"). Covering that error makes the alarm trustworthy and later; a finer grid, with
+# a smaller $e_\Delta$, would make it earlier again.
 
 # %% [markdown]
 # ## Your own map and mission
 #
 # Every layer takes any map of boxes. A `Scenario` is the regions (boxes, or their extents
-# `(x_min, x_max, y_min, y_max)`), a role for each (`obstacle` regions are what the barriers keep out
-# of; `target` and `goal` only set the colour, the spec says what to do with them), the state and input
-# bounds, and the spec with `{T}` for the mission time. It checks what it is given and names what is
-# wrong. Here: visit $A$ and the goal (in any order), never touching the wall. It is verified (the BRT,
-# on a coarse grid for speed), planned (the MILP) and executed (the MPC with barriers) in the same
-# calls as before. Change a box and run it again.
+# `(x_min, x_max, y_min, y_max)`), a role for each (`obstacle` regions are what the barriers keep out of;
+# `target` and `goal` only set the colour, the spec says what to do with them), the state and input
+# bounds, and the spec with `{T}` for the mission time; it names what is wrong in what it is given.
+# Here: visit $A$ and the goal, in any order, never touching the wall, verified (the BRT, on a coarse
+# grid for speed), planned (the MILP) and executed (the MPC with barriers). Change a box and run it again.
 
 # %%
 own = scenarios.Scenario(
@@ -476,42 +415,33 @@ own = scenarios.Scenario(
     state_bounds=([0, 0, -1, -1], [10, 10, 1, 1]), input_bounds=([-0.5, -0.5], [0.5, 0.5]),
     spec_template="F[0,{T}] A & G[0,{T}] !wall & F[0,{T}] goal", default_T=20)
 own_start = np.array([1.0, 1.0, 0.0, 0.0])
-print(reach.resolution(own, own.spec(), grid_points=(21, 21, 9, 9)).summary())  # before solving: what it resolves
-own_tube = reach.feasible_set(own, own.spec(), grid_points=(21, 21, 9, 9))  # verify (a progress bar if it solves)
-own_plan = milp.plan(own, own.spec(), x0=own_start)                        # plan
-own_run = mpc.simulate(own, own_plan, progress=False)                      # execute
+print(reach.resolution(own, own.spec(), grid_points=COARSE_GRID).summary())  # before solving: what it resolves
+own_tube = reach.feasible_set(own, own.spec(), grid_points=COARSE_GRID)  # verify (a progress bar if it solves)
+own_plan = milp.plan(own, own.spec(), x0=own_start)                   # plan
+own_run = mpc.simulate(own, own_plan, progress=False)                 # execute
 fig_own, ax = plt.subplots(figsize=(5, 5))
-plotting.draw_map(own, ax)
-plotting.draw_zero_level(ax, own_tube.slice(vx=0, vy=0), label="BRT at rest, T = 20 s", fill=True)
-plotting.draw_trajectory(ax, own_plan.states, label="MILP plan", color="tab:blue", ls="--")
-plotting.draw_trajectory(ax, own_run.states, label="MPC run", color="tab:orange")
-ax.plot(*own_start[:2], "k*", ms=10, label="start")
-ax.legend(loc="upper right", fontsize=8)
+plotting.draw_verified_mission(ax, own, own_tube.slice(vx=0, vy=0), own_plan, own_run, own_start, own.default_T)
 plt.show()
 print(f"BRT value at the start {own_tube.value(own_start):+.3f}; plan rho {own_plan.rho:+.3f}; "
       f"run rho {own_run.rho:+.3f}, least clearance to the wall {own_run.min_clearance:+.2f} m")
 
 # %% [markdown]
-# **Reading it.** The filled region is the set of rest states from which the spec can be met in 20 s,
-# as the coarse grid computes it; the start (the star) is inside, its value negative (printed). The
-# plan (dashed) meets the spec with the printed margin $\rho$; the MPC's run (orange) keeps a little
-# less, since it only tracks the plan. The grid certifies much less than the plan's margin: the coarse
-# grid gives away about a cell (10 m / 21 = 0.48 m) here. The first
-# printed line, `reach.resolution`'s answer before anything is solved, says more: on this grid $A$ and
-# the goal span 2 grid points per axis, fewer than the fast scheme's stencil of 3, so values inside
-# them may lie below the truth; `reach.resolution(own, own.spec())` without `grid_points` gives the
-# grid this map's geometry asks for (the default when no grid is named).
+# **Reading it.** The filled region is the set of rest states from which the spec can be met in 20 s on
+# the coarse grid; the start (the star) is inside. The plan (dashed) meets the spec with the printed
+# margin $\rho$, the MPC's run (orange) with a little less, since it only tracks the plan. The grid
+# certifies much less than the plan's margin: it gives away about a cell (10 m / 21 = 0.48 m) here, and
+# the first printed line, `reach.resolution`'s answer before anything is solved, says why: $A$ and the
+# goal span 2 grid points per axis, fewer than the fast scheme's stencil of 3
+# (`reach.resolution(own, own.spec())` names the grid this map asks for, the default when none is named).
 #
 # **Monitor it.** The monitor follows any conjunction of $F$, $G$ and $U$ terms (it refuses a
-# disjunction with time in it). Here the obligations are $F A$ and $F\, goal$, and with the map fixed
-# the engine (`reach.feasible_set`, as for the BRT) solves one tube per set of pending obligations
-# (`monitor.engine_stages`): {A, goal}, {A}, {goal}, and none (the keep stage $G\, \lnot wall$ of
-# notebook 05), on the same coarse grid. Nothing moves and no network is involved, so $\delta = 0$:
-# feasible and certified coincide. An HJ tube raises no alarm: its sets lie inside the true ones, so
-# its "feasible" is conservative and its "infeasible" is not.
+# disjunction with time in it). With the map fixed the engine solves one tube per set of pending
+# obligations (`monitor.engine_stages`): {A, goal}, {A}, {goal}, and none (the keep stage $G\, \lnot wall$
+# of notebook 05), on the same grid. No network, so $\delta = 0$: feasible and certified coincide. An HJ
+# tube raises no alarm: its sets lie inside the true ones, so its "infeasible" is not conservative.
 
 # %%
-own_stages = monitor.engine_stages(own, own.spec(), grid_points=(21, 21, 9, 9))  # a progress bar if it solves
+own_stages = monitor.engine_stages(own, own.spec(), grid_points=COARSE_GRID)  # a progress bar if it solves
 own_line = monitor.remaining(own, own.spec(), own_run.times, own_run.states, own_stages)
 print(own_line)
 fig_own_monitor, ax = plt.subplots(figsize=(10, 3))
@@ -519,27 +449,26 @@ plotting.draw_timeline(ax, own_line, "the monitor on the MPC's run over the wall
 plt.show()
 
 # %% [markdown]
-# **Reading the timeline.** At the start the monitor reads the whole spec's tube (the first dot is the
-# BRT value printed above); once $A$ is reached, the stage `to do: reach goal`. Where the dots are
-# orange although the run gets there, the values are small and positive, a fraction of a cell: the
-# coarse grid's error again, as on scenario 1. "Infeasible" near zero means *not shown feasible at this
-# resolution*. Once the goal is reached nothing is pending, and the keep stage (`done`) certifies the rest.
+# **Reading the timeline.** The monitor reads the whole spec's tube at the start (the first dot is the
+# BRT value printed above), then, once $A$ is reached, `to do: reach goal`. Orange dots on a run that
+# gets there are small positive values, a fraction of a cell: the coarse grid's error again. "Infeasible"
+# near zero means *not shown feasible at this resolution*. After the goal the keep stage (`done`)
+# certifies the rest.
 
 # %% [markdown]
 # ## Exercises
 #
-# **09.2 · A shorter mission on your own map.** On the map as given (`OVER_THE_WALL`, below: whatever
-# you changed above), with the mission time cut to $T = 14$ s, the MILP still plans from (1, 1) at
-# rest, with $\rho \approx 0$ (at 13 s it finds none). Is the start inside the BRT that the coarse
-# grid computes for $T = 14$ s, at the accuracy named in the cell? Predict `"yes"` or `"no"`, then look
-# at `given_tube_14.value(given_start)`. No new solve: every window of this spec starts at 0 and ends
-# at $T$, so the set with 14 s to go is the $T = 20$ s tube read at $t = 6$ s.
+# **09.2 · The shortest mission the grid certifies.** On the map as given (`OVER_THE_WALL`, whatever you
+# changed above) the MILP plans from (1, 1) at rest for missions down to $T = 14$ s (at 13 s it finds
+# none). Every window of this spec starts at 0 and ends at $T$, so the set with $T'$ s to go is the
+# $T = 20$ s tube read at $t = 20 - T'$. What is the shortest mission time $T'$ (in s) whose coarse-grid
+# BRT still holds the start? Compare it with the MILP's 14 s: what does the grid's error cost in time?
 
 # %%
-given_14, given_start = dataclasses.replace(OVER_THE_WALL, default_T=14), np.array([1.0, 1.0, 0.0, 0.0])
-given_tube_14 = reach.feasible_set(given_14, given_14.spec(), grid_points=COARSE_GRID,
-                                   accuracy="medium")  # read from T = 20 s
-answer = ...  # "yes" or "no"
+given_tube = reach.feasible_set(OVER_THE_WALL, OVER_THE_WALL.spec(), grid_points=COARSE_GRID,
+                                accuracy=ACCURACY_092)  # T = 20 s, at the accuracy the key uses
+given_start = np.array([1.0, 1.0, 0.0, 0.0])
+answer = ...  # T' in s, a number
 exercises.check("09.2", answer)
 
 # %% [markdown]
@@ -552,30 +481,25 @@ exercises.check("09.2", answer)
 # ## Summary
 #
 # - A feasibility monitor reads, at every sample, the value of what remains of the mission: the MRA
-#   stage of the obligations still pending, from a family that knows where the obstacle is now.
-# - A family $\tilde h_\theta(t, x, c)$ takes the obstacle's offset as an input, so one network follows
-#   a moving obstacle. Each of its margins is the $(k+1)$-th largest error of a bin's calibration
-#   samples of one class (at least 0), $k$ the violations the scenario approach allows for $N$, the
-#   rate and $\beta$ (you wrote it in 09.1; the library's reproduces all 18).
-# - Its margins, one per bin of time on each side, turn values into certificates: below $-\delta(t)$
-#   feasible, above $\delta_u(t)$ infeasible on the grid. They promise rates against the HJ tube of its
-#   grid, for states uniform in the box; on a run's states, near the set's boundary, it errs more often.
-# - The grid's own error is not in those margins. The alarm's threshold adds a bound of it,
-#   $e_\Delta$ (keep-out inflation, the scheme's dissipation, the MILP's witnesses), so that the
-#   engine cannot raise an alarm on a run that succeeds.
-# - A certificate needs room: a run that ends at its deadline can never be certified, and at
-#   $|v_i| = v$ the value is at least $v - 1$, so a speed limit must leave more than the margin.
-# - An alarm tells early: when $O$ took $T_1$ away it came seconds before the run alone could show the
-#   failure, after the last plan the MILP finds. It asks for a replan, not a stop. The allowance makes
-#   it later than the grid alone would: a finer grid buys it back.
+#   stage of the obligations still pending, from a family $\tilde h_\theta(t, x, c)$ that takes the
+#   obstacle's offset as an input and so follows a moving obstacle.
+# - Each margin is the $(k+1)$-th largest error of a bin's calibration samples of one class (at least 0),
+#   $k$ the violations the scenario approach allows for $N$, the rate and $\beta$ (you wrote it in 09.1).
+#   Below $-\delta(t)$ a value certifies feasible, above $\delta_u(t)$ infeasible, against the HJ tube of
+#   its grid, at rates measured on states uniform in the box; near a run's boundary it errs more often.
+# - The grid's own error is not in those margins: the alarm adds a bound of it, $e_\Delta$ (keep-out
+#   inflation, the scheme's dissipation, the MILP's witnesses), so that the engine cannot raise an alarm
+#   on a run that succeeds. It makes the alarm later; a finer grid buys it back.
+# - A certificate needs room: time, and at $|v_i| = v$ a value of at least $v - 1$.
+# - When $O$ took $T_1$ away the alarm came seconds before the run alone showed the failure, after the
+#   last plan the MILP finds: it asks for a replan, not a stop.
 # - Every layer (verify, plan, execute, monitor) takes any map of boxes and any conjunction of $F$, $G$
-#   and $U$.
+#   and $U$; on a coarse grid the shortest certified mission is seconds longer than the MILP's (09.2).
 #
 # ## Further reading
 #
 # - Deshmukh, Donzé, Ghosh, Jin, Juniwal, Seshia (2017), *Robust online monitoring of signal temporal
-#   logic*, Formal Methods in System Design: the robust satisfaction interval of a prefix, which
-#   `stl.violation_time` reads.
+#   logic*: the robust satisfaction interval of a prefix, which `stl.violation_time` reads.
 # - Hobbs, Mote, Abate, Coogan, Feron (2023), *Runtime assurance for safety-critical systems: an
 #   introduction to safety filtering approaches for complex control systems*: the survey of runtime assurance.
 # - Bansal, Chen, Herbert, Tomlin (2017), *Hamilton-Jacobi reachability: a brief overview and recent
@@ -586,21 +510,26 @@ exercises.check("09.2", answer)
 # %% [markdown]
 # ## Reproduce the paper
 #
-# Beyond the paper: the figures go to `paper_figures/` (`paper_figures/fast/` at `fast`) and three rows
-# to its `REPORT.md`, "online monitor on mpc.MONITORED's run", "online monitor's false alarms" and
-# "online monitor's alarm on mpc.ALARMED"; the asserts check the claims the lesson makes. The MILP's
-# witnesses of the grid's error are measured by `benchmarks/bench_engine_error.py` (shipped in
-# `stlreach_lite/pretrained/engine_error_milp.json`, its row "the family grid's value above the truth
-# near O"), and the false alarms over the Monte Carlo's 100 obstacle motions of notebook 08, before and
-# after the allowance, by `benchmarks/bench_false_alarms.py`. The families are shipped, trained at the
-# fast grid (`python -m stlreach_lite ship-networks`), so both fidelities read the same networks, and
-# the Build it's calibration tails with them (`scripts/ship_calibration_tail.py`); the
-# HJ tubes of "Checked against HJ" and of your own map are solved once and cached. The HJ truth of such
-# runs on finer grids and with more time: the rows of `benchmarks/bench_family_grid.py` ("HJ truth on
-# notebook 09's run after O stops") and `benchmarks/bench_monitor_slack.py` ("HJ truth on notebook
-# 09's case after O stops"). The alarm's 4 s state, by HJ on several grids and by the MILP at several
-# speed limits: the rows of `benchmarks/bench_alarm_truth.py` ("mpc.ALARMED: HJ value of the mission at
-# the state where the runtime assurance aborted", "mpc.ALARMED: the MILP from the state where ...").
+# **Reproduces** nothing of the paper: its runtime assurance (Fig. 1 right, notebook 08) keeps the agent
+# out of the obstacle, and this lesson asks the next question, whether the mission can still be met.
+# **Needs** torch (the shipped families), casadi and highspy. **Takes** about 40 s at
+# `STLREACH_FIDELITY=fast` on 2 cores with the HJ tubes that check the monitor cached (about a minute
+# more to solve them the first time); at `paper` the same, plus those tubes and your map's solved once at
+# the paper's accuracy. The HJ truth for a moved obstacle waits for a button.
+#
+# The figures go to `paper_figures/` (`paper_figures/fast/` at `fast`) and three rows to its `REPORT.md`
+# ("online monitor on mpc.MONITORED's run", "... false alarms", "... alarm on mpc.ALARMED"); the asserts
+# check the lesson's claims. The families are trained at the fast grid and shipped (`python -m
+# stlreach_lite ship-networks`), so both fidelities read the same networks, with the Build it's
+# calibration tails (`scripts/ship_calibration_tail.py`); the HJ tubes of "Checked against HJ" and of
+# your map are solved once and cached. The benchmarks behind the text, each with its REPORT row:
+# `bench_engine_error.py` (the MILP's witnesses, shipped in `stlreach_lite/pretrained/engine_error_milp.json`:
+# "the family grid's value above the truth near O"), `bench_false_alarms.py` (the false alarms over
+# notebook 08's 100 obstacle motions, before and after the allowance), `bench_family_grid.py` and
+# `bench_monitor_slack.py` (the HJ truth on finer grids: "HJ truth on notebook 09's run / case after O
+# stops"), and `bench_alarm_truth.py` (the alarm's 4 s state by HJ on several grids and by the MILP at
+# several speed limits: "mpc.ALARMED: HJ value of the mission at the state where the runtime assurance
+# aborted", "mpc.ALARMED: the MILP from the state where ...").
 
 # %%
 report.save_figure(fig_monitor, "09_feasibility_monitor")
