@@ -42,9 +42,7 @@ def main() -> None:
     start = time.perf_counter()
 
     def lines(run):
-        offsets = run.obstacle_offsets["O"]
-        return [monitor.remaining(sc, spec, run.times, run.states, stages, moving="O", offsets=offsets,
-                                  cover_engine_error=cover) for cover in (False, True)]
+        return [monitor.watch(sc, spec, run, stages, "O", cover_engine_error=cover) for cover in (False, True)]
 
     def alarm_text(line):
         return (f"{int(line.certified_infeasible.sum())} alarm samples" +

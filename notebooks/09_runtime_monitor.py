@@ -220,8 +220,7 @@ FIG1_RUN = "Fig. 1 right's run (15 s plan, |v| <= 1)"
 WATCHED_RUN = f"mpc.MONITORED ({WATCHED.T:g} s plan, |v| <= {WATCHED.speed_limit:g})"
 timelines, certified_after_stop, at_limit = {}, {}, {}
 for name, run in ((FIG1_RUN, fig1_run), (WATCHED_RUN, executed)):
-    timelines[name] = monitor.remaining(sc1, spec1, run.times, run.states, stages, moving=WATCHED.obstacle,
-                                        offsets=run.obstacle_offsets[WATCHED.obstacle])
+    timelines[name] = monitor.watch(sc1, spec1, run, stages, WATCHED.obstacle)
     late = run.times >= WATCHED.motion.start + WATCHED.motion.duration
     certified_after_stop[name] = np.mean(timelines[name].certified[late])
     at_limit[name] = np.mean(np.abs(run.states[late, 2:]).max(axis=1) >= 0.999)
@@ -306,8 +305,7 @@ allowance = next(iter(stages.values())).values.engine_error  # both stages' fami
 print(allowance)
 alarm_samples = {}  # run -> (alarm samples at delta_u alone, at delta_u + e)
 for name, run in ((FIG1_RUN, fig1_run), (WATCHED_RUN, executed)):
-    plain = monitor.remaining(sc1, spec1, run.times, run.states, stages, moving=WATCHED.obstacle,
-                              offsets=run.obstacle_offsets[WATCHED.obstacle], cover_engine_error=False)
+    plain = monitor.watch(sc1, spec1, run, stages, WATCHED.obstacle, cover_engine_error=False)
     alarm_samples[name] = (int(plain.certified_infeasible.sum()), int(timelines[name].certified_infeasible.sum()))
     print(f"{name}: alarm samples at delta_u(t) alone {alarm_samples[name][0]} (first at {plain.first_alarm:.1f} s); "
           f"at delta_u(t) + e {alarm_samples[name][1]}")
@@ -348,10 +346,8 @@ alarm_runs = {name: mpc.simulate(ALARM_CASE.controlled(), alarm_plan, moves, dt=
                                   ("acting on its alarm", monitor.alarm(sc1, spec1, stages, ALARM_CASE.obstacle)))}
 alarm_lines, seen_to_fail = {}, {}
 for name, run in alarm_runs.items():
-    where_o = {ALARM_CASE.obstacle: run.obstacle_offsets[ALARM_CASE.obstacle]}
-    alarm_lines[name] = monitor.remaining(sc1, spec1, run.times, run.states, stages, moving=ALARM_CASE.obstacle,
-                                          offsets=where_o[ALARM_CASE.obstacle])
-    seen_to_fail[name] = stl.violation_time(spec1, run.states, DT, where_o)
+    alarm_lines[name] = monitor.watch(sc1, spec1, run, stages, ALARM_CASE.obstacle)
+    seen_to_fail[name] = stl.violation_time(spec1, run.states, DT, {"O": run.obstacle_offsets["O"]})
     print(f"{name}: {run}\n  first alarm at {alarm_lines[name].first_alarm:.1f} s; seen to fail at "
           f"{seen_to_fail[name]:.1f} s; least clearance to O {run.min_clearance:+.2f} m")
     for t, text in run.events[:3]:
@@ -367,10 +363,8 @@ for t in [3, 4, 5, 6, int(first_alarm)]:  # from before O covers T1 to the alarm
     said = [f"a plan, rho {p.rho:+.3f}" if p.feasible else "no plan" for p in found]
     print(f"from the state at {t} s, O held there: |v| <= {ALARM_CASE.speed_limit:g}: {said[0]}; |v| <= 1: {said[1]}")
 early = seen_to_fail["ignoring its alarm"] - first_alarm
-ignored = alarm_runs["ignoring its alarm"]
-plain_alarm = monitor.remaining(sc1, spec1, ignored.times, ignored.states, stages, moving=ALARM_CASE.obstacle,
-                                offsets=ignored.obstacle_offsets[ALARM_CASE.obstacle],
-                                cover_engine_error=False).first_alarm  # the unsafe margin alone
+plain_alarm = monitor.watch(sc1, spec1, alarm_runs["ignoring its alarm"], stages, ALARM_CASE.obstacle,
+                            cover_engine_error=False).first_alarm  # the unsafe margin alone
 print(f"the alarm comes {early:.1f} s before the run ignoring it is seen to fail (at delta_u(t) alone it came at "
       f"{plain_alarm:.1f} s); the network at the state at 4 s: "
       f"{alarm_lines['acting on its alarm'].values[int(round(4.0 / DT))]:+.3f}")

@@ -469,6 +469,13 @@ def remaining(sc: Scenario, spec: stl.Formula | str, times, states, stages: dict
     return Timeline(times, [describe_state(prog, s) for s in followed], values, margins, unsafe)
 
 
+def watch(sc: Scenario, spec: stl.Formula | str, run, stages: dict, moving: str | None = None, **options) -> Timeline:
+    """:func:`remaining` over an executed :class:`stlreach_lite.mpc.Run`: its times and states, with
+    ``moving`` at the offsets the run recorded (``options`` go to :func:`remaining`)."""
+    offsets = None if moving is None else run.obstacle_offsets[moving]
+    return remaining(sc, spec, run.times, run.states, stages, moving=moving, offsets=offsets, **options)
+
+
 def alarm(sc: Scenario, spec: stl.Formula | str, stages: dict, moving: str | None = None, *,
           cover_engine_error: bool = True):
     """The runtime assurance's question for :func:`stlreach_lite.mpc.simulate` (its ``alarm=``): at each

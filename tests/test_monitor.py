@@ -216,3 +216,19 @@ def test_the_engine_stages_are_the_programmes_own_and_the_monitor_reads_them():
     assert line.phases[-1] == "done" and line.verdicts[-1] == "certified"
     with pytest.raises(ValueError, match=r"at offset \(0.0, 0.0\) only"):
         monitor.remaining(OWN, OWN.spec(), run.times, run.states, stages, offsets=(1.0, 0.0), moving="wall")
+
+
+def test_watch_reads_a_run_with_the_offsets_it_recorded():
+    from types import SimpleNamespace
+
+    sc = scenarios.get("either_or")
+    times = np.arange(0, 3.01, 0.5)
+    states = np.tile([2.0, 2.0, 0.0, 0.0], (len(times), 1))
+    offsets = np.outer(times, [0.0, -0.5])  # O sliding down as the run recorded it
+    run = SimpleNamespace(times=times, states=states, obstacle_offsets={"O": offsets})
+    mission = Fake(0.2)
+    stages = fake_stages(sc, 15, mission, Fake(0.2))
+    line = monitor.watch(sc, sc.spec(15), run, stages, "O")
+    direct = monitor.remaining(sc, sc.spec(15), times, states, stages, moving="O", offsets=offsets)
+    assert np.array_equal(line.values, direct.values) and line.phases == direct.phases
+    assert np.allclose(mission.calls[-1][2], offsets)  # the family was asked at the recorded offsets
