@@ -25,7 +25,7 @@
 # - how a monitor reads, at every step of a run, whether what remains of the mission can still be
 #   done, and what a run must leave it (time, and room from the speed limit) to certify anything;
 # - why a margin calibrated against the HJ tube says nothing of the HJ grid's own error, and how the
-#   alarm's threshold allows for it, so that the engine cannot raise the alarm on a run that succeeds;
+#   alarm's threshold allows for that error, measured against the closed form and the MILP;
 # - how early the alarm comes when the obstacle takes a target away, and how to check it from outside;
 # - how to verify, plan, execute and monitor a map and mission of your own.
 #
@@ -54,14 +54,16 @@ DT = 0.1
 # (the mission this lesson watches, `mpc.MONITORED`) with $O$ moved to each of 16 offsets (a 4 x 4
 # lattice over $\pm 2$ m per axis).
 #
-# A monitor asks at the time of its sample, and one margin averaged over uniform times lets through, at
-# $t = 0$ where the sets are widest, many times the false-safe rate it promises. So the family has two
-# margins per *bin* of time ($t = 0$ alone, then 8 intervals of $(0, T]$): below $-\delta(t)$ (the *safe
-# margin*) its value *certifies* feasible, above $\delta_u(t)$ (the *unsafe margin*) infeasible. Each
-# promises that at most $10^{-3}$ of the states of the other class at the bin's times are certified
-# wrongly. They are calibrated (next section) on states drawn uniformly among those of the margin's class
-# (`set_metrics.class_samples`), at times uniform in the bin, at 4 offsets held out of the lattice; the
-# report's last line checks both rates per bin at 10 further offsets against fresh HJ solves.
+# A monitor asks at the time of its sample, and a margin's promise is a rate over the times it was
+# calibrated at: one margin over uniform times promises nothing at $t = 0$ alone, where the sets are
+# widest. So the family has two margins per *bin* of time ($t = 0$ alone, then 8 intervals of $(0, T]$):
+# below $-\delta(t)$ (the *safe margin*) its value *certifies* feasible, above $\delta_u(t)$ (the *unsafe
+# margin*) infeasible on its grid. Each promises that at most a rate $p = 10^{-3}$ of the states of the
+# other class at the bin's times are certified wrongly: unlike notebook 06's one margin over all states,
+# a rate per class and per bin. They are calibrated (next section) on states drawn uniformly among those
+# of the margin's class (`set_metrics.class_samples`), at times uniform in the bin, at 4 offsets held out
+# of the lattice. The promise is for those offsets; at others nothing certifies it, and the report's
+# last line measures both rates per bin at 10 further offsets against fresh HJ solves.
 
 # %%
 sc1 = scenarios.get("either_or")
@@ -115,11 +117,11 @@ else:
 # $\tilde h_\theta > \delta_u$).
 #
 # Why allow $k$ violations? With $k = 0$ (notebook 06) one unlucky sample sets the margin. Were the true
-# violation rate $\varepsilon$, the count among $N$ i.i.d. samples would be $\mathrm{Bin}(N, \varepsilon)$:
-# at most $k$ are seen with probability $P(\mathrm{Bin}(N, \varepsilon) \le k)$. `set_metrics.allowed_violations`
-# takes the largest $k$ for which that is at most $\beta / 18$ (the confidence split over the 18 margins,
+# violation rate $p$, the count among $N$ i.i.d. samples would be $\mathrm{Bin}(N, p)$: at most $k$ are
+# seen with probability $P(\mathrm{Bin}(N, p) \le k)$. `set_metrics.allowed_violations` takes the largest
+# $k$ for which that is at most $\beta / 18$ at $p = 10^{-3}$ (the confidence split over the 18 margins,
 # so all hold together with confidence $1 - \beta$); seeing at most $k$ then rules out a rate above
-# $\varepsilon = 10^{-3}$.
+# $10^{-3}$.
 #
 # **09.1 · Write it.** The check runs your function on arrays you do not see (ties, $k = 0$, all samples
 # on the right side, both sides, one bin of the family's own) against `set_metrics.calibrated_margin`.
@@ -139,12 +141,14 @@ exercises.check("09.1", bin_margin)
 # **The family's 18 margins, from their samples.** The family calibrated with this rule on 10,000
 # samples of each class per bin at each of the 4 calibration offsets. The largest 50 errors of each bin
 # and side ship (`calibration_tail`: all that a margin with $k < 50$ depends on). The cell runs 09.1's
-# rule (the teacher's; yours once it says Right) on them and compares with the family's margins.
+# rule (yours once it says Right, the reference solution until then) on them and compares with the
+# family's margins.
 
 # %%
 tail = calibration_tail()
 share = tail["beta"] / (2 * len(tail["bins"]))  # beta split over the 2 B margins
-margin_rule, differences = exercises.solution("09.1"), []
+margin_rule = bin_margin if exercises.check("09.1", bin_margin).correct else exercises.solution("09.1")
+differences = []
 for b in tail["bins"]:
     for side in ("safe", "unsafe"):
         n = b["N"][side]
@@ -236,7 +240,8 @@ plt.show()
 # %% [markdown]
 # Dots are dark green where certified (below the dashed $-\delta(t)$), light green where feasible, orange
 # where infeasible but not certified so, dark red above the dotted alarm threshold; phases are named
-# above each panel from the grey line where each begins.
+# above each panel from the grey line where each begins. The orange line marks the first sample not
+# shown feasible (on the grid), not a verdict on the rest of the run.
 #
 # **Reading the verdicts.** The upper run rides the speed limit (the printed share), where its value
 # cannot go below 0. The lower run's uncertified samples lie where it passes just under $O$, and as the
@@ -282,12 +287,13 @@ for phase in dict.fromkeys(truth.phases):  # the first sample of each phase
 # grid*. Under $O$ above, what remains is feasible by less than the grid resolves, and an alarm at
 # $\delta_u(t)$ would abort runs that succeed. So the alarm asks for more:
 #
-# $$\tilde h_\theta(t, x, c) > \delta_u(t) + e_\Delta, \qquad e_\Delta \ge \sup\,(V_\Delta - V),$$
+# $$\tilde h_\theta(t, x, c) > \delta_u(t) + e_\Delta, \qquad e_\Delta \approx \sup\,(V_\Delta - V),$$
 #
-# with $V_\Delta$ the grid's value and $V$ the true one: above it neither the network's error against
-# its grid (within $\delta_u$, at the promised rate) nor the grid's against the truth (within $e_\Delta$)
-# explains the value. `engine_error.bound` builds $e_\Delta$ from what the engine does to a value, each
-# part measured against a truth no one here wrote:
+# with $V_\Delta$ the grid's value and $V$ the true one, and $e_\Delta$ an estimate of how far the
+# first can lie above the second: above the threshold neither the network's error against its grid
+# (within $\delta_u$, at the promised rate) nor the grid's against the truth (within $e_\Delta$, as far
+# as it was measured) explains the value. `engine_error.bound` builds $e_\Delta$ from what the engine
+# does to a value, each part measured against a truth no one here wrote:
 #
 # - **Keep-out inflation.** Every region to keep out of is inflated by half the largest position cell
 #   $\Delta_p$, which shifts that constraint's value by exactly $\Delta_p / 2$. The value is a min over
@@ -303,6 +309,8 @@ for phase in dict.fromkeys(truth.phases):  # the first sample of each phase
 # %%
 allowance = next(iter(stages.values())).values.engine_error  # both stages' families share one grid
 print(allowance)
+print(f"the family's targets are clipped at {family.clip:g}: the highest alarm threshold, "
+      f"{max(family.margins.unsafe) + allowance.bound:.3f}, leaves the alarm room below it")
 alarm_samples = {}  # run -> (alarm samples at delta_u alone, at delta_u + e)
 for name, run in ((FIG1_RUN, fig1_run), (WATCHED_RUN, executed)):
     plain = monitor.watch(sc1, spec1, run, stages, WATCHED.obstacle, cover_engine_error=False)
@@ -366,8 +374,8 @@ early = seen_to_fail["ignoring its alarm"] - first_alarm
 plain_alarm = monitor.watch(sc1, spec1, alarm_runs["ignoring its alarm"], stages, ALARM_CASE.obstacle,
                             cover_engine_error=False).first_alarm  # the unsafe margin alone
 print(f"the alarm comes {early:.1f} s before the run ignoring it is seen to fail (at delta_u(t) alone it came at "
-      f"{plain_alarm:.1f} s); the network at the state at 4 s: "
-      f"{alarm_lines['acting on its alarm'].values[int(round(4.0 / DT))]:+.3f}")
+      f"{plain_alarm:.1f} s); the network at the state at {last_plan[1.0]} s, the 1 m/s model's last plan: "
+      f"{alarm_lines['acting on its alarm'].values[int(round(last_plan[1.0] / DT))]:+.3f}")
 fig_alarm = plotting.draw_alarm_case(alarm_lines, seen_to_fail, {"acting on its alarm": abort_t}, "mpc.ALARMED")
 plt.show()
 
@@ -386,11 +394,12 @@ plt.show()
 # both models' last plan: it is right for the map and for this slower agent (at the seconds asked).
 #
 # **What the allowance costs.** At $\delta_u(t)$ alone the alarm came earlier (printed), while the map's
-# 1 m/s still had a plan at 4 s: that early alarm was the grid's error, the same that raised alarms on
-# the successful runs. The network's value at the 4 s state is printed; its teacher, the HJ tube of the
-# family's grid, reads that state infeasible too, where the MILP finds a plan (`bench_alarm_truth`,
-# "Reproduce the paper"). Covering that error makes the alarm trustworthy and later; a finer grid, with
-# a smaller $e_\Delta$, would make it earlier again.
+# 1 m/s still had a plan: that early alarm was the grid's error, the same that raised alarms on the
+# successful runs. The network's value at the state of that last plan is printed: positive, infeasible
+# on the grid, where the MILP finds a plan. Covering that error makes the alarm later; a finer grid,
+# with a smaller $e_\Delta$, would make it earlier again. There is a ceiling too: the family learned
+# targets clipped at 1 (notebook 06), so an allowance with $\delta_u + e_\Delta \ge 1$ would leave no
+# value that could raise the alarm (the printed clip beside the allowance above).
 
 # %% [markdown]
 # ## Your own map and mission
@@ -453,8 +462,8 @@ plt.show()
 # ## Exercises
 #
 # **09.2 · The shortest mission the grid certifies.** On the map as given (`OVER_THE_WALL`, whatever you
-# changed above) the MILP plans from (1, 1) at rest for missions down to $T = 14$ s (at 13 s it finds
-# none). Every window of this spec starts at 0 and ends at $T$, so the set with $T'$ s to go is the
+# changed above) the MILP plans from (1, 1) at rest for a 14 s mission (printed below). Every window
+# of this spec starts at 0 and ends at $T$, so the set with $T'$ s to go is the
 # $T = 20$ s tube read at $t = 20 - T'$. What is the shortest mission time $T'$ (in s) whose coarse-grid
 # BRT still holds the start? Compare it with the MILP's 14 s: what does the grid's error cost in time?
 
@@ -462,6 +471,7 @@ plt.show()
 given_tube = reach.feasible_set(OVER_THE_WALL, OVER_THE_WALL.spec(), grid_points=COARSE_GRID,
                                 accuracy=ACCURACY_092)  # T = 20 s, at the accuracy the key uses
 given_start = np.array([1.0, 1.0, 0.0, 0.0])
+print(f"the MILP's 14 s plan from (1, 1): {milp.plan(OVER_THE_WALL, OVER_THE_WALL.spec(14), x0=given_start)}")
 answer = ...  # T' in s, a number
 exercises.check("09.2", answer)
 
@@ -481,9 +491,10 @@ exercises.check("09.2", answer)
 #   $k$ the violations the scenario approach allows for $N$, the rate and $\beta$ (you wrote it in 09.1).
 #   Below $-\delta(t)$ a value certifies feasible, above $\delta_u(t)$ infeasible, against the HJ tube of
 #   its grid, at rates measured on states uniform in the box; near a run's boundary it errs more often.
-# - The grid's own error is not in those margins: the alarm adds a bound of it, $e_\Delta$ (keep-out
-#   inflation, the scheme's dissipation, the MILP's witnesses), so that the engine cannot raise an alarm
-#   on a run that succeeds. It makes the alarm later; a finer grid buys it back.
+# - The grid's own error is not in those margins: the alarm adds an estimate of it, $e_\Delta$ (keep-out
+#   inflation, the scheme's dissipation, the MILP's witnesses); with it, neither successful run here nor
+#   any successful run of notebook 08's Monte Carlo raises an alarm. It makes the alarm later; a finer
+#   grid buys it back.
 # - A certificate needs room: time, and at $|v_i| = v$ a value of at least $v - 1$.
 # - When $O$ took $T_1$ away the alarm came seconds before the run alone showed the failure, after the
 #   last plan the MILP finds: it asks for a replan, not a stop.

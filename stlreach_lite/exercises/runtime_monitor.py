@@ -138,7 +138,7 @@ register_function(
     hint="turn each value into an error, the amount by which the sample would slip past a margin of 0: -h_theta "
          "for the safe side, h_theta for the unsafe side. Sort the errors from the largest down: a margin below "
          "the (k+1)-th largest leaves k + 1 errors above it, so that one is the smallest margin allowed. A margin "
-         "is never negative, and with k + 1 samples or fewer, 0 will do.",
+         "is never negative, and with k samples or fewer, 0 will do.",
     explanation="sort the errors (-h_theta on the safe side, h_theta on the unsafe side) from the largest down and "
                 "take the (k+1)-th, errors[k] counting from 0, raised to 0 (set_metrics.calibrated_margin). Exactly "
                 "the k largest errors lie above it (fewer with ties): the scenario approach discards k samples, "
