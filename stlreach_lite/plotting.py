@@ -196,17 +196,18 @@ def draw_timeline(ax, timeline, title: str | None = None):
     first = timeline.first_infeasible
     if first is not None:
         ax.axvline(first, color="tab:orange", lw=1.2)
-        ax.annotate(f"infeasible from {first:.1f} s", (first, 0.04), xycoords=("data", "axes fraction"),
+        ax.annotate(f"first sample not shown feasible: {first:.1f} s", (first, 0.04),
+                    xycoords=("data", "axes fraction"),
                     xytext=(14, 0), textcoords="offset points", color="tab:orange", fontsize=8, va="bottom",
                     bbox={"fc": "white", "ec": "none", "alpha": 0.8, "pad": 1})
     alarm = timeline.first_alarm
     if alarm is not None:
         ax.axvline(alarm, color="darkred", lw=1.8)
-        ax.annotate(f"alarm at {alarm:.1f} s", (alarm, 0.14), xycoords=("data", "axes fraction"),
+        ax.annotate(f"alarm at {alarm:.1f} s", (alarm, 0.9), xycoords=("data", "axes fraction"),
                     xytext=(14, 0), textcoords="offset points", color="darkred", fontsize=8, va="bottom",
                     bbox={"fc": "white", "ec": "none", "alpha": 0.8, "pad": 1})
     ax.set_xlabel("t [s]")
-    ax.set_ylabel("value of what remains (clipped at $\\pm 2$)")
+    ax.set_ylabel("value of what remains [m]\n(clipped at $\\pm 2$)")
     ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0)  # beside: covers nothing
     share = float(np.mean(timeline.certified)) if len(t) else 0.0
     ax.set_title(f"{title + chr(10) if title else ''}certified feasible at {share:.0%} of {len(t)} samples",
