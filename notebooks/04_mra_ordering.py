@@ -79,9 +79,8 @@ def plane(sc: Scenario, values: np.ndarray):
 # $A$ at some $t$ with $W_B(t, \cdot) < 0$ there, and by the dynamic programming principle it can go on
 # to $B$ in time. Reading $W_B$ at time 0 instead would give the second leg the whole $T$ again.
 #
-# Below are the pieces, computed by the engine for
-# the conflict toy on a small grid (0.4 m cells, stored times every 0.25 s, so that one stage solve
-# takes a few hundredths of a second): the targets' values $h_A, h_B$, the tubes $W_A, W_B$ (each
+# Below are the pieces, computed by the engine for the conflict toy on a small grid (0.4 m cells):
+# the targets' values $h_A, h_B$, the tubes $W_A, W_B$ (each
 # obligation alone), and `reach`, the engine's solver of one reach stage for a target given at every
 # stored time. The figure shows what step 2 reads: $W_B$'s zero level at a few times, shrinking
 # toward $B$ as the time left runs out.
@@ -109,9 +108,9 @@ plt.show()
 #
 # **04.1 · The union over orderings.** Write the MRA value at $t = 0$ from these pieces: both
 # orderings composed as in step 2 and solved with `reach`, then their union. The check runs your
-# function on maps you do not see (two boxes elsewhere, other $T$) and compares it with the engine,
-# `reach.feasible_set` with every ordering solved apart (`MRAOptions(share_suffixes=False)`), on the
-# same grid. To try it on the toy first: `union_over_orderings(*pieces.arguments())` against
+# function on maps you do not see (two boxes elsewhere, other $T$) and compares it with the engine
+# with every ordering solved on its own, on the same grid. To try it on the toy first:
+# `union_over_orderings(*pieces.arguments())` against
 # `pieces.union`.
 
 # %%
@@ -200,60 +199,28 @@ only_invariant = invariant_set & ~coupled_set & inside
 print(f"time-invariant: {invariant_set[inside].sum()} feasible points, time-coupled: {coupled_set[inside].sum()}; "
       f"{only_invariant.sum()} points only the time-invariant variant accepts, of which "
       f"{(only_invariant & ~truth).sum()} are truly infeasible")
-print(f"the time-invariant set holds {invariant_set[inside].sum()} of the map's {inside.sum()} grid points")
 single = {name: reach.feasible_set(toy, f"F[0,{T:g}] {name}", progress=False).values[0] < 0 for name in "AB"}
 print(f"wrongly feasible: time-invariant variant {(invariant_set & ~truth & inside).sum() / inside.sum():.1%}, "
       f"the intersection of lesson 03 {(single['A'] & single['B'] & ~truth & inside).sum() / inside.sum():.1%}")
 fig_coupling, ax = plt.subplots(figsize=(5.5, 5.6))
 plotting.draw_map(toy, ax)
 plotting.draw_zero_level(ax, coupled.slice(), label="time-coupled", colors="k")
-ii, jj = np.nonzero(only_invariant)
-ax.plot(grid.axes()[0][ii], grid.axes()[1][jj], "x", color="tab:red", ms=3, label="only the time-invariant variant")
 EXERCISE_STATE = (-1.0, 3.0)  # exercise 04.4's state
 ax.plot(*EXERCISE_STATE, "*", color="k", ms=12, label="exercise 04.4's state")
 ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.12), ncol=2, fontsize=8)
-ax.set_title("states only the time-invariant variant accepts (x)")
+ax.set_title(f"time-coupled: {coupled_set[inside].sum()} feasible grid points (black line);\n"
+             f"time-invariant: {invariant_set[inside].sum()} of {inside.sum()}, the whole map")
 plt.show()
 
 # %% [markdown]
 # The time-invariant variant accepts every grid point of the map, so it has no boundary to draw:
-# only the time-coupled set's (black) is. Of the states it adds (the crosses), most are truly
-# infeasible, because the second leg is checked against the full 7 s again. It does worse than
-# lesson 03's intersection (the last printed line): every point of $A$ reaches $B$ within 7 s, so
+# only the time-coupled set's (black) is, and the title gives both counts. Of the states it adds
+# (everything outside the black line), most are truly infeasible, because the second leg is checked
+# against the full 7 s again. It does worse than lesson 03's intersection (the last printed line):
+# every point of $A$ reaches $B$ within 7 s, so
 # "$A$, then $B$" keeps all of $A$ as its target and is the BRT of $A$ alone, and the union of the
 # orderings is the *union* of the two single BRTs, not even their intersection. Time coupling, as the
 # paper writes it, is not a detail.
-#
-# ## An until holds until its own target
-#
-# $(\neg D\ \mathcal{U}_{[0,12]}\ K) \wedge \Diamond_{[0,12]} B$ with a wall $D$ between the start
-# (left) and both $K$ and $B$ (right): $K$ must come before any crossing of $D$, so nothing left of
-# the wall is feasible. Pairing the until's constraint with its own stage only (as the paper's
-# algorithm does) lets the ordering $B, K$ cross $D$ on the way to $B$. The door puzzle (scenario
-# 3, notebook 05) has the same structure: going for $K_1$ must keep out of both doors.
-
-# %%
-walled = toy.with_regions({"D": Box.from_extent(-1, 0, -5, 5), "K": Box.from_extent(3, 4, 2, 3),
-                          "B": Box.from_extent(3, 4, -3, -2)})
-until_spec = "(!D U[0,12] K) & F[0,12] B"
-pending = reach.feasible_set(walled, until_spec)
-own = reach.feasible_set(walled, until_spec, mra_options=reach.MRAOptions(until_scope="own"))
-left_of_wall = (states[..., 0] < -1) & inside
-wrong_left = (own.values[0] < 0) & left_of_wall
-print(f"left of the wall: {(pending.values[0] < 0)[left_of_wall].sum()} feasible with the until held until K, "
-      f"{wrong_left.sum()} with it held in its own stage only")
-fig_until, ax = plt.subplots(figsize=(5.5, 5.6))
-plotting.draw_map(walled, ax)
-plotting.draw_zero_level(ax, own.slice(), label="until in its own stage only", colors="tab:red", linestyles="--")
-plotting.draw_zero_level(ax, pending.slice(), label="until held until K", colors="k")
-ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.12), ncol=2, fontsize=8)
-ax.set_title(f"{until_spec}: the feasible sets")
-plt.show()
-
-# %% [markdown]
-# With the until held only in its own stage (red dashes), the set reaches across the wall to the
-# left: those states go to $B$ first, through $D$, and only then to $K$. Held until $K$ (black),
-# nothing left of the wall is feasible, as the specification says.
 #
 # ## One tube per subset of obligations still to do
 #
@@ -286,7 +253,7 @@ print("stage solves for 3 obligations (one per subset, one per obligation and su
 # %% [markdown]
 # The three schemes are three ways to walk this picture. One stage per subset solves each node once
 # (7). One stage per obligation and subset solves each edge once (12): needed when the stages of a
-# subset have different constraints, as with `until_scope="own"`. Full enumeration solves every
+# subset have different constraints, as with an until held in its own stage only (below). Full enumeration solves every
 # top-to-bottom path on its own, 6 paths of 3 edges (18); exercise 04.2 asks how each grows with $n$.
 # In exact arithmetic all three give the same set; on a grid each stage adds the scheme's
 # dissipation at the boundary, so we check two of them against the brute-force truth
@@ -296,7 +263,8 @@ print("stage solves for 3 obligations (one per subset, one per obligation and su
 # `reach.programme` shows the stage problems before anything is solved: one line per stage, with
 # the obligations it can reach first (the `min` of their targets), the tubes they end in, and the
 # time span it is solved over. An obligation is named by its target's region, and a tube by the
-# obligations still to do: `W{B,C}` is "B and C still to do".
+# obligations still to do: `W{B,C}` is "B and C still to do", and `keep` is $W_\emptyset$. Lesson 05
+# reads the scenarios' programmes in this vocabulary.
 
 # %%
 three = toy.with_regions({"A": Box.from_extent(-4, -3, 2, 3), "B": Box.from_extent(2.5, 3.5, 2, 3),
@@ -333,6 +301,37 @@ print(f"feasible by one stage per subset only: {(shared_set & ~enumerated_set).s
 # the reach of a union of targets is the union of their reaches. On the grid, a state near the
 # union's boundary that the one solve of the union keeps can be lost by each ordering's own solve.
 #
+# ## Beyond the paper: until scope
+#
+# $(\neg D\ \mathcal{U}_{[0,12]}\ K) \wedge \Diamond_{[0,12]} B$ with a wall $D$ between the start
+# (left) and both $K$ and $B$ (right): $K$ must come before any crossing of $D$, so nothing left of
+# the wall is feasible. Pairing the until's constraint with its own stage only (as the paper's
+# algorithm does) lets the ordering $B, K$ cross $D$ on the way to $B$. The door puzzle (scenario
+# 3, notebook 05) has the same structure: going for $K_1$ must keep out of both doors.
+
+# %%
+walled = toy.with_regions({"D": Box.from_extent(-1, 0, -5, 5), "K": Box.from_extent(3, 4, 2, 3),
+                          "B": Box.from_extent(3, 4, -3, -2)})
+until_spec = "(!D U[0,12] K) & F[0,12] B"
+pending = reach.feasible_set(walled, until_spec)
+own = reach.feasible_set(walled, until_spec, mra_options=reach.MRAOptions(until_scope="own"))
+left_of_wall = (states[..., 0] < -1) & inside
+wrong_left = (own.values[0] < 0) & left_of_wall
+print(f"left of the wall: {(pending.values[0] < 0)[left_of_wall].sum()} feasible with the until held until K, "
+      f"{wrong_left.sum()} with it held in its own stage only")
+fig_until, ax = plt.subplots(figsize=(5.5, 5.6))
+plotting.draw_map(walled, ax)
+plotting.draw_zero_level(ax, own.slice(), label="until in its own stage only", colors="tab:red", linestyles="--")
+plotting.draw_zero_level(ax, pending.slice(), label="until held until K", colors="k")
+ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.12), ncol=2, fontsize=8)
+ax.set_title(f"{until_spec}: the feasible sets")
+plt.show()
+
+# %% [markdown]
+# With the until held only in its own stage (red dashes), the set reaches across the wall to the
+# left: those states go to $B$ first, through $D$, and only then to $K$. Held until $K$ (black),
+# nothing left of the wall is feasible, as the specification says.
+#
 # ## Exercises
 #
 # Each exercise ends in a cell: replace `...` with your answer and run the cell; the check says
@@ -356,9 +355,7 @@ exercises.check("04.2", stage_solves)
 # $\Diamond A \wedge \Diamond B \wedge \Diamond C \wedge \Diamond D$, each within 12 s. The stage
 # `W{A,C,D}` has $A$, $C$ and $D$ still to do. Which tubes do its targets read, and at which time,
 # the arrival time `t` or the start `0`? Derive it from $W_S$'s equation, and write each as the
-# programme does, e.g. `"W{A,B}(t)"`. Then check by printing
-# `reach.programme(three.with_regions(three.regions | {"D": Box.from_extent(3, 4, -4, -3)}),
-# spec3 + " & F[0,12] D")`.
+# programme does, e.g. `"W{A,B}(t)"`.
 
 # %%
 answer = ...  # your answer: a set of tube reads, e.g. {"W{A,B}(t)", "keep(0)"}
@@ -383,8 +380,8 @@ exercises.check("04.4", answer)
 #   over orderings (exercise 04.1 builds it from the stages' tubes).
 # - The next stage's tube must be read at the arrival time (the paper's step 2): reading its set at
 #   time 0 gives every leg the whole time budget and accepts infeasible states.
-# - Orderings share their tails: one tube $W_S$ per subset of obligations still to do, $2^n - 1$
-#   stage solves instead of $n!\,n$, the same set in exact arithmetic. On a grid the shared scheme
+# - Orderings share their tails: one tube $W_S$ per subset of obligations still to do, exponentially
+#   fewer stage solves than enumeration (exercise 04.2), the same set in exact arithmetic. On a grid the shared scheme
 #   loses fewer states, because it takes the union of the orderings before solving, not after.
 #
 # What is the paper's and what goes beyond it:

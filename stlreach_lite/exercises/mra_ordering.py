@@ -87,7 +87,9 @@ register(
             f"of the stage {STAGE_0403} read, and at which time?",
     key=_tubes_read_by_stage, compare=_same_reads,
     hint="a tube is named by what is still to do. W{A,C,D} may reach any of its three obligations first: after "
-         "each, what is left? And is the rest's tube read where the first target is reached, or at the start?",
+         "each, what is left? And is the rest's tube read where the first target is reached, or at the start? "
+         "Once you have derived it, compare with the programme: print(reach.programme(three.with_regions("
+         "three.regions | {'D': Box.from_extent(3, 4, -4, -3)}), spec3 + ' & F[0,12] D'))",
     explanation="W{C,D}(t), W{A,D}(t) and W{A,C}(t): reaching A first leaves C and D to do, so that reach's "
                 "target is A & W{C,D}(t), and so on; each is read at the arrival time t, so that the obligations "
                 "left have only the time that is left (the paper's step 2).",
