@@ -19,18 +19,16 @@
 # %% [markdown]
 # # 05 · HJ solving: the scenario BRTs
 #
-# **You will learn** what the engine solves for a whole STL mission (the *stage programme*: one
-# backward HJ problem per subset of obligations still to do, each solved only over the times it is
-# read), why one solve at the longest horizon holds every shorter one, and how far to trust a grid:
+# **You will learn** what the engine solves for a whole STL mission (lesson 04's stage programme,
+# each stage solved only over the times it is read), why one solve at the longest horizon holds
+# every shorter one, and how far to trust a grid:
 # you build a grid-refinement study that measures how fast the value approaches a closed form as the
 # cell shrinks, derive why it cannot be faster, and ask a grid, before solving, what it cannot
 # resolve of a map.
 #
-# **Builds on** lessons 02 (value functions, BRTs, the HJ equation) and 04 (the time-coupled
-# multiple reach-avoid, MRA).
-#
-# The dynamics are the continuous double integrator $\dot p = v$, $\dot v = u$ (the paper's
-# $A = [[I, I], [0, I]]$ is stlpy's discrete model at $\Delta t = 1$; see `stlreach_lite.dynamics`).
+# **Builds on** lessons 02 (value functions, BRTs, the HJ equation, the 4-D double integrator
+# $\dot p = v$, $\dot v = u$) and 04 (the time-coupled multiple reach-avoid, MRA, and its stage
+# programme).
 
 # %%
 import os
@@ -39,7 +37,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 import stlpy.benchmarks
 
-from stlreach_lite import convergence, exercises, milp, plotting, reach, report, scenarios
+from stlreach_lite import convergence, exercises, plotting, reach, report, scenarios
 from stlreach_lite.config import fidelity
 from stlreach_lite.grid import STENCIL_POINTS
 from stlreach_lite.stlpy_scenarios import from_stlpy
@@ -51,18 +49,10 @@ NOTEBOOK = "05_hj_solving"
 #
 # Notebook 02 built the value function $h(t, x)$, its BRT $\{h < 0\}$ and the HJ equation that
 # propagates it backward on one axis; here the engine solves the same problems in 4-D, one **stage**
-# at a time. Before solving, the spec is compiled to stage problems (section 3.2.1). For scenario 1
-# at $T = 10$ s:
-#
-# - `keep`, the invariance stage: $\Box_{[0,10]} \neg O$ must still hold once both obligations are
-#   done (the complement of a minimal BRT, as in notebook 02);
-# - `W{T1|T2}` and `W{goal}`: each obligation alone, what remains once the other is done (a tube is
-#   named by the obligations still to do, each by its target's regions);
-# - `W{T1|T2,goal}`, the BRT: one stage whose target is the `min` of its two reaches (do the dwell
-#   first and end in `W{goal}`, or reach the goal first while `W{T1|T2}` still holds), since both
-#   orderings share its constraint.
-#
-# The dwell $\Diamond_{[0,5]}(\Box_{[0,5]} T_1 \vee \Box_{[0,5]} T_2)$ ends in the next stage's tube
+# at a time, in lesson 04's programme (section 3.2.1): a tube `W{...}` per set of obligations still
+# to do and `keep` for the invariants ($\Box_{[0,10]} \neg O$). Scenario 1 at $T = 10$ s has two
+# obligations, the dwell `T1|T2` and the goal; `W{T1|T2,goal}` is the BRT. New here is the dwell:
+# $\Diamond_{[0,5]}(\Box_{[0,5]} T_1 \vee \Box_{[0,5]} T_2)$ ends in the next stage's tube
 # at the end of the dwell, $s + 5$. Each stage is solved only over the times it is read: the
 # printed `solve [a, b] s` of each line.
 
@@ -76,12 +66,15 @@ print(reach.programme(sc1, sc1.spec(10)))
 #
 # ## One solve for every horizon: scenario 1 (Fig. 1 centre)
 #
-# Every window of `spec(T)` starts at 0 and ends a fixed time before $T$ (the dwell must start by
-# $T - 5$, the goal be reached by $T$), and neither the dynamics nor the sets change with time. So
-# what is asked at time $t$ depends only on the time left,
+# Every window of `spec(T)` starts at 0 and ends a fixed time $c$ before $T$ (the dwell must start by
+# $T - 5$, the goal be reached by $T$), and neither the dynamics nor the sets change with time. At
+# time $t$ of the $T$ mission a window $[0, T - c]$ leaves $T - c - t$ seconds; at time
+# $t' = t + T' - T$ of a longer mission $T'$ it leaves $T' - c - t' = T - c - t$, the same. So the
+# question asked at $t$ depends only on the time left,
 # $$h_T(t, x) = h_{T'}(t + T' - T, x), \qquad T' \ge T:$$
-# the $T = 10$ s tube read from $t = 2$ s *is* the $T = 8$ s tube. The engine solves the longest
-# horizon and reads the shorter ones from it (each line printed below says how its tube was got).
+# the $T = 10$ s tube read from $t = 2$ s *is* the $T = 8$ s tube. A window that ends at a fixed
+# time instead ($\Diamond_{[0,4]}$ whatever $T$) breaks this (exercise 05.4). The engine solves the
+# longest horizon and reads the shorter ones from it (each line printed below says how it was got).
 
 
 # %%
@@ -121,9 +114,9 @@ print("feasible share of the map at rest:", {T: round(f, 4) for T, f in fraction
 # visit $g_1$, then $g_2$ (the gate $t_1$ closes the right arm until $g_1$), never below the gate
 # $t_2$ before $g_2$, on the roads, around the obstacles. Every window is $[0, T]$, so one solve at
 # $T = 15$ s holds both horizons of the figure. Scenario 3, two keys, two doors, one goal, has three
-# reach obligations, $3! = 6$ orderings, and one stage per subset of them still to do (notebook 04;
-# exercises 05.2 and 05.3 read its programme). Notebook 07 draws these sets again with executed
-# trajectories over them, as the paper does.
+# reach obligations, $3! = 6$ orderings, and one stage per subset of them still to do (exercise 05.2
+# counts them). Notebook 08 draws these sets again with executed trajectories over them, as the
+# paper does.
 
 # %%
 sc2, tubes2 = brts("intersection", (10, 11, 15))
@@ -151,30 +144,21 @@ print("feasible share of the map at rest:", {f"scenario 2, T = {T:g}": round(f, 
 #
 # ## The $T = 8$ s set and the grid's error
 #
-# **Another method.** The MILP (mixed-integer linear programme) is a planner, built in notebook 07;
-# here it is a black box that answers whether a plan exists. It is exact at its samples: the input is
-# held over each step of $\Delta t$ (under which the discretised double integrator is exact), and the
-# spec is checked at the samples $0, \Delta t, 2\Delta t, \dots$ only. From rest at a 3 x 3 lattice of
-# interior points of $T_2$, 0.25 m or more inside its faces (on a face the true value is 0, a knife
-# edge that proves nothing either way), with $\Delta t = 0.5$ s, it plans.
+# Is the true $T = 8$ s set as thin as the grid says? The closed form of the Build it below
+# (`convergence.lattice_truth`, on $T_2$'s 10 x 10 lattice of rest states) answers for every state,
+# beside the grid's $h$ there:
 
 # %%
-T2 = sc1.regions["T2"]
-INSET = 0.25  # m inside T2's faces, off the knife edge where the true value is 0
-starts8 = np.array([(x, y, 0.0, 0.0) for x in np.linspace(T2.lo[0] + INSET, T2.hi[0] - INSET, 3)
-                    for y in np.linspace(T2.lo[1] + INSET, T2.hi[1] - INSET, 3)])
-plans8 = [milp.plan(sc1, sc1.spec(8), x0, dt=0.5) for x0 in starts8]
-planned8 = [p for p in plans8 if p.feasible]
-h8 = tubes1[8].value(starts8)
-print(f"MILP plans from {len(planned8)} of {len(starts8)} interior rest states of T2 "
-      f"(rho {min((p.rho for p in planned8), default=np.nan):.3f} to "
-      f"{max((p.rho for p in planned8), default=np.nan):.3f}); the HJ tube's h there: "
-      f"{h8.min():.3f} to {h8.max():.3f} (feasible < 0)")
+lattice_margin = convergence.lattice_truth()
+h8 = tubes1[8].value(convergence.crop_lattice())
+print(f"closed form, T = 8 s: {int(np.sum(lattice_margin > 0))} of {lattice_margin.size} rest states of T2's "
+      f"lattice feasible, with margins {np.nanmin(lattice_margin):.2f} to {np.nanmax(lattice_margin):.2f} m; "
+      f"the grid's h there: {h8.min():.3f} to {h8.max():.3f} (feasible < 0)")
 
 # %% [markdown]
-# The MILP finds plans (the count printed): the true set is not empty. Where the tube's $h$ beside
-# is positive, the grid calls a feasible state infeasible: its error is conservative. How large is
-# it, and how fast does it shrink with the cell? The 4-D grid is too costly to refine; one axis is not.
+# The true set holds all of $T_2$ at rest, by margins of centimetres. Where the grid's $h$ is
+# positive it calls a feasible state infeasible: its error is conservative. How large is it, and how
+# fast does it shrink with the cell? The 4-D grid is too costly to refine; one axis is not.
 #
 # ## Build it: a grid-refinement study on the $p_y$ axis
 #
@@ -188,8 +172,9 @@ print(f"MILP plans from {len(planned8)} of {len(starts8)} interior rest states o
 # feasible. The true value is $V = -r$ (`convergence.axis_truth`): $-0.1$ inside $T_2$, rising to 0
 # at its faces.
 #
-# **The study.** The engine solves `spec(10)` once and reads the 8 s question at $t = 2$ s (the
-# horizon identity above). On each level $\Delta_k$, read the value at rest at heights $p_i$ in $T_2$
+# **The study.** The engine solves `spec(10)` once per grid and the 8 s question is read from it by
+# the horizon identity above (at which $t$ is yours to work out). On each level $\Delta_k$, read
+# the value at rest at heights $p_i$ in $T_2$
 # (the lesson's: 4.55, 4.65, ..., 5.45 m, `convergence.HEIGHTS`) and take the largest error
 # $$e_k = \max_i \big(V_{\Delta_k}(p_i) - V(p_i)\big).$$
 # A conservative engine has $e_k \ge 0$ (its values above the truth). If $e(\Delta) \approx
@@ -207,12 +192,11 @@ print(f"MILP plans from {len(planned8)} of {len(starts8)} interior rest states o
 def refinement_study(levels, heights):
     """levels: (p_y cells n, v_y cells m) pairs, e.g. ((41, 21), (81, 41)); heights: rest heights in T2 (m).
 
-    For each level, solve sc.spec(10) for sc = scenarios.either_or_vertical() with
-    reach.feasible_set(sc, ..., grid_points=(n, m), accuracy="very_high", time_step=0.25, progress=False)
-    and read tube.value(states, t=...) at the rest states (height, 0) with 8 s to go.
-    Return (worst, p): worst, a 1-D array of the largest value - truth per level (in the order given),
-    with the truth convergence.axis_truth(heights); p, the least-squares slope of log(worst) against
-    log(cell), a float."""
+    Each level is scenarios.either_or_vertical()'s spec(10) solved by reach.feasible_set on a grid of
+    (n, m) points (accuracy="very_high", time_step=0.25, progress=False); tube.value(states, t) reads a tube.
+    The question is the 8 s mission from rest at each height (truth: convergence.axis_truth(heights)).
+    Return (worst, p): the largest value - truth per level (a 1-D array, in the order given) and the
+    least-squares slope p of log(worst) against log(cell), a float."""
     raise NotImplementedError  # your few lines here
 
 
@@ -295,86 +279,43 @@ for name, found in resolutions.items():
           + "; ".join(span.line() for span in found.spans if span.name == "T2"))
 
 # %% [markdown]
-# **Why the paper grid's $T = 8$ s set holds more of $T_2$ than a finer grid's.** Inside $T_2$ two
-# errors of opposite signs add up. Along $p_y$, the study's conservative error: at the paper grid's
-# lines (its coarsest level) the values lie above the truth by more than the 0.05 margin of $T_2$'s
-# outer rest states, which alone would lose some of them. Along $p_x$, $T_2$ spans 3 of the paper
-# grid's points (printed above), fewer than WENO5's 5; a state at rest stays put in $p_x$, its value
-# along $p_x$ is a plateau between $T_2$'s faces, and each point's stencil reaches across a face into
-# the steep rise outside: the scheme overshoots, and values inside $T_2$ come out *below* the truth.
-# At the paper grid this partly cancels the first error, so its set keeps more rest states: for the
-# wrong reason. At 1.5 times finer, $T_2$ spans 5 points in $p_x$, the undershoot is gone, and fewer
-# states remain, each truly feasible. The closed form on $T_2$'s 10 x 10 lattice of rest states, and
-# the 4-D solves at both grids (most of an hour, read from the stored run the closing section names):
-
-# %%
-lattice_margin = convergence.lattice_truth()
-print(f"closed form, T = 8 s: {int(np.sum(lattice_margin > 0))} of {lattice_margin.size} rest states of T2's "
-      f"lattice feasible, with margins {np.nanmin(lattice_margin):.2f} to {np.nanmax(lattice_margin):.2f} m")
-full_map = convergence.benchmark_full_map()  # stored 4-D solves, coarse to fine
-for level, name in zip(full_map, ("the paper grid", "1.5 x the paper grid")):
-    print(f"4-D solve on {name} ({level.grid} points): {level.feasible} of {level.states} feasible, "
-          f"value - truth {level.lowest:+.3f} to {level.worst:+.3f}")
-if not full_map:
-    print("no stored 4-D solves of the full map (the closing section says which benchmark makes them)")
-
-# %% [markdown]
-# The paper grid keeps more of the lattice than the finer grid, with values on both sides of the
-# truth; the finer grid's are all above it. The paper's figures keep their grid (the paper names
-# none; the finer one has four times the points). The warning names a risk, not a certainty: $T_2$
-# spans only 3 and 4 points in $p_y$ too, but there the dwell moves through it and the study finds
-# no undershoot.
-#
-# **A narrow passage** errs the other way. stlpy's NarrowPassage benchmark (no tuned grid) on the
-# double integrator's fast grid, and on the grid its geometry asks for (`grid.geometric_points`:
-# every passage 2 cells wide, every target the stencil's points):
-
-# %%
-passage = from_stlpy(stlpy.benchmarks.NarrowPassage(7))
-passage_resolutions = {"the double integrator's fast grid": reach.resolution(
-    passage, grid_points=reach.RESOLUTION["double_integrator"]["fast"]), "its own": reach.resolution(passage)}
-for name, found in passage_resolutions.items():
-    print(f"{name}: {'x'.join(map(str, found.grid.points))} cells ({found.source}), "
-          f"{len(found.unresolved)} of {len(found.spans) + len(found.passages)} spans and passages under-resolved")
-    for item in found.unresolved:
-        print("    " + item.line())
-
-# %% [markdown]
-# On the coarser grid several passages are under 2 cells: the inflated walls may close them, and the
-# set loses the states that need them; on its own grid everything is resolved. For a map of your
+# At the paper grid $T_2$ spans 3 points in $p_x$, fewer than WENO5's 5: its values there may lie
+# *below* the truth, and 'Reproduce the paper' shows from the stored 4-D solves that the paper grid's
+# $T = 8$ s set keeps more of $T_2$ than a finer grid's, for that wrong reason. For a map of your
 # own, ask `reach.resolution` before the first solve (a solve on an under-resolving grid says so).
 #
 # ## Exercises
 #
-# Each check recompiles the programme (nothing is solved): replace `...` with your answer.
+# Replace `...` with your answer and run the cell; the check says whether it is right, with a hint
+# if not (05.3 reads the study's stored levels; the others solve nothing).
 #
-# **05.2 · The door puzzle's stage count.** Print scenario 3's programme (the cell does). How many stage
-# solves does its MRA need, the keep stage not counted? Compare with the $3! \cdot 3$ of
-# enumerating every ordering (notebook 04).
+# **05.2 · The door puzzle's stage count.** Scenario 3 has three reach obligations ($K_1$, $K_2$, the
+# goal). Before you print its programme: how many stage solves does its MRA need, the keep stage not
+# counted? Derive it from lesson 04's lattice; the cell prints the programme after the check.
 
 # %%
-sc3 = scenarios.get("door_key")
-print(reach.programme(sc3, sc3.spec(20)))
 answer = ...  # a number
 exercises.check("05.2", answer)
+sc3 = scenarios.get("door_key")
+print(reach.programme(sc3, sc3.spec(20)))
 
 # %% [markdown]
-# **05.3 · Who reads the keep stage?** In the same programme, which stages read `keep`'s tube? Answer a
-# list of stage names, e.g. `["W{K1}", "W{K1,goal}"]`.
+# **05.3 · What the order costs.** With the study's printed order $p$ and its largest error at 41
+# cells, how many $p_y$ cells would bring the largest error under 0.01 m? (Assume the error stays on
+# the line $e = C\,\Delta^p$.)
 
 # %%
-answer = ...  # a list of stage names of reach.programme(sc3, sc3.spec(20))
+answer = ...  # a number of p_y cells
 exercises.check("05.3", answer)
 
 # %% [markdown]
-# **05.4 · The horizon identity.** Scenario 2's $T = 15$ s tube is solved. At which time $t$ of it do you
-# read the $T = 11$ s BRT, the set from which the $T = 11$ s mission can start? (Every window of
-# scenario 2's spec is $[0, T]$.)
+# **05.4 · When one solve does not hold every horizon.** Take $\Diamond_{[0,4]} A \wedge
+# \Diamond_{[0,T]} B$ on lesson 03's conflict toy, and its $T = 10$ s tube. Is that tube's value at
+# $t = 2$ s the value of the $T = 8$ s mission? Answer `"yes"` or `"no"`, from the derivation of the
+# horizon identity above.
 
 # %%
-sc2 = scenarios.get("intersection")
-print("T = 15:", sc2.spec(15), "\nT = 11:", sc2.spec(11))
-answer = ...  # a time in seconds
+answer = ...  # "yes" or "no"
 exercises.check("05.4", answer)
 
 # %% [markdown]
@@ -390,16 +331,16 @@ exercises.check("05.5", answer)
 # %% [markdown]
 # ## Summary
 #
-# - A spec with several reach obligations compiles to a **stage programme**: one backward HJ problem
-#   per subset of obligations still to do ($2^n - 1$, not $n! \cdot n$), plus the keep stage of the
-#   invariants, each solved only over the times it is read.
+# - The engine solves a mission as lesson 04's stage programme, each stage only over the times it is
+#   read; a dwell's stage ends in the next stage's tube at the dwell's end.
 # - For an end-anchored spec (every window $[0, T - c]$), $h_T(t, x) = h_{T'}(t + T' - T, x)$: one
-#   solve at the longest horizon answers every shorter one.
+#   solve at the longest horizon answers every shorter one; a window ending at a fixed time breaks it.
 # - Where the grid resolves the map its error is conservative: a thin set (scenario 1 at $T = 8$ s)
-#   can vanish on a coarse grid while a sampled planner (the MILP) still finds plans there.
+#   can vanish on a coarse grid while the closed form keeps all of $T_2$ at rest.
 # - Your refinement study: on scenario 1's $p_y$ axis the value approaches the closed form from
 #   above, with an observed order near $1/2$, the classical bound of a monotone scheme for a
-#   Lipschitz value with kinks; a high-order scheme does no better at a kink.
+#   Lipschitz value with kinks; a high-order scheme does no better at a kink, and a centimetre of
+#   accuracy costs thousands of cells per axis (exercise 05.3).
 # - `reach.resolution` says before solving what a grid cannot resolve: a target narrower than the
 #   stencil (values may lie below the truth: the paper grid's $T_2$ in $p_x$, which is why its
 #   $T = 8$ s set keeps more of $T_2$ than a finer grid's) and a passage under 2 cells (it may close).
@@ -449,6 +390,51 @@ exercises.check("05.5", answer)
 # the map at rest (the paper gives no number), the study's errors by level and why the $T = 8$ s set
 # holds what it does. Notebook 08 saves the BRT figures of scenarios 2 and 3 (`fig2_center_right_brt`,
 # `fig3_right_brt`) with executed trajectories over them; notebook 06 times and reports Table 1.
+#
+# **The paper grid's $T = 8$ s set.** Why it holds more of $T_2$ than a finer grid's: inside $T_2$ two
+# errors of opposite signs add up. Along $p_y$, the study's conservative error: at the paper grid's
+# lines (its coarsest level) the values lie above the truth by more than the 0.05 margin of $T_2$'s
+# outer rest states, which alone would lose some of them. Along $p_x$, $T_2$ spans 3 of the paper
+# grid's points (printed above), fewer than WENO5's 5; a state at rest stays put in $p_x$, its value
+# along $p_x$ is a plateau between $T_2$'s faces, and each point's stencil reaches across a face into
+# the steep rise outside: the scheme overshoots, and values inside $T_2$ come out *below* the truth.
+# At the paper grid this partly cancels the first error, so its set keeps more rest states: for the
+# wrong reason. At 1.5 times finer, $T_2$ spans 5 points in $p_x$, the undershoot is gone, and fewer
+# states remain, each truly feasible. The 4-D solves at both grids (most of an hour, stored by
+# `bench_convergence.py`), against the closed form's lattice above:
+
+# %%
+full_map = convergence.benchmark_full_map()  # stored 4-D solves, coarse to fine
+for level, name in zip(full_map, ("the paper grid", "1.5 x the paper grid")):
+    print(f"4-D solve on {name} ({level.grid} points): {level.feasible} of {level.states} feasible, "
+          f"value - truth {level.lowest:+.3f} to {level.worst:+.3f}")
+if not full_map:
+    print("no stored 4-D solves of the full map (run benchmarks/bench_convergence.py at the paper fidelity)")
+
+# %% [markdown]
+# The paper grid keeps more of the lattice than the finer grid, with values on both sides of the
+# truth; the finer grid's are all above it. The paper's figures keep their grid (the paper names
+# none; the finer one has four times the points). The warning names a risk, not a certainty: $T_2$
+# spans only 3 and 4 points in $p_y$ too, but there the dwell moves through it and the study finds
+# no undershoot.
+#
+# **A narrow passage** errs the other way. stlpy's NarrowPassage benchmark (no tuned grid) on the
+# double integrator's fast grid, and on the grid its geometry asks for (`grid.geometric_points`:
+# every passage 2 cells wide, every target the stencil's points):
+
+# %%
+passage = from_stlpy(stlpy.benchmarks.NarrowPassage(7))
+passage_resolutions = {"the double integrator's fast grid": reach.resolution(
+    passage, grid_points=reach.RESOLUTION["double_integrator"]["fast"]), "its own": reach.resolution(passage)}
+for name, found in passage_resolutions.items():
+    print(f"{name}: {'x'.join(map(str, found.grid.points))} cells ({found.source}), "
+          f"{len(found.unresolved)} of {len(found.spans) + len(found.passages)} spans and passages under-resolved")
+    for item in found.unresolved:
+        print("    " + item.line())
+
+# %% [markdown]
+# On the coarser grid several passages are under 2 cells: the inflated walls may close them, and the
+# set loses the states that need them; on its own grid everything is resolved.
 
 # %%
 print("fidelity:", fidelity(), "| cores:", os.cpu_count())
@@ -457,8 +443,6 @@ for name in ("either_or", "intersection", "door_key"):
     print(f"{name}: " + "; ".join(
         f"{fid} {reach.default_grid(sc, reach.RESOLUTION[name][fid]).describe()} grid points, "
         f"accuracy {reach.ACCURACY[sc.dynamics][fid]}" for fid in ("fast", "paper")))
-if not full_map:
-    print("full map: no stored rows of benchmarks/bench_convergence.py (run it at the paper fidelity)")
 
 # %%
 report.save_figure(fig_brt1, "fig1_center_brt")
@@ -489,13 +473,12 @@ for fractions, item in ((fractions1, "Fig. 1 centre"), (fractions2, "Fig. 2"), (
         report.add_row(NOTEBOOK, item, f"BRT at rest, T = {T:g} s: share of the map", "drawn (no number)",
                        f"{share:.3f}",
                        "time-coupled MRA, the paper's step 2 (the time-invariant variant is larger: notebook 04)")
-assert planned8, "the MILP found no T = 8 plan from T2"  # the claim above: the true set is not empty
 if fractions1[8] == 0:
     report.add_row(NOTEBOOK, "Fig. 1 centre", "BRT at rest, T = 8 s", "non-empty (drawn)", "empty",
                    f"grid {tubes1[8].provenance.grid.describe()}: the true set is thin (the dwell ends near "
                    f"|v| = 1 at T2's edge) and the grid's conservative error ({tubes1[8].provenance.accuracy} "
-                   f"scheme) is wider; the MILP (dt = 0.5 s) plans from {len(planned8)} of {len(starts8)} interior "
-                   f"rest states of T2 (rho up to {max(p.rho for p in planned8):.2f}), so the true set is not empty")
+                   f"scheme) is wider; the closed form keeps {int(np.sum(lattice_margin > 0))} of "
+                   f"{lattice_margin.size} rest states of T2's lattice, so the true set is not empty")
 all_fractions = [fractions1[9], fractions1[10], *fractions2.values(), *fractions3.values()]
 assert all(0 < f < 1 for f in all_fractions), all_fractions  # non-empty and smaller than the map
 assert fractions1[8] < 1

@@ -1,14 +1,15 @@
-"""Notebook 05's exercises: what the engine solves (the stage programme), the horizon identity, and
-the Build it of a grid-refinement study on scenario 1's p_y axis. The keys of 05.2-05.5 compile a
-programme (:func:`stlreach_lite.reach.programme`) and solve nothing; 05.1's cases solve a few coarse 2-D
-grids (about a second each, cached after the first run)."""
+"""Notebook 05's exercises: the Build it of a grid-refinement study on scenario 1's p_y axis (05.1), the
+cells its observed order asks for (05.3), the door puzzle's stage count predicted from lesson 04's lattice
+(05.2), when one solve holds every horizon (05.4) and which stages are solved over half of it (05.5). The
+keys of 05.2, 05.4 and 05.5 compile a programme or a formula and solve nothing; 05.1's cases and 05.3's key
+read the lesson's three 2-D levels (seconds each when cold, cached after the first run)."""
 
 from __future__ import annotations
 
 import numpy as np
 
-from .. import convergence, programme, reach, scenarios
-from . import close_to, register, register_function
+from .. import convergence, programme, reach, scenarios, stl
+from . import close_to, one_of, register, register_function
 
 
 def _names(answer) -> set[str]:
@@ -38,10 +39,11 @@ def _stage_solves() -> int:
 
 
 register(
-    "05.2", "Scenario 3 at T = 20 s: how many stage solves does the MRA need (the keep stage not counted)?",
+    "05.2", "Scenario 3 at T = 20 s has three reach obligations (K1, K2, goal). Before printing its programme: "
+            "how many stage solves does the MRA need (the keep stage not counted)?",
     key=_stage_solves, compare=close_to(0.0),
-    hint="print(reach.programme(sc3, sc3.spec(20))) and count the lines named W{...}: one per what? "
-         "(its second line says how the plan is made)",
+    hint="the engine solves one tube per what (lesson 04's lattice, the first formula of exercise 04.2)? "
+         "Each obligation's stage shares its constraint with the others of its subset here.",
     explanation="7 = 2^3 - 1: one stage per non-empty subset of the three obligations still to do, since every "
                 "ordering that has the same obligations left shares the same stage. Enumerating the 3! = 6 "
                 "orderings with a stage per obligation would take 3! x 3 = 18.",
@@ -49,39 +51,44 @@ register(
 )
 
 
-def _reads_keep() -> set[str]:
-    """The stages of scenario 3's programme that read the keep stage's tube."""
-    return {s.name for s in _door_key().stages if any(r.node == "keep" for r in s.reads)}
+def _cells_for_error(target: float = 0.01) -> float:
+    """The p_y cells at which the study's error falls to ``target``, extrapolated from its coarsest level
+    along its observed order: e(n) = e_1 (n_1 / n)^p, so n = n_1 (e_1 / target)^(1 / p)."""
+    study = convergence.axis_refinement()
+    return study.levels[0].points[0] * (study.worst_errors[0] / target) ** (1.0 / study.order())
 
 
 register(
-    "05.3", "Scenario 3 at T = 20 s: which stages read the keep stage's tube? (a list of names)",
-    key=_reads_keep, compare=same_stages,
-    hint="look for keep(t) in the target column of the printed programme; which stages end the mission?",
-    explanation="W{K1}, W{K2} and W{goal}: a stage with one obligation left ends the mission, so its target is that "
-                "obligation's set intersected with keep(t) (the invariants can still hold until T from there). "
-                "A stage with more to do targets the next W stage instead, which carries keep already.",
-    wrong=(["W{K1,K2,goal}"], ["W{K1}", "W{K2}", "W{goal}", "W{K1,K2,goal}"], ["W{goal}"]),
+    "05.3", "With the study's observed order p and its largest error at 41 cells, how many p_y cells bring the "
+            "largest error under 0.01 m?",
+    key=_cells_for_error, compare=close_to(0.08, relative=True),
+    hint="the error goes as C cell^p and the cell is 15 m / n, so e(n) = e(41) (41 / n)^p: solve for n with the "
+         "printed p, not the theorem's 1/2 nor a first-order 1.",
+    explanation="n = 41 (e_41 / 0.01)^(1/p): with e_41 near 0.088 m and p near 0.56, about 2000 cells in p_y alone, "
+                "50 times the coarsest level. On the 4-D map the same cell in p_x too, and the velocity axes "
+                "refined with it, is far beyond a grid: a slow order is paid in the power of the dimension.",
+    wrong=(362, 140, 3204),  # a first-order error (p = 1), p for 1 / p, the theorem's p = 1/2
 )
 
 
-def _read_time() -> float:
-    """At which time of scenario 2's T = 15 s tube the T = 11 s problem starts (the horizon identity)."""
-    sc = scenarios.get("intersection")
-    longer, shorter = sc.spec(15), sc.spec(11)
-    if programme.end_anchored_horizon(longer) is None or programme.with_horizon(longer, 11) != shorter:
-        raise AssertionError("spec(11) is not the T = 11 member of spec(15)'s family")
-    return longer.horizon() - shorter.horizon()
+def _read_from_longer() -> str:
+    """Whether the T = 8 s set of F[0,4] A & F[0,T] B is the T = 10 s tube read at t = 2 s: the tube's
+    member with 8 s left (:func:`stlreach_lite.programme.with_horizon`) against the 8 s mission itself."""
+    regions = scenarios.get("conflict").regions
+    read_at_2 = programme.with_horizon(stl.parse("F[0,4] A & F[0,10] B", regions), 8)
+    return "yes" if read_at_2 == stl.parse("F[0,4] A & F[0,8] B", regions) else "no"
 
 
 register(
-    "05.4", "Scenario 2's T = 15 s tube is solved. At which time t do you read it to get the T = 11 s BRT "
-            "(the T = 11 s mission's set at its start)?",
-    key=_read_time, compare=close_to(1e-6),
-    hint="what is asked at time t depends only on the time left, T - t.",
-    explanation="t = 15 - 11 = 4 s: every window of spec(T) is [0, T] here, so h_11(0, x) = h_15(0 + 15 - 11, x). "
-                "The engine reads the shorter horizon from the longer tube this way instead of solving it.",
-    wrong=(11, 0, 15),
+    "05.4", "For F[0,4] A & F[0,T] B on the conflict toy, the T = 10 s tube is solved. Is its value at t = 2 s "
+            "the T = 8 s mission's value? (yes or no)",
+    key=_read_from_longer, compare=one_of("yes", "no"),
+    hint="at t = 2 s of the 10 s mission, how much of each window is left? Compare with the 8 s mission's "
+         "windows at its start.",
+    explanation="No. At t = 2 s of the 10 s mission, B has 8 s left but A only 2 s (its window ends at 4 s, a fixed "
+                "time, not a fixed time before T): the tube there answers F[0,2] A & F[0,8] B. The identity "
+                "h_T(t, x) = h_T'(t + T' - T, x) holds for the family whose windows all end a fixed time before T.",
+    wrong=("yes",),
 )
 
 
