@@ -25,8 +25,9 @@
 # certifies it on held-out states, what the network buys at query time (Table 1) and what it costs in
 # all (its HJ data and its training).
 #
-# **Builds on** notebook 05: the HJ tubes this network learns from. (A network that also knows where
-# the obstacle is comes with the monitor that reads it, in notebook 09.)
+# **Builds on** notebook 05: the HJ tubes this network learns from. **Used in** lesson 09: there this
+# lesson's loss trains the obstacle-conditioned family (the offset of $O$ as two more inputs) that
+# the runtime monitor reads.
 
 # %%
 import os
