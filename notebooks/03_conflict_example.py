@@ -71,15 +71,12 @@ NOTEBOOK = "03_conflict_example"
 
 # %%
 toy = scenarios.get("conflict")
-for text in ("F[0,7] A", "(py <= 3) U[0,7] A", "G[0,7] !B & F[0,7] A"):
+for text in ("F[0,7] A", "G[0,7] !B & F[0,7] A"):
     print(reach.programme(toy, text).text(brief=True), end="\n\n")
 
 # %% [markdown]
-# Each indented line is a stage; `W{A}` is the reach of $A$ (lesson 04 explains the name). Every programme
-# has a `keep` stage: once its reach is done, a mission must still be able to keep its $\square$
-# constraints (here the state bounds, and $\neg B$) to the end; the reach's target is intersected
-# with it (`keep(t)`). The until's constraint $p_y \le 3$ holds while reaching $A$ (it is in the
-# reach stage only); the $\square$'s $\neg B$ holds for all of $[0, 7]$ (it is in `keep` too).
+# Each indented line is a stage: a `keep` stage that stays in the map (and, for the $\square$, out of
+# $B$) to the end, and a reach of $A$ under the same constraint. Lesson 04 names the stages and chains them.
 #
 # ## Where the correspondence breaks: the conflict example
 #
@@ -133,58 +130,34 @@ for x, alone, both in zip(probes, reach_each, closed_form.visit_both_time(probes
 
 # %% [markdown]
 # Between the boxes each is 2.5 s away, but visiting both takes 7.5 s: the 5 s between them count
-# once the first is reached. The library's version runs on every point of the grid below. The two
-# BRTs are read from 12 s tubes (why one tube serves every shorter horizon is in "Move B, change T").
+# once the first is reached. The library's version runs on every point of the grid below, against
+# the engine's BRTs of $\Diamond_{[0,T]} A$ and $\Diamond_{[0,T]} B$.
 
 # %%
-SLIDER_T = np.arange(4.0, 12.5, 1.0)  # the T slider's values [s]
-SLIDER_B = np.arange(-3.0, 4.25, 0.5)  # where its other slider puts B's centre x [m]
-LONGEST = float(SLIDER_T.max())
-
-
-def with_b_at(b_center: float):
-    """The toy with B centred at x = b_center: a new scenario (toy itself never changes)."""
-    return toy.moved({"B": (b_center - toy.regions["B"].center[0], 0.0)})
-
-
-def tube_key(name: str, b_center: float):
-    return "A" if name == "A" else ("B", b_center)  # A's tube is the same wherever B is
-
-
-long_tubes = widgets.HorizonTubes({"A": (toy, "A")} | {("B", b): (with_b_at(b), "B") for b in SLIDER_B},
-                                  longest=LONGEST, time_step=1.0)  # the slider's T steps by whole seconds
+def conflict_sets(sc, T: float, in_A: np.ndarray, in_B: np.ndarray) -> dict:
+    """The BRTs of F[0,T] A and F[0,T] B on sc's grid (given), the time each box alone needs (closed
+    form), their intersection, the truth and the time visiting both needs."""
+    grid = reach.default_grid(sc)
+    states = grid.states()
+    need = {f"need_{name}": closed_form.linf_distance_to_box(states, sc.regions[name]) for name in "AB"}
+    return {"sc": sc, "grid": grid, "inside": sc.in_bounds(states), "T": T, "in_A": in_A, "in_B": in_B, **need,
+            "intersection": in_A & in_B, "both_time": truth_time_on_grid(sc), "truth": truth_time_on_grid(sc) <= T}
 
 
 @functools.cache
-def visit_both_time(b_center: float) -> np.ndarray:
-    """The truth on the grid: the time to visit both A and B from each state (entry points 5 cm apart:
-    within 0.05 s of the exact minimum, 0.05 m at 1 m/s: a quarter of the fast grid's 0.2 m cell, half
-    of the paper grid's 0.1 m one)."""
-    sc = with_b_at(b_center)
+def truth_time_on_grid(sc) -> np.ndarray:
+    """The truth on sc's grid: the time to visit both A and B from each state (21 x 21 entry points a box:
+    within 0.05 s of the exact minimum, a quarter of the fast grid's 0.2 m cell at 1 m/s)."""
     states = reach.default_grid(sc).states()
     return closed_form.visit_both_time(states.reshape(-1, 2), sc.regions["A"], sc.regions["B"],
                                        samples=21).reshape(states.shape[:-1])
 
 
-def conflict_sets(T: float, b_center: float) -> dict:
-    """For B centred at x = b_center: the BRTs of F[0,T] A and F[0,T] B (the 12 s tubes at t = 12 - T)
-    and the horizon each state needs, the intersection, the truth and the time visiting both needs."""
-    sc = with_b_at(b_center)
-    grid = reach.default_grid(sc)
-    states = grid.states()
-    inside, flat = sc.in_bounds(states), states.reshape(-1, 2)
-    out = {"sc": sc, "grid": grid, "inside": inside, "T": T}
-    for name in ("A", "B"):
-        out[f"need_{name}"] = long_tubes.read(tube_key(name, b_center))[1]
-        out[f"in_{name}"] = long_tubes.brt(tube_key(name, b_center), T, flat).reshape(inside.shape)
-    out["intersection"] = out["in_A"] & out["in_B"]
-    out["both_time"] = visit_both_time(b_center)
-    out["truth"] = out["both_time"] <= T
-    return out
-
-
-T0, B0 = toy.default_T, 3.0
-sets = conflict_sets(T0, B0)
+T0 = toy.default_T
+toy_states = reach.default_grid(toy).states()
+in_A, in_B = (reach.feasible_set(toy, f"F[0,{T0:g}] {name}", progress=False).contains(toy_states.reshape(-1, 2))
+              .reshape(toy_states.shape[:-1]) for name in "AB")
+sets = conflict_sets(toy, T0, in_A, in_B)
 inside, truth, intersection = sets["inside"], sets["truth"], sets["intersection"]
 comparison = reach.compare_sets(intersection, truth, inside, margin_cells=1)
 print("intersection of the two BRTs:", comparison.describe())
@@ -221,7 +194,8 @@ def draw_conflict(sets: dict):
         filled(ax, mask, "tab:blue")
         time_lines(ax, sets[f"need_{name}"], np.arange(1.0, 12.0), "0.25")  # the BRT's edge at T = 1, 2, ... s
         plotting.draw_map(sc, ax, label_size=14)
-        ax.set_title(f"BRT of F[0,{T:g}] {name} (blue){whole(mask)}\nlines: the time to reach {name}", fontsize=11)
+        ax.set_title(f"BRT of F[0,{T:g}] {name} (blue){whole(mask)}\nlines: the time to reach {name} alone",
+                     fontsize=11)
     ax = axes[2]
     filled(ax, sets["truth"], "tab:green")
     ax.contour(ax_x, ax_y, sets["intersection"].T.astype(float), levels=[0.5], colors="k", linestyles="--")
@@ -246,21 +220,41 @@ plt.show()
 # But visiting both costs at least the 5 s between them plus the way to the nearer one: only a band
 # around each box is truly feasible. The red crosses are states the intersection wrongly calls
 # feasible. The intersection itself can only over-approximate; the few states it rejects wrongly lie
-# within a cell of the boundary: the grid's error (lesson 02). The engine's own answer for the
-# conjunction, multiple reach-avoid (lesson 04), agrees with the truth up to the grid.
+# within a cell of the boundary: the grid's error (lesson 02). Lesson 04 shows a fix that agrees with
+# the truth.
 
 # %% [markdown]
 # ## Move B, change T
 #
-# With dynamics and targets that do not change over time a reach value depends on the time to go
-# only, $h_T(t, x) = h_{12}(t + 12 - T, x)$, so the tube of $\Diamond_{[0,12]} A$ read at
-# $t = 12 - T$ is the BRT of $\Diamond_{[0,T]} A$ for every $T \le 12$ s. One 12 s tube for $A$,
-# and one for $B$ at each place the slider can put it (`widgets.HorizonTubes`), serve every slider
-# position: the figure redraws when you release a slider without solving anything.
+# One 12 s tube of $\Diamond_{[0,12]} A$, read at $t = 12 - T$, is the BRT of $\Diamond_{[0,T]} A$
+# for every $T \le 12$ s (lesson 05 derives why). One such tube for $A$, and one for $B$ at each place
+# the slider can put it (`widgets.HorizonTubes`), serve every slider position: the figure redraws
+# when you release a slider without solving anything.
 
 # %%
+SLIDER_T = np.arange(4.0, 12.5, 1.0)  # the T slider's values [s]
+SLIDER_B = np.arange(-3.0, 4.25, 0.5)  # where its other slider puts B's centre x [m]
+B0 = toy.regions["B"].center[0]
+
+
+def with_b_at(b_center: float):
+    """The toy with B centred at x = b_center: a new scenario (toy itself never changes)."""
+    return toy.moved({"B": (b_center - B0, 0.0)})
+
+
+def tube_key(name: str, b_center: float):
+    return "A" if name == "A" else ("B", b_center)  # A's tube is the same wherever B is
+
+
+long_tubes = widgets.HorizonTubes({"A": (toy, "A")} | {("B", b): (with_b_at(b), "B") for b in SLIDER_B},
+                                  longest=float(SLIDER_T.max()), time_step=1.0)  # T steps by whole seconds
+
+
 def draw_for(T=T0, b_center=B0):
-    sets_now = conflict_sets(T, b_center)
+    sc = with_b_at(b_center)
+    flat = reach.default_grid(sc).states().reshape(-1, 2)
+    in_A, in_B = (long_tubes.brt(tube_key(name, b_center), T, flat).reshape(toy_states.shape[:-1]) for name in "AB")
+    sets_now = conflict_sets(sc, T, in_A, in_B)
     widgets.show_png(draw_conflict(sets_now))  # one PNG: half the time of plt.show()'s two passes
     return reach.compare_sets(sets_now["intersection"], sets_now["truth"], sets_now["inside"], margin_cells=1)
 
@@ -328,8 +322,6 @@ exercises.check("03.4", answer)
 #   $\max(d_\infty(x, A), d_\infty(x, B)) \le T$, while one trajectory needs $\tau_{AB}(x) \le T$,
 #   the leg between the boxes included (you built $\tau_{AB}$ in 03.1). Multiple reach-avoid
 #   (lesson 04) fixes it.
-# - With dynamics and targets fixed in time, one long tube holds the BRT of every shorter horizon,
-#   read at $t = T_{long} - T$.
 #
 # ## Further reading
 #
@@ -372,5 +364,6 @@ assert comparison.far_false_feasible > 0.05 * comparison.points  # the intersect
 assert comparison.far_false_infeasible == 0  # and never under-approximates (beyond one cell)
 assert conflict_view.first_result.far_false_infeasible == 0  # the slider's function, called directly by live
 # the slider's BRTs, read from the 12 s tubes at t = 12 - T, are the engine's answer for F[0,T]
-in_a_engine = reach.feasible_set(toy, f"F[0,{T0:g}] A", progress=False).contains(sets["grid"].states().reshape(-1, 2))
-assert np.array_equal(in_a_engine.reshape(inside.shape), sets["in_A"])
+for name, engine_brt in (("A", in_A), ("B", in_B)):
+    slider_brt = long_tubes.brt(tube_key(name, B0), T0, toy_states.reshape(-1, 2)).reshape(inside.shape)
+    assert np.array_equal(slider_brt, engine_brt), name
