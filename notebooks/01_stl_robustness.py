@@ -231,11 +231,7 @@ print("horizon:", spec.horizon(), "s")
 # ## The three scenario maps (left panels of Figs. 1-3)
 #
 # Targets and keys are blue, goals green, obstacles red, doors brown, the intersection's gates gold
-# and its roads grey. Scenario 2's geometry is ours: the paper gives only its bounds and its two
-# roads, and we chose the two goals (one at the top of the vertical road, one at the right end of the
-# horizontal road), the two gates (the mouth of the right arm, so $g_1$ must come before $g_2$, and a
-# bar across the lower arm) and three obstacles (two leaving a 0.3 m gap on the way to $g_1$, one in
-# the left arm); `scenarios.get("intersection").regions` lists their boxes.
+# and its roads grey. This lesson uses scenario 1 only; the other two return in lessons 04 to 08.
 
 # %%
 MAPS = {"fig1_left_map": "either_or", "fig2_left_map": "intersection", "fig3_left_map": "door_key"}
@@ -273,7 +269,7 @@ def conjunct_margins(signal):
 
 
 fig_trajectories, (ax_map, ax_bar) = plt.subplots(1, 2, figsize=(12, 4.8))
-plotting.draw_map(either_or, ax_map)
+plotting.draw_map(either_or, ax_map, label_at="upper left")  # paths run through the centres
 rho = {label: stl.robustness(spec, sig, DT) for label, sig in trajectories.items()}
 for label, sig in trajectories.items():
     plotting.draw_trajectory(ax_map, sig, label=f"{label}: rho = {rho[label]:+.2f}",
@@ -320,7 +316,7 @@ def draw_with_waypoint(wx=1.5, wy=6.5):
     sig = signals.dwell_path((wx, wy), dt=DT)
     value = stl.robustness(spec, sig, DT)
     fig, (ax_map, ax_bar) = plt.subplots(1, 2, figsize=(11, 4.4), layout="constrained")
-    plotting.draw_map(either_or, ax_map)
+    plotting.draw_map(either_or, ax_map, label_at="upper left")  # paths run through the centres
     plotting.draw_trajectory(ax_map, sig, color="k")
     ax_map.plot(wx, wy, "s", color="orange", ms=9)
     ax_map.set_xlim(0, 10)
@@ -372,7 +368,8 @@ print(f"largest difference from stlpy: {gap:.1e}")
 # **01.3 · Where the dwell gives way.** Move the dwell waypoint from the centre of $T_1 = [1, 2]
 # \times [6, 7]$, (1.5, 6.5), along the straight line toward the centre of $O$, (4, 5). The dwell
 # conjunct is the first bar to reach zero. After how many metres along that line does it? Work it out
-# from $T_1$'s faces and the line's direction, then try it with the sliders.
+# from $T_1$'s faces and the line's direction, then check it: with your distance `d`,
+# `draw_with_waypoint(*((1.5, 6.5) + d * np.array([0.857, -0.514])))` should show the dwell's bar at zero.
 
 # %%
 answer = ...  # metres moved along the line from (1.5, 6.5) when the dwell's robustness is 0
@@ -382,7 +379,7 @@ exercises.check("01.3", answer)
 # **01.4 · F against G.** The "satisfies" path goes from (2, 3) at 0 s to the waypoint (1.5, 6.5) at
 # 4 s, waits there until 10 s, reaches the goal's centre (7.5, 8.5) at 17 s and stays there until 20 s
 # (straight lines between these points). The goal is $[7, 8] \times [8, 9]$. What is $\rho$ of
-# `F[0,20] goal` minus $\rho$ of `G[0,20] goal` on it? Can that difference be negative on any path?
+# `F[0,20] goal` minus $\rho$ of `G[0,20] goal` on it?
 
 # %%
 answer = ...  # a number: rho(F[0,20] goal) - rho(G[0,20] goal) on the "satisfies" path
@@ -447,6 +444,12 @@ exercises.check("01.6", answer)
 # seconds at both fidelities (`STLREACH_FIDELITY=fast` and `paper`): nothing here depends on a grid
 # or a training run. The cell below saves the figures and the maps, adds the report's rows, and
 # asserts what the lesson showed.
+#
+# Scenario 2's geometry is ours: the paper gives only its bounds and its two roads, and we chose the
+# two goals (one at the top of the vertical road, one at the right end of the horizontal road), the
+# two gates (the mouth of the right arm, so $g_1$ must come before $g_2$, and a bar across the lower
+# arm) and three obstacles (two leaving a 0.3 m gap on the way to $g_1$, one in the left arm);
+# `scenarios.get("intersection").regions` lists their boxes.
 
 # %%
 for figure_name, name in MAPS.items():

@@ -22,9 +22,12 @@ ROLE_STYLE = {
 _DRAW_ORDER = ("road", "gate", "door", "obstacle", "target", "key", "goal")
 
 
-def draw_map(sc: Scenario, ax=None, labels: bool = True, label_size: float = 8):
+def draw_map(sc: Scenario, ax=None, labels: bool = True, label_size: float = 8, label_at: str = "center"):
     """Draw the scenario's regions over its position bounds and return the axes (``label_size``: the
-    region names' font size, larger for a small map with few regions)."""
+    region names' font size, larger for a small map with few regions; ``label_at``: ``"center"`` or
+    ``"upper left"``, the box's corner, where paths drawn through the boxes' centres leave it legible)."""
+    if label_at not in ("center", "upper left"):
+        raise ValueError(f"label_at is 'center' or 'upper left', not {label_at!r}")
     if ax is None:
         _, ax = plt.subplots(figsize=(5, 5 * _aspect(sc)))
     for role in _DRAW_ORDER:
@@ -34,8 +37,11 @@ def draw_map(sc: Scenario, ax=None, labels: bool = True, label_size: float = 8):
             xmin, xmax, ymin, ymax = box.extent
             ax.add_patch(Rectangle((xmin, ymin), xmax - xmin, ymax - ymin, lw=0.8,
                                    ec="0.3" if role != "road" else "none", **ROLE_STYLE[role]))
-            if labels and role != "road":
+            if labels and role != "road" and label_at == "center":
                 ax.annotate(name, box.center, ha="center", va="center", fontsize=label_size)
+            elif labels and role != "road":
+                ax.annotate(name, (xmin, ymax), xytext=(2, -2), textcoords="offset points", ha="left", va="top",
+                            fontsize=label_size)
     _map_frame(ax, sc, sc.title)
     return ax
 

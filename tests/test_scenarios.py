@@ -76,6 +76,21 @@ def test_map_draws_every_region(name):
     matplotlib.pyplot.close("all")
 
 
+def test_map_labels_sit_at_the_centre_or_in_the_upper_left_corner():
+    sc = scenarios.get("either_or")
+    for label_at in ("center", "upper left"):
+        ax = plotting.draw_map(sc, label_at=label_at)
+        labels = {text.get_text(): text.xy for text in ax.texts}
+        assert set(labels) == set(sc.regions)
+        for name, box in sc.regions.items():
+            xmin, _, _, ymax = box.extent
+            expected = tuple(box.center) if label_at == "center" else (xmin, ymax)  # upper left: off a path's centre
+            assert np.allclose(labels[name], expected), (label_at, name)
+        matplotlib.pyplot.close("all")
+    with pytest.raises(ValueError):
+        plotting.draw_map(sc, label_at="middle")
+
+
 def test_moved_translates_the_named_regions_only():
     sc = scenarios.get("either_or")
     moved = sc.moved({"O": (1.0, -0.5)})
