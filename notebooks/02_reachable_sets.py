@@ -35,6 +35,8 @@
 # negative where the answer is yes). Lesson 03 builds on this one: every STL operator as a set.
 
 # %%
+import functools
+
 import matplotlib.pyplot as plt
 import numpy as np
 
@@ -228,15 +230,21 @@ def value_iteration_run(cell: float, dt: float, controls=value_iteration.CONTROL
     Pg, Vg = np.meshgrid(p, v, indexing="ij")
     _, vals = value_iteration.reach_avoid_values(p, v, 0.5, np.abs(Pg) - 0.5, np.abs(Vg) - 1.0, horizon=4.0, dt=dt,
                                                  controls=controls)
-    if cell not in true_sets:
-        true_sets[cell] = closed_form.axis_reach_within(Pg, Vg, -0.5, 0.5, 4.0, 0.5, 1.0) & (np.abs(Vg) <= 1)
-    truth = true_sets[cell]
-    return {"value": vals[-1], "comparison": reach.compare_sets(vals[-1] < 0, truth, np.abs(Vg) <= 1, margin_cells=1)}
+    return {"value": vals[-1], "comparison": reach.compare_sets(vals[-1] < 0, truth(cell), np.abs(Vg) <= 1,
+                                                                margin_cells=1)}
 
 
-true_sets = {}
+@functools.cache
+def truth(cell: float) -> np.ndarray:
+    """The closed form's BRT (4 s to go) on value_iteration_run's grid of cells of ``cell`` m by ``cell / 2`` m/s."""
+    Pg, Vg = np.meshgrid(np.linspace(-6, 6, int(round(12 / cell)) + 1),
+                         np.linspace(-1.2, 1.2, int(round(2.4 / (cell / 2))) + 1), indexing="ij")
+    return closed_form.axis_reach_within(Pg, Vg, -0.5, 0.5, 4.0, 0.5, 1.0) & (np.abs(Vg) <= 1)
+
+
 vi_runs = {(cell, dt): value_iteration_run(cell, dt) for cell, dt in ((0.1, 0.1), (0.1, 0.05), (0.05, 0.05))}
-hj_vs_truth = reach.compare_sets(values[-1] < 0, true_sets[0.1], np.abs(V) <= 1, margin_cells=1)
+hj_vs_truth = reach.compare_sets(values[-1] < 0, truth(0.1), np.abs(V) <= 1, margin_cells=1)
+truth_4s = np.maximum(closed_form.axis_reach_margin(P, V, -0.5, 0.5, 4.0, 0.5, 1.0), h_bounds)  # <= 0 on the BRT
 
 
 def lost(c) -> float:
@@ -248,7 +256,7 @@ for a in (ax, ax_zoom):
     a.contour(p_axis, v_axis, vi_runs[(0.1, 0.1)]["value"].T, levels=[0], colors="tab:purple", linewidths=2.5)
     a.contour(p_axis, v_axis, vi_runs[(0.1, 0.05)]["value"].T, levels=[0], colors="tab:purple", linestyles=":")
     a.contour(p_axis, v_axis, values[-1].T, levels=[0], colors="tab:blue")
-    a.contour(p_axis, v_axis, truth_margin.T, levels=[0], colors="k", linestyles="--")  # 4 s, from the first figure
+    a.contour(p_axis, v_axis, truth_4s.T, levels=[0], colors="k", linestyles="--")
     a.set(xlabel="$p$ [m]", ylabel="$v$ [m/s]")
 ax.axvspan(-0.5, 0.5, color="tab:green", alpha=0.15)
 ax.add_patch(plt.Rectangle((2.0, -1.1), 2.8, 1.1, fill=False, ec="0.4", ls="-."))
@@ -266,37 +274,30 @@ print(f"hj-reachability (ENO2, the same grid): {lost(hj_vs_truth):.1%} of the tr
 for (cell, dt), run in vi_runs.items():
     print(f"value iteration, cells {cell:g} m, dt = {dt:g} s: {lost(run['comparison']):.1%} lost, "
           f"{run['comparison'].false_feasible} wrongly feasible")
+
+# %% [markdown]
+# **Reading it.** All the sets agree away from the boundary, and every grid method errs on the safe
+# side: no state wrongly feasible, some lost near the edge. Value iteration errs twice: its input is
+# held over each step (a held input can do less), and each step reads $V_{k+1}$ between nodes by
+# linear interpolation, which averages neighbours (numerical dissipation, once per step). At
+# $\Delta t = 0.1$ s every input moves $v$ by 0 or one cell, so the landing points are nodes in $v$:
+# the averaging is mild, and value iteration loses fewer states than hj-reachability's ENO2 here.
+#
+# **Step and cell.** Halve the step at the same cell and it loses about twice as many (landing points
+# between nodes in $v$ too, twice as many interpolations). Halve cell and step together and the loss
+# about halves: two comparisons, not a rate. The scheme's classical error bound (further reading)
+# converges only when the cell shrinks faster than the step, $\Delta x / \Delta t \to 0$: the second
+# run loses more, as it predicts; the third does better than it promises.
+#
+# **The inputs.** Without $u = 0$ the axis cannot cruise at the speed limit, and loses more; eleven
+# inputs do no better than three, as the bang-bang argument said:
+
+# %%
 inputs_study = {"{-a, a}": lost(value_iteration_run(0.1, 0.1, (-1.0, 1.0))["comparison"]),
                 "{-a, 0, a}": lost(vi_runs[(0.1, 0.1)]["comparison"]),
                 "eleven in [-a, a]": lost(value_iteration_run(0.1, 0.1, tuple(np.linspace(-1, 1, 11)))["comparison"])}
 print("value iteration, cells 0.1 m, dt = 0.1 s, inputs",
       "; ".join(f"{k}: {share:.1%} lost" for k, share in inputs_study.items()))
-
-# %% [markdown]
-# **Reading it.** All the sets agree away from the boundary, and every grid method errs on the safe
-# side: no state wrongly feasible, some lost near the edge. Value iteration's error has two sources.
-# Its input is held over each whole step, and a held input can do less than one that changes at any
-# instant. And each step reads $V_{k+1}$ between nodes by linear interpolation, which averages
-# neighbouring values: a smearing (numerical dissipation) like an upwind scheme's, done once per step.
-# At $\Delta t = 0.1$ s every input changes $v$ by 0 or exactly one cell, so the landing points are
-# nodes in $v$ and the read-out interpolates in $p$ only; in $p$ they are nodes only for $v = 0$ and
-# at the speed limit $v = \pm 1$ (one cell in $p$), elsewhere they fall between nodes. The averaging is
-# mild, and value iteration loses fewer states than hj-reachability's ENO2 scheme here.
-#
-# **Step and cell.** Halve the step at the same cell and it loses about twice as many: the landing
-# points fall between nodes in $v$ too, and there are twice as many interpolations, each smearing
-# again. Halve the cell with the step (their ratio held, and the alignment with the nodes kept) and
-# the loss about halves. These three runs are two comparisons, not a rate.
-#
-# **What theory promises.** The classical error bound of this scheme (Falcone and Ferretti, further
-# reading) has a term of order $\Delta x / \Delta t$ (an interpolation error of order $\Delta x$ in
-# each of $T / \Delta t$ steps), so it promises convergence only when the cell shrinks faster than the
-# step, $\Delta x / \Delta t \to 0$. With the ratio held, as in the third run, that bound does not
-# shrink: the halving seen here is better than it promises. With the step shrinking alone it grows, as
-# the second run does.
-#
-# **The inputs.** Without $u = 0$ the axis cannot cruise at the speed limit, and loses more; eleven
-# inputs do no better than three, as the bang-bang argument said (the last printed line).
 
 # %% [markdown]
 # ## Always: the `keep` stage, the complement of the minimal BRT
@@ -327,7 +328,6 @@ ax.contour(p_axis, v_axis, stay_margin.T, levels=[0], colors="k", linestyles="--
 ax.set(xlabel="$p$ [m]", ylabel="$v$ [m/s]",
        title="keep $|p| \\leq 2$ for 4 s: blue can, red is the minimal BRT\n(dashed: closed form)")
 plt.show()
-# margin_cells=1: one solve moves a boundary by about a cell, so only disagreements farther out count as errors
 keep_vs_truth = reach.compare_sets(kept[-1] < 0, can_stay, np.abs(V) <= 1, margin_cells=1)
 print("keep stage against the closed form:", keep_vs_truth.describe())
 
@@ -386,17 +386,13 @@ for n in GRIDS:
 
 # %% [markdown]
 # **Reading it.** Every scheme errs on the safe side here: no state is wrongly called feasible, some
-# are wrongly called infeasible, so the computed BRT is a slightly smaller set (an inner
-# approximation). The share lost halves with each halving of the cell for every scheme (first-order
-# convergence of the set, seen on the grids printed: one halving from 41 to 81 points, a second to
-# 161 where that grid is run), and the higher-order schemes lose less: `very_high` (WENO5) about a
-# fifth fewer states than `medium` (ENO2), the first-order `low` about twice as many (the last
-# lines). Most lost states lie within one cell of the true boundary; the farthest (the "at most"
-# above: 3-4 cells for `medium` and `very_high`, more for `low`) sit where the boundary has a corner
-# (the speed limit $|v| = 1$ meets the edge of what full acceleration reaches), a kink that no
-# scheme resolves better than its stencil. This is the error behind "within a cell or two of the
-# boundary" in notebooks 03 and 05-08, and why a thin set (scenario 1 at $T = 8$ s, notebook 05) can
-# vanish on a coarse grid.
+# are wrongly called infeasible: the computed BRT is an inner approximation. The share lost halves
+# with each halving of the cell for every scheme (first-order convergence of the set), and the
+# higher-order schemes lose less (the last lines). Most lost states lie within one cell of the true
+# boundary; the farthest (the "at most" above) sit where the boundary has a corner (the speed limit
+# meets the edge of what full acceleration reaches), a kink no scheme resolves better than its
+# stencil. This is the error behind "within a cell or two of the boundary" in notebooks 03 and 05-08,
+# and why a thin set (scenario 1 at $T = 8$ s, notebook 05) can vanish on a coarse grid.
 
 # %% [markdown]
 # ## Exercises
@@ -420,7 +416,7 @@ exercises.check("02.2", answer)
 # solve, which is positive outside the allowed set. The wall alone is `0.25 - np.abs(p - 2.0)`, "slow"
 # is `0.5 - np.abs(v)`, each positive inside its set: how do two conditions that must *both* hold
 # combine, with this sign? Then try it in the solve (`np.maximum(forbidden(P, V), h_bounds)` as the
-# constraint argument): which states right of the wall become feasible again?
+# constraint argument) and compare with the walled figure above.
 
 # %%
 def forbidden(p, v):
@@ -441,6 +437,15 @@ answer = ...  # a number: H(x, lambda) at x = (1, 0.8), lambda = (2, 3), -0.8 <=
 exercises.check("02.4", answer)
 
 # %% [markdown]
+# **02.5 · How fast toward the edge?** At $p = 1.5$ m, what is the largest speed toward the edge
+# ($v > 0$) from which the axis ($|u| \le 0.5$) can still keep $|p| \le 2$ for 4 s? Derive it from
+# the braking argument of the keep stage, then find it on the blue band of its figure.
+
+# %%
+answer = ...  # m/s: the largest v > 0 at p = 1.5 m that can keep |p| <= 2 for 4 s
+exercises.check("02.5", answer)
+
+# %% [markdown]
 # ## Summary
 #
 # - A BRT is the set of states from which some input reaches a target in time while keeping a
@@ -454,8 +459,7 @@ exercises.check("02.4", answer)
 #   discrete Euler step, the planners use the exact zero-order hold.
 # - hj-reachability computes $h$ backward in time the same way: one step of the HJ PDE, then the
 #   reach-avoid projection $h \leftarrow \max(\min(h, h_{\mathcal T}), h_{\mathcal C})$. Value
-#   iteration with interpolation smears once per step, so a shorter step alone loses more; its
-#   classical error bound asks the cell to shrink faster than the step ($\Delta x / \Delta t \to 0$).
+#   iteration smears once per step, so a shorter step alone loses more.
 # - Grid schemes are dissipative: the computed BRT lies inside the true one (on the safe side), most
 #   of its error within a cell of the boundary, a few cells at the boundary's corners; the lost share
 #   halves with the cell size, and WENO5 loses less than ENO2.
@@ -475,7 +479,8 @@ exercises.check("02.4", answer)
 # - R. Tedrake, *Underactuated Robotics*, the dynamic programming chapter (value iteration on a grid
 #   for this double integrator), and M. Falcone, R. Ferretti, *Semi-Lagrangian Approximation Schemes
 #   for Linear and Hamilton-Jacobi Equations*, SIAM 2013 (the Bellman recursion with interpolation as
-#   a scheme for the HJ equation, and its convergence).
+#   a scheme for the HJ equation, and its convergence: an error bound with a term of order
+#   $\Delta x / \Delta t$, an interpolation error of order $\Delta x$ in each of $T / \Delta t$ steps).
 #
 # ## Reproduce the paper
 #
@@ -487,8 +492,7 @@ exercises.check("02.4", answer)
 #
 # **Fidelity.** `STLREACH_FIDELITY=fast` (the default) and `paper` differ here in one place: the
 # scheme study adds a third, finer grid (161 points). The one-axis solves, the keep stage and the
-# value iteration are the same at both. (The 4-D grids of the later notebooks use hj-reachability's
-# `very_high`, WENO5 with RK3, at `paper` instead of `medium`, ENO2 with RK2, at `fast`.)
+# value iteration are the same at both.
 
 # %%
 report.save_figure(fig_schemes, "02_scheme_dissipation")

@@ -1,5 +1,5 @@
 """Notebook 02's exercises: one Bellman step of value iteration (02.1, Build it), one-axis BRTs
-(02.2, 02.3) and a Hamiltonian by hand (02.4)."""
+(02.2, 02.3), a Hamiltonian by hand (02.4) and the keep stage's fastest start toward the edge (02.5)."""
 
 from __future__ import annotations
 
@@ -165,4 +165,24 @@ register(
                 "follows the sign of lambda_v = d_v h. With a symmetric |u| <= a this is the lesson's "
                 "lambda_p v - a |lambda_v|.",
     wrong=(0.7, 2.5, -2.4),
+)
+
+
+def _fastest_keepable_speed() -> float:
+    """The largest v > 0 at p = 1.5 m from which the axis (|u| <= 0.5) keeps |p| <= 2 for 4 s: braking
+    excursion p + v^2 / (2 a) = 2, so v = sqrt(2 a (2 - p)), found on the closed form's margin by bisection."""
+    from scipy.optimize import brentq
+
+    return float(brentq(lambda v: closed_form.axis_stay_margin(1.5, v, -2.0, 2.0, 4.0, 0.5), 0.0, 1.0))
+
+
+register(
+    "02.5", "At p = 1.5 m, the largest speed toward the edge (v > 0) from which the axis (|u| <= 0.5) can keep "
+            "|p| <= 2 for 4 s?",
+    key=_fastest_keepable_speed, compare=close_to(0.01),
+    hint="full braking from speed v covers v^2 / (2 a) before the axis stops; it must stop before p = 2.",
+    explanation="sqrt(2 x 0.5 x 0.5) = 0.71 m/s: braking at 0.5 m/s^2 from v covers v^2 / (2 x 0.5) = v^2 m, and "
+                "0.5 m are left to the edge. The braking takes 1.4 s, well within the 4 s; the band narrows with "
+                "speed because this distance grows with its square.",
+    wrong=(1.0, 0.5, 0.25),
 )
