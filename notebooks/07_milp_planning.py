@@ -29,8 +29,7 @@
 #   encoding here keeps the continuous path out;
 # - how the BRT of notebook 05 predicts which initial states the planner can serve and its plan be
 #   executed: the paper's Fig. 1 centre, checked on states chosen so that the check can fail (the
-#   executor is the MPC with barriers, used here as a black box and built in notebook 08);
-# - to check yourself: four exercises whose answers the notebook checks (`exercises.check`).
+#   executor is the MPC with barriers, used here as a black box and built in notebook 08).
 #
 # **Builds on** notebook 01 (STL robustness) and notebook 05 (the BRTs of the three scenarios).
 
@@ -208,7 +207,8 @@ exercises.check("07.1", best_margin_either)
 # segment when both samples lie beyond one separating line (a face, or the diagonal through a corner)
 # by $\rho$ plus that bend ($\sqrt 2$ times it for a diagonal: both coordinates bend). These rows keep
 # only the first predicate row ($z = 1$ implies the margin; the optimum maximises $\rho$). The cell
-# draws one step of the intersection's plan, $a_{\max} = 1$ m/s², $\Delta t = 1$ s.
+# draws one held step at $a_{\max} = 1$ m/s² (the intersection's), $\Delta t = 1$ s; the gap does not
+# depend on the speed $v_0$ at the step's start (the $v_0 s$ term lies on the chord too).
 
 # %%
 a_max, dt_plan, v0 = 1.0, 1.0, 0.5  # input bound [m/s^2], plan step [s], speed at the step's start [m/s]
@@ -231,8 +231,7 @@ print(f"largest gap {np.max(chord - held):.4f} m at s = {s[np.argmax(chord - hel
 # set of notebook 08's MPC): $p + v|v|/2a_{\max}$ within the bounds. The braking distance $v^2/2a_{\max}$
 # is convex, so the broken line through four of its chords lies above it, and "the largest chord plus
 # $p$ within the bound" is a few linear rows per state, without binaries, and a little conservative. The
-# dynamics are the exact zero-order hold of $\dot p = v$, $\dot v = u$ (the paper's
-# $A = [[I, I], [0, I]]$ is stlpy's Euler model at $\Delta t = 1$, `model="euler"`).
+# dynamics are the exact zero-order hold (notebook 02's box on the paper's $A$).
 
 # %% [markdown]
 # ## A small spec: the library's rows
@@ -267,26 +266,31 @@ for label, conjunct in zip(small_spec.split(" & "), stl.parse(small_spec, free.r
 # rows named "brake inside" (the second addition above) do not bind on the 8 x 5 m map.
 
 # %% [markdown]
-# **Exercise 07.2 · Sampled or continuous** (before you see the plans below). The paper's sampled
-# encoding plans the door puzzle at $T = 20$ s with $\rho > 0$ at its 1 s samples (printed). Evaluate
-# the same spec on the same plan's path sampled every 0.1 s, the inputs held between the 1 s samples as
-# the plant holds them: what is $\rho$ there (within 0.01)? `plan.path(times)` gives the states at any
-# times, and notebook 01's robustness function takes a sampled signal and its step. Predict its sign
-# first: which conjunct can the new samples change?
+# **Exercises 07.2 and 07.3 · Sampled or continuous** (before you see the plans below). The paper's
+# sampled encoding plans the door puzzle at $T = 20$ s with $\rho > 0$ at its 1 s samples (printed).
+# Evaluate the same spec on the same plan's path sampled every 0.1 s, the inputs held between the 1 s
+# samples as the plant holds them. **07.2:** predict the sign of $\rho$ there, "positive" or
+# "negative", from which conjunct the new samples can change. **07.3:** compute it (within 0.01):
+# `plan.path(times)` gives the states at any times, and notebook 01's robustness function takes a
+# sampled signal and its step.
 
 # %%
 door = scenarios.get("door_key")
 sampled_072 = milp.plan(door, door.spec(20), x0=(6.0, 5.0, 0.0, 0.0), dt=1.0, between_samples=False,
                         brake_inside=False)  # shipped with the package: loads at once
 print(sampled_072)
-answer = ...  # rho of door.spec(20) on sampled_072's path sampled every 0.1 s over 20 s
+answer = ...  # "positive" or "negative": the sign of rho on the path sampled every 0.1 s
 exercises.check("07.2", answer)
+
+# %%
+answer = ...  # rho of door.spec(20) on sampled_072's path sampled every 0.1 s over 20 s
+exercises.check("07.3", answer)
 
 # %% [markdown]
 # ## Reference plans for the three scenarios
 #
 # These are the trajectories the MPC of notebook 08 tracks. For the door puzzle the paper's sampled
-# encoding at $T = 20$ s (07.2's plan) is drawn beside ours (dashed). Every plan is checked against
+# encoding at $T = 20$ s (07.2 and 07.3's plan) is drawn beside ours (dashed). Every plan is checked against
 # the robustness function at its samples (at least its $\rho$: the keep-out rows add the bend margin)
 # and against the obstacles on its continuous path.
 
@@ -312,9 +316,10 @@ plt.show()
 # %% [markdown]
 # **Reading the plans.** $\rho$ is the smallest margin over every predicate the plan must meet (how
 # deep it goes into the targets, how far it stays from the walls), so the planner pushes each plan
-# to the middle of the regions it visits. The door puzzle needs $T = 21$ s: at $T = 20$ s and
-# $\Delta t = 1$ s no plan that keeps out of the walls between samples can also stop inside the map
-# (`milp.plan(..., min_rho=None)` returns the best margin, negative); the sampled plan (red, dashed),
+# to the middle of the regions it visits. The door puzzle's reference plan takes $T = 21$ s, a step
+# more than the paper's 20 s, because it must also keep out of the walls between samples and be able
+# to stop inside the map (how far short $T = 20$ s falls, `milp.plan(door, door.spec(20), x0, dt=1.0,
+# min_rho=None)` answers: a minute or two of HiGHS, not run here). The sampled plan (red, dashed),
 # checked only at its 1 s samples, at up to 2 m/s, cuts two wall corners between them.
 
 # %% [markdown]
@@ -366,7 +371,7 @@ print(lattice1.describe())
 # than the distance to the zero level. The MILP plans with inputs held for 1 s, less authority than
 # the continuous-time control the BRT assumes, so a state just inside the true set may have no plan;
 # the computed BRT has its own error near the zero level (notebook 05): which way it goes there is
-# exercise 07.4's question.
+# exercise 07.5's question.
 #
 # The same check for scenario 2 at $T = 10$ s. Here a state inside the BRT may have no plan: the bend
 # margin a held input needs between samples, $a_{\max}\Delta t^2/8$ (the figure of "Two additions";
@@ -383,32 +388,40 @@ print(check2.describe())
 # %% [markdown]
 # ## Exercises
 #
-# Replace `...` with your answer and run the cell (07.1 and 07.2 come earlier).
+# Replace `...` with your answer and run the cell (07.1 to 07.3 come earlier).
 #
-# **07.3 · The margin's price.** In the small spec, raise the speed limit to $v_x \le 1$. Redo the
+# **07.4 · The margin's price.** In the small spec, raise the speed limit to $v_x \le 1$. Redo the
 # reading of the small spec by hand: which two predicates pull against each other through $u_0$, what
 # do they ask of $\rho$, and where do the two bounds meet? Answer the new optimal $\rho$ (within 0.01),
 # then plan it to check.
 
 # %%
-free = scenarios.free_space({}, hi=(8.0, 5.0))
-spec_073 = "F[0,2] px >= 2 & G[0,2] vx <= 1 & F[0,2] py <= 1"
-x_073 = [1.0, 1.5, 0.5, 0.0]
-answer = ...  # the optimal rho of spec_073 from x_073 (dt = 1 s), derived by hand
-exercises.check("07.3", answer)
+spec_074 = "F[0,2] px >= 2 & G[0,2] vx <= 1 & F[0,2] py <= 1"
+x_074 = [1.0, 1.5, 0.5, 0.0]
+answer = ...  # the optimal rho of spec_074 from x_074 (dt = 1 s), derived by hand
+exercises.check("07.4", answer)
 
 # %% [markdown]
-# **07.4 · Just outside the set.** The state $(8.9, 5.1)$ at rest, right of $T_2$, lies just outside
-# scenario 1's $T = 10$ s BRT on the coarse grid of a quick run (the cell prints this run's value; a
-# coarse cell is about 0.5 m): one of the "boundary" states of the Monte Carlo above. Is it feasible,
-# and with what margin? Plan it from there at $T = 10$ s and answer the best plan's $\rho$ (within
-# 0.01; a negative number if no plan has $\rho \ge 0$), then read the plan: which deadline sets it?
+# **07.5 · Just outside the set.** The state $(8.9, 5.1)$ at rest, right of $T_2$, lies just outside
+# scenario 1's $T = 10$ s BRT on the coarse grid of a quick run (the cell prints this run's value, in
+# metres and in grid cells): one of the "boundary" states of the Monte Carlo above. Plan it from there
+# at $T = 10$ s (`min_rho=None` returns the best margin even below 0) and read the plan as the small
+# spec was read: what binds, "the dwell", "the goal's deadline", "both" or "O"? The cell after the
+# check prints the plan and each conjunct's margin: is the state feasible, and could the grid tell?
 
 # %%
-x_074 = np.array([8.9, 5.1, 0.0, 0.0])
-print(f"scenario 1's T = 10 s BRT at x_074: {reach.feasible_set(sc1, sc1.spec(10)).value(x_074):+.3f} (feasible < 0)")
-answer = ...  # the rho of the MILP's best plan from x_074 at T = 10 s (dt = 1 s)
-exercises.check("07.4", answer)
+x_075, tube_10 = np.array([8.9, 5.1, 0.0, 0.0]), reach.feasible_set(sc1, sc1.spec(10))
+value_075 = tube_10.value(x_075)
+print(f"scenario 1's T = 10 s BRT at x_075: {value_075:+.3f} (feasible < 0), "
+      f"{value_075 / tube_10.provenance.grid.spacing[0]:+.2f} grid cells")
+answer = ...  # what binds in the MILP's best plan from x_075 at T = 10 s (dt = 1 s)
+exercises.check("07.5", answer)
+
+# %%
+plan_075 = milp.plan(sc1, sc1.spec(10), x_075, dt=1.0, min_rho=None)
+print(plan_075)
+for conjunct in sc1.spec(10).children:
+    print(f"{str(conjunct):>32}: margin {stl.robustness(conjunct, plan_075.states, 1.0):+.3f}")
 
 # %% [markdown]
 # ## Summary
@@ -423,7 +436,7 @@ exercises.check("07.4", answer)
 #   keeps the best integral plan (the incumbent) and prunes every node whose relaxation cannot beat it.
 # - A plan checked only at its samples can cut through a wall between them: the keep-out rows here hold
 #   on the segments (the bend margin $a_{\max}\Delta t^2/8$), and every planned state can brake inside
-#   the map, which is why the door puzzle needs $T = 21$ s here.
+#   the map, which is why the door puzzle's reference plan takes $T = 21$ s here.
 # - The BRT predicts the planner: inside it every sampled state plans and executes, outside none
 #   plans; within a grid cell of its zero level the grid's error decides (counted apart), and the
 #   MILP's inputs held for 1 s have less authority than the BRT's continuous control.

@@ -1,14 +1,15 @@
-"""Notebook 07's exercises: the optimal margin of a small MILP derived by hand, a sampled plan's robustness on
-its continuous path, the best margin from a state just outside scenario 1's computed BRT, and (07.1, Build it)
-the big-M rows of a disjunction of two boxes in a small MILP of the student's, judged against the library's
-encoding (:class:`stlreach_lite.milp_encoding.Encoder`) on cases the student does not see."""
+"""Notebook 07's exercises: (07.1, Build it) the big-M rows of a disjunction of two boxes in a small MILP of the
+student's, judged against the library's encoding (:class:`stlreach_lite.milp_encoding.Encoder`) on cases the
+student does not see; the sign (07.2) and the value (07.3) of a sampled plan's robustness on its continuous path;
+the optimal margin of a small MILP derived by hand (07.4); and which conjuncts bind in the best plan from a
+state just outside scenario 1's computed BRT (07.5)."""
 
 from __future__ import annotations
 
 import numpy as np
 
 from .. import milp, scenarios, stl
-from . import close_to, register, register_function
+from . import close_to, one_of, register, register_function
 
 SMALL_X0 = (1.0, 1.5, 0.5, 0.0)
 SMALL_SPEC = "F[0,2] px >= 2 & G[0,2] vx <= 1 & F[0,2] py <= 1"
@@ -20,7 +21,7 @@ def _small_rho() -> float:
 
 
 register(
-    "07.3", "With the speed limit raised to vx <= 1, what is the small spec's optimal rho (within 0.01)?",
+    "07.4", "With the speed limit raised to vx <= 1, what is the small spec's optimal rho (within 0.01)?",
     key=_small_rho, compare=close_to(0.01),
     hint="the same two predicates pull against each other through the first input u0 as in the reading above: "
          "v_x1 = 0.5 + u0 must stay below the new limit by rho, and p_x2 = 1 + 0.5 + 0.5 u0 + (0.5 + u0) + u1/2 "
@@ -44,11 +45,22 @@ def _sampled_rho_on_path() -> float:
 
 
 register(
-    "07.2", "The door puzzle's rho on the sampled T = 20 s plan's path, sampled every 0.1 s (within 0.01)?",
+    "07.2", "The door puzzle's sampled T = 20 s plan, evaluated on its path every 0.1 s: is rho there 'positive' or "
+            "'negative'?",
+    key=lambda: "positive" if _sampled_rho_on_path() > 0 else "negative", compare=one_of("positive", "negative"),
+    hint="the 1 s samples are among the 0.1 s ones, and the spec's 'and' takes the least of its conjuncts. A G "
+         "takes its minimum over every sample: what can the walls' G do between the steps, at up to 2 m/s?",
+    explanation="negative: the keys and the goal are reached at the 1 s samples as before, but G (!O1 & ... & !O5) "
+                "takes its minimum over the new samples too, and between its 1 s samples the held inputs carry the "
+                "path into the walls (the plan is drawn below), so the 'and' drops below 0. How deep, 07.3 asks.",
+    wrong=("positive",),
+)
+
+register(
+    "07.3", "The door puzzle's rho on the sampled T = 20 s plan's path, sampled every 0.1 s (within 0.01)?",
     key=_sampled_rho_on_path, compare=close_to(0.01),
-    hint="the times are np.arange(201) * 0.1 (0 to 20 s), the states sampled_072.path(times), and "
-         "stl.robustness(spec, states, dt) takes the step of the signal, here 0.1. Which conjunct does a sample "
-         "between the 1 s steps change: the keep-out G[0,20] of the walls takes its minimum over every sample.",
+    hint="which conjunct can the fine samples change? Sample the whole 20 s, both ends included, and give the "
+         "robustness function the signal's own step.",
     explanation="about -0.23: between its 1 s samples the held inputs carry the path through two wall corners, and "
                 "G !wall takes its minimum over the fine samples too, so rho is minus the depth of the deepest cut "
                 "(sampled_072.clearance() says the same). Its positive rho at the samples counted the 1 s samples "
@@ -61,25 +73,38 @@ register(
 BOUNDARY_STATE = (8.9, 5.1, 0.0, 0.0)
 
 
-def _boundary_state_rho() -> float:
-    """The best margin of scenario 1's T = 10 s spec from :data:`BOUNDARY_STATE` (negative: no plan)."""
+def boundary_state_plan() -> milp.Plan:
+    """The best plan of scenario 1's T = 10 s spec from :data:`BOUNDARY_STATE` (rho < 0 would mean no plan)."""
     sc = scenarios.get("either_or")
-    return float(milp.plan(sc, sc.spec(10), BOUNDARY_STATE, dt=1.0, min_rho=None).rho)
+    return milp.plan(sc, sc.spec(10), BOUNDARY_STATE, dt=1.0, min_rho=None)
+
+
+#: 07.5's answers: what binds in that plan (scenario 1's conjuncts: the dwell, keeping out of O, the goal)
+BINDS_075 = ("the dwell", "the goal's deadline", "both", "O")
+
+
+def _boundary_state_binds() -> str:
+    """Which of the dwell F[0,5](G[0,5] T1 | G[0,5] T2) and the goal F[0,10] goal have margin rho (or O)."""
+    plan = boundary_state_plan()
+    dwell, keep_out, goal = (abs(stl.robustness(c, plan.states, plan.dt) - plan.rho) < 1e-3
+                             for c in scenarios.get("either_or").spec(10).children)
+    return "both" if dwell and goal else "the dwell" if dwell else "the goal's deadline" if goal else "O"
 
 
 register(
-    "07.4", "(8.9, 5.1) at rest lies just outside the coarse T = 10 s BRT: the rho of the MILP's best plan from it "
-            "(within 0.01)?",
-    key=_boundary_state_rho, compare=close_to(0.01),
-    hint="plan it as the small spec was planned: milp.plan(sc1, sc1.spec(10), x_074, dt=1.0) (min_rho=None returns "
-         "the best margin even below 0), and read .rho. Compare the BRT's value with the coarse grid's cell (about "
-         "0.5 m): can the grid tell? What does notebook 05 say about the sign of the grid's error?",
-    explanation="about +0.07: the state is feasible, with little room. The plan dwells in T2 and climbs to the goal, "
-                "entering it 0.07 m deep at the 10 s deadline: the goal's deadline sets the margin. The computed BRT "
-                "is conservative (obstacles grown by half a cell, the scheme's dissipation, about two cells of error "
-                "on the coarse grid), so a state just outside it can still be feasible; within a cell or so of the "
-                "zero level the grid cannot answer, which is why these states are counted apart.",
-    wrong=(-0.12, 0.0, 0.12),
+    "07.5", "(8.9, 5.1) at rest lies just outside the coarse T = 10 s BRT. In the MILP's best plan from it, what "
+            "binds: 'the dwell', 'the goal's deadline', 'both' or 'O'?",
+    key=_boundary_state_binds, compare=one_of(*BINDS_075),
+    hint="read the plan as the small spec was read: each conjunct's robustness on the plan's states, against the "
+         "plan's rho. Then ask what the 5 s in T2 and the climb to the goal by 10 s have to share.",
+    explanation="both: the plan stays 5 s in T2 and climbs to the goal, entering it about 0.07 m deep at the 10 s "
+                "deadline, and its stay in T2 keeps the same margin: a deeper stay costs time the climb needs, as "
+                "the speed limit and the target traded through u0 in the small spec. rho >= 0, so the state is "
+                "feasible though the coarse BRT calls it outside by a fraction of a cell: the computed BRT is "
+                "conservative (obstacles grown by half a cell, the scheme's dissipation, about two cells of error on "
+                "the coarse grid), so within a cell or so of the zero level the grid cannot tell, which is why these "
+                "states are counted apart.",
+    wrong=("the dwell", "the goal's deadline", "O"),
 )
 
 
