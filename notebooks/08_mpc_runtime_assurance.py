@@ -24,8 +24,7 @@
 # - forward invariance and the discrete-time barrier condition $h(x_{k+1}) \ge (1-\gamma)\,h(x_k)$, why
 #   a plain distance is not a barrier for a double integrator, and the braking barrier that is (you write it);
 # - how an MPC that tracks the MILP plan with one such condition per obstacle stays safe when the
-#   obstacle moves (Fig. 1 right), whether it keeps up with real time, and the executed trajectories
-#   of Figs. 2 and 3 right over their BRTs;
+#   obstacle moves (Fig. 1 right), and the executed trajectories of Figs. 2 and 3 right over their BRTs;
 # - what the paper's "recursive feasibility and provable safety" assumes, and how to tell a
 #   controller's failure from a motion nobody could have avoided (a clairvoyant check).
 #
@@ -61,8 +60,7 @@ LABELS = {c: style[0] for c, style in plotting.RUN_STYLES.items()}
 #
 # with the target at rest $\bar x = (p^\star, 0)$, $Q = \mathrm{diag}(10, 1)$, $P = 10\,Q$,
 # $a_{max} = 0.5$ m/s², $N = 10$, $\Delta t = 0.1$ s, and $u_{-1|k}$ the input applied at the previous
-# sample (0 at the start): the last term asks for smooth inputs, and it is where one solve hands
-# something to the next.
+# sample (0 at the start): the last term asks for smooth inputs, and hands one solve's input to the next.
 #
 # **08.1 · Write it.** `receding_horizon(x0, p_target, steps)` returns the `steps + 1` closed-loop
 # states. One `casadi.Opti()` per sample: `X = opti.variable(2, N + 1)`, `U = opti.variable(N)`,
@@ -82,8 +80,7 @@ def receding_horizon(x0, p_target, steps, N=10, dt=0.1, a_max=0.5):
 exercises.check("08.1", receding_horizon)
 
 # %% [markdown]
-# The library's controller solves the same problem from $(0, 0)$ to $p^\star = 1$ m, with horizons of
-# 5, 10 and 20 steps.
+# The library's controller solves the same problem from $(0, 0)$ to $p^\star = 1$ m, $N$ = 5, 10, 20.
 
 # %%
 HORIZONS = {5: "tab:orange", 10: "tab:blue", 20: "tab:green"}  # steps: the colour of the executed path
@@ -126,9 +123,8 @@ plt.show()
 # $\dot v = u$, its rate $\dot h = \nabla h \cdot v$ does not contain $u$; the input first appears in
 # $\ddot h$ (relative degree 2). Over one sample it moves the next position by only $u\,\Delta t^2/2$
 # (2.5 mm at 0.5 m/s², 0.1 s), so closing at speed $v$ gives $h(x_{k+1}) \approx h(x_k) - v\,\Delta t$
-# whatever the input. Once
-# $v\,\Delta t > \gamma h + a_{max}\Delta t^2/2$ no input meets the condition. Whether the agent then
-# enters $O$ depends on how fast it is ($\gamma = 0.1$ below does not).
+# whatever the input. Once $v\,\Delta t > \gamma h + a_{max}\Delta t^2/2$ no input meets the condition.
+# Whether the agent then enters $O$ depends on how fast it is ($\gamma = 0.1$ below does not).
 #
 # **The braking barrier.** Measure instead the distance left *after braking at full input*. From speed
 # $v$, braking at $a_{max}$ stops after $v^2/(2a_{max})$ in the direction of $v$, at
@@ -161,9 +157,8 @@ verdict_082
 # and at every step takes, of the inputs $|u_x| \le 0.5$, the one that brings it closest while
 # `barriers.condition_holds` holds; where none does it brakes fully (a cross). Left, the condition on
 # the plain distance; right, on your braking barrier (the reference solution until 08.2 says Right),
-# its wall where the library's smoothed distance to $O$ is zero. That distance is a log-sum-exp of the
-# four faces' distances (sharpness $k$) minus $\ln 4/k$, so beside a face it lies $\ln 4/k$ below the
-# true one: its zero level lies `margin` $= \ln 4/k$ outside the face. Both panels draw the plain distance.
+# its wall where the library's smoothed distance to $O$ is zero (a log-sum-exp of the faces' distances,
+# sharpness $k$, minus $\ln 4/k$: zero `margin` $= \ln 4/k$ outside a face). Both draw the plain distance.
 
 # %%
 sc_demo = scenarios.get("either_or")
@@ -208,13 +203,11 @@ print(f"margin {margin:.2f} m; with barriers.braking_barrier instead of yours th
 # a terminal set $\Gamma$ (the states that can brake to rest inside the map,
 # $p_i + v_i|v_i|/(2a_{max})$ within the bounds) and, per obstacle and prediction step, the barrier
 # condition on the smoothed distance $h^j$ of the figure above (`barriers.barrier`). Its numbers:
-#
-# - $N = 20$ steps, 2 s: the time full braking takes from the speed limit (1 m/s at 0.5 m/s²).
-# - $\gamma = 0.3$: the condition caps the closing speed at $\gamma h/\Delta t$, below the speed limit
-#   only within $h = 0.1/0.3 = 0.33$ m of $O$; farther out the plan is tracked unhindered.
-# - A replan when the agent is more than 0.5 m from its reference at one of the plan's 1 s samples
-#   (an agent within $d$ of its reference keeps all but $d$ of the plan's $\rho$, since a box's signed
-#   distance moves by at most as much as the agent): from where the agent is, $O$ where it is now.
+# $N = 20$ steps (2 s, the time full braking takes from the speed limit, 1 m/s at 0.5 m/s²);
+# $\gamma = 0.3$, which caps the closing speed at $\gamma h/\Delta t$, below the speed limit only
+# within $h = 0.1/0.3 = 0.33$ m of $O$; and a replan, from where the agent is with $O$ where it is
+# now, when the agent is more than 0.5 m from its reference at one of the plan's 1 s samples (within
+# $d$ of it the agent keeps all but $d$ of the plan's $\rho$: a box's distance moves no more than it).
 #
 # Beyond the paper, **recovery**: if the barrier problem has no solution, a softened one (violations
 # paid for heavily) is solved; if that fails too, the controller applies the rest of its previous
@@ -246,7 +239,7 @@ over_sets = {"Scenario 2, T = 10 s": (sc2, 10, {c: tracked["intersection"][2][c]
 (fig2, axes2), (fig3, ax3) = plt.subplots(1, 2, figsize=(8, 6), layout="constrained"), plt.subplots(figsize=(8, 5.5))
 h_start = {}  # the BRT's value at each run's start (feasible < 0)
 for ax, (title, (sc, T, runs)) in zip((*axes2, ax3), over_sets.items()):
-    tube = reach.feasible_set(sc, sc.spec(T))
+    tube = reach.feasible_set(sc, sc.spec(T))  # reads notebook 05's tubes; solves them (minutes) if absent
     h_start[title] = float(tube.value(runs["mpc_cbf"].states[0]))
     plotting.draw_runs_over_set(ax, sc, tube, runs, title)
     print(f"{title}: MPC with barriers {runs['mpc_cbf']}; the BRT at its start h = {h_start[title]:+.3f}")
@@ -254,11 +247,10 @@ plt.show()
 
 # %% [markdown]
 # All three executions meet the spec with positive clearance between samples, and the MPC's path
-# (blue) lies on the open-loop plan's (dashed): the plans were made for it, out of the walls between
-# samples and able to brake inside the map. Scenario 2's paths start inside their shaded sets. The door
-# puzzle's start lies outside the $T = 20$ s BRT (printed $h > 0$): consistent with the MILP needing more
-# than 20 s, not a proof (the grid errs near its zero level, notebook 05; the $T = 21$ s set, which
-# would say whether 21 s suffice on the grid, takes minutes to solve and is not drawn).
+# (blue) lies on the open-loop plan's (dashed): the plans keep out of the walls between samples and can
+# brake inside the map. Scenario 2's paths start inside their shaded sets; the door puzzle's start lies
+# outside the $T = 20$ s BRT (printed $h > 0$), consistent with its plan taking 21 s, not a proof (the
+# grid errs near its zero level, notebook 05; the 21 s set takes minutes to solve and is not drawn).
 
 # %% [markdown]
 # ## Fig. 1 right: the obstacle moves downward
@@ -288,22 +280,8 @@ plt.show()
 # The red star marks where the open-loop plan and the barrier-free MPC first touch the obstacle; the
 # MPC with barriers keeps its clearance (right) above zero. The robustness evaluates $\neg O$ where $O$
 # *was* at each sample (`stl.robustness(..., region_offsets=...)`), so a collision shows as $\rho < 0$.
-#
-# **Real time.** Every ipopt solve of the runs above (warm-started from the previous, shifted solution)
-# against the sample period: a worst-case ratio above 1 means some step overran it on this machine.
-
-# %%
-step_ms = 1e3 * np.concatenate([case_runs["mpc_cbf"].step_seconds,
-                                *(runs["mpc_cbf"].step_seconds for _, _, runs in tracked.values())])
-ratio = step_ms.max() / (1e3 * DT)
-print(f"MPC with barriers, {step_ms.size} solves on {os.cpu_count()} cores: median {np.median(step_ms):.1f} ms, "
-      f"max {step_ms.max():.1f} ms, against dt = {1e3 * DT:.0f} ms: worst-case ratio {ratio:.2f}")
-fig_steps, ax = plt.subplots(figsize=(6, 3))
-ax.hist(step_ms, bins=40)
-ax.axvline(1e3 * DT, color="red", label="dt")
-ax.set(xlabel="solve time per step [ms]", ylabel="steps")
-ax.legend(loc="upper center")
-plt.show()
+# Each step is one ipopt solve, warm-started from the previous, shifted solution; whether the solves
+# fit the 0.1 s sample period depends on the machine ("Reproduce the paper" prints the worst-case ratio).
 
 # %% [markdown]
 # ## Monte Carlo over obstacle motions
@@ -311,8 +289,8 @@ plt.show()
 # Seeded random motions of $O$: 0.1-0.5 m/s, any direction, starting at 0-5 s, lasting 2-6 s. Success
 # is no contact (checked between samples too) and the spec met with $O$ where it actually was. A fourth
 # run, beyond the paper, tracks a plan around $O$ grown by `mpc.MOVING_OBSTACLE_MARGIN` (its docstring
-# derives it from a closing speed of 0.5 m/s; the plan closes faster, the first printed line, so it is
-# room, not a worst case).
+# derives it from a closing speed of 0.5 m/s; the plan closes faster, the first printed line: room, not
+# a worst case).
 #
 # Not every contact is the controller's fault. For each motion a clairvoyant reference
 # (`clairvoyant.avoidable`: one NLP over the mission with the true motion) looks for inputs that keep
@@ -343,13 +321,17 @@ print(trials.describe(LABELS))
 # %% [markdown]
 # **08.3 · Room in the plan.** $O$ moves at 0.5 m/s heading $-45°$ (across the plan's way to $T_2$)
 # for 3 s from the start. Predict what the MPC with barriers does on the paper's plan (no margin):
-# `"meets the spec"`, `"contact with O"` or `"keeps out of O, misses the spec"`. Then run it
-# (`mpc.simulate` with `plan1` and `motion_083`, or the sliders at the end: heading $-45°$, margin 0).
+# `"meets the spec"`, `"contact with O"` or `"keeps out of O, misses the spec"`. The next cell runs it.
 
 # %%
 motion_083 = mpc.Motion((0.5 * np.cos(np.radians(-45)), 0.5 * np.sin(np.radians(-45))), 0.0, 3.0)
 answer = ...  # "meets the spec", "contact with O" or "keeps out of O, misses the spec"
 exercises.check("08.3", answer)
+
+# %%
+run_083 = mpc.simulate(sc1, plan1, {CASE.obstacle: motion_083}, dt=DT, controller="mpc_cbf", progress=False)
+print(f"MPC with barriers, O at -45 deg: {run_083}\n"
+      + "\n".join(f"  t = {t:4.1f} s  {text}" for t, text in run_083.events[:4]))
 
 # %% [markdown]
 # ## The paper's guarantee, examined
@@ -376,14 +358,14 @@ if picked.success and not picked.unsolved_steps:  # a close call only: the same 
     heading = np.asarray(counter_motion.velocity) / np.hypot(*counter_motion.velocity)
     counter_motion = mpc.Motion(tuple(MC_SPEED[1] * heading), counter_motion.start, counter_motion.duration)
     print(f"motion {pick}, the sample's closest call ({picked}), again at {MC_SPEED[1]:g} m/s")
-counter_runs = {c: mpc.simulate(sc1, plan1, {CASE.obstacle: counter_motion}, dt=DT, controller=c, progress=False)
+counter_runs = {c: trials.runs[pick][c] if counter_motion is MOTIONS[pick] else  # the Monte Carlo's own run
+                mpc.simulate(sc1, plan1, {CASE.obstacle: counter_motion}, dt=DT, controller=c, progress=False)
                 for c in ("open_loop", "mpc_cbf")}
 counter_run = counter_runs["mpc_cbf"]
 off_reference = np.linalg.norm(counter_run.states[:, :2] - counter_run.reference[:, :2], axis=1)
 print(f"O {counter_motion.describe()}\nMPC with barriers: {counter_run}; steps without a solution of the barrier "
       f"problem: {len(counter_run.unsolved_steps)}; farthest from the reference {off_reference.max():.2f} m")
-for t, text in counter_run.events[:6]:
-    print(f"  t = {t:4.1f} s  {text}")
+print("\n".join(f"  t = {t:4.1f} s  {text}" for t, text in counter_run.events[:6]))
 fig_counter = plotting.draw_runtime_case(sc1, counter_runs, CASE.obstacle, f"O {counter_motion.describe()}")
 plt.show()
 
@@ -399,24 +381,26 @@ plt.show()
 # ## Exercises
 #
 # Replace `...` with your answer and run the cell (08.1-08.3 come earlier).
+#
 # **08.4 · Where the one-step condition fails.** The greedy agent of "Build it: forward invariance"
 # with $\gamma = 0.3$ closes on $O$ under the condition on the plain distance at the top speed the cell
-# printed. From the relative-degree argument ($h(x_{k+1}) = h(x_k) - v\Delta t + a\Delta t^2/2$ at
-# best, braking at $a_{max}$), below which distance $h$ to $O$ can no input meet the condition at that
-# speed? Answer in metres (within 0.004), then find it in the figure: the first cross.
+# printed. From the relative-degree argument above, below which distance $h$ to $O$ can no input
+# meet the condition at that speed? Answer in metres (within 0.004), then find it in the figure.
 
 # %%
 answer = ...  # metres: below it no |u| <= 0.5 m/s^2 meets h(x_k+1) >= 0.7 h(x_k) at the printed top speed
 exercises.check("08.4", answer)
 
 # %% [markdown]
-# **08.5 · Whose fault?** For 08.3's motion, the clairvoyant check (`clairvoyant.avoidable`) asks
-# whether any control that knows the motion in advance keeps out of $O$. Combined with 08.3's outcome,
-# what does the run blame? `"the controller"` (a way out existed, the MPC touched $O$), `"the plan"`
-# (kept out of $O$, missed the spec: no room for the detour), `"no one"` (no control keeps out of $O$)
-# or `"nothing failed"` (the MPC met the spec).
+# **08.5 · Whose fault?** For 08.3's motion, the clairvoyant check (`clairvoyant.avoidable`, one NLP
+# over the mission) asks whether any control that knows the motion in advance keeps out of $O$; the
+# cell prints its answer. With 08.3's outcome, what does the run blame? `"the controller"` (a way out
+# existed, the MPC touched $O$), `"the plan"` (kept out of $O$, missed the spec: no room for the
+# detour), `"no one"` (no control keeps out of $O$) or `"nothing failed"` (the MPC met the spec).
 
 # %%
+cert = clairvoyant.avoidable(sc1, plan1, {CASE.obstacle: motion_083}, dt=DT, duration=CASE.T)
+print(f"clairvoyant check for 08.3's motion: avoidable {cert.avoidable}, clearance {cert.min_clearance:+.3f} m")
 answer = ...  # "the controller", "the plan", "no one" or "nothing failed"
 exercises.check("08.5", answer)
 
@@ -464,10 +448,25 @@ obstacle_box
 #
 # The figures go to `paper_figures/` (`fast/` at `fast`), the rows to its `REPORT.md`, and the asserts
 # check the lesson's claims. At `fast` the Monte Carlo runs the first 12 of the 100 motions of `paper`.
-# The counterexample of "The paper's guarantee, examined" is the Monte
-# Carlo's run of the MPC with barriers with the most steps without a solution (`trials.hardest`: ties
-# broken by a failed run, then by the least clearance); if there is none and no run failed, its closest
-# call is run again at the top of the speed range.
+# The counterexample of "The paper's guarantee, examined" is the Monte Carlo's run of the MPC with
+# barriers with the most steps without a solution (`trials.hardest`: ties broken by a failed run, then
+# by the least clearance); if there is none and no run failed, its closest call runs again, faster.
+#
+# **Real time.** Every ipopt solve of the MPC with barriers in the tracking runs and Fig. 1 right,
+# against the sample period: a worst-case ratio above 1 means some step overran it on this machine.
+
+# %%
+step_ms = 1e3 * np.concatenate([case_runs["mpc_cbf"].step_seconds,
+                                *(runs["mpc_cbf"].step_seconds for _, _, runs in tracked.values())])
+ratio = step_ms.max() / (1e3 * DT)
+print(f"MPC with barriers, {step_ms.size} solves on {os.cpu_count()} cores: median {np.median(step_ms):.1f} ms, "
+      f"max {step_ms.max():.1f} ms, against dt = {1e3 * DT:.0f} ms: worst-case ratio {ratio:.2f}")
+fig_steps, ax = plt.subplots(figsize=(6, 3))
+ax.hist(step_ms, bins=40)
+ax.axvline(1e3 * DT, color="red", label="dt")
+ax.set(xlabel="solve time per step [ms]", ylabel="steps")
+ax.legend(loc="upper center")
+plt.show()
 
 # %%
 report.save_figure(fig_rhc, "08_receding_horizon_one_axis")

@@ -76,8 +76,7 @@ register(
          "(the replans).",
     explanation="it keeps out of O (the barrier holds), but O moves across the plan's path toward T2 and the "
                 "detour costs the dwell its time: the replans at 6 and 7 s find no plan with rho >= 0, and the "
-                "spec fails (rho about -0.17). The plan made around O grown by 1 m leaves room for the detour and "
-                "meets the spec: a missed deadline, not a contact, and room in the plan is the cure.",
+                "spec fails (rho about -0.17).",
     wrong=("meets the spec", "contact with O"),
 )
 
