@@ -27,7 +27,6 @@
 # - why a margin calibrated against the HJ tube says nothing of the HJ grid's own error, and how the
 #   alarm's threshold allows for that error, measured against the closed form and the MILP;
 # - how early the alarm comes when the obstacle takes a target away, and how to check it from outside;
-# - how to verify, plan, execute and monitor a map and mission of your own.
 #
 # **Builds on** notebooks 04 (the stages of a mission), 06 (a network and its margin) and 08 (the runs).
 
@@ -37,8 +36,8 @@ import os
 import matplotlib.pyplot as plt
 import numpy as np
 
-from stlreach_lite import exercises, families, milp, monitor, mpc, plotting, reach, report, scenarios, stl
-from stlreach_lite.exercises.runtime_monitor import ACCURACY_092, COARSE_GRID, OVER_THE_WALL, calibration_tail
+from stlreach_lite import exercises, families, monitor, mpc, plotting, report, scenarios, stl
+from stlreach_lite.exercises.runtime_monitor import calibration_tail
 from stlreach_lite.set_metrics import allowed_violations
 from stlreach_lite.widgets import MovingRegionView
 
@@ -402,84 +401,9 @@ plt.show()
 # value that could raise the alarm (the printed clip beside the allowance above).
 
 # %% [markdown]
-# ## Your own map and mission
-#
-# Every layer takes any map of boxes. A `Scenario` is the regions (boxes, or their extents
-# `(x_min, x_max, y_min, y_max)`), a role for each (`obstacle` regions are what the barriers keep out of;
-# `target` and `goal` only set the colour, the spec says what to do with them), the state and input
-# bounds, and the spec with `{T}` for the mission time; it names what is wrong in what it is given.
-# Here: visit $A$ and the goal, in any order, never touching the wall, verified (the BRT, on a coarse
-# grid for speed), planned (the MILP) and executed (the MPC with barriers). Change a box and run it again.
-
-# %%
-own = scenarios.Scenario(
-    "over_the_wall", "Over the wall", regions={"A": (1, 2, 6, 7), "wall": (4, 5, 0, 6), "goal": (8, 9, 1, 2)},
-    roles={"A": "target", "wall": "obstacle", "goal": "goal"},
-    state_bounds=([0, 0, -1, -1], [10, 10, 1, 1]), input_bounds=([-0.5, -0.5], [0.5, 0.5]),
-    spec_template="F[0,{T}] A & G[0,{T}] !wall & F[0,{T}] goal", default_T=20)
-own_start = np.array([1.0, 1.0, 0.0, 0.0])
-print(reach.resolution(own, own.spec(), grid_points=COARSE_GRID).summary())  # before solving: what it resolves
-own_tube = reach.feasible_set(own, own.spec(), grid_points=COARSE_GRID)  # verify (a progress bar if it solves)
-own_plan = milp.plan(own, own.spec(), x0=own_start)                   # plan
-own_run = mpc.simulate(own, own_plan, progress=False)                 # execute
-fig_own, ax = plt.subplots(figsize=(5, 5))
-plotting.draw_verified_mission(ax, own, own_tube.slice(vx=0, vy=0), own_plan, own_run, own_start, own.default_T)
-plt.show()
-print(f"BRT value at the start {own_tube.value(own_start):+.3f}; plan rho {own_plan.rho:+.3f}; "
-      f"run rho {own_run.rho:+.3f}, least clearance to the wall {own_run.min_clearance:+.2f} m")
-
-# %% [markdown]
-# **Reading it.** The filled region is the set of rest states from which the spec can be met in 20 s on
-# the coarse grid; the start (the star) is inside. The plan (dashed) meets the spec with the printed
-# margin $\rho$, the MPC's run (orange) with a little less, since it only tracks the plan. The grid
-# certifies much less than the plan's margin: it gives away about a cell (10 m / 21 = 0.48 m) here, and
-# the first printed line, `reach.resolution`'s answer before anything is solved, says why: $A$ and the
-# goal span 2 grid points per axis, fewer than the fast scheme's stencil of 3
-# (`reach.resolution(own, own.spec())` names the grid this map asks for, the default when none is named).
-#
-# **Monitor it.** The monitor follows any conjunction of $F$, $G$ and $U$ terms (it refuses a
-# disjunction with time in it). With the map fixed the engine solves one tube per set of pending
-# obligations (`monitor.engine_stages`): {A, goal}, {A}, {goal}, and none (the keep stage $G\, \lnot wall$
-# of notebook 05), on the same grid. No network, so $\delta = 0$: feasible and certified coincide. An HJ
-# tube raises no alarm: its sets lie inside the true ones, so its "infeasible" is not conservative.
-
-# %%
-own_stages = monitor.engine_stages(own, own.spec(), grid_points=COARSE_GRID)  # a progress bar if it solves
-own_line = monitor.remaining(own, own.spec(), own_run.times, own_run.states, own_stages)
-print(own_line)
-fig_own_monitor, ax = plt.subplots(figsize=(10, 3))
-plotting.draw_timeline(ax, own_line, "the monitor on the MPC's run over the wall")
-plt.show()
-
-# %% [markdown]
-# **Reading the timeline.** The monitor reads the whole spec's tube at the start (the first dot is the
-# BRT value printed above), then, once $A$ is reached, `to do: reach goal`. Orange dots on a run that
-# gets there are small positive values, a fraction of a cell: the coarse grid's error again. "Infeasible"
-# near zero means *not shown feasible at this resolution*. After the goal the keep stage (`done`)
-# certifies the rest.
-
-# %% [markdown]
-# ## Exercises
-#
-# **09.2 · The shortest mission the grid certifies.** On the map as given (`OVER_THE_WALL`, whatever you
-# changed above) the MILP plans from (1, 1) at rest for a 14 s mission (printed below). Every window
-# of this spec starts at 0 and ends at $T$, so the set with $T'$ s to go is the
-# $T = 20$ s tube read at $t = 20 - T'$. What is the shortest mission time $T'$ (in s) whose coarse-grid
-# BRT still holds the start? Compare it with the MILP's 14 s: what does the grid's error cost in time?
-
-# %%
-given_tube = reach.feasible_set(OVER_THE_WALL, OVER_THE_WALL.spec(), grid_points=COARSE_GRID,
-                                accuracy=ACCURACY_092)  # T = 20 s, at the accuracy the key uses
-given_start = np.array([1.0, 1.0, 0.0, 0.0])
-print(f"the MILP's 14 s plan from (1, 1): {milp.plan(OVER_THE_WALL, OVER_THE_WALL.spec(14), x0=given_start)}")
-answer = ...  # T' in s, a number
-exercises.check("09.2", answer)
-
-# %% [markdown]
-# **Going further** (no check). Move $A$ to the other side of the wall, or make the wall taller so that
-# the way round it closes: what do the BRT, the MILP and the monitor each say? And run `mpc.ALARMED`
-# with `ALARM_CASE.controlled()` replaced by `sc1` (the map's 1 m/s): does the replan at the alarm
-# find the plan the outside check found?
+# **Going further** (no check). Run `mpc.ALARMED` with `ALARM_CASE.controlled()` replaced by `sc1` (the
+# map's 1 m/s): does the replan at the alarm find the plan the outside check found? Lesson 10 takes every
+# layer, the monitor included, to a map of your own.
 
 # %% [markdown]
 # ## Summary
@@ -498,8 +422,6 @@ exercises.check("09.2", answer)
 # - A certificate needs room: time, and at $|v_i| = v$ a value of at least $v - 1$.
 # - When $O$ took $T_1$ away the alarm came seconds before the run alone showed the failure, after the
 #   last plan the MILP finds: it asks for a replan, not a stop.
-# - Every layer (verify, plan, execute, monitor) takes any map of boxes and any conjunction of $F$, $G$
-#   and $U$; on a coarse grid the shortest certified mission is seconds longer than the MILP's (09.2).
 #
 # ## Further reading
 #
@@ -519,15 +441,15 @@ exercises.check("09.2", answer)
 # out of the obstacle, and this lesson asks the next question, whether the mission can still be met.
 # **Needs** torch (the shipped families), casadi and highspy. **Takes** about 40 s at
 # `STLREACH_FIDELITY=fast` on 2 cores with the HJ tubes that check the monitor cached (about a minute
-# more to solve them the first time); at `paper` the same, plus those tubes and your map's solved once at
-# the paper's accuracy. The HJ truth for a moved obstacle waits for a button.
+# more to solve them the first time); at `paper` the same, plus those tubes solved once at the paper's
+# accuracy. The HJ truth for a moved obstacle waits for a button.
 #
 # The figures go to `paper_figures/` (`paper_figures/fast/` at `fast`) and three rows to its `REPORT.md`
 # ("online monitor on mpc.MONITORED's run", "... false alarms", "... alarm on mpc.ALARMED"); the asserts
 # check the lesson's claims. The families are trained at the fast grid and shipped (`python -m
 # stlreach_lite ship-networks`), so both fidelities read the same networks, with the Build it's
-# calibration tails (`scripts/ship_calibration_tail.py`); the HJ tubes of "Checked against HJ" and of
-# your map are solved once and cached. The benchmarks behind the text, each with its REPORT row:
+# calibration tails (`scripts/ship_calibration_tail.py`); the HJ tubes of "Checked against HJ" are
+# solved once and cached. The benchmarks behind the text, each with its REPORT row:
 # `bench_engine_error.py` (the MILP's witnesses, shipped in `stlreach_lite/pretrained/engine_error_milp.json`:
 # "the family grid's value above the truth near O"), `bench_false_alarms.py` (the false alarms over
 # notebook 08's 100 obstacle motions, before and after the allowance), `bench_family_grid.py` and
@@ -569,5 +491,4 @@ assert abort is not None and assured.min_clearance > 0  # the runtime assurance 
 assert last_plan[ALARM_CASE.speed_limit] == 3 and last_plan[1.0] == 4  # the outside check, as the text reads it
 assert alarmed.first_alarm > last_plan[1.0] and plain_alarm < last_plan[1.0] + 1  # after the last plan; early without e
 assert all(after == 0 < before for before, after in alarm_samples.values())  # the grid's error raises no alarm now
-assert own_tube.value(own_start) < 0 and own_run.success  # your map as given: verified, planned, executed
 assert max(differences) < 1e-5  # 09.1's rule on the shipped tails gives the family's 18 margins

@@ -39,7 +39,7 @@ import numpy as np
 
 #: the notebook modules that register exercises, in reading order
 LESSONS = ("stl_robustness", "reachable_sets", "conflict_example", "mra_ordering", "hj_solving",
-           "penalized_network", "milp_planning", "mpc_runtime_assurance", "runtime_monitor")
+           "penalized_network", "milp_planning", "mpc_runtime_assurance", "runtime_monitor", "own_map")
 
 
 @dataclass(frozen=True)
