@@ -11,8 +11,10 @@ grid's box and ``[0, T]``) minimises
       + \lambda\, \mathbb E_D\big[\mathbf 1_{\{h > 0\}} \max(0, \varepsilon - h_\theta)\big],
 
 ``eps = 0.1``, ``lambda = 0.05``, with Adam on uniform mini-batches (cosine-decayed learning rate).
-The penalty acts where the spec is infeasible and pushes ``h_theta >= eps`` there, shrinking the
-learned feasible set ``{h_theta < 0}``: a *false-safe* point has ``h >= 0`` but ``h_theta < 0``.
+The penalty acts where the spec is infeasible and pushes guesses below ``eps`` upward there: with
+room enough a fit settles at ``max(h, min(h + lambda/2, eps))`` (:func:`settled_guess`; ``lambda/2 =
+0.025`` above ``h`` at the paper's ``lambda``, ``eps`` only caps the lift), shrinking the learned
+feasible set ``{h_theta < 0}``: a *false-safe* point has ``h >= 0`` but ``h_theta < 0``.
 (This sign is right for this paper, where the BRT is the good set.)
 
 Beyond the paper, the regression targets are clipped from above at ``target_clip`` (1 by default;

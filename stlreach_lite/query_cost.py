@@ -1,14 +1,15 @@
-r"""What a query of a value network costs, and when the network pays for itself (Table 1).
+r"""What a query of a value network costs, against the solve and against the tube (Table 1).
 
-Table 1 of the paper compares the time of a query by the network with an HJ solve. Here the query
-times are medians of repeated calls on this machine (:func:`time_queries`), the machine's matrix rate
-says what the network's FLOPs should take (:func:`measured_flop_rate`), and :func:`whole_cost` counts
-the HJ solve and the training a network needs before its first query.
+Table 1 of the paper compares the time of a query by the network with an HJ solve
+(:func:`hj_baseline_seconds`: the solve's seconds recorded with the tube, else the maintainers').
+Here the query times are medians of repeated calls on this machine (:func:`time_queries`), the
+machine's matrix rate says what the network's FLOPs should take (:func:`measured_flop_rate`), and
+:func:`time_tube_queries` times the same queries answered by the HJ tube the network learned: on an
+unchanged map that tube answers every query, so it is the fair baseline of a query.
 """
 
 from __future__ import annotations
 
-import math
 import time
 
 import numpy as np
@@ -39,15 +40,40 @@ def median_seconds(fn, repeats: int = 5) -> float:
     return float(np.median(times))
 
 
+#: seconds of one solve with nothing cached (every MRA stage) on the maintainers' 2-core machine, by
+#: (scenario, fidelity), for Table 1's tubes: the baseline when a tube was read without its own timing
+MAINTAINERS_HJ_SECONDS = {("either_or", "fast"): 31.5, ("intersection", "fast"): 98.2,
+                          ("either_or", "paper"): 290.2, ("intersection", "paper"): 792.4}
+
+
+def hj_baseline_seconds(tube, scenario: str, fidelity: str) -> tuple[float, str]:
+    """Table 1's baseline: the seconds of ``tube``'s solve from scratch, with where they come from
+    (``"recorded with the tube"``, or ``"the maintainers' machine"`` from :data:`MAINTAINERS_HJ_SECONDS`
+    when the tube carries no timing; ``nan`` when neither has one)."""
+    seconds = tube.provenance.cold_seconds
+    if seconds is not None:
+        return float(seconds), "recorded with the tube"
+    if (scenario, fidelity) in MAINTAINERS_HJ_SECONDS:
+        return MAINTAINERS_HJ_SECONDS[scenario, fidelity], "the maintainers' machine"
+    return float("nan"), "not timed"
+
+
+def middle_state(tube) -> np.ndarray:
+    """The grid point in the middle of the flattened grid: the one state that query (c) asks about."""
+    sizes = [len(axis) for axis in tube.axes]
+    index = np.unravel_index(int(np.prod(sizes)) // 2, sizes)
+    return np.array([axis[i] for axis, i in zip(tube.axes, index)])
+
+
 def time_queries(net, slice_points: int = 201, repeats: int = 5, grid_repeats: int = 2) -> dict[str, float]:
     """Median seconds of a :class:`~stlreach_lite.neural.ValueNetwork`'s (a) BRT on a
-    ``slice_points^2`` ``(p_x, p_y)`` slice at rest, (b) whole grid at ``t = 0``, (c) one initial state:
-    ``repeats`` calls each after one to warm up, and ``grid_repeats`` for (b), whose calls take seconds
-    each (the median of fewer, to keep a lesson's run short)."""
+    ``slice_points^2`` ``(p_x, p_y)`` slice at rest, (b) whole grid at ``t = 0``, (c) one initial state
+    (:func:`middle_state`): ``repeats`` calls each after one to warm up, and ``grid_repeats`` for (b),
+    whose calls take seconds each (the median of fewer, to keep a lesson's run short)."""
     names = net.tube.state_names
     rest = {n: 0.0 for n in names[2:]}
     grid_points = np.stack(np.meshgrid(*net.tube.axes, indexing="ij"), axis=-1).reshape(-1, len(names))
-    x0 = np.array(grid_points[len(grid_points) // 2])
+    x0 = middle_state(net.tube)
 
     return {
         "slice": median_seconds(lambda: net.slice(0.0, slice_points, **rest), repeats),
@@ -58,28 +84,15 @@ def time_queries(net, slice_points: int = 201, repeats: int = 5, grid_repeats: i
     }
 
 
-def whole_cost(hj_seconds: float, train_seconds: float, query_seconds: float) -> dict[str, float]:
-    r"""What a network costs in all, and after how many queries it has paid for itself.
-
-    The network exists only after its dataset's HJ solve (``hj_seconds``, ``c_HJ``) and its training
-    (``train_seconds``, ``c_train``): its whole cost is ``c_HJ + c_train``. Against a baseline that
-    solves HJ anew for every query (what Table 1's ratio compares), ``n`` queries cost ``n c_HJ`` by HJ
-    and ``c_HJ + c_train + n c_q`` by the network (``c_q = query_seconds``), so the network is no dearer
-    from
-
-    .. math::  n^* = \Big\lceil \frac{c_{HJ} + c_{train}}{c_{HJ} - c_q} \Big\rceil
-
-    queries on (``inf`` when ``c_q >= c_HJ``: it never pays). One query never pays (``n^* >= 2``
-    whenever training costs anything), and against the tube it was trained on (an unchanged map) it never
-    does: that tube already answers every state at every time, and the network's cost includes its solve.
-
-    Returns ``{"whole": c_HJ + c_train, "break_even": n^*}`` (both ``nan`` when ``hj_seconds`` is: a
-    solve that was not timed).
-    """
-    whole = float(hj_seconds) + float(train_seconds)
-    saved = float(hj_seconds) - float(query_seconds)  # what each query saves against a fresh solve
-    if math.isnan(saved):  # a solve that was not timed: neither is known
-        return {"whole": whole, "break_even": math.nan}
-    if saved <= 0:
-        return {"whole": whole, "break_even": math.inf}
-    return {"whole": whole, "break_even": float(math.ceil(whole / saved - 1e-12))}
+def time_tube_queries(tube, repeats: int = 5) -> dict[str, float]:
+    """Median seconds of the same queries answered by the HJ ``tube`` itself: (a) its ``(p_x, p_y)``
+    slice at ``t = 0`` at rest (on the tube's own grid, ``slice_points`` of them) and (c) the value of
+    one initial state (:func:`middle_state`, interpolated). (b), the whole grid at ``t = 0``, is the
+    tube's stored array: nothing to compute."""
+    rest = {n: 0.0 for n in tube.state_names[2:]}
+    x0 = middle_state(tube)
+    return {
+        "slice": median_seconds(lambda: tube.slice(0.0, **rest), repeats),
+        "state": median_seconds(lambda: tube.value(x0, 0.0), repeats),
+        "slice_points": float(len(tube.axes[0]) * len(tube.axes[1])),
+    }

@@ -2,6 +2,8 @@
 calibration sample, and the metrics against hand-counted cases. A 2D single-integrator tube keeps
 each training to a second or two."""
 
+from types import SimpleNamespace
+
 import numpy as np
 import pytest
 import torch
@@ -136,16 +138,19 @@ def test_pretrained_networks_load_without_their_tubes_and_know_the_map(fidelity,
         neural.pretrained("door_key", fidelity)
 
 
-def test_whole_cost_counts_the_hj_data_and_the_training_and_one_query_never_pays():
-    cost = query_cost.whole_cost(hj_seconds=10.0, train_seconds=30.0, query_seconds=0.01)
-    assert cost["whole"] == pytest.approx(40.0)
-    n = cost["break_even"]  # the first n with n * 10 >= 40 + n * 0.01
-    assert n == 5 and n * 10.0 >= 40.0 + n * 0.01 and (n - 1) * 10.0 < 40.0 + (n - 1) * 0.01
-    assert query_cost.whole_cost(10.0, 0.0, 0.0)["break_even"] == 1  # free training: the first query pays
-    assert query_cost.whole_cost(10.0, 1e-3, 0.0)["break_even"] == 2  # any training: one query never pays
-    assert query_cost.whole_cost(1.0, 5.0, 2.0)["break_even"] == np.inf  # a query dearer than a solve
-    untimed = query_cost.whole_cost(np.nan, 5.0, 0.01)  # a solve not timed (notebook 06's flag off)
-    assert np.isnan(untimed["whole"]) and np.isnan(untimed["break_even"])
+def test_the_tube_answers_the_same_queries_and_an_untimed_solve_falls_back_to_the_maintainers(tube):
+    q = query_cost.time_tube_queries(tube, repeats=1)
+    assert q["slice"] > 0 and q["state"] > 0 and q["slice_points"] == len(tube.axes[0]) * len(tube.axes[1])
+    x0 = query_cost.middle_state(tube)  # the state query (c) asks about, a grid point of the tube
+    grid_points = np.stack(np.meshgrid(*tube.axes, indexing="ij"), axis=-1).reshape(-1, len(tube.axes))
+    assert np.array_equal(x0, grid_points[len(grid_points) // 2])
+    timed = SimpleNamespace(provenance=SimpleNamespace(cold_seconds=12.5))
+    assert query_cost.hj_baseline_seconds(timed, "either_or", "fast") == (12.5, "recorded with the tube")
+    untimed = SimpleNamespace(provenance=SimpleNamespace(cold_seconds=None))
+    seconds, source = query_cost.hj_baseline_seconds(untimed, "intersection", "paper")
+    assert seconds == query_cost.MAINTAINERS_HJ_SECONDS["intersection", "paper"] and "maintainers" in source
+    seconds, source = query_cost.hj_baseline_seconds(untimed, "door_key", "fast")
+    assert np.isnan(seconds) and source == "not timed"
 
 
 def test_training_minimises_the_loss_function_the_lessons_check_against(monkeypatch):
