@@ -31,20 +31,17 @@
 
 # %%
 import os
-import time
 
-import ipywidgets as w
 import matplotlib.pyplot as plt
 import numpy as np
 import torch
 
 from stlreach_lite import exercises, neural, plotting, query_cost, reach, report, scenarios, set_metrics
 from stlreach_lite.config import by_fidelity, fidelity
-from stlreach_lite.widgets import live
 
 NOTEBOOK = "06_penalized_network"
 TABLE1 = {"either_or": (10.0, 39.488, 0.038), "intersection": (15.0, 9.153, 0.009)}  # T, paper baseline, proposed
-print("fidelity:", fidelity(), "| cores:", os.cpu_count())
+print("fidelity:", fidelity())
 
 # %% [markdown]
 # ## Build it: the penalised loss
@@ -59,7 +56,8 @@ print("fidelity:", fidelity(), "| cores:", os.cpu_count())
 # In this paper $h < 0$ means *feasible* (the BRT is the set from which the spec can be met), so the
 # dangerous error is **false-safe**: $h \ge 0$ but $\tilde h_\theta < 0$, an infeasible state called
 # feasible. The penalty looks only at infeasible states ($\mathbf 1_{\{h>0\}}$) and costs only while the
-# guess is below $\varepsilon$: it pushes $\tilde h_\theta \ge \varepsilon$ there, a margin on the safe side.
+# guess is below $\varepsilon$: it pushes guesses below $\varepsilon$ upward; at the paper's $\lambda$ the
+# fit settles only $\lambda/2 = 0.025$ above $h$ (derived next), and $\varepsilon$ caps the lift.
 # (DeepReach learns the value from the HJ PDE's residual, with no such penalty, and its value is
 # negative on the set to avoid: a conservative correction there acts on the other sign.)
 #
@@ -72,7 +70,8 @@ print("fidelity:", fidelity(), "| cores:", os.cpu_count())
 # and each feasible one at $h$ itself (`neural.settled_guess`). The learned feasible set
 # $\{\tilde h_\theta < 0\}$ shrinks: fewer false-safe errors, paid for with more false-unsafe ones, the
 # safe way to be wrong. Beyond the paper the regression targets are clipped at 1 (signs kept, so the
-# BRT is unchanged; `stlreach_lite.neural` says why).
+# BRT is unchanged): the network then spends no capacity on values far from the boundary (the solver
+# marks unreachable states $+10^4$), which matters on scenario 1's thin feasible set.
 #
 # **Your turn.** Write the loss as a torch function of one batch. The check runs your function on
 # batches you do not see (of several sizes, with several $\varepsilon$ and $\lambda$) and compares it with
@@ -165,42 +164,34 @@ plt.show()
 # ## The baseline: hj-reachability, timed
 #
 # Scenario 1 at $T = 10$ s and scenario 2 at $T = 15$ s: the wall-clock seconds of the whole solve,
-# every MRA stage, from scratch (nothing reused), kept with the tube when it was solved; a tube without
-# them shows `nan` unless `TIME_FROM_SCRATCH = True` (Reproduce the paper says what that costs).
+# every MRA stage, from scratch (nothing reused), as recorded with the tube when it was solved
+# (`query_cost.hj_baseline_seconds`; a tube without a record takes the maintainers' timing, and the
+# printed line says which).
 
 # %%
-TIME_FROM_SCRATCH = False  # True: solve again, from scratch, each tube that has no such timing yet
 tubes, hj_seconds = {}, {}
 for name, (T, paper_baseline, _) in TABLE1.items():
     sc = scenarios.get(name)
     tubes[name] = reach.feasible_set(sc, sc.spec(T))
-    if tubes[name].provenance.cold_seconds is None and TIME_FROM_SCRATCH:
-        tubes[name] = reach.feasible_set(sc, sc.spec(T), use_cache="refresh")  # reads nothing, stores the result
-    seconds = tubes[name].provenance.cold_seconds
-    hj_seconds[name] = np.nan if seconds is None else seconds
-    print(f"{name}, T = {T:g} s: " + (f"{seconds:.1f} s from scratch" if seconds is not None else "not timed")
-          + f", grid {tubes[name].provenance.grid.describe()}, {tubes[name].values.size:,} values; "
-          f"paper {paper_baseline} s")
+    hj_seconds[name], hj_source = query_cost.hj_baseline_seconds(tubes[name], name, fidelity())
+    print(f"{name}, T = {T:g} s: {hj_seconds[name]:.1f} s from scratch ({hj_source}), grid "
+          f"{tubes[name].provenance.grid.describe()}, {tubes[name].values.size:,} values; paper {paper_baseline} s")
 
 # %% [markdown]
 # ## Training
 #
 # One network per tube, and, for the ablation, the same network without the penalty ($\lambda = 0$) on
-# scenario 1, each trained by `neural.fit` with the loss above (seeded and deterministic). The shorter
-# training (its steps printed) draws half of each batch from the points whose value is below 0.25, the
-# feasible set and a band around it (`TrainingSettings.focus`, beyond the paper): scenario 1's feasible
-# set is a tiny share of the dataset (printed), too few points of a uniform batch of 4,096 to learn it
-# from in that many steps. The paper's 30,000 steps sample uniformly, as the paper does.
+# scenario 1, each trained by `neural.fit` with the loss above (seeded and deterministic; how many
+# steps, and how its batches are drawn, is in "Reproduce the paper"). Scenario 1's feasible set is a
+# tiny share of its dataset (printed).
 
 # %%
 nets = {name: neural.fit(tube) for name, tube in tubes.items()}
 ablation = neural.fit(tubes["either_or"], neural.TrainingSettings(penalty=0.0))
-WHERE = {"computed": "trained here", "cache": "read from the cache", "shipped": "shipped with the package"}
 for name, net in {**nets, "either_or, lambda = 0": ablation}.items():
-    focus = f", {net.settings.focus:.0%} of each batch near the set (beyond the paper)" if net.settings.focus else ""
     feasible_share = np.mean(net.tube.values[:, net.tube.inside_bounds()] < 0)
-    print(f"{name}: {net.settings.steps} steps{focus}, {net.train_seconds:.1f} s of training; "
-          f"weights {WHERE[net.source]}; feasible share of the dataset {feasible_share:.2%}")
+    print(f"{name}: {net.settings.steps} steps, {net.train_seconds:.1f} s of training; "
+          f"feasible share of the dataset {feasible_share:.2%}")
 
 fig_training, axes = plt.subplots(1, 2, figsize=(12, 3.5))
 plotting.draw_training_curves(axes, {f"{scenarios.get(n).title}, T = {TABLE1[n][0]:g} s": net.history
@@ -210,9 +201,13 @@ plt.show()
 
 # %% [markdown]
 # **Reading it.** The MSE falls by orders of magnitude in the first few hundred steps, then flattens. The
-# penalty term levels off above zero: some infeasible points keep a guess below $\varepsilon$, where the
-# MSE pulls them toward their own small $h$ (the third and fourth of the five points). Early on it is
-# nearly idle (scenario 1's dip): the untrained network's output lies above $\varepsilon$ almost everywhere.
+# penalty term starts near $10^{-1}$: the untrained network's output is near 0, below $\varepsilon$ on
+# nearly every (infeasible) point, and each pays about $\varepsilon$. On scenario 1 it then drops to the
+# plot's floor ($10^{-8}$, next to nothing) by steps 15 to 30, once the network has risen toward the
+# targets (mostly infeasible, clipped at 1) and lies above $\varepsilon$ everywhere; it comes back as
+# the network carves out the feasible set, and levels off above zero: infeasible points near the
+# boundary keep a guess below $\varepsilon$, where the MSE pulls them toward their own small $h$ (the
+# third and fourth of the five points). Scenario 2's penalty term falls to its level without that dip.
 
 # %% [markdown]
 # ## How good is the learned set?
@@ -264,7 +259,7 @@ for key in ("false-safe | infeasible", "false-unsafe | feasible", "IoU"):
 # window of these specs starts at 0 and ends at a fixed distance before $T$, so the $T = 10$ tube at
 # $t = 1$ *is* the $T = 9$ problem (and scenario 2's $T = 15$ tube at $t = 5$ the $T = 10$ one): the
 # networks answer both from their time input, and the engine may read the HJ lines from the longer
-# tubes the same way (notebook 05; the printed line says which).
+# tubes the same way (notebook 05).
 
 # %%
 APPENDIX = {"either_or": (9.0, 1.0), "intersection": (10.0, 5.0)}  # T of the figure, time in the network's tube
@@ -280,9 +275,8 @@ for ax, (name, (T, t_net)) in zip(axes, APPENDIX.items()):
     plotting.draw_learned_brt(ax, sc, hj_slice, net_slice, f"{sc.title}, T = {T:g} s", hj_label=f"HJ, T = {T:g} s",
                               false_safe=wrong)
     appendix[name] = {"false_safe": int(wrong.sum())}
-    source = f"read from {hj.provenance.read_from}" if hj.provenance.read_from else "solved for it"
-    print(f"{name}, HJ tube for T = {T:g} s ({source}): the network at t = {t_net:g} s has "
-          f"{wrong.sum()} false-safe points on the 201^2 plane")
+    print(f"{name}, T = {T:g} s: the network at t = {t_net:g} s has {wrong.sum()} false-safe points on the "
+          "201^2 plane")
 fig_appendix.tight_layout()
 plt.show()
 
@@ -291,47 +285,23 @@ plt.show()
 # points on the patch's boundary. On scenario 2 it follows the upper arm, cuts into the crossing below
 # $O_1$ and $O_2$ (false-unsafe, the safe way to be wrong) and oversteps the HJ line along the arm's
 # edges, where the false-safe points are: all on the boundary, which is what $\delta$ is for.
-#
-# **The paper-fidelity networks, at once.** Those trained on the paper's 45 x 45 x 25 x 25 grid (30,000
-# steps) ship too: `neural.pretrained(name)` loads one in a second, without its tube, so they can be
-# drawn over this run's HJ tube, whatever its grid (the blue label names this run's fidelity).
-
-# %%
-fig, axes = plt.subplots(1, 2, figsize=(10, 6), gridspec_kw={"width_ratios": [1.5, 0.5]})
-for ax, (name, tube) in zip(axes, tubes.items()):
-    paper_net = neural.pretrained(name)
-    plotting.draw_learned_brt(ax, scenarios.get(name), tube.slice(0.0, vx=0, vy=0),
-                              paper_net.slice(0.0, points=201, vx=0, vy=0),
-                              f"{scenarios.get(name).title}, T = {TABLE1[name][0]:g} s, t = 0, at rest",
-                              hj_label=f"HJ ({fidelity()} fidelity)", legend_below=True,
-                              net_label=f"network trained at paper fidelity (delta {paper_net.delta:.3f})",
-                              net_style={"colors": "tab:green", "linestyles": ":"})
-fig.tight_layout()
-plt.show()
-
-# %% [markdown]
-# At the `fast` fidelity scenario 1's paper-fidelity set (green, dotted) is larger than this run's HJ
-# set: the finer grid keeps more of the thin set (a coarse grid errs on the conservative side, notebook
-# 05). At `paper` the blue line is the tube that network learned, and the two follow each other. On
-# scenario 2 they nearly coincide at either fidelity.
 
 # %% [markdown]
 # ## Table 1
 #
 # Three queries, each timed here against the hj-reachability solve that produces the same answer:
 # (a) the BRT on the figure's $(p_x, p_y)$ plane at rest (201 x 201 points), (b) the whole grid at
-# $t = 0$, (c) one initial state. Inference runs without autograd, in float32, in batches, on half the
-# cores (`neural.torch_threads`: a network this small gains little from more). A batch is bound by
-# arithmetic, a fixed number of FLOPs per point (Exercise 06.4 counts them).
+# $t = 0$, (c) one initial state. Inference runs without autograd, in float32, in batches
+# (`neural.torch_threads`). A batch is bound by arithmetic, a fixed number of FLOPs per point
+# (`net.flops_per_point`; Exercise 06.4 counts them for another network). But a network trained on
+# one map answers only that map's queries, and on that map its tube answers them too: the last lines
+# time (a) and (c) read from the tube (`query_cost.time_tube_queries`; (b) is the tube's stored array).
 
 # %%
 flop_rate = query_cost.measured_flop_rate()
-with neural.torch_threads() as query_torch:
-    query_threads = query_torch.get_num_threads()  # the threads every query below runs on
-rows = {}
+rows, tube_rows = {}, {}
 for name, net in nets.items():
-    q = query_cost.time_queries(net)
-    rows[name] = q
+    q = rows[name] = query_cost.time_queries(net)
     bound = q["slice_points"] * net.flops_per_point / flop_rate
     print(f"{name}: (a) {q['slice']:.4f} s, (b) {q['grid']:.4f} s for {q['grid_points']:,.0f} points, "
           f"(c) {1e6 * q['state']:.0f} us; HJ {hj_seconds[name]:.1f} s -> ratios "
@@ -342,64 +312,22 @@ for name, net in nets.items():
 print(f"{'':>12} {'Scenario 1':>24} {'Scenario 2':>24}")
 print(f"{'Baseline':>12} " + " ".join(f"{hj_seconds[n]:>10.3f} (paper {TABLE1[n][1]:>6})" for n in TABLE1))
 print(f"{'Proposed':>12} " + " ".join(f"{rows[n]['slice']:>10.4f} (paper {TABLE1[n][2]:>6})" for n in TABLE1))
-print(f"ours: {os.cpu_count()} CPU cores ({neural.device()}, {query_threads} PyTorch thread(s)), no GPU; "
-      "the paper's: an AMD Ryzen 7 8845HS with an RTX 4050 GPU")
-# a network exists only after its HJ solve and its training: its whole cost, and the break-even against
-# solving HJ anew for each query (the comparison Table 1's ratio makes)
-costs = {kind: {n: query_cost.whole_cost(hj_seconds[n], nets[n].train_seconds, rows[n][kind]) for n in TABLE1}
-         for kind in ("slice", "grid", "state")}
 for name, net in nets.items():
+    tq = tube_rows[name] = query_cost.time_tube_queries(tubes[name])
     parameters = sum(p.numel() for p in net.model.parameters())
-    print(f"{name}: whole cost {costs['slice'][name]['whole']:.1f} s = HJ {hj_seconds[name]:.1f} s + training "
-          f"{net.train_seconds:.1f} s (weights {WHERE[net.source]}); break-even after (a) / (b) / (c) "
-          + " / ".join(f"{costs[k][name]['break_even']:.0f}" for k in costs)
-          + f" queries; {parameters:,} parameters against the tube's {net.tube.values.size:,} values")
+    print(f"{name}, read from the tube: (a) {1e3 * tq['slice']:.2f} ms on its {tq['slice_points']:,.0f} grid "
+          f"points against the network's {1e3 * rows[name]['slice']:.1f} ms, (c) {1e6 * tq['state']:.0f} us "
+          f"against {1e6 * rows[name]['state']:.0f} us; the network cost HJ {hj_seconds[name]:.1f} s + training "
+          f"{net.train_seconds:.1f} s, {parameters:,} parameters against the tube's {net.tube.values.size:,} values")
 
 # %% [markdown]
 # **Reading it.** The ratios are how many times faster each query is than the solve (the paper reports
-# about 1,000): (c), one state, wins by the most, (b), the whole grid, by the least. But the network's
-# **whole cost** is the tube's solve plus its training (`query_cost.whole_cost`). Every query breaks
-# even after a few (printed), so from then on the network is cheaper *if each query would otherwise
-# need its own HJ solve*. For one query it never pays, nor for any number of queries of an unchanged
-# map: the tube it learned already answers every state at every time (`tube.value` interpolates). What
-# it offers beyond the tube is its size (parameters against values) and, in the paper's setting, the
-# monitor that runs online (notebook 09).
-
-# %% [markdown]
-# ## Move the slice
-#
-# The network's BRT (red, dashed) redraws for any time and velocity of the slice, over the HJ tube's
-# (blue) at the same point; the sliders redraw when released (the time of one redraw is printed below).
-
-# %%
-def compare(name="either_or", t=0.0, vx=0.0, vy=0.0):
-    sc, net, tube = scenarios.get(name), nets[name], tubes[name]
-    t = min(t, float(tube.times[-1]))  # a shorter tube is read at its own end
-    fig, ax = plt.subplots(figsize=(6, 6))
-    plotting.draw_learned_brt(ax, sc, tube.slice(t, vx=vx, vy=vy), net.slice(t, points=151, vx=vx, vy=vy),
-                              f"{name}: t = {t:g} s, v = ({vx:g}, {vy:g}) m/s")
-    plt.show()
-    return net.slice(t, points=51, vx=vx, vy=vy)
-
-
-def slider(label, low, high, step):  # redraws when released
-    return w.FloatSlider(value=0, min=low, max=high, step=step, description=label,
-                         style={"description_width": "initial"}, continuous_update=False)
-
-
-longest = max(float(tube.times[-1]) for tube in tubes.values())
-live(compare, name=w.Dropdown(options=list(nets), description="scenario"), t=slider("t [s]", 0, longest, 0.5),
-     vx=slider("vx [m/s]", -0.3, 0.3, 0.05), vy=slider("vy [m/s]", -0.3, 0.3, 0.05))
-
-# %%
-start = time.perf_counter()
-checked = compare("intersection", t=2.0, vx=0.1)  # the slider's function, called directly once
-print(f"one redraw: {time.perf_counter() - start:.2f} s")
-assert np.isfinite(checked.values).all()
-
-# %% [markdown]
-# Here too the network follows HJ, with small departures where the set narrows (between $O_1$ and $O_2$):
-# it learned every stored time of the tube, and its input takes any time and velocity in between.
+# about 1,000): (c), one state, wins by the most, (b), the whole grid, by the least. That is Table 1's
+# comparison, and it is not the fair one: nobody solves HJ anew for a query on an unchanged map. The
+# tube the network learned answers (a) and (c) too, without a network, and as fast or faster (the last
+# lines); the network costs its solve plus its training on top. What it offers beyond the tube is its
+# size (its parameters against the tube's values, printed) and a function of time and state to read
+# anywhere, and, trained over many maps, the monitor that reads it online (notebook 09).
 
 # %% [markdown]
 # ## Exercises
@@ -408,32 +336,33 @@ assert np.isfinite(checked.values).all()
 #
 # **06.2 · A heavier penalty.** Take the five states of the loss section with $\lambda = 0.5$ instead of
 # 0.05. What is the push up, $-\partial \mathcal L / \partial \tilde h_\theta$, on the third (false-safe)
-# state? Work it out from the table's columns: which of them scales with $\lambda$? Then predict what
-# training with it does to the false-safe and the false-unsafe rates; the explanation says.
+# state? And what does training with it do to the false-safe and the false-unsafe rates: one of
+# `"false-safe down, false-unsafe up"`, `"false-safe up, false-unsafe down"`, `"both down"`, `"both up"`?
 
 # %%
-answer = ...  # the push on the third state at lambda = 0.5, a number
+answer = (..., ...)  # (the push on the third state at lambda = 0.5, a number; your prediction, one of the four)
 exercises.check("06.2", answer)
 
 # %% [markdown]
-# **06.3 · What the margin certifies.** The shipped fast network of scenario 1 chose $\delta$ so that none
-# of its $N$ calibration samples is false-safe under it. With confidence $1 - \beta$, $\beta = 10^{-6}$,
-# what probability $p$ that a fresh uniform sample is false-safe under the margin does that certify?
+# **06.3 · What a certificate costs.** The shipped fast network of scenario 1 chose $\delta$ so that none
+# of its $N$ calibration samples is false-safe under it, which certifies, with confidence $1 - \beta$, a
+# false-safe probability $p = \ln(1/\beta)/N$ for a fresh uniform sample (its report printed it). How
+# many clean samples $N$ would certify $p = 10^{-4}$ at $\beta = 10^{-6}$?
 
 # %%
 net1 = neural.pretrained("either_or", "fast")  # scenario 1, T = 10 s, lambda = 0.05, the fast weights
 print(f"delta = {net1.delta:.4f}, N = {net1.calibration['N']:,.0f}, beta = {net1.settings.beta:g}")
-answer = ...  # p, a number
+answer = ...  # N, a number
 exercises.check("06.3", answer)
 
 # %% [markdown]
-# **06.4 · What query (a) costs.** The network has five inputs $(t, p_x, p_y, v_x, v_y)$, four hidden
-# layers of 128 units and one output. Counting a multiply-add as 2 FLOPs (the linear layers only),
-# how many FLOPs does query (a), the 201 x 201 slice, cost? At the GFLOP/s Table 1 printed, how long
-# does that arithmetic take against the time Table 1 measured for (a)?
+# **06.4 · What a bigger network's query costs.** A variant has seven inputs $(t, p_x, p_y, v_x, v_y,
+# o_x, o_y)$ (the offset of $O$ too, as lesson 09's family), three hidden layers of 256 units and one
+# output. Counting a multiply-add as 2 FLOPs (the linear layers only), how many FLOPs does its query
+# (a), the 201 x 201 slice, cost? At the GFLOP/s Table 1 printed, how long would that arithmetic take?
 
 # %%
-print(net1.model)
+print(net1.model)  # the lesson's network, for the layers' shapes
 answer = ...  # FLOPs, a number
 exercises.check("06.4", answer)
 
@@ -454,8 +383,9 @@ exercises.check("06.4", answer)
 #   feasible), on and off the grid; a thin set must be measured where it is ("near feasible").
 # - A margin $\delta$ with no false-safe sample among $N$ certifies a false-safe probability of at most
 #   $\ln(1/\beta)/N$ with confidence $1 - \beta$, against the grid tube.
-# - A query is many times faster than a solve ((c) the most, (b) the least), but the network costs the
-#   solve plus its training: it pays only when each query would otherwise need a new HJ solve.
+# - A query is many times faster than a solve ((c) the most, (b) the least), Table 1's comparison; but
+#   the network costs the solve plus its training, and on its own map the tube answers the same queries
+#   as fast or faster.
 #
 # ## Further reading
 #
@@ -474,28 +404,53 @@ exercises.check("06.4", answer)
 # ## Reproduce the paper
 #
 # **Reproduces** Table 1 (both rows: hj-reachability's solve, timed when the tube was solved, against
-# the network's queries timed in this run, with its whole cost and break-even beside them), the
-# learned sets' metrics of section 3.2.2 with the ablation, and the appendix figure "Comparison of BRT
-# between baseline and proposed framework" with its false-safe counts: one row each in
-# `paper_figures/REPORT.md` at this run's fidelity; the figures are saved; the asserts check the learned
-# sets' quality and the margin's guarantee on its calibration sample. **Needs** torch (CPU build) and
-# notebook 05's HJ tubes (cached, or solved here). **Takes** about a minute at `fast` once the tubes are
-# there; the networks' weights ship with the package.
+# the network's queries timed in this run, with the tube's own queries and the network's whole cost
+# beside them), the learned sets' metrics of section 3.2.2 with the ablation, and the appendix figure
+# "Comparison of BRT between baseline and proposed framework" with its false-safe counts: one row each
+# in `paper_figures/REPORT.md` at this run's fidelity; the figures are saved; the asserts check the
+# learned sets' quality and the margin's guarantee on its calibration sample. **Needs** torch (CPU
+# build) and notebook 05's HJ tubes (cached, or solved here). **Takes** about a minute at `fast` once
+# the tubes are there; the networks' weights ship with the package.
 #
 # **Fidelities.** `STLREACH_FIDELITY=fast` (the default, and the test suite's) trains 1,500 steps per
-# network with focused batches on the coarse grid (chosen by measurement: scenario 1's near-feasible IoU
-# was 0.42 uniform against 0.83 focused); `paper` trains 30,000 uniform steps on the 45 x 45 x 25 x 25
-# grid (about 12 minutes per network on one PyTorch thread). Both fidelities' networks ship
-# (`python -m stlreach_lite ship-networks` trains them anew; `neural.fit(tube, use_cache=False)` one), with
-# the training seconds of the maintainers' machine and the report measured when stored
-# (`net.report(fresh=True)` measures anew).
+# network on the coarse grid, half of each batch drawn from the points whose value is below 0.25 (the
+# feasible set and a band around it, `TrainingSettings.focus`, beyond the paper: a uniform batch of
+# 4,096 holds too few of scenario 1's feasible points to learn them in that many steps; its
+# near-feasible IoU was 0.42 uniform against 0.83 focused); `paper` trains 30,000 uniform steps on the
+# 45 x 45 x 25 x 25 grid (about 12 minutes per network on one PyTorch thread). Both fidelities'
+# networks ship (`python -m stlreach_lite ship-networks` trains them anew; `neural.fit(tube,
+# use_cache=False)` one), with the training seconds and report of the maintainers' machine; the line
+# below says where this run's weights came from. Its figure draws the shipped paper-fidelity networks
+# over this run's HJ tubes: at `fast` scenario 1's is larger than this run's HJ set (a coarse grid errs
+# on the conservative side, notebook 05); on scenario 2 they nearly coincide at either fidelity.
 #
 # **Table 1's baseline.** A tube's cache entry keeps the seconds of its solve when nothing was reused
 # (every MRA stage; the first solve on a grid includes JAX's compilation, about 20 s of scenario 1's
-# paper-grid run; `benchmarks/bench_reach.py` times warm solves). `TIME_FROM_SCRATCH = True` solves a tube
-# without that record again, with progress bars (36 s and 66 s at `fast`, 290 s and 792 s at `paper` in
-# the maintainers' runs); off, its row says "not timed". A tube read from a longer one (the appendix
-# figure's) agrees with a direct solve to $10^{-5}$ (the test suite checks it).
+# paper-grid run; `benchmarks/bench_reach.py` times warm solves). `reach.feasible_set(sc, sc.spec(T),
+# use_cache="refresh")` solves a tube again from scratch and records its seconds (about 30 s and 100 s
+# at `fast`, 290 s and 792 s at `paper`, on the maintainers' 2 cores); a tube read without a record
+# takes those maintainers' seconds (`query_cost.MAINTAINERS_HJ_SECONDS`). A tube read from a longer
+# one (the appendix figure's) agrees with a direct solve to $10^{-5}$ (the test suite checks it). The
+# queries ran on this machine's CPU (printed below); the paper's ran on an AMD Ryzen 7 8845HS with an
+# RTX 4050 GPU.
+
+# %%
+WHERE = {"computed": "trained here", "cache": "read from the cache", "shipped": "shipped with the package"}
+with neural.torch_threads() as query_torch:
+    query_threads = query_torch.get_num_threads()  # the threads every query ran on
+print("weights: " + "; ".join(f"{n} {WHERE[net.source]}" for n, net in {**nets, "ablation": ablation}.items())
+      + f" | queries on {os.cpu_count()} CPU cores ({neural.device()}, {query_threads} PyTorch thread(s))")
+fig_paper_nets, axes = plt.subplots(1, 2, figsize=(10, 6), gridspec_kw={"width_ratios": [1.5, 0.5]})
+for ax, (name, tube) in zip(axes, tubes.items()):
+    paper_net = neural.pretrained(name)
+    plotting.draw_learned_brt(ax, scenarios.get(name), tube.slice(0.0, vx=0, vy=0),
+                              paper_net.slice(0.0, points=201, vx=0, vy=0),
+                              f"{scenarios.get(name).title}\nT = {TABLE1[name][0]:g} s, t = 0, at rest",
+                              hj_label=f"HJ ({fidelity()} fidelity)", legend_below=True,
+                              net_label=f"network trained at paper fidelity (delta {paper_net.delta:.3f})",
+                              net_style={"colors": "tab:green", "linestyles": ":"})
+fig_paper_nets.tight_layout()
+plt.show()
 
 # %%
 report.save_figure(fig_training, "06_training_curves")
@@ -504,20 +459,20 @@ false_safe, false_unsafe = "false-safe | infeasible", "false-unsafe | feasible"
 for name, r in reports.items():
     (T, paper_baseline, paper_proposed), q, hj, net = TABLE1[name], rows[name], hj_seconds[name], nets[name]
     report.add_row(NOTEBOOK, "Table 1, Baseline", f"hj-reachability seconds, {name} T = {T:g} s", f"{paper_baseline}",
-                   f"{hj:.1f}" if np.isfinite(hj) else "not timed (TIME_FROM_SCRATCH off)",
+                   f"{hj:.1f}" if np.isfinite(hj) else "not timed",
                    f"{os.cpu_count()} CPU cores, grid {tubes[name].provenance.grid.describe()}, "
                    "one solve with nothing cached, every MRA stage; paper: RTX 4050 GPU, grid not stated")
     report.add_row(NOTEBOOK, "Table 1, Proposed", f"network seconds, {name}: (a) 201^2 slice / (b) grid / (c) state",
                    f"{paper_proposed} (query not stated)", f"{q['slice']:.4f} / {q['grid']:.3f} / {q['state']:.5f}",
-                   "ratios " + " / ".join(f"{hj / q[k]:,.0f}" for k in costs) + " (paper about 1,000); CPU float32, "
-                   f"{query_threads} PyTorch thread(s)")
-    report.add_row(NOTEBOOK, "Table 1, Proposed (whole cost)",
-                   f"network seconds in all, {name}: HJ data + training; break-even queries (a) / (b) / (c)",
-                   "not stated", f"{costs['slice'][name]['whole']:.1f} = {hj:.1f} + {net.train_seconds:.1f}; "
-                   + " / ".join(f"{costs[k][name]['break_even']:.0f}" for k in costs),
-                   f"training seconds recorded with the weights ({WHERE[net.source]}: the training that "
-                   "produced them); break-even against a fresh HJ solve per query; one query, or any number of an "
-                   "unchanged map (its tube answers them all), never pays")
+                   "ratios " + " / ".join(f"{hj / q[k]:,.0f}" for k in ("slice", "grid", "state"))
+                   + f" (paper about 1,000); CPU float32, {query_threads} PyTorch thread(s)")
+    tq = tube_rows[name]
+    report.add_row(NOTEBOOK, "Table 1, the tube's own queries",
+                   f"tube seconds, {name}: (a) slice on its grid / (c) state; the network's whole cost",
+                   "not stated", f"{tq['slice']:.5f} / {tq['state']:.6f}; {hj + net.train_seconds:.1f} = "
+                   f"{hj:.1f} + {net.train_seconds:.1f}",
+                   f"the network's (a) / (c): {q['slice']:.4f} / {q['state']:.5f}; whole cost = HJ + training "
+                   f"(training seconds recorded with the weights, {WHERE[net.source]})")
     g, m = r.metrics["grid"], r.metrics["near feasible"]
     report.add_row(NOTEBOOK, "Section 3.2.2", f"learned BRT, {name} T = {T:g} s: grid / near the feasible set",
                    "figure only", f"IoU {g['IoU']:.2f} / {m['IoU']:.2f}, false-safe {g[false_safe]:.1e} / "

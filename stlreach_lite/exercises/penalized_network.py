@@ -1,8 +1,8 @@
 """Notebook 06's exercises: the penalised loss built from scratch (06.1, judged against
 :func:`stlreach_lite.neural.penalised_loss` on batches the student does not see), the penalty's push on
-the five points, what the margin's sample certifies, and what a query costs. The keys run the loss on
-a few numbers or read a shipped network's settings and architecture (loaded in a second, no tube, no
-training)."""
+the five points with the prediction it makes, how many clean samples a margin needs for a given
+certificate, and the FLOPs of a query by a network the lesson does not print. The keys run the loss on
+a few numbers, a formula, or count the weights of the library's MLP (no tube, no training)."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ import math
 import numpy as np
 
 from .. import neural
-from . import close_to, register, register_function
+from . import Mismatch, NotAnswered, close_to, one_of, register, register_function
 
 #: notebook 06's five states: their true values h and a network's guesses h_theta
 FIVE_H = (-0.30, -0.05, 0.02, 0.08, 0.40)
@@ -28,56 +28,85 @@ def _push_on_third(penalty: float = 0.5) -> float:
     return float(-guess.grad[2])
 
 
+#: what training at a heavier lambda does to the two error rates (06.2's second part)
+PREDICTIONS = ("false-safe down, false-unsafe up", "false-safe up, false-unsafe down", "both down", "both up")
+
+
+def _push_and_prediction(answer, key) -> bool:
+    """06.2's answer: ``(push, prediction)``, the push within 2e-3 and the prediction one of
+    :data:`PREDICTIONS`; a verdict says which part is wrong."""
+    push, prediction = answer
+    if push is Ellipsis or prediction is Ellipsis:
+        raise NotAnswered
+    prediction_right = one_of(*PREDICTIONS)(prediction, key[1])
+    push_right = close_to(2e-3)(push, key[0])
+    if push_right != prediction_right:
+        right, wrong = ("prediction", "push") if prediction_right else ("push", "prediction")
+        raise Mismatch(f"the {right} is right, the {wrong} is not.")
+    return push_right
+
+
 register(
-    "06.2", "On the five points, with lambda = 0.5 instead of 0.05: the push up (-dL/dh_theta) on the third point?",
-    key=_push_on_third, compare=close_to(2e-3),
+    "06.2", "On the five points, with lambda = 0.5 instead of 0.05: the push up (-dL/dh_theta) on the third point, "
+            "and what training at lambda = 0.5 does to the false-safe and false-unsafe rates?",
+    key=lambda: (_push_on_third(0.5), PREDICTIONS[0]), compare=_push_and_prediction,
     hint="the push is a sum of two parts, one from each term of the loss: look at the table's 'MSE push' and "
-         "'penalty push' columns for the third state. Which of the two scales with lambda, and which stays?",
+         "'penalty push' columns for the third state. Which of the two scales with lambda, and which stays? A "
+         "larger lift on infeasible states moves the learned boundary which way?",
     explanation="0.12 = 0.02 (MSE, unchanged) + 0.5 / 5 = 0.10 (penalty): ten times the penalty's push at lambda = "
                 "0.05, five times the MSE's. Training sums such pushes over every infeasible state below epsilon, so "
                 "a heavier lambda lifts h_theta there: the learned set shrinks, false-safe errors fall and "
                 "false-unsafe ones rise. The margin delta need not shrink with them: it is set by the single worst "
                 "held-out false-safe point.",
-    wrong=(0.03, 0.02, 0.1),
+    wrong=((0.03, PREDICTIONS[0]), (0.12, PREDICTIONS[1]), (0.12, PREDICTIONS[2]), (0.02, PREDICTIONS[0]),
+           (0.1, PREDICTIONS[0])),
 )
 
 
-def _certified_rate() -> float:
-    """The false-safe probability that the shipped fast scenario-1 network's margin certifies: the
-    smallest p with (1 - p)^N <= beta, bounded by ln(1/beta) / N (no violation among N samples)."""
-    net = neural.pretrained("either_or", "fast")
-    return math.log(1 / net.settings.beta) / net.calibration["N"]
+def _samples_for(rate: float = 1e-4, beta: float = 1e-6) -> float:
+    """The fewest clean calibration samples N that certify a false-safe probability ``rate`` at
+    confidence 1 - beta, with the bound p = ln(1/beta) / N (no violation among N samples)."""
+    return float(math.ceil(math.log(1 / beta) / rate))
 
 
 register(
-    "06.3", "The shipped fast scenario-1 network's delta leaves none of its N calibration samples false-safe. "
-            "At confidence 1 - beta, beta = 1e-6, what false-safe probability p does that certify?",
-    key=_certified_rate, compare=close_to(0.02, relative=True),
-    hint="read N from net.calibration['N']. With probability (1 - p)^N, N independent samples all miss an "
-         "error region of probability p; set that equal to beta and solve for p.",
-    explanation="p = ln(1 / beta) / N = 13.8 / N (from (1 - p)^N <= exp(-p N) = beta): about 6.9e-4 for "
-                "N = 20,000. Not 1 / N: a clean sample of N points only certifies what a small beta allows. It "
-                "certifies uniform states and times against the grid tube, not against the exact value function.",
-    wrong=(5e-5, 1e-6, 0.0),
+    "06.3", "A clean calibration sample of N points certifies false-safe probability p = ln(1/beta)/N at confidence "
+            "1 - beta. How many samples N certify p = 1e-4 at beta = 1e-6?",
+    key=_samples_for, compare=close_to(0.01, relative=True),
+    hint="with probability (1 - p)^N <= exp(-p N), N independent samples all miss an error region of probability "
+         "p; set exp(-p N) equal to beta and solve for N (not for p).",
+    explanation="N = ln(1 / beta) / p = 13.8 / 1e-4 = 138,155.1, so 138,156 samples: about seven times the shipped "
+                "network's 20,000, which certify p = 6.9e-4. Not 1 / p = 10,000: a clean sample of N points only "
+                "certifies what a small beta allows, and p falls only as 1 / N (a tenth of p costs ten times the "
+                "samples). It certifies uniform states and times against the grid tube, not the exact value function.",
+    wrong=(10_000.0, 20_000.0, 1e6),
 )
 
+#: 06.4's variant: inputs, hidden layers and their width (lesson 09's obstacle-conditioned inputs)
+VARIANT = {"inputs": 7, "layers": 3, "hidden": 256}
 
-def _slice_flops() -> float:
-    """FLOPs of query (a), the 201 x 201 slice, by the shipped network (multiply-adds counted twice)."""
-    net = neural.pretrained("either_or", "fast")
-    return 201**2 * net.flops_per_point
+
+def _variant_slice_flops() -> float:
+    """FLOPs of query (a), the 201 x 201 slice, by :data:`VARIANT` (multiply-adds counted twice, the
+    linear layers only), counted on the library's own MLP of that shape."""
+    settings = neural.TrainingSettings(hidden=VARIANT["hidden"], layers=VARIANT["layers"])
+    model = neural.mlp(VARIANT["inputs"], settings)
+    return 201**2 * sum(2 * m.weight.numel() for m in model if hasattr(m, "weight"))
 
 
 register(
-    "06.4", "Query (a) evaluates the network on 201 x 201 states. Inputs (t, p_x, p_y, v_x, v_y), four hidden layers "
-            "of 128 units, one output; counting a multiply-add as 2 FLOPs: how many FLOPs in all?",
-    key=_slice_flops, compare=close_to(0.02, relative=True),
-    hint="count the weights of each linear layer (print(net1.model) lists their in and out sizes): one point "
-         "costs one multiply-add per weight; then count the states of the slice.",
-    explanation="201^2 x 99,840 = 4.0e9 FLOPs: a fraction of a second at tens of GFLOP/s, which is what bounds (a) "
-                "and (b). Query (c) is one state, 99,840 FLOPs, microseconds of arithmetic, and takes tens of "
+    "06.4", "A variant network has seven inputs (t, p_x, p_y, v_x, v_y and the offset (o_x, o_y) of O), three "
+            "hidden layers of 256 units and one output. Counting a multiply-add as 2 FLOPs (the linear layers "
+            "only): how many FLOPs does query (a), its 201 x 201 slice, cost?",
+    key=_variant_slice_flops, compare=close_to(0.02, relative=True),
+    hint="count the weights of each linear layer, in x out (print(net1.model) shows them for five inputs and "
+         "four hidden layers of 128): three hidden layers have two matrices between them. One point costs one "
+         "multiply-add per weight; then count the states of the slice.",
+    explanation="2 x (7 x 256 + 2 x 256 x 256 + 256) = 266,240 FLOPs a point, x 201^2 = 1.08e10: 2.7 times the "
+                "lesson's network (99,840 a point), a fraction of a second at tens of GFLOP/s, the arithmetic that "
+                "bounds (a) and (b). One state, query (c), is microseconds of arithmetic yet takes tens of "
                 "microseconds: one call's fixed overhead (PyTorch, Python), which a batch shares among its states.",
-    wrong=(201**2 * 49920, 99840, 201**2 * 2 * 4 * 128 * 128),
+    wrong=(201**2 * 99840, 266240, 201**2 * 133120, 201**2 * 2 * (7 * 256 + 3 * 256 * 256 + 256)),
 )
 
 
