@@ -28,7 +28,8 @@
 #   alarm's threshold allows for that error, measured against the closed form and the MILP;
 # - how early the alarm comes when the obstacle takes a target away, and how to check it from outside;
 #
-# **Builds on** notebooks 04 (the stages of a mission), 06 (a network and its margin) and 08 (the runs).
+# **Builds on** notebooks 04 (the stages of a mission), 05 (the grid's dissipation on the $p_y$ axis), 06
+# (a network and its margin), 07 (the MILP that checks from outside) and 08 (the runs).
 
 # %%
 import os
@@ -36,7 +37,7 @@ import os
 import matplotlib.pyplot as plt
 import numpy as np
 
-from stlreach_lite import exercises, families, monitor, mpc, plotting, report, scenarios, stl
+from stlreach_lite import exercises, families, meta, monitor, mpc, plotting, report, scenarios, stl
 from stlreach_lite.exercises.runtime_monitor import calibration_tail
 from stlreach_lite.set_metrics import allowed_violations
 from stlreach_lite.widgets import MovingRegionView
@@ -69,39 +70,18 @@ sc1 = scenarios.get("either_or")
 family = families.fit(sc1, mpc.MONITORED.mission_T, moving="O")
 print(f"{family.source}: {family.spec}, trained on {len(family.offsets)} offsets of O")
 print("margins (certified feasible below -safe, infeasible above +unsafe):", family.margins.describe())
-print(family.report())
 
 # %% [markdown]
 # Drag $O$ with the two sliders: the learned feasible set at rest at $t = 0$ (light blue) and its
-# certified part (dark blue) follow it, redrawn from the network alone (timed below). The button solves
-# the HJ tube for the current offset and draws its zero level over both (about a minute on 2 cores, with
-# a progress bar; a second once cached).
+# certified part (dark blue) follow it, redrawn from the network alone. The button solves the HJ tube
+# for the current offset and draws its zero level over both (a minute, with a progress bar; "Reproduce
+# the paper" shows its figure for $O$ 1.5 m lower). The certified part lies well inside the learned
+# set: at $t = 0$ the safe margin is the largest of its bins, the price of a promise that holds at the
+# time the slider draws.
 
 # %%
 view = MovingRegionView(sc1, family, t=0.0)
 view.widget()
-
-# %%
-for dx, dy in np.random.default_rng(0).uniform(-2, 2, size=(20, 2)):  # what a slider move runs, timed
-    view.frame(dx, dy)
-redraw_ms = 1e3 * np.array(view.seconds[1:])
-print(f"{len(redraw_ms)} moves: redraw median {np.median(redraw_ms):.0f} ms, max {redraw_ms.max():.0f} ms "
-      f"({view.points}^2 network queries and the picture; {os.cpu_count()} cores)")
-
-# %% [markdown]
-# The button's figure for $O$ 1.5 m lower, drawn when its tube is cached (or with `SOLVE_HJ_TRUTH =
-# True`): the learned line (blue, filled) hugs a fresh HJ solve's (black) at an offset the network never
-# saw; the certified part (dashed) lies well inside both, a metre and more in places, because at $t = 0$
-# the safe margin is the largest of its bins (printed above): the price of a promise that holds at the
-# time the slider draws. (The last bins' margins are 0: no feasible state is left then.)
-
-# %%
-SOLVE_HJ_TRUTH = False  # True: solve the HJ tube for O 1.5 m lower if it is not cached (about a minute)
-if SOLVE_HJ_TRUTH or view.truth_cached(0.0, -1.5):
-    fig_truth = view.truth_figure(0.0, -1.5)  # the button's function, called directly
-    plt.show()
-else:
-    print("not cached: set SOLVE_HJ_TRUTH = True, or move O to dy = -1.5 and press the button")
 
 # %% [markdown]
 # ## Build it: one bin's margin
@@ -137,6 +117,15 @@ def bin_margin(h_theta, k, side):
 exercises.check("09.1", bin_margin)
 
 # %% [markdown]
+# **09.2 · The violations allowed.** A bin and side has $N = 40{,}000$ calibration samples and promises
+# $p = 10^{-3}$ with confidence $\beta / 18$, $\beta = 10^{-6}$. How many violations $k$ may its margin
+# leave? (`scipy.stats.binom` has the binomial's distribution; the next cell prints the library's.)
+
+# %%
+answer = ...  # k, an integer
+exercises.check("09.2", answer)
+
+# %% [markdown]
 # **The family's 18 margins, from their samples.** The family calibrated with this rule on 10,000
 # samples of each class per bin at each of the 4 calibration offsets. The largest 50 errors of each bin
 # and side ship (`calibration_tail`: all that a margin with $k < 50$ depends on). The cell runs 09.1's
@@ -162,6 +151,7 @@ fig_tail, ax = plt.subplots(figsize=(8, 3.6))
 plotting.draw_calibration_tail(ax, first, k0)  # the t = 0 bin
 fig_tail.tight_layout()
 plt.show()
+print(family.report())  # both rates per bin at 10 test offsets, against fresh HJ solves
 
 # %% [markdown]
 # ## The stages a monitor reads
@@ -211,6 +201,13 @@ for pending, stage in stages.items():
 # $|v_i| \le 0.8$ m/s (after the plan the run brakes to rest). Both runs are watched against the 20 s
 # mission. The families know the map's $|v_i| \le 1$: a certificate is for an agent allowed 1 m/s, while
 # an alarm carries over to this slower one (a slower agent can do less).
+#
+# **09.3 · Room from the speed limit.** At $t = 0$ a state moves at $|v_x| = 0.9$ m/s. Can the family
+# certify it feasible, wherever it is? Answer `"yes"` or `"no"` from the margins printed with the family.
+
+# %%
+answer = ...  # "yes" or "no"
+exercises.check("09.3", answer)
 
 # %%
 FIG1 = mpc.RUNTIME_ASSURANCE
@@ -417,7 +414,8 @@ plt.show()
 #   its grid, at rates measured on states uniform in the box; near a run's boundary it errs more often.
 # - The grid's own error is not in those margins: the alarm adds an estimate of it, $e_\Delta$ (keep-out
 #   inflation, the scheme's dissipation, the MILP's witnesses); with it, neither successful run here nor
-#   any successful run of notebook 08's Monte Carlo raises an alarm. It makes the alarm later; a finer
+#   any successful run of notebook 08's Monte Carlo raises an alarm (the benchmark's rows, printed in
+#   "Reproduce the paper"). It makes the alarm later; a finer
 #   grid buys it back.
 # - A certificate needs room: time, and at $|v_i| = v$ a value of at least $v - 1$.
 # - When $O$ took $T_1$ away the alarm came seconds before the run alone showed the failure, after the
@@ -457,6 +455,33 @@ plt.show()
 # stops"), and `bench_alarm_truth.py` (the alarm's 4 s state by HJ on several grids and by the MILP at
 # several speed limits: "mpc.ALARMED: HJ value of the mission at the state where the runtime assurance
 # aborted", "mpc.ALARMED: the MILP from the state where ...").
+
+# %% [markdown]
+# **The slider, timed, and the button's figure.** What a slider move runs, timed on this machine; the
+# button's figure for $O$ 1.5 m lower, drawn when its tube is cached (or with `SOLVE_HJ_TRUTH = True`):
+# the learned line (blue, filled) against a fresh HJ solve's (black) at an offset the network never saw,
+# the certified part dashed; and the rows of `bench_false_alarms.py` (the Monte Carlo's false alarms
+# before and after the allowance) as stored.
+
+# %%
+for dx, dy in np.random.default_rng(0).uniform(-2, 2, size=(20, 2)):  # what a slider move runs, timed
+    view.frame(dx, dy)
+redraw_ms = 1e3 * np.array(view.seconds[1:])
+print(f"{len(redraw_ms)} moves: redraw median {np.median(redraw_ms):.0f} ms, max {redraw_ms.max():.0f} ms "
+      f"({view.points}^2 network queries and the picture; {os.cpu_count()} cores)")
+
+# %%
+SOLVE_HJ_TRUTH = False  # True: solve the HJ tube for O 1.5 m lower if it is not cached (about a minute)
+if SOLVE_HJ_TRUTH or view.truth_cached(0.0, -1.5):
+    fig_truth = view.truth_figure(0.0, -1.5)  # the button's function, called directly
+    plt.show()
+else:
+    print("not cached: set SOLVE_HJ_TRUTH = True, or move O to dy = -1.5 and press the button")
+
+# %%
+for row in report.rows(meta.project_root() / "paper_figures"):
+    if row["notebook"] == "bench_false_alarms":
+        print(f"{row['quantity']}: {row['ours']} ({row['fidelity']})")
 
 # %%
 report.save_figure(fig_monitor, "09_feasibility_monitor")

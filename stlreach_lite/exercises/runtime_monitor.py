@@ -1,5 +1,6 @@
-"""Notebook 09's exercise: one time bin's margin calibrated from its samples (Build it, against
-:func:`stlreach_lite.set_metrics.calibrated_margin`)."""
+"""Notebook 09's exercises: one time bin's margin calibrated from its samples (Build it, against
+:func:`stlreach_lite.set_metrics.calibrated_margin`), the violations the scenario approach allows, and whether a
+state near the speed limit can be certified."""
 
 from __future__ import annotations
 
@@ -9,7 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import set_metrics
-from . import register_function
+from . import close_to, one_of, register, register_function
 
 # Build it: one time bin's margin, calibrated from its samples (09.1) -----------------------------
 
@@ -101,3 +102,47 @@ register_function(
                 "pays for one unlucky sample in every bin.",
     wrong=(_kth_largest, _no_sign_flip, _max_ignoring_k, _negative_allowed),
 )
+
+
+# The violations allowed (09.2) and a certificate near the speed limit (09.3) ---------------------------
+
+#: the calibration of one bin and side: samples, the rate promised, the confidence and the margins it covers
+SAMPLES_092, RATE_092, BETA_092, MARGINS_092 = 40_000, 1e-3, 1e-6, 18
+
+
+def _allowed_092() -> int:
+    return set_metrics.allowed_violations(SAMPLES_092, RATE_092, BETA_092 / MARGINS_092)
+
+
+register(
+    "09.2", "A bin and side calibrated on N = 40,000 samples, promising a rate p = 1e-3 with confidence beta / 18 "
+            "(beta = 1e-6): how many violations k may the margin leave?",
+    key=_allowed_092, compare=close_to(0.5),
+    hint="the largest k with P(Bin(N, p) <= k) <= beta / 18: scipy.stats.binom.cdf(k, 40000, 1e-3) for k = 0, 1, ... "
+         "(the mean N p = 40 is far above it: seeing so few violations must be unlikely at rate p).",
+    explanation="k = 10: P(Bin(40000, 1e-3) <= 10) is below 1e-6 / 18 and P(<= 11) is not "
+                "(set_metrics.allowed_violations). N p = 40 would be the count expected at rate p; the confidence "
+                "asks for far fewer, and beta not split over the 18 margins would allow 13.",
+    wrong=(40, 0, set_metrics.allowed_violations(SAMPLES_092, RATE_092, BETA_092)),
+)
+
+
+def _certified_near_the_limit() -> str:
+    from .. import families, mpc, scenarios
+
+    family = families.fit(scenarios.get("either_or"), mpc.MONITORED.mission_T, moving="O")
+    return "no" if float(np.ravel(family.margin_at(0.0))[0]) >= 1.0 - 0.9 else "yes"
+
+
+register(
+    "09.3", "At t = 0 a state of scenario 1 moves at |v_x| = 0.9 m/s. Can the family certify it feasible (below the "
+            "t = 0 safe margin's -delta(0)), whatever its position?",
+    key=_certified_near_the_limit, compare=one_of("yes", "no"),
+    hint="the state bounds are a constraint of every stage: at |v_i| = v the value is at least v - 1. Compare that "
+         "floor with -delta(0), the t = 0 bin's safe margin the family printed.",
+    explanation="no: the value is at least 0.9 - 1 = -0.1, and the t = 0 safe margin is larger than 0.1, so no value "
+                "of such a state lies below -delta(0). A certificate needs 1 - v > delta(t): room from the speed "
+                "limit, which is why the watched run keeps |v_i| <= 0.8.",
+    wrong=("yes",),
+)
+
