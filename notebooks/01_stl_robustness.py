@@ -300,10 +300,11 @@ print(f"'leaves too early' is inside T1 at the samples from {t_inside[0]} s to {
 # inside $T_1$ while dwelling and inside the goal (0.5 each, the half-width of the boxes). Crossing
 # the obstacle makes $\rho(\square\neg O) = -0.83$: the path runs along the obstacle's centre line,
 # one unit from its top and bottom faces, and its deepest sample, 0.83 m from the left face, just
-# misses the middle (where it would be $-1$). Leaving $T_1$ at 7 s, after 3 s of dwell, makes the dwell
-# fail ($-0.375$) while the rest is that of the satisfying path (its $\square\neg O$ bar is the same,
-# second printed line): the box holds about 4 s of samples, including the approach and departure
-# (third line), so no 5 s window of $\square_{[0,5]} T_1$ fits inside it.
+# misses the middle (where it would be $-1$). Leaving the waypoint at 7 s (the box at 7.5 s), after
+# 3 s of dwell, makes the dwell fail ($-0.375$) while the rest is that of the satisfying path (its
+# $\square\neg O$ bar is the same, second printed line): the box holds about 4 s of samples,
+# including the approach and departure (third line), so no 5 s window of $\square_{[0,5]} T_1$ fits
+# inside it.
 #
 # ## Move a waypoint
 #
@@ -368,8 +369,8 @@ print(f"largest difference from stlpy: {gap:.1e}")
 # **01.3 · Where the dwell gives way.** Move the dwell waypoint from the centre of $T_1 = [1, 2]
 # \times [6, 7]$, (1.5, 6.5), along the straight line toward the centre of $O$, (4, 5). The dwell
 # conjunct is the first bar to reach zero. After how many metres along that line does it? Work it out
-# from $T_1$'s faces and the line's direction, then check it: with your distance `d`,
-# `draw_with_waypoint(*((1.5, 6.5) + d * np.array([0.857, -0.514])))` should show the dwell's bar at zero.
+# from $T_1$'s faces and the line's direction, then check it: with your unit vector `u` toward $O$'s
+# centre and your distance `d`, `draw_with_waypoint(*((1.5, 6.5) + d * u))` should show the dwell's bar at zero.
 
 # %%
 answer = ...  # metres moved along the line from (1.5, 6.5) when the dwell's robustness is 0
@@ -396,12 +397,12 @@ answer = ...  # a number: rho of G[0,20] !O on the path sampled every 0.25 s
 exercises.check("01.5", answer)
 
 # %% [markdown]
-# **01.6 · A predicate by hand.** A state held still at $(p_x, p_y) = (3, 7.5)$, right of and above
-# $T_1 = [1, 2] \times [6, 7]$. What is $\rho$ of the predicate `T1` there? Work it out from the
-# faces; the heat map at the top lets you check its sign.
+# **01.6 · A predicate by hand.** A half-plane whose normal is not a unit vector: `2*x0 <= 4` (the
+# state's column 0 is $p_x$, so the predicate says $p_x \le 2$, $T_1$'s right face). What is its
+# $\rho$ for a state held still at $p_x = 3$, as `stl.robustness` computes it?
 
 # %%
-answer = ...  # your answer: a number
+answer = ...  # your answer: a number, rho of 2*x0 <= 4 at p_x = 3
 exercises.check("01.6", answer)
 
 # %% [markdown]

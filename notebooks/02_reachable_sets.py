@@ -117,11 +117,10 @@ NOTEBOOK = "02_reachable_sets"
 def bellman_step(V_next, p, v, dt, a_max, target):
     """One backward step of the reach recursion, V_k = min(target, min_u V_next(x + f(x, u) dt)).
 
-    V_next, target: arrays of shape (len(p), len(v)); entry [i, j] is the value at (p[i], v[j]).
-    For each u in {-a_max, 0, a_max} the state lands at (p + v dt, v + u dt). Clip the landing points
-    onto the grid (np.clip), read V_next there by linear interpolation in p and in v (for instance
-    scipy.interpolate.RegularGridInterpolator((p, v), V_next)), keep the smallest value over u, and
-    return the smaller of that and target (same shape)."""
+    p, v: the grid's increasing node coordinates; dt: the step [s]; a_max: the input bound, the
+    inputs tried are u in {-a_max, 0, a_max}; V_next, target: arrays of shape (len(p), len(v)),
+    entry [i, j] the value at (p[i], v[j]). Return V_k, the same shape. V_next between nodes is
+    read by linear interpolation in p and v; a landing point off the grid is read at its edge."""
     raise NotImplementedError  # your few lines here
 
 
@@ -162,15 +161,10 @@ exercises.check("02.1", bellman_step)
 # > $A = \begin{bmatrix} 0 & I \\ 0 & 0 \end{bmatrix}$, $B = \begin{bmatrix} 0 \\ I \end{bmatrix}$
 # > ($I$ the 2x2 identity) and bounds per axis, in scenario 1 $|u_i| \le 0.5$ and $|v_i| \le 1$.
 # > No entry couples $x$ to $y$ and the bounds are boxes, so the plant is two copies of one axis,
-# > $\dot p = v$, $\dot v = u$ (`dynamics.hj_dynamics`), and a state can be in a box at time $t$
-# > exactly when each axis can be in its interval then (`closed_form`). That is why this lesson works
-# > on one axis and the later ones solve the same problem on a 4-D grid. The paper prints
-# > $A = \begin{bmatrix} I & I \\ 0 & I \end{bmatrix}$: that is a *discrete* model, stlpy's Euler
-# > step at $\Delta t = 1$ s, with no $\Delta t^2/2$ term for the input in the position. The planners
-# > of lessons 07 and 08 use the exact zero-order hold at their step instead
-# > (`dynamics.zoh_discretisation`):
-# > $A_d = \begin{bmatrix} I & \Delta t\, I \\ 0 & I \end{bmatrix}$,
-# > $B_d = \begin{bmatrix} \Delta t^2/2\, I \\ \Delta t\, I \end{bmatrix}$.
+# > $\dot p = v$, $\dot v = u$ (`dynamics.hj_dynamics`): a state can be in a box at time $t$ exactly
+# > when each axis can be in its interval then, so this lesson works on one axis. The paper prints
+# > $A = \begin{bmatrix} I & I \\ 0 & I \end{bmatrix}$, stlpy's discrete Euler step at $\Delta t = 1$ s;
+# > lessons 07 and 08 use the exact zero-order hold (`dynamics.zoh_discretisation`).
 #
 # ## One axis: value iteration, hj-reachability and a closed form
 #
@@ -285,8 +279,9 @@ for (cell, dt), run in vi_runs.items():
 #
 # **Step and cell.** Halve the step at the same cell and it loses about twice as many (landing points
 # between nodes in $v$ too, twice as many interpolations). Halve cell and step together and the loss
-# about halves: two comparisons, not a rate. The scheme's classical error bound (further reading)
-# converges only when the cell shrinks faster than the step, $\Delta x / \Delta t \to 0$: the second
+# about halves: two comparisons, not a rate. The error bound follows from the count: $T / \Delta t$
+# steps, each interpolating once with an error up to order $\Delta x$, $T\,\Delta x / \Delta t$ in all.
+# It converges only when the cell shrinks faster than the step, $\Delta x / \Delta t \to 0$: the second
 # run loses more, as it predicts; the third does better than it promises.
 #
 # **The inputs.** Without $u = 0$ the axis cannot cruise at the speed limit, and loses more; eleven
@@ -360,7 +355,7 @@ for scheme, color in SCHEMES.items():
     cell_sizes = [r.cell for r in runs]
     ax_lost.plot(cell_sizes, [r.comparison.false_infeasible / r.comparison.true_feasible for r in runs], "o-",
                  color=color, label=scheme)
-    ax_err.plot(cell_sizes, [r.comparison.worst_cells for r in runs], "o-", color=color, label=scheme)
+    ax_err.plot(cell_sizes, [r.comparison.worst_cells * r.cell for r in runs], "o-", color=color, label=scheme)
 run = study[("medium", 81)]
 P81, V81 = np.meshgrid(run.p, run.v, indexing="ij")
 ax_zoom.contour(run.p, run.v, np.maximum(closed_form.axis_reach_margin(P81, V81, -0.5, 0.5, 4.0, 0.5, 1.0),
@@ -370,7 +365,7 @@ ax_zoom.set(xlim=(1.5, 4.0), ylim=(-1.05, 0.6), xlabel="$p$ [m]", ylabel="$v$ [m
             title="the boundary on 81 points, zoomed")
 ax_lost.set(xlabel="cell size [m]", ylabel="share of the true BRT lost", xscale="log", yscale="log",
             title="states wrongly called infeasible")
-ax_err.set(xlabel="cell size [m]", ylabel="worst disagreement [cells]", xscale="log", ylim=(0, None),
+ax_err.set(xlabel="cell size [m]", ylabel="worst disagreement [m]", xscale="log", ylim=(0, None),
            title="the farthest of them from the true boundary")
 fig_schemes.legend(*ax_zoom.get_legend_handles_labels(), loc="outside lower center", ncol=4, fontsize=9)
 plt.show()
@@ -378,7 +373,7 @@ for (scheme, n), run in study.items():
     c = run.comparison
     print(f"{scheme:>9}, {n:>3} points ({run.cell:.3f} m cells): {c.false_infeasible} states wrongly infeasible "
           f"({c.false_infeasible / c.true_feasible:.1%} of the true BRT), {c.false_feasible} wrongly feasible, "
-          f"at most {c.worst_cells} cell(s) from the true boundary")
+          f"at most {c.worst_cells} cell(s), {c.worst_cells * run.cell:.2f} m, from the true boundary")
 for n in GRIDS:
     lost_states = {scheme: study[(scheme, n)].comparison.false_infeasible for scheme in SCHEMES}
     print(f"{n:>3} points: very_high loses {1 - lost_states['very_high'] / lost_states['medium']:.0%} fewer states "
@@ -389,9 +384,11 @@ for n in GRIDS:
 # are wrongly called infeasible: the computed BRT is an inner approximation. The share lost halves
 # with each halving of the cell for every scheme (first-order convergence of the set), and the
 # higher-order schemes lose less (the last lines). Most lost states lie within one cell of the true
-# boundary; the farthest (the "at most" above) sit where the boundary has a corner (the speed limit
-# meets the edge of what full acceleration reaches), a kink no scheme resolves better than its
-# stencil. This is the error behind "within a cell or two of the boundary" in notebooks 03 and 05-08,
+# boundary; the farthest (the "at most" above, the third panel in metres) sit where the boundary has
+# a corner (the speed limit meets the edge of what full acceleration reaches). There the error
+# shrinks with the cell for the higher-order schemes, and `low`'s does not shrink at all: its worst
+# cell count doubles from 41 to 81 points, the same distance in metres. Away from the corner, this
+# is the error behind "within a cell or two of the boundary" in notebooks 03 and 05-08,
 # and why a thin set (scenario 1 at $T = 8$ s, notebook 05) can vanish on a coarse grid.
 
 # %% [markdown]
@@ -479,8 +476,7 @@ exercises.check("02.5", answer)
 # - R. Tedrake, *Underactuated Robotics*, the dynamic programming chapter (value iteration on a grid
 #   for this double integrator), and M. Falcone, R. Ferretti, *Semi-Lagrangian Approximation Schemes
 #   for Linear and Hamilton-Jacobi Equations*, SIAM 2013 (the Bellman recursion with interpolation as
-#   a scheme for the HJ equation, and its convergence: an error bound with a term of order
-#   $\Delta x / \Delta t$, an interpolation error of order $\Delta x$ in each of $T / \Delta t$ steps).
+#   a scheme for the HJ equation, and its convergence: the bound with its term of order $\Delta x / \Delta t$).
 #
 # ## Reproduce the paper
 #

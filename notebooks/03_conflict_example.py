@@ -76,7 +76,9 @@ for text in ("F[0,7] A", "G[0,7] !B & F[0,7] A"):
 
 # %% [markdown]
 # Each indented line is a stage: a `keep` stage that stays in the map (and, for the $\square$, out of
-# $B$) to the end, and a reach of $A$ under the same constraint. Lesson 04 names the stages and chains them.
+# $B$) to the end, and a reach of $A$ under the same constraint, whose target is `A & keep(t)`:
+# arriving in $A$ counts only where the state can still keep the constraint to the end. Lesson 04
+# names the stages and chains them.
 #
 # ## Where the correspondence breaks: the conflict example
 #
@@ -123,7 +125,7 @@ exercises.check("03.1", visit_both_time)
 # %%
 A_box, B_box = toy.regions["A"], toy.regions["B"]
 print(toy.spec_text(), "| A", A_box.extent, "| B", B_box.extent)
-probes = np.array([[0.0, 0.0], [-1.0, 3.0], [-5.0, 5.0]])
+probes = np.array([[0.0, 0.0], [-1.0, 3.0], [0.0, 4.0]])
 reach_each = np.maximum(*(closed_form.linf_distance_to_box(probes, box) for box in (A_box, B_box)))
 for x, alone, both in zip(probes, reach_each, closed_form.visit_both_time(probes, A_box, B_box)):
     print(f"from {x}: each box alone within {alone:g} s, both in {both:g} s")
@@ -185,25 +187,25 @@ def draw_conflict(sets: dict):
         ax.contourf(ax_x, ax_y, mask.T.astype(float), levels=[0.5, 1.5], colors=[color], alpha=0.25)
         ax.contour(ax_x, ax_y, mask.T.astype(float), levels=[0.5], colors=color, linewidths=1.5)
 
-    def time_lines(ax, field, levels, color):
+    def time_lines(ax, field, levels, color, labelled):
         lines = ax.contour(ax_x, ax_y, field.T, levels=levels, colors=color, linewidths=0.8)
-        ax.clabel(lines, levels=levels[::2], fmt="%g s", fontsize=9)
+        ax.clabel(lines, levels=labelled, fmt="%g s", fontsize=9, inline_spacing=8)
 
     for ax, name in zip(axes[:2], ("A", "B")):
         mask = sets[f"in_{name}"]
         filled(ax, mask, "tab:blue")
-        time_lines(ax, sets[f"need_{name}"], np.arange(1.0, 12.0), "0.25")  # the BRT's edge at T = 1, 2, ... s
+        time_lines(ax, sets[f"need_{name}"], np.arange(1.0, 12.0), "0.25", np.arange(1.0, 12.0, 2.0))  # T = 1, 2, ... s
         plotting.draw_map(sc, ax, label_size=14)
         ax.set_title(f"BRT of F[0,{T:g}] {name} (blue){whole(mask)}\nlines: the time to reach {name} alone",
                      fontsize=11)
     ax = axes[2]
     filled(ax, sets["truth"], "tab:green")
     ax.contour(ax_x, ax_y, sets["intersection"].T.astype(float), levels=[0.5], colors="k", linestyles="--")
-    time_lines(ax, sets["both_time"], np.arange(5.0, 16.0), "darkgreen")
+    time_lines(ax, sets["both_time"], np.arange(5.0, 16.0), "darkgreen", np.arange(5.0, 10.0))  # every level to 9 s
     ii, jj = np.nonzero(wrong)
     ax.plot(ax_x[ii], ax_y[jj], "x", color="tab:red", ms=3, alpha=0.7)
     plotting.draw_map(sc, ax, label_size=14)
-    ax.set_title(f"truth (green){whole(sets['truth'])}; lines: the time to visit both\n"
+    ax.set_title(f"truth (green){whole(sets['truth'])}; lines: the time to visit both, 1 s apart\n"
                  f"intersection (dashed){whole(sets['intersection'])}\n"
                  f"red x: {wrong.sum()} states wrongly feasible ({wrong.sum() / inside.sum():.1%})", fontsize=11)
     fig.suptitle(f"F[0,{T:g}] A & F[0,{T:g}] B on the toy, B centred at x = {sc.regions['B'].center[0]:g} m",
@@ -219,9 +221,9 @@ plt.show()
 # of $T$, the toy's top speed), so the intersection accepts nearly everything between the two boxes.
 # But visiting both costs at least the 5 s between them plus the way to the nearer one: only a band
 # around each box is truly feasible. The red crosses are states the intersection wrongly calls
-# feasible. The intersection itself can only over-approximate; the few states it rejects wrongly lie
-# within a cell of the boundary: the grid's error (lesson 02). Lesson 04 shows a fix that agrees with
-# the truth.
+# feasible. The intersection itself can only over-approximate; it rejects none wrongly here (false
+# infeasible 0 above), and on a grid any it did would lie within a cell of the boundary (lesson 02).
+# Lesson 04 shows a fix that agrees with the truth.
 
 # %% [markdown]
 # ## Move B, change T

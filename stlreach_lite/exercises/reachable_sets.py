@@ -106,7 +106,8 @@ register_function(
     solution=_bellman_step, reference=value_iteration.bellman_step, cases=_bellman_cases,
     describe=_describe_bellman_case, atol=1e-9, rtol=1e-9,
     hint="for each u in {-a_max, 0, a_max}, the state lands at (p + v dt, v + u dt) after dt: read V_next "
-         "there (clip onto the grid, then interpolate linearly in p and v), keep the smallest over u (the "
+         "there (np.clip the landing points onto the grid, then interpolate linearly in p and v, for instance with "
+         "scipy.interpolate.RegularGridInterpolator((p, v), V_next)), keep the smallest over u (the "
          "best input), then take the smaller of that and the target's value (stopping in the target is "
          "allowed).",
     explanation="V_k = min(l, min_u V_{k+1}(x + f(x, u) dt)) is the dynamic programming principle over one "

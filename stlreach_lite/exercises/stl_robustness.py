@@ -100,26 +100,27 @@ register(
 )
 
 
-#: the point of exercise 01.6 (a state held still there)
-POINT_0104 = (3.0, 7.5)
+#: exercise 01.6: a half-plane whose normal (2, 0) is not a unit vector, and the state's p_x
+PREDICATE_0106 = "2*x0 <= 4"
+PX_0106 = 3.0
 
 
-def _held_still_t1() -> float:
-    """rho of the predicate T1 for the state (3, 7.5, 0, 0), one sample."""
-    sc = scenarios.get("either_or")
-    state = np.array([[*POINT_0104, 0.0, 0.0]])
-    return stl.robustness(stl.parse("T1", sc.regions), state, signals.EXAMPLE_DT)
+def _scaled_half_plane() -> float:
+    """rho of ``2*x0 <= 4`` for the state (3, 7.5, 0, 0), one sample, as stl.robustness computes it."""
+    state = np.array([[PX_0106, 7.5, 0.0, 0.0]])
+    return stl.robustness(stl.parse(PREDICATE_0106), state, signals.EXAMPLE_DT)
 
 
 register(
-    "01.6", "rho of the predicate T1 for a state held still at (p_x, p_y) = (3, 7.5)?",
-    key=_held_still_t1, compare=close_to(0.01),
-    hint="T1 is the box [1, 2] x [6, 7]: rho = -max over its four faces of (how far the point is past that "
-         "face). Which face is the point farthest past, and what sign does being outside give?",
-    explanation="-1: the point is 1 m right of the face p_x = 2 and 0.5 m above p_y = 7; a box's robustness "
-                "is minus the largest of these, not the Euclidean distance (1.12). That is why the heat map's "
-                "level lines outside a box are squares.",
-    wrong=(1.0, -np.hypot(1.0, 0.5), -0.5),
+    "01.6", "rho of the predicate 2*x0 <= 4 (p_x <= 2) for a state held still at p_x = 3, as stl.robustness "
+            "computes it?",
+    key=_scaled_half_plane, compare=close_to(0.01),
+    hint="a half-plane a . x <= b has rho = b - a . x(t) (eq. stl_pred), with no division by |a|: it is the signed "
+         "distance to the line only when |a| = 1. What are a, b and a . x here?",
+    explanation="-2: rho = 4 - 2 * 3. The point is 1 m past the line p_x = 2, but the normal (2, 0) has length 2, "
+                "so rho is twice the distance: scaling a predicate scales its robustness, which is why our regions "
+                "are written with unit normals (a conjunction's min compares margins in metres only then).",
+    wrong=(-1.0, 2.0, -0.5),
 )
 
 
