@@ -93,7 +93,7 @@ print(f"h_A, h_B: {h_A.shape} grid points; W_A, W_B: {W_A.shape}, at {len(pieces
 fig_pieces, ax = plt.subplots(figsize=(6, 5.2))
 plotting.draw_map(toy, ax)
 x_axis, y_axis = pieces.axes
-for t_read, colour in zip((0.0, 2.0, 4.0, 6.0), ("tab:blue", "tab:green", "tab:orange", "tab:red")):
+for t_read, colour in zip((0.0, 1.0, 3.0, 5.0), ("tab:blue", "tab:green", "tab:orange", "tab:red")):
     k = int(np.argmin(np.abs(pieces.times - t_read)))
     level = ax.contour(x_axis, y_axis, W_B[k].T, levels=[0.0], colors=colour, linewidths=1.6)
     ax.clabel(level, fmt={0.0: f"t = {pieces.times[k]:g} s"}, fontsize=9)
@@ -204,10 +204,15 @@ print(f"wrongly feasible: time-invariant variant {(invariant_set & ~truth & insi
       f"the intersection of lesson 03 {(single['A'] & single['B'] & ~truth & inside).sum() / inside.sum():.1%}")
 fig_coupling, ax = plt.subplots(figsize=(5.5, 5.6))
 plotting.draw_map(toy, ax)
+wrongly_accepted = only_invariant & ~truth
+ax.contourf(grid.axes()[0], grid.axes()[1], wrongly_accepted.T.astype(float), levels=[0.5, 1.5],
+            colors=["tab:red"], alpha=0.35)
+ax.plot([], [], "s", color="tab:red", alpha=0.35, ms=10,
+        label=f"accepted by the variant, truly infeasible ({wrongly_accepted.sum():,} points)")
 plotting.draw_zero_level(ax, coupled.slice(), label="time-coupled", colors="k")
 EXERCISE_STATE = (-1.0, 3.0)  # exercise 04.4's state
 ax.plot(*EXERCISE_STATE, "*", color="k", ms=12, label="exercise 04.4's state")
-ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.12), ncol=2, fontsize=8)
+ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.12), ncol=1, fontsize=8)
 ax.set_title(f"time-coupled: {coupled_set[inside].sum()} feasible grid points (black line);\n"
              f"time-invariant: {invariant_set[inside].sum()} of {inside.sum()}, the whole map")
 plt.show()
@@ -215,7 +220,7 @@ plt.show()
 # %% [markdown]
 # The time-invariant variant accepts every grid point of the map, so it has no boundary to draw:
 # only the time-coupled set's (black) is, and the title gives both counts. Of the states it adds
-# (everything outside the black line), most are truly infeasible, because the second leg is checked
+# (everything outside the black line), most are truly infeasible (red), because the second leg is checked
 # against the full 7 s again. It does worse than lesson 03's intersection (the last printed line):
 # every point of $A$ reaches $B$ within 7 s, so
 # "$A$, then $B$" keeps all of $A$ as its target and is the BRT of $A$ alone, and the union of the
@@ -351,14 +356,13 @@ def stage_solves(n):
 exercises.check("04.2", stage_solves)
 
 # %% [markdown]
-# **04.3 · Which tubes a stage reads.** Add a fourth target $D$ to the three-target spec:
-# $\Diamond A \wedge \Diamond B \wedge \Diamond C \wedge \Diamond D$, each within 12 s. The stage
-# `W{A,C,D}` has $A$, $C$ and $D$ still to do. Which tubes do its targets read, and at which time,
-# the arrival time `t` or the start `0`? Derive it from $W_S$'s equation, and write each as the
-# programme does, e.g. `"W{A,B}(t)"`.
+# **04.3 · Which stages read a tube.** Add a fourth target $D$ to the three-target spec:
+# $\Diamond A \wedge \Diamond B \wedge \Diamond C \wedge \Diamond D$, each within 12 s, one stage per
+# subset. How many stages of its programme have a target that reads the tube `W{A,C}(t)`? Derive
+# it from $W_S$'s equation.
 
 # %%
-answer = ...  # your answer: a set of tube reads, e.g. {"W{A,B}(t)", "keep(0)"}
+answer = ...  # your answer: a number of stages
 exercises.check("04.3", answer)
 
 # %% [markdown]
@@ -366,7 +370,7 @@ exercises.check("04.3", answer)
 # is accepted by the time-invariant variant and rejected by the time-coupled MRA. For the ordering
 # "$A$, then $B$", work out by hand (times are $L_\infty$ distances) the earliest time at which a
 # trajectory from $x$ can arrive in $A$, and the latest arrival time in $A$ from which $B$ can still
-# be reached by $T = 7$ s (the first figure's lines of $W_B$ show where it lies).
+# be reached by $T = 7$ s.
 
 # %%
 answer = ...  # your answer: (earliest arrival in A, latest useful arrival in A), in seconds

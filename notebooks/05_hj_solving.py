@@ -35,12 +35,10 @@ import os
 
 import matplotlib.pyplot as plt
 import numpy as np
-import stlpy.benchmarks
 
-from stlreach_lite import convergence, exercises, plotting, reach, report, scenarios
+from stlreach_lite import convergence, exercises, meta, plotting, reach, report, scenarios
 from stlreach_lite.config import fidelity
 from stlreach_lite.grid import STENCIL_POINTS
-from stlreach_lite.stlpy_scenarios import from_stlpy
 
 NOTEBOOK = "05_hj_solving"
 
@@ -73,8 +71,9 @@ print(reach.programme(sc1, sc1.spec(10)))
 # question asked at $t$ depends only on the time left,
 # $$h_T(t, x) = h_{T'}(t + T' - T, x), \qquad T' \ge T:$$
 # the $T = 10$ s tube read from $t = 2$ s *is* the $T = 8$ s tube. A window that ends at a fixed
-# time instead ($\Diamond_{[0,4]}$ whatever $T$) breaks this (exercise 05.4). The engine solves the
-# longest horizon and reads the shorter ones from it (each line printed below says how it was got).
+# time instead ($\Diamond_{[0,4]}$ whatever $T$) breaks this (exercise 05.4 asks what it answers
+# instead). The engine solves the longest horizon and reads the shorter ones from it (each line
+# printed below says how it was got).
 
 
 # %%
@@ -289,9 +288,11 @@ for name, found in resolutions.items():
 # Replace `...` with your answer and run the cell; the check says whether it is right, with a hint
 # if not (05.3 reads the study's stored levels; the others solve nothing).
 #
-# **05.2 · The door puzzle's stage count.** Scenario 3 has three reach obligations ($K_1$, $K_2$, the
-# goal). Before you print its programme: how many stage solves does its MRA need, the keep stage not
-# counted? Derive it from lesson 04's lattice; the cell prints the programme after the check.
+# **05.2 · The doors' stage count.** Scenario 3 has three reach obligations: the untils $K_1$ and
+# $K_2$, each with its door, and the goal. Hold each until's constraint in its own stage only (lesson
+# 04's last section, `MRAOptions(until_scope="own")`): how many stage solves does its MRA need, the
+# keep stage not counted? Derive it from lesson 04's lattice; the cell prints the engine's default
+# programme (the doors held until each key) after the check.
 
 # %%
 answer = ...  # a number
@@ -310,23 +311,24 @@ exercises.check("05.3", answer)
 
 # %% [markdown]
 # **05.4 · When one solve does not hold every horizon.** Take $\Diamond_{[0,4]} A \wedge
-# \Diamond_{[0,T]} B$ on lesson 03's conflict toy, and its $T = 10$ s tube. Is that tube's value at
-# $t = 2$ s the value of the $T = 8$ s mission? Answer `"yes"` or `"no"`, from the derivation of the
-# horizon identity above.
+# \Diamond_{[0,T]} B$ on lesson 03's conflict toy, and its $T = 10$ s tube. Read at $t = 2$ s, that
+# tube answers $\Diamond_{[0,a]} A \wedge \Diamond_{[0,8]} B$: for which $a$?
 
 # %%
-answer = ...  # "yes" or "no"
+answer = ...  # a in seconds
 exercises.check("05.4", answer)
 
 # %% [markdown]
-# **05.5 · Solved over half the horizon.** In scenario 1's programme at $T = 10$ s, which stages are solved
-# over $[5, 10]$ s only? Then say to yourself why no value of theirs before 5 s is ever read.
+# **05.5 · Solved over half the horizon.** In scenario 1's programme at $T = 10$ s (printed at the
+# top of the lesson), which stages are solved over $[5, 10]$ s only? And why is no value of theirs
+# before 5 s ever read: (a) they are read only where a dwell ends, at $s + 5$ with $s \ge 0$, or by a
+# stage solved over $[5, 10]$ itself; (b) the horizon identity reads them from the $T = 5$ s tube;
+# (c) their targets are empty before 5 s?
 
 # %%
-sc1 = scenarios.get("either_or")
-print(reach.programme(sc1, sc1.spec(10)))
-answer = ...  # a list of stage names
+answer = ...  # a pair: (a list of stage names, "a", "b" or "c")
 exercises.check("05.5", answer)
+print(reach.programme(sc1, sc1.spec(10)))
 
 # %% [markdown]
 # ## Summary
@@ -371,37 +373,16 @@ exercises.check("05.5", answer)
 # hj-reachability. **Takes** under a minute once the tubes are solved; the first run solves them
 # (minutes, with progress bars).
 #
-# **Fidelities, grids and cache.** `STLREACH_FIDELITY=fast` (the default) and `paper` solve the
-# scenarios on the grids and schemes printed below (`reach.RESOLUTION`, `reach.ACCURACY`): cold, 3-7
-# minutes on 2 cores at fast (mostly the door puzzle's 8 stages), most of an hour at paper. The
-# $p_y$-axis study and exercise 05.1's cases use the paper's scheme and time step at both fidelities
-# (2-D solves of seconds each). Tubes are stored on disk (`.stlreach_cache/`, or
-# `$STLREACH_CACHE_DIR`) under a key of everything that made them; re-runs and later notebooks read them.
-#
-# **Benchmarks behind the claims** (rows in `paper_figures/REPORT.md`): `bench_convergence.py` refines
-# the full map (its stored paper-fidelity rows are the 4-D counts printed beside the closed form's)
-# and the $p_y$ axis further; `bench_dwell_crop.py` solves a crop of the map on the same grid lines:
-# with 7.4 s to go, 0.1 s short of what every rest state in $T_2$ needs, the paper grid calls none of
-# them feasible (the undershoot does not make an infeasible state feasible there); `bench_reach.py`
-# measures how far a free-space reach errs from the true boundary (about two cells, 3-4 at a corner);
-# `bench_stlpy.py` counts NarrowPassage's rest states where the BRT and the MILP agree.
-#
-# **Figures and rows.** Scenario 1's figure and the study's are saved, with each drawn set's share of
-# the map at rest (the paper gives no number), the study's errors by level and why the $T = 8$ s set
-# holds what it does. Notebook 08 saves the BRT figures of scenarios 2 and 3 (`fig2_center_right_brt`,
-# `fig3_right_brt`) with executed trajectories over them; notebook 06 times and reports Table 1.
-#
-# **The paper grid's $T = 8$ s set.** Why it holds more of $T_2$ than a finer grid's: inside $T_2$ two
-# errors of opposite signs add up. Along $p_y$, the study's conservative error: at the paper grid's
-# lines (its coarsest level) the values lie above the truth by more than the 0.05 margin of $T_2$'s
-# outer rest states, which alone would lose some of them. Along $p_x$, $T_2$ spans 3 of the paper
-# grid's points (printed above), fewer than WENO5's 5; a state at rest stays put in $p_x$, its value
-# along $p_x$ is a plateau between $T_2$'s faces, and each point's stencil reaches across a face into
-# the steep rise outside: the scheme overshoots, and values inside $T_2$ come out *below* the truth.
-# At the paper grid this partly cancels the first error, so its set keeps more rest states: for the
-# wrong reason. At 1.5 times finer, $T_2$ spans 5 points in $p_x$, the undershoot is gone, and fewer
-# states remain, each truly feasible. The 4-D solves at both grids (most of an hour, stored by
-# `bench_convergence.py`), against the closed form's lattice above:
+# **Fidelities, grids, benchmarks.** `STLREACH_FIDELITY=fast` (the default) and `paper` solve the
+# scenarios on the grids and schemes printed below (cold: 3-7 minutes on 2 cores at fast, most of an
+# hour at paper; tubes are stored in `.stlreach_cache/` or `$STLREACH_CACHE_DIR` and re-read). The
+# $p_y$ study and 05.1's cases use the paper's scheme and time step at both. `bench_convergence.py`
+# stores the 4-D solves of the full map, printed below: the paper grid's $T = 8$ s set keeps more of
+# $T_2$ than the finer grid's because inside $T_2$ (3 points in $p_x$, under WENO5's 5) the scheme
+# overshoots, values fall *below* the truth and partly cancel the $p_y$ axis's conservative error;
+# at 1.5 times finer every value is above the truth. The paper's figures keep their grid.
+# `bench_dwell_crop.py`, `bench_reach.py` and `bench_stlpy.py` (a narrow passage, whose row is printed
+# below) add rows to `paper_figures/REPORT.md`; notebook 08 saves scenarios 2 and 3's BRT figures.
 
 # %%
 full_map = convergence.benchmark_full_map()  # stored 4-D solves, coarse to fine
@@ -410,33 +391,9 @@ for level, name in zip(full_map, ("the paper grid", "1.5 x the paper grid")):
           f"value - truth {level.lowest:+.3f} to {level.worst:+.3f}")
 if not full_map:
     print("no stored 4-D solves of the full map (run benchmarks/bench_convergence.py at the paper fidelity)")
-
-# %% [markdown]
-# The paper grid keeps more of the lattice than the finer grid, with values on both sides of the
-# truth; the finer grid's are all above it. The paper's figures keep their grid (the paper names
-# none; the finer one has four times the points). The warning names a risk, not a certainty: $T_2$
-# spans only 3 and 4 points in $p_y$ too, but there the dwell moves through it and the study finds
-# no undershoot.
-#
-# **A narrow passage** errs the other way. stlpy's NarrowPassage benchmark (no tuned grid) on the
-# double integrator's fast grid, and on the grid its geometry asks for (`grid.geometric_points`:
-# every passage 2 cells wide, every target the stencil's points):
-
-# %%
-passage = from_stlpy(stlpy.benchmarks.NarrowPassage(7))
-passage_resolutions = {"the double integrator's fast grid": reach.resolution(
-    passage, grid_points=reach.RESOLUTION["double_integrator"]["fast"]), "its own": reach.resolution(passage)}
-for name, found in passage_resolutions.items():
-    print(f"{name}: {'x'.join(map(str, found.grid.points))} cells ({found.source}), "
-          f"{len(found.unresolved)} of {len(found.spans) + len(found.passages)} spans and passages under-resolved")
-    for item in found.unresolved:
-        print("    " + item.line())
-
-# %% [markdown]
-# On the coarser grid several passages are under 2 cells: the inflated walls may close them, and the
-# set loses the states that need them; on its own grid everything is resolved.
-
-# %%
+for row in report.rows(meta.project_root() / "paper_figures"):
+    if row["notebook"] == "bench_stlpy" and "NarrowPassage" in row["quantity"]:
+        print(f"bench_stlpy: {row['quantity']}: {row['ours']} ({row['fidelity']}; {row['note'].split(';')[0]})")
 print("fidelity:", fidelity(), "| cores:", os.cpu_count())
 for name in ("either_or", "intersection", "door_key"):
     sc = scenarios.get(name)
@@ -492,11 +449,8 @@ for tubes in (tubes1, tubes2):  # a longer mission keeps every feasible state
 assert all(level.lowest > -0.005 for level in study.levels), [level.lowest for level in study.levels]
 assert np.all(np.diff(study.worst_errors) < 0), study.worst_errors
 assert 0.3 < study.order() < 0.75, study.order()  # closer to 1/2 than to 1
-# reach.resolution: T2 under WENO5's stencil in p_x at the paper grid, resolved at 1.5x; NarrowPassage's
-# passages closed at 31 cells, open at its own grid
+# reach.resolution: T2 under WENO5's stencil in p_x at the paper grid, resolved at 1.5x
 assert paper_span["px"] < STENCIL_POINTS["very_high"] <= finer_span["px"], (paper_span, finer_span)
-assert any(not p.resolved for p in passage_resolutions["the double integrator's fast grid"].passages)
-assert passage_resolutions["its own"].resolved
 assert truth_kept == lattice_margin.size  # the closed form keeps every rest state of T2's lattice
 if len(full_map) >= 2:  # the benchmark's counts, as the lesson explains them
     assert full_map[0].lowest < 0 < full_map[1].lowest and full_map[1].feasible <= full_map[0].feasible

@@ -41,7 +41,6 @@ from stlreach_lite.config import by_fidelity, fidelity
 
 NOTEBOOK = "06_penalized_network"
 TABLE1 = {"either_or": (10.0, 39.488, 0.038), "intersection": (15.0, 9.153, 0.009)}  # T, paper baseline, proposed
-print("fidelity:", fidelity())
 
 # %% [markdown]
 # ## Build it: the penalised loss
@@ -164,17 +163,16 @@ plt.show()
 # ## The baseline: hj-reachability, timed
 #
 # Scenario 1 at $T = 10$ s and scenario 2 at $T = 15$ s: the wall-clock seconds of the whole solve,
-# every MRA stage, from scratch (nothing reused), as recorded with the tube when it was solved
-# (`query_cost.hj_baseline_seconds`; a tube without a record takes the maintainers' timing, and the
-# printed line says which).
+# every MRA stage, from scratch (nothing reused; where these seconds come from is in "Reproduce the
+# paper").
 
 # %%
-tubes, hj_seconds = {}, {}
+tubes, hj_seconds, hj_sources = {}, {}, {}
 for name, (T, paper_baseline, _) in TABLE1.items():
     sc = scenarios.get(name)
     tubes[name] = reach.feasible_set(sc, sc.spec(T))
-    hj_seconds[name], hj_source = query_cost.hj_baseline_seconds(tubes[name], name, fidelity())
-    print(f"{name}, T = {T:g} s: {hj_seconds[name]:.1f} s from scratch ({hj_source}), grid "
+    hj_seconds[name], hj_sources[name] = query_cost.hj_baseline_seconds(tubes[name], name, fidelity())
+    print(f"{name}, T = {T:g} s: {hj_seconds[name]:.1f} s from scratch, grid "
           f"{tubes[name].provenance.grid.describe()}, {tubes[name].values.size:,} values; paper {paper_baseline} s")
 
 # %% [markdown]
@@ -190,8 +188,7 @@ nets = {name: neural.fit(tube) for name, tube in tubes.items()}
 ablation = neural.fit(tubes["either_or"], neural.TrainingSettings(penalty=0.0))
 for name, net in {**nets, "either_or, lambda = 0": ablation}.items():
     feasible_share = np.mean(net.tube.values[:, net.tube.inside_bounds()] < 0)
-    print(f"{name}: {net.settings.steps} steps, {net.train_seconds:.1f} s of training; "
-          f"feasible share of the dataset {feasible_share:.2%}")
+    print(f"{name}: feasible share of the dataset {feasible_share:.2%}")
 
 fig_training, axes = plt.subplots(1, 2, figsize=(12, 3.5))
 plotting.draw_training_curves(axes, {f"{scenarios.get(n).title}, T = {TABLE1[n][0]:g} s": net.history
@@ -244,8 +241,8 @@ for key in ("false-safe | infeasible", "false-unsafe | feasible", "IoU"):
 # number such that no sample with $h \ge 0$ has $\tilde h_\theta < -\delta$ (`set_metrics.calibrated_margin`
 # with no violation allowed). The certified set $\{\tilde h_\theta < -\delta\}$ holds no false-safe
 # calibration sample. Were the false-safe states under $\delta$ of probability $p$, $N$ clean samples
-# would occur with probability $(1 - p)^N$; which $p$ that rules out with confidence $1 - \beta$ is
-# Exercise 06.3. (Notebook 09's family allows a few violations, $k$ of $N$.)
+# would occur with probability $(1 - p)^N$; how many samples rule out a given $p$ with confidence
+# $1 - \beta$ is Exercise 06.3. (Notebook 09's family allows a few violations, $k$ of $N$.)
 #
 # **What $\delta$ is calibrated against**: the HJ tube of the grid the network learned. It bounds the
 # network's error against the engine, not the engine's against the true set, which is the grid's
@@ -255,11 +252,10 @@ for key in ("false-safe | infeasible", "false-unsafe | feasible", "IoU"):
 # %% [markdown]
 # ## The appendix figure
 #
-# The paper compares the two BRTs for scenario 1 at $T = 9$ s and scenario 2 at $T = 10$ s. Every
-# window of these specs starts at 0 and ends at a fixed distance before $T$, so the $T = 10$ tube at
-# $t = 1$ *is* the $T = 9$ problem (and scenario 2's $T = 15$ tube at $t = 5$ the $T = 10$ one): the
-# networks answer both from their time input, and the engine may read the HJ lines from the longer
-# tubes the same way (notebook 05).
+# The paper compares the two BRTs for scenario 1 at $T = 9$ s and scenario 2 at $T = 10$ s. By
+# lesson 05's horizon identity the $T = 10$ tube at $t = 1$ *is* the $T = 9$ problem (and scenario
+# 2's $T = 15$ tube at $t = 5$ the $T = 10$ one): the networks answer both from their time input,
+# and the HJ lines are read from the longer tubes the same way.
 
 # %%
 APPENDIX = {"either_or": (9.0, 1.0), "intersection": (10.0, 5.0)}  # T of the figure, time in the network's tube
@@ -275,14 +271,16 @@ for ax, (name, (T, t_net)) in zip(axes, APPENDIX.items()):
     plotting.draw_learned_brt(ax, sc, hj_slice, net_slice, f"{sc.title}, T = {T:g} s", hj_label=f"HJ, T = {T:g} s",
                               false_safe=wrong)
     appendix[name] = {"false_safe": int(wrong.sum())}
+    if name == "either_or":  # scenario 1's set is a patch on T2: zoom so its false-safe points can be seen
+        ax.set(xlim=(6, 9), ylim=(3.5, 6.5), title=f"{sc.title}, T = {T:g} s (around $T_2$)")
     print(f"{name}, T = {T:g} s: the network at t = {t_net:g} s has {wrong.sum()} false-safe points on the "
           "201^2 plane")
 fig_appendix.tight_layout()
 plt.show()
 
 # %% [markdown]
-# **Reading it.** On scenario 1 the network follows the small HJ patch on $T_2$, its few false-safe
-# points on the patch's boundary. On scenario 2 it follows the upper arm, cuts into the crossing below
+# **Reading it.** On scenario 1 (zoomed on $T_2$) the network follows the small HJ patch, its few
+# false-safe points on the patch's boundary. On scenario 2 it follows the upper arm, cuts into the crossing below
 # $O_1$ and $O_2$ (false-unsafe, the safe way to be wrong) and oversteps the HJ line along the arm's
 # edges, where the false-safe points are: all on the boundary, which is what $\delta$ is for.
 
@@ -336,18 +334,16 @@ for name, net in nets.items():
 #
 # **06.2 · A heavier penalty.** Take the five states of the loss section with $\lambda = 0.5$ instead of
 # 0.05. What is the push up, $-\partial \mathcal L / \partial \tilde h_\theta$, on the third (false-safe)
-# state? And what does training with it do to the false-safe and the false-unsafe rates: one of
-# `"false-safe down, false-unsafe up"`, `"false-safe up, false-unsafe down"`, `"both down"`, `"both up"`?
+# state? And which of the five states' settle points change (numbered 1 to 5, top to bottom)?
 
 # %%
-answer = (..., ...)  # (the push on the third state at lambda = 0.5, a number; your prediction, one of the four)
+answer = (..., ...)  # (the push on the third state at lambda = 0.5, a number; the states, e.g. [1, 2])
 exercises.check("06.2", answer)
 
 # %% [markdown]
 # **06.3 · What a certificate costs.** The shipped fast network of scenario 1 chose $\delta$ so that none
-# of its $N$ calibration samples is false-safe under it, which certifies, with confidence $1 - \beta$, a
-# false-safe probability $p = \ln(1/\beta)/N$ for a fresh uniform sample (its report printed it). How
-# many clean samples $N$ would certify $p = 10^{-4}$ at $\beta = 10^{-6}$?
+# of its $N$ calibration samples is false-safe under it (printed below). From $(1 - p)^N \le \beta$,
+# derive the $N$ that certifies $p = 10^{-4}$ at $\beta = 10^{-6}$.
 
 # %%
 net1 = neural.pretrained("either_or", "fast")  # scenario 1, T = 10 s, lambda = 0.05, the fast weights
@@ -359,7 +355,7 @@ exercises.check("06.3", answer)
 # **06.4 · What a bigger network's query costs.** A variant has seven inputs $(t, p_x, p_y, v_x, v_y,
 # o_x, o_y)$ (the offset of $O$ too, as lesson 09's family), three hidden layers of 256 units and one
 # output. Counting a multiply-add as 2 FLOPs (the linear layers only), how many FLOPs does its query
-# (a), the 201 x 201 slice, cost? At the GFLOP/s Table 1 printed, how long would that arithmetic take?
+# (a), the 201 x 201 slice, cost?
 
 # %%
 print(net1.model)  # the lesson's network, for the layers' shapes
@@ -369,8 +365,9 @@ exercises.check("06.4", answer)
 # %% [markdown]
 # **Going further** (no check: each costs a training). Train with
 # `neural.fit(tubes["either_or"], neural.TrainingSettings(penalty=0.5))` (about a minute) and compare its
-# `report()` with the one above: did the rates move as 06.2 predicts, and did $\delta$? Time `net1.value`
-# on one state and on 10,000 with `%timeit`: why does one state cost so much more per state?
+# `report()` with the one above: did the false-safe rate fall and the false-unsafe rate rise, and did
+# $\delta$? Time `net1.value` on one state and on 10,000 with `%timeit`: why does one state cost so
+# much more per state?
 
 # %% [markdown]
 # ## Summary
@@ -438,6 +435,9 @@ exercises.check("06.4", answer)
 WHERE = {"computed": "trained here", "cache": "read from the cache", "shipped": "shipped with the package"}
 with neural.torch_threads() as query_torch:
     query_threads = query_torch.get_num_threads()  # the threads every query ran on
+print("fidelity:", fidelity(), "| HJ seconds: " + "; ".join(f"{n} {hj_sources[n]}" for n in tubes))
+for name, net in {**nets, "either_or, lambda = 0": ablation}.items():
+    print(f"{name}: {net.settings.steps} steps, {net.train_seconds:.1f} s of training")
 print("weights: " + "; ".join(f"{n} {WHERE[net.source]}" for n, net in {**nets, "ablation": ablation}.items())
       + f" | queries on {os.cpu_count()} CPU cores ({neural.device()}, {query_threads} PyTorch thread(s))")
 fig_paper_nets, axes = plt.subplots(1, 2, figsize=(10, 6), gridspec_kw={"width_ratios": [1.5, 0.5]})

@@ -44,7 +44,7 @@ NOTEBOOK = "10_your_own_map"
 # Every layer takes any map of boxes. A `Scenario` is the regions (boxes, or their extents
 # `(x_min, x_max, y_min, y_max)`), a role for each (`obstacle` regions are what the barriers keep out of;
 # `target` and `goal` only set the colour, the spec says what to do with them), the state and input
-# bounds, and the spec with `{T}` for the mission time; it names what is wrong in what it is given.
+# bounds, and the spec with `{T}` for the mission time; it raises an error that names any bad region, role or bound.
 # Here: visit $A$ and the goal, in any order, never touching the wall, verified (the BRT, on a coarse
 # grid for speed), planned (the MILP) and executed (the MPC with barriers). Change a box and run it again.
 
@@ -99,16 +99,20 @@ plt.show()
 # ## Exercises
 #
 # **10.1 · The shortest mission the grid certifies.** On the map as given (`OVER_THE_WALL`, whatever you
-# changed above) the MILP plans from (1, 1) at rest for a 14 s mission (printed below). Every window
-# of this spec starts at 0 and ends at $T$, so the set with $T'$ s to go is the
-# $T = 20$ s tube read at $t = 20 - T'$. What is the shortest mission time $T'$ (in s) whose coarse-grid
+# changed above) the MILP's shortest mission from (1, 1) at rest is 14 s (the cell prints 13 s and
+# 14 s). By lesson 05's horizon identity the set with $T'$ s to go is the $T = 20$ s tube read at
+# $t = 20 - T'$. What is the shortest mission time $T'$ (in s) whose coarse-grid
 # BRT still holds the start? Compare it with the MILP's 14 s: what does the grid's error cost in time?
 
 # %%
 given_tube = reach.feasible_set(OVER_THE_WALL, OVER_THE_WALL.spec(), grid_points=COARSE_GRID,
                                 accuracy=ACCURACY_101)  # T = 20 s, at the accuracy the key uses
 given_start = np.array([1.0, 1.0, 0.0, 0.0])
-print(f"the MILP's 14 s plan from (1, 1): {milp.plan(OVER_THE_WALL, OVER_THE_WALL.spec(14), x0=given_start)}")
+for T_milp in (13, 14):
+    given_plan = milp.plan(OVER_THE_WALL, OVER_THE_WALL.spec(T_milp), x0=given_start)
+    rho_text = f", rho = {max(given_plan.rho, 0.0):.3f}" if given_plan.feasible else ""
+    just = f" (rho = 0: {T_milp} s is just feasible)" if given_plan.feasible and given_plan.rho < 1e-6 else ""
+    print(f"the MILP from (1, 1), T = {T_milp} s: {given_plan.status}{rho_text}{just}")
 answer = ...  # T' in s, a number
 exercises.check("10.1", answer)
 
@@ -116,7 +120,7 @@ exercises.check("10.1", answer)
 # **Going further** (no check). Move $A$ to the other side of the wall, or make the wall taller so that
 # the way round it closes: what do the BRT, the MILP and the monitor each say? Then ask
 # `reach.resolution(own, own.spec())` for the grid your map needs and solve on it: how much of the
-# 3 s that 10.1 measured does it win back?
+# gap that 10.1 measured does it win back?
 
 # %% [markdown]
 # ## Summary

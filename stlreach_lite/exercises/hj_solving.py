@@ -1,10 +1,12 @@
 """Notebook 05's exercises: the Build it of a grid-refinement study on scenario 1's p_y axis (05.1), the
-cells its observed order asks for (05.3), the door puzzle's stage count predicted from lesson 04's lattice
-(05.2), when one solve holds every horizon (05.4) and which stages are solved over half of it (05.5). The
+cells its observed order asks for (05.3), the door puzzle's stage count with the doors in their own stages
+(05.2), the mission a longer tube answers (05.4) and which stages are solved over half of it, and why (05.5). The
 keys of 05.2, 05.4 and 05.5 compile a programme or a formula and solve nothing; 05.1's cases and 05.3's key
 read the lesson's three 2-D levels (seconds each when cold, cached after the first run)."""
 
 from __future__ import annotations
+
+import re
 
 import numpy as np
 
@@ -28,9 +30,11 @@ def _door_key():
     return reach.programme(sc, sc.spec(20))
 
 
-def _stage_solves() -> int:
-    """The MRA's stage solves of scenario 3 at T = 20 s, the keep stage not counted."""
-    prog = _door_key()
+def _stage_solves_own_scope() -> int:
+    """The MRA's stage solves of scenario 3 at T = 20 s with each until's constraint held in its own stage
+    only (``MRAOptions(until_scope="own")``), the keep stage not counted."""
+    sc = scenarios.get("door_key")
+    prog = reach.programme(sc, sc.spec(20), mra_options=reach.MRAOptions(until_scope="own"))
     reach_stages = [s for s in prog.stages if s.reaches]
     if len(reach_stages) != prog.schedule.stage_solves:
         raise AssertionError(f"{len(reach_stages)} stages with a target, the schedule says "
@@ -39,15 +43,17 @@ def _stage_solves() -> int:
 
 
 register(
-    "05.2", "Scenario 3 at T = 20 s has three reach obligations (K1, K2, goal). Before printing its programme: "
-            "how many stage solves does the MRA need (the keep stage not counted)?",
-    key=_stage_solves, compare=close_to(0.0),
-    hint="the engine solves one tube per what (lesson 04's lattice, the first formula of exercise 04.2)? "
-         "Each obligation's stage shares its constraint with the others of its subset here.",
-    explanation="7 = 2^3 - 1: one stage per non-empty subset of the three obligations still to do, since every "
-                "ordering that has the same obligations left shares the same stage. Enumerating the 3! = 6 "
-                "orderings with a stage per obligation would take 3! x 3 = 18.",
-    wrong=(18, 12, 6),
+    "05.2", "Scenario 3 at T = 20 s (K1 and K2 untils with a door each, then the goal), with each until's "
+            "constraint held in its own stage only: how many stage solves (the keep stage not counted)?",
+    key=_stage_solves_own_scope, compare=close_to(0.0),
+    hint="with the doors in their own stages only, the stages of one subset no longer share a constraint "
+         "(going for K1 keeps out of D1, going for the goal does not), so they cannot merge into one solve: "
+         "lesson 04's second formula of exercise 04.2, not its first.",
+    explanation="12 = 3 x 2^2: a stage per obligation and subset (an edge of lesson 04's lattice), since the "
+                "reaches of one subset have different constraints. Held until each key (the default), every "
+                "stage of a subset keeps out of the doors still pending and they merge: 7 = 2^3 - 1, the "
+                "programme printed below. Enumerating the orderings would take 3! x 3 = 18.",
+    wrong=(7, 18, 6),
 )
 
 
@@ -71,24 +77,28 @@ register(
 )
 
 
-def _read_from_longer() -> str:
-    """Whether the T = 8 s set of F[0,4] A & F[0,T] B is the T = 10 s tube read at t = 2 s: the tube's
-    member with 8 s left (:func:`stlreach_lite.programme.with_horizon`) against the 8 s mission itself."""
+def _window_left_at_2() -> float:
+    """The end a of A's window in the mission that the T = 10 s tube of F[0,4] A & F[0,T] B answers at
+    t = 2 s: the tube's member with 8 s left (:func:`stlreach_lite.programme.with_horizon`)."""
     regions = scenarios.get("conflict").regions
-    read_at_2 = programme.with_horizon(stl.parse("F[0,4] A & F[0,10] B", regions), 8)
-    return "yes" if read_at_2 == stl.parse("F[0,4] A & F[0,8] B", regions) else "no"
+    read_at_2 = str(programme.with_horizon(stl.parse("F[0,4] A & F[0,10] B", regions), 8))
+    found = re.search(r"F\[0,([0-9.]+)\] A", read_at_2)
+    if found is None or "F[0,8] B" not in read_at_2:
+        raise AssertionError(f"unexpected member of the tube: {read_at_2}")
+    return float(found.group(1))
 
 
 register(
-    "05.4", "For F[0,4] A & F[0,T] B on the conflict toy, the T = 10 s tube is solved. Is its value at t = 2 s "
-            "the T = 8 s mission's value? (yes or no)",
-    key=_read_from_longer, compare=one_of("yes", "no"),
-    hint="at t = 2 s of the 10 s mission, how much of each window is left? Compare with the 8 s mission's "
-         "windows at its start.",
-    explanation="No. At t = 2 s of the 10 s mission, B has 8 s left but A only 2 s (its window ends at 4 s, a fixed "
-                "time, not a fixed time before T): the tube there answers F[0,2] A & F[0,8] B. The identity "
-                "h_T(t, x) = h_T'(t + T' - T, x) holds for the family whose windows all end a fixed time before T.",
-    wrong=("yes",),
+    "05.4", "For F[0,4] A & F[0,T] B on the conflict toy, the T = 10 s tube is solved. Read at t = 2 s, it "
+            "answers F[0,a] A & F[0,8] B for which a, in seconds?",
+    key=_window_left_at_2, compare=close_to(1e-9),
+    hint="at t = 2 s of the 10 s mission, how much of each window is left? B's ends a fixed time before T; "
+         "A's ends at 4 s whatever T is.",
+    explanation="a = 2. At t = 2 s of the 10 s mission, B has 8 s left but A only 2 s (its window ends at 4 s, a "
+                "fixed time, not a fixed time before T): the tube there answers F[0,2] A & F[0,8] B, not the 8 s "
+                "mission F[0,4] A & F[0,8] B. The identity h_T(t, x) = h_T'(t + T' - T, x) holds for the family "
+                "whose windows all end a fixed time before T.",
+    wrong=(4, 0, 6),
 )
 
 
@@ -99,17 +109,37 @@ def _late_stages() -> set[str]:
     return {s.name for s in prog.stages if s.needed_from == 5 and s.active_until == 10}
 
 
+#: the reasons offered in exercise 05.5 for why a stage's values before 5 s are never read
+WHY_0505 = {
+    "a": "they are read only where a dwell ends, at s + 5 with s >= 0, or by a stage solved over [5, 10] itself",
+    "b": "the horizon identity reads them from the T = 5 s tube",
+    "c": "their targets are empty before 5 s",
+}
+
+
+def _late_stages_and_why() -> tuple[set[str], str]:
+    return _late_stages(), "a"
+
+
+def _same_stages_and_why(answer, key) -> bool:
+    if isinstance(answer, str) or not hasattr(answer, "__len__") or len(answer) != 2:
+        raise ValueError('answer a pair: (a list of stage names, "a", "b" or "c")')
+    stages, why = answer
+    return one_of(*WHY_0505)(why, key[1]) and same_stages(stages, key[0])
+
+
 register(
-    "05.5", "Scenario 1 at T = 10 s: which stages are solved over [5, 10] s only? (a list of names)",
-    key=_late_stages, compare=same_stages,
-    hint="read the 'solve [a, b] s' of each line of the programme, then ask who reads that stage and at "
-         "which times: a dwell that starts at s in [0, 5] ends at s + 5.",
-    explanation="keep and W{goal}. W{goal} is read only where W{T1|T2,goal}'s dwell ends: started at s in [0, 5], "
-                "it ends at s + 5 in [5, 10]. keep is read where W{T1|T2}'s dwell ends (also in [5, 10]) and by "
-                "W{goal}'s target keep(t) at the times W{goal} is solved. So no value of theirs before 5 s is ever "
-                "read. W{T1|T2} and W{T1|T2,goal} are read from 0 (the result at t = 0) and end at 5, the last "
-                "time a dwell can start.",
-    wrong=(["keep"], ["W{goal}"], ["W{T1|T2}", "W{T1|T2,goal}"]),
+    "05.5", "Scenario 1 at T = 10 s: which stages are solved over [5, 10] s only, and why is no value of theirs "
+            "before 5 s ever read? (a list of names, and a, b or c)",
+    key=_late_stages_and_why, compare=_same_stages_and_why,
+    hint="read the 'solve [a, b] s' of each line of the programme at the top of the lesson, then ask who reads "
+         "that stage and at which times: a dwell that starts at s in [0, 5] ends at s + 5.",
+    explanation="keep and W{goal}, (a). W{goal} is read only where W{T1|T2,goal}'s dwell ends: started at s in "
+                "[0, 5], it ends at s + 5 in [5, 10]. keep is read where W{T1|T2}'s dwell ends (also in [5, 10]) "
+                "and by W{goal}'s target keep(t) at the times W{goal} is solved. W{T1|T2} and W{T1|T2,goal} are "
+                "read from 0 (the result at t = 0) and end at 5, the last time a dwell can start.",
+    wrong=((["keep", "W{goal}"], "b"), (["keep", "W{goal}"], "c"), (["keep"], "a"), (["W{goal}"], "a"),
+           (["W{T1|T2}", "W{T1|T2,goal}"], "a")),
 )
 
 

@@ -1,5 +1,5 @@
 """Notebook 04's exercises: the union over orderings built from the stages' tubes (04.1), the stage
-counts of multiple reach-avoid as formulas in n (04.2), the tubes a stage reads (04.3), and time
+counts of multiple reach-avoid as formulas in n (04.2), how many stages read a tube (04.3), and time
 coupling by hand on the conflict toy (04.4)."""
 
 from __future__ import annotations
@@ -63,38 +63,37 @@ THREE_SPEC = "F[0,12] A & F[0,12] B & F[0,12] C"
 FOUR_TARGETS = THREE_TARGETS | {"D": Box.from_extent(3, 4, -4, -3)}
 FOUR_SPEC = THREE_SPEC + " & F[0,12] D"
 
-#: the stage of exercise 04.3: A, C and D still to do
-STAGE_0403 = "W{A,C,D}"
+#: the tube of exercise 04.3: A and C still to do, read at the arrival time
+TUBE_0403 = "W{A,C}(t)"
 
 
-def _tubes_read_by_stage() -> frozenset[str]:
-    """The tubes, with the time each is read at, that the targets of stage ``STAGE_0403`` of the
-    four-obligation programme read (compiled only, nothing solved)."""
+def _stages_reading_tube() -> int:
+    """How many stages of the four-obligation programme have a target that reads ``TUBE_0403``
+    (compiled only, nothing solved)."""
     programme = reach.programme(scenarios.get("conflict").with_regions(FOUR_TARGETS), FOUR_SPEC)
-    stage = next(node for node in programme.nodes if isinstance(node, Stage) and node.name == STAGE_0403)
-    return frozenset(str(term.source) for r in stage.reaches for term in r.targets
-                     if isinstance(term.source, TubeRead))
+    return sum(any(isinstance(term.source, TubeRead) and str(term.source) == TUBE_0403
+                   for r in node.reaches for term in r.targets)
+               for node in programme.nodes if isinstance(node, Stage))
 
 
-def _same_reads(answer, key) -> bool:
-    if isinstance(answer, str) or not hasattr(answer, "__iter__"):
-        raise ValueError('answer a set of tube reads, e.g. {"W{A,B}(t)", "keep(0)"}')
-    return {"".join(str(e).split()).lower() for e in answer} == {"".join(e.split()).lower() for e in key}
+def _same_count(answer, key) -> bool:
+    if isinstance(answer, (str, bool)) or not isinstance(answer, (int, np.integer, float)):
+        raise ValueError("answer a whole number of stages, e.g. 3")
+    return float(answer) == key
 
 
 register(
-    "04.3", f"In the programme of {FOUR_SPEC} (four targets on the conflict toy), which tubes do the targets "
-            f"of the stage {STAGE_0403} read, and at which time?",
-    key=_tubes_read_by_stage, compare=_same_reads,
-    hint="a tube is named by what is still to do. W{A,C,D} may reach any of its three obligations first: after "
-         "each, what is left? And is the rest's tube read where the first target is reached, or at the start? "
-         "Once you have derived it, compare with the programme: print(reach.programme(three.with_regions("
-         "three.regions | {'D': Box.from_extent(3, 4, -4, -3)}), spec3 + ' & F[0,12] D'))",
-    explanation="W{C,D}(t), W{A,D}(t) and W{A,C}(t): reaching A first leaves C and D to do, so that reach's "
-                "target is A & W{C,D}(t), and so on; each is read at the arrival time t, so that the obligations "
-                "left have only the time that is left (the paper's step 2).",
-    wrong=({"W{C,D}(0)", "W{A,D}(0)", "W{A,C}(0)"}, {"W{A}(t)", "W{C}(t)", "W{D}(t)"},
-           {"W{C,D}(t)", "W{A,D}(t)", "W{A,C}(t)", "keep(t)"}, {"W{A,B,C,D}(t)"}),
+    "04.3", f"In the programme of {FOUR_SPEC} (four targets on the conflict toy, one stage per subset), how many "
+            f"stages have a target that reads the tube {TUBE_0403}?",
+    key=_stages_reading_tube, compare=_same_count,
+    hint="a stage W_S reads W_{S minus i}(t) for each i in S it may reach first. Which subsets S of {A, B, C, D} "
+         "become {A, C} when one obligation is taken out? Once you have derived it, print the programme: "
+         "print(reach.programme(three.with_regions(three.regions | {'D': Box.from_extent(3, 4, -4, -3)}), "
+         "spec3 + ' & F[0,12] D'))",
+    explanation="2: W{A,B,C} (reaching B first leaves A and C) and W{A,C,D} (reaching D first). A stage reads "
+                "W{A,C} only if it is {A, C} plus one obligation, and there are n - 2 = 2 of those; each reads it "
+                "at the arrival time t, so the obligations left have only the time that is left (step 2).",
+    wrong=(1, 3, 4, 6),
 )
 
 # 04.4: time coupling by hand ------------------------------------------------------------------------

@@ -1,6 +1,6 @@
 """Notebook 06's exercises: the penalised loss built from scratch (06.1, judged against
 :func:`stlreach_lite.neural.penalised_loss` on batches the student does not see), the penalty's push on
-the five points with the prediction it makes, how many clean samples a margin needs for a given
+the five points and the settle points it moves, how many clean samples a margin needs for a given
 certificate, and the FLOPs of a query by a network the lesson does not print. The keys run the loss on
 a few numbers, a formula, or count the weights of the library's MLP (no tube, no training)."""
 
@@ -11,7 +11,7 @@ import math
 import numpy as np
 
 from .. import neural
-from . import Mismatch, NotAnswered, close_to, one_of, register, register_function
+from . import Mismatch, NotAnswered, close_to, register, register_function
 
 #: notebook 06's five states: their true values h and a network's guesses h_theta
 FIVE_H = (-0.30, -0.05, 0.02, 0.08, 0.40)
@@ -28,38 +28,45 @@ def _push_on_third(penalty: float = 0.5) -> float:
     return float(-guess.grad[2])
 
 
-#: what training at a heavier lambda does to the two error rates (06.2's second part)
-PREDICTIONS = ("false-safe down, false-unsafe up", "false-safe up, false-unsafe down", "both down", "both up")
+def _settles_that_move(penalty: float = 0.5) -> frozenset[int]:
+    """The five points (numbered 1 to 5) whose settle point ``neural.settled_guess`` moves when lambda goes
+    from 0.05 to ``penalty``."""
+    h = np.array(FIVE_H)
+    moved = ~np.isclose(neural.settled_guess(h, 0.1, 0.05), neural.settled_guess(h, 0.1, penalty))
+    return frozenset(int(i) + 1 for i in np.flatnonzero(moved))
 
 
-def _push_and_prediction(answer, key) -> bool:
-    """06.2's answer: ``(push, prediction)``, the push within 2e-3 and the prediction one of
-    :data:`PREDICTIONS`; a verdict says which part is wrong."""
-    push, prediction = answer
-    if push is Ellipsis or prediction is Ellipsis:
+def _push_and_moved(answer, key) -> bool:
+    """06.2's answer: ``(push, states)``, the push within 2e-3 and the states (numbers 1 to 5) whose settle
+    point moves; a verdict says which part is wrong."""
+    push, states = answer
+    if push is Ellipsis or states is Ellipsis:
         raise NotAnswered
-    prediction_right = one_of(*PREDICTIONS)(prediction, key[1])
+    if isinstance(states, (int, np.integer)):
+        states = (states,)
+    if isinstance(states, str) or not hasattr(states, "__iter__"):
+        raise ValueError("give the states as numbers 1 to 5 in a list, e.g. [1, 2]")
+    states_right = {int(k) for k in states} == set(key[1])
     push_right = close_to(2e-3)(push, key[0])
-    if push_right != prediction_right:
-        right, wrong = ("prediction", "push") if prediction_right else ("push", "prediction")
-        raise Mismatch(f"the {right} is right, the {wrong} is not.")
+    if push_right != states_right:
+        right, wrong = ("states", "push") if states_right else ("push", "states")
+        raise Mismatch(f"the {right} are right, the {wrong} is not." if right == "states"
+                       else f"the {right} is right, the {wrong} are not.")
     return push_right
 
 
 register(
     "06.2", "On the five points, with lambda = 0.5 instead of 0.05: the push up (-dL/dh_theta) on the third point, "
-            "and what training at lambda = 0.5 does to the false-safe and false-unsafe rates?",
-    key=lambda: (_push_on_third(0.5), PREDICTIONS[0]), compare=_push_and_prediction,
+            "and which of the five states' settle points change (numbers 1 to 5)?",
+    key=lambda: (_push_on_third(0.5), _settles_that_move(0.5)), compare=_push_and_moved,
     hint="the push is a sum of two parts, one from each term of the loss: look at the table's 'MSE push' and "
-         "'penalty push' columns for the third state. Which of the two scales with lambda, and which stays? A "
-         "larger lift on infeasible states moves the learned boundary which way?",
-    explanation="0.12 = 0.02 (MSE, unchanged) + 0.5 / 5 = 0.10 (penalty): ten times the penalty's push at lambda = "
-                "0.05, five times the MSE's. Training sums such pushes over every infeasible state below epsilon, so "
-                "a heavier lambda lifts h_theta there: the learned set shrinks, false-safe errors fall and "
-                "false-unsafe ones rise. The margin delta need not shrink with them: it is set by the single worst "
-                "held-out false-safe point.",
-    wrong=((0.03, PREDICTIONS[0]), (0.12, PREDICTIONS[1]), (0.12, PREDICTIONS[2]), (0.02, PREDICTIONS[0]),
-           (0.1, PREDICTIONS[0])),
+         "'penalty push' columns for the third state. Which of the two scales with lambda? For the settle points, "
+         "apply max(h, min(h + lambda/2, epsilon)) at both lambdas: which states does the cap epsilon already hold?",
+    explanation="0.12 = 0.02 (MSE, unchanged) + 0.5 / 5 = 0.10 (penalty). Only the third state's settle point moves, "
+                "from 0.045 to the cap 0.1: the feasible ones (1, 2) see no penalty, the fourth is at the cap "
+                "epsilon already (0.08 + 0.025 > 0.1), and the fifth is above epsilon. So a heavier lambda lifts "
+                "only the infeasible states within epsilon of the boundary, and no higher than epsilon.",
+    wrong=((0.03, [3]), (0.12, [3, 4]), (0.12, [3, 4, 5]), (0.02, [3]), (0.12, [4])),
 )
 
 
@@ -70,12 +77,13 @@ def _samples_for(rate: float = 1e-4, beta: float = 1e-6) -> float:
 
 
 register(
-    "06.3", "A clean calibration sample of N points certifies false-safe probability p = ln(1/beta)/N at confidence "
-            "1 - beta. How many samples N certify p = 1e-4 at beta = 1e-6?",
+    "06.3", "N clean calibration samples rule out a false-safe probability p at confidence 1 - beta when "
+            "(1 - p)^N <= beta. Derive the N for p = 1e-4 and beta = 1e-6.",
     key=_samples_for, compare=close_to(0.01, relative=True),
     hint="with probability (1 - p)^N <= exp(-p N), N independent samples all miss an error region of probability "
          "p; set exp(-p N) equal to beta and solve for N (not for p).",
-    explanation="N = ln(1 / beta) / p = 13.8 / 1e-4 = 138,155.1, so 138,156 samples: about seven times the shipped "
+    explanation="(1 - p)^N <= exp(-p N) = beta gives N = ln(1 / beta) / p = 13.8 / 1e-4 = 138,155.1, so "
+                "138,156 samples: about seven times the shipped "
                 "network's 20,000, which certify p = 6.9e-4. Not 1 / p = 10,000: a clean sample of N points only "
                 "certifies what a small beta allows, and p falls only as 1 / N (a tenth of p costs ten times the "
                 "samples). It certifies uniform states and times against the grid tube, not the exact value function.",
