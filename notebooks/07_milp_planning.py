@@ -258,8 +258,8 @@ for label, conjunct in zip(small_spec.split(" & "), stl.parse(small_spec, free.r
 # %% [markdown]
 # **Reading it.** Two predicates **bind** (loosening either one would raise $\rho$): the plan reaches
 # $p_x = 2 + \rho$ and keeps $v_x = 0.8 - \rho$. They pull against each other through the first input
-# $u_0$: $v_{x,1} = 0.5 + u_0$ and $p_{x,2} = 2 + 1.5u_0 + 0.5u_1$ (with $u_1 \le 0$, since $v_{x,2}$ has
-# the same limit), so a faster start reaches further but eats the speed limit's margin:
+# $u_0$: $v_{x,1} = 0.5 + u_0$ and $p_{x,2} = 2 + 1.5u_0 + 0.5u_1$ (a $u_1 > 0$ adds $u_1/2$ to
+# $p_{x,2}$ but $u_1$ to $v_{x,2}$: it never pays), so a faster start reaches further but eats the speed limit's margin:
 # $\rho \le 0.3 - u_0$ and $\rho \le 1.5u_0$ meet at $u_0 = 0.12$, $\rho = 0.18$. The third, $p_y \le 1$,
 # has slack (its printed margin exceeds $\rho$). A margin equal to $\rho$ marks a candidate, not a
 # proof: at a degenerate optimum a slack predicate can sit at $\rho$ by chance. The
@@ -317,9 +317,8 @@ plt.show()
 # **Reading the plans.** $\rho$ is the smallest margin over every predicate the plan must meet (how
 # deep it goes into the targets, how far it stays from the walls), so the planner pushes each plan
 # to the middle of the regions it visits. The door puzzle's reference plan takes $T = 21$ s, a step
-# more than the paper's 20 s, because it must also keep out of the walls between samples and be able
-# to stop inside the map (how far short $T = 20$ s falls, `milp.plan(door, door.spec(20), x0, dt=1.0,
-# min_rho=None)` answers: a minute or two of HiGHS, not run here). The sampled plan (red, dashed),
+# more than the paper's 20 s: with the two additions the planner found no plan at 20 s (see "Reproduce
+# the paper"). The sampled plan (red, dashed),
 # checked only at its 1 s samples, at up to 2 m/s, cuts two wall corners between them.
 
 # %% [markdown]
@@ -355,9 +354,9 @@ print(f"the T = {T1:g} s set at rest: {n_pieces} connected piece(s) on the grid,
 
 # %% [markdown]
 # The set at rest (black contours) has the printed number of pieces: at $T = 8$ s one, a small patch
-# on $T_2$, with red crosses (outside) right beside it; at $T = 10$ s a second one around the goal.
-# Green crosses lie in and near the set, and the white executed paths run from each green cross
-# through $T_2$ (the 5 s dwell) up to the goal. And every grid node of that set at rest, not a sample
+# on $T_2$; at $T = 10$ s a second one around the goal. Circles (inside) are green, crosses (outside)
+# red, and the pluses (boundary) take either colour; the white executed paths run from each green
+# marker through $T_2$ (the 5 s dwell) up to the goal. And every grid node of that set at rest, not a sample
 # of them:
 
 # %%
@@ -370,8 +369,8 @@ print(lattice1.describe())
 # On the boundary stratum both answers can occur: there the grid's error (about a cell) is larger
 # than the distance to the zero level. The MILP plans with inputs held for 1 s, less authority than
 # the continuous-time control the BRT assumes, so a state just inside the true set may have no plan;
-# the computed BRT has its own error near the zero level (notebook 05): which way it goes there is
-# exercise 07.5's question.
+# the computed BRT has its own error near the zero level (notebook 05), about a cell on this grid,
+# and which way it goes is exercise 07.5's question.
 #
 # The same check for scenario 2 at $T = 10$ s. Here a state inside the BRT may have no plan: the bend
 # margin a held input needs between samples, $a_{\max}\Delta t^2/8$ (the figure of "Two additions";
@@ -390,31 +389,28 @@ print(check2.describe())
 #
 # Replace `...` with your answer and run the cell (07.1 to 07.3 come earlier).
 #
-# **07.4 · The margin's price.** In the small spec, raise the speed limit to $v_x \le 1$. Redo the
-# reading of the small spec by hand: which two predicates pull against each other through $u_0$, what
-# do they ask of $\rho$, and where do the two bounds meet? Answer the new optimal $\rho$ (within 0.01),
-# then plan it to check.
+# **07.4 · Starting at the limit.** Start the small spec at $v_x = 0.8$, its speed limit. Redo the
+# reading by hand: which predicates bind now, and can any input buy margin on them? Answer the new
+# optimal $\rho$ (within 0.01), then plan it (`min_rho=None`) to check.
 
 # %%
-spec_074 = "F[0,2] px >= 2 & G[0,2] vx <= 1 & F[0,2] py <= 1"
-x_074 = [1.0, 1.5, 0.5, 0.0]
-answer = ...  # the optimal rho of spec_074 from x_074 (dt = 1 s), derived by hand
+x_074 = [1.0, 1.5, 0.8, 0.0]
+answer = ...  # the optimal rho of small_spec from x_074 (dt = 1 s), derived by hand
 exercises.check("07.4", answer)
 
 # %% [markdown]
 # **07.5 · Just outside the set.** The state $(8.9, 5.1)$ at rest, right of $T_2$, lies just outside
-# scenario 1's $T = 10$ s BRT on the coarse grid of a quick run (the cell prints this run's value, in
-# metres and in grid cells): one of the "boundary" states of the Monte Carlo above. Plan it from there
-# at $T = 10$ s (`min_rho=None` returns the best margin even below 0) and read the plan as the small
-# spec was read: what binds, "the dwell", "the goal's deadline", "both" or "O"? The cell after the
-# check prints the plan and each conjunct's margin: is the state feasible, and could the grid tell?
+# scenario 1's computed $T = 10$ s BRT (the cell prints the value, in metres and in grid cells): one of
+# the "boundary" states above. From the printed value and the grid's error near the zero level ("What
+# this shows"), predict the MILP at $T = 10$ s from there: `"feasible"` (a plan with $\rho \ge 0$) or
+# `"infeasible"`? The cell after the check plans it and prints each conjunct's margin.
 
 # %%
 x_075, tube_10 = np.array([8.9, 5.1, 0.0, 0.0]), reach.feasible_set(sc1, sc1.spec(10))
 value_075 = tube_10.value(x_075)
 print(f"scenario 1's T = 10 s BRT at x_075: {value_075:+.3f} (feasible < 0), "
       f"{value_075 / tube_10.provenance.grid.spacing[0]:+.2f} grid cells")
-answer = ...  # what binds in the MILP's best plan from x_075 at T = 10 s (dt = 1 s)
+answer = ...  # "feasible" or "infeasible": the MILP from x_075 at T = 10 s (dt = 1 s)
 exercises.check("07.5", answer)
 
 # %%
@@ -422,6 +418,11 @@ plan_075 = milp.plan(sc1, sc1.spec(10), x_075, dt=1.0, min_rho=None)
 print(plan_075)
 for conjunct in sc1.spec(10).children:
     print(f"{str(conjunct):>32}: margin {stl.robustness(conjunct, plan_075.states, 1.0):+.3f}")
+
+# %% [markdown]
+# Read it as the small spec was read: the dwell in $T_2$ and the goal's deadline both sit at $\rho$
+# (candidates that bind): a deeper stay costs time the climb to the goal needs, as the speed limit and
+# the target traded through $u_0$.
 
 # %% [markdown]
 # ## Summary
@@ -436,7 +437,7 @@ for conjunct in sc1.spec(10).children:
 #   keeps the best integral plan (the incumbent) and prunes every node whose relaxation cannot beat it.
 # - A plan checked only at its samples can cut through a wall between them: the keep-out rows here hold
 #   on the segments (the bend margin $a_{\max}\Delta t^2/8$), and every planned state can brake inside
-#   the map, which is why the door puzzle's reference plan takes $T = 21$ s here.
+#   the map; with both, the door puzzle's reference plan takes $T = 21$ s here.
 # - The BRT predicts the planner: inside it every sampled state plans and executes, outside none
 #   plans; within a grid cell of its zero level the grid's error decides (counted apart), and the
 #   MILP's inputs held for 1 s have less authority than the BRT's continuous control.
@@ -472,7 +473,9 @@ for conjunct in sc1.spec(10).children:
 # stratum. The door puzzle's Monte Carlo is left out: its MILP takes 20-40 s per state
 # (`montecarlo.brt_check(scenarios.get("door_key"), ...)` runs it). MILP answers are cached, keyed by
 # every input of the question; the reference plans, among them the door puzzle's 1-2 minutes of HiGHS,
-# ship with the package (`python -m stlreach_lite ship-plans` solves them anew). The closing asserts
+# ship with the package (`python -m stlreach_lite ship-plans` solves them anew). The door puzzle's is at
+# $T = 21$ s: at 20 s, with both additions, the planner found no plan (`milp.plan(door, door.spec(20),
+# x0, dt=1.0, min_rho=None)`, a minute or two of HiGHS, not run here). The closing asserts
 # allow a tenth of scenario 2's inside states without a plan.
 
 # %%

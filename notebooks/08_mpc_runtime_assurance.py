@@ -158,7 +158,8 @@ verdict_082
 # `barriers.condition_holds` holds; where none does it brakes fully (a cross). Left, the condition on
 # the plain distance; right, on your braking barrier (the reference solution until 08.2 says Right),
 # its wall where the library's smoothed distance to $O$ is zero (a log-sum-exp of the faces' distances,
-# sharpness $k$, minus $\ln 4/k$: zero `margin` $= \ln 4/k$ outside a face). Both draw the plain distance.
+# sharpness $k$, minus $\ln 4/k$: zero `margin` $= \ln 4/k$ outside a face). Both conditions and both
+# panels use that smoothed distance $h$ (0.85 m at the start), the plain distance minus `margin` here.
 
 # %%
 sc_demo = scenarios.get("either_or")
@@ -172,14 +173,14 @@ def my_barrier(states):  # states (p_x, p_y, v_x, v_y): the x axis closes on O's
 
 greedy_runs = {}  # (barrier, gamma): the greedy agent's run
 fig_barrier, axes = plt.subplots(1, 2, figsize=(12, 3.6), sharey=True)
-for ax, (kind, title) in zip(axes, {"distance": "the plain distance", "braking": "your braking barrier"}.items()):
+for ax, (kind, title) in zip(axes, {"distance": "the smoothed distance", "braking": "your braking barrier"}.items()):
     for gamma in (0.1, 0.3, 0.6):
         greedy = greedy_runs[kind, gamma] = barriers.greedy_approach(
             sc_demo, gamma, obstacle="O", gap=1.0, dt=DT, kind="distance" if kind == "distance" else my_barrier)
         print(f"{kind:>8}, gamma = {gamma}: least distance {greedy.min_distance:+.3f} m, top speed "
               f"{greedy.speeds.max():.2f} m/s, {len(greedy.stuck)} steps with no admissible input")
     plotting.draw_greedy_runs(ax, {g: greedy_runs[kind, g] for g in (0.1, 0.3, 0.6)}, f"condition on {title}")
-axes[0].set_ylabel("distance to O, h [m] (< 0: inside)")
+axes[0].set_ylabel(f"smoothed distance h to O [m]\n(0 at {margin:.2f} m off the face)")
 fig_barrier.tight_layout()
 plt.show()
 library_gap = max(np.abs(run.distances - barriers.greedy_approach(sc_demo, g, kind="braking").distances).max()
@@ -187,13 +188,13 @@ library_gap = max(np.abs(run.distances - barriers.greedy_approach(sc_demo, g, ki
 print(f"margin {margin:.2f} m; with barriers.braking_barrier instead of yours the runs differ by {library_gap:.1e} m")
 
 # %% [markdown]
-# **Reading it.** For the first second all six curves coincide: the input bound, not the barrier,
-# limits the approach. On the plain distance the condition then bites one step ahead only: with
-# $\gamma = 0.1$ the agent is left without an admissible input for a few steps but stays outside,
-# barely; with $0.3$ and $0.6$ it arrives faster and crosses into $O$. On your braking barrier it brakes
-# sooner, always has an admissible input, and stays out for every $\gamma$. The library's MPC keeps the
-# plain (smoothed) distance but imposes the condition at every step of a 2 s prediction, long enough
-# to hold a full stop from the speed limit: the horizon does what the braking barrier does in one step.
+# **Reading it.** For the first second all six curves coincide: the input bound, not the barrier, limits the
+# approach. On the distance the condition then bites one step ahead only: with $\gamma = 0.1$ the agent
+# is left without an admissible input for a few steps but keeps $h > 0$ (about `margin` from $O$'s face); with
+# $0.3$ and $0.6$ it arrives faster and crosses into $O$. On your braking barrier it brakes sooner, always has
+# an admissible input, and stays out for every $\gamma$. Exercise 08.4 asks why. The library's MPC keeps the
+# smoothed distance but imposes the condition at every step of a 2 s prediction, long enough for a full stop
+# from the speed limit: the horizon does what the braking barrier does in one step.
 
 # %% [markdown]
 # ## The controller at scale
@@ -321,17 +322,12 @@ print(trials.describe(LABELS))
 # %% [markdown]
 # **08.3 · Room in the plan.** $O$ moves at 0.5 m/s heading $-45°$ (across the plan's way to $T_2$)
 # for 3 s from the start. Predict what the MPC with barriers does on the paper's plan (no margin):
-# `"meets the spec"`, `"contact with O"` or `"keeps out of O, misses the spec"`. The next cell runs it.
+# `"meets the spec"`, `"contact with O"` or `"keeps out of O, misses the spec"`. The next section runs it.
 
 # %%
 motion_083 = mpc.Motion((0.5 * np.cos(np.radians(-45)), 0.5 * np.sin(np.radians(-45))), 0.0, 3.0)
 answer = ...  # "meets the spec", "contact with O" or "keeps out of O, misses the spec"
 exercises.check("08.3", answer)
-
-# %%
-run_083 = mpc.simulate(sc1, plan1, {CASE.obstacle: motion_083}, dt=DT, controller="mpc_cbf", progress=False)
-print(f"MPC with barriers, O at -45 deg: {run_083}\n"
-      + "\n".join(f"  t = {t:4.1f} s  {text}" for t, text in run_083.events[:4]))
 
 # %% [markdown]
 # ## The paper's guarantee, examined
@@ -349,60 +345,57 @@ print(f"MPC with barriers, O at -45 deg: {run_083}\n"
 #
 # So the claim holds for a known environment, not for "unexpected environmental changes". And two
 # feasibilities differ: the barrier problem's (the claim's subject) and the mission's (a plan with
-# $\rho \ge 0$ for what remains). Below, the Monte Carlo's hardest run of the MPC with barriers.
+# $\rho \ge 0$ for what remains). Below, 08.3's run: the plan open loop and the MPC with barriers.
 
 # %%
-pick = trials.hardest("mpc_cbf")
-counter_motion, picked = MOTIONS[pick], trials.runs[pick]["mpc_cbf"]
-if picked.success and not picked.unsolved_steps:  # a close call only: the same motion, faster
-    heading = np.asarray(counter_motion.velocity) / np.hypot(*counter_motion.velocity)
-    counter_motion = mpc.Motion(tuple(MC_SPEED[1] * heading), counter_motion.start, counter_motion.duration)
-    print(f"motion {pick}, the sample's closest call ({picked}), again at {MC_SPEED[1]:g} m/s")
-counter_runs = {c: trials.runs[pick][c] if counter_motion is MOTIONS[pick] else  # the Monte Carlo's own run
-                mpc.simulate(sc1, plan1, {CASE.obstacle: counter_motion}, dt=DT, controller=c, progress=False)
+counter_runs = {c: mpc.simulate(sc1, plan1, {CASE.obstacle: motion_083}, dt=DT, controller=c, progress=False)
                 for c in ("open_loop", "mpc_cbf")}
-counter_run = counter_runs["mpc_cbf"]
-off_reference = np.linalg.norm(counter_run.states[:, :2] - counter_run.reference[:, :2], axis=1)
-print(f"O {counter_motion.describe()}\nMPC with barriers: {counter_run}; steps without a solution of the barrier "
-      f"problem: {len(counter_run.unsolved_steps)}; farthest from the reference {off_reference.max():.2f} m")
-print("\n".join(f"  t = {t:4.1f} s  {text}" for t, text in counter_run.events[:6]))
-fig_counter = plotting.draw_runtime_case(sc1, counter_runs, CASE.obstacle, f"O {counter_motion.describe()}")
+run_083 = counter_runs["mpc_cbf"]
+off_reference = np.linalg.norm(run_083.states[:, :2] - run_083.reference[:, :2], axis=1)
+print(f"O {motion_083.describe()}\nMPC with barriers: {run_083}; steps without a solution of the barrier "
+      f"problem: {len(run_083.unsolved_steps)}; farthest from the reference {off_reference.max():.2f} m")
+print("\n".join(f"  t = {t:4.1f} s  {text}" for t, text in run_083.events[:6]))
+fig_counter = plotting.draw_runtime_case(sc1, counter_runs, CASE.obstacle, f"O {motion_083.describe()}")
 plt.show()
 
 # %% [markdown]
-# **What it shows.** Safety holds: no step without a solution of the barrier problem and a positive
-# clearance, so eq. (mpc_single) stays recursively feasible here although $O$'s motion changed its
-# constraints. What is lost is the *mission*: $O$ pushes the agent off its reference (the printed
-# distance), the MILP's replans (the events) find no plan with $\rho \ge 0$, and the executed $\rho$ is
-# negative. Nothing in the MPC's problem knows the spec's deadlines: a guarantee for the mission needs
-# room in the plan, or the feasible set of what remains, which notebook 09 watches online.
+# **What it shows.** The plan open loop touches $O$ (the red star). Safety holds: no step without a
+# solution of the barrier problem and a positive clearance, so eq. (mpc_single) stays recursively
+# feasible here although $O$'s motion changed its constraints. What is lost is the *mission*: $O$ pushes
+# the agent off its reference (the printed distance), the MILP's replans (the events) find no plan with
+# $\rho \ge 0$, and the executed $\rho$ is negative. Nothing in the MPC's problem knows the spec's
+# deadlines: a guarantee for the mission needs room in the plan, or the feasible set of what remains,
+# which notebook 09 watches online.
 
 # %% [markdown]
 # ## Exercises
 #
 # Replace `...` with your answer and run the cell (08.1-08.3 come earlier).
 #
-# **08.4 · Where the one-step condition fails.** The greedy agent of "Build it: forward invariance"
-# with $\gamma = 0.3$ closes on $O$ under the condition on the plain distance at the top speed the cell
-# printed. From the relative-degree argument above, below which distance $h$ to $O$ can no input
-# meet the condition at that speed? Answer in metres (within 0.004), then find it in the figure.
+# **08.4 · Why the one-step condition lets the agent in.** Dropping the input's $a_{max}\Delta t^2/2$,
+# the condition on the plain distance admits closing speeds up to about $\gamma h/\Delta t$; a full stop
+# within $h$ needs $v \le \sqrt{2a_{max}h}$. Beyond which distance $h$ does the condition admit speeds
+# that cannot be stopped, at $\gamma = 0.3$ (metres, within 0.005)? Redo it at $\gamma = 0.1$ and
+# compare with the 0.85 m the agent starts at: why does $\gamma = 0.1$ stay out in the figure?
 
 # %%
-answer = ...  # metres: below it no |u| <= 0.5 m/s^2 meets h(x_k+1) >= 0.7 h(x_k) at the printed top speed
+answer = ...  # metres: beyond it gamma h / dt > sqrt(2 a_max h), gamma = 0.3, dt = 0.1 s, a_max = 0.5 m/s^2
 exercises.check("08.4", answer)
 
 # %% [markdown]
-# **08.5 · Whose fault?** For 08.3's motion, the clairvoyant check (`clairvoyant.avoidable`, one NLP
-# over the mission) asks whether any control that knows the motion in advance keeps out of $O$; the
-# cell prints its answer. With 08.3's outcome, what does the run blame? `"the controller"` (a way out
-# existed, the MPC touched $O$), `"the plan"` (kept out of $O$, missed the spec: no room for the
-# detour), `"no one"` (no control keeps out of $O$) or `"nothing failed"` (the MPC met the spec).
+# **08.5 · Room in the plan.** The same motion as 08.3, on `plan1_margin`, the plan around $O$ grown
+# by the margin. Predict what the MPC with barriers does: one of 08.3's three answers. The next cell
+# runs it beside 08.3's run and asks the clairvoyant check whether any control keeps out of $O$.
 
 # %%
-cert = clairvoyant.avoidable(sc1, plan1, {CASE.obstacle: motion_083}, dt=DT, duration=CASE.T)
-print(f"clairvoyant check for 08.3's motion: avoidable {cert.avoidable}, clearance {cert.min_clearance:+.3f} m")
-answer = ...  # "the controller", "the plan", "no one" or "nothing failed"
+answer = ...  # "meets the spec", "contact with O" or "keeps out of O, misses the spec"
 exercises.check("08.5", answer)
+
+# %%
+run_085 = mpc.simulate(sc1, plan1_margin, {CASE.obstacle: motion_083}, dt=DT, controller="mpc_cbf", progress=False)
+cert = clairvoyant.avoidable(sc1, plan1, {CASE.obstacle: motion_083}, dt=DT, duration=CASE.T)
+print(f"MPC with barriers, O at -45 deg: paper's plan rho {run_083.rho:+.3f}, {MARGIN:g} m plan rho {run_085.rho:+.3f}"
+      f"\nclairvoyant check for this motion: avoidable {cert.avoidable}, clearance {cert.min_clearance:+.3f} m")
 
 # %% [markdown]
 # ## Summary
@@ -416,7 +409,8 @@ exercises.check("08.5", answer)
 #   obstacle that moves onto the plan, where the plan and an MPC without barriers collide (Fig. 1 right).
 # - Recursive feasibility and safety rest on a known environment and a safe control-invariant terminal
 #   set, which a moving obstacle breaks; the barrier problem can keep its solution while the mission is
-#   lost. Room in the plan and a clairvoyant check separate the controller's failures from the rest.
+#   lost. A plan with room (a margin around $O$) keeps the mission where the paper's plan loses it, and
+#   a clairvoyant check separates the controller's failures from the rest.
 #
 # ## Further reading
 #
@@ -448,9 +442,8 @@ obstacle_box
 #
 # The figures go to `paper_figures/` (`fast/` at `fast`), the rows to its `REPORT.md`, and the asserts
 # check the lesson's claims. At `fast` the Monte Carlo runs the first 12 of the 100 motions of `paper`.
-# The counterexample of "The paper's guarantee, examined" is the Monte Carlo's run of the MPC with
-# barriers with the most steps without a solution (`trials.hardest`: ties broken by a failed run, then
-# by the least clearance); if there is none and no run failed, its closest call runs again, faster.
+# The Monte Carlo's hardest run of the MPC with barriers (`trials.hardest`: the most steps without a
+# solution, ties broken by a failed run, then by the least clearance) is printed below.
 #
 # **Real time.** Every ipopt solve of the MPC with barriers in the tracking runs and Fig. 1 right,
 # against the sample period: a worst-case ratio above 1 means some step overran it on this machine.
@@ -461,6 +454,9 @@ step_ms = 1e3 * np.concatenate([case_runs["mpc_cbf"].step_seconds,
 ratio = step_ms.max() / (1e3 * DT)
 print(f"MPC with barriers, {step_ms.size} solves on {os.cpu_count()} cores: median {np.median(step_ms):.1f} ms, "
       f"max {step_ms.max():.1f} ms, against dt = {1e3 * DT:.0f} ms: worst-case ratio {ratio:.2f}")
+hardest = trials.hardest("mpc_cbf")
+print(f"the Monte Carlo's hardest run of the MPC with barriers: O {MOTIONS[hardest].describe()}, "
+      f"{trials.runs[hardest]['mpc_cbf']}")
 fig_steps, ax = plt.subplots(figsize=(6, 3))
 ax.hist(step_ms, bins=40)
 ax.axvline(1e3 * DT, color="red", label="dt")
@@ -483,8 +479,8 @@ for name, (_, plan, runs) in tracked.items():
 door_run = over_sets[DOOR][2]["mpc_cbf"]
 report.add_row(NOTEBOOK, "Fig. 3 right", "door puzzle executed, plan T = 21 s", "trajectory drawn (T = 20 s)",
                f"MPC with barriers: rho {door_run.rho:+.3f}, continuous clearance {door_run.min_clearance:+.2f} m",
-               "at T = 20 s no plan kept out of the walls between samples can stop inside the map (dt = 1 s, "
-               f"notebook 07); the T = 20 s BRT excludes the start (h = {h_start[DOOR]:+.2f})")
+               "at T = 20 s the planner found no plan kept out of the walls between samples that stops inside the "
+               f"map (dt = 1 s, notebook 07); the T = 20 s BRT excludes the start (h = {h_start[DOOR]:+.2f})")
 report.add_row(NOTEBOOK, "Fig. 1 right", "moving obstacle: plan collides, MPC avoids and satisfies", "yes (T = 10 s)",
                f"open loop clearance {case_runs['open_loop'].min_clearance:+.2f} m; MPC+barrier clearance "
                f"{case_runs['mpc_cbf'].min_clearance:+.2f} m, rho {case_runs['mpc_cbf'].rho:+.3f}",
@@ -513,7 +509,8 @@ assert case_runs["open_loop"].collided and case_runs["mpc"].collided and case_ru
 assert success["mpc_cbf"] >= 0.9 and success["mpc_cbf"] > success["open_loop"]
 assert trials.ended_inside == 0  # recovery leaves a keep-out region instead of braking inside it
 assert contact_split["mpc_cbf"]["avoidable"][0] == contact_split["mpc_cbf_margin"]["avoidable"][0] == 0
-assert not counter_run.unsolved_steps and not counter_run.success  # the counterexample: the mission, not a step
+assert not run_083.unsolved_steps and not run_083.success  # the counterexample: the mission, not a step
+assert counter_runs["open_loop"].collided and run_085.success  # the plan with room keeps the mission
 assert all(run.success for *_, runs in over_sets.values() for run in runs.values()) and h_start[DOOR] > 0
 assert all(h < 0 for title, h in h_start.items() if title != DOOR)  # scenario 2's starts lie inside its sets
 assert replay(plan_margin=1.5) is None  # O grown by 1.5 m closes the way: the slider says so, no traceback

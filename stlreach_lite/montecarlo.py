@@ -166,28 +166,35 @@ def check_states(sc: Scenario, spec: stl.Formula | str, tube: Tube, states: np.n
 
 
 def draw(ax, check: BRTCheck, velocity=(0.0, 0.0), legend: bool = True) -> None:
-    """The paper's Fig. 1 centre: the BRT's value at ``velocity`` (colour) and zero level (black),
-    green / red crosses where the MILP plans / does not, the executed trajectories in white and
-    blue crosses at their final states; the legend (``legend``) below the axes, off the data."""
+    """The paper's Fig. 1 centre: the BRT's value at ``velocity`` (colour, clipped to [-2, 2]; the yellow rim
+    at O's edges, named in the legend, is the obstacle as the grid grows it) and zero level (black), one
+    marker per stratum (o inside, x outside, + boundary), green where the MILP plans and red where it does
+    not, the executed trajectories in white and blue dots at their final states; the legend (``legend``)
+    below the axes, off the data."""
     from . import plotting
 
     cut = check.tube.slice(vx=velocity[0], vy=velocity[1])
     values = np.clip(cut.values, -2.0, 2.0)
     mesh = ax.pcolormesh(cut.x, cut.y, values, cmap="viridis", shading="auto", vmin=-2.0, vmax=2.0, zorder=0)
     ax.figure.colorbar(mesh, ax=ax, shrink=0.8, label="BRT value $h(0, x)$ (feasible < 0), clipped")
-    plotting.draw_map(check.scenario, ax, labels=False)
+    plotting.draw_map(check.scenario, ax, labels=True)
     plotting.draw_zero_level(ax, cut, colors="k")
     for t in check.trials:
         if t.run is not None:
             ax.plot(*t.run.states[:, :2].T, color="white", lw=1.0, alpha=0.9)
-            ax.plot(*t.run.states[-1, :2], "x", color="tab:blue", ms=6, mew=2)
+            ax.plot(*t.run.states[-1, :2], ".", color="tab:blue", ms=7)
     planned = np.array([t.planned for t in check.trials], bool)
     starts = np.array([t.state for t in check.trials]).reshape(-1, 4)
-    ax.plot(*starts[planned, :2].T, "x", color="lime", ms=7, mew=2, label="MILP plans")
-    ax.plot(*starts[~planned, :2].T, "x", color="red", ms=7, mew=2, label="no plan")
+    strata = np.array([t.stratum for t in check.trials])
+    for stratum, marker in (("inside", "o"), ("outside", "x"), ("boundary", "+")):
+        for ok, color, what in ((True, "lime", "plans"), (False, "red", "no plan")):
+            where = (strata == stratum) & (planned == ok)
+            if where.any():
+                ax.plot(*starts[where, :2].T, marker, ls="none", color=color, ms=7, mew=2, mfc="none",
+                        label=f"{stratum}: {what}")
     ax.plot([], [], color="white", lw=1.0, label="executed (MPC with barriers)")
-    ax.plot([], [], "x", color="tab:blue", mew=2, label="final state")
+    ax.plot([], [], ".", color="tab:blue", ms=7, label="final state")
+    ax.plot([], [], "s", color=mesh.cmap(1.0), ms=8, label="yellow rim of O: O grown by the grid")
     ax.set_title(f"{check.scenario.title}, T = {check.T:g} s")
     if legend:
-        ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.1), ncol=4, fontsize=8, facecolor="0.8")
-
+        ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.1), ncol=3, fontsize=8, facecolor="0.8")

@@ -170,12 +170,14 @@ def draw_runs_over_set(ax, sc: Scenario, tube, runs: dict, title: str = ""):
 
 def draw_greedy_runs(ax, runs: dict, title: str = ""):
     """Greedy one-step barrier runs (:func:`stlreach_lite.barriers.greedy_approach`, keyed by gamma): the
-    plain distance to the obstacle against time, a cross at each step with no admissible input, and the
-    obstacle's face at 0 (red). Returns the axes."""
+    smoothed distance h to the obstacle (``run.distances``, :func:`stlreach_lite.barriers.barrier`, zero a
+    margin off the face) against time, a cross at each step with no admissible input, and h = 0 (red), all
+    in the legend. Returns the axes."""
     for (gamma, run), color in zip(runs.items(), ("tab:blue", "tab:orange", "tab:green", "tab:purple")):
         ax.plot(run.times, run.distances, color=color, label=f"gamma = {gamma}")
         ax.plot(run.times[run.stuck], run.distances[run.stuck], "x", color=color, ms=8, mew=2)
-    ax.axhline(0, color="tab:red", lw=1)
+    ax.plot([], [], "x", color="0.3", ms=8, mew=2, label="no admissible input: full brake")
+    ax.axhline(0, color="tab:red", lw=1, label="h = 0")
     ax.set(xlabel="t [s]", title=title)
     ax.legend(loc="upper right", fontsize=8)
     return ax

@@ -43,6 +43,21 @@ def test_exercise_08_4s_bound_says_where_the_greedy_agent_is_first_left_without_
     assert lesson._threshold_at_top_speed() == pytest.approx(lesson.condition_fails_below(0.8), abs=1e-3)
 
 
+def test_exercise_08_4s_distance_separates_the_gamma_that_stays_out_from_those_that_enter():
+    """Beyond 2 a_max dt^2 / gamma^2 the condition's closing speed gamma h / dt exceeds the speed sqrt(2 a_max h)
+    that can still stop within h; the greedy agent starts 0.85 m out, inside that distance for gamma = 0.1
+    (which stays out) and beyond it for 0.3 and 0.6 (which enter O)."""
+    from stlreach_lite.exercises import mpc_runtime_assurance as lesson
+
+    for gamma in (0.1, 0.3, 0.6):
+        beyond = lesson.admits_unstoppable_beyond(gamma)
+        for h, faster in ((0.9 * beyond, False), (1.1 * beyond, True)):
+            assert (gamma * h / 0.1 > np.sqrt(2 * 0.5 * h)) == faster
+        run = barriers.greedy_approach(SC, gamma, obstacle="O", gap=1.0, dt=0.1)
+        assert (run.distances[0] < beyond) == (run.min_distance > 0), gamma
+    assert lesson.admits_unstoppable_beyond(0.3) == pytest.approx(0.111, abs=1e-3)
+
+
 @pytest.mark.parametrize("gamma", [0.1, 0.3, 0.6, 1.0])
 def test_the_braking_barrier_can_always_be_met_and_keeps_the_agent_out(gamma):
     """The distance where full braking stops has relative degree 1: the greedy agent under its condition

@@ -1,8 +1,8 @@
 """Notebook 07's exercises: (07.1, Build it) the big-M rows of a disjunction of two boxes in a small MILP of the
 student's, judged against the library's encoding (:class:`stlreach_lite.milp_encoding.Encoder`) on cases the
 student does not see; the sign (07.2) and the value (07.3) of a sampled plan's robustness on its continuous path;
-the optimal margin of a small MILP derived by hand (07.4); and which conjuncts bind in the best plan from a
-state just outside scenario 1's computed BRT (07.5)."""
+the optimal margin of a small MILP derived by hand, started at its speed limit (07.4); and whether the MILP plans
+from a state just outside scenario 1's computed BRT (07.5)."""
 
 from __future__ import annotations
 
@@ -11,26 +11,26 @@ import numpy as np
 from .. import milp, scenarios, stl
 from . import close_to, one_of, register, register_function
 
-SMALL_X0 = (1.0, 1.5, 0.5, 0.0)
-SMALL_SPEC = "F[0,2] px >= 2 & G[0,2] vx <= 1 & F[0,2] py <= 1"
+#: exercise 07.4: the lesson's small spec, started at its speed limit v_x = 0.8
+SMALL_X0 = (1.0, 1.5, 0.8, 0.0)
+SMALL_SPEC = "F[0,2] px >= 2 & G[0,2] vx <= 0.8 & F[0,2] py <= 1"
 
 
 def _small_rho() -> float:
-    """The optimal rho of the small spec with the speed limit raised to vx <= 1 (dt = 1 s)."""
-    return float(milp.plan(scenarios.free_space({}, hi=(8.0, 5.0)), SMALL_SPEC, SMALL_X0, dt=1.0).rho)
+    """The optimal rho of the small spec from :data:`SMALL_X0` (dt = 1 s); min_rho=None so that a rho at or
+    below 0 is returned as it is."""
+    return float(milp.plan(scenarios.free_space({}, hi=(8.0, 5.0)), SMALL_SPEC, SMALL_X0, dt=1.0, min_rho=None).rho)
 
 
 register(
-    "07.4", "With the speed limit raised to vx <= 1, what is the small spec's optimal rho (within 0.01)?",
+    "07.4", "The small spec started at its speed limit, v_x = 0.8: what is its optimal rho (within 0.01)?",
     key=_small_rho, compare=close_to(0.01),
-    hint="the same two predicates pull against each other through the first input u0 as in the reading above: "
-         "v_x1 = 0.5 + u0 must stay below the new limit by rho, and p_x2 = 1 + 0.5 + 0.5 u0 + (0.5 + u0) + u1/2 "
-         "must pass 2 by rho with u1 <= 0. Write both as bounds on rho in u0 and find where they meet.",
-    explanation="0.30: v_x1 = 0.5 + u0 <= 1 - rho gives rho <= 0.5 - u0, and p_x2 = 2 + 1.5 u0 + 0.5 u1 >= 2 + rho "
-                "with u1 = 0 gives rho <= 1.5 u0; they meet at u0 = 0.2, rho = 0.30 (v_x1 = 0.7, p_x2 = 2.3). The "
-                "speed limit still binds (raising it raised rho from 0.18), and p_y <= 1 does not: any p_y2 up to "
-                "1 - rho that the inputs reach is as good.",
-    wrong=(0.18, 0.5, 0.2),
+    hint="G[0,2] vx <= 0.8 takes its minimum over steps 0, 1 and 2. Which of them can an input change?",
+    explanation="0: G[0,2] includes step 0, whose margin 0.8 - v_x,0 = 0 no input can change, so rho <= 0, and "
+                "rho = 0 is reached (brake, still pass p_x = 2, reach p_y <= 1). Reading the trade through u0 as "
+                "before, forgetting step 0, gives 0.24 (what G[1,2] would have): a margin that is fixed at the start "
+                "caps rho whatever the rest of the plan does.",
+    wrong=(0.24, 0.18, 0.3),
 )
 
 DOOR_X0 = (6.0, 5.0, 0.0, 0.0)
@@ -79,32 +79,22 @@ def boundary_state_plan() -> milp.Plan:
     return milp.plan(sc, sc.spec(10), BOUNDARY_STATE, dt=1.0, min_rho=None)
 
 
-#: 07.5's answers: what binds in that plan (scenario 1's conjuncts: the dwell, keeping out of O, the goal)
-BINDS_075 = ("the dwell", "the goal's deadline", "both", "O")
-
-
-def _boundary_state_binds() -> str:
-    """Which of the dwell F[0,5](G[0,5] T1 | G[0,5] T2) and the goal F[0,10] goal have margin rho (or O)."""
-    plan = boundary_state_plan()
-    dwell, keep_out, goal = (abs(stl.robustness(c, plan.states, plan.dt) - plan.rho) < 1e-3
-                             for c in scenarios.get("either_or").spec(10).children)
-    return "both" if dwell and goal else "the dwell" if dwell else "the goal's deadline" if goal else "O"
+def _boundary_state_plans() -> str:
+    """'feasible' if the MILP finds a plan with rho >= 0 from :data:`BOUNDARY_STATE` at T = 10 s, else 'infeasible'."""
+    return "feasible" if boundary_state_plan().rho >= 0 else "infeasible"
 
 
 register(
-    "07.5", "(8.9, 5.1) at rest lies just outside the coarse T = 10 s BRT. In the MILP's best plan from it, what "
-            "binds: 'the dwell', 'the goal's deadline', 'both' or 'O'?",
-    key=_boundary_state_binds, compare=one_of(*BINDS_075),
-    hint="read the plan as the small spec was read: each conjunct's robustness on the plan's states, against the "
-         "plan's rho. Then ask what the 5 s in T2 and the climb to the goal by 10 s have to share.",
-    explanation="both: the plan stays 5 s in T2 and climbs to the goal, entering it about 0.07 m deep at the 10 s "
-                "deadline, and its stay in T2 keeps the same margin: a deeper stay costs time the climb needs, as "
-                "the speed limit and the target traded through u0 in the small spec. rho >= 0, so the state is "
-                "feasible though the coarse BRT calls it outside by a fraction of a cell: the computed BRT is "
-                "conservative (obstacles grown by half a cell, the scheme's dissipation, about two cells of error on "
-                "the coarse grid), so within a cell or so of the zero level the grid cannot tell, which is why these "
-                "states are counted apart.",
-    wrong=("the dwell", "the goal's deadline", "O"),
+    "07.5", "(8.9, 5.1) at rest lies just outside the coarse T = 10 s BRT (printed, in metres and grid cells). Is the "
+            "MILP from it at T = 10 s 'feasible' (a plan with rho >= 0) or 'infeasible'?",
+    key=_boundary_state_plans, compare=one_of("feasible", "infeasible"),
+    hint="compare the printed value in grid cells with the computed BRT's error near its zero level, which the "
+         "lesson puts at about a cell, and ask which way that error goes: is the computed set too small or too big?",
+    explanation="feasible: the plan has rho about +0.07 although the coarse BRT says +0.12 (a quarter of a cell) "
+                "outside. The computed BRT is conservative (obstacles grown by half a cell, the scheme's "
+                "dissipation), by about a cell on the coarse grid, so within a cell of the zero level it cannot "
+                "tell, which is why these states are counted apart.",
+    wrong=("infeasible",),
 )
 
 

@@ -1,6 +1,6 @@
 """Notebook 08's exercises: a receding horizon on one axis and the braking barrier of one axis
-(Build it), the distance at which the one-step condition on a plain distance fails, room in the plan for
-a moving obstacle, and whose fault a failure is (the clairvoyant check)."""
+(Build it), the distance beyond which the one-step condition on a plain distance admits speeds that cannot be
+stopped (08.4), and what a moving obstacle does to the paper's plan (08.3) and to a plan with room (08.5)."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from .. import barriers, clairvoyant, mpc, scenarios
+from .. import barriers, mpc, scenarios
 from . import close_to, one_of, register, register_function
 
 #: exercise 08.4: the greedy agent's gamma (the figure's middle one) and the plant's numbers
@@ -31,18 +31,25 @@ def _threshold_at_top_speed() -> float:
     return condition_fails_below(float(greedy_084().speeds.max()))
 
 
+def admits_unstoppable_beyond(gamma: float = GAMMA_084, dt: float = DT_084, a_max: float = A_MAX_084) -> float:
+    """Exercise 08.4's distance: the condition admits closing speeds up to about gamma h / dt (the a_max dt^2 / 2
+    the input adds is dropped), a full stop within h needs v <= sqrt(2 a_max h), and gamma h / dt exceeds
+    sqrt(2 a_max h) beyond h = 2 a_max dt^2 / gamma^2."""
+    return 2 * a_max * dt**2 / gamma**2
+
+
 register(
-    "08.4", "The greedy agent with gamma = 0.3 closes on O at its printed top speed: below which distance h can no "
-            "input meet the condition on the plain distance (within 0.004 m)?",
-    key=_threshold_at_top_speed, compare=close_to(0.004),
-    hint="at best the agent brakes fully, so h(x_k+1) = h(x_k) - v dt + a_max dt^2 / 2 (dt = 0.1 s, a_max = 0.5 "
-         "m/s^2). Put that into h(x_k+1) >= (1 - gamma) h(x_k) and solve for the h at which it just holds.",
-    explanation="(v dt - a_max dt^2 / 2) / gamma = (0.08 - 0.0025) / 0.3, about 0.26 m at v = 0.8 m/s: the first "
-                "cross of gamma = 0.3 in the figure is the first sample below it (the one before lies above the "
-                "bound for its own, lower speed). The input moves the next position by only a_max dt^2 / 2 = "
-                "2.5 mm, against v dt = 8 cm of coasting: relative degree 2. A smaller gamma asks for the same "
-                "closing speed from farther out, so the agent is slowed before it gets that fast.",
-    wrong=(0.2667, 0.275, 0.64),
+    "08.4", "Beyond which distance h does the condition on the plain distance with gamma = 0.3 admit closing speeds "
+            "(about gamma h / dt) from which no full stop within h is possible (within 0.005 m)?",
+    key=admits_unstoppable_beyond, compare=close_to(0.005),
+    hint="a full stop from v at a_max takes v^2 / (2 a_max): within h it needs v <= sqrt(2 a_max h). Set gamma h / dt "
+         "equal to it and solve for h (dt = 0.1 s, a_max = 0.5 m/s^2).",
+    explanation="2 a_max dt^2 / gamma^2 = 0.01 / 0.09, about 0.11 m: farther out the condition lets the agent close "
+                "faster than it can stop, and the condition, looking one step ahead, finds out only when no input "
+                "meets it. At gamma = 0.1 the same distance is 1 m, more than the 0.85 m the agent starts at: it is "
+                "never admitted a speed it cannot stop from, which is why gamma = 0.1 stays out. Keeping the input's "
+                "a_max dt^2 / 2 moves it to about 0.09 m.",
+    wrong=(0.0556, 0.3333, 1.0),
 )
 
 OUTCOMES = ("meets the spec", "contact with O", "keeps out of O, misses the spec")
@@ -81,38 +88,27 @@ register(
 )
 
 
-@lru_cache(maxsize=1)
-def _clairvoyant_avoidable() -> bool:
-    """Whether the clairvoyant control (one NLP, the true motion known) keeps out of O for 08.3's motion."""
+@lru_cache(maxsize=1)  # about 2 s, as 08.3's
+def _margin_plan_outcome() -> str:
+    """One closed-loop run of the MPC with barriers on the plan around O grown by mpc.MOVING_OBSTACLE_MARGIN,
+    O at -45 deg (08.3's motion)."""
     case = mpc.RUNTIME_ASSURANCE
     sc = scenarios.get(case.scenario)
-    return bool(clairvoyant.avoidable(sc, case.plan(), {case.obstacle: heading_motion()}, dt=0.1,
-                                      duration=case.T).avoidable)
-
-
-BLAME = ("the controller", "the plan", "no one", "nothing failed")
-
-
-def _blame() -> str:
-    """What 08.3's outcome blames, given the clairvoyant check: no avoiding control -> no one; contact that a
-    control could avoid -> the controller; kept out but missed the spec -> the plan; else nothing failed."""
-    if not _clairvoyant_avoidable():
-        return "no one"
-    return {"contact with O": "the controller", OUTCOMES[2]: "the plan"}.get(_paper_plan_outcome(), "nothing failed")
+    run = mpc.simulate(sc, case.plan(margin=mpc.MOVING_OBSTACLE_MARGIN), {case.obstacle: heading_motion()}, dt=0.1,
+                       controller="mpc_cbf", progress=False)
+    return _outcome(run)
 
 
 register(
-    "08.5", "For the motion of 08.3, combining the clairvoyant check with 08.3's outcome: what does the outcome "
-            "blame, 'the controller', 'the plan', 'no one' or 'nothing failed'?",
-    key=_blame, compare=one_of(*BLAME),
-    hint="Look at what the clairvoyant check asks (keeping out of O, not meeting the spec) and at its answer "
-         "(.avoidable, .min_clearance); then at which part of the promise 08.3's run broke, contact or the spec.",
-    explanation="the plan: knowing the motion in advance, some control keeps out of O (the certificate's clearance "
-                "is positive), and the MPC kept out too; what failed in 08.3 is the spec's deadline, which the "
-                "clairvoyant check does not ask about. So this is not a safety failure of the controller: the plan "
-                "left no room for the detour, and the plan made around O grown by 1 m, which leaves that room, "
-                "meets the spec.",
-    wrong=("the controller", "no one", "nothing failed"),
+    "08.5", "The same motion as 08.3, now on the plan around O grown by the margin: what does the MPC with barriers "
+            "do?",
+    key=_margin_plan_outcome, compare=one_of(*OUTCOMES),
+    hint="In 08.3 the detour around O cost the dwell its time. Where does the grown plan pass O, and what does that "
+         "leave for a detour?",
+    explanation="it meets the spec (rho about +0.06): the plan keeps a margin from O, so O moving across it pushes the "
+                "agent only about 0.2 m off its reference, a detour the plan's rho and the dwell absorb. The margin "
+                "costs the plan robustness and buys room.",
+    wrong=("contact with O", "keeps out of O, misses the spec"),
 )
 
 
