@@ -329,7 +329,7 @@ def draw_with_waypoint(wx=1.5, wy=6.5):
     ax_bar.set_xticks(range(3), CONJUNCT_LABELS)
     ax_bar.set_ylim(-3.5, 1.5)  # fixed, so that bars compare across waypoints: every waypoint on the map fits
     ax_bar.set(ylabel="robustness of each conjunct", title="green: the conjunct holds, red: it fails")
-    plt.show()
+    widgets.show_png(fig)  # one PNG: what the slider's output keeps (and the course site shows)
     return value
 
 

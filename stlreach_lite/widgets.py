@@ -361,8 +361,7 @@ def moving_obstacle(case, plans: dict, dt: float = 0.1, margin: float = 0.0):
             return None
         runs = {c: mpc.simulate(sc, plan, {case.obstacle: motion}, dt=dt, controller=c, progress=False)
                 for c in ("open_loop", "mpc_cbf")}
-        plotting.draw_runtime_case(sc, runs, case.obstacle, motion.describe())
-        plt.show()
+        show_png(plotting.draw_runtime_case(sc, runs, case.obstacle, motion.describe()))
         return runs
 
     o = case.obstacle
