@@ -297,8 +297,10 @@ for name, found in resolutions.items():
 # %%
 answer = ...  # a number
 exercises.check("05.2", answer)
+
+# %%
 sc3 = scenarios.get("door_key")
-print(reach.programme(sc3, sc3.spec(20)))
+print(reach.programme(sc3, sc3.spec(20)))  # once you have answered 05.2: the programme it counts
 
 # %% [markdown]
 # **05.3 · What the order costs.** With the study's printed order $p$ and its largest error at 41
@@ -328,7 +330,9 @@ exercises.check("05.4", answer)
 # %%
 answer = ...  # a pair: (a list of stage names, "a", "b" or "c")
 exercises.check("05.5", answer)
-print(reach.programme(sc1, sc1.spec(10)))
+
+# %%
+print(reach.programme(sc1, sc1.spec(10)))  # once you have answered 05.5: the programme it asks about
 
 # %% [markdown]
 # ## Summary

@@ -114,7 +114,8 @@ def bin_margin(h_theta, k, side):
     raise NotImplementedError  # your few lines of numpy here
 
 
-exercises.check("09.1", bin_margin)
+verdict_091 = exercises.check("09.1", bin_margin)
+verdict_091
 
 # %% [markdown]
 # **09.2 · The violations allowed.** A bin and side has $N = 40{,}000$ calibration samples and promises
@@ -135,7 +136,7 @@ exercises.check("09.2", answer)
 # %%
 tail = calibration_tail()
 share = tail["beta"] / (2 * len(tail["bins"]))  # beta split over the 2 B margins
-margin_rule = bin_margin if exercises.check("09.1", bin_margin).correct else exercises.solution("09.1")
+margin_rule = bin_margin if verdict_091.correct else exercises.solution("09.1")
 differences = []
 for b in tail["bins"]:
     for side in ("safe", "unsafe"):

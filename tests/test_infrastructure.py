@@ -213,3 +213,18 @@ def test_the_package_docstring_maps_every_module():
     modules = {m.name for m in pkgutil.iter_modules(stlreach_lite.__path__) if m.name != "__main__"}
     missing = sorted(m for m in modules if f":mod:`~stlreach_lite.{m}`" not in stlreach_lite.__doc__)
     assert not missing, f"modules the package docstring does not name: {missing}"
+
+
+@pytest.mark.parametrize("py", NOTEBOOKS, ids=lambda p: p.name)
+def test_every_exercise_cell_shows_its_verdict(py):
+    """A cell that checks an exercise ends with the check (or the name its verdict was kept in), so that the
+    verdict is what the cell shows: a print after it would hide it, and the browser pass reads it there."""
+    import re
+
+    for cell in jupytext.read(py).cells:
+        if cell.cell_type != "code" or "exercises.check(" not in cell.source:
+            continue
+        lines = [line for line in cell.source.strip().splitlines() if line.strip() and not line.startswith("#")]
+        kept = re.match(r"(\w+)\s*=\s*exercises\.check\(", lines[-2]) if len(lines) > 1 else None
+        assert lines[-1].startswith("exercises.check(") or (kept and lines[-1].strip() == kept[1]), \
+            f"{py.name}: a cell checking an exercise ends with {lines[-1]!r}"
