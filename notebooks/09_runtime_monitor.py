@@ -171,8 +171,8 @@ print(family.report())  # both rates per bin at 10 test offsets, against fresh H
 #   $G_{[0,15]} \lnot O \land F_{[0,15]}\, goal$ read at $t - 5$ (the dwell cannot end before 5 s).
 # - After the goal nothing is pending: braking to rest clear of $O$ certifies the rest.
 #
-# A stage without its own family (the dwell alone, if the goal came first) reads the whole mission's:
-# more to do can only make the value larger, so that is conservative.
+# A stage without its own family (the dwell alone, if the goal came first) reads the whole mission's: more
+# to do only raises the value, so its certificates hold, and it raises no alarm (threshold $+\infty$).
 #
 # The verdict on the stage value $v$ (`monitor.verdict`) is, in this order: *certified* if
 # $v < -\delta(t)$; *feasible* if $v < 0$; *certified infeasible*, the **alarm**, if $v > \delta_u(t) +
