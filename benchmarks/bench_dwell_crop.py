@@ -44,18 +44,6 @@ from stlreach_lite import closed_form, convergence, reach, report, scenarios, st
 from stlreach_lite.grid import DWELL_PAD_CELLS
 
 
-def truth_margin(states: np.ndarray, time_left: float) -> np.ndarray:
-    """The robustness at rest of each lattice state (``NaN`` where infeasible): the y axis's
-    dwell-then-goal margin, or the distance to T2's x faces (x stays put in T2's and the goal's common
-    range), whichever is smaller."""
-    sc = scenarios.get("either_or")
-    t2, goal = sc.regions["T2"], sc.regions["goal"]
-    x, y = states[:, 0], states[:, 1]
-    y_margin = closed_form.dwell_then_touch_margin(y, t2.lo[1], t2.hi[1], 5.0, goal.lo[1], goal.hi[1], time_left,
-                                                   0.5, 1.0)
-    return np.minimum(y_margin, np.minimum(x - t2.lo[0], t2.hi[0] - x))
-
-
 def run(n: int, m: int, time_step: float, node_at: float | None, y_only: bool = False,
         pad: int | None = DWELL_PAD_CELLS, time_left: float = 8.0) -> None:
     sc, points = convergence.crop(n, m, node_at, y_only)
@@ -71,7 +59,7 @@ def run(n: int, m: int, time_step: float, node_at: float | None, y_only: bool = 
     arrival = closed_form.dwell_then_touch_time(states[:, 1], t2.lo[1], t2.hi[1], 5.0, goal.lo[1], 0.5, 1.0)
     truth = arrival <= time_left + 1e-9
     x = states[:, 0]
-    error = values + truth_margin(states, time_left)
+    error = values + convergence.lattice_truth(time_left)  # the closed form's margin at the same lattice
     print(f"{n}x{m}{' y-only' if y_only else ''}, {time_left:g} s to the goal (grid {tube.values.shape[1:]}, "
           f"time step {time_step:g} s, dwell pad "
           f"{pad}): {int((values < 0).sum())}/100 feasible, closed form {int(truth.sum())}; "

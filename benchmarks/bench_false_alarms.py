@@ -82,14 +82,13 @@ def main() -> None:
                    f"bound {bound:.3f}; {time.perf_counter() - start:.0f} s on {os.cpu_count()} cores; "
                    "benchmarks/bench_false_alarms.py")
 
-    case_stages = stages
     ignoring = mpc.simulate(alarmed.controlled(), alarmed.plan(), {"O": alarmed.motion}, dt=DT, mission=str(spec),
                             progress=False)
     fails = stl.violation_time(stl.parse(str(spec), sc.regions), ignoring.states, DT,
                                {"O": ignoring.obstacle_offsets["O"]})
     before, after = lines(ignoring)
     acting = mpc.simulate(alarmed.controlled(), alarmed.plan(), {"O": alarmed.motion}, dt=DT, mission=str(spec),
-                          alarm=monitor.alarm(sc, spec, case_stages, "O"), progress=False)
+                          alarm=monitor.alarm(sc, spec, stages, "O"), progress=False)
     abort = next((f"{t:.1f} s: {text}" for t, text in acting.events if text.startswith("abort")), "no abort")
     def at(t):
         return "never" if t is None else f"{t:.1f} s"
